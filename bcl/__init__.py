@@ -1,0 +1,14 @@
+"""bcl: reconstruction of volumes sampled on the body-centred cubic lattice, in OpenCL."""
+from . import datasets, signals
+from .device import Device, default_device, list_devices, select_device
+from .errors import DeviceError
+from .filters import FILTERS
+from .sampling import count_fetches, sample
+from .volume import BCCVolume, CCVolume
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BCCVolume", "CCVolume", "Device", "DeviceError", "FILTERS", "count_fetches", "datasets",
+    "default_device", "list_devices", "sample", "select_device", "signals",
+]

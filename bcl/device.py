@@ -1,0 +1,180 @@
+"""OpenCL device selection and the limits checked before any memory object is made.
+
+The default device is created lazily, on first use, never at import time. Selection order:
+an explicit `select_device(...)`, then `BCL_DEVICE`, then `PYOPENCL_CTX`, then the first GPU,
+then the first device of any kind.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import pyopencl as cl
+
+from .errors import DeviceError
+
+_TYPES = {
+    "cpu": cl.device_type.CPU,
+    "gpu": cl.device_type.GPU,
+    "accelerator": cl.device_type.ACCELERATOR,
+}
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a device can hold; checked before an image or buffer is created."""
+
+    image_support: bool
+    image3d_max: tuple[int, int, int]  # width, height, depth
+    max_mem_alloc: int
+    global_mem: int
+
+
+class Device:
+    """One OpenCL device with its own context, queue and program cache."""
+
+    def __init__(self, cl_device: cl.Device) -> None:
+        self.cl_device = cl_device
+        self.context = cl.Context([cl_device])
+        self.queue = cl.CommandQueue(self.context)
+        self.programs: dict[Any, cl.Program] = {}
+        d = cl_device
+        self.limits = Limits(
+            image_support=bool(d.image_support),
+            image3d_max=(d.image3d_max_width, d.image3d_max_height, d.image3d_max_depth)
+            if d.image_support else (0, 0, 0),
+            max_mem_alloc=d.max_mem_alloc_size,
+            global_mem=d.global_mem_size,
+        )
+
+    @property
+    def name(self) -> str:
+        return f"{self.cl_device.platform.name.strip()} / {self.cl_device.name.strip()}"
+
+    @property
+    def is_gpu(self) -> bool:
+        return bool(self.cl_device.type & cl.device_type.GPU)
+
+    def __repr__(self) -> str:
+        return f"bcl.Device({self.name!r})"
+
+    def check_buffer(self, nbytes: int, what: str) -> None:
+        """Raise DeviceError if a buffer of nbytes does not fit."""
+        lim = self.limits
+        if nbytes > lim.max_mem_alloc or nbytes > lim.global_mem:
+            raise DeviceError(
+                f"{what} needs a {nbytes / 2**20:.1f} MiB buffer, but {self.name} allows at most "
+                f"{lim.max_mem_alloc / 2**20:.1f} MiB per allocation "
+                f"({lim.global_mem / 2**20:.1f} MiB in all); use a smaller volume or another "
+                f"device (bcl.select_device, BCL_DEVICE)")
+
+    def check_image3d(self, width: int, height: int, depth: int, channels: int,
+                      what: str) -> cl.ImageFormat:
+        """Raise DeviceError unless a float image of this size with at least `channels`
+        channels fits; return the format to use. Two channels use RG, or RGBA where the device
+        lacks RG (PoCL does), at twice the memory."""
+        lim = self.limits
+        if not lim.image_support:
+            raise DeviceError(
+                f"{self.name} has no image support, needed for {what}; use storage='buffer' "
+                f"or another device (bcl.select_device, BCL_DEVICE)")
+        order = cl.channel_order
+        wanted = [order.R] if channels == 1 else [order.RG, order.RGBA]
+        supported = {f.channel_order for f in cl.get_supported_image_formats(
+            self.context, cl.mem_flags.READ_ONLY, cl.mem_object_type.IMAGE3D)
+            if f.channel_data_type == cl.channel_type.FLOAT}
+        usable = [o for o in wanted if o in supported]
+        if not usable:
+            raise DeviceError(
+                f"{self.name} cannot make {channels}-channel float 3D images, needed for {what}; "
+                f"use storage='buffer' or another device")
+        fmt = cl.ImageFormat(usable[0], cl.channel_type.FLOAT)
+        mw, mh, md = lim.image3d_max
+        if width > mw or height > mh or depth > md:
+            raise DeviceError(
+                f"{what} needs a 3D image of {width} x {height} x {depth} texels (x, y, z), but "
+                f"{self.name} allows at most {mw} x {mh} x {md}; use storage='buffer', a smaller "
+                f"volume or another device")
+        self.check_buffer(width * height * depth * fmt.channel_count * 4, what)
+        return fmt
+
+
+def list_devices() -> list[cl.Device]:
+    """Every OpenCL device of every platform, in platform order."""
+    try:
+        platforms = cl.get_platforms()
+    except cl.Error as exc:  # no ICD loader or no platform
+        raise DeviceError(f"no OpenCL platform found ({exc}); install an OpenCL driver, "
+                          f"e.g. Debian's pocl-opencl-icd or PyPI's pocl-binary-distribution") from exc
+    return [d for p in platforms for d in p.get_devices()]
+
+
+def _matches(dev: cl.Device, name: str | None, dtype: Any) -> bool:
+    if dtype is not None and not dev.type & dtype:
+        return False
+    if name is None:
+        return True
+    label = f"{dev.platform.name} / {dev.name}".lower()
+    return name.lower() in label
+
+
+def _find(name: str | None = None, type: str | None = None) -> cl.Device:
+    dtype = None
+    if type is not None:
+        if type.lower() not in _TYPES:
+            raise ValueError(f"unknown device type {type!r}; expected one of {sorted(_TYPES)}")
+        dtype = _TYPES[type.lower()]
+    devices = list_devices()
+    if name is not None and ":" in name and name.replace(":", "").isdigit():
+        p, d = (int(x) for x in name.split(":"))
+        try:
+            return cl.get_platforms()[p].get_devices()[d]
+        except IndexError:
+            raise DeviceError(f"no OpenCL device {name!r} (platform:device); run 'bcl info'") from None
+    found = [d for d in devices if _matches(d, name, dtype)]
+    if not found:
+        have = "; ".join(f"{d.platform.name.strip()} / {d.name.strip()}" for d in devices) or "none"
+        raise DeviceError(f"no OpenCL device matches name={name!r} type={type!r}; "
+                          f"available: {have}")
+    return found[0]
+
+
+_default: Device | None = None
+
+
+def select_device(name: str | None = None, type: str | None = None) -> Device:
+    """Make the first device whose 'platform / device' label contains `name` (case-insensitive,
+    or 'P:D' indices) and whose type is `type` ('cpu', 'gpu', 'accelerator') the default."""
+    global _default
+    _default = Device(_find(name, type))
+    return _default
+
+
+def default_device() -> Device:
+    """The current default device, created on first call (BCL_DEVICE, PYOPENCL_CTX, GPU, any)."""
+    global _default
+    if _default is None:
+        env = os.environ.get("BCL_DEVICE")
+        if env:
+            _default = Device(_find(env))
+        elif os.environ.get("PYOPENCL_CTX"):
+            ctx = cl.create_some_context(interactive=False)
+            _default = Device(ctx.devices[0])
+        else:
+            devices = list_devices()
+            if not devices:
+                raise DeviceError("no OpenCL device found; install an OpenCL driver, e.g. "
+                                  "Debian's pocl-opencl-icd or PyPI's pocl-binary-distribution")
+            gpus = [d for d in devices if d.type & cl.device_type.GPU]
+            _default = Device((gpus or devices)[0])
+    return _default
+
+
+def resolve(device: Device | None) -> Device:
+    """The device to use for a call: the one given, or the default."""
+    if device is None:
+        return default_device()
+    if not isinstance(device, Device):
+        raise TypeError(f"device must be a bcl.Device (from bcl.select_device), not {type(device).__name__}")
+    return device

@@ -1,0 +1,71 @@
+"""Assemble and build OpenCL programs: one program per filter, storage and option set.
+
+A program's source is common.h + storage_<storage>.h + the filter + a skeleton, joined here
+(no #include, so the build does not depend on include paths or on pyopencl's cache tracking
+them). One program per filter also avoids a PoCL crash when one kernel picks between two
+samplers at run time (BCC-NOTES).
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+import pyopencl as cl
+
+from .device import Device
+from .filters import Filter
+
+STORAGES = ("image", "buffer")
+
+
+def kernel_dir() -> Path:
+    """Where the .cl sources are: bcl/cl inside the installed package (setup.py maps the
+    checkout's cl/ there), else the checkout's cl/ when bcl runs uninstalled."""
+    installed = Path(str(resources.files("bcl"))) / "cl"
+    if (installed / "common.h").is_file():
+        return installed
+    checkout = Path(__file__).resolve().parent.parent / "cl"
+    if (checkout / "common.h").is_file():
+        return checkout
+    raise FileNotFoundError(f"bcl's OpenCL sources are missing (looked in {installed} and "
+                            f"{checkout}); reinstall bcl with 'pip install .'")
+
+
+@lru_cache(maxsize=None)
+def read_source(name: str) -> str:
+    return (kernel_dir() / name).read_text()
+
+
+def build_options(f: Filter, storage: str, count_fetches: bool = False) -> list[str]:
+    opts = [f"-DBCL_FILTER={f.function}", f"-DBCL_STORAGE_{storage.upper()}"]
+    if storage == "image":
+        opts.append(f"-DBCL_LAYOUT_{f.image_layout.upper()}")
+    if f.function == "fetch_only":
+        opts.append(f"-DBCL_FETCH_ONLY_N={f.fetches}")
+        if f.fetch_kind == "nearest":
+            opts.append("-DBCL_FETCH_ONLY_NEAREST")
+        elif f.lattice == "cc":
+            opts.append("-DBCL_FETCH_ONLY_SINGLE")
+    if count_fetches:
+        opts.append("-DBCL_COUNT_FETCHES")
+    return opts
+
+
+def program_source(f: Filter, storage: str, skeleton: str) -> str:
+    if storage not in STORAGES:
+        raise ValueError(f"unknown storage {storage!r}; expected one of {STORAGES}")
+    parts = ("common.h", f"storage_{storage}.h", f.source, skeleton)
+    return "\n".join(f"/* ---- {p} ---- */\n{read_source(p)}" for p in parts)
+
+
+def get_program(device: Device, f: Filter, storage: str, skeleton: str = "sample.cl",
+                count_fetches: bool = False) -> cl.Program:
+    """The built program, cached on the device."""
+    key = (f, storage, skeleton, count_fetches)
+    prog = device.programs.get(key)
+    if prog is None:
+        src = program_source(f, storage, skeleton)
+        prog = cl.Program(device.context, src).build(options=build_options(f, storage, count_fetches))
+        device.programs[key] = prog
+    return prog

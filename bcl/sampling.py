@@ -1,0 +1,97 @@
+"""Evaluate a filter at arbitrary world points: one kernel launch per chunk, no per-point Python.
+
+Border behaviour: outside its samples each sub-lattice is extended by clamping its indices
+(clamp-to-edge), and the filter is applied to that extended lattice, so every point has a
+finite, well-defined value.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pyopencl as cl
+
+from .device import Device, resolve
+from .filters import Filter, get_filter
+from .programs import STORAGES, get_program
+from .storage import auto_storage, check_volume_kind, upload
+from .volume import BCCVolume, CCVolume
+
+CHUNK = 1 << 20  # points per launch: bounds device memory to 16 MiB for any N
+
+
+def check_points(points: Any) -> np.ndarray:
+    """(N, 3) finite float32 world points (x, y, z), or a clear error."""
+    p = np.asarray(points)
+    if p.dtype == object or not (np.issubdtype(p.dtype, np.integer) or np.issubdtype(p.dtype, np.floating)):
+        raise TypeError(f"points must hold real numbers, not dtype {p.dtype}")
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"points must have shape (N, 3) holding world (x, y, z), got shape {p.shape}")
+    p = np.ascontiguousarray(p, dtype=np.float32)
+    if not np.all(np.isfinite(p)):
+        raise ValueError("points hold NaN or inf; every point needs finite coordinates")
+    return p
+
+
+def check_storage(storage: str | None, device: Device) -> str:
+    if storage is None or storage == "auto":
+        return auto_storage(device)
+    if storage not in STORAGES:
+        raise ValueError(f"unknown storage {storage!r}; expected 'auto' or one of {STORAGES}")
+    return storage
+
+
+def run_filter(volume: BCCVolume | CCVolume, points: np.ndarray, f: Filter, device: Device,
+               storage: str, count_fetches: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """Values (and per-point fetch counts) of filter f at checked points, chunk by chunk."""
+    check_volume_kind(volume, f)
+    dv = upload(volume, f, storage, device)
+    kernel = get_program(device, f, storage, count_fetches=count_fetches).bcl_sample
+    ctx, queue = device.context, device.queue
+    n = len(points)
+    out = np.empty(n, dtype=np.float32)
+    counts = np.empty(n, dtype=np.int32) if count_fetches else None
+    if n == 0:
+        return out, counts
+    chunk = min(n, CHUNK)
+    mf = cl.mem_flags
+    pts_buf = cl.Buffer(ctx, mf.READ_ONLY, chunk * 12)
+    out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4)
+    cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if count_fetches else None
+    origin = np.array([*volume.origin, 0.0], dtype=np.float32)
+    inv_h = np.array([1.0 / h for h in volume.spacing] + [0.0], dtype=np.float32)
+    for start in range(0, n, chunk):
+        m = min(chunk, n - start)
+        cl.enqueue_copy(queue, pts_buf, points[start:start + m])
+        args = [dv.mem, dv.dims, origin, inv_h, pts_buf, out_buf, np.uint32(m)]
+        if count_fetches:
+            args.append(cnt_buf)
+        global_size = ((m + 63) // 64) * 64
+        kernel(queue, (global_size,), None, *args)
+        cl.enqueue_copy(queue, out[start:start + m], out_buf, is_blocking=False)
+        if count_fetches:
+            cl.enqueue_copy(queue, counts[start:start + m], cnt_buf, is_blocking=False)
+    queue.finish()
+    return out, counts
+
+
+def sample(volume: BCCVolume | CCVolume, points: Any, filter: str = "box-linear",
+           device: Device | None = None, storage: str | None = None) -> np.ndarray:
+    """Reconstruct `volume` with `filter` at world points `(N, 3)` (x, y, z): float32 `(N,)`.
+
+    `storage` picks how the volume sits on the device: 'image' (image3d_t, texture
+    sampling), 'buffer' (interpolation written out over global memory) or 'auto' (default:
+    images on GPUs, buffers elsewhere)."""
+    f = get_filter(filter)
+    dev = resolve(device)
+    pts = check_points(points)
+    return run_filter(volume, pts, f, dev, check_storage(storage, dev))[0]
+
+
+def count_fetches(volume: BCCVolume | CCVolume, points: Any, filter: str,
+                  device: Device | None = None, storage: str | None = None) -> np.ndarray:
+    """Texture lookups each evaluation performed, from a build of the filter that counts them."""
+    f = get_filter(filter)
+    dev = resolve(device)
+    return run_filter(volume, check_points(points), f, dev, check_storage(storage, dev),
+                      count_fetches=True)[1]

@@ -1,0 +1,4 @@
+/* BCC trilinear B-spline: the mean of a trilinear fetch from each sub-lattice. */
+float bspline_linear(BCL_VOLUME_PARAMS, float3 r) {
+    return 0.5f * (bcl_fetch_a(BCL_VOLUME_ARGS, r) + bcl_fetch_b(BCL_VOLUME_ARGS, r));
+}

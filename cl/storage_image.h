@@ -1,0 +1,36 @@
+/* Image storage: the volume is an image3d_t read through the texture path.
+ *  BCL_LAYOUT_RG          two channels, x = a[k][j][i], y = b[k][j][i]; linear sampler
+ *  BCL_LAYOUT_INTERLEAVED one channel, depth 2*nz: slice 2k = a[k], slice 2k+1 = b[k];
+ *                         nearest sampler (the Finkbeiner et al. baseline)
+ *  BCL_LAYOUT_CC          one channel, a plain cubic volume; linear sampler
+ * Texel (i, j, k) has its centre at image coordinate (i + 1/2, j + 1/2, k + 1/2), so a at
+ * a-index position r is read at r + 1/2 and b (b-index = r - 1/2) at r itself. */
+#define BCL_VOLUME_TYPE __read_only image3d_t
+
+#ifdef BCL_LAYOUT_INTERLEAVED
+__constant sampler_t bcl_sampler = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE |
+                                   CLK_FILTER_NEAREST;
+
+/* Indices are clamped here: the image clamp would mix a and b slices at the z border. */
+inline float bcl_nearest(BCL_VOLUME_PARAMS, int lattice, int3 i) {
+    BCL_COUNT();
+    i = clamp(i, (int3)(0), dims.xyz - 1);
+    return read_imagef(vol, bcl_sampler, (int4)(i.x, i.y, 2 * i.z + lattice, 0)).x;
+}
+inline float bcl_fetch_a_nearest(BCL_VOLUME_PARAMS, int3 i) { return bcl_nearest(BCL_VOLUME_ARGS, 0, i); }
+inline float bcl_fetch_b_nearest(BCL_VOLUME_PARAMS, int3 i) { return bcl_nearest(BCL_VOLUME_ARGS, 1, i); }
+#else
+__constant sampler_t bcl_sampler = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE |
+                                   CLK_FILTER_LINEAR;
+
+inline float bcl_fetch_a(BCL_VOLUME_PARAMS, float3 r) {
+    BCL_COUNT();
+    return read_imagef(vol, bcl_sampler, (float4)(r + 0.5f, 0.0f)).x;
+}
+#ifdef BCL_LAYOUT_RG
+inline float bcl_fetch_b(BCL_VOLUME_PARAMS, float3 r) {
+    BCL_COUNT();
+    return read_imagef(vol, bcl_sampler, (float4)(r, 0.0f)).y;
+}
+#endif
+#endif

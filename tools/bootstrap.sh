@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Set up bcl on a fresh Debian/Ubuntu machine: an OpenCL CPU driver, a virtual environment in
+# .venv, and bcl with its test extras. Safe to run again: it only adds what is missing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+
+if [ ! -x .venv/bin/python ]; then
+    "$PY" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q ".[test,bench]"
+
+has_device() {
+    .venv/bin/python - <<'PY' 2>/dev/null
+import pyopencl as cl
+raise SystemExit(0 if any(p.get_devices() for p in cl.get_platforms()) else 1)
+PY
+}
+
+if ! has_device; then
+    # Debian's PoCL where apt works (about 2x faster than the PyPI build, BCC-NOTES),
+    # else PyPI's pocl-binary-distribution inside the venv.
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo -n"
+    if command -v apt-get >/dev/null && $SUDO true 2>/dev/null \
+        && $SUDO apt-get update -qq && $SUDO apt-get install -y -qq pocl-opencl-icd >/dev/null; then
+        echo "bootstrap: installed Debian's pocl-opencl-icd"
+    else
+        echo "bootstrap: apt unavailable, installing PyPI's pocl-binary-distribution"
+        .venv/bin/python -m pip install -q pocl-binary-distribution
+    fi
+fi
+has_device || { echo "bootstrap: still no OpenCL device; see README 'Devices'" >&2; exit 1; }
