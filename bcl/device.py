@@ -38,7 +38,7 @@ class Device:
         self.cl_device = cl_device
         self.context = cl.Context([cl_device])
         self.queue = cl.CommandQueue(self.context)
-        self.programs: dict[Any, cl.Program] = {}
+        self.kernels: dict[Any, cl.Kernel] = {}  # built once, see programs.get_kernel
         d = cl_device
         self.limits = Limits(
             image_support=bool(d.image_support),

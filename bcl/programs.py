@@ -59,13 +59,13 @@ def program_source(f: Filter, storage: str, skeleton: str) -> str:
     return "\n".join(f"/* ---- {p} ---- */\n{read_source(p)}" for p in parts)
 
 
-def get_program(device: Device, f: Filter, storage: str, skeleton: str = "sample.cl",
-                count_fetches: bool = False) -> cl.Program:
-    """The built program, cached on the device."""
-    key = (f, storage, skeleton, count_fetches)
-    prog = device.programs.get(key)
-    if prog is None:
+def get_kernel(device: Device, f: Filter, storage: str, kernel: str,
+               skeleton: str = "sample.cl", count_fetches: bool = False) -> cl.Kernel:
+    """Kernel `kernel` of the program for (f, storage, skeleton), built once per device."""
+    key = (f, storage, skeleton, count_fetches, kernel)
+    k = device.kernels.get(key)
+    if k is None:
         src = program_source(f, storage, skeleton)
         prog = cl.Program(device.context, src).build(options=build_options(f, storage, count_fetches))
-        device.programs[key] = prog
-    return prog
+        k = device.kernels[key] = cl.Kernel(prog, kernel)
+    return k

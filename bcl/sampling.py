@@ -13,7 +13,7 @@ import pyopencl as cl
 
 from .device import Device, resolve
 from .filters import Filter, get_filter
-from .programs import STORAGES, get_program
+from .programs import STORAGES, get_kernel
 from .storage import auto_storage, check_volume_kind, upload
 from .volume import BCCVolume, CCVolume
 
@@ -46,7 +46,7 @@ def run_filter(volume: BCCVolume | CCVolume, points: np.ndarray, f: Filter, devi
     """Values (and per-point fetch counts) of filter f at checked points, chunk by chunk."""
     check_volume_kind(volume, f)
     dv = upload(volume, f, storage, device)
-    kernel = get_program(device, f, storage, count_fetches=count_fetches).bcl_sample
+    kernel = get_kernel(device, f, storage, "bcl_sample", count_fetches=count_fetches)
     ctx, queue = device.context, device.queue
     n = len(points)
     out = np.empty(n, dtype=np.float32)

@@ -68,7 +68,7 @@ def upload(volume: BCCVolume | CCVolume, f: Filter, storage: str, device: Device
         fmt = device.check_image3d(nx, ny, depth, channels, what)
         if fmt.channel_count > channels:  # RGBA standing in for RG: pad with zeros
             host = np.concatenate([host, np.zeros_like(host)], axis=-1)
-        mem = cl.Image(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, fmt,
+        mem = cl.create_image(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, fmt,
                        shape=(nx, ny, depth), hostbuf=host)
     else:
         planes = [volume.a] + ([volume.b] if isinstance(volume, BCCVolume) else [])

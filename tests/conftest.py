@@ -1,0 +1,26 @@
+import numpy as np
+import pytest
+
+import bcl
+
+
+@pytest.fixture(scope="session")
+def device() -> bcl.Device:
+    """The device under test: BCL_DEVICE / PYOPENCL_CTX, else the default (PoCL in CI)."""
+    return bcl.default_device()
+
+
+@pytest.fixture(params=["image", "buffer"])
+def storage(request) -> str:
+    return request.param
+
+
+def random_bcc(shape=(7, 9, 11), spacing=(0.5, 0.7, 1.3), origin=(-1.2, 0.3, 2.0), seed=1):
+    """Random data on an odd, non-cubic lattice with anisotropic spacing: catches axis swaps."""
+    rng = np.random.default_rng(seed)
+    return bcl.BCCVolume(rng.random(shape), rng.random(shape), spacing=spacing, origin=origin)
+
+
+@pytest.fixture
+def volume() -> bcl.BCCVolume:
+    return random_bcc()
