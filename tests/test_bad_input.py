@@ -1,0 +1,121 @@
+"""Bad input gets a clear ValueError, TypeError or DeviceError that says what was expected."""
+import numpy as np
+import pytest
+
+import bcl
+from bcl.device import Limits
+
+GOOD = np.zeros((3, 4, 5))
+
+
+@pytest.mark.parametrize("a, b, exc, words", [
+    (np.zeros((4, 5)), np.zeros((4, 5)), ValueError, "3D"),
+    (np.zeros((2, 3, 4, 5)), np.zeros((2, 3, 4, 5)), ValueError, "3D"),
+    (np.zeros((0, 4, 5)), np.zeros((0, 4, 5)), ValueError, "empty"),
+    (GOOD, np.zeros((3, 4, 6)), ValueError, "same shape"),
+    (np.where(np.arange(60).reshape(3, 4, 5) == 7, np.nan, 0.0), GOOD, ValueError, "NaN"),
+    (GOOD, np.full((3, 4, 5), np.inf), ValueError, "NaN or inf"),
+    (np.full((3, 4, 5), "x"), GOOD, TypeError, "real numbers"),
+    (GOOD.astype(complex), GOOD, TypeError, "real numbers"),
+    (np.empty((3, 4, 5), dtype=object), GOOD, TypeError, "real numbers"),
+])
+def test_bad_samples(a, b, exc, words):
+    with pytest.raises(exc, match=words):
+        bcl.BCCVolume(a, b)
+
+
+def test_nan_location_is_reported():
+    a = GOOD.copy()
+    a[1, 2, 3] = np.nan
+    with pytest.raises(ValueError, match=r"z=1, y=2, x=3"):
+        bcl.BCCVolume(a, GOOD)
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(spacing=0.0), "positive"), (dict(spacing=(1, -1, 1)), "positive"),
+    (dict(spacing=(1, 2)), "triple"), (dict(spacing=np.nan), "positive"),
+    (dict(origin=(0, 0)), "triple"), (dict(origin=(0, np.inf, 0)), "finite"),
+])
+def test_bad_placement(kw, words):
+    with pytest.raises(ValueError, match=words):
+        bcl.BCCVolume(GOOD, GOOD, **kw)
+
+
+@pytest.mark.parametrize("points, exc, words", [
+    (np.zeros((10, 2)), ValueError, r"\(N, 3\)"),
+    (np.zeros(3), ValueError, r"\(N, 3\)"),
+    (np.zeros((2, 3, 3)), ValueError, r"\(N, 3\)"),
+    (np.array([[0.0, np.nan, 0.0]]), ValueError, "NaN"),
+    (np.array([["a", "b", "c"]]), TypeError, "real numbers"),
+])
+def test_bad_points(points, exc, words, volume, device):
+    with pytest.raises(exc, match=words):
+        bcl.sample(volume, points, "box-linear", device=device)
+
+
+def test_unknown_filter_lists_the_valid_ones(volume, device):
+    with pytest.raises(ValueError) as err:
+        bcl.sample(volume, np.zeros((1, 3)), "box-cubic", device=device)
+    for name in bcl.FILTERS:
+        assert name in str(err.value)
+
+
+def test_wrong_volume_kind(volume, device):
+    with pytest.raises(ValueError, match="needs a bcl.CCVolume"):
+        bcl.sample(volume, np.zeros((1, 3)), "cc-trilinear", device=device)
+    with pytest.raises(ValueError, match="needs a bcl.BCCVolume"):
+        bcl.sample(bcl.CCVolume(GOOD), np.zeros((1, 3)), "box-linear", device=device)
+    with pytest.raises(TypeError, match="BCCVolume"):
+        bcl.sample(np.zeros((3, 3, 3)), np.zeros((1, 3)), "box-linear", device=device)
+
+
+def test_unknown_storage(volume, device):
+    with pytest.raises(ValueError, match="storage"):
+        bcl.sample(volume, np.zeros((1, 3)), "box-linear", device=device, storage="texture")
+
+
+def test_bad_device_argument(volume):
+    with pytest.raises(TypeError, match="bcl.Device"):
+        bcl.sample(volume, np.zeros((1, 3)), device="cpu")
+
+
+def fake_device(**limits) -> bcl.Device:
+    """A real device whose reported limits are replaced, to exercise the checks."""
+    dev = bcl.Device(bcl.default_device().cl_device)
+    base = dev.limits
+    dev.limits = Limits(**{**base.__dict__, **limits})
+    return dev
+
+
+def test_volume_larger_than_the_image_limit(volume):
+    dev = fake_device(image3d_max=(8, 8, 8))
+    with pytest.raises(bcl.DeviceError) as err:
+        bcl.sample(volume, np.zeros((1, 3)), "box-linear", device=dev, storage="image")
+    msg = str(err.value)
+    assert "11 x 9 x 7" in msg and "8 x 8 x 8" in msg
+    # the interleaved one-channel layout is twice as deep
+    with pytest.raises(bcl.DeviceError, match="11 x 9 x 14"):
+        bcl.sample(volume, np.zeros((1, 3)), "box-nearest", device=fake_device(
+            image3d_max=(64, 64, 10)), storage="image")
+
+
+def test_volume_larger_than_device_memory(volume):
+    dev = fake_device(max_mem_alloc=1000)
+    with pytest.raises(bcl.DeviceError, match="MiB"):
+        bcl.sample(volume, np.zeros((1, 3)), "box-linear", device=dev, storage="buffer")
+
+
+def test_device_without_image_support(volume):
+    dev = fake_device(image_support=False)
+    with pytest.raises(bcl.DeviceError, match="no image support"):
+        bcl.sample(volume, np.zeros((1, 3)), "box-linear", device=dev, storage="image")
+    # the buffer path still works there
+    assert np.isfinite(bcl.sample(volume, np.zeros((1, 3)), "box-linear", device=dev,
+                                  storage="buffer")).all()
+
+
+def test_unknown_device_name():
+    with pytest.raises(bcl.DeviceError, match="available"):
+        bcl.select_device(name="no-such-device-anywhere")
+    with pytest.raises(ValueError, match="device type"):
+        bcl.select_device(type="tpu")
