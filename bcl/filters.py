@@ -13,7 +13,7 @@ class Filter:
     lattice: str          # "bcc" or "cc": the volume kind it reconstructs
     image_layout: str     # "rg", "interleaved" or "cc": how the image path stores the volume
     fetches: int          # texture lookups per evaluation (the paper's Table 1)
-    fetch_kind: str       # "linear" or "nearest"
+    fetch_kind: str       # "linear" (trilinear), "edge" (linear on a lattice edge), "nearest"
     summary: str
 
     @property
@@ -24,11 +24,11 @@ class Filter:
 FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("box-nearest", "box_nearest", "bcc", "interleaved", 4, "nearest",
            "linear box spline, 4 nearest-neighbour fetches (Finkbeiner et al. 2010)"),
-    Filter("box-linear", "box_linear", "bcc", "rg", 2, "linear",
+    Filter("box-linear", "box_linear", "bcc", "rg", 2, "edge",
            "linear box spline, 2 trilinear fetches (Domonkos & Csebfalvi)"),
     Filter("bspline-linear", "bspline_linear", "bcc", "rg", 2, "linear",
            "BCC trilinear B-spline, mean of 2 trilinear fetches"),
-    Filter("dc-linear", "dc_linear", "bcc", "rg", 6, "linear",
+    Filter("dc-linear", "dc_linear", "bcc", "rg", 6, "edge",
            "linear DC-spline, 6 linear fetches"),
     Filter("cc-trilinear", "cc_trilinear", "cc", "cc", 1, "linear",
            "trilinear interpolation on a CC volume"),

@@ -43,8 +43,8 @@ def build_options(f: Filter, storage: str, count_fetches: bool = False) -> list[
         opts.append(f"-DBCL_LAYOUT_{f.image_layout.upper()}")
     if f.function == "fetch_only":
         opts.append(f"-DBCL_FETCH_ONLY_N={f.fetches}")
-        if f.fetch_kind == "nearest":
-            opts.append("-DBCL_FETCH_ONLY_NEAREST")
+        if f.fetch_kind in ("nearest", "edge"):
+            opts.append(f"-DBCL_FETCH_ONLY_{f.fetch_kind.upper()}")
         elif f.lattice == "cc":
             opts.append("-DBCL_FETCH_ONLY_SINGLE")
     if count_fetches:

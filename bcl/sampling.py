@@ -41,6 +41,23 @@ def check_storage(storage: str | None, device: Device) -> str:
     return storage
 
 
+def placement_args(volume: BCCVolume | CCVolume) -> tuple[np.ndarray, np.ndarray]:
+    """(origin, 1 / spacing) as cl float4 kernel arguments."""
+    origin = np.array([*volume.origin, 0.0], dtype=np.float32)
+    inv_h = np.array([1.0 / h for h in volume.spacing] + [0.0], dtype=np.float32)
+    return origin, inv_h
+
+
+def launch(device: Device, kernel: cl.Kernel, dv, placement, pts_buf: cl.Buffer,
+           out_buf: cl.Buffer, n: int, cnt_buf: cl.Buffer | None = None) -> cl.Event:
+    """Enqueue one bcl_sample launch over n points already on the device."""
+    args = [dv.mem, dv.dims, *placement, pts_buf, out_buf, np.uint32(n)]
+    if cnt_buf is not None:
+        args.append(cnt_buf)
+    global_size = ((n + 63) // 64) * 64
+    return kernel(device.queue, (global_size,), None, *args)
+
+
 def run_filter(volume: BCCVolume | CCVolume, points: np.ndarray, f: Filter, device: Device,
                storage: str, count_fetches: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
     """Values (and per-point fetch counts) of filter f at checked points, chunk by chunk."""
@@ -58,16 +75,11 @@ def run_filter(volume: BCCVolume | CCVolume, points: np.ndarray, f: Filter, devi
     pts_buf = cl.Buffer(ctx, mf.READ_ONLY, chunk * 12)
     out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4)
     cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if count_fetches else None
-    origin = np.array([*volume.origin, 0.0], dtype=np.float32)
-    inv_h = np.array([1.0 / h for h in volume.spacing] + [0.0], dtype=np.float32)
+    placement = placement_args(volume)
     for start in range(0, n, chunk):
         m = min(chunk, n - start)
         cl.enqueue_copy(queue, pts_buf, points[start:start + m])
-        args = [dv.mem, dv.dims, origin, inv_h, pts_buf, out_buf, np.uint32(m)]
-        if count_fetches:
-            args.append(cnt_buf)
-        global_size = ((m + 63) // 64) * 64
-        kernel(queue, (global_size,), None, *args)
+        launch(device, kernel, dv, placement, pts_buf, out_buf, m, cnt_buf)
         cl.enqueue_copy(queue, out[start:start + m], out_buf, is_blocking=False)
         if count_fetches:
             cl.enqueue_copy(queue, counts[start:start + m], cnt_buf, is_blocking=False)

@@ -34,3 +34,39 @@ inline float bcl_median3(float a, float b, float c) {
 
 /* Unit vector along axis p (0 = x, 1 = y, 2 = z). */
 inline int3 bcl_axis(int p) { return (int3)(p == 0, p == 1, p == 2); }
+
+/* Fetch primitives every storage header provides (positions in a-index units for the linear
+ * fetches, in each sub-lattice's own index units for the others; each counts as one lookup):
+ *   bcl_fetch_a(V, float3 r), bcl_fetch_b(V, float3 r)   trilinear fetch at r
+ *   bcl_edge_a(V, int3 i, int3 step, float t)           linear fetch at i + t step, on the
+ *   bcl_edge_b(V, int3 i, int3 step, float t)           edge from i to i + step (t in [0, 1])
+ *   bcl_fetch_a_nearest(V, int3 i), bcl_fetch_b_nearest(V, int3 i)
+ * The edge fetch is the same texture read as bcl_fetch_*; the buffer path uses it to read 2
+ * samples instead of 8 where a filter knows its point lies on a lattice edge. */
+
+/* The tetrahedron of the linear box spline around r (a-index units), shared by both box
+ * filters: base = round(r) (an a point), sign the direction of r - base per axis (never 0),
+ * p1 / p3 the axes of the largest / smallest |r - base| (a permutation even on ties: max to
+ * the lowest axis, min to the highest), x >= y >= z the sorted |r - base|. The vertices are
+ * r1 = base, r2 = base + sign_p1 e_p1 (both a), and in b-index units r4 = base + min(sign, 0),
+ * r3 = r4 - sign_p3 e_p3; their barycentric weights 1-x-y, x-y, y-z, y+z (Section 4.3). */
+typedef struct {
+    int3 base, sign;
+    int p1, p3;
+    float x, y, z;
+} bcl_tetrahedron;
+
+inline bcl_tetrahedron bcl_tetrahedron_at(float3 r) {
+    bcl_tetrahedron t;
+    float3 base = round(r);
+    float3 d = r - base;
+    float3 a = fabs(d);
+    t.base = convert_int3(base);
+    t.sign = select((int3)(1), (int3)(-1), d < 0.0f);
+    t.p1 = (a.x >= a.y && a.x >= a.z) ? 0 : (a.y >= a.z ? 1 : 2);
+    t.p3 = (a.z <= a.y && a.z <= a.x) ? 2 : (a.y <= a.x ? 1 : 0);
+    t.x = fmax(a.x, fmax(a.y, a.z));
+    t.z = fmin(a.x, fmin(a.y, a.z));
+    t.y = bcl_median3(a.x, a.y, a.z);
+    return t;
+}

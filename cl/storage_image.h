@@ -1,5 +1,6 @@
 /* Image storage: the volume is an image3d_t read through the texture path.
  *  BCL_LAYOUT_RG          two channels, x = a[k][j][i], y = b[k][j][i]; linear sampler
+ *                         (RGBA with z, w unused on devices without two-channel images)
  *  BCL_LAYOUT_INTERLEAVED one channel, depth 2*nz: slice 2k = a[k], slice 2k+1 = b[k];
  *                         nearest sampler (the Finkbeiner et al. baseline)
  *  BCL_LAYOUT_CC          one channel, a plain cubic volume; linear sampler
@@ -27,10 +28,16 @@ inline float bcl_fetch_a(BCL_VOLUME_PARAMS, float3 r) {
     BCL_COUNT();
     return read_imagef(vol, bcl_sampler, (float4)(r + 0.5f, 0.0f)).x;
 }
+inline float bcl_edge_a(BCL_VOLUME_PARAMS, int3 i, int3 step, float t) {
+    return bcl_fetch_a(BCL_VOLUME_ARGS, convert_float3(i) + t * convert_float3(step));
+}
 #ifdef BCL_LAYOUT_RG
 inline float bcl_fetch_b(BCL_VOLUME_PARAMS, float3 r) {
     BCL_COUNT();
     return read_imagef(vol, bcl_sampler, (float4)(r, 0.0f)).y;
+}
+inline float bcl_edge_b(BCL_VOLUME_PARAMS, int3 i, int3 step, float t) {
+    return bcl_fetch_b(BCL_VOLUME_ARGS, convert_float3(i) + t * convert_float3(step) + 0.5f);
 }
 #endif
 #endif

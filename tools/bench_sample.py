@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Benchmark bcl.sample's kernels: million samples per second per filter and storage, next to
+(a) a fetch-only kernel with the same fetches and trivial arithmetic (the bound) and
+(b) scipy.ndimage.map_coordinates(order=1) on a CC grid with the same sample count.
+
+Kernel time only: points stay on the device, each figure is the median of --repeats timed
+launches after a warm-up. Writes JSON (default docs/results/bench_sample.json).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyopencl as cl
+from scipy.ndimage import map_coordinates
+
+import bcl
+from bcl.filters import FILTERS, fetch_only
+from bcl.programs import get_kernel
+from bcl.sampling import launch, placement_args
+from bcl.storage import upload
+
+
+def random_points(volume, n, rng):
+    lo = np.array([b[0] for b in volume.bounds])
+    hi = np.array([b[1] for b in volume.bounds])
+    return rng.uniform(lo, hi, size=(n, 3)).astype(np.float32)
+
+
+def coherent_points(volume, n):
+    """Ray marching order: a square of parallel rays through the volume along a diagonal-ish
+    direction, all rays' step s before any ray's step s + 1 (as pixels of one frame march)."""
+    lo = np.array([b[0] for b in volume.bounds])
+    hi = np.array([b[1] for b in volume.bounds])
+    steps = 128
+    side = int(np.sqrt(n // steps))
+    u, v = np.meshgrid(np.linspace(0.05, 0.95, side), np.linspace(0.05, 0.95, side))
+    start = np.stack([u.ravel(), v.ravel(), np.zeros(side * side)], axis=1)
+    direction = np.array([0.15, 0.1, 1.0]) / steps
+    t = np.arange(steps)[:, None, None]
+    unit = (start[None] + t * direction[None, None]) % 1.0
+    return (lo + unit.reshape(-1, 3) * (hi - lo)).astype(np.float32)
+
+
+def median_rate(fn, n, repeats):
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return n / statistics.median(times) / 1e6
+
+
+def kernel_rate(device, volume, f, storage, pts, repeats):
+    ctx = device.context
+    dv = upload(volume, f, storage, device)
+    kernel = get_kernel(device, f, storage, "bcl_sample")
+    mf = cl.mem_flags
+    pts_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pts)
+    out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 4 * len(pts))
+    placement = placement_args(volume)
+
+    def run():
+        launch(device, kernel, dv, placement, pts_buf, out_buf, len(pts))
+        device.queue.finish()
+    return median_rate(run, len(pts), repeats)
+
+
+def scipy_rate(cc, pts, repeats):
+    r = (pts.astype(np.float64) - cc.origin) / cc.spacing
+    coords = np.ascontiguousarray(r[:, ::-1].T)
+    data = cc.a
+    return median_rate(lambda: map_coordinates(data, coords, order=1, mode="nearest"),
+                       len(pts), repeats)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="64,256", help="sub-lattice sizes n (n^3 x 2)")
+    ap.add_argument("--points", type=int, default=1 << 21)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--storages", default="image,buffer")
+    ap.add_argument("--out", default="docs/results/bench_sample.json")
+    args = ap.parse_args(argv)
+
+    device = bcl.default_device()
+    d = device.cl_device
+    rng = np.random.default_rng(0)
+    rows = []
+    print(f"device: {device.name} ({d.version.strip()}, driver {d.driver_version})")
+    print(f"{'volume':<12}{'points':<10}{'filter':<16}{'storage':<8}{'Ms/s':>9}{'bound':>9}"
+          f"{'of bound':>9}{'scipy':>8}{'x scipy':>9}")
+    for n in (int(s) for s in args.sizes.split(",")):
+        bcc = bcl.datasets.marschner_lobb(n)
+        m = int(round((2 * n**3) ** (1 / 3)))
+        cc = bcl.datasets.marschner_lobb_cc(m)
+        for kind in ("random", "coherent"):
+            pts = random_points(bcc, args.points, rng) if kind == "random" else coherent_points(bcc, args.points)
+            sp = scipy_rate(cc, pts, max(1, args.repeats // 2))
+            for name, f in FILTERS.items():
+                vol = cc if f.lattice == "cc" else bcc
+                for storage in args.storages.split(","):
+                    rate = kernel_rate(device, vol, f, storage, pts, args.repeats)
+                    bound = kernel_rate(device, vol, fetch_only(f), storage, pts, args.repeats)
+                    row = dict(volume=f"{n}^3x2", cc_equivalent=f"{m}^3", points=kind,
+                               n_points=len(pts), filter=name, storage=storage,
+                               msamples_per_s=rate, fetch_only_msamples_per_s=bound,
+                               scipy_msamples_per_s=sp, of_bound=rate / bound, vs_scipy=rate / sp)
+                    rows.append(row)
+                    print(f"{row['volume']:<12}{kind:<10}{name:<16}{storage:<8}{rate:9.1f}"
+                          f"{bound:9.1f}{rate / bound:9.2f}{sp:8.1f}{rate / sp:9.1f}", flush=True)
+    result = dict(
+        benchmark="bench_sample", device=device.name, device_version=d.version.strip(),
+        driver_version=d.driver_version, compute_units=d.max_compute_units,
+        host=platform.platform(), python=sys.version.split()[0], pyopencl=cl.VERSION_TEXT,
+        numpy=np.__version__, cpu_count=os.cpu_count(), repeats=args.repeats,
+        timing="kernel only, points resident on the device; median of repeats after a warm-up",
+        rows=rows)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(json.dumps(result, indent=1))
+    tmp.replace(out)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
