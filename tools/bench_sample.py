@@ -125,12 +125,31 @@ def main(argv=None) -> int:
         timing="kernel only, points resident on the device; median of repeats after a warm-up",
         rows=rows)
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(result, indent=1))
-    tmp.replace(out)
-    print(f"wrote {out}")
+    write_atomic(out, json.dumps(result, indent=1))
+    write_atomic(out.with_suffix(".md"), markdown(result))
+    print(f"wrote {out} and {out.with_suffix('.md')}")
     return 0
+
+
+def write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def markdown(result: dict) -> str:
+    """The measured table, for docs/performance.md."""
+    lines = [f"Device: {result['device']} ({result['device_version']}, driver "
+             f"{result['driver_version']}, {result['compute_units']} compute units); "
+             f"{result['timing']}; {result['repeats']} repeats.", "",
+             "| volume | points | filter | storage | Msamples/s | fetch-only bound | of bound "
+             "| scipy (CC, same samples) | x scipy |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in result["rows"]:
+        lines.append(f"| {r['volume']} | {r['points']} | {r['filter']} | {r['storage']} | "
+                     f"{r['msamples_per_s']:.1f} | {r['fetch_only_msamples_per_s']:.1f} | "
+                     f"{r['of_bound']:.2f} | {r['scipy_msamples_per_s']:.1f} | {r['vs_scipy']:.1f} |")
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":
