@@ -15,10 +15,11 @@ class Filter:
     fetches: int          # texture lookups per evaluation (the paper's Table 1)
     fetch_kind: str       # "linear" (trilinear), "edge" (linear on a lattice edge), "nearest"
     summary: str
+    folder: str = "filters"  # "signals" for analytic signals
 
     @property
     def source(self) -> str:
-        return f"filters/{self.function}.cl"
+        return f"{self.folder}/{self.function}.cl"
 
 
 FILTERS: dict[str, Filter] = {f.name: f for f in (
@@ -33,6 +34,11 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("cc-trilinear", "cc_trilinear", "cc", "cc", 1, "linear",
            "trilinear interpolation on a CC volume"),
 )}
+
+
+# Not a reconstruction: the volume's analytic signal evaluated in the kernel (renderer only).
+ANALYTIC = Filter("analytic", "marschner_lobb", "any", "none", 0, "none",
+                  "the analytic Marschner-Lobb signal and gradient", folder="signals")
 
 
 def get_filter(name: str) -> Filter:

@@ -37,9 +37,11 @@ def read_source(name: str) -> str:
     return (kernel_dir() / name).read_text()
 
 
-def build_options(f: Filter, storage: str, count_fetches: bool = False) -> list[str]:
+def build_options(f: Filter, storage: str, count_fetches: bool = False,
+                  defines: tuple[str, ...] = ()) -> list[str]:
     opts = [f"-DBCL_FILTER={f.function}", f"-DBCL_STORAGE_{storage.upper()}"]
-    if storage == "image":
+    opts += [f"-D{d}" for d in defines]
+    if storage == "image" and f.image_layout != "none":
         opts.append(f"-DBCL_LAYOUT_{f.image_layout.upper()}")
     if f.function == "fetch_only":
         opts.append(f"-DBCL_FETCH_ONLY_N={f.fetches}")
@@ -60,12 +62,15 @@ def program_source(f: Filter, storage: str, skeleton: str) -> str:
 
 
 def get_kernel(device: Device, f: Filter, storage: str, kernel: str,
-               skeleton: str = "sample.cl", count_fetches: bool = False) -> cl.Kernel:
-    """Kernel `kernel` of the program for (f, storage, skeleton), built once per device."""
-    key = (f, storage, skeleton, count_fetches, kernel)
+               skeleton: str = "sample.cl", count_fetches: bool = False,
+               defines: tuple[str, ...] = ()) -> cl.Kernel:
+    """Kernel `kernel` of the program for (f, storage, skeleton, defines), built once per
+    device. `defines` are extra NAME or NAME=VALUE build-time defines."""
+    key = (f, storage, skeleton, count_fetches, defines, kernel)
     k = device.kernels.get(key)
     if k is None:
         src = program_source(f, storage, skeleton)
-        prog = cl.Program(device.context, src).build(options=build_options(f, storage, count_fetches))
+        opts = build_options(f, storage, count_fetches, defines)
+        prog = cl.Program(device.context, src).build(options=opts)
         k = device.kernels[key] = cl.Kernel(prog, kernel)
     return k
