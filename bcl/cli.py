@@ -1,4 +1,4 @@
-"""The `bcl` command: `bcl info` (devices and limits), `bcl demo` (the main job)."""
+"""The `bcl` command: `bcl info` (devices and limits), `bcl demo` (the main job), `bcl render`."""
 from __future__ import annotations
 
 import argparse
@@ -29,6 +29,52 @@ def info() -> int:
     return 0
 
 
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT, e.g. 512x512, got {text!r}")
+    return w, h
+
+
+def render(args: argparse.Namespace) -> int:
+    """Render a volume (or the embedded Marschner-Lobb default) to an image file."""
+    from . import datasets
+    from .camera import Camera
+    from .filters import FILTERS
+    from .imageio import check_writable, labelled_sheet, write_image
+    from .render import render as render_volume
+
+    for path in (args.out, args.depth):
+        if path:
+            check_writable(path)
+
+    if args.volume:
+        from .io import load
+        volume = load(args.volume)
+    else:
+        volume = datasets.marschner_lobb(64)
+    frame = Camera.framing(volume.bounds, args.azimuth, args.elevation, fov=args.fov)
+    camera = frame if args.distance is None else Camera.orbit(
+        frame.target, args.azimuth, args.elevation, args.distance, args.fov)
+    kw = dict(iso=args.iso, camera=camera, size=args.size, step=args.step,
+              refine=not args.no_refine, storage=args.storage)
+    if args.all_filters:
+        names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []
+        names += [n for n, f in FILTERS.items() if f.lattice == volume.lattice]
+        frames = [(n, render_volume(volume, n, **kw)) for n in names]
+        write_image(args.out, labelled_sheet(frames))
+        print(f"wrote {args.out} ({', '.join(names)})")
+        return 0
+    img, depth = render_volume(volume, args.filter, return_depth=True, **kw)
+    write_image(args.out, img)
+    print(f"wrote {args.out}")
+    if args.depth:
+        write_image(args.depth, depth)
+        print(f"wrote {args.depth}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bcl", description="BCC-lattice volume reconstruction in OpenCL")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -37,13 +83,33 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--n", type=int, default=64, help="samples per axis of each sub-lattice (64)")
     demo.add_argument("--points", type=int, default=1_000_000, help="random points (1,000,000)")
     demo.add_argument("--storage", choices=["auto", "image", "buffer"], default="auto")
+    rend = sub.add_parser("render", help="render an iso-surface to an image file (PNG, EXR, ...)")
+    rend.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
+    rend.add_argument("--filter", default=None,
+                      help="box-nearest, box-linear (default for BCC), bspline-linear, dc-linear, "
+                           "cc-trilinear (default for CC), analytic")
+    rend.add_argument("--iso", type=float, default=0.5, help="iso-value (0.5)")
+    rend.add_argument("--size", type=_size, default=(512, 512), help="WIDTHxHEIGHT (512x512)")
+    rend.add_argument("--out", default="frame.png", help="output image (frame.png); format from the extension")
+    rend.add_argument("--depth", help="also write the depth map (eye-to-hit distance, inf on a miss), e.g. depth.exr")
+    rend.add_argument("--azimuth", type=float, default=30.0, help="degrees from +x towards +y (30)")
+    rend.add_argument("--elevation", type=float, default=20.0, help="degrees above the x-y plane (20)")
+    rend.add_argument("--distance", type=float, default=None, help="eye to volume centre (default: fits the box)")
+    rend.add_argument("--fov", type=float, default=30.0, help="vertical field of view in degrees (30)")
+    rend.add_argument("--step", type=float, default=None, help="marching step in world units (half a voxel)")
+    rend.add_argument("--no-refine", action="store_true", help="no bisection of hits (as in the paper)")
+    rend.add_argument("--storage", choices=["auto", "image", "buffer"], default="auto")
+    rend.add_argument("--all-filters", action="store_true",
+                      help="one labelled comparison sheet of every filter (like the paper's Figure 3)")
     args = parser.parse_args(argv)
     try:
         if args.command == "info":
             return info()
+        if args.command == "render":
+            return render(args)
         from . import demo as demo_mod
         return demo_mod.main(args.n, args.points, args.storage)
-    except (DeviceError, ValueError, TypeError) as exc:
+    except (DeviceError, ValueError, TypeError, OSError) as exc:
         print(f"bcl: error: {exc}", file=sys.stderr)
         return 2
 

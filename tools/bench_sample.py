@@ -88,7 +88,7 @@ def main(argv=None) -> int:
     ap.add_argument("--points", type=int, default=1 << 21)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--storages", default="image,buffer")
-    ap.add_argument("--out", default="docs/results/bench_sample.json")
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs/results/bench_sample.json"))
     args = ap.parse_args(argv)
 
     device = bcl.default_device()

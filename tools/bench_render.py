@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Benchmark the ray caster: frames per second per filter, storage and dataset at the paper's
+settings (512 x 512, equidistant steps of half a voxel, first hit, early termination,
+Blinn-Phong, central differences, no hit refinement), the median over --frames frames after
+a warm-up frame; the ratios between filters beside those of the paper's Table 2.
+Writes JSON (default docs/results/bench_render.json) and a markdown table beside it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyopencl as cl
+
+import bcl
+from bench_sample import write_atomic
+
+# Domonkos & Csebfalvi, Table 2 (GeForce 8700), frames per second.
+PAPER_FPS = {
+    "ML": {"box-nearest": 21.03, "box-linear": 22.90, "bspline-linear": 53.64, "dc-linear": 21.75},
+    "Engine": {"box-nearest": 16.28, "box-linear": 17.18, "bspline-linear": 41.82, "dc-linear": 16.42},
+    "Carp": {"box-nearest": 9.22, "box-linear": 10.00, "bspline-linear": 25.07, "dc-linear": 9.19},
+    "Xmas Tree": {"box-nearest": 5.77, "box-linear": 6.19, "bspline-linear": 6.57, "dc-linear": 4.61},
+}
+PAPER_FILTERS = list(PAPER_FPS["ML"])
+
+
+def load_dataset(spec: str):
+    """'ml' (Marschner-Lobb 64^3 x 2, iso 0.5) or PATH[:ISO] of a BCC volume file."""
+    if spec == "ml":
+        return "ML 64^3x2", bcl.datasets.marschner_lobb(64), 0.5
+    path, _, iso = spec.partition(":")
+    from bcl.io import load
+    vol = load(path)
+    level = float(iso) if iso else float(0.5 * (vol.a.min() + vol.a.max()))
+    return Path(path).stem, vol, level
+
+
+def fps(volume, name, iso, size, storage, frames, device) -> float:
+    kw = dict(iso=iso, size=size, refine=False, storage=storage, device=device)
+    bcl.render(volume, name, **kw)  # warm-up: build, upload
+    times = []
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        bcl.render(volume, name, **kw)
+        times.append(time.perf_counter() - t0)
+    return 1.0 / statistics.median(times)
+
+
+def markdown(result: dict) -> str:
+    lines = [f"Device: {result['device']} (driver {result['driver_version']}); "
+             f"{result['size'][0]}x{result['size'][1]}, median of {result['frames']} frames after "
+             f"a warm-up, wall time of bcl.render (kernel, read-back).", "",
+             "| dataset | storage | " + " | ".join(PAPER_FILTERS) + " | ratios to box-nearest | paper's ratios (ML) |",
+             "|---|---|" + "---|" * len(PAPER_FILTERS) + "---|---|"]
+    paper = PAPER_FPS["ML"]
+    paper_ratios = " / ".join(f"{paper[f] / paper['box-nearest']:.2f}" for f in PAPER_FILTERS)
+    for row in result["rows"]:
+        f = row["fps"]
+        ratios = " / ".join(f"{f[n] / f['box-nearest']:.2f}" for n in PAPER_FILTERS)
+        lines.append(f"| {row['dataset']} | {row['storage']} | "
+                     + " | ".join(f"{f[n]:.2f}" for n in PAPER_FILTERS) + f" | {ratios} | {paper_ratios} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--datasets", default="ml", help="comma-separated: ml, or PATH[:ISO] of BCC files")
+    ap.add_argument("--size", default="512x512")
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--storages", default="image,buffer")
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs/results/bench_render.json"))
+    args = ap.parse_args(argv)
+    size = tuple(int(v) for v in args.size.split("x"))
+    device = bcl.default_device()
+    d = device.cl_device
+    print(f"device: {device.name} (driver {d.driver_version})")
+    rows = []
+    for spec in args.datasets.split(","):
+        label, volume, iso = load_dataset(spec)
+        for storage in args.storages.split(","):
+            row = dict(dataset=label, shape=list(volume.shape), iso=iso, storage=storage, fps={})
+            for name in PAPER_FILTERS:
+                row["fps"][name] = fps(volume, name, iso, size, storage, args.frames, device)
+                print(f"{label:<12}{storage:<8}{name:<16}{row['fps'][name]:8.2f} fps", flush=True)
+            row["ratio_to_box_nearest"] = {n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS}
+            rows.append(row)
+    result = dict(benchmark="bench_render", device=device.name, driver_version=d.driver_version,
+                  device_version=d.version.strip(), host=platform.platform(),
+                  pyopencl=cl.VERSION_TEXT, numpy=np.__version__, size=list(size),
+                  frames=args.frames, settings="step = half the smallest spacing, no refinement, "
+                  "early termination, central differences, Blinn-Phong head light",
+                  paper_fps=PAPER_FPS, rows=rows)
+    out = Path(args.out)
+    write_atomic(out, json.dumps(result, indent=1))
+    write_atomic(out.with_suffix(".md"), markdown(result))
+    print(markdown(result))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
