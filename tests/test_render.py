@@ -69,7 +69,7 @@ def ball_volume():
     return bcl.BCCVolume.from_function(ball(BALL_C, BALL_R), (33, 33, 33), ((-1, 1),) * 3)
 
 
-@pytest.mark.parametrize("name", ["box-linear", "analytic-free numpy"])
+@pytest.mark.parametrize("name", ["box-linear", "numpy-reference"])
 def test_axes_up_and_image_orientation(name, ball_volume, device):
     """An off-centre ball seen from +z with y up: it must appear right of centre (+x) and
     above it (+y, row 0 at the top), round on a non-square image, where the convention says."""
