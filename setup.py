@@ -10,7 +10,9 @@ setup(
     # The kernel sources live in the checkout's cl/ and are installed inside the package.
     package_dir={"bcl.cl": "cl"},
     package_data={"bcl.cl": ["*.h", "*.cl", "*/*.cl"]},
-    install_requires=["numpy>=1.24", "pyopencl>=2023.1", "OpenImageIO>=2.5"],
+    install_requires=["numpy>=1.24", "scipy>=1.10", "pyopencl>=2023.1", "OpenImageIO>=2.5",
+                      "zarr>=3.0", "dask[array]>=2024.1", "distributed>=2024.1", "tqdm>=4.60",
+                      "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1"],
     extras_require={
         "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21"],
         "bench": ["scipy>=1.10"],

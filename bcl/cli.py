@@ -1,4 +1,4 @@
-"""The `bcl` command: `bcl info` (devices and limits), `bcl demo` (the main job), `bcl render`."""
+"""The `bcl` command: `info` (devices and limits), `demo` (the main job), `render`, `convert`."""
 from __future__ import annotations
 
 import argparse
@@ -75,6 +75,41 @@ def render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _triple(text: str) -> tuple[float, float, float]:
+    try:
+        vals = tuple(float(v) for v in text.replace("x", ",").split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 3:
+        raise argparse.ArgumentTypeError(f"expected three numbers X,Y,Z, got {text!r}")
+    return vals  # type: ignore[return-value]
+
+
+def _shape(text: str) -> tuple[int, int, int]:
+    vals = _triple(text)
+    if any(v != int(v) or v < 1 for v in vals):
+        raise argparse.ArgumentTypeError(f"shape must be three positive integers XxYxZ, got {text!r}")
+    return tuple(int(v) for v in vals)  # type: ignore[return-value]
+
+
+def convert(args: argparse.Namespace) -> int:
+    """Convert a CC scan to a BCC file."""
+    from .convert import convert as run
+
+    client = None
+    if args.scheduler:
+        from distributed import Client
+        client = Client(args.scheduler)
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    out = run(args.input, args.output, method=args.method, boundary=args.boundary,
+              shape=args.shape, dtype=args.dtype, endian=args.endian, offset=args.offset,
+              spacing=args.spacing, origin=args.origin, isotropic=args.isotropic,
+              out_of_core=args.out_of_core, chunk=args.chunk, client=client, force=args.force,
+              progress=progress)
+    print(f"wrote {out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bcl", description="BCC-lattice volume reconstruction in OpenCL")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -101,8 +136,41 @@ def main(argv: list[str] | None = None) -> int:
     rend.add_argument("--storage", choices=["auto", "image", "buffer"], default="auto")
     rend.add_argument("--all-filters", action="store_true",
                       help="one labelled comparison sheet of every filter (like the paper's Figure 3)")
+    conv = sub.add_parser(
+        "convert", help="convert a CC scan (raw, .dat, NRRD, NIfTI, DICOM, TIFF, .npy) to a BCC file",
+        description="Bring a CC scan onto the BCC lattice by frequency-domain upsampling (a = the "
+                    "scan, b = its band-limited interpolation at the cell centres) or resampling "
+                    "(about 29% fewer samples), and write a BCC file (a zarr folder). The input is "
+                    "never modified; OUTPUT is written under a temporary name and renamed at the end.")
+    conv.add_argument("input", help="scan file or folder (DICOM series, TIFF slices)")
+    conv.add_argument("output", help="BCC file to write, e.g. scan.bcc.zarr")
+    conv.add_argument("--method", choices=["upsample", "resample"], default="upsample",
+                      help="upsample: keep every CC sample (default); resample: sqrt(2) spacing, ~29%% fewer samples")
+    conv.add_argument("--boundary", choices=["mirror", "periodic"], default="mirror",
+                      help="mirror: symmetric extension, no ringing at borders (default); periodic: plain DFT")
+    conv.add_argument("--shape", type=_shape, help="raw only: XxYxZ samples, x fastest")
+    conv.add_argument("--dtype", help="raw only: uint8, int8, uint16, int16, uint32, int32, float32, float64")
+    conv.add_argument("--endian", choices=["little", "big"], default="little", help="raw only (little)")
+    conv.add_argument("--offset", type=int, default=0, help="raw only: header bytes to skip (0)")
+    conv.add_argument("--spacing", type=_triple, help="X,Y,Z sample spacing, overriding the file's")
+    conv.add_argument("--origin", type=_triple, help="X,Y,Z of the first sample, overriding the file's")
+    conv.add_argument("--isotropic", action="store_true",
+                      help="Fourier-resample to the smallest spacing on every axis first")
+    mode = conv.add_mutually_exclusive_group()
+    mode.add_argument("--out-of-core", dest="out_of_core", action="store_true", default=None,
+                      help="chunk by chunk with dask (default: when the input does not fit comfortably)")
+    mode.add_argument("--in-memory", dest="out_of_core", action="store_false")
+    conv.add_argument("--chunk", type=int, default=64, help="dask chunk edge in samples (64)")
+    conv.add_argument("--scheduler", help="address of a dask.distributed scheduler to run on")
+    conv.add_argument("--force", action="store_true", help="replace an existing OUTPUT")
+    bar = conv.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="show a progress bar (default: when stderr is a terminal)")
+    bar.add_argument("--no-progress", dest="progress", action="store_false")
     args = parser.parse_args(argv)
     try:
+        if args.command == "convert":
+            return convert(args)
         if args.command == "info":
             return info()
         if args.command == "render":
@@ -110,8 +178,11 @@ def main(argv: list[str] | None = None) -> int:
         from . import demo as demo_mod
         return demo_mod.main(args.n, args.points, args.storage)
     except (DeviceError, ValueError, TypeError, OSError) as exc:
-        print(f"bcl: error: {exc}", file=sys.stderr)
+        print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("bcl: interrupted; no output was left behind", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

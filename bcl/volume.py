@@ -23,7 +23,10 @@ def _samples(arr: Any, name: str) -> np.ndarray:
         raise ValueError(f"{name} must be a 3D array indexed [z, y, x], got {a.ndim}D with shape {a.shape}")
     if 0 in a.shape:
         raise ValueError(f"{name} is empty (shape {a.shape}); every axis needs at least one sample")
-    out = np.array(a, dtype=np.float32, order="C", copy=True)
+    if a.dtype == np.float32 and a.flags.c_contiguous and not a.flags.writeable and a.base is None:
+        out = a  # already a volume's own read-only samples: share, do not copy
+    else:
+        out = np.array(a, dtype=np.float32, order="C", copy=True)
     bad = ~np.isfinite(out)
     if bad.any():
         k, j, i = np.argwhere(bad)[0]

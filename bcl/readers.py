@@ -1,0 +1,229 @@
+"""Read CC scans into (data[z, y, x], spacing (x, y, z), origin (x, y, z), source) with the
+field's own libraries: pynrrd, nibabel, pydicom, tifffile, numpy. The grid is kept as it is;
+per-axis spacing is carried. Raw and .npy inputs are memory-mapped (out-of-core friendly).
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RAW_DTYPES = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64")
+
+
+@dataclass
+class Scan:
+    """A CC scan as read: data indexed [z, y, x] (possibly a read-only memmap)."""
+
+    data: Any
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    source: dict = field(default_factory=dict)
+
+
+def _check_3d(data: Any, path: Path) -> Any:
+    shape = tuple(data.shape)
+    if len(shape) == 4 and 1 in shape:      # a singleton channel or time axis
+        data = np.squeeze(np.asarray(data)) if shape.count(1) == 1 else data
+        shape = tuple(data.shape)
+    if len(shape) != 3:
+        raise ValueError(f"{path}: expected a 3D volume, got {len(shape)}D data of shape {shape}")
+    if 0 in shape:
+        raise ValueError(f"{path}: the volume has a zero-length axis (shape {shape})")
+    kind = np.dtype(data.dtype)
+    if not (np.issubdtype(kind, np.integer) or np.issubdtype(kind, np.floating)):
+        raise ValueError(f"{path}: samples must be real numbers, got dtype {kind}")
+    return data
+
+
+def read_raw(path: Path, shape: tuple[int, int, int] | None, dtype: str | None,
+             endian: str = "little", offset: int = 0) -> Scan:
+    """Headerless samples; `shape` is (x, y, z), x fastest."""
+    if shape is None or dtype is None:
+        raise ValueError(f"{path}: a raw file needs its shape and dtype "
+                         f"(--shape XxYxZ --dtype one of {', '.join(RAW_DTYPES)})")
+    if dtype not in RAW_DTYPES:
+        raise ValueError(f"unknown dtype {dtype!r}; expected one of {', '.join(RAW_DTYPES)}")
+    if endian not in ("little", "big"):
+        raise ValueError(f"endian must be 'little' or 'big', got {endian!r}")
+    if len(shape) != 3 or min(shape) < 1:
+        raise ValueError(f"shape must be three positive sizes X, Y, Z, got {shape}")
+    dt = np.dtype(dtype).newbyteorder("<" if endian == "little" else ">")
+    nx, ny, nz = shape
+    want = offset + nx * ny * nz * dt.itemsize
+    size = path.stat().st_size
+    if size != want:
+        raise ValueError(f"{path}: {size} bytes, but shape {nx}x{ny}x{nz} of {dtype} needs "
+                         f"{want} bytes{f' (with a {offset}-byte header)' if offset else ''}; "
+                         f"check --shape and --dtype")
+    data = np.memmap(path, dtype=dt, mode="r", offset=offset, shape=(nz, ny, nx))
+    return Scan(data, source={"format": "raw", "dtype": dtype, "endian": endian})
+
+
+def read_dat(path: Path) -> Scan:
+    """The classic .dat volumes: three little-endian uint16 sizes (x, y, z), then uint16
+    samples, x fastest."""
+    size = path.stat().st_size
+    if size < 6:
+        raise ValueError(f"{path}: truncated .dat header ({size} bytes, need 6)")
+    nx, ny, nz = (int(v) for v in np.fromfile(path, dtype="<u2", count=3))
+    want = 6 + 2 * nx * ny * nz
+    if min(nx, ny, nz) == 0:
+        raise ValueError(f"{path}: .dat header gives a zero size ({nx} x {ny} x {nz})")
+    if size != want:
+        raise ValueError(f"{path}: .dat header says {nx} x {ny} x {nz} (needs {want} bytes), "
+                         f"file has {size}: corrupt or truncated")
+    data = np.memmap(path, dtype="<u2", mode="r", offset=6, shape=(nz, ny, nx))
+    return Scan(data, source={"format": "dat"})
+
+
+def read_npy(path: Path) -> Scan:
+    try:
+        data = np.load(path, mmap_mode="r", allow_pickle=False)
+    except ValueError as exc:
+        raise ValueError(f"{path}: not a readable .npy file ({exc})") from None
+    return Scan(data, source={"format": "npy"})
+
+
+def read_nrrd(path: Path) -> Scan:
+    import nrrd
+
+    try:
+        data, header = nrrd.read(str(path), index_order="C")
+    except Exception as exc:  # noqa: BLE001 - pynrrd raises several kinds for bad headers
+        raise ValueError(f"{path}: cannot read NRRD ({exc})") from None
+    _check_3d(data, path)
+    spacing = (1.0, 1.0, 1.0)
+    if "spacings" in header:
+        spacing = tuple(float(s) for s in header["spacings"])
+    elif "space directions" in header:
+        dirs = np.asarray(header["space directions"], dtype=float)
+        spacing = tuple(float(np.linalg.norm(d)) for d in dirs)
+    origin = tuple(float(v) for v in header.get("space origin", (0.0, 0.0, 0.0)))
+    return Scan(data, spacing, origin, {"format": "nrrd"})
+
+
+def read_nifti(path: Path) -> Scan:
+    import nibabel as nib
+
+    try:
+        img = nib.load(str(path))
+        data = np.asanyarray(img.dataobj)
+    except Exception as exc:  # noqa: BLE001
+        raise ValueError(f"{path}: cannot read NIfTI ({exc})") from None
+    _check_3d(data, path)
+    zooms = img.header.get_zooms()[:3]
+    # NIfTI indexes [x, y, z]; bcl's arrays are [z, y, x]
+    return Scan(np.ascontiguousarray(np.transpose(np.asarray(data), (2, 1, 0))),
+                tuple(float(z) for z in zooms), source={"format": "nifti"})
+
+
+def _dicom_pixels(ds) -> np.ndarray:
+    px = ds.pixel_array.astype(np.float32)
+    slope = float(getattr(ds, "RescaleSlope", 1.0))
+    intercept = float(getattr(ds, "RescaleIntercept", 0.0))
+    return px * slope + intercept
+
+
+def read_dicom(path: Path) -> Scan:
+    """A folder of single-frame slices (sorted by position along the slice normal) or one
+    multi-frame file; rescale slope and intercept applied."""
+    import pydicom
+
+    files = sorted(p for p in path.iterdir() if p.is_file()) if path.is_dir() else [path]
+    slices = []
+    for f in files:
+        try:
+            ds = pydicom.dcmread(str(f))
+        except Exception:  # noqa: BLE001 - not DICOM: skip it in a folder
+            if not path.is_dir():
+                raise ValueError(f"{f}: not a readable DICOM file") from None
+            continue
+        if "PixelData" in ds:
+            slices.append(ds)
+    if not slices:
+        raise ValueError(f"{path}: no DICOM images found")
+    first = slices[0]
+    row, col = (float(v) for v in getattr(first, "PixelSpacing", (1.0, 1.0)))
+    if len(slices) == 1:
+        data = _dicom_pixels(first)
+        if data.ndim != 3:
+            raise ValueError(f"{path}: one single-frame DICOM image is 2D; give the folder of the series")
+        dz = float(getattr(first, "SpacingBetweenSlices", getattr(first, "SliceThickness", 1.0)))
+    else:
+        orient = np.asarray(getattr(first, "ImageOrientationPatient", (1, 0, 0, 0, 1, 0)), float)
+        normal = np.cross(orient[:3], orient[3:])
+        pos = [float(np.dot(normal, getattr(s, "ImagePositionPatient", (0, 0, i))))
+               for i, s in enumerate(slices)]
+        order = np.argsort(pos)
+        slices = [slices[i] for i in order]
+        pos = np.asarray(pos)[order]
+        gaps = np.diff(pos)
+        dz = float(np.median(gaps)) if len(gaps) else 1.0
+        if dz <= 0 or (len(gaps) and np.ptp(gaps) > 0.01 * abs(dz)):
+            raise ValueError(f"{path}: slice positions are not equally spaced "
+                             f"(gaps {gaps.min():.4g} to {gaps.max():.4g}); cannot form a grid")
+        data = np.stack([_dicom_pixels(s) for s in slices])
+    origin = tuple(float(v) for v in getattr(first, "ImagePositionPatient", (0.0, 0.0, 0.0)))
+    return Scan(data, (col, row, dz), origin, {"format": "dicom", "slices": len(slices)})
+
+
+def read_tiff(path: Path) -> Scan:
+    """A multi-page TIFF or a folder of single-page TIFF slices (sorted by name)."""
+    import tifffile
+
+    try:
+        if path.is_dir():
+            files = sorted(p for p in path.iterdir() if p.suffix.lower() in (".tif", ".tiff"))
+            if not files:
+                raise ValueError(f"{path}: no .tif files in the folder")
+            data = np.stack([tifffile.imread(str(f)) for f in files])
+        else:
+            data = tifffile.imread(str(path))
+    except ValueError:
+        raise
+    except Exception as exc:  # noqa: BLE001
+        raise ValueError(f"{path}: cannot read TIFF ({exc})") from None
+    return Scan(data, source={"format": "tiff"})
+
+
+def _is_dicom_folder(path: Path) -> bool:
+    for p in sorted(path.iterdir())[:20]:
+        if p.is_file():
+            with open(p, "rb") as fh:
+                head = fh.read(132)
+            if head[128:132] == b"DICM" or p.suffix.lower() == ".dcm":
+                return True
+    return False
+
+
+def read_scan(path: str | os.PathLike, shape: tuple[int, int, int] | None = None,
+              dtype: str | None = None, endian: str = "little", offset: int = 0) -> Scan:
+    """Read any supported scan; the format is taken from the extension (a folder: DICOM
+    series or TIFF slices). Unknown extensions are raw and need `shape` and `dtype`."""
+    p = Path(path)
+    if not p.exists():
+        raise ValueError(f"no such input: {p}")
+    name = p.name.lower()
+    if p.is_dir():
+        scan = read_dicom(p) if _is_dicom_folder(p) else read_tiff(p)
+    elif name.endswith((".nrrd", ".nhdr")):
+        scan = read_nrrd(p)
+    elif name.endswith((".nii", ".nii.gz")):
+        scan = read_nifti(p)
+    elif name.endswith(".dcm"):
+        scan = read_dicom(p)
+    elif name.endswith((".tif", ".tiff")):
+        scan = read_tiff(p)
+    elif name.endswith(".npy"):
+        scan = read_npy(p)
+    elif name.endswith(".dat") and shape is None:
+        scan = read_dat(p)
+    else:
+        scan = read_raw(p, shape, dtype, endian, offset)
+    scan.data = _check_3d(scan.data, p)
+    scan.source = {"path": str(p.resolve()), **scan.source}
+    return scan
