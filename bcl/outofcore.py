@@ -57,11 +57,11 @@ def store(arrays: dict, group, client: Any = None, progress: bool = False) -> No
         targets.append(group[name])
     job = da.store(sources, targets, lock=False, compute=False)
     if client is not None:
-        future = client.compute(job)
+        futures = client.compute(job)
         if progress:
             from distributed import progress as dprogress
-            dprogress(future)
-        future.result()
+            dprogress(futures)
+        client.gather(futures)
     elif progress:
         from dask.diagnostics import ProgressBar
         with ProgressBar():
