@@ -55,12 +55,14 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             dtype: str | None = None, endian: str = "little", offset: int = 0,
             spacing: Sequence[float] | None = None, origin: Sequence[float] | None = None,
             isotropic: bool = False, out_of_core: bool | None = None, chunk: int = 64,
-            client: Any = None, force: bool = False, progress: bool = False) -> Path:
+            client: Any = None, force: bool = False, progress: bool = False,
+            source: dict | None = None) -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
     available memory (or when a dask `client` is given). The input is never modified; the
-    output is written under a temporary name and renamed at the end."""
+    output is written under a temporary name and renamed at the end. `source` adds
+    provenance to the file's `source` attribute."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
     check_boundary(boundary)
@@ -81,7 +83,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
                          "resampling runs in memory (use out_of_core=False)")
     source = {**scan.source, "method": method, "boundary": boundary,
               "cc_shape": list(scan.data.shape), "cc_spacing": list(scan.spacing),
-              "out_of_core": bool(dask_mode)}
+              "out_of_core": bool(dask_mode), **(source or {})}
     if dask_mode:
         from .outofcore import store, upsample_dask
         a, b = upsample_dask(scan.data, boundary, chunk)

@@ -1,7 +1,8 @@
 """The BCC file: a zarr (v3) group, self-describing, chunked, readable without bcl.
 
 Layout of `volume.bcc.zarr/`:
-- array `a` (and `b` for a BCC volume), float32, shape (nz, ny, nx), chunks of at most 64^3;
+- array `a` (and `b` for a BCC volume), float32, shape (nz, ny, nx), chunks of at most 64^3,
+  compressed losslessly with Blosc (zstd, byte shuffle);
 - group attribute `bcl`: {"format": "bcl-volume", "version": 1, "lattice": "bcc" | "cc",
   "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "dtype": "float32",
   "convention": ..., "source": {...}, "signal": {...} or null}.
@@ -88,12 +89,14 @@ def atomic_directory(path: Path, force: bool = False) -> Iterator[Path]:
 def create_group(tmp: Path, attrs: dict, names: tuple[str, ...]):
     """A new zarr group at tmp with empty float32 arrays `names` of attrs["shape"]."""
     import zarr
+    from zarr.codecs import BloscCodec
 
     group = zarr.open_group(str(tmp), mode="w-")
     group.attrs["bcl"] = attrs
     shape = tuple(attrs["shape"])
     for name in names:
-        group.create_array(name, shape=shape, dtype="float32", chunks=chunks_for(shape))
+        group.create_array(name, shape=shape, dtype="float32", chunks=chunks_for(shape),
+                           compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
     return group
 
 
