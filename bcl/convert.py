@@ -85,11 +85,11 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
               "cc_shape": list(scan.data.shape), "cc_spacing": list(scan.spacing),
               "out_of_core": bool(dask_mode), **(source or {})}
     if dask_mode:
-        from .outofcore import store, upsample_dask
-        a, b = upsample_dask(scan.data, boundary, chunk)
+        from .outofcore import upsample_into
         attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source)
         with atomic_directory(out, force) as tmp:
-            store({"a": a, "b": b}, create_group(tmp, attrs, ("a", "b")), client, progress)
+            group = create_group(tmp, attrs, ("a", "b"), chunk)
+            upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
         return out
     cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
     if method == "upsample":

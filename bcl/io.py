@@ -31,8 +31,8 @@ CONVENTION = ("a[k, j, i] at origin + spacing * (i, j, k); "
               "b[k, j, i] at origin + spacing * (i + 1/2, j + 1/2, k + 1/2)")
 
 
-def chunks_for(shape) -> tuple[int, ...]:
-    return tuple(min(CHUNK, n) for n in shape)
+def chunks_for(shape, chunk: int = CHUNK) -> tuple[int, ...]:
+    return tuple(min(chunk, n) for n in shape)
 
 
 def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
@@ -86,8 +86,9 @@ def atomic_directory(path: Path, force: bool = False) -> Iterator[Path]:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def create_group(tmp: Path, attrs: dict, names: tuple[str, ...]):
-    """A new zarr group at tmp with empty float32 arrays `names` of attrs["shape"]."""
+def create_group(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):
+    """A new zarr group at tmp with empty float32 arrays `names` of attrs["shape"], chunked
+    in cubes of `chunk`."""
     import zarr
     from zarr.codecs import BloscCodec
 
@@ -95,7 +96,7 @@ def create_group(tmp: Path, attrs: dict, names: tuple[str, ...]):
     group.attrs["bcl"] = attrs
     shape = tuple(attrs["shape"])
     for name in names:
-        group.create_array(name, shape=shape, dtype="float32", chunks=chunks_for(shape),
+        group.create_array(name, shape=shape, dtype="float32", chunks=chunks_for(shape, chunk),
                            compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
     return group
 

@@ -1,22 +1,27 @@
 """The CC-to-BCC upsampling chunk by chunk with dask, writing straight into the BCC file.
 
-The half-sample shift is separable: pass `axis` rechunks the data so that each block holds
-whole lines along `axis` (chunked `chunk` x `chunk` across the other two) and shifts them with
-a 1D FFT (bcl.conversion.shift_lines). A task holds one block: its line length L times
-chunk^2 float32 samples, about 6 such arrays at its peak with the mirror boundary (the
-doubled line and the FFT's spectrum); peak memory is about
-workers x 6 x L x chunk^2 x 4 bytes, plus dask's rechunk buffers, whatever the volume's size.
-On a dask.distributed cluster (pass `client`) every worker must see the input and output
-paths (a shared file system).
+The half-sample shift is separable, and each pass over the data is embarrassingly parallel:
+0. `a`: the input, checked finite, stored in chunk^3 chunks (the file's chunking);
+1. slabs of `chunk/4` z-layers (whole lines along x and y) are shifted along x and y and
+   stored in an uncompressed scratch array inside the (still hidden) output folder, chunked
+   (chunk/4, chunk, chunk);
+2. columns of (nz, chunk, chunk) (whole lines along z) are read back, shifted along z and
+   stored as `b`; the scratch array is deleted.
+No pass rechunks across the whole volume, so memory is bounded by what the tasks in flight
+hold: a task in pass 2 holds about 6 x nz x chunk^2 x 4 bytes (the mirror doubles the line,
+the FFT adds a spectrum), one in pass 1 about 6 x (chunk/4) x ny x nx x 4 bytes. The scratch
+array costs disk, not memory: 4 bytes a sample. On a dask.distributed cluster (pass `client`)
+every worker must see the input and output paths (a shared file system).
 """
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .conversion import check_boundary, shift_lines
-from .io import chunks_for
 
 
 def _finite_float32(block: np.ndarray) -> np.ndarray:
@@ -26,36 +31,14 @@ def _finite_float32(block: np.ndarray) -> np.ndarray:
     return out
 
 
-def upsample_dask(data: Any, boundary: str = "mirror", chunk: int = 64):
-    """(a, b) as lazy float32 dask arrays for CC `data` [z, y, x] (any array-like, e.g. a
-    memmap or a zarr array, or a dask array)."""
-    import dask.array as da
-
-    check_boundary(boundary)
-    if chunk < 1:
-        raise ValueError(f"chunk must be positive, got {chunk}")
-    x = data if isinstance(data, da.Array) else da.from_array(data, chunks=(chunk,) * 3)
-    a = x.map_blocks(_finite_float32, dtype=np.float32)
-    b = a
-    for axis in range(3):
-        shape = [chunk] * 3
-        shape[axis] = -1
-        b = b.rechunk(tuple(shape)).map_blocks(shift_lines, axis=axis, boundary=boundary,
-                                               dtype=np.float32)
-    return a, b
+def _shift_xy(block: np.ndarray, boundary: str) -> np.ndarray:
+    return shift_lines(shift_lines(_finite_float32(block), 2, boundary), 1, boundary)
 
 
-def store(arrays: dict, group, client: Any = None, progress: bool = False) -> None:
-    """Compute dask arrays into the zarr arrays of `group`, chunk-aligned (no two tasks
-    write one zarr chunk), on the local threads or on `client`'s cluster."""
+def _run(job: Any, client: Any, progress: bool) -> None:
+    """Compute a dask store job on the local threads or on `client`'s cluster."""
     import dask
-    import dask.array as da
 
-    sources, targets = [], []
-    for name, arr in arrays.items():
-        sources.append(arr.rechunk(chunks_for(arr.shape)))
-        targets.append(group[name])
-    job = da.store(sources, targets, lock=False, compute=False)
     if client is not None:
         futures = client.compute(job)
         if progress:
@@ -68,3 +51,33 @@ def store(arrays: dict, group, client: Any = None, progress: bool = False) -> No
             dask.compute(job)
     else:
         dask.compute(job)
+
+
+def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chunk: int = 64,
+                  client: Any = None, progress: bool = False) -> None:
+    """Fill arrays `a` and `b` of the zarr `group` (at `folder`, chunked in cubes of `chunk`)
+    from CC `data` [z, y, x] (any array-like: a memmap, a zarr array)."""
+    import dask.array as da
+    import zarr
+
+    check_boundary(boundary)
+    if chunk < 4:
+        raise ValueError(f"chunk must be at least 4, got {chunk}")
+    nz, ny, nx = data.shape
+    slab = chunk // 4
+    _, cy, cx = group["b"].chunks          # every write below covers whole zarr chunks
+    a = da.from_array(data, chunks=group["a"].chunks).map_blocks(_finite_float32, dtype=np.float32)
+    _run(da.store(a, group["a"], lock=False, compute=False), client, progress)
+
+    scratch_path = folder / "_scratch"
+    scratch = zarr.open_group(str(scratch_path), mode="w-").create_array(
+        "b_xy", shape=(nz, ny, nx), dtype="float32", chunks=(min(slab, nz), cy, cx), compressors=None)
+    try:
+        slabs = da.from_array(data, chunks=(slab, ny, nx))
+        shifted_xy = slabs.map_blocks(_shift_xy, boundary, dtype=np.float32)
+        _run(da.store(shifted_xy, scratch, lock=False, compute=False), client, progress)
+        columns = da.from_zarr(scratch, chunks=(nz, cy, cx))
+        b = columns.map_blocks(shift_lines, axis=0, boundary=boundary, dtype=np.float32)
+        _run(da.store(b, group["b"], lock=False, compute=False), client, progress)
+    finally:
+        shutil.rmtree(scratch_path, ignore_errors=True)

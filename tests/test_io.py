@@ -141,6 +141,7 @@ def test_dask_path_equals_in_memory_path(tmp_path):
     np.save(tmp_path / "in.npy", data)
     mem = bcl.load(convert(tmp_path / "in.npy", tmp_path / "m.zarr", out_of_core=False))
     dsk = bcl.load(convert(tmp_path / "in.npy", tmp_path / "d.zarr", out_of_core=True, chunk=4))
+    assert not (tmp_path / "d.zarr" / "_scratch").exists()
     assert np.array_equal(mem.a, dsk.a)
     np.testing.assert_allclose(dsk.b, mem.b, atol=1e-6)
     np.testing.assert_allclose(mem.b, bcl.upsample_cc_to_bcc(data).b, atol=1e-6)
