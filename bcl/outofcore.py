@@ -24,6 +24,18 @@ import numpy as np
 from .conversion import check_boundary, shift_lines
 
 
+class _Lazy:
+    """An array-like over a numpy array (a memmap): dask's from_array copies real ndarrays
+    into its graph up front (for a memmap: reads the whole file into memory), but reads a
+    plain array-like chunk by chunk, in the tasks."""
+
+    def __init__(self, data: np.ndarray) -> None:
+        self.data, self.shape, self.dtype, self.ndim = data, data.shape, data.dtype, data.ndim
+
+    def __getitem__(self, index) -> np.ndarray:
+        return np.array(self.data[index])
+
+
 def _finite_float32(block: np.ndarray) -> np.ndarray:
     out = np.asarray(block, dtype=np.float32)
     if not np.all(np.isfinite(out)):
@@ -63,6 +75,8 @@ def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chun
     check_boundary(boundary)
     if chunk < 4:
         raise ValueError(f"chunk must be at least 4, got {chunk}")
+    if isinstance(data, np.ndarray):
+        data = _Lazy(data)
     nz, ny, nx = data.shape
     slab = chunk // 4
     _, cy, cx = group["b"].chunks          # every write below covers whole zarr chunks

@@ -7,9 +7,10 @@ Cases, each in a fresh process so that its peak resident memory (VmHWM) is its o
 - half-shift: bcl's in-memory computation (float32 FFTs line by line in slabs, mirror), compute only;
 - convert-memory / convert-dask: the whole tool, .npy in, BCC file out (read, compute, compress,
   write), in memory and chunk by chunk with dask (threads).
-Peak memory is reported raw and as the increase over the process after imports and loading
-the input (`extra`); the goal is extra <= 3x the output (a + b as float32) in memory mode, and
-the dask mode's whole-process peak below the size of its own input and output.
+Peak memory: VmHWM (all resident memory, including the page cache of a memory-mapped input)
+and the peak of anonymous memory (sampled), also as the increase over the process after
+imports and loading the input; the goal is that increase <= 3x the output (a + b as float32)
+in memory mode, and in dask mode a whole-process anonymous peak below the size of the input.
 Writes JSON (default docs/results/bench_convert.json) and a markdown table beside it.
 """
 from __future__ import annotations
@@ -35,6 +36,28 @@ def rss_kib(field: str) -> int:
     return 0
 
 
+class AnonPeak:
+    """Peak anonymous resident memory, sampled every 10 ms in a thread. VmHWM also counts the
+    page-cache pages of memory-mapped input, which the kernel can reclaim at will; anonymous
+    memory is what the process really needs."""
+
+    def __init__(self) -> None:
+        import threading
+        self.peak = rss_kib("RssAnon")
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self.poll, daemon=True)
+        self.thread.start()
+
+    def poll(self) -> None:
+        while not self.stop.wait(0.01):
+            self.peak = max(self.peak, rss_kib("RssAnon"))
+
+    def result(self) -> int:
+        self.stop.set()
+        self.thread.join()
+        return max(self.peak, rss_kib("RssAnon"))
+
+
 def child(case: str, path: str, out: str) -> dict:
     import numpy as np
 
@@ -43,6 +66,8 @@ def child(case: str, path: str, out: str) -> dict:
 
     data = np.load(path, mmap_mode="r") if case.startswith("convert") else np.load(path)
     base = rss_kib("VmRSS")
+    base_anon = rss_kib("RssAnon")
+    anon = AnonPeak()
     t0 = time.perf_counter()
     if case == "numpy-fft3d":
         spec = np.fft.rfftn(data)
@@ -61,7 +86,9 @@ def child(case: str, path: str, out: str) -> dict:
         convert(path, out, out_of_core=(case == "convert-dask"), force=True)
     seconds = time.perf_counter() - t0
     peak = rss_kib("VmHWM")
-    return {"seconds": seconds, "peak_mib": peak / 1024, "extra_mib": (peak - base) / 1024}
+    peak_anon = anon.result()
+    return {"seconds": seconds, "peak_mib": peak / 1024, "extra_mib": (peak - base) / 1024,
+            "peak_anon_mib": peak_anon / 1024, "extra_anon_mib": (peak_anon - base_anon) / 1024}
 
 
 def run_case(case: str, path: Path, out: Path) -> dict:
@@ -73,11 +100,12 @@ def run_case(case: str, path: Path, out: Path) -> dict:
 def markdown(result: dict) -> str:
     lines = [f"Machine: {result['host']}, {result['cpu_count']} CPUs; median-free single runs "
              f"(each case in a fresh process).", "",
-             "| n^3 | output (a + b) MiB | case | seconds | peak MiB | extra MiB | extra / output |",
-             "|---|---|---|---|---|---|---|"]
+             "| n^3 | input MiB | output (a + b) MiB | case | seconds | peak RSS MiB | peak anonymous MiB "
+             "| extra anonymous / output |", "|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
-        lines.append(f"| {r['n']}^3 | {r['output_mib']:.0f} | {r['case']} | {r['seconds']:.2f} | "
-                     f"{r['peak_mib']:.0f} | {r['extra_mib']:.0f} | {r['extra_mib'] / r['output_mib']:.2f} |")
+        lines.append(f"| {r['n']}^3 | {r['output_mib'] / 2:.0f} | {r['output_mib']:.0f} | {r['case']} | "
+                     f"{r['seconds']:.2f} | {r['peak_mib']:.0f} | {r['peak_anon_mib']:.0f} | "
+                     f"{r['extra_anon_mib'] / r['output_mib']:.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -104,8 +132,9 @@ def main(argv=None) -> int:
             for case in CASES:
                 r = run_case(case, path, Path(tmp) / f"out{n}.bcc.zarr")
                 rows.append({"n": n, "case": case, "output_mib": output_mib, **r})
-                print(f"{n}^3 {case:<15}{r['seconds']:8.2f} s  peak {r['peak_mib']:7.0f} MiB  "
-                      f"extra {r['extra_mib']:7.0f} MiB ({r['extra_mib'] / output_mib:.2f}x output)", flush=True)
+                print(f"{n}^3 {case:<15}{r['seconds']:8.2f} s  peak RSS {r['peak_mib']:7.0f} MiB  "
+                      f"anonymous {r['peak_anon_mib']:7.0f} MiB  extra anonymous "
+                      f"{r['extra_anon_mib'] / output_mib:.2f}x output", flush=True)
             path.unlink()
     result = {"benchmark": "bench_convert", "host": platform.platform(), "cpu_count": os.cpu_count(),
               "python": sys.version.split()[0], "numpy": np.__version__, "rows": rows}
