@@ -20,7 +20,8 @@ import scipy.fft
 from .volume import BCCVolume, CCVolume
 
 BOUNDARIES = ("mirror", "periodic")
-SLAB_BYTES = 64 << 20  # working memory per slab of the in-place shifts
+SLAB_BYTES = 64 << 20  # input bytes per slab of the in-place shifts, at most
+SLAB_FRACTION = 16     # and at most 1/16 of the volume: the temporaries stay small beside it
 
 
 def check_boundary(boundary: str) -> str:
@@ -59,10 +60,13 @@ def shift_lines(x: np.ndarray, axis: int, boundary: str = "mirror", shift: float
 
 def _slabs(shape: Sequence[int], axis: int, itemsize: int = 4):
     """Index tuples cutting an array into slabs across an axis other than `axis`, each about
-    SLAB_BYTES (times the mirror's factor 2 and the FFT's temporaries)."""
+    min(SLAB_BYTES, volume / SLAB_FRACTION): a slab's temporaries (the mirrored copy, its
+    spectrum, the inverse) are about 7 slabs, so they stay below half the volume."""
     cut = 0 if axis != 0 else 1
-    line = int(np.prod(shape)) // shape[cut] * itemsize
-    per = max(1, SLAB_BYTES // max(line, 1))
+    total = int(np.prod(shape)) * itemsize
+    line = total // shape[cut]
+    budget = min(SLAB_BYTES, max(total // SLAB_FRACTION, 1 << 20))
+    per = max(1, budget // max(line, 1))
     for start in range(0, shape[cut], per):
         idx = [slice(None)] * len(shape)
         idx[cut] = slice(start, min(start + per, shape[cut]))

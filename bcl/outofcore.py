@@ -27,7 +27,8 @@ from .conversion import check_boundary, shift_lines
 class _Lazy:
     """An array-like over a numpy array (a memmap): dask's from_array copies real ndarrays
     into its graph up front (for a memmap: reads the whole file into memory), but reads a
-    plain array-like chunk by chunk, in the tasks."""
+    plain array-like chunk by chunk, in the tasks. (Each from_array below also passes
+    name=False: hashing an unknown array-like for a name pickles all of it.)"""
 
     def __init__(self, data: np.ndarray) -> None:
         self.data, self.shape, self.dtype, self.ndim = data, data.shape, data.dtype, data.ndim
@@ -80,14 +81,15 @@ def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chun
     nz, ny, nx = data.shape
     slab = chunk // 4
     _, cy, cx = group["b"].chunks          # every write below covers whole zarr chunks
-    a = da.from_array(data, chunks=group["a"].chunks).map_blocks(_finite_float32, dtype=np.float32)
+    a = da.from_array(data, chunks=group["a"].chunks, name=False)
+    a = a.map_blocks(_finite_float32, dtype=np.float32)
     _run(da.store(a, group["a"], lock=False, compute=False), client, progress)
 
     scratch_path = folder / "_scratch"
     scratch = zarr.open_group(str(scratch_path), mode="w-").create_array(
         "b_xy", shape=(nz, ny, nx), dtype="float32", chunks=(min(slab, nz), cy, cx), compressors=None)
     try:
-        slabs = da.from_array(data, chunks=(slab, ny, nx))
+        slabs = da.from_array(data, chunks=(slab, ny, nx), name=False)
         shifted_xy = slabs.map_blocks(_shift_xy, boundary, dtype=np.float32)
         _run(da.store(shifted_xy, scratch, lock=False, compute=False), client, progress)
         columns = da.from_zarr(scratch, chunks=(nz, cy, cx))
