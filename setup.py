@@ -6,13 +6,16 @@ setup(
     version="0.1.0",
     description="OpenCL kernels for reconstructing volumes sampled on the BCC lattice",
     python_requires=">=3.10",
-    packages=["bcl", "bcl.cl"],
-    # The kernel sources live in the checkout's cl/ and are installed inside the package.
-    package_dir={"bcl.cl": "cl"},
-    package_data={"bcl.cl": ["*.h", "*.cl", "*/*.cl"]},
+    packages=["bcl", "bcl.cl", "bcl.data"],
+    # The kernel sources (cl/) and the shipped volume (data/) live at the top of the checkout
+    # and are installed inside the package, so an installed bcl needs no checkout.
+    package_dir={"bcl.cl": "cl", "bcl.data": "data"},
+    package_data={"bcl.cl": ["*.h", "*.cl", "*/*.cl"],
+                  "bcl.data": ["*.md", "*.txt", "stent.bcc.zarr/**/*"]},
     install_requires=["numpy>=1.24", "scipy>=1.10", "pyopencl>=2023.1", "OpenImageIO>=2.5",
                       "zarr>=3.0", "dask[array]>=2024.1", "distributed>=2024.1", "tqdm>=4.60",
-                      "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1"],
+                      "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1",
+                      "scikit-image>=0.21", "matplotlib>=3.7"],
     extras_require={
         "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21"],
         "bench": ["scipy>=1.10"],

@@ -1,4 +1,5 @@
-"""The `bcl` command: `info` (devices and limits), `demo` (the main job), `render`, `convert`."""
+"""The `bcl` command: `info` (devices and limits), `report` (the main job), `demo`, `render`,
+`convert`."""
 from __future__ import annotations
 
 import argparse
@@ -110,6 +111,43 @@ def convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def report(args: argparse.Namespace) -> int:
+    """Measure Tables 1 and 2 and the accuracy table on one device (or each) and write DIR."""
+    from pathlib import Path
+
+    from .device import Device, list_devices, select_device
+    from .report import QUICK, Settings, load_datasets, measure, parse_filters
+    from .report_files import check_output_dir, write_report
+
+    filters = parse_filters(args.filters)
+    quick = QUICK if args.quick else {}
+    settings = Settings(size=args.size or quick.get("size", (512, 512)),
+                        frames=quick.get("frames", 5) if args.frames is None else args.frames,
+                        points=args.points, storages=tuple(args.storage.split(",")), quick=args.quick)
+    sets = load_datasets(args.datasets)
+    out = check_output_dir(args.out)
+    if args.all_devices:
+        targets = [(Device(d), out / _slug(f"{d.platform.name} {d.name}")) for d in list_devices()]
+    else:
+        targets = [(select_device(args.device) if args.device else None, out)]
+    for device, folder in targets:
+        from .device import default_device
+        device = device or default_device()
+        progress = args.progress if args.progress is not None else sys.stderr.isatty()
+        result = measure(device, sets, filters, settings, progress)
+        check_output_dir(folder)
+        write_report(result, folder)
+        print(f"{device.name}: wrote {Path(folder) / 'report.md'}"
+              + ("" if result.data["complete"] else " (interrupted: what was finished)"))
+        if result.data["interrupted"]:
+            return 130
+    return 0
+
+
+def _slug(text: str) -> str:
+    return "-".join("".join(c if c.isalnum() else " " for c in text.lower()).split())[:80]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bcl", description="BCC-lattice volume reconstruction in OpenCL")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -118,6 +156,29 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--n", type=int, default=64, help="samples per axis of each sub-lattice (64)")
     demo.add_argument("--points", type=int, default=1_000_000, help="random points (1,000,000)")
     demo.add_argument("--storage", choices=["auto", "image", "buffer"], default="auto")
+    rep = sub.add_parser(
+        "report", help="the paper's Tables 1 and 2 and an accuracy table, measured on this device",
+        description="Measure texture lookups and arithmetic per evaluation (Table 1), frames per "
+                    "second at the paper's settings (Table 2), errors against the analytic signal "
+                    "(values, gradients, images) and the CC comparison; write report.md, "
+                    "report.json, CSV files, plots and frames to DIR.")
+    rep.add_argument("--datasets", default="ml,stent",
+                     help="comma-separated: ml (Marschner-Lobb 64^3 x 2), stent (the CT in data/), "
+                          "or PATH[:ISO] of a BCC file (ml,stent)")
+    rep.add_argument("--filters", default="all", help="all, or comma-separated filter names (all)")
+    rep.add_argument("--size", type=_size, default=None, help="WIDTHxHEIGHT (512x512; 128x128 with --quick)")
+    rep.add_argument("--frames", type=int, default=None, help="timed frames per cell (5; 2 with --quick)")
+    rep.add_argument("--points", type=int, default=1_000_000, help="random points for the accuracy (1,000,000)")
+    rep.add_argument("--storage", default="auto",
+                     help="auto, image, buffer or a comma-separated list, e.g. image,buffer (auto)")
+    rep.add_argument("--device", help="device name substring or P:D indices (default: the default device)")
+    rep.add_argument("--all-devices", action="store_true", help="report on every device, one sub-folder each")
+    rep.add_argument("--out", default="bcl-report", help="output folder (bcl-report)")
+    rep.add_argument("--quick", action="store_true", help="small image, few frames: under a minute on a CPU")
+    rbar = rep.add_mutually_exclusive_group()
+    rbar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                      help="show a progress bar (default: when stderr is a terminal)")
+    rbar.add_argument("--no-progress", dest="progress", action="store_false")
     rend = sub.add_parser("render", help="render an iso-surface to an image file (PNG, EXR, ...)")
     rend.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
     rend.add_argument("--filter", default=None,
@@ -175,6 +236,8 @@ def main(argv: list[str] | None = None) -> int:
             return info()
         if args.command == "render":
             return render(args)
+        if args.command == "report":
+            return report(args)
         from . import demo as demo_mod
         return demo_mod.main(args.n, args.points, args.storage)
     except (DeviceError, ValueError, TypeError, OSError) as exc:

@@ -21,3 +21,13 @@ def marschner_lobb_cc(n: int = 81, fm: float = 6.0, alpha: float = 0.25) -> CCVo
     if int(n) < 2:
         raise ValueError(f"n must be at least 2, got {n}")
     return CCVolume.from_function(MarschnerLobb(fm, alpha), (n, n, n), ML_BOUNDS)
+
+
+def stent() -> BCCVolume:
+    """The real CT scan shipped in data/: the visvis stent CT (BSD-3-Clause), 72 x 80 x 184 on
+    CC, upsampled to BCC in the frequency domain (72 x 80 x 184 x 2; iso 10: the wires).
+    Its `.source` says how it was made (data/README.md)."""
+    from .io import load
+    from .paths import shipped
+
+    return load(shipped("data", "stent.bcc.zarr/zarr.json") / "stent.bcc.zarr")

@@ -2,22 +2,12 @@
 against the analytic signal and its throughput on the current device."""
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
 from . import datasets
+from .accuracy import interior_points, value_errors
 from .device import Device, resolve
 from .filters import FILTERS, get_filter
 from .sampling import check_points, check_storage, run_filter
-
-
-def interior_points(volume, n: int, seed: int = 0) -> np.ndarray:
-    """n uniform random points in the box of sub-lattice a, one cell away from its faces."""
-    rng = np.random.default_rng(seed)
-    lo = np.array([b[0] for b in volume.bounds]) + np.array(volume.spacing)
-    hi = np.array([b[1] for b in volume.bounds]) - np.array(volume.spacing)
-    return rng.uniform(lo, hi, size=(n, 3))
+from .timing import median_seconds
 
 
 def filter_accuracy(n: int = 64, points: int = 1_000_000, device: Device | None = None,
@@ -36,16 +26,10 @@ def filter_accuracy(n: int = 64, points: int = 1_000_000, device: Device | None 
     for name in FILTERS:
         f = get_filter(name)
         vol = cc if f.lattice == "cc" else bcc
-        values, _ = run_filter(vol, pts, f, dev, st)  # warm-up: build and upload
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            values, _ = run_filter(vol, pts, f, dev, st)
-            times.append(time.perf_counter() - t0)
-        err = values.astype(np.float64) - truth
+        seconds = median_seconds(lambda: run_filter(vol, pts, f, dev, st), repeats)
+        values, _ = run_filter(vol, pts, f, dev, st)
         rows.append(dict(filter=name, volume=repr(vol), samples=vol.samples,
-                         rmse=float(np.sqrt(np.mean(err**2))), max_error=float(np.abs(err).max()),
-                         msamples_per_s=points / float(np.median(times)) / 1e6))
+                         **value_errors(values, truth), msamples_per_s=points / seconds / 1e6))
     return rows
 
 

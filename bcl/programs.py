@@ -8,28 +8,20 @@ samplers at run time (BCC-NOTES).
 from __future__ import annotations
 
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 
 import pyopencl as cl
 
 from .device import Device
 from .filters import Filter
+from .paths import shipped
 
 STORAGES = ("image", "buffer")
 
 
 def kernel_dir() -> Path:
-    """Where the .cl sources are: bcl/cl inside the installed package (setup.py maps the
-    checkout's cl/ there), else the checkout's cl/ when bcl runs uninstalled."""
-    installed = Path(str(resources.files("bcl"))) / "cl"
-    if (installed / "common.h").is_file():
-        return installed
-    checkout = Path(__file__).resolve().parent.parent / "cl"
-    if (checkout / "common.h").is_file():
-        return checkout
-    raise FileNotFoundError(f"bcl's OpenCL sources are missing (looked in {installed} and "
-                            f"{checkout}); reinstall bcl with 'pip install .'")
+    """Where the .cl sources are (bcl/cl when installed, the checkout's cl/ otherwise)."""
+    return shipped("cl", "common.h")
 
 
 @lru_cache(maxsize=None)

@@ -10,25 +10,16 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pyopencl as cl
 
 import bcl
+from bcl.paper import PAPER_FILTERS, TABLE2_FPS as PAPER_FPS
+from bcl.timing import frames_per_second
 from bench_sample import write_atomic
-
-# Domonkos & Csebfalvi, Table 2 (GeForce 8700), frames per second.
-PAPER_FPS = {
-    "ML": {"box-nearest": 21.03, "box-linear": 22.90, "bspline-linear": 53.64, "dc-linear": 21.75},
-    "Engine": {"box-nearest": 16.28, "box-linear": 17.18, "bspline-linear": 41.82, "dc-linear": 16.42},
-    "Carp": {"box-nearest": 9.22, "box-linear": 10.00, "bspline-linear": 25.07, "dc-linear": 9.19},
-    "Xmas Tree": {"box-nearest": 5.77, "box-linear": 6.19, "bspline-linear": 6.57, "dc-linear": 4.61},
-}
-PAPER_FILTERS = list(PAPER_FPS["ML"])
 
 
 def load_dataset(spec: str):
@@ -40,17 +31,6 @@ def load_dataset(spec: str):
     vol = load(path)
     level = float(iso) if iso else float(0.5 * (vol.a.min() + vol.a.max()))
     return Path(path).stem, vol, level
-
-
-def fps(volume, name, iso, size, storage, frames, device) -> float:
-    kw = dict(iso=iso, size=size, refine=False, storage=storage, device=device)
-    bcl.render(volume, name, **kw)  # warm-up: build, upload
-    times = []
-    for _ in range(frames):
-        t0 = time.perf_counter()
-        bcl.render(volume, name, **kw)
-        times.append(time.perf_counter() - t0)
-    return 1.0 / statistics.median(times)
 
 
 def markdown(result: dict) -> str:
@@ -87,7 +67,8 @@ def main(argv=None) -> int:
         for storage in args.storages.split(","):
             row = dict(dataset=label, shape=list(volume.shape), iso=iso, storage=storage, fps={})
             for name in PAPER_FILTERS:
-                row["fps"][name] = fps(volume, name, iso, size, storage, args.frames, device)
+                row["fps"][name] = frames_per_second(volume, name, args.frames, iso=iso, size=size,
+                                                     refine=False, storage=storage, device=device)
                 print(f"{label:<12}{storage:<8}{name:<16}{row['fps'][name]:8.2f} fps", flush=True)
             row["ratio_to_box_nearest"] = {n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS}
             rows.append(row)
