@@ -61,6 +61,9 @@ class AnonPeak:
 def child(case: str, path: str, out: str) -> dict:
     import numpy as np
 
+    import dask.array  # noqa: F401 - imported before the baseline, like bcl's own modules
+    import zarr  # noqa: F401
+
     from bcl.conversion import half_shift
     from bcl.convert import convert
 
