@@ -293,8 +293,8 @@ def measure(device: Device, sets: list[Dataset], filters: list[str], settings: S
     from tqdm import tqdm
 
     report = Report(device, sets, filters, settings)
-    bar = tqdm(report.tasks(), desc="bcl report", unit="task", disable=None if progress is None else not progress,
-               file=sys.stderr)
+    bar = tqdm(report.tasks(), desc="bcl report", unit="task", file=sys.stderr,
+               disable=None if progress is None else not progress)
     try:
         for task in bar:
             bar.set_postfix_str(f"{task.what} {task.filter} {task.dataset or ''}")

@@ -130,12 +130,12 @@ def markdown(data: dict) -> str:
         for key, ds in data["datasets"].items():
             fps = [data["filters"][n]["fps_by_storage"].get(storage, {}).get(key) for n in names]
             base = data["filters"].get("box-nearest", {}).get("fps_by_storage", {}).get(storage, {}).get(key)
-            ratios = " / ".join(_fmt(v / base) if v and base else MISSING for v in fps)
+            ratios = " / ".join(f"{v / base:.2f}" if v and base else MISSING for v in fps)
             rows.append([ds["label"], storage, *fps, ratios])
     out += _md_table(["dataset", "storage", *names, "ratios to box-nearest"], rows)
     out += ["", f"The paper ({data['paper']['device']}), frames per second at 512 x 512:", ""]
     paper_rows = [[ds, *(fps[n] for n in PAPER_FILTERS),
-                   " / ".join(_fmt(fps[n] / fps["box-nearest"]) for n in PAPER_FILTERS)]
+                   " / ".join(f"{fps[n] / fps['box-nearest']:.2f}" for n in PAPER_FILTERS)]
                   for ds, fps in TABLE2_FPS.items()]
     out += _md_table(["dataset", *PAPER_FILTERS, "ratios to box-nearest"], paper_rows)
     acc = accuracy_rows(data)
