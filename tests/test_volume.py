@@ -75,3 +75,13 @@ def test_kernels_ship_inside_the_installed_package():
         assert (kernel_dir() / name).is_file()
     for f in bcl.FILTERS.values():
         assert (kernel_dir() / f.source).is_file()
+
+
+def test_stent_ships_inside_the_installed_package():
+    """The real scan of data/ is installed with the package and loads from there."""
+    from pathlib import Path
+
+    from bcl.paths import shipped
+    assert shipped("data", "stent.bcc.zarr/zarr.json") == Path(bcl.__file__).resolve().parent / "data"
+    vol = bcl.datasets.stent()
+    assert vol.shape == (184, 80, 72) and vol.source["package"].startswith("visvis")
