@@ -115,7 +115,7 @@ def report(args: argparse.Namespace) -> int:
     """Measure Tables 1 and 2 and the accuracy table on one device (or each) and write DIR."""
     from pathlib import Path
 
-    from .device import Device, list_devices, select_device
+    from .device import Device, default_device, list_devices, select_device
     from .report import QUICK, Settings, load_datasets, measure, parse_filters
     from .report_files import check_output_dir, write_report
 
@@ -129,11 +129,9 @@ def report(args: argparse.Namespace) -> int:
     if args.all_devices:
         targets = [(Device(d), out / _slug(f"{d.platform.name} {d.name}")) for d in list_devices()]
     else:
-        targets = [(select_device(args.device) if args.device else None, out)]
+        targets = [(select_device(args.device) if args.device else default_device(), out)]
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
     for device, folder in targets:
-        from .device import default_device
-        device = device or default_device()
-        progress = args.progress if args.progress is not None else sys.stderr.isatty()
         result = measure(device, sets, filters, settings, progress)
         check_output_dir(folder)
         write_report(result, folder)

@@ -19,8 +19,6 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
-import numpy as np
-
 from .signals import MarschnerLobb
 from .volume import BCCVolume, CCVolume
 

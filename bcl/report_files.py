@@ -114,7 +114,7 @@ def markdown(data: dict) -> str:
             f"{ds['samples']:,} samples, iso {ds['iso']:g}): {ds['made']}." for ds in data["datasets"].values()]
     out += ["", "## Table 1: cost per evaluation", "",
             "Lookups are counted by the kernels themselves (the BCL_COUNT_FETCHES build) at "
-            f"random points; arithmetic is the number of operators and built-in calls in the "
+            "random points; arithmetic is the number of operators and built-in calls in the "
             "filter's OpenCL source with its helpers expanded (bcl/opcount.py; a float3 operation "
             "counts once, fetch addressing not included).", ""]
     out += _md_table(["filter", "lookups (measured)", "lookups in source", "arithmetic ops",

@@ -25,7 +25,6 @@ def digest(path: Path) -> str:
 
 
 def write_dicom_slices(folder: Path, data, spacing, slope=2.0, intercept=-1024.0, multiframe=False):
-    import pydicom
     from pydicom.dataset import Dataset, FileMetaDataset
     from pydicom.uid import CTImageStorage, ExplicitVRLittleEndian, generate_uid
 

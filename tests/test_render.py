@@ -1,5 +1,4 @@
 """The ray caster against an independent numpy ray caster, and its conventions."""
-import warnings
 
 import numpy as np
 import pytest
