@@ -9,7 +9,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from .conversion import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
-from .io import atomic_directory, check_output, create_group, describe
+from .atomic import atomic_directory
+from .io import check_output, create_group, describe
 from .readers import Scan, read_scan
 from .volume import BCCVolume, CCVolume
 

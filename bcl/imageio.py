@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_file
+
 FLOAT_FORMATS = {".exr", ".tif", ".tiff", ".hdr", ".pfm"}
 
 
@@ -44,9 +46,8 @@ def write_image(path: str | os.PathLike, pixels: np.ndarray) -> Path:
     spec = oiio.ImageSpec(width, height, channels, "float" if is_float else "uint8")
     if channels == 4:
         spec.alpha_channel = 3
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    out = _output_for(tmp)
-    try:
+    with atomic_file(path) as tmp:
+        out = _output_for(tmp)
         if not out.open(str(tmp), spec):
             raise ValueError(f"cannot write {path}: {out.geterror() or 'open failed'}")
         data = px if is_float else np.clip(px, 0.0, 1.0)
@@ -54,10 +55,6 @@ def write_image(path: str | os.PathLike, pixels: np.ndarray) -> Path:
         out.close()
         if not ok:
             raise ValueError(f"cannot write {path}: {out.geterror() or 'write failed'}")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -13,12 +13,10 @@ Layout of `volume.bcc.zarr/`:
 from __future__ import annotations
 
 import os
-import shutil
-import uuid
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
+from .atomic import atomic_directory
 from .signals import MarschnerLobb
 from .volume import BCCVolume, CCVolume
 
@@ -61,27 +59,6 @@ def check_output(path: str | os.PathLike, force: bool = False,
     if not os.access(parent, os.W_OK):
         raise ValueError(f"cannot write {out}: folder {parent} is not writable")
     return out
-
-
-@contextmanager
-def atomic_directory(path: Path, force: bool = False) -> Iterator[Path]:
-    """Yield a temporary folder beside `path`; on success it replaces `path` whole (an old one
-    only once the new one is complete), on any error it is removed and `path` is untouched."""
-    tmp = path.with_name(f".{path.name}.partial-{uuid.uuid4().hex[:8]}")
-    try:
-        yield tmp
-        if path.exists():
-            if not force:
-                raise ValueError(f"output {path} appeared while writing; not replacing it")
-            old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
-            os.replace(path, old)
-            os.replace(tmp, path)
-            shutil.rmtree(old) if old.is_dir() else old.unlink()
-        else:
-            os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def create_group(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):

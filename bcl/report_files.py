@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .accuracy import error_image
+from .atomic import atomic_file, write_text
 from .paper import PAPER_FILTERS, TABLE2_FPS
 from .report import Report
 
@@ -31,18 +32,6 @@ def check_output_dir(path: str | os.PathLike) -> Path:
     if not os.access(out, os.W_OK | os.X_OK):
         raise ValueError(f"cannot write the report to {out}: permission denied")
     return out
-
-
-def write_text(path: Path, text: str) -> Path:
-    """Write `text` to `path` atomically (temporary name in the same folder, then rename)."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
 
 
 def _fmt(value, digits: int = 2) -> str:
@@ -178,13 +167,8 @@ def _csv(rows: list[dict]) -> str:
 
 
 def _save_figure(fig, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    try:
+    with atomic_file(path) as tmp:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def plots(report: Report, out: Path) -> list[Path]:

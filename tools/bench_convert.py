@@ -123,7 +123,7 @@ def main(argv=None) -> int:
         return 0
     import numpy as np
 
-    from bench_sample import write_atomic
+    from bcl.atomic import write_text
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -142,8 +142,8 @@ def main(argv=None) -> int:
     result = {"benchmark": "bench_convert", "host": platform.platform(), "cpu_count": os.cpu_count(),
               "python": sys.version.split()[0], "numpy": np.__version__, "rows": rows}
     out = Path(args.out)
-    write_atomic(out, json.dumps(result, indent=1))
-    write_atomic(out.with_suffix(".md"), markdown(result))
+    write_text(out, json.dumps(result, indent=1))
+    write_text(out.with_suffix(".md"), markdown(result))
     print(f"wrote {out}")
     return 0
 

@@ -17,20 +17,10 @@ import numpy as np
 import pyopencl as cl
 
 import bcl
+from bcl.atomic import write_text
 from bcl.paper import PAPER_FILTERS, TABLE2_FPS as PAPER_FPS
+from bcl.report import load_datasets
 from bcl.timing import frames_per_second
-from bench_sample import write_atomic
-
-
-def load_dataset(spec: str):
-    """'ml' (Marschner-Lobb 64^3 x 2, iso 0.5) or PATH[:ISO] of a BCC volume file."""
-    if spec == "ml":
-        return "ML 64^3x2", bcl.datasets.marschner_lobb(64), 0.5
-    path, _, iso = spec.partition(":")
-    from bcl.io import load
-    vol = load(path)
-    level = float(iso) if iso else float(0.5 * (vol.a.min() + vol.a.max()))
-    return Path(path).stem, vol, level
 
 
 def markdown(result: dict) -> str:
@@ -51,7 +41,7 @@ def markdown(result: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--datasets", default="ml", help="comma-separated: ml, or PATH[:ISO] of BCC files")
+    ap.add_argument("--datasets", default="ml", help="comma-separated: ml, stent, or PATH[:ISO] of BCC files (as bcl report)")
     ap.add_argument("--size", default="512x512")
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--storages", default="image,buffer")
@@ -62,14 +52,15 @@ def main(argv=None) -> int:
     d = device.cl_device
     print(f"device: {device.name} (driver {d.driver_version})")
     rows = []
-    for spec in args.datasets.split(","):
-        label, volume, iso = load_dataset(spec)
+    for ds in load_datasets(args.datasets):
+        camera = bcl.Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
         for storage in args.storages.split(","):
-            row = dict(dataset=label, shape=list(volume.shape), iso=iso, storage=storage, fps={})
+            row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso, storage=storage, fps={})
             for name in PAPER_FILTERS:
-                row["fps"][name] = frames_per_second(volume, name, args.frames, iso=iso, size=size,
-                                                     refine=False, storage=storage, device=device)
-                print(f"{label:<12}{storage:<8}{name:<16}{row['fps'][name]:8.2f} fps", flush=True)
+                row["fps"][name] = frames_per_second(ds.volume, name, args.frames, iso=ds.iso, size=size,
+                                                     camera=camera, refine=False, storage=storage,
+                                                     device=device)
+                print(f"{ds.label:<12}{storage:<8}{name:<16}{row['fps'][name]:8.2f} fps", flush=True)
             row["ratio_to_box_nearest"] = {n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS}
             rows.append(row)
     result = dict(benchmark="bench_render", device=device.name, driver_version=d.driver_version,
@@ -79,8 +70,8 @@ def main(argv=None) -> int:
                   "early termination, central differences, Blinn-Phong head light",
                   paper_fps=PAPER_FPS, rows=rows)
     out = Path(args.out)
-    write_atomic(out, json.dumps(result, indent=1))
-    write_atomic(out.with_suffix(".md"), markdown(result))
+    write_text(out, json.dumps(result, indent=1))
+    write_text(out.with_suffix(".md"), markdown(result))
     print(markdown(result))
     print(f"wrote {out}")
     return 0

@@ -22,6 +22,7 @@ import pyopencl as cl
 from scipy.ndimage import map_coordinates
 
 import bcl
+from bcl.atomic import write_text
 from bcl.filters import FILTERS, fetch_only
 from bcl.programs import get_kernel
 from bcl.sampling import launch, placement_args
@@ -125,17 +126,10 @@ def main(argv=None) -> int:
         timing="kernel only, points resident on the device; median of repeats after a warm-up",
         rows=rows)
     out = Path(args.out)
-    write_atomic(out, json.dumps(result, indent=1))
-    write_atomic(out.with_suffix(".md"), markdown(result))
+    write_text(out, json.dumps(result, indent=1))
+    write_text(out.with_suffix(".md"), markdown(result))
     print(f"wrote {out} and {out.with_suffix('.md')}")
     return 0
-
-
-def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def markdown(result: dict) -> str:
