@@ -1,4 +1,4 @@
-"""The main job on the embedded default: Marschner-Lobb at 64^3 x 2, each filter's error
+"""A quick look on the embedded default: Marschner-Lobb at 64^3 x 2, each filter's error
 against the analytic signal and its throughput on the current device."""
 from __future__ import annotations
 

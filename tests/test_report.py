@@ -221,3 +221,27 @@ def test_unwritable_report_folder(tmp_path, capsys):
         assert main(["report", "--quick", "--out", str(out)]) == 2
         assert "cannot" in capsys.readouterr().err
     assert blocker.read_text() == "not a folder"
+
+
+def test_ctrl_c_on_the_command_line(tmp_path):
+    """SIGINT once the measuring has begun: exit 130, DIR holds the report of what was done."""
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "bcl.cli", "report", "--datasets", "ml",
+                             "--size", "256x256", "--frames", "20", "--out", str(tmp_path), "--progress"],
+                            stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    seen = ""
+    while "fps" not in seen:           # the progress bar names the task it is on
+        ch = proc.stderr.read(1)
+        assert ch, f"report ended before it was interrupted: {seen[-300:]}"
+        seen += ch
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-500:]
+    assert "interrupted" in out
+    data = json.loads((tmp_path / "report.json").read_text())
+    assert data["interrupted"] and not data["complete"]
+    assert all(f["lookups"] > 0 for f in data["filters"].values())     # done before the signal
+    assert "Incomplete" in (tmp_path / "report.md").read_text()
