@@ -15,6 +15,12 @@ def marschner_lobb(n: int = 64, fm: float = 6.0, alpha: float = 0.25) -> BCCVolu
     return BCCVolume.from_function(MarschnerLobb(fm, alpha), (n, n, n), ML_BOUNDS)
 
 
+def cc_edge_matching(n: int) -> int:
+    """The edge of the CC grid with about as many samples as n^3 x 2 on BCC (81 for 64): the
+    fair CC comparison, same storage."""
+    return int(round((2 * n**3) ** (1 / 3)))
+
+
 def marschner_lobb_cc(n: int = 81, fm: float = 6.0, alpha: float = 0.25) -> CCVolume:
     """Marschner-Lobb on a CC grid of n^3 samples spanning [-1, 1]^3 (81^3 is about the
     sample count of 64^3 x 2 BCC)."""

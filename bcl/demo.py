@@ -18,7 +18,7 @@ def filter_accuracy(n: int = 64, points: int = 1_000_000, device: Device | None 
     st = check_storage(storage, dev)
     bcc = datasets.marschner_lobb(n)
     # The CC reference point with about the same number of samples as the BCC volume.
-    cc = datasets.marschner_lobb_cc(int(round((2 * n**3) ** (1 / 3))))
+    cc = datasets.marschner_lobb_cc(datasets.cc_edge_matching(n))
     pts64 = interior_points(bcc, points)
     truth = bcc.signal(*pts64.T)
     pts = check_points(pts64)

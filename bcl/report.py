@@ -54,7 +54,7 @@ class Dataset:
 
 
 def _ml() -> Dataset:
-    n_cc = round((2 * 64**3) ** (1 / 3))
+    n_cc = builtin.cc_edge_matching(64)
     return Dataset("ml", "ML 64^3x2", builtin.marschner_lobb(64), 0.5,
                    "Marschner-Lobb (fM = 6, alpha = 0.25) sampled directly on the BCC lattice, "
                    "64^3 samples per sub-lattice on [-1, 1]^3; cc-trilinear uses the same signal "

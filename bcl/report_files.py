@@ -113,15 +113,14 @@ def markdown(data: dict) -> str:
             f"{w} x {h}, {s['paper_settings']}; median of {s['frames']} frames after a warm-up "
             "frame, wall time of bcl.render (kernel and read-back). cc-trilinear renders the CC "
             "version of a dataset where there is one.", ""]
-    names = list(data["filters"])
+    t2 = table2_rows(data)
     rows = []
-    for storage in s["storages"]:
-        for key, ds in data["datasets"].items():
-            fps = [data["filters"][n]["fps_by_storage"].get(storage, {}).get(key) for n in names]
-            base = data["filters"].get("box-nearest", {}).get("fps_by_storage", {}).get(storage, {}).get(key)
-            ratios = " / ".join(f"{v / base:.2f}" if v and base else MISSING for v in fps)
-            rows.append([ds["label"], storage, *fps, ratios])
-    out += _md_table(["dataset", "storage", *names, "ratios to box-nearest"], rows)
+    for label, storage in dict.fromkeys((r["dataset"], r["storage"]) for r in t2):
+        cells = [r for r in t2 if (r["dataset"], r["storage"]) == (label, storage)]
+        ratios = " / ".join(MISSING if r["ratio_to_box_nearest"] is None else f"{r['ratio_to_box_nearest']:.2f}"
+                            for r in cells)
+        rows.append([label, storage, *(r["fps"] for r in cells), ratios])
+    out += _md_table(["dataset", "storage", *data["filters"], "ratios to box-nearest"], rows)
     out += ["", f"The paper ({data['paper']['device']}), frames per second at 512 x 512:", ""]
     paper_rows = [[ds, *(fps[n] for n in PAPER_FILTERS),
                    " / ".join(f"{fps[n] / fps['box-nearest']:.2f}" for n in PAPER_FILTERS)]

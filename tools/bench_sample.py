@@ -101,7 +101,7 @@ def main(argv=None) -> int:
           f"{'of bound':>9}{'scipy':>8}{'x scipy':>9}")
     for n in (int(s) for s in args.sizes.split(",")):
         bcc = bcl.datasets.marschner_lobb(n)
-        m = int(round((2 * n**3) ** (1 / 3)))
+        m = bcl.datasets.cc_edge_matching(n)
         cc = bcl.datasets.marschner_lobb_cc(m)
         for kind in ("random", "coherent"):
             pts = random_points(bcc, args.points, rng) if kind == "random" else coherent_points(bcc, args.points)
