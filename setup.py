@@ -1,16 +1,16 @@
 """bcl: BCC-lattice volume reconstruction and rendering in OpenCL, with a Python host."""
-from setuptools import setup
+from setuptools import find_packages, setup
 
 setup(
     name="bcl",
     version="0.1.0",
     description="OpenCL kernels for reconstructing volumes sampled on the BCC lattice",
     python_requires=">=3.10",
-    packages=["bcl", "bcl.cl", "bcl.data"],
+    packages=[*find_packages(include=["bcl", "bcl.*"]), "bcl.cl", "bcl.data"],
     # The kernel sources (cl/) and the shipped volume (data/) live at the top of the checkout
     # and are installed inside the package, so an installed bcl needs no checkout.
     package_dir={"bcl.cl": "cl", "bcl.data": "data"},
-    package_data={"bcl.cl": ["*.h", "*.cl", "*/*.cl"],
+    package_data={"bcl.cl": ["*.h", "*.cl", "*/*.h", "*/*.cl"],
                   "bcl.data": ["*.md", "*.txt", "stent.bcc.zarr/**/*"]},
     install_requires=["numpy>=1.24", "scipy>=1.10", "pyopencl>=2023.1", "OpenImageIO>=2.5",
                       "zarr>=3.0", "dask[array]>=2024.1", "distributed>=2024.1", "tqdm>=4.60",

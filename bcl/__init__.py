@@ -1,18 +1,24 @@
-"""bcl: reconstruction of volumes sampled on the body-centred cubic lattice, in OpenCL."""
-from . import datasets, signals
-from .camera import Camera
+"""bcl: reconstruction of volumes sampled on the body-centred cubic lattice, in OpenCL.
+
+The public API is what this module exports; docs/architecture.md maps the subpackages.
+"""
+from .conversion.fourier import resample_cc_to_bcc, upsample_cc_to_bcc
 from .device import Device, default_device, list_devices, select_device
-from .conversion import resample_cc_to_bcc, upsample_cc_to_bcc
 from .errors import DeviceError
-from .filters import FILTERS
-from .io import load, save
-from .render import Shading, render
-from .sampling import count_fetches, sample
-from .volume import BCCVolume, CCVolume
+from .filters.registry import FILTERS, Filter
+from .filters.sampling import count_fetches, sample
+from .files.bccfile import load, save
+from .lattice import datasets, signals
+from .lattice.volume import BCCVolume, CCVolume, Volume
+from .rendering.camera import Camera
+from .rendering.renderer import Renderer, render
+from .rendering.shading import Shading
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BCCVolume", "CCVolume", "Camera", "Device", "DeviceError", "FILTERS", "count_fetches", "datasets",
-    "default_device", "list_devices", "load", "resample_cc_to_bcc", "save", "upsample_cc_to_bcc", "render", "sample", "select_device", "Shading", "signals",
+    "BCCVolume", "CCVolume", "Camera", "Device", "DeviceError", "FILTERS", "Filter", "Renderer",
+    "Shading", "Volume", "count_fetches", "datasets", "default_device", "list_devices", "load",
+    "render", "resample_cc_to_bcc", "sample", "save", "select_device", "signals",
+    "upsample_cc_to_bcc",
 ]

@@ -38,7 +38,7 @@ class Device:
         self.cl_device = cl_device
         self.context = cl.Context([cl_device])
         self.queue = cl.CommandQueue(self.context)
-        self.kernels: dict[Any, cl.Kernel] = {}  # built once, see programs.get_kernel
+        self.kernels: dict[Any, Any] = {}  # built once: kernels (kernels.programs), structs
         d = cl_device
         self.limits = Limits(
             image_support=bool(d.image_support),

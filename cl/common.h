@@ -1,6 +1,7 @@
 /* bcl: code shared by every program. The host prepends this file, then one storage header
- * (storage_image.h or storage_buffer.h), then one filter, then one skeleton (sample.cl, ...).
- * Build-time defines chosen by the host (bcl/programs.py):
+ * (storage/image.h or storage/buffer.h), then one filter, then generated structs, then one
+ * skeleton (sample.cl, render/raycast.cl). Build-time defines chosen by the host
+ * (bcl/kernels/programs.py):
  *   BCL_FILTER=<function>      the filter the skeleton calls
  *   BCL_STORAGE_IMAGE | BCL_STORAGE_BUFFER
  *   BCL_LAYOUT_RG | BCL_LAYOUT_INTERLEAVED | BCL_LAYOUT_CC   (image storage only)

@@ -1,24 +1,54 @@
-import numpy as np
+"""Fixtures: the device under test (one run per device with BCL_TEST_DEVICES), storages, a
+random volume.
+
+BCL_TEST_DEVICES (like pyopencl's PYOPENCL_TEST) picks the devices the suite runs on:
+unset: the PoCL CPU device where there is one, else the default device; "all": every
+device; otherwise a comma-separated list of 'platform / device' substrings or P:D indices.
+Each test that uses a device runs once per chosen device, and that device is also the
+default for code that passes none.
+"""
+import os
+
 import pytest
 
 import bcl
+from support.volumes import random_bcc
 
 
-@pytest.fixture(scope="session")
-def device() -> bcl.Device:
-    """The device under test: BCL_DEVICE / PYOPENCL_CTX, else the default (PoCL in CI)."""
-    return bcl.default_device()
+def _device_ids() -> list[str]:
+    spec = os.environ.get("BCL_TEST_DEVICES", "").strip()
+    devices = bcl.list_devices()
+    labels = [f"{d.platform.name.strip()} / {d.name.strip()}" for d in devices]
+    if spec == "all":
+        return [f"{p}:{i}" for p, i in _indices(devices)]
+    if spec:
+        return [s.strip() for s in spec.split(",") if s.strip()]
+    pocl = [lab for lab in labels if "portable computing language" in lab.lower()]
+    return ["Portable Computing Language"] if pocl else [""]
+
+
+def _indices(devices):
+    import pyopencl as cl
+
+    for p, platform in enumerate(cl.get_platforms()):
+        for i, _ in enumerate(platform.get_devices()):
+            yield p, i
+
+
+@pytest.fixture(scope="session", params=_device_ids(), ids=lambda s: s or "default")
+def device(request) -> bcl.Device:
+    """The device under test; made the default too, so calls without device= use it."""
+    return bcl.select_device(request.param) if request.param else bcl.default_device()
+
+
+@pytest.fixture(autouse=True)
+def _default_is_device_under_test(device):
+    """Every test runs on the device under test, also those that name no device."""
 
 
 @pytest.fixture(params=["image", "buffer"])
 def storage(request) -> str:
     return request.param
-
-
-def random_bcc(shape=(7, 9, 11), spacing=(0.5, 0.7, 1.3), origin=(-1.2, 0.3, 2.0), seed=1):
-    """Random data on an odd, non-cubic lattice with anisotropic spacing: catches axis swaps."""
-    rng = np.random.default_rng(seed)
-    return bcl.BCCVolume(rng.random(shape), rng.random(shape), spacing=spacing, origin=origin)
 
 
 @pytest.fixture

@@ -64,8 +64,8 @@ def child(case: str, path: str, out: str) -> dict:
     import dask.array  # noqa: F401 - imported before the baseline, like bcl's own modules
     import zarr  # noqa: F401
 
-    from bcl.conversion import half_shift
-    from bcl.convert import convert
+    from bcl.conversion.fourier import half_shift
+    from bcl.conversion.pipeline import convert
 
     data = np.load(path, mmap_mode="r") if case.startswith("convert") else np.load(path)
     base = rss_kib("VmRSS")
@@ -116,14 +116,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="128,256,512")
     ap.add_argument("--child", nargs=3, metavar=("CASE", "INPUT", "OUTPUT"), help=argparse.SUPPRESS)
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs/results/bench_convert.json"))
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs" / "results" / "bench_convert.json"))
     args = ap.parse_args(argv)
     if args.child:
         print(json.dumps(child(*args.child)))
         return 0
     import numpy as np
-
-    from bcl.atomic import write_text
+    from benchlib import RESULTS, environment, write_results
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -139,12 +138,8 @@ def main(argv=None) -> int:
                       f"anonymous {r['peak_anon_mib']:7.0f} MiB  extra anonymous "
                       f"{r['extra_anon_mib'] / output_mib:.2f}x output", flush=True)
             path.unlink()
-    result = {"benchmark": "bench_convert", "host": platform.platform(), "cpu_count": os.cpu_count(),
-              "python": sys.version.split()[0], "numpy": np.__version__, "rows": rows}
-    out = Path(args.out)
-    write_text(out, json.dumps(result, indent=1))
-    write_text(out.with_suffix(".md"), markdown(result))
-    print(f"wrote {out}")
+    result = {"benchmark": "bench_convert", **environment(), "rows": rows}
+    write_results(args.out, result, markdown(result))
     return 0
 
 

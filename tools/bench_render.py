@@ -8,25 +8,21 @@ Writes JSON (default docs/results/bench_render.json) and a markdown table beside
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import sys
-from pathlib import Path
 
-import numpy as np
-import pyopencl as cl
+from benchlib import RESULTS, environment, write_results
 
 import bcl
-from bcl.atomic import write_text
-from bcl.paper import PAPER_FILTERS, TABLE2_FPS as PAPER_FPS
-from bcl.report import load_datasets
-from bcl.timing import frames_per_second
+from bcl.filters.registry import PAPER_FILTERS
+from bcl.report.measure import load_datasets
+from bcl.report.paper import TABLE2_FPS as PAPER_FPS
+from bcl.report.timing import frames_per_second
 
 
 def markdown(result: dict) -> str:
     lines = [f"Device: {result['device']} (driver {result['driver_version']}); "
              f"{result['size'][0]}x{result['size'][1]}, median of {result['frames']} frames after "
-             f"a warm-up, wall time of bcl.render (kernel, read-back).", "",
+             f"a warm-up, wall time of Renderer.frame (kernel, read-back; built and uploaded once).", "",
              "| dataset | storage | " + " | ".join(PAPER_FILTERS) + " | ratios to box-nearest | paper's ratios (ML) |",
              "|---|---|" + "---|" * len(PAPER_FILTERS) + "---|---|"]
     paper = PAPER_FPS["ML"]
@@ -45,7 +41,7 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="512x512")
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--storages", default="image,buffer")
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs/results/bench_render.json"))
+    ap.add_argument("--out", default=str(RESULTS / "bench_render.json"))
     args = ap.parse_args(argv)
     size = tuple(int(v) for v in args.size.split("x"))
     device = bcl.default_device()
@@ -57,23 +53,18 @@ def main(argv=None) -> int:
         for storage in args.storages.split(","):
             row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso, storage=storage, fps={})
             for name in PAPER_FILTERS:
-                row["fps"][name] = frames_per_second(ds.volume, name, args.frames, iso=ds.iso, size=size,
-                                                     camera=camera, refine=False, storage=storage,
-                                                     device=device)
+                renderer = bcl.Renderer(ds.volume, name, device=device, storage=storage)
+                row["fps"][name] = frames_per_second(renderer, args.frames, iso=ds.iso, size=size,
+                                                     camera=camera, refine=False)
                 print(f"{ds.label:<12}{storage:<8}{name:<16}{row['fps'][name]:8.2f} fps", flush=True)
             row["ratio_to_box_nearest"] = {n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS}
             rows.append(row)
-    result = dict(benchmark="bench_render", device=device.name, driver_version=d.driver_version,
-                  device_version=d.version.strip(), host=platform.platform(),
-                  pyopencl=cl.VERSION_TEXT, numpy=np.__version__, size=list(size),
+    result = dict(benchmark="bench_render", **environment(device), size=list(size),
                   frames=args.frames, settings="step = half the smallest spacing, no refinement, "
                   "early termination, central differences, Blinn-Phong head light",
                   paper_fps=PAPER_FPS, rows=rows)
-    out = Path(args.out)
-    write_text(out, json.dumps(result, indent=1))
-    write_text(out.with_suffix(".md"), markdown(result))
     print(markdown(result))
-    print(f"wrote {out}")
+    write_results(args.out, result, markdown(result))
     return 0
 
 

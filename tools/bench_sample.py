@@ -9,24 +9,17 @@ launches after a warm-up. Writes JSON (default docs/results/bench_sample.json).
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
-import statistics
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pyopencl as cl
+from benchlib import RESULTS, environment, rate, write_results
 from scipy.ndimage import map_coordinates
 
 import bcl
-from bcl.atomic import write_text
-from bcl.filters import FILTERS, fetch_only
-from bcl.programs import get_kernel
-from bcl.sampling import launch, placement_args
-from bcl.storage import upload
+from bcl.filters.registry import FILTERS, fetch_only
+from bcl.filters.sampling import launch, placement_args
+from bcl.kernels import get_kernel, upload
 
 
 def random_points(volume, n, rng):
@@ -50,16 +43,6 @@ def coherent_points(volume, n):
     return (lo + unit.reshape(-1, 3) * (hi - lo)).astype(np.float32)
 
 
-def median_rate(fn, n, repeats):
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return n / statistics.median(times) / 1e6
-
-
 def kernel_rate(device, volume, f, storage, pts, repeats):
     ctx = device.context
     dv = upload(volume, f, storage, device)
@@ -72,15 +55,14 @@ def kernel_rate(device, volume, f, storage, pts, repeats):
     def run():
         launch(device, kernel, dv, placement, pts_buf, out_buf, len(pts))
         device.queue.finish()
-    return median_rate(run, len(pts), repeats)
+    return rate(run, len(pts), repeats)
 
 
 def scipy_rate(cc, pts, repeats):
     r = (pts.astype(np.float64) - cc.origin) / cc.spacing
     coords = np.ascontiguousarray(r[:, ::-1].T)
     data = cc.a
-    return median_rate(lambda: map_coordinates(data, coords, order=1, mode="nearest"),
-                       len(pts), repeats)
+    return rate(lambda: map_coordinates(data, coords, order=1, mode="nearest"), len(pts), repeats)
 
 
 def main(argv=None) -> int:
@@ -89,7 +71,7 @@ def main(argv=None) -> int:
     ap.add_argument("--points", type=int, default=1 << 21)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--storages", default="image,buffer")
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "docs/results/bench_sample.json"))
+    ap.add_argument("--out", default=str(RESULTS / "bench_sample.json"))
     args = ap.parse_args(argv)
 
     device = bcl.default_device()
@@ -109,26 +91,20 @@ def main(argv=None) -> int:
             for name, f in FILTERS.items():
                 vol = cc if f.lattice == "cc" else bcc
                 for storage in args.storages.split(","):
-                    rate = kernel_rate(device, vol, f, storage, pts, args.repeats)
+                    ms = kernel_rate(device, vol, f, storage, pts, args.repeats)
                     bound = kernel_rate(device, vol, fetch_only(f), storage, pts, args.repeats)
                     row = dict(volume=f"{n}^3x2", cc_equivalent=f"{m}^3", points=kind,
                                n_points=len(pts), filter=name, storage=storage,
-                               msamples_per_s=rate, fetch_only_msamples_per_s=bound,
-                               scipy_msamples_per_s=sp, of_bound=rate / bound, vs_scipy=rate / sp)
+                               msamples_per_s=ms, fetch_only_msamples_per_s=bound,
+                               scipy_msamples_per_s=sp, of_bound=ms / bound, vs_scipy=ms / sp)
                     rows.append(row)
-                    print(f"{row['volume']:<12}{kind:<10}{name:<16}{storage:<8}{rate:9.1f}"
-                          f"{bound:9.1f}{rate / bound:9.2f}{sp:8.1f}{rate / sp:9.1f}", flush=True)
+                    print(f"{row['volume']:<12}{kind:<10}{name:<16}{storage:<8}{ms:9.1f}"
+                          f"{bound:9.1f}{ms / bound:9.2f}{sp:8.1f}{ms / sp:9.1f}", flush=True)
     result = dict(
-        benchmark="bench_sample", device=device.name, device_version=d.version.strip(),
-        driver_version=d.driver_version, compute_units=d.max_compute_units,
-        host=platform.platform(), python=sys.version.split()[0], pyopencl=cl.VERSION_TEXT,
-        numpy=np.__version__, cpu_count=os.cpu_count(), repeats=args.repeats,
+        benchmark="bench_sample", **environment(device), repeats=args.repeats,
         timing="kernel only, points resident on the device; median of repeats after a warm-up",
         rows=rows)
-    out = Path(args.out)
-    write_text(out, json.dumps(result, indent=1))
-    write_text(out.with_suffix(".md"), markdown(result))
-    print(f"wrote {out} and {out.with_suffix('.md')}")
+    write_results(args.out, result, markdown(result))
     return 0
 
 

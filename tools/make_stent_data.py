@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bcl.convert import convert
+from bcl.conversion.pipeline import convert
 
 VERSION = "1.15.0"
 CROP = (slice(40, 224), slice(16, 96), slice(24, 96))

@@ -1,0 +1,35 @@
+"""`bcl`: the parser, dispatch to the command modules, and the one-line error convention
+(exit 2 with `bcl: error: ...` for bad input, 130 on Ctrl-C)."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import DeviceError
+from . import convert, demo, info, render, report
+
+COMMANDS = (info, report, demo, render, convert)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="bcl", description="BCC-lattice volume reconstruction in OpenCL")
+    sub = p.add_subparsers(dest="command", required=True)
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (DeviceError, ValueError, TypeError, OSError) as exc:
+        print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("bcl: interrupted; no output was left behind", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

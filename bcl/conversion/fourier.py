@@ -1,0 +1,159 @@
+"""CC to BCC by frequency-domain methods (Csebfalvi & Domonkos, VMV 2009).
+
+`upsample_cc_to_bcc` keeps the CC samples as sub-lattice `a` and computes `b` at the cell
+centres as the band-limited (trigonometric) interpolation of the CC signal: a half-sample
+phase shift along each axis, separable, one 1D FFT per line. `resample_cc_to_bcc` builds a
+sparser BCC lattice (sub-lattice spacing sqrt(2) times the CC spacing, about 29% fewer
+samples) by evaluating the same interpolant at the new points.
+
+Boundaries: "periodic" is the plain DFT (exact for periodic band-limited signals);
+"mirror" first extends each line half-sample symmetrically (x0..x[n-1], x[n-1]..x0, period
+2n), so a non-periodic scan does not ring from the jump between its two ends.
+"""
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.fft
+
+from ..lattice.volume import BCCVolume, CCVolume
+
+BOUNDARIES = ("mirror", "periodic")
+SLAB_BYTES = 64 << 20  # input bytes per slab of the in-place shifts, at most
+SLAB_FRACTION = 16     # and at most 1/16 of the volume: the temporaries stay small beside it
+
+
+def check_boundary(boundary: str) -> str:
+    if boundary not in BOUNDARIES:
+        raise ValueError(f"unknown boundary {boundary!r}; expected one of {BOUNDARIES}")
+    return boundary
+
+
+def _phase(n: int, shift: float) -> np.ndarray:
+    """rfft multipliers that move a period-n signal by `shift` samples (value at m + shift).
+    For even n the Nyquist term cos(pi m) becomes cos(pi (m + shift)) sampled at the grid,
+    whose sine part is invisible to the DFT: its multiplier is cos(pi shift), keeping the
+    result real (0 for a half-sample shift)."""
+    k = np.arange(n // 2 + 1)
+    phase = np.exp(2j * np.pi * k * shift / n)
+    if n % 2 == 0:
+        phase[-1] = np.cos(np.pi * shift)
+    return phase.astype(np.complex64)
+
+
+def shift_lines(x: np.ndarray, axis: int, boundary: str = "mirror", shift: float = 0.5) -> np.ndarray:
+    """The band-limited interpolation of x at `shift` samples further along `axis` (float32)."""
+    check_boundary(boundary)
+    x = np.asarray(x, dtype=np.float32)
+    n = x.shape[axis]
+    if boundary == "mirror":
+        x = np.concatenate([x, np.flip(x, axis)], axis=axis)
+    period = x.shape[axis]
+    spectrum = scipy.fft.rfft(x, axis=axis, workers=-1)
+    shape = [1] * x.ndim
+    shape[axis] = -1
+    spectrum *= _phase(period, shift).reshape(shape)
+    out = scipy.fft.irfft(spectrum, n=period, axis=axis, workers=-1)
+    return np.take(out, np.arange(n), axis=axis) if boundary == "mirror" else out
+
+
+def _slabs(shape: Sequence[int], axis: int, itemsize: int = 4):
+    """Index tuples cutting an array into slabs across an axis other than `axis`, each about
+    min(SLAB_BYTES, volume / SLAB_FRACTION): a slab's temporaries (the mirrored copy, its
+    spectrum, the inverse) are about 7 slabs, so they stay below half the volume."""
+    cut = 0 if axis != 0 else 1
+    total = int(np.prod(shape)) * itemsize
+    line = total // shape[cut]
+    budget = min(SLAB_BYTES, max(total // SLAB_FRACTION, 1 << 20))
+    per = max(1, budget // max(line, 1))
+    for start in range(0, shape[cut], per):
+        idx = [slice(None)] * len(shape)
+        idx[cut] = slice(start, min(start + per, shape[cut]))
+        yield tuple(idx)
+
+
+def half_shift(data: np.ndarray, boundary: str = "mirror", progress: bool = False) -> np.ndarray:
+    """float32 samples of the band-limited signal at the cell centres (+1/2 on every axis),
+    computed axis by axis in slabs, in place in the result: peak memory is the result plus
+    one slab's temporaries. `progress` shows a tqdm bar over the slabs."""
+    from tqdm import tqdm
+
+    check_boundary(boundary)
+    out = np.array(data, dtype=np.float32, order="C", copy=True)
+    work = [(axis, idx) for axis in range(3) for idx in _slabs(out.shape, axis)]
+    for axis, idx in tqdm(work, desc="half-shift", unit="slab", disable=not progress):
+        out[idx] = shift_lines(out[idx], axis, boundary)
+    return out
+
+
+def _cc_input(cc: Any, spacing: Any, origin: Any) -> CCVolume:
+    """A checked CCVolume: `cc` itself, or an array placed by spacing and origin."""
+    return cc if isinstance(cc, CCVolume) else CCVolume(cc, spacing=spacing, origin=origin)
+
+
+def upsample_cc_to_bcc(cc: Any, spacing: float | Sequence[float] = 1.0,
+                       origin: Sequence[float] = (0.0, 0.0, 0.0),
+                       boundary: str = "mirror") -> BCCVolume:
+    """A BCCVolume whose `a` is the CC data and `b` its band-limited interpolation at the cell
+    centres. `cc` is a (nz, ny, nx) array (placed by `spacing`, `origin`) or a CCVolume."""
+    cc = _cc_input(cc, spacing, origin)
+    b = half_shift(cc.a, boundary)
+    b.setflags(write=False)
+    return BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin, signal=cc.signal)
+
+
+def interpolation_matrix(n: int, positions: np.ndarray, boundary: str = "mirror") -> np.ndarray:
+    """(len(positions), n) float32 weights of the trigonometric interpolant of n samples
+    (index units) at `positions`, with the same boundary and Nyquist handling as the shifts."""
+    check_boundary(boundary)
+    period = 2 * n if boundary == "mirror" else n
+    k = np.arange(period // 2 + 1)
+    c = np.full(len(k), 2.0)
+    c[0] = 1.0
+    if period % 2 == 0:
+        c[-1] = 1.0
+    # w_j(x) = (1/P) sum_k c_k cos(2 pi k (x - j) / P), j over one period
+    j = np.arange(period)
+    x = np.asarray(positions, dtype=np.float64)
+    w = np.zeros((len(x), period))
+    for kk, ck in zip(k, c):
+        w += ck * np.cos(2 * np.pi * kk * (x[:, None] - j[None, :]) / period)
+    w /= period
+    if boundary == "mirror":
+        w = w[:, :n] + w[:, ::-1][:, :n]   # sample j and its mirror 2n - 1 - j
+    return w.astype(np.float32)
+
+
+def resample_axis(data: np.ndarray, axis: int, positions: np.ndarray, boundary: str) -> np.ndarray:
+    """The band-limited interpolation of `data` at `positions` (index units) along `axis`."""
+    t = interpolation_matrix(data.shape[axis], positions, boundary)
+    moved = np.moveaxis(np.asarray(data, dtype=np.float32), axis, -1)
+    return np.moveaxis(moved @ t.T, -1, axis)
+
+
+def _resample_grid(data: np.ndarray, start: float, step: Sequence[float], counts: Sequence[int],
+                   boundary: str) -> np.ndarray:
+    out = data
+    for axis in range(3):   # axis 0 = z: step and counts are given in (z, y, x) order here
+        pos = (start + np.arange(counts[axis])) * step[axis]
+        out = resample_axis(out, axis, pos, boundary)
+    return np.ascontiguousarray(out)
+
+
+def resample_cc_to_bcc(cc: Any, spacing: float | Sequence[float] = 1.0,
+                       origin: Sequence[float] = (0.0, 0.0, 0.0), boundary: str = "mirror",
+                       factor: float = float(np.sqrt(2.0))) -> BCCVolume:
+    """A BCC lattice of sub-lattice spacing `factor` times the CC spacing (sqrt(2): about 29%
+    fewer samples than the CC grid, for the same spherical band), by evaluating the CC data's
+    band-limited interpolant. `a` starts at the CC origin and stays inside the CC box."""
+    cc = _cc_input(cc, spacing, origin)
+    check_boundary(boundary)
+    if not factor > 0:
+        raise ValueError(f"factor must be positive, got {factor}")
+    counts = [int(np.floor((n - 1) / factor + 1e-9)) + 1 for n in cc.shape]
+    step = [factor] * 3
+    a = _resample_grid(cc.a, 0.0, step, counts, boundary)
+    b = _resample_grid(cc.a, 0.5, step, counts, boundary)
+    return BCCVolume(a, b, spacing=tuple(factor * h for h in cc.spacing),
+                     origin=cc.origin, signal=cc.signal)

@@ -1,0 +1,111 @@
+"""Convert a CC scan file to a BCC file: read, (optionally) make isotropic, upsample or
+resample, write atomically. Used by `bcl convert` and callable from Python."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..files.atomic import atomic_directory
+from ..files.bccfile import check_output, create_group, describe
+from ..files.readers import Scan, read_scan
+from ..lattice.volume import BCCVolume, CCVolume
+from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
+
+METHODS = ("upsample", "resample")
+
+
+def available_memory() -> int:
+    """Bytes of memory available now (Linux), or 4 GiB where it cannot be told."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 4 << 30
+
+
+def in_memory_peak(shape: Sequence[int]) -> int:
+    """Bytes the in-memory upsampling needs: input as float32, a and b, slab temporaries."""
+    return 3 * int(np.prod(shape)) * 4 + (256 << 20)
+
+
+def make_isotropic(scan: Scan, boundary: str) -> Scan:
+    """Fourier-resample every axis to the smallest spacing (in memory)."""
+    h = np.asarray(scan.spacing, dtype=float)
+    hmin = float(h.min())
+    data = np.asarray(scan.data, dtype=np.float32)
+    for axis_xyz in range(3):
+        if h[axis_xyz] == hmin:
+            continue
+        axis = 2 - axis_xyz                     # data is [z, y, x]
+        n = data.shape[axis]
+        ratio = hmin / h[axis_xyz]              # new step in old index units
+        count = int(np.floor((n - 1) / ratio + 1e-9)) + 1
+        data = resample_axis(data, axis, np.arange(count) * ratio, boundary)
+    return Scan(np.ascontiguousarray(data), (hmin,) * 3, scan.origin,
+                {**scan.source, "isotropic_from": list(scan.spacing)})
+
+
+def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str = "upsample",
+            boundary: str = "mirror", shape: tuple[int, int, int] | None = None,
+            dtype: str | None = None, endian: str = "little", offset: int = 0,
+            spacing: Sequence[float] | None = None, origin: Sequence[float] | None = None,
+            isotropic: bool = False, out_of_core: bool | None = None, chunk: int = 64,
+            client: Any = None, force: bool = False, progress: bool = False,
+            source: dict | None = None) -> Path:
+    """Convert the CC scan at `input` into a BCC file at `output` and return its path.
+
+    `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
+    available memory (or when a dask `client` is given). The input is never modified; the
+    output is written under a temporary name and renamed at the end. `source` adds
+    provenance to the file's `source` attribute."""
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    check_boundary(boundary)
+    out = check_output(output, force, inputs=(input,))
+    scan = read_scan(input, shape, dtype, endian, offset)
+    if spacing is not None:
+        scan.spacing = tuple(float(v) for v in spacing)
+    if origin is not None:
+        scan.origin = tuple(float(v) for v in origin)
+    CCVolume(np.zeros((1, 1, 1)), spacing=scan.spacing, origin=scan.origin)  # validates both
+    if isotropic and len(set(scan.spacing)) > 1:
+        scan = make_isotropic(scan, boundary)
+    dask_mode = out_of_core
+    if dask_mode is None:
+        dask_mode = client is not None or in_memory_peak(scan.data.shape) > available_memory() // 2
+    if dask_mode and method != "upsample":
+        raise ValueError("out-of-core conversion supports method 'upsample' only; "
+                         "resampling runs in memory (use out_of_core=False)")
+    source = {**scan.source, "method": method, "boundary": boundary,
+              "cc_shape": list(scan.data.shape), "cc_spacing": list(scan.spacing),
+              "out_of_core": bool(dask_mode), **(source or {})}
+    if dask_mode:
+        from .outofcore import upsample_into
+        attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source)
+        with atomic_directory(out, force) as tmp:
+            group = create_group(tmp, attrs, ("a", "b"), chunk)
+            upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
+        return out
+    cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
+    if method == "upsample":
+        b = _frozen(half_shift(cc.a, boundary, progress))
+        vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
+    else:
+        vol = resample_cc_to_bcc(cc, boundary=boundary)
+    attrs = describe("bcc", vol.shape, vol.spacing, vol.origin, source)
+    with atomic_directory(out, force) as tmp:
+        group = create_group(tmp, attrs, ("a", "b"))
+        group["a"][...] = vol.a
+        group["b"][...] = vol.b
+    return out
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr

@@ -1,0 +1,125 @@
+"""The BCC file: a zarr (v3) group, self-describing, chunked, readable without bcl.
+
+Layout of `volume.bcc.zarr/`:
+- array `a` (and `b` for a BCC volume), float32, shape (nz, ny, nx), chunks of at most 64^3,
+  compressed losslessly with Blosc (zstd, byte shuffle);
+- group attribute `bcl`: {"format": "bcl-volume", "version": 1, "lattice": "bcc" | "cc",
+  "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "dtype": "float32",
+  "convention": ..., "source": {...}, "signal": {...} or null}.
+`a[k, j, i]` is the sample at `origin + spacing * (i, j, k)`, `b[k, j, i]` at
+`origin + spacing * (i + 1/2, j + 1/2, k + 1/2)`. Any zarr v3 reader opens it:
+`zarr.open_group(path)["b"][:]`, `group.attrs["bcl"]`.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from ..lattice.signals import MarschnerLobb
+from ..lattice.volume import BCCVolume, CCVolume, Volume
+from .atomic import atomic_directory
+
+FORMAT = "bcl-volume"
+VERSION = 1
+CHUNK = 64
+CONVENTION = ("a[k, j, i] at origin + spacing * (i, j, k); "
+              "b[k, j, i] at origin + spacing * (i + 1/2, j + 1/2, k + 1/2)")
+
+
+def chunks_for(shape, chunk: int = CHUNK) -> tuple[int, ...]:
+    return tuple(min(chunk, n) for n in shape)
+
+
+def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
+             signal: Any = None) -> dict:
+    """The `bcl` attribute of a volume file."""
+    sig = None
+    if isinstance(signal, MarschnerLobb):
+        sig = {"name": "marschner_lobb", "fm": signal.fm, "alpha": signal.alpha}
+    return {"format": FORMAT, "version": VERSION, "lattice": lattice,
+            "shape": [int(n) for n in shape], "spacing": [float(h) for h in spacing],
+            "origin": [float(o) for o in origin], "dtype": "float32",
+            "convention": CONVENTION, "source": source or {}, "signal": sig}
+
+
+def check_output(path: str | os.PathLike, force: bool = False,
+                 inputs: tuple[str | os.PathLike, ...] = ()) -> Path:
+    """The output path, after refusing an existing one (unless force), one equal to an input,
+    and a folder that does not exist or cannot be written."""
+    out = Path(path)
+    for inp in inputs:
+        if Path(inp).resolve() == out.resolve():
+            raise ValueError(f"output {out} is the input; choose another output path")
+    if out.exists() and not force:
+        raise ValueError(f"output {out} exists; pass force=True (--force) to replace it")
+    parent = out.resolve().parent
+    if not parent.is_dir():
+        raise ValueError(f"cannot write {out}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"cannot write {out}: folder {parent} is not writable")
+    return out
+
+
+def create_group(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):
+    """A new zarr group at tmp with empty float32 arrays `names` of attrs["shape"], chunked
+    in cubes of `chunk`."""
+    import zarr
+    from zarr.codecs import BloscCodec
+
+    group = zarr.open_group(str(tmp), mode="w-")
+    group.attrs["bcl"] = attrs
+    shape = tuple(attrs["shape"])
+    for name in names:
+        group.create_array(name, shape=shape, dtype="float32", chunks=chunks_for(shape, chunk),
+                           compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
+    return group
+
+
+def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
+         force: bool = False) -> Path:
+    """Write `volume` to a BCC file (a zarr group folder, conventionally *.bcc.zarr)."""
+    if not isinstance(volume, (BCCVolume, CCVolume)):
+        raise TypeError(f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}")
+    out = check_output(path, force)
+    names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
+    attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source, volume.signal)
+    with atomic_directory(out, force) as tmp:
+        group = create_group(tmp, attrs, names)
+        for name in names:
+            group[name][...] = getattr(volume, name)
+    return out
+
+
+def read_attrs(path: str | os.PathLike):
+    """(zarr group, bcl attributes) of a volume file, or a clear error."""
+    import zarr
+
+    p = Path(path)
+    if not p.exists():
+        raise ValueError(f"no such volume file: {p}")
+    try:
+        group = zarr.open_group(str(p), mode="r")
+        attrs = dict(group.attrs["bcl"])
+    except Exception as exc:  # noqa: BLE001 - zarr raises many kinds; all mean "not ours"
+        raise ValueError(f"{p} is not a bcl volume file (a zarr group with a 'bcl' attribute): "
+                         f"{exc}") from None
+    if attrs.get("format") != FORMAT:
+        raise ValueError(f"{p} is not a bcl volume file (format {attrs.get('format')!r})")
+    if attrs.get("version", 0) > VERSION:
+        raise ValueError(f"{p} has version {attrs['version']}; this bcl reads up to {VERSION}")
+    return group, attrs
+
+
+def load(path: str | os.PathLike) -> Volume:
+    """Read a volume file written by `save` or `bcl convert` into memory."""
+    group, attrs = read_attrs(path)
+    sig = attrs.get("signal")
+    signal = MarschnerLobb(sig["fm"], sig["alpha"]) if sig and sig.get("name") == "marschner_lobb" else None
+    kw = dict(spacing=attrs["spacing"], origin=attrs["origin"], signal=signal)
+    if attrs["lattice"] == "bcc":
+        vol = BCCVolume(group["a"][...], group["b"][...], **kw)
+    else:
+        vol = CCVolume(group["a"][...], **kw)
+    vol.source = attrs.get("source", {})
+    return vol

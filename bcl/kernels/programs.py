@@ -1,0 +1,78 @@
+"""Assemble and build OpenCL programs: one program per filter, storage, skeleton and option set.
+
+A program's source is cl/common.h + cl/storage/<storage>.h + the filter (or analytic signal)
++ any generated parts (host/C structs) + a skeleton (cl/sample.cl, cl/render/raycast.cl),
+joined here (no #include, so the build does not depend on include paths or on pyopencl's
+cache tracking them). Each part starts with `#line 1 "<file>"`, so a compiler message names
+the real file and line. One program per filter also avoids a PoCL crash when one kernel picks
+between two samplers at run time (BCC-NOTES).
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import Protocol
+
+import pyopencl as cl
+
+from ..device import Device
+from ..files.paths import shipped
+from .storage import storage_defines
+
+
+class KernelPart(Protocol):
+    """What a program needs from the function the skeleton calls: a filter or a signal."""
+
+    name: str
+    image_layout: str | None  # the image layout it reads (None: it reads no volume)
+
+    @property
+    def source(self) -> str: ...
+
+    @property
+    def defines(self) -> tuple[str, ...]: ...
+
+
+def kernel_dir() -> Path:
+    """Where the .cl sources are (bcl/cl when installed, the checkout's cl/ otherwise)."""
+    return shipped("cl", "common.h")
+
+
+@lru_cache(maxsize=None)
+def read_source(name: str) -> str:
+    """The text of cl/<name>."""
+    return (kernel_dir() / name).read_text()
+
+
+def build_options(part: KernelPart, storage: str, count_fetches: bool = False,
+                  defines: tuple[str, ...] = ()) -> list[str]:
+    """-D options: the part's own defines, the storage's, then the caller's."""
+    opts = [*part.defines, *storage_defines(storage, part.image_layout), *defines]
+    if count_fetches:
+        opts.append("BCL_COUNT_FETCHES")
+    return [f"-D{d}" for d in opts]
+
+
+def program_source(part: KernelPart, storage: str, skeleton: str,
+                   generated: tuple[tuple[str, str], ...] = ()) -> str:
+    """The whole program text: each file (or generated (name, text) part) after a #line."""
+    storage_defines(storage)  # validates the storage name
+    files = [(p, read_source(p)) for p in ("common.h", f"storage/{storage}.h", part.source)]
+    parts = [*files, *generated, (skeleton, read_source(skeleton))]
+    return "\n".join(f'#line 1 "{name}"\n{text}' for name, text in parts)
+
+
+def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
+               skeleton: str = "sample.cl", count_fetches: bool = False,
+               defines: tuple[str, ...] = (),
+               generated: tuple[tuple[str, str], ...] = ()) -> cl.Kernel:
+    """Kernel `kernel` of the program for (part, storage, skeleton, defines, generated parts),
+    built once per device. `defines` are extra NAME or NAME=VALUE build-time defines."""
+    key = (part, storage, skeleton, count_fetches, defines, generated, kernel)
+    k = device.kernels.get(key)
+    if k is None:
+        src = program_source(part, storage, skeleton, generated)
+        opts = build_options(part, storage, count_fetches, defines)
+        prog = cl.Program(device.context, src).build(options=opts)
+        k = device.kernels[key] = cl.Kernel(prog, kernel)
+    return k

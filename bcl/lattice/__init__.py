@@ -1,0 +1,4 @@
+"""The lattices: BCC and CC volumes with their world placement, analytic signals, built-in datasets."""
+from .volume import BCCVolume, CCVolume, Volume
+
+__all__ = ["BCCVolume", "CCVolume", "Volume"]

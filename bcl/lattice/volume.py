@@ -1,0 +1,178 @@
+"""BCC and CC volumes: validated, read-only float32 samples with their world placement.
+
+Conventions (BCC-NOTES): `a[k, j, i]` sits at `origin + h * (i, j, k)` and `b[k, j, i]` at
+`origin + h * (i + 1/2, j + 1/2, k + 1/2)`, with `h` the per-axis spacing `(hx, hy, hz)`.
+"""
+from __future__ import annotations
+
+from functools import cached_property
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+Signal = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+def _samples(arr: Any, name: str) -> np.ndarray:
+    """A read-only float32 copy of a finite, non-empty 3D real array, or a clear error."""
+    a = np.asarray(arr)
+    if a.dtype == object or not (np.issubdtype(a.dtype, np.integer)
+                                 or np.issubdtype(a.dtype, np.floating)
+                                 or a.dtype == np.bool_):
+        raise TypeError(f"{name} must hold real numbers (integer or float), not dtype {a.dtype}")
+    if a.ndim != 3:
+        raise ValueError(f"{name} must be a 3D array indexed [z, y, x], got {a.ndim}D with shape {a.shape}")
+    if 0 in a.shape:
+        raise ValueError(f"{name} is empty (shape {a.shape}); every axis needs at least one sample")
+    if a.dtype == np.float32 and a.flags.c_contiguous and not a.flags.writeable and a.base is None:
+        out = a  # already a volume's own read-only samples: share, do not copy
+    else:
+        out = np.array(a, dtype=np.float32, order="C", copy=True)
+    bad = ~np.isfinite(out)
+    if bad.any():
+        k, j, i = np.argwhere(bad)[0]
+        raise ValueError(f"{name} holds {int(bad.sum())} NaN or inf samples (first at "
+                         f"[z={k}, y={j}, x={i}]); replace them before building a volume")
+    out.setflags(write=False)
+    return out
+
+
+def _triple(value: Any, name: str, positive: bool) -> tuple[float, float, float]:
+    v = np.asarray(value, dtype=np.float64)
+    if v.ndim == 0:
+        v = np.repeat(v, 3)
+    if v.shape != (3,):
+        raise ValueError(f"{name} must be a scalar or an (x, y, z) triple, got shape {v.shape}")
+    if not np.all(np.isfinite(v)) or (positive and np.any(v <= 0)):
+        need = "positive and finite" if positive else "finite"
+        raise ValueError(f"{name} must be {need}, got {tuple(v.tolist())}")
+    return tuple(float(x) for x in v)  # type: ignore[return-value]
+
+
+class _Placed:
+    """Spacing and origin shared by BCC and CC volumes."""
+
+    spacing: tuple[float, float, float]
+    origin: tuple[float, float, float]
+    signal: Signal | None
+
+    def _place(self, spacing: Any, origin: Any, signal: Signal | None) -> None:
+        self.spacing = _triple(spacing, "spacing", positive=True)
+        self.origin = _triple(origin, "origin", positive=False)
+        self.signal = signal
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(nz, ny, nx) of one (sub-)lattice."""
+        return self.a.shape  # type: ignore[attr-defined]
+
+    @cached_property
+    def value_range(self) -> tuple[float, float]:
+        """(min, max) over every sample; computed once (the samples are read-only)."""
+        return (min(float(x.min()) for x in self.planes), max(float(x.max()) for x in self.planes))
+
+    @property
+    def planes(self) -> tuple[np.ndarray, ...]:
+        """The sub-lattices in storage order: (a, b) on BCC, (a,) on CC."""
+        raise NotImplementedError
+
+    @property
+    def bounds(self) -> tuple[tuple[float, float], ...]:
+        """((x0, x1), (y0, y1), (z0, z1)): the box spanned by the samples of `a`."""
+        n = self.shape[::-1]
+        return tuple((o, o + h * (m - 1)) for o, h, m in zip(self.origin, self.spacing, n))
+
+
+class BCCVolume(_Placed):
+    """A BCC volume: two interleaved CC sub-lattices `a` and `b` of the same shape."""
+
+    lattice = "bcc"
+
+    def __init__(self, a: Any, b: Any, spacing: float | Sequence[float] = 1.0,
+                 origin: Sequence[float] = (0.0, 0.0, 0.0), signal: Signal | None = None) -> None:
+        self.a = _samples(a, "a")
+        self.b = _samples(b, "b")
+        if self.a.shape != self.b.shape:
+            raise ValueError(f"a and b must have the same shape, got {self.a.shape} and {self.b.shape}")
+        self._place(spacing, origin, signal)
+
+    @classmethod
+    def from_function(cls, f: Signal, shape: Sequence[int],
+                      bounds: Sequence[Sequence[float]]) -> "BCCVolume":
+        """Sample f(x, y, z) on both sub-lattices; `a` spans `bounds` ((x0, x1), (y0, y1), (z0, z1))
+        with `shape` (nz, ny, nx) samples, `b` sits at the cell centres (its last layer half a
+        cell beyond the upper bounds). The volume keeps `f` as its analytic signal."""
+        shape, origin, spacing = _grid(shape, bounds)
+        a = _evaluate(f, shape, origin, spacing, 0.0)
+        b = _evaluate(f, shape, origin, spacing, 0.5)
+        return cls(a, b, spacing=spacing, origin=origin, signal=f)
+
+    @property
+    def planes(self) -> tuple[np.ndarray, ...]:
+        return (self.a, self.b)
+
+    @property
+    def samples(self) -> int:
+        return 2 * self.a.size
+
+    def __repr__(self) -> str:
+        nz, ny, nx = self.shape
+        return f"BCCVolume({nx}x{ny}x{nz} x 2, spacing={self.spacing}, origin={self.origin})"
+
+
+class CCVolume(_Placed):
+    """A plain cubic volume: `data[k, j, i]` at `origin + h * (i, j, k)`."""
+
+    lattice = "cc"
+
+    def __init__(self, data: Any, spacing: float | Sequence[float] = 1.0,
+                 origin: Sequence[float] = (0.0, 0.0, 0.0), signal: Signal | None = None) -> None:
+        self.a = _samples(data, "data")
+        self._place(spacing, origin, signal)
+
+    @property
+    def data(self) -> np.ndarray:
+        return self.a
+
+    @classmethod
+    def from_function(cls, f: Signal, shape: Sequence[int],
+                      bounds: Sequence[Sequence[float]]) -> "CCVolume":
+        """Sample f(x, y, z) with `shape` (nz, ny, nx) samples spanning `bounds`."""
+        shape, origin, spacing = _grid(shape, bounds)
+        return cls(_evaluate(f, shape, origin, spacing, 0.0), spacing=spacing, origin=origin, signal=f)
+
+    @property
+    def planes(self) -> tuple[np.ndarray, ...]:
+        return (self.a,)
+
+    @property
+    def samples(self) -> int:
+        return self.a.size
+
+    def __repr__(self) -> str:
+        nz, ny, nx = self.shape
+        return f"CCVolume({nx}x{ny}x{nz}, spacing={self.spacing}, origin={self.origin})"
+
+
+def _grid(shape: Sequence[int], bounds: Sequence[Sequence[float]]):
+    shape = tuple(int(n) for n in shape)
+    if len(shape) != 3 or min(shape) < 2:
+        raise ValueError(f"shape must be (nz, ny, nx) with at least 2 samples per axis, got {shape}")
+    bnd = np.asarray(bounds, dtype=np.float64)
+    if bnd.shape != (3, 2) or not np.all(np.isfinite(bnd)) or np.any(bnd[:, 1] <= bnd[:, 0]):
+        raise ValueError(f"bounds must be ((x0, x1), (y0, y1), (z0, z1)) with x0 < x1 etc., got {bounds}")
+    n = np.array(shape[::-1]) - 1
+    spacing = tuple((bnd[:, 1] - bnd[:, 0]) / n)
+    origin = tuple(bnd[:, 0])
+    return shape, origin, spacing
+
+
+def _evaluate(f: Signal, shape, origin, spacing, shift: float) -> np.ndarray:
+    nz, ny, nx = shape
+    z, y, x = np.meshgrid(*(o + h * (np.arange(m) + shift)
+                            for o, h, m in zip(origin[::-1], spacing[::-1], (nz, ny, nx))),
+                          indexing="ij")
+    return np.asarray(f(x, y, z), dtype=np.float64)
+
+
+Volume = BCCVolume | CCVolume

@@ -1,0 +1,7 @@
+"""Rendering: the camera, the stateful ray caster (`Renderer`) and its shading. (Named
+`rendering`, not `render`, because `bcl.render` is the public one-frame function.)"""
+from .camera import Camera
+from .renderer import Renderer, render
+from .shading import Shading
+
+__all__ = ["Camera", "Renderer", "Shading", "render"]

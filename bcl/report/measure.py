@@ -1,0 +1,311 @@
+"""`bcl report`: the paper's Tables 1 and 2 and an accuracy table, measured on one device.
+
+Every number comes from a measurement made here: lookups from the fetch-counting build,
+arithmetic from the kernel source (bcl.opcount), frames per second from timed renders,
+errors against the analytic signal. `measure` returns a plain dict (what report.json holds);
+bcl.report_files turns it into tables, CSV files and plots.
+"""
+from __future__ import annotations
+
+import platform
+import sys
+import warnings
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, NamedTuple, Sequence
+
+import numpy as np
+import pyopencl as cl
+
+from ..device import Device
+from ..errors import DeviceError
+from ..filters.registry import FILTERS, get_filter
+from ..filters.sampling import count_fetches, sample
+from ..kernels.opcount import operation_counts
+from ..kernels.storage import STORAGES, resolve_storage
+from ..lattice import datasets as builtin
+from ..lattice.volume import BCCVolume, CCVolume, Volume
+from ..rendering.camera import Camera
+from ..rendering.renderer import Renderer
+from .accuracy import angular_errors, central_gradient, image_errors, interior_points, value_errors
+from .paper import PAPER, PAPER_DEVICE, TABLE1, TABLE2_FPS, paper_ratios
+from .timing import median_seconds
+
+REPORT_FILTERS = tuple(FILTERS)   # "all": every registered filter
+LOOKUP_POINTS = 4096
+
+
+@dataclass
+class Dataset:
+    """A volume to report on, with how it was made. `cc_twin`: the same signal on a CC grid
+    with about as many samples, for cc-trilinear (what BCC buys)."""
+
+    key: str
+    label: str
+    volume: BCCVolume
+    iso: float
+    made: str
+    azimuth: float = 30.0
+    elevation: float = 20.0
+    cc_twin: CCVolume | None = None
+
+    def volume_for(self, filter_name: str) -> Volume | None:
+        return self.cc_twin if get_filter(filter_name).lattice == "cc" else self.volume
+
+
+def _ml() -> Dataset:
+    n_cc = builtin.cc_edge_matching(64)
+    return Dataset("ml", "ML 64^3x2", builtin.marschner_lobb(64), 0.5,
+                   "Marschner-Lobb (fM = 6, alpha = 0.25) sampled directly on the BCC lattice, "
+                   "64^3 samples per sub-lattice on [-1, 1]^3; cc-trilinear uses the same signal "
+                   f"sampled on a CC grid of {n_cc}^3 = {n_cc**3:,} samples (BCC: {2 * 64**3:,})",
+                   cc_twin=builtin.marschner_lobb_cc(n_cc))
+
+
+def _describe_source(source: dict) -> str:
+    parts = [f"{source.get('package', 'a scan')} ({source.get('file', source.get('path', '?'))})"]
+    if "method" in source:
+        parts.append(f"converted to BCC by frequency-domain {source['method']} "
+                     f"({source.get('boundary', '?')} boundary)")
+    if "licence" in source:
+        parts.append(f"licence {source['licence']}")
+    if "note" in source:
+        parts.append(source["note"])
+    return "; ".join(parts)
+
+
+def _stent() -> Dataset:
+    vol = builtin.stent()
+    return Dataset("stent", "stent CT", vol, 10.0, _describe_source(vol.source),
+                   azimuth=90.0, elevation=5.0)
+
+
+def _file(spec: str) -> Dataset:
+    from ..files.bccfile import load
+
+    path, _, iso = spec.partition(":")
+    vol = load(path)
+    if not isinstance(vol, BCCVolume):
+        raise ValueError(f"{path} holds a CC volume; the report needs a BCC volume "
+                         f"(make one with 'bcl convert')")
+    level = float(iso) if iso else float(0.5 * (vol.a.min() + vol.a.max()))
+    return Dataset(spec, Path(path).name, vol, level, _describe_source(getattr(vol, "source", {})))
+
+
+BUILTIN_DATASETS = {"ml": _ml, "stent": _stent}
+
+
+def load_datasets(spec: str | Sequence[str]) -> list[Dataset]:
+    """Datasets from 'ml', 'stent' or PATH[:ISO] of a BCC file, comma-separated or a list."""
+    names = [s.strip() for s in (spec.split(",") if isinstance(spec, str) else spec) if s.strip()]
+    if not names:
+        raise ValueError("no datasets given; valid: ml, stent, or PATH[:ISO] of a BCC file")
+    out = []
+    for name in names:
+        if name in BUILTIN_DATASETS:
+            out.append(BUILTIN_DATASETS[name]())
+        elif Path(name.partition(":")[0]).exists():
+            out.append(_file(name))
+        else:
+            raise ValueError(f"unknown dataset {name!r}; valid: {', '.join(BUILTIN_DATASETS)}, "
+                             f"or PATH[:ISO] of an existing BCC file")
+    return out
+
+
+def parse_filters(spec: str | Sequence[str]) -> list[str]:
+    """'all' or a comma-separated list of filter names (unknown names list the valid ones)."""
+    names = list(REPORT_FILTERS) if spec == "all" else (
+        [s.strip() for s in spec.split(",") if s.strip()] if isinstance(spec, str) else list(spec))
+    for name in names:
+        get_filter(name)
+    if not names:
+        raise ValueError(f"no filters given; valid: all, {', '.join(FILTERS)}")
+    return names
+
+
+@dataclass
+class Settings:
+    """What the report measures with. The renders follow the paper: equidistant steps of half
+    the smallest spacing, first hit, early termination, Blinn-Phong head light, central
+    differences (offset half the smallest spacing), no hit refinement."""
+
+    size: tuple[int, int] = (512, 512)
+    frames: int = 5
+    points: int = 1_000_000
+    storages: tuple[str, ...] = ("auto",)
+    seed: int = 0
+    quick: bool = False
+    paper_settings: str = field(default=(
+        "equidistant steps of half the smallest spacing, first hit, early ray termination, "
+        "Blinn-Phong head light, gradients by central differences (offset half the smallest "
+        "spacing), no hit refinement"), init=False)
+
+    def __post_init__(self) -> None:
+        w, h = self.size
+        if min(w, h) < 1 or self.frames < 1 or self.points < 1:
+            raise ValueError(f"size, frames and points must be positive, got size {w}x{h}, "
+                             f"frames {self.frames}, points {self.points}")
+        for st in self.storages:
+            if st not in ("auto", *STORAGES):
+                raise ValueError(f"unknown storage {st!r}; expected auto or one of {STORAGES}")
+
+
+QUICK = dict(size=(128, 128), frames=2)
+
+
+def device_info(device: Device) -> dict:
+    d = device.cl_device
+    return {"name": device.name, "platform": d.platform.name.strip(), "driver": d.driver_version,
+            "version": d.version.strip(), "type": cl.device_type.to_string(d.type),
+            "compute_units": d.max_compute_units}
+
+
+def versions() -> dict:
+    import scipy
+    import skimage
+
+    from .. import __version__
+    return {"bcl": __version__, "pyopencl": cl.VERSION_TEXT, "numpy": np.__version__,
+            "scipy": scipy.__version__, "scikit-image": skimage.__version__,
+            "python": sys.version.split()[0], "host": platform.platform()}
+
+
+class Task(NamedTuple):
+    what: str
+    filter: str
+    dataset: str | None
+    run: Callable[[], None]
+
+
+class Report:
+    """The result being filled in, task by task; `data` is report.json."""
+
+    def __init__(self, device: Device, sets: list[Dataset], filters: list[str], settings: Settings):
+        self.device, self.sets, self.filters, self.settings = device, sets, filters, settings
+        self.storages = [resolve_storage(s, device) for s in settings.storages]
+        self.frames: dict[str, dict[str, np.ndarray]] = {}
+        self.data = {
+            "report": "bcl report", "complete": False, "interrupted": False,
+            "device": device_info(device), "versions": versions(),
+            "settings": {**asdict(settings), "storages": self.storages},
+            "datasets": {s.key: {"label": s.label, "shape_zyx": list(s.volume.shape),
+                                 "samples": s.volume.samples, "iso": s.iso, "made": s.made,
+                                 "analytic": s.volume.signal is not None} for s in sets},
+            "paper": {"source": PAPER, "device": PAPER_DEVICE, "table1": TABLE1,
+                      "table2_fps": TABLE2_FPS, "table2_ratios_ml": paper_ratios("ML")},
+            "filters": {name: {"summary": get_filter(name).summary, "lattice": get_filter(name).lattice,
+                               "paper": TABLE1.get(name), "fps": {}, "fps_by_storage": {},
+                               "samples": {}} for name in filters},
+            "skipped": [],
+        }
+
+    def skip(self, what: str, filter: str, dataset: str | None, reason: str) -> None:
+        self.data["skipped"].append({"what": what, "filter": filter, "dataset": dataset,
+                                     "reason": " ".join(str(reason).split())})
+
+    def tasks(self) -> list[Task]:
+        """Every measurement, in the order they run."""
+        out = [Task("lookups", name, None, lambda n=name: self.table1(n)) for name in self.filters]
+        for ds in self.sets:
+            analytic = ds.volume.signal is not None
+            if analytic:
+                out.append(Task("analytic frame", "analytic", ds.key, lambda d=ds: self.analytic_frame(d)))
+            for name in self.filters:
+                out += [Task(f"fps ({st})", name, ds.key, lambda n=name, d=ds, s=st: self.fps(n, d, s))
+                        for st in self.storages]
+                if analytic:
+                    out.append(Task("accuracy", name, ds.key, lambda n=name, d=ds: self.accuracy(n, d)))
+        return out
+
+    def table1(self, name: str) -> None:
+        f = get_filter(name)
+        entry = self.data["filters"][name]
+        entry["operations"] = operation_counts(f)
+        vol = next((v for v in (ds.volume_for(name) for ds in self.sets) if v is not None), None)
+        if vol is None:
+            self.skip("lookups", name, None, f"no dataset on the {f.lattice.upper()} lattice")
+            return
+        pts = interior_points(vol, LOOKUP_POINTS, self.settings.seed)
+        counts = count_fetches(vol, pts, name, device=self.device, storage=self.storages[0])
+        entry["lookups"] = int(np.median(counts))
+        entry["lookups_range"] = [int(counts.min()), int(counts.max())]
+
+    def _frame_args(self, ds: Dataset) -> dict:
+        camera = Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
+        return dict(iso=ds.iso, camera=camera, size=self.settings.size, refine=False)
+
+    def analytic_frame(self, ds: Dataset) -> None:
+        renderer = Renderer(ds.volume, "analytic", device=self.device)
+        self.frames.setdefault(ds.key, {})["analytic"] = renderer.frame(**self._frame_args(ds))
+
+    def fps(self, name: str, ds: Dataset, storage: str) -> None:
+        vol = ds.volume_for(name)
+        if vol is None:
+            self.skip("fps", name, ds.key, f"{ds.label} has no CC version with the same number of samples")
+            return
+        renderer = Renderer(vol, name, device=self.device, storage=storage)
+        kw = self._frame_args(ds)
+        last = {}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # an iso outside the range: an empty frame, counted
+            seconds = median_seconds(lambda: last.update(frame=renderer.frame(**kw)),
+                                     self.settings.frames)
+        fps, frame = 1.0 / seconds, last["frame"]
+        entry = self.data["filters"][name]
+        entry["fps_by_storage"].setdefault(storage, {})[ds.key] = fps
+        if storage == self.storages[0]:
+            entry["fps"][ds.key] = fps
+            entry["samples"][ds.key] = vol.samples
+            self.frames.setdefault(ds.key, {})[name] = frame
+
+    def accuracy(self, name: str, ds: Dataset) -> None:
+        vol = ds.volume_for(name)
+        if vol is None:
+            self.skip("accuracy", name, ds.key, f"{ds.label} has no CC version")
+            return
+        signal = ds.volume.signal
+        pts = interior_points(ds.volume, self.settings.points, self.settings.seed)
+        st = self.storages[0]
+        values = sample(vol, pts, name, device=self.device, storage=st)
+        entry = self.data["filters"][name]
+        for key, v in value_errors(values, signal(*pts.T)).items():
+            entry.setdefault(key, {})[ds.key] = v
+        delta = 0.5 * min(vol.spacing)
+        grad = central_gradient(vol, pts, name, delta, device=self.device, storage=st)
+        entry.setdefault("gradient", {})[ds.key] = angular_errors(grad, signal.gradient(*pts.T))
+        frames = self.frames.get(ds.key, {})
+        if "analytic" in frames and name in frames:
+            for key, v in image_errors(frames[name], frames["analytic"]).items():
+                entry.setdefault(key, {})[ds.key] = v
+
+    def ratios(self) -> None:
+        """fps over box-nearest's, per dataset, where both were measured."""
+        base = self.data["filters"].get("box-nearest", {}).get("fps", {})
+        for entry in self.data["filters"].values():
+            entry["fps_ratio_to_box_nearest"] = {
+                k: v / base[k] for k, v in entry["fps"].items() if k in base and base[k] > 0}
+
+
+def measure(device: Device, sets: list[Dataset], filters: list[str], settings: Settings,
+            progress: bool | None = None) -> Report:
+    """Run every measurement; a DeviceError or OpenCL error skips that cell with its reason,
+    Ctrl-C stops and marks the report interrupted (what was finished stays)."""
+    from tqdm import tqdm
+
+    report = Report(device, sets, filters, settings)
+    bar = tqdm(report.tasks(), desc="bcl report", unit="task", file=sys.stderr,
+               disable=None if progress is None else not progress)
+    try:
+        for task in bar:
+            bar.set_postfix_str(f"{task.what} {task.filter} {task.dataset or ''}")
+            try:
+                task.run()
+            except (DeviceError, cl.Error) as exc:
+                report.skip(task.what, task.filter, task.dataset, f"{type(exc).__name__}: {exc}")
+        report.data["complete"] = True
+    except KeyboardInterrupt:
+        report.data["interrupted"] = True
+    finally:
+        bar.close()
+        report.ratios()
+    return report

@@ -1,0 +1,28 @@
+"""The fetch counter: texture reads per evaluation equal the paper's Table 1."""
+import numpy as np
+import pytest
+
+import bcl
+
+PAPER_TABLE_1 = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
+                 "cc-trilinear": 1}
+
+
+@pytest.mark.parametrize("name", list(PAPER_TABLE_1))
+def test_fetch_counts_match_the_paper(name, volume, device, storage):
+    vol = volume if bcl.FILTERS[name].lattice == "bcc" else bcl.CCVolume(volume.a)
+    pts = np.random.default_rng(7).uniform(-1, 8, size=(500, 3))
+    counts = bcl.count_fetches(vol, pts, name, device=device, storage=storage)
+    assert counts.shape == (500,)
+    assert np.all(counts == PAPER_TABLE_1[name])
+    assert bcl.FILTERS[name].fetches == PAPER_TABLE_1[name]
+
+
+def test_counting_build_gives_the_same_values(volume, device, storage):
+    pts = np.random.default_rng(8).uniform(0, 6, size=(200, 3))
+    plain = bcl.sample(volume, pts, "dc-linear", device=device, storage=storage)
+    from bcl.filters.registry import get_filter
+    from bcl.filters.sampling import check_points, run_filter
+    counted, _ = run_filter(volume, check_points(pts), get_filter("dc-linear"), device, storage,
+                            count_fetches=True)
+    np.testing.assert_array_equal(plain, counted)

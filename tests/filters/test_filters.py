@@ -1,0 +1,123 @@
+"""Each filter against its independent reference (tests/reference.py), and the properties the
+filters must have: partition of unity, linear reproduction, interpolation, border behaviour."""
+import itertools
+
+import numpy as np
+import pytest
+
+import bcl
+from bcl.filters.registry import filters_for
+from support.references import index_to_world, reference, world_to_index
+from support.tolerances import atol
+from support.volumes import random_bcc
+
+BCC_FILTERS = filters_for("bcc")
+INTERPOLATING = [n for n in BCC_FILTERS if bcl.FILTERS[n].interpolating]
+
+
+def points_for(volume, r) -> np.ndarray:
+    """float32 world points for a-index positions r, and r recomputed from those points."""
+    pts = index_to_world(r, volume.origin, volume.spacing).astype(np.float32)
+    return pts, world_to_index(pts, volume.origin, volume.spacing)
+
+
+def check(volume, name, r, device, storage):
+    pts, r_exact = points_for(volume, r)
+    got = bcl.sample(volume, pts, name, device=device, storage=storage)
+    want = reference(name, volume, r_exact)
+    assert got.dtype == np.float32 and got.shape == (len(r),)
+    assert np.all(np.isfinite(got))
+    np.testing.assert_allclose(got, want, rtol=0, atol=atol(device, storage))
+
+
+@pytest.mark.parametrize("shape", [(7, 9, 11), (6, 5, 8)])
+@pytest.mark.parametrize("name", BCC_FILTERS)
+def test_bcc_filter_matches_reference(name, shape, device, storage):
+    vol = random_bcc(shape=shape, seed=shape[0])
+    nz, ny, nx = shape
+    rng = np.random.default_rng(2)
+    r = rng.uniform([-1.5, -1.5, -1.5], [nx + 0.5, ny + 0.5, nz + 0.5], size=(3000, 3))
+    check(vol, name, r, device, storage)
+
+
+def test_cc_trilinear_matches_scipy(device, storage):
+    rng = np.random.default_rng(3)
+    vol = bcl.CCVolume(rng.random((5, 8, 13)), spacing=(0.3, 1.1, 0.6), origin=(4, -2, 0.5))
+    r = rng.uniform(-1.5, 13.5, size=(3000, 3)) * [1, 8 / 13, 5 / 13]
+    check(vol, "cc-trilinear", r, device, storage)
+
+
+@pytest.mark.parametrize("name", BCC_FILTERS)
+def test_singular_points_are_finite_and_exact(name, volume, device, storage):
+    """Points on faces, edges and vertices of the tetrahedra (multiples of 1/8 of a cell,
+    ties between |d| components, zero components, |d| = 1/2): the removable singularity of
+    Eq. 19 must give the limit value, never NaN or inf."""
+    grid = np.arange(2.0, 4.01, 0.125)
+    r = np.array(list(itertools.product(grid, repeat=3)))
+    check(volume, name, r, device, storage)
+
+
+@pytest.mark.parametrize("name", BCC_FILTERS)
+def test_partition_of_unity(name, device, storage):
+    shape = (6, 7, 5)
+    vol = bcl.BCCVolume(np.full(shape, 0.75), np.full(shape, 0.75), spacing=0.4)
+    pts = np.random.default_rng(4).uniform(-3, 5, size=(2000, 3))
+    got = bcl.sample(vol, pts, name, device=device, storage=storage)
+    np.testing.assert_allclose(got, 0.75, rtol=0, atol=atol(device, storage))
+
+
+@pytest.mark.parametrize("name", BCC_FILTERS + ["cc-trilinear"])
+def test_linear_functions_are_reproduced(name, device, storage):
+    def lin(x, y, z):
+        return 0.3 + 0.5 * x - 0.2 * y + 0.1 * z
+
+    bounds = ((-1, 2), (0, 1.5), (-2, 1))
+    cls = bcl.CCVolume if name == "cc-trilinear" else bcl.BCCVolume
+    vol = cls.from_function(lin, (9, 8, 10), bounds)
+    rng = np.random.default_rng(5)
+    # One cell inside the box of a: below its first half cell, b is clamped, not linear.
+    h = np.array(vol.spacing)
+    lo, hi = np.array(bounds)[:, 0] + h, np.array(bounds)[:, 1] - h
+    pts = rng.uniform(lo, hi, size=(3000, 3)).astype(np.float32)
+    got = bcl.sample(vol, pts, name, device=device, storage=storage)
+    np.testing.assert_allclose(got, lin(*pts.astype(np.float64).T), rtol=0,
+                               atol=3 * atol(device, storage))
+
+
+def test_the_interpolating_filters_are_those_known_to_interpolate():
+    assert set(INTERPOLATING) == {"box-nearest", "box-linear", "dc-linear"}
+
+
+@pytest.mark.parametrize("name", INTERPOLATING)
+def test_interpolating_filters_hit_the_samples(name, volume, device, storage):
+    nz, ny, nx = volume.shape
+    k, j, i = (g.ravel() for g in np.meshgrid(*map(np.arange, volume.shape), indexing="ij"))
+    ra = np.stack([i, j, k], axis=1).astype(np.float64)
+    for r, samples in ((ra, volume.a[k, j, i]), (ra + 0.5, volume.b[k, j, i])):
+        pts, _ = points_for(volume, r)
+        got = bcl.sample(volume, pts, name, device=device, storage=storage)
+        np.testing.assert_allclose(got, samples, rtol=0, atol=atol(device, storage))
+
+
+def test_bspline_is_not_interpolating(volume, device):
+    """A sanity check that the B-spline reference is not secretly the box spline."""
+    pts, _ = points_for(volume, np.array([[3.0, 4.0, 2.0]]))
+    got = bcl.sample(volume, pts, "bspline-linear", device=device, storage="buffer")
+    assert abs(got[0] - volume.a[2, 4, 3]) > 1e-3
+
+
+def test_box_nearest_equals_box_linear(volume, device, storage):
+    pts = np.random.default_rng(6).uniform(-2, 12, size=(5000, 3))
+    near = bcl.sample(volume, pts, "box-nearest", device=device, storage=storage)
+    lin = bcl.sample(volume, pts, "box-linear", device=device, storage=storage)
+    np.testing.assert_allclose(near, lin, rtol=0, atol=2 * atol(device, storage))
+
+
+@pytest.mark.parametrize("name", ["box-linear", "box-nearest", "bspline-linear"])
+def test_border_is_clamp_to_edge_far_outside(name, device, storage):
+    """Far outside, values are those of the clamp-extended lattice: finite and exact.
+    Power-of-two spacing keeps the float32 world-to-index step exact at 1e5 cells."""
+    volume = random_bcc(spacing=(0.5, 0.25, 2.0), origin=(-1.0, 0.5, 2.0))
+    r = np.array([[-40.3, 2.2, 3.1], [5.5, -17.25, 1.0], [2.0, 3.0, 250.75],
+                  [-1e4, -1e4, -1e4], [1e5 + 0.3, 4.4, -2.6], [10.9, 8.9, 6.9]])
+    check(volume, name, r, device, storage)

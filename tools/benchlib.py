@@ -1,0 +1,44 @@
+"""What the benchmarks share: one timing helper (bcl's own median), the environment every
+result names, and one writer of JSON plus its markdown table."""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from bcl.files.atomic import write_text
+from bcl.report.timing import median_seconds
+
+RESULTS = Path(__file__).resolve().parent.parent / "docs" / "results"
+
+
+def rate(run: Callable[[], object], n: int, repeats: int) -> float:
+    """Million items per second: n over the median time of `repeats` runs after a warm-up."""
+    return n / median_seconds(run, repeats) / 1e6
+
+
+def environment(device=None) -> dict:
+    """The machine (and OpenCL device) a result was measured on."""
+    env = {"host": platform.platform(), "python": sys.version.split()[0],
+           "numpy": np.__version__, "cpu_count": os.cpu_count()}
+    if device is not None:
+        import pyopencl as cl
+
+        d = device.cl_device
+        env.update(device=device.name, device_version=d.version.strip(),
+                   driver_version=d.driver_version, compute_units=d.max_compute_units,
+                   pyopencl=cl.VERSION_TEXT)
+    return env
+
+
+def write_results(out: str | os.PathLike, result: dict, markdown: str) -> None:
+    """out (JSON) and out with .md (the table), each written atomically."""
+    out = Path(out)
+    write_text(out, json.dumps(result, indent=1))
+    write_text(out.with_suffix(".md"), markdown)
+    print(f"wrote {out} and {out.with_suffix('.md')}")
