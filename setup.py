@@ -17,7 +17,7 @@ setup(
                       "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1",
                       "scikit-image>=0.21", "matplotlib>=3.7"],
     extras_require={
-        "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21"],
+        "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6"],
         "bench": ["scipy>=1.10"],
     },
     entry_points={"console_scripts": ["bcl=bcl.cli:main"]},

@@ -5,9 +5,9 @@ The public API is what this module exports; docs/architecture.md maps the subpac
 from .conversion.fourier import resample_cc_to_bcc, upsample_cc_to_bcc
 from .device import Device, default_device, list_devices, select_device
 from .errors import DeviceError
+from .files.bccfile import load, save
 from .filters.registry import FILTERS, Filter
 from .filters.sampling import count_fetches, sample
-from .files.bccfile import load, save
 from .lattice import datasets, signals
 from .lattice.volume import BCCVolume, CCVolume, Volume
 from .rendering.camera import Camera

@@ -105,8 +105,8 @@ def list_devices() -> list[cl.Device]:
     try:
         platforms = cl.get_platforms()
     except cl.Error as exc:  # no ICD loader or no platform
-        raise DeviceError(f"no OpenCL platform found ({exc}); install an OpenCL driver, "
-                          f"e.g. Debian's pocl-opencl-icd or PyPI's pocl-binary-distribution") from exc
+        raise DeviceError(f"no OpenCL platform found ({exc}); install an OpenCL driver, e.g. "
+                          f"Debian's pocl-opencl-icd or PyPI's pocl-binary-distribution") from exc
     return [d for p in platforms for d in p.get_devices()]
 
 
@@ -131,12 +131,15 @@ def _find(name: str | None = None, type: str | None = None) -> cl.Device:
         try:
             return cl.get_platforms()[p].get_devices()[d]
         except IndexError:
-            raise DeviceError(f"no OpenCL device {name!r} (platform:device); run 'bcl info'") from None
+            raise DeviceError(
+                f"no OpenCL device {name!r} (platform:device); run 'bcl info'"
+            ) from None
     found = [d for d in devices if _matches(d, name, dtype)]
     if not found:
         have = "; ".join(f"{d.platform.name.strip()} / {d.name.strip()}" for d in devices) or "none"
-        raise DeviceError(f"no OpenCL device matches name={name!r} type={type!r}; "
-                          f"available: {have}")
+        raise DeviceError(
+            f"no OpenCL device matches name={name!r} type={type!r}; available: {have}"
+        )
     return found[0]
 
 
@@ -164,8 +167,10 @@ def default_device() -> Device:
         else:
             devices = list_devices()
             if not devices:
-                raise DeviceError("no OpenCL device found; install an OpenCL driver, e.g. "
-                                  "Debian's pocl-opencl-icd or PyPI's pocl-binary-distribution")
+                raise DeviceError(
+                    "no OpenCL device found; install an OpenCL driver, e.g. "
+                    "Debian's pocl-opencl-icd or PyPI's pocl-binary-distribution"
+                )
             gpus = [d for d in devices if d.type & cl.device_type.GPU]
             _default = Device((gpus or devices)[0])
     return _default
@@ -176,5 +181,7 @@ def resolve(device: Device | None) -> Device:
     if device is None:
         return default_device()
     if not isinstance(device, Device):
-        raise TypeError(f"device must be a bcl.Device (from bcl.select_device), not {type(device).__name__}")
+        raise TypeError(
+            f"device must be a bcl.Device (from bcl.select_device), not {type(device).__name__}"
+        )
     return device

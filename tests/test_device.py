@@ -31,8 +31,13 @@ def test_pyopencl_ctx_is_honoured():
     d = cl.get_platforms()[0].get_devices()[0]
     env = {k: v for k, v in os.environ.items() if k != "BCL_DEVICE"}
     env["PYOPENCL_CTX"] = "0:0"
-    out = subprocess.run([sys.executable, "-c", "import bcl; print(bcl.default_device().cl_device.name)"],
-                         env=env, capture_output=True, text=True, check=True).stdout.strip()
+    out = subprocess.run(
+        [sys.executable, "-c", "import bcl; print(bcl.default_device().cl_device.name)"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     assert out == d.name
 
 
@@ -52,5 +57,8 @@ def test_limits_are_read_from_the_device(device):
     assert device.limits.max_mem_alloc == d.max_mem_alloc_size
     assert device.limits.image_support == bool(d.image_support)
     if d.image_support:
-        assert device.limits.image3d_max == (d.image3d_max_width, d.image3d_max_height,
-                                             d.image3d_max_depth)
+        assert device.limits.image3d_max == (
+            d.image3d_max_width,
+            d.image3d_max_height,
+            d.image3d_max_depth,
+        )

@@ -13,13 +13,13 @@ import sys
 
 import numpy as np
 import pyopencl as cl
-from benchlib import RESULTS, environment, rate, write_results
 from scipy.ndimage import map_coordinates
 
 import bcl
 from bcl.filters.registry import FILTERS, fetch_only
 from bcl.filters.sampling import launch, placement_args
 from bcl.kernels import get_kernel, upload
+from benchlib import RESULTS, environment, rate, write_results
 
 
 def random_points(volume, n, rng):
@@ -86,39 +86,64 @@ def main(argv=None) -> int:
         m = bcl.datasets.cc_edge_matching(n)
         cc = bcl.datasets.marschner_lobb_cc(m)
         for kind in ("random", "coherent"):
-            pts = random_points(bcc, args.points, rng) if kind == "random" else coherent_points(bcc, args.points)
+            pts = (
+                random_points(bcc, args.points, rng)
+                if kind == "random"
+                else coherent_points(bcc, args.points)
+            )
             sp = scipy_rate(cc, pts, max(1, args.repeats // 2))
             for name, f in FILTERS.items():
                 vol = cc if f.lattice == "cc" else bcc
                 for storage in args.storages.split(","):
                     ms = kernel_rate(device, vol, f, storage, pts, args.repeats)
                     bound = kernel_rate(device, vol, fetch_only(f), storage, pts, args.repeats)
-                    row = dict(volume=f"{n}^3x2", cc_equivalent=f"{m}^3", points=kind,
-                               n_points=len(pts), filter=name, storage=storage,
-                               msamples_per_s=ms, fetch_only_msamples_per_s=bound,
-                               scipy_msamples_per_s=sp, of_bound=ms / bound, vs_scipy=ms / sp)
+                    row = dict(
+                        volume=f"{n}^3x2",
+                        cc_equivalent=f"{m}^3",
+                        points=kind,
+                        n_points=len(pts),
+                        filter=name,
+                        storage=storage,
+                        msamples_per_s=ms,
+                        fetch_only_msamples_per_s=bound,
+                        scipy_msamples_per_s=sp,
+                        of_bound=ms / bound,
+                        vs_scipy=ms / sp,
+                    )
                     rows.append(row)
-                    print(f"{row['volume']:<12}{kind:<10}{name:<16}{storage:<8}{ms:9.1f}"
-                          f"{bound:9.1f}{ms / bound:9.2f}{sp:8.1f}{ms / sp:9.1f}", flush=True)
+                    print(
+                        f"{row['volume']:<12}{kind:<10}{name:<16}{storage:<8}{ms:9.1f}"
+                        f"{bound:9.1f}{ms / bound:9.2f}{sp:8.1f}{ms / sp:9.1f}",
+                        flush=True,
+                    )
     result = dict(
-        benchmark="bench_sample", **environment(device), repeats=args.repeats,
+        benchmark="bench_sample",
+        **environment(device),
+        repeats=args.repeats,
         timing="kernel only, points resident on the device; median of repeats after a warm-up",
-        rows=rows)
+        rows=rows,
+    )
     write_results(args.out, result, markdown(result))
     return 0
 
 
 def markdown(result: dict) -> str:
     """The measured table, for docs/performance.md."""
-    lines = [f"Device: {result['device']} ({result['device_version']}, driver "
-             f"{result['driver_version']}, {result['compute_units']} compute units); "
-             f"{result['timing']}; {result['repeats']} repeats.", "",
-             "| volume | points | filter | storage | Msamples/s | fetch-only bound | of bound "
-             "| scipy (CC, same samples) | x scipy |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Device: {result['device']} ({result['device_version']}, driver "
+        f"{result['driver_version']}, {result['compute_units']} compute units); "
+        f"{result['timing']}; {result['repeats']} repeats.",
+        "",
+        "| volume | points | filter | storage | Msamples/s | fetch-only bound | of bound "
+        "| scipy (CC, same samples) | x scipy |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in result["rows"]:
-        lines.append(f"| {r['volume']} | {r['points']} | {r['filter']} | {r['storage']} | "
-                     f"{r['msamples_per_s']:.1f} | {r['fetch_only_msamples_per_s']:.1f} | "
-                     f"{r['of_bound']:.2f} | {r['scipy_msamples_per_s']:.1f} | {r['vs_scipy']:.1f} |")
+        lines.append(
+            f"| {r['volume']} | {r['points']} | {r['filter']} | {r['storage']} | "
+            f"{r['msamples_per_s']:.1f} | {r['fetch_only_msamples_per_s']:.1f} | "
+            f"{r['of_bound']:.2f} | {r['scipy_msamples_per_s']:.1f} | {r['vs_scipy']:.1f} |"
+        )
     return "\n".join(lines) + "\n"
 
 

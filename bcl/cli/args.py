@@ -12,7 +12,8 @@ def size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT, e.g. 512x512, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"size must be WIDTHxHEIGHT, e.g. 512x512, got {text!r}") from None
     return w, h
 
 
@@ -31,15 +32,22 @@ def shape(text: str) -> tuple[int, int, int]:
     """XxYxZ: three positive integers."""
     vals = triple(text)
     if any(v != int(v) or v < 1 for v in vals):
-        raise argparse.ArgumentTypeError(f"shape must be three positive integers XxYxZ, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"shape must be three positive integers XxYxZ, got {text!r}"
+        )
     return tuple(int(v) for v in vals)  # type: ignore[return-value]
 
 
 def add_progress(parser: argparse.ArgumentParser) -> None:
     """--progress / --no-progress; `show_progress(args)` reads it."""
     bar = parser.add_mutually_exclusive_group()
-    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                     help="show a progress bar (default: when stderr is a terminal)")
+    bar.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="show a progress bar (default: when stderr is a terminal)",
+    )
     bar.add_argument("--no-progress", dest="progress", action="store_false")
 
 
@@ -49,15 +57,22 @@ def show_progress(args: argparse.Namespace) -> bool:
 
 def add_storage(parser: argparse.ArgumentParser) -> None:
     """--storage auto|image|buffer."""
-    parser.add_argument("--storage", choices=["auto", *STORAGES], default="auto",
-                        help="how the volume sits on the device: auto (images on GPUs, buffers "
-                             "elsewhere), image or buffer (auto)")
+    parser.add_argument(
+        "--storage",
+        choices=["auto", *STORAGES],
+        default="auto",
+        help="how the volume sits on the device: auto (images on GPUs, buffers "
+        "elsewhere), image or buffer (auto)",
+    )
 
 
 def add_device(parser: argparse.ArgumentParser) -> None:
     """--device NAME (a 'platform / device' substring or P:D indices)."""
-    parser.add_argument("--device", help="device name substring or P:D indices "
-                                         "(default: BCL_DEVICE, PYOPENCL_CTX, the first GPU, any)")
+    parser.add_argument(
+        "--device",
+        help="device name substring or P:D indices "
+        "(default: BCL_DEVICE, PYOPENCL_CTX, the first GPU, any)",
+    )
 
 
 def device(args: argparse.Namespace):

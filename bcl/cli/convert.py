@@ -8,33 +8,63 @@ from . import args as shared
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "convert", help="convert a CC scan (raw, .dat, NRRD, NIfTI, DICOM, TIFF, .npy) to a BCC file",
+        "convert",
+        help="convert a CC scan (raw, .dat, NRRD, NIfTI, DICOM, TIFF, .npy) to a BCC file",
         description="Bring a CC scan onto the BCC lattice by frequency-domain upsampling (a = the "
-                    "scan, b = its band-limited interpolation at the cell centres) or resampling "
-                    "(about 29% fewer samples), and write a BCC file (a zarr folder). The input is "
-                    "never modified; OUTPUT is written under a temporary name and renamed at the end.")
+        "scan, b = its band-limited interpolation at the cell centres) or resampling "
+        "(about 29% fewer samples), and write a BCC file (a zarr folder). The input is "
+        "never modified; OUTPUT is written under a temporary name and renamed at the end.",
+    )
     p.add_argument("input", help="scan file or folder (DICOM series, TIFF slices)")
     p.add_argument("output", help="BCC file to write, e.g. scan.bcc.zarr")
-    p.add_argument("--method", choices=["upsample", "resample"], default="upsample",
-                   help="upsample: keep every CC sample (default); resample: sqrt(2) spacing, ~29%% fewer samples")
-    p.add_argument("--boundary", choices=["mirror", "periodic"], default="mirror",
-                   help="mirror: symmetric extension, no ringing at borders (default); periodic: plain DFT")
+    p.add_argument(
+        "--method",
+        choices=["upsample", "resample"],
+        default="upsample",
+        help="upsample: keep every CC sample (default); "
+             "resample: sqrt(2) spacing, ~29%% fewer samples",
+    )
+    p.add_argument(
+        "--boundary",
+        choices=["mirror", "periodic"],
+        default="mirror",
+        help="mirror: symmetric extension, no ringing at borders (default); periodic: plain DFT",
+    )
     p.add_argument("--shape", type=shared.shape, help="raw only: XxYxZ samples, x fastest")
-    p.add_argument("--dtype", help="raw only: uint8, int8, uint16, int16, uint32, int32, float32, float64")
-    p.add_argument("--endian", choices=["little", "big"], default="little", help="raw only (little)")
+    p.add_argument(
+        "--dtype", help="raw only: uint8, int8, uint16, int16, uint32, int32, float32, float64"
+    )
+    p.add_argument(
+        "--endian", choices=["little", "big"], default="little", help="raw only (little)"
+    )
     p.add_argument("--offset", type=int, default=0, help="raw only: header bytes to skip (0)")
-    p.add_argument("--spacing", type=shared.triple, help="X,Y,Z sample spacing, overriding the file's")
-    p.add_argument("--origin", type=shared.triple, help="X,Y,Z of the first sample, overriding the file's")
-    p.add_argument("--isotropic", action="store_true",
-                   help="Fourier-resample to the smallest spacing on every axis first")
+    p.add_argument(
+        "--spacing", type=shared.triple, help="X,Y,Z sample spacing, overriding the file's"
+    )
+    p.add_argument(
+        "--origin", type=shared.triple, help="X,Y,Z of the first sample, overriding the file's"
+    )
+    p.add_argument(
+        "--isotropic",
+        action="store_true",
+        help="Fourier-resample to the smallest spacing on every axis first",
+    )
     mode = p.add_mutually_exclusive_group()
-    mode.add_argument("--out-of-core", dest="out_of_core", action="store_true", default=None,
-                      help="chunk by chunk with dask (default: when the input does not fit comfortably)")
+    mode.add_argument(
+        "--out-of-core",
+        dest="out_of_core",
+        action="store_true",
+        default=None,
+        help="chunk by chunk with dask (default: when the input does not fit comfortably)",
+    )
     mode.add_argument("--in-memory", dest="out_of_core", action="store_false")
     p.add_argument("--chunk", type=int, default=64, help="dask chunk edge in samples (64)")
     p.add_argument("--scheduler", help="address of a dask.distributed scheduler to run on")
-    p.add_argument("--force", action="store_true",
-                   help="replace an existing OUTPUT, if it is a BCC file (never anything else)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing OUTPUT, if it is a BCC file (never anything else)",
+    )
     shared.add_progress(p)
     p.set_defaults(func=run)
 
@@ -45,11 +75,25 @@ def run(args: argparse.Namespace) -> int:
     client = None
     if args.scheduler:
         from distributed import Client
+
         client = Client(args.scheduler)
-    out = convert(args.input, args.output, method=args.method, boundary=args.boundary,
-                  shape=args.shape, dtype=args.dtype, endian=args.endian, offset=args.offset,
-                  spacing=args.spacing, origin=args.origin, isotropic=args.isotropic,
-                  out_of_core=args.out_of_core, chunk=args.chunk, client=client,
-                  force=args.force, progress=shared.show_progress(args))
+    out = convert(
+        args.input,
+        args.output,
+        method=args.method,
+        boundary=args.boundary,
+        shape=args.shape,
+        dtype=args.dtype,
+        endian=args.endian,
+        offset=args.offset,
+        spacing=args.spacing,
+        origin=args.origin,
+        isotropic=args.isotropic,
+        out_of_core=args.out_of_core,
+        chunk=args.chunk,
+        client=client,
+        force=args.force,
+        progress=shared.show_progress(args),
+    )
     print(f"wrote {out}")
     return 0

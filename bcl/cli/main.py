@@ -12,7 +12,9 @@ COMMANDS = (info, report, demo, render, convert)
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="bcl", description="BCC-lattice volume reconstruction in OpenCL")
+    p = argparse.ArgumentParser(
+        prog="bcl", description="BCC-lattice volume reconstruction in OpenCL"
+    )
     sub = p.add_subparsers(dest="command", required=True)
     for command in COMMANDS:
         command.add_parser(sub)

@@ -14,24 +14,38 @@ def add_parser(sub) -> None:
                         "cc-trilinear (default for CC), analytic")
     p.add_argument("--iso", type=float, default=0.5, help="iso-value (0.5)")
     p.add_argument("--size", type=shared.size, default=(512, 512), help="WIDTHxHEIGHT (512x512)")
-    p.add_argument("--out", default="frame.png", help="output image (frame.png); format from the extension")
-    p.add_argument("--depth", help="also write the depth map (eye-to-hit distance, inf on a miss), e.g. depth.exr")
+    p.add_argument(
+        "--out", default="frame.png", help="output image (frame.png); format from the extension"
+    )
+    p.add_argument(
+        "--depth",
+        help="also write the depth map (eye-to-hit distance, inf on a miss), e.g. depth.exr",
+    )
     p.add_argument("--azimuth", type=float, default=30.0, help="degrees from +x towards +y (30)")
     p.add_argument("--elevation", type=float, default=20.0, help="degrees above the x-y plane (20)")
-    p.add_argument("--distance", type=float, default=None, help="eye to volume centre (default: fits the box)")
+    p.add_argument(
+        "--distance", type=float, default=None, help="eye to volume centre (default: fits the box)"
+    )
     p.add_argument("--fov", type=float, default=30.0, help="vertical field of view in degrees (30)")
-    p.add_argument("--step", type=float, default=None, help="marching step in world units (half a voxel)")
-    p.add_argument("--no-refine", action="store_true", help="no bisection of hits (as in the paper)")
+    p.add_argument(
+        "--step", type=float, default=None, help="marching step in world units (half a voxel)"
+    )
+    p.add_argument(
+        "--no-refine", action="store_true", help="no bisection of hits (as in the paper)"
+    )
     shared.add_storage(p)
     shared.add_device(p)
-    p.add_argument("--all-filters", action="store_true",
-                   help="one labelled comparison sheet of every filter (like the paper's Figure 3)")
+    p.add_argument(
+        "--all-filters",
+        action="store_true",
+        help="one labelled comparison sheet of every filter (like the paper's Figure 3)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..filters.registry import filters_for
     from ..files.images import check_writable, labelled_sheet, write_image
+    from ..filters.registry import filters_for
     from ..lattice import datasets
     from ..rendering.camera import Camera
     from ..rendering.renderer import Renderer
@@ -41,14 +55,20 @@ def run(args: argparse.Namespace) -> int:
             check_writable(path)
     if args.volume:
         from ..files.bccfile import load
+
         volume = load(args.volume)
     else:
         volume = datasets.marschner_lobb(64)
     frame = Camera.framing(volume.bounds, args.azimuth, args.elevation, fov=args.fov)
-    camera = frame if args.distance is None else Camera.orbit(
-        frame.target, args.azimuth, args.elevation, args.distance, args.fov)
+    camera = (
+        frame
+        if args.distance is None
+        else Camera.orbit(frame.target, args.azimuth, args.elevation, args.distance, args.fov)
+    )
     device = shared.device(args)
-    kw = dict(iso=args.iso, camera=camera, size=args.size, step=args.step, refine=not args.no_refine)
+    kw = dict(
+        iso=args.iso, camera=camera, size=args.size, step=args.step, refine=not args.no_refine
+    )
 
     def renderer(name: str | None) -> Renderer:
         return Renderer(volume, name, device=device, storage=args.storage)

@@ -18,15 +18,31 @@ def add_parser(sub) -> None:
                    help="comma-separated: ml (Marschner-Lobb 64^3 x 2), stent (the CT in data/), "
                         "or PATH[:ISO] of a BCC file (ml,stent)")
     p.add_argument("--filters", default="all", help="all, or comma-separated filter names (all)")
-    p.add_argument("--size", type=shared.size, default=None, help="WIDTHxHEIGHT (512x512; 128x128 with --quick)")
-    p.add_argument("--frames", type=int, default=None, help="timed frames per cell (5; 2 with --quick)")
-    p.add_argument("--points", type=int, default=1_000_000, help="random points for the accuracy (1,000,000)")
-    p.add_argument("--storage", default="auto",
-                   help="auto, image, buffer or a comma-separated list, e.g. image,buffer (auto)")
+    p.add_argument(
+        "--size",
+        type=shared.size,
+        default=None,
+        help="WIDTHxHEIGHT (512x512; 128x128 with --quick)",
+    )
+    p.add_argument(
+        "--frames", type=int, default=None, help="timed frames per cell (5; 2 with --quick)"
+    )
+    p.add_argument(
+        "--points", type=int, default=1_000_000, help="random points for the accuracy (1,000,000)"
+    )
+    p.add_argument(
+        "--storage",
+        default="auto",
+        help="auto, image, buffer or a comma-separated list, e.g. image,buffer (auto)",
+    )
     shared.add_device(p)
-    p.add_argument("--all-devices", action="store_true", help="report on every device, one sub-folder each")
+    p.add_argument(
+        "--all-devices", action="store_true", help="report on every device, one sub-folder each"
+    )
     p.add_argument("--out", default="bcl-report", help="output folder (bcl-report)")
-    p.add_argument("--quick", action="store_true", help="small image, few frames: under a minute on a CPU")
+    p.add_argument(
+        "--quick", action="store_true", help="small image, few frames: under a minute on a CPU"
+    )
     shared.add_progress(p)
     p.set_defaults(func=run)
 
@@ -42,9 +58,13 @@ def run(args: argparse.Namespace) -> int:
 
     filters = parse_filters(args.filters)
     quick = QUICK if args.quick else {}
-    settings = Settings(size=args.size or quick.get("size", (512, 512)),
-                        frames=quick.get("frames", 5) if args.frames is None else args.frames,
-                        points=args.points, storages=tuple(args.storage.split(",")), quick=args.quick)
+    settings = Settings(
+        size=args.size or quick.get("size", (512, 512)),
+        frames=quick.get("frames", 5) if args.frames is None else args.frames,
+        points=args.points,
+        storages=tuple(args.storage.split(",")),
+        quick=args.quick,
+    )
     sets = load_datasets(args.datasets)
     out = check_output_dir(args.out)
     if args.all_devices:
@@ -55,8 +75,10 @@ def run(args: argparse.Namespace) -> int:
         result = measure(device, sets, filters, settings, shared.show_progress(args))
         check_output_dir(folder)
         write_report(result, folder)
-        print(f"{device.name}: wrote {Path(folder) / 'report.md'}"
-              + ("" if result.data["complete"] else " (interrupted: what was finished)"))
+        print(
+            f"{device.name}: wrote {Path(folder) / 'report.md'}"
+            + ("" if result.data["complete"] else " (interrupted: what was finished)")
+        )
         if result.data["interrupted"]:
             return 130
     return 0

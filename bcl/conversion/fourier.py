@@ -12,7 +12,8 @@ Boundaries: "periodic" is the plain DFT (exact for periodic band-limited signals
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import scipy.fft
@@ -42,7 +43,9 @@ def _phase(n: int, shift: float) -> np.ndarray:
     return phase.astype(np.complex64)
 
 
-def shift_lines(x: np.ndarray, axis: int, boundary: str = "mirror", shift: float = 0.5) -> np.ndarray:
+def shift_lines(
+    x: np.ndarray, axis: int, boundary: str = "mirror", shift: float = 0.5
+) -> np.ndarray:
     """The band-limited interpolation of x at `shift` samples further along `axis` (float32)."""
     check_boundary(boundary)
     x = np.asarray(x, dtype=np.float32)
@@ -92,9 +95,12 @@ def _cc_input(cc: Any, spacing: Any, origin: Any) -> CCVolume:
     return cc if isinstance(cc, CCVolume) else CCVolume(cc, spacing=spacing, origin=origin)
 
 
-def upsample_cc_to_bcc(cc: Any, spacing: float | Sequence[float] = 1.0,
-                       origin: Sequence[float] = (0.0, 0.0, 0.0),
-                       boundary: str = "mirror") -> BCCVolume:
+def upsample_cc_to_bcc(
+    cc: Any,
+    spacing: float | Sequence[float] = 1.0,
+    origin: Sequence[float] = (0.0, 0.0, 0.0),
+    boundary: str = "mirror",
+) -> BCCVolume:
     """A BCCVolume whose `a` is the CC data and `b` its band-limited interpolation at the cell
     centres. `cc` is a (nz, ny, nx) array (placed by `spacing`, `origin`) or a CCVolume."""
     cc = _cc_input(cc, spacing, origin)
@@ -121,7 +127,7 @@ def interpolation_matrix(n: int, positions: np.ndarray, boundary: str = "mirror"
         w += ck * np.cos(2 * np.pi * kk * (x[:, None] - j[None, :]) / period)
     w /= period
     if boundary == "mirror":
-        w = w[:, :n] + w[:, ::-1][:, :n]   # sample j and its mirror 2n - 1 - j
+        w = w[:, :n] + w[:, ::-1][:, :n]  # sample j and its mirror 2n - 1 - j
     return w.astype(np.float32)
 
 
@@ -132,18 +138,23 @@ def resample_axis(data: np.ndarray, axis: int, positions: np.ndarray, boundary: 
     return np.moveaxis(moved @ t.T, -1, axis)
 
 
-def _resample_grid(data: np.ndarray, start: float, step: Sequence[float], counts: Sequence[int],
-                   boundary: str) -> np.ndarray:
+def _resample_grid(
+    data: np.ndarray, start: float, step: Sequence[float], counts: Sequence[int], boundary: str
+) -> np.ndarray:
     out = data
-    for axis in range(3):   # axis 0 = z: step and counts are given in (z, y, x) order here
+    for axis in range(3):  # axis 0 = z: step and counts are given in (z, y, x) order here
         pos = (start + np.arange(counts[axis])) * step[axis]
         out = resample_axis(out, axis, pos, boundary)
     return np.ascontiguousarray(out)
 
 
-def resample_cc_to_bcc(cc: Any, spacing: float | Sequence[float] = 1.0,
-                       origin: Sequence[float] = (0.0, 0.0, 0.0), boundary: str = "mirror",
-                       factor: float = float(np.sqrt(2.0))) -> BCCVolume:
+def resample_cc_to_bcc(
+    cc: Any,
+    spacing: float | Sequence[float] = 1.0,
+    origin: Sequence[float] = (0.0, 0.0, 0.0),
+    boundary: str = "mirror",
+    factor: float = float(np.sqrt(2.0)),
+) -> BCCVolume:
     """A BCC lattice of sub-lattice spacing `factor` times the CC spacing (sqrt(2): about 29%
     fewer samples than the CC grid, for the same spherical band), by evaluating the CC data's
     band-limited interpolant. `a` starts at the CC origin and stays inside the CC box."""
@@ -155,5 +166,6 @@ def resample_cc_to_bcc(cc: Any, spacing: float | Sequence[float] = 1.0,
     step = [factor] * 3
     a = _resample_grid(cc.a, 0.0, step, counts, boundary)
     b = _resample_grid(cc.a, 0.5, step, counts, boundary)
-    return BCCVolume(a, b, spacing=tuple(factor * h for h in cc.spacing),
-                     origin=cc.origin, signal=cc.signal)
+    return BCCVolume(
+        a, b, spacing=tuple(factor * h for h in cc.spacing), origin=cc.origin, signal=cc.signal
+    )

@@ -87,7 +87,12 @@ def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chun
 
     scratch_path = folder / "_scratch"
     scratch = zarr.open_group(str(scratch_path), mode="w-").create_array(
-        "b_xy", shape=(nz, ny, nx), dtype="float32", chunks=(min(slab, nz), cy, cx), compressors=None)
+        "b_xy",
+        shape=(nz, ny, nx),
+        dtype="float32",
+        chunks=(min(slab, nz), cy, cx),
+        compressors=None,
+    )
     try:
         slabs = da.from_array(data, chunks=(slab, ny, nx), name=False)
         shifted_xy = slabs.map_blocks(_shift_xy, boundary, dtype=np.float32)

@@ -3,8 +3,9 @@ resample, write atomically. Used by `bcl convert` and callable from Python."""
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

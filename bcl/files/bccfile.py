@@ -80,10 +80,14 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
          force: bool = False) -> Path:
     """Write `volume` to a BCC file (a zarr group folder, conventionally *.bcc.zarr)."""
     if not isinstance(volume, (BCCVolume, CCVolume)):
-        raise TypeError(f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}")
+        raise TypeError(
+            f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}"
+        )
     out = check_output(path, force)
     names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
-    attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source, volume.signal)
+    attrs = describe(
+        volume.lattice, volume.shape, volume.spacing, volume.origin, source, volume.signal
+    )
     with atomic_directory(out, force) as tmp:
         group = create_group(tmp, attrs, names)
         for name in names:
@@ -102,8 +106,9 @@ def read_attrs(path: str | os.PathLike):
         group = zarr.open_group(str(p), mode="r")
         attrs = dict(group.attrs["bcl"])
     except Exception as exc:  # noqa: BLE001 - zarr raises many kinds; all mean "not ours"
-        raise ValueError(f"{p} is not a bcl volume file (a zarr group with a 'bcl' attribute): "
-                         f"{exc}") from None
+        raise ValueError(
+            f"{p} is not a bcl volume file (a zarr group with a 'bcl' attribute): {exc}"
+        ) from None
     if attrs.get("format") != FORMAT:
         raise ValueError(f"{p} is not a bcl volume file (format {attrs.get('format')!r})")
     if attrs.get("version", 0) > VERSION:
@@ -115,7 +120,11 @@ def load(path: str | os.PathLike) -> Volume:
     """Read a volume file written by `save` or `bcl convert` into memory."""
     group, attrs = read_attrs(path)
     sig = attrs.get("signal")
-    signal = MarschnerLobb(sig["fm"], sig["alpha"]) if sig and sig.get("name") == "marschner_lobb" else None
+    signal = (
+        MarschnerLobb(sig["fm"], sig["alpha"])
+        if sig and sig.get("name") == "marschner_lobb"
+        else None
+    )
     kw = dict(spacing=attrs["spacing"], origin=attrs["origin"], signal=signal)
     if attrs["lattice"] == "bcc":
         vol = BCCVolume(group["a"][...], group["b"][...], **kw)

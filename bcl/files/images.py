@@ -17,8 +17,10 @@ def _output_for(path: Path):
     out = oiio.ImageOutput.create(str(path))
     if out is None:
         oiio.geterror()  # clear it: the message below says what is wrong
-        raise ValueError(f"OpenImageIO cannot write {path.suffix or 'files without an extension'!r} "
-                         f"({path}); use .png, .exr, .tif or .jpg")
+        raise ValueError(
+            f"OpenImageIO cannot write {path.suffix or 'files without an extension'!r} "
+            f"({path}); use .png, .exr, .tif or .jpg"
+        )
     return out
 
 
@@ -82,10 +84,11 @@ def labelled_sheet(frames: list[tuple[str, np.ndarray]], label_height: int = 28)
     sheet[..., 3] = 1.0
     for i, (_, img) in enumerate(frames):
         alpha = img[..., 3:4]
-        sheet[label_height:, i * width:(i + 1) * width, :3] = img[..., :3] + (1 - alpha) * 0.08
+        sheet[label_height:, i * width : (i + 1) * width, :3] = img[..., :3] + (1 - alpha) * 0.08
     buf = oiio.ImageBuf(oiio.ImageSpec(sheet.shape[1], sheet.shape[0], 4, "float"))
     buf.set_pixels(oiio.ROI(), sheet)
     for i, (name, _) in enumerate(frames):
-        oiio.ImageBufAlgo.render_text(buf, i * width + 8, label_height - 8, name,
-                                      max(12, label_height - 10), "", (1, 1, 1, 1))
+        oiio.ImageBufAlgo.render_text(
+            buf, i * width + 8, label_height - 8, name, max(12, label_height - 10), "", (1, 1, 1, 1)
+        )
     return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(sheet.shape)

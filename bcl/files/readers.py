@@ -151,21 +151,26 @@ def read_dicom(path: Path) -> Scan:
     if len(slices) == 1:
         data = _dicom_pixels(first)
         if data.ndim != 3:
-            raise ValueError(f"{path}: one single-frame DICOM image is 2D; give the folder of the series")
+            raise ValueError(f"{path}: one single-frame DICOM image is 2D; "
+                             f"give the folder of the series")
         dz = float(getattr(first, "SpacingBetweenSlices", getattr(first, "SliceThickness", 1.0)))
     else:
         orient = np.asarray(getattr(first, "ImageOrientationPatient", (1, 0, 0, 0, 1, 0)), float)
         normal = np.cross(orient[:3], orient[3:])
-        pos = [float(np.dot(normal, getattr(s, "ImagePositionPatient", (0, 0, i))))
-               for i, s in enumerate(slices)]
+        pos = [
+            float(np.dot(normal, getattr(s, "ImagePositionPatient", (0, 0, i))))
+            for i, s in enumerate(slices)
+        ]
         order = np.argsort(pos)
         slices = [slices[i] for i in order]
         pos = np.asarray(pos)[order]
         gaps = np.diff(pos)
         dz = float(np.median(gaps)) if len(gaps) else 1.0
         if dz <= 0 or (len(gaps) and np.ptp(gaps) > 0.01 * abs(dz)):
-            raise ValueError(f"{path}: slice positions are not equally spaced "
-                             f"(gaps {gaps.min():.4g} to {gaps.max():.4g}); cannot form a grid")
+            raise ValueError(
+                f"{path}: slice positions are not equally spaced "
+                f"(gaps {gaps.min():.4g} to {gaps.max():.4g}); cannot form a grid"
+            )
         data = np.stack([_dicom_pixels(s) for s in slices])
     origin = tuple(float(v) for v in getattr(first, "ImagePositionPatient", (0.0, 0.0, 0.0)))
     return Scan(data, (col, row, dz), origin, {"format": "dicom", "slices": len(slices)})
@@ -200,8 +205,13 @@ def _is_dicom_folder(path: Path) -> bool:
     return False
 
 
-def read_scan(path: str | os.PathLike, shape: tuple[int, int, int] | None = None,
-              dtype: str | None = None, endian: str = "little", offset: int = 0) -> Scan:
+def read_scan(
+    path: str | os.PathLike,
+    shape: tuple[int, int, int] | None = None,
+    dtype: str | None = None,
+    endian: str = "little",
+    offset: int = 0,
+) -> Scan:
     """Read any supported scan; the format is taken from the extension (a folder: DICOM
     series or TIFF slices). Unknown extensions are raw and need `shape` and `dtype`."""
     p = Path(path)

@@ -39,7 +39,7 @@ class Filter:
         """Build-time defines: the function the skeleton calls, then the filter's own."""
         return (f"BCL_FILTER={self.function}", *self.extra_defines)
 
-    def check_volume(self, volume: "Volume") -> None:
+    def check_volume(self, volume: Volume) -> None:
         """Raise a TypeError / ValueError unless `volume` is a volume of this filter's lattice."""
         from ..lattice.volume import BCCVolume, CCVolume
 

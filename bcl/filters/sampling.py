@@ -23,10 +23,14 @@ CHUNK = 1 << 20  # points per launch: bounds device memory to 16 MiB for any N
 def check_points(points: Any) -> np.ndarray:
     """(N, 3) finite float32 world points (x, y, z), or a clear error."""
     p = np.asarray(points)
-    if p.dtype == object or not (np.issubdtype(p.dtype, np.integer) or np.issubdtype(p.dtype, np.floating)):
+    if p.dtype == object or not (
+        np.issubdtype(p.dtype, np.integer) or np.issubdtype(p.dtype, np.floating)
+    ):
         raise TypeError(f"points must hold real numbers, not dtype {p.dtype}")
     if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"points must have shape (N, 3) holding world (x, y, z), got shape {p.shape}")
+        raise ValueError(
+            f"points must have shape (N, 3) holding world (x, y, z), got shape {p.shape}"
+        )
     p = np.ascontiguousarray(p, dtype=np.float32)
     if not np.all(np.isfinite(p)):
         raise ValueError("points hold NaN or inf; every point needs finite coordinates")
@@ -40,8 +44,16 @@ def placement_args(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
     return origin, inv_h
 
 
-def launch(device: Device, kernel: cl.Kernel, dv: DeviceVolume, placement, pts_buf: cl.Buffer,
-           out_buf: cl.Buffer, n: int, cnt_buf: cl.Buffer | None = None) -> cl.Event:
+def launch(
+    device: Device,
+    kernel: cl.Kernel,
+    dv: DeviceVolume,
+    placement,
+    pts_buf: cl.Buffer,
+    out_buf: cl.Buffer,
+    n: int,
+    cnt_buf: cl.Buffer | None = None,
+) -> cl.Event:
     """Enqueue one bcl_sample launch over n points already on the device."""
     args = [dv.mem, dv.dims, *placement, pts_buf, out_buf, np.uint32(n)]
     if cnt_buf is not None:
@@ -50,8 +62,14 @@ def launch(device: Device, kernel: cl.Kernel, dv: DeviceVolume, placement, pts_b
     return kernel(device.queue, (global_size,), None, *args)
 
 
-def run_filter(volume: Volume, points: np.ndarray, f: Filter, device: Device,
-               storage: str, count_fetches: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+def run_filter(
+    volume: Volume,
+    points: np.ndarray,
+    f: Filter,
+    device: Device,
+    storage: str,
+    count_fetches: bool = False,
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Values (and per-point fetch counts) of filter f at checked points, chunk by chunk."""
     f.check_volume(volume)
     dv = upload(volume, f, storage, device)
@@ -70,17 +88,22 @@ def run_filter(volume: Volume, points: np.ndarray, f: Filter, device: Device,
     placement = placement_args(volume)
     for start in range(0, n, chunk):
         m = min(chunk, n - start)
-        cl.enqueue_copy(queue, pts_buf, points[start:start + m])
+        cl.enqueue_copy(queue, pts_buf, points[start : start + m])
         launch(device, kernel, dv, placement, pts_buf, out_buf, m, cnt_buf)
-        cl.enqueue_copy(queue, out[start:start + m], out_buf, is_blocking=False)
+        cl.enqueue_copy(queue, out[start : start + m], out_buf, is_blocking=False)
         if count_fetches:
-            cl.enqueue_copy(queue, counts[start:start + m], cnt_buf, is_blocking=False)
+            cl.enqueue_copy(queue, counts[start : start + m], cnt_buf, is_blocking=False)
     queue.finish()
     return out, counts
 
 
-def sample(volume: Volume, points: Any, filter: str = "box-linear",
-           device: Device | None = None, storage: str | None = None) -> np.ndarray:
+def sample(
+    volume: Volume,
+    points: Any,
+    filter: str = "box-linear",
+    device: Device | None = None,
+    storage: str | None = None,
+) -> np.ndarray:
     """Reconstruct `volume` with `filter` at world points `(N, 3)` (x, y, z): float32 `(N,)`.
 
     `storage` picks how the volume sits on the device: 'image' (image3d_t, texture
@@ -92,10 +115,16 @@ def sample(volume: Volume, points: Any, filter: str = "box-linear",
     return run_filter(volume, pts, f, dev, resolve_storage(storage, dev))[0]
 
 
-def count_fetches(volume: Volume, points: Any, filter: str,
-                  device: Device | None = None, storage: str | None = None) -> np.ndarray:
+def count_fetches(
+    volume: Volume,
+    points: Any,
+    filter: str,
+    device: Device | None = None,
+    storage: str | None = None,
+) -> np.ndarray:
     """Texture lookups each evaluation performed, from a build of the filter that counts them."""
     f = get_filter(filter)
     dev = resolve(device)
-    return run_filter(volume, check_points(points), f, dev, resolve_storage(storage, dev),
-                      count_fetches=True)[1]
+    return run_filter(
+        volume, check_points(points), f, dev, resolve_storage(storage, dev), count_fetches=True
+    )[1]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 from collections import Counter
-from functools import lru_cache
+from functools import cache
 
 from ..filters.registry import Filter
 
@@ -66,7 +66,7 @@ def count_tokens(tokens: list[str], helpers: dict[str, list[str]], _stack: tuple
     return counts
 
 
-@lru_cache(maxsize=None)
+@cache
 def operation_counts(f: Filter) -> dict[str, int]:
     """{'arithmetic', 'comparison', 'builtin', 'conversion', 'total', 'lookups'} for filter f:
     its source's operations per evaluation (see the module docstring for the rules)."""

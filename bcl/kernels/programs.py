@@ -9,7 +9,7 @@ between two samplers at run time (BCC-NOTES).
 """
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Protocol
 
@@ -38,7 +38,7 @@ def kernel_dir() -> Path:
     return shipped("cl", "common.h")
 
 
-@lru_cache(maxsize=None)
+@cache
 def read_source(name: str) -> str:
     """The text of cl/<name>."""
     return (kernel_dir() / name).read_text()

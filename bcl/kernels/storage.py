@@ -74,7 +74,7 @@ def _layout_array(volume: Volume, layout: str) -> tuple[np.ndarray, int, int]:
 
 # volume -> {(id(device), layout): (device, DeviceVolume)}; weak, so an upload lives as long
 # as its volume (volumes are read-only, so a copy never goes stale).
-_uploads: "weakref.WeakKeyDictionary[Volume, dict]" = weakref.WeakKeyDictionary()
+_uploads: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()
 
 
 def upload(volume: Volume, f: Filter, storage: str, device: Device) -> DeviceVolume:

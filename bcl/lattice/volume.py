@@ -5,8 +5,9 @@ Conventions (BCC-NOTES): `a[k, j, i]` sits at `origin + h * (i, j, k)` and `b[k,
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from functools import cached_property
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +22,9 @@ def _samples(arr: Any, name: str) -> np.ndarray:
                                  or a.dtype == np.bool_):
         raise TypeError(f"{name} must hold real numbers (integer or float), not dtype {a.dtype}")
     if a.ndim != 3:
-        raise ValueError(f"{name} must be a 3D array indexed [z, y, x], got {a.ndim}D with shape {a.shape}")
+        raise ValueError(
+            f"{name} must be a 3D array indexed [z, y, x], got {a.ndim}D with shape {a.shape}"
+        )
     if 0 in a.shape:
         raise ValueError(f"{name} is empty (shape {a.shape}); every axis needs at least one sample")
     if a.dtype == np.float32 and a.flags.c_contiguous and not a.flags.writeable and a.base is None:
@@ -31,8 +34,10 @@ def _samples(arr: Any, name: str) -> np.ndarray:
     bad = ~np.isfinite(out)
     if bad.any():
         k, j, i = np.argwhere(bad)[0]
-        raise ValueError(f"{name} holds {int(bad.sum())} NaN or inf samples (first at "
-                         f"[z={k}, y={j}, x={i}]); replace them before building a volume")
+        raise ValueError(
+            f"{name} holds {int(bad.sum())} NaN or inf samples (first at "
+            f"[z={k}, y={j}, x={i}]); replace them before building a volume"
+        )
     out.setflags(write=False)
     return out
 
@@ -88,17 +93,26 @@ class BCCVolume(_Placed):
 
     lattice = "bcc"
 
-    def __init__(self, a: Any, b: Any, spacing: float | Sequence[float] = 1.0,
-                 origin: Sequence[float] = (0.0, 0.0, 0.0), signal: Signal | None = None) -> None:
+    def __init__(
+        self,
+        a: Any,
+        b: Any,
+        spacing: float | Sequence[float] = 1.0,
+        origin: Sequence[float] = (0.0, 0.0, 0.0),
+        signal: Signal | None = None,
+    ) -> None:
         self.a = _samples(a, "a")
         self.b = _samples(b, "b")
         if self.a.shape != self.b.shape:
-            raise ValueError(f"a and b must have the same shape, got {self.a.shape} and {self.b.shape}")
+            raise ValueError(
+                f"a and b must have the same shape, got {self.a.shape} and {self.b.shape}"
+            )
         self._place(spacing, origin, signal)
 
     @classmethod
-    def from_function(cls, f: Signal, shape: Sequence[int],
-                      bounds: Sequence[Sequence[float]]) -> "BCCVolume":
+    def from_function(
+        cls, f: Signal, shape: Sequence[int], bounds: Sequence[Sequence[float]]
+    ) -> BCCVolume:
         """Sample f(x, y, z) on both sub-lattices; `a` spans `bounds` ((x0, x1), (y0, y1), (z0, z1))
         with `shape` (nz, ny, nx) samples, `b` sits at the cell centres (its last layer half a
         cell beyond the upper bounds). The volume keeps `f` as its analytic signal."""
@@ -125,8 +139,13 @@ class CCVolume(_Placed):
 
     lattice = "cc"
 
-    def __init__(self, data: Any, spacing: float | Sequence[float] = 1.0,
-                 origin: Sequence[float] = (0.0, 0.0, 0.0), signal: Signal | None = None) -> None:
+    def __init__(
+        self,
+        data: Any,
+        spacing: float | Sequence[float] = 1.0,
+        origin: Sequence[float] = (0.0, 0.0, 0.0),
+        signal: Signal | None = None,
+    ) -> None:
         self.a = _samples(data, "data")
         self._place(spacing, origin, signal)
 
@@ -135,11 +154,14 @@ class CCVolume(_Placed):
         return self.a
 
     @classmethod
-    def from_function(cls, f: Signal, shape: Sequence[int],
-                      bounds: Sequence[Sequence[float]]) -> "CCVolume":
+    def from_function(
+        cls, f: Signal, shape: Sequence[int], bounds: Sequence[Sequence[float]]
+    ) -> CCVolume:
         """Sample f(x, y, z) with `shape` (nz, ny, nx) samples spanning `bounds`."""
         shape, origin, spacing = _grid(shape, bounds)
-        return cls(_evaluate(f, shape, origin, spacing, 0.0), spacing=spacing, origin=origin, signal=f)
+        return cls(
+            _evaluate(f, shape, origin, spacing, 0.0), spacing=spacing, origin=origin, signal=f
+        )
 
     @property
     def planes(self) -> tuple[np.ndarray, ...]:
@@ -157,10 +179,14 @@ class CCVolume(_Placed):
 def _grid(shape: Sequence[int], bounds: Sequence[Sequence[float]]):
     shape = tuple(int(n) for n in shape)
     if len(shape) != 3 or min(shape) < 2:
-        raise ValueError(f"shape must be (nz, ny, nx) with at least 2 samples per axis, got {shape}")
+        raise ValueError(
+            f"shape must be (nz, ny, nx) with at least 2 samples per axis, got {shape}"
+        )
     bnd = np.asarray(bounds, dtype=np.float64)
     if bnd.shape != (3, 2) or not np.all(np.isfinite(bnd)) or np.any(bnd[:, 1] <= bnd[:, 0]):
-        raise ValueError(f"bounds must be ((x0, x1), (y0, y1), (z0, z1)) with x0 < x1 etc., got {bounds}")
+        raise ValueError(
+            f"bounds must be ((x0, x1), (y0, y1), (z0, z1)) with x0 < x1 etc., got {bounds}"
+        )
     n = np.array(shape[::-1]) - 1
     spacing = tuple((bnd[:, 1] - bnd[:, 0]) / n)
     origin = tuple(bnd[:, 0])
@@ -169,9 +195,13 @@ def _grid(shape: Sequence[int], bounds: Sequence[Sequence[float]]):
 
 def _evaluate(f: Signal, shape, origin, spacing, shift: float) -> np.ndarray:
     nz, ny, nx = shape
-    z, y, x = np.meshgrid(*(o + h * (np.arange(m) + shift)
-                            for o, h, m in zip(origin[::-1], spacing[::-1], (nz, ny, nx))),
-                          indexing="ij")
+    z, y, x = np.meshgrid(
+        *(
+            o + h * (np.arange(m) + shift)
+            for o, h, m in zip(origin[::-1], spacing[::-1], (nz, ny, nx))
+        ),
+        indexing="ij",
+    )
     return np.asarray(f(x, y, z), dtype=np.float64)
 
 

@@ -28,7 +28,7 @@ class Analytic:
                 f"BCL_ML_ALPHA={self.signal.alpha!r}f")
 
     @classmethod
-    def of(cls, volume: Volume) -> "Analytic":
+    def of(cls, volume: Volume) -> Analytic:
         """The analytic pseudo-filter of `volume`, or an error saying which volumes have one."""
         if not isinstance(volume, (BCCVolume, CCVolume)):
             raise TypeError(f"volume must be a bcl.BCCVolume or bcl.CCVolume, "

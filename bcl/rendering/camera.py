@@ -7,8 +7,8 @@ fov the vertical field of view in degrees.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -30,17 +30,25 @@ class Camera:
     def __post_init__(self) -> None:
         eye, target, up = (_vec3(getattr(self, n), n) for n in ("eye", "target", "up"))
         if not 0.0 < float(self.fov) < 180.0:
-            raise ValueError(f"fov is the vertical field of view in degrees, in (0, 180); got {self.fov}")
+            raise ValueError(
+                f"fov is the vertical field of view in degrees, in (0, 180); got {self.fov}"
+            )
         f = target - eye
         if np.linalg.norm(f) == 0:
             raise ValueError("eye and target coincide; the camera has no view direction")
-        if np.linalg.norm(np.cross(f, up)) <= 1e-9 * np.linalg.norm(f) * max(np.linalg.norm(up), 1e-300):
-            raise ValueError(f"up {tuple(up)} is zero or parallel to the view direction {tuple(f)}; "
-                             f"pick another up vector")
+        if np.linalg.norm(np.cross(f, up)) <= 1e-9 * np.linalg.norm(f) * max(
+            np.linalg.norm(up), 1e-300
+        ):
+            raise ValueError(
+                f"up {tuple(up)} is zero or parallel to the view direction {tuple(f)}; "
+                f"pick another up vector"
+            )
 
     def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(forward, right, true up), orthonormal."""
-        eye, target, up = (np.asarray(v, dtype=np.float64) for v in (self.eye, self.target, self.up))
+        eye, target, up = (
+            np.asarray(v, dtype=np.float64) for v in (self.eye, self.target, self.up)
+        )
         f = target - eye
         f /= np.linalg.norm(f)
         r = np.cross(f, up)
@@ -48,8 +56,14 @@ class Camera:
         return f, r, np.cross(r, f)
 
     @classmethod
-    def orbit(cls, center: Sequence[float], azimuth: float = 30.0, elevation: float = 20.0,
-              distance: float = 4.0, fov: float = 30.0) -> "Camera":
+    def orbit(
+        cls,
+        center: Sequence[float],
+        azimuth: float = 30.0,
+        elevation: float = 20.0,
+        distance: float = 4.0,
+        fov: float = 30.0,
+    ) -> Camera:
         """A camera on a sphere around `center`, z up: azimuth in degrees from +x towards +y,
         elevation in degrees above the x-y plane (within (-90, 90))."""
         if not -90.0 < elevation < 90.0:
@@ -58,12 +72,20 @@ class Camera:
             raise ValueError(f"distance must be positive, got {distance}")
         az, el = np.radians(azimuth), np.radians(elevation)
         c = _vec3(center, "center")
-        eye = c + distance * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        eye = c + distance * np.array(
+            [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
+        )
         return cls(tuple(eye), tuple(c), (0.0, 0.0, 1.0), fov)
 
     @classmethod
-    def framing(cls, bounds, azimuth: float = 30.0, elevation: float = 20.0,
-                fov: float = 30.0, margin: float = 1.1) -> "Camera":
+    def framing(
+        cls,
+        bounds,
+        azimuth: float = 30.0,
+        elevation: float = 20.0,
+        fov: float = 30.0,
+        margin: float = 1.1,
+    ) -> Camera:
         """An orbit camera at the box's centre, far enough that the whole box is in view."""
         b = np.asarray(bounds, dtype=np.float64)
         center = b.mean(axis=1)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pyopencl as cl
@@ -72,36 +72,73 @@ class Renderer:
         self.device = dev = resolve(device)
         if isinstance(self.filter, Analytic):
             self.storage = "buffer"   # reads no samples: a placeholder buffer
-            self._mem, self._dims = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY, 4), np.zeros(4, np.int32)
+            self._mem, self._dims = (
+                cl.Buffer(dev.context, cl.mem_flags.READ_ONLY, 4),
+                np.zeros(4, np.int32),
+            )
         else:
             self.storage = resolve_storage(storage, dev)
             dv = upload(volume, self.filter, self.storage, dev)
             self._mem, self._dims = dv.mem, dv.dims
         defines = () if early_termination else ("BCL_NO_EARLY_EXIT",)
-        self._kernel = get_kernel(dev, self.filter, self.storage, "bcl_render", skeleton=SKELETON,
-                                  defines=defines, generated=(c_struct(dev, "bcl_view", VIEW_DTYPE),))
+        self._kernel = get_kernel(
+            dev,
+            self.filter,
+            self.storage,
+            "bcl_render",
+            skeleton=SKELETON,
+            defines=defines,
+            generated=(c_struct(dev, "bcl_view", VIEW_DTYPE),),
+        )
         self.value_range: tuple[float, float] = volume.value_range
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
 
     def __repr__(self) -> str:
-        return f"bcl.Renderer({self.volume!r}, {self.filter.name!r}, {self.storage}, {self.device.name!r})"
+        return (f"bcl.Renderer({self.volume!r}, {self.filter.name!r}, {self.storage}, "
+                f"{self.device.name!r})")
 
-    def _view(self, camera: Camera, iso: float, step: float, delta: float, refine_steps: int,
-              width: int, height: int, shading: Shading) -> np.ndarray:
+    def _view(
+        self,
+        camera: Camera,
+        iso: float,
+        step: float,
+        delta: float,
+        refine_steps: int,
+        width: int,
+        height: int,
+        shading: Shading,
+    ) -> np.ndarray:
         f, r, u = camera.basis()
         (x0, x1), (y0, y1), (z0, z1) = self.volume.bounds
         s = shading
-        return pack(VIEW_DTYPE, eye=camera.eye, forward=f, right=r, up=u,
-                    box_lo=(x0, y0, z0), box_hi=(x1, y1, z1), origin=self.volume.origin,
-                    inv_spacing=[1.0 / h for h in self.volume.spacing],
-                    march=(iso, step, delta, refine_steps),
-                    image=(width, height, math.tan(math.radians(camera.fov) / 2), width / height),
-                    material=(s.ambient, s.diffuse, s.specular, s.shininess), color=s.color)
+        return pack(
+            VIEW_DTYPE,
+            eye=camera.eye,
+            forward=f,
+            right=r,
+            up=u,
+            box_lo=(x0, y0, z0),
+            box_hi=(x1, y1, z1),
+            origin=self.volume.origin,
+            inv_spacing=[1.0 / h for h in self.volume.spacing],
+            march=(iso, step, delta, refine_steps),
+            image=(width, height, math.tan(math.radians(camera.fov) / 2), width / height),
+            material=(s.ambient, s.diffuse, s.specular, s.shininess),
+            color=s.color,
+        )
 
-    def frame(self, camera: Camera | None = None, size: Sequence[int] = (512, 512),
-              iso: float = 0.5, step: float | None = None, refine: bool = True,
-              return_depth: bool = False, shading: Shading | None = None,
-              gradient_delta: float | None = None, refine_steps: int = 8):
+    def frame(
+        self,
+        camera: Camera | None = None,
+        size: Sequence[int] = (512, 512),
+        iso: float = 0.5,
+        step: float | None = None,
+        refine: bool = True,
+        return_depth: bool = False,
+        shading: Shading | None = None,
+        gradient_delta: float | None = None,
+        refine_steps: int = 8,
+    ):
         """The iso-surface `iso`: an (H, W, 4) float32 RGBA image (alpha 0 where the ray
         misses) and, with `return_depth`, an (H, W) float32 depth (eye-to-hit distance along
         the ray, inf on a miss). `size` is (width, height); `step` the marching step in world
@@ -116,15 +153,24 @@ class Renderer:
         shading = shading or Shading()
         hmin = min(volume.spacing)
         step = _positive("step", 0.5 * hmin if step is None else step)
-        delta = _positive("gradient_delta", 0.5 * hmin if gradient_delta is None else gradient_delta)
+        delta = _positive(
+            "gradient_delta", 0.5 * hmin if gradient_delta is None else gradient_delta
+        )
         diagonal = math.dist(*zip(*volume.bounds))
         if diagonal / step > MAX_STEPS_PER_RAY:
-            raise ValueError(f"step {step} would take {diagonal / step:.0f} steps across the "
-                             f"volume (at most {MAX_STEPS_PER_RAY}); use a larger step")
-        if (isinstance(refine_steps, bool) or not isinstance(refine_steps, (int, np.integer))
-                or not 0 <= refine_steps <= MAX_REFINE_STEPS):
-            raise ValueError(f"refine_steps must be a whole number in [0, {MAX_REFINE_STEPS}], "
-                             f"got {refine_steps!r}")
+            raise ValueError(
+                f"step {step} would take {diagonal / step:.0f} steps across the "
+                f"volume (at most {MAX_STEPS_PER_RAY}); use a larger step"
+            )
+        if (
+            isinstance(refine_steps, bool)
+            or not isinstance(refine_steps, (int, np.integer))
+            or not 0 <= refine_steps <= MAX_REFINE_STEPS
+        ):
+            raise ValueError(
+                f"refine_steps must be a whole number in [0, {MAX_REFINE_STEPS}], "
+                f"got {refine_steps!r}"
+            )
         iso = float(iso)
         if not math.isfinite(iso):
             raise ValueError(f"iso must be a finite number, got {iso}")
@@ -134,17 +180,25 @@ class Renderer:
         depth = np.full((height, width), np.inf, dtype=np.float32)
         lo, hi = self.value_range
         if not lo <= iso <= hi:
-            warnings.warn(f"iso-value {iso} is outside the data range [{lo:.6g}, {hi:.6g}]; "
-                          f"the image is empty", stacklevel=2)
+            warnings.warn(
+                f"iso-value {iso} is outside the data range [{lo:.6g}, {hi:.6g}]; "
+                f"the image is empty",
+                stacklevel=2,
+            )
             return (rgba, depth) if return_depth else rgba
 
-        view = self._view(camera, iso, step, delta, refine_steps if refine else 0,
-                          width, height, shading)
+        view = self._view(
+            camera, iso, step, delta, refine_steps if refine else 0, width, height, shading
+        )
         ctx, queue, mf = dev.context, dev.queue, cl.mem_flags
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
         if (width, height) not in self._outputs:
-            self._outputs = {(width, height): (cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
-                                               cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes))}
+            self._outputs = {
+                (width, height): (
+                    cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
+                    cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
+                )
+            }
         rgba_buf, depth_buf = self._outputs[(width, height)]
         global_size = (-(-width // 8) * 8, -(-height // 8) * 8)
         self._kernel(queue, global_size, None, self._mem, self._dims, view_buf, rgba_buf, depth_buf)
@@ -153,16 +207,28 @@ class Renderer:
         return (rgba, depth) if return_depth else rgba
 
 
-def render(volume: Volume, filter: str | None = None, iso: float = 0.5,
-           camera: Camera | None = None, size: Sequence[int] = (512, 512),
-           step: float | None = None, refine: bool = True, return_depth: bool = False,
-           device: Device | None = None, storage: str | None = None,
-           shading: Shading | None = None, gradient_delta: float | None = None,
-           refine_steps: int = 8, early_termination: bool = True):
+def render(
+    volume: Volume,
+    filter: str | None = None,
+    iso: float = 0.5,
+    camera: Camera | None = None,
+    size: Sequence[int] = (512, 512),
+    step: float | None = None,
+    refine: bool = True,
+    return_depth: bool = False,
+    device: Device | None = None,
+    storage: str | None = None,
+    shading: Shading | None = None,
+    gradient_delta: float | None = None,
+    refine_steps: int = 8,
+    early_termination: bool = True,
+):
     """One frame of `Renderer(volume, filter, ...)`: see `Renderer.frame` for the arguments
     and the result. `early_termination=False` marches every ray to its end (for testing).
     To render many frames of one volume, make a `Renderer` once."""
-    renderer = Renderer(volume, filter, device=device, storage=storage,
-                        early_termination=early_termination)
-    return renderer.frame(camera, size, iso, step, refine, return_depth, shading,
-                          gradient_delta, refine_steps)
+    renderer = Renderer(
+        volume, filter, device=device, storage=storage, early_termination=early_termination
+    )
+    return renderer.frame(
+        camera, size, iso, step, refine, return_depth, shading, gradient_delta, refine_steps
+    )

@@ -30,8 +30,14 @@ def value_errors(values: np.ndarray, truth: np.ndarray) -> dict[str, float]:
     return {"rmse": float(np.sqrt(np.mean(err**2))), "max_error": float(np.abs(err).max())}
 
 
-def central_gradient(volume: Volume, points: np.ndarray, filter: str,
-                     delta: float, device: Device | None = None, storage: str | None = None) -> np.ndarray:
+def central_gradient(
+    volume: Volume,
+    points: np.ndarray,
+    filter: str,
+    delta: float,
+    device: Device | None = None,
+    storage: str | None = None,
+) -> np.ndarray:
     """(N, 3) gradient by central differences through the filter, offset `delta` (world
     units), as the ray caster shades: one sample() call for all 6N offset points."""
     offsets = np.concatenate([np.eye(3), -np.eye(3)]) * delta
@@ -49,8 +55,12 @@ def angular_errors(gradient: np.ndarray, truth: np.ndarray) -> dict[str, float]:
     g, t = gradient[keep], truth[keep]
     cos = np.sum(g * t, axis=1) / np.maximum(np.linalg.norm(g, axis=1) * norm_t[keep], 1e-300)
     angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-    return {"mean_deg": float(angle.mean()), "rms_deg": float(np.sqrt(np.mean(angle**2))),
-            "p95_deg": float(np.percentile(angle, 95)), "points": int(keep.sum())}
+    return {
+        "mean_deg": float(angle.mean()),
+        "rms_deg": float(np.sqrt(np.mean(angle**2))),
+        "p95_deg": float(np.percentile(angle, 95)),
+        "points": int(keep.sum()),
+    }
 
 
 def image_errors(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:
@@ -58,7 +68,9 @@ def image_errors(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:
     rendering, both composited over black, data range 1."""
     from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 
-    img, ref = (np.clip(x[..., :3] * x[..., 3:4], 0.0, 1.0).astype(np.float64) for x in (image, reference))
+    img, ref = (
+        np.clip(x[..., :3] * x[..., 3:4], 0.0, 1.0).astype(np.float64) for x in (image, reference)
+    )
     psnr = peak_signal_noise_ratio(ref, img, data_range=1.0) if np.any(img != ref) else float("inf")
     ssim = structural_similarity(ref, img, data_range=1.0, channel_axis=2)
     return {"psnr_db": float(psnr), "ssim": float(ssim)}

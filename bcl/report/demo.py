@@ -26,7 +26,7 @@ def filter_accuracy(n: int = 64, points: int = 1_000_000, device: Device | None 
     rows = []
     for name, f in FILTERS.items():
         vol = cc if f.lattice == "cc" else bcc
-        seconds = median_seconds(lambda: run_filter(vol, pts, f, dev, st), repeats)
+        seconds = median_seconds(lambda v=vol, f=f: run_filter(v, pts, f, dev, st), repeats)
         values, _ = run_filter(vol, pts, f, dev, st)
         rows.append(dict(filter=name, volume=repr(vol), samples=vol.samples,
                          **value_errors(values, truth), msamples_per_s=points / seconds / 1e6))

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..filters.registry import PAPER_FILTERS
 from ..files.atomic import atomic_file, write_text
+from ..filters.registry import PAPER_FILTERS
 from .accuracy import error_image
 from .measure import Report
 from .paper import TABLE2_FPS
@@ -50,9 +50,17 @@ def table1_rows(data: dict) -> list[dict]:
     for name, f in data["filters"].items():
         ops = f.get("operations", {})
         paper = f.get("paper") or {}
-        rows.append({"filter": name, "lookups": f.get("lookups"), "lookups_in_source": ops.get("lookups"),
-                     "arithmetic_ops": ops.get("total"), "of_which_comparisons": ops.get("comparison"),
-                     "paper_lookups": paper.get("lookups"), "paper_complexity": paper.get("complexity")})
+        rows.append(
+            {
+                "filter": name,
+                "lookups": f.get("lookups"),
+                "lookups_in_source": ops.get("lookups"),
+                "arithmetic_ops": ops.get("total"),
+                "of_which_comparisons": ops.get("comparison"),
+                "paper_lookups": paper.get("lookups"),
+                "paper_complexity": paper.get("complexity"),
+            }
+        )
     return rows
 
 
@@ -60,11 +68,20 @@ def table2_rows(data: dict) -> list[dict]:
     rows = []
     for storage in data["settings"]["storages"]:
         for key, ds in data["datasets"].items():
-            fps = {n: f["fps_by_storage"].get(storage, {}).get(key) for n, f in data["filters"].items()}
+            fps = {
+                n: f["fps_by_storage"].get(storage, {}).get(key) for n, f in data["filters"].items()
+            }
             base = fps.get("box-nearest")
             for name, v in fps.items():
-                rows.append({"dataset": ds["label"], "storage": storage, "filter": name, "fps": v,
-                             "ratio_to_box_nearest": v / base if v and base else None})
+                rows.append(
+                    {
+                        "dataset": ds["label"],
+                        "storage": storage,
+                        "filter": name,
+                        "fps": v,
+                        "ratio_to_box_nearest": v / base if v and base else None,
+                    }
+                )
     return rows
 
 
@@ -75,18 +92,33 @@ def accuracy_rows(data: dict) -> list[dict]:
             continue
         for name, f in data["filters"].items():
             g = f.get("gradient", {}).get(key, {})
-            rows.append({"dataset": ds["label"], "filter": name, "samples": f.get("samples", {}).get(key),
-                         "fps": f.get("fps", {}).get(key),
-                         "rmse": f.get("rmse", {}).get(key), "max_error": f.get("max_error", {}).get(key),
-                         "gradient_mean_deg": g.get("mean_deg"), "gradient_rms_deg": g.get("rms_deg"),
-                         "gradient_p95_deg": g.get("p95_deg"), "psnr_db": f.get("psnr_db", {}).get(key),
-                         "ssim": f.get("ssim", {}).get(key)})
+            rows.append(
+                {
+                    "dataset": ds["label"],
+                    "filter": name,
+                    "samples": f.get("samples", {}).get(key),
+                    "fps": f.get("fps", {}).get(key),
+                    "rmse": f.get("rmse", {}).get(key),
+                    "max_error": f.get("max_error", {}).get(key),
+                    "gradient_mean_deg": g.get("mean_deg"),
+                    "gradient_rms_deg": g.get("rms_deg"),
+                    "gradient_p95_deg": g.get("p95_deg"),
+                    "psnr_db": f.get("psnr_db", {}).get(key),
+                    "ssim": f.get("ssim", {}).get(key),
+                }
+            )
     return rows
 
 
 def _md_table(header: list[str], rows: list[list]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
-            *("| " + " | ".join(_fmt(c) if not isinstance(c, str) else c for c in r) + " |" for r in rows)]
+    return [
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *(
+            "| " + " | ".join(_fmt(c) if not isinstance(c, str) else c for c in r) + " |"
+            for r in rows
+        ),
+    ]
 
 
 def markdown(data: dict) -> str:
@@ -94,66 +126,164 @@ def markdown(data: dict) -> str:
     w, h = s["size"]
     out = ["# bcl report", ""]
     if not data["complete"]:
-        out += ["**Incomplete**: the run was interrupted; the tables hold what was finished "
-                f"({MISSING} marks what was not measured).", ""]
-    out += [f"Device: **{dev['name']}** ({dev['type']}, {dev['compute_units']} compute units), "
-            f"{dev['version']}, driver {dev['driver']}.",
-            "Versions: " + ", ".join(f"{k} {v}" for k, v in data["versions"].items()) + ".", "",
-            "## Datasets", ""]
-    out += [f"- **{ds['label']}** ({' x '.join(map(str, ds['shape_zyx'][::-1]))} x 2 = "
-            f"{ds['samples']:,} samples, iso {ds['iso']:g}): {ds['made']}." for ds in data["datasets"].values()]
-    out += ["", "## Table 1: cost per evaluation", "",
-            "Lookups are counted by the kernels themselves (the BCL_COUNT_FETCHES build) at "
-            "random points; arithmetic is the number of operators and built-in calls in the "
-            "filter's OpenCL source with its helpers expanded (bcl/opcount.py; a float3 operation "
-            "counts once, fetch addressing not included).", ""]
-    out += _md_table(["filter", "lookups (measured)", "lookups in source", "arithmetic ops",
-                      "of which comparisons", "paper: lookups", "paper: complexity"],
-                     [list(r.values()) for r in table1_rows(data)])
-    out += ["", "## Table 2: frames per second", "",
-            f"{w} x {h}, {s['paper_settings']}; median of {s['frames']} frames after a warm-up "
-            "frame, wall time of bcl.render (kernel and read-back). cc-trilinear renders the CC "
-            "version of a dataset where there is one.", ""]
+        out += [
+            "**Incomplete**: the run was interrupted; the tables hold what was finished "
+            f"({MISSING} marks what was not measured).",
+            "",
+        ]
+    out += [
+        f"Device: **{dev['name']}** ({dev['type']}, {dev['compute_units']} compute units), "
+        f"{dev['version']}, driver {dev['driver']}.",
+        "Versions: " + ", ".join(f"{k} {v}" for k, v in data["versions"].items()) + ".",
+        "",
+        "## Datasets",
+        "",
+    ]
+    out += [
+        f"- **{ds['label']}** ({' x '.join(map(str, ds['shape_zyx'][::-1]))} x 2 = "
+        f"{ds['samples']:,} samples, iso {ds['iso']:g}): {ds['made']}."
+        for ds in data["datasets"].values()
+    ]
+    out += [
+        "",
+        "## Table 1: cost per evaluation",
+        "",
+        "Lookups are counted by the kernels themselves (the BCL_COUNT_FETCHES build) at "
+        "random points; arithmetic is the number of operators and built-in calls in the "
+        "filter's OpenCL source with its helpers expanded (bcl/opcount.py; a float3 operation "
+        "counts once, fetch addressing not included).",
+        "",
+    ]
+    out += _md_table(
+        [
+            "filter",
+            "lookups (measured)",
+            "lookups in source",
+            "arithmetic ops",
+            "of which comparisons",
+            "paper: lookups",
+            "paper: complexity",
+        ],
+        [list(r.values()) for r in table1_rows(data)],
+    )
+    out += [
+        "",
+        "## Table 2: frames per second",
+        "",
+        f"{w} x {h}, {s['paper_settings']}; median of {s['frames']} frames after a warm-up "
+        "frame, wall time of bcl.render (kernel and read-back). cc-trilinear renders the CC "
+        "version of a dataset where there is one.",
+        "",
+    ]
     t2 = table2_rows(data)
     rows = []
     for label, storage in dict.fromkeys((r["dataset"], r["storage"]) for r in t2):
         cells = [r for r in t2 if (r["dataset"], r["storage"]) == (label, storage)]
-        ratios = " / ".join(MISSING if r["ratio_to_box_nearest"] is None else f"{r['ratio_to_box_nearest']:.2f}"
-                            for r in cells)
+        ratios = " / ".join(
+            MISSING if r["ratio_to_box_nearest"] is None else f"{r['ratio_to_box_nearest']:.2f}"
+            for r in cells
+        )
         rows.append([label, storage, *(r["fps"] for r in cells), ratios])
     out += _md_table(["dataset", "storage", *data["filters"], "ratios to box-nearest"], rows)
     out += ["", f"The paper ({data['paper']['device']}), frames per second at 512 x 512:", ""]
-    paper_rows = [[ds, *(fps[n] for n in PAPER_FILTERS),
-                   " / ".join(f"{fps[n] / fps['box-nearest']:.2f}" for n in PAPER_FILTERS)]
-                  for ds, fps in TABLE2_FPS.items()]
+    paper_rows = [
+        [
+            ds,
+            *(fps[n] for n in PAPER_FILTERS),
+            " / ".join(f"{fps[n] / fps['box-nearest']:.2f}" for n in PAPER_FILTERS),
+        ]
+        for ds, fps in TABLE2_FPS.items()
+    ]
     out += _md_table(["dataset", *PAPER_FILTERS, "ratios to box-nearest"], paper_rows)
     acc = accuracy_rows(data)
     if acc:
-        out += ["", "## Accuracy against the analytic signal", "",
-                f"Values: {s['points']:,} uniform random points in the box of sub-lattice a, one "
-                "cell away from its faces (seed "
-                f"{s['seed']}). Gradient: central differences through the filter (offset half a "
-                "spacing) against the analytic gradient, angle in degrees, where the true gradient "
-                "is at least 5% of its largest. Images: PSNR and SSIM (scikit-image) of each "
-                f"rendering against the analytic rendering with the same settings ({s['storages'][0]} storage).",
-                ""]
-        out += _md_table(["dataset", "filter", "RMS error", "max error", "gradient mean deg",
-                          "gradient RMS deg", "gradient p95 deg", "PSNR dB", "SSIM"],
-                         [[r["dataset"], r["filter"], r["rmse"], r["max_error"], r["gradient_mean_deg"],
-                           r["gradient_rms_deg"], r["gradient_p95_deg"], r["psnr_db"], r["ssim"]] for r in acc])
-        out += ["", "## What BCC buys", "",
-                "The same signal, reconstructed from about the same number of samples on the BCC "
-                "lattice and on a CC grid (cc-trilinear):", ""]
-        out += _md_table(["dataset", "filter", "lattice", "samples", "RMS error", "gradient mean deg",
-                          "SSIM", f"fps ({s['storages'][0]})"],
-                         [[r["dataset"], r["filter"], data["filters"][r["filter"]]["lattice"].upper(),
-                           r["samples"], r["rmse"], r["gradient_mean_deg"], r["ssim"], r["fps"]] for r in acc])
+        out += [
+            "",
+            "## Accuracy against the analytic signal",
+            "",
+            f"Values: {s['points']:,} uniform random points in the box of sub-lattice a, one "
+            "cell away from its faces (seed "
+            f"{s['seed']}). Gradient: central differences through the filter (offset half a "
+            "spacing) against the analytic gradient, angle in degrees, where the true gradient "
+            "is at least 5% of its largest. Images: PSNR and SSIM (scikit-image) of each "
+            "rendering against the analytic rendering with the same settings "
+            f"({s['storages'][0]} storage).",
+            "",
+        ]
+        out += _md_table(
+            [
+                "dataset",
+                "filter",
+                "RMS error",
+                "max error",
+                "gradient mean deg",
+                "gradient RMS deg",
+                "gradient p95 deg",
+                "PSNR dB",
+                "SSIM",
+            ],
+            [
+                [
+                    r["dataset"],
+                    r["filter"],
+                    r["rmse"],
+                    r["max_error"],
+                    r["gradient_mean_deg"],
+                    r["gradient_rms_deg"],
+                    r["gradient_p95_deg"],
+                    r["psnr_db"],
+                    r["ssim"],
+                ]
+                for r in acc
+            ],
+        )
+        out += [
+            "",
+            "## What BCC buys",
+            "",
+            "The same signal, reconstructed from about the same number of samples on the BCC "
+            "lattice and on a CC grid (cc-trilinear):",
+            "",
+        ]
+        out += _md_table(
+            [
+                "dataset",
+                "filter",
+                "lattice",
+                "samples",
+                "RMS error",
+                "gradient mean deg",
+                "SSIM",
+                f"fps ({s['storages'][0]})",
+            ],
+            [
+                [
+                    r["dataset"],
+                    r["filter"],
+                    data["filters"][r["filter"]]["lattice"].upper(),
+                    r["samples"],
+                    r["rmse"],
+                    r["gradient_mean_deg"],
+                    r["ssim"],
+                    r["fps"],
+                ]
+                for r in acc
+            ],
+        )
     if data["skipped"]:
         out += ["", "## Skipped", ""]
-        out += [f"- {k['what']} of {k['filter']} on {k['dataset'] or 'any dataset'}: {k['reason']}"
-                for k in data["skipped"]]
-    out += ["", "## Files", "", "report.json (every number), table1.csv, table2.csv, accuracy.csv, "
-            "fps.png, error.png, error_images.png, frames/ (each rendering).", ""]
+        out += [
+            f"- {k['what']} of {k['filter']} on {k['dataset'] or 'any dataset'}: {k['reason']}"
+            for k in data["skipped"]
+        ]
+    out += [
+        "",
+        "## Files",
+        "",
+        "report.json (every number), table1.csv, table2.csv, accuracy.csv, "
+        "fps.png, error.png, error_images.png, frames/ (each rendering).",
+        "",
+    ]
     return "\n".join(out)
 
 
@@ -175,6 +305,7 @@ def plots(report: Report, out: Path) -> list[Path]:
     """fps.png (per filter and dataset), error.png (RMS and max error per filter) and
     error_images.png (each rendering's per-pixel error against the analytic one)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -185,7 +316,9 @@ def plots(report: Report, out: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7, 3.5))
     width = 0.8 / max(len(keys), 1)
     for i, key in enumerate(keys):
-        vals = [data["filters"][n]["fps_by_storage"].get(storage, {}).get(key) or 0.0 for n in names]
+        vals = [
+            data["filters"][n]["fps_by_storage"].get(storage, {}).get(key) or 0.0 for n in names
+        ]
         ax.bar(np.arange(len(names)) + i * width, vals, width, label=data["datasets"][key]["label"])
     ax.set_xticks(np.arange(len(names)) + width * (len(keys) - 1) / 2, names, rotation=20)
     ax.set_ylabel("frames per second")
@@ -210,8 +343,13 @@ def plots(report: Report, out: Path) -> list[Path]:
         plt.close(fig)
         written.append(out / "error.png")
 
-    pairs = [(key, name, frames[name], frames["analytic"]) for key, frames in report.frames.items()
-             if "analytic" in frames for name in names if name in frames]
+    pairs = [
+        (key, name, frames[name], frames["analytic"])
+        for key, frames in report.frames.items()
+        if "analytic" in frames
+        for name in names
+        if name in frames
+    ]
     if pairs:
         fig, axes = plt.subplots(1, len(pairs), figsize=(2.6 * len(pairs), 3), squeeze=False)
         for ax, (key, name, img, ref) in zip(axes[0], pairs):
@@ -230,11 +368,13 @@ def write_report(report: Report, out: Path) -> list[Path]:
     from ..files.images import write_image
 
     data = report.data
-    written = [write_text(out / "report.json", json.dumps(data, indent=1, allow_nan=True)),
-               write_text(out / "report.md", markdown(data)),
-               write_text(out / "table1.csv", _csv(table1_rows(data))),
-               write_text(out / "table2.csv", _csv(table2_rows(data))),
-               write_text(out / "accuracy.csv", _csv(accuracy_rows(data)))]
+    written = [
+        write_text(out / "report.json", json.dumps(data, indent=1, allow_nan=True)),
+        write_text(out / "report.md", markdown(data)),
+        write_text(out / "table1.csv", _csv(table1_rows(data))),
+        write_text(out / "table2.csv", _csv(table2_rows(data))),
+        write_text(out / "accuracy.csv", _csv(accuracy_rows(data))),
+    ]
     frames = out / "frames"
     frames.mkdir(exist_ok=True)
     for key, by_filter in report.frames.items():

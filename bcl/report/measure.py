@@ -10,9 +10,10 @@ from __future__ import annotations
 import platform
 import sys
 import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 import pyopencl as cl
@@ -185,23 +186,53 @@ class Report:
         self.storages = [resolve_storage(s, device) for s in settings.storages]
         self.frames: dict[str, dict[str, np.ndarray]] = {}
         self.data = {
-            "report": "bcl report", "complete": False, "interrupted": False,
-            "device": device_info(device), "versions": versions(),
+            "report": "bcl report",
+            "complete": False,
+            "interrupted": False,
+            "device": device_info(device),
+            "versions": versions(),
             "settings": {**asdict(settings), "storages": self.storages},
-            "datasets": {s.key: {"label": s.label, "shape_zyx": list(s.volume.shape),
-                                 "samples": s.volume.samples, "iso": s.iso, "made": s.made,
-                                 "analytic": s.volume.signal is not None} for s in sets},
-            "paper": {"source": PAPER, "device": PAPER_DEVICE, "table1": TABLE1,
-                      "table2_fps": TABLE2_FPS, "table2_ratios_ml": paper_ratios("ML")},
-            "filters": {name: {"summary": get_filter(name).summary, "lattice": get_filter(name).lattice,
-                               "paper": TABLE1.get(name), "fps": {}, "fps_by_storage": {},
-                               "samples": {}} for name in filters},
+            "datasets": {
+                s.key: {
+                    "label": s.label,
+                    "shape_zyx": list(s.volume.shape),
+                    "samples": s.volume.samples,
+                    "iso": s.iso,
+                    "made": s.made,
+                    "analytic": s.volume.signal is not None,
+                }
+                for s in sets
+            },
+            "paper": {
+                "source": PAPER,
+                "device": PAPER_DEVICE,
+                "table1": TABLE1,
+                "table2_fps": TABLE2_FPS,
+                "table2_ratios_ml": paper_ratios("ML"),
+            },
+            "filters": {
+                name: {
+                    "summary": get_filter(name).summary,
+                    "lattice": get_filter(name).lattice,
+                    "paper": TABLE1.get(name),
+                    "fps": {},
+                    "fps_by_storage": {},
+                    "samples": {},
+                }
+                for name in filters
+            },
             "skipped": [],
         }
 
     def skip(self, what: str, filter: str, dataset: str | None, reason: str) -> None:
-        self.data["skipped"].append({"what": what, "filter": filter, "dataset": dataset,
-                                     "reason": " ".join(str(reason).split())})
+        self.data["skipped"].append(
+            {
+                "what": what,
+                "filter": filter,
+                "dataset": dataset,
+                "reason": " ".join(str(reason).split()),
+            }
+        )
 
     def tasks(self) -> list[Task]:
         """Every measurement, in the order they run."""
@@ -209,12 +240,18 @@ class Report:
         for ds in self.sets:
             analytic = ds.volume.signal is not None
             if analytic:
-                out.append(Task("analytic frame", "analytic", ds.key, lambda d=ds: self.analytic_frame(d)))
+                out.append(
+                    Task("analytic frame", "analytic", ds.key, lambda d=ds: self.analytic_frame(d))
+                )
             for name in self.filters:
-                out += [Task(f"fps ({st})", name, ds.key, lambda n=name, d=ds, s=st: self.fps(n, d, s))
-                        for st in self.storages]
+                out += [
+                    Task(f"fps ({st})", name, ds.key, lambda n=name, d=ds, s=st: self.fps(n, d, s))
+                    for st in self.storages
+                ]
                 if analytic:
-                    out.append(Task("accuracy", name, ds.key, lambda n=name, d=ds: self.accuracy(n, d)))
+                    out.append(
+                        Task("accuracy", name, ds.key, lambda n=name, d=ds: self.accuracy(n, d))
+                    )
         return out
 
     def table1(self, name: str) -> None:
@@ -241,15 +278,18 @@ class Report:
     def fps(self, name: str, ds: Dataset, storage: str) -> None:
         vol = ds.volume_for(name)
         if vol is None:
-            self.skip("fps", name, ds.key, f"{ds.label} has no CC version with the same number of samples")
+            self.skip(
+                "fps", name, ds.key, f"{ds.label} has no CC version with the same number of samples"
+            )
             return
         renderer = Renderer(vol, name, device=self.device, storage=storage)
         kw = self._frame_args(ds)
         last = {}
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore")   # an iso outside the range: an empty frame, counted
-            seconds = median_seconds(lambda: last.update(frame=renderer.frame(**kw)),
-                                     self.settings.frames)
+            warnings.simplefilter("ignore")  # an iso outside the range: an empty frame, counted
+            seconds = median_seconds(
+                lambda: last.update(frame=renderer.frame(**kw)), self.settings.frames
+            )
         fps, frame = 1.0 / seconds, last["frame"]
         entry = self.data["filters"][name]
         entry["fps_by_storage"].setdefault(storage, {})[ds.key] = fps
@@ -283,18 +323,29 @@ class Report:
         base = self.data["filters"].get("box-nearest", {}).get("fps", {})
         for entry in self.data["filters"].values():
             entry["fps_ratio_to_box_nearest"] = {
-                k: v / base[k] for k, v in entry["fps"].items() if k in base and base[k] > 0}
+                k: v / base[k] for k, v in entry["fps"].items() if k in base and base[k] > 0
+            }
 
 
-def measure(device: Device, sets: list[Dataset], filters: list[str], settings: Settings,
-            progress: bool | None = None) -> Report:
+def measure(
+    device: Device,
+    sets: list[Dataset],
+    filters: list[str],
+    settings: Settings,
+    progress: bool | None = None,
+) -> Report:
     """Run every measurement; a DeviceError or OpenCL error skips that cell with its reason,
     Ctrl-C stops and marks the report interrupted (what was finished stays)."""
     from tqdm import tqdm
 
     report = Report(device, sets, filters, settings)
-    bar = tqdm(report.tasks(), desc="bcl report", unit="task", file=sys.stderr,
-               disable=None if progress is None else not progress)
+    bar = tqdm(
+        report.tasks(),
+        desc="bcl report",
+        unit="task",
+        file=sys.stderr,
+        disable=None if progress is None else not progress,
+    )
     try:
         for task in bar:
             bar.set_postfix_str(f"{task.what} {task.filter} {task.dataset or ''}")

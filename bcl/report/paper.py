@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from ..filters.registry import PAPER_FILTERS
 
-PAPER = "B. Domonkos and B. Csebfalvi, evaluation of the linear box spline by trilinear texture samples"
+PAPER = (
+    "B. Domonkos and B. Csebfalvi, evaluation of the linear box spline by trilinear texture samples"
+)
 PAPER_DEVICE = "NVIDIA GeForce 8700 (Cg)"
 
 # Table 1: texture lookups and arithmetic cost ("complexity") per evaluation.
@@ -19,9 +21,19 @@ TABLE1 = {
 # 256^2 x 512 x 2; Christmas Tree 512 x 499 x 512 x 2).
 TABLE2_FPS = {
     "ML": {"box-nearest": 21.03, "box-linear": 22.90, "bspline-linear": 53.64, "dc-linear": 21.75},
-    "Engine": {"box-nearest": 16.28, "box-linear": 17.18, "bspline-linear": 41.82, "dc-linear": 16.42},
+    "Engine": {
+        "box-nearest": 16.28,
+        "box-linear": 17.18,
+        "bspline-linear": 41.82,
+        "dc-linear": 16.42,
+    },
     "Carp": {"box-nearest": 9.22, "box-linear": 10.00, "bspline-linear": 25.07, "dc-linear": 9.19},
-    "Xmas Tree": {"box-nearest": 5.77, "box-linear": 6.19, "bspline-linear": 6.57, "dc-linear": 4.61},
+    "Xmas Tree": {
+        "box-nearest": 5.77,
+        "box-linear": 6.19,
+        "bspline-linear": 6.57,
+        "dc-linear": 4.61,
+    },
 }
 
 

@@ -20,7 +20,9 @@ def test_info_lists_devices_and_limits(capsys):
 def test_demo_prints_every_filter_with_finite_errors(capsys):
     assert bcl.cli.main(["demo", "--n", "12", "--points", "2000"]) == 0
     out = capsys.readouterr().out
-    lines = {ln.split()[0]: ln.split() for ln in out.splitlines() if ln and ln.split()[0] in bcl.FILTERS}
+    lines = {
+        ln.split()[0]: ln.split() for ln in out.splitlines() if ln and ln.split()[0] in bcl.FILTERS
+    }
     assert set(lines) == set(bcl.FILTERS)
     for cols in lines.values():
         rmse, max_err = float(cols[2]), float(cols[3])
@@ -33,32 +35,44 @@ def test_demo_bad_argument_is_one_line_error(capsys):
 
 
 def test_console_script_installed():
-    script = Path(sys.executable).parent / "bcl"   # installed beside the venv's python
+    script = Path(sys.executable).parent / "bcl"  # installed beside the venv's python
     out = subprocess.run([str(script), "--help"], capture_output=True, text=True, check=True).stdout
     assert "demo" in out and "info" in out
 
 
 def test_render_writes_png_and_exr_depth(tmp_path, capsys):
     from bcl.files.images import read_image
+
     png, exr = tmp_path / "f.png", tmp_path / "d.exr"
     assert bcl.cli.main(["render", "--size", "40x30", "--out", str(png), "--depth", str(exr)]) == 0
     img, depth = read_image(png), read_image(exr)[..., 0]
     assert img.shape == (30, 40, 4) and depth.shape == (30, 40)
-    api_img, api_depth = bcl.render(bcl.datasets.marschner_lobb(64), "box-linear",
-                                    camera=bcl.Camera.framing(((-1, 1),) * 3), size=(40, 30),
-                                    return_depth=True)
+    api_img, api_depth = bcl.render(
+        bcl.datasets.marschner_lobb(64),
+        "box-linear",
+        camera=bcl.Camera.framing(((-1, 1),) * 3),
+        size=(40, 30),
+        return_depth=True,
+    )
     np.testing.assert_array_equal(np.isinf(depth), np.isinf(api_depth))
-    np.testing.assert_allclose(depth[np.isfinite(depth)], api_depth[np.isfinite(api_depth)], rtol=1e-6)
-    np.testing.assert_allclose(img, np.round(np.clip(api_img, 0, 1) * 255) / 255, atol=1 / 255 + 1e-6)
+    np.testing.assert_allclose(
+        depth[np.isfinite(depth)], api_depth[np.isfinite(api_depth)], rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        img, np.round(np.clip(api_img, 0, 1) * 255) / 255, atol=1 / 255 + 1e-6
+    )
 
 
 def test_render_all_filters_sheet(tmp_path):
     from bcl.files.images import read_image
+
     out = tmp_path / "sheet.png"
     assert bcl.cli.main(["render", "--all-filters", "--size", "32x24", "--out", str(out)]) == 0
     sheet = read_image(out)
     n_bcc = len(filters_for("bcc"))
-    assert sheet.shape[1] == (1 + n_bcc) * 32 and sheet.shape[0] > 24   # analytic + BCC filters, labels
+    assert (
+        sheet.shape[1] == (1 + n_bcc) * 32 and sheet.shape[0] > 24
+    )  # analytic + BCC filters, labels
 
 
 def test_render_unwritable_outputs_fail_before_work(tmp_path, capsys):

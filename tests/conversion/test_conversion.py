@@ -46,50 +46,77 @@ def test_nyquist_bin_keeps_the_result_real_and_right():
 
 
 def smooth_non_periodic(x, y, z):
-    return np.exp(-((x - 3.0)**2 + (y - 9.0)**2) / 30.0) * np.cos(0.35 * z) + 0.05 * x - 0.03 * y * z / 10
+    return (
+        np.exp(-((x - 3.0) ** 2 + (y - 9.0) ** 2) / 30.0) * np.cos(0.35 * z)
+        + 0.05 * x
+        - 0.03 * y * z / 10
+    )
 
 
 def test_mirror_mode_beats_the_eight_neighbour_average():
     shape = (20, 18, 22)
-    vol = bcl.BCCVolume.from_function(smooth_non_periodic, shape,
-                                      ((0, shape[2] - 1), (0, shape[1] - 1), (0, shape[0] - 1)))
+    vol = bcl.BCCVolume.from_function(
+        smooth_non_periodic, shape, ((0, shape[2] - 1), (0, shape[1] - 1), (0, shape[0] - 1))
+    )
     up = bcl.upsample_cc_to_bcc(vol.a, boundary="mirror")
-    avg = sum(vol.a[dz:dz + shape[0] - 1, dy:dy + shape[1] - 1, dx:dx + shape[2] - 1]
-              for dz in (0, 1) for dy in (0, 1) for dx in (0, 1)) / 8.0
-    inner = (slice(0, -1),) * 3               # b's last layer lies outside the data
-    err_fft = np.sqrt(np.mean((up.b[inner] - vol.b[inner])**2))
-    err_avg = np.sqrt(np.mean((avg - vol.b[inner])**2))
+    avg = (
+        sum(
+            vol.a[dz : dz + shape[0] - 1, dy : dy + shape[1] - 1, dx : dx + shape[2] - 1]
+            for dz in (0, 1)
+            for dy in (0, 1)
+            for dx in (0, 1)
+        )
+        / 8.0
+    )
+    inner = (slice(0, -1),) * 3  # b's last layer lies outside the data
+    err_fft = np.sqrt(np.mean((up.b[inner] - vol.b[inner]) ** 2))
+    err_avg = np.sqrt(np.mean((avg - vol.b[inner]) ** 2))
     # The mirror's kink (a non-zero normal derivative at the faces) rings within a cell or two
     # of the faces: measured 0.26x the average's error over all cells, 0.06x two cells in.
     assert err_fft < 0.35 * err_avg, (err_fft, err_avg)
     deep = tuple(slice(2, n - 3) for n in shape)
-    err_fft_deep = np.sqrt(np.mean((up.b[deep] - vol.b[deep])**2))
-    err_avg_deep = np.sqrt(np.mean((avg[deep] - vol.b[deep])**2))
+    err_fft_deep = np.sqrt(np.mean((up.b[deep] - vol.b[deep]) ** 2))
+    err_avg_deep = np.sqrt(np.mean((avg[deep] - vol.b[deep]) ** 2))
     assert err_fft_deep < 0.1 * err_avg_deep, (err_fft_deep, err_avg_deep)
     periodic = bcl.upsample_cc_to_bcc(vol.a, boundary="periodic")
-    err_per = np.sqrt(np.mean((periodic.b[inner] - vol.b[inner])**2))
-    assert err_fft < 0.5 * err_per          # the periodic jump rings; mirror does not
+    err_per = np.sqrt(np.mean((periodic.b[inner] - vol.b[inner]) ** 2))
+    assert err_fft < 0.5 * err_per  # the periodic jump rings; mirror does not
 
 
 def ml_errors(volume: bcl.BCCVolume) -> tuple[float, float]:
     """RMS error of each sub-lattice against the analytic signal, inner samples only."""
     ref = bcl.BCCVolume.from_function(bcl.signals.MarschnerLobb(), volume.shape, volume.bounds)
     inner = (slice(1, -1),) * 3
-    return tuple(float(np.sqrt(np.mean((getattr(volume, s)[inner] - getattr(ref, s)[inner])**2)))
-                 for s in "ab")
+    return tuple(
+        float(np.sqrt(np.mean((getattr(volume, s)[inner] - getattr(ref, s)[inner]) ** 2)))
+        for s in "ab"
+    )
 
 
 def test_marschner_lobb_upsampled_vs_sampled_directly():
     cc = bcl.datasets.marschner_lobb_cc(64)
     up = bcl.upsample_cc_to_bcc(cc)
     err_a, _ = ml_errors(up)
-    assert err_a < 1e-6                     # a is the CC data itself
+    assert err_a < 1e-6  # a is the CC data itself
     # b over the same cells as the average: inner cells, not b's outside last layer
-    err_b = float(np.sqrt(np.mean((up.b[1:-2, 1:-2, 1:-2] - bcl.datasets.marschner_lobb(64).b[1:-2, 1:-2, 1:-2])**2)))
+    err_b = float(
+        np.sqrt(
+            np.mean(
+                (up.b[1:-2, 1:-2, 1:-2] - bcl.datasets.marschner_lobb(64).b[1:-2, 1:-2, 1:-2]) ** 2
+            )
+        )
+    )
     direct = bcl.datasets.marschner_lobb(64)
-    avg = sum(cc.a[dz:dz + 63, dy:dy + 63, dx:dx + 63] for dz in (0, 1) for dy in (0, 1)
-              for dx in (0, 1)) / 8.0
-    err_avg = float(np.sqrt(np.mean((avg[1:-1, 1:-1, 1:-1] - direct.b[1:-2, 1:-2, 1:-2])**2)))
+    avg = (
+        sum(
+            cc.a[dz : dz + 63, dy : dy + 63, dx : dx + 63]
+            for dz in (0, 1)
+            for dy in (0, 1)
+            for dx in (0, 1)
+        )
+        / 8.0
+    )
+    err_avg = float(np.sqrt(np.mean((avg[1:-1, 1:-1, 1:-1] - direct.b[1:-2, 1:-2, 1:-2]) ** 2)))
     print(f"ML 64^3: upsampled b RMS error {err_b:.5f}, 8-neighbour average {err_avg:.5f}")
     assert err_b < 0.5 * err_avg
     assert up.signal is cc.signal
@@ -117,12 +144,20 @@ def test_interpolation_matrix_reproduces_samples_and_shift():
         np.testing.assert_allclose(t @ x, x, atol=1e-5)
         half = interpolation_matrix(n, np.arange(n) + 0.5, boundary) @ x
         from bcl.conversion.fourier import shift_lines
-        np.testing.assert_allclose(half, shift_lines(x[None, None, :], 2, boundary)[0, 0], atol=1e-5)
+
+        np.testing.assert_allclose(
+            half, shift_lines(x[None, None, :], 2, boundary)[0, 0], atol=1e-5
+        )
 
 
-@pytest.mark.parametrize("bad, words", [
-    (np.zeros((4, 4)), "3D"), (np.zeros((0, 3, 3)), "empty"), (np.full((3, 3, 3), np.nan), "NaN"),
-])
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        (np.zeros((4, 4)), "3D"),
+        (np.zeros((0, 3, 3)), "empty"),
+        (np.full((3, 3, 3), np.nan), "NaN"),
+    ],
+)
 def test_bad_cc_input(bad, words):
     with pytest.raises(ValueError, match=words):
         bcl.upsample_cc_to_bcc(bad)

@@ -150,7 +150,8 @@ def test_dask_distributed_client(tmp_path):
     from distributed import Client
     data = np.random.default_rng(4).random((9, 8, 7)).astype(np.float32)
     np.save(tmp_path / "in.npy", data)
-    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+    with Client(processes=False, n_workers=1, threads_per_worker=2,
+                dashboard_address=None) as client:
         out = convert(tmp_path / "in.npy", tmp_path / "c.zarr", client=client, chunk=4)
     np.testing.assert_allclose(bcl.load(out).b, bcl.upsample_cc_to_bcc(data).b, atol=1e-6)
 
@@ -168,9 +169,14 @@ def test_convert_cli_then_render(tmp_path, capsys):
     cc = bcl.datasets.marschner_lobb_cc(24)
     np.save(tmp_path / "ml.npy", cc.a)
     out = tmp_path / "ml.bcc.zarr"
-    assert bcl.cli.main(["convert", str(tmp_path / "ml.npy"), str(out), "--spacing", "0.1,0.1,0.1"]) == 0
+    assert (
+        bcl.cli.main(["convert", str(tmp_path / "ml.npy"), str(out), "--spacing", "0.1,0.1,0.1"])
+        == 0
+    )
     assert bcl.load(out).spacing == (0.1, 0.1, 0.1)
-    assert bcl.cli.main(["render", str(out), "--size", "24x16", "--out", str(tmp_path / "f.png")]) == 0
+    assert (
+        bcl.cli.main(["render", str(out), "--size", "24x16", "--out", str(tmp_path / "f.png")]) == 0
+    )
     assert (tmp_path / "f.png").is_file()
 
 
@@ -185,18 +191,34 @@ def put(path: Path, content, args):
 
 DAT_HEADER = np.array([7, 6, 5], "<u2").tobytes()
 BAD = [
-    ("raw size", lambda t: put(t / "v.raw", b"\0" * 100, ["v.raw", "--shape", "7x6x5", "--dtype", "uint16"]),
-     "bytes"),
+    (
+        "raw size",
+        lambda t: put(t / "v.raw", b"\0" * 100, ["v.raw", "--shape", "7x6x5", "--dtype", "uint16"]),
+        "bytes",
+    ),
     ("raw no shape", lambda t: put(t / "v.raw", b"\0" * 100, ["v.raw"]), "shape and dtype"),
-    ("unknown dtype", lambda t: put(t / "v.raw", b"\0" * 210, ["v.raw", "--shape", "7x6x5", "--dtype", "float16"]),
-     "unknown dtype"),
+    (
+        "unknown dtype",
+        lambda t: put(
+            t / "v.raw", b"\0" * 210, ["v.raw", "--shape", "7x6x5", "--dtype", "float16"]
+        ),
+        "unknown dtype",
+    ),
     ("truncated dat", lambda t: put(t / "v.dat", DAT_HEADER + b"\0" * 10, ["v.dat"]), "truncated"),
     ("short dat header", lambda t: put(t / "v.dat", b"\1\0", ["v.dat"]), "truncated"),
-    ("corrupt nrrd", lambda t: put(t / "v.nrrd", b"NRRD0004\ntype: nonsense\n\n", ["v.nrrd"]), "cannot read NRRD"),
+    (
+        "corrupt nrrd",
+        lambda t: put(t / "v.nrrd", b"NRRD0004\ntype: nonsense\n\n", ["v.nrrd"]),
+        "cannot read NRRD",
+    ),
     ("2D", lambda t: put(t / "v.npy", np.zeros((4, 4)), ["v.npy"]), "3D"),
     ("4D", lambda t: put(t / "v.npy", np.zeros((2, 3, 4, 5)), ["v.npy"]), "3D"),
     ("NaN", lambda t: put(t / "v.npy", np.full((3, 3, 3), np.nan), ["v.npy"]), "NaN"),
-    ("inf out of core", lambda t: put(t / "v.npy", np.full((3, 3, 3), np.inf), ["v.npy", "--out-of-core"]), "NaN"),
+    (
+        "inf out of core",
+        lambda t: put(t / "v.npy", np.full((3, 3, 3), np.inf), ["v.npy", "--out-of-core"]),
+        "NaN",
+    ),
     ("zero axis", lambda t: put(t / "v.npy", np.zeros((0, 3, 3)), ["v.npy"]), "zero-length"),
     ("missing input", lambda t: ["nothing.npy"], "no such input"),
 ]
@@ -210,7 +232,7 @@ def test_convert_bad_input_is_one_clean_line(name, make, words, tmp_path, capsys
     assert bcl.cli.main(["convert", *args, "out.bcc.zarr"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err, err
-    assert {p.name: digest(p) for p in tmp_path.iterdir()} == before   # input untouched, no output
+    assert {p.name: digest(p) for p in tmp_path.iterdir()} == before  # input untouched, no output
 
 
 def test_convert_refuses_existing_output_and_input_as_output(tmp_path, capsys):
@@ -218,22 +240,29 @@ def test_convert_refuses_existing_output_and_input_as_output(tmp_path, capsys):
     (tmp_path / "out.zarr").mkdir()
     assert bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "out.zarr")]) == 2
     assert "exists" in capsys.readouterr().err
-    assert bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "v.npy"), "--force"]) == 2
+    assert (
+        bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "v.npy"), "--force"]) == 2
+    )
     assert "is the input" in capsys.readouterr().err
     assert bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "no" / "o.zarr")]) == 2
     assert "does not exist" in capsys.readouterr().err
     h = digest(tmp_path / "v.npy")
-    assert bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "out.zarr"), "--force"]) == 0
+    assert (
+        bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "out.zarr"), "--force"])
+        == 0
+    )
     assert digest(tmp_path / "v.npy") == h
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.zarr", "v.npy"]
 
 
 def test_interrupted_write_leaves_no_partial_output(tmp_path, monkeypatch):
     import bcl.conversion.pipeline
+
     np.save(tmp_path / "v.npy", DATA)
 
     def boom(*a, **k):
         raise KeyboardInterrupt
+
     monkeypatch.setattr(bcl.conversion.pipeline, "half_shift", boom)
     with pytest.raises(KeyboardInterrupt):
         convert(tmp_path / "v.npy", tmp_path / "o.zarr")

@@ -83,6 +83,8 @@ def test_stent_ships_inside_the_installed_package():
     from pathlib import Path
 
     from bcl.files.paths import shipped
-    assert shipped("data", "stent.bcc.zarr/zarr.json") == Path(bcl.__file__).resolve().parent / "data"
+    assert (
+        shipped("data", "stent.bcc.zarr/zarr.json") == Path(bcl.__file__).resolve().parent / "data"
+    )
     vol = bcl.datasets.stent()
     assert vol.shape == (184, 80, 72) and vol.source["package"].startswith("visvis")

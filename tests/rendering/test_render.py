@@ -92,12 +92,16 @@ def test_axes_up_and_image_orientation(name, ball_volume, device):
     assert abs(width - height) <= 2          # round, not stretched by the aspect ratio
     # the centre pixel's depth: eye to the near side of the ball
     r, c = int(round(want_row)), int(round(want_col))
-    assert depth[r, c] == pytest.approx(np.linalg.norm(np.subtract(FRONT.eye, BALL_C)) - BALL_R, abs=0.02)
+    assert depth[r, c] == pytest.approx(
+        np.linalg.norm(np.subtract(FRONT.eye, BALL_C)) - BALL_R, abs=0.02
+    )
 
 
 @pytest.mark.parametrize("name", filters_for("bcc"))
 def test_no_nan_and_depth_inf_only_on_misses(name, ml, device, storage):
-    img, depth = bcl.render(ml, name, size=(40, 30), return_depth=True, device=device, storage=storage)
+    img, depth = bcl.render(
+        ml, name, size=(40, 30), return_depth=True, device=device, storage=storage
+    )
     assert not np.isnan(img).any() and not np.isnan(depth).any()
     miss = np.isinf(depth)
     assert np.all(img[miss] == 0) and np.all(img[~miss][:, 3] == 1)
@@ -121,17 +125,18 @@ def test_refinement_moves_depth_by_less_than_a_step(ml, device):
     hit = np.isfinite(on)
     diff = off[hit] - on[hit]
     assert np.all(diff >= -1e-5) and np.all(diff < step * 1.001)
-    assert diff.max() > 0.1 * step      # refinement did something
+    assert diff.max() > 0.1 * step  # refinement did something
 
 
 def test_box_closes_cut_objects(device):
     """A volume that is >= iso everywhere renders as the solid box: every ray that enters hits
     at its entry point, shaded with the face normal."""
     vol = bcl.BCCVolume(np.ones((5, 5, 5)), np.ones((5, 5, 5)), spacing=0.5, origin=(-1, -1, -1))
-    img, depth = bcl.render(vol, "box-linear", iso=1.0, camera=FRONT, size=(W, H),
-                            return_depth=True, device=device)
+    img, depth = bcl.render(
+        vol, "box-linear", iso=1.0, camera=FRONT, size=(W, H), return_depth=True, device=device
+    )
     dirs = pixel_directions(FRONT.eye, FRONT.target, FRONT.up, FRONT.fov, W, H)
-    face = (5 - 1) / -dirs[H // 2, W // 2, 2]           # the z = 1 face
+    face = (5 - 1) / -dirs[H // 2, W // 2, 2]  # the z = 1 face
     assert depth[H // 2, W // 2] == pytest.approx(face, abs=1e-4)
     assert np.isfinite(depth).sum() > 0.1 * W * H
 
@@ -144,7 +149,9 @@ def test_cc_volume_renders_with_cc_trilinear(device):
 
 def test_camera_inside_and_looking_away(ml, device):
     inside = bcl.Camera(eye=(0, 0, 0.5), target=(0, 0, 1), up=(0, 1, 0), fov=60)
-    img, depth = bcl.render(ml, "box-linear", camera=inside, size=(20, 20), return_depth=True, device=device)
+    img, depth = bcl.render(
+        ml, "box-linear", camera=inside, size=(20, 20), return_depth=True, device=device
+    )
     assert not np.isnan(depth).any()
     away = bcl.Camera(eye=(0, 0, 5), target=(0, 0, 10), up=(0, 1, 0))
     img = bcl.render(ml, "box-linear", camera=away, size=(20, 20), device=device)
@@ -169,3 +176,35 @@ def test_bad_render_input(ml, device):
     with pytest.warns(UserWarning, match="outside the data range"):
         img = bcl.render(ml, iso=7.0, size=(8, 8), device=device)
     assert not img.any()
+
+
+def test_renderer_frames_equal_one_call_renders(ml, device, storage):
+    """The stateful renderer (built and uploaded once) gives the same pixels as bcl.render,
+    frame after frame, for any camera and size."""
+    r = bcl.Renderer(ml, "box-linear", device=device, storage=storage)
+    assert r.value_range == (float(min(ml.a.min(), ml.b.min())), float(max(ml.a.max(), ml.b.max())))
+    for cam, size in ((ML_CAMERA, (W, H)), (bcl.Camera.framing(ml.bounds, 120, -10), (20, 30)),
+                      (ML_CAMERA, (W, H))):
+        want = bcl.render(ml, "box-linear", camera=cam, size=size, device=device, storage=storage,
+                          return_depth=True)
+        got = r.frame(cam, size, return_depth=True)
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])
+
+
+def test_renderer_builds_and_uploads_once(ml, device, monkeypatch):
+    import bcl.rendering.renderer as module
+
+    r = bcl.Renderer(ml, "bspline-linear", device=device, storage="buffer")
+    calls = []
+    monkeypatch.setattr(module, "get_kernel", lambda *a, **k: calls.append(a))
+    monkeypatch.setattr(module, "upload", lambda *a, **k: calls.append(a))
+    for _ in range(3):
+        r.frame(ML_CAMERA, (16, 12))
+    assert calls == []
+
+
+@pytest.mark.parametrize("bad", [-5, 2.7, float("nan"), 65, True])
+def test_refine_steps_must_be_a_small_whole_number(ml, device, bad):
+    with pytest.raises(ValueError, match="refine_steps"):
+        bcl.render(ml, size=(8, 8), refine_steps=bad, device=device)

@@ -70,10 +70,14 @@ def test_tables_hold_the_json_numbers(quick):
     rows = list(csv.DictReader((out / "accuracy.csv").open()))
     assert {r["filter"] for r in rows} == set(data["filters"])
     for r in rows:
-        assert float(r["rmse"]) == pytest.approx(data["filters"][r["filter"]]["rmse"]["ml"], rel=1e-12)
+        assert float(r["rmse"]) == pytest.approx(
+            data["filters"][r["filter"]]["rmse"]["ml"], rel=1e-12
+        )
     t2 = list(csv.DictReader((out / "table2.csv").open()))
     fps = {(r["dataset"], r["filter"]): r["fps"] for r in t2}
-    assert float(fps[("ML 64^3x2", "dc-linear")]) == pytest.approx(data["filters"]["dc-linear"]["fps"]["ml"])
+    assert float(fps[("ML 64^3x2", "dc-linear")]) == pytest.approx(
+        data["filters"]["dc-linear"]["fps"]["ml"]
+    )
     md = (out / "report.md").read_text()
     assert f"{data['filters']['box-linear']['fps']['ml']:.2f}" in md
     assert f"{data['filters']['bspline-linear']['rmse']['ml']:.3g}" in md
@@ -102,24 +106,42 @@ def test_gradient_error_agrees_with_an_independent_computation(quick):
     def through(func):
         return np.stack([(func(pts + e) - func(pts - e)) / (2 * d) for e in eye], axis=1)
 
-    grad = through(lambda p: reference("bspline-linear", ml, world_to_index(p, ml.origin, ml.spacing)))
-    eps = 1e-6   # the true gradient by differencing the signal itself, not bcl's formula
-    true = np.stack([(bcl.signals.marschner_lobb(*(pts + e).T) - bcl.signals.marschner_lobb(*(pts - e).T))
-                     / (2 * eps) for e in np.eye(3) * eps], axis=1)
+    grad = through(
+        lambda p: reference("bspline-linear", ml, world_to_index(p, ml.origin, ml.spacing))
+    )
+    eps = 1e-6  # the true gradient by differencing the signal itself, not bcl's formula
+    true = np.stack(
+        [
+            (bcl.signals.marschner_lobb(*(pts + e).T) - bcl.signals.marschner_lobb(*(pts - e).T))
+            / (2 * eps)
+            for e in np.eye(3) * eps
+        ],
+        axis=1,
+    )
     norm = np.linalg.norm(true, axis=1)
     keep = norm >= 0.05 * norm.max()
-    cos = np.sum(grad[keep] * true[keep], axis=1) / (np.linalg.norm(grad[keep], axis=1) * norm[keep])
+    cos = np.sum(grad[keep] * true[keep], axis=1) / (
+        np.linalg.norm(grad[keep], axis=1) * norm[keep]
+    )
     mean = np.degrees(np.arccos(np.clip(cos, -1, 1))).mean()
-    assert data["filters"]["bspline-linear"]["gradient"]["ml"]["mean_deg"] == pytest.approx(mean, rel=0.03)
+    assert data["filters"]["bspline-linear"]["gradient"]["ml"]["mean_deg"] == pytest.approx(
+        mean, rel=0.03
+    )
 
 
 def test_ml_gradient_formula_matches_finite_differences():
     rng = np.random.default_rng(5)
     p = rng.uniform(-1, 1, size=(1000, 3))
-    p[0] = (0.0, 0.0, 0.3)          # on the axis r = 0
+    p[0] = (0.0, 0.0, 0.3)  # on the axis r = 0
     eps = 1e-6
-    fd = np.stack([(bcl.signals.marschner_lobb(*(p + e).T) - bcl.signals.marschner_lobb(*(p - e).T))
-                   / (2 * eps) for e in np.eye(3) * eps], axis=1)
+    fd = np.stack(
+        [
+            (bcl.signals.marschner_lobb(*(p + e).T) - bcl.signals.marschner_lobb(*(p - e).T))
+            / (2 * eps)
+            for e in np.eye(3) * eps
+        ],
+        axis=1,
+    )
     np.testing.assert_allclose(bcl.signals.MarschnerLobb().gradient(*p.T), fd, atol=1e-6)
 
 
@@ -139,13 +161,15 @@ def test_changing_the_data_changes_the_numbers(quick, device):
     """A coarser ML (40^3 x 2) must be measured as less accurate: nothing is a constant."""
     _, data = quick
     coarse = rep.Dataset("ml", "ML 40^3x2", bcl.datasets.marschner_lobb(40), 0.5, "coarser")
-    r = rep.measure(device, [coarse], BCC_FILTERS, rep.Settings(size=(48, 48), frames=1), progress=False)
+    r = rep.measure(
+        device, [coarse], BCC_FILTERS, rep.Settings(size=(48, 48), frames=1), progress=False
+    )
     for name in BCC_FILTERS:
         new, old = r.data["filters"][name], data["filters"][name]
         assert new["rmse"]["ml"] > 1.5 * old["rmse"]["ml"]
         assert new["gradient"]["ml"]["mean_deg"] > old["gradient"]["ml"]["mean_deg"]
         assert new["ssim"]["ml"] != old["ssim"]["ml"]
-        assert new["lookups"] == old["lookups"]    # a property of the filter, not of the data
+        assert new["lookups"] == old["lookups"]  # a property of the filter, not of the data
 
 
 def test_operation_counter_on_a_known_source():
@@ -168,11 +192,22 @@ def test_operation_counter_on_a_known_source():
 def test_device_that_cannot_hold_a_dataset_is_skipped(device, monkeypatch):
     small = bcl.Device(device.cl_device)
     from dataclasses import replace
-    small.limits = replace(small.limits, max_mem_alloc=3 << 20)     # ML fits (2 MiB), a big one not
-    big = rep.Dataset("big", "big", bcl.BCCVolume(np.zeros((100, 100, 100)), np.ones((100, 100, 100))),
-                      0.5, "zeros and ones")
-    r = rep.measure(small, [big], ["bspline-linear"], rep.Settings(size=(16, 16), frames=1,
-                    storages=("buffer",)), progress=False)
+
+    small.limits = replace(small.limits, max_mem_alloc=3 << 20)  # ML fits (2 MiB), a big one not
+    big = rep.Dataset(
+        "big",
+        "big",
+        bcl.BCCVolume(np.zeros((100, 100, 100)), np.ones((100, 100, 100))),
+        0.5,
+        "zeros and ones",
+    )
+    r = rep.measure(
+        small,
+        [big],
+        ["bspline-linear"],
+        rep.Settings(size=(16, 16), frames=1, storages=("buffer",)),
+        progress=False,
+    )
     assert r.data["complete"]
     reasons = [s["reason"] for s in r.data["skipped"] if s["dataset"] == "big"]
     assert reasons and "MiB" in reasons[0]
@@ -190,29 +225,58 @@ def test_ctrl_c_leaves_what_was_finished(device, tmp_path, monkeypatch):
         real(self, name, ds)
 
     monkeypatch.setattr(rep.Report, "accuracy", accuracy)
-    r = rep.measure(device, rep.load_datasets("ml"), ["bspline-linear", "dc-linear"],
-                    rep.Settings(size=(32, 32), frames=1), progress=False)
+    r = rep.measure(
+        device,
+        rep.load_datasets("ml"),
+        ["bspline-linear", "dc-linear"],
+        rep.Settings(size=(32, 32), frames=1),
+        progress=False,
+    )
     assert r.data["interrupted"] and not r.data["complete"]
-    assert "rmse" in r.data["filters"]["bspline-linear"] and "rmse" not in r.data["filters"]["dc-linear"]
+    assert (
+        "rmse" in r.data["filters"]["bspline-linear"]
+        and "rmse" not in r.data["filters"]["dc-linear"]
+    )
     write_report(r, tmp_path)
     assert "Incomplete" in (tmp_path / "report.md").read_text()
     assert json.loads((tmp_path / "report.json").read_text())["interrupted"]
 
 
 def test_all_devices_writes_one_folder_each(tmp_path):
-    assert main(["report", "--all-devices", "--datasets", "ml", "--filters", "bspline-linear",
-                 "--size", "16x16", "--frames", "1", "--out", str(tmp_path), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "report",
+                "--all-devices",
+                "--datasets",
+                "ml",
+                "--filters",
+                "bspline-linear",
+                "--size",
+                "16x16",
+                "--frames",
+                "1",
+                "--out",
+                str(tmp_path),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     folders = [p for p in tmp_path.iterdir() if p.is_dir()]
     assert len(folders) == len(bcl.list_devices())
     assert all((p / "report.json").is_file() for p in folders)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--datasets", "ml,nosuch"], "unknown dataset 'nosuch'; valid: ml, stent"),
-    (["--filters", "box-linear,cubic"], "unknown filter 'cubic'; valid filters: box-nearest"),
-    (["--storage", "texture"], "unknown storage 'texture'"),
-    (["--frames", "0"], "must be positive"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--datasets", "ml,nosuch"], "unknown dataset 'nosuch'; valid: ml, stent"),
+        (["--filters", "box-linear,cubic"], "unknown filter 'cubic'; valid filters: box-nearest"),
+        (["--storage", "texture"], "unknown storage 'texture'"),
+        (["--frames", "0"], "must be positive"),
+    ],
+)
 def test_bad_report_input(args, message, tmp_path, capsys):
     assert main(["report", "--quick", "--out", str(tmp_path / "r"), *args]) == 2
     err = capsys.readouterr().err
@@ -235,11 +299,28 @@ def test_ctrl_c_on_the_command_line(tmp_path):
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "bcl.cli", "report", "--datasets", "ml",
-                             "--size", "256x256", "--frames", "20", "--out", str(tmp_path), "--progress"],
-                            stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "bcl.cli",
+            "report",
+            "--datasets",
+            "ml",
+            "--size",
+            "256x256",
+            "--frames",
+            "20",
+            "--out",
+            str(tmp_path),
+            "--progress",
+        ],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     seen = ""
-    while "fps" not in seen:           # the progress bar names the task it is on
+    while "fps" not in seen:  # the progress bar names the task it is on
         ch = proc.stderr.read(1)
         assert ch, f"report ended before it was interrupted: {seen[-300:]}"
         seen += ch
@@ -249,5 +330,5 @@ def test_ctrl_c_on_the_command_line(tmp_path):
     assert "interrupted" in out
     data = json.loads((tmp_path / "report.json").read_text())
     assert data["interrupted"] and not data["complete"]
-    assert all(f["lookups"] > 0 for f in data["filters"].values())     # done before the signal
+    assert all(f["lookups"] > 0 for f in data["filters"].values())  # done before the signal
     assert "Incomplete" in (tmp_path / "report.md").read_text()
