@@ -7,11 +7,35 @@ derived from `FILTERS`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..lattice.volume import Volume
+
+
+@dataclass(frozen=True)
+class Param:
+    """A filter parameter: a build-time define of the filter's source, checked on the host."""
+
+    name: str        # as the API spells it: bcl.sample(..., filter="cwb-cubic:lam=0.25")
+    define: str      # the -D name its value is written to, as a float literal
+    default: float
+    low: float       # allowed values: low < value <= high
+    high: float
+    summary: str
+
+    def check(self, value: float) -> float:
+        v = float(value)
+        if not (math.isfinite(v) and self.low < v <= self.high):
+            raise ValueError(f"{self.name} must be a number in ({self.low:g}, {self.high:g}] "
+                             f"({self.summary}), got {value!r}")
+        return v
+
+
+LAMBDA = Param("lam", "BCL_CWB_LAMBDA", 1.0, 0.0, 1.0,
+               "the cosine weight's amplitude; 1: the filter is exact on both sub-lattices")
 
 
 @dataclass(frozen=True)
@@ -26,8 +50,12 @@ class Filter:
     fetch_kind: str       # "linear" (trilinear), "edge" (linear on a lattice edge), "nearest"
     summary: str
     paper: bool = False   # one of the four filters of the paper's Tables 1 and 2
-    interpolating: bool = False  # reproduces every sample exactly (without a prefilter)
+    interpolating: bool = False  # reproduces every sample exactly, without a prefilter
     extra_defines: tuple[str, ...] = ()  # NAME or NAME=VALUE build defines of this filter alone
+    includes: tuple[str, ...] = ()  # shared helpers (relative to cl/) joined before the source
+    reach: int = 1        # cells beyond floor(r) whose samples enter (1 linear, 2 cubic)
+    params: tuple[Param, ...] = ()
+    values: tuple[tuple[str, float], ...] = ()  # chosen parameter values (the rest: defaults)
 
     @property
     def source(self) -> str:
@@ -36,8 +64,38 @@ class Filter:
 
     @property
     def defines(self) -> tuple[str, ...]:
-        """Build-time defines: the function the skeleton calls, then the filter's own."""
-        return (f"BCL_FILTER={self.function}", *self.extra_defines)
+        """Build-time defines: the function the skeleton calls, the filter's own, then its
+        parameters as float literals."""
+        params = tuple(f"{p.define}={self.param(p.name)!r}f" for p in self.params)
+        return (f"BCL_FILTER={self.function}", *self.extra_defines, *params)
+
+    def param(self, name: str) -> float:
+        """The value of parameter `name` (its default unless chosen)."""
+        known = {p.name: p.default for p in self.params}
+        if name not in known:
+            raise KeyError(name)
+        return dict(self.values).get(name, known[name])
+
+    def with_params(self, **values: float) -> Filter:
+        """This filter with parameters set, e.g. FILTERS["cwb-cubic"].with_params(lam=0.25)."""
+        known = {p.name: p for p in self.params}
+        for name in values:
+            if name not in known:
+                have = ", ".join(known) or "none"
+                raise ValueError(f"filter {self.name!r} has no parameter {name!r} "
+                                 f"(its parameters: {have})")
+        chosen = {**dict(self.values), **{n: known[n].check(v) for n, v in values.items()}}
+        at_defaults = all(v == known[n].default for n, v in chosen.items())
+        # The registered flags hold at the defaults (cwb-linear interpolates at lam = 1 only).
+        return replace(self, values=tuple(sorted(chosen.items())),
+                       interpolating=self.interpolating and at_defaults)
+
+    @property
+    def label(self) -> str:
+        """The name, with the parameters that differ from their defaults: 'cwb-cubic:lam=0.25'."""
+        changed = [(p.name, self.param(p.name)) for p in self.params
+                   if self.param(p.name) != p.default]
+        return self.name + "".join(f":{n}={v:g}" for n, v in changed)
 
     def check_volume(self, volume: Volume) -> None:
         """Raise a TypeError / ValueError unless `volume` is a volume of this filter's lattice."""
@@ -64,6 +122,16 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
            "BCC trilinear B-spline, mean of 2 trilinear fetches", paper=True),
     Filter("dc-linear", "dc_linear", "bcc", "rg", 6, "edge",
            "linear DC-spline, 6 linear fetches", paper=True, interpolating=True),
+    Filter("bspline-cubic", "bspline_cubic", "bcc", "rg", 16, "linear",
+           "BCC tricubic B-spline, mean of 2 x 8 trilinear fetches (Sigg & Hadwiger)",
+           includes=("filters/tricubic.h",), reach=2),
+    Filter("cwb-linear", "cwb_linear", "bcc", "rg", 2, "linear",
+           "cosine-weighted trilinear B-spline, 2 trilinear fetches (Csebfalvi 2013)",
+           interpolating=True, includes=("filters/cosine_weight.h",), params=(LAMBDA,)),
+    Filter("cwb-cubic", "cwb_cubic", "bcc", "rg", 16, "linear",
+           "cosine-weighted tricubic B-spline, 2 x 8 trilinear fetches (Csebfalvi 2013)",
+           includes=("filters/tricubic.h", "filters/cosine_weight.h"), reach=2,
+           params=(LAMBDA,)),
     Filter("cc-trilinear", "cc_trilinear", "cc", "cc", 1, "linear",
            "trilinear interpolation on a CC volume", interpolating=True),
 )}
@@ -76,11 +144,27 @@ def filters_for(lattice: str) -> list[str]:
     return [n for n, f in FILTERS.items() if f.lattice == lattice]
 
 
-def get_filter(name: str) -> Filter:
-    """The filter called `name`, or a ValueError that lists the valid names."""
-    if not isinstance(name, str) or name not in FILTERS:
+def get_filter(spec: str | Filter) -> Filter:
+    """The filter `spec` names: a registered name, optionally with parameters
+    ('cwb-cubic:lam=0.25'), or a Filter itself; else a ValueError that lists the valid ones."""
+    if isinstance(spec, Filter):
+        return spec
+    if not isinstance(spec, str):
+        raise ValueError(f"unknown filter {spec!r}; valid filters: {', '.join(FILTERS)}")
+    name, *assignments = spec.split(":")
+    if name not in FILTERS:
         raise ValueError(f"unknown filter {name!r}; valid filters: {', '.join(FILTERS)}")
-    return FILTERS[name]
+    values = dict(_assignment(item, spec) for item in assignments)
+    return FILTERS[name].with_params(**values) if values else FILTERS[name]
+
+
+def _assignment(item: str, spec: str) -> tuple[str, float]:
+    key, _, value = item.partition("=")
+    try:
+        return key.strip(), float(value)
+    except ValueError:
+        raise ValueError(f"filter parameters are NAME=NUMBER after a colon, e.g. "
+                         f"'cwb-cubic:lam=0.25'; got {item!r} in {spec!r}") from None
 
 
 def fetch_only(f: Filter) -> Filter:

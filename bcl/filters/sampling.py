@@ -100,11 +100,14 @@ def run_filter(
 def sample(
     volume: Volume,
     points: Any,
-    filter: str = "box-linear",
+    filter: str | Filter = "box-linear",
     device: Device | None = None,
     storage: str | None = None,
 ) -> np.ndarray:
     """Reconstruct `volume` with `filter` at world points `(N, 3)` (x, y, z): float32 `(N,)`.
+
+    `filter` is a name of bcl.FILTERS, optionally with parameters ('cwb-cubic:lam=0.25'),
+    or a bcl.Filter (bcl.FILTERS['cwb-cubic'].with_params(lam=0.25)).
 
     `storage` picks how the volume sits on the device: 'image' (image3d_t, texture
     sampling), 'buffer' (interpolation written out over global memory) or 'auto' (default:
@@ -118,7 +121,7 @@ def sample(
 def count_fetches(
     volume: Volume,
     points: Any,
-    filter: str,
+    filter: str | Filter,
     device: Device | None = None,
     storage: str | None = None,
 ) -> np.ndarray:

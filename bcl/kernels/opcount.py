@@ -72,7 +72,9 @@ def operation_counts(f: Filter) -> dict[str, int]:
     its source's operations per evaluation (see the module docstring for the rules)."""
     from .programs import read_source
 
-    helpers = functions(read_source("common.h"))
+    helpers = {}
+    for name in ("common.h", *f.includes):
+        helpers.update(functions(read_source(name)))
     own = functions(read_source(f.source))
     if f.function not in own:
         raise ValueError(f"{f.source} defines no function {f.function!r}")

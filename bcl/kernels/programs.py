@@ -1,11 +1,12 @@
 """Assemble and build OpenCL programs: one program per filter, storage, skeleton and option set.
 
-A program's source is cl/common.h + cl/storage/<storage>.h + the filter (or analytic signal)
-+ any generated parts (host/C structs) + a skeleton (cl/sample.cl, cl/render/raycast.cl),
-joined here (no #include, so the build does not depend on include paths or on pyopencl's
-cache tracking them). Each part starts with `#line 1 "<file>"`, so a compiler message names
-the real file and line. One program per filter also avoids a PoCL crash when one kernel picks
-between two samplers at run time (BCC-NOTES).
+A program's source is cl/common.h + cl/storage/<storage>.h + the filter's shared helpers
+(Filter.includes) + the filter (or analytic signal) + any generated parts (host/C structs)
++ a skeleton (cl/sample.cl, cl/rendering/raycast.cl), joined here (no #include, so the build
+does not depend on include paths or on pyopencl's cache tracking them). Each part starts
+with `#line 1 "<file>"`, so a compiler message names the real file and line. One program per
+filter also avoids a PoCL crash when one kernel picks between two samplers at run time
+(BCC-NOTES).
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ class KernelPart(Protocol):
 
     name: str
     image_layout: str | None  # the image layout it reads (None: it reads no volume)
+    includes: tuple[str, ...]  # shared helpers joined before its source
 
     @property
     def source(self) -> str: ...
@@ -57,7 +59,8 @@ def program_source(part: KernelPart, storage: str, skeleton: str,
                    generated: tuple[tuple[str, str], ...] = ()) -> str:
     """The whole program text: each file (or generated (name, text) part) after a #line."""
     storage_defines(storage)  # validates the storage name
-    files = [(p, read_source(p)) for p in ("common.h", f"storage/{storage}.h", part.source)]
+    names = ("common.h", f"storage/{storage}.h", *part.includes, part.source)
+    files = [(p, read_source(p)) for p in names]
     parts = [*files, *generated, (skeleton, read_source(skeleton))]
     return "\n".join(f'#line 1 "{name}"\n{text}' for name, text in parts)
 

@@ -20,6 +20,7 @@ class Analytic:
     name: ClassVar[str] = "analytic"
     source: ClassVar[str] = "signals/marschner_lobb.cl"
     image_layout: ClassVar[None] = None   # reads no volume
+    includes: ClassVar[tuple[str, ...]] = ()
     fetches: ClassVar[int] = 0
 
     @property

@@ -28,14 +28,14 @@ MAX_REFINE_STEPS = 64
 SKELETON = "rendering/raycast.cl"
 
 
-def render_filter(volume: Volume, name: str | None) -> Filter | Analytic:
-    """The filter to render with: `name`, 'analytic', or by default box-linear (BCC) or
-    cc-trilinear (CC)."""
+def render_filter(volume: Volume, name: str | Filter | None) -> Filter | Analytic:
+    """The filter to render with: a name (with parameters, 'cwb-cubic:lam=0.5'), a Filter,
+    'analytic', or by default box-linear (BCC) or cc-trilinear (CC)."""
     if name is None:
         name = "cc-trilinear" if isinstance(volume, CCVolume) else "box-linear"
     if name == Analytic.name:
         return Analytic.of(volume)
-    if name not in FILTERS:
+    if isinstance(name, str) and name.split(":")[0] not in FILTERS:
         raise ValueError(f"unknown filter {name!r}; valid filters: "
                          f"{', '.join([*FILTERS, Analytic.name])}")
     f = get_filter(name)
@@ -64,7 +64,7 @@ class Renderer:
     """A volume ready to render with one filter on one device: program built, samples
     uploaded, data range known. Cheap to call `frame` on repeatedly (viewer, report)."""
 
-    def __init__(self, volume: Volume, filter: str | None = None, *,
+    def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
                  device: Device | None = None, storage: str | None = None,
                  early_termination: bool = True) -> None:
         self.filter = render_filter(volume, filter)
@@ -94,7 +94,8 @@ class Renderer:
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
 
     def __repr__(self) -> str:
-        return (f"bcl.Renderer({self.volume!r}, {self.filter.name!r}, {self.storage}, "
+        label = getattr(self.filter, "label", self.filter.name)
+        return (f"bcl.Renderer({self.volume!r}, {label!r}, {self.storage}, "
                 f"{self.device.name!r})")
 
     def _view(

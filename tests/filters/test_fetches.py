@@ -3,9 +3,11 @@ import numpy as np
 import pytest
 
 import bcl
+from support.references import FETCHES as PAPER_TABLE_1
 
-PAPER_TABLE_1 = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
-                 "cc-trilinear": 1}
+
+def test_every_filter_has_an_expected_count():
+    assert set(PAPER_TABLE_1) == set(bcl.FILTERS)
 
 
 @pytest.mark.parametrize("name", list(PAPER_TABLE_1))

@@ -75,8 +75,8 @@ def test_linear_functions_are_reproduced(name, device, storage):
     cls = bcl.CCVolume if name == "cc-trilinear" else bcl.BCCVolume
     vol = cls.from_function(lin, (9, 8, 10), bounds)
     rng = np.random.default_rng(5)
-    # One cell inside the box of a: below its first half cell, b is clamped, not linear.
-    h = np.array(vol.spacing)
+    # `reach` cells inside the box of a: nearer the faces, clamped samples enter (not linear).
+    h = np.array(vol.spacing) * bcl.FILTERS[name].reach
     lo, hi = np.array(bounds)[:, 0] + h, np.array(bounds)[:, 1] - h
     pts = rng.uniform(lo, hi, size=(3000, 3)).astype(np.float32)
     got = bcl.sample(vol, pts, name, device=device, storage=storage)
@@ -85,7 +85,7 @@ def test_linear_functions_are_reproduced(name, device, storage):
 
 
 def test_the_interpolating_filters_are_those_known_to_interpolate():
-    assert set(INTERPOLATING) == {"box-nearest", "box-linear", "dc-linear"}
+    assert set(INTERPOLATING) == {"box-nearest", "box-linear", "dc-linear", "cwb-linear"}
 
 
 @pytest.mark.parametrize("name", INTERPOLATING)
@@ -121,3 +121,44 @@ def test_border_is_clamp_to_edge_far_outside(name, device, storage):
     r = np.array([[-40.3, 2.2, 3.1], [5.5, -17.25, 1.0], [2.0, 3.0, 250.75],
                   [-1e4, -1e4, -1e4], [1e5 + 0.3, 4.4, -2.6], [10.9, 8.9, 6.9]])
     check(volume, name, r, device, storage)
+
+
+@pytest.mark.parametrize("name", ["cwb-linear:lam=0.25", "cwb-cubic:lam=0.5", "cwb-cubic:lam=1"])
+def test_parameters_reach_the_kernel(name, volume, device, storage):
+    rng = np.random.default_rng(11)
+    r = rng.uniform(-1.5, 12.5, size=(2000, 3)) * [1, 9 / 11, 7 / 11]
+    check(volume, name, r, device, storage)
+
+
+def test_cwb_linear_interpolates_only_at_lambda_one(volume, device):
+    k, j, i = 3, 4, 2
+    pts, _ = points_for(volume, np.array([[i, j, k]], float))
+    assert bcl.sample(volume, pts, "cwb-linear", device=device)[0] == pytest.approx(
+        volume.a[k, j, i], abs=2e-5)
+    far = bcl.sample(volume, pts, "cwb-linear:lam=0.25", device=device)[0]
+    assert abs(far - volume.a[k, j, i]) > 1e-3
+    assert not bcl.FILTERS["cwb-linear"].with_params(lam=0.25).interpolating
+
+
+def test_filter_objects_and_specs_agree(volume, device):
+    pts = np.random.default_rng(12).uniform(0, 6, size=(300, 3))
+    by_name = bcl.sample(volume, pts, "cwb-cubic:lam=0.5", device=device)
+    by_object = bcl.sample(volume, pts, bcl.FILTERS["cwb-cubic"].with_params(lam=0.5),
+                           device=device)
+    np.testing.assert_array_equal(by_name, by_object)
+    assert bcl.FILTERS["cwb-cubic"].with_params(lam=0.5).label == "cwb-cubic:lam=0.5"
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("cwb-linear:lam=0", "lam must be a number in (0, 1]"),
+    ("cwb-linear:lam=1.5", "lam must be a number in (0, 1]"),
+    ("cwb-linear:lam=nan", "lam must be a number in (0, 1]"),
+    ("cwb-linear:mu=1", "has no parameter 'mu'"),
+    ("box-linear:lam=1", "has no parameter 'lam'"),
+    ("cwb-cubic:lam", "NAME=NUMBER"),
+    ("cwb-cubic:lam=x", "NAME=NUMBER"),
+])
+def test_bad_filter_parameters(spec, words, volume, device):
+    with pytest.raises(ValueError) as err:
+        bcl.sample(volume, [[1.0, 1.0, 1.0]], spec, device=device)
+    assert words in str(err.value)

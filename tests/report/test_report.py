@@ -14,7 +14,7 @@ from bcl.report import measure as rep
 from bcl.report.accuracy import image_errors
 from bcl.report.files import write_report
 from bcl.report.paper import TABLE1, TABLE2_FPS
-from support.references import reference, world_to_index
+from support.references import FETCHES, reference, world_to_index
 
 BCC_FILTERS = filters_for("bcc")
 
@@ -45,7 +45,9 @@ def test_quick_fills_every_cell(quick):
     assert data["device"]["name"] == bcl.default_device().name
     assert data["settings"]["points"] >= 1_000_000
     for name, f in data["filters"].items():
-        assert f["lookups"] == (TABLE1[name]["lookups"] if name in TABLE1 else 1)
+        assert f["lookups"] == FETCHES[name]
+        if name in TABLE1:
+            assert f["lookups"] == TABLE1[name]["lookups"]
         assert f["lookups_range"] == [f["lookups"], f["lookups"]]
         assert f["operations"]["lookups"] == f["lookups"]
         assert f["fps"]["ml"] > 0 and np.isfinite(f["fps"]["ml"])

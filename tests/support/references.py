@@ -10,6 +10,12 @@ import itertools
 import numpy as np
 from scipy.ndimage import map_coordinates
 
+# Lookups per evaluation: the paper's Table 1, and for the higher-order filters the counts of
+# their constructions (8 trilinear fetches per tricubic B-spline, Sigg & Hadwiger, on each of
+# the two sub-lattices; 1 per sub-lattice for the cosine-weighted trilinear one).
+FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
+           "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16, "cc-trilinear": 1}
+
 
 def world_to_index(points, origin, spacing) -> np.ndarray:
     return (np.asarray(points, np.float64) - np.asarray(origin)) / np.asarray(spacing)
@@ -91,11 +97,57 @@ def dc_spline(a, b, r, pad: int = 3) -> np.ndarray:
     return map_coordinates(dense, q[:, ::-1].T, order=1, mode="nearest")
 
 
+def beta3(x) -> np.ndarray:
+    """The centred cubic B-spline kernel, from its piecewise definition."""
+    x = np.abs(x)
+    return np.where(x < 1, 2 / 3 - x**2 + x**3 / 2, np.where(x < 2, (2 - x) ** 3 / 6, 0.0))
+
+
+def tricubic(arr, q) -> np.ndarray:
+    """Tricubic B-spline of one sub-lattice at q (its own index units): the direct sum over
+    the 64 neighbours floor(q) + (-1..2)^3 of beta3(q - n) times the clamped sample at n (no
+    8-fetch trick, no weight polynomials)."""
+    q = np.asarray(q, np.float64)
+    base = np.floor(q).astype(np.int64)
+    out = np.zeros(len(q))
+    for off in itertools.product(range(-1, 3), repeat=3):
+        n = base + off
+        out += np.prod(beta3(q - n), axis=1) * clamped(arr, n)
+    return out
+
+
+def bspline_cubic(a, b, r) -> np.ndarray:
+    """The mean of the two sub-lattices' tricubic B-splines (b at its own index r - 1/2)."""
+    r = np.asarray(r, np.float64)
+    return 0.5 * (tricubic(a, r) + tricubic(b, r - 0.5))
+
+
+def cosine_weight(r, lam: float = 1.0) -> np.ndarray:
+    """Csebfalvi's W = 1/2 + (lambda/6) sum cos(2 pi r_i), r in a-index units."""
+    return 0.5 + lam / 6 * np.cos(2 * np.pi * np.asarray(r, np.float64)).sum(axis=1)
+
+
+def cwb(a, b, r, cubic: bool, lam: float = 1.0) -> np.ndarray:
+    """W F_a + (1 - W) F_b, F trilinear (scipy) or tricubic (the direct sum above)."""
+    r = np.asarray(r, np.float64)
+    fa, fb = ((tricubic(a, r), tricubic(b, r - 0.5)) if cubic
+              else (_trilinear(a, r), _trilinear(b, r - 0.5)))
+    w = cosine_weight(r, lam)
+    return w * fa + (1 - w) * fb
+
+
 def reference(name: str, volume, r) -> np.ndarray:
+    """The reference of filter `name` ('cwb-cubic:lam=0.5' style parameters allowed)."""
+    name, _, params = name.partition(":")
+    lam = float(params.partition("=")[2]) if params else 1.0
     if name in ("box-nearest", "box-linear"):
         return box_spline(volume.a, volume.b, r)
     if name == "bspline-linear":
         return bspline(volume.a, volume.b, r)
+    if name == "bspline-cubic":
+        return bspline_cubic(volume.a, volume.b, r)
+    if name in ("cwb-linear", "cwb-cubic"):
+        return cwb(volume.a, volume.b, r, cubic=name == "cwb-cubic", lam=lam)
     if name == "dc-linear":
         return dc_spline(volume.a, volume.b, r)
     if name == "cc-trilinear":
