@@ -4,8 +4,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..kernels.storage import STORAGES
-
 
 def size(text: str) -> tuple[int, int]:
     """WIDTHxHEIGHT, e.g. 512x512."""
@@ -57,6 +55,8 @@ def show_progress(args: argparse.Namespace) -> bool:
 
 def add_storage(parser: argparse.ArgumentParser) -> None:
     """--storage auto|image|buffer."""
+    from ..kernels.storage import STORAGES
+
     parser.add_argument(
         "--storage",
         choices=["auto", *STORAGES],

@@ -22,8 +22,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    """Run one command. The command modules import their heavy dependencies (OpenCL, zarr,
+    dask) inside `run`, so Ctrl-C while they load is caught here too."""
     try:
+        args = parser().parse_args(argv)
         return args.func(args)
     except (DeviceError, ValueError, TypeError, OSError) as exc:
         print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)

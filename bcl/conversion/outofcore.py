@@ -49,21 +49,36 @@ def _shift_xy(block: np.ndarray, boundary: str) -> np.ndarray:
 
 
 def _run(job: Any, client: Any, progress: bool) -> None:
-    """Compute a dask store job on the local threads or on `client`'s cluster."""
+    """Compute a dask store job on local threads or on `client`'s cluster. On Ctrl-C (or any
+    error) no local write is left in flight: tasks not started are cancelled and the running
+    ones finish before this returns, so the caller can remove the partial output. On a
+    cluster the futures are cancelled; tasks already running on remote workers cannot be
+    stopped from here."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+    from contextlib import nullcontext
+
     import dask
 
     if client is not None:
         futures = client.compute(job)
-        if progress:
-            from distributed import progress as dprogress
-            dprogress(futures)
-        client.gather(futures)
-    elif progress:
-        from dask.diagnostics import ProgressBar
-        with ProgressBar():
-            dask.compute(job)
-    else:
-        dask.compute(job)
+        try:
+            if progress:
+                from distributed import progress as dprogress
+                dprogress(futures)
+            client.gather(futures)
+        except BaseException:
+            client.cancel(futures)
+            raise
+        return
+    from dask.diagnostics import ProgressBar
+
+    pool = ThreadPoolExecutor(os.cpu_count() or 1)
+    try:
+        with ProgressBar() if progress else nullcontext():
+            dask.compute(job, scheduler="threads", pool=pool)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chunk: int = 64,

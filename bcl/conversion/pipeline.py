@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..files.atomic import atomic_directory
-from ..files.bccfile import check_output, create_group, describe
+from ..files.bccfile import check_output, check_replaceable, create_group, describe, save
 from ..files.readers import Scan, read_scan
 from ..lattice.volume import BCCVolume, CCVolume
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
@@ -89,7 +89,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     if dask_mode:
         from .outofcore import upsample_into
         attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source)
-        with atomic_directory(out, force) as tmp:
+        with atomic_directory(out, check_replaceable if force else None) as tmp:
             group = create_group(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
         return out
@@ -99,12 +99,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
     else:
         vol = resample_cc_to_bcc(cc, boundary=boundary)
-    attrs = describe("bcc", vol.shape, vol.spacing, vol.origin, source)
-    with atomic_directory(out, force) as tmp:
-        group = create_group(tmp, attrs, ("a", "b"))
-        group["a"][...] = vol.a
-        group["b"][...] = vol.b
-    return out
+    return save(vol, out, source=source, force=force)
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:

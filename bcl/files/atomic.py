@@ -1,28 +1,110 @@
 """Atomic writes: a file or folder appears under its name whole, or not at all, and an old
-one is replaced only once the new one is complete (an interrupted run leaves no half file)."""
+one is replaced only once the new one is complete. Ctrl-C at any moment leaves no partial
+output: interrupts are held back while bytes are being handed to a writer (so no write is
+still in flight when the partial output is removed) and while names are being swapped.
+A run killed outright (SIGKILL, power loss) can leave a hidden `.NAME.partial-PID-XXXXXXXX`
+beside the output; the next write of the same output removes it once process PID is gone.
+"""
 from __future__ import annotations
 
 import os
+import re
 import shutil
+import signal
+import threading
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 
 @contextmanager
+def deferred_interrupt() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) until the block ends, then raise KeyboardInterrupt. Only the main
+    thread receives signals; elsewhere this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
+
+
+def _leftover(path: Path, kind: str, suffix: str = "") -> Path:
+    """A hidden name beside `path` for a write in progress ('partial') or an old copy being
+    replaced ('old'), tagged with this process id; `suffix` keeps a file's extension."""
+    stem = path.name[: -len(suffix)] if suffix else path.name
+    return path.with_name(f".{stem}.{kind}-{os.getpid()}-{uuid.uuid4().hex[:8]}{suffix}")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def sweep_stale(path: Path) -> list[Path]:
+    """Clean up after a writer of `path` that was killed outright (see `_leftover`; only
+    leftovers whose process is gone): a partial write is removed; an old copy is removed if
+    `path` exists (the swap was done) and put back as `path` if not (killed between the two
+    renames). Returns the leftovers handled."""
+    removed: list[Path] = []
+    if not path.parent.is_dir():
+        return removed
+    pattern = re.compile(rf"\.{re.escape(path.stem)}(?:{re.escape(path.suffix)})?"
+                         rf"\.(?:partial|old)-(\d+)-[0-9a-f]{{8}}(?:{re.escape(path.suffix)})?")
+    for left in path.parent.iterdir():
+        m = pattern.fullmatch(left.name)
+        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+            if ".old-" in left.name and not os.path.lexists(path):
+                os.replace(left, path)
+            else:
+                _remove(left)
+            removed.append(left)
+    return removed
+
+
+def _remove(p: Path) -> None:
+    if p.is_dir() and not p.is_symlink():
+        shutil.rmtree(p, ignore_errors=True)
+    elif p.exists() or p.is_symlink():
+        p.unlink(missing_ok=True)
+
+
+def _fsync(path: Path) -> None:
+    """Flush a written file to the disk before it is renamed into place."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+@contextmanager
 def atomic_file(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary name beside `path` with the same suffix (writers that pick the
-    format from the extension still work); on success it replaces `path`, on any error it is
-    removed and `path` is untouched."""
+    format from the extension still work); on success it replaces `path`, on any error or
+    interrupt it is removed and `path` is untouched."""
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp-{uuid.uuid4().hex[:8]}{path.suffix}")
+    sweep_stale(path)
+    tmp = _leftover(path, "partial", path.suffix)
     try:
         yield tmp
-        os.replace(tmp, path)
+        _fsync(tmp)
+        with deferred_interrupt():
+            os.replace(tmp, path)
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        with deferred_interrupt():
+            _remove(tmp)
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:
@@ -33,21 +115,28 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 
 
 @contextmanager
-def atomic_directory(path: Path, force: bool = False) -> Iterator[Path]:
-    """Yield a temporary folder beside `path`; on success it replaces `path` whole (an old one
-    only once the new one is complete), on any error it is removed and `path` is untouched."""
-    tmp = path.with_name(f".{path.name}.partial-{uuid.uuid4().hex[:8]}")
+def atomic_directory(path: Path, replaceable: Callable[[Path], None] | None = None
+                     ) -> Iterator[Path]:
+    """Yield a temporary folder beside `path`; on success it takes the name `path`, on any
+    error or interrupt it is removed and `path` is untouched. An existing `path` is replaced
+    only if `replaceable` is given and accepts it (it raises to refuse); it is checked again
+    at the moment of replacing, and the old folder is removed only after the new one holds
+    the name."""
+    sweep_stale(path)
+    tmp = _leftover(path, "partial")
     try:
         yield tmp
-        if path.exists():
-            if not force:
-                raise ValueError(f"output {path} appeared while writing; not replacing it")
-            old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
-            os.replace(path, old)
-            os.replace(tmp, path)
-            shutil.rmtree(old) if old.is_dir() else old.unlink()
-        else:
-            os.replace(tmp, path)
+        with deferred_interrupt():
+            if os.path.lexists(path):
+                if replaceable is None:
+                    raise ValueError(f"output {path} appeared while writing; not replacing it")
+                replaceable(path)
+                old = _leftover(path, "old")
+                os.replace(path, old)
+                os.replace(tmp, path)
+                _remove(old)
+            else:
+                os.replace(tmp, path)
     finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+        with deferred_interrupt():
+            _remove(tmp)

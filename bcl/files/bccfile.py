@@ -12,13 +12,14 @@ Layout of `volume.bcc.zarr/`:
 """
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Any
 
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import BCCVolume, CCVolume, Volume
-from .atomic import atomic_directory
+from .atomic import atomic_directory, deferred_interrupt
 
 FORMAT = "bcl-volume"
 VERSION = 1
@@ -45,20 +46,72 @@ def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
 
 def check_output(path: str | os.PathLike, force: bool = False,
                  inputs: tuple[str | os.PathLike, ...] = ()) -> Path:
-    """The output path, after refusing an existing one (unless force), one equal to an input,
-    and a folder that does not exist or cannot be written."""
+    """The output path, after refusing: a symbolic link; the input itself or a folder that
+    holds an input; an existing path unless `force`, and even with `force` anything but a
+    BCC file bcl wrote (`check_replaceable`); a folder that does not exist or cannot be
+    written."""
     out = Path(path)
+    if out.is_symlink():
+        raise ValueError(f"output {out} is a symbolic link; bcl does not write through links, "
+                         f"give the real path ({out.resolve()})")
+    target = out.resolve()
     for inp in inputs:
-        if Path(inp).resolve() == out.resolve():
+        real = Path(inp).resolve()
+        if real == target:
             raise ValueError(f"output {out} is the input; choose another output path")
-    if out.exists() and not force:
-        raise ValueError(f"output {out} exists; pass force=True (--force) to replace it")
-    parent = out.resolve().parent
+        if target in real.parents:
+            raise ValueError(f"output {out} holds the input {inp}; choose another output path")
+    if os.path.lexists(out):
+        if not force:
+            raise ValueError(f"output {out} exists; pass force=True (--force) to replace it")
+        check_replaceable(out)
+    parent = target.parent
     if not parent.is_dir():
         raise ValueError(f"cannot write {out}: folder {parent} does not exist")
     if not os.access(parent, os.W_OK):
         raise ValueError(f"cannot write {out}: folder {parent} is not writable")
     return out
+
+
+def check_replaceable(path: Path) -> None:
+    """Raise unless `path` is a BCC file bcl wrote (or an empty folder), the one thing `force`
+    may replace: a real folder holding nothing but zarr.json and the arrays a (and b), whose
+    zarr.json carries bcl's attribute. Anything else (a file, a device, a link, a folder of
+    other things) is refused, so --force can never delete data bcl did not write."""
+    what = f"--force replaces only a BCC file that bcl wrote, and {path}"
+    if path.is_symlink():
+        raise ValueError(f"{what} is a symbolic link; remove it or choose another output")
+    if not path.is_dir():
+        kind = "a file" if path.is_file() else "not a folder (a device, pipe or socket)"
+        raise ValueError(f"{what} is {kind}; remove it yourself or choose another output")
+    entries = sorted(p.name for p in path.iterdir())
+    if not entries:
+        return   # an empty folder: replacing it loses nothing
+    extra = [e for e in entries if e not in ("zarr.json", "a", "b")]
+    if extra:
+        shown = ", ".join(extra[:5]) + (", ..." if len(extra) > 5 else "")
+        raise ValueError(f"{what} holds other things too ({shown}); remove them yourself or "
+                         f"choose another output")
+    arrays = [path / e for e in entries if e in ("a", "b")]
+    if any(p.is_symlink() or not p.is_dir() for p in arrays):
+        raise ValueError(f"{what} has an array that is not a plain folder; not replacing it")
+    try:
+        meta = json.loads((path / "zarr.json").read_text())
+        ours = meta["attributes"]["bcl"]["format"] == FORMAT
+    except (OSError, ValueError, KeyError, TypeError):
+        ours = False
+    if not ours:
+        raise ValueError(f"{what} is not one (no bcl attribute in its zarr.json); remove it "
+                         f"yourself or choose another output")
+
+
+def write_array(array, data) -> None:
+    """Store `data` in a zarr array one z-slab of chunks at a time, each slab under
+    deferred_interrupt: Ctrl-C stops between slabs, never with a write still in flight."""
+    step = array.chunks[0]
+    for z in range(0, array.shape[0], step):
+        with deferred_interrupt():
+            array[z:z + step] = data[z:z + step]
 
 
 def create_group(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):
@@ -67,12 +120,15 @@ def create_group(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CH
     import zarr
     from zarr.codecs import BloscCodec
 
-    group = zarr.open_group(str(tmp), mode="w-")
-    group.attrs["bcl"] = attrs
-    shape = tuple(attrs["shape"])
-    for name in names:
-        group.create_array(name, shape=shape, dtype="float32", chunks=chunks_for(shape, chunk),
-                           compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
+    with deferred_interrupt():
+        group = zarr.open_group(str(tmp), mode="w-")
+        group.attrs["bcl"] = attrs
+        shape = tuple(attrs["shape"])
+        for name in names:
+            group.create_array(name, shape=shape, dtype="float32",
+                               chunks=chunks_for(shape, chunk),
+                               compressors=[BloscCodec(cname="zstd", clevel=5,
+                                                       shuffle="shuffle")])
     return group
 
 
@@ -88,10 +144,10 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
     attrs = describe(
         volume.lattice, volume.shape, volume.spacing, volume.origin, source, volume.signal
     )
-    with atomic_directory(out, force) as tmp:
+    with atomic_directory(out, check_replaceable if force else None) as tmp:
         group = create_group(tmp, attrs, names)
-        for name in names:
-            group[name][...] = getattr(volume, name)
+        for name, plane in zip(names, volume.planes):
+            write_array(group[name], plane)
     return out
 
 

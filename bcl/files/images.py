@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -33,31 +37,94 @@ def check_writable(path: str | os.PathLike) -> Path:
     return path
 
 
+# Codecs whose library ends the process on a write error (libjpeg's default error_exit, as
+# used by OpenImageIO's JPEG writer): they run in a forked child, so a full disk costs the
+# child, not bcl, and is reported as an error.
+ISOLATED_FORMATS = {".jpg", ".jpeg"}
+
+
 def write_image(path: str | os.PathLike, pixels: np.ndarray) -> Path:
     """Write an (H, W) or (H, W, C) float image: 8-bit for formats like PNG (values clamped to
-    [0, 1]), 32-bit float for EXR/TIFF. Written to a temporary name, then renamed, so an
-    existing file is replaced whole or not at all."""
-    import OpenImageIO as oiio
-
+    [0, 1]), 32-bit float for EXR/TIFF. Atomic (a temporary name, checked, then renamed), so
+    an existing file is replaced whole or not at all. The result is checked (the writer's own
+    status, then a full read-back of the written file) before it takes the name; any failure,
+    a full disk included, is a ValueError and leaves nothing behind."""
     path = check_writable(path)
     px = np.ascontiguousarray(pixels, dtype=np.float32)
     if px.ndim == 2:
         px = px[..., None]
-    height, width, channels = px.shape
     is_float = path.suffix.lower() in FLOAT_FORMATS
+    with atomic_file(path) as tmp:
+        if path.suffix.lower() in ISOLATED_FORMATS:
+            _encode_in_child(tmp, px, is_float, path)
+        else:
+            _encode(tmp, px, is_float, path)
+        _check_written(tmp, px.shape, path)
+    return path
+
+
+def _encode(tmp: Path, px: np.ndarray, is_float: bool, path: Path) -> None:
+    """Write the pixels to `tmp` through OpenImageIO; ValueError on any reported failure."""
+    import OpenImageIO as oiio
+
+    height, width, channels = px.shape
     spec = oiio.ImageSpec(width, height, channels, "float" if is_float else "uint8")
     if channels == 4:
         spec.alpha_channel = 3
-    with atomic_file(path) as tmp:
-        out = _output_for(tmp)
-        if not out.open(str(tmp), spec):
-            raise ValueError(f"cannot write {path}: {out.geterror() or 'open failed'}")
-        data = px if is_float else np.clip(px, 0.0, 1.0)
-        ok = out.write_image(data)
-        out.close()
-        if not ok:
-            raise ValueError(f"cannot write {path}: {out.geterror() or 'write failed'}")
-    return path
+    out = _output_for(tmp)
+    if not out.open(str(tmp), spec):
+        raise ValueError(f"cannot write {path}: {out.geterror() or 'open failed'}")
+    ok = out.write_image(px if is_float else np.clip(px, 0.0, 1.0))
+    closed = out.close()
+    if not (ok and closed):
+        raise ValueError(f"cannot write {path}: {out.geterror() or 'write failed'} "
+                         f"(is the disk full?)")
+
+
+def _encode_in_child(tmp: Path, px: np.ndarray, is_float: bool, path: Path) -> None:
+    """`_encode` in a fresh Python process (this module run as a script), the pixels through
+    its stdin: a codec that ends its process on a write error ends only that one. A fresh
+    process, not a fork: forking a process with driver threads can deadlock."""
+    height, width, channels = px.shape
+    cmd = [sys.executable, "-m", "bcl.files.images", str(tmp), str(path), "float" if is_float
+           else "uint8", str(height), str(width), str(channels)]
+    done = subprocess.run(cmd, input=px.tobytes(), capture_output=True)
+    if done.returncode != 0:
+        said = " ".join(done.stderr.decode(errors="replace").split())[-400:]
+        reason = said or f"the writer ended with status {done.returncode}"
+        raise ValueError(reason if reason.startswith("cannot write") else
+                         f"cannot write {path}: {reason}")
+
+
+@contextmanager
+def _quiet_stderr() -> Iterator[None]:
+    """Send what native libraries print on file descriptor 2 to nowhere, for a moment."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+def _check_written(tmp: Path, shape: tuple[int, ...], path: Path) -> None:
+    """Read the written file back whole: a truncated or damaged file fails here, before it
+    takes the name."""
+    try:
+        with _quiet_stderr():   # libpng prints its own complaint; ours is the one line
+            back = read_image(tmp)
+    except ValueError as exc:
+        said = " ".join(str(exc).replace(f"cannot read {tmp}: ", "").split())
+        raise ValueError(f"cannot write {path}: the written file does not read back "
+                         f"({said[:160]}); is the disk full?") from None
+    if back.shape[:2] != shape[:2]:   # (height, width); a format may drop alpha (JPEG)
+        raise ValueError(f"cannot write {path}: the written file reads back as "
+                         f"{back.shape[1]} x {back.shape[0]}, not {shape[1]} x {shape[0]}; "
+                         f"is the disk full?")
 
 
 def read_image(path: str | os.PathLike) -> np.ndarray:
@@ -68,7 +135,10 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
     if inp is None:
         raise ValueError(f"cannot read {path}: {oiio.geterror()}")
     try:
-        return np.asarray(inp.read_image(oiio.FLOAT), dtype=np.float32)
+        pixels = inp.read_image(oiio.FLOAT)
+        if pixels is None:
+            raise ValueError(f"cannot read {path}: {inp.geterror() or 'damaged or truncated'}")
+        return np.asarray(pixels, dtype=np.float32)
     finally:
         inp.close()
 
@@ -92,3 +162,12 @@ def labelled_sheet(frames: list[tuple[str, np.ndarray]], label_height: int = 28)
             buf, i * width + 8, label_height - 8, name, max(12, label_height - 10), "", (1, 1, 1, 1)
         )
     return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(sheet.shape)
+
+
+if __name__ == "__main__":   # the child of _encode_in_child: TMP PATH KIND H W C, pixels on stdin
+    _tmp, _path, _kind, *_shape = sys.argv[1:]
+    _px = np.frombuffer(sys.stdin.buffer.read(), dtype=np.float32).reshape([int(v) for v in _shape])
+    try:
+        _encode(Path(_tmp), _px, _kind == "float", Path(_path))
+    except ValueError as _exc:
+        sys.exit(str(_exc))

@@ -8,6 +8,7 @@ import io
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -363,6 +364,21 @@ def plots(report: Report, out: Path) -> list[Path]:
     return written
 
 
+def frame_stems(keys) -> dict[str, str]:
+    """A file-name stem per dataset key, safe inside frames/: a key may be a path
+    ('/abs/x.bcc.zarr:12'), whose folders must not become folders (or escape --out); only
+    letters, digits, '.', '-' and '_' are kept, and clashes get a number."""
+    stems: dict[str, str] = {}
+    for key in keys:
+        base = Path(key.partition(":")[0]).name if ("/" in key or "\\" in key) else key
+        stem = re.sub(r"[^A-Za-z0-9._-]+", "_", base).strip("._") or "dataset"
+        unique, n = stem, 2
+        while unique in stems.values():
+            unique, n = f"{stem}-{n}", n + 1
+        stems[key] = unique
+    return stems
+
+
 def write_report(report: Report, out: Path) -> list[Path]:
     """Every file of the report in `out` (already checked by check_output_dir)."""
     from ..files.images import write_image
@@ -377,8 +393,9 @@ def write_report(report: Report, out: Path) -> list[Path]:
     ]
     frames = out / "frames"
     frames.mkdir(exist_ok=True)
+    stems = frame_stems(report.frames)
     for key, by_filter in report.frames.items():
         for name, img in by_filter.items():
-            written.append(write_image(frames / f"{key}_{name}.png", img))
+            written.append(write_image(frames / f"{stems[key]}_{name}.png", img))
     written += plots(report, out)
     return written
