@@ -191,6 +191,35 @@ def test_operation_counter_on_a_known_source():
     assert counts["builtin"] == 1 and counts["lookups"] == 2
 
 
+def test_operation_counter_multiplies_loops_out():
+    src = """
+    inline float twice(float a) { return 2.0f * a; }
+    float filt(BCL_VOLUME_PARAMS, float3 r) {
+        float s = 0.0f;
+        for (int j = 0; j < 4; ++j) {
+            for (int k = 1; k < 4; k++)
+                s += twice(r.x) * bcl_fetch_a(BCL_VOLUME_ARGS, r);
+        }
+        for (int j = 2; j < 7; ++j) s += 1.0f;
+        return s;
+    }
+    """
+    fns = functions(src)
+    assert set(fns) == {"twice", "filt"}
+    counts = count_tokens(fns["filt"], fns)
+    # 4 x 3 x (+= * and twice's *) + 5 x (+=); loop control not counted; 12 lookups
+    assert counts["arithmetic"] == 12 * 3 + 5 and counts["comparison"] == 0
+    assert counts["lookups"] == 12
+
+
+@pytest.mark.parametrize("loop", ["for (int j = 0; j < n; ++j) s += 1.0f;",
+                                  "while (s < 1.0f) s += 0.5f;"])
+def test_operation_counter_refuses_loops_of_unknown_length(loop):
+    fns = functions(f"float filt(float s, int n) {{ {loop} return s; }}")
+    with pytest.raises(ValueError, match="cannot count"):
+        count_tokens(fns["filt"], fns)
+
+
 def test_device_that_cannot_hold_a_dataset_is_skipped(device, monkeypatch):
     small = bcl.Device(device.cl_device)
     from dataclasses import replace
