@@ -38,6 +38,10 @@ LAMBDA = Param("lam", "BCL_CWB_LAMBDA", 1.0, 0.0, 1.0,
                "the cosine weight's amplitude; 1: the filter is exact on both sub-lattices")
 
 
+# The quintic box spline's generated polynomials and point table, then its canonical frame.
+QUINTIC = ("filters/box_quintic_pieces.h", "filters/box_quintic.h")
+
+
 @dataclass(frozen=True)
 class Filter:
     """One filter: the OpenCL function `function` in cl/filters/<function>.cl."""
@@ -132,6 +136,11 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
            "cosine-weighted tricubic B-spline, 2 x 8 trilinear fetches (Csebfalvi 2013)",
            includes=("filters/tricubic.h", "filters/cosine_weight.h"), reach=2,
            params=(LAMBDA,)),
+    Filter("box-quintic-nearest", "box_quintic_nearest", "bcc", "interleaved", 32, "nearest",
+           "quintic box spline, 32 nearest-neighbour fetches (Entezari et al. 2008)",
+           includes=QUINTIC, reach=2),
+    Filter("box-quintic", "box_quintic", "bcc", "rg", 16, "edge",
+           "quintic box spline, 16 linear fetches on lattice edges", includes=QUINTIC, reach=2),
     Filter("cc-trilinear", "cc_trilinear", "cc", "cc", 1, "linear",
            "trilinear interpolation on a CC volume", interpolating=True),
 )}

@@ -7,7 +7,7 @@ import pytest
 
 import bcl
 from bcl.filters.registry import filters_for
-from support.references import index_to_world, reference, world_to_index
+from support.references import index_to_world, reference, reference_subset, world_to_index
 from support.tolerances import atol
 from support.volumes import random_bcc
 
@@ -24,10 +24,11 @@ def points_for(volume, r) -> np.ndarray:
 def check(volume, name, r, device, storage):
     pts, r_exact = points_for(volume, r)
     got = bcl.sample(volume, pts, name, device=device, storage=storage)
-    want = reference(name, volume, r_exact)
+    keep = reference_subset(name, len(r))
+    want = reference(name, volume, r_exact[keep])
     assert got.dtype == np.float32 and got.shape == (len(r),)
     assert np.all(np.isfinite(got))
-    np.testing.assert_allclose(got, want, rtol=0, atol=atol(device, storage))
+    np.testing.assert_allclose(got[keep], want, rtol=0, atol=atol(device, storage))
 
 
 @pytest.mark.parametrize("shape", [(7, 9, 11), (6, 5, 8)])
@@ -113,7 +114,8 @@ def test_box_nearest_equals_box_linear(volume, device, storage):
     np.testing.assert_allclose(near, lin, rtol=0, atol=2 * atol(device, storage))
 
 
-@pytest.mark.parametrize("name", ["box-linear", "box-nearest", "bspline-linear"])
+@pytest.mark.parametrize("name", ["box-linear", "box-nearest", "bspline-linear",
+                                  "box-quintic-nearest", "box-quintic"])
 def test_border_is_clamp_to_edge_far_outside(name, device, storage):
     """Far outside, values are those of the clamp-extended lattice: finite and exact.
     Power-of-two spacing keeps the float32 world-to-index step exact at 1e5 cells."""

@@ -5,6 +5,7 @@ behaviour), with positions `r` in a-index units, shape (N, 3), order (x, y, z).
 """
 from __future__ import annotations
 
+import hashlib
 import itertools
 
 import numpy as np
@@ -12,9 +13,18 @@ from scipy.ndimage import map_coordinates
 
 # Lookups per evaluation: the paper's Table 1, and for the higher-order filters the counts of
 # their constructions (8 trilinear fetches per tricubic B-spline, Sigg & Hadwiger, on each of
-# the two sub-lattices; 1 per sub-lattice for the cosine-weighted trilinear one).
+# the two sub-lattices; 1 per sub-lattice for the cosine-weighted trilinear one). The quintic
+# box spline's support (twice the rhombic dodecahedron, volume 16) holds 32 lattice points
+# around any point (density 2; the same 32 for a whole mesh tetrahedron, 16 a and 16 b): one
+# nearest fetch each, or one linear fetch per pair of them one lattice edge apart (8 pairs
+# per sub-lattice; no 2 x 2 face of them has bilinear weights, so no fetch covers more).
 FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
-           "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16, "cc-trilinear": 1}
+           "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16,
+           "box-quintic-nearest": 32, "box-quintic": 16, "cc-trilinear": 1}
+
+# References slow enough that a test checks a filter at most this many of its points (a
+# fixed random subset; every point is still checked to be finite).
+REFERENCE_POINTS = {"box-quintic-nearest": 300, "box-quintic": 300}
 
 
 def world_to_index(points, origin, spacing) -> np.ndarray:
@@ -41,16 +51,82 @@ def box_kernel(d: np.ndarray) -> np.ndarray:
 
 
 def box_spline(a, b, r) -> np.ndarray:
-    """Eq. 10 by brute force: sum of s(p) M(p - r) over every lattice point near r."""
+    """Eq. 10 by brute force: sum of s(p) M(p - r) over every lattice point near r (M is 0
+    unless every |p_i - r_i| < 1: the a points floor(r) + {0, 1}^3 and the b points
+    floor(r - 1/2) + {0, 1}^3 + 1/2 hold all that contribute)."""
     r = np.asarray(r, np.float64)
     total = np.zeros(len(r))
     near_a = np.floor(r).astype(np.int64)
-    offsets = np.array(list(itertools.product(range(-2, 3), repeat=3)))
-    for off in offsets:
-        pa = near_a + off                      # a points at pa
+    near_b = np.floor(r - 0.5).astype(np.int64)
+    for off in itertools.product(range(2), repeat=3):
+        pa, pb = near_a + off, near_b + off    # a[k,j,i] at (i,j,k), b[k,j,i] at (i,j,k) + 1/2
         total += clamped(a, pa) * box_kernel(pa - r)
-        total += clamped(b, pa) * box_kernel(pa + 0.5 - r)   # b[k,j,i] at (i,j,k) + 1/2
+        total += clamped(b, pb) * box_kernel(pb + 0.5 - r)
     return total
+
+
+# The quintic box spline M8 = 2 (M4 * M4) is the box spline of the four BCC principal
+# directions (Eq. 5's columns) each twice: M4 convolved with the unit segment [0, xi] along
+# each of the four (their sum is 0, so it stays centred), and so sum s(p) M8(r - p) is the
+# linear box spline f4 averaged over r - sum t_i xi_i, t in [0, 1]^4. Every partial
+# convolution is a polynomial between the mesh planes x_i +- x_j in Z (the knot planes of box
+# splines with these directions), of degree 1, 2, 3, 4 along the next segment: Gauss-Legendre
+# with 1, 2, 2, 3 nodes between the crossings is exact. Written from the definition, not from
+# the kernel's polynomials: 3072 f4 evaluations per point, so tests use it on few points.
+PRINCIPAL = np.array([[1, -1, -1], [-1, 1, -1], [-1, -1, 1], [1, 1, 1]]) / 2
+MESH_NORMALS = np.array([[1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1], [0, 1, 1], [0, 1, -1]])
+
+
+def _segment_average(f, y, xi, nodes: int) -> np.ndarray:
+    """int_0^1 f(y - t xi) dt, exact for f polynomial of degree < 2 nodes between the mesh
+    planes: the segment crosses each plane family with n . xi = +-1 once, at frac(+-n . y)."""
+    s = MESH_NORMALS @ xi
+    crossing = np.mod((y @ MESH_NORMALS[s != 0].T) * s[s != 0], 1.0)
+    ends = np.zeros((len(y), 1)), np.ones((len(y), 1))
+    breaks = np.sort(np.concatenate([ends[0], crossing, ends[1]], axis=1), axis=1)
+    g, gw = np.polynomial.legendre.leggauss(nodes)
+    lo, width = breaks[:, :-1], np.diff(breaks, axis=1)            # (N, intervals)
+    t = lo[..., None] + width[..., None] * (g + 1) / 2               # (N, intervals, nodes)
+    values = f((y[:, None, None, :] - t[..., None] * xi).reshape(-1, 3)).reshape(t.shape)
+    return np.sum(values * width[..., None] * gw / 2, axis=(1, 2))
+
+
+def quintic_average(f, r) -> np.ndarray:
+    """f (a function of (N, 3) points, piecewise linear on the mesh) convolved with the four
+    principal segments: M8 from f = M4, the quintic box spline of s from f = f4."""
+    def along(k, nodes, inner):
+        return lambda y: _segment_average(inner, y, PRINCIPAL[k], nodes)
+
+    g = f
+    for k, nodes in enumerate((1, 2, 2, 3)):
+        g = along(k, nodes, g)
+    r = np.asarray(r, np.float64)
+    return np.concatenate([g(chunk) for chunk in np.array_split(r, max(1, len(r) // 64))])
+
+
+def box_quintic(a, b, r) -> np.ndarray:
+    """sum over lattice points p of s(p) M8(r - p), clamped samples, from f4 (box_spline)."""
+    return quintic_average(lambda y: box_spline(a, b, y), r)
+
+
+def box_quintic_kernel(d) -> np.ndarray:
+    """M8 itself at offsets d (a-index units)."""
+    return quintic_average(box_kernel, d)
+
+
+def box_quintic_by_quadrature(d, n: int = 96) -> np.ndarray:
+    """M8(d) = 2 int M4(u) M4(d - u) du by the midpoint rule on n^3 cells of [-1, 1]^3 (the
+    support of M4), Richardson-extrapolated from n and n / 2 (the error is O(h^2)): the
+    convolution itself, independent of the segment construction; slow, for a few points."""
+    def midpoint(m):
+        c = (np.arange(m) + 0.5) * (2 / m) - 1
+        u = np.stack(np.meshgrid(c, c, c, indexing="ij"), axis=-1).reshape(-1, 3)
+        mu = box_kernel(u)
+        u, mu = u[mu > 0], mu[mu > 0]
+        return np.array([2 * np.sum(mu * box_kernel(p - u)) * (2 / m) ** 3 for p in d])
+
+    d = np.atleast_2d(np.asarray(d, np.float64))
+    return (4 * midpoint(n) - midpoint(n // 2)) / 3
 
 
 def _trilinear(arr, p) -> np.ndarray:
@@ -136,12 +212,35 @@ def cwb(a, b, r, cubic: bool, lam: float = 1.0) -> np.ndarray:
     return w * fa + (1 - w) * fb
 
 
+_CACHE: dict = {}
+
+
+def _cached(func, *arrays) -> np.ndarray:
+    """func(*arrays), remembered on the arrays' contents: both quintic filters on both
+    storages ask for the same slow reference."""
+    key = (func.__name__,) + tuple(hashlib.sha1(np.ascontiguousarray(x)).hexdigest()
+                                   for x in arrays)
+    if key not in _CACHE:
+        _CACHE[key] = func(*arrays)
+    return _CACHE[key]
+
+
+def reference_subset(name: str, n: int) -> np.ndarray:
+    """Indices of the points (of n) at which filter `name` is compared with its reference."""
+    cap = REFERENCE_POINTS.get(name.partition(":")[0])
+    if cap is None or n <= cap:
+        return np.arange(n)
+    return np.sort(np.random.default_rng(0).choice(n, cap, replace=False))
+
+
 def reference(name: str, volume, r) -> np.ndarray:
     """The reference of filter `name` ('cwb-cubic:lam=0.5' style parameters allowed)."""
     name, _, params = name.partition(":")
     lam = float(params.partition("=")[2]) if params else 1.0
     if name in ("box-nearest", "box-linear"):
         return box_spline(volume.a, volume.b, r)
+    if name in ("box-quintic-nearest", "box-quintic"):
+        return _cached(box_quintic, volume.a, volume.b, r)
     if name == "bspline-linear":
         return bspline(volume.a, volume.b, r)
     if name == "bspline-cubic":

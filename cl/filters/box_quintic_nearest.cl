@@ -1,0 +1,20 @@
+/* Quintic BCC box spline (Entezari, Van De Ville & Moller 2008) from its piecewise
+ * polynomials (box_quintic_pieces.h, derived exactly by tools/derive_box_quintic.py), one
+ * nearest fetch per lattice point its support reaches: 32 (16 a, 16 b). The baseline. */
+float box_quintic_nearest(BCL_VOLUME_PARAMS, float3 r) {
+    bcl_quintic_frame f = bcl_quintic_frame_at(r);
+    float w[BCL_QUINTIC_POINTS];
+    bcl_quintic_weights(f.d, w);
+    float sum = 0.0f;
+    for (int m = 0; m < 8; ++m) {
+        int2 p = bcl_quintic_pairs_a[m];
+        sum += w[p.x] * bcl_fetch_a_nearest(BCL_VOLUME_ARGS, bcl_quintic_index(f, p.x))
+             + w[p.y] * bcl_fetch_a_nearest(BCL_VOLUME_ARGS, bcl_quintic_index(f, p.y));
+    }
+    for (int m = 0; m < 8; ++m) {
+        int2 p = bcl_quintic_pairs_b[m];
+        sum += w[p.x] * bcl_fetch_b_nearest(BCL_VOLUME_ARGS, bcl_quintic_index(f, p.x))
+             + w[p.y] * bcl_fetch_b_nearest(BCL_VOLUME_ARGS, bcl_quintic_index(f, p.y));
+    }
+    return sum;
+}
