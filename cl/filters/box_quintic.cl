@@ -8,6 +8,7 @@ float box_quintic(BCL_VOLUME_PARAMS, float3 r) {
     float w[BCL_QUINTIC_POINTS];
     bcl_quintic_weights(f.d, w);
     float sum = 0.0f;
+    #pragma unroll
     for (int m = 0; m < 8; ++m) {
         int2 p = bcl_quintic_pairs_a[m];
         int3 i = bcl_quintic_index(f, p.x);
@@ -15,6 +16,7 @@ float box_quintic(BCL_VOLUME_PARAMS, float3 r) {
         sum += wp * bcl_edge_a(BCL_VOLUME_ARGS, i, bcl_quintic_index(f, p.y) - i,
                                bcl_div(w[p.y], wp));
     }
+    #pragma unroll
     for (int m = 0; m < 8; ++m) {
         int2 p = bcl_quintic_pairs_b[m];
         int3 i = bcl_quintic_index(f, p.x);

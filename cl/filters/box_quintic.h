@@ -4,7 +4,8 @@
  * (bcl_tetrahedron_at: 1/2 >= d.x >= d.y >= d.z >= 0), where one fixed table of 32 lattice
  * points with one polynomial each gives the weights; a point q of that table (canonical
  * frame) is the lattice point round(r) + q.x e1 + q.y e2 + q.z e3, e_c the signed real axis
- * that canonical axis c came from. */
+ * that canonical axis c came from. The filters unroll their loops over the tables
+ * (#pragma unroll), so the tables fold into constants and the weights stay in registers. */
 #ifndef BCL_BOX_QUINTIC_H
 #define BCL_BOX_QUINTIC_H
 

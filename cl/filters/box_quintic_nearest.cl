@@ -6,11 +6,13 @@ float box_quintic_nearest(BCL_VOLUME_PARAMS, float3 r) {
     float w[BCL_QUINTIC_POINTS];
     bcl_quintic_weights(f.d, w);
     float sum = 0.0f;
+    #pragma unroll
     for (int m = 0; m < 8; ++m) {
         int2 p = bcl_quintic_pairs_a[m];
         sum += w[p.x] * bcl_fetch_a_nearest(BCL_VOLUME_ARGS, bcl_quintic_index(f, p.x))
              + w[p.y] * bcl_fetch_a_nearest(BCL_VOLUME_ARGS, bcl_quintic_index(f, p.y));
     }
+    #pragma unroll
     for (int m = 0; m < 8; ++m) {
         int2 p = bcl_quintic_pairs_b[m];
         sum += w[p.x] * bcl_fetch_b_nearest(BCL_VOLUME_ARGS, bcl_quintic_index(f, p.x))
