@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 import sys
 from fractions import Fraction as F
 from functools import cache
@@ -104,7 +105,7 @@ def m8(x) -> F:
 
 def signature(x) -> tuple:
     """The mesh cell of a generic point x: the integer part of each x_i +- x_j."""
-    return tuple((sum(n[i] * F(x[i]) for i in range(3))).__floor__() for n in NORMALS)
+    return tuple(math.floor(sum(n[i] * F(x[i]) for i in range(3))) for n in NORMALS)
 
 
 def cell_vertices(sig) -> list:
@@ -200,19 +201,27 @@ def derive():
         p[2] = max(verts, key=lambda v: (v[0] + v[1], v[0], v[2]))
     polys.sort(key=lambda p: (p[2][0] + p[2][1], p[2]))
 
-    centre = (F(7, 20), F(1, 5), F(3, 40))           # inside the canonical region
-    points = []
-    for i, j, k in itertools.product(range(-3, 4), repeat=3):
-        for lattice in (0, 1):
-            q = (i + HALF * lattice, j + HALF * lattice, k + HALF * lattice)
-            e = sorted_abs(q[c] - centre[c] for c in range(3))
-            if e[0] + e[1] >= 2:
-                continue
-            sig = signature(e)
-            which = [n for n, p in enumerate(polys) if any(s == sig for s, _ in p[1])]
-            assert len(which) == 1
-            points.append((which[0], lattice, q))
-    points.sort()
+    def table(d):
+        """(piece, lattice, q) of every lattice point q whose M8 reaches d."""
+        out = []
+        for i, j, k in itertools.product(range(-3, 4), repeat=3):
+            for lattice in (0, 1):
+                q = (i + HALF * lattice, j + HALF * lattice, k + HALF * lattice)
+                e = sorted_abs(q[c] - d[c] for c in range(3))
+                if e[0] + e[1] < 2:
+                    sig = signature(e)
+                    which = [n for n, p in enumerate(polys) if any(s == sig for s, _ in p[1])]
+                    out.append((which[0], lattice, q))
+        return sorted(out)
+
+    # The canonical region lies in one mesh tetrahedron, so every point of it has one table:
+    # checked at points near each of its corners (0, 0, 0), (1/2, 0, 0), (1/2, 1/2, 0),
+    # (1/2, 1/2, 1/2) and at its centre.
+    eps = F(1, 97)
+    corners = [(3 * eps, 2 * eps, eps), (HALF - eps, 2 * eps, eps),
+               (HALF - eps, HALF - 2 * eps, eps), (HALF - eps, HALF - 2 * eps, HALF - 3 * eps)]
+    points = table((F(7, 20), F(1, 5), F(3, 40)))
+    assert all(table(d) == points for d in corners), "the canonical region spans two cells"
     return polys, points
 
 
