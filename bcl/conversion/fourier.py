@@ -43,6 +43,15 @@ def _phase(n: int, shift: float) -> np.ndarray:
     return phase.astype(np.complex64)
 
 
+def mirror(x: np.ndarray, axes: Sequence[int]) -> np.ndarray:
+    """x extended half-sample symmetrically along `axes` (x0 .. x[n-1], x[n-1] .. x0: period
+    2n), so a DFT of the result sees no jump between the two ends of a line. Shared by the
+    half-shift here and the prefilters (bcl/filters/prefilter.py)."""
+    for axis in axes:
+        x = np.concatenate([x, np.flip(x, axis)], axis=axis)
+    return x
+
+
 def shift_lines(
     x: np.ndarray, axis: int, boundary: str = "mirror", shift: float = 0.5
 ) -> np.ndarray:
@@ -51,7 +60,7 @@ def shift_lines(
     x = np.asarray(x, dtype=np.float32)
     n = x.shape[axis]
     if boundary == "mirror":
-        x = np.concatenate([x, np.flip(x, axis)], axis=axis)
+        x = mirror(x, (axis,))
     period = x.shape[axis]
     spectrum = scipy.fft.rfft(x, axis=axis, workers=-1)
     shape = [1] * x.ndim
@@ -91,8 +100,13 @@ def half_shift(data: np.ndarray, boundary: str = "mirror", progress: bool = Fals
 
 
 def _cc_input(cc: Any, spacing: Any, origin: Any) -> CCVolume:
-    """A checked CCVolume: `cc` itself, or an array placed by spacing and origin."""
-    return cc if isinstance(cc, CCVolume) else CCVolume(cc, spacing=spacing, origin=origin)
+    """A checked CCVolume of samples: `cc` itself, or an array placed by spacing and origin."""
+    if not isinstance(cc, CCVolume):
+        return CCVolume(cc, spacing=spacing, origin=origin)
+    if cc.coefficients_for is not None:
+        raise ValueError(f"this CC volume holds coefficients for filter {cc.coefficients_for!r}"
+                         f", not samples: convert the samples it was made from")
+    return cc
 
 
 def upsample_cc_to_bcc(

@@ -97,8 +97,17 @@ class Filter:
                    if self.param(p.name) != p.default]
         return self.name + "".join(f":{n}={v:g}" for n, v in changed)
 
+    @property
+    def spec(self) -> str:
+        """Like `label`, with the values at full precision: get_filter(f.spec) is f again. A
+        coefficient volume records it (`Volume.coefficients_for`)."""
+        changed = [(p.name, self.param(p.name)) for p in self.params
+                   if self.param(p.name) != p.default]
+        return self.name + "".join(f":{n}={v!r}" for n, v in changed)
+
     def check_volume(self, volume: Volume) -> None:
-        """Raise a TypeError / ValueError unless `volume` is a volume of this filter's lattice."""
+        """Raise a TypeError / ValueError unless `volume` is a volume of this filter's lattice
+        that holds samples, or coefficients made for this very filter."""
         from ..lattice.volume import BCCVolume, CCVolume
 
         if not isinstance(volume, (BCCVolume, CCVolume)):
@@ -109,6 +118,11 @@ class Filter:
             raise ValueError(f"filter {self.name!r} needs a {want}, got a "
                              f"{type(volume).__name__}; filters for it: "
                              f"{', '.join(filters_for(volume.lattice))}")
+        held = volume.coefficients_for
+        if held is not None and held != self.spec:
+            raise ValueError(f"this volume holds coefficients for filter {held!r} (made by "
+                             f"bcl.prefilter), not samples: reconstruct it with filter={held!r}, "
+                             f"or use filter {self.spec!r} on the samples it was made from")
 
 
 FILTERS: dict[str, Filter] = {f.name: f for f in (

@@ -2,6 +2,10 @@
 
 Conventions (BCC-NOTES): `a[k, j, i]` sits at `origin + h * (i, j, k)` and `b[k, j, i]` at
 `origin + h * (i + 1/2, j + 1/2, k + 1/2)`, with `h` the per-axis spacing `(hx, hy, hz)`.
+
+A volume holds samples of a signal, or, when `coefficients_for` names a filter, the
+coefficients `bcl.prefilter` made for that filter (docs/filters.md, "Prefilters"): then only
+that filter reconstructs it (`Filter.check_volume` refuses the others).
 """
 from __future__ import annotations
 
@@ -60,11 +64,23 @@ class _Placed:
     spacing: tuple[float, float, float]
     origin: tuple[float, float, float]
     signal: Signal | None
+    coefficients_for: str | None   # the filter spec the planes are coefficients for, or None
 
-    def _place(self, spacing: Any, origin: Any, signal: Signal | None) -> None:
+    def _place(self, spacing: Any, origin: Any, signal: Signal | None,
+               coefficients_for: str | None) -> None:
         self.spacing = _triple(spacing, "spacing", positive=True)
         self.origin = _triple(origin, "origin", positive=False)
         self.signal = signal
+        if coefficients_for is not None and not (
+            isinstance(coefficients_for, str) and coefficients_for
+        ):
+            raise TypeError(f"coefficients_for must be a filter spec such as 'cwb-cubic' or "
+                            f"None, got {coefficients_for!r}")
+        self.coefficients_for = coefficients_for
+
+    def _held(self) -> str:
+        """The repr's suffix naming the filter a coefficient volume is for."""
+        return f", coefficients_for={self.coefficients_for!r}" if self.coefficients_for else ""
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -100,6 +116,7 @@ class BCCVolume(_Placed):
         spacing: float | Sequence[float] = 1.0,
         origin: Sequence[float] = (0.0, 0.0, 0.0),
         signal: Signal | None = None,
+        coefficients_for: str | None = None,
     ) -> None:
         self.a = _samples(a, "a")
         self.b = _samples(b, "b")
@@ -107,7 +124,7 @@ class BCCVolume(_Placed):
             raise ValueError(
                 f"a and b must have the same shape, got {self.a.shape} and {self.b.shape}"
             )
-        self._place(spacing, origin, signal)
+        self._place(spacing, origin, signal, coefficients_for)
 
     @classmethod
     def from_function(
@@ -131,7 +148,8 @@ class BCCVolume(_Placed):
 
     def __repr__(self) -> str:
         nz, ny, nx = self.shape
-        return f"BCCVolume({nx}x{ny}x{nz} x 2, spacing={self.spacing}, origin={self.origin})"
+        return (f"BCCVolume({nx}x{ny}x{nz} x 2, spacing={self.spacing}, origin={self.origin}"
+                f"{self._held()})")
 
 
 class CCVolume(_Placed):
@@ -145,9 +163,10 @@ class CCVolume(_Placed):
         spacing: float | Sequence[float] = 1.0,
         origin: Sequence[float] = (0.0, 0.0, 0.0),
         signal: Signal | None = None,
+        coefficients_for: str | None = None,
     ) -> None:
         self.a = _samples(data, "data")
-        self._place(spacing, origin, signal)
+        self._place(spacing, origin, signal, coefficients_for)
 
     @property
     def data(self) -> np.ndarray:
@@ -173,7 +192,8 @@ class CCVolume(_Placed):
 
     def __repr__(self) -> str:
         nz, ny, nx = self.shape
-        return f"CCVolume({nx}x{ny}x{nz}, spacing={self.spacing}, origin={self.origin})"
+        return (f"CCVolume({nx}x{ny}x{nz}, spacing={self.spacing}, origin={self.origin}"
+                f"{self._held()})")
 
 
 def _grid(shape: Sequence[int], bounds: Sequence[Sequence[float]]):

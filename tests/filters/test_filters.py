@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import bcl
-from bcl.filters.registry import filters_for
+from bcl.filters.registry import filters_for, get_filter
 from support.references import index_to_world, reference, world_to_index
 from support.tolerances import atol
 from support.volumes import random_bcc
@@ -147,6 +147,14 @@ def test_filter_objects_and_specs_agree(volume, device):
                            device=device)
     np.testing.assert_array_equal(by_name, by_object)
     assert bcl.FILTERS["cwb-cubic"].with_params(lam=0.5).label == "cwb-cubic:lam=0.5"
+
+
+def test_spec_names_the_filter_exactly():
+    """spec (what a coefficient volume records) round-trips; label rounds for display."""
+    f = bcl.FILTERS["cwb-cubic"].with_params(lam=0.123456789)
+    assert f.spec == "cwb-cubic:lam=0.123456789" and f.label == "cwb-cubic:lam=0.123457"
+    assert get_filter(f.spec).param("lam") == 0.123456789
+    assert bcl.FILTERS["cwb-cubic"].with_params(lam=1).spec == "cwb-cubic"
 
 
 @pytest.mark.parametrize("spec, words", [

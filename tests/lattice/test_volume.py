@@ -19,6 +19,23 @@ def test_attributes_and_read_only_copy():
     assert bcl.BCCVolume(a, a, spacing=0.5).spacing == (0.5, 0.5, 0.5)
 
 
+def test_coefficients_for_is_kept_by_copies():
+    """A coefficient volume stays one through copy, deepcopy and pickle; samples are None."""
+    import copy
+    import pickle
+
+    a = np.ones((2, 3, 4))
+    assert bcl.BCCVolume(a, a).coefficients_for is None
+    for v in (bcl.BCCVolume(a, a, coefficients_for="cwb-cubic:lam=0.25"),
+              bcl.CCVolume(a, coefficients_for="cc-trilinear")):
+        for twin in (copy.copy(v), copy.deepcopy(v), pickle.loads(pickle.dumps(v))):
+            assert twin.coefficients_for == v.coefficients_for
+        assert f"coefficients_for={v.coefficients_for!r}" in repr(v)
+    for bad in (3, "", bcl.FILTERS["cwb-cubic"]):
+        with pytest.raises(TypeError, match="coefficients_for must be a filter spec"):
+            bcl.BCCVolume(a, a, coefficients_for=bad)
+
+
 def test_marschner_lobb_signal_by_hand():
     # at the origin r = 0: (1 - 0 + 0.25 (1 + cos(12 pi))) / 2.5 = 0.6
     assert bcl.signals.marschner_lobb(0.0, 0.0, 0.0) == pytest.approx(0.6)
