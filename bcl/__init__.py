@@ -6,6 +6,7 @@ from .conversion.fourier import resample_cc_to_bcc, upsample_cc_to_bcc
 from .device import Device, default_device, list_devices, select_device
 from .errors import DeviceError
 from .files.bccfile import load, save
+from .filters.prefilter import prefilter
 from .filters.registry import FILTERS, Filter
 from .filters.sampling import count_fetches, sample
 from .lattice import datasets, signals
@@ -19,6 +20,6 @@ __version__ = "0.1.0"
 __all__ = [
     "BCCVolume", "CCVolume", "Camera", "Device", "DeviceError", "FILTERS", "Filter", "Renderer",
     "Shading", "Volume", "count_fetches", "datasets", "default_device", "list_devices", "load",
-    "render", "resample_cc_to_bcc", "sample", "save", "select_device", "signals",
+    "prefilter", "render", "resample_cc_to_bcc", "sample", "save", "select_device", "signals",
     "upsample_cc_to_bcc",
 ]

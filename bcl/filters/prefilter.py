@@ -1,0 +1,168 @@
+"""Prefilters: the coefficients for which a filter reproduces the samples (generalized
+interpolation), or a quasi-interpolant where no such coefficients exist.
+
+A filter evaluated at the lattice points applies its sampled kernel (bcl/filters/stencil.py)
+to the coefficients: s = K c. The interpolating prefilter solves K c = s. Per sub-lattice
+frequency w that is the 2 x 2 system of issue 9 (P0 and R the kernel's sums over integer and
+half-integer offsets), in general the transfer matrix H(w) of the stencil; it is solved for
+a periodic extension by FFT, and that solve preconditions an iteration against the true
+operator with the filters' clamp-to-edge border, so the samples are reproduced at every
+lattice point, faces and corners included (docs/filters.md, "Prefilters", says why the
+extension alone is not enough). Where H(w) is singular (the BCC B-splines, at w = 0) there is
+no interpolating prefilter; `method="quasi"` gives the truncated Neumann series
+c = sum_{j <= J} (1 - K)^j s instead, a quasi-interpolant of the kernel's full order.
+
+Planes are float64 while they are solved and float32 in the returned volume.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft
+import scipy.sparse.linalg as spla
+
+from ..conversion.fourier import mirror
+from ..device import Device
+from ..lattice.volume import BCCVolume, CCVolume, Volume
+from .registry import Filter, get_filter
+from .stencil import Stencil, stencil
+
+METHODS = ("interpolating", "quasi")
+MAX_GAIN = 1e4      # an exact prefilter amplifying some frequency more than this is refused
+TOLERANCE = 1e-9    # largest |K c - s| of the exact solve, relative to the largest |s|
+MAX_ITERATIONS = 200
+QUASI_TERMS = 8     # J of the quasi-interpolant: gain at most J + 1 (docs/filters.md, "Prefilters")
+
+
+def prefilter(
+    volume: Volume,
+    filter: str | Filter,
+    method: str = "interpolating",
+    *,
+    terms: int | None = None,
+    device: Device | None = None,
+) -> Volume:
+    """The coefficient volume for `filter`: a volume of the same shape and placement whose
+    reconstruction with `filter` reproduces `volume`'s samples at every lattice point
+    (method 'interpolating'), or the quasi-interpolant c = sum_{j <= terms} (1 - K)^j s
+    ('quasi', `terms` default QUASI_TERMS), K the filter at the lattice points. 'quasi' is
+    for the BCC B-splines, which have no interpolating prefilter: it keeps their polynomial
+    reproduction, leaves (1 - K)^(terms + 1) s of the samples unreproduced and amplifies no
+    frequency more than terms + 1 times (docs/filters.md, "Prefilters").
+
+    The result records `coefficients_for = filter.spec`: bcl.sample, bcl.Renderer and
+    bcl.render reconstruct it with that filter only. Refused, with a ValueError: a volume of
+    coefficients already, a filter that interpolates already (prefilter the identity: sample
+    the volume itself), 'interpolating' for a filter without such a prefilter."""
+    f = get_filter(filter)
+    if method not in METHODS:
+        raise ValueError(f"unknown prefilter method {method!r}; expected one of {METHODS}")
+    if method == "interpolating" and terms is not None:
+        raise ValueError("terms is the length of the quasi-interpolant: it needs method='quasi'")
+    terms = QUASI_TERMS if terms is None else terms
+    if isinstance(terms, bool) or not isinstance(terms, (int, np.integer)) or terms < 1:
+        raise ValueError(f"terms must be a whole number >= 1, got {terms!r}")
+    held = getattr(volume, "coefficients_for", None)
+    if held is not None:
+        raise ValueError(f"this volume already holds coefficients for filter {held!r} (made by "
+                         f"bcl.prefilter): prefilter the samples it was made from, once")
+    f.check_volume(volume)
+    st = stencil(f, device)
+    if st.is_identity():
+        raise ValueError(f"filter {f.spec!r} interpolates the samples already (its prefilter is "
+                         f"the identity): sample the volume itself, without bcl.prefilter")
+    samples = [np.asarray(p, np.float64) for p in volume.planes]
+    if method == "quasi":
+        coefficients = quasi_interpolant(st, samples, int(terms))
+    else:
+        check_invertible(st)
+        coefficients = solve(st, samples)
+    return _coefficient_volume(volume, coefficients, f)
+
+
+def check_invertible(st: Stencil) -> None:
+    """A ValueError unless the stencil has an exact prefilter of gain at most MAX_GAIN."""
+    smallest, w, pattern = st.worst_frequency()
+    if smallest * MAX_GAIN >= 1.0:
+        return
+    names = ("a", "b") if st.planes == 2 else ("data",)
+    first = np.argmax(np.abs(pattern) > 0.999 * np.abs(pattern).max())  # scale it to +1
+    values = ", ".join(f"{x.real:+.3g}" if abs(x.imag) < 1e-9 else f"{x:.3g}"
+                       for x in pattern / pattern[first])
+    raise ValueError(
+        f"filter {st.spec!r} has no interpolating prefilter: coefficients "
+        f"({', '.join(names)}) = ({values}) at sub-lattice frequency "
+        f"w = ({', '.join(f'{x:.3g}' for x in w[::-1])}) (x, y, z; radians per cell) "
+        f"come back at the lattice points with gain {smallest:.2g} (an exact prefilter "
+        f"would amplify them more than {MAX_GAIN:g} times); method='quasi' gives "
+        f"its quasi-interpolating prefilter (docs/filters.md, 'Prefilters')")
+
+
+def quasi_interpolant(st: Stencil, samples: list[np.ndarray], terms: int) -> list[np.ndarray]:
+    """c = sum_{j <= terms} (1 - K)^j s, the Neumann series of K^-1 cut after `terms` terms:
+    then s - K c = (1 - K)^(terms + 1) s."""
+    term = samples
+    c = [s.copy() for s in samples]
+    for _ in range(terms):
+        term = [t - k for t, k in zip(term, st.apply(term))]
+        c = [a + t for a, t in zip(c, term)]
+    return c
+
+
+class _PeriodicInverse:
+    """K^-1 for the half-sample mirror extension of every plane (period 2n per axis): the
+    FFT of each plane, the transfer matrix inverted per frequency, the inverse FFT."""
+
+    def __init__(self, st: Stencil, shape: tuple[int, int, int]) -> None:
+        self.shape = shape
+        self.period = tuple(2 * n for n in shape)
+        self.inverse = np.linalg.inv(st.symbol(self.period))
+
+    def __call__(self, planes: list[np.ndarray]) -> list[np.ndarray]:
+        spectra = [scipy.fft.rfftn(mirror(p, (0, 1, 2)), workers=-1) for p in planes]
+        nz, ny, nx = self.shape
+        out = []
+        for t in range(len(planes)):
+            spectrum = sum(self.inverse[..., t, s] * spectra[s] for s in range(len(planes)))
+            out.append(scipy.fft.irfftn(spectrum, s=self.period, axes=(0, 1, 2),
+                                        workers=-1)[:nz, :ny, :nx])
+        return out
+
+
+def solve(st: Stencil, samples: list[np.ndarray]) -> list[np.ndarray]:
+    """c with K c = s at every lattice point, K with the clamp-to-edge border: BiCGSTAB
+    preconditioned by the periodic inverse (exact alone when the stencil reads no further
+    than one cell across a face, e.g. cwb-cubic at lam = 1)."""
+    shape = samples[0].shape
+    n = samples[0].size
+    inverse = _PeriodicInverse(st, shape)
+
+    def split(v: np.ndarray) -> list[np.ndarray]:
+        return [v[i * n : (i + 1) * n].reshape(shape) for i in range(len(samples))]
+
+    def join(planes: list[np.ndarray]) -> np.ndarray:
+        return np.concatenate([p.ravel() for p in planes])
+
+    size = n * len(samples)
+    k = spla.LinearOperator((size, size), matvec=lambda v: join(st.apply(split(v))))
+    m = spla.LinearOperator((size, size), matvec=lambda v: join(inverse(split(v))))
+    s = join(samples)
+    scale = max(float(np.abs(s).max()), np.finfo(np.float64).tiny)
+    c = join(inverse(samples))
+    if np.abs(s - k.matvec(c)).max() > TOLERANCE * scale:
+        # rtol bounds the 2-norm; over sqrt(size) it bounds the largest |K c - s| as well
+        c, _ = spla.bicgstab(k, s, x0=c, M=m, rtol=TOLERANCE / np.sqrt(size), atol=0.0,
+                             maxiter=MAX_ITERATIONS)
+    residual = float(np.abs(s - k.matvec(c)).max()) / scale
+    if residual > TOLERANCE:
+        raise RuntimeError(f"the prefilter for {st.spec!r} did not converge on a volume of "
+                           f"shape {shape}: relative residual {residual:.2g} after "
+                           f"{MAX_ITERATIONS} iterations")
+    return split(c)
+
+
+def _coefficient_volume(volume: Volume, planes: list[np.ndarray], f: Filter) -> Volume:
+    place = dict(spacing=volume.spacing, origin=volume.origin, signal=volume.signal,
+                 coefficients_for=f.spec)
+    if isinstance(volume, BCCVolume):
+        return BCCVolume(planes[0], planes[1], **place)
+    return CCVolume(planes[0], **place)
