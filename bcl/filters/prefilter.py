@@ -108,17 +108,25 @@ def quasi_interpolant(st: Stencil, samples: list[np.ndarray], terms: int) -> lis
     return c
 
 
-class _PeriodicInverse:
-    """K^-1 for the half-sample mirror extension of every plane (period 2n per axis): the
-    FFT of each plane, the transfer matrix inverted per frequency, the inverse FFT."""
+def half_sample(plane: np.ndarray, index: int) -> np.ndarray:
+    """Plane `index` extended half-sample symmetrically on every axis (period 2n): for every
+    plane c[-1] = c[0] and c[n] = c[n-1], as clamp-to-edge reads them."""
+    return mirror(plane, (0, 1, 2))
 
-    def __init__(self, st: Stencil, shape: tuple[int, int, int]) -> None:
-        self.shape = shape
-        self.period = tuple(2 * n for n in shape)
+
+class PeriodicInverse:
+    """K^-1 for coefficients extended periodically by `extend(plane, index)` to `period`
+    (nz, ny, nx) points (default: the half-sample mirror, 2n): the FFT of each extended plane,
+    the transfer matrix inverted per frequency, the inverse FFT, cut back to `shape`."""
+
+    def __init__(self, st: Stencil, shape: tuple[int, ...], extend=half_sample,
+                 period: tuple[int, ...] | None = None) -> None:
+        self.shape, self.extend = shape, extend
+        self.period = tuple(2 * n for n in shape) if period is None else period
         self.inverse = np.linalg.inv(st.symbol(self.period))
 
     def __call__(self, planes: list[np.ndarray]) -> list[np.ndarray]:
-        spectra = [scipy.fft.rfftn(mirror(p, (0, 1, 2)), workers=-1) for p in planes]
+        spectra = [scipy.fft.rfftn(self.extend(p, i), workers=-1) for i, p in enumerate(planes)]
         nz, ny, nx = self.shape
         out = []
         for t in range(len(planes)):
@@ -134,7 +142,7 @@ def solve(st: Stencil, samples: list[np.ndarray]) -> list[np.ndarray]:
     than one cell across a face, e.g. cwb-cubic at lam = 1)."""
     shape = samples[0].shape
     n = samples[0].size
-    inverse = _PeriodicInverse(st, shape)
+    inverse = PeriodicInverse(st, shape)
 
     def split(v: np.ndarray) -> list[np.ndarray]:
         return [v[i * n : (i + 1) * n].reshape(shape) for i in range(len(samples))]
