@@ -4,15 +4,18 @@ interpolation), or a quasi-interpolant where no such coefficients exist.
 A filter evaluated at the lattice points applies its sampled kernel (bcl/filters/stencil.py)
 to the coefficients: s = K c. The interpolating prefilter solves K c = s. Per sub-lattice
 frequency w that is the 2 x 2 system of issue 9 (P0 and R the kernel's sums over integer and
-half-integer offsets), in general the transfer matrix H(w) of the stencil; it is solved for
-a periodic extension by FFT, and that solve preconditions an iteration against the true
-operator with the filters' clamp-to-edge border, so the samples are reproduced at every
-lattice point, faces and corners included (docs/filters.md, "Prefilters", says why the
-extension alone is not enough). Where H(w) is singular (the BCC B-splines, at w = 0) there is
-no interpolating prefilter; `method="quasi"` gives the truncated Neumann series
-c = sum_{j <= J} (1 - K)^j s instead, a quasi-interpolant of the kernel's full order.
+half-integer offsets), in general the transfer matrix H(w) of the stencil. It is inverted by
+FFT for a periodic extension of the planes, and that inverse preconditions BiCGSTAB on the
+true operator, whose border is the kernels' clamp-to-edge, so the samples are reproduced at
+every lattice point, faces and corners included (no periodic extension equals clamp-to-edge
+for a kernel that couples a and b and reads across a face: docs/filters.md, "Prefilters").
+Where H(w) is singular (the BCC B-splines, at w = 0) there is no interpolating prefilter;
+`method="quasi"` gives the truncated Neumann series c = sum_{j <= J} (1 - K)^j s instead, a
+quasi-interpolant of the kernel's full order.
 
-Planes are float64 while they are solved and float32 in the returned volume.
+Planes are float64 while they are solved (the preconditioner runs in float32: it only
+steers the iteration, whose residual is float64) and float32 in the returned volume. In
+memory: about 100 bytes per point of a BCC volume at its peak (docs/filters.md).
 """
 from __future__ import annotations
 
@@ -109,37 +112,54 @@ def quasi_interpolant(st: Stencil, samples: list[np.ndarray], terms: int) -> lis
 
 
 def half_sample(plane: np.ndarray, index: int) -> np.ndarray:
-    """Plane `index` extended half-sample symmetrically on every axis (period 2n): for every
-    plane c[-1] = c[0] and c[n] = c[n-1], as clamp-to-edge reads them."""
+    """Plane `index` extended half-sample symmetrically on every axis (period 2n): c[-1] =
+    c[0] and c[n] = c[n-1] on each plane, as clamp-to-edge reads them one layer out. Exact
+    for a stencil that keeps a and b apart and reads one layer out (cwb-cubic at lam = 1)."""
     return mirror(plane, (0, 1, 2))
+
+
+def _invert(h: np.ndarray) -> np.ndarray:
+    """(..., P, P) matrices inverted in place for P = 1 or 2 (CC, BCC): half the peak
+    memory of np.linalg.inv, whose result is a second array of the symbol's size."""
+    if h.shape[-1] == 1:
+        np.reciprocal(h, out=h)
+        return h
+    det = h[..., 0, 0] * h[..., 1, 1] - h[..., 0, 1] * h[..., 1, 0]
+    h[..., 0, 1] *= -1
+    h[..., 1, 0] *= -1
+    h[..., 0, 0], h[..., 1, 1] = h[..., 1, 1], h[..., 0, 0].copy()
+    h /= det[..., None, None]
+    return h
 
 
 class PeriodicInverse:
     """K^-1 for coefficients extended periodically by `extend(plane, index)` to `period`
     (nz, ny, nx) points (default: the half-sample mirror, 2n): the FFT of each extended plane,
-    the transfer matrix inverted per frequency, the inverse FFT, cut back to `shape`."""
+    the transfer matrix inverted per frequency, the inverse FFT, cut back to `shape`. In
+    float32 / complex64 (half the memory and time of float64; a preconditioner needs no more)."""
 
     def __init__(self, st: Stencil, shape: tuple[int, ...], extend=half_sample,
                  period: tuple[int, ...] | None = None) -> None:
         self.shape, self.extend = shape, extend
         self.period = tuple(2 * n for n in shape) if period is None else period
-        self.inverse = np.linalg.inv(st.symbol(self.period))
+        self.inverse = _invert(st.symbol(self.period)).astype(np.complex64)
 
     def __call__(self, planes: list[np.ndarray]) -> list[np.ndarray]:
-        spectra = [scipy.fft.rfftn(self.extend(p, i), workers=-1) for i, p in enumerate(planes)]
+        spectra = [scipy.fft.rfftn(self.extend(p.astype(np.float32), i), workers=-1)
+                   for i, p in enumerate(planes)]
         nz, ny, nx = self.shape
         out = []
         for t in range(len(planes)):
             spectrum = sum(self.inverse[..., t, s] * spectra[s] for s in range(len(planes)))
             out.append(scipy.fft.irfftn(spectrum, s=self.period, axes=(0, 1, 2),
-                                        workers=-1)[:nz, :ny, :nx])
+                                        workers=-1)[:nz, :ny, :nx].astype(np.float64))
         return out
 
 
 def solve(st: Stencil, samples: list[np.ndarray]) -> list[np.ndarray]:
     """c with K c = s at every lattice point, K with the clamp-to-edge border: BiCGSTAB
-    preconditioned by the periodic inverse (exact alone when the stencil reads no further
-    than one cell across a face, e.g. cwb-cubic at lam = 1)."""
+    preconditioned by the half-sample periodic inverse, from that inverse's c (which is the
+    answer already where the extension is exact, e.g. cwb-cubic at lam = 1)."""
     shape = samples[0].shape
     n = samples[0].size
     inverse = PeriodicInverse(st, shape)

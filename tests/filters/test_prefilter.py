@@ -13,12 +13,12 @@ import itertools
 
 import numpy as np
 import pytest
-from scipy.ndimage import spline_filter
+from scipy.ndimage import spline_filter, spline_filter1d
 
 import bcl
-from bcl.filters.prefilter import MAX_GAIN, QUASI_TERMS
+from bcl.filters.prefilter import MAX_GAIN, QUASI_TERMS, solve
 from bcl.filters.registry import FILTERS, filters_for, get_filter
-from bcl.filters.stencil import stencil
+from bcl.filters.stencil import Stencil, stencil
 from bcl.report.accuracy import interior_points
 from support.references import index_to_world, reference
 from support.tolerances import atol
@@ -152,6 +152,17 @@ def test_cwb_cubic_at_lambda_one_is_each_sub_lattice_own_cubic_prefilter(device)
         np.testing.assert_allclose(got, want, rtol=0, atol=2e-5)
 
 
+def test_the_solver_on_one_plane_is_scipys_cubic_spline_prefilter():
+    """The CC path (one plane), with a stencil written out: the cubic B-spline's [1, 4, 1] / 6
+    along z alone. Clamp-to-edge is scipy's half-sample 'reflect' border."""
+    along_z = (((-1, 0, 0), 1 / 6), ((0, 0, 0), 4 / 6), ((1, 0, 0), 1 / 6))
+    st = Stencil("cubic-along-z", ((along_z,),))
+    samples = np.random.default_rng(8).random((9, 4, 5))
+    got = solve(st, [samples])[0]
+    want = spline_filter1d(samples, order=3, axis=0, mode="reflect")
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("spec", IDENTITY)
 def test_interpolating_filters_need_no_prefilter(spec, volume, device):
     with pytest.raises(ValueError, match="interpolates the samples already"):
@@ -196,22 +207,28 @@ def cubic(x, y, z):
     return 0.2 + 0.3 * x - 0.1 * y**2 + 0.05 * x * y * z + 0.02 * z**3 - 0.04 * x**2 * y
 
 
-@pytest.mark.parametrize("terms", [1, 2])
-def test_quasi_bspline_cubic_reproduces_cubics(terms, device):
-    """The cubic B-spline's full approximation order: cubics are reproduced everywhere
-    `terms * 2 + 2` cells away from the faces (the prefilter's and the kernel's reach), which
-    the B-spline alone does not do."""
+CUBIC_CASES = ([(spec, "interpolating", None) for spec in EXACT if get_filter(spec).reach == 2]
+               + [(spec, "quasi", terms) for spec in SINGULAR if get_filter(spec).reach == 2
+                  for terms in (1, 2)])
+
+
+@pytest.mark.parametrize("spec, method, terms", CUBIC_CASES)
+def test_prefiltered_cubic_kernels_reproduce_cubics(spec, method, terms, device):
+    """The cubic kernels' full approximation order (4) once prefiltered: cubics come back
+    everywhere away from the faces (the quasi-interpolant reads `2 terms` cells, the kernel
+    2 more; the exact prefilter is global, its border effect decays by about 0.27 a cell),
+    which the kernels alone do not do (p + (h^2 / 6) Laplacian p for the B-splines)."""
     bounds = ((-2.0, 2.0), (-2.0, 2.2), (-2.0, 2.4))
     vol = bcl.BCCVolume.from_function(cubic, (25, 23, 21), bounds)
-    margin = (2 * terms + 3) * np.array(vol.spacing)
+    margin = (2 * terms + 3 if terms else 8) * np.array(vol.spacing)
     lo, hi = np.array(bounds)[:, 0] + margin, np.array(bounds)[:, 1] - margin
     pts = np.random.default_rng(7).uniform(lo, hi, size=(3000, 3)).astype(np.float32)
     truth = cubic(*pts.astype(np.float64).T)
-    c = bcl.prefilter(vol, "bspline-cubic", method="quasi", terms=terms, device=device)
-    got = bcl.sample(c, pts, "bspline-cubic", device=device, storage="buffer")
+    c = bcl.prefilter(vol, spec, method, terms=terms, device=device)
+    got = bcl.sample(c, pts, spec, device=device, storage="buffer")
     np.testing.assert_allclose(got, truth, rtol=0, atol=1e-4)
-    plain = bcl.sample(vol, pts, "bspline-cubic", device=device, storage="buffer")
-    assert np.abs(plain - truth).max() > 1e-3   # the B-spline alone: p + (h^2 / 6) Laplacian p
+    plain = bcl.sample(vol, pts, spec, device=device, storage="buffer")
+    assert np.abs(plain - truth).max() > 1e-3
 
 
 def test_quasi_bspline_linear_reproduces_cubics_at_the_lattice_points(device):
