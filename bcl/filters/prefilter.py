@@ -15,7 +15,7 @@ quasi-interpolant of the kernel's full order.
 
 Planes are float64 while they are solved (the preconditioner runs in float32: it only
 steers the iteration, whose residual is float64) and float32 in the returned volume. In
-memory: about 100 bytes per point of a BCC volume at its peak (docs/filters.md).
+memory: about 250 bytes per lattice point at its peak (docs/filters.md).
 """
 from __future__ import annotations
 
