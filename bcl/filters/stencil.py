@@ -32,6 +32,7 @@ Taps = tuple[tuple[Offset, float], ...]
 
 ZERO = 1e-7          # a measured weight below this (of a kernel summing to 1) is 0: float32 noise
 SYMBOL_STEPS = 24    # frequencies per axis over [-pi, pi) when a stencil's gain is estimated
+MAX_SIZE = 64        # delta volumes grow up to this edge while the response reaches their faces
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,7 @@ class Stencil:
         the coefficient pattern over the planes that the stencil nearly annihilates there) of
         the transfer matrix over a grid of [-pi, pi)^3 that holds 0 and pi."""
         h = self.symbol((SYMBOL_STEPS,) * 3)
-        u, sv, vh = np.linalg.svd(h)
+        _, sv, vh = np.linalg.svd(h)
         smallest = sv[..., -1]
         k = np.unravel_index(np.argmin(smallest), smallest.shape)
         w = 2 * np.pi * np.array(k, float) / SYMBOL_STEPS
@@ -127,27 +128,36 @@ def _lattice_points(planes: int, size: int) -> np.ndarray:
     return np.concatenate([a + 0.5 * p for p in range(planes)])
 
 
+def _responses(f: Filter, device: Device, size: int) -> np.ndarray:
+    """(source, target, z, y, x): filter f at every lattice point of a size^3 volume holding
+    one coefficient 1, at the centre of plane `source`."""
+    planes = 2 if f.lattice == "bcc" else 1
+    pts = _lattice_points(planes, size)
+    out = [run_filter(_delta_volume(f, s, size), pts, f, device, "buffer")[0]
+           for s in range(planes)]
+    return np.stack(out).reshape(planes, planes, size, size, size).astype(np.float64)
+
+
 @cache
 def _measure(f: Filter, device: Device) -> Stencil:
     size = 2 * (f.reach + 2) + 1
     while True:
-        planes = 2 if f.lattice == "bcc" else 1
-        pts = _lattice_points(planes, size)
-        centre = size // 2
-        rows: list[list[Taps]] = [[() for _ in range(planes)] for _ in range(planes)]
-        edge = 0.0
-        for s in range(planes):
-            values = run_filter(_delta_volume(f, s, size), pts, f, device, "buffer")[0]
-            values = values.reshape(planes, size, size, size).astype(np.float64)
-            for t in range(planes):
-                v = values[t]
-                edge = max(edge, *(float(np.abs(x).max()) for x in
-                                   (v[0], v[-1], v[:, 0], v[:, -1], v[:, :, 0], v[:, :, -1])))
-                rows[t][s] = tuple((tuple(int(centre - c) for c in idx), float(v[tuple(idx)]))
-                                   for idx in np.argwhere(np.abs(v) > ZERO))
-        if edge <= ZERO:
-            return Stencil(f.spec, tuple(tuple(r) for r in rows))
+        r = _responses(f, device, size)
+        faces = np.ones((size,) * 3, bool)
+        faces[1:-1, 1:-1, 1:-1] = False
+        if np.abs(r[..., faces]).max() <= ZERO:
+            break
+        if size > MAX_SIZE:
+            raise RuntimeError(f"filter {f.spec!r} still reads coefficients {size // 2} cells "
+                               f"away: its weights at the lattice points were not measured")
         size = 2 * size + 1   # the kernel reaches the faces of the delta volume: look wider
+    centre = size // 2
+    taps = tuple(
+        tuple(tuple((tuple(int(centre - c) for c in idx), float(r[s, t][tuple(idx)]))
+                    for idx in np.argwhere(np.abs(r[s, t]) > ZERO))
+              for s in range(len(r)))
+        for t in range(len(r)))
+    return Stencil(f.spec, taps)
 
 
 def stencil(f: Filter, device: Device | None = None) -> Stencil:

@@ -9,6 +9,7 @@ frequency is lost) an exact prefilter is refused and the quasi-interpolant's pro
 hold; everywhere else the prefiltered volume, sampled through the kernels, reproduces the
 samples at every lattice point, borders included.
 """
+import dataclasses
 import itertools
 
 import numpy as np
@@ -119,6 +120,16 @@ def test_measured_weights_match_the_reference(spec, device):
         assert st.gain() < MAX_GAIN
     if KINDS[spec] == "singular":
         assert st.gain() > MAX_GAIN
+
+
+def test_the_delta_volume_grows_until_it_holds_the_kernel(device):
+    """A filter whose registered reach is too small is still measured whole."""
+    f = get_filter("cwb-cubic:lam=0.5")
+    short, whole = stencil(dataclasses.replace(f, reach=0), device), stencil(f, device)
+    for t, s in itertools.product(range(2), repeat=2):
+        got, want = dict(short.taps[t][s]), dict(whole.taps[t][s])
+        assert set(got) == set(want) and len(want) == (27 if t == s else 64)
+        np.testing.assert_allclose([got[o] for o in want], list(want.values()), atol=1e-6)
 
 
 def reproduction_error(volume, coefficients, spec, device, storage) -> float:
