@@ -326,3 +326,8 @@ def test_a_cc_volume_of_coefficients_is_not_converted():
     for convert in (bcl.upsample_cc_to_bcc, bcl.resample_cc_to_bcc):
         with pytest.raises(ValueError, match="holds coefficients for filter 'cc-trilinear'"):
             convert(cc)
+
+
+def test_cc_trilinear_needs_no_prefilter(device):
+    with pytest.raises(ValueError, match="'cc-trilinear' interpolates the samples already"):
+        bcl.prefilter(bcl.CCVolume(np.ones((4, 5, 6))), "cc-trilinear", device=device)
