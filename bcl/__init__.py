@@ -32,6 +32,7 @@ _EXPORTS = {
     "Filter": ("filters.registry", "Filter"),
     "sample": ("filters.sampling", "sample"),
     "count_fetches": ("filters.sampling", "count_fetches"),
+    "prefilter": ("filters.prefilter", "prefilter"),
     "load": ("files.bccfile", "load"),
     "save": ("files.bccfile", "save"),
     "resample_cc_to_bcc": ("conversion.fourier", "resample_cc_to_bcc"),
@@ -61,6 +62,7 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .device import Device, default_device, list_devices, select_device  # noqa: F401
     from .errors import DeviceError  # noqa: F401
     from .files.bccfile import load, save  # noqa: F401
+    from .filters.prefilter import prefilter  # noqa: F401
     from .filters.registry import FILTERS, Filter  # noqa: F401
     from .filters.sampling import count_fetches, sample  # noqa: F401
     from .lattice import datasets, signals  # noqa: F401
