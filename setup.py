@@ -10,7 +10,7 @@ setup(
     # The kernel sources (cl/) and the shipped volume (data/) live at the top of the checkout
     # and are installed inside the package, so an installed bcl needs no checkout.
     package_dir={"bcl.cl": "cl", "bcl.data": "data"},
-    package_data={"bcl.cl": ["*.h", "*.cl", "*/*.h", "*/*.cl"],
+    package_data={"bcl.cl": ["*.h", "*.cl", "*/*.h", "*/*.cl", "*/*/*.cl"],
                   "bcl.data": ["*.md", "*.txt", "stent.bcc.zarr/**/*"]},
     install_requires=["numpy>=1.24", "scipy>=1.10", "pyopencl>=2023.1", "OpenImageIO>=2.5",
                       "zarr>=3.0", "dask[array]>=2024.1", "distributed>=2024.1", "tqdm>=4.60",

@@ -2,6 +2,7 @@
 
 A program's source is cl/common.h + cl/storage/<storage>.h + the filter's shared helpers
 (Filter.includes) + the filter (or analytic signal) + any generated parts (host/C structs)
++ the skeleton's pieces (a rendering mode's helpers and its piece, cl/rendering/modes/)
 + a skeleton (cl/sample.cl, cl/rendering/raycast.cl), joined here (no #include, so the build
 does not depend on include paths or on pyopencl's cache tracking them). Each part starts
 with `#line 1 "<file>"`, so a compiler message names the real file and line. One program per
@@ -56,25 +57,30 @@ def build_options(part: KernelPart, storage: str, count_fetches: bool = False,
 
 
 def program_source(part: KernelPart, storage: str, skeleton: str,
-                   generated: tuple[tuple[str, str], ...] = ()) -> str:
-    """The whole program text: each file (or generated (name, text) part) after a #line."""
+                   generated: tuple[tuple[str, str], ...] = (),
+                   pieces: tuple[str, ...] = ()) -> str:
+    """The whole program text: each file (or generated (name, text) part) after a #line.
+    `pieces` (relative to cl/) come after the generated parts, just before the skeleton."""
     storage_defines(storage)  # validates the storage name
     names = ("common.h", f"storage/{storage}.h", *part.includes, part.source)
     files = [(p, read_source(p)) for p in names]
-    parts = [*files, *generated, (skeleton, read_source(skeleton))]
+    parts = [*files, *generated, *((p, read_source(p)) for p in pieces),
+             (skeleton, read_source(skeleton))]
     return "\n".join(f'#line 1 "{name}"\n{text}' for name, text in parts)
 
 
 def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
                skeleton: str = "sample.cl", count_fetches: bool = False,
                defines: tuple[str, ...] = (),
-               generated: tuple[tuple[str, str], ...] = ()) -> cl.Kernel:
-    """Kernel `kernel` of the program for (part, storage, skeleton, defines, generated parts),
-    built once per device. `defines` are extra NAME or NAME=VALUE build-time defines."""
-    key = (part, storage, skeleton, count_fetches, defines, generated, kernel)
+               generated: tuple[tuple[str, str], ...] = (),
+               pieces: tuple[str, ...] = ()) -> cl.Kernel:
+    """Kernel `kernel` of the program for (part, storage, skeleton, defines, generated parts,
+    pieces), built once per device. `defines` are extra NAME or NAME=VALUE build-time
+    defines; `pieces` the skeleton's pieces (cl/ files joined before it)."""
+    key = (part, storage, skeleton, count_fetches, defines, generated, pieces, kernel)
     k = device.kernels.get(key)
     if k is None:
-        src = program_source(part, storage, skeleton, generated)
+        src = program_source(part, storage, skeleton, generated, pieces)
         opts = build_options(part, storage, count_fetches, defines)
         prog = cl.Program(device.context, src).build(options=opts)
         k = device.kernels[key] = cl.Kernel(prog, kernel)
