@@ -23,6 +23,7 @@ _EXPORTS = {
     "Renderer": ("rendering.renderer", "Renderer"),
     "render": ("rendering.renderer", "render"),
     "Shading": ("rendering.shading", "Shading"),
+    "TransferFunction": ("rendering.transfer", "TransferFunction"),
     "Device": ("device", "Device"),
     "default_device": ("device", "default_device"),
     "list_devices": ("device", "list_devices"),
@@ -70,3 +71,4 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .rendering.camera import Camera  # noqa: F401
     from .rendering.renderer import Renderer, render  # noqa: F401
     from .rendering.shading import Shading  # noqa: F401
+    from .rendering.transfer import TransferFunction  # noqa: F401

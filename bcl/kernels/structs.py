@@ -12,7 +12,8 @@ import pyopencl.tools as cltools
 
 from ..device import Device
 
-# The ray caster's per-frame constants (cl/render/raycast.cl reads them by these names).
+# The ray caster's per-frame constants (cl/rendering/raycast.cl and its pieces read them by
+# these names).
 VIEW_FIELDS = (
     ("eye", "camera position"), ("forward", "camera basis"), ("right", "camera basis"),
     ("up", "camera basis"),
@@ -21,6 +22,11 @@ VIEW_FIELDS = (
     ("march", "iso, step, gradient delta, refine steps"),
     ("image", "width, height, tan(fov / 2), width / height"),
     ("material", "ambient, diffuse, specular, shininess"), ("color", "surface rgb"),
+    ("tf", "transfer function: value lo, (K - 1) / (hi - lo), K entries"),
+    ("tf_opaque", "table indices at or beyond which all entries are transparent: below, above"),
+    ("composite", "dvr: reference step, termination opacity, shade (0 or 1)"),
+    ("window", "mip: level - width / 2, 1 / width, colour from the transfer function (0 or 1)"),
+    ("blocks", "empty-space skipping: a-cells per block side, blocks along x, y, z"),
 )
 VIEW_DTYPE = np.dtype([(name, cltypes.float4) for name, _ in VIEW_FIELDS])
 

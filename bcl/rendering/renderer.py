@@ -1,8 +1,10 @@
-"""First-hit iso-surface ray casting of BCC and CC volumes with any filter (cl/render/raycast.cl).
+"""Ray casting of BCC and CC volumes with any filter in any mode: iso-surfaces, direct volume
+rendering, maximum intensity projection (cl/rendering/raycast.cl and a mode's piece).
 
 `Renderer` compiles once and renders many frames (reikna's compile-then-call): it builds the
-program, uploads the volume and reads the data range when made; `frame` only packs the
-camera and launches. `render` is the one-call wrapper.
+program, uploads the volume, reads the data range and builds the empty-space skipping grid
+when made; `frame` only packs the camera and the mode's settings and launches. `render` is
+the one-call wrapper.
 """
 from __future__ import annotations
 
@@ -20,12 +22,16 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
 from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
+from .blocks import BLOCK_CELLS, ROUNDING, block_grid
 from .camera import Camera
+from .modes import Mode, get_mode
 from .shading import Shading
+from .transfer import TransferFunction
 
 MAX_STEPS_PER_RAY = 100_000
 MAX_REFINE_STEPS = 64
 SKELETON = "rendering/raycast.cl"
+TERMINATION_OPACITY = 0.99   # dvr: a ray stops once this opaque (early ray termination)
 
 
 def render_filter(volume: Volume, name: str | Filter | None) -> Filter | Analytic:
@@ -60,27 +66,59 @@ def _positive(name: str, value: float) -> float:
     return v
 
 
+def _placeholder(dev: Device) -> cl.Buffer:
+    """A 16-byte buffer for a kernel argument the build does not read."""
+    return cl.Buffer(dev.context, cl.mem_flags.READ_ONLY, 16)
+
+
+def _window(window: Sequence[float]) -> tuple[float, float]:
+    try:
+        level, width = (float(v) for v in window)
+    except (TypeError, ValueError):
+        raise ValueError(f"window must be (level, width) in data units, got {window!r}") \
+            from None
+    if not (math.isfinite(level) and math.isfinite(width) and width > 0):
+        raise ValueError(f"window (level, width) needs a finite level and a positive width, "
+                         f"got ({level:g}, {width:g})")
+    return level, width
+
+
 class Renderer:
-    """A volume ready to render with one filter on one device: program built, samples
-    uploaded, data range known. Cheap to call `frame` on repeatedly (viewer, report)."""
+    """A volume ready to render with one filter in one mode on one device: program built,
+    samples uploaded, data range and skipping grid known. Cheap to call `frame` on
+    repeatedly (viewer, report). `mode` is 'iso', 'dvr' or 'mip' (docs/rendering.md);
+    `skipping` jumps blocks that cannot change the image (the image is the same without)."""
 
     def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
-                 device: Device | None = None, storage: str | None = None,
-                 early_termination: bool = True) -> None:
+                 mode: str | Mode = "iso", device: Device | None = None,
+                 storage: str | None = None, early_termination: bool = True,
+                 skipping: bool = True) -> None:
         self.filter = render_filter(volume, filter)
+        self.mode = get_mode(mode)
         self.volume = volume
         self.device = dev = resolve(device)
         if isinstance(self.filter, Analytic):
             self.storage = "buffer"   # reads no samples: a placeholder buffer
-            self._mem, self._dims = (
-                cl.Buffer(dev.context, cl.mem_flags.READ_ONLY, 4),
-                np.zeros(4, np.int32),
-            )
+            self._mem, self._dims = _placeholder(dev), np.zeros(4, np.int32)
         else:
             self.storage = resolve_storage(storage, dev)
             dv = upload(volume, self.filter, self.storage, dev)
             self._mem, self._dims = dv.mem, dv.dims
-        defines = () if early_termination else ("BCL_NO_EARLY_EXIT",)
+        # The analytic signal has no samples to bound a block by: it marches every step.
+        self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
+        self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
+        self._cells = BLOCK_CELLS
+        if self.skipping:
+            grid = block_grid(volume, self.filter.reach, self._cells)
+            dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
+            self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
+                                     cl.mem_flags.COPY_HOST_PTR, hostbuf=grid)
+            self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
+        self._tf_image = self.mode.uses_tf and self.storage == "image"
+        defines = (*self.mode.defines,
+                   *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
+                   *(("BCL_SKIP",) if self.skipping else ()),
+                   *(("BCL_TF_IMAGE",) if self._tf_image else ()))
         self._kernel = get_kernel(
             dev,
             self.filter,
@@ -89,29 +127,90 @@ class Renderer:
             skeleton=SKELETON,
             defines=defines,
             generated=(c_struct(dev, "bcl_view", VIEW_DTYPE),),
+            pieces=self.mode.pieces,
         )
         self.value_range: tuple[float, float] = volume.value_range
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
+        self._tf: tuple[TransferFunction, cl.MemoryObject, cl.Buffer] | None = None
+        # without a transfer function (iso, mip through a window): a placeholder of its type
+        self._no_tf = self._tf_memory(TransferFunction(np.zeros((2, 4)), (0, 1)))
+        self._tf = None
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
-        return (f"bcl.Renderer({self.volume!r}, {label!r}, {self.storage}, "
+        return (f"bcl.Renderer({self.volume!r}, {label!r}, {self.mode.name}, {self.storage}, "
                 f"{self.device.name!r})")
+
+    def _tf_memory(self, tf: TransferFunction | None) -> tuple[cl.MemoryObject, cl.Buffer]:
+        """The table and its next-opaque index on the device; uploaded once per transfer
+        function (the last one is kept)."""
+        if tf is None:
+            return self._no_tf
+        if self._tf is None or self._tf[0] is not tf:
+            ctx, mf = self.device.context, cl.mem_flags
+            if self._tf_image:
+                fmt = cl.ImageFormat(cl.channel_order.RGBA, cl.channel_type.FLOAT)
+                table = cl.create_image(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, fmt,
+                                        shape=(len(tf),), hostbuf=np.ascontiguousarray(tf.table))
+            else:
+                table = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
+                                  hostbuf=np.ascontiguousarray(tf.table))
+            nxt = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=tf.next_opaque())
+            self._tf = (tf, table, nxt)
+        return self._tf[1], self._tf[2]
+
+    def _settings(self, iso: float | None, tf: TransferFunction | None,
+                  window: Sequence[float] | None) -> tuple[float, TransferFunction | None,
+                                                           tuple[float, float] | None]:
+        """The mode's settings checked: (iso, tf, window); settings of another mode refused."""
+        mode = self.mode.name
+        if tf is not None and not isinstance(tf, TransferFunction):
+            raise TypeError(f"tf must be a bcl.TransferFunction, not {type(tf).__name__}")
+        if mode != "iso" and iso is not None:
+            raise ValueError(f"iso is a setting of mode 'iso', not of mode {mode!r}")
+        if mode != "mip" and window is not None:
+            raise ValueError(f"window is a setting of mode 'mip', not of mode {mode!r}")
+        if mode == "iso":
+            if tf is not None:
+                raise ValueError("tf is a setting of modes 'dvr' and 'mip', not of mode 'iso'")
+            iso = 0.5 if iso is None else float(iso)
+            if not math.isfinite(iso):
+                raise ValueError(f"iso must be a finite number, got {iso}")
+            return iso, None, None
+        if mode == "dvr" and tf is None:
+            raise ValueError("mode 'dvr' needs a transfer function: tf=bcl.TransferFunction"
+                             ".from_colormap('bone', [(lo, 0.0), (hi, 0.5)]) or "
+                             "TransferFunction.load('tf.json')")
+        if mode == "mip":
+            if tf is not None and window is not None:
+                raise ValueError("mode 'mip' maps the maximum through a window or a transfer "
+                                 "function, not both")
+            if tf is None:
+                lo, hi = self.value_range
+                window = _window(((lo + hi) / 2, hi - lo) if window is None else window)
+        return 0.0, tf, window
 
     def _view(
         self,
         camera: Camera,
-        iso: float,
-        step: float,
-        delta: float,
-        refine_steps: int,
+        march: tuple[float, float, float, int],
         width: int,
         height: int,
         shading: Shading,
+        tf: TransferFunction | None,
+        composite: tuple[float, float, bool],
+        window: tuple[float, float] | None,
     ) -> np.ndarray:
         f, r, u = camera.basis()
         (x0, x1), (y0, y1), (z0, z1) = self.volume.bounds
         s = shading
+        tf_lookup, tf_opaque = (0.0, 0.0, 0.0), (0.0, 0.0)
+        if tf is not None:
+            lo, hi = tf.value_range
+            tf_lookup = (lo, (len(tf) - 1) / (hi - lo), len(tf))
+            first, last = tf.opaque_span()
+            tf_opaque = (first - 1, last + 1)   # indices at or beyond: transparent
+        level, wwidth = window if window is not None else (0.0, 1.0)
         return pack(
             VIEW_DTYPE,
             eye=camera.eye,
@@ -122,36 +221,58 @@ class Renderer:
             box_hi=(x1, y1, z1),
             origin=self.volume.origin,
             inv_spacing=[1.0 / h for h in self.volume.spacing],
-            march=(iso, step, delta, refine_steps),
+            march=march,
             image=(width, height, math.tan(math.radians(camera.fov) / 2), width / height),
             material=(s.ambient, s.diffuse, s.specular, s.shininess),
             color=s.color,
+            tf=tf_lookup,
+            tf_opaque=tf_opaque,
+            composite=composite,
+            window=(level - wwidth / 2, 1.0 / wwidth, float(window is None and tf is not None)),
+            blocks=(self._cells, *self._block_shape),
         )
 
     def frame(
         self,
         camera: Camera | None = None,
         size: Sequence[int] = (512, 512),
-        iso: float = 0.5,
+        iso: float | None = None,
         step: float | None = None,
         refine: bool = True,
         return_depth: bool = False,
         shading: Shading | None = None,
         gradient_delta: float | None = None,
         refine_steps: int = 8,
+        *,
+        tf: TransferFunction | None = None,
+        window: Sequence[float] | None = None,
+        termination_opacity: float = TERMINATION_OPACITY,
     ):
-        """The iso-surface `iso`: an (H, W, 4) float32 RGBA image (alpha 0 where the ray
-        misses) and, with `return_depth`, an (H, W) float32 depth (eye-to-hit distance along
-        the ray, inf on a miss). `size` is (width, height); `step` the marching step in world
-        units (default half the smallest spacing); `gradient_delta` the central-difference
-        offset (default half the smallest spacing). `refine` adds `refine_steps` bisection
-        steps per hit."""
+        """One frame: an (H, W, 4) float32 RGBA image, premultiplied (transparent black where
+        the ray shows nothing) and, with `return_depth`, an (H, W) float32 depth (distance
+        from the eye along the ray, inf on a miss). `size` is (width, height); `step` the
+        marching step in world units (default half the smallest spacing); `gradient_delta`
+        the central-difference offset (default half the smallest spacing). Per mode:
+
+        - iso: the surface `iso` (default 0.5), alpha 1 on a hit, depth to the hit;
+          `refine` adds `refine_steps` bisection steps per hit; `shading` its Blinn-Phong.
+        - dvr: emission-absorption through transfer function `tf`, opacity corrected for
+          the step; a ray stops once `termination_opacity` opaque; `shading` (default None:
+          unshaded) shades each sample with the filter's gradient in the TF's colour; depth
+          to the first sample with non-zero opacity.
+        - mip: the maximum along the ray through `window` = (level, width) in data units
+          (grey, alpha 1; default the data range) or through `tf`'s RGBA; depth to the
+          first sample reaching the maximum.
+        """
         volume, dev = self.volume, self.device
         width, height = _size(size)
         camera = camera if camera is not None else Camera.framing(volume.bounds)
         if not isinstance(camera, Camera):
             raise TypeError(f"camera must be a bcl.Camera, not {type(camera).__name__}")
-        shading = shading or Shading()
+        iso, tf, window = self._settings(iso, tf, window)
+        mode = self.mode.name
+        if shading is None and mode == "iso":
+            shading = Shading()
         hmin = min(volume.spacing)
         step = _positive("step", 0.5 * hmin if step is None else step)
         delta = _positive(
@@ -172,25 +293,34 @@ class Renderer:
                 f"refine_steps must be a whole number in [0, {MAX_REFINE_STEPS}], "
                 f"got {refine_steps!r}"
             )
-        iso = float(iso)
-        if not math.isfinite(iso):
-            raise ValueError(f"iso must be a finite number, got {iso}")
+        termination = float(termination_opacity)
+        if not 0.0 < termination <= 1.0:
+            raise ValueError(f"termination_opacity must be in (0, 1], got {termination_opacity!r}")
         dev.check_buffer(width * height * 20, f"a {width} x {height} image")
 
         rgba = np.zeros((height, width, 4), dtype=np.float32)
         depth = np.full((height, width), np.inf, dtype=np.float32)
         lo, hi = self.value_range
-        if not lo <= iso <= hi:
+        if mode == "iso" and not lo <= iso <= hi:
             warnings.warn(
                 f"iso-value {iso} is outside the data range [{lo:.6g}, {hi:.6g}]; "
                 f"the image is empty",
                 stacklevel=2,
             )
             return (rgba, depth) if return_depth else rgba
+        if mode == "dvr" and self._transparent(tf):
+            warnings.warn(
+                f"the transfer function is transparent over the data range [{lo:.6g}, "
+                f"{hi:.6g}]; the image is empty",
+                stacklevel=2,
+            )
+            return (rgba, depth) if return_depth else rgba
 
-        view = self._view(
-            camera, iso, step, delta, refine_steps if refine else 0, width, height, shading
-        )
+        march = (iso, step, delta, refine_steps if refine else 0)
+        reference = tf.reference_step if tf is not None and tf.reference_step else 0.5 * hmin
+        composite = (reference, termination, shading is not None)
+        view = self._view(camera, march, width, height, shading or Shading(), tf, composite,
+                          window)
         ctx, queue, mf = dev.context, dev.queue, cl.mem_flags
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
         if (width, height) not in self._outputs:
@@ -201,17 +331,29 @@ class Renderer:
                 )
             }
         rgba_buf, depth_buf = self._outputs[(width, height)]
+        table, next_opaque = self._tf_memory(tf)
         global_size = (-(-width // 8) * 8, -(-height // 8) * 8)
-        self._kernel(queue, global_size, None, self._mem, self._dims, view_buf, rgba_buf, depth_buf)
+        self._kernel(queue, global_size, None, self._mem, self._dims, view_buf, self._blocks,
+                     table, next_opaque, rgba_buf, depth_buf)
         cl.enqueue_copy(queue, rgba, rgba_buf)
         cl.enqueue_copy(queue, depth, depth_buf)
         return (rgba, depth) if return_depth else rgba
+
+    def _transparent(self, tf: TransferFunction) -> bool:
+        """No value the filter can reconstruct has non-zero opacity (the samples' range,
+        widened for rounding as the skipping grid; the analytic signal is not bounded by
+        its samples, so there only an all-transparent table counts)."""
+        if isinstance(self.filter, Analytic):
+            return tf.transparent
+        lo, hi = self.value_range
+        margin = ROUNDING * max(abs(lo), abs(hi))
+        return tf.transparent_over(lo - margin, hi + margin)
 
 
 def render(
     volume: Volume,
     filter: str | None = None,
-    iso: float = 0.5,
+    iso: float | None = None,
     camera: Camera | None = None,
     size: Sequence[int] = (512, 512),
     step: float | None = None,
@@ -223,13 +365,22 @@ def render(
     gradient_delta: float | None = None,
     refine_steps: int = 8,
     early_termination: bool = True,
+    *,
+    mode: str = "iso",
+    tf: TransferFunction | None = None,
+    window: Sequence[float] | None = None,
+    termination_opacity: float = TERMINATION_OPACITY,
+    skipping: bool = True,
 ):
-    """One frame of `Renderer(volume, filter, ...)`: see `Renderer.frame` for the arguments
-    and the result. `early_termination=False` marches every ray to its end (for testing).
+    """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
+    arguments and the result. `early_termination=False` marches every ray to its end and
+    `skipping=False` visits every block (both for testing: neither changes the image).
     To render many frames of one volume, make a `Renderer` once."""
     renderer = Renderer(
-        volume, filter, device=device, storage=storage, early_termination=early_termination
+        volume, filter, mode=mode, device=device, storage=storage,
+        early_termination=early_termination, skipping=skipping,
     )
     return renderer.frame(
-        camera, size, iso, step, refine, return_depth, shading, gradient_delta, refine_steps
+        camera, size, iso, step, refine, return_depth, shading, gradient_delta, refine_steps,
+        tf=tf, window=window, termination_opacity=termination_opacity,
     )

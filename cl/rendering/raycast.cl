@@ -1,15 +1,49 @@
-/* Skeleton: first-hit iso-surface ray casting, one work-item per pixel; the reconstruction is
- * BCL_FILTER (or, with BCL_SIGNAL, the analytic signal), everything else is shared.
- * Camera, volume placement and shading arrive in one __constant bcl_view, whose typedef the
- * host generates from its dtype (bcl/kernels/structs.py: VIEW_FIELDS names each field). */
+/* Skeleton: ray casting, one work-item per pixel. The loop is the same for every mode and
+ * filter; the reconstruction is BCL_FILTER (or, with BCL_SIGNAL, the analytic signal,
+ * rendering/ray.h), and what a ray does with its samples is the mode's piece
+ * (rendering/modes/<BCL_MODE>.cl), joined just before this file. A piece provides
+ *   bcl_<mode>_state                         what a ray carries
+ *   bool   bcl_<mode>_init(s, ray, v0, ...)  the entry sample at ray.t0; true: ray finished
+ *   bool   bcl_<mode>_step(s, ray, tp, vp, t, v, ...)  the sample at t after the one at tp
+ *                                            (vp its value, NAN when skipping jumped it: a
+ *                                            piece that needs it evaluates it); true: ray
+ *                                            finished
+ *   bool   bcl_<mode>_matters(s, range, ...) whether a block whose values lie in range
+ *                                            (min, max) can change the result
+ *   float4 bcl_<mode>_finish(s, ray, &depth, ...)  the pixel (premultiplied RGBA)
+ * Rays that miss the box are transparent black at depth INFINITY.
+ * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
+ * typedef the host generates from its dtype (bcl/kernels/structs.py: VIEW_FIELDS).
+ *
+ * With BCL_SKIP, a ray jumps the samples in blocks that cannot matter to its mode
+ * (rendering/skip.h); the samples it takes are the very ones it takes without. */
 
-#ifdef BCL_SIGNAL
-#define BCL_VALUE(p) bcl_signal(p)
-#else
-#define BCL_VALUE(p) BCL_FILTER(BCL_VOLUME_ARGS, ((p) - view->origin.xyz) * view->inv_spacing.xyz)
-#endif
+#define BCL_JOIN(a, b, c) a##b##c
+#define BCL_PIECE_OF(mode, piece) BCL_JOIN(bcl_, mode, piece)
+#define BCL_PIECE(piece) BCL_PIECE_OF(BCL_MODE, piece)
+
+/* Sample k of n along the ray: equidistant from t0, the last one on the exit point. */
+inline float bcl_sample_t(int k, int n, float t0, float t1, float step) {
+    return k == n ? t1 : t0 + k * step;
+}
+
+/* Samples *k..k_last through the mode's step (tp, vp: the sample before); true when the
+ * ray is finished, *k then at the sample that finished it. */
+inline bool bcl_march(BCL_PIECE(_state) *s, const bcl_ray *ray, int *k, int k_last, int n,
+                      float step, float *tp, float *vp, BCL_RAY_PARAMS) {
+    for (; *k <= k_last; ++*k) {
+        float t = bcl_sample_t(*k, n, ray->t0, ray->t1, step);
+        float v = BCL_VALUE(ray->eye + t * ray->dir);
+        if (BCL_PIECE(_step)(s, ray, *tp, *vp, t, v, BCL_RAY_ARGS)) return true;
+        *tp = t;
+        *vp = v;
+    }
+    return false;
+}
 
 __kernel void bcl_render(BCL_VOLUME_TYPE vol, int4 dims, __constant bcl_view *view,
+                         __global const float2 *restrict blocks, BCL_TF_TYPE tf,
+                         __global const int *restrict tf_next,
                          __global float4 *restrict rgba, __global float *restrict depth) {
     int col = get_global_id(0), row = get_global_id(1);
     int width = (int)view->image.x, height = (int)view->image.y;
@@ -34,69 +68,62 @@ __kernel void bcl_render(BCL_VOLUME_TYPE vol, int4 dims, __constant bcl_view *vi
     float t0 = fmax(fmax(tnear.x, tnear.y), fmax(tnear.z, 0.0f));
     float t1 = fmin(fmin(tfar.x, tfar.y), tfar.z);
 
-    float iso = view->march.x, step = view->march.y;
-    int refine_steps = (int)view->march.w;
-    bool hit = false, cap = false;
-    float t_hit = INFINITY;
-    if (t0 <= t1) {
-        float v0 = BCL_VALUE(eye + t0 * dir);
-        if (v0 >= iso) {            /* already inside at the entry point: the box closes it */
-            hit = cap = true;
-            t_hit = t0;
-        } else {
-            float tp = t0, vp = v0;
-            int n = (int)ceil((t1 - t0) / step);
-            for (int k = 1; k <= n; ++k) {
-                float t = k == n ? t1 : t0 + k * step;
-                float v = BCL_VALUE(eye + t * dir);
-                if (v >= iso && !hit) {
-                    hit = true;
-                    float lo = tp, hi = t, vlo = vp, vhi = v;
-                    for (int i = 0; i < refine_steps; ++i) {   /* bisection */
-                        float mid = 0.5f * (lo + hi);
-                        float vm = BCL_VALUE(eye + mid * dir);
-                        if (vm >= iso) { hi = mid; vhi = vm; } else { lo = mid; vlo = vm; }
-                    }
-                    t_hit = refine_steps > 0
-                        ? lo + (hi - lo) * clamp((iso - vlo) / (vhi - vlo), 0.0f, 1.0f) : hi;
-#ifndef BCL_NO_EARLY_EXIT
-                    break;
-#endif
-                }
-                tp = t;
-                vp = v;
-            }
-        }
-    }
-
     float4 color = (float4)(0.0f);
-    if (hit) {
-        float3 p = eye + t_hit * dir;
-        float3 n;
-        if (cap && t0 > 0.0f) {      /* the face of the box the ray entered through */
-            float3 face = (float3)(tnear.x == t0, tnear.y == t0, tnear.z == t0);
-            n = -sign(dir) * face;
-        } else {
-#ifdef BCL_SIGNAL
-            float3 g = bcl_signal_gradient(p);
+    float t_depth = INFINITY;
+    if (t0 <= t1) {
+        bcl_ray ray = {eye, dir, tnear, t0, t1};
+        BCL_PIECE(_state) s;
+        float step = view->march.y;
+        float v0 = BCL_VALUE(eye + t0 * dir);
+        if (!BCL_PIECE(_init)(&s, &ray, v0, BCL_RAY_ARGS)) {
+            float tp = t0, vp = v0;
+            int n = (int)ceil((t1 - t0) / step), k = 1;
+#ifndef BCL_SKIP
+            bcl_march(&s, &ray, &k, n, n, step, &tp, &vp, BCL_RAY_ARGS);
 #else
-            float d = view->march.z;  /* central differences through the same filter */
-            float3 g = (float3)(BCL_VALUE(p + (float3)(d, 0.0f, 0.0f)) - BCL_VALUE(p - (float3)(d, 0.0f, 0.0f)),
-                                BCL_VALUE(p + (float3)(0.0f, d, 0.0f)) - BCL_VALUE(p - (float3)(0.0f, d, 0.0f)),
-                                BCL_VALUE(p + (float3)(0.0f, 0.0f, d)) - BCL_VALUE(p - (float3)(0.0f, 0.0f, d)));
+            bcl_walk w = bcl_walk_start(view, eye, dir, t0);
+            float inv_step = 1.0f / step;
+            bool done = false;
+            while (!done && k <= n) {
+                if (!w.inside) {   /* rounding may leave samples past the grid: march them */
+                    bcl_march(&s, &ray, &k, n, n, step, &tp, &vp, BCL_RAY_ARGS);
+                    break;
+                }
+                int k_last = bcl_last_sample_before(bcl_walk_exit(&w), t0, t1, inv_step, n);
+                if (k > k_last) {              /* no sample left in this block */
+                    bcl_walk_next(&w);
+                    continue;
+                }
+                if (!w.jumps ||
+                    BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS)) {
+                    done = bcl_march(&s, &ray, &k, k_last, n, step, &tp, &vp, BCL_RAY_ARGS);
+                    bcl_walk_next(&w);
+                    continue;
+                }
+                /* A run of blocks that cannot matter, joined across clean crossings: jump the
+                 * samples inside it, after marching those near its entry (rendering/skip.h). */
+                float t_from = bcl_walk_from(&w), t_to;
+                do {
+                    t_to = bcl_walk_to(&w);
+                } while (bcl_walk_next(&w) && w.inside &&
+                         !BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS));
+                int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
+                int to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
+                if (from <= to && to >= k &&
+                    !(done = bcl_march(&s, &ray, &k, from - 1, n, step, &tp, &vp, BCL_RAY_ARGS))) {
+                    k = to + 1;
+                    tp = bcl_sample_t(to, n, t0, t1, step);
+                    vp = NAN;
+                }
+            }
 #endif
-            float len = length(g);
-            n = len > 0.0f ? -g / len : -dir;   /* values >= iso are inside: outward is -grad */
         }
-        if (dot(n, dir) > 0.0f) n = -n;          /* two-sided */
-        /* Blinn-Phong with a head light: light, view and half vector all point to the eye. */
-        float3 l = -dir;
-        float diffuse = fmax(dot(n, l), 0.0f);
-        float specular = pow(diffuse, view->material.w);
-        float3 rgb = view->color.xyz * (view->material.x + view->material.y * diffuse) +
-                     view->material.z * specular;
-        color = (float4)(clamp(rgb, 0.0f, 1.0f), 1.0f);
+        color = BCL_PIECE(_finish)(&s, &ray, &t_depth, BCL_RAY_ARGS);
     }
     rgba[pixel] = color;
-    depth[pixel] = t_hit;
+#ifdef BCL_COUNT_FETCHES
+    depth[pixel] = (float)count;   /* the pixel's texture lookups instead (benchmarks) */
+#else
+    depth[pixel] = t_depth;
+#endif
 }

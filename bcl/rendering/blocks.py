@@ -1,0 +1,70 @@
+"""Empty-space skipping's block grid: per block of a-cells, the (min, max) of every sample that
+can enter a reconstructed value inside the block, so a ray may jump a block whose range
+cannot matter to its mode (cl/rendering/raycast.cl, BCL_SKIP).
+
+Block (bx, by, bz) holds the positions r (a-index units) with floor(r / cells) = (bx, by, bz).
+A filter of reach R (Filter.reach) reads, at r, a-samples with index in
+[floor(r) - R + 1, floor(r) + R] and b-samples in [floor(r) - R, floor(r) + R] (b-index
+units) per axis, clamped to the volume; the block's range is over exactly those of all its
+positions. A ray jumps only samples at least a margin inside their block
+(cl/rendering/skip.h), so however their positions round, floor(r) is in the block. Every
+filter is a convex combination of the samples it reads (non-negative weights summing to one;
+tests/rendering/test_skipping.py checks each registered one with these index ranges), so its
+value lies in the range, up to float32 rounding: the range is widened by ROUNDING times the
+block's largest magnitude (so a block of zeros stays exactly zero).
+"""
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from ..lattice.volume import Volume
+
+BLOCK_CELLS = 4            # a-cells per block side (docs/performance.md: measured 2, 4, 8)
+ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
+
+# volume -> {(reach, cells): grid}; weak, as the uploads (volumes are read-only).
+_grids: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()
+
+
+def block_grid(volume: Volume, reach: int, cells: int = BLOCK_CELLS) -> np.ndarray:
+    """(nbz, nby, nbx, 2) float32 (min, max) per block of `cells` a-cells per side, for a
+    filter that reads `reach` cells around floor(r) (Filter.reach); nb = ceil(n / cells) per
+    axis, (z, y, x) order like the planes. Made once per volume, reach and block size."""
+    if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or cells < 1:
+        raise ValueError(f"cells must be a positive whole number, got {cells!r}")
+    cache = _grids.setdefault(volume, {})
+    grid = cache.get((reach, cells))
+    if grid is None:
+        # (below, above) floor(r) per plane: a, then b (a CC volume has only a)
+        grow = ((reach - 1, reach), (reach, reach))
+        grid = cache[(reach, cells)] = _block_ranges(volume.planes, grow, cells)
+        grid.flags.writeable = False
+    return grid
+
+
+def _block_ranges(planes: tuple[np.ndarray, ...], grow: tuple[tuple[int, int], ...],
+                  cells: int) -> np.ndarray:
+    """Min and max over each block of every plane p grown by grow[p] = (below, above) samples
+    (clamped to the volume). Separable, axis by axis: a running min / max over the window
+    (the edge sample repeated beyond the border), then one value per block of `cells`."""
+    lo = np.minimum.reduce([_per_block(p, np.minimum, g, cells) for p, g in zip(planes, grow)])
+    hi = np.maximum.reduce([_per_block(p, np.maximum, g, cells) for p, g in zip(planes, grow)])
+    margin = ROUNDING * np.maximum(np.abs(lo), np.abs(hi))
+    return np.stack([lo - margin, hi + margin], axis=-1).astype(np.float32)
+
+
+def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[int, int], cells: int) -> np.ndarray:
+    """op over a[i - below : i + above + 1] along every axis (edge repeated), then per block."""
+    below, above = grow
+    for axis in range(a.ndim):
+        n = a.shape[axis]
+        pad = [(0, 0)] * a.ndim
+        pad[axis] = (below, above)
+        padded = np.moveaxis(np.pad(a, pad, mode="edge"), axis, 0)
+        window = padded[:n].copy()
+        for shift in range(1, below + above + 1):
+            op(window, padded[shift:shift + n], out=window)
+        a = op.reduceat(np.moveaxis(window, 0, axis), np.arange(0, n, cells), axis=axis)
+    return a

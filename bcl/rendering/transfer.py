@@ -1,0 +1,200 @@
+"""Transfer functions: what colour and opacity a value has, for direct volume rendering (and
+MIP's colour). A 1-D RGBA table over a value range in data units, as the kernels look it up
+(cl/rendering/tf.h); made from a matplotlib colormap and opacity control points, from an
+array, or from a small JSON file (docs/rendering.md, "Transfer functions").
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+MAX_ENTRIES = 4096     # a 1-D image this wide fits every OpenCL device
+JSON_KEYS = ("colormap", "opacity", "value_range", "samples", "table", "reference_step")
+
+
+def _value_range(value_range) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value_range)
+    except (TypeError, ValueError):
+        raise ValueError(f"value_range must be (lo, hi) in data units, got {value_range!r}") \
+            from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError(f"value_range must be finite, got ({lo}, {hi})")
+    if not lo < hi:
+        raise ValueError(f"value_range ({lo:g}, {hi:g}) has zero or negative width; "
+                         f"it needs lo < hi")
+    return lo, hi
+
+
+def _positive_or_none(name: str, value) -> float | None:
+    if value is None:
+        return None
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a positive length in world units, got {value!r}")
+    return v
+
+
+class TransferFunction:
+    """RGBA over `value_range` = (lo, hi), data units: entry k of the (K, 4) `table` is the
+    straight (not premultiplied) colour and the opacity at value lo + k (hi - lo) / (K - 1);
+    values in between interpolate linearly, values outside take the end entries. Opacities
+    are per `reference_step` world units along a ray (None: the renderer's default step,
+    half the smallest spacing); the renderer corrects them for its own step, so a finer step
+    gives the same image, only sharper. Immutable."""
+
+    def __init__(self, table: np.ndarray | Sequence[Sequence[float]],
+                 value_range: Sequence[float], reference_step: float | None = None) -> None:
+        try:
+            t = np.array(table, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError("a transfer function's table must be numbers: (K, 4) RGBA") \
+                from None
+        if t.ndim != 2 or t.shape[1] != 4:
+            raise ValueError(f"a transfer function's table must be (K, 4) RGBA, got shape "
+                             f"{t.shape}")
+        if not 2 <= len(t) <= MAX_ENTRIES:
+            raise ValueError(f"a transfer function needs 2 to {MAX_ENTRIES} entries, got "
+                             f"{len(t)}")
+        if not np.all(np.isfinite(t)):
+            raise ValueError("a transfer function's table holds NaN or infinite values")
+        if t.min() < 0 or t.max() > 1:
+            raise ValueError(f"a transfer function's colours and opacities must lie in [0, 1], "
+                             f"got values from {t.min():g} to {t.max():g}")
+        self.table = t.astype(np.float32)
+        self.table.flags.writeable = False
+        self.value_range = _value_range(value_range)
+        self.reference_step = _positive_or_none("reference_step", reference_step)
+
+    @classmethod
+    def from_colormap(cls, name: str, opacity: Sequence[Sequence[float]],
+                      value_range: Sequence[float] | None = None, samples: int = 256,
+                      reference_step: float | None = None) -> TransferFunction:
+        """Matplotlib colormap `name` stretched over `value_range` (default: from the first to
+        the last control point), with opacity from the control points `opacity`, a sequence
+        of (value in data units, opacity in [0, 1]) with increasing values, linear between
+        them and constant beyond; `samples` table entries."""
+        import matplotlib
+
+        if not isinstance(name, str) or name not in matplotlib.colormaps:
+            raise ValueError(f"unknown colormap {name!r}; any of matplotlib.colormaps, e.g. "
+                             f"gray, bone, viridis, magma, inferno, hot")
+        try:
+            points = np.array(opacity, dtype=np.float64)
+        except (TypeError, ValueError):
+            points = np.zeros((0, 0))
+        if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
+            raise ValueError(f"opacity must be at least 2 (value, opacity) control points, "
+                             f"got {opacity!r}")
+        values, alphas = points.T
+        if not np.all(np.isfinite(points)):
+            raise ValueError("opacity control points hold NaN or infinite values")
+        if np.any(np.diff(values) <= 0):
+            raise ValueError(f"opacity control point values must increase, got {list(values)}")
+        if alphas.min() < 0 or alphas.max() > 1:
+            raise ValueError(f"opacities must lie in [0, 1], got {list(alphas)}")
+        lo, hi = _value_range((values[0], values[-1]) if value_range is None else value_range)
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) \
+                or not 2 <= samples <= MAX_ENTRIES:
+            raise ValueError(f"samples must be a whole number in [2, {MAX_ENTRIES}], "
+                             f"got {samples!r}")
+        u = np.linspace(0.0, 1.0, samples)
+        rgba = np.array(matplotlib.colormaps[name](u), dtype=np.float64)
+        rgba[:, 3] = np.interp(lo + u * (hi - lo), values, alphas)
+        return cls(rgba, (lo, hi), reference_step)
+
+    @classmethod
+    def from_dict(cls, spec: dict) -> TransferFunction:
+        """From the JSON form: {"colormap": NAME, "opacity": [[value, opacity], ...],
+        "value_range": [lo, hi], "samples": K, "reference_step": S} (the last three optional)
+        or {"table": [[r, g, b, a], ...], "value_range": [lo, hi], "reference_step": S}."""
+        if not isinstance(spec, dict):
+            raise ValueError("a transfer function file holds one JSON object")
+        unknown = sorted(set(spec) - set(JSON_KEYS))
+        if unknown:
+            raise ValueError(f"unknown transfer function keys {unknown}; known: "
+                             f"{', '.join(JSON_KEYS)}")
+        if ("colormap" in spec) == ("table" in spec):
+            raise ValueError("a transfer function names either a 'colormap' (with 'opacity') "
+                             "or a 'table', not both or neither")
+        step = spec.get("reference_step")
+        if "table" in spec:
+            if "value_range" not in spec:
+                raise ValueError("a transfer function 'table' needs its 'value_range'")
+            if {"opacity", "samples"} & set(spec):
+                raise ValueError("'opacity' and 'samples' go with a 'colormap', not a 'table'")
+            return cls(spec["table"], spec["value_range"], step)
+        if "opacity" not in spec:
+            raise ValueError("a transfer function 'colormap' needs 'opacity' control points")
+        return cls.from_colormap(spec["colormap"], spec["opacity"], spec.get("value_range"),
+                                 spec.get("samples", 256), step)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> TransferFunction:
+        """A transfer function from a JSON file (the form of `from_dict`)."""
+        path = Path(path)
+        try:
+            spec = json.loads(path.read_text())
+        except OSError as exc:
+            raise ValueError(f"cannot read transfer function {path}: {exc.strerror}") from None
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"transfer function {path} is not JSON: {exc}") from None
+        try:
+            return cls.from_dict(spec)
+        except ValueError as exc:
+            raise ValueError(f"transfer function {path}: {exc}") from None
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the table form of `from_dict` (atomically); `load` gives it back."""
+        from ..files.atomic import write_text
+
+        spec = {"table": self.table.tolist(), "value_range": list(self.value_range)}
+        if self.reference_step is not None:
+            spec["reference_step"] = self.reference_step
+        return write_text(path, json.dumps(spec))
+
+    def __call__(self, values: np.ndarray | float) -> np.ndarray:
+        """(..., 4) RGBA at `values` (data units), interpolated as the kernel does."""
+        lo, hi = self.value_range
+        k = np.clip((np.asarray(values, np.float64) - lo) / (hi - lo), 0, 1) * (len(self) - 1)
+        grid = np.arange(len(self))
+        return np.stack([np.interp(k, grid, self.table[:, c]) for c in range(4)], axis=-1)
+
+    def __len__(self) -> int:
+        return len(self.table)
+
+    @property
+    def transparent(self) -> bool:
+        """Every value has zero opacity: DVR through it shows only the background."""
+        return not np.any(self.table[:, 3] > 0)
+
+    def transparent_over(self, lo: float, hi: float) -> bool:
+        """Every value in [lo, hi] (data units) has zero opacity: the entries such values
+        interpolate between are all transparent (the kernel's block test, on the host)."""
+        vlo, vhi = self.value_range
+        scale = (len(self) - 1) / (vhi - vlo)
+        first = int(np.floor(np.clip((lo - vlo) * scale, 0, len(self) - 1)))
+        last = int(np.ceil(np.clip((hi - vlo) * scale, 0, len(self) - 1)))
+        return not np.any(self.table[first:last + 1, 3] > 0)
+
+    def opaque_span(self) -> tuple[int, int]:
+        """(first, last) index of the entries with non-zero opacity; (K, -1) if none."""
+        (opaque,) = np.nonzero(self.table[:, 3] > 0)
+        return (int(opaque[0]), int(opaque[-1])) if len(opaque) else (len(self), -1)
+
+    def next_opaque(self) -> np.ndarray:
+        """(K,) int32: entry k's first entry at or after k with non-zero opacity (K if none),
+        so a value range is transparent in one lookup (cl/rendering/tf.h)."""
+        k = len(self)
+        idx = np.where(self.table[:, 3] > 0, np.arange(k), k)
+        return np.minimum.accumulate(idx[::-1])[::-1].astype(np.int32)
+
+    def __repr__(self) -> str:
+        lo, hi = self.value_range
+        step = "" if self.reference_step is None else f", reference_step={self.reference_step:g}"
+        return f"bcl.TransferFunction({len(self)} entries over [{lo:g}, {hi:g}]{step})"

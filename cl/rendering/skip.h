@@ -1,0 +1,98 @@
+/* Empty-space skipping (BCL_SKIP): the ray walks the block grid (bcl/rendering/blocks.py)
+ * block by block (Amanatides & Woo) and jumps the samples inside runs of consecutive blocks
+ * that cannot matter to its mode.
+ *
+ * Safety: a jumped sample must lie, however float32 rounds its position (by a few times
+ * 2^-12 a-cells for positions, eye included, within 2^12 cells of the origin), in a block
+ * of the run, whose range then bounds its value. So it keeps BCL_SKIP_MARGIN a-cells (in t:
+ * `margin` per axis) from every face of the run's blocks that leads out of the run: a run
+ * joins two blocks only across a clean crossing (no other axis crossed within its margin,
+ * so the ray passes no edge there), and jumps only the samples between the first block's
+ * faces and the last block's faces moved in by the margin. The samples it takes are the
+ * very ones it takes without skipping (the same equidistant sequence).
+ *
+ * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz); view->blocks =
+ * (a-cells per block side, nbx, nby, nbz). Positions q are in block units:
+ * q = (eye + t dir - origin) * inv_spacing / cells. */
+
+#define BCL_SKIP_MARGIN (1.0f / 64.0f)
+
+typedef struct {
+    float3 block;            /* the current block (whole numbers) */
+    float3 t_last, t_next;   /* where the ray crosses its slab faces, entering and leaving */
+    float3 q_inv, c_next;    /* t_next = block * q_inv + c_next (q_inv 0 on parallel axes) */
+    float3 margin;           /* BCL_SKIP_MARGIN in t along each axis (0 on parallel axes) */
+    float3 up, last;         /* +1 or -1: the way the ray goes per axis; the last block */
+    int3 stride;             /* what a step along each axis adds to the index */
+    int index;               /* the current block's index in the grid */
+    bool inside;             /* the current block is in the grid */
+    bool jumps;              /* no parallel axis runs within the margin of a face */
+} bcl_walk;
+
+inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir, float t0) {
+    bcl_walk w;
+    float cells = view->blocks.x, m = BCL_SKIP_MARGIN / cells;
+    float3 q_dir = dir * view->inv_spacing.xyz / cells;
+    float3 q_eye = (eye - view->origin.xyz) * view->inv_spacing.xyz / cells;
+    int3 parallel = q_dir == 0.0f, rising = q_dir > 0.0f;
+    w.last = view->blocks.yzw - 1.0f;
+    w.block = clamp(floor(q_eye + t0 * q_dir), (float3)(0.0f), w.last);
+    w.up = select((float3)(-1.0f), (float3)(1.0f), rising);
+    w.q_inv = select(1.0f / q_dir, (float3)(0.0f), parallel);
+    /* the faces a block's slab is entered and left by: block + (0 or 1) */
+    float3 enter = select((float3)(1.0f), (float3)(0.0f), rising);
+    float3 c_last = select((enter - q_eye) * w.q_inv, (float3)(-INFINITY), parallel);
+    w.c_next = select((1.0f - enter - q_eye) * w.q_inv, (float3)(INFINITY), parallel);
+    w.t_last = w.block * w.q_inv + c_last;
+    w.t_next = w.block * w.q_inv + w.c_next;
+    w.margin = fabs(w.q_inv) * m;
+    int3 n = convert_int3(view->blocks.yzw);
+    w.stride = (int3)(1, n.x, n.x * n.y) * select((int3)(-1), (int3)(1), rising);
+    int3 b = convert_int3(w.block);
+    w.index = (b.z * n.y + b.y) * n.x + b.x;
+    float3 f = q_eye - floor(q_eye);   /* where a parallel axis sits in its block */
+    w.jumps = !any(parallel & ((f < m) | (f > 1.0f - m)));
+    w.inside = true;
+    return w;
+}
+
+/* Where the ray leaves the current block. */
+inline float bcl_walk_exit(const bcl_walk *w) {
+    return fmin(fmin(w->t_next.x, w->t_next.y), w->t_next.z);
+}
+
+/* The part of the current block a jump may cover: its faces moved in by the margin. */
+inline float bcl_walk_from(const bcl_walk *w) {
+    float3 t = w->t_last + w->margin;
+    return fmax(fmax(t.x, t.y), t.z);
+}
+inline float bcl_walk_to(const bcl_walk *w) {
+    float3 t = w->t_next - w->margin;
+    return fmin(fmin(t.x, t.y), t.z);
+}
+
+/* On to the next block, across the face the ray leaves the current one by; true when the
+ * crossing is clean (every other axis's faces at least their margin away in t). */
+inline bool bcl_walk_next(bcl_walk *w) {
+    float3 t = w->t_next;
+    float tc = fmin(fmin(t.x, t.y), t.z);
+    int axis = t.x == tc ? 0 : (t.y == tc ? 1 : 2);
+    int3 e = bcl_axis(axis) != 0;
+    bool clean = all(((tc - w->t_last >= w->margin) & (t - tc >= w->margin)) | e);
+    w->block = select(w->block, w->block + w->up, e);
+    w->t_last = select(w->t_last, t, e);
+    w->t_next = select(t, w->block * w->q_inv + w->c_next, e);
+    w->index += axis == 0 ? w->stride.x : (axis == 1 ? w->stride.y : w->stride.z);
+    w->inside = all(w->block >= 0.0f & w->block <= w->last);
+    return clean;
+}
+
+/* The last of samples 1..n (bcl_sample_t) at or before t, 0 if none. */
+inline int bcl_last_sample_before(float t, float t0, float t1, float inv_step, int n) {
+    return t >= t1 ? n : (int)clamp(floor((t - t0) * inv_step), 0.0f, (float)(n - 1));
+}
+
+/* The first of samples 1..n at or after t, n + 1 if none. */
+inline int bcl_first_sample_after(float t, float t0, float t1, float inv_step, int n) {
+    return t > t1 ? n + 1 : (int)clamp(ceil((t - t0) * inv_step), 1.0f, (float)n);
+}

@@ -1,0 +1,167 @@
+"""Empty-space skipping: the bound it rests on, the grid, and that it changes no pixel."""
+import numpy as np
+import pytest
+
+import bcl
+from bcl.filters.registry import FILTERS, get_filter
+from bcl.rendering.blocks import BLOCK_CELLS, ROUNDING, block_grid
+
+B = BLOCK_CELLS
+
+
+def windows(volume, r, reach):
+    """(min, max) of the samples a filter of `reach` may read at a-index points r (N, 3):
+    a in [floor(r) - reach + 1, floor(r) + reach], b in [floor(r) - reach, floor(r) + reach]
+    per axis, clamped (the contract of bcl/rendering/blocks.py)."""
+    fl = np.floor(r).astype(int)
+    n = np.array(volume.shape[::-1])
+    lo, hi = np.full(len(r), np.inf), np.full(len(r), -np.inf)
+    for plane, below in zip(volume.planes, (reach - 1, reach)):
+        for p in range(len(r)):
+            i0 = np.clip(fl[p] - below, 0, n - 1)
+            i1 = np.clip(fl[p] + reach, 0, n - 1)
+            w = plane[i0[2]:i1[2] + 1, i0[1]:i1[1] + 1, i0[0]:i1[0] + 1]
+            lo[p], hi[p] = min(lo[p], w.min()), max(hi[p], w.max())
+    return lo, hi
+
+
+def probe_points(volume, count, seed):
+    """a-index points in the volume, half of them snapped to 1/8 (faces, edges, vertices)."""
+    rng = np.random.default_rng(seed)
+    n = np.array(volume.shape[::-1])
+    r = rng.random((count, 3)) * (n - 1)
+    r[: count // 2] = np.round(r[: count // 2] * 8) / 8
+    return r
+
+
+def spiky_bcc():
+    """Sparse spikes of both signs on both sub-lattices: a value escaping the window shows."""
+    rng = np.random.default_rng(5)
+    shape = (6, 7, 8)
+    a, b = (rng.random(shape) * (rng.random(shape) < 0.3) * rng.choice([-3, 5], shape)
+            for _ in range(2))
+    return bcl.BCCVolume(a, b, spacing=(0.5, 0.7, 1.3), origin=(-1.2, 0.3, 2.0))
+
+
+@pytest.mark.parametrize("name", [*FILTERS, "cwb-cubic:lam=0.3"])
+def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
+    """The bound skipping rests on: each filter's value lies between the min and max of the
+    samples of its reach (float32 rounding aside). Checked on sparse spikes of both signs and
+    on single spikes in a and in b, at random points and at points on faces, edges and
+    vertices of the cells. With one less reach the reach-2 filters escape it on the single
+    spikes: the check can fail."""
+    f = get_filter(name)
+    spiky = spiky_bcc()
+    deltas = [np.zeros(spiky.shape) for _ in range(4)]
+    deltas[0][3, 3, 4] = deltas[3][2, 4, 3] = 1.0   # (a, b) pairs: a spike in a, then in b
+    volumes = [spiky, bcl.BCCVolume(deltas[0], deltas[1], spiky.spacing, spiky.origin),
+               bcl.BCCVolume(deltas[2], deltas[3], spiky.spacing, spiky.origin)]
+    if f.lattice == "cc":
+        volumes = [bcl.CCVolume(v.a, spacing=0.4) for v in volumes[:2]]
+    escaped = False
+    for vol in volumes:
+        r = probe_points(vol, 600, seed=2)
+        world = np.asarray(vol.origin) + r * np.asarray(vol.spacing)
+        v = bcl.sample(vol, world, f, device=device, storage="buffer")
+        lo, hi = windows(vol, r, f.reach)
+        tol = ROUNDING * np.maximum(np.abs(lo), np.abs(hi))   # as the grid widens its ranges
+        assert np.all(v >= lo - tol) and np.all(v <= hi + tol)
+        if f.reach >= 2:
+            lo, hi = windows(vol, r, f.reach - 1)
+            escaped |= bool(np.any((v < lo - tol) | (v > hi + tol)))
+    assert escaped or f.reach < 2
+
+
+def test_block_grid_matches_a_loop_over_blocks():
+    vol = spiky_bcc()
+    for reach in (1, 2):
+        grid = block_grid(vol, reach)
+        nz, ny, nx = vol.shape
+        assert grid.shape == (-(-nz // B), -(-ny // B), -(-nx // B), 2)
+        offsets = np.array(np.meshgrid(*[range(B)] * 3)).reshape(3, -1).T
+        for k, j, i in np.ndindex(grid.shape[:3]):
+            cells = np.array([[i, j, k]]) * B + offsets
+            cells = cells[np.all(cells < [nx, ny, nz], axis=1)]
+            lo, hi = windows(vol, cells.astype(float), reach)
+            margin = ROUNDING * max(abs(lo.min()), abs(hi.max()))
+            np.testing.assert_allclose(grid[k, j, i], (lo.min() - margin, hi.max() + margin),
+                                       rtol=0, atol=1e-6)
+    assert block_grid(vol, 1) is block_grid(vol, 1)   # made once per volume
+
+
+def thin_features():
+    """Single samples on the faces, edges and corners of blocks, in a and in b, on an
+    anisotropic lattice: what a block grown too little would cut."""
+    a, b = np.zeros((13, 14, 15)), np.zeros((13, 14, 15))
+    for plane, points in ((a, [(B, 5, 6), (B - 1, B, 2), (2 * B, 2 * B - 1, B)]),
+                          (b, [(6, B - 1, B - 1), (B, 2 * B, 2 * B), (3, 2, 2 * B - 1)])):
+        for k, j, i in points:
+            plane[k, j, i] = 1.0
+    return bcl.BCCVolume(a, b, spacing=(0.5, 0.4, 0.3), origin=(-1.0, 0.5, 0.2))
+
+
+def cameras(volume):
+    """Oblique views and axis views from eyes on block faces (rays running in a face)."""
+    (x0, x1), (y0, y1), (z0, z1) = volume.bounds
+    hx, hy, _ = volume.spacing
+    face_x, face_y = volume.origin[0] + B * hx, volume.origin[1] + B * hy
+    return [bcl.Camera.framing(volume.bounds, 30, 20), bcl.Camera.framing(volume.bounds, 200, -35),
+            bcl.Camera((face_x, face_y, z1 + 5), (face_x, face_y, z0), (0, 1, 0), 30),
+            bcl.Camera((face_x, y1 + 6, (z0 + z1) / 2), (face_x, y0, (z0 + z1) / 2), (0, 0, 1), 25)]
+
+
+MODES = {
+    "iso": dict(iso=0.1),
+    "dvr": dict(tf=bcl.TransferFunction.from_colormap("viridis", [(0.05, 0), (0.6, 0.8)])),
+    "mip": dict(),
+}
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("name", [n for n, f in FILTERS.items() if f.lattice == "bcc"])
+def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
+    """Bit for bit: skipping jumps only samples whose values cannot matter, of the same
+    sequence, so the image and depth are identical with and without it."""
+    vol = thin_features()
+    kw = dict(mode=mode, return_depth=True, size=(31, 23), device=device, storage="buffer",
+              **MODES[mode])
+    seen = []
+    for camera in cameras(vol):
+        on = bcl.render(vol, name, camera=camera, **kw)
+        off = bcl.render(vol, name, camera=camera, skipping=False, **kw)
+        np.testing.assert_array_equal(on[0], off[0])
+        np.testing.assert_array_equal(on[1], off[1])
+        seen.append(on[0][..., 3].any())
+    assert all(seen)   # the features are in every view
+
+
+@pytest.fixture(scope="module")
+def stent():
+    return bcl.datasets.stent()
+
+
+STENT = {
+    "iso": dict(iso=10.0),
+    "dvr": dict(tf=bcl.TransferFunction.from_colormap("bone", [(8, 0), (12, 0.3), (30, 0.9)]),
+                shading=bcl.Shading()),
+    "mip": dict(window=(15, 30)),
+}
+
+
+@pytest.mark.parametrize("mode", STENT)
+def test_skipping_changes_no_pixel_on_the_stent(mode, stent, device, storage):
+    kw = dict(mode=mode, return_depth=True, size=(96, 80), device=device, storage=storage,
+              **STENT[mode])
+    for camera in (None, bcl.Camera.framing(stent.bounds, 110, -25)):
+        on = bcl.render(stent, "box-linear", camera=camera, **kw)
+        off = bcl.render(stent, "box-linear", camera=camera, skipping=False, **kw)
+        np.testing.assert_array_equal(on[0], off[0])
+        np.testing.assert_array_equal(on[1], off[1])
+        assert on[0][..., 3].any()
+
+
+def test_analytic_renders_without_a_grid(device):
+    ml = bcl.datasets.marschner_lobb(16)
+    assert not bcl.Renderer(ml, "analytic", device=device).skipping
+    assert bcl.Renderer(ml, "box-linear", device=device).skipping
+    assert not bcl.Renderer(ml, "box-linear", device=device, skipping=False).skipping
