@@ -1,5 +1,8 @@
 """An independent numpy ray caster for the tests: the camera convention written out per
-pixel, slab clipping, fine equidistant steps on an analytic function, then bisection."""
+pixel, slab clipping, then per mode: fine equidistant steps on a function and bisection
+(iso), front-to-back compositing through a transfer function table (dvr), the maximum
+(mip). In float64, one ray at a time, sharing nothing with the kernels but the conventions
+the docs state (docs/rendering.md)."""
 from __future__ import annotations
 
 import numpy as np
@@ -23,17 +26,69 @@ def pixel_directions(eye, target, up, fov, width, height) -> np.ndarray:
     return dirs
 
 
+def clip(eye, d, bounds) -> tuple[np.ndarray, np.ndarray]:
+    """(t0, t1) of rays eye + t d, d (N, 3), inside the box bounds ((x0, x1), ...); an eye
+    inside starts at 0; t0 > t1 on a miss."""
+    b = np.asarray(bounds, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta = (b[:, 0] - eye) / d
+        tb = (b[:, 1] - eye) / d
+    return (np.maximum(np.nanmax(np.minimum(ta, tb), axis=1), 0.0),
+            np.nanmin(np.maximum(ta, tb), axis=1))
+
+
+def samples(t0: float, t1: float, step: float) -> np.ndarray:
+    """The documented sample distances: t0, t0 + step, ..., the last one on t1."""
+    n = int(np.ceil((t1 - t0) / step))
+    return np.append(t0 + step * np.arange(n), t1) if n > 0 else np.array([t0])
+
+
+def table_lookup(table, value_range, values) -> np.ndarray:
+    """(N, 4) RGBA of a (K, 4) table spanning value_range at values: linear between the
+    entries, the end entries beyond."""
+    table = np.asarray(table, float)
+    positions = np.linspace(*value_range, len(table))
+    return np.stack([np.interp(values, positions, table[:, c]) for c in range(4)], axis=-1)
+
+
+def composite(func, eye, dirs, bounds, step, table, value_range, reference_step) -> np.ndarray:
+    """(H, W, 4) premultiplied RGBA: front-to-back emission-absorption of func through the
+    table, each sample standing for the segment from the one before, its opacity corrected
+    to 1 - (1 - a)^(length / reference_step); no early termination."""
+    eye = np.asarray(eye, float)
+    d = dirs.reshape(-1, 3)
+    t0, t1 = clip(eye, d, bounds)
+    out = np.zeros((len(d), 4))
+    for p in np.nonzero(t0 <= t1)[0]:
+        ts = samples(t0[p], t1[p], step)
+        rgba = table_lookup(table, value_range, func(*(eye + ts[:, None] * d[p]).T))
+        alpha = 1 - (1 - rgba[1:, 3]) ** (np.diff(ts) / reference_step)
+        transmitted = np.concatenate([[1.0], np.cumprod(1 - alpha)[:-1]])
+        weight = transmitted * alpha
+        out[p] = [*(weight[:, None] * rgba[1:, :3]).sum(axis=0), weight.sum()]
+    return out.reshape(*dirs.shape[:2], 4)
+
+
+def maximum(func, eye, dirs, bounds, step) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) maximum of func along each ray, sampled every `step` (and at both ends), and
+    (H, W) the distance where it is first reached; -inf and inf on a miss."""
+    eye = np.asarray(eye, float)
+    d = dirs.reshape(-1, 3)
+    t0, t1 = clip(eye, d, bounds)
+    top, where = np.full(len(d), -np.inf), np.full(len(d), np.inf)
+    for p in np.nonzero(t0 <= t1)[0]:
+        ts = samples(t0[p], t1[p], step)
+        v = func(*(eye + ts[:, None] * d[p]).T)
+        top[p], where[p] = v.max(), ts[np.argmax(v)]
+    return top.reshape(dirs.shape[:2]), where.reshape(dirs.shape[:2])
+
+
 def first_hit(func, eye, dirs, bounds, iso, fine_step, bisections=40) -> np.ndarray:
     """(H, W) distance to where func first reaches iso (>=) inside the box, inf on a miss;
     the box entry point counts."""
     eye = np.asarray(eye, float)
-    b = np.asarray(bounds, float)
     d = dirs.reshape(-1, 3)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ta = (b[:, 0] - eye) / d
-        tb = (b[:, 1] - eye) / d
-    t0 = np.maximum(np.nanmax(np.minimum(ta, tb), axis=1), 0.0)
-    t1 = np.nanmin(np.maximum(ta, tb), axis=1)
+    t0, t1 = clip(eye, d, bounds)
     depth = np.full(len(d), np.inf)
     for p in np.nonzero(t0 <= t1)[0]:
         ts = np.append(np.arange(t0[p], t1[p], fine_step), t1[p])
