@@ -36,6 +36,92 @@ def shape(text: str) -> tuple[int, int, int]:
     return tuple(int(v) for v in vals)  # type: ignore[return-value]
 
 
+def pair(text: str) -> tuple[float, float]:
+    """A,B: two numbers (a window's level and width, a value range's ends)."""
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 2:
+        raise argparse.ArgumentTypeError(f"expected two numbers A,B, got {text!r}")
+    return vals  # type: ignore[return-value]
+
+
+def control_points(text: str) -> list[tuple[float, float]]:
+    """V:A,V:A,...: (value, opacity) control points, e.g. 10:0,30:0.8."""
+    try:
+        points = [tuple(float(v) for v in item.split(":")) for item in text.split(",")]
+    except ValueError:
+        points = []
+    if not points or any(len(p) != 2 for p in points):
+        raise argparse.ArgumentTypeError(
+            f"expected VALUE:OPACITY pairs separated by commas, e.g. 10:0,30:0.8, got {text!r}")
+    return points  # type: ignore[return-value]
+
+
+def add_mode(parser: argparse.ArgumentParser) -> None:
+    """--mode and its settings: --iso (iso), --tf, --opacity, --tf-range (dvr, mip),
+    --window (mip), --shade (dvr); `mode_settings(args, volume)` reads them."""
+    from ..rendering.modes import MODES
+
+    parser.add_argument("--mode", choices=list(MODES), default="iso",
+                        help="iso: first-hit surface (default); dvr: direct volume rendering; "
+                             "mip: maximum intensity projection")
+    parser.add_argument("--iso", type=float, default=None, help="iso-value (mode iso; 0.5)")
+    parser.add_argument("--tf", default=None,
+                        help="transfer function (modes dvr, mip): a matplotlib colormap name "
+                             "(dvr default: gray) or a JSON file (docs/rendering.md)")
+    parser.add_argument("--opacity", type=control_points, default=None,
+                        help="opacity control points VALUE:OPACITY,... in data units for a "
+                             "colormap --tf (default: 0 at the middle of the data range, 0.5 at "
+                             "its maximum)")
+    parser.add_argument("--tf-range", type=pair, default=None,
+                        help="LO,HI: the value range a colormap --tf spans (default: that of "
+                             "the opacity points)")
+    parser.add_argument("--window", type=pair, default=None,
+                        help="LEVEL,WIDTH: the grey window of mode mip (default: the data range)")
+    parser.add_argument("--shade", action="store_true",
+                        help="mode dvr: Blinn-Phong shading with the filter's gradient")
+
+
+def mode_settings(args: argparse.Namespace, volume) -> dict:
+    """The frame settings --mode and its options ask for (Renderer.frame keywords); settings
+    of another mode are an error."""
+    from ..rendering.shading import Shading
+    from ..rendering.transfer import TransferFunction
+
+    mode = args.mode
+    given = {"--iso": args.iso is not None, "--tf": args.tf is not None,
+             "--opacity": args.opacity is not None, "--tf-range": args.tf_range is not None,
+             "--window": args.window is not None, "--shade": args.shade}
+    allowed = {"iso": {"--iso"}, "dvr": {"--tf", "--opacity", "--tf-range", "--shade"},
+               "mip": {"--tf", "--opacity", "--tf-range", "--window"}}[mode]
+    wrong = [name for name, on in given.items() if on and name not in allowed]
+    if wrong:
+        raise ValueError(f"{', '.join(wrong)} do{'es' if len(wrong) == 1 else ''} not apply "
+                         f"to --mode {mode}")
+    if mode == "iso":
+        return dict(iso=0.5 if args.iso is None else args.iso)
+    settings: dict = {}
+    if mode == "dvr" and args.shade:
+        settings["shading"] = Shading()
+    name = args.tf or ("gray" if mode == "dvr" else None)
+    if name is None:
+        if args.opacity is not None or args.tf_range is not None:
+            raise ValueError("--opacity and --tf-range shape a colormap --tf; name one")
+        settings["window"] = args.window
+        return settings
+    if name.lower().endswith(".json"):
+        if args.opacity is not None or args.tf_range is not None:
+            raise ValueError("--opacity and --tf-range go with a colormap name, not a file")
+        settings["tf"] = TransferFunction.load(name)
+        return settings
+    lo, hi = volume.value_range
+    points = args.opacity or [((lo + hi) / 2, 0.0), (hi, 0.5)]
+    settings["tf"] = TransferFunction.from_colormap(name, points, args.tf_range)
+    return settings
+
+
 def add_progress(parser: argparse.ArgumentParser) -> None:
     """--progress / --no-progress; `show_progress(args)` reads it."""
     bar = parser.add_mutually_exclusive_group()

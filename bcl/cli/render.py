@@ -7,19 +7,21 @@ from . import args as shared
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("render", help="render an iso-surface to an image file (PNG, EXR, ...)")
+    p = sub.add_parser("render", help="render an iso-surface, a direct volume rendering or a "
+                                      "maximum intensity projection to an image file")
     p.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
     p.add_argument("--filter", default=None,
                    help="box-nearest, box-linear (default for BCC), bspline-linear, dc-linear, "
                         "cc-trilinear (default for CC), analytic")
-    p.add_argument("--iso", type=float, default=0.5, help="iso-value (0.5)")
+    shared.add_mode(p)
     p.add_argument("--size", type=shared.size, default=(512, 512), help="WIDTHxHEIGHT (512x512)")
     p.add_argument(
         "--out", default="frame.png", help="output image (frame.png); format from the extension"
     )
     p.add_argument(
         "--depth",
-        help="also write the depth map (eye-to-hit distance, inf on a miss), e.g. depth.exr",
+        help="also write the depth map (eye to the hit, the first visible sample or the "
+        "maximum; inf where nothing shows), e.g. depth.exr",
     )
     p.add_argument("--azimuth", type=float, default=30.0, help="degrees from +x towards +y (30)")
     p.add_argument("--elevation", type=float, default=20.0, help="degrees above the x-y plane (20)")
@@ -31,8 +33,10 @@ def add_parser(sub) -> None:
         "--step", type=float, default=None, help="marching step in world units (half a voxel)"
     )
     p.add_argument(
-        "--no-refine", action="store_true", help="no bisection of hits (as in the paper)"
+        "--no-refine", action="store_true", help="mode iso: no bisection of hits (as in the paper)"
     )
+    p.add_argument("--no-skipping", action="store_true",
+                   help="visit every block (empty-space skipping off; the image is the same)")
     shared.add_storage(p)
     shared.add_device(p)
     p.add_argument(
@@ -66,12 +70,12 @@ def run(args: argparse.Namespace) -> int:
         else Camera.orbit(frame.target, args.azimuth, args.elevation, args.distance, args.fov)
     )
     device = shared.device(args)
-    kw = dict(
-        iso=args.iso, camera=camera, size=args.size, step=args.step, refine=not args.no_refine
-    )
+    kw = dict(camera=camera, size=args.size, step=args.step, refine=not args.no_refine,
+              **shared.mode_settings(args, volume))
 
     def renderer(name: str | None) -> Renderer:
-        return Renderer(volume, name, device=device, storage=args.storage)
+        return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
+                        skipping=not args.no_skipping)
 
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []

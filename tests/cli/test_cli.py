@@ -87,3 +87,49 @@ def test_render_bad_size_is_a_usage_error(capsys):
     with pytest.raises(SystemExit):
         bcl.cli.main(["render", "--size", "big"])
     assert "WIDTHxHEIGHT" in capsys.readouterr().err
+
+
+def test_render_modes_write_what_the_api_renders(tmp_path):
+    """dvr through a colormap or a JSON file, mip through a window: the files hold the API's
+    frames (8-bit PNG, un-premultiplied on write and premultiplied again on read)."""
+    from bcl.files.images import read_image
+
+    ml = bcl.datasets.marschner_lobb(64)
+    camera = bcl.Camera.framing(ml.bounds)
+    tf = bcl.TransferFunction.from_colormap("bone", [(0.4, 0), (0.8, 0.6)])
+    spec = tmp_path / "tf.json"
+    tf.save(spec)
+    runs = [(["--mode", "dvr", "--tf", "bone", "--opacity", "0.4:0,0.8:0.6"], dict(tf=tf)),
+            (["--mode", "dvr", "--tf", str(spec)], dict(tf=tf)),
+            (["--mode", "mip", "--window", "0.6,0.5"], dict(window=(0.6, 0.5)))]
+    for i, (flags, settings) in enumerate(runs):
+        out = tmp_path / f"f{i}.png"
+        assert bcl.cli.main(["render", "--size", "40x30", "--out", str(out), *flags]) == 0
+        mode = flags[1]
+        want = bcl.render(ml, "box-linear", mode=mode, camera=camera, size=(40, 30), **settings)
+        np.testing.assert_allclose(read_image(out), want, atol=2 / 255)
+        assert want[..., 3].any()
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--mode", "dvr", "--iso", "0.3"], "--iso does not apply to --mode dvr"),
+    (["--mode", "iso", "--tf", "bone"], "--tf does not apply"),
+    (["--mode", "mip", "--shade"], "--shade does not apply"),
+    (["--mode", "mip", "--opacity", "0:0,1:1"], "colormap --tf"),
+    (["--mode", "mip", "--window", "0.5,0"], "positive width"),
+    (["--mode", "dvr", "--tf", "no-such-map"], "unknown colormap"),
+    (["--mode", "dvr", "--tf", "missing.json"], "cannot read"),
+])
+def test_render_mode_mistakes_are_one_line_errors(flags, words, tmp_path, capsys):
+    assert bcl.cli.main(["render", "--size", "8x8", "--out", str(tmp_path / "f.png"),
+                         *flags]) == 2
+    assert words in capsys.readouterr().err
+    assert not (tmp_path / "f.png").exists()
+
+
+@pytest.mark.parametrize("flags", [["--mode", "volume"], ["--mode", "mip", "--window", "1"],
+                                   ["--mode", "dvr", "--opacity", "1:2:3"]])
+def test_render_mode_usage_errors(flags, capsys):
+    with pytest.raises(SystemExit):
+        bcl.cli.main(["render", *flags])
+    assert "error" in capsys.readouterr().err
