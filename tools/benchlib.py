@@ -5,8 +5,10 @@ from __future__ import annotations
 import json
 import os
 import platform
+import statistics
 import sys
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Hashable
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +22,23 @@ RESULTS = Path(__file__).resolve().parent.parent / "docs" / "results"
 def rate(run: Callable[[], object], n: int, repeats: int) -> float:
     """Million items per second: n over the median time of `repeats` runs after a warm-up."""
     return n / median_seconds(run, repeats) / 1e6
+
+
+def interleaved_rates(runs: dict[Hashable, Callable[[], object]], repeats: int) -> dict:
+    """Calls per second of each run: 1 / the median of `repeats` timed calls after one warm-up,
+    the runs taken in turn (round-robin), so that the noise of a shared machine falls on all
+    of them alike and their ratios hold within one call of this."""
+    if repeats < 1:
+        raise ValueError(f"repeats must be at least 1, got {repeats}")
+    for run in runs.values():
+        run()
+    times: dict[Hashable, list[float]] = {key: [] for key in runs}
+    for _ in range(repeats):
+        for key, run in runs.items():
+            t0 = time.perf_counter()
+            run()
+            times[key].append(time.perf_counter() - t0)
+    return {key: 1.0 / statistics.median(t) for key, t in times.items()}
 
 
 def environment(device=None) -> dict:
