@@ -24,7 +24,8 @@ VIEW_FIELDS = (
     ("material", "ambient, diffuse, specular, shininess"), ("color", "surface rgb"),
     ("tf", "transfer function: value lo, (K - 1) / (hi - lo), K entries"),
     ("tf_opaque", "table indices at or beyond which all entries are transparent: below, above"),
-    ("composite", "dvr: reference step, termination opacity, shade (0 or 1)"),
+    ("composite", "dvr: 1 / reference step, termination opacity, shade (0 or 1), "
+                  "step / reference step"),
     ("window", "mip: level - width / 2, 1 / width, colour from the transfer function (0 or 1)"),
     ("blocks", "empty-space skipping: a-cells per block side, blocks along x, y, z"),
 )

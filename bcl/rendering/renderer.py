@@ -198,7 +198,7 @@ class Renderer:
         height: int,
         shading: Shading,
         tf: TransferFunction | None,
-        composite: tuple[float, float, bool],
+        composite: tuple[float, float, bool, float],
         window: tuple[float, float] | None,
     ) -> np.ndarray:
         f, r, u = camera.basis()
@@ -318,7 +318,7 @@ class Renderer:
 
         march = (iso, step, delta, refine_steps if refine else 0)
         reference = tf.reference_step if tf is not None and tf.reference_step else 0.5 * hmin
-        composite = (reference, termination, shading is not None)
+        composite = (1.0 / reference, termination, shading is not None, step / reference)
         view = self._view(camera, march, width, height, shading or Shading(), tf, composite,
                           window)
         ctx, queue, mf = dev.context, dev.queue, cl.mem_flags

@@ -85,34 +85,36 @@ __kernel void bcl_render(BCL_VOLUME_TYPE vol, int4 dims, __constant bcl_view *vi
             float inv_step = 1.0f / step;
             bool done = false;
             while (!done && k <= n) {
-                if (!w.inside) {   /* rounding may leave samples past the grid: march them */
-                    bcl_march(&s, &ray, &k, n, n, step, &tp, &vp, BCL_RAY_ARGS);
-                    break;
+                /* march samples k..k_last, then go on after sample jump_to if it is ahead */
+                int k_last = n, jump_to = 0;
+                if (w.inside) {   /* else rounding left samples past the grid: march them */
+                    k_last = bcl_last_sample_before(bcl_walk_exit(&w), t0, t1, inv_step, n);
+                    if (k > k_last) {              /* no sample left in this block */
+                        bcl_walk_next(&w);
+                        continue;
+                    }
+                    if (!w.jumps ||
+                        BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS)) {
+                        bcl_walk_next(&w);
+                    } else {
+                        /* A run of blocks that cannot matter, joined across clean crossings:
+                         * march the samples near its entry, jump those inside it; the ones
+                         * near its exit go with the block that ended it (rendering/skip.h). */
+                        float t_from = bcl_walk_from(&w), t_to;
+                        do {
+                            t_to = bcl_walk_to(&w);
+                        } while (bcl_walk_next(&w) && w.inside &&
+                                 !BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS));
+                        int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
+                        jump_to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
+                        if (from > jump_to) jump_to = 0;   /* too short to jump anything */
+                        k_last = jump_to > 0 ? from - 1 : k - 1;
+                    }
                 }
-                int k_last = bcl_last_sample_before(bcl_walk_exit(&w), t0, t1, inv_step, n);
-                if (k > k_last) {              /* no sample left in this block */
-                    bcl_walk_next(&w);
-                    continue;
-                }
-                if (!w.jumps ||
-                    BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS)) {
-                    done = bcl_march(&s, &ray, &k, k_last, n, step, &tp, &vp, BCL_RAY_ARGS);
-                    bcl_walk_next(&w);
-                    continue;
-                }
-                /* A run of blocks that cannot matter, joined across clean crossings: jump the
-                 * samples inside it, after marching those near its entry (rendering/skip.h). */
-                float t_from = bcl_walk_from(&w), t_to;
-                do {
-                    t_to = bcl_walk_to(&w);
-                } while (bcl_walk_next(&w) && w.inside &&
-                         !BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS));
-                int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
-                int to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
-                if (from <= to && to >= k &&
-                    !(done = bcl_march(&s, &ray, &k, from - 1, n, step, &tp, &vp, BCL_RAY_ARGS))) {
-                    k = to + 1;
-                    tp = bcl_sample_t(to, n, t0, t1, step);
+                done = bcl_march(&s, &ray, &k, k_last, n, step, &tp, &vp, BCL_RAY_ARGS);
+                if (!done && jump_to >= k) {
+                    k = jump_to + 1;
+                    tp = bcl_sample_t(jump_to, n, t0, t1, step);
                     vp = NAN;
                 }
             }

@@ -1,7 +1,7 @@
 /* Mode dvr: front-to-back emission-absorption compositing through the transfer function.
  * Sample k stands for the segment from the previous sample to it; its opacity is corrected
  * for the segment's length, alpha' = 1 - (1 - alpha)^(length / reference step), with
- * view->composite = (reference step, termination opacity, shade, 0). The colour, optionally
+ * view->composite = (1 / reference step, termination opacity, shade, step / reference step). The colour, optionally
  * Blinn-Phong shaded with the filter's gradient, comes out premultiplied by alpha; depth is
  * the distance to the first sample with non-zero opacity. */
 
@@ -22,7 +22,9 @@ inline bool bcl_dvr_step(bcl_dvr_state *s, const bcl_ray *ray, float tp, float v
     if (bcl_tf_beyond(view, x)) return false;   /* transparent: no lookup, nothing added */
     float4 c = bcl_tf_at(tf, view, x);
     if (c.w > 0.0f) {              /* transparent samples cost no gradient and add nothing */
-        float ratio = (t - tp) / view->composite.x;   /* 1 on a full step at the reference */
+        /* segment / reference step: a full step's ratio is known (1 by default), only the
+         * last segment, ending on the exit point, is shorter */
+        float ratio = t == ray->t1 ? (t - tp) * view->composite.x : view->composite.w;
         float alpha = ratio == 1.0f ? c.w : 1.0f - pow(1.0f - c.w, ratio);
         float3 rgb = c.xyz;
         if (view->composite.z != 0.0f) {
