@@ -103,7 +103,7 @@ __kernel void bcl_render(BCL_VOLUME_TYPE vol, int4 dims, __constant bcl_view *vi
                         float t_from = bcl_walk_from(&w), t_to;
                         do {
                             t_to = bcl_walk_to(&w);
-                        } while (bcl_walk_next(&w) && w.inside &&
+                        } while (bcl_walk_next_clean(&w) && w.inside &&
                                  !BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS));
                         int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
                         jump_to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);

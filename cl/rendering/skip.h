@@ -71,19 +71,29 @@ inline float bcl_walk_to(const bcl_walk *w) {
     return fmin(fmin(t.x, t.y), t.z);
 }
 
-/* On to the next block, across the face the ray leaves the current one by; true when the
- * crossing is clean (every other axis's faces at least their margin away in t). */
-inline bool bcl_walk_next(bcl_walk *w) {
+/* On to the next block, across the face the ray leaves the current one by; *clean tells
+ * whether the crossing is clean (every other axis's faces at least their margin away in t),
+ * where the caller asks (a run of blocks that cannot matter). */
+inline void bcl_walk_step(bcl_walk *w, bool *clean) {
     float3 t = w->t_next;
     float tc = fmin(fmin(t.x, t.y), t.z);
     int axis = t.x == tc ? 0 : (t.y == tc ? 1 : 2);
     int3 e = bcl_axis(axis) != 0;
-    bool clean = all(((tc - w->t_last >= w->margin) & (t - tc >= w->margin)) | e);
+    if (clean) *clean = all(((tc - w->t_last >= w->margin) & (t - tc >= w->margin)) | e);
     w->block = select(w->block, w->block + w->up, e);
     w->t_last = select(w->t_last, t, e);
     w->t_next = select(t, w->block * w->q_inv + w->c_next, e);
     w->index += axis == 0 ? w->stride.x : (axis == 1 ? w->stride.y : w->stride.z);
-    w->inside = all(w->block >= 0.0f & w->block <= w->last);
+    float b = axis == 0 ? w->block.x : (axis == 1 ? w->block.y : w->block.z);
+    float last = axis == 0 ? w->last.x : (axis == 1 ? w->last.y : w->last.z);
+    w->inside = b >= 0.0f && b <= last;   /* only the stepped axis can leave the grid */
+}
+
+inline void bcl_walk_next(bcl_walk *w) { bcl_walk_step(w, 0); }
+
+inline bool bcl_walk_next_clean(bcl_walk *w) {
+    bool clean;
+    bcl_walk_step(w, &clean);
     return clean;
 }
 
