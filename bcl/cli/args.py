@@ -61,7 +61,8 @@ def control_points(text: str) -> list[tuple[float, float]]:
 
 def add_mode(parser: argparse.ArgumentParser) -> None:
     """--mode and its settings: --iso (iso), --tf, --opacity, --tf-range (dvr, mip),
-    --window (mip), --shade (dvr); `mode_settings(args, volume)` reads them."""
+    --window (mip), --shade, --preintegrated (dvr); `mode_settings(args, volume)` reads
+    them."""
     from ..rendering.modes import MODES
 
     parser.add_argument("--mode", choices=list(MODES), default="iso",
@@ -82,6 +83,9 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
                         help="LEVEL,WIDTH: the grey window of mode mip (default: the data range)")
     parser.add_argument("--shade", action="store_true",
                         help="mode dvr: Blinn-Phong shading with the filter's gradient")
+    parser.add_argument("--preintegrated", action="store_true",
+                        help="mode dvr: pre-integrated transfer function (a coarser step "
+                             "matches a finer one)")
 
 
 def mode_settings(args: argparse.Namespace, volume) -> dict:
@@ -93,8 +97,10 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     mode = args.mode
     given = {"--iso": args.iso is not None, "--tf": args.tf is not None,
              "--opacity": args.opacity is not None, "--tf-range": args.tf_range is not None,
-             "--window": args.window is not None, "--shade": args.shade}
-    allowed = {"iso": {"--iso"}, "dvr": {"--tf", "--opacity", "--tf-range", "--shade"},
+             "--window": args.window is not None, "--shade": args.shade,
+             "--preintegrated": args.preintegrated}
+    allowed = {"iso": {"--iso"},
+               "dvr": {"--tf", "--opacity", "--tf-range", "--shade", "--preintegrated"},
                "mip": {"--tf", "--opacity", "--tf-range", "--window"}}[mode]
     wrong = [name for name, on in given.items() if on and name not in allowed]
     if wrong:
@@ -105,6 +111,8 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     settings: dict = {}
     if mode == "dvr" and args.shade:
         settings["shading"] = Shading()
+    if args.preintegrated:
+        settings["preintegrated"] = True
     name = args.tf or ("gray" if mode == "dvr" else None)
     if name is None:
         if args.opacity is not None or args.tf_range is not None:

@@ -26,7 +26,7 @@ from .blocks import BLOCK_CELLS, ROUNDING, block_grid
 from .camera import Camera
 from .modes import Mode, get_mode
 from .shading import Shading
-from .transfer import TransferFunction
+from .transfer import PRE_ENTRIES, TransferFunction
 
 MAX_STEPS_PER_RAY = 100_000
 MAX_REFINE_STEPS = 64
@@ -135,6 +135,8 @@ class Renderer:
         # without a transfer function (iso, mip through a window): a placeholder of its type
         self._no_tf = self._tf_memory(TransferFunction(np.zeros((2, 4)), (0, 1)))
         self._tf = None
+        self._no_pre = _placeholder(dev)
+        self._pre: tuple[TransferFunction, float, cl.Buffer] | None = None
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
@@ -158,6 +160,19 @@ class Renderer:
             nxt = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=tf.next_opaque())
             self._tf = (tf, table, nxt)
         return self._tf[1], self._tf[2]
+
+    def _pre_memory(self, tf: TransferFunction | None, ratio: float) -> cl.Buffer:
+        """The pre-integrated table for segments of `ratio` reference steps on the device;
+        made once per transfer function and ratio (the last one is kept)."""
+        if tf is None:
+            return self._no_pre
+        if self._pre is None or self._pre[0] is not tf or self._pre[1] != ratio:
+            table = tf.preintegrated(ratio)
+            self.device.check_buffer(table.nbytes, "a pre-integrated transfer function")
+            mem = cl.Buffer(self.device.context, cl.mem_flags.READ_ONLY |
+                            cl.mem_flags.COPY_HOST_PTR, hostbuf=table)
+            self._pre = (tf, ratio, mem)
+        return self._pre[2]
 
     def _settings(self, iso: float | None, tf: TransferFunction | None,
                   window: Sequence[float] | None) -> tuple[float, TransferFunction | None,
@@ -200,6 +215,7 @@ class Renderer:
         tf: TransferFunction | None,
         composite: tuple[float, float, bool, float],
         window: tuple[float, float] | None,
+        preintegrated: bool,
     ) -> np.ndarray:
         f, r, u = camera.basis()
         (x0, x1), (y0, y1), (z0, z1) = self.volume.bounds
@@ -210,6 +226,10 @@ class Renderer:
             tf_lookup = (lo, (len(tf) - 1) / (hi - lo), len(tf))
             first, last = tf.opaque_span()
             tf_opaque = (first - 1, last + 1)   # indices at or beyond: transparent
+        tf_pre = (0.0, 0.0, 0.0)
+        if preintegrated:
+            entries = min(len(tf), PRE_ENTRIES)
+            tf_pre = (entries, (entries - 1) / (len(tf) - 1), 1.0)
         level, wwidth = window if window is not None else (0.0, 1.0)
         return pack(
             VIEW_DTYPE,
@@ -227,6 +247,7 @@ class Renderer:
             color=s.color,
             tf=tf_lookup,
             tf_opaque=tf_opaque,
+            tf_pre=tf_pre,
             composite=composite,
             window=(level - wwidth / 2, 1.0 / wwidth, float(window is None and tf is not None)),
             blocks=(self._cells, *self._block_shape),
@@ -247,6 +268,7 @@ class Renderer:
         tf: TransferFunction | None = None,
         window: Sequence[float] | None = None,
         termination_opacity: float = TERMINATION_OPACITY,
+        preintegrated: bool = False,
     ):
         """One frame: an (H, W, 4) float32 RGBA image, premultiplied (transparent black where
         the ray shows nothing) and, with `return_depth`, an (H, W) float32 depth (distance
@@ -259,7 +281,10 @@ class Renderer:
         - dvr: emission-absorption through transfer function `tf`, opacity corrected for
           the step; a ray stops once `termination_opacity` opaque; `shading` (default None:
           unshaded) shades each sample with the filter's gradient in the TF's colour; depth
-          to the first sample with non-zero opacity.
+          to the first sample with non-zero opacity. `preintegrated` composites each
+          segment from a table of the transfer function integrated between the values at
+          its two ends (Engel et al. 2001; made once per transfer function and step, about
+          a second in numpy): a coarser step then matches a finer one (docs/rendering.md).
         - mip: the maximum along the ray through `window` = (level, width) in data units
           (grey, alpha 1; default the data range) or through `tf`'s RGBA; depth to the
           first sample reaching the maximum.
@@ -271,6 +296,8 @@ class Renderer:
             raise TypeError(f"camera must be a bcl.Camera, not {type(camera).__name__}")
         iso, tf, window = self._settings(iso, tf, window)
         mode = self.mode.name
+        if preintegrated and mode != "dvr":
+            raise ValueError(f"preintegrated is a setting of mode 'dvr', not of mode {mode!r}")
         if shading is None and mode == "iso":
             shading = Shading()
         hmin = min(volume.spacing)
@@ -320,7 +347,7 @@ class Renderer:
         reference = tf.reference_step if tf is not None and tf.reference_step else 0.5 * hmin
         composite = (1.0 / reference, termination, shading is not None, step / reference)
         view = self._view(camera, march, width, height, shading or Shading(), tf, composite,
-                          window)
+                          window, bool(preintegrated))
         ctx, queue, mf = dev.context, dev.queue, cl.mem_flags
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
         if (width, height) not in self._outputs:
@@ -332,9 +359,10 @@ class Renderer:
             }
         rgba_buf, depth_buf = self._outputs[(width, height)]
         table, next_opaque = self._tf_memory(tf)
+        pre = self._pre_memory(tf, step / reference) if preintegrated else self._no_pre
         global_size = (-(-width // 8) * 8, -(-height // 8) * 8)
         self._kernel(queue, global_size, None, self._mem, self._dims, view_buf, self._blocks,
-                     table, next_opaque, rgba_buf, depth_buf)
+                     table, next_opaque, pre, rgba_buf, depth_buf)
         cl.enqueue_copy(queue, rgba, rgba_buf)
         cl.enqueue_copy(queue, depth, depth_buf)
         return (rgba, depth) if return_depth else rgba
@@ -371,6 +399,7 @@ def render(
     window: Sequence[float] | None = None,
     termination_opacity: float = TERMINATION_OPACITY,
     skipping: bool = True,
+    preintegrated: bool = False,
 ):
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. `early_termination=False` marches every ray to its end and
@@ -383,4 +412,5 @@ def render(
     return renderer.frame(
         camera, size, iso, step, refine, return_depth, shading, gradient_delta, refine_steps,
         tf=tf, window=window, termination_opacity=termination_opacity,
+        preintegrated=preintegrated,
     )

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 MAX_ENTRIES = 4096     # a 1-D image this wide fits every OpenCL device
+PRE_ENTRIES = 256      # a pre-integrated table is P x P, P = min(K, PRE_ENTRIES)
 JSON_KEYS = ("colormap", "opacity", "value_range", "samples", "table", "reference_step")
 
 
@@ -70,6 +71,7 @@ class TransferFunction:
         self.table.flags.writeable = False
         self.value_range = _value_range(value_range)
         self.reference_step = _positive_or_none("reference_step", reference_step)
+        self._preintegrated: dict[float, np.ndarray] = {}   # ratio -> table, made once
 
     @classmethod
     def from_colormap(cls, name: str, opacity: Sequence[Sequence[float]],
@@ -157,6 +159,41 @@ class TransferFunction:
         if self.reference_step is not None:
             spec["reference_step"] = self.reference_step
         return write_text(path, json.dumps(spec))
+
+    def preintegrated(self, ratio: float) -> np.ndarray:
+        """(P, P, 4) float32 pre-integrated table (Engel et al. 2001) for segments `ratio`
+        reference steps long: entry [f, b] is the premultiplied RGBA of a segment whose value
+        runs linearly from the table position f (front) to b (back), P = min(K, 256)
+        positions spanning the value range; composited front to back from 2 (P - 1) + 2
+        point samples (midpoints), each opacity corrected to its share of the segment, so
+        every table entry between f and b is met. Made once per ratio (about a second)."""
+        ratio = float(ratio)
+        if not (math.isfinite(ratio) and ratio > 0):
+            raise ValueError(f"ratio must be a positive number of reference steps, got {ratio}")
+        if ratio not in self._preintegrated:
+            table = self._integrate(ratio)
+            table.flags.writeable = False
+            self._preintegrated[ratio] = table
+        return self._preintegrated[ratio]
+
+    def _integrate(self, ratio: float) -> np.ndarray:
+        p = min(len(self), PRE_ENTRIES)
+        x = np.linspace(0.0, len(self) - 1.0, p)       # positions, in table entries
+        front, back = x[:, None], x[None, :]
+        table = self.table.astype(np.float64)
+        m = 2 * (p - 1) + 2
+        colour = np.zeros((p, p, 3))
+        transmitted = np.ones((p, p))
+        for u in (np.arange(m) + 0.5) / m:
+            at = front + (back - front) * u
+            i = np.minimum(at.astype(int), len(self) - 2)
+            w = (at - i)[..., None]
+            rgba = table[i] * (1 - w) + table[i + 1] * w      # linear between entries
+            alpha = 1.0 - (1.0 - rgba[..., 3]) ** (ratio / m)
+            colour += (transmitted * alpha)[..., None] * rgba[..., :3]
+            transmitted *= 1.0 - alpha
+        return np.concatenate([colour, (1.0 - transmitted)[..., None]], axis=-1).astype(
+            np.float32)
 
     def __call__(self, values: np.ndarray | float) -> np.ndarray:
         """(..., 4) RGBA at `values` (data units), interpolated as the kernel does."""

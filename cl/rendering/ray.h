@@ -18,10 +18,11 @@
 #define BCL_TF_TYPE __global const float4 *restrict
 #endif
 
-/* Every piece takes the volume (for BCL_VALUE), the view and the transfer function. */
+/* Every piece takes the volume (for BCL_VALUE), the view and the transfer function: its
+ * table, the next-opaque index, and the pre-integrated (P x P) table of segments. */
 #define BCL_RAY_PARAMS BCL_VOLUME_PARAMS, __constant bcl_view *view, BCL_TF_TYPE tf, \
-                       __global const int *restrict tf_next
-#define BCL_RAY_ARGS BCL_VOLUME_ARGS, view, tf, tf_next
+                       __global const int *restrict tf_next, __global const float4 *restrict pre
+#define BCL_RAY_ARGS BCL_VOLUME_ARGS, view, tf, tf_next, pre
 
 /* A ray inside the box: eye + t dir for t in [t0, t1] (world units), tnear the entry
  * distances of the three slabs (the face it entered through has tnear == t0). */

@@ -10,6 +10,9 @@
  *                                            finished
  *   bool   bcl_<mode>_matters(s, range, ...) whether a block whose values lie in range
  *                                            (min, max) can change the result
+ *   int    bcl_<mode>_pairs(view)            1 if the segment into a sample that cannot
+ *                                            matter still may (its step reads vp, as a
+ *                                            pre-integrated one): a jump then keeps it
  *   float4 bcl_<mode>_finish(s, ray, &depth, ...)  the pixel (premultiplied RGBA)
  * Rays that miss the box are transparent black at depth INFINITY.
  * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
@@ -44,6 +47,7 @@ inline bool bcl_march(BCL_PIECE(_state) *s, const bcl_ray *ray, int *k, int k_la
 __kernel void bcl_render(BCL_VOLUME_TYPE vol, int4 dims, __constant bcl_view *view,
                          __global const float2 *restrict blocks, BCL_TF_TYPE tf,
                          __global const int *restrict tf_next,
+                         __global const float4 *restrict pre,
                          __global float4 *restrict rgba, __global float *restrict depth) {
     int col = get_global_id(0), row = get_global_id(1);
     int width = (int)view->image.x, height = (int)view->image.y;
@@ -105,7 +109,10 @@ __kernel void bcl_render(BCL_VOLUME_TYPE vol, int4 dims, __constant bcl_view *vi
                             t_to = bcl_walk_to(&w);
                         } while (bcl_walk_next_clean(&w) && w.inside &&
                                  !BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS));
-                        int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
+                        /* a piece whose step reads the sample before keeps the segment
+                         * into the run: it may start outside */
+                        int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n) +
+                                   BCL_PIECE(_pairs)(view);
                         jump_to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
                         if (from > jump_to) jump_to = 0;   /* too short to jump anything */
                         k_last = jump_to > 0 ? from - 1 : k - 1;

@@ -32,6 +32,18 @@ inline bool bcl_tf_beyond(__constant bcl_view *view, float x) {
     return x <= view->tf_opaque.x || x >= view->tf_opaque.y;
 }
 
+/* The pre-integrated RGBA (premultiplied) of a full-step segment whose value runs from
+ * table index xf to xb: bilinear in the P x P table of view->tf_pre = (P, (P - 1) / (K - 1)). */
+inline float4 bcl_tf_segment(__global const float4 *restrict pre, __constant bcl_view *view,
+                             float xf, float xb) {
+    int p = (int)view->tf_pre.x;
+    float2 q = (float2)(xf, xb) * view->tf_pre.y;
+    int2 i = min(convert_int2(q), p - 2);
+    float2 w = q - convert_float2(i);
+    __global const float4 *row = pre + i.x * p + i.y;
+    return mix(mix(row[0], row[1], w.y), mix(row[p], row[p + 1], w.y), w.x);
+}
+
 /* True when every value in range = (min, max) has zero opacity: the range lies beyond the
  * opaque entries (view->tf_opaque), or all the entries its values interpolate between are
  * transparent (tf_next: the first non-transparent entry). The same index as the lookup. */

@@ -101,6 +101,8 @@ def test_render_modes_write_what_the_api_renders(tmp_path):
     tf.save(spec)
     runs = [(["--mode", "dvr", "--tf", "bone", "--opacity", "0.4:0,0.8:0.6"], dict(tf=tf)),
             (["--mode", "dvr", "--tf", str(spec)], dict(tf=tf)),
+            (["--mode", "dvr", "--tf", str(spec), "--preintegrated"],
+             dict(tf=tf, preintegrated=True)),
             (["--mode", "mip", "--window", "0.6,0.5"], dict(window=(0.6, 0.5)))]
     for i, (flags, settings) in enumerate(runs):
         out = tmp_path / f"f{i}.png"
@@ -115,6 +117,7 @@ def test_render_modes_write_what_the_api_renders(tmp_path):
     (["--mode", "dvr", "--iso", "0.3"], "--iso does not apply to --mode dvr"),
     (["--mode", "iso", "--tf", "bone"], "--tf does not apply"),
     (["--mode", "mip", "--shade"], "--shade does not apply"),
+    (["--mode", "iso", "--preintegrated"], "--preintegrated does not apply"),
     (["--mode", "mip", "--opacity", "0:0,1:1"], "colormap --tf"),
     (["--mode", "mip", "--window", "0.5,0"], "positive width"),
     (["--mode", "dvr", "--tf", "no-such-map"], "unknown colormap"),

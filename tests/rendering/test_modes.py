@@ -185,6 +185,43 @@ def test_dvr_gradient_shading_darkens_by_the_light_angle(ml, device):
     assert lit[..., :3].mean() < 0.8 * flat[..., :3].mean()
 
 
+def test_preintegrated_dvr_matches_numpy_segment_integration(ml, device):
+    """Each segment's value linear between its end samples (clamped to the table's range),
+    integrated by numpy from 64 subsamples per segment: the kernel's table is exact at its
+    nodes (one per entry), bilinear between them, and scales the shorter last segment by the
+    power law; measured max 2.8e-4 on this smooth table."""
+    step = 0.5 * min(ml.spacing)
+    ref = composite(bcl.signals.marschner_lobb, CAMERA.eye, DIRS, ml.bounds, step, TF.table,
+                    TF.value_range, step, subsamples=64)
+    img = bcl.render(ml, "analytic", mode="dvr", tf=TF, camera=CAMERA, size=(W, H),
+                     early_termination=False, preintegrated=True, device=device)
+    np.testing.assert_allclose(img, ref, rtol=0, atol=1e-3)
+
+
+BAND = bcl.TransferFunction.from_colormap(
+    "viridis", [(0.40, 0), (0.45, 0.0), (0.47, 0.6), (0.49, 0), (0.6, 0)], value_range=(0, 1))
+
+
+def test_preintegration_matches_a_finer_step_on_a_narrow_band(ml, device):
+    """A narrow opaque band (0.45-0.49) that point samples step over: against the converged
+    image (point samples at step / 32), pre-integration at step s is closer than point
+    sampling at s (measured RMS 0.020 vs 0.046) and at s / 2 about as close as point
+    sampling at s / 4 (0.0069 vs 0.0062): it saves about half the steps
+    (tools/preintegration_steps.py)."""
+    step = 0.5 * min(ml.spacing)
+    tf = bcl.TransferFunction(BAND.table, BAND.value_range, reference_step=step)
+    kw = dict(mode="dvr", tf=tf, camera=CAMERA, size=(W, H), early_termination=False,
+              device=device)
+    fine = bcl.render(ml, "analytic", step=step / 32, **kw)
+
+    def rms(k, pre):
+        img = bcl.render(ml, "analytic", step=step / k, preintegrated=pre, **kw)
+        return np.sqrt(((img - fine) ** 2).mean())
+
+    assert rms(1, True) < 0.6 * rms(1, False)
+    assert rms(2, True) < 1.3 * rms(4, False)
+
+
 def test_renderer_modes_build_once_and_take_their_settings(ml, device, monkeypatch):
     import bcl.rendering.renderer as module
 

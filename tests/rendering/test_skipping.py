@@ -110,9 +110,11 @@ def cameras(volume):
             bcl.Camera((face_x, y1 + 6, (z0 + z1) / 2), (face_x, y0, (z0 + z1) / 2), (0, 0, 1), 25)]
 
 
+THIN_TF = bcl.TransferFunction.from_colormap("viridis", [(0.05, 0), (0.6, 0.8)])
 MODES = {
     "iso": dict(iso=0.1),
-    "dvr": dict(tf=bcl.TransferFunction.from_colormap("viridis", [(0.05, 0), (0.6, 0.8)])),
+    "dvr": dict(tf=THIN_TF),
+    "dvr-preintegrated": dict(tf=THIN_TF, preintegrated=True),
     "mip": dict(),
 }
 
@@ -123,8 +125,8 @@ def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
     """Bit for bit: skipping jumps only samples whose values cannot matter, of the same
     sequence, so the image and depth are identical with and without it."""
     vol = thin_features()
-    kw = dict(mode=mode, return_depth=True, size=(31, 23), device=device, storage="buffer",
-              **MODES[mode])
+    kw = dict(mode=mode.split("-")[0], return_depth=True, size=(31, 23), device=device,
+              storage="buffer", **MODES[mode])
     seen = []
     for camera in cameras(vol):
         on = bcl.render(vol, name, camera=camera, **kw)
@@ -140,18 +142,19 @@ def stent():
     return bcl.datasets.stent()
 
 
+STENT_TF = bcl.TransferFunction.from_colormap("bone", [(8, 0), (12, 0.3), (30, 0.9)])
 STENT = {
     "iso": dict(iso=10.0),
-    "dvr": dict(tf=bcl.TransferFunction.from_colormap("bone", [(8, 0), (12, 0.3), (30, 0.9)]),
-                shading=bcl.Shading()),
+    "dvr": dict(tf=STENT_TF, shading=bcl.Shading()),
+    "dvr-preintegrated": dict(tf=STENT_TF, preintegrated=True),
     "mip": dict(window=(15, 30)),
 }
 
 
 @pytest.mark.parametrize("mode", STENT)
 def test_skipping_changes_no_pixel_on_the_stent(mode, stent, device, storage):
-    kw = dict(mode=mode, return_depth=True, size=(96, 80), device=device, storage=storage,
-              **STENT[mode])
+    kw = dict(mode=mode.split("-")[0], return_depth=True, size=(96, 80), device=device,
+              storage=storage, **STENT[mode])
     for camera in (None, bcl.Camera.framing(stent.bounds, 110, -25)):
         on = bcl.render(stent, "box-linear", camera=camera, **kw)
         off = bcl.render(stent, "box-linear", camera=camera, skipping=False, **kw)

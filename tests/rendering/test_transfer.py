@@ -28,6 +28,21 @@ def test_lookup_is_linear_and_clamped():
                                [[0, 0, 0], [0, 0, 0], [0.5, 0.25, 0.5], [1, 0.5, 1], [1, 0.5, 1]])
 
 
+def test_preintegrated_table_of_constant_segments_is_the_point_table():
+    """A segment whose value stays at an entry composites to that entry's colour and opacity
+    corrected to the segment's length; one running across entries is their integral."""
+    tf = TransferFunction.from_colormap("magma", [(0, 0.1), (1, 0.9)], samples=16)
+    for ratio in (1.0, 0.5):
+        table = tf.preintegrated(ratio)
+        a = 1 - (1 - tf.table[:, 3].astype(float)) ** ratio
+        diagonal = table[np.arange(16), np.arange(16)]
+        np.testing.assert_allclose(diagonal[:, 3], a, atol=1e-6)
+        np.testing.assert_allclose(diagonal[:, :3], tf.table[:, :3] * a[:, None], atol=1e-6)
+    assert tf.preintegrated(1.0)[0, 15, 3] > tf.preintegrated(1.0)[0, 0, 3]
+    with pytest.raises(ValueError, match="ratio"):
+        tf.preintegrated(0.0)
+
+
 def test_transparency_and_the_next_opaque_entry():
     tf = TransferFunction([[0, 0, 0, a] for a in (0, 0, 0.5, 0, 0, 0.2)], (0, 5))
     assert list(tf.next_opaque()) == [2, 2, 2, 5, 5, 5]
@@ -117,6 +132,7 @@ TF = TransferFunction.from_colormap("gray", [(0.2, 0), (0.8, 0.5)])
     (dict(mode="mip", window=(np.nan, 1)), "finite level"),
     (dict(mode="dvr", tf=TF, termination_opacity=0), "termination_opacity"),
     (dict(mode="dvr", tf=TF, termination_opacity=1.5), "termination_opacity"),
+    (dict(mode="mip", tf=TF, preintegrated=True), "preintegrated is a setting of mode 'dvr'"),
 ])
 def test_bad_mode_settings(kw, words, device):
     ml = bcl.datasets.marschner_lobb(8)

@@ -51,21 +51,34 @@ def table_lookup(table, value_range, values) -> np.ndarray:
     return np.stack([np.interp(values, positions, table[:, c]) for c in range(4)], axis=-1)
 
 
-def composite(func, eye, dirs, bounds, step, table, value_range, reference_step) -> np.ndarray:
+def composite(func, eye, dirs, bounds, step, table, value_range, reference_step,
+              subsamples=0) -> np.ndarray:
     """(H, W, 4) premultiplied RGBA: front-to-back emission-absorption of func through the
     table, each sample standing for the segment from the one before, its opacity corrected
-    to 1 - (1 - a)^(length / reference_step); no early termination."""
+    to 1 - (1 - a)^(length / reference_step); no early termination. With `subsamples`, each
+    segment is instead integrated as a pre-integrated one: its value taken linear between
+    its two end samples (each clamped to value_range, as the table knows no values beyond),
+    composited from that many midpoint subsamples."""
     eye = np.asarray(eye, float)
     d = dirs.reshape(-1, 3)
     t0, t1 = clip(eye, d, bounds)
     out = np.zeros((len(d), 4))
     for p in np.nonzero(t0 <= t1)[0]:
         ts = samples(t0[p], t1[p], step)
-        rgba = table_lookup(table, value_range, func(*(eye + ts[:, None] * d[p]).T))
-        alpha = 1 - (1 - rgba[1:, 3]) ** (np.diff(ts) / reference_step)
+        v = func(*(eye + ts[:, None] * d[p]).T)
+        length = np.diff(ts)
+        if subsamples:
+            v = np.clip(v, *value_range)
+            u = (np.arange(subsamples) + 0.5) / subsamples
+            v = (v[:-1, None] + (v[1:] - v[:-1])[:, None] * u).ravel()
+            length = np.repeat(length / subsamples, subsamples)
+        else:
+            v = v[1:]
+        rgba = table_lookup(table, value_range, v)
+        alpha = 1 - (1 - rgba[:, 3]) ** (length / reference_step)
         transmitted = np.concatenate([[1.0], np.cumprod(1 - alpha)[:-1]])
         weight = transmitted * alpha
-        out[p] = [*(weight[:, None] * rgba[1:, :3]).sum(axis=0), weight.sum()]
+        out[p] = [*(weight[:, None] * rgba[:, :3]).sum(axis=0), weight.sum()]
     return out.reshape(*dirs.shape[:2], 4)
 
 

@@ -41,6 +41,9 @@ inline bool bcl_iso_matters(const bcl_iso_state *s, float2 range, BCL_RAY_PARAMS
     return range.y >= view->march.x;
 }
 
+/* A segment into a sample below the iso-value holds no first hit. */
+inline int bcl_iso_pairs(__constant bcl_view *view) { return 0; }
+
 inline float4 bcl_iso_finish(const bcl_iso_state *s, const bcl_ray *ray, float *depth,
                              BCL_RAY_PARAMS) {
     *depth = s->t;

@@ -27,6 +27,9 @@ inline bool bcl_mip_matters(const bcl_mip_state *s, float2 range, BCL_RAY_PARAMS
     return range.y > s->max;
 }
 
+/* A sample that cannot raise the maximum leaves its segment nothing. */
+inline int bcl_mip_pairs(__constant bcl_view *view) { return 0; }
+
 inline float4 bcl_mip_finish(const bcl_mip_state *s, const bcl_ray *ray, float *depth,
                              BCL_RAY_PARAMS) {
     *depth = s->t;
