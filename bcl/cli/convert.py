@@ -65,6 +65,13 @@ def add_parser(sub) -> None:
         action="store_true",
         help="replace an existing OUTPUT, if it is a BCC file (never anything else)",
     )
+    p.add_argument("--prefilter", metavar="FILTER",
+                   help="store the coefficients for which FILTER (e.g. cwb-cubic:lam=0.25) "
+                        "reproduces the samples, marked as such in the file (in memory)")
+    p.add_argument("--prefilter-method", choices=["interpolating", "quasi"],
+                   default="interpolating",
+                   help="interpolating: exact (default); quasi: the quasi-interpolant, for "
+                        "the BCC B-splines, which have no exact prefilter")
     shared.add_progress(p)
     p.set_defaults(func=run)
 
@@ -94,6 +101,8 @@ def run(args: argparse.Namespace) -> int:
         client=client,
         force=args.force,
         progress=shared.show_progress(args),
+        prefilter=args.prefilter,
+        prefilter_method=args.prefilter_method,
     )
     print(f"wrote {out}")
     return 0

@@ -58,15 +58,24 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             spacing: Sequence[float] | None = None, origin: Sequence[float] | None = None,
             isotropic: bool = False, out_of_core: bool | None = None, chunk: int = 64,
             client: Any = None, force: bool = False, progress: bool = False,
-            source: dict | None = None) -> Path:
+            source: dict | None = None, prefilter: str | None = None,
+            prefilter_method: str = "interpolating") -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
     available memory (or when a dask `client` is given). The input is never modified; the
     output is written under a temporary name and renamed at the end. `source` adds
-    provenance to the file's `source` attribute."""
+    provenance to the file's `source` attribute. `prefilter` (a filter spec) stores the
+    coefficients of that filter instead of the samples (bcl.prefilter, in memory), marked as
+    such in the file."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    if prefilter is not None:
+        from ..filters.prefilter import check_prefilter_request
+        check_prefilter_request(prefilter, prefilter_method)
+        if out_of_core:
+            raise ValueError("--prefilter runs in memory; it cannot be combined with "
+                             "--out-of-core (convert first, then prefilter a smaller volume)")
     check_boundary(boundary)
     out = check_output(output, force, inputs=(input,))
     scan = read_scan(input, shape, dtype, endian, offset)
@@ -80,6 +89,9 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     dask_mode = out_of_core
     if dask_mode is None:
         dask_mode = client is not None or in_memory_peak(scan.data.shape) > available_memory() // 2
+    if dask_mode and prefilter is not None:
+        raise ValueError("this scan is too large for the in-memory prefilter (it needs about "
+                         "250 bytes per lattice point); convert it without --prefilter")
     if dask_mode and method != "upsample":
         raise ValueError("out-of-core conversion supports method 'upsample' only; "
                          "resampling runs in memory (use out_of_core=False)")
@@ -99,6 +111,11 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
     else:
         vol = resample_cc_to_bcc(cc, boundary=boundary)
+    if prefilter is not None:
+        from ..filters.prefilter import prefilter as make_coefficients
+        vol = make_coefficients(vol, prefilter, prefilter_method)
+        source = {**source, "prefilter": {"filter": vol.coefficients_for,
+                                          "method": prefilter_method}}
     return save(vol, out, source=source, force=force)
 
 

@@ -33,15 +33,19 @@ def chunks_for(shape, chunk: int = CHUNK) -> tuple[int, ...]:
 
 
 def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
-             signal: Any = None) -> dict:
-    """The `bcl` attribute of a volume file."""
+             signal: Any = None, coefficients_for: str | None = None) -> dict:
+    """The `bcl` attribute of a volume file. `content` says whether the arrays hold samples
+    or the coefficients of one filter (`coefficients_for`, a spec such as 'cwb-cubic:lam=0.25'),
+    which every reader must honour."""
     sig = None
     if isinstance(signal, MarschnerLobb):
         sig = {"name": "marschner_lobb", "fm": signal.fm, "alpha": signal.alpha}
     return {"format": FORMAT, "version": VERSION, "lattice": lattice,
             "shape": [int(n) for n in shape], "spacing": [float(h) for h in spacing],
             "origin": [float(o) for o in origin], "dtype": "float32",
-            "convention": CONVENTION, "source": source or {}, "signal": sig}
+            "convention": CONVENTION, "source": source or {}, "signal": sig,
+            "content": "coefficients" if coefficients_for else "samples",
+            "coefficients_for": coefficients_for}
 
 
 def check_output(path: str | os.PathLike, force: bool = False,
@@ -141,9 +145,8 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
         )
     out = check_output(path, force)
     names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
-    attrs = describe(
-        volume.lattice, volume.shape, volume.spacing, volume.origin, source, volume.signal
-    )
+    attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source,
+                     volume.signal, volume.coefficients_for)
     with atomic_directory(out, check_replaceable if force else None) as tmp:
         group = create_group(tmp, attrs, names)
         for name, plane in zip(names, volume.planes):
@@ -181,7 +184,14 @@ def load(path: str | os.PathLike) -> Volume:
         if sig and sig.get("name") == "marschner_lobb"
         else None
     )
-    kw = dict(spacing=attrs["spacing"], origin=attrs["origin"], signal=signal)
+    content = attrs.get("content", "samples")
+    coefficients_for = attrs.get("coefficients_for")
+    if content not in ("samples", "coefficients") or (content == "coefficients") != bool(
+            coefficients_for):
+        raise ValueError(f"{path}: inconsistent content {content!r} / coefficients_for "
+                         f"{coefficients_for!r} in its bcl attribute; the file is damaged")
+    kw = dict(spacing=attrs["spacing"], origin=attrs["origin"], signal=signal,
+              coefficients_for=coefficients_for)
     if attrs["lattice"] == "bcc":
         vol = BCCVolume(group["a"][...], group["b"][...], **kw)
     else:

@@ -69,17 +69,29 @@ def prefilter(
         raise ValueError(f"this volume already holds coefficients for filter {held!r} (made by "
                          f"bcl.prefilter): prefilter the samples it was made from, once")
     f.check_volume(volume)
-    st = stencil(f, device)
-    if st.is_identity():
-        raise ValueError(f"filter {f.spec!r} interpolates the samples already (its prefilter is "
-                         f"the identity): sample the volume itself, without bcl.prefilter")
+    f, st = check_prefilter_request(f, method, device)
     samples = [np.asarray(p, np.float64) for p in volume.planes]
     if method == "quasi":
         coefficients = quasi_interpolant(st, samples, int(terms))
     else:
-        check_invertible(st)
         coefficients = solve(st, samples)
     return _coefficient_volume(volume, coefficients, f)
+
+
+def check_prefilter_request(filter: str | Filter, method: str = "interpolating",
+                            device: Device | None = None) -> tuple[Filter, Stencil]:
+    """(filter, its stencil) if `method` can prefilter for `filter`, else the ValueError
+    bcl.prefilter would raise, before any volume is read (bcl convert --prefilter)."""
+    f = get_filter(filter)
+    if method not in METHODS:
+        raise ValueError(f"unknown prefilter method {method!r}; expected one of {METHODS}")
+    st = stencil(f, device)
+    if st.is_identity():
+        raise ValueError(f"filter {f.spec!r} interpolates the samples already (its prefilter is "
+                         f"the identity): sample the volume itself, without bcl.prefilter")
+    if method == "interpolating":
+        check_invertible(st)
+    return f, st
 
 
 def check_invertible(st: Stencil) -> None:

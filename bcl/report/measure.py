@@ -89,6 +89,10 @@ def _file(spec: str) -> Dataset:
     if not isinstance(vol, BCCVolume):
         raise ValueError(f"{path} holds a CC volume; the report needs a BCC volume "
                          f"(make one with 'bcl convert')")
+    if vol.coefficients_for is not None:
+        raise ValueError(f"{path} holds coefficients for filter {vol.coefficients_for!r}, not "
+                         f"samples; the report compares every filter on samples: give it the "
+                         f"file converted without --prefilter")
     level = float(iso) if iso else float(0.5 * (vol.a.min() + vol.a.max()))
     return Dataset(spec, Path(path).name, vol, level, _describe_source(getattr(vol, "source", {})))
 

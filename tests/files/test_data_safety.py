@@ -157,7 +157,10 @@ def test_ctrl_c_at_any_moment_leaves_nothing_and_says_one_line(mode, big_scan, t
     for fraction in (0.3, 0.45, 0.6, 0.7, 0.8, 0.9):
         rc, err = _run_and_signal(args, tmp_path, fraction * whole, signal.SIGINT)
         left = sorted(p.name for p in tmp_path.iterdir())
-        if rc == 130:
+        said = err.strip() == "bcl: interrupted; no output was left behind"
+        # 130, or killed by the SIGINT Python re-raises when an interrupt lands as it ends:
+        # a shell shows both as 130.
+        if rc == 130 or (rc == -signal.SIGINT and said):
             interrupted += 1
             assert err.strip() == "bcl: interrupted; no output was left behind", err[-2000:]
             assert left == []

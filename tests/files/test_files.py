@@ -267,3 +267,45 @@ def test_interrupted_write_leaves_no_partial_output(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         convert(tmp_path / "v.npy", tmp_path / "o.zarr")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["v.npy"]
+
+
+def test_convert_prefilter_stores_marked_coefficients(tmp_path, capsys):
+    """--prefilter: the file holds the coefficients (marked), which reproduce the samples with
+    their filter and are refused by every other one and by the report."""
+    cc = bcl.datasets.marschner_lobb_cc(12)
+    np.save(tmp_path / "ml.npy", cc.a)
+    out = tmp_path / "c.bcc.zarr"
+    assert bcl.cli.main(["convert", str(tmp_path / "ml.npy"), str(out), "--prefilter",
+                         "cwb-cubic:lam=0.5", "--no-progress"]) == 0
+    coef = bcl.load(out)
+    assert coef.coefficients_for == "cwb-cubic:lam=0.5"
+    import zarr
+    attrs = zarr.open_group(str(out), mode="r").attrs["bcl"]
+    assert attrs["content"] == "coefficients" and attrs["coefficients_for"] == "cwb-cubic:lam=0.5"
+    plain = convert(tmp_path / "ml.npy", tmp_path / "s.bcc.zarr")
+    samples = bcl.load(plain)
+    assert samples.coefficients_for is None
+    k, j, i = np.meshgrid(*map(np.arange, samples.shape), indexing="ij")
+    pts = np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1) * samples.spacing + samples.origin
+    got = bcl.sample(coef, pts, "cwb-cubic:lam=0.5", storage="buffer")
+    np.testing.assert_allclose(got, samples.a.ravel(), atol=2e-5)
+    with pytest.raises(ValueError, match="coefficients"):
+        bcl.sample(coef, pts[:3], "box-linear")
+    capsys.readouterr()
+    assert bcl.cli.main(["report", "--datasets", str(out), "--out", str(tmp_path / "r")]) == 2
+    assert "holds coefficients" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--prefilter", "box-linear"], "interpolates the samples already"),
+    (["--prefilter", "bspline-cubic"], "no interpolating prefilter"),
+    (["--prefilter", "nosuch"], "unknown filter"),
+    (["--prefilter", "cwb-cubic", "--out-of-core"], "in memory"),
+])
+def test_convert_bad_prefilter_is_one_line_and_writes_nothing(args, words, tmp_path, capsys):
+    np.save(tmp_path / "v.npy", DATA)
+    assert bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "o.zarr"),
+                         *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.npy"]
