@@ -36,17 +36,18 @@ def shape(text: str) -> tuple[int, int, int]:
     return tuple(int(v) for v in vals)  # type: ignore[return-value]
 
 
+def add_either(parser: argparse.ArgumentParser, on: str, off: str, dest: str,
+               help: str) -> None:
+    """Two exclusive flags for one yes / no / unset (None: decide later) option."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument(on, dest=dest, action="store_true", default=None, help=help)
+    group.add_argument(off, dest=dest, action="store_false")
+
+
 def add_progress(parser: argparse.ArgumentParser) -> None:
     """--progress / --no-progress; `show_progress(args)` reads it."""
-    bar = parser.add_mutually_exclusive_group()
-    bar.add_argument(
-        "--progress",
-        dest="progress",
-        action="store_true",
-        default=None,
-        help="show a progress bar (default: when stderr is a terminal)",
-    )
-    bar.add_argument("--no-progress", dest="progress", action="store_false")
+    add_either(parser, "--progress", "--no-progress", "progress",
+               "show a progress bar (default: when stderr is a terminal)")
 
 
 def show_progress(args: argparse.Namespace) -> bool:

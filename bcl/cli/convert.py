@@ -49,15 +49,9 @@ def add_parser(sub) -> None:
         action="store_true",
         help="Fourier-resample to the smallest spacing on every axis first",
     )
-    mode = p.add_mutually_exclusive_group()
-    mode.add_argument(
-        "--out-of-core",
-        dest="out_of_core",
-        action="store_true",
-        default=None,
-        help="chunk by chunk with dask (default: when the input does not fit comfortably)",
-    )
-    mode.add_argument("--in-memory", dest="out_of_core", action="store_false")
+    shared.add_either(p, "--out-of-core", "--in-memory", "out_of_core",
+                      "chunk by chunk with dask (default: when the input does not fit "
+                      "comfortably)")
     p.add_argument("--chunk", type=int, default=64, help="dask chunk edge in samples (64)")
     p.add_argument("--scheduler", help="address of a dask.distributed scheduler to run on")
     p.add_argument(
