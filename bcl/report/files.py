@@ -151,7 +151,8 @@ def markdown(data: dict) -> str:
         "",
         "Lookups are counted by the kernels themselves (the BCL_COUNT_FETCHES build) at "
         "random points; arithmetic is the number of operators and built-in calls in the "
-        "filter's OpenCL source with its helpers expanded (bcl/opcount.py; a float3 operation "
+        "filter's OpenCL source with its helpers expanded (bcl/kernels/opcount.py; a float3 "
+        "operation "
         "counts once, fetch addressing not included).",
         "",
     ]
@@ -172,7 +173,8 @@ def markdown(data: dict) -> str:
         "## Table 2: frames per second",
         "",
         f"{w} x {h}, {s['paper_settings']}; median of {s['frames']} frames after a warm-up "
-        "frame, wall time of bcl.render (kernel and read-back). cc-trilinear renders the CC "
+        "frame, wall time of Renderer.frame (kernel and read-back; the program is built and "
+        "the volume uploaded once, before). cc-trilinear renders the CC "
         "version of a dataset where there is one.",
         "",
     ]
