@@ -94,6 +94,19 @@ def check_prefilter_request(filter: str | Filter, method: str = "interpolating",
     return f, st
 
 
+def best_method(filter: str | Filter, device: Device | None = None) -> str | None:
+    """The best prefilter `filter` has: 'interpolating' where it exists, 'quasi' where the
+    system is singular (the BCC B-splines), None where the filter interpolates already."""
+    st = stencil(get_filter(filter), device)
+    if st.is_identity():
+        return None
+    try:
+        check_invertible(st)
+    except ValueError:
+        return "quasi"
+    return "interpolating"
+
+
 def check_invertible(st: Stencil) -> None:
     """A ValueError unless the stencil has an exact prefilter of gain at most MAX_GAIN."""
     smallest, w, pattern = st.worst_frequency()

@@ -157,6 +157,9 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
            "quintic box spline, 16 linear fetches on lattice edges", includes=QUINTIC, reach=2),
     Filter("cc-trilinear", "cc_trilinear", "cc", "cc", 1, "linear",
            "trilinear interpolation on a CC volume", interpolating=True),
+    Filter("cc-tricubic", "cc_tricubic", "cc", "cc", 8, "linear",
+           "tricubic B-spline on a CC volume, 8 trilinear fetches (Sigg & Hadwiger)",
+           includes=("filters/tricubic.h",), reach=2),
 )}
 
 PAPER_FILTERS: tuple[str, ...] = tuple(n for n, f in FILTERS.items() if f.paper)

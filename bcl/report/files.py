@@ -91,12 +91,18 @@ def accuracy_rows(data: dict) -> list[dict]:
     for key, ds in data["datasets"].items():
         if not ds["analytic"]:
             continue
-        for name, f in data["filters"].items():
+        variants = [(n, f) for n, f in data["filters"].items()]
+        variants += [(f"{n} prefiltered ({f['prefiltered']['method']})", {**f, **f["prefiltered"],
+                      "psnr_db": {}, "ssim": {}})
+                     for n, f in data["filters"].items() if "prefiltered" in f]
+        for name, f in variants:
             g = f.get("gradient", {}).get(key, {})
             rows.append(
                 {
                     "dataset": ds["label"],
                     "filter": name,
+                    "lattice": f.get("lattice"),
+                    "lookups": f.get("lookups"),
                     "samples": f.get("samples", {}).get(key),
                     "fps": f.get("fps", {}).get(key),
                     "rmse": f.get("rmse", {}).get(key),
@@ -109,6 +115,35 @@ def accuracy_rows(data: dict) -> list[dict]:
                 }
             )
     return rows
+
+
+def headline(rows: list[dict]) -> list[str]:
+    """The report's question, answered from its own numbers per dataset: does a BCC filter
+    beat the best CC filter at the same number of samples, and at no more lookups?"""
+    out = []
+    for label in dict.fromkeys(r["dataset"] for r in rows):
+        mine = [r for r in rows if r["dataset"] == label and r["rmse"] is not None]
+        cc = [r for r in mine if r["lattice"] == "cc"]
+        bcc = [r for r in mine if r["lattice"] == "bcc"]
+        if not cc or not bcc:
+            continue
+        best_cc = min(cc, key=lambda r: r["rmse"])
+        best = min(bcc, key=lambda r: r["rmse"])
+        cheap = [r for r in bcc if r["lookups"] is not None and best_cc["lookups"] is not None
+                 and r["lookups"] <= best_cc["lookups"]]
+        best_cheap = min(cheap, key=lambda r: r["rmse"]) if cheap else None
+        line = (f"- **{label}**: the best CC filter is {best_cc['filter']} (RMS "
+                f"{best_cc['rmse']:.3g}, {best_cc['lookups']} lookups); the best BCC filter, "
+                f"{best['filter']} (RMS {best['rmse']:.3g}, {best['lookups']} lookups), "
+                f"{'beats' if best['rmse'] < best_cc['rmse'] else 'does not beat'} it at the "
+                f"same number of samples")
+        if best_cheap is not None:
+            line += (f"; at no more lookups the best BCC filter is {best_cheap['filter']} (RMS "
+                     f"{best_cheap['rmse']:.3g}), which "
+                     f"{'beats' if best_cheap['rmse'] < best_cc['rmse'] else 'does not beat'} "
+                     f"it")
+        out.append(line + ".")
+    return out
 
 
 def _md_table(header: list[str], rows: list[list]) -> list[str]:
@@ -245,7 +280,11 @@ def markdown(data: dict) -> str:
             "## What BCC buys",
             "",
             "The same signal, reconstructed from about the same number of samples on the BCC "
-            "lattice and on a CC grid (cc-trilinear):",
+            "lattice and on a CC grid (the CC filters), each filter as it is and, where it has "
+            "one, after its prefilter (bcl.prefilter: interpolating where it exists, the "
+            "quasi-interpolant for the BCC B-splines):",
+            "",
+            *headline(acc),
             "",
         ]
         out += _md_table(
@@ -253,6 +292,7 @@ def markdown(data: dict) -> str:
                 "dataset",
                 "filter",
                 "lattice",
+                "lookups",
                 "samples",
                 "RMS error",
                 "gradient mean deg",
@@ -263,7 +303,8 @@ def markdown(data: dict) -> str:
                 [
                     r["dataset"],
                     r["filter"],
-                    data["filters"][r["filter"]]["lattice"].upper(),
+                    (r["lattice"] or "").upper(),
+                    r["lookups"],
                     r["samples"],
                     r["rmse"],
                     r["gradient_mean_deg"],

@@ -20,6 +20,7 @@ import pyopencl as cl
 
 from ..device import Device
 from ..errors import DeviceError
+from ..filters.prefilter import best_method, prefilter
 from ..filters.registry import FILTERS, get_filter
 from ..filters.sampling import count_fetches, sample
 from ..kernels.opcount import operation_counts
@@ -256,6 +257,9 @@ class Report:
                     out.append(
                         Task("accuracy", name, ds.key, lambda n=name, d=ds: self.accuracy(n, d))
                     )
+                    if best_method(name, self.device) is not None:
+                        out.append(Task("accuracy (prefiltered)", name, ds.key,
+                                        lambda n=name, d=ds: self.accuracy(n, d, True)))
         return out
 
     def table1(self, name: str) -> None:
@@ -302,23 +306,30 @@ class Report:
             entry["samples"][ds.key] = vol.samples
             self.frames.setdefault(ds.key, {})[name] = frame
 
-    def accuracy(self, name: str, ds: Dataset) -> None:
+    def accuracy(self, name: str, ds: Dataset, prefiltered: bool = False) -> None:
+        """Value and gradient errors of `name` on `ds` (and its image's against the analytic
+        one); `prefiltered`: reconstructing bcl.prefilter's coefficients instead, stored
+        under the entry's "prefiltered" key with the method used."""
         vol = ds.volume_for(name)
         if vol is None:
             self.skip("accuracy", name, ds.key, f"{ds.label} has no CC version")
             return
+        entry = self.data["filters"][name]
+        if prefiltered:
+            method = best_method(name, self.device)
+            vol = prefilter(vol, name, method, device=self.device)
+            entry = entry.setdefault("prefiltered", {"method": method})
         signal = ds.volume.signal
         pts = interior_points(ds.volume, self.settings.points, self.settings.seed)
         st = self.storages[0]
         values = sample(vol, pts, name, device=self.device, storage=st)
-        entry = self.data["filters"][name]
         for key, v in value_errors(values, signal(*pts.T)).items():
             entry.setdefault(key, {})[ds.key] = v
         delta = 0.5 * min(vol.spacing)
         grad = central_gradient(vol, pts, name, delta, device=self.device, storage=st)
         entry.setdefault("gradient", {})[ds.key] = angular_errors(grad, signal.gradient(*pts.T))
         frames = self.frames.get(ds.key, {})
-        if "analytic" in frames and name in frames:
+        if not prefiltered and "analytic" in frames and name in frames:
             for key, v in image_errors(frames[name], frames["analytic"]).items():
                 entry.setdefault(key, {})[ds.key] = v
 

@@ -13,9 +13,15 @@
 
 /* A trilinear fetch from sub-lattice `lattice` (0 = a, 1 = b) at r in a-index units. Called
  * with a constant, so the choice folds away; both read the same sampler (no PoCL crash). */
+#ifdef BCL_LAYOUT_CC
+inline float bcl_fetch_lattice(BCL_VOLUME_PARAMS, int lattice, float3 r) {
+    return bcl_fetch_a(BCL_VOLUME_ARGS, r);   /* a CC image has one lattice */
+}
+#else
 inline float bcl_fetch_lattice(BCL_VOLUME_PARAMS, int lattice, float3 r) {
     return lattice ? bcl_fetch_b(BCL_VOLUME_ARGS, r) : bcl_fetch_a(BCL_VOLUME_ARGS, r);
 }
+#endif
 
 /* One x-pair of fetches at (y, z), at x positions p0.x and p1.x weighted g0x and 1 - g0x. */
 inline float bcl_tricubic_row(BCL_VOLUME_PARAMS, int lattice, float3 p0, float3 p1, float g0x,

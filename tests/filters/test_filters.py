@@ -41,11 +41,12 @@ def test_bcc_filter_matches_reference(name, shape, device, storage):
     check(vol, name, r, device, storage)
 
 
-def test_cc_trilinear_matches_scipy(device, storage):
+@pytest.mark.parametrize("name", filters_for("cc"))
+def test_cc_filters_match_their_references(name, device, storage):
     rng = np.random.default_rng(3)
     vol = bcl.CCVolume(rng.random((5, 8, 13)), spacing=(0.3, 1.1, 0.6), origin=(4, -2, 0.5))
     r = rng.uniform(-1.5, 13.5, size=(3000, 3)) * [1, 8 / 13, 5 / 13]
-    check(vol, "cc-trilinear", r, device, storage)
+    check(vol, name, r, device, storage)
 
 
 @pytest.mark.parametrize("name", BCC_FILTERS)
@@ -67,13 +68,13 @@ def test_partition_of_unity(name, device, storage):
     np.testing.assert_allclose(got, 0.75, rtol=0, atol=atol(device, storage))
 
 
-@pytest.mark.parametrize("name", BCC_FILTERS + ["cc-trilinear"])
+@pytest.mark.parametrize("name", BCC_FILTERS + filters_for("cc"))
 def test_linear_functions_are_reproduced(name, device, storage):
     def lin(x, y, z):
         return 0.3 + 0.5 * x - 0.2 * y + 0.1 * z
 
     bounds = ((-1, 2), (0, 1.5), (-2, 1))
-    cls = bcl.CCVolume if name == "cc-trilinear" else bcl.BCCVolume
+    cls = bcl.CCVolume if bcl.FILTERS[name].lattice == "cc" else bcl.BCCVolume
     vol = cls.from_function(lin, (9, 8, 10), bounds)
     rng = np.random.default_rng(5)
     # `reach` cells inside the box of a: nearer the faces, clamped samples enter (not linear).

@@ -51,7 +51,7 @@ def test_quick_fills_every_cell(quick):
         assert f["lookups_range"] == [f["lookups"], f["lookups"]]
         assert f["operations"]["lookups"] == f["lookups"]
         assert f["fps"]["ml"] > 0 and np.isfinite(f["fps"]["ml"])
-        if name != "cc-trilinear":
+        if bcl.FILTERS[name].lattice == "bcc":
             assert f["fps"]["stent"] > 0
         for key in ("rmse", "max_error", "psnr_db", "ssim"):
             assert np.isfinite(f[key]["ml"]), (name, key)
@@ -60,7 +60,8 @@ def test_quick_fills_every_cell(quick):
     ops = {n: f["operations"]["total"] for n, f in data["filters"].items()}
     assert ops["bspline-linear"] < min(ops["box-linear"], ops["box-nearest"], ops["dc-linear"])
     # the only cell left empty is the one the report says it skipped, with its reason
-    assert [(s["filter"], s["dataset"]) for s in data["skipped"]] == [("cc-trilinear", "stent")]
+    assert [(s["filter"], s["dataset"]) for s in data["skipped"]] == [
+        (name, "stent") for name in filters_for("cc")]
     assert "no CC version" in data["skipped"][0]["reason"]
     for name in ("report.md", "table1.csv", "table2.csv", "accuracy.csv", "fps.png", "error.png",
                  "error_images.png", "frames/ml_analytic.png", "frames/stent_box-linear.png"):
@@ -70,11 +71,13 @@ def test_quick_fills_every_cell(quick):
 def test_tables_hold_the_json_numbers(quick):
     out, data = quick
     rows = list(csv.DictReader((out / "accuracy.csv").open()))
-    assert {r["filter"] for r in rows} == set(data["filters"])
+    prefiltered = {f"{n} prefiltered ({f['prefiltered']['method']})"
+                   for n, f in data["filters"].items() if "prefiltered" in f}
+    assert {r["filter"] for r in rows} == set(data["filters"]) | prefiltered
     for r in rows:
-        assert float(r["rmse"]) == pytest.approx(
-            data["filters"][r["filter"]]["rmse"]["ml"], rel=1e-12
-        )
+        name, _, rest = r["filter"].partition(" prefiltered")
+        f = data["filters"][name]["prefiltered"] if rest else data["filters"][name]
+        assert float(r["rmse"]) == pytest.approx(f["rmse"]["ml"], rel=1e-12)
     t2 = list(csv.DictReader((out / "table2.csv").open()))
     fps = {(r["dataset"], r["filter"]): r["fps"] for r in t2}
     assert float(fps[("ML 64^3x2", "dc-linear")]) == pytest.approx(
@@ -85,11 +88,12 @@ def test_tables_hold_the_json_numbers(quick):
     assert f"{data['filters']['bspline-linear']['rmse']['ml']:.3g}" in md
 
 
-@pytest.mark.parametrize("name", ["box-linear", "bspline-linear", "dc-linear", "cc-trilinear"])
+@pytest.mark.parametrize("name", ["box-linear", "bspline-linear", "dc-linear", "cc-trilinear",
+                                  "cc-tricubic"])
 def test_accuracy_agrees_with_an_independent_computation(quick, name):
     _, data = quick
     ml = bcl.datasets.marschner_lobb(64)
-    vol = bcl.datasets.marschner_lobb_cc(81) if name == "cc-trilinear" else ml
+    vol = bcl.datasets.marschner_lobb_cc(81) if bcl.FILTERS[name].lattice == "cc" else ml
     pts = ml_points(data["settings"]["points"], data["settings"]["seed"])
     values = reference(name, vol, world_to_index(pts, vol.origin, vol.spacing))
     err = values - bcl.signals.marschner_lobb(*pts.T)
@@ -249,11 +253,11 @@ def test_ctrl_c_leaves_what_was_finished(device, tmp_path, monkeypatch):
     calls = []
     real = rep.Report.accuracy
 
-    def accuracy(self, name, ds):
+    def accuracy(self, name, ds, prefiltered=False):
         if calls:
             raise KeyboardInterrupt
         calls.append(name)
-        real(self, name, ds)
+        real(self, name, ds, prefiltered)
 
     monkeypatch.setattr(rep.Report, "accuracy", accuracy)
     r = rep.measure(
@@ -363,3 +367,20 @@ def test_ctrl_c_on_the_command_line(tmp_path):
     assert data["interrupted"] and not data["complete"]
     assert all(f["lookups"] > 0 for f in data["filters"].values())  # done before the signal
     assert "Incomplete" in (tmp_path / "report.md").read_text()
+
+
+def test_prefiltered_cc_tricubic_agrees_with_scipy_spline_interpolation(quick):
+    """The report's prefiltered cc-tricubic row against scipy's cubic spline interpolation of
+    the same 81^3 grid (its own prefilter; 'reflect' extends the coefficients the way the
+    kernel's clamp-to-edge does), at the report's own points."""
+    from scipy.ndimage import map_coordinates
+
+    _, data = quick
+    cc = bcl.datasets.marschner_lobb_cc(81)
+    pts = ml_points(data["settings"]["points"], data["settings"]["seed"])
+    r = world_to_index(pts, cc.origin, cc.spacing)
+    values = map_coordinates(cc.a.astype(np.float64), r[:, ::-1].T, order=3, mode="reflect")
+    rmse = np.sqrt(np.mean((values - bcl.signals.marschner_lobb(*pts.T)) ** 2))
+    got = data["filters"]["cc-tricubic"]["prefiltered"]
+    assert got["method"] == "interpolating"
+    assert got["rmse"]["ml"] == pytest.approx(rmse, rel=0.02)

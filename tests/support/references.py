@@ -20,7 +20,8 @@ from scipy.ndimage import map_coordinates
 # per sub-lattice; no 2 x 2 face of them has bilinear weights, so no fetch covers more).
 FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
            "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16,
-           "box-quintic-nearest": 32, "box-quintic": 16, "cc-trilinear": 1}
+           "box-quintic-nearest": 32, "box-quintic": 16, "cc-trilinear": 1,
+           "cc-tricubic": 8}
 
 # References slow enough that a test checks a filter at most this many of its points (a
 # fixed random subset; every point is still checked to be finite).
@@ -251,4 +252,6 @@ def reference(name: str, volume, r) -> np.ndarray:
         return dc_spline(volume.a, volume.b, r)
     if name == "cc-trilinear":
         return cc_trilinear(volume.a, r)
+    if name == "cc-tricubic":
+        return tricubic(volume.a, r)
     raise KeyError(name)
