@@ -11,7 +11,8 @@ setup(
     # and are installed inside the package, so an installed bcl needs no checkout.
     package_dir={"bcl.cl": "cl", "bcl.data": "data"},
     package_data={"bcl.cl": ["*.h", "*.cl", "*/*.h", "*/*.cl"],
-                  "bcl.data": ["*.md", "*.txt", "stent.bcc.zarr/**/*"]},
+                  "bcl.data": ["*.md", "*.txt", "stent.bcc.zarr/**/*"],
+                  "bcl.viewer": ["static/*"]},
     install_requires=["numpy>=1.24", "scipy>=1.10", "pyopencl>=2023.1", "OpenImageIO>=2.5",
                       "zarr>=3.0", "dask[array]>=2024.1", "distributed>=2024.1", "tqdm>=4.60",
                       "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1",
@@ -19,6 +20,9 @@ setup(
     extras_require={
         "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6"],
         "bench": ["scipy>=1.10"],
+        # bcl view and its tests: the server, and a browser driver for the real-browser test
+        # (it drives Debian's chromium; Playwright's own browser download is not needed)
+        "viewer": ["aiohttp>=3.9", "playwright>=1.40"],
     },
     entry_points={"console_scripts": ["bcl=bcl.cli:main"]},
 )

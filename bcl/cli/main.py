@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from ..errors import DeviceError
-from . import convert, demo, info, render, report
+from . import convert, demo, info, render, report, view
 
-COMMANDS = (info, report, demo, render, convert)
+COMMANDS = (info, report, demo, render, convert, view)
 
 
 def parser() -> argparse.ArgumentParser:

@@ -1,0 +1,46 @@
+"""`bcl view`: serve an interactive viewer of a volume (or the embedded Marschner-Lobb) on a
+local web page (bcl/viewer/, docs/viewer.md)."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import args as shared
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("view", help="serve an interactive viewer in the browser (bcl[viewer])")
+    p.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
+    p.add_argument("--port", type=int, default=8000, help="port (8000); 0 picks a free one")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address to listen on (127.0.0.1); any other serves frames "
+                        "unauthenticated to whoever reaches it")
+    p.add_argument("--open", action="store_true", help="open the page in the system browser")
+    shared.add_storage(p)
+    shared.add_device(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        from ..viewer.core import Viewer
+        from ..viewer.server import serve
+    except ImportError as exc:   # aiohttp missing: say which extra brings it
+        raise ValueError(f"bcl view needs the viewer extra (pip install 'bcl[viewer]'): "
+                         f"{exc}") from None
+    if not 0 <= args.port <= 65535:
+        raise ValueError(f"--port must be in [0, 65535], got {args.port}")
+    if args.volume:   # read before the server starts: a bad file is a one-line error
+        from ..files.bccfile import load
+
+        volume, label = load(args.volume), args.volume
+    else:
+        from ..lattice import datasets
+
+        volume, label = datasets.marschner_lobb(64), "Marschner-Lobb 64^3 x 2"
+    viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label)
+    try:
+        serve(viewer, args.host, args.port, open_browser=args.open)
+    except KeyboardInterrupt:
+        print("bcl view: stopped", file=sys.stderr)
+    return 0

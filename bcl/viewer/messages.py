@@ -1,0 +1,128 @@
+"""The WebSocket protocol's client messages: parsed and checked before anything acts on them.
+
+Every message is a JSON object with a `type`, an optional `id` (echoed in the frame that
+shows it) and the fields of its type; anything else (unknown keys, NaN, wrong types, huge
+numbers or sizes) is a `BadMessage`, whose text goes back to that client only.
+docs/viewer.md lists the types.
+"""
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+MAX_MESSAGE_BYTES = 4096
+MIN_SIDE, MAX_SIDE = 16, 2048   # frame sides in pixels; the device may allow less
+MAX_PIXELS_MOVED = 1e5          # one drag or wheel event
+
+
+class BadMessage(ValueError):
+    """A client message that was refused; the server tells that client and goes on."""
+
+
+@dataclass(frozen=True)
+class Message:
+    type: str
+    fields: dict[str, Any]
+    id: int | None = None
+
+
+def _number(lo: float = -math.inf, hi: float = math.inf) -> Callable[[str, Any], float]:
+    def check(key: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise BadMessage(f"{key} must be a number, got {type(value).__name__}")
+        v = float(value)
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise BadMessage(f"{key} must be a finite number in [{lo:g}, {hi:g}], got {value!r}")
+        return v
+    return check
+
+
+def _integer(lo: int, hi: int) -> Callable[[str, Any], int]:
+    def check(key: str, value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise BadMessage(f"{key} must be a whole number in [{lo}, {hi}], got {value!r}")
+        return value
+    return check
+
+
+def _text(key: str, value: Any) -> str:
+    if not isinstance(value, str) or not 0 < len(value) <= 64:
+        raise BadMessage(f"{key} must be a short string, got {value!r:.80}")
+    return value
+
+
+def _pair(key: str, value: Any) -> tuple[int, int]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise BadMessage(f"{key} must be [width, height], got {value!r:.80}")
+    side = _integer(MIN_SIDE, MAX_SIDE)
+    return side(f"{key} width", value[0]), side(f"{key} height", value[1])
+
+
+def _triple(key: str, value: Any) -> tuple[float, float, float]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise BadMessage(f"{key} must be [x, y, z], got {value!r:.80}")
+    n = _number(-1e6, 1e6)
+    return n(key, value[0]), n(key, value[1]), n(key, value[2])
+
+
+def _params(key: str, value: Any) -> dict[str, float]:
+    if not isinstance(value, dict) or len(value) > 8:
+        raise BadMessage(f"{key} must be an object of at most 8 NAME: NUMBER, got {value!r:.80}")
+    return {_text(f"{key} name", k): _number()(f"{key}.{k}", v) for k, v in value.items()}
+
+
+def _step(key: str, value: Any) -> float | None:
+    return None if value is None else _number(1e-6, 1e6)(key, value)
+
+
+_delta = _number(-MAX_PIXELS_MOVED, MAX_PIXELS_MOVED)
+
+# type -> {field: check}; fields marked required in REQUIRED
+SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
+    "set": {"filter": _text, "params": _params, "iso": _number(-1e30, 1e30), "step": _step,
+            "size": _pair,
+            "mode": _text},   # mode: iso / dvr / mip, once the Renderer has them (core.MODES)
+    "orbit": {"dx": _delta, "dy": _delta},
+    "pan": {"dx": _delta, "dy": _delta},
+    "zoom": {"delta": _delta},
+    "camera": {"target": _triple, "azimuth": _number(-360, 360), "elevation": _number(-89, 89),
+               "distance": _number(1e-6, 1e6), "fov": _number(1, 179)},
+    "render": {},
+    "reset": {},
+    "snapshot": {},
+}
+REQUIRED = {"orbit": ("dx", "dy"), "pan": ("dx", "dy"), "zoom": ("delta",)}
+
+
+def _no_constant(name: str) -> Any:
+    raise BadMessage(f"{name} is not a number this protocol accepts")
+
+
+def parse(data: Any) -> Message:
+    """A checked `Message` from a WebSocket text message, or `BadMessage` saying why not."""
+    if not isinstance(data, str):
+        raise BadMessage("messages are JSON text, not binary")
+    if len(data) > MAX_MESSAGE_BYTES:
+        raise BadMessage(f"message of {len(data)} characters (at most {MAX_MESSAGE_BYTES})")
+    try:
+        msg = json.loads(data, parse_constant=_no_constant)
+    except (ValueError, RecursionError) as exc:   # includes BadMessage, huge integers
+        raise BadMessage(exc if isinstance(exc, BadMessage) else f"not JSON: {exc}") from None
+    if not isinstance(msg, dict):
+        raise BadMessage(f"a message is a JSON object, got {type(msg).__name__}")
+    kind = msg.get("type")
+    if kind not in SCHEMAS:
+        raise BadMessage(f"unknown message type {kind!r:.40}; known: {', '.join(SCHEMAS)}")
+    schema = SCHEMAS[kind]
+    unknown = sorted(set(msg) - set(schema) - {"type", "id"})
+    if unknown:
+        raise BadMessage(f"unknown keys for {kind!r}: {', '.join(map(str, unknown))[:200]}; "
+                         f"known: {', '.join(schema) or 'none'}")
+    missing = [k for k in REQUIRED.get(kind, ()) if k not in msg]
+    if missing:
+        raise BadMessage(f"{kind!r} needs {', '.join(missing)}")
+    ident = _integer(0, 2**53)("id", msg["id"]) if "id" in msg else None
+    return Message(kind, {k: schema[k](k, v) for k, v in msg.items() if k in schema}, ident)

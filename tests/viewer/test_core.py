@@ -1,0 +1,148 @@
+"""The viewer's core without a server: sessions, validation against the volume, newest-wins,
+and frames whose pixels are bcl.render's."""
+import json
+import struct
+import tempfile
+import zlib
+
+import numpy as np
+import pytest
+
+import bcl
+from bcl.viewer import core
+from bcl.viewer.core import Viewer
+from bcl.viewer.messages import BadMessage, parse
+from bcl.viewer.png import encode_png
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    return Viewer(bcl.datasets.marschner_lobb(16), label="ML 16")
+
+
+def send(session, **msg):
+    session.handle(parse(json.dumps(msg)))
+
+
+def decode_png(data: bytes) -> np.ndarray:
+    """An independent reader of the encoder's output: OpenImageIO, alpha left unassociated
+    (as PNG stores it), through a temporary file since it reads files."""
+    import OpenImageIO as oiio
+
+    with tempfile.NamedTemporaryFile(suffix=".png") as f:
+        f.write(data)
+        f.flush()
+        config = oiio.ImageSpec()
+        config.attribute("oiio:UnassociatedAlpha", 1)
+        inp = oiio.ImageInput.open(f.name, config)
+        px = inp.read_image("uint8")
+        inp.close()
+    return px
+
+
+def test_png_encoder_round_trips():
+    rgba = np.random.default_rng(0).random((5, 7, 4)).astype(np.float32)
+    px = decode_png(encode_png(rgba))
+    assert px.shape == (5, 7, 4)
+    assert np.abs(px / 255.0 - rgba).max() <= 0.5 / 255 + 1e-6
+
+
+def test_info_offers_every_filter_of_the_lattice_and_the_reference(viewer):
+    info = viewer.info()
+    assert [f["name"] for f in info["filters"]] == [
+        *bcl.filters.registry.filters_for("bcc"), "analytic"]
+    cwb = next(f for f in info["filters"] if f["name"] == "cwb-cubic")
+    assert [p["name"] for p in cwb["params"]] == ["lam"]
+    assert info["value_range"] == list(viewer.value_range)
+    assert info["modes"] == list(core.MODES)
+
+
+def test_each_session_has_its_own_camera(viewer):
+    a, b = viewer.session(), viewer.session()
+    send(a, type="orbit", dx=20, dy=0)
+    assert a.state.orbit.azimuth == 20 and b.state.orbit.azimuth == 30
+
+
+def test_newest_request_wins(viewer):
+    s = viewer.session()
+    for i in range(50):
+        send(s, type="set", iso=0.2 + 0.01 * i, id=i)
+    request = s.take()
+    assert (request.id, request.state.iso, request.preview) == (49, pytest.approx(0.69), False)
+    assert s.take() is None
+
+
+def test_moves_ask_for_previews_and_render_for_the_full_frame(viewer):
+    s = viewer.session()
+    send(s, type="orbit", dx=3, dy=4)
+    send(s, type="zoom", delta=10)
+    r = s.take()
+    assert r.preview and r.size == (512 // core.PREVIEW_DIVISOR,) * 2
+    send(s, type="render")
+    assert s.take().size == (512, 512)
+
+
+@pytest.mark.parametrize("msg", [
+    {"type": "set", "filter": "cc-trilinear"},         # the other lattice's
+    {"type": "set", "filter": "nope"},
+    {"type": "set", "filter": "cwb-cubic", "params": {"lam": 2}},
+    {"type": "set", "params": {"lam": 0.5}},           # box-linear has no lam
+    {"type": "set", "filter": "analytic", "params": {"lam": 0.5}},
+    {"type": "set", "iso": 5},                         # outside the data range
+    {"type": "set", "step": 1e-6},                     # too many steps
+    {"type": "set", "mode": "dvr"},                    # not offered (yet)
+])
+def test_requests_this_volume_cannot_serve_are_refused_and_change_nothing(viewer, msg):
+    s = viewer.session()
+    before = s.state
+    with pytest.raises(BadMessage):
+        send(s, **msg)
+    assert s.state == before and s.pending is None
+
+
+def test_filter_parameters_reach_the_renderer(viewer):
+    s = viewer.session()
+    send(s, type="set", filter="cwb-cubic", params={"lam": 0.25})
+    assert s.state.spec == "cwb-cubic:lam=0.25"
+    send(s, type="set", filter="box-linear")
+    assert s.state.params == ()
+
+
+def _frame_pixels(frame):
+    (n,) = struct.unpack(">I", frame.message()[:4])
+    header = json.loads(frame.message()[4:4 + n])
+    assert header == frame.header
+    return decode_png(frame.message()[4 + n:])
+
+
+def test_frames_are_bcl_render_with_the_same_camera(viewer):
+    s = viewer.session()
+    send(s, type="set", filter="dc-linear", iso=0.4, size=[48, 40])
+    send(s, type="orbit", dx=-30, dy=12)
+    send(s, type="render", id=3)
+    frame = viewer.render(s.take())
+    assert frame.header["id"] == 3 and (frame.header["width"], frame.header["height"]) == (48, 40)
+    camera = bcl.Camera.orbit((0, 0, 0), 45.0, 26.0, s.state.orbit.distance)
+    want = bcl.render(viewer.volume, "dc-linear", 0.4, camera, (48, 40))
+    got = _frame_pixels(frame)
+    assert (want[..., 3] > 0).mean() > 0.2       # the surface is in view
+    # 8-bit PNG: each channel within half a level of the float frame
+    assert np.abs(got / 255.0 - want).max() <= 0.5 / 255 + 1e-6
+
+
+def test_renderer_cache_is_bounded(viewer):
+    for name in viewer.filters[: core.RENDERER_CACHE + 2]:
+        viewer.renderer(name)
+    assert len(viewer._renderers) == core.RENDERER_CACHE
+
+
+def test_png_chunks_are_well_formed():
+    data = encode_png(np.zeros((2, 3, 4), np.float32))
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos = 8
+    while pos < len(data):
+        (n,) = struct.unpack(">I", data[pos:pos + 4])
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + n]
+        assert struct.unpack(">I", data[pos + 8 + n:pos + 12 + n])[0] == zlib.crc32(kind + body)
+        pos += 12 + n
+    assert kind == b"IEND"
