@@ -31,6 +31,10 @@ async def _index(request: web.Request) -> web.FileResponse:
     return web.FileResponse(STATIC / "index.html")
 
 
+async def _no_icon(request: web.Request) -> web.Response:
+    return web.Response(status=204)
+
+
 def _same_origin(request: web.Request) -> bool:
     """Browsers send Origin on WebSocket requests: refuse other sites' pages, which could
     otherwise drive a loopback viewer from the user's own browser."""
@@ -98,7 +102,7 @@ def make_app(viewer: Viewer) -> web.Application:
     app[SOCKETS] = set()
     app.router.add_get("/", _index)
     app.router.add_get("/ws", _socket)
-    app.router.add_get("/favicon.ico", lambda _: web.Response(status=204))
+    app.router.add_get("/favicon.ico", _no_icon)
     app.router.add_static("/static/", STATIC)
     app.on_shutdown.append(_close_sockets)
 

@@ -2,7 +2,6 @@
 and frames whose pixels are bcl.render's."""
 import json
 import struct
-import tempfile
 import zlib
 
 import numpy as np
@@ -13,6 +12,7 @@ from bcl.viewer import core
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
 from bcl.viewer.png import encode_png
+from support.png import decode_png
 
 
 @pytest.fixture(scope="module")
@@ -22,22 +22,6 @@ def viewer():
 
 def send(session, **msg):
     session.handle(parse(json.dumps(msg)))
-
-
-def decode_png(data: bytes) -> np.ndarray:
-    """An independent reader of the encoder's output: OpenImageIO, alpha left unassociated
-    (as PNG stores it), through a temporary file since it reads files."""
-    import OpenImageIO as oiio
-
-    with tempfile.NamedTemporaryFile(suffix=".png") as f:
-        f.write(data)
-        f.flush()
-        config = oiio.ImageSpec()
-        config.attribute("oiio:UnassociatedAlpha", 1)
-        inp = oiio.ImageInput.open(f.name, config)
-        px = inp.read_image("uint8")
-        inp.close()
-    return px
 
 
 def test_png_encoder_round_trips():

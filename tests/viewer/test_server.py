@@ -1,0 +1,142 @@
+"""The web server through aiohttp's test client: the page, the script, WebSocket frames that
+are bcl.render's, hostile messages answered and survived, separate cameras per tab; and the
+command's start-up errors."""
+import asyncio
+import json
+import socket
+import struct
+
+import numpy as np
+import pytest
+
+import bcl
+import bcl.cli
+
+aiohttp = pytest.importorskip("aiohttp", reason="the bcl[viewer] extra is not installed")
+from aiohttp.test_utils import TestClient, TestServer  # noqa: E402
+
+from bcl.viewer.core import Viewer  # noqa: E402
+from bcl.viewer.server import make_app  # noqa: E402
+from support.png import decode_png  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    return Viewer(bcl.datasets.marschner_lobb(16), label="ML 16")
+
+
+def run(viewer, scenario):
+    """Run `scenario(client)` against a fresh server of `viewer`."""
+    async def main():
+        async with TestClient(TestServer(make_app(viewer))) as client:
+            return await scenario(client)
+    return asyncio.run(main())
+
+
+async def next_frame(ws, timeout=60):
+    """The next frame (header, pixels), collecting the error messages before it."""
+    errors = []
+    while True:
+        msg = await ws.receive(timeout=timeout)
+        if msg.type == aiohttp.WSMsgType.TEXT:
+            data = json.loads(msg.data)
+            assert data["type"] == "error", data
+            errors.append(data["message"])
+            continue
+        assert msg.type == aiohttp.WSMsgType.BINARY, msg
+        (n,) = struct.unpack(">I", msg.data[:4])
+        return json.loads(msg.data[4:4 + n]), decode_png(msg.data[4 + n:]), errors
+
+
+def test_page_and_script_are_served_from_the_package(viewer):
+    async def scenario(client):
+        page = await client.get("/")
+        script = await client.get("/static/viewer.js")
+        return page.status, await page.text(), script.status, await script.text()
+    status, page, js_status, js = run(viewer, scenario)
+    assert status == 200 and 'src="static/viewer.js"' in page and "http" not in page.lower()
+    assert js_status == 200 and "new WebSocket" in js
+
+
+def test_websocket_frames_are_bcl_render(viewer):
+    async def scenario(client):
+        ws = await client.ws_connect("/ws")
+        info = json.loads((await ws.receive(timeout=10)).data)
+        await ws.send_str(json.dumps({"type": "set", "filter": "bspline-linear", "iso": 0.45,
+                                      "size": [40, 32], "id": 5}))
+        header, px, errors = await next_frame(ws)
+        await ws.close()
+        return info, header, px, errors
+    info, header, px, errors = run(viewer, scenario)
+    assert info["type"] == "info" and info["device"] == viewer.device.name and not errors
+    assert header["id"] == 5 and not header["preview"] and px.shape == (32, 40, 4)
+    camera = bcl.Camera.framing(viewer.volume.bounds)
+    want = bcl.render(viewer.volume, "bspline-linear", 0.45, camera, (40, 32))
+    assert (want[..., 3] > 0).mean() > 0.2
+    assert np.abs(px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
+
+
+HOSTILE = ['{"type": "set", "iso": NaN}', "[]", '{"type": "set", "size": [9999999, 2]}',
+           '{"type": "zap"}', '{"type": "set", "iso": 0.5, "evil": 1}', "x" * 100]
+
+
+def test_hostile_messages_are_answered_and_the_server_keeps_serving(viewer):
+    async def scenario(client):
+        ws = await client.ws_connect("/ws")
+        await ws.receive(timeout=10)
+        for bad in HOSTILE:
+            await ws.send_str(bad)
+        await ws.send_bytes(b"\x00\x01")
+        await ws.send_str(json.dumps({"type": "set", "size": [24, 24], "id": 1}))
+        frame = await next_frame(ws)
+        # a message over the size limit closes that socket only; a new one is served
+        await ws.send_str(json.dumps({"type": "set", "filter": "x" * 70_000}))
+        closed = await ws.receive(timeout=10)
+        other = await client.ws_connect("/ws")
+        await other.receive(timeout=10)
+        await other.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 2}))
+        later = await next_frame(other)
+        return frame, closed, later
+    (header, _, errors), closed, (later, _, _) = run(viewer, scenario)
+    assert len(errors) == len(HOSTILE) + 1 and header["id"] == 1
+    assert closed.type in (aiohttp.WSMsgType.CLOSE, aiohttp.WSMsgType.CLOSED,
+                           aiohttp.WSMsgType.ERROR)
+    assert later["id"] == 2
+
+
+def test_two_tabs_keep_separate_cameras(viewer):
+    async def scenario(client):
+        a, b = await client.ws_connect("/ws"), await client.ws_connect("/ws")
+        for ws in (a, b):
+            await ws.receive(timeout=10)
+        await a.send_str(json.dumps({"type": "orbit", "dx": 20, "dy": 0}))
+        await a.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 1}))
+        await b.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 1}))
+        return (await next_frame(a))[0], (await next_frame(b))[0]
+    ha, hb = run(viewer, scenario)
+    assert ha["state"]["camera"]["azimuth"] == 20 and hb["state"]["camera"]["azimuth"] == 30
+
+
+def test_other_sites_cannot_open_the_websocket(viewer):
+    async def scenario(client):
+        with pytest.raises(aiohttp.WSServerHandshakeError) as err:
+            await client.ws_connect("/ws", headers={"Origin": "http://evil.example"})
+        return err.value.status
+    assert run(viewer, scenario) == 403
+
+
+def test_an_unreadable_volume_fails_before_the_server_starts(tmp_path, capsys):
+    (tmp_path / "junk.bcc.zarr").write_text("not a volume")
+    assert bcl.cli.main(["view", str(tmp_path / "junk.bcc.zarr"), "--port", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bcl: error: ") and err.count("\n") == 1
+
+
+def test_a_port_in_use_is_a_one_line_error(capsys):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert bcl.cli.main(["view", "--port", str(port)]) == 2
+    err = capsys.readouterr().err
+    assert f"port {port} on 127.0.0.1 is in use" in err and err.count("\n") == 1
