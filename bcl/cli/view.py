@@ -3,6 +3,7 @@ local web page (bcl/viewer/, docs/viewer.md)."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import args as shared
@@ -15,6 +16,8 @@ def add_parser(sub) -> None:
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (127.0.0.1); any other serves frames "
                         "unauthenticated to whoever reaches it")
+    p.add_argument("--snapshots", metavar="FOLDER",
+                   help="let the page's snapshot button write PNG + camera JSON here (off)")
     p.add_argument("--open", action="store_true", help="open the page in the system browser")
     shared.add_storage(p)
     shared.add_device(p)
@@ -30,6 +33,8 @@ def run(args: argparse.Namespace) -> int:
                          f"{exc}") from None
     if not 0 <= args.port <= 65535:
         raise ValueError(f"--port must be in [0, 65535], got {args.port}")
+    if args.snapshots and not os.path.isdir(args.snapshots):
+        raise ValueError(f"--snapshots: no such folder {args.snapshots}")
     if args.volume:   # read before the server starts: a bad file is a one-line error
         from ..files.bccfile import load
 
@@ -40,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         volume, label = datasets.marschner_lobb(64), "Marschner-Lobb 64^3 x 2"
     viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label)
     try:
-        serve(viewer, args.host, args.port, open_browser=args.open)
+        serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots)
     except KeyboardInterrupt:
         print("bcl view: stopped", file=sys.stderr)
     return 0

@@ -118,7 +118,7 @@ class Viewer:
             raise ValueError(f"no registered filter can render {volume!r}")
         self.value_range = tuple(float(v) for v in volume.value_range)
         self._renderers: OrderedDict[str, Renderer] = OrderedDict()
-        self._lock = threading.Lock()
+        self.lock = threading.Lock()   # one render at a time: they share the device queue
 
     def default_state(self) -> ViewState:
         held = self.volume.coefficients_for
@@ -158,7 +158,7 @@ class Viewer:
     def render(self, request: Request) -> Frame:
         """Render and encode one request (ValueError or bcl.DeviceError if it cannot be)."""
         s = request.state
-        with self._lock:
+        with self.lock:
             t0 = time.perf_counter()
             renderer = self.renderer(s.spec)
             t1 = time.perf_counter()

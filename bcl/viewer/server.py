@@ -8,6 +8,7 @@ import asyncio
 import contextlib
 import errno
 import ipaddress
+import os
 import sys
 import webbrowser
 from collections.abc import Callable
@@ -19,12 +20,14 @@ from aiohttp import WSMsgType, web
 
 from ..errors import DeviceError
 from .core import Session, Viewer
-from .messages import MAX_MESSAGE_BYTES, BadMessage, parse
+from .messages import MAX_MESSAGE_BYTES, BadMessage, Message, parse
+from .snapshot import next_name, write_snapshot
 
 STATIC = Path(__file__).with_name("static")
 VIEWER = web.AppKey("viewer", Viewer)
 POOL = web.AppKey("pool", ThreadPoolExecutor)
 SOCKETS = web.AppKey("sockets", set)
+SNAPSHOTS = web.AppKey("snapshots", object)   # the folder snapshots go to, or None: refused
 
 
 async def _index(request: web.Request) -> web.FileResponse:
@@ -61,6 +64,22 @@ async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asynci
             await ws.send_bytes(frame.message())
 
 
+async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Application,
+                    msg: Message) -> None:
+    """Write the session's view to the snapshot folder, under a name the server picks."""
+    folder = app[SNAPSHOTS]
+    if folder is None:
+        raise BadMessage("snapshots are off; start bcl view with --snapshots FOLDER")
+    state, loop = session.state, asyncio.get_running_loop()
+    try:
+        image, meta = await loop.run_in_executor(
+            app[POOL], lambda: write_snapshot(app[VIEWER], state, next_name(folder)))
+    except (ValueError, OSError, DeviceError) as exc:
+        raise BadMessage(f"snapshot failed: {exc}") from None
+    await ws.send_json({"type": "snapshot", "id": msg.id, "image": str(image),
+                        "camera": str(meta)})
+
+
 async def _socket(request: web.Request) -> web.WebSocketResponse:
     if not _same_origin(request):
         raise web.HTTPForbidden(text="cross-origin WebSocket refused")
@@ -71,12 +90,16 @@ async def _socket(request: web.Request) -> web.WebSocketResponse:
     session, wake = viewer.session(), asyncio.Event()
     renderer = asyncio.create_task(_render_loop(ws, session, wake, viewer, pool))
     try:
-        await ws.send_json(viewer.info())
-        async for msg in ws:
-            if msg.type not in (WSMsgType.TEXT, WSMsgType.BINARY):
+        await ws.send_json({**viewer.info(), "snapshots": request.app[SNAPSHOTS] is not None})
+        async for raw in ws:
+            if raw.type not in (WSMsgType.TEXT, WSMsgType.BINARY):
                 break
             try:
-                session.handle(parse(msg.data))
+                msg = parse(raw.data)
+                if msg.type == "snapshot":
+                    await _snapshot(ws, session, request.app, msg)
+                    continue
+                session.handle(msg)
             except BadMessage as exc:
                 await ws.send_json({"type": "error", "message": str(exc)})
                 continue
@@ -94,10 +117,12 @@ async def _close_sockets(app: web.Application) -> None:
         await ws.close(code=1001, message=b"server shutting down")
 
 
-def make_app(viewer: Viewer) -> web.Application:
-    """The application: GET / (the page), /static/ (its script), /ws (the WebSocket)."""
+def make_app(viewer: Viewer, snapshots: str | os.PathLike | None = None) -> web.Application:
+    """The application: GET / (the page), /static/ (its script), /ws (the WebSocket);
+    `snapshots`: the folder the page's snapshot button writes to (None: no snapshots)."""
     app = web.Application()
     app[VIEWER] = viewer
+    app[SNAPSHOTS] = None if snapshots is None else Path(snapshots)
     app[POOL] = ThreadPoolExecutor(1, thread_name_prefix="bcl-render")
     app[SOCKETS] = set()
     app.router.add_get("/", _index)
@@ -121,8 +146,9 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-async def _serve(viewer: Viewer, host: str, port: int, ready: Callable[[str], None]) -> None:
-    runner = web.AppRunner(make_app(viewer), handle_signals=False)
+async def _serve(viewer: Viewer, host: str, port: int, ready: Callable[[str], None],
+                 snapshots: str | os.PathLike | None) -> None:
+    runner = web.AppRunner(make_app(viewer, snapshots), handle_signals=False)
     await runner.setup()
     try:
         site = web.TCPSite(runner, host, port)
@@ -140,7 +166,7 @@ async def _serve(viewer: Viewer, host: str, port: int, ready: Callable[[str], No
 
 
 def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
-          open_browser: bool = False) -> None:
+          open_browser: bool = False, snapshots: str | os.PathLike | None = None) -> None:
     """Serve until Ctrl-C: print the URL (and a warning when not bound to loopback)."""
     if not is_loopback(host):
         print(f"bcl view: warning: serving on {host}: anyone who can reach this address can "
@@ -151,4 +177,4 @@ def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
               flush=True)
         if open_browser:
             webbrowser.open(url)
-    asyncio.run(_serve(viewer, host, port, ready))
+    asyncio.run(_serve(viewer, host, port, ready, snapshots))

@@ -140,3 +140,40 @@ def test_a_port_in_use_is_a_one_line_error(capsys):
         assert bcl.cli.main(["view", "--port", str(port)]) == 2
     err = capsys.readouterr().err
     assert f"port {port} on 127.0.0.1 is in use" in err and err.count("\n") == 1
+
+
+def test_snapshots_write_the_view_and_a_camera_that_reproduces_it(viewer, tmp_path):
+    import OpenImageIO as oiio
+
+    async def scenario(client):
+        ws = await client.ws_connect("/ws")
+        info = json.loads((await ws.receive(timeout=10)).data)
+        for msg in ({"type": "set", "size": [36, 28], "iso": 0.4}, {"type": "orbit", "dx": 14,
+                    "dy": -6}, {"type": "snapshot", "id": 9}):
+            await ws.send_str(json.dumps(msg))
+        while True:
+            reply = await ws.receive(timeout=60)
+            if reply.type == aiohttp.WSMsgType.TEXT:
+                return info, json.loads(reply.data)
+    async def main():
+        async with TestClient(TestServer(make_app(viewer, tmp_path))) as client:
+            return await scenario(client)
+    info, reply = asyncio.run(main())
+    assert info["snapshots"] and reply["type"] == "snapshot" and reply["id"] == 9
+    meta = json.loads(open(reply["camera"]).read())
+    assert reply["image"] == str(tmp_path / "bcl-view-0001.png")
+    want = bcl.render(viewer.volume, meta["filter"], meta["iso"], bcl.Camera(**meta["camera"]),
+                      meta["size"], step=meta["step"])
+    got = oiio.ImageInput.open(reply["image"]).read_image("float")
+    assert got.shape == (28, 36, 4) and (want[..., 3] > 0).mean() > 0.2
+    assert np.abs(got - want).max() <= 0.5 / 255 + 1e-6
+
+
+def test_snapshots_are_off_unless_a_folder_is_given(viewer):
+    async def scenario(client):
+        ws = await client.ws_connect("/ws")
+        info = json.loads((await ws.receive(timeout=10)).data)
+        await ws.send_str('{"type": "snapshot"}')
+        return info, json.loads((await ws.receive(timeout=10)).data)
+    info, reply = run(viewer, scenario)
+    assert not info["snapshots"] and reply["type"] == "error" and "--snapshots" in reply["message"]

@@ -84,6 +84,7 @@ function setUp(info) {
   $("mode").onchange = () => send({ type: "set", mode: $("mode").value });
   $("step").placeholder = info.default_step.toPrecision(3);
   $("size").value = s.size.join("x");
+  $("snapshot").hidden = !info.snapshots;
   send({ type: "render" });
 }
 
@@ -94,6 +95,7 @@ function connect() {
     if (typeof event.data !== "string") { showFrame(event.data); return; }
     const msg = JSON.parse(event.data);
     if (msg.type === "info") setUp(msg);
+    else if (msg.type === "snapshot") $("status").textContent = `wrote ${msg.image}, ${msg.camera}`;
     else if (msg.type === "error") { $("error").textContent = msg.message; bclView.errors.push(msg.message); }
   };
   ws.onclose = () => { $("status").textContent = "disconnected from the server"; };
@@ -112,6 +114,7 @@ $("step").addEventListener("change", () =>
 $("size").addEventListener("change", () =>
   send({ type: "set", size: $("size").value.split("x").map(Number) }));
 $("reset").addEventListener("click", () => send({ type: "reset" }));
+$("snapshot").addEventListener("click", () => send({ type: "snapshot" }));
 
 // The camera: drag orbits, shift-drag pans, the wheel zooms. Moves ask for previews; the end
 // of a gesture asks for the full frame.
