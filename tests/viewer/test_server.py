@@ -177,3 +177,32 @@ def test_snapshots_are_off_unless_a_folder_is_given(viewer):
         return info, json.loads((await ws.receive(timeout=10)).data)
     info, reply = run(viewer, scenario)
     assert not info["snapshots"] and reply["type"] == "error" and "--snapshots" in reply["message"]
+
+
+def test_a_burst_ends_with_the_last_value_and_skips_stale_frames(viewer):
+    async def scenario(client):
+        ws = await client.ws_connect("/ws")
+        await ws.receive(timeout=10)
+        await ws.send_str(json.dumps({"type": "set", "size": [64, 64]}))
+        for i in range(1, 51):
+            await ws.send_str(json.dumps({"type": "set", "iso": 0.2 + 0.01 * i, "id": i}))
+        headers = []
+        while not headers or headers[-1]["id"] != 50:
+            headers.append((await next_frame(ws))[0])
+        return headers
+    headers = run(viewer, scenario)
+    assert headers[-1]["state"]["iso"] == pytest.approx(0.7)
+    assert len(headers) < 50   # newest wins: most of the burst was never rendered
+
+
+def test_a_client_that_leaves_mid_frame_does_not_stop_the_others(viewer):
+    async def scenario(client):
+        gone = await client.ws_connect("/ws")
+        await gone.receive(timeout=10)
+        await gone.send_str(json.dumps({"type": "set", "size": [256, 256]}))
+        await gone.close()
+        ws = await client.ws_connect("/ws")
+        await ws.receive(timeout=10)
+        await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 4}))
+        return (await next_frame(ws))[0]
+    assert run(viewer, scenario)["id"] == 4
