@@ -158,9 +158,10 @@ def labelled_sheet(frames: list[tuple[str, np.ndarray]], label_height: int = 28)
     buf = oiio.ImageBuf(oiio.ImageSpec(sheet.shape[1], sheet.shape[0], 4, "float"))
     buf.set_pixels(oiio.ROI(), sheet)
     for i, (name, _) in enumerate(frames):
-        oiio.ImageBufAlgo.render_text(
-            buf, i * width + 8, label_height - 8, name, max(12, label_height - 10), "", (1, 1, 1, 1)
-        )
+        # a glyph is about 0.55 of the font size wide: shrink long names to fit their frame
+        size = int(min(label_height - 10, (width - 12) / (0.55 * max(len(name), 1))))
+        oiio.ImageBufAlgo.render_text(buf, i * width + 6, label_height - 8, name, max(8, size),
+                                      "", (1, 1, 1, 1))
     return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(sheet.shape)
 
 
