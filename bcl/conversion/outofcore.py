@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ..files.bccfile import every_chunk
 from .fourier import check_boundary, shift_lines
 
 
@@ -98,7 +99,7 @@ def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chun
     _, cy, cx = group["b"].chunks          # every write below covers whole zarr chunks
     a = da.from_array(data, chunks=group["a"].chunks, name=False)
     a = a.map_blocks(_finite_float32, dtype=np.float32)
-    _run(da.store(a, group["a"], lock=False, compute=False), client, progress)
+    _run(da.store(a, every_chunk(group["a"]), lock=False, compute=False), client, progress)
 
     scratch_path = folder / "_scratch"
     scratch = zarr.open_group(str(scratch_path), mode="w-").create_array(
@@ -114,6 +115,6 @@ def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chun
         _run(da.store(shifted_xy, scratch, lock=False, compute=False), client, progress)
         columns = da.from_zarr(scratch, chunks=(nz, cy, cx))
         b = columns.map_blocks(shift_lines, axis=0, boundary=boundary, dtype=np.float32)
-        _run(da.store(b, group["b"], lock=False, compute=False), client, progress)
+        _run(da.store(b, every_chunk(group["b"]), lock=False, compute=False), client, progress)
     finally:
         shutil.rmtree(scratch_path, ignore_errors=True)

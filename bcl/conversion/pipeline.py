@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from ..files.atomic import atomic_directory
-from ..files.bccfile import check_output, check_replaceable, create_group, describe, save
+from ..files.atomic import atomic_directory, deferred_interrupt
+from ..files.bccfile import check_output, check_replaceable, checksum, create_group, describe, save
 from ..files.readers import Scan, read_scan
 from ..lattice.volume import BCCVolume, CCVolume
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
@@ -104,6 +104,11 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         with atomic_directory(out, check_replaceable if force else None) as tmp:
             group = create_group(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
+            # the CRC-32s of what is now on disk (one read of the output), for load to verify
+            attrs["checksums"] = {name: checksum(group[name], group[name].chunks[0])
+                                  for name in ("a", "b")}
+            with deferred_interrupt():
+                group.attrs["bcl"] = attrs
         return out
     cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
     if method == "upsample":
