@@ -1,5 +1,10 @@
 """Evaluate a filter at arbitrary world points: one kernel launch per chunk, no per-point Python.
 
+Precision: points are world coordinates in float64 on the host; the volume's origin is
+subtracted there, in float64, before the cast to float32 for the device (a volume far from 0,
+say at 1e5, would otherwise lose its sub-sample positions in the cast: issue 13 item 8). The
+kernel then sees points relative to the origin and a zero origin.
+
 Border behaviour: outside its samples each sub-lattice is extended by clamping its indices
 (clamp-to-edge), and the filter is applied to that extended lattice, so every point has a
 finite, well-defined value.
@@ -20,8 +25,12 @@ from .registry import Filter, get_filter
 CHUNK = 1 << 20  # points per launch: bounds device memory to 16 MiB for any N
 
 
+F32_MAX = float(np.finfo(np.float32).max)
+
+
 def check_points(points: Any) -> np.ndarray:
-    """(N, 3) finite float32 world points (x, y, z), or a clear error."""
+    """(N, 3) finite float64 world points (x, y, z) within float32 range, or a clear error.
+    (`run_filter` makes them relative to the volume's origin and float32.)"""
     p = np.asarray(points)
     if p.dtype == object or not (
         np.issubdtype(p.dtype, np.integer) or np.issubdtype(p.dtype, np.floating)
@@ -31,15 +40,32 @@ def check_points(points: Any) -> np.ndarray:
         raise ValueError(
             f"points must have shape (N, 3) holding world (x, y, z), got shape {p.shape}"
         )
-    p = np.ascontiguousarray(p, dtype=np.float32)
-    if not np.all(np.isfinite(p)):
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    finite = np.isfinite(p)
+    if not finite.all():
         raise ValueError("points hold NaN or inf; every point needs finite coordinates")
+    big = np.abs(p) > F32_MAX
+    if big.any():
+        i = int(np.argwhere(big)[0][0])
+        raise ValueError(f"point {i} {tuple(p[i].tolist())} is finite but outside float32 "
+                         f"range (|coordinate| <= {F32_MAX:.4g}), which the device computes in")
     return p
 
 
-def placement_args(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
-    """(origin, 1 / spacing) as cl float4 kernel arguments."""
-    origin = np.array([*volume.origin, 0.0], dtype=np.float32)
+def relative_points(points: np.ndarray, origin) -> np.ndarray:
+    """float32 (N, 3) points - origin, subtracted in float64; a clear error where the
+    difference leaves float32 range."""
+    rel = np.asarray(points, dtype=np.float64) - np.asarray(origin, dtype=np.float64)
+    if np.any(np.abs(rel) > F32_MAX):
+        raise ValueError(f"points lie more than {F32_MAX:.4g} from the volume's origin "
+                         f"{tuple(origin)}, outside float32 range")
+    return np.ascontiguousarray(rel, dtype=np.float32)
+
+
+def placement_args(volume: Volume, relative: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(origin, 1 / spacing) as cl float4 kernel arguments; with `relative` the origin is 0,
+    for points already made relative to it (`relative_points`, as `run_filter` does)."""
+    origin = np.array([*((0.0, 0.0, 0.0) if relative else volume.origin), 0.0], dtype=np.float32)
     inv_h = np.array([1.0 / h for h in volume.spacing] + [0.0], dtype=np.float32)
     return origin, inv_h
 
@@ -70,7 +96,8 @@ def run_filter(
     storage: str,
     count_fetches: bool = False,
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """Values (and per-point fetch counts) of filter f at checked points, chunk by chunk."""
+    """Values (and per-point fetch counts) of filter f at checked world points (float32 or
+    float64), chunk by chunk, each chunk made relative to the origin in float64."""
     f.check_volume(volume)
     dv = upload(volume, f, storage, device)
     kernel = get_kernel(device, f, storage, "bcl_sample", count_fetches=count_fetches)
@@ -85,10 +112,11 @@ def run_filter(
     pts_buf = cl.Buffer(ctx, mf.READ_ONLY, chunk * 12)
     out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4)
     cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if count_fetches else None
-    placement = placement_args(volume)
+    placement = placement_args(volume, relative=True)
     for start in range(0, n, chunk):
         m = min(chunk, n - start)
-        cl.enqueue_copy(queue, pts_buf, points[start : start + m])
+        rel = relative_points(points[start : start + m], volume.origin)
+        cl.enqueue_copy(queue, pts_buf, rel)
         launch(device, kernel, dv, placement, pts_buf, out_buf, m, cnt_buf)
         cl.enqueue_copy(queue, out[start : start + m], out_buf, is_blocking=False)
         if count_fetches:

@@ -109,18 +109,24 @@ class Renderer:
         height: int,
         shading: Shading,
     ) -> np.ndarray:
+        # Every position is made relative to the volume's origin here, in float64, before
+        # the kernel's float32 (a volume far from 0 would otherwise lose its sub-sample
+        # positions); the kernel then sees a zero origin. Depths are unchanged. The analytic
+        # signal is evaluated at world positions, so its frame stays the world's.
         f, r, u = camera.basis()
-        (x0, x1), (y0, y1), (z0, z1) = self.volume.bounds
+        world = isinstance(self.filter, Analytic)
+        o = np.zeros(3) if world else np.asarray(self.volume.origin, dtype=np.float64)
+        lo, hi = (np.array(b, dtype=np.float64) - o for b in zip(*self.volume.bounds))
         s = shading
         return pack(
             VIEW_DTYPE,
-            eye=camera.eye,
+            eye=np.asarray(camera.eye, dtype=np.float64) - o,
             forward=f,
             right=r,
             up=u,
-            box_lo=(x0, y0, z0),
-            box_hi=(x1, y1, z1),
-            origin=self.volume.origin,
+            box_lo=lo,
+            box_hi=hi,
+            origin=self.volume.origin if world else (0.0, 0.0, 0.0),
             inv_spacing=[1.0 / h for h in self.volume.spacing],
             march=(iso, step, delta, refine_steps),
             image=(width, height, math.tan(math.radians(camera.fov) / 2), width / height),

@@ -1,0 +1,48 @@
+"""Volumes far from 0 keep their precision: the origin is subtracted in float64 on the host,
+for sampling and for the renderer's rays (issue 13, item 8)."""
+import numpy as np
+import pytest
+
+import bcl
+from bcl.filters.registry import filters_for
+from support.tolerances import atol
+
+FAR = 1e5
+
+
+@pytest.mark.parametrize("name", filters_for("bcc") + ["cc-trilinear"])
+def test_linear_function_far_from_the_origin(name, device, storage):
+    """A linear function at origin 1e5, spacing 0.1: float32 points would carry an error of
+    about 0.004 (half an ulp at 1e5), 0.02 in the values; float64 subtraction leaves ~1e-6."""
+    def lin(x, y, z):
+        return 0.3 + 0.5 * (x - FAR) - 0.2 * (y - FAR) + 0.1 * (z - FAR)
+
+    n, h = 10, 0.1
+    bounds = [(FAR, FAR + h * (n - 1))] * 3
+    cls = bcl.CCVolume if name == "cc-trilinear" else bcl.BCCVolume
+    vol = cls.from_function(lin, (n, n, n), bounds)
+    reach = h * bcl.FILTERS[name].reach
+    pts = np.random.default_rng(8).uniform(FAR + reach, FAR + h * (n - 1) - reach, (2000, 3))
+    got = bcl.sample(vol, pts, name, device=device, storage=storage)
+    np.testing.assert_allclose(got, lin(*pts.T), rtol=0, atol=3 * atol(device, storage))
+
+
+def test_huge_finite_points_are_not_called_nan(volume, device):
+    with pytest.raises(ValueError, match="float32 range") as err:
+        bcl.sample(volume, [[1e39, 0, 0]], device=device)
+    assert "NaN" not in str(err.value)
+
+
+def test_render_far_from_the_origin_matches_the_render_at_zero(device, storage):
+    n, h = 12, 0.1
+    rng = np.random.default_rng(9)
+    a, b = rng.random((2, n, n, n))
+    near = bcl.BCCVolume(a, b, spacing=h)
+    far = bcl.BCCVolume(a, b, spacing=h, origin=(FAR, FAR, -FAR))
+    cams = [bcl.Camera.framing(v.bounds, 30, 20) for v in (near, far)]
+    (_, d0), (_, d1) = (bcl.render(v, iso=0.5, camera=c, size=(24, 24), return_depth=True,
+                                   device=device, storage=storage)
+                        for v, c in zip((near, far), cams))
+    hit = np.isfinite(d0)
+    assert hit.mean() > 0.3 and np.array_equal(hit, np.isfinite(d1))
+    np.testing.assert_allclose(d1[hit], d0[hit], rtol=0, atol=1e-3 * h)
