@@ -119,3 +119,53 @@ def test_unknown_device_name():
         bcl.select_device(name="no-such-device-anywhere")
     with pytest.raises(ValueError, match="device type"):
         bcl.select_device(type="tpu")
+
+
+# -- volumes own their samples (issue 13, item 9) -----------------------------------------------
+
+def test_a_read_only_input_is_copied_not_kept(device):
+    x = np.random.default_rng(1).random((4, 5, 6)).astype(np.float32)
+    x.setflags(write=False)
+    vol = bcl.BCCVolume(x, x)
+    before = bcl.sample(vol, [[1.0, 1.0, 1.0]], device=device)
+    x.setflags(write=True)     # numpy allows this on an array that owns its data
+    x[:] = 7.0
+    assert vol.a.max() < 1 and vol.b.max() < 1
+    fresh = bcl.BCCVolume(vol.a, vol.b)
+    assert np.array_equal(bcl.sample(fresh, [[1.0, 1.0, 1.0]], device=device), before)
+
+
+def test_a_volumes_samples_cannot_be_made_writeable_and_are_shared_not_copied():
+    vol = bcl.BCCVolume(GOOD, GOOD)
+    with pytest.raises(ValueError):
+        vol.a.setflags(write=True)
+    again = bcl.BCCVolume(vol.a, vol.b, spacing=2.0)
+    assert again.a is vol.a and again.b is vol.b
+
+
+def test_masked_arrays_are_refused_not_unmasked():
+    m = np.ma.masked_array(GOOD, mask=GOOD == 0)
+    with pytest.raises(TypeError, match=r"masked array.*filled"):
+        bcl.BCCVolume(m, GOOD)
+
+
+# -- spacings and origins inside float32 range (item 10) ---------------------------------------
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(spacing=1e-300), r"outside \[1e-30, 1e\+28\]"),
+    (dict(spacing=1e-45), r"outside \[1e-30, 1e\+28\]"),
+    (dict(spacing=(1, 1, 1e30)), r"outside \[1e-30, 1e\+28\]"),
+    (dict(origin=(1e38, 0, 0)), "float32 range"),
+    (dict(origin=(0, -3e38, 0)), "float32 range"),
+])
+def test_placements_outside_float32_range(kw, words):
+    with pytest.raises(ValueError, match=words):
+        bcl.BCCVolume(GOOD, GOOD, **kw)
+
+
+def test_small_and_large_spacings_inside_the_range_sample_right(device):
+    for h in (1e-29, 1e27):
+        vol = bcl.CCVolume(np.arange(27.0).reshape(3, 3, 3), spacing=h)
+        got = bcl.sample(vol, [[0.0, 0.0, 2 * h]], "cc-trilinear",
+                         device=device)
+        assert abs(got[0] - 18.0) < 1e-4, (h, got)

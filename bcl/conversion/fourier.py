@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
-from ..lattice.volume import BCCVolume, CCVolume
+from ..lattice.volume import BCCVolume, CCVolume, owned
 
 BOUNDARIES = ("mirror", "periodic")
 SLAB_BYTES = 64 << 20  # input bytes per slab of the in-place shifts, at most
@@ -118,8 +118,7 @@ def upsample_cc_to_bcc(
     """A BCCVolume whose `a` is the CC data and `b` its band-limited interpolation at the cell
     centres. `cc` is a (nz, ny, nx) array (placed by `spacing`, `origin`) or a CCVolume."""
     cc = _cc_input(cc, spacing, origin)
-    b = half_shift(cc.a, boundary)
-    b.setflags(write=False)
+    b = owned(np.ascontiguousarray(half_shift(cc.a, boundary), dtype=np.float32))
     return BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin, signal=cc.signal)
 
 

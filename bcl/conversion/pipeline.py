@@ -12,7 +12,7 @@ import numpy as np
 from ..files.atomic import atomic_directory, deferred_interrupt
 from ..files.bccfile import check_output, check_replaceable, checksum, create_group, describe, save
 from ..files.readers import Scan, read_scan
-from ..lattice.volume import BCCVolume, CCVolume
+from ..lattice.volume import BCCVolume, CCVolume, owned
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
 
 METHODS = ("upsample", "resample")
@@ -112,7 +112,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         return out
     cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
     if method == "upsample":
-        b = _frozen(half_shift(cc.a, boundary, progress))
+        b = owned(np.ascontiguousarray(half_shift(cc.a, boundary, progress), dtype=np.float32))
         vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
     else:
         vol = resample_cc_to_bcc(cc, boundary=boundary)
@@ -123,7 +123,3 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
                                           "method": prefilter_method}}
     return save(vol, out, source=source, force=force)
 
-
-def _frozen(arr: np.ndarray) -> np.ndarray:
-    arr.setflags(write=False)
-    return arr

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..lattice.signals import MarschnerLobb
-from ..lattice.volume import BCCVolume, CCVolume, Volume
+from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
 from .atomic import atomic_directory, deferred_interrupt
 
 FORMAT = "bcl-volume"
@@ -297,7 +297,7 @@ def _read(p, arr, name: str, want: str | None) -> np.ndarray:
     if want is not None and f"{crc:08x}" != want:
         raise _damaged(p, f"array {name!r} has CRC-32 {crc:08x}, but {want} was recorded when "
                           f"it was written")
-    return out
+    return owned(out)
 
 
 def load(path: str | os.PathLike) -> Volume:
@@ -317,7 +317,7 @@ def load(path: str | os.PathLike) -> Volume:
                          f"{coefficients_for!r} in its bcl attribute; the file is damaged")
     names = ("a", "b") if lattice == "bcc" else ("a",)
     arrays = [_array(path, group, name, shape) for name in names]
-    need = 2 * len(names) * 4 * math.prod(shape)   # the samples read, and the volume's copy
+    need = len(names) * 4 * math.prod(shape)   # the samples, read into the volume's own arrays
     have = available_memory()
     if need > have:
         raise ValueError(f"{path}: loading its {' x '.join(map(str, shape[::-1]))} "

@@ -12,14 +12,50 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from functools import cached_property
 from typing import Any
+from weakref import WeakValueDictionary
 
 import numpy as np
 
 Signal = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
+# Spacings whose reciprocal and whose products with any index count (up to 2^31) stay well
+# inside float32's normal range (1.2e-38 .. 3.4e38), in which the kernels compute positions.
+SPACING_RANGE = (1e-30, 1e28)
+F32_MAX = float(np.finfo(np.float32).max)
+
+# The buffers volumes own, by id: a volume's samples are read-only views of one of these, so
+# the caller cannot make them writeable again (numpy refuses while the base is read-only) and
+# another volume made from them may share rather than copy.
+_OWNED: WeakValueDictionary = WeakValueDictionary()
+
+
+def owned(buffer: np.ndarray) -> np.ndarray:
+    """A volume's read-only samples made from `buffer`, a fresh C-contiguous float32 array
+    that nothing else references (so no copy is needed): for bcl's own readers and converters.
+    """
+    if buffer.dtype != np.float32 or not buffer.flags.c_contiguous or buffer.base is not None:
+        raise ValueError("owned() takes a fresh C-contiguous float32 array")
+    buffer.setflags(write=False)
+    _OWNED[id(buffer)] = buffer
+    view = buffer.view()
+    view.setflags(write=False)
+    return view
+
+
+def _is_owned(a: np.ndarray) -> bool:
+    base = a.base
+    return (isinstance(base, np.ndarray) and _OWNED.get(id(base)) is base
+            and not base.flags.writeable and not a.flags.writeable
+            and a.shape == base.shape and a.dtype == base.dtype and a.flags.c_contiguous)
+
 
 def _samples(arr: Any, name: str) -> np.ndarray:
-    """A read-only float32 copy of a finite, non-empty 3D real array, or a clear error."""
+    """A read-only float32 copy of a finite, non-empty 3D real array, or a clear error. The
+    volume owns the copy (`owned`): a caller's array, even a read-only one, is never kept,
+    since its owner can make it writeable again and change the volume behind its back."""
+    if isinstance(arr, np.ma.MaskedArray):
+        raise TypeError(f"{name} is a masked array; a volume has no mask: fill the masked "
+                        f"samples first ({name}.filled(value)) or pass {name}.data to ignore it")
     a = np.asarray(arr)
     if a.dtype == object or not (np.issubdtype(a.dtype, np.integer)
                                  or np.issubdtype(a.dtype, np.floating)
@@ -31,10 +67,9 @@ def _samples(arr: Any, name: str) -> np.ndarray:
         )
     if 0 in a.shape:
         raise ValueError(f"{name} is empty (shape {a.shape}); every axis needs at least one sample")
-    if a.dtype == np.float32 and a.flags.c_contiguous and not a.flags.writeable and a.base is None:
-        out = a  # already a volume's own read-only samples: share, do not copy
-    else:
-        out = np.array(a, dtype=np.float32, order="C", copy=True)
+    if _is_owned(a):
+        return a  # already a volume's own read-only samples, checked: share, do not copy
+    out = np.array(a, dtype=np.float32, order="C", copy=True)
     bad = ~np.isfinite(out)
     if bad.any():
         k, j, i = np.argwhere(bad)[0]
@@ -42,8 +77,7 @@ def _samples(arr: Any, name: str) -> np.ndarray:
             f"{name} holds {int(bad.sum())} NaN or inf samples (first at "
             f"[z={k}, y={j}, x={i}]); replace them before building a volume"
         )
-    out.setflags(write=False)
-    return out
+    return owned(out)
 
 
 def _triple(value: Any, name: str, positive: bool) -> tuple[float, float, float]:
@@ -70,6 +104,16 @@ class _Placed:
                coefficients_for: str | None) -> None:
         self.spacing = _triple(spacing, "spacing", positive=True)
         self.origin = _triple(origin, "origin", positive=False)
+        lo, hi = SPACING_RANGE
+        if not all(lo <= h <= hi for h in self.spacing):
+            raise ValueError(f"spacing {self.spacing} is outside [{lo:g}, {hi:g}]: the kernels "
+                             f"compute positions and 1/spacing in float32, whose range that "
+                             f"is (rescale the units, e.g. mm instead of m)")
+        far = max(abs(o) + h * n for o, h, n in zip(self.origin, self.spacing, self.shape[::-1]))
+        if far > F32_MAX / 4:
+            raise ValueError(f"origin {self.origin} with spacing {self.spacing} puts samples "
+                             f"{far:.3g} from 0, outside float32 range (at most "
+                             f"{F32_MAX / 4:.3g}); move the origin nearer 0")
         self.signal = signal
         if coefficients_for is not None and not (
             isinstance(coefficients_for, str) and coefficients_for
