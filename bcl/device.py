@@ -127,6 +127,9 @@ def _find(name: str | None = None, type: str | None = None) -> cl.Device:
         dtype = _TYPES[type.lower()]
     devices = list_devices()
     if name is not None and ":" in name and name.replace(":", "").isdigit():
+        if name.count(":") != 1 or name.startswith(":") or name.endswith(":"):
+            raise DeviceError(f"device {name!r} is not PLATFORM:DEVICE indices such as 0:0; "
+                              f"run 'bcl info' for the list")
         p, d = (int(x) for x in name.split(":"))
         try:
             return cl.get_platforms()[p].get_devices()[d]
@@ -162,7 +165,13 @@ def default_device() -> Device:
         if env:
             _default = Device(_find(env))
         elif os.environ.get("PYOPENCL_CTX"):
-            ctx = cl.create_some_context(interactive=False)
+            try:
+                ctx = cl.create_some_context(interactive=False)
+            except (RuntimeError, cl.Error, ValueError, IndexError) as exc:
+                raise DeviceError(
+                    f"PYOPENCL_CTX={os.environ['PYOPENCL_CTX']!r} names no OpenCL device "
+                    f"({exc}); set it to PLATFORM or PLATFORM:DEVICE indices from 'bcl info', "
+                    f"or unset it") from None
             _default = Device(ctx.devices[0])
         else:
             devices = list_devices()

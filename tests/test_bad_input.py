@@ -169,3 +169,73 @@ def test_small_and_large_spacings_inside_the_range_sample_right(device):
         got = bcl.sample(vol, [[0.0, 0.0, 2 * h]], "cc-trilinear",
                          device=device)
         assert abs(got[0] - 18.0) < 1e-4, (h, got)
+
+
+# -- one-line errors that name the fix (items 11-12) -------------------------------------------
+
+def one_line(err: str, words: str) -> None:
+    err = err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("bcl: error:") and words in err, err
+
+
+@pytest.mark.parametrize("env, words", [
+    ({"PYOPENCL_CTX": "9"}, "PYOPENCL_CTX='9' names no OpenCL device"),
+    ({"PYOPENCL_CTX": "0:7"}, "PYOPENCL_CTX='0:7' names no OpenCL device"),
+    ({"BCL_DEVICE": "0:0:0"}, "not PLATFORM:DEVICE"),
+])
+def test_bad_device_environment_is_one_line(env, words, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    clean = {k: v for k, v in os.environ.items() if k not in ("PYOPENCL_CTX", "BCL_DEVICE")}
+    run = subprocess.run([sys.executable, "-m", "bcl.cli", "render", "--size", "8x8", "--out",
+                          str(tmp_path / "f.png")], env={**clean, **env}, capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 2
+    one_line(run.stderr, words)
+    assert not (tmp_path / "f.png").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["render", "--fov", "0"], "fov is the vertical field of view"),
+    (["render", "--depth", "{tmp}/d.png"], "8-bit format would clip"),
+    (["demo", "--points", "0"], "--points >= 1"),
+])
+def test_cli_misleading_messages_are_fixed(args, words, tmp_path, capsys):
+    import bcl.cli
+
+    out = tmp_path / "f.png"
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    extra = ["--out", str(out)] if args[0] == "render" and "--size" not in args else []
+    extra += ["--size", "8x8"] if args[0] == "render" and "--size" not in args else []
+    assert bcl.cli.main(args + extra) == 2
+    one_line(capsys.readouterr().err, words)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_one_sample_volume_says_why_it_cannot_render(device):
+    v = bcl.BCCVolume(np.ones((1, 1, 1)), np.ones((1, 1, 1)))
+    with pytest.raises(ValueError, match="at least 2 samples along every axis"):
+        bcl.render(v, size=(8, 8), device=device)
+
+
+@pytest.mark.parametrize("kw", [dict(shininess=np.nan), dict(ambient=-1), dict(diffuse=np.inf),
+                                dict(color=(1, 1)), dict(color=(1, np.nan, 1))])
+def test_bad_shading(kw):
+    with pytest.raises(ValueError, match="Shading"):
+        bcl.Shading(**kw)
+
+
+def test_marschner_lobb_needs_a_whole_n():
+    from bcl.lattice.datasets import marschner_lobb, marschner_lobb_cc
+
+    for make in (marschner_lobb, marschner_lobb_cc):
+        with pytest.raises(ValueError, match="whole number"):
+            make(n=2.5)
+
+
+def test_a_render_larger_than_host_memory_is_refused_before_allocating(volume):
+    dev = fake_device(max_mem_alloc=2**60, global_mem=2**60)
+    with pytest.raises(ValueError, match="GiB of host memory"):
+        bcl.render(volume, size=(900_000, 900_000), device=dev, storage="buffer")

@@ -17,4 +17,7 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..report.demo import main
 
+    if args.points < 1 or args.n < 2:
+        raise ValueError(f"bcl demo needs --points >= 1 and --n >= 2, got --points "
+                         f"{args.points} --n {args.n}")
     return main(args.n, args.points, args.storage)

@@ -5,6 +5,8 @@ import argparse
 
 from . import args as shared
 
+FLOAT_FORMATS = (".exr", ".tif", ".tiff")   # image formats that keep float32 depth
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("render", help="render an iso-surface to an image file (PNG, EXR, ...)")
@@ -50,6 +52,10 @@ def run(args: argparse.Namespace) -> int:
     from ..rendering.camera import Camera
     from ..rendering.renderer import Renderer
 
+    if args.depth and not str(args.depth).lower().endswith(FLOAT_FORMATS):
+        raise ValueError(f"--depth {args.depth}: a depth map is float (distances, inf on a "
+                         f"miss), which an 8-bit format would clip; give a "
+                         f"{', '.join(FLOAT_FORMATS)} file")
     for path in (args.out, args.depth):
         if path:
             check_writable(path)

@@ -10,8 +10,8 @@ ML_BOUNDS = ((-1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0))
 def marschner_lobb(n: int = 64, fm: float = 6.0, alpha: float = 0.25) -> BCCVolume:
     """Marschner-Lobb on the BCC lattice, n^3 samples per sub-lattice (the paper's "64^3 x 2"):
     `a` spans [-1, 1]^3 with spacing 2/(n-1), `b` sits at the cell centres."""
-    if int(n) < 2:
-        raise ValueError(f"n must be at least 2, got {n}")
+    if isinstance(n, bool) or int(n) != n or int(n) < 2:
+        raise ValueError(f"n must be a whole number of at least 2, got {n}")
     return BCCVolume.from_function(MarschnerLobb(fm, alpha), (n, n, n), ML_BOUNDS)
 
 
@@ -24,8 +24,8 @@ def cc_edge_matching(n: int) -> int:
 def marschner_lobb_cc(n: int = 81, fm: float = 6.0, alpha: float = 0.25) -> CCVolume:
     """Marschner-Lobb on a CC grid of n^3 samples spanning [-1, 1]^3 (81^3 is about the
     sample count of 64^3 x 2 BCC)."""
-    if int(n) < 2:
-        raise ValueError(f"n must be at least 2, got {n}")
+    if isinstance(n, bool) or int(n) != n or int(n) < 2:
+        raise ValueError(f"n must be a whole number of at least 2, got {n}")
     return CCVolume.from_function(MarschnerLobb(fm, alpha), (n, n, n), ML_BOUNDS)
 
 

@@ -87,6 +87,10 @@ class Camera:
         margin: float = 1.1,
     ) -> Camera:
         """An orbit camera at the box's centre, far enough that the whole box is in view."""
+        if not 0.0 < float(fov) < 180.0:
+            raise ValueError(
+                f"fov is the vertical field of view in degrees, in (0, 180); got {fov}"
+            )
         b = np.asarray(bounds, dtype=np.float64)
         center = b.mean(axis=1)
         radius = 0.5 * np.linalg.norm(b[:, 1] - b[:, 0])

@@ -154,6 +154,10 @@ class Renderer:
         steps per hit."""
         volume, dev = self.volume, self.device
         width, height = _size(size)
+        if min(volume.shape) < 2:
+            nz, ny, nx = volume.shape
+            raise ValueError(f"a {nx} x {ny} x {nz} volume spans no box along some axis; the "
+                             f"ray caster needs at least 2 samples along every axis")
         camera = camera if camera is not None else Camera.framing(volume.bounds)
         if not isinstance(camera, Camera):
             raise TypeError(f"camera must be a bcl.Camera, not {type(camera).__name__}")
@@ -182,6 +186,13 @@ class Renderer:
         if not math.isfinite(iso):
             raise ValueError(f"iso must be a finite number, got {iso}")
         dev.check_buffer(width * height * 20, f"a {width} x {height} image")
+        from ..conversion.pipeline import available_memory
+
+        host = width * height * 20 * 2          # rgba + depth, and the caller's copy
+        if host > available_memory():
+            raise ValueError(f"a {width} x {height} image needs {host / 2**30:.1f} GiB of host "
+                             f"memory, {available_memory() / 2**30:.1f} GiB is available; "
+                             f"render a smaller --size")
 
         rgba = np.zeros((height, width, 4), dtype=np.float32)
         depth = np.full((height, width), np.inf, dtype=np.float32)
