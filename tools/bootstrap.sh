@@ -32,3 +32,16 @@ if ! has_device; then
     fi
 fi
 has_device || { echo "bootstrap: still no OpenCL device; see README 'Devices'" >&2; exit 1; }
+
+# Oclgrind for tests/kernels/test_oclgrind.py (the test skips, saying why, without it). Its
+# package installs no global .icd; the test registers it in a private OCL_ICD_VENDORS folder.
+if [ ! -f /usr/lib/oclgrind/liboclgrind-rt-icd.so ]; then
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo -n"
+    if command -v apt-get >/dev/null && $SUDO true 2>/dev/null \
+        && $SUDO apt-get update -qq && $SUDO apt-get install -y -qq oclgrind >/dev/null; then
+        echo "bootstrap: installed Debian's oclgrind"
+    else
+        echo "bootstrap: apt unavailable, no oclgrind (tests/kernels/test_oclgrind.py will skip)"
+    fi
+fi
