@@ -53,3 +53,13 @@ if ! command -v chromium >/dev/null; then
         echo "bootstrap: apt unavailable, no chromium: the viewer's browser test will be skipped"
     fi
 fi
+
+# Oclgrind for tests/kernels/test_oclgrind.py (the test skips, saying why, without it). Its
+# package installs no global .icd; the test registers it in a private OCL_ICD_VENDORS folder.
+if [ ! -f /usr/lib/oclgrind/liboclgrind-rt-icd.so ]; then
+    if apt_install oclgrind; then
+        echo "bootstrap: installed Debian's oclgrind"
+    else
+        echo "bootstrap: apt unavailable, no oclgrind (tests/kernels/test_oclgrind.py will skip)"
+    fi
+fi

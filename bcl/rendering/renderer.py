@@ -109,18 +109,24 @@ class Renderer:
         height: int,
         shading: Shading,
     ) -> np.ndarray:
+        # Every position is made relative to the volume's origin here, in float64, before
+        # the kernel's float32 (a volume far from 0 would otherwise lose its sub-sample
+        # positions); the kernel then sees a zero origin. Depths are unchanged. The analytic
+        # signal is evaluated at world positions, so its frame stays the world's.
         f, r, u = camera.basis()
-        (x0, x1), (y0, y1), (z0, z1) = self.volume.bounds
+        world = isinstance(self.filter, Analytic)
+        o = np.zeros(3) if world else np.asarray(self.volume.origin, dtype=np.float64)
+        lo, hi = (np.array(b, dtype=np.float64) - o for b in zip(*self.volume.bounds))
         s = shading
         return pack(
             VIEW_DTYPE,
-            eye=camera.eye,
+            eye=np.asarray(camera.eye, dtype=np.float64) - o,
             forward=f,
             right=r,
             up=u,
-            box_lo=(x0, y0, z0),
-            box_hi=(x1, y1, z1),
-            origin=self.volume.origin,
+            box_lo=lo,
+            box_hi=hi,
+            origin=self.volume.origin if world else (0.0, 0.0, 0.0),
             inv_spacing=[1.0 / h for h in self.volume.spacing],
             march=(iso, step, delta, refine_steps),
             image=(width, height, math.tan(math.radians(camera.fov) / 2), width / height),
@@ -148,6 +154,10 @@ class Renderer:
         steps per hit."""
         volume, dev = self.volume, self.device
         width, height = _size(size)
+        if min(volume.shape) < 2:
+            nz, ny, nx = volume.shape
+            raise ValueError(f"a {nx} x {ny} x {nz} volume spans no box along some axis; the "
+                             f"ray caster needs at least 2 samples along every axis")
         camera = camera if camera is not None else Camera.framing(volume.bounds)
         if not isinstance(camera, Camera):
             raise TypeError(f"camera must be a bcl.Camera, not {type(camera).__name__}")
@@ -176,6 +186,13 @@ class Renderer:
         if not math.isfinite(iso):
             raise ValueError(f"iso must be a finite number, got {iso}")
         dev.check_buffer(width * height * 20, f"a {width} x {height} image")
+        from ..conversion.pipeline import available_memory
+
+        host = width * height * 20 * 2          # rgba + depth, and the caller's copy
+        if host > available_memory():
+            raise ValueError(f"a {width} x {height} image needs {host / 2**30:.1f} GiB of host "
+                             f"memory, {available_memory() / 2**30:.1f} GiB is available; "
+                             f"render a smaller --size")
 
         rgba = np.zeros((height, width, 4), dtype=np.float32)
         depth = np.full((height, width), np.inf, dtype=np.float32)
