@@ -18,7 +18,8 @@ setup(
                       "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1",
                       "scikit-image>=0.21", "matplotlib>=3.7"],
     extras_require={
-        "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6"],
+        "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6",
+                 "hypothesis>=6.80"],
         "bench": ["scipy>=1.10"],
         # bcl view and its tests: the server, and a browser driver for the real-browser test
         # (it drives Debian's chromium; Playwright's own browser download is not needed)
