@@ -49,6 +49,8 @@ def add_parser(sub) -> None:
         action="store_true",
         help="Fourier-resample to the smallest spacing on every axis first",
     )
+    p.add_argument("--max-size", type=float, default=1.0, metavar="GIB",
+                   help="refuse an --isotropic result above GIB GiB of BCC samples (1)")
     shared.add_either(p, "--out-of-core", "--in-memory", "out_of_core",
                       "chunk by chunk with dask (default: when the input does not fit "
                       "comfortably)")
@@ -90,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         spacing=args.spacing,
         origin=args.origin,
         isotropic=args.isotropic,
+        max_size=args.max_size,
         out_of_core=args.out_of_core,
         chunk=args.chunk,
         client=client,

@@ -35,6 +35,28 @@ def in_memory_peak(shape: Sequence[int]) -> int:
     return 3 * int(np.prod(shape)) * 4 + (256 << 20)
 
 
+MAX_SIZE_GIB = 1.0   # default cap on the BCC volume --isotropic may make (a + b, float32)
+
+
+def isotropic_shape(shape, spacing) -> tuple[int, int, int]:
+    """(nz, ny, nx) after resampling every axis to the smallest spacing."""
+    h = np.asarray(spacing, dtype=float)
+    ratio = h.min() / h                          # new step in old index units, (x, y, z)
+    return tuple(int(np.floor((n - 1) / r + 1e-9)) + 1
+                 for n, r in zip(shape, ratio[::-1]))  # type: ignore[return-value]
+
+
+def check_isotropic_size(shape, spacing, max_gib: float) -> None:
+    """Refuse before any work when --isotropic would make a BCC volume above `max_gib`."""
+    out = isotropic_shape(shape, spacing)
+    gib = 2 * 4 * float(np.prod(out)) / 2**30
+    if gib > max_gib:
+        raise ValueError(f"--isotropic would resample {shape[::-1]} (x, y, z) at spacing "
+                         f"{tuple(spacing)} to {out[::-1]}: a {gib:.3g} GiB BCC volume, above "
+                         f"the {max_gib:g} GiB limit; check the spacing, or pass --max-size "
+                         f"{np.ceil(gib):g} (GiB) to allow it")
+
+
 def make_isotropic(scan: Scan, boundary: str) -> Scan:
     """Fourier-resample every axis to the smallest spacing (in memory)."""
     h = np.asarray(scan.spacing, dtype=float)
@@ -56,7 +78,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             boundary: str = "mirror", shape: tuple[int, int, int] | None = None,
             dtype: str | None = None, endian: str = "little", offset: int = 0,
             spacing: Sequence[float] | None = None, origin: Sequence[float] | None = None,
-            isotropic: bool = False, out_of_core: bool | None = None, chunk: int = 64,
+            isotropic: bool = False, max_size: float = MAX_SIZE_GIB,
+            out_of_core: bool | None = None, chunk: int = 64,
             client: Any = None, force: bool = False, progress: bool = False,
             source: dict | None = None, prefilter: str | None = None,
             prefilter_method: str = "interpolating") -> Path:
@@ -85,6 +108,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         scan.origin = tuple(float(v) for v in origin)
     CCVolume(np.zeros((1, 1, 1)), spacing=scan.spacing, origin=scan.origin)  # validates both
     if isotropic and len(set(scan.spacing)) > 1:
+        check_isotropic_size(scan.data.shape, scan.spacing, max_size)
         scan = make_isotropic(scan, boundary)
     dask_mode = out_of_core
     if dask_mode is None:

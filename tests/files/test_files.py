@@ -309,3 +309,15 @@ def test_convert_bad_prefilter_is_one_line_and_writes_nothing(args, words, tmp_p
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["v.npy"]
+
+
+def test_isotropic_refuses_a_huge_result_unless_allowed(tmp_path, capsys):
+    np.save(tmp_path / "v.npy", np.zeros((4, 6, 10), np.float32))   # 960 bytes
+    args = ["convert", str(tmp_path / "v.npy"), str(tmp_path / "o.zarr"), "--isotropic",
+            "--spacing", "1,1,0.001"]
+    assert bcl.cli.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--max-size" in err and "GiB" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.npy"]
+    assert bcl.cli.main(["convert", str(tmp_path / "v.npy"), str(tmp_path / "o.zarr"),
+                         "--isotropic", "--spacing", "1,1,0.5", "--max-size", "0.001"]) == 0
