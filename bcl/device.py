@@ -31,6 +31,10 @@ class Limits:
     global_mem: int
 
 
+POINTS_PER_ITEM = 64  # on PoCL CPU devices: 16-1024 were within the noise of each other
+LOCAL_SIZE = 64  # work-items per work-group on PoCL CPU devices (global sizes are multiples)
+
+
 class Device:
     """One OpenCL device with its own context, queue and program cache."""
 
@@ -47,6 +51,22 @@ class Device:
             max_mem_alloc=d.max_mem_alloc_size,
             global_mem=d.global_mem_size,
         )
+        # How the kernels' loop over points runs (cl/sample.cl, cl/common.h). On PoCL's CPU
+        # devices a work-item takes a run of points in a loop that PoCL's compiler turns into
+        # SIMD code of simd_width lanes (measured 5-6x faster than one point per work-item:
+        # docs/performance.md). Elsewhere one point per work-item: GPUs run work-items as
+        # lanes, and other CPU runtimes vectorize across work-items themselves (unmeasured).
+        # Plain attributes, so a benchmark can set them back to compare.
+        pocl_cpu = (bool(d.type & cl.device_type.CPU)
+                    and "portable computing" in d.platform.name.lower())
+        self.simd_width: int | None = d.native_vector_width_float if pocl_cpu else None
+        self.points_per_item: int = POINTS_PER_ITEM if pocl_cpu else 1
+        # A fixed work-group size: PoCL compiles a work-group function per local size, so
+        # leaving it to the driver cost ~0.16 s of compiling for every new number of points.
+        self.local_size: int | None = LOCAL_SIZE if pocl_cpu else None
+        # Global memory is host memory (CPUs): bcl.sample then makes buffers over the
+        # caller's arrays instead of copying them (CL_MEM_USE_HOST_PTR).
+        self.host_memory = bool(d.type & cl.device_type.CPU)
 
     @property
     def name(self) -> str:
@@ -58,6 +78,19 @@ class Device:
 
     def __repr__(self) -> str:
         return f"bcl.Device({self.name!r})"
+
+    @property
+    def kernel_defines(self) -> tuple[str, ...]:
+        """Build defines every program gets on this device: the SIMD width its loops over
+        points ask the compiler for (cl/common.h, BCL_VECTORIZE), where there is one."""
+        return (f"BCL_SIMD_WIDTH={self.simd_width}",) if self.simd_width else ()
+
+    def work_items(self, n: int) -> int:
+        """Global size for n points in cl/sample.cl: points_per_item points per work-item,
+        rounded up to a multiple of 64 (the kernel shares the points out among whatever
+        global size it gets)."""
+        items = -(-n // self.points_per_item)
+        return max(64, -(-items // 64) * 64)  # 64: a multiple of local_size
 
     def check_buffer(self, nbytes: int, what: str) -> None:
         """Raise DeviceError if a buffer of nbytes does not fit."""

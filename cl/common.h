@@ -25,12 +25,63 @@
 #define BCL_VOLUME_PARAMS BCL_VOLUME_TYPE vol, int4 dims BCL_COUNTER_PARAM
 #define BCL_VOLUME_ARGS vol, dims BCL_COUNTER_ARG
 
+/* Code style for CPU vectorization. On CPUs, PoCL turns the skeleton's loop over points into
+ * SIMD code (one point per lane) with LLVM's loop vectorizer, which gives up on a loop that
+ * holds a single vector-typed value: a float3 / int3 operator (v - 0.5f, i + step), a vector
+ * built-in (floor(v), clamp(v, ..), fabs(v); PoCL's own are x86 vector intrinsics), or a call
+ * left un-inlined. So every program's code is inlined (below), and kernels compute in
+ * scalars: a vector is only built from components, (float3)(x, y, z), and read by component,
+ * r.x, which the compiler folds away. tests/kernels/test_vectorize.py checks every filter. */
+#ifdef __clang__
+#pragma clang attribute push (__attribute__((always_inline)), apply_to = function)
+/* The loop pragma asks for a width the first compile stage cannot honour (PoCL vectorizes
+ * later, when it builds the work-group function): keep that stage's warning out of the log. */
+#pragma clang diagnostic ignored "-Wpass-failed"
+#endif
+
+/* The pragma before the skeleton's loop over points: SIMD width BCL_SIMD_WIDTH (set by the
+ * host on CPUs, bcl.Device.simd_width), one vector per iteration. */
+#define BCL_PRAGMA(x) _Pragma(#x)
+#if defined(__clang__) && defined(BCL_SIMD_WIDTH)
+#define BCL_VECTORIZE_WIDTH(w) BCL_PRAGMA(clang loop vectorize_width(w) interleave_count(1))
+#define BCL_VECTORIZE BCL_VECTORIZE_WIDTH(BCL_SIMD_WIDTH)
+#else
+#define BCL_VECTORIZE
+#endif
+
 /* The paper's removable-singularity guard: A / B, or 0 where B == 0 (then A == 0 too). */
 inline float bcl_div(float a, float b) { return b != 0.0f ? a / b : 0.0f; }
 
+/* Max / min of numbers that are never NaN, as one compare and select each (fmax / fmin also
+ * handle NaN, which costs two more vector instructions each on PoCL). */
+inline float bcl_max(float a, float b) { return a > b ? a : b; }
+inline float bcl_min(float a, float b) { return a < b ? a : b; }
+
 /* Median of three without branches; exact (no a + b + c - max - min rounding). */
 inline float bcl_median3(float a, float b, float c) {
-    return fmax(fmin(a, b), fmin(fmax(a, b), c));
+    return bcl_max(bcl_min(a, b), bcl_min(bcl_max(a, b), c));
+}
+
+/* A position (index units) bounded to +-2^20: far outside the volume the value no longer
+ * changes in a useful way, and the bound keeps integer conversions defined. */
+inline float bcl_clamp_position(float x) { return bcl_min(bcl_max(x, -1048576.0f), 1048576.0f); }
+
+/* floor(x) for |x| < 2^31 (positions are bounded to 2^20, bcl_clamp_position): truncate,
+ * then step down where truncation went up. Exact; 4 SIMD instructions, where PoCL's floor()
+ * also handles NaN, infinities and huge values in about 15. */
+inline float bcl_floor(float x) {
+    float t = convert_float(convert_int(x));
+    return t > x ? t - 1.0f : t;
+}
+
+/* r rounded to the nearest integer, halves up, and *d = r - that, exactly, in [-1/2, 1/2).
+ * floor and a compare: round() (halves away from zero) has no SIMD instruction and costs
+ * about ten. Where the two differ (d = -1/2 or 1/2) the box spline is continuous. */
+inline float bcl_round(float r, float *d) {
+    float f = bcl_floor(r), t = r - f;
+    float up = t >= 0.5f ? 1.0f : 0.0f;
+    *d = t - up;
+    return f + up;
 }
 
 /* Unit vector along axis p (0 = x, 1 = y, 2 = z). */
@@ -49,25 +100,36 @@ inline int3 bcl_axis(int p) { return (int3)(p == 0, p == 1, p == 2); }
  * filters: base = round(r) (an a point), sign the direction of r - base per axis (never 0),
  * p1 / p3 the axes of the largest / smallest |r - base| (a permutation even on ties: max to
  * the lowest axis, min to the highest), x >= y >= z the sorted |r - base|. The vertices are
- * r1 = base, r2 = base + sign_p1 e_p1 (both a), and in b-index units r4 = base + min(sign, 0),
- * r3 = r4 - sign_p3 e_p3; their barycentric weights 1-x-y, x-y, y-z, y+z (Section 4.3). */
+ * r1 = base, r2 = r1 + step_a (both a; step_a = sign_p1 e_p1), and in b-index units
+ * r4 = base + min(sign, 0), r3 = r4 + step_b (step_b = -sign_p3 e_p3); their barycentric
+ * weights 1-x-y, x-y, y-z, y+z (Section 4.3). */
 typedef struct {
-    int3 base, sign;
-    int p1, p3;
+    int3 r1, r2, step_a;   /* a-index */
+    int3 r4, r3, step_b;   /* b-index */
     float x, y, z;
 } bcl_tetrahedron;
 
 inline bcl_tetrahedron bcl_tetrahedron_at(float3 r) {
     bcl_tetrahedron t;
-    float3 base = round(r);
-    float3 d = r - base;
-    float3 a = fabs(d);
-    t.base = convert_int3(base);
-    t.sign = select((int3)(1), (int3)(-1), d < 0.0f);
-    t.p1 = (a.x >= a.y && a.x >= a.z) ? 0 : (a.y >= a.z ? 1 : 2);
-    t.p3 = (a.z <= a.y && a.z <= a.x) ? 2 : (a.y <= a.x ? 1 : 0);
-    t.x = fmax(a.x, fmax(a.y, a.z));
-    t.z = fmin(a.x, fmin(a.y, a.z));
-    t.y = bcl_median3(a.x, a.y, a.z);
+    float dx, dy, dz;
+    float bx = bcl_round(r.x, &dx), by = bcl_round(r.y, &dy), bz = bcl_round(r.z, &dz);
+    float ax = fabs(dx), ay = fabs(dy), az = fabs(dz);
+    int sx = dx < 0.0f ? -1 : 1, sy = dy < 0.0f ? -1 : 1, sz = dz < 0.0f ? -1 : 1;
+    /* which axis is p1 (max, the lowest axis on ties) and p3 (min, the highest on ties) */
+    int e1x = (ax >= ay) & (ax >= az), e1y = !e1x & (ay >= az), e1z = !e1x & !e1y;
+    int e3z = (az <= ay) & (az <= ax), e3y = !e3z & (ay <= ax), e3x = !e3z & !e3y;
+    int ix = convert_int(bx), iy = convert_int(by), iz = convert_int(bz);
+    int jx = dx < 0.0f ? ix - 1 : ix, jy = dy < 0.0f ? iy - 1 : iy, jz = dz < 0.0f ? iz - 1 : iz;
+    int ux = e1x ? sx : 0, uy = e1y ? sy : 0, uz = e1z ? sz : 0;      /* step_a */
+    int vx = e3x ? -sx : 0, vy = e3y ? -sy : 0, vz = e3z ? -sz : 0;   /* step_b */
+    t.r1 = (int3)(ix, iy, iz);
+    t.step_a = (int3)(ux, uy, uz);
+    t.r2 = (int3)(ix + ux, iy + uy, iz + uz);
+    t.r4 = (int3)(jx, jy, jz);
+    t.step_b = (int3)(vx, vy, vz);
+    t.r3 = (int3)(jx + vx, jy + vy, jz + vz);
+    t.x = bcl_max(ax, bcl_max(ay, az));
+    t.z = bcl_min(ax, bcl_min(ay, az));
+    t.y = bcl_median3(ax, ay, az);
     return t;
 }

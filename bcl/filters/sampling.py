@@ -6,6 +6,7 @@ finite, well-defined value.
 """
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
@@ -17,11 +18,17 @@ from ..kernels.storage import DeviceVolume, resolve_storage, upload
 from ..lattice.volume import Volume
 from .registry import Filter, get_filter
 
-CHUNK = 1 << 20  # points per launch: bounds device memory to 16 MiB for any N
+CHUNK = 1 << 20  # points per launch through device buffers: 16 MiB of them for any N
+HOST_CHUNK = 1 << 26  # points per launch where buffers are made over host memory (uint n)
+ALIGN = 128  # bytes: the result arrays start on this boundary (PoCL's base address alignment)
 
 
-def check_points(points: Any) -> np.ndarray:
-    """(N, 3) finite float32 world points (x, y, z), or a clear error."""
+NONFINITE = "points hold NaN or inf; every point needs finite coordinates"
+
+
+def check_points(points: Any, finite: bool = True) -> np.ndarray:
+    """(N, 3) float32 world points (x, y, z), or a clear error; with `finite`, also checked
+    here for NaN and inf (bcl.sample leaves that to the kernel, which reads them anyway)."""
     p = np.asarray(points)
     if p.dtype == object or not (
         np.issubdtype(p.dtype, np.integer) or np.issubdtype(p.dtype, np.floating)
@@ -32,8 +39,8 @@ def check_points(points: Any) -> np.ndarray:
             f"points must have shape (N, 3) holding world (x, y, z), got shape {p.shape}"
         )
     p = np.ascontiguousarray(p, dtype=np.float32)
-    if not np.all(np.isfinite(p)):
-        raise ValueError("points hold NaN or inf; every point needs finite coordinates")
+    if finite and not np.all(np.isfinite(p)):
+        raise ValueError(NONFINITE)
     return p
 
 
@@ -53,13 +60,25 @@ def launch(
     out_buf: cl.Buffer,
     n: int,
     cnt_buf: cl.Buffer | None = None,
+    queue: cl.CommandQueue | None = None,
+    status_buf: cl.Buffer | None = None,
 ) -> cl.Event:
-    """Enqueue one bcl_sample launch over n points already on the device."""
-    args = [dv.mem, dv.dims, *placement, pts_buf, out_buf, np.uint32(n)]
+    """Enqueue one bcl_sample launch over n points already on the device (on device.queue,
+    or `queue`, e.g. one with profiling enabled). The kernel sets the int in `status_buf` to
+    1 if a point is not finite (it never clears it); without one, a scratch int of the
+    device's is used and the flag is not looked at."""
+    if status_buf is None:
+        status_buf = _scratch.get(device)
+        if status_buf is None:
+            status_buf = _scratch[device] = cl.Buffer(device.context, cl.mem_flags.READ_WRITE, 4)
+    args = [dv.mem, dv.dims, *placement, pts_buf, out_buf, np.uint32(n), status_buf]
     if cnt_buf is not None:
         args.append(cnt_buf)
-    global_size = ((n + 63) // 64) * 64
-    return kernel(device.queue, (global_size,), None, *args)
+    local = (device.local_size,) if device.local_size else None
+    return kernel(queue or device.queue, (device.work_items(n),), local, *args)
+
+
+_scratch: weakref.WeakKeyDictionary[Device, cl.Buffer] = weakref.WeakKeyDictionary()
 
 
 def run_filter(
@@ -70,31 +89,75 @@ def run_filter(
     storage: str,
     count_fetches: bool = False,
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """Values (and per-point fetch counts) of filter f at checked points, chunk by chunk."""
+    """Values (and per-point fetch counts) of filter f at points from check_points (finite or
+    not: a NaN or inf raises ValueError here, found by the kernel), chunk by chunk."""
     f.check_volume(volume)
     dv = upload(volume, f, storage, device)
     kernel = get_kernel(device, f, storage, "bcl_sample", count_fetches=count_fetches)
-    ctx, queue = device.context, device.queue
     n = len(points)
-    out = np.empty(n, dtype=np.float32)
-    counts = np.empty(n, dtype=np.int32) if count_fetches else None
+    out = aligned_empty(n, np.float32)
+    counts = aligned_empty(n, np.int32) if count_fetches else None
     if n == 0:
         return out, counts
+    status = np.zeros(1, np.int32)
+    status_buf = cl.Buffer(device.context, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR,
+                           hostbuf=status)
+    run = _run_in_place if device.host_memory else _run_copied
+    run(device, kernel, dv, placement_args(volume), points, out, counts, status_buf)
+    cl.enqueue_copy(device.queue, status, status_buf)
+    if status[0]:
+        raise ValueError(NONFINITE)
+    return out, counts
+
+
+def aligned_empty(n: int, dtype, align: int = ALIGN) -> np.ndarray:
+    """An uninitialised (n,) array whose data starts on an `align`-byte boundary (what
+    OpenCL asks of host memory a buffer is made over, CL_DEVICE_MEM_BASE_ADDR_ALIGN)."""
+    dtype = np.dtype(dtype)
+    raw = np.empty(n * dtype.itemsize + align, np.uint8)
+    skip = -raw.ctypes.data % align
+    return raw[skip : skip + n * dtype.itemsize].view(dtype)
+
+
+def _run_in_place(device, kernel, dv, placement, points, out, counts, status_buf) -> None:
+    """Host-memory devices (CPUs): buffers made over the caller's points and over the result
+    arrays (CL_MEM_USE_HOST_PTR), which such a driver reads and writes in place: no copies,
+    no staging buffers. A map after the launches makes the results visible to the host, as
+    OpenCL requires (on PoCL it copies nothing)."""
+    ctx, queue, mf = device.context, device.queue, cl.mem_flags
+    maps = []
+    for start in range(0, len(points), HOST_CHUNK):
+        stop = min(start + HOST_CHUNK, len(points))
+        pts_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=points[start:stop])
+        outs = [cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=a[start:stop])
+                for a in (out, counts) if a is not None]
+        launch(device, kernel, dv, placement, pts_buf, outs[0], stop - start, *outs[1:],
+               status_buf=status_buf)
+        for buf, a in zip(outs, (out, counts)):
+            maps.append(cl.enqueue_map_buffer(queue, buf, cl.map_flags.READ, 0, (stop - start,),
+                                              a.dtype, is_blocking=False)[0])
+    queue.finish()
+    for m in maps:
+        m.base.release(queue)
+    queue.finish()
+
+
+def _run_copied(device, kernel, dv, placement, points, out, counts, status_buf) -> None:
+    """Other devices: chunks of CHUNK points through device buffers made once per call."""
+    ctx, queue, mf = device.context, device.queue, cl.mem_flags
+    n = len(points)
     chunk = min(n, CHUNK)
-    mf = cl.mem_flags
     pts_buf = cl.Buffer(ctx, mf.READ_ONLY, chunk * 12)
     out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4)
-    cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if count_fetches else None
-    placement = placement_args(volume)
+    cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if counts is not None else None
     for start in range(0, n, chunk):
         m = min(chunk, n - start)
         cl.enqueue_copy(queue, pts_buf, points[start : start + m])
-        launch(device, kernel, dv, placement, pts_buf, out_buf, m, cnt_buf)
+        launch(device, kernel, dv, placement, pts_buf, out_buf, m, cnt_buf, status_buf=status_buf)
         cl.enqueue_copy(queue, out[start : start + m], out_buf, is_blocking=False)
-        if count_fetches:
+        if counts is not None:
             cl.enqueue_copy(queue, counts[start : start + m], cnt_buf, is_blocking=False)
     queue.finish()
-    return out, counts
 
 
 def sample(
@@ -114,7 +177,7 @@ def sample(
     images on GPUs, buffers elsewhere)."""
     f = get_filter(filter)
     dev = resolve(device)
-    pts = check_points(points)
+    pts = check_points(points, finite=False)
     return run_filter(volume, pts, f, dev, resolve_storage(storage, dev))[0]
 
 
@@ -128,6 +191,5 @@ def count_fetches(
     """Texture lookups each evaluation performed, from a build of the filter that counts them."""
     f = get_filter(filter)
     dev = resolve(device)
-    return run_filter(
-        volume, check_points(points), f, dev, resolve_storage(storage, dev), count_fetches=True
-    )[1]
+    return run_filter(volume, check_points(points, finite=False), f, dev,
+                      resolve_storage(storage, dev), count_fetches=True)[1]

@@ -70,7 +70,9 @@ def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
                defines: tuple[str, ...] = (),
                generated: tuple[tuple[str, str], ...] = ()) -> cl.Kernel:
     """Kernel `kernel` of the program for (part, storage, skeleton, defines, generated parts),
-    built once per device. `defines` are extra NAME or NAME=VALUE build-time defines."""
+    built once per device. `defines` are extra NAME or NAME=VALUE build-time defines, after
+    the device's own (Device.kernel_defines)."""
+    defines = (*device.kernel_defines, *defines)
     key = (part, storage, skeleton, count_fetches, defines, generated, kernel)
     k = device.kernels.get(key)
     if k is None:

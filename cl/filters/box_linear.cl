@@ -5,9 +5,7 @@
 float box_linear(BCL_VOLUME_PARAMS, float3 r) {
     bcl_tetrahedron t = bcl_tetrahedron_at(r);
     float two_y = 2.0f * t.y;
-    float fA = bcl_edge_a(BCL_VOLUME_ARGS, t.base, t.sign * bcl_axis(t.p1),
-                          bcl_div(t.x - t.y, 1.0f - two_y));
-    float fB = bcl_edge_b(BCL_VOLUME_ARGS, t.base + min(t.sign, (int3)(0)),
-                          -t.sign * bcl_axis(t.p3), bcl_div(t.y - t.z, two_y));
+    float fA = bcl_edge_a(BCL_VOLUME_ARGS, t.r1, t.step_a, bcl_div(t.x - t.y, 1.0f - two_y));
+    float fB = bcl_edge_b(BCL_VOLUME_ARGS, t.r4, t.step_b, bcl_div(t.y - t.z, two_y));
     return mix(fA, fB, two_y);
 }

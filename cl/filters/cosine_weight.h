@@ -12,8 +12,8 @@
 #endif
 
 inline float bcl_cosine_weight(float3 r) {
-    float3 c = cospi(2.0f * r);
-    return 0.5f + BCL_CWB_LAMBDA * (c.x + c.y + c.z) / 6.0f;
+    float c = cospi(2.0f * r.x) + cospi(2.0f * r.y) + cospi(2.0f * r.z);
+    return 0.5f + BCL_CWB_LAMBDA * c / 6.0f;
 }
 
 inline float bcl_cosine_blend(float w, float fa, float fb) {

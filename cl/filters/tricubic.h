@@ -17,11 +17,26 @@ inline float bcl_fetch_lattice(BCL_VOLUME_PARAMS, int lattice, float3 r) {
     return lattice ? bcl_fetch_b(BCL_VOLUME_ARGS, r) : bcl_fetch_a(BCL_VOLUME_ARGS, r);
 }
 
-/* One x-pair of fetches at (y, z), at x positions p0.x and p1.x weighted g0x and 1 - g0x. */
-inline float bcl_tricubic_row(BCL_VOLUME_PARAMS, int lattice, float3 p0, float3 p1, float g0x,
+/* One axis: from the sub-lattice's own index q, the two fetch positions p0, p1 in a-index
+ * units (+ shift) and the weight g0 of the first (the second's is 1 - g0). */
+inline void bcl_cubic_axis(float q, float shift, float *p0, float *p1, float *g0) {
+    float i = bcl_floor(q);
+    float t = q - i;
+    float s = 1.0f - t;
+    float w0 = s * s * s / 6.0f;
+    float w1 = (3.0f * t * t * t - 6.0f * t * t + 4.0f) / 6.0f;
+    float w3 = t * t * t / 6.0f;
+    float g = w0 + w1;
+    *g0 = g;
+    *p0 = i - 1.0f + w1 / g + shift;
+    *p1 = i + 1.0f + w3 / (1.0f - g) + shift;   /* 1 - g = w2 + w3: the weights sum to 1 */
+}
+
+/* One x-pair of fetches at (y, z), at x positions x0 and x1 weighted g0x and 1 - g0x. */
+inline float bcl_tricubic_row(BCL_VOLUME_PARAMS, int lattice, float x0, float x1, float g0x,
                               float y, float z) {
-    return g0x * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(p0.x, y, z))
-         + (1.0f - g0x) * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(p1.x, y, z));
+    return g0x * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x0, y, z))
+         + (1.0f - g0x) * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x1, y, z));
 }
 
 /* Tricubic B-spline of sub-lattice `lattice` at r (a-index units). Its own index is
@@ -29,20 +44,13 @@ inline float bcl_tricubic_row(BCL_VOLUME_PARAMS, int lattice, float3 p0, float3 
  * go back to a-index units by + shift. 8 fetches. */
 inline float bcl_tricubic(BCL_VOLUME_PARAMS, int lattice, float3 r) {
     float shift = lattice ? 0.5f : 0.0f;
-    float3 q = r - shift;
-    float3 i = floor(q);
-    float3 t = q - i;
-    float3 s = 1.0f - t;
-    float3 w0 = s * s * s / 6.0f;
-    float3 w1 = (3.0f * t * t * t - 6.0f * t * t + 4.0f) / 6.0f;
-    float3 w3 = t * t * t / 6.0f;
-    float3 g0 = w0 + w1;
-    float3 g1 = 1.0f - g0;                      /* w2 + w3: the weights sum to 1 */
-    float3 p0 = i - 1.0f + w1 / g0 + shift;     /* fetch positions, a-index units */
-    float3 p1 = i + 1.0f + w3 / g1 + shift;
-    return g0.z * (g0.y * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, p0, p1, g0.x, p0.y, p0.z)
-                   + g1.y * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, p0, p1, g0.x, p1.y, p0.z))
-         + g1.z * (g0.y * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, p0, p1, g0.x, p0.y, p1.z)
-                   + g1.y * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, p0, p1, g0.x, p1.y, p1.z));
+    float x0, x1, gx, y0, y1, gy, z0, z1, gz;
+    bcl_cubic_axis(r.x - shift, shift, &x0, &x1, &gx);
+    bcl_cubic_axis(r.y - shift, shift, &y0, &y1, &gy);
+    bcl_cubic_axis(r.z - shift, shift, &z0, &z1, &gz);
+    return gz * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y0, z0)
+                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y1, z0))
+         + (1.0f - gz) * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y0, z1)
+                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y1, z1));
 }
 #endif

@@ -2,6 +2,9 @@
  * BCL_FILTER (or, with BCL_SIGNAL, the analytic signal), everything else is shared.
  * Camera, volume placement and shading arrive in one __constant bcl_view, whose typedef the
  * host generates from its dtype (bcl/kernels/structs.py: VIEW_FIELDS names each field). */
+#ifdef __clang__
+#pragma clang attribute pop   /* pushed in common.h: the helpers are inlined, not the kernel */
+#endif
 
 #ifdef BCL_SIGNAL
 #define BCL_VALUE(p) bcl_signal(p)

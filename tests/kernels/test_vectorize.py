@@ -1,0 +1,70 @@
+"""On PoCL's CPU devices every filter's sampling kernel (and its fetch-only bound) must come
+out as SIMD code: its loop over points vectorized by LLVM (cl/common.h says what stops that:
+a vector-typed value, a vector built-in, a call left in the loop). Checked from PoCL's
+vectorizer remarks, which PoCL prints (on stdout) only when POCL_VECTORIZER_REMARKS is set
+before it starts: hence one child process that builds and launches every kernel and prints
+a marker after each."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+from bcl.filters.registry import FILTERS
+
+CHILD = r"""
+import sys
+import numpy as np
+import pyopencl as cl
+import bcl
+from bcl.filters.registry import FILTERS, fetch_only
+from bcl.filters.sampling import launch, placement_args
+from bcl.kernels import get_kernel, upload
+
+dev = bcl.select_device(sys.argv[1])
+bcc, cc = bcl.datasets.marschner_lobb(8), bcl.datasets.marschner_lobb_cc(8)
+pts = np.zeros((4096, 3), np.float32)
+mf = cl.mem_flags
+pts_buf = cl.Buffer(dev.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pts)
+out_buf = cl.Buffer(dev.context, mf.WRITE_ONLY, 4 * len(pts))
+for name, f in FILTERS.items():
+    for label, part in ((name, f), ("fetch-only " + name, fetch_only(f))):
+        vol = cc if f.lattice == "cc" else bcc
+        kernel = get_kernel(dev, part, "buffer", "bcl_sample")
+        launch(dev, kernel, upload(vol, part, "buffer", dev), placement_args(vol), pts_buf,
+               out_buf, len(pts)).wait()
+        print(f"\n@@ {label}", flush=True)
+"""
+
+
+def remarks_per_kernel(device, cwd) -> dict[str, str]:
+    """The remarks printed while each kernel was built, by kernel. The child runs in `cwd`,
+    away from the checkout, so that it imports the installed bcl, as the tests do."""
+    env = {**os.environ, "POCL_VECTORIZER_REMARKS": "1", "POCL_KERNEL_CACHE": "0"}
+    label = f"{device.cl_device.platform.name.strip()} / {device.cl_device.name.strip()}"
+    proc = subprocess.run([sys.executable, "-c", CHILD, label], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    found, text = {}, ""
+    for line in (proc.stdout + "\n").splitlines():
+        if line.startswith("@@ "):
+            found[line[3:]], text = text, ""
+        else:
+            text += line + "\n"
+    return found
+
+
+@pytest.fixture(scope="module")
+def remarks(device, tmp_path_factory):
+    if not device.simd_width:
+        pytest.skip(f"{device.name}: bcl asks for SIMD loops on PoCL's CPU devices only")
+    return remarks_per_kernel(device, tmp_path_factory.mktemp("vectorize"))
+
+
+@pytest.mark.parametrize("name", list(FILTERS))
+def test_sampling_kernel_is_vectorized(remarks, name, device):
+    for label in (name, "fetch-only " + name):
+        assert f"vectorized loop (vectorization width: {device.simd_width}" in remarks[label], (
+            f"{label}: PoCL did not vectorize the loop over points; its reasons:\n"
+            + "\n".join(sorted({ln for ln in remarks[label].replace("<unknown>", "\n").split("\n")
+                                if "not vectorized" in ln})))
