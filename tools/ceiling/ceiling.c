@@ -189,6 +189,39 @@ static inline float f_bspline_cubic(const float *pa, const float *pb, grid g,
                    + tricubic(pb, g, rx - 0.5f, ry - 0.5f, rz - 0.5f));
 }
 
+/* cos(2 pi x), branch-free so that it vectorizes under any flags (cosf does only with
+ * -ffast-math, through glibc's vector math library): reduce to v = |x - round(x)| in [0, 1/2],
+ * fold [1/4, 1/2] onto [0, 1/4] by cos(2 pi v) = -cos(2 pi (1/2 - v)), then a Taylor series
+ * of cos to theta^12 on [0, pi/2] (truncation error < 1e-9; float rounding ~1e-7). */
+static inline float cos2pi(float x) {
+    float v = fabsf(x - floor_(x + 0.5f));
+    float far = v > 0.25f ? 1.0f : 0.0f;
+    float th = 6.28318530718f * (far > 0.0f ? 0.5f - v : v), t2 = th * th;
+    float c = 1.0f + t2 * (-1.0f / 2 + t2 * (1.0f / 24 + t2 * (-1.0f / 720 + t2 * (1.0f / 40320
+              + t2 * (-1.0f / 3628800 + t2 * (1.0f / 479001600))))));
+    return far > 0.0f ? -c : c;
+}
+
+/* Cosine-weighted B-splines (cwb_linear.cl, cwb_cubic.cl, cosine_weight.h) at bcl's default
+ * lambda = 1: f = W Fa + (1 - W) Fb, W = 1/2 + (cos 2 pi x + cos 2 pi y + cos 2 pi z) / 6. */
+static inline float cosine_weight(float rx, float ry, float rz) {
+    return 0.5f + (cos2pi(rx) + cos2pi(ry) + cos2pi(rz)) / 6.0f;
+}
+
+static inline float f_cwb_linear(const float *pa, const float *pb, grid g,
+                                 float rx, float ry, float rz) {
+    float w = cosine_weight(rx, ry, rz);
+    return w * trilinear(pa, g, rx, ry, rz)
+         + (1.0f - w) * trilinear(pb, g, rx - 0.5f, ry - 0.5f, rz - 0.5f);
+}
+
+static inline float f_cwb_cubic(const float *pa, const float *pb, grid g,
+                                float rx, float ry, float rz) {
+    float w = cosine_weight(rx, ry, rz);
+    return w * tricubic(pa, g, rx, ry, rz)
+         + (1.0f - w) * tricubic(pb, g, rx - 0.5f, ry - 0.5f, rz - 0.5f);
+}
+
 /* The exported loop, one per filter. r is clamped to +-2^20 as sample.cl does, so the int
  * conversions stay defined far outside the volume. The bound is read through a volatile once
  * per call: as a literal, gcc folds (int)bound on the clamped paths, leaving the conversion
@@ -232,6 +265,8 @@ CEILING(bspline_linear)
 CEILING(dc_linear)
 CEILING(cc_trilinear)
 CEILING(bspline_cubic)
+CEILING(cwb_linear)
+CEILING(cwb_cubic)
 
 /* OpenMP threads the loops will use (0: built without OpenMP), so the caller can refuse. */
 int ceiling_threads(void) {

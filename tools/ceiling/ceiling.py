@@ -24,7 +24,7 @@ import numpy as np
 
 SOURCE = Path(__file__).resolve().with_name("ceiling.c")
 FILTERS = ("box-nearest", "box-linear", "bspline-linear", "dc-linear", "cc-trilinear",
-           "bspline-cubic")
+           "bspline-cubic", "cwb-linear", "cwb-cubic")  # cwb-*: at lambda = 1 (bcl's default)
 BASE_FLAGS = ["-O3", "-march=native", "-fopenmp", "-shared", "-fPIC"]
 
 _f32p = ctypes.POINTER(ctypes.c_float)

@@ -107,6 +107,10 @@ def reference(name, vol, r):
         return ref_dc(a, b, r)
     if name == "bspline-cubic":
         return 0.5 * (ref_tricubic(a, r) + ref_tricubic(b, r - 0.5))
+    if name in ("cwb-linear", "cwb-cubic"):     # lambda = 1
+        w = 0.5 + np.cos(2 * np.pi * r).sum(axis=1) / 6
+        one = ref_trilinear if name == "cwb-linear" else ref_tricubic
+        return w * one(a, r) + (1 - w) * one(b, r - 0.5)
     raise KeyError(name)
 
 
