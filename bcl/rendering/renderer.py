@@ -92,6 +92,10 @@ class Renderer:
         )
         self.value_range: tuple[float, float] = volume.value_range
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
+        # The queue frames run on (None: the device's); a benchmark sets one with profiling
+        # enabled and reads the kernel's own time from last_event, the last frame's launch.
+        self.queue: cl.CommandQueue | None = None
+        self.last_event: cl.Event | None = None
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
@@ -201,8 +205,13 @@ class Renderer:
                 )
             }
         rgba_buf, depth_buf = self._outputs[(width, height)]
-        global_size = (-(-width // 8) * 8, -(-height // 8) * 8)
-        self._kernel(queue, global_size, None, self._mem, self._dims, view_buf, rgba_buf, depth_buf)
+        # Each work-item casts simd_width rays on CPUs (one on GPUs): cl/rendering/raycast.cl.
+        items = -(-width * height // (dev.simd_width or 1))
+        group = dev.local_size or 64
+        local = (dev.local_size,) if dev.local_size else None
+        queue = self.queue or queue
+        self.last_event = self._kernel(queue, (-(-items // group) * group,), local, self._mem,
+                                       self._dims, view_buf, rgba_buf, depth_buf)
         cl.enqueue_copy(queue, rgba, rgba_buf)
         cl.enqueue_copy(queue, depth, depth_buf)
         return (rgba, depth) if return_depth else rgba

@@ -1,6 +1,7 @@
 """On PoCL's CPU devices every filter's sampling kernel (and its fetch-only bound) must come
 out as SIMD code: its loop over points vectorized by LLVM (cl/common.h says what stops that:
-a vector-typed value, a vector built-in, a call left in the loop). Checked from PoCL's
+a vector-typed value, a vector built-in, a call left in the loop); so must every phase loop
+of the ray caster (cl/rendering/raycast.cl), for every BCC filter. Checked from PoCL's
 vectorizer remarks, which PoCL prints (on stdout) only when POCL_VECTORIZER_REMARKS is set
 before it starts: hence one child process that builds and launches every kernel and prints
 a marker after each."""
@@ -10,7 +11,8 @@ import sys
 
 import pytest
 
-from bcl.filters.registry import FILTERS
+from bcl.filters.registry import FILTERS, filters_for
+from bcl.kernels.programs import read_source
 
 CHILD = r"""
 import sys
@@ -34,6 +36,9 @@ for name, f in FILTERS.items():
         launch(dev, kernel, upload(vol, part, "buffer", dev), placement_args(vol), pts_buf,
                out_buf, len(pts)).wait()
         print(f"\n@@ {label}", flush=True)
+    if f.lattice == "bcc":
+        bcl.Renderer(bcc, name, device=dev, storage="buffer").frame(size=(32, 32))
+        print(f"\n@@ render {name}", flush=True)
 """
 
 
@@ -68,3 +73,14 @@ def test_sampling_kernel_is_vectorized(remarks, name, device):
             f"{label}: PoCL did not vectorize the loop over points; its reasons:\n"
             + "\n".join(sorted({ln for ln in remarks[label].replace("<unknown>", "\n").split("\n")
                                 if "not vectorized" in ln})))
+
+
+@pytest.mark.parametrize("name", filters_for("bcc"))
+def test_render_kernel_phases_are_vectorized(remarks, name, device):
+    lines = [ln.strip() for ln in read_source("rendering/raycast.cl").splitlines()]
+    # each BCL_VECTORIZE loop, and each use of the gradient macro (one such loop each)
+    loops = lines.count("BCL_VECTORIZE") + sum(ln.startswith("BCL_GRADIENT_TERM(") for ln in lines)
+    found = remarks["render " + name].count(
+        f"vectorized loop (vectorization width: {device.simd_width}")
+    assert loops >= 5 and found >= loops, (
+        f"render {name}: {found} of the ray caster's {loops} phase loops vectorized")
