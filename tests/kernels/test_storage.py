@@ -1,5 +1,6 @@
 """Storage: the choice per device, and uploads made once per volume, layout and device."""
 import gc
+import weakref
 
 import pytest
 
@@ -30,7 +31,8 @@ def test_upload_once_per_layout_and_never_inside_the_volume(device):
 def test_uploads_go_with_their_volume(device):
     vol = random_bcc()
     storage.upload(vol, get_filter("box-linear"), "buffer", device)
-    n = len(storage._uploads)
+    n, ref = len(storage._uploads), weakref.ref(vol)
     del vol
     gc.collect()
-    assert len(storage._uploads) == n - 1
+    # <=: garbage volumes of earlier tests may go in the same collection
+    assert ref() is None and len(storage._uploads) <= n - 1
