@@ -99,13 +99,8 @@ def run_filter(
     counts = aligned_empty(n, np.int32) if count_fetches else None
     if n == 0:
         return out, counts
-    status = np.zeros(1, np.int32)
-    status_buf = cl.Buffer(device.context, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR,
-                           hostbuf=status)
     run = _run_in_place if device.host_memory else _run_copied
-    run(device, kernel, dv, placement_args(volume), points, out, counts, status_buf)
-    cl.enqueue_copy(device.queue, status, status_buf)
-    if status[0]:
+    if run(device, kernel, dv, placement_args(volume), points, out, counts):
         raise ValueError(NONFINITE)
     return out, counts
 
@@ -119,13 +114,16 @@ def aligned_empty(n: int, dtype, align: int = ALIGN) -> np.ndarray:
     return raw[skip : skip + n * dtype.itemsize].view(dtype)
 
 
-def _run_in_place(device, kernel, dv, placement, points, out, counts, status_buf) -> None:
+def _run_in_place(device, kernel, dv, placement, points, out, counts) -> bool:
     """Host-memory devices (CPUs): buffers made over the caller's points and over the result
     arrays (CL_MEM_USE_HOST_PTR), which such a driver reads and writes in place: no copies,
     no staging buffers. A map after the launches makes the results visible to the host, as
-    OpenCL requires (on PoCL it copies nothing)."""
+    OpenCL requires (on PoCL it copies nothing). True if a point was not finite."""
     ctx, queue, mf = device.context, device.queue, cl.mem_flags
-    maps = []
+    status = aligned_empty(1, np.int32)
+    status[0] = 0
+    status_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=status)
+    bufs = [status_buf]
     for start in range(0, len(points), HOST_CHUNK):
         stop = min(start + HOST_CHUNK, len(points))
         pts_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=points[start:stop])
@@ -133,20 +131,24 @@ def _run_in_place(device, kernel, dv, placement, points, out, counts, status_buf
                 for a in (out, counts) if a is not None]
         launch(device, kernel, dv, placement, pts_buf, outs[0], stop - start, *outs[1:],
                status_buf=status_buf)
-        for buf, a in zip(outs, (out, counts)):
-            maps.append(cl.enqueue_map_buffer(queue, buf, cl.map_flags.READ, 0, (stop - start,),
-                                              a.dtype, is_blocking=False)[0])
+        bufs += outs
+    maps = [cl.enqueue_map_buffer(queue, b, cl.map_flags.READ, 0, (b.size // 4,), np.int32,
+                                  is_blocking=False)[0] for b in bufs]
     queue.finish()
+    bad = bool(status[0])
     for m in maps:
         m.base.release(queue)
-    queue.finish()
+    return bad
 
 
-def _run_copied(device, kernel, dv, placement, points, out, counts, status_buf) -> None:
-    """Other devices: chunks of CHUNK points through device buffers made once per call."""
+def _run_copied(device, kernel, dv, placement, points, out, counts) -> bool:
+    """Other devices: chunks of CHUNK points through device buffers made once per call. True
+    if a point was not finite."""
     ctx, queue, mf = device.context, device.queue, cl.mem_flags
     n = len(points)
     chunk = min(n, CHUNK)
+    status = np.zeros(1, np.int32)
+    status_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=status)
     pts_buf = cl.Buffer(ctx, mf.READ_ONLY, chunk * 12)
     out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4)
     cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if counts is not None else None
@@ -157,7 +159,8 @@ def _run_copied(device, kernel, dv, placement, points, out, counts, status_buf) 
         cl.enqueue_copy(queue, out[start : start + m], out_buf, is_blocking=False)
         if counts is not None:
             cl.enqueue_copy(queue, counts[start : start + m], cnt_buf, is_blocking=False)
-    queue.finish()
+    cl.enqueue_copy(queue, status, status_buf)   # blocking: after everything before it
+    return bool(status[0])
 
 
 def sample(
