@@ -79,17 +79,22 @@ def _ptr(a: np.ndarray):
     return a.ctypes.data_as(_f32p)
 
 
-def _prepare(lib, name: str, volume, points):
+def planes(volume, name: str) -> np.ndarray:
+    """The float32 array the C filter `name` reads: planes [a, b], or [a] for cc-trilinear.
+    Made once per volume by callers that run many filters (prepare's `vol`)."""
+    if name == "cc-trilinear":
+        return np.ascontiguousarray(volume.a, np.float32)
+    b = getattr(volume, "b", None)
+    if b is None:
+        raise ValueError(f"{name} needs a BCC volume (with .b)")
+    return np.ascontiguousarray(np.stack([volume.a, b]), np.float32)
+
+
+def _prepare(lib, name: str, volume, points, vol: np.ndarray | None = None):
     """The C function and its arguments (arrays kept alive in the tuple), so rate() can time
     the call alone."""
     fn = getattr(lib, "ceiling_" + name.replace("-", "_"))
-    b = getattr(volume, "b", None)
-    if name == "cc-trilinear":
-        vol = np.ascontiguousarray(volume.a, np.float32)
-    else:
-        if b is None:
-            raise ValueError(f"{name} needs a BCC volume (with .b)")
-        vol = np.ascontiguousarray(np.stack([volume.a, b]), np.float32)
+    vol = planes(volume, name) if vol is None else vol
     nz, ny, nx = volume.shape
     pts = np.ascontiguousarray(points, np.float32)
     if pts.ndim != 2 or pts.shape[1] != 3:
@@ -99,6 +104,17 @@ def _prepare(lib, name: str, volume, points):
     out = np.empty(len(pts), np.float32)
     args = (_ptr(vol), nx, ny, nz, _ptr(pts), len(pts), _ptr(origin), _ptr(inv_h), _ptr(out))
     return fn, args, (vol, pts, origin, inv_h), out
+
+
+def prepare(lib, name: str, volume, points, vol: np.ndarray | None = None):
+    """(call, out): call() evaluates filter `name` at the points once, into out (float32
+    (N,)), with every conversion done beforehand, so that a benchmark can time call() alone
+    and interleave it with others. `vol`: planes(volume, name), if already made."""
+    fn, args, keep, out = _prepare(lib, name, volume, points, vol)
+
+    def call(fn=fn, args=args, keep=keep):
+        fn(*args)
+    return call, out
 
 
 def evaluate(lib, name: str, volume, points) -> np.ndarray:
