@@ -15,6 +15,7 @@ import pyopencl as cl
 
 from ..device import Device, resolve
 from ..filters.registry import FILTERS, Filter, get_filter
+from ..filters.sampling import aligned_empty
 from ..kernels.programs import get_kernel
 from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
@@ -181,8 +182,6 @@ class Renderer:
             raise ValueError(f"iso must be a finite number, got {iso}")
         dev.check_buffer(width * height * 20, f"a {width} x {height} image")
 
-        rgba = np.zeros((height, width, 4), dtype=np.float32)
-        depth = np.full((height, width), np.inf, dtype=np.float32)
         lo, hi = self.value_range
         if not lo <= iso <= hi:
             warnings.warn(
@@ -190,30 +189,49 @@ class Renderer:
                 f"the image is empty",
                 stacklevel=2,
             )
+            rgba = np.zeros((height, width, 4), dtype=np.float32)
+            depth = np.full((height, width), np.inf, dtype=np.float32)
             return (rgba, depth) if return_depth else rgba
 
         view = self._view(
             camera, iso, step, delta, refine_steps if refine else 0, width, height, shading
         )
-        ctx, queue, mf = dev.context, dev.queue, cl.mem_flags
+        ctx, mf = dev.context, cl.mem_flags
+        queue = self.queue or dev.queue
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
-        if (width, height) not in self._outputs:
-            self._outputs = {
-                (width, height): (
-                    cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
-                    cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
-                )
-            }
-        rgba_buf, depth_buf = self._outputs[(width, height)]
+        # The kernel writes every pixel. On host-memory devices (CPUs) it writes straight into
+        # the arrays returned (buffers over them, then a map, as bcl.sample does); elsewhere
+        # into device buffers kept per size, read back after.
+        rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
+        depth = aligned_empty(height * width, np.float32).reshape(height, width)
+        if dev.host_memory:
+            rgba_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=rgba)
+            depth_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=depth)
+        else:
+            if (width, height) not in self._outputs:
+                self._outputs = {
+                    (width, height): (
+                        cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
+                        cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
+                    )
+                }
+            rgba_buf, depth_buf = self._outputs[(width, height)]
         # Each work-item casts simd_width rays on CPUs (one on GPUs): cl/rendering/raycast.cl.
         items = -(-width * height // (dev.simd_width or 1))
         group = dev.local_size or 64
         local = (dev.local_size,) if dev.local_size else None
-        queue = self.queue or queue
         self.last_event = self._kernel(queue, (-(-items // group) * group,), local, self._mem,
                                        self._dims, view_buf, rgba_buf, depth_buf)
-        cl.enqueue_copy(queue, rgba, rgba_buf)
-        cl.enqueue_copy(queue, depth, depth_buf)
+        if dev.host_memory:
+            maps = [cl.enqueue_map_buffer(queue, b, cl.map_flags.READ, 0, (a.size,), a.dtype,
+                                          is_blocking=False)[0]
+                    for b, a in ((rgba_buf, rgba), (depth_buf, depth))]
+            queue.finish()
+            for m in maps:
+                m.base.release(queue)
+        else:
+            cl.enqueue_copy(queue, rgba, rgba_buf)
+            cl.enqueue_copy(queue, depth, depth_buf)
         return (rgba, depth) if return_depth else rgba
 
 
