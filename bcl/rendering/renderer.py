@@ -81,7 +81,15 @@ class Renderer:
             self.storage = resolve_storage(storage, dev)
             dv = upload(volume, self.filter, self.storage, dev)
             self._mem, self._dims = dv.mem, dv.dims
-        defines = () if early_termination else ("BCL_NO_EARLY_EXIT",)
+        # Rays per work-item (cl/rendering/raycast.cl): the SIMD width where the ray caster's
+        # loops vectorize (buffers on PoCL CPUs); else one, since lanes that march in lockstep
+        # past their ray's end only cost time in scalar code (measured: image frames at half
+        # the speed with 16 rays per work-item: PoCL's image sampler is a call, as are the
+        # analytic signal's sin and cos).
+        vectorized = self.storage == "buffer" and not isinstance(self.filter, Analytic)
+        self.rays = (dev.simd_width or 1) if vectorized else 1
+        defines = (f"BCL_RAYS={self.rays}",)
+        defines += () if early_termination else ("BCL_NO_EARLY_EXIT",)
         self._kernel = get_kernel(
             dev,
             self.filter,
@@ -216,8 +224,7 @@ class Renderer:
                     )
                 }
             rgba_buf, depth_buf = self._outputs[(width, height)]
-        # Each work-item casts simd_width rays on CPUs (one on GPUs): cl/rendering/raycast.cl.
-        items = -(-width * height // (dev.simd_width or 1))
+        items = -(-width * height // self.rays)
         group = dev.local_size or 64
         local = (dev.local_size,) if dev.local_size else None
         self.last_event = self._kernel(queue, (-(-items // group) * group,), local, self._mem,

@@ -3,21 +3,20 @@
  * shading arrive in one __constant bcl_view, whose typedef the host generates from its dtype
  * (bcl/kernels/structs.py: VIEW_FIELDS names each field).
  *
- * Each work-item casts BCL_RAYS rays, consecutive pixels in row-major order: one on GPUs,
- * the SIMD width on CPUs (bcl.Device.simd_width). The work is split into phases, each a loop
- * over the rays that CPU compilers vectorize (common.h), rays in lanes: set-up and entry
- * value, the march (all rays' step k before step k + 1, each ray stopping at its own exit or,
- * with early termination, its first hit), the bisection, the gradient, and shading (scalar).
- * Per ray it computes exactly what one ray per work-item would: the same positions, values,
- * hit and refinement. A lane with nothing to do computes on (clamped, harmless) positions and
+ * Each work-item casts BCL_RAYS rays, consecutive pixels in row-major order: the SIMD width
+ * where these loops vectorize (buffer storage on PoCL's CPU devices), else one. The work is
+ * split into phases, each a loop over the rays that CPU compilers vectorize (common.h), rays
+ * in lanes: set-up and entry value, the march (all rays' step k before step k + 1, each ray
+ * stopping at its own exit or, with early termination, its first hit), the bracket and
+ * bisection, the gradient, and shading (scalar). Per ray it computes exactly what one ray
+ * per work-item would: the same positions, values, hit and refinement. A lane with nothing
+ * to do computes on (clamped, harmless) positions and
  * its result is discarded. */
 #ifdef __clang__
 #pragma clang attribute pop   /* pushed in common.h: the helpers are inlined, not the kernel */
 #endif
 
-#ifdef BCL_SIMD_WIDTH
-#define BCL_RAYS BCL_SIMD_WIDTH
-#else
+#ifndef BCL_RAYS   /* rays per work-item, set by the host (bcl.Renderer.rays) */
 #define BCL_RAYS 1
 #endif
 
