@@ -49,7 +49,7 @@ from bcl.kernels import get_kernel, upload
 from bcl.report.measure import load_datasets
 
 pts_file, storages, calls = sys.argv[1], sys.argv[2].split(","), int(sys.argv[3])
-render = sys.argv[4] == "1"
+render, sample = sys.argv[4] == "1", sys.argv[5] == "1"
 dev = bcl.default_device()
 dev.queue = cl.CommandQueue(dev.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
 pts = np.load(pts_file)
@@ -70,7 +70,7 @@ def wall(fn):
     return run
 
 out = {"sample": {}, "render": {}}
-for name, f in FILTERS.items():
+for name, f in FILTERS.items() if sample else ():
     vol = cc if f.lattice == "cc" else bcc
     for st in storages:
         dv = upload(vol, f, st, dev)
@@ -110,11 +110,11 @@ def export(rev: str, into: Path) -> Path:
 
 
 def child_round(tree: Path, pts_file: Path, storages: str, calls: int, render: bool,
-                cwd: Path) -> dict:
+                sample: bool, cwd: Path) -> dict:
     env = {**os.environ, "PYTHONPATH": str(tree)}
     proc = subprocess.run([sys.executable, "-c", CHILD, str(pts_file), storages, str(calls),
-                           "1" if render else "0"], capture_output=True, text=True, env=env,
-                          cwd=cwd, check=False)
+                           "1" if render else "0", "1" if sample else "0"],
+                          capture_output=True, text=True, env=env, cwd=cwd, check=False)
     if proc.returncode != 0:
         raise SystemExit(f"the round in {tree} failed:\n{proc.stderr[-3000:]}")
     return json.loads(proc.stdout)
@@ -157,6 +157,7 @@ def main(argv=None) -> int:
     ap.add_argument("--points", type=int, default=1 << 21)
     ap.add_argument("--storages", default="buffer,image")
     ap.add_argument("--no-render", action="store_true")
+    ap.add_argument("--no-sample", action="store_true", help="render only")
     ap.add_argument("--out", default=str(RESULTS / "bench_before_after.json"))
     args = ap.parse_args(argv)
 
@@ -180,8 +181,9 @@ def main(argv=None) -> int:
         for r in range(args.rounds):
             for which, tree in (("before", before), ("after", after)):
                 got[which].append(child_round(tree, pts_file, args.storages, args.calls,
-                                              not args.no_render, tmp))
-            got["ceiling"].append(ceiling_round(libs, pts, args.calls))
+                                              not args.no_render, not args.no_sample, tmp))
+            if not args.no_sample:
+                got["ceiling"].append(ceiling_round(libs, pts, args.calls))
             print(f"round {r + 1} of {args.rounds} done", flush=True)
     rows, render_rows = [], []
     def both(part, key, measures):
@@ -191,7 +193,8 @@ def main(argv=None) -> int:
     for key in got["after"][0]["sample"]:
         name, st = key.split("/")
         b, a = both("sample", key, ("end_to_end", "kernel"))
-        c = summary([g[name] for g in got["ceiling"]]) if name in ceiling.FILTERS else None
+        c = (summary([g[name] for g in got["ceiling"]])
+             if name in ceiling.FILTERS and got["ceiling"] else None)
         row = dict(filter=name, storage=st, before=b, after=a, ceiling=c,
                    speedup_end_to_end=a["end_to_end"]["median"] / b["end_to_end"]["median"],
                    speedup_kernel=a["kernel"]["median"] / b["kernel"]["median"])
