@@ -15,6 +15,7 @@ import pyopencl as cl
 
 from ..device import Device, resolve
 from ..filters.registry import FILTERS, Filter, get_filter
+from ..filters.sampling import aligned_empty
 from ..kernels.programs import get_kernel
 from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
@@ -80,7 +81,15 @@ class Renderer:
             self.storage = resolve_storage(storage, dev)
             dv = upload(volume, self.filter, self.storage, dev)
             self._mem, self._dims = dv.mem, dv.dims
-        defines = () if early_termination else ("BCL_NO_EARLY_EXIT",)
+        # Rays per work-item (cl/rendering/raycast.cl): the SIMD width where the ray caster's
+        # loops vectorize (buffers on PoCL CPUs); else one, since lanes that march in lockstep
+        # past their ray's end only cost time in scalar code (measured: image frames at half
+        # the speed with 16 rays per work-item: PoCL's image sampler is a call, as are the
+        # analytic signal's sin and cos).
+        vectorized = self.storage == "buffer" and not isinstance(self.filter, Analytic)
+        self.rays = (dev.simd_width or 1) if vectorized else 1
+        defines = (f"BCL_RAYS={self.rays}",)
+        defines += () if early_termination else ("BCL_NO_EARLY_EXIT",)
         self._kernel = get_kernel(
             dev,
             self.filter,
@@ -92,6 +101,10 @@ class Renderer:
         )
         self.value_range: tuple[float, float] = volume.value_range
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
+        # The queue frames run on (None: the device's); a benchmark sets one with profiling
+        # enabled and reads the kernel's own time from last_event, the last frame's launch.
+        self.queue: cl.CommandQueue | None = None
+        self.last_event: cl.Event | None = None
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
@@ -194,8 +207,6 @@ class Renderer:
                              f"memory, {available_memory() / 2**30:.1f} GiB is available; "
                              f"render a smaller --size")
 
-        rgba = np.zeros((height, width, 4), dtype=np.float32)
-        depth = np.full((height, width), np.inf, dtype=np.float32)
         lo, hi = self.value_range
         if not lo <= iso <= hi:
             warnings.warn(
@@ -203,25 +214,48 @@ class Renderer:
                 f"the image is empty",
                 stacklevel=2,
             )
+            rgba = np.zeros((height, width, 4), dtype=np.float32)
+            depth = np.full((height, width), np.inf, dtype=np.float32)
             return (rgba, depth) if return_depth else rgba
 
         view = self._view(
             camera, iso, step, delta, refine_steps if refine else 0, width, height, shading
         )
-        ctx, queue, mf = dev.context, dev.queue, cl.mem_flags
+        ctx, mf = dev.context, cl.mem_flags
+        queue = self.queue or dev.queue
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
-        if (width, height) not in self._outputs:
-            self._outputs = {
-                (width, height): (
-                    cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
-                    cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
-                )
-            }
-        rgba_buf, depth_buf = self._outputs[(width, height)]
-        global_size = (-(-width // 8) * 8, -(-height // 8) * 8)
-        self._kernel(queue, global_size, None, self._mem, self._dims, view_buf, rgba_buf, depth_buf)
-        cl.enqueue_copy(queue, rgba, rgba_buf)
-        cl.enqueue_copy(queue, depth, depth_buf)
+        # The kernel writes every pixel. On host-memory devices (CPUs) it writes straight into
+        # the arrays returned (buffers over them, then a map, as bcl.sample does); elsewhere
+        # into device buffers kept per size, read back after.
+        rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
+        depth = aligned_empty(height * width, np.float32).reshape(height, width)
+        if dev.host_memory:
+            rgba_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=rgba)
+            depth_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=depth)
+        else:
+            if (width, height) not in self._outputs:
+                self._outputs = {
+                    (width, height): (
+                        cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
+                        cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
+                    )
+                }
+            rgba_buf, depth_buf = self._outputs[(width, height)]
+        items = -(-width * height // self.rays)
+        group = dev.local_size or 64
+        local = (dev.local_size,) if dev.local_size else None
+        self.last_event = self._kernel(queue, (-(-items // group) * group,), local, self._mem,
+                                       self._dims, view_buf, rgba_buf, depth_buf)
+        if dev.host_memory:
+            maps = [cl.enqueue_map_buffer(queue, b, cl.map_flags.READ, 0, (a.size,), a.dtype,
+                                          is_blocking=False)[0]
+                    for b, a in ((rgba_buf, rgba), (depth_buf, depth))]
+            queue.finish()
+            for m in maps:
+                m.base.release(queue)
+        else:
+            cl.enqueue_copy(queue, rgba, rgba_buf)
+            cl.enqueue_copy(queue, depth, depth_buf)
         return (rgba, depth) if return_depth else rgba
 
 

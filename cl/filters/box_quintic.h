@@ -17,12 +17,15 @@ typedef struct {
 
 inline bcl_quintic_frame bcl_quintic_frame_at(float3 r) {
     bcl_tetrahedron t = bcl_tetrahedron_at(r);
-    float3 s = convert_float3(t.sign);
+    /* signs of r - base: r4 = base + min(sign, 0); step_a = sign_p1 e_p1, step_b = -sign_p3 e_p3;
+     * the middle axis is the one neither step takes */
+    float3 s = convert_float3(1 + 2 * (t.r4 - t.r1));
+    int3 middle = (int3)(1) - t.step_a * t.step_a - t.step_b * t.step_b;
     bcl_quintic_frame f;
-    f.base = t.base;
-    f.e1 = s * convert_float3(bcl_axis(t.p1));
-    f.e2 = s * convert_float3(bcl_axis(3 - t.p1 - t.p3));
-    f.e3 = s * convert_float3(bcl_axis(t.p3));
+    f.base = t.r1;
+    f.e1 = convert_float3(t.step_a);
+    f.e2 = s * convert_float3(middle);
+    f.e3 = -convert_float3(t.step_b);
     f.d = (float3)(t.x, t.y, t.z);
     return f;
 }
