@@ -357,14 +357,15 @@ def plots(report: Report, out: Path) -> list[Path]:
     names = list(data["filters"])
     storage = data["settings"]["storages"][0]
     keys = list(data["datasets"])
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = plt.subplots(figsize=(max(7.0, 0.75 * len(names)), 3.8))
     width = 0.8 / max(len(keys), 1)
     for i, key in enumerate(keys):
         vals = [
             data["filters"][n]["fps_by_storage"].get(storage, {}).get(key) or 0.0 for n in names
         ]
         ax.bar(np.arange(len(names)) + i * width, vals, width, label=data["datasets"][key]["label"])
-    ax.set_xticks(np.arange(len(names)) + width * (len(keys) - 1) / 2, names, rotation=20)
+    ax.set_xticks(np.arange(len(names)) + width * (len(keys) - 1) / 2, names, rotation=35,
+                  ha="right")
     ax.set_ylabel("frames per second")
     ax.set_title(f"{data['device']['name'][:60]} ({storage})", fontsize=9)
     ax.legend()
