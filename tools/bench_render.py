@@ -1,18 +1,27 @@
 #!/usr/bin/env python3
-"""Benchmark the ray caster: frames per second of Renderer.frame at 512 x 512 (steps of half
-the smallest spacing, no hit refinement, early termination, central differences, Blinn-Phong)
-in two tables, both from one run per dataset with interleaved repeats (every configuration of
-a dataset timed in turn, so a shared machine's noise falls on all alike; read ratios within
-one run):
+"""Benchmark the ray caster: frames per second at 512 x 512 (steps of half the smallest
+spacing, no hit refinement, early termination, central differences, Blinn-Phong) in two
+tables, each dataset's configurations timed in one run with interleaved rounds (every
+configuration renders one frame per round, so a shared machine's noise falls on all alike;
+read ratios within one run):
 - the paper's: mode iso, the paper's filters, per storage, empty-space skipping off (the
   paper marches every step), with the ratios to box-nearest beside the paper's Table 2;
 - the modes': iso, dvr and mip per filter and storage, skipping off and on, and the ratio.
+
+Two figures per configuration, and what each times: frame fps, 1 / the wall time of
+Renderer.frame (packing the camera, the kernel, reading the image and depth back: what a
+viewer sees; the program is built and the volume uploaded once, in the Renderer), and kernel
+fps, 1 / the bcl_render kernel's own time from OpenCL profiling events (a queue with
+profiling enabled, used only here); medians over --frames rounds after a warm-up frame.
 Writes JSON (default docs/results/bench_render.json) and the markdown tables beside it.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+
+import pyopencl as cl
 
 import bcl
 from bcl.filters.registry import PAPER_FILTERS
@@ -36,53 +45,61 @@ def mode_settings(ds, mode: str) -> dict:
     return dict(window=((lo + hi) / 2, hi - lo))
 
 
-def frame_run(volume, name, mode, storage, skipping, device, camera, size, **settings):
-    """A frame of a Renderer made now (built and uploaded once), as a call to time."""
+def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size, **settings):
+    """A frame of a Renderer made now (built and uploaded once), as a call to time that
+    returns the kernel's own seconds."""
     r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage, skipping=skipping)
-    return lambda: r.frame(camera, size, refine=False, **settings)
+    r.queue = queue
+
+    def run() -> float:
+        r.frame(camera, size, refine=False, **settings)
+        ev = r.last_event
+        return (ev.profile.end - ev.profile.start) * 1e-9
+
+    return run
 
 
 def markdown(result: dict) -> str:
     lines = [
         f"Device: {result['device']} (driver {result['driver_version']}); "
-        f"{result['size'][0]}x{result['size'][1]}, median of {result['frames']} frames after "
-        f"a warm-up, wall time of Renderer.frame (kernel, read-back; built and uploaded once); "
-        f"each dataset's configurations timed in one run, interleaved.",
+        f"{result['size'][0]}x{result['size'][1]}, {result['frames']} interleaved rounds after "
+        f"a warm-up, medians; load average {result['load_average_before']:.2f} before, "
+        f"{result['load_average_after']:.2f} after. Each cell: frame fps (wall time of "
+        f"Renderer.frame: kernel and read-back) / kernel fps (profiling events).",
         "",
         "Mode iso, skipping off (the paper's settings):",
         "",
         "| dataset | storage | "
         + " | ".join(PAPER_FILTERS)
-        + " | ratios to box-nearest | paper's ratios (ML) |",
+        + " | ratios to box-nearest (frame) | paper's ratios (ML) |",
         "|---|---|" + "---|" * len(PAPER_FILTERS) + "---|---|",
     ]
     paper = PAPER_FPS["ML"]
     paper_ratios = " / ".join(f"{paper[f] / paper['box-nearest']:.2f}" for f in PAPER_FILTERS)
     for row in result["rows"]:
-        f = row["fps"]
+        f, k = row["fps"], row["kernel_fps"]
         ratios = " / ".join(f"{f[n] / f['box-nearest']:.2f}" for n in PAPER_FILTERS)
         lines.append(
             f"| {row['dataset']} | {row['storage']} | "
-            + " | ".join(f"{f[n]:.2f}" for n in PAPER_FILTERS)
+            + " | ".join(f"{f[n]:.2f} / {k[n]:.2f}" for n in PAPER_FILTERS)
             + f" | {ratios} | {paper_ratios} |"
         )
-    lines += ["", "Per mode, empty-space skipping off and on:", "",
-              "| dataset | mode | filter | storage | fps, skipping off | fps, on | on / off |",
+    lines += ["", "Per mode, empty-space skipping off and on (frame / kernel fps; the ratio "
+              "of frame fps):", "",
+              "| dataset | mode | filter | storage | skipping off | on | on / off |",
               "|---|---|---|---|---|---|---|"]
     for row in result["modes"]:
         lines.append(f"| {row['dataset']} | {row['mode']} | {row['filter']} | {row['storage']} "
-                     f"| {row['fps_off']:.2f} | {row['fps_on']:.2f} | "
+                     f"| {row['fps_off']:.2f} / {row['kernel_fps_off']:.2f} "
+                     f"| {row['fps_on']:.2f} / {row['kernel_fps_on']:.2f} | "
                      f"{row['fps_on'] / row['fps_off']:.2f} |")
     return "\n".join(lines) + "\n"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument(
-        "--datasets",
-        default="ml,stent",
-        help="comma-separated: ml, stent, or PATH[:ISO] of BCC files (as bcl report)",
-    )
+    ap.add_argument("--datasets", default="ml,stent",
+                    help="comma-separated: ml, stent, or PATH[:ISO] of BCC files (as bcl report)")
     ap.add_argument("--size", default="512x512")
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--storages", default="image,buffer")
@@ -94,7 +111,10 @@ def main(argv=None) -> int:
     size = tuple(int(v) for v in args.size.split("x"))
     device = bcl.default_device()
     d = device.cl_device
-    print(f"device: {device.name} (driver {d.driver_version})")
+    queue = cl.CommandQueue(device.context,
+                            properties=cl.command_queue_properties.PROFILING_ENABLE)
+    load_before = os.getloadavg()
+    print(f"device: {device.name} (driver {d.driver_version}); load average {load_before[0]:.2f}")
     storages, modes = args.storages.split(","), args.modes.split(",")
     rows, mode_rows = [], []
     for ds in load_datasets(args.datasets):
@@ -103,26 +123,31 @@ def main(argv=None) -> int:
         for storage in storages:
             for name in PAPER_FILTERS:
                 runs[("paper", name, storage)] = frame_run(
-                    ds.volume, name, "iso", storage, False, device, camera, size, iso=ds.iso)
+                    ds.volume, name, "iso", storage, False, device, queue, camera, size,
+                    iso=ds.iso)
             for mode in modes:
                 for name in args.filters.split(","):
                     for skipping in (False, True):
                         runs[(mode, name, storage, skipping)] = frame_run(
-                            ds.volume, name, mode, storage, skipping, device, camera, size,
-                            **mode_settings(ds, mode))
+                            ds.volume, name, mode, storage, skipping, device, queue, camera,
+                            size, **mode_settings(ds, mode))
         fps = interleaved_rates(runs, args.frames)
         for storage in storages:
             row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso,
-                       storage=storage, fps={n: fps[("paper", n, storage)] for n in PAPER_FILTERS})
+                       storage=storage,
+                       fps={n: fps[("paper", n, storage)][0] for n in PAPER_FILTERS},
+                       kernel_fps={n: fps[("paper", n, storage)][1] for n in PAPER_FILTERS})
             row["ratio_to_box_nearest"] = {
                 n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS
             }
             rows.append(row)
             for mode in modes:
                 for name in args.filters.split(","):
-                    off, on = fps[(mode, name, storage, False)], fps[(mode, name, storage, True)]
+                    (off, k_off), (on, k_on) = (fps[(mode, name, storage, s)]
+                                                for s in (False, True))
                     mode_rows.append(dict(dataset=ds.label, mode=mode, filter=name,
-                                          storage=storage, fps_off=off, fps_on=on))
+                                          storage=storage, fps_off=off, fps_on=on,
+                                          kernel_fps_off=k_off, kernel_fps_on=k_on))
                     print(f"{ds.label:<12}{mode:<5}{name:<16}{storage:<8}"
                           f"{off:8.2f}{on:8.2f} fps  x{on / off:.2f}", flush=True)
     result = dict(
@@ -130,9 +155,13 @@ def main(argv=None) -> int:
         **environment(device),
         size=list(size),
         frames=args.frames,
+        load_average_before=load_before[0],
+        load_average_after=os.getloadavg()[0],
         settings="step = half the smallest spacing, no refinement, early termination, central "
         "differences, Blinn-Phong head light; dvr: bone, opacity 0 / 0.3 / 0.9 at 0.8 / 1.2 / 3 "
         "iso, corrected to the step, termination at 0.99; mip: window = data range",
+        timing="fps: 1 / median wall time of Renderer.frame (kernel and read-back); "
+        "kernel_fps: 1 / median kernel time from OpenCL profiling events",
         paper_fps=PAPER_FPS,
         rows=rows,
         modes=mode_rows,

@@ -25,20 +25,27 @@ def rate(run: Callable[[], object], n: int, repeats: int) -> float:
 
 
 def interleaved_rates(runs: dict[Hashable, Callable[[], object]], repeats: int) -> dict:
-    """Calls per second of each run: 1 / the median of `repeats` timed calls after one warm-up,
-    the runs taken in turn (round-robin), so that the noise of a shared machine falls on all
-    of them alike and their ratios hold within one call of this."""
+    """Per run: (calls per second, and what the run returns per second): 1 / the medians of
+    `repeats` timed calls, and of the seconds each call returned (e.g. a kernel's own time
+    from profiling events; None where a run returns none), after one warm-up. The runs are
+    taken in turn (round-robin), so that the noise of a shared machine falls on all of them
+    alike and their ratios hold within one call of this."""
     if repeats < 1:
         raise ValueError(f"repeats must be at least 1, got {repeats}")
     for run in runs.values():
         run()
     times: dict[Hashable, list[float]] = {key: [] for key in runs}
+    inner: dict[Hashable, list] = {key: [] for key in runs}
     for _ in range(repeats):
         for key, run in runs.items():
             t0 = time.perf_counter()
-            run()
+            got = run()
             times[key].append(time.perf_counter() - t0)
-    return {key: 1.0 / statistics.median(t) for key, t in times.items()}
+            inner[key].append(got)
+    return {key: (1.0 / statistics.median(t),
+                  1.0 / statistics.median(inner[key])
+                  if all(isinstance(v, float) for v in inner[key]) else None)
+            for key, t in times.items()}
 
 
 def environment(device=None) -> dict:

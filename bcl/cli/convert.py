@@ -49,15 +49,11 @@ def add_parser(sub) -> None:
         action="store_true",
         help="Fourier-resample to the smallest spacing on every axis first",
     )
-    mode = p.add_mutually_exclusive_group()
-    mode.add_argument(
-        "--out-of-core",
-        dest="out_of_core",
-        action="store_true",
-        default=None,
-        help="chunk by chunk with dask (default: when the input does not fit comfortably)",
-    )
-    mode.add_argument("--in-memory", dest="out_of_core", action="store_false")
+    p.add_argument("--max-size", type=float, default=1.0, metavar="GIB",
+                   help="refuse an --isotropic result above GIB GiB of BCC samples (1)")
+    shared.add_either(p, "--out-of-core", "--in-memory", "out_of_core",
+                      "chunk by chunk with dask (default: when the input does not fit "
+                      "comfortably)")
     p.add_argument("--chunk", type=int, default=64, help="dask chunk edge in samples (64)")
     p.add_argument("--scheduler", help="address of a dask.distributed scheduler to run on")
     p.add_argument(
@@ -65,6 +61,13 @@ def add_parser(sub) -> None:
         action="store_true",
         help="replace an existing OUTPUT, if it is a BCC file (never anything else)",
     )
+    p.add_argument("--prefilter", metavar="FILTER",
+                   help="store the coefficients for which FILTER (e.g. cwb-cubic:lam=0.25) "
+                        "reproduces the samples, marked as such in the file (in memory)")
+    p.add_argument("--prefilter-method", choices=["interpolating", "quasi"],
+                   default="interpolating",
+                   help="interpolating: exact (default); quasi: the quasi-interpolant, for "
+                        "the BCC B-splines, which have no exact prefilter")
     shared.add_progress(p)
     p.set_defaults(func=run)
 
@@ -89,11 +92,14 @@ def run(args: argparse.Namespace) -> int:
         spacing=args.spacing,
         origin=args.origin,
         isotropic=args.isotropic,
+        max_size=args.max_size,
         out_of_core=args.out_of_core,
         chunk=args.chunk,
         client=client,
         force=args.force,
         progress=shared.show_progress(args),
+        prefilter=args.prefilter,
+        prefilter_method=args.prefilter_method,
     )
     print(f"wrote {out}")
     return 0

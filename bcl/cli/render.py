@@ -5,6 +5,8 @@ import argparse
 
 from . import args as shared
 
+FLOAT_FORMATS = (".exr", ".tif", ".tiff")   # image formats that keep float32 depth
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("render", help="render an iso-surface, a direct volume rendering or a "
@@ -35,8 +37,9 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--no-refine", action="store_true", help="mode iso: no bisection of hits (as in the paper)"
     )
-    p.add_argument("--no-skipping", action="store_true",
-                   help="visit every block (empty-space skipping off; the image is the same)")
+    shared.add_either(p, "--skipping", "--no-skipping", "skipping",
+                      "empty-space skipping on or off (the image is the same; default: on "
+                      "where a work-item casts one ray, docs/rendering.md)")
     shared.add_storage(p)
     shared.add_device(p)
     p.add_argument(
@@ -54,6 +57,10 @@ def run(args: argparse.Namespace) -> int:
     from ..rendering.camera import Camera
     from ..rendering.renderer import Renderer
 
+    if args.depth and not str(args.depth).lower().endswith(FLOAT_FORMATS):
+        raise ValueError(f"--depth {args.depth}: a depth map is float (distances, inf on a "
+                         f"miss), which an 8-bit format would clip; give a "
+                         f"{', '.join(FLOAT_FORMATS)} file")
     for path in (args.out, args.depth):
         if path:
             check_writable(path)
@@ -75,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
 
     def renderer(name: str | None) -> Renderer:
         return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
-                        skipping=not args.no_skipping)
+                        skipping=args.skipping)
 
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []

@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from ..files.atomic import atomic_directory
-from ..files.bccfile import check_output, check_replaceable, create_group, describe, save
+from ..files.atomic import atomic_directory, deferred_interrupt
+from ..files.bccfile import check_output, check_replaceable, checksum, create_group, describe, save
 from ..files.readers import Scan, read_scan
-from ..lattice.volume import BCCVolume, CCVolume
+from ..lattice.volume import BCCVolume, CCVolume, owned
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
 
 METHODS = ("upsample", "resample")
@@ -33,6 +33,28 @@ def available_memory() -> int:
 def in_memory_peak(shape: Sequence[int]) -> int:
     """Bytes the in-memory upsampling needs: input as float32, a and b, slab temporaries."""
     return 3 * int(np.prod(shape)) * 4 + (256 << 20)
+
+
+MAX_SIZE_GIB = 1.0   # default cap on the BCC volume --isotropic may make (a + b, float32)
+
+
+def isotropic_shape(shape, spacing) -> tuple[int, int, int]:
+    """(nz, ny, nx) after resampling every axis to the smallest spacing."""
+    h = np.asarray(spacing, dtype=float)
+    ratio = h.min() / h                          # new step in old index units, (x, y, z)
+    return tuple(int(np.floor((n - 1) / r + 1e-9)) + 1
+                 for n, r in zip(shape, ratio[::-1]))  # type: ignore[return-value]
+
+
+def check_isotropic_size(shape, spacing, max_gib: float) -> None:
+    """Refuse before any work when --isotropic would make a BCC volume above `max_gib`."""
+    out = isotropic_shape(shape, spacing)
+    gib = 2 * 4 * float(np.prod(out)) / 2**30
+    if gib > max_gib:
+        raise ValueError(f"--isotropic would resample {shape[::-1]} (x, y, z) at spacing "
+                         f"{tuple(spacing)} to {out[::-1]}: a {gib:.3g} GiB BCC volume, above "
+                         f"the {max_gib:g} GiB limit; check the spacing, or pass --max-size "
+                         f"{np.ceil(gib):g} (GiB) to allow it")
 
 
 def make_isotropic(scan: Scan, boundary: str) -> Scan:
@@ -56,17 +78,27 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             boundary: str = "mirror", shape: tuple[int, int, int] | None = None,
             dtype: str | None = None, endian: str = "little", offset: int = 0,
             spacing: Sequence[float] | None = None, origin: Sequence[float] | None = None,
-            isotropic: bool = False, out_of_core: bool | None = None, chunk: int = 64,
+            isotropic: bool = False, max_size: float = MAX_SIZE_GIB,
+            out_of_core: bool | None = None, chunk: int = 64,
             client: Any = None, force: bool = False, progress: bool = False,
-            source: dict | None = None) -> Path:
+            source: dict | None = None, prefilter: str | None = None,
+            prefilter_method: str = "interpolating") -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
     available memory (or when a dask `client` is given). The input is never modified; the
     output is written under a temporary name and renamed at the end. `source` adds
-    provenance to the file's `source` attribute."""
+    provenance to the file's `source` attribute. `prefilter` (a filter spec) stores the
+    coefficients of that filter instead of the samples (bcl.prefilter, in memory), marked as
+    such in the file."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    if prefilter is not None:
+        from ..filters.prefilter import check_prefilter_request
+        check_prefilter_request(prefilter, prefilter_method)
+        if out_of_core:
+            raise ValueError("--prefilter runs in memory; it cannot be combined with "
+                             "--out-of-core (convert first, then prefilter a smaller volume)")
     check_boundary(boundary)
     out = check_output(output, force, inputs=(input,))
     scan = read_scan(input, shape, dtype, endian, offset)
@@ -76,10 +108,14 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         scan.origin = tuple(float(v) for v in origin)
     CCVolume(np.zeros((1, 1, 1)), spacing=scan.spacing, origin=scan.origin)  # validates both
     if isotropic and len(set(scan.spacing)) > 1:
+        check_isotropic_size(scan.data.shape, scan.spacing, max_size)
         scan = make_isotropic(scan, boundary)
     dask_mode = out_of_core
     if dask_mode is None:
         dask_mode = client is not None or in_memory_peak(scan.data.shape) > available_memory() // 2
+    if dask_mode and prefilter is not None:
+        raise ValueError("this scan is too large for the in-memory prefilter (it needs about "
+                         "250 bytes per lattice point); convert it without --prefilter")
     if dask_mode and method != "upsample":
         raise ValueError("out-of-core conversion supports method 'upsample' only; "
                          "resampling runs in memory (use out_of_core=False)")
@@ -92,16 +128,22 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         with atomic_directory(out, check_replaceable if force else None) as tmp:
             group = create_group(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
+            # the CRC-32s of what is now on disk (one read of the output), for load to verify
+            attrs["checksums"] = {name: checksum(group[name], group[name].chunks[0])
+                                  for name in ("a", "b")}
+            with deferred_interrupt():
+                group.attrs["bcl"] = attrs
         return out
     cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
     if method == "upsample":
-        b = _frozen(half_shift(cc.a, boundary, progress))
+        b = owned(np.ascontiguousarray(half_shift(cc.a, boundary, progress), dtype=np.float32))
         vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
     else:
         vol = resample_cc_to_bcc(cc, boundary=boundary)
+    if prefilter is not None:
+        from ..filters.prefilter import prefilter as make_coefficients
+        vol = make_coefficients(vol, prefilter, prefilter_method)
+        source = {**source, "prefilter": {"filter": vol.coefficients_for,
+                                          "method": prefilter_method}}
     return save(vol, out, source=source, force=force)
 
-
-def _frozen(arr: np.ndarray) -> np.ndarray:
-    arr.setflags(write=False)
-    return arr

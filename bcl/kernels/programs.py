@@ -76,7 +76,9 @@ def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
                pieces: tuple[str, ...] = ()) -> cl.Kernel:
     """Kernel `kernel` of the program for (part, storage, skeleton, defines, generated parts,
     pieces), built once per device. `defines` are extra NAME or NAME=VALUE build-time
-    defines; `pieces` the skeleton's pieces (cl/ files joined before it)."""
+    defines, after the device's own (Device.kernel_defines); `pieces` the skeleton's pieces
+    (cl/ files joined before it)."""
+    defines = (*device.kernel_defines, *defines)
     key = (part, storage, skeleton, count_fetches, defines, generated, pieces, kernel)
     k = device.kernels.get(key)
     if k is None:

@@ -17,6 +17,7 @@ import pyopencl as cl
 
 from ..device import Device, resolve
 from ..filters.registry import FILTERS, Filter, get_filter
+from ..filters.sampling import aligned_empty
 from ..kernels.programs import get_kernel
 from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
@@ -87,12 +88,13 @@ class Renderer:
     """A volume ready to render with one filter in one mode on one device: program built,
     samples uploaded, data range and skipping grid known. Cheap to call `frame` on
     repeatedly (viewer, report). `mode` is 'iso', 'dvr' or 'mip' (docs/rendering.md);
-    `skipping` jumps blocks that cannot change the image (the image is the same without)."""
+    `skipping` jumps blocks that cannot change the image (the image is the same without;
+    None: where one ray runs per work-item, see below)."""
 
     def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
                  mode: str | Mode = "iso", device: Device | None = None,
                  storage: str | None = None, early_termination: bool = True,
-                 skipping: bool = True) -> None:
+                 skipping: bool | None = None) -> None:
         self.filter = render_filter(volume, filter)
         self.mode = get_mode(mode)
         self.volume = volume
@@ -104,7 +106,20 @@ class Renderer:
             self.storage = resolve_storage(storage, dev)
             dv = upload(volume, self.filter, self.storage, dev)
             self._mem, self._dims = dv.mem, dv.dims
-        # The analytic signal has no samples to bound a block by: it marches every step.
+        self._tf_image = self.mode.uses_tf and self.storage == "image"
+        # Rays per work-item (cl/rendering/raycast.cl): the SIMD width where the ray caster's
+        # loops vectorize (buffers on PoCL CPUs); else one, since lanes that march in lockstep
+        # past their ray's end only cost time in scalar code (measured: image frames at half
+        # the speed with 16 rays per work-item: PoCL's image sampler is a call, as are the
+        # analytic signal's sin and cos).
+        vectorized = self.storage == "buffer" and not isinstance(self.filter, Analytic)
+        self.rays = (dev.simd_width or 1) if vectorized else 1
+        # Skipping by default where a work-item casts one ray; not where rays share SIMD
+        # lanes, whose packet marches as long as its longest ray and whose walk through the
+        # grid is scalar (docs/performance.md: measured no faster there, MIP slower). The
+        # analytic signal has no samples to bound a block by: it marches every step.
+        if skipping is None:
+            skipping = self.rays == 1
         self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
         self._cells = BLOCK_CELLS
@@ -114,52 +129,63 @@ class Renderer:
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
                                      cl.mem_flags.COPY_HOST_PTR, hostbuf=grid)
             self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
-        self._tf_image = self.mode.uses_tf and self.storage == "image"
-        defines = (*self.mode.defines,
-                   *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
-                   *(("BCL_SKIP",) if self.skipping else ()),
-                   *(("BCL_TF_IMAGE",) if self._tf_image else ()))
-        self._kernel = get_kernel(
-            dev,
-            self.filter,
-            self.storage,
-            "bcl_render",
-            skeleton=SKELETON,
-            defines=defines,
-            generated=(c_struct(dev, "bcl_view", VIEW_DTYPE),),
-            pieces=self.mode.pieces,
-        )
+        self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
+                         *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
+                         *(("BCL_SKIP",) if self.skipping else ()),
+                         *(("BCL_TF_IMAGE",) if self._tf_image else ()))
+        self._kernels: dict[tuple[bool, bool], cl.Kernel] = {}
+        self._kernel(shade=False, preintegrated=False)   # build now: errors show here
         self.value_range: tuple[float, float] = volume.value_range
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
-        self._tf: tuple[TransferFunction, cl.MemoryObject, cl.Buffer] | None = None
+        self._tf: tuple[TransferFunction, float | None, cl.MemoryObject, cl.Buffer] | None = None
         # without a transfer function (iso, mip through a window): a placeholder of its type
         self._no_tf = self._tf_memory(TransferFunction(np.zeros((2, 4)), (0, 1)))
         self._tf = None
         self._no_pre = _placeholder(dev)
         self._pre: tuple[TransferFunction, float, cl.Buffer] | None = None
+        # The queue frames run on (None: the device's); a benchmark sets one with profiling
+        # enabled and reads the kernel's own time from last_event, the last frame's launch.
+        self.queue: cl.CommandQueue | None = None
+        self.last_event: cl.Event | None = None
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
         return (f"bcl.Renderer({self.volume!r}, {label!r}, {self.mode.name}, {self.storage}, "
                 f"{self.device.name!r})")
 
-    def _tf_memory(self, tf: TransferFunction | None) -> tuple[cl.MemoryObject, cl.Buffer]:
-        """The table and its next-opaque index on the device; uploaded once per transfer
-        function (the last one is kept)."""
+    def _kernel(self, shade: bool, preintegrated: bool) -> cl.Kernel:
+        """The ray caster for this frame's variant: dvr's per-sample shading and
+        pre-integration are build-time choices (BCL_SHADE, BCL_PREINTEGRATED), so the loops
+        that vectorize carry no code a frame does not run; each variant is built once."""
+        kernel = self._kernels.get((shade, preintegrated))
+        if kernel is None:
+            defines = (*self._defines, *(("BCL_SHADE",) if shade else ()),
+                       *(("BCL_PREINTEGRATED",) if preintegrated else ()))
+            kernel = self._kernels[shade, preintegrated] = get_kernel(
+                self.device, self.filter, self.storage, "bcl_render", skeleton=SKELETON,
+                defines=defines, generated=(c_struct(self.device, "bcl_view", VIEW_DTYPE),),
+                pieces=self.mode.pieces)
+        return kernel
+
+    def _tf_memory(self, tf: TransferFunction | None,
+                   ratio: float | None = None) -> tuple[cl.MemoryObject, cl.Buffer]:
+        """The table (its opacities corrected for steps of `ratio` reference steps: dvr;
+        None: as given, mip) and its next-opaque index on the device; uploaded once per
+        transfer function and ratio (the last one is kept)."""
         if tf is None:
             return self._no_tf
-        if self._tf is None or self._tf[0] is not tf:
+        if self._tf is None or self._tf[0] is not tf or self._tf[1] != ratio:
             ctx, mf = self.device.context, cl.mem_flags
+            rgba = np.ascontiguousarray(tf.table if ratio is None else tf.for_step(ratio))
             if self._tf_image:
                 fmt = cl.ImageFormat(cl.channel_order.RGBA, cl.channel_type.FLOAT)
                 table = cl.create_image(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, fmt,
-                                        shape=(len(tf),), hostbuf=np.ascontiguousarray(tf.table))
+                                        shape=(len(tf),), hostbuf=rgba)
             else:
-                table = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
-                                  hostbuf=np.ascontiguousarray(tf.table))
+                table = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=rgba)
             nxt = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=tf.next_opaque())
-            self._tf = (tf, table, nxt)
-        return self._tf[1], self._tf[2]
+            self._tf = (tf, ratio, table, nxt)
+        return self._tf[2], self._tf[3]
 
     def _pre_memory(self, tf: TransferFunction | None, ratio: float) -> cl.Buffer:
         """The pre-integrated table for segments of `ratio` reference steps on the device;
@@ -217,13 +243,19 @@ class Renderer:
         window: tuple[float, float] | None,
         preintegrated: bool,
     ) -> np.ndarray:
+        # Every position is made relative to the volume's origin here, in float64, before
+        # the kernel's float32 (a volume far from 0 would otherwise lose its sub-sample
+        # positions); the kernel then sees a zero origin. Depths are unchanged. The analytic
+        # signal is evaluated at world positions, so its frame stays the world's.
         f, r, u = camera.basis()
-        (x0, x1), (y0, y1), (z0, z1) = self.volume.bounds
+        world = isinstance(self.filter, Analytic)
+        o = np.zeros(3) if world else np.asarray(self.volume.origin, dtype=np.float64)
+        lo, hi = (np.array(b, dtype=np.float64) - o for b in zip(*self.volume.bounds))
         s = shading
         tf_lookup, tf_opaque = (0.0, 0.0, 0.0), (0.0, 0.0)
         if tf is not None:
-            lo, hi = tf.value_range
-            tf_lookup = (lo, (len(tf) - 1) / (hi - lo), len(tf))
+            v_lo, v_hi = tf.value_range
+            tf_lookup = (v_lo, (len(tf) - 1) / (v_hi - v_lo), len(tf))
             first, last = tf.opaque_span()
             tf_opaque = (first - 1, last + 1)   # indices at or beyond: transparent
         tf_pre = (0.0, 0.0, 0.0)
@@ -233,13 +265,13 @@ class Renderer:
         level, wwidth = window if window is not None else (0.0, 1.0)
         return pack(
             VIEW_DTYPE,
-            eye=camera.eye,
+            eye=np.asarray(camera.eye, dtype=np.float64) - o,
             forward=f,
             right=r,
             up=u,
-            box_lo=(x0, y0, z0),
-            box_hi=(x1, y1, z1),
-            origin=self.volume.origin,
+            box_lo=lo,
+            box_hi=hi,
+            origin=self.volume.origin if world else (0.0, 0.0, 0.0),
             inv_spacing=[1.0 / h for h in self.volume.spacing],
             march=march,
             image=(width, height, math.tan(math.radians(camera.fov) / 2), width / height),
@@ -291,6 +323,10 @@ class Renderer:
         """
         volume, dev = self.volume, self.device
         width, height = _size(size)
+        if min(volume.shape) < 2:
+            nz, ny, nx = volume.shape
+            raise ValueError(f"a {nx} x {ny} x {nz} volume spans no box along some axis; the "
+                             f"ray caster needs at least 2 samples along every axis")
         camera = camera if camera is not None else Camera.framing(volume.bounds)
         if not isinstance(camera, Camera):
             raise TypeError(f"camera must be a bcl.Camera, not {type(camera).__name__}")
@@ -324,23 +360,24 @@ class Renderer:
         if not 0.0 < termination <= 1.0:
             raise ValueError(f"termination_opacity must be in (0, 1], got {termination_opacity!r}")
         dev.check_buffer(width * height * 20, f"a {width} x {height} image")
+        from ..conversion.pipeline import available_memory
 
-        rgba = np.zeros((height, width, 4), dtype=np.float32)
-        depth = np.full((height, width), np.inf, dtype=np.float32)
+        host = width * height * 20 * 2          # rgba + depth, and the caller's copy
+        if host > available_memory():
+            raise ValueError(f"a {width} x {height} image needs {host / 2**30:.1f} GiB of host "
+                             f"memory, {available_memory() / 2**30:.1f} GiB is available; "
+                             f"render a smaller --size")
+
         lo, hi = self.value_range
+        empty = None
         if mode == "iso" and not lo <= iso <= hi:
-            warnings.warn(
-                f"iso-value {iso} is outside the data range [{lo:.6g}, {hi:.6g}]; "
-                f"the image is empty",
-                stacklevel=2,
-            )
-            return (rgba, depth) if return_depth else rgba
-        if mode == "dvr" and self._transparent(tf):
-            warnings.warn(
-                f"the transfer function is transparent over the data range [{lo:.6g}, "
-                f"{hi:.6g}]; the image is empty",
-                stacklevel=2,
-            )
+            empty = f"iso-value {iso} is outside the data range [{lo:.6g}, {hi:.6g}]"
+        elif mode == "dvr" and self._transparent(tf):
+            empty = f"the transfer function is transparent over the data range [{lo:.6g}, {hi:.6g}]"
+        if empty:
+            warnings.warn(f"{empty}; the image is empty", stacklevel=2)
+            rgba = np.zeros((height, width, 4), dtype=np.float32)
+            depth = np.full((height, width), np.inf, dtype=np.float32)
             return (rgba, depth) if return_depth else rgba
 
         march = (iso, step, delta, refine_steps if refine else 0)
@@ -348,23 +385,45 @@ class Renderer:
         composite = (1.0 / reference, termination, shading is not None, step / reference)
         view = self._view(camera, march, width, height, shading or Shading(), tf, composite,
                           window, bool(preintegrated))
-        ctx, queue, mf = dev.context, dev.queue, cl.mem_flags
+        ctx, mf = dev.context, cl.mem_flags
+        queue = self.queue or dev.queue
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
-        if (width, height) not in self._outputs:
-            self._outputs = {
-                (width, height): (
-                    cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
-                    cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
-                )
-            }
-        rgba_buf, depth_buf = self._outputs[(width, height)]
-        table, next_opaque = self._tf_memory(tf)
+        # The kernel writes every pixel. On host-memory devices (CPUs) it writes straight into
+        # the arrays returned (buffers over them, then a map, as bcl.sample does); elsewhere
+        # into device buffers kept per size, read back after.
+        rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
+        depth = aligned_empty(height * width, np.float32).reshape(height, width)
+        if dev.host_memory:
+            rgba_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=rgba)
+            depth_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=depth)
+        else:
+            if (width, height) not in self._outputs:
+                self._outputs = {
+                    (width, height): (
+                        cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
+                        cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
+                    )
+                }
+            rgba_buf, depth_buf = self._outputs[(width, height)]
+        table, next_opaque = self._tf_memory(tf, step / reference if mode == "dvr" else None)
         pre = self._pre_memory(tf, step / reference) if preintegrated else self._no_pre
-        global_size = (-(-width // 8) * 8, -(-height // 8) * 8)
-        self._kernel(queue, global_size, None, self._mem, self._dims, view_buf, self._blocks,
-                     table, next_opaque, pre, rgba_buf, depth_buf)
-        cl.enqueue_copy(queue, rgba, rgba_buf)
-        cl.enqueue_copy(queue, depth, depth_buf)
+        kernel = self._kernel(mode == "dvr" and shading is not None, bool(preintegrated))
+        items = -(-width * height // self.rays)
+        group = dev.local_size or 64
+        local = (dev.local_size,) if dev.local_size else None
+        self.last_event = kernel(queue, (-(-items // group) * group,), local, self._mem,
+                                 self._dims, view_buf, self._blocks, table, next_opaque, pre,
+                                 rgba_buf, depth_buf)
+        if dev.host_memory:
+            maps = [cl.enqueue_map_buffer(queue, b, cl.map_flags.READ, 0, (a.size,), a.dtype,
+                                          is_blocking=False)[0]
+                    for b, a in ((rgba_buf, rgba), (depth_buf, depth))]
+            queue.finish()
+            for m in maps:
+                m.base.release(queue)
+        else:
+            cl.enqueue_copy(queue, rgba, rgba_buf)
+            cl.enqueue_copy(queue, depth, depth_buf)
         return (rgba, depth) if return_depth else rgba
 
     def _transparent(self, tf: TransferFunction) -> bool:
@@ -398,12 +457,13 @@ def render(
     tf: TransferFunction | None = None,
     window: Sequence[float] | None = None,
     termination_opacity: float = TERMINATION_OPACITY,
-    skipping: bool = True,
+    skipping: bool | None = None,
     preintegrated: bool = False,
 ):
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. `early_termination=False` marches every ray to its end and
-    `skipping=False` visits every block (both for testing: neither changes the image).
+    `skipping=False` visits every block, True jumps where it can (None: where one ray runs
+    per work-item; neither changes the image).
     To render many frames of one volume, make a `Renderer` once."""
     renderer = Renderer(
         volume, filter, mode=mode, device=device, storage=storage,

@@ -41,6 +41,13 @@ def _positive_or_none(name: str, value) -> float | None:
     return v
 
 
+def _ratio(ratio: float) -> float:
+    r = float(ratio)
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"ratio must be a positive number of reference steps, got {ratio}")
+    return r
+
+
 class TransferFunction:
     """RGBA over `value_range` = (lo, hi), data units: entry k of the (K, 4) `table` is the
     straight (not premultiplied) colour and the opacity at value lo + k (hi - lo) / (K - 1);
@@ -72,6 +79,7 @@ class TransferFunction:
         self.value_range = _value_range(value_range)
         self.reference_step = _positive_or_none("reference_step", reference_step)
         self._preintegrated: dict[float, np.ndarray] = {}   # ratio -> table, made once
+        self._for_step: dict[float, np.ndarray] = {}        # ratio -> table, made once
 
     @classmethod
     def from_colormap(cls, name: str, opacity: Sequence[Sequence[float]],
@@ -160,6 +168,20 @@ class TransferFunction:
             spec["reference_step"] = self.reference_step
         return write_text(path, json.dumps(spec))
 
+    def for_step(self, ratio: float) -> np.ndarray:
+        """(K, 4) float32: the table with each entry's opacity corrected for a step of
+        `ratio` reference steps, 1 - (1 - alpha)^ratio, colours unchanged; what DVR looks
+        up (cl/rendering/modes/dvr.cl: per entry on the host, so the per-sample loop holds
+        no power). Values between entries interpolate the corrected entries."""
+        ratio = _ratio(ratio)
+        if ratio not in self._for_step:
+            table = self.table.astype(np.float64)
+            table[:, 3] = 1.0 - (1.0 - table[:, 3]) ** ratio
+            table = table.astype(np.float32)
+            table.flags.writeable = False
+            self._for_step[ratio] = table
+        return self._for_step[ratio]
+
     def preintegrated(self, ratio: float) -> np.ndarray:
         """(P, P, 4) float32 pre-integrated table (Engel et al. 2001) for segments `ratio`
         reference steps long: entry [f, b] is the premultiplied RGBA of a segment whose value
@@ -167,9 +189,7 @@ class TransferFunction:
         positions spanning the value range; composited front to back from 2 (P - 1) + 2
         point samples (midpoints), each opacity corrected to its share of the segment, so
         every table entry between f and b is met. Made once per ratio (about a second)."""
-        ratio = float(ratio)
-        if not (math.isfinite(ratio) and ratio > 0):
-            raise ValueError(f"ratio must be a positive number of reference steps, got {ratio}")
+        ratio = _ratio(ratio)
         if ratio not in self._preintegrated:
             table = self._integrate(ratio)
             table.flags.writeable = False

@@ -1,45 +1,92 @@
 /* What the ray caster's pieces share (joined after the filter and the generated bcl_view,
  * before the mode's piece and the skeleton): the reconstructed value along a ray, its
- * gradient, the ray, and the parameter list every piece takes. */
+ * gradient, the ray, and the parameter list every piece takes. Everything a piece runs per
+ * sample is written in scalars (cl/common.h: the skeleton's loops over rays vectorize on
+ * CPUs only without vector-typed values). */
 
+/* The value at world (x, y, z): the analytic signal, or the filter at the position in
+ * a-index units (bounded, so that lanes past their ray's end stay harmless). */
 #ifdef BCL_SIGNAL
-#define BCL_VALUE(p) bcl_signal(p)
+#define BCL_VALUE(X, Y, Z) bcl_signal((float3)(X, Y, Z))
 #else
-#define BCL_VALUE(p) BCL_FILTER(BCL_VOLUME_ARGS, ((p) - view->origin.xyz) * view->inv_spacing.xyz)
+#define BCL_VALUE(X, Y, Z) BCL_FILTER(BCL_VOLUME_ARGS, (float3)(                          \
+    bcl_clamp_position(((X) - view->origin.x) * view->inv_spacing.x),                  \
+    bcl_clamp_position(((Y) - view->origin.y) * view->inv_spacing.y),                  \
+    bcl_clamp_position(((Z) - view->origin.z) * view->inv_spacing.z)))
 #endif
 
 /* The transfer function's table (modes dvr and mip): a 1-D RGBA image read with a linear
- * sampler (BCL_TF_IMAGE, where texture units filter in hardware) or a float4 buffer
+ * sampler (BCL_TF_IMAGE, where texture units filter in hardware) or a float buffer of K x 4
  * interpolated by hand (rendering/tf.h); a mode without one gets a placeholder buffer.
  * tf_next[k] is the first entry >= k with non-zero opacity (K if none): the skipping test. */
 #ifdef BCL_TF_IMAGE
 #define BCL_TF_TYPE __read_only image1d_t
+#define BCL_TF_KERNEL_TYPE BCL_TF_TYPE
 #else
-#define BCL_TF_TYPE __global const float4 *restrict
+#define BCL_TF_TYPE __global const float *
+#define BCL_TF_KERNEL_TYPE __global const float *restrict
 #endif
+/* (restrict only on the kernel's parameters: inlining a helper's restrict parameter leaves
+ * llvm.experimental.noalias.scope.decl calls, which Oclgrind cannot run) */
 
 /* Every piece takes the volume (for BCL_VALUE), the view and the transfer function: its
- * table, the next-opaque index, and the pre-integrated (P x P) table of segments. */
+ * table, the next-opaque index, and the pre-integrated (P x P x 4) table of segments. */
 #define BCL_RAY_PARAMS BCL_VOLUME_PARAMS, __constant bcl_view *view, BCL_TF_TYPE tf, \
-                       __global const int *restrict tf_next, __global const float4 *restrict pre
+                       __global const int *tf_next, __global const float *pre
 #define BCL_RAY_ARGS BCL_VOLUME_ARGS, view, tf, tf_next, pre
 
-/* A ray inside the box: eye + t dir for t in [t0, t1] (world units), tnear the entry
- * distances of the three slabs (the face it entered through has tnear == t0). */
+/* A ray inside the box: (ex, ey, ez) + t (dx, dy, dz) for t in [t0, t1] (world units). */
 typedef struct {
-    float3 eye, dir, tnear;
-    float t0, t1;
+    float ex, ey, ez, dx, dy, dz, t0, t1;
 } bcl_ray;
 
-/* The gradient of the reconstruction at p (world units): the analytic signal's exact one,
- * or central differences through the same filter with offset view->march.z. */
-inline float3 bcl_gradient(BCL_RAY_PARAMS, float3 p) {
+/* The value at distance t along the ray. */
+#define BCL_RAY_VALUE(RAY, T) \
+    BCL_VALUE((RAY)->ex + (T) * (RAY)->dx, (RAY)->ey + (T) * (RAY)->dy, (RAY)->ez + (T) * (RAY)->dz)
+
+/* The ray through pixel `pixel` (the camera convention of bcl.Camera): its unit direction,
+ * its entry and exit distances t0 <= t1 through the box (slabs; the eye may be inside;
+ * t0 > t1 when it misses), and the distances to the three entry planes (the face it
+ * entered through has that distance == t0), into *ray. */
+inline void bcl_ray_through(__constant bcl_view *view, int pixel, bcl_ray *ray, float *nx,
+                            float *ny, float *nz) {
+    int width = (int)view->image.x, height = (int)view->image.y;
+    int col = pixel % width, row = pixel / width;
+    float tan_half = view->image.z;
+    float x = (2.0f * (col + 0.5f) / width - 1.0f) * tan_half * view->image.w;
+    float y = (1.0f - 2.0f * (row + 0.5f) / height) * tan_half;
+    float fx = view->forward.x + x * view->right.x + y * view->up.x;
+    float fy = view->forward.y + x * view->right.y + y * view->up.y;
+    float fz = view->forward.z + x * view->right.z + y * view->up.z;
+    float len = sqrt(fx * fx + fy * fy + fz * fz);
+    bcl_ray r;   /* returned through *ray: a struct return is an sret pointer whose
+                  * inlining leaves calls Oclgrind cannot run */
+    r.ex = view->eye.x; r.ey = view->eye.y; r.ez = view->eye.z;
+    r.dx = fx / len; r.dy = fy / len; r.dz = fz / len;
+    float ix = 1.0f / r.dx, iy = 1.0f / r.dy, iz = 1.0f / r.dz;
+    float ax = (view->box_lo.x - r.ex) * ix, bx = (view->box_hi.x - r.ex) * ix;
+    float ay = (view->box_lo.y - r.ey) * iy, by = (view->box_hi.y - r.ey) * iy;
+    float az = (view->box_lo.z - r.ez) * iz, bz = (view->box_hi.z - r.ez) * iz;
+    *nx = fmin(ax, bx);
+    *ny = fmin(ay, by);
+    *nz = fmin(az, bz);
+    r.t0 = fmax(fmax(*nx, *ny), fmax(*nz, 0.0f));
+    r.t1 = fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmax(az, bz));
+    *ray = r;
+}
+
+/* The gradient of the reconstruction at world (x, y, z), scalar by scalar: the analytic
+ * signal's exact one, or central differences through the same filter with offset
+ * view->march.z. (The iso skeleton's phases take the same differences one term per loop.) */
+inline void bcl_gradient_at(BCL_RAY_PARAMS, float x, float y, float z, float *gx, float *gy,
+                            float *gz) {
 #ifdef BCL_SIGNAL
-    return bcl_signal_gradient(p);
+    float3 g = bcl_signal_gradient((float3)(x, y, z));
+    *gx = g.x; *gy = g.y; *gz = g.z;
 #else
     float d = view->march.z;
-    return (float3)(BCL_VALUE(p + (float3)(d, 0.0f, 0.0f)) - BCL_VALUE(p - (float3)(d, 0.0f, 0.0f)),
-                    BCL_VALUE(p + (float3)(0.0f, d, 0.0f)) - BCL_VALUE(p - (float3)(0.0f, d, 0.0f)),
-                    BCL_VALUE(p + (float3)(0.0f, 0.0f, d)) - BCL_VALUE(p - (float3)(0.0f, 0.0f, d)));
+    *gx = BCL_VALUE(x + d, y, z) - BCL_VALUE(x - d, y, z);
+    *gy = BCL_VALUE(x, y + d, z) - BCL_VALUE(x, y - d, z);
+    *gz = BCL_VALUE(x, y, z + d) - BCL_VALUE(x, y, z - d);
 #endif
 }

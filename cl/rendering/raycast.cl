@@ -1,138 +1,293 @@
-/* Skeleton: ray casting, one work-item per pixel. The loop is the same for every mode and
- * filter; the reconstruction is BCL_FILTER (or, with BCL_SIGNAL, the analytic signal,
- * rendering/ray.h), and what a ray does with its samples is the mode's piece
- * (rendering/modes/<BCL_MODE>.cl), joined just before this file. A piece provides
- *   bcl_<mode>_state                         what a ray carries
- *   bool   bcl_<mode>_init(s, ray, v0, ...)  the entry sample at ray.t0; true: ray finished
- *   bool   bcl_<mode>_step(s, ray, tp, vp, t, v, ...)  the sample at t after the one at tp
- *                                            (vp its value, NAN when skipping jumped it: a
- *                                            piece that needs it evaluates it); true: ray
- *                                            finished
- *   bool   bcl_<mode>_matters(s, range, ...) whether a block whose values lie in range
- *                                            (min, max) can change the result
- *   int    bcl_<mode>_pairs(view)            1 if the segment into a sample that cannot
- *                                            matter still may (its step reads vp, as a
- *                                            pre-integrated one): a jump then keeps it
- *   float4 bcl_<mode>_finish(s, ray, &depth, ...)  the pixel (premultiplied RGBA)
+/* Skeleton: ray casting, the same loops for every mode and filter. The reconstruction is
+ * BCL_FILTER (or, with BCL_SIGNAL, the analytic signal: rendering/ray.h); what a ray does
+ * with its samples is the mode's piece (rendering/modes/<BCL_MODE>.cl), joined just before
+ * this file. A piece provides, in scalars (its per-sample code runs in the vectorized
+ * loops):
+ *   bcl_<mode>_state                          what the rays carry: a struct of arrays
+ *                                             [BCL_RAYS], ray l's at [l] (contiguous per
+ *                                             field, as the vectorized loops need); every
+ *                                             function below takes (s, l, ...)
+ *   int   _init(s, ray, v0, ...)              the entry sample at ray.t0; 1: ray finished
+ *   int   _step(s, ray, tp, vp, t, v, live, ...)  the sample at t after the one at tp (vp
+ *                                             its value, NAN when skipping jumped it: a
+ *                                             piece that needs it evaluates it); a lane
+ *                                             that is not `live` must leave s as it is;
+ *                                             1: ray finished
+ *   int   _matters(s, lo, hi, ...)            whether a block whose values lie in [lo, hi]
+ *                                             can change the result
+ *   int   _pairs(view)                        1 if the segment into a sample that cannot
+ *                                             matter still may (its step reads vp, as a
+ *                                             pre-integrated one): a jump then keeps it
+ *   int   _refinements(view), _refining(s), _refine(s, ray, pass, ...)
+ *                                             passes after the march, for the rays that
+ *                                             are refining (iso: the bisection)
+ *   int   _gradient(view), float _gradient_t(s, ray, ...)
+ *                                             whether the skeleton then takes the
+ *                                             gradient, and where along the ray
+ *   float4 _finish(s, ray, gx, gy, gz, nx, ny, nz, &depth, ...)
+ *                                             the pixel (premultiplied RGBA); (nx, ny, nz)
+ *                                             the entry planes' distances (bcl_ray_through)
  * Rays that miss the box are transparent black at depth INFINITY.
- * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
- * typedef the host generates from its dtype (bcl/kernels/structs.py: VIEW_FIELDS).
  *
- * With BCL_SKIP, a ray jumps the samples in blocks that cannot matter to its mode
- * (rendering/skip.h); the samples it takes are the very ones it takes without. */
+ * Each work-item casts BCL_RAYS rays, consecutive pixels in row-major order: the SIMD width
+ * where these loops vectorize (buffer storage on PoCL's CPU devices), else one. The work is
+ * in phases, each a loop over the rays (lanes) that CPU compilers vectorize (cl/common.h):
+ * set-up and entry value; the march, one sample of every ray per round (each ray its own
+ * sample number: with skipping, rays jump apart); the refinement passes; the gradient (one
+ * term per loop); the finish (scalar). Per ray it computes exactly what one ray per
+ * work-item would: the same samples, values and result. A lane with nothing to do computes
+ * on harmless positions and its result is discarded.
+ *
+ * With BCL_SKIP a ray jumps the samples in blocks that cannot matter to its mode
+ * (rendering/skip.h): before each round, a scalar loop plans, for each ray that has marched
+ * its planned samples, the next ones to march and the next jump. The samples it takes are
+ * the very ones it takes without skipping.
+ *
+ * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
+ * typedef the host generates from its dtype (bcl/kernels/structs.py: VIEW_FIELDS). */
+#ifdef __clang__
+#pragma clang attribute pop   /* pushed in common.h: the helpers are inlined, not the kernel */
+#endif
+
+#ifndef BCL_RAYS   /* rays per work-item, set by the host (bcl.Renderer.rays) */
+#define BCL_RAYS 1
+#endif
 
 #define BCL_JOIN(a, b, c) a##b##c
 #define BCL_PIECE_OF(mode, piece) BCL_JOIN(bcl_, mode, piece)
 #define BCL_PIECE(piece) BCL_PIECE_OF(BCL_MODE, piece)
+typedef BCL_PIECE(_state) bcl_state;
 
 /* Sample k of n along the ray: equidistant from t0, the last one on the exit point. */
 inline float bcl_sample_t(int k, int n, float t0, float t1, float step) {
     return k == n ? t1 : t0 + k * step;
 }
 
-/* Samples *k..k_last through the mode's step (tp, vp: the sample before); true when the
- * ray is finished, *k then at the sample that finished it. */
-inline bool bcl_march(BCL_PIECE(_state) *s, const bcl_ray *ray, int *k, int k_last, int n,
-                      float step, float *tp, float *vp, BCL_RAY_PARAMS) {
-    for (; *k <= k_last; ++*k) {
-        float t = bcl_sample_t(*k, n, ray->t0, ray->t1, step);
-        float v = BCL_VALUE(ray->eye + t * ray->dir);
-        if (BCL_PIECE(_step)(s, ray, *tp, *vp, t, v, BCL_RAY_ARGS)) return true;
-        *tp = t;
-        *vp = v;
+#ifdef BCL_SKIP
+/* Plan a ray that marched its planned samples (rendering/skip.h): march samples *k..*last
+ * next, then go on after sample *jump if it is ahead. After a jump the sample before is
+ * NAN, or, for a piece that pairs, its value. */
+inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int *jump_, float *tp,
+                     float *vp, int n, float dx, float dy, float dz, float t0, float t1,
+                     __global const float2 *blocks, BCL_RAY_PARAMS) {
+    float step = view->march.y, inv_step = 1.0f / step;
+    int k = *k_, last = *last_, jump = *jump_;
+    while (k <= n && k > last) {
+        if (jump >= k) {   /* the planned samples marched: jump */
+            k = jump + 1;
+            *tp = bcl_sample_t(jump, n, t0, t1, step);
+            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dx, dy, dz, t0, t1};
+            *vp = BCL_PIECE(_pairs)(view) ? BCL_RAY_VALUE(&ray, *tp) : NAN;
+            jump = 0;
+            continue;
+        }
+        jump = 0;
+        if (!w->inside) {   /* rounding left samples past the grid: march them */
+            last = n;
+            break;
+        }
+        last = bcl_last_sample_before(bcl_walk_exit(w), t0, t1, inv_step, n);
+        if (k > last) {     /* no sample left in this block */
+            bcl_walk_next(w);
+            continue;
+        }
+        if (!w->jumps) {    /* a parallel axis runs along a face: no jumps on this ray */
+            last = n;
+            break;
+        }
+        if (BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y, BCL_RAY_ARGS)) {
+            /* march this block and the ones after it that matter too (now: planning again
+             * at every block costs the vector loop more than the samples it could save) */
+            do {
+                last = bcl_last_sample_before(bcl_walk_exit(w), t0, t1, inv_step, n);
+                bcl_walk_next(w);
+            } while (w->inside && last < n &&
+                     BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
+                                         BCL_RAY_ARGS));
+            break;
+        }
+        /* A run of blocks that cannot matter, joined across clean crossings: march the
+         * samples near its entry, jump those inside it; the ones near its exit go with the
+         * block that ended it. */
+        float t_from = bcl_walk_from(w), t_to;
+        do {
+            t_to = bcl_walk_to(w);
+        } while (bcl_walk_next_clean(w) && w->inside &&
+                 !BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
+                                      BCL_RAY_ARGS));
+        /* a piece whose step reads the sample before keeps the segment into the run: it
+         * may start outside */
+        int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n) + BCL_PIECE(_pairs)(view);
+        jump = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
+        if (from > jump) jump = 0;   /* too short to jump anything */
+        last = jump > 0 ? from - 1 : k - 1;
     }
-    return false;
+    *k_ = k; *last_ = last; *jump_ = jump;
 }
+#endif
 
-__kernel void bcl_render(BCL_VOLUME_TYPE vol, int4 dims, __constant bcl_view *view,
-                         __global const float2 *restrict blocks, BCL_TF_TYPE tf,
+__kernel void bcl_render(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, __constant bcl_view *view,
+                         __global const float2 *restrict blocks, BCL_TF_KERNEL_TYPE tf,
                          __global const int *restrict tf_next,
-                         __global const float4 *restrict pre,
+                         __global const float *restrict pre,
                          __global float4 *restrict rgba, __global float *restrict depth) {
-    int col = get_global_id(0), row = get_global_id(1);
-    int width = (int)view->image.x, height = (int)view->image.y;
-    if (col >= width || row >= height) return;
-    size_t pixel = (size_t)row * width + col;
+    int pixels = (int)view->image.x * (int)view->image.y;
+    int first = get_global_id(0) * BCL_RAYS;
+    if (first >= pixels) return;
 #ifdef BCL_COUNT_FETCHES
     int count = 0;
     int *bcl_nfetch = &count;
 #endif
+    float step = view->march.y;
 
-    /* The camera convention of bcl.Camera. */
-    float tan_half = view->image.z;
-    float x = (2.0f * (col + 0.5f) / width - 1.0f) * tan_half * view->image.w;
-    float y = (1.0f - 2.0f * (row + 0.5f) / height) * tan_half;
-    float3 eye = view->eye.xyz;
-    float3 dir = normalize(view->forward.xyz + x * view->right.xyz + y * view->up.xyz);
+    /* Per ray: the ray (eye uniform), its samples n, the next one k, the last one planned
+     * (all of them without skipping), finished, the sample before (tp, vp), the mode's
+     * state. */
+    float dxs[BCL_RAYS], dys[BCL_RAYS], dzs[BCL_RAYS], t0s[BCL_RAYS], t1s[BCL_RAYS];
+    float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS];
+    float gxs[BCL_RAYS], gys[BCL_RAYS], gzs[BCL_RAYS];
+    int ns[BCL_RAYS], ks[BCL_RAYS], lasts[BCL_RAYS], dones[BCL_RAYS];
+    bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
 
-    /* Clip the ray to the box (slabs); the eye may be inside. */
-    float3 inv = 1.0f / dir;
-    float3 ta = (view->box_lo.xyz - eye) * inv, tb = (view->box_hi.xyz - eye) * inv;
-    float3 tnear = fmin(ta, tb), tfar = fmax(ta, tb);
-    float t0 = fmax(fmax(tnear.x, tnear.y), fmax(tnear.z, 0.0f));
-    float t1 = fmin(fmin(tfar.x, tfar.y), tfar.z);
-
-    float4 color = (float4)(0.0f);
-    float t_depth = INFINITY;
-    if (t0 <= t1) {
-        bcl_ray ray = {eye, dir, tnear, t0, t1};
-        BCL_PIECE(_state) s;
-        float step = view->march.y;
-        float v0 = BCL_VALUE(eye + t0 * dir);
-        if (!BCL_PIECE(_init)(&s, &ray, v0, BCL_RAY_ARGS)) {
-            float tp = t0, vp = v0;
-            int n = (int)ceil((t1 - t0) / step), k = 1;
-#ifndef BCL_SKIP
-            bcl_march(&s, &ray, &k, n, n, step, &tp, &vp, BCL_RAY_ARGS);
-#else
-            bcl_walk w = bcl_walk_start(view, eye, dir, t0);
-            float inv_step = 1.0f / step;
-            bool done = false;
-            while (!done && k <= n) {
-                /* march samples k..k_last, then go on after sample jump_to if it is ahead */
-                int k_last = n, jump_to = 0;
-                if (w.inside) {   /* else rounding left samples past the grid: march them */
-                    k_last = bcl_last_sample_before(bcl_walk_exit(&w), t0, t1, inv_step, n);
-                    if (k > k_last) {              /* no sample left in this block */
-                        bcl_walk_next(&w);
-                        continue;
-                    }
-                    if (!w.jumps ||
-                        BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS)) {
-                        bcl_walk_next(&w);
-                    } else {
-                        /* A run of blocks that cannot matter, joined across clean crossings:
-                         * march the samples near its entry, jump those inside it; the ones
-                         * near its exit go with the block that ended it (rendering/skip.h). */
-                        float t_from = bcl_walk_from(&w), t_to;
-                        do {
-                            t_to = bcl_walk_to(&w);
-                        } while (bcl_walk_next_clean(&w) && w.inside &&
-                                 !BCL_PIECE(_matters)(&s, blocks[w.index], BCL_RAY_ARGS));
-                        /* a piece whose step reads the sample before keeps the segment
-                         * into the run: it may start outside */
-                        int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n) +
-                                   BCL_PIECE(_pairs)(view);
-                        jump_to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
-                        if (from > jump_to) jump_to = 0;   /* too short to jump anything */
-                        k_last = jump_to > 0 ? from - 1 : k - 1;
-                    }
-                }
-                done = bcl_march(&s, &ray, &k, k_last, n, step, &tp, &vp, BCL_RAY_ARGS);
-                if (!done && jump_to >= k) {
-                    k = jump_to + 1;
-                    tp = bcl_sample_t(jump_to, n, t0, t1, step);
-                    vp = NAN;
-                }
-            }
-#endif
-        }
-        color = BCL_PIECE(_finish)(&s, &ray, &t_depth, BCL_RAY_ARGS);
+    /* Set-up: the ray and, where it enters the box, the mode's start. A packet whose rays
+     * all miss skips the march. */
+    int live = 0;
+    BCL_VECTORIZE
+    for (int l = 0; l < BCL_RAYS; ++l) {
+        float nx, ny, nz;
+        bcl_ray ray;
+        bcl_ray_through(view, min(first + l, pixels - 1), &ray, &nx, &ny, &nz);
+        dxs[l] = ray.dx; dys[l] = ray.dy; dzs[l] = ray.dz; t0s[l] = ray.t0; t1s[l] = ray.t1;
+        live |= ray.t0 <= ray.t1;
     }
-    rgba[pixel] = color;
-#ifdef BCL_COUNT_FETCHES
-    depth[pixel] = (float)count;   /* the pixel's texture lookups instead (benchmarks) */
+    int more = 0;
+    if (live) {
+        BCL_VECTORIZE
+        for (int l = 0; l < BCL_RAYS; ++l) {
+            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
+                           t0s[l], t1s[l]};
+            float v0 = BCL_RAY_VALUE(&ray, ray.t0);
+            int inside = ray.t0 <= ray.t1;
+            int done = BCL_PIECE(_init)(&states, l, &ray, v0, BCL_RAY_ARGS) | !inside;
+            int n = convert_int(ceil(inside ? (ray.t1 - ray.t0) / step : 0.0f));
+            ns[l] = n; ks[l] = 1; dones[l] = done; tps[l] = ray.t0; vps[l] = v0;
+#ifdef BCL_SKIP
+            lasts[l] = 0;   /* planned below */
 #else
-    depth[pixel] = t_depth;
+            lasts[l] = n;
 #endif
+            more |= !done & (n >= 1);
+        }
+    }
+
+#ifdef BCL_SKIP
+    bcl_walk walks[BCL_RAYS];
+    int jumps[BCL_RAYS];   /* the sample to jump to after the planned ones; 0: none */
+    if (more) {
+        for (int l = 0; l < BCL_RAYS; ++l) {
+            float3 eye = view->eye.xyz, dir = (float3)(dxs[l], dys[l], dzs[l]);
+            walks[l] = bcl_walk_start(view, eye, dir, t0s[l]);
+            jumps[l] = 0;
+        }
+    }
+#endif
+
+    /* The march: a round takes the next sample of every ray that has one planned. (The
+     * round counter and the break keep LLVM from merging this loop with the one over rays,
+     * which drops the latter's vectorize pragma.) */
+    for (int round = 0; more; ++round) {
+#ifdef BCL_SKIP
+        for (int l = 0; l < BCL_RAYS; ++l)
+            if (!dones[l] && ks[l] <= ns[l] && ks[l] > lasts[l])
+                bcl_plan(&states, l, &walks[l], &ks[l], &lasts[l], &jumps[l], &tps[l], &vps[l],
+                         ns[l], dxs[l], dys[l], dzs[l], t0s[l], t1s[l], blocks, BCL_RAY_ARGS);
+#endif
+        more = 0;
+        BCL_VECTORIZE
+        for (int l = 0; l < BCL_RAYS; ++l) {
+            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
+                           t0s[l], t1s[l]};
+            int k = ks[l], n = ns[l], done = dones[l];
+            int go = !done & (k <= lasts[l]);
+            float t = bcl_sample_t(k, n, ray.t0, ray.t1, step);
+            float v = BCL_RAY_VALUE(&ray, t);
+            done |= BCL_PIECE(_step)(&states, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
+                    go;
+            tps[l] = go ? t : tps[l];
+            vps[l] = go ? v : vps[l];
+            k += go;
+            ks[l] = k;
+            dones[l] = done;
+            more |= !done & (k <= n);
+        }
+        if (!more) break;
+    }
+
+    /* The refinement passes and the gradient, for packets with a ray that needs them. */
+    int refining = 0;
+    for (int l = 0; l < BCL_RAYS && live; ++l)
+        refining |= (t0s[l] <= t1s[l]) & BCL_PIECE(_refining)(&states, l);
+    if (refining) {
+        int passes = BCL_PIECE(_refinements)(view);
+        for (int pass = 0; pass < passes; ++pass) {
+            BCL_VECTORIZE
+            for (int l = 0; l < BCL_RAYS; ++l) {
+                bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
+                               t0s[l], t1s[l]};
+                BCL_PIECE(_refine)(&states, l, &ray, pass, BCL_RAY_ARGS);
+            }
+        }
+    }
+    if (refining && BCL_PIECE(_gradient)(view)) {
+        BCL_VECTORIZE
+        for (int l = 0; l < BCL_RAYS; ++l) {
+            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
+                           t0s[l], t1s[l]};
+            tgs[l] = BCL_PIECE(_gradient_t)(&states, l, &ray, BCL_RAY_ARGS);
+        }
+#ifdef BCL_SIGNAL
+        for (int l = 0; l < BCL_RAYS; ++l) {
+            float t = tgs[l], ex = view->eye.x, ey = view->eye.y, ez = view->eye.z;
+            bcl_gradient_at(BCL_RAY_ARGS, ex + t * dxs[l], ey + t * dys[l], ez + t * dzs[l],
+                            &gxs[l], &gys[l], &gzs[l]);
+        }
+#else
+        /* g = value(p + d e_i) - value(p - d e_i) per axis, one value per loop (with two
+         * cubic filters' worth of loads in one loop, LLVM's dependence analysis gives up). */
+#define BCL_GRADIENT_TERM(G, OP, SX, SY, SZ)                                              \
+        BCL_VECTORIZE                                                                     \
+        for (int l = 0; l < BCL_RAYS; ++l) {                                             \
+            float t = tgs[l];                                                             \
+            float v = BCL_VALUE(view->eye.x + t * dxs[l] + (SX),                          \
+                                view->eye.y + t * dys[l] + (SY),                          \
+                                view->eye.z + t * dzs[l] + (SZ));                         \
+            G[l] = G[l] OP v;                                                             \
+        }
+        float d = view->march.z;
+        for (int l = 0; l < BCL_RAYS; ++l)
+            gxs[l] = gys[l] = gzs[l] = 0.0f;
+        BCL_GRADIENT_TERM(gxs, +, d, 0.0f, 0.0f)
+        BCL_GRADIENT_TERM(gxs, -, -d, 0.0f, 0.0f)
+        BCL_GRADIENT_TERM(gys, +, 0.0f, d, 0.0f)
+        BCL_GRADIENT_TERM(gys, -, 0.0f, -d, 0.0f)
+        BCL_GRADIENT_TERM(gzs, +, 0.0f, 0.0f, d)
+        BCL_GRADIENT_TERM(gzs, -, 0.0f, 0.0f, -d)
+#endif
+    } else {
+        for (int l = 0; l < BCL_RAYS; ++l)
+            gxs[l] = gys[l] = gzs[l] = 0.0f;
+    }
+
+    /* Finish, one pixel at a time. */
+    for (int l = 0; l < BCL_RAYS && first + l < pixels; ++l) {
+        float nx, ny, nz, t_depth = INFINITY;
+        bcl_ray ray;
+        bcl_ray_through(view, first + l, &ray, &nx, &ny, &nz);
+        float4 color = (float4)(0.0f);
+        if (ray.t0 <= ray.t1)
+            color = BCL_PIECE(_finish)(&states, l, &ray, gxs[l], gys[l], gzs[l], nx, ny, nz,
+                                       &t_depth, BCL_RAY_ARGS);
+        rgba[first + l] = color;
+        depth[first + l] = t_depth;
+    }
 }

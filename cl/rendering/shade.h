@@ -1,18 +1,41 @@
 /* Blinn-Phong with a head light (light, view and half vector all point to the eye),
- * two-sided, for the iso-surface and for gradient-shaded DVR. */
+ * two-sided, for the iso-surface and for gradient-shaded DVR; in scalars (rendering/ray.h). */
 
-/* The unit normal facing the eye: outward is -gradient (values above the iso-value are
- * inside); a zero gradient faces the eye. */
-inline float3 bcl_normal(float3 g, float3 dir) {
-    float len = length(g);
-    return len > 0.0f ? -g / len : -dir;
+/* x^s for x in [0, 1], s >= 0 (within 1e-6; 1e-5 relative at s = 100), in arithmetic the
+ * loop vectorizer widens (PoCL's pow, exp2 and log2 each stop a loop vectorizing): log2
+ * from the exponent bits and an odd series in (m - 1) / (m + 1) for the mantissa m near 1,
+ * 2^y from the exponent bits and a degree-7 series for the fraction. Below 2^-126, x
+ * counts as 0. */
+inline float bcl_pow01(float x, float s) {
+    int bits = as_int(x);
+    float e = (float)(((bits >> 23) & 255) - 127);
+    float m = as_float((bits & 0x007fffff) | 0x3f800000);
+    int big = m > 1.4142135f;   /* m in [1 / sqrt 2, sqrt 2): |u| <= 0.172 */
+    m = big ? 0.5f * m : m;
+    e += big ? 1.0f : 0.0f;
+    float u = (m - 1.0f) / (m + 1.0f), u2 = u * u;
+    float log2x = e + 2.8853900817779268f * u *   /* 2 / ln 2 */
+        (1.0f + u2 * (1.0f / 3 + u2 * (1.0f / 5 + u2 * (1.0f / 7 + u2 * (1.0f / 9)))));
+    float y = bcl_max(s * log2x, -126.0f);
+    float i = bcl_floor(y), f = (y - i) * 0.6931471805599453f;   /* 2^(y - i) = e^f */
+    float p = 1.0f + f * (1.0f + f * (0.5f + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
+              f * (1.0f / 720 + f * (1.0f / 5040)))))));
+    float r = p * as_float(((int)i + 127) << 23);
+    return s == 0.0f ? 1.0f : (x < 1.1754944e-38f ? 0.0f : r);
 }
 
-/* `rgb` lit from the eye with material (ambient, diffuse, specular, shininess). */
-inline float3 bcl_blinn_phong(float3 n, float3 dir, float3 rgb, float4 material) {
-    if (dot(n, dir) > 0.0f) n = -n;          /* two-sided */
-    float3 l = -dir;
-    float diffuse = fmax(dot(n, l), 0.0f);
-    float specular = pow(diffuse, material.w);
-    return rgb * (material.x + material.y * diffuse) + material.z * specular;
+/* (r, g, b) lit at a point of gradient (gx, gy, gz) seen along unit direction (dx, dy, dz),
+ * with material = (ambient, diffuse, specular, shininess). The normal is -gradient (values
+ * above the iso-value are inside), turned to face the eye; a zero gradient faces the eye. */
+inline void bcl_blinn_phong(float gx, float gy, float gz, float dx, float dy, float dz,
+                            float4 material, float *r, float *g, float *b) {
+    float len = sqrt(gx * gx + gy * gy + gz * gz);
+    /* the light is -dir, so the diffuse term is |n . dir| for either side */
+    float facing = len > 0.0f ? fabs(gx * dx + gy * dy + gz * dz) / len : 1.0f;
+    float diffuse = fmin(facing, 1.0f);
+    float specular = bcl_pow01(diffuse, material.w);
+    float base = material.x + material.y * diffuse, extra = material.z * specular;
+    *r = clamp(*r * base + extra, 0.0f, 1.0f);
+    *g = clamp(*g * base + extra, 0.0f, 1.0f);
+    *b = clamp(*b * base + extra, 0.0f, 1.0f);
 }

@@ -1,7 +1,7 @@
 /* The transfer function, for modes dvr and mip. view->tf = (value lo, (K - 1) / (hi - lo),
  * K, 0): entry k of the K-entry table holds the RGBA at value lo + k (hi - lo) / (K - 1),
  * linear in between, clamped outside; colour straight (not premultiplied), opacity per
- * reference step (bcl/rendering/transfer.py). */
+ * reference step (bcl/rendering/transfer.py). In scalars (rendering/ray.h). */
 
 #ifdef BCL_TF_IMAGE
 __constant sampler_t bcl_tf_sampler = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE |
@@ -13,43 +13,57 @@ inline float bcl_tf_index(__constant bcl_view *view, float v) {
     return clamp((v - view->tf.x) * view->tf.y, 0.0f, view->tf.z - 1.0f);
 }
 
-/* The RGBA at table index x (bcl_tf_index). */
-inline float4 bcl_tf_at(BCL_TF_TYPE tf, __constant bcl_view *view, float x) {
+/* The RGBA at table index x (bcl_tf_index), as *r, *g, *b, *a. */
+inline void bcl_tf_at(BCL_TF_TYPE tf, __constant bcl_view *view, float x, float *r, float *g,
+                      float *b, float *a) {
 #ifdef BCL_TF_IMAGE
-    return read_imagef(tf, bcl_tf_sampler, x + 0.5f);   /* texel k has its centre at k + 1/2 */
+    float4 c = read_imagef(tf, bcl_tf_sampler, x + 0.5f);   /* texel k: centre at k + 1/2 */
+    *r = c.x; *g = c.y; *b = c.z; *a = c.w;
 #else
     int i = min((int)x, (int)view->tf.z - 2);
-    return mix(tf[i], tf[i + 1], x - (float)i);
+    float w = x - (float)i;
+    __global const float *e = tf + 4 * i;
+    *r = e[0] + w * (e[4] - e[0]);
+    *g = e[1] + w * (e[5] - e[1]);
+    *b = e[2] + w * (e[6] - e[2]);
+    *a = e[3] + w * (e[7] - e[3]);
 #endif
 }
 
-inline float4 bcl_tf(BCL_TF_TYPE tf, __constant bcl_view *view, float v) {
-    return bcl_tf_at(tf, view, bcl_tf_index(view, v));
+/* True when table index x lies beyond the opaque entries (view->tf_opaque): zero opacity. */
+inline int bcl_tf_beyond(__constant bcl_view *view, float x) {
+    return (x <= view->tf_opaque.x) | (x >= view->tf_opaque.y);
 }
 
-/* True when table index x lies beyond the opaque entries (view->tf_opaque): zero opacity. */
-inline bool bcl_tf_beyond(__constant bcl_view *view, float x) {
-    return x <= view->tf_opaque.x || x >= view->tf_opaque.y;
+/* Component k between rows e (front) and f (front + 1) of the pre-integrated table, weight
+ * wf between them and wb between each row's entries back and back + 1. */
+inline float bcl_tf_bilinear(__global const float *e, __global const float *f, int k,
+                             float wf, float wb) {
+    float near = e[k] + wb * (e[k + 4] - e[k]), far = f[k] + wb * (f[k + 4] - f[k]);
+    return near + wf * (far - near);
 }
 
 /* The pre-integrated RGBA (premultiplied) of a full-step segment whose value runs from
  * table index xf to xb: bilinear in the P x P table of view->tf_pre = (P, (P - 1) / (K - 1)). */
-inline float4 bcl_tf_segment(__global const float4 *restrict pre, __constant bcl_view *view,
-                             float xf, float xb) {
+inline void bcl_tf_segment(__global const float *pre, __constant bcl_view *view,
+                           float xf, float xb, float *r, float *g, float *b, float *a) {
     int p = (int)view->tf_pre.x;
-    float2 q = (float2)(xf, xb) * view->tf_pre.y;
-    int2 i = min(convert_int2(q), p - 2);
-    float2 w = q - convert_float2(i);
-    __global const float4 *row = pre + i.x * p + i.y;
-    return mix(mix(row[0], row[1], w.y), mix(row[p], row[p + 1], w.y), w.x);
+    float qf = xf * view->tf_pre.y, qb = xb * view->tf_pre.y;
+    int i = min((int)qf, p - 2), j = min((int)qb, p - 2);
+    float wf = qf - (float)i, wb = qb - (float)j;
+    __global const float *e = pre + 4 * (i * p + j), *f = e + 4 * p;
+    *r = bcl_tf_bilinear(e, f, 0, wf, wb);
+    *g = bcl_tf_bilinear(e, f, 1, wf, wb);
+    *b = bcl_tf_bilinear(e, f, 2, wf, wb);
+    *a = bcl_tf_bilinear(e, f, 3, wf, wb);
 }
 
-/* True when every value in range = (min, max) has zero opacity: the range lies beyond the
- * opaque entries (view->tf_opaque), or all the entries its values interpolate between are
+/* True when every value in [lo, hi] has zero opacity: the range lies beyond the opaque
+ * entries (view->tf_opaque), or all the entries its values interpolate between are
  * transparent (tf_next: the first non-transparent entry). The same index as the lookup. */
-inline bool bcl_tf_transparent(__global const int *restrict tf_next, __constant bcl_view *view,
-                               float2 range) {
-    float lo = bcl_tf_index(view, range.x), hi = bcl_tf_index(view, range.y);
-    if (hi <= view->tf_opaque.x || lo >= view->tf_opaque.y) return true;
-    return tf_next[(int)floor(lo)] > (int)ceil(hi);
+inline int bcl_tf_transparent(__global const int *tf_next, __constant bcl_view *view,
+                              float lo, float hi) {
+    float xl = bcl_tf_index(view, lo), xh = bcl_tf_index(view, hi);
+    if (xh <= view->tf_opaque.x || xl >= view->tf_opaque.y) return 1;
+    return tf_next[(int)floor(xl)] > (int)ceil(xh);
 }

@@ -7,6 +7,7 @@
  * Texel (i, j, k) has its centre at image coordinate (i + 1/2, j + 1/2, k + 1/2), so a at
  * a-index position r is read at r + 1/2 and b (b-index = r - 1/2) at r itself. */
 #define BCL_VOLUME_TYPE __read_only image3d_t
+#define BCL_VOLUME_KERNEL_TYPE BCL_VOLUME_TYPE
 
 #ifdef BCL_LAYOUT_INTERLEAVED
 __constant sampler_t bcl_sampler = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE |

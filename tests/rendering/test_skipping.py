@@ -129,7 +129,7 @@ def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
               storage="buffer", **MODES[mode])
     seen = []
     for camera in cameras(vol):
-        on = bcl.render(vol, name, camera=camera, **kw)
+        on = bcl.render(vol, name, camera=camera, skipping=True, **kw)
         off = bcl.render(vol, name, camera=camera, skipping=False, **kw)
         np.testing.assert_array_equal(on[0], off[0])
         np.testing.assert_array_equal(on[1], off[1])
@@ -156,7 +156,7 @@ def test_skipping_changes_no_pixel_on_the_stent(mode, stent, device, storage):
     kw = dict(mode=mode.split("-")[0], return_depth=True, size=(96, 80), device=device,
               storage=storage, **STENT[mode])
     for camera in (None, bcl.Camera.framing(stent.bounds, 110, -25)):
-        on = bcl.render(stent, "box-linear", camera=camera, **kw)
+        on = bcl.render(stent, "box-linear", camera=camera, skipping=True, **kw)
         off = bcl.render(stent, "box-linear", camera=camera, skipping=False, **kw)
         np.testing.assert_array_equal(on[0], off[0])
         np.testing.assert_array_equal(on[1], off[1])
@@ -166,5 +166,13 @@ def test_skipping_changes_no_pixel_on_the_stent(mode, stent, device, storage):
 def test_analytic_renders_without_a_grid(device):
     ml = bcl.datasets.marschner_lobb(16)
     assert not bcl.Renderer(ml, "analytic", device=device).skipping
-    assert bcl.Renderer(ml, "box-linear", device=device).skipping
+    assert not bcl.Renderer(ml, "analytic", device=device, skipping=True).skipping
+    assert bcl.Renderer(ml, "box-linear", device=device, skipping=True).skipping
     assert not bcl.Renderer(ml, "box-linear", device=device, skipping=False).skipping
+
+
+@pytest.mark.parametrize("storage", ["image", "buffer"])
+def test_skipping_by_default_where_one_ray_runs_per_work_item(device, storage):
+    r = bcl.Renderer(bcl.datasets.marschner_lobb(16), "box-linear", device=device,
+                     storage=storage)
+    assert r.skipping == (r.rays == 1)

@@ -54,8 +54,10 @@ def table_lookup(table, value_range, values) -> np.ndarray:
 def composite(func, eye, dirs, bounds, step, table, value_range, reference_step,
               subsamples=0) -> np.ndarray:
     """(H, W, 4) premultiplied RGBA: front-to-back emission-absorption of func through the
-    table, each sample standing for the segment from the one before, its opacity corrected
-    to 1 - (1 - a)^(length / reference_step); no early termination. With `subsamples`, each
+    table, each sample standing for the segment from the one before: the table's opacities
+    corrected per entry for the step, 1 - (1 - a)^(step / reference_step), then looked up,
+    and a segment shorter than the step (the last) corrected again, 1 - (1 - a)^(length /
+    step); no early termination. With `subsamples`, each
     segment is instead integrated as a pre-integrated one: its value taken linear between
     its two end samples (each clamped to value_range, as the table knows no values beyond),
     composited from that many midpoint subsamples."""
@@ -72,10 +74,15 @@ def composite(func, eye, dirs, bounds, step, table, value_range, reference_step,
             u = (np.arange(subsamples) + 0.5) / subsamples
             v = (v[:-1, None] + (v[1:] - v[:-1])[:, None] * u).ravel()
             length = np.repeat(length / subsamples, subsamples)
+            rgba = table_lookup(table, value_range, v)
+            alpha = 1 - (1 - rgba[:, 3]) ** (length / reference_step)
         else:
-            v = v[1:]
-        rgba = table_lookup(table, value_range, v)
-        alpha = 1 - (1 - rgba[:, 3]) ** (length / reference_step)
+            # the entries' opacities corrected for a full step, then looked up; a shorter
+            # segment (the last) corrected again for its share of the step
+            per_step = np.array(table, float)
+            per_step[:, 3] = 1 - (1 - per_step[:, 3]) ** (step / reference_step)
+            rgba = table_lookup(per_step, value_range, v[1:])
+            alpha = 1 - (1 - rgba[:, 3]) ** (length / step)
         transmitted = np.concatenate([[1.0], np.cumprod(1 - alpha)[:-1]])
         weight = transmitted * alpha
         out[p] = [*(weight[:, None] * rgba[:, :3]).sum(axis=0), weight.sum()]

@@ -1,77 +1,116 @@
 /* Mode dvr: front-to-back emission-absorption compositing through the transfer function.
- * Sample k stands for the segment from the previous sample to it; its opacity is corrected
- * for the segment's length, alpha' = 1 - (1 - alpha)^(length / reference step), with
- * view->composite = (1 / reference step, termination opacity, shade, step / reference
- * step). Pre-integrated (view->tf_pre.z), the segment's RGBA comes from the table of
- * segments running from the value before to this one (Engel et al. 2001). The colour,
- * optionally Blinn-Phong shaded with the filter's gradient, comes out premultiplied by
- * alpha; depth is the distance to the first sample with non-zero opacity. */
+ * Sample k stands for the segment from the previous sample to it. The table the kernel
+ * reads is already corrected for a full step (the host: alpha' = 1 - (1 - alpha)^(step /
+ * reference step) per entry, bcl.TransferFunction.for_step), or, pre-integrated
+ * (BCL_PREINTEGRATED), holds the RGBA of full-step segments running from the value before to
+ * this one (Engel et al. 2001); view->composite = (1 / reference step, termination opacity,
+ * shade, step / reference step). With BCL_SHADE the colour is Blinn-Phong shaded with the
+ * filter's gradient. Out: premultiplied by alpha; depth the distance to the first sample
+ * with non-zero opacity.
+ *
+ * The last segment, ending on the exit point, is shorter than a step: the march only keeps
+ * it, and finish composites it with its own correction, 1 - (1 - alpha)^(length / step).
+ * So the per-sample loop holds no power (PoCL's exp2 and log2 stop it vectorizing). */
 
-typedef struct {
-    float4 acc;      /* premultiplied colour and opacity so far */
-    float t_first;   /* the first non-transparent sample, INFINITY until one */
+typedef struct {   /* per ray (lane [l]): */
+    float r[BCL_RAYS], g[BCL_RAYS], b[BCL_RAYS], a[BCL_RAYS];   /* premultiplied, so far */
+    float t_first[BCL_RAYS];       /* the first non-transparent sample, INFINITY until one */
+    float lr[BCL_RAYS], lg[BCL_RAYS], lb[BCL_RAYS], la[BCL_RAYS];   /* the last segment as */
+    float last[BCL_RAYS];          /* a full step (premultiplied); its length in steps, or 0 */
 } bcl_dvr_state;
 
-inline bool bcl_dvr_init(bcl_dvr_state *s, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
-    s->acc = (float4)(0.0f);
-    s->t_first = INFINITY;
-    return false;
+inline int bcl_dvr_init(bcl_dvr_state *s, int l, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
+    s->r[l] = s->g[l] = s->b[l] = s->a[l] = 0.0f;
+    s->lr[l] = s->lg[l] = s->lb[l] = s->la[l] = s->last[l] = 0.0f;
+    s->t_first[l] = INFINITY;
+    return 0;
 }
 
-/* The segment ending at t, value v (vp: the one before): premultiplied RGBA, or a = 0. */
-inline float4 bcl_dvr_segment(const bcl_ray *ray, float tp, float vp, float t, float v,
-                              BCL_RAY_PARAMS) {
-    /* segment / reference step: a full step's ratio is known (1 by default), only the
-     * last segment, ending on the exit point, is shorter */
-    float ratio = t == ray->t1 ? (t - tp) * view->composite.x : view->composite.w;
+/* The premultiplied RGBA of the full-step segment ending at value v (vp: the one before). */
+inline void bcl_dvr_segment(float vp, float v, float *r, float *g, float *b, float *a,
+                            BCL_RAY_PARAMS) {
     float x = bcl_tf_index(view, v);
-    if (view->tf_pre.z == 0.0f) {
-        if (bcl_tf_beyond(view, x)) return (float4)(0.0f);   /* no lookup needed */
-        float4 c = bcl_tf_at(tf, view, x);
-        float alpha = ratio == 1.0f || c.w == 0.0f ? c.w : 1.0f - pow(1.0f - c.w, ratio);
-        return (float4)(c.xyz * alpha, alpha);
-    }
-    if (isnan(vp)) vp = BCL_VALUE(ray->eye + tp * ray->dir);   /* skipping jumped it */
+#ifndef BCL_PREINTEGRATED
+    bcl_tf_at(tf, view, x, r, g, b, a);
+    *a = bcl_tf_beyond(view, x) ? 0.0f : *a;
+    float keep = *a;
+#else
     float xp = bcl_tf_index(view, vp);
-    if ((x <= view->tf_opaque.x && xp <= view->tf_opaque.x) ||
-        (x >= view->tf_opaque.y && xp >= view->tf_opaque.y))
-        return (float4)(0.0f);          /* the whole segment beyond the opaque entries */
-    float4 c = bcl_tf_segment(pre, view, xp, x);
-    if (ratio != view->composite.w && c.w > 0.0f) {   /* the shorter last segment */
-        float alpha = 1.0f - pow(1.0f - fmin(c.w, 1.0f), ratio / view->composite.w);
-        c *= alpha / c.w;
-    }
-    return c;
+    bcl_tf_segment(pre, view, xp, x, r, g, b, a);
+    int clear = ((x <= view->tf_opaque.x) & (xp <= view->tf_opaque.x)) |
+                ((x >= view->tf_opaque.y) & (xp >= view->tf_opaque.y));
+    float keep = clear ? 0.0f : 1.0f;   /* the segment beyond the opaque entries */
+    *a *= keep;
+#endif
+    *r *= keep; *g *= keep; *b *= keep;
 }
 
-inline bool bcl_dvr_step(bcl_dvr_state *s, const bcl_ray *ray, float tp, float vp, float t,
-                         float v, BCL_RAY_PARAMS) {
-    float4 c = bcl_dvr_segment(ray, tp, vp, t, v, BCL_RAY_ARGS);
-    if (c.w > 0.0f) {              /* transparent segments cost no gradient and add nothing */
-        if (view->composite.z != 0.0f) {   /* light the segment's own colour */
-            float3 n = bcl_normal(bcl_gradient(BCL_RAY_ARGS, ray->eye + t * ray->dir), ray->dir);
-            float3 lit = bcl_blinn_phong(n, ray->dir, c.xyz / c.w, view->material);
-            c = (float4)(clamp(lit, 0.0f, 1.0f) * c.w, c.w);
-        }
-        s->acc += (1.0f - s->acc.w) * c;
-        if (s->t_first == INFINITY) s->t_first = t;
-#ifndef BCL_NO_EARLY_EXIT
-        return s->acc.w >= view->composite.y;
-#endif
+inline int bcl_dvr_step(bcl_dvr_state *s, int l, const bcl_ray *ray, float tp, float vp, float t,
+                        float v, int live, BCL_RAY_PARAMS) {
+    float c0, c1, c2, c3;   /* premultiplied RGBA (scalars: an array here became a memcpy) */
+    bcl_dvr_segment(vp, v, &c0, &c1, &c2, &c3, BCL_RAY_ARGS);
+#ifdef BCL_SHADE
+    {   /* light the segment's own colour (every lane: a branch here stops vectorizing) */
+        float gx, gy, gz, inv = c3 > 0.0f ? 1.0f / c3 : 0.0f;
+        float r = c0 * inv, g = c1 * inv, b = c2 * inv;
+        bcl_gradient_at(BCL_RAY_ARGS, ray->ex + t * ray->dx, ray->ey + t * ray->dy,
+                        ray->ez + t * ray->dz, &gx, &gy, &gz);
+        bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, view->material, &r, &g, &b);
+        c0 = r * c3; c1 = g * c3; c2 = b * c3;
     }
-    return false;
+#endif
+    int last = t == ray->t1, seen = live & (c3 > 0.0f);
+    float w = (live & !last) ? 1.0f - s->a[l] : 0.0f;   /* a full step: composite it now */
+    s->r[l] += w * c0; s->g[l] += w * c1; s->b[l] += w * c2; s->a[l] += w * c3;
+    /* the last: keep it for finish (blended, not selected: a selected store here is a
+     * masked one in the vector loop, which stops it vectorizing; exact, all finite) */
+    float keep = live & last ? 1.0f : 0.0f, old = 1.0f - keep;
+    s->lr[l] = keep * c0 + old * s->lr[l];
+    s->lg[l] = keep * c1 + old * s->lg[l];
+    s->lb[l] = keep * c2 + old * s->lb[l];
+    s->la[l] = keep * c3 + old * s->la[l];
+    s->last[l] = keep * ((t - tp) * view->composite.x / view->composite.w) + old * s->last[l];
+    s->t_first[l] = (seen & (s->t_first[l] == INFINITY)) ? t : s->t_first[l];
+#ifdef BCL_NO_EARLY_EXIT
+    return 0;
+#else
+    return live & !last & (s->a[l] >= view->composite.y);
+#endif
 }
 
 /* A block whose whole value range maps to zero opacity adds nothing. */
-inline bool bcl_dvr_matters(const bcl_dvr_state *s, float2 range, BCL_RAY_PARAMS) {
-    return !bcl_tf_transparent(tf_next, view, range);
+inline int bcl_dvr_matters(const bcl_dvr_state *s, int l, float lo, float hi, BCL_RAY_PARAMS) {
+    return !bcl_tf_transparent(tf_next, view, lo, hi);
 }
 
 /* Pre-integrated, a segment into a transparent sample may still be opaque. */
-inline int bcl_dvr_pairs(__constant bcl_view *view) { return view->tf_pre.z != 0.0f; }
+inline int bcl_dvr_pairs(__constant bcl_view *view) {
+#ifdef BCL_PREINTEGRATED
+    return 1;
+#else
+    return 0;
+#endif
+}
 
-inline float4 bcl_dvr_finish(const bcl_dvr_state *s, const bcl_ray *ray, float *depth,
+/* Nothing to refine, no gradient after the march. */
+inline int bcl_dvr_refinements(__constant bcl_view *view) { return 0; }
+inline int bcl_dvr_refining(const bcl_dvr_state *s, int l) { return 0; }
+inline void bcl_dvr_refine(bcl_dvr_state *s, int l, const bcl_ray *ray, int pass, BCL_RAY_PARAMS) {}
+inline int bcl_dvr_gradient(__constant bcl_view *view) { return 0; }
+inline float bcl_dvr_gradient_t(bcl_dvr_state *s, int l, const bcl_ray *ray, BCL_RAY_PARAMS) {
+    return ray->t0;
+}
+
+inline float4 bcl_dvr_finish(const bcl_dvr_state *s, int l, const bcl_ray *ray, float gx, float gy,
+                             float gz, float nx, float ny, float nz, float *depth,
                              BCL_RAY_PARAMS) {
-    *depth = s->t_first;
-    return s->acc;
+    float4 acc = (float4)(s->r[l], s->g[l], s->b[l], s->a[l]);
+    if (s->la[l] > 0.0f) {   /* the last segment, corrected for its length */
+        float alpha = s->last[l] == 1.0f ? s->la[l]
+                    : 1.0f - pow(1.0f - fmin(s->la[l], 1.0f), s->last[l]);
+        float4 c = (float4)(s->lr[l], s->lg[l], s->lb[l], s->la[l]);
+        acc += (1.0f - acc.w) * (alpha / s->la[l]) * c;
+    }
+    *depth = s->t_first[l];
+    return acc;
 }

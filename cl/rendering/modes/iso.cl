@@ -2,60 +2,87 @@
  * refined by view->march.w bisection steps, Blinn-Phong shaded in view->color; depth the
  * distance to the hit. An object cut by the box is closed there (the entry point counts). */
 
-typedef struct {
-    bool hit, cap;   /* cap: inside already at the entry point */
-    float t;         /* the hit distance, INFINITY until a hit */
+typedef struct {   /* per ray (lane [l]): */
+    int hit[BCL_RAYS], cap[BCL_RAYS];   /* cap: inside already at the entry point */
+    float lo[BCL_RAYS], hi[BCL_RAYS];   /* the bracket of the first crossing, then of its */
+    float vlo[BCL_RAYS], vhi[BCL_RAYS];  /* bisection, and the values there */
+    float t[BCL_RAYS];                  /* the hit distance (after the refinement) */
 } bcl_iso_state;
 
-inline bool bcl_iso_init(bcl_iso_state *s, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
-    s->hit = s->cap = v0 >= view->march.x;   /* inside at the entry point: the box closes it */
-    s->t = s->hit ? ray->t0 : INFINITY;
-    return s->hit;
+inline int bcl_iso_init(bcl_iso_state *s, int l, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
+    s->hit[l] = s->cap[l] = v0 >= view->march.x;   /* inside at the entry: the box closes it */
+    s->lo[l] = s->hi[l] = s->t[l] = ray->t0;
+    s->vlo[l] = s->vhi[l] = v0;
+    return s->hit[l];
 }
 
-inline bool bcl_iso_step(bcl_iso_state *s, const bcl_ray *ray, float tp, float vp, float t,
-                         float v, BCL_RAY_PARAMS) {
-    float iso = view->march.x;
-    if (v >= iso && !s->hit) {
-        s->hit = true;
-        int refine_steps = (int)view->march.w;
-        float lo = tp, hi = t, vlo = vp, vhi = v;
-        if (refine_steps > 0 && isnan(vlo))   /* skipping jumped the sample before */
-            vlo = BCL_VALUE(ray->eye + tp * ray->dir);
-        for (int i = 0; i < refine_steps; ++i) {   /* bisection */
-            float mid = 0.5f * (lo + hi);
-            float vm = BCL_VALUE(ray->eye + mid * ray->dir);
-            if (vm >= iso) { hi = mid; vhi = vm; } else { lo = mid; vlo = vm; }
-        }
-        s->t = refine_steps > 0
-            ? lo + (hi - lo) * clamp((iso - vlo) / (vhi - vlo), 0.0f, 1.0f) : hi;
-#ifndef BCL_NO_EARLY_EXIT
-        return true;
+/* The first sample at or above iso: remember the bracket (the sample before and this). */
+inline int bcl_iso_step(bcl_iso_state *s, int l, const bcl_ray *ray, float tp, float vp, float t,
+                        float v, int live, BCL_RAY_PARAMS) {
+    int cross = live & (v >= view->march.x) & !s->hit[l];
+    s->hit[l] |= cross;
+    s->lo[l] = cross ? tp : s->lo[l];
+    s->hi[l] = cross ? t : s->hi[l];
+    s->vhi[l] = cross ? v : s->vhi[l];
+#ifdef BCL_NO_EARLY_EXIT
+    return 0;
+#else
+    return cross;
 #endif
-    }
-    return false;
 }
 
 /* A block all below the iso-value holds no hit. */
-inline bool bcl_iso_matters(const bcl_iso_state *s, float2 range, BCL_RAY_PARAMS) {
-    return range.y >= view->march.x;
+inline int bcl_iso_matters(const bcl_iso_state *s, int l, float lo, float hi, BCL_RAY_PARAMS) {
+    return hi >= view->march.x;
 }
 
 /* A segment into a sample below the iso-value holds no first hit. */
 inline int bcl_iso_pairs(__constant bcl_view *view) { return 0; }
 
-inline float4 bcl_iso_finish(const bcl_iso_state *s, const bcl_ray *ray, float *depth,
+/* Refinement: pass 0 takes the value before the crossing (skipping may have jumped it),
+ * passes 1..refine steps bisect the bracket. */
+inline int bcl_iso_refinements(__constant bcl_view *view) {
+    int steps = (int)view->march.w;
+    return steps > 0 ? steps + 1 : 0;
+}
+inline int bcl_iso_refining(const bcl_iso_state *s, int l) { return s->hit[l]; }
+
+inline void bcl_iso_refine(bcl_iso_state *s, int l, const bcl_ray *ray, int pass, BCL_RAY_PARAMS) {
+    float lo = s->lo[l], hi = s->hi[l];
+    float mid = pass == 0 ? lo : 0.5f * (lo + hi);
+    float vm = BCL_RAY_VALUE(ray, mid);
+    int up = (pass > 0) & (vm >= view->march.x);
+    int down = (pass == 0) | !up;
+    s->hi[l] = up ? mid : hi;
+    s->vhi[l] = up ? vm : s->vhi[l];
+    s->lo[l] = down ? mid : lo;
+    s->vlo[l] = down ? vm : s->vlo[l];
+}
+
+/* The gradient is taken at the hit (at the entry point on a miss: finite, unused). */
+inline int bcl_iso_gradient(__constant bcl_view *view) { return 1; }
+
+inline float bcl_iso_gradient_t(bcl_iso_state *s, int l, const bcl_ray *ray, BCL_RAY_PARAMS) {
+    float lo = s->lo[l], hi = s->hi[l], iso = view->march.x;
+    float t = s->cap[l] ? ray->t0
+            : view->march.w > 0.0f
+            ? lo + (hi - lo) * clamp((iso - s->vlo[l]) / (s->vhi[l] - s->vlo[l]), 0.0f, 1.0f) : hi;
+    s->t[l] = t;
+    return s->hit[l] ? t : ray->t0;
+}
+
+/* (nx, ny, nz): the distances to the ray's entry planes (bcl_ray_through), for a cap. */
+inline float4 bcl_iso_finish(const bcl_iso_state *s, int l, const bcl_ray *ray, float gx, float gy,
+                             float gz, float nx, float ny, float nz, float *depth,
                              BCL_RAY_PARAMS) {
-    *depth = s->t;
-    if (!s->hit) return (float4)(0.0f);
-    float3 p = ray->eye + s->t * ray->dir, n;
-    if (s->cap && ray->t0 > 0.0f) {      /* the face of the box the ray entered through */
-        float3 face = (float3)(ray->tnear.x == ray->t0, ray->tnear.y == ray->t0,
-                               ray->tnear.z == ray->t0);
-        n = -sign(ray->dir) * face;
-    } else {
-        n = bcl_normal(bcl_gradient(BCL_RAY_ARGS, p), ray->dir);
+    *depth = s->hit[l] ? s->t[l] : INFINITY;
+    if (!s->hit[l]) return (float4)(0.0f);
+    if (s->cap[l] && ray->t0 > 0.0f) {   /* the face of the box the ray entered through */
+        gx = nx == ray->t0;
+        gy = ny == ray->t0;
+        gz = nz == ray->t0;
     }
-    float3 rgb = bcl_blinn_phong(n, ray->dir, view->color.xyz, view->material);
-    return (float4)(clamp(rgb, 0.0f, 1.0f), 1.0f);
+    float r = view->color.x, g = view->color.y, b = view->color.z;
+    bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, view->material, &r, &g, &b);
+    return (float4)(r, g, b, 1.0f);
 }

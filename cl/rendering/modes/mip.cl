@@ -4,39 +4,49 @@
  * distance to the first sample that reaches the maximum. */
 
 typedef struct {
-    float max, t;    /* the maximum so far and where it was first reached */
+    float max[BCL_RAYS], t[BCL_RAYS];    /* the maximum so far and where it was first reached */
 } bcl_mip_state;
 
-inline bool bcl_mip_init(bcl_mip_state *s, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
-    s->max = v0;
-    s->t = ray->t0;
-    return false;
+inline int bcl_mip_init(bcl_mip_state *s, int l, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
+    s->max[l] = v0;
+    s->t[l] = ray->t0;
+    return 0;
 }
 
-inline bool bcl_mip_step(bcl_mip_state *s, const bcl_ray *ray, float tp, float vp, float t,
-                         float v, BCL_RAY_PARAMS) {
-    if (v > s->max) {
-        s->max = v;
-        s->t = t;
-    }
-    return false;
+inline int bcl_mip_step(bcl_mip_state *s, int l, const bcl_ray *ray, float tp, float vp, float t,
+                        float v, int live, BCL_RAY_PARAMS) {
+    int more = live & (v > s->max[l]);
+    s->max[l] = more ? v : s->max[l];
+    s->t[l] = more ? t : s->t[l];
+    return 0;
 }
 
 /* A block can only matter if it may hold a value above the maximum so far. */
-inline bool bcl_mip_matters(const bcl_mip_state *s, float2 range, BCL_RAY_PARAMS) {
-    return range.y > s->max;
+inline int bcl_mip_matters(const bcl_mip_state *s, int l, float lo, float hi, BCL_RAY_PARAMS) {
+    return hi > s->max[l];
 }
 
 /* A sample that cannot raise the maximum leaves its segment nothing. */
 inline int bcl_mip_pairs(__constant bcl_view *view) { return 0; }
 
-inline float4 bcl_mip_finish(const bcl_mip_state *s, const bcl_ray *ray, float *depth,
+/* Nothing to refine, no gradient. */
+inline int bcl_mip_refinements(__constant bcl_view *view) { return 0; }
+inline int bcl_mip_refining(const bcl_mip_state *s, int l) { return 0; }
+inline void bcl_mip_refine(bcl_mip_state *s, int l, const bcl_ray *ray, int pass, BCL_RAY_PARAMS) {}
+inline int bcl_mip_gradient(__constant bcl_view *view) { return 0; }
+inline float bcl_mip_gradient_t(bcl_mip_state *s, int l, const bcl_ray *ray, BCL_RAY_PARAMS) {
+    return ray->t0;
+}
+
+inline float4 bcl_mip_finish(const bcl_mip_state *s, int l, const bcl_ray *ray, float gx, float gy,
+                             float gz, float nx, float ny, float nz, float *depth,
                              BCL_RAY_PARAMS) {
-    *depth = s->t;
+    *depth = s->t[l];
     if (view->window.z != 0.0f) {
-        float4 c = bcl_tf(tf, view, s->max);
-        return (float4)(c.xyz * c.w, c.w);
+        float r, g, b, a;
+        bcl_tf_at(tf, view, bcl_tf_index(view, s->max[l]), &r, &g, &b, &a);
+        return (float4)(r * a, g * a, b * a, a);
     }
-    float g = clamp((s->max - view->window.x) * view->window.y, 0.0f, 1.0f);
-    return (float4)(g, g, g, 1.0f);
+    float grey = clamp((s->max[l] - view->window.x) * view->window.y, 0.0f, 1.0f);
+    return (float4)(grey, grey, grey, 1.0f);
 }

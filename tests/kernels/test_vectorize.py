@@ -1,0 +1,126 @@
+"""On PoCL's CPU devices every filter's sampling kernel (and its fetch-only bound) must come
+out as SIMD code: its loop over points vectorized by LLVM (cl/common.h says what stops that:
+a vector-typed value, a vector built-in, a call left in the loop); so must every phase loop
+of the ray caster (cl/rendering/raycast.cl), for every BCC filter. Checked from PoCL's
+vectorizer remarks, which PoCL prints (on stdout) only when POCL_VECTORIZER_REMARKS is set
+before it starts: hence one child process that builds and launches every kernel and prints
+a marker after each."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+from bcl.filters.registry import FILTERS, filters_for
+from bcl.kernels.programs import read_source
+
+CHILD = r"""
+import sys
+import numpy as np
+import pyopencl as cl
+import bcl
+from bcl.filters.registry import FILTERS, fetch_only
+from bcl.filters.sampling import launch, placement_args
+from bcl.kernels import get_kernel, upload
+
+dev = bcl.select_device(sys.argv[1])
+bcc, cc = bcl.datasets.marschner_lobb(8), bcl.datasets.marschner_lobb_cc(8)
+pts = np.zeros((4096, 3), np.float32)
+mf = cl.mem_flags
+pts_buf = cl.Buffer(dev.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pts)
+out_buf = cl.Buffer(dev.context, mf.WRITE_ONLY, 4 * len(pts))
+for name, f in FILTERS.items():
+    for label, part in ((name, f), ("fetch-only " + name, fetch_only(f))):
+        vol = cc if f.lattice == "cc" else bcc
+        kernel = get_kernel(dev, part, "buffer", "bcl_sample")
+        launch(dev, kernel, upload(vol, part, "buffer", dev), placement_args(vol), pts_buf,
+               out_buf, len(pts)).wait()
+        print(f"\n@@ {label}", flush=True)
+    if f.lattice == "bcc":
+        bcl.Renderer(bcc, name, device=dev, storage="buffer").frame(size=(32, 32))
+        print(f"\n@@ render {name}", flush=True)
+tf = bcl.TransferFunction.from_colormap("bone", [(0.3, 0.0), (0.8, 0.5)])
+for label, mode, skipping, kw in MODE_CASES:
+    r = bcl.Renderer(bcc, "box-linear", mode=mode, device=dev, storage="buffer",
+                     skipping=skipping)
+    r.frame(size=(32, 32), **{k: (tf if v == "tf" else bcl.Shading() if v == "shading" else v)
+                              for k, v in kw.items()})
+    print(f"\n@@ mode {label}", flush=True)
+"""
+
+# Modes dvr and mip (box-linear), with and without skipping, and dvr's variants: (label,
+# mode, skipping, frame keywords; "tf" / "shading" stand for the objects the child makes).
+MODE_CASES = [
+    ("dvr", "dvr", False, {"tf": "tf"}),
+    ("dvr skipping", "dvr", True, {"tf": "tf"}),
+    ("dvr shaded", "dvr", False, {"tf": "tf", "shading": "shading"}),
+    ("dvr pre-integrated", "dvr", True, {"tf": "tf", "preintegrated": True}),
+    ("mip", "mip", False, {}),
+    ("mip skipping", "mip", True, {}),
+    ("iso skipping", "iso", True, {"iso": 0.5}),
+]
+
+
+def remarks_per_kernel(device, cwd) -> dict[str, str]:
+    """The remarks printed while each kernel was built, by kernel. The child runs in `cwd`,
+    away from the checkout, so that it imports the installed bcl, as the tests do."""
+    env = {**os.environ, "POCL_VECTORIZER_REMARKS": "1", "POCL_KERNEL_CACHE": "0"}
+    label = f"{device.cl_device.platform.name.strip()} / {device.cl_device.name.strip()}"
+    child = CHILD.replace("MODE_CASES", repr(MODE_CASES))
+    proc = subprocess.run([sys.executable, "-c", child, label], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    found, text = {}, ""
+    for line in (proc.stdout + "\n").splitlines():
+        if line.startswith("@@ "):
+            found[line[3:]], text = text, ""
+        else:
+            text += line + "\n"
+    return found
+
+
+@pytest.fixture(scope="module")
+def remarks(device, tmp_path_factory):
+    if not device.simd_width:
+        pytest.skip(f"{device.name}: bcl asks for SIMD loops on PoCL's CPU devices only")
+    return remarks_per_kernel(device, tmp_path_factory.mktemp("vectorize"))
+
+
+# Known not to vectorize yet: the quintic box spline's canonical frame (float3) and its table
+# of 32 weights were written before the kernels' scalar style; strict, so a fix shows here.
+NOT_YET = pytest.mark.xfail(strict=True, reason="box-quintic is not yet in the scalar style "
+                            "PoCL's loop vectorizer needs (float3 frame, 32-weight table)")
+
+
+def marked(names):
+    return [pytest.param(n, marks=NOT_YET) if n.startswith("box-quintic") else n for n in names]
+
+
+@pytest.mark.parametrize("name", marked(FILTERS))
+def test_sampling_kernel_is_vectorized(remarks, name, device):
+    for label in (name, "fetch-only " + name):
+        assert f"vectorized loop (vectorization width: {device.simd_width}" in remarks[label], (
+            f"{label}: PoCL did not vectorize the loop over points; its reasons:\n"
+            + "\n".join(sorted({ln for ln in remarks[label].replace("<unknown>", "\n").split("\n")
+                                if "not vectorized" in ln})))
+
+
+@pytest.mark.parametrize("name", marked(filters_for("bcc")))
+def test_render_kernel_phases_are_vectorized(remarks, name, device):
+    lines = [ln.strip() for ln in read_source("rendering/raycast.cl").splitlines()]
+    # each BCL_VECTORIZE loop, and each use of the gradient macro (one such loop each)
+    loops = lines.count("BCL_VECTORIZE") + sum(ln.startswith("BCL_GRADIENT_TERM(") for ln in lines)
+    found = remarks["render " + name].count(
+        f"vectorized loop (vectorization width: {device.simd_width}")
+    assert loops >= 5 and found >= loops, (
+        f"render {name}: {found} of the ray caster's {loops} phase loops vectorized")
+
+
+@pytest.mark.parametrize("label", [case[0] for case in MODE_CASES])
+def test_render_modes_march_is_vectorized(remarks, label, device):
+    # every mode's set-up loops (2) and its march (1); iso's refinement and gradient phases
+    # too (the other modes' compile away); with skipping, the plan between rounds is scalar
+    expected = 11 if label.startswith("iso") else 3
+    found = remarks["mode " + label].count(
+        f"vectorized loop (vectorization width: {device.simd_width}")
+    assert found >= expected, f"mode {label}: {found} of {expected} ray-caster loops vectorized"
