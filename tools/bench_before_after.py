@@ -37,9 +37,9 @@ import ceiling  # noqa: E402
 REPO = Path(__file__).resolve().parent.parent
 
 # One round in a child: only API both versions have (bcl.sample, get_kernel, upload,
-# placement_args, launch on device.queue, Renderer.frame and its _kernel), so the same code
-# times the old and the new tree. The profiling queue is put in device.queue; the render
-# kernel's events are caught by wrapping Renderer._kernel.
+# placement_args, launch on device.queue, Renderer.frame and its last_event), so the same code
+# times the old and the new tree. The profiling queue is put in device.queue, where the
+# renderer launches its frames (Renderer.last_event: the last launch).
 CHILD = r"""
 import json, statistics, sys, time
 import numpy as np, pyopencl as cl, bcl
@@ -88,11 +88,9 @@ if render:
     for name in ("box-nearest", "box-linear", "bspline-linear", "dc-linear"):
         for st in storages:
             r = bcl.Renderer(ds.volume, name, storage=st)
-            events, inner = [], r._kernel
-            r._kernel = lambda *a, inner=inner: events.append(inner(*a)) or events[-1]
             frame = lambda: r.frame(camera=cam, iso=ds.iso, size=(512, 512), refine=False)
             def kern():
-                frame(); e = events[-1]
+                frame(); e = r.last_event
                 return (e.profile.end - e.profile.start) * 1e-9
             out["render"][f"{name}/{st}"] = {"frame": 1 / med(wall(frame)), "kernel": 1 / med(kern)}
 json.dump(out, sys.stdout)
