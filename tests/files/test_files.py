@@ -10,6 +10,7 @@ import bcl
 import bcl.cli
 from bcl.conversion.pipeline import convert
 from bcl.files.readers import read_scan
+from support.dicom import write_dicom_slices
 
 RNG = np.random.default_rng(11)
 DATA = RNG.integers(0, 4000, size=(5, 6, 7)).astype(np.uint16)   # [z, y, x]
@@ -22,43 +23,6 @@ def digest(path: Path) -> str:
         if p.is_file():
             h.update(p.read_bytes())
     return h.hexdigest()
-
-
-def write_dicom_slices(folder: Path, data, spacing, slope=2.0, intercept=-1024.0, multiframe=False):
-    from pydicom.dataset import Dataset, FileMetaDataset
-    from pydicom.uid import CTImageStorage, ExplicitVRLittleEndian, generate_uid
-
-    def dataset(pixels, z):
-        meta = FileMetaDataset()
-        meta.MediaStorageSOPClassUID = CTImageStorage
-        meta.MediaStorageSOPInstanceUID = generate_uid()
-        meta.TransferSyntaxUID = ExplicitVRLittleEndian
-        ds = Dataset()
-        ds.file_meta = meta
-        ds.SOPClassUID, ds.SOPInstanceUID = CTImageStorage, meta.MediaStorageSOPInstanceUID
-        ds.Modality = "CT"
-        ds.Rows, ds.Columns = pixels.shape[-2:]
-        ds.BitsAllocated, ds.BitsStored, ds.HighBit = 16, 16, 15
-        ds.PixelRepresentation, ds.SamplesPerPixel = 0, 1
-        ds.PhotometricInterpretation = "MONOCHROME2"
-        ds.PixelSpacing = [spacing[1], spacing[0]]                # row, column
-        ds.SliceThickness = spacing[2]
-        ds.ImageOrientationPatient = [1, 0, 0, 0, 1, 0]
-        ds.ImagePositionPatient = [0.0, 0.0, z]
-        ds.RescaleSlope, ds.RescaleIntercept = slope, intercept
-        if pixels.ndim == 3:
-            ds.NumberOfFrames = pixels.shape[0]
-        ds.PixelData = np.ascontiguousarray(pixels).tobytes()
-        return ds
-
-    folder.mkdir()
-    if multiframe:
-        dataset(data, 0.0).save_as(folder / "multi.dcm", enforce_file_format=True)
-        return folder / "multi.dcm"
-    order = [3, 0, 4, 1, 2]                       # files not in slice order
-    for i, k in enumerate(order):
-        dataset(data[k], k * spacing[2]).save_as(folder / f"img{i}.dcm", enforce_file_format=True)
-    return folder
 
 
 def write(fmt: str, tmp: Path) -> Path:
