@@ -4,6 +4,7 @@ import pytest
 
 import bcl
 from bcl.device import Limits
+from support.cli import one_line, run_bcl
 
 GOOD = np.zeros((3, 4, 5))
 
@@ -173,11 +174,6 @@ def test_small_and_large_spacings_inside_the_range_sample_right(device):
 
 # -- one-line errors that name the fix (items 11-12) -------------------------------------------
 
-def one_line(err: str, words: str) -> None:
-    err = err.strip()
-    assert len(err.splitlines()) == 1 and err.startswith("bcl: error:") and words in err, err
-
-
 @pytest.mark.parametrize("env, words", [
     ({"PYOPENCL_CTX": "9"}, "PYOPENCL_CTX='9' names no OpenCL device"),
     ({"PYOPENCL_CTX": "0:7"}, "PYOPENCL_CTX='0:7' names no OpenCL device"),
@@ -185,13 +181,10 @@ def one_line(err: str, words: str) -> None:
 ])
 def test_bad_device_environment_is_one_line(env, words, tmp_path):
     import os
-    import subprocess
-    import sys
 
     clean = {k: v for k, v in os.environ.items() if k not in ("PYOPENCL_CTX", "BCL_DEVICE")}
-    run = subprocess.run([sys.executable, "-m", "bcl.cli", "render", "--size", "8x8", "--out",
-                          str(tmp_path / "f.png")], env={**clean, **env}, capture_output=True,
-                         text=True, timeout=120)
+    run = run_bcl("render", "--size", "8x8", "--out", str(tmp_path / "f.png"),
+                  env={**clean, **env})
     assert run.returncode == 2
     one_line(run.stderr, words)
     assert not (tmp_path / "f.png").exists()

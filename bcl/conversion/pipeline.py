@@ -2,6 +2,7 @@
 resample, write atomically. Used by `bcl convert` and callable from Python."""
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -70,8 +71,8 @@ def make_isotropic(scan: Scan, boundary: str) -> Scan:
         ratio = hmin / h[axis_xyz]              # new step in old index units
         count = int(np.floor((n - 1) / ratio + 1e-9)) + 1
         data = resample_axis(data, axis, np.arange(count) * ratio, boundary)
-    return Scan(np.ascontiguousarray(data), (hmin,) * 3, scan.origin,
-                {**scan.source, "isotropic_from": list(scan.spacing)})
+    return dataclasses.replace(scan, data=np.ascontiguousarray(data), spacing=(hmin,) * 3,
+                               source={**scan.source, "isotropic_from": list(scan.spacing)})
 
 
 def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str = "upsample",
@@ -90,7 +91,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     output is written under a temporary name and renamed at the end. `source` adds
     provenance to the file's `source` attribute. `prefilter` (a filter spec) stores the
     coefficients of that filter instead of the samples (bcl.prefilter, in memory), marked as
-    such in the file."""
+    such in the file.
+    A scan's scanner space and direction matrix (NRRD, NIfTI, DICOM) go into the file."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
     if prefilter is not None:
@@ -124,7 +126,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
               "out_of_core": bool(dask_mode), **(source or {})}
     if dask_mode:
         from .outofcore import upsample_into
-        attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source)
+        attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source,
+                         space=scan.space, direction=scan.direction)
         with atomic_directory(out, check_replaceable if force else None) as tmp:
             group = create_group(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
@@ -145,5 +148,6 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         vol = make_coefficients(vol, prefilter, prefilter_method)
         source = {**source, "prefilter": {"filter": vol.coefficients_for,
                                           "method": prefilter_method}}
+    vol.space, vol.direction = scan.space, scan.direction
     return save(vol, out, source=source, force=force)
 

@@ -5,7 +5,9 @@ Layout of `volume.bcc.zarr/`:
   compressed losslessly with Blosc (zstd, byte shuffle);
 - group attribute `bcl`: {"format": "bcl-volume", "version": 1, "lattice": "bcc" | "cc",
   "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "dtype": "float32",
-  "convention": ..., "source": {...}, "signal": {...} or null}.
+  "convention": ..., "source": {...}, "signal": {...} or null}, and where the scan's
+  orientation is known "space": "LPS" | "RAS" | "unknown" and "direction": [[...], [...],
+  [...]] (the original direction matrix, rows; already applied to the arrays).
 `a[k, j, i]` is the sample at `origin + spacing * (i, j, k)`, `b[k, j, i]` at
 `origin + spacing * (i + 1/2, j + 1/2, k + 1/2)`. Any zarr v3 reader opens it:
 `zarr.open_group(path)["b"][:]`, `group.attrs["bcl"]`.
@@ -31,6 +33,7 @@ import numpy as np
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
 from .atomic import atomic_directory, deferred_interrupt
+from .orientation import SPACES, as_rows
 
 FORMAT = "bcl-volume"
 VERSION = 1
@@ -44,10 +47,12 @@ def chunks_for(shape, chunk: int = CHUNK) -> tuple[int, ...]:
 
 
 def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
-             signal: Any = None, coefficients_for: str | None = None) -> dict:
+             signal: Any = None, coefficients_for: str | None = None,
+             space: str | None = None, direction: Any = None) -> dict:
     """The `bcl` attribute of a volume file. `content` says whether the arrays hold samples
     or the coefficients of one filter (`coefficients_for`, a spec such as 'cwb-cubic:lam=0.25'),
-    which every reader must honour."""
+    which every reader must honour. `space` and `direction` (the scan's orientation, already
+    applied to the arrays) are written only when known."""
     sig = None
     if isinstance(signal, MarschnerLobb):
         sig = {"name": "marschner_lobb", "fm": signal.fm, "alpha": signal.alpha}
@@ -56,7 +61,9 @@ def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
             "origin": [float(o) for o in origin], "dtype": "float32",
             "convention": CONVENTION, "source": source or {}, "signal": sig,
             "content": "coefficients" if coefficients_for else "samples",
-            "coefficients_for": coefficients_for}
+            "coefficients_for": coefficients_for,
+            **({"space": space} if space is not None else {}),
+            **({"direction": as_rows(direction)} if direction is not None else {})}
 
 
 def check_output(path: str | os.PathLike, force: bool = False,
@@ -175,7 +182,7 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
     out = check_output(path, force)
     names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
     attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source,
-                     volume.signal, volume.coefficients_for)
+                     volume.signal, volume.coefficients_for, volume.space, volume.direction)
     attrs["checksums"] = {name: checksum(plane) for name, plane in zip(names, volume.planes)}
     with atomic_directory(out, check_replaceable if force else None) as tmp:
         group = create_group(tmp, attrs, names)
@@ -242,6 +249,16 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
         if not ok:
             raise _damaged(p, f"signal {sig!r} in its bcl attribute (need null or "
                               f"{{'name': 'marschner_lobb', 'fm': number, 'alpha': number}})")
+    if "space" in attrs and attrs["space"] not in SPACES:
+        raise _damaged(p, f"space {attrs['space']!r} in its bcl attribute (need one of "
+                          f"{', '.join(SPACES)})")
+    d = attrs.get("direction")
+    if d is not None and (not isinstance(d, list) or len(d) != 3 or not all(
+            isinstance(row, list) and len(row) == 3 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                for x in row) for row in d)):
+        raise _damaged(p, f"direction {d!r} in its bcl attribute (need three rows of three "
+                          f"finite numbers)")
     return lattice, tuple(shape)  # type: ignore[return-value]
 
 
@@ -337,4 +354,7 @@ def load(path: str | os.PathLike) -> Volume:
     except (ValueError, TypeError) as exc:
         raise _damaged(path, str(exc)) from None
     vol.source = attrs.get("source", {})
+    vol.space = attrs.get("space")
+    if attrs.get("direction") is not None:
+        vol.direction = tuple(tuple(float(x) for x in row) for row in attrs["direction"])
     return vol

@@ -1,6 +1,9 @@
 """Read CC scans into (data[z, y, x], spacing (x, y, z), origin (x, y, z), source) with the
 field's own libraries: pynrrd, nibabel, pydicom, tifffile, numpy. The grid is kept as it is;
 per-axis spacing is carried. Raw and .npy inputs are memory-mapped (out-of-core friendly).
+Formats that carry an orientation (NRRD, NIfTI, DICOM) are reordered onto the world axes of
+their scanner space (`orientation.orient`), and the Scan keeps that space and the file's
+direction matrix.
 """
 from __future__ import annotations
 
@@ -11,17 +14,33 @@ from typing import Any
 
 import numpy as np
 
+from .orientation import as_rows, orient, split_steps
+
 RAW_DTYPES = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64")
 
 
 @dataclass
 class Scan:
-    """A CC scan as read: data indexed [z, y, x] (possibly a read-only memmap)."""
+    """A CC scan as read: data indexed [z, y, x] (possibly a read-only memmap or a view of
+    one) along the world axes. `space` ("LPS", "RAS" or "unknown") and `direction` (the
+    file's 3x3 direction matrix, rows; column c the world direction of the file's index axis
+    c) are None where the format has no orientation."""
 
     data: Any
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     source: dict = field(default_factory=dict)
+    space: str | None = None
+    direction: tuple[tuple[float, float, float], ...] | None = None
+
+
+def oriented_scan(data: Any, spacing, origin, direction, space: str, path: Path,
+                  source: dict) -> Scan:
+    """The Scan of a file that gives its orientation: data [k, j, i] with `spacing` along its
+    index axes, `origin` and `direction` as in the file (orientation module docstring)."""
+    placed = orient(data, spacing, origin, direction, str(path))
+    rows = tuple(tuple(row) for row in as_rows(direction))
+    return Scan(placed.data, placed.spacing, placed.origin, source, space, rows)
 
 
 def _check_3d(data: Any, path: Path) -> Any:
@@ -88,37 +107,57 @@ def read_npy(path: Path) -> Scan:
     return Scan(data, source={"format": "npy"})
 
 
+
+NRRD_SPACES = {"left-posterior-superior": "LPS", "lps": "LPS",
+               "right-anterior-superior": "RAS", "ras": "RAS"}
+
+
 def read_nrrd(path: Path) -> Scan:
+    """Spacing and orientation from `space directions` (rows: the index axes' world steps)
+    and `space origin`; `spacings` alone gives an unoriented grid."""
     import nrrd
 
     try:
         data, header = nrrd.read(str(path), index_order="C")
     except Exception as exc:  # noqa: BLE001 - pynrrd raises several kinds for bad headers
         raise ValueError(f"{path}: cannot read NRRD ({exc})") from None
-    _check_3d(data, path)
+    data = _check_3d(data, path)
+    origin = tuple(float(v) for v in header.get("space origin", (0.0, 0.0, 0.0)))
+    source = {"format": "nrrd"}
+    if "space directions" in header:
+        dirs = np.asarray(header["space directions"], dtype=float)
+        steps = dirs[~np.all(np.isnan(dirs), axis=1)] if dirs.ndim == 2 else dirs  # 'none' axes
+        direction, spacing = split_steps(steps.T, f"{path}: space directions")
+        space = NRRD_SPACES.get(str(header.get("space", "")).lower(), "unknown")
+        return oriented_scan(data, spacing, origin, direction, space, path, source)
     spacing = (1.0, 1.0, 1.0)
     if "spacings" in header:
         spacing = tuple(float(s) for s in header["spacings"])
-    elif "space directions" in header:
-        dirs = np.asarray(header["space directions"], dtype=float)
-        spacing = tuple(float(np.linalg.norm(d)) for d in dirs)
-    origin = tuple(float(v) for v in header.get("space origin", (0.0, 0.0, 0.0)))
-    return Scan(data, spacing, origin, {"format": "nrrd"})
+    return Scan(data, spacing, origin, source)
 
 
 def read_nifti(path: Path) -> Scan:
+    """The sform where its code is set, else the qform where its code is set (both in RAS);
+    with neither, the voxel sizes alone and no orientation."""
     import nibabel as nib
 
     try:
         img = nib.load(str(path))
         data = np.asanyarray(img.dataobj)
+        sform, scode = img.header.get_sform(coded=True)
+        qform, qcode = img.header.get_qform(coded=True)
     except Exception as exc:  # noqa: BLE001
         raise ValueError(f"{path}: cannot read NIfTI ({exc})") from None
-    _check_3d(data, path)
-    zooms = img.header.get_zooms()[:3]
-    # NIfTI indexes [x, y, z]; bcl's arrays are [z, y, x]
-    return Scan(np.ascontiguousarray(np.transpose(np.asarray(data), (2, 1, 0))),
-                tuple(float(z) for z in zooms), source={"format": "nifti"})
+    # NIfTI indexes [i, j, k], i fastest; bcl's arrays are [k, j, i] (a view, no copy)
+    data = np.transpose(_check_3d(data, path), (2, 1, 0))
+    source = {"format": "nifti"}
+    affine = sform if scode else qform if qcode else None
+    if affine is None:
+        zooms = img.header.get_zooms()[:3]
+        return Scan(data, tuple(float(z) for z in zooms), source=source)
+    source["affine"] = "sform" if scode else "qform"
+    direction, spacing = split_steps(affine[:3, :3], f"{path}: {source['affine']}")
+    return oriented_scan(data, spacing, affine[:3, 3], direction, "RAS", path, source)
 
 
 def _dicom_pixels(ds) -> np.ndarray:

@@ -99,6 +99,11 @@ class _Placed:
     origin: tuple[float, float, float]
     signal: Signal | None
     coefficients_for: str | None   # the filter spec the planes are coefficients for, or None
+    # Where the scan came from (set by bcl.load and conversion, not by the constructor): its
+    # scanner space ("LPS", "RAS", "unknown") and the file's 3x3 direction matrix (rows),
+    # already applied to the samples; None where unknown (docs/conversion.md, "Orientation").
+    space: str | None = None
+    direction: tuple[tuple[float, float, float], ...] | None = None
 
     def _place(self, spacing: Any, origin: Any, signal: Signal | None,
                coefficients_for: str | None) -> None:
