@@ -30,6 +30,9 @@ def add_parser(sub) -> None:
         default="mirror",
         help="mirror: symmetric extension, no ringing at borders (default); periodic: plain DFT",
     )
+    p.add_argument("--series", metavar="UID",
+                   help="DICOM only: the SeriesInstanceUID to read from a folder holding "
+                        "several series (the error listing them names each)")
     p.add_argument("--shape", type=shared.shape, help="raw only: XxYxZ samples, x fastest")
     p.add_argument(
         "--dtype", help="raw only: uint8, int8, uint16, int16, uint32, int32, float32, float64"
@@ -100,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
         progress=shared.show_progress(args),
         prefilter=args.prefilter,
         prefilter_method=args.prefilter_method,
+        series=args.series,
     )
     print(f"wrote {out}")
     return 0

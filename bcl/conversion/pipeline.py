@@ -83,7 +83,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             out_of_core: bool | None = None, chunk: int = 64,
             client: Any = None, force: bool = False, progress: bool = False,
             source: dict | None = None, prefilter: str | None = None,
-            prefilter_method: str = "interpolating") -> Path:
+            prefilter_method: str = "interpolating", series: str | None = None) -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
@@ -91,7 +91,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     output is written under a temporary name and renamed at the end. `source` adds
     provenance to the file's `source` attribute. `prefilter` (a filter spec) stores the
     coefficients of that filter instead of the samples (bcl.prefilter, in memory), marked as
-    such in the file.
+    such in the file. `series` picks one SeriesInstanceUID of a DICOM folder holding several.
     A scan's scanner space and direction matrix (NRRD, NIfTI, DICOM) go into the file."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
@@ -103,7 +103,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
                              "--out-of-core (convert first, then prefilter a smaller volume)")
     check_boundary(boundary)
     out = check_output(output, force, inputs=(input,))
-    scan = read_scan(input, shape, dtype, endian, offset)
+    scan = read_scan(input, shape, dtype, endian, offset, series)
     if spacing is not None:
         scan.spacing = tuple(float(v) for v in spacing)
     if origin is not None:

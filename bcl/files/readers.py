@@ -100,12 +100,14 @@ def read_dat(path: Path) -> Scan:
 
 
 def read_npy(path: Path) -> Scan:
+    if path.stat().st_size == 0:
+        raise ValueError(f"{path}: an empty file (0 bytes), not a .npy array; save the volume "
+                         f"again with numpy.save")
     try:
         data = np.load(path, mmap_mode="r", allow_pickle=False)
-    except ValueError as exc:
+    except (ValueError, EOFError, OSError) as exc:
         raise ValueError(f"{path}: not a readable .npy file ({exc})") from None
     return Scan(data, source={"format": "npy"})
-
 
 
 NRRD_SPACES = {"left-posterior-superior": "LPS", "lps": "LPS",
@@ -160,59 +162,15 @@ def read_nifti(path: Path) -> Scan:
     return oriented_scan(data, spacing, affine[:3, 3], direction, "RAS", path, source)
 
 
-def _dicom_pixels(ds) -> np.ndarray:
-    px = ds.pixel_array.astype(np.float32)
-    slope = float(getattr(ds, "RescaleSlope", 1.0))
-    intercept = float(getattr(ds, "RescaleIntercept", 0.0))
-    return px * slope + intercept
+def read_dicom(path: Path, series: str | None = None) -> Scan:
+    """A folder holding one DICOM series (or `series`, a SeriesInstanceUID, of several) or
+    one multi-frame file, placed in the patient (LPS) by its geometry (bcl/files/dicom.py);
+    rescale slope and intercept applied."""
+    from .dicom import read_series
 
-
-def read_dicom(path: Path) -> Scan:
-    """A folder of single-frame slices (sorted by position along the slice normal) or one
-    multi-frame file; rescale slope and intercept applied."""
-    import pydicom
-
-    files = sorted(p for p in path.iterdir() if p.is_file()) if path.is_dir() else [path]
-    slices = []
-    for f in files:
-        try:
-            ds = pydicom.dcmread(str(f))
-        except Exception:  # noqa: BLE001 - not DICOM: skip it in a folder
-            if not path.is_dir():
-                raise ValueError(f"{f}: not a readable DICOM file") from None
-            continue
-        if "PixelData" in ds:
-            slices.append(ds)
-    if not slices:
-        raise ValueError(f"{path}: no DICOM images found")
-    first = slices[0]
-    row, col = (float(v) for v in getattr(first, "PixelSpacing", (1.0, 1.0)))
-    if len(slices) == 1:
-        data = _dicom_pixels(first)
-        if data.ndim != 3:
-            raise ValueError(f"{path}: one single-frame DICOM image is 2D; "
-                             f"give the folder of the series")
-        dz = float(getattr(first, "SpacingBetweenSlices", getattr(first, "SliceThickness", 1.0)))
-    else:
-        orient = np.asarray(getattr(first, "ImageOrientationPatient", (1, 0, 0, 0, 1, 0)), float)
-        normal = np.cross(orient[:3], orient[3:])
-        pos = [
-            float(np.dot(normal, getattr(s, "ImagePositionPatient", (0, 0, i))))
-            for i, s in enumerate(slices)
-        ]
-        order = np.argsort(pos)
-        slices = [slices[i] for i in order]
-        pos = np.asarray(pos)[order]
-        gaps = np.diff(pos)
-        dz = float(np.median(gaps)) if len(gaps) else 1.0
-        if dz <= 0 or (len(gaps) and np.ptp(gaps) > 0.01 * abs(dz)):
-            raise ValueError(
-                f"{path}: slice positions are not equally spaced "
-                f"(gaps {gaps.min():.4g} to {gaps.max():.4g}); cannot form a grid"
-            )
-        data = np.stack([_dicom_pixels(s) for s in slices])
-    origin = tuple(float(v) for v in getattr(first, "ImagePositionPatient", (0.0, 0.0, 0.0)))
-    return Scan(data, (col, row, dz), origin, {"format": "dicom", "slices": len(slices)})
+    got = read_series(path, series)
+    return oriented_scan(got.data, got.spacing, got.origin, got.direction, "LPS", path,
+                         got.source)
 
 
 def read_tiff(path: Path) -> Scan:
@@ -250,21 +208,27 @@ def read_scan(
     dtype: str | None = None,
     endian: str = "little",
     offset: int = 0,
+    series: str | None = None,
 ) -> Scan:
     """Read any supported scan; the format is taken from the extension (a folder: DICOM
-    series or TIFF slices). Unknown extensions are raw and need `shape` and `dtype`."""
+    series or TIFF slices). Unknown extensions are raw and need `shape` and `dtype`.
+    `series` picks one SeriesInstanceUID of a DICOM folder holding several."""
     p = Path(path)
     if not p.exists():
         raise ValueError(f"no such input: {p}")
     name = p.name.lower()
-    if p.is_dir():
-        scan = read_dicom(p) if _is_dicom_folder(p) else read_tiff(p)
+    dicom = p.is_dir() and _is_dicom_folder(p) or not p.is_dir() and name.endswith(".dcm")
+    if series is not None and not dicom:
+        raise ValueError(f"{p}: --series (series=) picks a DICOM series, and this input is not "
+                         f"DICOM")
+    if dicom:
+        scan = read_dicom(p, series)
+    elif p.is_dir():
+        scan = read_tiff(p)
     elif name.endswith((".nrrd", ".nhdr")):
         scan = read_nrrd(p)
     elif name.endswith((".nii", ".nii.gz")):
         scan = read_nifti(p)
-    elif name.endswith(".dcm"):
-        scan = read_dicom(p)
     elif name.endswith((".tif", ".tiff")):
         scan = read_tiff(p)
     elif name.endswith(".npy"):

@@ -7,8 +7,9 @@ import numpy as np
 ROW_MAJOR = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0)   # ImageOrientationPatient: rows along +x, columns +y
 
 
-def dicom_image(pixels, position=(0.0, 0.0, 0.0), orientation=ROW_MAJOR, pixel_spacing=(1.0, 1.0),
-                thickness=1.0, series_uid: str | None = None, slope=2.0, intercept=-1024.0):
+def dicom_image(pixels, position=(0.0, 0.0, 0.0), orientation=ROW_MAJOR,
+                pixel_spacing=(1.0, 1.0), thickness=1.0, series_uid: str | None = None,
+                slope=2.0, intercept=-1024.0):
     """A CT image (uint16 pixels [row, column], or [frame, row, column] for a multi-frame
     image) with the given geometry; `pixel_spacing` is DICOM's (row, column) order. Geometry
     attributes given as None are left out."""
@@ -48,7 +49,10 @@ def save(ds, path: Path) -> Path:
     return path
 
 
-def write_series(folder: Path, slices, positions, names=None, series_uid="1.2.826.0.1.3680043.1",
+SERIES = "1.2.826.0.1.3680043.1"
+
+
+def write_series(folder: Path, slices, positions, names=None, series_uid=SERIES,
                  **geometry) -> Path:
     """One file per slice in `folder` (made if needed): slices[n] at positions[n], named
     names[n] (default img{n}.dcm); `geometry` goes to `dicom_image`."""
