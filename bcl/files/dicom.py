@@ -187,12 +187,16 @@ def read_series(path: Path, series: str | None = None) -> Series:
                          f"the series")
     row, col = _axes(first, str(first_file))
     normal = np.cross(row, col)
+    pixel = _needed(first, "PixelSpacing", "(0028,0030)", str(first_file), 0, count=2)
     for f, ds in images[1:]:
         other = np.concatenate(_axes(ds, str(f)))
         if np.abs(other - np.concatenate([row, col])).max() > AXIS_TOLERANCE:
             raise ValueError(f"{f}: its ImageOrientationPatient {other.tolist()} differs from "
                              f"{first_file.name}'s; the series is not one volume")
-    pixel = _needed(first, "PixelSpacing", "(0028,0030)", str(first_file), 0, count=2)
+        step = _needed(ds, "PixelSpacing", "(0028,0030)", str(f), 0, count=2)
+        if np.abs(step - pixel).max() > GAP_TOLERANCE * pixel.min():
+            raise ValueError(f"{f}: its PixelSpacing {step.tolist()} differs from "
+                             f"{first_file.name}'s {pixel.tolist()}; the series is not one volume")
     if frames > 1:
         names = [f"{first_file} frame {n + 1}" for n in range(frames)]
         positions = _frame_positions(first, str(first_file), frames, normal)

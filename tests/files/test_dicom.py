@@ -117,6 +117,17 @@ def test_duplicate_and_sheared_slices_are_refused(tmp_path):
         read_scan(tilt)
 
 
+def test_slices_of_different_geometry_are_refused(tmp_path):
+    folder = write_series(tmp_path / "d", SLICES[:2], [(0, 0, 0), (0, 0, 1)])
+    write_series(folder, SLICES[2:3], [(0, 0, 2)], names=["odd.dcm"], pixel_spacing=(2, 2))
+    with pytest.raises(ValueError, match=r"odd\.dcm: its PixelSpacing \[2\.0, 2\.0\] differs"):
+        read_scan(folder)
+    write_series(folder, SLICES[2:3], [(0, 0, 2)], names=["odd.dcm"], orientation=(0, 1, 0,
+                                                                                  1, 0, 0))
+    with pytest.raises(ValueError, match=r"odd\.dcm: its ImageOrientationPatient"):
+        read_scan(folder)
+
+
 def test_oblique_orientation_is_refused(tmp_path):
     c, s = np.cos(0.3), np.sin(0.3)
     folder = write_series(tmp_path / "d", SLICES[:3], [(0, 0, n) for n in range(3)],
