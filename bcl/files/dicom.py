@@ -167,6 +167,24 @@ def _order(names: list[str], positions: np.ndarray, normal: np.ndarray, path: Pa
     return order, step
 
 
+def _geometry(images: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(row cosine, column cosine, PixelSpacing) of the first image, which every other image
+    of the series must share."""
+    first_file, first = images[0]
+    row, col = _axes(first, str(first_file))
+    pixel = _needed(first, "PixelSpacing", "(0028,0030)", str(first_file), 0, count=2)
+    for f, ds in images[1:]:
+        other = np.concatenate(_axes(ds, str(f)))
+        if np.abs(other - np.concatenate([row, col])).max() > AXIS_TOLERANCE:
+            raise ValueError(f"{f}: its ImageOrientationPatient {other.tolist()} differs from "
+                             f"{first_file.name}'s; the series is not one volume")
+        step = _needed(ds, "PixelSpacing", "(0028,0030)", str(f), 0, count=2)
+        if np.abs(step - pixel).max() > GAP_TOLERANCE * pixel.min():
+            raise ValueError(f"{f}: its PixelSpacing {step.tolist()} differs from "
+                             f"{first_file.name}'s {pixel.tolist()}; the series is not one volume")
+    return row, col, pixel
+
+
 def read_series(path: Path, series: str | None = None) -> Series:
     """A folder of single-frame images or one multi-frame file; `series` picks a
     SeriesInstanceUID where a folder holds several."""
@@ -185,18 +203,8 @@ def read_series(path: Path, series: str | None = None) -> Series:
     if len(images) == 1 and frames == 1:
         raise ValueError(f"{path}: one single-frame DICOM image is 2D; give the folder of "
                          f"the series")
-    row, col = _axes(first, str(first_file))
+    row, col, pixel = _geometry(images)
     normal = np.cross(row, col)
-    pixel = _needed(first, "PixelSpacing", "(0028,0030)", str(first_file), 0, count=2)
-    for f, ds in images[1:]:
-        other = np.concatenate(_axes(ds, str(f)))
-        if np.abs(other - np.concatenate([row, col])).max() > AXIS_TOLERANCE:
-            raise ValueError(f"{f}: its ImageOrientationPatient {other.tolist()} differs from "
-                             f"{first_file.name}'s; the series is not one volume")
-        step = _needed(ds, "PixelSpacing", "(0028,0030)", str(f), 0, count=2)
-        if np.abs(step - pixel).max() > GAP_TOLERANCE * pixel.min():
-            raise ValueError(f"{f}: its PixelSpacing {step.tolist()} differs from "
-                             f"{first_file.name}'s {pixel.tolist()}; the series is not one volume")
     if frames > 1:
         names = [f"{first_file} frame {n + 1}" for n in range(frames)]
         positions = _frame_positions(first, str(first_file), frames, normal)
