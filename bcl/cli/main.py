@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from ..errors import DeviceError
-from . import convert, demo, info, render, report, view
+from . import convert, demo, info, render, report, upgrade, view
 
-COMMANDS = (info, report, demo, render, convert, view)
+COMMANDS = (info, report, demo, render, convert, upgrade, view)
 
 
 def parser() -> argparse.ArgumentParser:

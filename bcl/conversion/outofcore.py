@@ -82,10 +82,11 @@ def _run(job: Any, client: Any, progress: bool) -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chunk: int = 64,
-                  client: Any = None, progress: bool = False) -> None:
-    """Fill arrays `a` and `b` of the zarr `group` (at `folder`, chunked in cubes of `chunk`)
-    from CC `data` [z, y, x] (any array-like: a memmap, a zarr array)."""
+def upsample_into(data: Any, a_array, b_array, folder: Path, boundary: str = "mirror",
+                  chunk: int = 64, client: Any = None, progress: bool = False) -> None:
+    """Fill the zarr arrays `a_array` and `b_array` (of the file being written at `folder`,
+    chunked in cubes of `chunk`) from CC `data` [z, y, x] (any array-like: a memmap, a zarr
+    array)."""
     import dask.array as da
     import zarr
 
@@ -96,10 +97,10 @@ def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chun
         data = _Lazy(data)
     nz, ny, nx = data.shape
     slab = chunk // 4
-    _, cy, cx = group["b"].chunks          # every write below covers whole zarr chunks
-    a = da.from_array(data, chunks=group["a"].chunks, name=False)
+    _, cy, cx = b_array.chunks          # every write below covers whole zarr chunks
+    a = da.from_array(data, chunks=a_array.chunks, name=False)
     a = a.map_blocks(_finite_float32, dtype=np.float32)
-    _run(da.store(a, every_chunk(group["a"]), lock=False, compute=False), client, progress)
+    _run(da.store(a, every_chunk(a_array), lock=False, compute=False), client, progress)
 
     scratch_path = folder / "_scratch"
     scratch = zarr.open_group(str(scratch_path), mode="w-").create_array(
@@ -115,6 +116,6 @@ def upsample_into(data: Any, group, folder: Path, boundary: str = "mirror", chun
         _run(da.store(shifted_xy, scratch, lock=False, compute=False), client, progress)
         columns = da.from_zarr(scratch, chunks=(nz, cy, cx))
         b = columns.map_blocks(shift_lines, axis=0, boundary=boundary, dtype=np.float32)
-        _run(da.store(b, every_chunk(group["b"]), lock=False, compute=False), client, progress)
+        _run(da.store(b, every_chunk(b_array), lock=False, compute=False), client, progress)
     finally:
         shutil.rmtree(scratch_path, ignore_errors=True)

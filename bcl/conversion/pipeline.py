@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..files.atomic import atomic_directory, deferred_interrupt
-from ..files.bccfile import check_output, check_replaceable, checksum, create_group, describe, save
+from ..files.bccfile import check_output, check_replaceable, checksum, create_file, describe, save
 from ..files.readers import Scan, read_scan
 from ..lattice.volume import BCCVolume, CCVolume, owned
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
@@ -124,13 +124,15 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
               "out_of_core": bool(dask_mode), **(source or {})}
     if dask_mode:
         from .outofcore import upsample_into
-        attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source)
+        attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source,
+                         unit=scan.unit)
         with atomic_directory(out, check_replaceable if force else None) as tmp:
-            group = create_group(tmp, attrs, ("a", "b"), chunk)
-            upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
+            group, arrays = create_file(tmp, attrs, ("a", "b"), chunk)
+            upsample_into(scan.data, arrays["a"], arrays["b"], tmp, boundary, chunk, client,
+                          progress)
             # the CRC-32s of what is now on disk (one read of the output), for load to verify
-            attrs["checksums"] = {name: checksum(group[name], group[name].chunks[0])
-                                  for name in ("a", "b")}
+            attrs["checksums"] = {name: checksum(arr, arr.chunks[0])
+                                  for name, arr in arrays.items()}
             with deferred_interrupt():
                 group.attrs["bcl"] = attrs
         return out
@@ -145,5 +147,5 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         vol = make_coefficients(vol, prefilter, prefilter_method)
         source = {**source, "prefilter": {"filter": vol.coefficients_for,
                                           "method": prefilter_method}}
-    return save(vol, out, source=source, force=force)
+    return save(vol, out, source=source, force=force, unit=scan.unit)
 

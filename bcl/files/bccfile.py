@@ -1,21 +1,23 @@
 """The BCC file: a zarr (v3) group, self-describing, chunked, readable without bcl.
 
-Layout of `volume.bcc.zarr/`:
-- array `a` (and `b` for a BCC volume), float32, shape (nz, ny, nx), chunks of at most 64^3,
-  compressed losslessly with Blosc (zstd, byte shuffle);
-- group attribute `bcl`: {"format": "bcl-volume", "version": 1, "lattice": "bcc" | "cc",
-  "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "dtype": "float32",
-  "convention": ..., "source": {...}, "signal": {...} or null}.
+Layout of `volume.bcc.zarr/` (version 2; docs/conversion.md has both versions):
+- group attribute `bcl`: {"format": "bcl-volume", "version": 2, "lattice": "bcc" | "cc",
+  "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "unit": ... or null,
+  "dtype": "float32", "convention": ..., "source": {...}, "signal": {...} or null,
+  "content", "coefficients_for", "checksums", and whatever keys later bcl versions add};
+- groups `a` (and `b` for a BCC volume), each an OME-NGFF 0.5 image (`ngff.py`) whose one
+  dataset `0` is a float32 array (nz, ny, nx), chunks of at most 64^3, Blosc zstd.
+Version 1 (still read) had the arrays themselves at `a` and `b`, without NGFF metadata.
 `a[k, j, i]` is the sample at `origin + spacing * (i, j, k)`, `b[k, j, i]` at
-`origin + spacing * (i + 1/2, j + 1/2, k + 1/2)`. Any zarr v3 reader opens it:
-`zarr.open_group(path)["b"][:]`, `group.attrs["bcl"]`.
+`origin + spacing * (i + 1/2, j + 1/2, k + 1/2)`; the NGFF translation of `b` says the same.
 
 Integrity (docs/reliability.md): bcl writes every chunk, including chunks that are all 0
 (zarr skips those by default), so a missing chunk file means a damaged file, never zeros;
-`save` also records each array's CRC-32 (of its float32 little-endian C-order bytes) in
-`bcl["checksums"]`. `load` checks the attribute against the arrays (lattice, shape, dtype,
-chunking), that every chunk file exists, that every chunk decodes, and the checksums where
-recorded, and names what is wrong in one ValueError.
+`save` also records each sub-lattice's CRC-32 (of its float32 little-endian C-order bytes) in
+`bcl["checksums"]`, keyed "a" and "b" in both versions. `open_file` checks the attribute
+against the arrays (lattice, shape, dtype, chunking) and, in version 2, against each NGFF
+image's scale and translation; `load` also checks that every chunk file exists, that every
+chunk decodes, and the checksums where recorded, and names what is wrong in one ValueError.
 """
 from __future__ import annotations
 
@@ -23,6 +25,8 @@ import json
 import math
 import os
 import zlib
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,10 +34,11 @@ import numpy as np
 
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
+from . import ngff
 from .atomic import atomic_directory, deferred_interrupt
 
 FORMAT = "bcl-volume"
-VERSION = 1
+VERSION = 2          # the version `save` writes; `load` reads 1 and 2
 CHUNK = 64
 CONVENTION = ("a[k, j, i] at origin + spacing * (i, j, k); "
               "b[k, j, i] at origin + spacing * (i + 1/2, j + 1/2, k + 1/2)")
@@ -43,17 +48,32 @@ def chunks_for(shape, chunk: int = CHUNK) -> tuple[int, ...]:
     return tuple(min(chunk, n) for n in shape)
 
 
+def array_path(version: int, name: str) -> str:
+    """Where sub-lattice `name` is stored: `a` in version 1, the NGFF level `a/0` in 2."""
+    return name if version == 1 else f"{name}/{ngff.LEVEL}"
+
+
+def sublattice_origin(name: str, spacing: Sequence[float], origin: Sequence[float]
+                      ) -> tuple[float, ...]:
+    """World (x, y, z) of sample [0, 0, 0] of sub-lattice `name`: `b` sits half a cell on."""
+    half = 0.5 if name == "b" else 0.0
+    return tuple(float(o) + half * float(h) for o, h in zip(origin, spacing))
+
+
 def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
-             signal: Any = None, coefficients_for: str | None = None) -> dict:
+             signal: Any = None, coefficients_for: str | None = None,
+             unit: str | None = None) -> dict:
     """The `bcl` attribute of a volume file. `content` says whether the arrays hold samples
     or the coefficients of one filter (`coefficients_for`, a spec such as 'cwb-cubic:lam=0.25'),
-    which every reader must honour."""
+    which every reader must honour. `unit` is the length unit of spacing and origin (a
+    UDUNITS-2 name such as "millimeter", as NGFF axes use), or None where unknown."""
     sig = None
     if isinstance(signal, MarschnerLobb):
         sig = {"name": "marschner_lobb", "fm": signal.fm, "alpha": signal.alpha}
     return {"format": FORMAT, "version": VERSION, "lattice": lattice,
             "shape": [int(n) for n in shape], "spacing": [float(h) for h in spacing],
-            "origin": [float(o) for o in origin], "dtype": "float32",
+            "origin": [float(o) for o in origin], "unit": ngff.check_unit(unit),
+            "dtype": "float32",
             "convention": CONVENTION, "source": source or {}, "signal": sig,
             "content": "coefficients" if coefficients_for else "samples",
             "coefficients_for": coefficients_for}
@@ -147,27 +167,34 @@ def write_array(array, data) -> None:
             array[z:z + step] = data[z:z + step]
 
 
-def create_group(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):
-    """A new zarr group at tmp with empty float32 arrays `names` of attrs["shape"], chunked
-    in cubes of `chunk`."""
+def create_file(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):
+    """A new version-2 file at tmp: (the root group, {name: its empty float32 array}), one
+    NGFF image group per sub-lattice placed from attrs, arrays of attrs["shape"] chunked in
+    cubes of `chunk`."""
     import zarr
     from zarr.codecs import BloscCodec
 
+    shape = tuple(attrs["shape"])
+    arrays = {}
     with deferred_interrupt():
         group = zarr.open_group(str(tmp), mode="w-")
         group.attrs["bcl"] = attrs
-        shape = tuple(attrs["shape"])
         for name in names:
-            group.create_array(name, shape=shape, dtype="float32",
-                               chunks=chunks_for(shape, chunk),
-                               compressors=[BloscCodec(cname="zstd", clevel=5,
-                                                       shuffle="shuffle")])
-    return group
+            meta = ngff.image_metadata(name, attrs["spacing"],
+                                       sublattice_origin(name, attrs["spacing"],
+                                                         attrs["origin"]), attrs.get("unit"))
+            image = group.create_group(name, attributes={"ome": meta})
+            arrays[name] = image.create_array(
+                ngff.LEVEL, shape=shape, dtype="float32", chunks=chunks_for(shape, chunk),
+                dimension_names=ngff.SPACE,
+                compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
+    return group, arrays
 
 
 def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
-         force: bool = False) -> Path:
-    """Write `volume` to a BCC file (a zarr group folder, conventionally *.bcc.zarr)."""
+         force: bool = False, unit: str | None = None) -> Path:
+    """Write `volume` to a BCC file (a zarr group folder, conventionally *.bcc.zarr), version
+    2; `unit` names the length unit of its spacing (module docstring, `describe`)."""
     if not isinstance(volume, (BCCVolume, CCVolume)):
         raise TypeError(
             f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}"
@@ -175,12 +202,12 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
     out = check_output(path, force)
     names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
     attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source,
-                     volume.signal, volume.coefficients_for)
+                     volume.signal, volume.coefficients_for, unit)
     attrs["checksums"] = {name: checksum(plane) for name, plane in zip(names, volume.planes)}
     with atomic_directory(out, check_replaceable if force else None) as tmp:
-        group = create_group(tmp, attrs, names)
+        _, arrays = create_file(tmp, attrs, names)
         for name, plane in zip(names, volume.planes):
-            write_array(group[name], plane)
+            write_array(arrays[name], plane)
     return out
 
 
@@ -205,7 +232,8 @@ def read_attrs(path: str | os.PathLike):
         raise ValueError(f"{p}: the bcl attribute's version must be a whole number such as "
                          f"{VERSION}, got {version!r}; the file is damaged")
     if version > VERSION:
-        raise ValueError(f"{p} has version {version}; this bcl reads up to {VERSION}")
+        raise ValueError(f"{p} has version {version}; this bcl reads up to {VERSION}: "
+                         f"update bcl to read it")
     return group, attrs
 
 
@@ -234,6 +262,11 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
                 for x in v)):
             raise _damaged(p, f"{key} {v!r} in its bcl attribute (need three finite numbers "
                               f"[x, y, z])")
+    try:        # the volume's own checks of spacing and origin (ranges), before any use
+        CCVolume(np.zeros((1, 1, 1), np.float32), spacing=attrs["spacing"],
+                 origin=attrs["origin"])
+    except ValueError as exc:
+        raise _damaged(p, str(exc)) from None
     sig = attrs.get("signal")
     if sig is not None:
         ok = (isinstance(sig, dict) and sig.get("name") == "marschner_lobb" and all(
@@ -242,11 +275,20 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
         if not ok:
             raise _damaged(p, f"signal {sig!r} in its bcl attribute (need null or "
                               f"{{'name': 'marschner_lobb', 'fm': number, 'alpha': number}})")
+    content, coefficients_for = attrs.get("content", "samples"), attrs.get("coefficients_for")
+    if content not in ("samples", "coefficients") or (content == "coefficients") != bool(
+            coefficients_for):
+        raise _damaged(p, f"inconsistent content {content!r} / coefficients_for "
+                          f"{coefficients_for!r} in its bcl attribute")
+    unit = attrs.get("unit")
+    if unit is not None and (not isinstance(unit, str) or not unit):
+        raise _damaged(p, f"unit {unit!r} in its bcl attribute (need null or a unit name such "
+                          f"as 'millimeter')")
     return lattice, tuple(shape)  # type: ignore[return-value]
 
 
 def _array(p, group, name: str, shape):
-    """Array `name` of the group after checking it matches the attribute."""
+    """Array `name` (a path in the group) after checking it matches the attribute."""
     try:
         arr = group[name]
         chunks = tuple(arr.chunks)
@@ -265,9 +307,69 @@ def _array(p, group, name: str, shape):
     return arr
 
 
-def _check_chunks(p, arr, name: str) -> None:
+def _same(got: Any, want: Any) -> bool:
+    """Equal, numbers to 1e-9 relative (a tool that rewrites the metadata may round)."""
+    if isinstance(want, tuple) and want and isinstance(want[0], float):
+        return len(got) == len(want) and all(
+            math.isclose(g, w, rel_tol=1e-9, abs_tol=1e-300) for g, w in zip(got, want))
+    return got == want
+
+
+def _check_image(p, group, name: str, attrs: dict) -> None:
+    """A version-2 sub-lattice's NGFF metadata places it where the bcl attribute says."""
+    try:
+        where = ngff.placement(dict(group[name].attrs), f"{p}/{name}")
+    except ValueError as exc:
+        raise _damaged(p, f"the OME-NGFF metadata of {name!r} is not bcl's ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - zarr raises many kinds for a broken group
+        raise _damaged(p, f"group {name!r} is unreadable ({type(exc).__name__})") from None
+    want = (ngff.LEVEL, tuple(float(h) for h in attrs["spacing"]),
+            sublattice_origin(name, attrs["spacing"], attrs["origin"]), attrs.get("unit"), ())
+    got = (where.path, where.spacing, where.origin, where.unit, where.extra_axes)
+    what = ("dataset path", "scale (x, y, z)", "translation (x, y, z)", "unit", "extra axes")
+    diff = "; ".join(f"{w} {g!r}, but the bcl attribute gives {v!r}"
+                     for w, g, v in zip(what, got, want) if not _same(g, v))
+    if diff:
+        raise _damaged(p, f"sub-lattice {name!r} disagrees with the root attributes: its "
+                          f"OME-NGFF {diff}")
+
+
+@dataclass
+class BCCFile:
+    """A volume file opened and checked without reading its samples: the bcl attribute, the
+    lattice, the shape (nz, ny, nx) and each sub-lattice's zarr array, in order a, b."""
+
+    path: Path
+    attrs: dict
+    lattice: str
+    shape: tuple[int, int, int]
+    arrays: dict[str, Any]
+
+    @property
+    def version(self) -> int:
+        return self.attrs["version"]
+
+
+def open_file(path: str | os.PathLike) -> BCCFile:
+    """Open a volume file of either version and check its metadata (module docstring); the
+    samples stay on disk (zarr arrays), for `load` or a lazy viewer to read."""
+    group, attrs = read_attrs(path)
+    lattice, shape = check_attrs(path, attrs)
+    names = ("a", "b") if lattice == "bcc" else ("a",)
+    arrays = {name: _array(path, group, array_path(attrs["version"], name), shape)
+              for name in names}
+    if attrs["version"] >= 2:
+        for name in names:
+            _check_image(path, group, name, attrs)
+    sums = attrs.get("checksums") or {}
+    if not isinstance(sums, dict):
+        raise _damaged(path, f"checksums {sums!r} in its bcl attribute")
+    return BCCFile(Path(path), attrs, lattice, shape, arrays)
+
+
+def _check_chunks(p, arr) -> None:
     """Every chunk file of the array exists (bcl writes them all, `every_chunk`)."""
-    stored, chunks = tuple(arr.shape), tuple(arr.chunks)
+    stored, chunks, name = tuple(arr.shape), tuple(arr.chunks), arr.path
     grid = [range(-(-n // c)) for n, c in zip(stored, chunks)]
     encode = arr.metadata.encode_chunk_key
     missing = [key for k in grid[0] for j in grid[1] for i in grid[2]
@@ -280,58 +382,55 @@ def _check_chunks(p, arr, name: str) -> None:
                           f"({shown})")
 
 
-def _read(p, arr, name: str, want: str | None) -> np.ndarray:
-    """The whole array, read one slab of chunks at a time; a chunk that does not decode and a
-    checksum that differs are errors naming the array."""
-    out = np.empty(arr.shape, dtype=np.float32)
+def read_slabs(f: BCCFile, name: str) -> Iterator[tuple[int, np.ndarray]]:
+    """(z, slab) of sub-lattice `name`, one slab of chunks at a time, after checking that
+    every chunk file exists; a chunk that does not decode, and at the end a checksum that
+    differs from the recorded one, are errors naming the array."""
+    arr = f.arrays[name]
+    _check_chunks(f.path, arr)
     step = arr.chunks[0]
     crc = 0
     for z in range(0, arr.shape[0], step):
         try:
-            out[z:z + step] = arr[z:z + step]
+            slab = np.asarray(arr[z:z + step], dtype=np.float32)
         except Exception as exc:  # noqa: BLE001 - a codec error, a short chunk, garbage
-            raise _damaged(p, f"a chunk of array {name!r} at z {z}..{min(z + step, arr.shape[0])}"
-                              f" does not decode ({type(exc).__name__}: "
-                              f"{' '.join(str(exc).split())[:120]})") from None
-        crc = zlib.crc32(out[z:z + step].astype("<f4", copy=False).data, crc)
+            raise _damaged(f.path, f"a chunk of array {arr.path!r} at z "
+                                   f"{z}..{min(z + step, arr.shape[0])} does not decode "
+                                   f"({type(exc).__name__}: "
+                                   f"{' '.join(str(exc).split())[:120]})") from None
+        crc = zlib.crc32(slab.astype("<f4", copy=False).data, crc)
+        yield z, slab
+    want = (f.attrs.get("checksums") or {}).get(name)
     if want is not None and f"{crc:08x}" != want:
-        raise _damaged(p, f"array {name!r} has CRC-32 {crc:08x}, but {want} was recorded when "
-                          f"it was written")
-    return owned(out)
+        raise _damaged(f.path, f"array {arr.path!r} has CRC-32 {crc:08x}, but {want} was "
+                               f"recorded when it was written")
 
 
 def load(path: str | os.PathLike) -> Volume:
-    """Read a volume file written by `save` or `bcl convert` into memory, after checking it
-    (module docstring): a damaged file is one ValueError naming what is wrong."""
+    """Read a volume file (either version) written by `save`, `bcl convert` or `bcl upgrade`
+    into memory, after checking it (module docstring): a damaged file is one ValueError
+    naming what is wrong."""
     from ..conversion.pipeline import available_memory
 
-    group, attrs = read_attrs(path)
-    lattice, shape = check_attrs(path, attrs)
-    sig = attrs.get("signal")
-    signal = MarschnerLobb(sig["fm"], sig["alpha"]) if sig else None
-    content = attrs.get("content", "samples")
-    coefficients_for = attrs.get("coefficients_for")
-    if content not in ("samples", "coefficients") or (content == "coefficients") != bool(
-            coefficients_for):
-        raise ValueError(f"{path}: inconsistent content {content!r} / coefficients_for "
-                         f"{coefficients_for!r} in its bcl attribute; the file is damaged")
-    names = ("a", "b") if lattice == "bcc" else ("a",)
-    arrays = [_array(path, group, name, shape) for name in names]
-    need = len(names) * 4 * math.prod(shape)   # the samples, read into the volume's own arrays
+    f = open_file(path)
+    attrs, shape, lattice = f.attrs, f.shape, f.lattice
+    need = len(f.arrays) * 4 * math.prod(shape)  # the samples, read into the volume's own arrays
     have = available_memory()
     if need > have:
         raise ValueError(f"{path}: loading its {' x '.join(map(str, shape[::-1]))} "
                          f"{lattice.upper()} volume needs about {need / 2**30:.1f} GiB of memory, "
                          f"{have / 2**30:.1f} GiB is available; use a smaller volume (or bcl "
                          f"convert --out-of-core for conversions)")
-    for name, arr in zip(names, arrays):
-        _check_chunks(path, arr, name)
-    sums = attrs.get("checksums") or {}
-    if not isinstance(sums, dict):
-        raise _damaged(path, f"checksums {sums!r} in its bcl attribute")
-    planes = [_read(path, arr, name, sums.get(name)) for name, arr in zip(names, arrays)]
-    kw = dict(spacing=attrs["spacing"], origin=attrs["origin"], signal=signal,
-              coefficients_for=coefficients_for)
+    planes = []
+    for name in f.arrays:
+        out = np.empty(shape, dtype=np.float32)
+        for z, slab in read_slabs(f, name):
+            out[z:z + len(slab)] = slab
+        planes.append(owned(out))
+    sig = attrs.get("signal")
+    kw = dict(spacing=attrs["spacing"], origin=attrs["origin"],
+              signal=MarschnerLobb(sig["fm"], sig["alpha"]) if sig else None,
+              coefficients_for=attrs.get("coefficients_for"))
     try:
         vol = BCCVolume(*planes, **kw) if lattice == "bcc" else CCVolume(*planes, **kw)
     except (ValueError, TypeError) as exc:

@@ -1,6 +1,7 @@
 """Read CC scans into (data[z, y, x], spacing (x, y, z), origin (x, y, z), source) with the
-field's own libraries: pynrrd, nibabel, pydicom, tifffile, numpy. The grid is kept as it is;
-per-axis spacing is carried. Raw and .npy inputs are memory-mapped (out-of-core friendly).
+field's own libraries: pynrrd, nibabel, pydicom, tifffile, zarr (OME-Zarr), numpy. The grid is
+kept as it is; per-axis spacing is carried. Raw and .npy inputs are memory-mapped and
+OME-Zarr arrays read chunk by chunk (out-of-core friendly).
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ class Scan:
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     source: dict = field(default_factory=dict)
+    unit: str | None = None     # the length unit of spacing and origin, where the file says
 
 
 def _check_3d(data: Any, path: Path) -> Any:
@@ -195,6 +197,65 @@ def read_tiff(path: Path) -> Scan:
     return Scan(data, source={"format": "tiff"})
 
 
+class _Leading:
+    """A zarr array seen without its leading length-1 axes (an OME-Zarr image's time and
+    channel), still read only where indexed, so out-of-core conversion reads it chunk by
+    chunk."""
+
+    def __init__(self, array: Any, lead: int) -> None:
+        self.array, self.lead = array, lead
+        self.shape, self.dtype = tuple(array.shape[lead:]), array.dtype
+        self.ndim = len(self.shape)
+
+    def __getitem__(self, index) -> np.ndarray:
+        index = index if isinstance(index, tuple) else (index,)
+        return np.asarray(self.array[(0,) * self.lead + index])
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        return self[...] if dtype is None else self[...].astype(dtype)
+
+
+def is_zarr_group(path: Path) -> bool:
+    """A zarr v3 (zarr.json) or v2 (.zgroup) group folder."""
+    return path.is_dir() and ((path / "zarr.json").is_file() or (path / ".zgroup").is_file())
+
+
+def read_ome_zarr(path: Path) -> Scan:
+    """An OME-Zarr (NGFF 0.4 or 0.5) image: its first, finest dataset, placed by its scale
+    and translation (bcl/files/ngff.py says what is refused); length-1 time and channel
+    axes are dropped."""
+    import zarr
+
+    from .ngff import placement
+
+    try:
+        group = zarr.open_group(str(path), mode="r")
+        attrs = group.attrs.asdict()
+    except Exception as exc:  # noqa: BLE001 - zarr raises many kinds for a broken group
+        raise ValueError(f"{path}: cannot read the zarr group ({exc})") from None
+    if "bcl" in attrs:
+        raise ValueError(f"{path} is a BCC file already; bcl convert reads CC scans (open it "
+                         f"with bcl.load, bcl render or bcl view)")
+    where = placement(attrs, str(path))
+    try:
+        array = group[where.path]
+        shape = tuple(array.shape)
+    except Exception:  # noqa: BLE001
+        raise ValueError(f"{path}: dataset {where.path!r} named by its multiscales metadata "
+                         f"is missing or not an array") from None
+    lead = len(where.extra_axes)
+    if len(shape) != lead + 3:
+        raise ValueError(f"{path}: array {where.path!r} has {len(shape)} axes but its metadata "
+                         f"lists {lead + 3}")
+    long = [f"{n!r} ({k})" for n, k in zip(where.extra_axes, shape) if k != 1]
+    if long:
+        raise ValueError(f"{path}: axis {', '.join(long)} is not a space axis and has more than "
+                         f"one entry; bcl converts one 3D volume: write the time point or "
+                         f"channel you want as its own image")
+    return Scan(_Leading(array, lead), where.spacing, where.origin,
+                {"format": "ome-zarr", "dataset": where.path}, where.unit)
+
+
 def _is_dicom_folder(path: Path) -> bool:
     for p in sorted(path.iterdir())[:20]:
         if p.is_file():
@@ -212,13 +273,16 @@ def read_scan(
     endian: str = "little",
     offset: int = 0,
 ) -> Scan:
-    """Read any supported scan; the format is taken from the extension (a folder: DICOM
-    series or TIFF slices). Unknown extensions are raw and need `shape` and `dtype`."""
+    """Read any supported scan; the format is taken from the extension (a folder: an
+    OME-Zarr image if it is a zarr group, else a DICOM series or TIFF slices). Unknown
+    extensions are raw and need `shape` and `dtype`."""
     p = Path(path)
     if not p.exists():
         raise ValueError(f"no such input: {p}")
     name = p.name.lower()
-    if p.is_dir():
+    if is_zarr_group(p):
+        scan = read_ome_zarr(p)
+    elif p.is_dir():
         scan = read_dicom(p) if _is_dicom_folder(p) else read_tiff(p)
     elif name.endswith((".nrrd", ".nhdr")):
         scan = read_nrrd(p)

@@ -33,7 +33,7 @@ def bcl_attr(change):
 
 
 def first_chunk(f: Path, name: str = "a") -> Path:
-    return f / name / "c" / "0" / "0" / "0"
+    return f / name / "0" / "c" / "0" / "0" / "0"
 
 
 def truncate(f):
@@ -52,7 +52,7 @@ def empty(f):
 
 def other_values(f):
     """A valid chunk holding other numbers: only the checksum can tell."""
-    arr = zarr.open_group(str(f), mode="r+")["b"]
+    arr = zarr.open_group(str(f), mode="r+")["b/0"]
     arr[0:1] = arr[0:1] + 1
 
 
@@ -60,18 +60,19 @@ def huge(f):
     n = [100_000, 100_000, 100_000]
     bcl_attr(lambda a: a.update(shape=n))(f)
     for name in "ab":
-        edit_json(f / name / "zarr.json", lambda m: m.update(shape=n))
+        edit_json(f / name / "0" / "zarr.json", lambda m: m.update(shape=n))
 
 
 def chunk_shape_zero(f):
-    edit_json(f / "a" / "zarr.json", lambda m: m["chunk_grid"]["configuration"].update(
+    edit_json(f / "a" / "0" / "zarr.json", lambda m: m["chunk_grid"]["configuration"].update(
         chunk_shape=[0, 5, 6]))
 
 
 DAMAGE = {
-    "missing chunk": (lambda f: first_chunk(f).unlink(), "1 of 2 chunk files of array 'a'"),
-    "missing b/c": (lambda f: shutil.rmtree(f / "b" / "c"), "2 of 2 chunk files of array 'b'"),
-    "missing b": (lambda f: shutil.rmtree(f / "b"), "array 'b' is missing"),
+    "missing chunk": (lambda f: first_chunk(f).unlink(), "1 of 2 chunk files of array 'a/0'"),
+    "missing b/c": (lambda f: shutil.rmtree(f / "b" / "0" / "c"),
+                    "2 of 2 chunk files of array 'b/0'"),
+    "missing b": (lambda f: shutil.rmtree(f / "b"), "array 'b/0' is missing"),
     "lattice fcc": (bcl_attr(lambda a: a.update(lattice="fcc")), "lattice 'fcc'"),
     "wrong shape": (bcl_attr(lambda a: a.update(shape=[70, 5, 7])), "has shape [70, 5, 6]"),
     "truncated chunk": (truncate, "does not decode"),
@@ -85,7 +86,7 @@ DAMAGE = {
     "bad signal": (bcl_attr(lambda a: a.update(signal={"name": "marschner_lobb"})), "signal"),
     "signal a string": (bcl_attr(lambda a: a.update(signal="ml")), "signal 'ml'"),
     "version string": (bcl_attr(lambda a: a.update(version="2")), "whole number"),
-    "chunk shape 0": (chunk_shape_zero, "array 'a'"),
+    "chunk shape 0": (chunk_shape_zero, "array 'a/0'"),
     "huge shape": (huge, "GiB of memory"),
     "float64 array": (None, "holds float64"),
 }
@@ -95,9 +96,9 @@ DAMAGE = {
 def test_damaged_file_is_one_clear_error(kind, good, tmp_path, capsys):
     damage, words = DAMAGE[kind]
     if damage is None:      # an array of the wrong type, made by zarr itself
-        group = zarr.open_group(str(good), mode="r+")
-        del group["a"]
-        group.create_array("a", data=A.astype(np.float64), chunks=(64, 5, 6))
+        group = zarr.open_group(str(good), mode="r+")["a"]
+        del group["0"]
+        group.create_array("0", data=A.astype(np.float64), chunks=(64, 5, 6))
     else:
         damage(good)
     with pytest.raises(ValueError, match="damaged|memory|version") as err:
@@ -117,7 +118,7 @@ def test_every_chunk_is_written_even_all_zero_ones(tmp_path):
     zeros = np.zeros((70, 5, 6), np.float32)
     f = bcl.save(bcl.BCCVolume(zeros, zeros), tmp_path / "z.bcc.zarr")
     assert sorted(p.relative_to(f).as_posix() for p in f.rglob("c/*/*/*")) == [
-        "a/c/0/0/0", "a/c/1/0/0", "b/c/0/0/0", "b/c/1/0/0"]
+        "a/0/c/0/0/0", "a/0/c/1/0/0", "b/0/c/0/0/0", "b/0/c/1/0/0"]
     assert bcl.load(f).value_range == (0.0, 0.0)
 
 

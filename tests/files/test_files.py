@@ -128,7 +128,7 @@ def test_bcc_file_round_trip_is_lossless_and_readable_by_zarr(tmp_path):
     attrs = group.attrs["bcl"]
     assert attrs["lattice"] == "bcc" and attrs["shape"] == [4, 5, 6]
     assert attrs["spacing"] == [0.5, 1.0, 2.0] and attrs["source"] == {"note": "test"}
-    assert np.array_equal(group["b"][:], vol.b)
+    assert np.array_equal(group["b/0"][:], vol.b)                 # version 2: b/0
     cc = bcl.CCVolume(vol.a, spacing=2)
     assert np.array_equal(bcl.load(bcl.save(cc, tmp_path / "c.zarr")).a, cc.a)
     ml = bcl.datasets.marschner_lobb(8)
