@@ -18,8 +18,12 @@ setup(
                       "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1",
                       "scikit-image>=0.21", "matplotlib>=3.7"],
     extras_require={
+        # the OME-Zarr interoperability tests: ome-zarr and ome-zarr-models open the files,
+        # ngff-zarr ships the NGFF 0.5 JSON schemas (used offline with jsonschema) and writes
+        # third-party inputs; npe2 validates the napari manifest and calls the reader
         "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6",
-                 "hypothesis>=6.80"],
+                 "hypothesis>=6.80", "ome-zarr>=0.12", "ome-zarr-models>=1.0",
+                 "ngff-zarr>=0.50", "jsonschema>=4.18", "npe2>=0.7"],
         "bench": ["scipy>=1.10"],
         # bcl view and its tests: the server, and a browser driver for the real-browser test
         # (it drives Debian's chromium; Playwright's own browser download is not needed)

@@ -68,6 +68,16 @@ def chunk_shape_zero(f):
         chunk_shape=[0, 5, 6]))
 
 
+def ngff(name: str, change):
+    """Edit the OME-NGFF multiscales entry of sub-lattice `name` (version 2)."""
+    return lambda f: edit_json(f / name / "zarr.json",
+                               lambda m: change(m["attributes"]["ome"]["multiscales"]))
+
+
+def transforms(ms):
+    return ms[0]["datasets"][0]["coordinateTransformations"]
+
+
 DAMAGE = {
     "missing chunk": (lambda f: first_chunk(f).unlink(), "1 of 2 chunk files of array 'a/0'"),
     "missing b/c": (lambda f: shutil.rmtree(f / "b" / "0" / "c"),
@@ -89,6 +99,21 @@ DAMAGE = {
     "chunk shape 0": (chunk_shape_zero, "array 'a/0'"),
     "huge shape": (huge, "GiB of memory"),
     "float64 array": (None, "holds float64"),
+    # version 2: each sub-lattice's NGFF metadata must place it where the root says
+    "b not shifted": (ngff("b", lambda ms: transforms(ms)[1].update(translation=[0, 0, 0])),
+                      "sub-lattice 'b' disagrees with the root attributes: its OME-NGFF "
+                      "translation (x, y, z) (0.0, 0.0, 0.0), but the bcl attribute gives "
+                      "(0.25, 0.25, 0.25)"),
+    "a scale": (ngff("a", lambda ms: transforms(ms)[0].update(scale=[1, 1, 1])),
+                "scale (x, y, z) (1.0, 1.0, 1.0), but the bcl attribute gives (0.5, 0.5, 0.5)"),
+    "a unit": (ngff("a", lambda ms: [ax.update(unit="meter") for ax in ms[0]["axes"]]),
+               "unit 'meter', but the bcl attribute gives None"),
+    "a rotated": (ngff("a", lambda ms: transforms(ms).append({"type": "rotation"})),
+                  "coordinate transformation 'rotation' is not supported"),
+    "two multiscales": (ngff("b", lambda ms: ms.append(dict(ms[0], name="copy"))),
+                        "holds 2 multiscales images ('b', 'copy')"),
+    "no ome": (lambda f: edit_json(f / "a" / "zarr.json", lambda m: m["attributes"].pop("ome")),
+               "not an OME-NGFF image"),
 }
 
 
