@@ -11,12 +11,12 @@ import zarr
 from ome_zarr.io import parse_url
 from ome_zarr.reader import Reader
 from ome_zarr_models.v05.image import Image
-from support.ngff import validator
-from support.v1file import crc, write_v1
 
 import bcl
 import bcl.cli
 import bcl.files.upgrade
+from support.ngff import validator
+from support.v1file import crc, write_v1
 
 RNG = np.random.default_rng(14)
 SHAPE = (4, 5, 6)                         # (nz, ny, nx)
