@@ -12,7 +12,7 @@ setup(
     package_dir={"bcl.cl": "cl", "bcl.data": "data"},
     package_data={"bcl.cl": ["*.h", "*.cl", "*/*.h", "*/*.cl"],
                   "bcl.data": ["*.md", "*.txt", "stent.bcc.zarr/**/*"],
-                  "bcl.viewer": ["static/*"]},
+                  "bcl.viewer": ["static/*"], "bcl.napari": ["napari.yaml"]},
     install_requires=["numpy>=1.24", "scipy>=1.10", "pyopencl>=2023.1", "OpenImageIO>=2.5",
                       "zarr>=3.0", "dask[array]>=2024.1", "distributed>=2024.1", "tqdm>=4.60",
                       "pynrrd>=1.0", "nibabel>=5.0", "pydicom>=2.4", "tifffile>=2023.1",
@@ -28,6 +28,10 @@ setup(
         # bcl view and its tests: the server, and a browser driver for the real-browser test
         # (it drives Debian's chromium; Playwright's own browser download is not needed)
         "viewer": ["aiohttp>=3.9", "playwright>=1.40"],
+        # the napari reader plugin (bcl/napari/; napari finds it through the entry point);
+        # napari needs a Qt binding of your choice to show a window (e.g. napari[pyqt6])
+        "napari": ["napari>=0.9", "npe2>=0.7"],
     },
-    entry_points={"console_scripts": ["bcl=bcl.cli:main"]},
+    entry_points={"console_scripts": ["bcl=bcl.cli:main"],
+                  "napari.manifest": ["bcl = bcl.napari:napari.yaml"]},
 )

@@ -1,0 +1,45 @@
+"""Open a BCC file in napari as image layers `a` and `b`, each placed by its own scale and
+translate (napari's axis order is z, y, x), so that the two interleaved sub-lattices line up
+in world space; `b` sits half a cell on. The samples stay in the file (zarr arrays, read
+where napari looks); the metadata is checked as `bcl.load` checks it."""
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+LayerData = tuple[Any, dict[str, Any], str]
+
+
+def get_reader(path: str | list[str]) -> Callable[[str | list[str]], list[LayerData]] | None:
+    """The reader for a BCC file (a folder whose zarr.json carries bcl's attribute), or None
+    so napari asks its other readers."""
+    if isinstance(path, list):
+        if len(path) != 1:
+            return None
+        path = path[0]
+    p = Path(path)
+    try:
+        text = (p / "zarr.json").read_text()
+    except OSError:
+        return None
+    return read_bcc if '"bcl"' in text else None
+
+
+def read_bcc(path: str | list[str]) -> list[LayerData]:
+    """One image layer per sub-lattice, in napari's (data, kwargs, "image") form."""
+    from ..files.bccfile import open_file, sublattice_origin
+
+    f = open_file(path[0] if isinstance(path, list) else path)
+    spacing, origin = f.attrs["spacing"], f.attrs["origin"]
+    what = f.attrs.get("coefficients_for")
+    layers = []
+    for name, array in f.arrays.items():
+        meta = {"bcl": f.attrs, "sublattice": name, "path": str(f.path)}
+        layers.append((array, {
+            "name": f"{name} (coefficients for {what})" if what else name,
+            "scale": tuple(float(h) for h in spacing)[::-1],
+            "translate": sublattice_origin(name, spacing, origin)[::-1],
+            "units": (f.attrs.get("unit") or "pixel",) * 3,
+            "metadata": meta}, "image"))
+    return layers
