@@ -9,13 +9,15 @@ from . import args as shared
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "convert",
-        help="convert a CC scan (raw, .dat, NRRD, NIfTI, DICOM, TIFF, .npy) to a BCC file",
+        help="convert a CC scan (raw, .dat, NRRD, NIfTI, DICOM, TIFF, .npy, OME-Zarr) to a "
+             "BCC file",
         description="Bring a CC scan onto the BCC lattice by frequency-domain upsampling (a = the "
         "scan, b = its band-limited interpolation at the cell centres) or resampling "
         "(about 29% fewer samples), and write a BCC file (a zarr folder). The input is "
         "never modified; OUTPUT is written under a temporary name and renamed at the end.",
     )
-    p.add_argument("input", help="scan file or folder (DICOM series, TIFF slices)")
+    p.add_argument("input", help="scan file or folder (DICOM series, TIFF slices, an "
+                                 "OME-Zarr image group)")
     p.add_argument("output", help="BCC file to write, e.g. scan.bcc.zarr")
     p.add_argument(
         "--method",
