@@ -9,13 +9,15 @@ from . import args as shared
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "convert",
-        help="convert a CC scan (raw, .dat, NRRD, NIfTI, DICOM, TIFF, .npy) to a BCC file",
+        help="convert a CC scan (raw, .dat, NRRD, NIfTI, DICOM, TIFF, .npy, OME-Zarr) to a "
+             "BCC file",
         description="Bring a CC scan onto the BCC lattice by frequency-domain upsampling (a = the "
         "scan, b = its band-limited interpolation at the cell centres) or resampling "
         "(about 29% fewer samples), and write a BCC file (a zarr folder). The input is "
         "never modified; OUTPUT is written under a temporary name and renamed at the end.",
     )
-    p.add_argument("input", help="scan file or folder (DICOM series, TIFF slices)")
+    p.add_argument("input", help="scan file or folder (DICOM series, TIFF slices, an "
+                                 "OME-Zarr image group)")
     p.add_argument("output", help="BCC file to write, e.g. scan.bcc.zarr")
     p.add_argument(
         "--method",
@@ -30,6 +32,9 @@ def add_parser(sub) -> None:
         default="mirror",
         help="mirror: symmetric extension, no ringing at borders (default); periodic: plain DFT",
     )
+    p.add_argument("--series", metavar="UID",
+                   help="DICOM only: the SeriesInstanceUID to read from a folder holding "
+                        "several series (the error listing them names each)")
     p.add_argument("--shape", type=shared.shape, help="raw only: XxYxZ samples, x fastest")
     p.add_argument(
         "--dtype", help="raw only: uint8, int8, uint16, int16, uint32, int32, float32, float64"
@@ -100,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         progress=shared.show_progress(args),
         prefilter=args.prefilter,
         prefilter_method=args.prefilter_method,
+        series=args.series,
     )
     print(f"wrote {out}")
     return 0

@@ -2,6 +2,7 @@
 resample, write atomically. Used by `bcl convert` and callable from Python."""
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -10,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..files.atomic import atomic_directory, deferred_interrupt
-from ..files.bccfile import check_output, check_replaceable, checksum, create_group, describe, save
+from ..files.bccfile import check_output, check_replaceable, checksum, create_file, describe, save
 from ..files.readers import Scan, read_scan
 from ..lattice.volume import BCCVolume, CCVolume, owned
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
@@ -70,8 +71,8 @@ def make_isotropic(scan: Scan, boundary: str) -> Scan:
         ratio = hmin / h[axis_xyz]              # new step in old index units
         count = int(np.floor((n - 1) / ratio + 1e-9)) + 1
         data = resample_axis(data, axis, np.arange(count) * ratio, boundary)
-    return Scan(np.ascontiguousarray(data), (hmin,) * 3, scan.origin,
-                {**scan.source, "isotropic_from": list(scan.spacing)})
+    return dataclasses.replace(scan, data=np.ascontiguousarray(data), spacing=(hmin,) * 3,
+                               source={**scan.source, "isotropic_from": list(scan.spacing)})
 
 
 def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str = "upsample",
@@ -82,7 +83,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             out_of_core: bool | None = None, chunk: int = 64,
             client: Any = None, force: bool = False, progress: bool = False,
             source: dict | None = None, prefilter: str | None = None,
-            prefilter_method: str = "interpolating") -> Path:
+            prefilter_method: str = "interpolating", series: str | None = None) -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
@@ -90,7 +91,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     output is written under a temporary name and renamed at the end. `source` adds
     provenance to the file's `source` attribute. `prefilter` (a filter spec) stores the
     coefficients of that filter instead of the samples (bcl.prefilter, in memory), marked as
-    such in the file."""
+    such in the file. `series` picks one SeriesInstanceUID of a DICOM folder holding several.
+    A scan's scanner space and direction matrix (NRRD, NIfTI, DICOM) go into the file."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
     if prefilter is not None:
@@ -101,7 +103,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
                              "--out-of-core (convert first, then prefilter a smaller volume)")
     check_boundary(boundary)
     out = check_output(output, force, inputs=(input,))
-    scan = read_scan(input, shape, dtype, endian, offset)
+    scan = read_scan(input, shape, dtype, endian, offset, series)
     if spacing is not None:
         scan.spacing = tuple(float(v) for v in spacing)
     if origin is not None:
@@ -124,13 +126,15 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
               "out_of_core": bool(dask_mode), **(source or {})}
     if dask_mode:
         from .outofcore import upsample_into
-        attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source)
+        attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source,
+                         unit=scan.unit, space=scan.space, direction=scan.direction)
         with atomic_directory(out, check_replaceable if force else None) as tmp:
-            group = create_group(tmp, attrs, ("a", "b"), chunk)
-            upsample_into(scan.data, group, tmp, boundary, chunk, client, progress)
+            group, arrays = create_file(tmp, attrs, ("a", "b"), chunk)
+            upsample_into(scan.data, arrays["a"], arrays["b"], tmp, boundary, chunk, client,
+                          progress)
             # the CRC-32s of what is now on disk (one read of the output), for load to verify
-            attrs["checksums"] = {name: checksum(group[name], group[name].chunks[0])
-                                  for name in ("a", "b")}
+            attrs["checksums"] = {name: checksum(arr, arr.chunks[0])
+                                  for name, arr in arrays.items()}
             with deferred_interrupt():
                 group.attrs["bcl"] = attrs
         return out
@@ -145,5 +149,6 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         vol = make_coefficients(vol, prefilter, prefilter_method)
         source = {**source, "prefilter": {"filter": vol.coefficients_for,
                                           "method": prefilter_method}}
-    return save(vol, out, source=source, force=force)
+    vol.space, vol.direction = scan.space, scan.direction
+    return save(vol, out, source=source, force=force, unit=scan.unit)
 

@@ -1,6 +1,9 @@
 """Read CC scans into (data[z, y, x], spacing (x, y, z), origin (x, y, z), source) with the
-field's own libraries: pynrrd, nibabel, pydicom, tifffile, numpy. The grid is kept as it is;
-per-axis spacing is carried. Raw and .npy inputs are memory-mapped (out-of-core friendly).
+field's own libraries: pynrrd, nibabel, pydicom, tifffile, zarr (OME-Zarr), numpy. The grid is
+kept as it is; per-axis spacing is carried. Raw and .npy inputs are memory-mapped and
+OME-Zarr arrays read chunk by chunk (out-of-core friendly). Formats that carry an
+orientation (NRRD, NIfTI, DICOM) are reordered onto the world axes of their scanner space
+(`orientation.orient`), and the Scan keeps that space and the file's direction matrix.
 """
 from __future__ import annotations
 
@@ -11,17 +14,34 @@ from typing import Any
 
 import numpy as np
 
+from .orientation import as_rows, orient, split_steps
+
 RAW_DTYPES = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64")
 
 
 @dataclass
 class Scan:
-    """A CC scan as read: data indexed [z, y, x] (possibly a read-only memmap)."""
+    """A CC scan as read: data indexed [z, y, x] (possibly a read-only memmap or a view of
+    one) along the world axes. `space` ("LPS", "RAS" or "unknown") and `direction` (the
+    file's 3x3 direction matrix, rows; column c the world direction of the file's index axis
+    c) are None where the format has no orientation."""
 
     data: Any
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     source: dict = field(default_factory=dict)
+    space: str | None = None
+    direction: tuple[tuple[float, float, float], ...] | None = None
+    unit: str | None = None     # the length unit of spacing and origin, where the file says
+
+
+def oriented_scan(data: Any, spacing, origin, direction, space: str, path: Path,
+                  source: dict) -> Scan:
+    """The Scan of a file that gives its orientation: data [k, j, i] with `spacing` along its
+    index axes, `origin` and `direction` as in the file (orientation module docstring)."""
+    placed = orient(data, spacing, origin, direction, str(path))
+    rows = tuple(tuple(row) for row in as_rows(direction))
+    return Scan(placed.data, placed.spacing, placed.origin, source, space, rows)
 
 
 def _check_3d(data: Any, path: Path) -> Any:
@@ -81,99 +101,77 @@ def read_dat(path: Path) -> Scan:
 
 
 def read_npy(path: Path) -> Scan:
+    if path.stat().st_size == 0:
+        raise ValueError(f"{path}: an empty file (0 bytes), not a .npy array; save the volume "
+                         f"again with numpy.save")
     try:
         data = np.load(path, mmap_mode="r", allow_pickle=False)
-    except ValueError as exc:
+    except (ValueError, EOFError, OSError) as exc:
         raise ValueError(f"{path}: not a readable .npy file ({exc})") from None
     return Scan(data, source={"format": "npy"})
 
 
+NRRD_SPACES = {"left-posterior-superior": "LPS", "lps": "LPS",
+               "right-anterior-superior": "RAS", "ras": "RAS"}
+
+
 def read_nrrd(path: Path) -> Scan:
+    """Spacing and orientation from `space directions` (rows: the index axes' world steps)
+    and `space origin`; `spacings` alone gives an unoriented grid."""
     import nrrd
 
     try:
         data, header = nrrd.read(str(path), index_order="C")
     except Exception as exc:  # noqa: BLE001 - pynrrd raises several kinds for bad headers
         raise ValueError(f"{path}: cannot read NRRD ({exc})") from None
-    _check_3d(data, path)
+    data = _check_3d(data, path)
+    origin = tuple(float(v) for v in header.get("space origin", (0.0, 0.0, 0.0)))
+    source = {"format": "nrrd"}
+    if "space directions" in header:
+        dirs = np.asarray(header["space directions"], dtype=float)
+        steps = dirs[~np.all(np.isnan(dirs), axis=1)] if dirs.ndim == 2 else dirs  # 'none' axes
+        direction, spacing = split_steps(steps.T, f"{path}: space directions")
+        space = NRRD_SPACES.get(str(header.get("space", "")).lower(), "unknown")
+        return oriented_scan(data, spacing, origin, direction, space, path, source)
     spacing = (1.0, 1.0, 1.0)
     if "spacings" in header:
         spacing = tuple(float(s) for s in header["spacings"])
-    elif "space directions" in header:
-        dirs = np.asarray(header["space directions"], dtype=float)
-        spacing = tuple(float(np.linalg.norm(d)) for d in dirs)
-    origin = tuple(float(v) for v in header.get("space origin", (0.0, 0.0, 0.0)))
-    return Scan(data, spacing, origin, {"format": "nrrd"})
+    return Scan(data, spacing, origin, source)
 
 
 def read_nifti(path: Path) -> Scan:
+    """The sform where its code is set, else the qform where its code is set (both in RAS);
+    with neither, the voxel sizes alone and no orientation."""
     import nibabel as nib
 
     try:
         img = nib.load(str(path))
         data = np.asanyarray(img.dataobj)
+        sform, scode = img.header.get_sform(coded=True)
+        qform, qcode = img.header.get_qform(coded=True)
     except Exception as exc:  # noqa: BLE001
         raise ValueError(f"{path}: cannot read NIfTI ({exc})") from None
-    _check_3d(data, path)
-    zooms = img.header.get_zooms()[:3]
-    # NIfTI indexes [x, y, z]; bcl's arrays are [z, y, x]
-    return Scan(np.ascontiguousarray(np.transpose(np.asarray(data), (2, 1, 0))),
-                tuple(float(z) for z in zooms), source={"format": "nifti"})
+    # NIfTI indexes [i, j, k], i fastest; bcl's arrays are [k, j, i] (a view, no copy)
+    data = np.transpose(_check_3d(data, path), (2, 1, 0))
+    source = {"format": "nifti"}
+    affine = sform if scode else qform if qcode else None
+    if affine is None:
+        zooms = img.header.get_zooms()[:3]
+        return Scan(data, tuple(float(z) for z in zooms), source=source)
+    source["affine"] = "sform" if scode else "qform"
+    direction, spacing = split_steps(affine[:3, :3], f"{path}: {source['affine']}")
+    return oriented_scan(data, spacing, affine[:3, 3], direction, "RAS", path, source)
 
 
-def _dicom_pixels(ds) -> np.ndarray:
-    px = ds.pixel_array.astype(np.float32)
-    slope = float(getattr(ds, "RescaleSlope", 1.0))
-    intercept = float(getattr(ds, "RescaleIntercept", 0.0))
-    return px * slope + intercept
+def read_dicom(path: Path, series: str | None = None) -> Scan:
+    """A folder holding one DICOM series (or `series`, a SeriesInstanceUID, of several) or
+    one multi-frame file, placed in the patient (LPS) by its geometry (bcl/files/dicom.py);
+    rescale slope and intercept applied."""
+    from .dicom import read_series
 
-
-def read_dicom(path: Path) -> Scan:
-    """A folder of single-frame slices (sorted by position along the slice normal) or one
-    multi-frame file; rescale slope and intercept applied."""
-    import pydicom
-
-    files = sorted(p for p in path.iterdir() if p.is_file()) if path.is_dir() else [path]
-    slices = []
-    for f in files:
-        try:
-            ds = pydicom.dcmread(str(f))
-        except Exception:  # noqa: BLE001 - not DICOM: skip it in a folder
-            if not path.is_dir():
-                raise ValueError(f"{f}: not a readable DICOM file") from None
-            continue
-        if "PixelData" in ds:
-            slices.append(ds)
-    if not slices:
-        raise ValueError(f"{path}: no DICOM images found")
-    first = slices[0]
-    row, col = (float(v) for v in getattr(first, "PixelSpacing", (1.0, 1.0)))
-    if len(slices) == 1:
-        data = _dicom_pixels(first)
-        if data.ndim != 3:
-            raise ValueError(f"{path}: one single-frame DICOM image is 2D; "
-                             f"give the folder of the series")
-        dz = float(getattr(first, "SpacingBetweenSlices", getattr(first, "SliceThickness", 1.0)))
-    else:
-        orient = np.asarray(getattr(first, "ImageOrientationPatient", (1, 0, 0, 0, 1, 0)), float)
-        normal = np.cross(orient[:3], orient[3:])
-        pos = [
-            float(np.dot(normal, getattr(s, "ImagePositionPatient", (0, 0, i))))
-            for i, s in enumerate(slices)
-        ]
-        order = np.argsort(pos)
-        slices = [slices[i] for i in order]
-        pos = np.asarray(pos)[order]
-        gaps = np.diff(pos)
-        dz = float(np.median(gaps)) if len(gaps) else 1.0
-        if dz <= 0 or (len(gaps) and np.ptp(gaps) > 0.01 * abs(dz)):
-            raise ValueError(
-                f"{path}: slice positions are not equally spaced "
-                f"(gaps {gaps.min():.4g} to {gaps.max():.4g}); cannot form a grid"
-            )
-        data = np.stack([_dicom_pixels(s) for s in slices])
-    origin = tuple(float(v) for v in getattr(first, "ImagePositionPatient", (0.0, 0.0, 0.0)))
-    return Scan(data, (col, row, dz), origin, {"format": "dicom", "slices": len(slices)})
+    got = read_series(path, series)
+    return oriented_scan(got.data, got.spacing, got.origin, got.direction, "LPS", path,
+                         got.source)
 
 
 def read_tiff(path: Path) -> Scan:
@@ -195,6 +193,65 @@ def read_tiff(path: Path) -> Scan:
     return Scan(data, source={"format": "tiff"})
 
 
+class _Leading:
+    """A zarr array seen without its leading length-1 axes (an OME-Zarr image's time and
+    channel), still read only where indexed, so out-of-core conversion reads it chunk by
+    chunk."""
+
+    def __init__(self, array: Any, lead: int) -> None:
+        self.array, self.lead = array, lead
+        self.shape, self.dtype = tuple(array.shape[lead:]), array.dtype
+        self.ndim = len(self.shape)
+
+    def __getitem__(self, index) -> np.ndarray:
+        index = index if isinstance(index, tuple) else (index,)
+        return np.asarray(self.array[(0,) * self.lead + index])
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        return self[...] if dtype is None else self[...].astype(dtype)
+
+
+def is_zarr_group(path: Path) -> bool:
+    """A zarr v3 (zarr.json) or v2 (.zgroup) group folder."""
+    return path.is_dir() and ((path / "zarr.json").is_file() or (path / ".zgroup").is_file())
+
+
+def read_ome_zarr(path: Path) -> Scan:
+    """An OME-Zarr (NGFF 0.4 or 0.5) image: its first, finest dataset, placed by its scale
+    and translation (bcl/files/ngff.py says what is refused); length-1 time and channel
+    axes are dropped."""
+    import zarr
+
+    from .ngff import placement
+
+    try:
+        group = zarr.open_group(str(path), mode="r")
+        attrs = group.attrs.asdict()
+    except Exception as exc:  # noqa: BLE001 - zarr raises many kinds for a broken group
+        raise ValueError(f"{path}: cannot read the zarr group ({exc})") from None
+    if "bcl" in attrs:
+        raise ValueError(f"{path} is a BCC file already; bcl convert reads CC scans (open it "
+                         f"with bcl.load, bcl render or bcl view)")
+    where = placement(attrs, str(path))
+    try:
+        array = group[where.path]
+        shape = tuple(array.shape)
+    except Exception:  # noqa: BLE001
+        raise ValueError(f"{path}: dataset {where.path!r} named by its multiscales metadata "
+                         f"is missing or not an array") from None
+    lead = len(where.extra_axes)
+    if len(shape) != lead + 3:
+        raise ValueError(f"{path}: array {where.path!r} has {len(shape)} axes but its metadata "
+                         f"lists {lead + 3}")
+    long = [f"{n!r} ({k})" for n, k in zip(where.extra_axes, shape) if k != 1]
+    if long:
+        raise ValueError(f"{path}: axis {', '.join(long)} is not a space axis and has more than "
+                         f"one entry; bcl converts one 3D volume: write the time point or "
+                         f"channel you want as its own image")
+    return Scan(_Leading(array, lead), where.spacing, where.origin,
+                {"format": "ome-zarr", "dataset": where.path}, where.unit)
+
+
 def _is_dicom_folder(path: Path) -> bool:
     for p in sorted(path.iterdir())[:20]:
         if p.is_file():
@@ -211,21 +268,32 @@ def read_scan(
     dtype: str | None = None,
     endian: str = "little",
     offset: int = 0,
+    series: str | None = None,
 ) -> Scan:
-    """Read any supported scan; the format is taken from the extension (a folder: DICOM
-    series or TIFF slices). Unknown extensions are raw and need `shape` and `dtype`."""
+    """Read any supported scan; the format is taken from the extension (a folder: an
+    OME-Zarr image if it is a zarr group, else a DICOM series or TIFF slices). Unknown
+    extensions are raw and need `shape` and `dtype`. `series` picks one SeriesInstanceUID of
+    a DICOM folder holding several."""
     p = Path(path)
     if not p.exists():
         raise ValueError(f"no such input: {p}")
     name = p.name.lower()
-    if p.is_dir():
-        scan = read_dicom(p) if _is_dicom_folder(p) else read_tiff(p)
+    zarr_group = is_zarr_group(p)
+    dicom = not zarr_group and (p.is_dir() and _is_dicom_folder(p) or
+                                not p.is_dir() and name.endswith(".dcm"))
+    if series is not None and not dicom:
+        raise ValueError(f"{p}: --series (series=) picks a DICOM series, and this input is not "
+                         f"DICOM")
+    if zarr_group:
+        scan = read_ome_zarr(p)
+    elif dicom:
+        scan = read_dicom(p, series)
+    elif p.is_dir():
+        scan = read_tiff(p)
     elif name.endswith((".nrrd", ".nhdr")):
         scan = read_nrrd(p)
     elif name.endswith((".nii", ".nii.gz")):
         scan = read_nifti(p)
-    elif name.endswith(".dcm"):
-        scan = read_dicom(p)
     elif name.endswith((".tif", ".tiff")):
         scan = read_tiff(p)
     elif name.endswith(".npy"):
