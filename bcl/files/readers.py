@@ -249,7 +249,7 @@ def read_ome_zarr(path: Path) -> Scan:
                          f"one entry; bcl converts one 3D volume: write the time point or "
                          f"channel you want as its own image")
     return Scan(_Leading(array, lead), where.spacing, where.origin,
-                {"format": "ome-zarr", "dataset": where.path}, where.unit)
+                {"format": "ome-zarr", "dataset": where.path}, unit=where.unit)
 
 
 def _is_dicom_folder(path: Path) -> bool:
