@@ -90,3 +90,14 @@ inline void bcl_gradient_at(BCL_RAY_PARAMS, float x, float y, float z, float *gx
     *gz = BCL_VALUE(x, y, z + d) - BCL_VALUE(x, y, z - d);
 #endif
 }
+
+/* The refinement and gradient functions of a mode that needs neither (dvr, mip): no passes
+ * after the march, no gradient taken. */
+#define BCL_PIECE_WITHOUT_REFINEMENT(MODE)                                                    \
+    inline int bcl_##MODE##_refinements(__constant bcl_view *view) { return 0; }            \
+    inline int bcl_##MODE##_refining(const bcl_##MODE##_state *s, int l) { return 0; }      \
+    inline void bcl_##MODE##_refine(bcl_##MODE##_state *s, int l, const bcl_ray *ray,      \
+                                    int pass, BCL_RAY_PARAMS) {}                            \
+    inline int bcl_##MODE##_gradient(__constant bcl_view *view) { return 0; }              \
+    inline float bcl_##MODE##_gradient_t(bcl_##MODE##_state *s, int l, const bcl_ray *ray, \
+                                         BCL_RAY_PARAMS) { return ray->t0; }

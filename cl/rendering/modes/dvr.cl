@@ -92,14 +92,7 @@ inline int bcl_dvr_pairs(__constant bcl_view *view) {
 #endif
 }
 
-/* Nothing to refine, no gradient after the march. */
-inline int bcl_dvr_refinements(__constant bcl_view *view) { return 0; }
-inline int bcl_dvr_refining(const bcl_dvr_state *s, int l) { return 0; }
-inline void bcl_dvr_refine(bcl_dvr_state *s, int l, const bcl_ray *ray, int pass, BCL_RAY_PARAMS) {}
-inline int bcl_dvr_gradient(__constant bcl_view *view) { return 0; }
-inline float bcl_dvr_gradient_t(bcl_dvr_state *s, int l, const bcl_ray *ray, BCL_RAY_PARAMS) {
-    return ray->t0;
-}
+BCL_PIECE_WITHOUT_REFINEMENT(dvr)
 
 inline float4 bcl_dvr_finish(const bcl_dvr_state *s, int l, const bcl_ray *ray, float gx, float gy,
                              float gz, float nx, float ny, float nz, float *depth,

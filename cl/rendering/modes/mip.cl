@@ -29,14 +29,7 @@ inline int bcl_mip_matters(const bcl_mip_state *s, int l, float lo, float hi, BC
 /* A sample that cannot raise the maximum leaves its segment nothing. */
 inline int bcl_mip_pairs(__constant bcl_view *view) { return 0; }
 
-/* Nothing to refine, no gradient. */
-inline int bcl_mip_refinements(__constant bcl_view *view) { return 0; }
-inline int bcl_mip_refining(const bcl_mip_state *s, int l) { return 0; }
-inline void bcl_mip_refine(bcl_mip_state *s, int l, const bcl_ray *ray, int pass, BCL_RAY_PARAMS) {}
-inline int bcl_mip_gradient(__constant bcl_view *view) { return 0; }
-inline float bcl_mip_gradient_t(bcl_mip_state *s, int l, const bcl_ray *ray, BCL_RAY_PARAMS) {
-    return ray->t0;
-}
+BCL_PIECE_WITHOUT_REFINEMENT(mip)
 
 inline float4 bcl_mip_finish(const bcl_mip_state *s, int l, const bcl_ray *ray, float gx, float gy,
                              float gz, float nx, float ny, float nz, float *depth,
