@@ -178,18 +178,22 @@ def read_tiff(path: Path) -> Scan:
     """A multi-page TIFF or a folder of single-page TIFF slices (sorted by name)."""
     import tifffile
 
+    files = [path]
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in (".tif", ".tiff"))
+        if not files:
+            raise ValueError(f"{path}: no .tif files in the folder")
+    pages = []
+    for f in files:
+        try:
+            pages.append(tifffile.imread(str(f)))
+        except Exception as exc:  # noqa: BLE001 (tifffile's errors are ValueErrors and others)
+            raise ValueError(f"{f}: cannot read it as TIFF ({exc}); is it a TIFF file, and "
+                             f"complete?") from None
     try:
-        if path.is_dir():
-            files = sorted(p for p in path.iterdir() if p.suffix.lower() in (".tif", ".tiff"))
-            if not files:
-                raise ValueError(f"{path}: no .tif files in the folder")
-            data = np.stack([tifffile.imread(str(f)) for f in files])
-        else:
-            data = tifffile.imread(str(path))
-    except ValueError:
-        raise
-    except Exception as exc:  # noqa: BLE001
-        raise ValueError(f"{path}: cannot read TIFF ({exc})") from None
+        data = np.stack(pages) if path.is_dir() else pages[0]
+    except ValueError as exc:
+        raise ValueError(f"{path}: the TIFF slices differ in shape ({exc})") from None
     return Scan(data, source={"format": "tiff"})
 
 
