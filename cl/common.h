@@ -84,13 +84,6 @@ inline float bcl_round(float r, float *d) {
     return f + up;
 }
 
-/* |v| sorted, largest first (exact, as bcl_median3). */
-inline float3 bcl_sorted_abs(float3 v) {
-    float3 a = fabs(v);
-    return (float3)(fmax(a.x, fmax(a.y, a.z)), bcl_median3(a.x, a.y, a.z),
-                    fmin(a.x, fmin(a.y, a.z)));
-}
-
 /* Unit vector along axis p (0 = x, 1 = y, 2 = z). */
 inline int3 bcl_axis(int p) { return (int3)(p == 0, p == 1, p == 2); }
 

@@ -362,21 +362,17 @@ def header(polys, points, a_pairs, b_pairs) -> str:
         lines.append(f"__constant int2 bcl_quintic_pairs_{name}[{len(pr)}] = {{{body}}};")
     lines += [
         "",
-        "/* w[j] = M8(q_j - d) for d in the canonical region: each point's own piece, at the",
-        " * sorted |q_j - d| (bcl_sorted_abs, common.h) relative to the piece's origin. M8 >= 0;",
-        " * fmax drops float32 rounding below 0 so that pair ratios stay in [0, 1]. Unrolled, the",
-        " * table folds into constants and w stays in registers (1.5x faster on PoCL). */",
-        "inline void bcl_quintic_weights(float3 d, float *w) {",
+        "/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose",
+        " * weight is piece k's (box_quintic.h: bcl_quintic_weights). */",
+        "#define BCL_QUINTIC_PIECES(X) \\",
     ]
-    first = 0
+    first, entries = 0, []
     for k in range(len(polys)):
         end = first + sum(1 for p in points if p[0] == k)
-        lines.append("    #pragma unroll")
-        lines.append(f"    for (int j = {first}; j < {end}; ++j)")
-        lines.append(f"        w[j] = fmax(bcl_m8_{k}(bcl_sorted_abs(bcl_quintic_q[j].xyz - d)"
-                     f" - bcl_m8_origin_{k}), 0.0f);")
+        entries.append(f"X({k}, {first}, {end})")
         first = end
-    lines += ["}", "#endif", ""]
+    lines.append("    " + " ".join(entries))
+    lines += ["#endif", ""]
     return "\n".join(wrap(line) for line in lines)
 
 

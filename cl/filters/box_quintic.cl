@@ -6,14 +6,14 @@
 float box_quintic(BCL_VOLUME_PARAMS, float3 r) {
     bcl_quintic_frame f = bcl_quintic_frame_at(r);
     float w[BCL_QUINTIC_POINTS];
-    bcl_quintic_weights(f.d, w);
+    bcl_quintic_weights(f, w);
     float sum = 0.0f;
     #pragma unroll
     for (int m = 0; m < 8; ++m) {
         int2 p = bcl_quintic_pairs_a[m];
         int3 i = bcl_quintic_index(f, p.x);
         float wp = w[p.x] + w[p.y];
-        sum += wp * bcl_edge_a(BCL_VOLUME_ARGS, i, bcl_quintic_index(f, p.y) - i,
+        sum += wp * bcl_edge_a(BCL_VOLUME_ARGS, i, bcl_quintic_edge(f, p.x, p.y),
                                bcl_div(w[p.y], wp));
     }
     #pragma unroll
@@ -21,7 +21,7 @@ float box_quintic(BCL_VOLUME_PARAMS, float3 r) {
         int2 p = bcl_quintic_pairs_b[m];
         int3 i = bcl_quintic_index(f, p.x);
         float wp = w[p.x] + w[p.y];
-        sum += wp * bcl_edge_b(BCL_VOLUME_ARGS, i, bcl_quintic_index(f, p.y) - i,
+        sum += wp * bcl_edge_b(BCL_VOLUME_ARGS, i, bcl_quintic_edge(f, p.x, p.y),
                                bcl_div(w[p.y], wp));
     }
     return sum;

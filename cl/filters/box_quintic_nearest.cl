@@ -4,7 +4,7 @@
 float box_quintic_nearest(BCL_VOLUME_PARAMS, float3 r) {
     bcl_quintic_frame f = bcl_quintic_frame_at(r);
     float w[BCL_QUINTIC_POINTS];
-    bcl_quintic_weights(f.d, w);
+    bcl_quintic_weights(f, w);
     float sum = 0.0f;
     #pragma unroll
     for (int m = 0; m < 8; ++m) {

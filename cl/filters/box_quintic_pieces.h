@@ -118,25 +118,8 @@ __constant float4 bcl_quintic_q[32] = {
 __constant int2 bcl_quintic_pairs_a[8] = {(int2)(24, 0), (int2)(1, 27), (int2)(4, 5), (int2)(8, 10), (int2)(9, 11), (int2)(16, 18), (int2)(17, 19), (int2)(25, 26)};
 __constant int2 bcl_quintic_pairs_b[8] = {(int2)(28, 2), (int2)(3, 29), (int2)(20, 6), (int2)(21, 7), (int2)(12, 13), (int2)(22, 14), (int2)(23, 15), (int2)(30, 31)};
 
-/* w[j] = M8(q_j - d) for d in the canonical region: each point's own piece, at the
- * sorted |q_j - d| (bcl_sorted_abs, common.h) relative to the piece's origin. M8 >= 0;
- * fmax drops float32 rounding below 0 so that pair ratios stay in [0, 1]. Unrolled, the
- * table folds into constants and w stays in registers (1.5x faster on PoCL). */
-inline void bcl_quintic_weights(float3 d, float *w) {
-    #pragma unroll
-    for (int j = 0; j < 4; ++j)
-        w[j] = fmax(bcl_m8_0(bcl_sorted_abs(bcl_quintic_q[j].xyz - d) - bcl_m8_origin_0), 0.0f);
-    #pragma unroll
-    for (int j = 4; j < 8; ++j)
-        w[j] = fmax(bcl_m8_1(bcl_sorted_abs(bcl_quintic_q[j].xyz - d) - bcl_m8_origin_1), 0.0f);
-    #pragma unroll
-    for (int j = 8; j < 16; ++j)
-        w[j] = fmax(bcl_m8_2(bcl_sorted_abs(bcl_quintic_q[j].xyz - d) - bcl_m8_origin_2), 0.0f);
-    #pragma unroll
-    for (int j = 16; j < 24; ++j)
-        w[j] = fmax(bcl_m8_3(bcl_sorted_abs(bcl_quintic_q[j].xyz - d) - bcl_m8_origin_3), 0.0f);
-    #pragma unroll
-    for (int j = 24; j < 32; ++j)
-        w[j] = fmax(bcl_m8_4(bcl_sorted_abs(bcl_quintic_q[j].xyz - d) - bcl_m8_origin_4), 0.0f);
-}
+/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose
+ * weight is piece k's (box_quintic.h: bcl_quintic_weights). */
+#define BCL_QUINTIC_PIECES(X) \
+    X(0, 0, 4) X(1, 4, 8) X(2, 8, 16) X(3, 16, 24) X(4, 24, 32)
 #endif

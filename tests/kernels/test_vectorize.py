@@ -86,17 +86,7 @@ def remarks(device, tmp_path_factory):
     return remarks_per_kernel(device, tmp_path_factory.mktemp("vectorize"))
 
 
-# Known not to vectorize yet: the quintic box spline's canonical frame (float3) and its table
-# of 32 weights were written before the kernels' scalar style; strict, so a fix shows here.
-NOT_YET = pytest.mark.xfail(strict=True, reason="box-quintic is not yet in the scalar style "
-                            "PoCL's loop vectorizer needs (float3 frame, 32-weight table)")
-
-
-def marked(names):
-    return [pytest.param(n, marks=NOT_YET) if n.startswith("box-quintic") else n for n in names]
-
-
-@pytest.mark.parametrize("name", marked(FILTERS))
+@pytest.mark.parametrize("name", FILTERS)
 def test_sampling_kernel_is_vectorized(remarks, name, device):
     for label in (name, "fetch-only " + name):
         assert f"vectorized loop (vectorization width: {device.simd_width}" in remarks[label], (
@@ -105,7 +95,7 @@ def test_sampling_kernel_is_vectorized(remarks, name, device):
                                 if "not vectorized" in ln})))
 
 
-@pytest.mark.parametrize("name", marked(filters_for("bcc")))
+@pytest.mark.parametrize("name", filters_for("bcc"))
 def test_render_kernel_phases_are_vectorized(remarks, name, device):
     lines = [ln.strip() for ln in read_source("rendering/raycast.cl").splitlines()]
     # each BCL_VECTORIZE loop, and each use of the gradient macro (one such loop each)
