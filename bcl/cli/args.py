@@ -65,7 +65,7 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
     them."""
     from ..rendering.modes import MODES
 
-    parser.add_argument("--mode", choices=list(MODES), default="iso",
+    parser.add_argument("--mode", choices=list(MODES), default=None,
                         help="iso: first-hit surface (default); dvr: direct volume rendering; "
                              "mip: maximum intensity projection")
     parser.add_argument("--iso", type=float, default=None, help="iso-value (mode iso; 0.5)")
@@ -94,7 +94,7 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     from ..rendering.shading import Shading
     from ..rendering.transfer import TransferFunction
 
-    mode = args.mode
+    mode = args.mode or "iso"
     given = {"--iso": args.iso is not None, "--tf": args.tf is not None,
              "--opacity": args.opacity is not None, "--tf-range": args.tf_range is not None,
              "--window": args.window is not None, "--shade": args.shade,

@@ -6,6 +6,10 @@ import argparse
 from . import args as shared
 
 FLOAT_FORMATS = (".exr", ".tif", ".tiff")   # image formats that keep float32 depth
+# what a --camera file sets: these options may not be given beside it
+CAMERA_SETS = ("--filter", "--mode", "--iso", "--tf", "--opacity", "--tf-range", "--window",
+               "--shade", "--preintegrated", "--no-refine", "--size", "--step", "--azimuth",
+               "--elevation", "--distance", "--fov")
 
 
 def add_parser(sub) -> None:
@@ -16,7 +20,10 @@ def add_parser(sub) -> None:
                    help="box-nearest, box-linear (default for BCC), bspline-linear, dc-linear, "
                         "cc-trilinear (default for CC), analytic")
     shared.add_mode(p)
-    p.add_argument("--size", type=shared.size, default=(512, 512), help="WIDTHxHEIGHT (512x512)")
+    p.add_argument("--size", type=shared.size, default=None, help="WIDTHxHEIGHT (512x512)")
+    p.add_argument("--camera", metavar="FILE.json",
+                   help="the camera, filter, mode, settings, step and size of a `bcl view` "
+                        "snapshot's JSON: reproduces its frame (no option they set may be given)")
     p.add_argument(
         "--out", default="frame.png", help="output image (frame.png); format from the extension"
     )
@@ -25,12 +32,12 @@ def add_parser(sub) -> None:
         help="also write the depth map (eye to the hit, the first visible sample or the "
         "maximum; inf where nothing shows), e.g. depth.exr",
     )
-    p.add_argument("--azimuth", type=float, default=30.0, help="degrees from +x towards +y (30)")
-    p.add_argument("--elevation", type=float, default=20.0, help="degrees above the x-y plane (20)")
+    p.add_argument("--azimuth", type=float, default=None, help="degrees from +x towards +y (30)")
+    p.add_argument("--elevation", type=float, default=None, help="degrees above the x-y plane (20)")
     p.add_argument(
         "--distance", type=float, default=None, help="eye to volume centre (default: fits the box)"
     )
-    p.add_argument("--fov", type=float, default=30.0, help="vertical field of view in degrees (30)")
+    p.add_argument("--fov", type=float, default=None, help="vertical field of view in degrees (30)")
     p.add_argument(
         "--step", type=float, default=None, help="marching step in world units (half a voxel)"
     )
@@ -64,21 +71,28 @@ def run(args: argparse.Namespace) -> int:
     for path in (args.out, args.depth):
         if path:
             check_writable(path)
+    replay = _replay(args) if args.camera else None
     if args.volume:
         from ..files.bccfile import load
 
         volume = load(args.volume)
     else:
         volume = datasets.marschner_lobb(64)
-    frame = Camera.framing(volume.bounds, args.azimuth, args.elevation, fov=args.fov)
-    camera = (
-        frame
-        if args.distance is None
-        else Camera.orbit(frame.target, args.azimuth, args.elevation, args.distance, args.fov)
-    )
     device = shared.device(args)
-    kw = dict(camera=camera, size=args.size, step=args.step, refine=not args.no_refine,
-              **shared.mode_settings(args, volume))
+    if replay is None:
+        args.mode = args.mode or "iso"
+        az = 30.0 if args.azimuth is None else args.azimuth
+        el = 20.0 if args.elevation is None else args.elevation
+        fov = 30.0 if args.fov is None else args.fov
+        frame = Camera.framing(volume.bounds, az, el, fov=fov)
+        camera = frame if args.distance is None else Camera.orbit(frame.target, az, el,
+                                                                   args.distance, fov)
+        kw = dict(camera=camera, size=args.size or (512, 512), step=args.step,
+                  refine=not args.no_refine, **shared.mode_settings(args, volume))
+    else:
+        args.filter, args.mode = replay.get("filter"), replay["mode"]
+        kw = dict(camera=replay["camera"], size=replay.get("size", (512, 512)),
+                  step=replay.get("step"), **replay["settings"])
 
     def renderer(name: str | None) -> Renderer:
         return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
@@ -92,9 +106,23 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {args.out} ({', '.join(names)})")
         return 0
     img, depth = renderer(args.filter).frame(return_depth=True, **kw)
+    if replay is not None and "volume" in replay:
+        print(f"rendered from {args.camera} (a view of {replay['volume']})")
     write_image(args.out, img)
     print(f"wrote {args.out}")
     if args.depth:
         write_image(args.depth, depth)
         print(f"wrote {args.depth}")
     return 0
+
+
+def _replay(args: argparse.Namespace) -> dict:
+    """The checked camera file, after refusing options that would contradict it."""
+    from ..viewer.snapshot import read_camera
+
+    given = [flag for flag in CAMERA_SETS
+             if getattr(args, flag[2:].replace("-", "_")) not in (None, False)]
+    if given:
+        raise ValueError(f"--camera {args.camera} gives the camera and the frame's settings; "
+                         f"drop {', '.join(given)}")
+    return read_camera(args.camera)

@@ -15,22 +15,48 @@ from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from ..device import Device, resolve
 from ..filters.registry import FILTERS, get_filter
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import CCVolume, Volume
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
+from ..rendering.transfer import TransferFunction
 from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
 from .png import encode_png
 
-# Rendering modes offered. The place for "dvr" and "mip": add them here once Renderer.frame
-# takes a mode, and pass `request.state.mode` to it in `Viewer.render`; the page shows the
-# mode select as soon as this has more than one entry.
-MODES: tuple[str, ...] = ("iso",)
+# Rendering modes offered (bcl.rendering.modes.MODES); the page shows a select for them.
+MODES: tuple[str, ...] = ("iso", "dvr", "mip")
 PREVIEW_DIVISOR = 3     # while dragging: a third of the width and height, a ninth of the rays
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
+PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A transfer-function preset: a colormap over the data range and an opacity ramp whose
+    control points are fractions of the data range, so one preset suits every volume."""
+
+    colormap: str
+    ramp: tuple[tuple[float, float], ...]   # (fraction of the data range, opacity)
+
+    def spec(self, value_range: tuple[float, float]) -> dict[str, Any]:
+        """The preset in data units, as TransferFunction.from_dict takes it (and snapshots
+        write it)."""
+        lo, hi = value_range
+        return {"colormap": self.colormap, "value_range": [lo, hi],
+                "opacity": [[lo + f * (hi - lo), a] for f, a in self.ramp]}
+
+
+TF_PRESETS: dict[str, Preset] = {
+    "gray ramp": Preset("gray", ((0.5, 0.0), (1.0, 0.5))),     # bcl render's default
+    "bone ramp": Preset("bone", ((0.2, 0.0), (0.6, 0.15), (1.0, 0.8))),
+    "viridis band": Preset("viridis", ((0.35, 0.0), (0.5, 0.6), (0.65, 0.0))),
+    "hot linear": Preset("hot", ((0.0, 0.0), (1.0, 0.3))),
+}
 
 
 @dataclass(frozen=True)
@@ -44,6 +70,15 @@ class ViewState:
     size: tuple[int, int]                         # (width, height) of a full frame
     orbit: Orbit
     mode: str = MODES[0]
+    tf: str = next(iter(TF_PRESETS))              # a TF_PRESETS name (dvr; mip without window)
+    window: tuple[float, float] | None = None     # mip's (level, width); None: through tf
+    panes: tuple[str, ...] = ()                   # 2 or 4 filter specs side by side; (): one
+
+    @property
+    def pane_size(self) -> tuple[int, int]:
+        """The full size of one pane: half the width with 2 panes, half each side with 4."""
+        w, h = self.size
+        return {0: (w, h), 2: (w // 2, h), 4: (w // 2, h // 2)}[len(self.panes)]
 
     @property
     def spec(self) -> str:
@@ -56,8 +91,9 @@ class ViewState:
 
     def to_json(self) -> dict[str, Any]:
         return {"filter": self.filter, "params": dict(self.params), "iso": self.iso,
-                "step": self.step, "size": list(self.size), "mode": self.mode,
-                "camera": self.orbit.to_json()}
+                "step": self.step, "size": list(self.size), "mode": self.mode, "tf": self.tf,
+                "window": None if self.window is None else list(self.window),
+                "panes": list(self.panes), "camera": self.orbit.to_json()}
 
 
 @dataclass(frozen=True)
@@ -70,7 +106,8 @@ class Request:
 
     @property
     def size(self) -> tuple[int, int]:
-        w, h = self.state.size
+        """The size of one pane's image: previews at a fraction of each side."""
+        w, h = self.state.pane_size
         if not self.preview:
             return w, h
         return max(MIN_SIDE, w // PREVIEW_DIVISOR), max(MIN_SIDE, h // PREVIEW_DIVISOR)
@@ -104,6 +141,28 @@ def _filter_names(volume: Volume) -> list[str]:
     return names
 
 
+def pane_spec(viewer: Viewer, spec: str) -> str:
+    """A pane's filter, 'NAME' or 'NAME:PARAM=VALUE', checked against what `viewer` offers."""
+    if spec.split(":")[0] not in viewer.filters:
+        raise BadMessage(f"unknown pane filter {spec!r}; this volume offers "
+                         f"{', '.join(viewer.filters)}")
+    if spec == ANALYTIC:
+        return spec
+    try:
+        return get_filter(spec).spec
+    except ValueError as exc:
+        raise BadMessage(f"pane filter {spec!r}: {exc}") from None
+
+
+def psnr(image: np.ndarray, reference: np.ndarray) -> float | None:
+    """PSNR (dB) of a frame's colour against the analytic frame (bcl.report's measure:
+    scikit-image, both composited over black, data range 1); None where they are equal."""
+    from ..report.accuracy import image_errors
+
+    value = image_errors(image, reference)["psnr_db"]
+    return value if math.isfinite(value) else None
+
+
 class Viewer:
     """A volume ready to view on one device: the filters it offers and a small cache of
     renderers shared by all sessions. `render` may run on a worker thread; renders are
@@ -117,7 +176,9 @@ class Viewer:
         if not self.filters:
             raise ValueError(f"no registered filter can render {volume!r}")
         self.value_range = tuple(float(v) for v in volume.value_range)
-        self._renderers: OrderedDict[str, Renderer] = OrderedDict()
+        self._renderers: OrderedDict[tuple[str, str], Renderer] = OrderedDict()
+        self._tfs: dict[str, TransferFunction] = {}
+        self.analytic = isinstance(volume.signal, MarschnerLobb)
         self.lock = threading.Lock()   # one render at a time: they share the device queue
 
     def default_state(self) -> ViewState:
@@ -127,7 +188,29 @@ class Viewer:
         params = tuple(get_filter(held).values) if held else ()
         lo, hi = self.value_range
         iso = 0.5 if lo <= 0.5 <= hi else 0.5 * (lo + hi)
-        return ViewState(name, params, iso, None, (512, 512), Orbit.framing(self.volume.bounds))
+        return ViewState(name, params, iso, None, (512, 512), Orbit.framing(self.volume.bounds),
+                         window=(0.5 * (lo + hi), hi - lo))
+
+    def tf_spec(self, preset: str) -> dict[str, Any]:
+        """Preset `preset` in this volume's data units (TransferFunction.from_dict's form)."""
+        return TF_PRESETS[preset].spec(self.value_range)
+
+    def settings(self, state: ViewState) -> dict[str, Any]:
+        """The Renderer.frame keywords of `state`'s mode: iso, tf or window."""
+        if state.mode == "iso":
+            return {"iso": state.iso}
+        if state.mode == "mip" and state.window is not None:
+            return {"window": state.window}
+        if state.tf not in self._tfs:
+            self._tfs[state.tf] = TransferFunction.from_dict(self.tf_spec(state.tf))
+        return {"tf": self._tfs[state.tf]}
+
+    def frame(self, state: ViewState, size: tuple[int, int], spec: str | None = None):
+        """The float RGBA image of `state` (its filter, or `spec`) at `size`; callers hold
+        `lock`. What bcl.render gives for the same camera and settings."""
+        renderer = self.renderer(state.spec if spec is None else spec, state.mode)
+        return renderer.frame(state.orbit.camera(), size, step=state.step,
+                              **self.settings(state))
 
     def info(self) -> dict[str, Any]:
         """What a client needs to build its controls (the first message it gets)."""
@@ -143,14 +226,17 @@ class Viewer:
                 "value_range": list(self.value_range),
                 "default_step": 0.5 * min(self.volume.spacing),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
-                "state": self.default_state().to_json()}
+                "tf_presets": {n: self.tf_spec(n) for n in TF_PRESETS},
+                "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json()}
 
-    def renderer(self, spec: str) -> Renderer:
-        """The renderer for filter `spec`, built on first use, least recently used dropped."""
-        r = self._renderers.pop(spec, None)
+    def renderer(self, spec: str, mode: str = "iso") -> Renderer:
+        """The renderer for filter `spec` in `mode`, built on first use, least recently used
+        dropped."""
+        key = (spec, mode)
+        r = self._renderers.pop(key, None)
         if r is None:
-            r = Renderer(self.volume, spec, device=self.device, storage=self.storage)
-        self._renderers[spec] = r
+            r = Renderer(self.volume, spec, mode=mode, device=self.device, storage=self.storage)
+        self._renderers[key] = r
         while len(self._renderers) > RENDERER_CACHE:
             self._renderers.popitem(last=False)
         return r
@@ -160,17 +246,39 @@ class Viewer:
         s = request.state
         with self.lock:
             t0 = time.perf_counter()
-            renderer = self.renderer(s.spec)
+            self.renderer(s.spec, s.mode)
             t1 = time.perf_counter()
-            rgba = renderer.frame(s.orbit.camera(), request.size, iso=s.iso, step=s.step)
+            if s.panes:
+                rgba, panes = self._panes(s, request.size)
+            else:
+                rgba, panes = self.frame(s, request.size), []
             t2 = time.perf_counter()
         png = encode_png(rgba, level=1 if request.preview else 6)
-        w, h = request.size
+        h, w = rgba.shape[:2]
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "build_ms": 1e3 * (t1 - t0),
                   "render_ms": 1e3 * (t2 - t1), "encode_ms": 1e3 * (time.perf_counter() - t2),
-                  "device": self.device.name, "state": s.to_json()}
+                  "device": self.device.name, "panes": panes, "state": s.to_json()}
         return Frame(header, png)
+
+    def _panes(self, s: ViewState, size: tuple[int, int]) -> tuple[np.ndarray, list[dict]]:
+        """The panes of `s` at `size` each, tiled row by row into one image, and per pane
+        its filter, place, frame time and PSNR against the analytic frame (Marschner-Lobb)."""
+        w, h = size
+        columns = 2
+        image = np.zeros(((len(s.panes) // columns) * h, columns * w, 4), np.float32)
+        reference = self.frame(s, size, ANALYTIC) if self.analytic else None
+        panes = []
+        for k, spec in enumerate(s.panes):
+            t0 = time.perf_counter()
+            rgba = self.frame(s, size, spec)
+            ms = 1e3 * (time.perf_counter() - t0)
+            x, y = (k % columns) * w, (k // columns) * h
+            image[y:y + h, x:x + w] = rgba
+            panes.append({"filter": spec, "x": x, "y": y, "width": w, "height": h,
+                          "render_ms": ms, "psnr_db": None if reference is None or
+                          spec == ANALYTIC else psnr(rgba, reference)})
+        return image, panes
 
     def session(self) -> Session:
         return Session(self)
@@ -197,7 +305,7 @@ class Session:
         elif msg.type == "orbit":
             s, preview = replace(s, orbit=s.orbit.drag(f["dx"], f["dy"])), True
         elif msg.type == "pan":
-            s, preview = replace(s, orbit=s.orbit.pan(f["dx"], f["dy"], s.size[1])), True
+            s, preview = replace(s, orbit=s.orbit.pan(f["dx"], f["dy"], s.pane_size[1])), True
         elif msg.type == "zoom":
             s, preview = replace(s, orbit=s.orbit.zoom(f["delta"])), True
         elif msg.type == "camera":
@@ -242,6 +350,18 @@ class Session:
             if f["mode"] not in MODES:
                 raise BadMessage(f"unknown mode {f['mode']!r}; offered: {', '.join(MODES)}")
             s = replace(s, mode=f["mode"])
+        if "tf" in f:
+            if f["tf"] not in TF_PRESETS:
+                raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "
+                                 f"{', '.join(TF_PRESETS)}")
+            s = replace(s, tf=f["tf"])
+        if "window" in f:
+            s = replace(s, window=f["window"])
+        if "panes" in f:
+            if len(f["panes"]) not in (0, *PANE_COUNTS[1:]):
+                raise BadMessage(f"panes must be 2 or 4 filters (or [] for one view), got "
+                                 f"{len(f['panes'])}")
+            s = replace(s, panes=tuple(pane_spec(viewer, spec) for spec in f["panes"]))
         return s
 
     def take(self) -> Request | None:

@@ -78,13 +78,32 @@ def _step(key: str, value: Any) -> float | None:
     return None if value is None else _number(1e-6, 1e6)(key, value)
 
 
+def _window(key: str, value: Any) -> tuple[float, float] | None:
+    """mip's [level, width] in data units (width > 0), or null: through the preset."""
+    if value is None:
+        return None
+    if not isinstance(value, list) or len(value) != 2:
+        raise BadMessage(f"{key} must be [level, width] or null, got {value!r:.80}")
+    level = _number(-1e30, 1e30)(f"{key} level", value[0])
+    width = _number(0, 1e30)(f"{key} width", value[1])
+    if width == 0:
+        raise BadMessage(f"{key} width must be positive, got 0")
+    return level, width
+
+
+def _panes(key: str, value: Any) -> tuple[str, ...]:
+    """Filter specs side by side, at most 4 (the core checks the count and the names)."""
+    if not isinstance(value, list) or len(value) > 4:
+        raise BadMessage(f"{key} must be a list of at most 4 filter names, got {value!r:.80}")
+    return tuple(_text(f"{key}[{k}]", v) for k, v in enumerate(value))
+
+
 _delta = _number(-MAX_PIXELS_MOVED, MAX_PIXELS_MOVED)
 
 # type -> {field: check}; fields marked required in REQUIRED
 SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
     "set": {"filter": _text, "params": _params, "iso": _number(-1e30, 1e30), "step": _step,
-            "size": _pair,
-            "mode": _text},   # mode: iso / dvr / mip, once the Renderer has them (core.MODES)
+            "size": _pair, "mode": _text, "tf": _text, "window": _window, "panes": _panes},
     "orbit": {"dx": _delta, "dy": _delta},
     "pan": {"dx": _delta, "dy": _delta},
     "zoom": {"delta": _delta},

@@ -1,34 +1,57 @@
 """Snapshots: a session's current view as a full-resolution PNG (through OpenImageIO, as
-`bcl render` writes) beside a JSON file with the exact camera and settings that made it."""
+`bcl render` writes) beside a JSON file with the exact camera and settings that made it, and
+the reader `bcl render --camera FILE.json` replays it with."""
 from __future__ import annotations
 
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 from ..files.atomic import write_text
 from ..files.images import write_image
+from ..rendering.camera import Camera
+from ..rendering.modes import MODES
+from ..rendering.transfer import TransferFunction
 from .core import Viewer, ViewState
+from .messages import BadMessage, _number, _pair, _step, _text, _triple, _window
+
+# keys of a camera file; `camera` is required, the rest set the frame's settings
+CAMERA_KEYS = ("camera", "orbit", "volume", "filter", "mode", "iso", "tf", "window", "step",
+               "size")
 
 
-def camera_json(state: ViewState) -> dict:
-    """The frame's inputs: the camera as bcl.Camera takes it, the orbit, filter and settings."""
+def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
+    """The frame's inputs: the camera as bcl.Camera takes it, the orbit, filter and the
+    settings of its mode (a transfer function in data units, as TransferFunction.from_dict
+    takes it: the file needs no preset table to be replayed)."""
     cam = state.orbit.camera()
-    return {"camera": {"eye": list(map(float, cam.eye)), "target": list(map(float, cam.target)),
-                       "up": list(map(float, cam.up)), "fov": float(cam.fov)},
-            "orbit": state.orbit.to_json(), "filter": state.spec, "iso": state.iso,
-            "step": state.step, "size": list(state.size), "mode": state.mode}
+    out: dict[str, Any] = {
+        "camera": {"eye": list(map(float, cam.eye)), "target": list(map(float, cam.target)),
+                   "up": list(map(float, cam.up)), "fov": float(cam.fov)},
+        "orbit": state.orbit.to_json(), "filter": state.spec, "mode": state.mode,
+        "step": state.step, "size": list(state.size)}
+    if viewer is not None:
+        out["volume"] = viewer.label
+    if state.mode == "iso":
+        out["iso"] = state.iso
+    elif state.mode == "mip" and state.window is not None:
+        out["window"] = list(state.window)
+    elif viewer is not None:
+        out["tf"] = viewer.tf_spec(state.tf)
+    return out
 
 
 def write_snapshot(viewer: Viewer, state: ViewState,
                    path: str | os.PathLike) -> tuple[Path, Path]:
-    """Render `state` at full size and write PATH (an image; .png) and PATH's .json."""
+    """Render `state` at full size and write PATH (an image; .png) and PATH's .json. The
+    side-by-side panes are not part of it: a snapshot is the single view of `state.filter`."""
     path = Path(path)
     with viewer.lock:
-        rgba = viewer.renderer(state.spec).frame(state.orbit.camera(), state.size,
-                                                 iso=state.iso, step=state.step)
+        rgba = viewer.frame(state, state.size)
     image = write_image(path, rgba)
-    meta = write_text(path.with_suffix(".json"), json.dumps(camera_json(state), indent=2) + "\n")
+    meta = write_text(path.with_suffix(".json"),
+                      json.dumps(camera_json(state, viewer), indent=2) + "\n")
     return image, meta
 
 
@@ -39,3 +62,67 @@ def next_name(folder: str | os.PathLike, stem: str = "bcl-view") -> Path:
     while (folder / f"{stem}-{n:04d}.png").exists():
         n += 1
     return folder / f"{stem}-{n:04d}.png"
+
+
+def read_camera(path: str | os.PathLike) -> dict[str, Any]:
+    """A camera file (a snapshot's JSON) checked: {"camera": bcl.Camera, "filter", "mode",
+    "step", "size", and the mode's Renderer.frame settings under "settings"}, each key
+    present only where the file has it. ValueError naming the file and the key otherwise."""
+    path = Path(path)
+    try:
+        spec = json.loads(path.read_text(), parse_constant=_refuse_constant)
+    except OSError as exc:
+        raise ValueError(f"cannot read camera file {path}: {exc.strerror}") from None
+    except (ValueError, RecursionError) as exc:
+        raise ValueError(f"camera file {path} is not JSON: {exc}") from None
+    try:
+        return _checked(spec)
+    except ValueError as exc:
+        raise ValueError(f"camera file {path}: {exc}") from None
+
+
+def _refuse_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number a camera file may hold")
+
+
+def _checked(spec: Any) -> dict[str, Any]:
+    if not isinstance(spec, dict):
+        raise BadMessage(f"a camera file holds one JSON object, got {type(spec).__name__}")
+    unknown = sorted(set(spec) - set(CAMERA_KEYS))
+    if unknown:
+        raise BadMessage(f"unknown keys {', '.join(map(str, unknown))[:200]}; known: "
+                         f"{', '.join(CAMERA_KEYS)}")
+    cam = spec.get("camera")
+    if not isinstance(cam, dict) or not {"eye", "target"} <= set(cam) \
+            or set(cam) - {"eye", "target", "up", "fov"}:
+        raise BadMessage('"camera" must be {"eye": [x, y, z], "target": [x, y, z], "up": '
+                         '[x, y, z], "fov": degrees} (up and fov optional)')
+    camera = Camera(_triple("camera.eye", cam["eye"]), _triple("camera.target", cam["target"]),
+                    _triple("camera.up", cam.get("up", [0, 0, 1])),
+                    _number(1, 179)("camera.fov", cam.get("fov", 30)))
+    out: dict[str, Any] = {"camera": camera}
+    if "filter" in spec:
+        out["filter"] = _text("filter", spec["filter"])
+    mode = _text("mode", spec.get("mode", "iso"))
+    if mode not in MODES:
+        raise BadMessage(f"unknown mode {mode!r}; valid modes: {', '.join(MODES)}")
+    out["mode"] = mode
+    if "step" in spec:
+        out["step"] = _step("step", spec["step"])
+    if "size" in spec:
+        out["size"] = _pair("size", spec["size"])
+    allowed = {"iso": {"iso"}, "dvr": {"tf"}, "mip": {"tf", "window"}}[mode]
+    wrong = sorted({"iso", "tf", "window"} & set(spec) - allowed)
+    if wrong or {"tf", "window"} <= set(spec):
+        raise BadMessage(f"mode {mode} does not take {', '.join(wrong) or 'both tf and window'}")
+    settings: dict[str, Any] = {}
+    if "iso" in spec:
+        settings["iso"] = _number(-1e30, 1e30)("iso", spec["iso"])
+    if spec.get("window") is not None:
+        settings["window"] = _window("window", spec["window"])
+    if "tf" in spec:
+        settings["tf"] = TransferFunction.from_dict(spec["tf"])
+    if mode == "dvr" and "tf" not in settings:
+        raise BadMessage('mode dvr needs "tf"')
+    out["settings"] = settings
+    return out

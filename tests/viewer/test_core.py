@@ -74,7 +74,11 @@ def test_moves_ask_for_previews_and_render_for_the_full_frame(viewer):
     {"type": "set", "filter": "analytic", "params": {"lam": 0.5}},
     {"type": "set", "iso": 5},                         # outside the data range
     {"type": "set", "step": 1e-6},                     # too many steps
-    {"type": "set", "mode": "dvr"},                    # not offered (yet)
+    {"type": "set", "mode": "volume"},                 # not a mode
+    {"type": "set", "tf": "rainbow"},                  # not a preset
+    {"type": "set", "panes": ["box-linear"] * 3},      # 2 or 4
+    {"type": "set", "panes": ["box-linear", "cc-trilinear"]},
+    {"type": "set", "panes": ["box-linear", "cwb-cubic:lam=9"]},
 ])
 def test_requests_this_volume_cannot_serve_are_refused_and_change_nothing(viewer, msg):
     s = viewer.session()
@@ -130,3 +134,50 @@ def test_png_chunks_are_well_formed():
         assert struct.unpack(">I", data[pos + 8 + n:pos + 12 + n])[0] == zlib.crc32(kind + body)
         pos += 12 + n
     assert kind == b"IEND"
+
+
+def _checked_frame(viewer, want, **msg):
+    """The session's full frame after `set` msg, against `want` (a bcl.render frame): each
+    8-bit channel within half a level of the float frame."""
+    s = viewer.session()
+    send(s, type="set", size=[40, 32], **msg)
+    frame = viewer.render(s.take())
+    got = _frame_pixels(frame)
+    assert np.abs(got / 255.0 - want).max() <= 0.5 / 255 + 1e-6
+    return frame
+
+
+@pytest.mark.parametrize("mode, preset, window", [
+    ("dvr", "viridis band", None), ("mip", "hot linear", None), ("mip", None, [0.6, 0.5])])
+def test_each_mode_renders_what_bcl_render_does_with_the_same_settings(viewer, mode, preset,
+                                                                       window):
+    lo, hi = viewer.value_range
+    settings = {"window": tuple(window)} if window else {
+        "tf": bcl.TransferFunction.from_colormap(
+            core.TF_PRESETS[preset].colormap,
+            [(lo + f * (hi - lo), a) for f, a in core.TF_PRESETS[preset].ramp], (lo, hi))}
+    want = bcl.render(viewer.volume, "box-linear", camera=bcl.Camera.framing(
+        viewer.volume.bounds), size=(40, 32), mode=mode, **settings)
+    assert want[..., 3].max() > 0.2
+    msg = {"mode": mode, "window": window, **({"tf": preset} if preset else {})}
+    frame = _checked_frame(viewer, want, **msg)
+    assert frame.header["state"]["mode"] == mode
+
+
+def test_panes_tile_the_filters_and_measure_psnr_against_the_analytic_frame(viewer):
+    names = ["box-linear", "dc-linear", "analytic", "bspline-linear"]
+    camera = bcl.Camera.framing(viewer.volume.bounds)
+    frames = {n: bcl.render(viewer.volume, n, 0.5, camera, (20, 16)) for n in names}
+    f = [frames[n] for n in names]
+    want = np.concatenate([np.concatenate(f[:2], axis=1), np.concatenate(f[2:], axis=1)])
+    panes = _checked_frame(viewer, want, panes=names).header["panes"]
+    assert [(p["filter"], p["x"], p["y"]) for p in panes] == [
+        (names[0], 0, 0), (names[1], 20, 0), (names[2], 0, 16), (names[3], 20, 16)]
+    for p in panes:
+        if p["filter"] == "analytic":
+            assert p["psnr_db"] is None    # the reference itself
+            continue
+        # independent: numpy's PSNR of the colour over black, peak 1
+        img, ref = (f[..., :3] * f[..., 3:] for f in (frames[p["filter"]], frames["analytic"]))
+        mse = np.mean((img.astype(np.float64) - ref) ** 2)
+        assert p["psnr_db"] == pytest.approx(10 * np.log10(1 / mse), rel=1e-6)

@@ -19,6 +19,12 @@ HOSTILE = [
     '{"type": "set", "step": -1}',
     '{"type": "set", "params": {"lam": [1]}}',
     '{"type": "set", "colour": "red"}',              # unknown keys
+    '{"type": "set", "window": [0.5, 0]}',           # a window of zero width
+    '{"type": "set", "window": [0.5]}',
+    '{"type": "set", "tf": 3}',
+    '{"type": "set", "panes": "box-linear"}',
+    '{"type": "set", "panes": ["box-linear", 1]}',
+    json.dumps({"type": "set", "panes": ["box-linear"] * 5}),
     '{"type": "launch"}',                            # unknown type
     '{"iso": 0.5}',                                  # no type
     '{"type": "orbit", "dx": 1}',                    # missing field
