@@ -52,6 +52,21 @@ def canvas_pixels(page) -> np.ndarray:
     return np.array(data, np.uint8).reshape(h, w, 4)
 
 
+def camera_of(state) -> bcl.Camera:
+    c = state["camera"]
+    return bcl.Camera.orbit(c["target"], c["azimuth"], c["elevation"], c["distance"], c["fov"])
+
+
+def assert_canvas_is(got: np.ndarray, want: np.ndarray) -> None:
+    """The canvas (straight 8-bit from getImageData) against a premultiplied bcl.render
+    frame, compared premultiplied: the PNG's straight colour and alpha each round by half a
+    level (1 level premultiplied, as test_core), the canvas stores premultiplied 8-bit (half
+    a level) and getImageData rounds the straight colour again (at most half a level times
+    alpha): within 2 levels."""
+    got = got.astype(np.float64) / 255
+    assert np.abs(got[..., :3] * got[..., 3:] - want[..., :3]).max() <= 2 / 255 + 1e-6
+
+
 def test_the_page_renders_drags_and_switches(server, device):
     proc, url = server
     with playwright.sync_playwright() as p:
@@ -78,17 +93,38 @@ def test_the_page_renders_drags_and_switches(server, device):
         switched = wait_frame(page, "h.state.filter === 'dc-linear'")
         assert switched["state"]["iso"] == 0.3 and iso["state"]["filter"] == "box-linear"
 
-        got = canvas_pixels(page).astype(np.float64) / 255
+        iso_pixels = canvas_pixels(page)
         s = switched["state"]
-        c = s["camera"]
-        camera = bcl.Camera.orbit(c["target"], c["azimuth"], c["elevation"], c["distance"],
-                                  c["fov"])
-        want = bcl.render(bcl.datasets.marschner_lobb(64), "dc-linear", 0.3, camera, s["size"])
+        ml = bcl.datasets.marschner_lobb(64)
+        want = bcl.render(ml, "dc-linear", 0.3, camera_of(s), s["size"])
         assert (want[..., 3] > 0).mean() > 0.2
-        # the canvas keeps premultiplied 8-bit colour: compare colour times alpha, within
-        # the PNG's half level and the canvas's own rounding (one level)
-        premultiplied = np.clip(want[..., :3], 0, 1) * want[..., 3:]
-        assert np.abs(got[..., :3] * got[..., 3:] - premultiplied).max() <= 1.5 / 255
+        assert_canvas_is(iso_pixels, want)
+
+        # the mode select: dvr through the page's preset is bcl.render's dvr frame
+        page.select_option("#mode", "dvr")
+        page.select_option("#tf", "bone ramp")
+        dvr = wait_frame(page, "h.state.mode === 'dvr' && h.state.tf === 'bone ramp'")
+        assert page.is_hidden("#iso") and page.is_visible("#tf")
+        tf = bcl.TransferFunction.from_dict(page.evaluate("window.bclView.info.tf_presets")[
+            "bone ramp"])
+        want = bcl.render(ml, "dc-linear", camera=camera_of(dvr["state"]), size=s["size"],
+                          mode="dvr", tf=tf)
+        assert 0 < want[..., 3].max() < 1
+        dvr_pixels = canvas_pixels(page)
+        assert_canvas_is(dvr_pixels, want)
+        assert np.abs(dvr_pixels.astype(int) - iso_pixels).max() > 64   # the frame changed
+        page.select_option("#mode", "mip")
+        mip = wait_frame(page, "h.state.mode === 'mip'")
+        want = bcl.render(ml, "dc-linear", camera=camera_of(mip["state"]), size=s["size"],
+                          mode="mip", window=mip["state"]["window"])
+        assert_canvas_is(canvas_pixels(page), want)
+
+        # side by side: two panes, each labelled with its filter, time and PSNR
+        page.select_option("#panes", "2")
+        panes = wait_frame(page, "h.panes.length === 2")
+        labels = page.locator(".pane-label").all_inner_texts()
+        assert [p["filter"] for p in panes["panes"]] == ["box-nearest", "box-linear"]
+        assert len(labels) == 2 and all("PSNR" in t and " ms" in t for t in labels)
         if os.environ.get("BCL_VIEWER_SCREENSHOT"):
             page.screenshot(path=os.environ["BCL_VIEWER_SCREENSHOT"])
         assert page.evaluate("window.bclView.errors") == []

@@ -24,11 +24,12 @@ def send(session, **msg):
     session.handle(parse(json.dumps(msg)))
 
 
-def test_png_encoder_round_trips():
-    rgba = np.random.default_rng(0).random((5, 7, 4)).astype(np.float32)
-    px = decode_png(encode_png(rgba))
+def test_png_encoder_round_trips_with_straight_colour():
+    plain = np.random.default_rng(0).random((5, 7, 4)).astype(np.float32)
+    premultiplied = np.concatenate([plain[..., :3] * plain[..., 3:], plain[..., 3:]], axis=-1)
+    px = decode_png(encode_png(premultiplied))
     assert px.shape == (5, 7, 4)
-    assert np.abs(px / 255.0 - rgba).max() <= 0.5 / 255 + 1e-6
+    assert np.abs(px / 255.0 - plain).max() <= 0.5 / 255 + 1e-5
 
 
 def test_info_offers_every_filter_of_the_lattice_and_the_reference(viewer):
@@ -137,13 +138,15 @@ def test_png_chunks_are_well_formed():
 
 
 def _checked_frame(viewer, want, **msg):
-    """The session's full frame after `set` msg, against `want` (a bcl.render frame): each
-    8-bit channel within half a level of the float frame."""
+    """The session's full frame after `set` msg, against `want` (a premultiplied bcl.render
+    frame). The PNG holds straight colour c and alpha a, each within half a level, so the
+    premultiplied colour c a is within |dc| a + c |da| <= 1 level, alpha within half."""
     s = viewer.session()
     send(s, type="set", size=[40, 32], **msg)
     frame = viewer.render(s.take())
-    got = _frame_pixels(frame)
-    assert np.abs(got / 255.0 - want).max() <= 0.5 / 255 + 1e-6
+    got = _frame_pixels(frame) / 255.0
+    assert np.abs(got[..., 3] - want[..., 3]).max() <= 0.5 / 255 + 1e-6
+    assert np.abs(got[..., :3] * got[..., 3:] - want[..., :3]).max() <= 1 / 255 + 1e-6
     return frame
 
 

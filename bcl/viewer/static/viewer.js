@@ -40,8 +40,62 @@ async function showFrame(buffer) {
     `: ${header.render_ms.toFixed(1)} ms render, ${header.encode_ms.toFixed(1)} ms encode` +
     (header.build_ms > 50 ? `, ${header.build_ms.toFixed(0)} ms build` : "");
   $("device").textContent = `device: ${header.device}`;
+  paneLabels(header, w / header.width);
   bclView.last = header;
   bclView.frames += 1;
+}
+
+// One label per pane: its filter, frame time and, against the analytic frame, PSNR.
+function paneLabels(header, scale) {
+  const css = canvas.clientWidth / canvas.width;   // image pixels to CSS pixels
+  $("labels").replaceChildren(...header.panes.map((p) => {
+    const label = document.createElement("div");
+    label.className = "pane-label";
+    label.style.left = `${p.x * scale * css}px`;
+    label.style.top = `${p.y * scale * css}px`;
+    const psnr = p.psnr_db === null ? "" : `, PSNR ${p.psnr_db.toFixed(2)} dB`;
+    label.textContent = `${p.filter}: ${p.render_ms.toFixed(1)} ms ` +
+      `(${(1000 / p.render_ms).toFixed(1)} fps)${psnr}`;
+    return label;
+  }));
+}
+
+function showMode(mode) {
+  for (const el of document.querySelectorAll(".for-iso, .for-dvr, .for-mip")) {
+    el.hidden = !el.classList.contains(`for-${mode}`);
+  }
+}
+
+function sendWindow() {
+  const on = $("window-on").checked;
+  $("window-level").disabled = $("window-width").disabled = !on;
+  send({ type: "set", window: on ? [Number($("window-level").value),
+    Number($("window-width").value)] : null });
+}
+
+// The pane count select and one filter select per pane; any change sends the whole list.
+function paneControls(info) {
+  const names = info.filters.map((f) => f.name);
+  $("panes").replaceChildren(...info.pane_counts.map((n) => new Option(n, n)));
+  const update = () => {
+    const n = Number($("panes").value);
+    const old = [...$("pane-filters").querySelectorAll("select")].map((el) => el.value);
+    $("pane-filters").replaceChildren();
+    if (n === 1) return;
+    for (let k = 0; k < n; k++) {
+      const select = document.createElement("select");
+      select.id = `pane-${k}`;
+      select.replaceChildren(...names.map((name) => new Option(name, name)));
+      select.value = old[k] ?? names[k % names.length];
+      select.onchange = sendPanes;
+      const label = document.createElement("label");
+      label.append(`pane ${k + 1} `, select);
+      $("pane-filters").append(label);
+    }
+  };
+  const sendPanes = () => send({ type: "set", panes:
+    [...$("pane-filters").querySelectorAll("select")].map((el) => el.value) });
+  $("panes").onchange = () => { update(); sendPanes(); };
 }
 
 function paramInputs(filter, values) {
@@ -81,7 +135,18 @@ function setUp(info) {
   };
   $("mode").replaceChildren(...info.modes.map((m) => new Option(m, m)));
   $("mode-row").hidden = info.modes.length < 2;
-  $("mode").onchange = () => send({ type: "set", mode: $("mode").value });
+  $("mode").value = s.mode;
+  showMode(s.mode);
+  $("mode").onchange = () => { showMode($("mode").value); send({ type: "set", mode: $("mode").value }); };
+  $("tf").replaceChildren(...Object.keys(info.tf_presets).map((n) => new Option(n, n)));
+  $("tf").value = s.tf;
+  $("tf").onchange = () => send({ type: "set", tf: $("tf").value });
+  $("window-on").checked = s.window !== null;
+  const [level, width] = s.window ?? [(lo + hi) / 2, hi - lo];
+  Object.assign($("window-level"), { value: level, step: (hi - lo) / 100 || "any" });
+  Object.assign($("window-width"), { value: width, step: (hi - lo) / 100 || "any" });
+  for (const id of ["window-on", "window-level", "window-width"]) $(id).onchange = sendWindow;
+  paneControls(info);
   $("step").placeholder = info.default_step.toPrecision(3);
   $("size").value = s.size.join("x");
   $("snapshot").hidden = !info.snapshots;
