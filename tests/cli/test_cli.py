@@ -136,3 +136,94 @@ def test_render_mode_usage_errors(flags, capsys):
     with pytest.raises(SystemExit):
         bcl.cli.main(["render", *flags])
     assert "error" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def ml_viewer():
+    pytest.importorskip("bcl.viewer.core")
+    from bcl.viewer.core import Viewer
+
+    return Viewer(bcl.datasets.marschner_lobb(64), label="Marschner-Lobb 64^3 x 2")
+
+
+def _snapshot(viewer, tmp_path, *messages):
+    """A snapshot through the viewer's core after `messages` (set, orbit, zoom, ...)."""
+    import json
+
+    from bcl.viewer.messages import parse
+    from bcl.viewer.snapshot import write_snapshot
+
+    session = viewer.session()
+    for msg in ({"type": "set", "size": [48, 40]}, *messages):
+        session.handle(parse(json.dumps(msg)))
+    return write_snapshot(viewer, session.state, tmp_path / "view.png")
+
+
+@pytest.mark.parametrize("messages", [
+    [{"type": "set", "filter": "dc-linear", "iso": 0.35}, {"type": "orbit", "dx": 25, "dy": -9}],
+    [{"type": "set", "mode": "mip", "window": [0.6, 0.4]}, {"type": "zoom", "delta": -150}],
+], ids=["iso", "mip"])
+def test_render_camera_reproduces_a_snapshot(ml_viewer, tmp_path, messages):
+    from support.png import decode_png
+
+    image, meta = _snapshot(ml_viewer, tmp_path, *messages)
+    out = tmp_path / "again.png"
+    assert bcl.cli.main(["render", "--camera", str(meta), "--out", str(out)]) == 0
+    want = decode_png(image.read_bytes())
+    assert (want[..., 3] > 0).mean() > 0.1
+    np.testing.assert_array_equal(decode_png(out.read_bytes()), want)
+
+
+def test_render_camera_in_a_subprocess_reproduces_a_dvr_snapshot(ml_viewer, tmp_path, device):
+    from support.png import decode_png
+
+    image, meta = _snapshot(ml_viewer, tmp_path, {"type": "set", "mode": "dvr",
+                                                  "tf": "viridis band", "filter": "cwb-cubic",
+                                                  "params": {"lam": 0.25}},
+                            {"type": "orbit", "dx": -40, "dy": 20}, {"type": "pan", "dx": 5,
+                                                                      "dy": 3})
+    out = tmp_path / "again.png"
+    subprocess.run([sys.executable, "-m", "bcl.cli", "render", "--camera", str(meta), "--out",
+                    str(out), "--device", device.name], check=True, capture_output=True)
+    want = decode_png(image.read_bytes())
+    assert 0 < want[..., 3].max() < 255
+    np.testing.assert_array_equal(decode_png(out.read_bytes()), want)
+
+
+CAMERA = '{"camera": {"eye": [3, 0, 0], "target": [0, 0, 0]}'
+
+
+@pytest.mark.parametrize("text, words", [
+    ("{not json", "is not JSON"),
+    ("[1]", "one JSON object"),
+    ('{"mode": "iso"}', '"camera" must be'),
+    ('{"camera": {"eye": [3, 0, 0]}}', '"camera" must be'),
+    ('{"camera": {"eye": [3, 0], "target": [0, 0, 0]}}', "camera.eye must be [x, y, z]"),
+    ('{"camera": {"eye": [NaN, 0, 0], "target": [0, 0, 0]}}', "NaN"),
+    ('{"camera": {"eye": [0, 0, 3], "target": [0, 0, 0]}}', "up"),       # up parallel
+    (CAMERA + ', "colour": 1}', "unknown keys colour"),
+    (CAMERA + ', "mode": "dvr"}', 'mode dvr needs "tf"'),
+    (CAMERA + ', "mode": "dvr", "iso": 0.5}', "does not take iso"),
+    (CAMERA + ', "mode": "mip", "window": [0.5, 0]}', "width must be positive"),
+    (CAMERA + ', "mode": "x"}', "unknown mode"),
+    (CAMERA + ', "size": [5, 5]}', "size width"),
+    (CAMERA + ', "mode": "dvr", "tf": {"colormap": "nope", "opacity": [[0, 0], [1, 1]]}}',
+     "unknown colormap"),
+])
+def test_render_bad_camera_files_are_one_line_errors(tmp_path, capsys, text, words):
+    path = tmp_path / "cam.json"
+    path.write_text(text)
+    assert bcl.cli.main(["render", "--camera", str(path), "--out", str(tmp_path / "f.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("bcl: error: camera file") and words in err
+    assert not (tmp_path / "f.png").exists()
+
+
+def test_render_camera_refuses_options_it_would_override(tmp_path, capsys):
+    path = tmp_path / "cam.json"
+    path.write_text(CAMERA + "}")
+    for flags in (["--azimuth", "10"], ["--mode", "iso"], ["--size", "8x8"]):
+        assert bcl.cli.main(["render", "--camera", str(path), *flags]) == 2
+        assert f"drop {flags[0]}" in capsys.readouterr().err
+    assert bcl.cli.main(["render", "--camera", str(tmp_path / "none.json")]) == 2
+    assert "cannot read camera file" in capsys.readouterr().err
