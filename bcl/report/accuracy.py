@@ -63,17 +63,31 @@ def angular_errors(gradient: np.ndarray, truth: np.ndarray) -> dict[str, float]:
     }
 
 
+def over_black(rgba: np.ndarray) -> np.ndarray:
+    """A rendering's colour over black: the renderer's colour is premultiplied, so that is
+    the colour itself (clamped to [0, 1], float64). Multiplying by alpha again would darken
+    translucent (dvr) pixels twice; iso frames (alpha 0 or 1) are the same either way."""
+    return np.clip(rgba[..., :3], 0.0, 1.0).astype(np.float64)
+
+
+def psnr_db(image: np.ndarray, reference: np.ndarray) -> float:
+    """PSNR (dB, scikit-image, data range 1) of a rendering's colour over black against a
+    reference rendering's; inf where they are equal."""
+    from skimage.metrics import peak_signal_noise_ratio
+
+    img, ref = over_black(image), over_black(reference)
+    return float(peak_signal_noise_ratio(ref, img, data_range=1.0)) if np.any(img != ref) \
+        else float("inf")
+
+
 def image_errors(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:
     """PSNR (dB) and SSIM (scikit-image) of an RGBA rendering's colour against a reference
-    rendering, both composited over black, data range 1."""
-    from skimage.metrics import peak_signal_noise_ratio, structural_similarity
+    rendering, both over black, data range 1."""
+    from skimage.metrics import structural_similarity
 
-    img, ref = (
-        np.clip(x[..., :3] * x[..., 3:4], 0.0, 1.0).astype(np.float64) for x in (image, reference)
-    )
-    psnr = peak_signal_noise_ratio(ref, img, data_range=1.0) if np.any(img != ref) else float("inf")
-    ssim = structural_similarity(ref, img, data_range=1.0, channel_axis=2)
-    return {"psnr_db": float(psnr), "ssim": float(ssim)}
+    ssim = structural_similarity(over_black(reference), over_black(image), data_range=1.0,
+                                 channel_axis=2)
+    return {"psnr_db": psnr_db(image, reference), "ssim": float(ssim)}
 
 
 def error_image(image: np.ndarray, reference: np.ndarray) -> np.ndarray:

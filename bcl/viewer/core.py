@@ -155,11 +155,11 @@ def pane_spec(viewer: Viewer, spec: str) -> str:
 
 
 def psnr(image: np.ndarray, reference: np.ndarray) -> float | None:
-    """PSNR (dB) of a frame's colour against the analytic frame (bcl.report's measure:
-    scikit-image, both composited over black, data range 1); None where they are equal."""
-    from ..report.accuracy import image_errors
+    """PSNR (dB) of a frame's colour against the analytic frame (bcl report's measure:
+    scikit-image, both over black, data range 1); None where they are equal."""
+    from ..report.accuracy import psnr_db
 
-    value = image_errors(image, reference)["psnr_db"]
+    value = psnr_db(image, reference)
     return value if math.isfinite(value) else None
 
 
@@ -270,6 +270,7 @@ class Viewer:
         reference = self.frame(s, size, ANALYTIC) if self.analytic else None
         panes = []
         for k, spec in enumerate(s.panes):
+            self.renderer(spec, s.mode)   # a first use builds: not part of the frame time
             t0 = time.perf_counter()
             rgba = self.frame(s, size, spec)
             ms = 1e3 * (time.perf_counter() - t0)

@@ -180,7 +180,7 @@ def test_panes_tile_the_filters_and_measure_psnr_against_the_analytic_frame(view
         if p["filter"] == "analytic":
             assert p["psnr_db"] is None    # the reference itself
             continue
-        # independent: numpy's PSNR of the colour over black, peak 1
-        img, ref = (f[..., :3] * f[..., 3:] for f in (frames[p["filter"]], frames["analytic"]))
+        # independent: numpy's PSNR of the (premultiplied) colour over black, peak 1
+        img, ref = (f[..., :3] for f in (frames[p["filter"]], frames["analytic"]))
         mse = np.mean((img.astype(np.float64) - ref) ** 2)
         assert p["psnr_db"] == pytest.approx(10 * np.log10(1 / mse), rel=1e-6)
