@@ -25,9 +25,10 @@ setup(
                  "hypothesis>=6.80", "ome-zarr>=0.12", "ome-zarr-models>=1.0",
                  "ngff-zarr>=0.50", "jsonschema>=4.18", "npe2>=0.7"],
         "bench": ["scipy>=1.10"],
-        # bcl view and its tests: the server, and a browser driver for the real-browser test
+        # bcl view and its tests: the server, a browser driver for the real-browser test, and
+        # anywidget for bcl.widget (Jupyter)
         # (it drives Debian's chromium; Playwright's own browser download is not needed)
-        "viewer": ["aiohttp>=3.9", "playwright>=1.40"],
+        "viewer": ["aiohttp>=3.9", "playwright>=1.40", "anywidget>=0.11"],
         # the napari reader plugin (bcl/napari/; napari finds it through the entry point);
         # napari needs a Qt binding of your choice to show a window (e.g. napari[pyqt6])
         "napari": ["napari>=0.9", "npe2>=0.7"],

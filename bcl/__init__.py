@@ -38,6 +38,7 @@ _EXPORTS = {
     "save": ("files.bccfile", "save"),
     "resample_cc_to_bcc": ("conversion.fourier", "resample_cc_to_bcc"),
     "upsample_cc_to_bcc": ("conversion.fourier", "upsample_cc_to_bcc"),
+    "widget": ("viewer.widget", "widget"),   # needs the bcl[viewer] extra (anywidget)
 }
 
 __all__ = sorted(_EXPORTS)

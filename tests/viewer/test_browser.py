@@ -100,7 +100,14 @@ def test_the_page_renders_drags_and_switches(server, device):
         assert (want[..., 3] > 0).mean() > 0.2
         assert_canvas_is(iso_pixels, want)
 
-        # the mode select: dvr through the page's preset is bcl.render's dvr frame
+        # the mode select: mip through the default window
+        page.select_option("#mode", "mip")
+        mip = wait_frame(page, "h.state.mode === 'mip'")
+        want = bcl.render(ml, "dc-linear", camera=camera_of(mip["state"]), size=s["size"],
+                          mode="mip", window=mip["state"]["window"])
+        assert_canvas_is(canvas_pixels(page), want)
+
+        # dvr through the page's preset is bcl.render's dvr frame, and differs from iso
         page.select_option("#mode", "dvr")
         page.select_option("#tf", "bone ramp")
         dvr = wait_frame(page, "h.state.mode === 'dvr' && h.state.tf === 'bone ramp'")
@@ -113,11 +120,6 @@ def test_the_page_renders_drags_and_switches(server, device):
         dvr_pixels = canvas_pixels(page)
         assert_canvas_is(dvr_pixels, want)
         assert np.abs(dvr_pixels.astype(int) - iso_pixels).max() > 64   # the frame changed
-        page.select_option("#mode", "mip")
-        mip = wait_frame(page, "h.state.mode === 'mip'")
-        want = bcl.render(ml, "dc-linear", camera=camera_of(mip["state"]), size=s["size"],
-                          mode="mip", window=mip["state"]["window"])
-        assert_canvas_is(canvas_pixels(page), want)
 
         # side by side: two panes, each labelled with its filter, time and PSNR
         page.select_option("#panes", "2")

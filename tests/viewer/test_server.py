@@ -51,10 +51,13 @@ async def next_frame(ws, timeout=60):
 def test_page_and_script_are_served_from_the_package(viewer):
     async def scenario(client):
         page = await client.get("/")
-        script = await client.get("/static/viewer.js")
-        return page.status, await page.text(), script.status, await script.text()
-    status, page, js_status, js = run(viewer, scenario)
+        shared = await client.get("/static/viewer.js")
+        script = await client.get("/static/page.js")
+        return (page.status, await page.text(), shared.status, script.status,
+                await script.text())
+    status, page, shared_status, js_status, js = run(viewer, scenario)
     assert status == 200 and 'src="static/viewer.js"' in page and "http" not in page.lower()
+    assert 'src="static/page.js"' in page and shared_status == 200
     assert js_status == 200 and "new WebSocket" in js
 
 

@@ -1,0 +1,18 @@
+// bcl.widget's front end (anywidget): the shared viewer (viewer.js, joined before this file)
+// over the kernel's comm. Frames arrive as custom messages whose one buffer is the PNG.
+
+export default {
+  render({ model, el }) {
+    let nextId = 1;
+    const send = (message) => { message.id = nextId++; model.send(message); };
+    const viewer = bclMount(el, send);
+    model.on("msg:custom", (msg, buffers) => {
+      if (msg.type === "frame") {
+        viewer.frame(msg, new Blob([buffers[0]], { type: "image/png" }));
+      } else {
+        viewer.message(msg);
+      }
+    });
+    viewer.info(model.get("_info"));
+  },
+};

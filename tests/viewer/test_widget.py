@@ -1,0 +1,59 @@
+"""bcl.widget without JupyterLab: the widget's message handler driven from Python, its
+frames (custom messages with the PNG as a binary buffer) equal to bcl.render's, refusals
+answered, and a front end that loads nothing from elsewhere."""
+import json
+import queue
+
+import numpy as np
+import pytest
+
+import bcl
+from support.png import decode_png
+
+pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
+
+
+@pytest.fixture
+def widget():
+    w = bcl.widget(bcl.datasets.marschner_lobb(16), label="ML 16")
+    sent = queue.Queue()
+    w.send = lambda content, buffers=None: sent.put((content, buffers))
+    yield w, sent
+    w.close()
+
+
+def drive(w, **msg):
+    """What the front end's model.send does: a custom message to the widget's handler."""
+    w._on_message(w, msg, [])
+
+
+def test_widget_frames_are_bcl_render_as_binary_buffers(widget):
+    w, sent = widget
+    assert w._info["filters"] and w._info["modes"] == ["iso", "dvr", "mip"]
+    drive(w, type="set", filter="dc-linear", iso=0.4, size=[40, 32], mode="iso", id=4)
+    header, buffers = sent.get(timeout=60)
+    assert header["type"] == "frame" and header["id"] == 4 and len(buffers) == 1
+    want = bcl.render(w.viewer.volume, "dc-linear", 0.4, bcl.Camera.framing(
+        w.viewer.volume.bounds), (40, 32))
+    assert (want[..., 3] > 0).mean() > 0.2
+    got = decode_png(bytes(buffers[0]))
+    assert np.abs(got / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
+
+
+@pytest.mark.parametrize("msg", [{"type": "set", "iso": float("nan")},
+                                 {"type": "set", "mode": "volume"}, {"type": "zap"},
+                                 {"type": "snapshot"}])
+def test_widget_refuses_what_the_server_refuses(widget, msg):
+    w, sent = widget
+    before = w.session.state
+    w._on_message(w, msg, [])
+    content, _ = sent.get(timeout=10)
+    assert content["type"] == "error" and content["message"]
+    assert w.session.state == before
+
+
+def test_widget_front_end_is_the_page_script_and_loads_nothing_from_elsewhere(widget):
+    w, _ = widget
+    assert "function bclMount" in w._esm and "export default" in w._esm
+    assert "http" not in w._esm.replace("https:", "") and "import " not in w._esm
+    json.dumps(w._info)   # the synced trait is plain JSON
