@@ -63,14 +63,18 @@ def angular_errors(gradient: np.ndarray, truth: np.ndarray) -> dict[str, float]:
     }
 
 
+def over_black(image: np.ndarray) -> np.ndarray:
+    """An RGBA rendering's colour composited over black, float64 in [0, 1]: its RGB, which
+    the renderer premultiplies by alpha (rgb + (1 - alpha) * 0; docs/rendering.md)."""
+    return np.clip(image[..., :3], 0.0, 1.0).astype(np.float64)
+
+
 def image_errors(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:
     """PSNR (dB) and SSIM (scikit-image) of an RGBA rendering's colour against a reference
     rendering, both composited over black, data range 1."""
     from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 
-    img, ref = (
-        np.clip(x[..., :3] * x[..., 3:4], 0.0, 1.0).astype(np.float64) for x in (image, reference)
-    )
+    img, ref = over_black(image), over_black(reference)
     psnr = peak_signal_noise_ratio(ref, img, data_range=1.0) if np.any(img != ref) else float("inf")
     ssim = structural_similarity(ref, img, data_range=1.0, channel_axis=2)
     return {"psnr_db": float(psnr), "ssim": float(ssim)}
@@ -78,5 +82,4 @@ def image_errors(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:
 
 def error_image(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """(H, W) per-pixel error: the largest colour-channel difference, composited over black."""
-    img, ref = (x[..., :3] * x[..., 3:4] for x in (image, reference))
-    return np.abs(img - ref).max(axis=2)
+    return np.abs(over_black(image) - over_black(reference)).max(axis=2)
