@@ -16,7 +16,7 @@ import numpy as np
 from ..files.atomic import atomic_file, write_text
 from ..filters.registry import PAPER_FILTERS
 from .accuracy import error_image
-from .measure import Report
+from .measure import IMAGE_MODES, Report
 from .paper import TABLE2_FPS
 
 MISSING = "-"
@@ -115,6 +115,44 @@ def accuracy_rows(data: dict) -> list[dict]:
                 }
             )
     return rows
+
+
+def image_rows(data: dict) -> list[dict]:
+    """PSNR and SSIM of each filter's rendering against the analytic one, per dataset with
+    an analytic signal and per mode (images.csv, report.md's "Images in every mode")."""
+    return [
+        {
+            "dataset": ds["label"],
+            "filter": name,
+            "mode": mode,
+            "psnr_db": f["images"].get(mode, {}).get(key, {}).get("psnr_db"),
+            "ssim": f["images"].get(mode, {}).get(key, {}).get("ssim"),
+        }
+        for key, ds in data["datasets"].items()
+        if ds["analytic"]
+        for name, f in data["filters"].items()
+        for mode in IMAGE_MODES
+        if mode in ds["frame_settings"]
+    ]
+
+
+def mode_settings_text(fs: dict) -> str:
+    """One dataset's frame settings per mode (report.json's frame_settings), in words."""
+    parts = [f"iso: iso-value {fs['iso']['iso']:g}, no hit refinement, the step of Table 2 "
+             "(half the smallest spacing of the filter's volume)"]
+    if "dvr" in fs:
+        tf = fs["dvr"]["tf"]
+        points = ", ".join(f"{v:.3g}: {a:g}" for v, a in tf["opacity"])
+        parts.append(f"dvr: colormap {tf['colormap']} over the control points' span, opacity "
+                     f"(value: opacity per {tf['reference_step']:.4g}) {points}, "
+                     f"{'unshaded' if fs['dvr']['shading'] is None else 'shaded'}, early "
+                     f"termination at {fs['dvr']['termination_opacity']:g}, step "
+                     f"{fs['dvr']['step']:.4g}")
+    if "mip" in fs:
+        level, width = fs["mip"]["window"]
+        parts.append(f"mip: window level {level:.3g}, width {width:.3g} (grey), "
+                     f"step {fs['mip']['step']:.4g}")
+    return "; ".join(parts)
 
 
 def headline(rows: list[dict]) -> list[str]:
@@ -314,6 +352,31 @@ def markdown(data: dict) -> str:
                 for r in acc
             ],
         )
+    images = image_rows(data)
+    if images:
+        modes = list(dict.fromkeys(r["mode"] for r in images))
+        out += [
+            "",
+            "## Images in every mode",
+            "",
+            "PSNR (dB) and SSIM (scikit-image, colour over black, data range 1) of each "
+            "filter's rendering against the analytic rendering (the exact signal and gradient "
+            "in the kernel) with the same camera, size, step and mode settings; higher is "
+            "closer, inf and 1 are identical. Settings:",
+            "",
+            *(f"- **{ds['label']}**: {mode_settings_text(ds['frame_settings'])}."
+              for ds in data["datasets"].values() if ds["analytic"]),
+            "",
+        ]
+        cells = {(r["dataset"], r["filter"], r["mode"]): r for r in images}
+        out += _md_table(
+            ["dataset", "filter", *(f"{m} {k}" for m in modes for k in ("PSNR dB", "SSIM"))],
+            [
+                [label, name, *(cells[label, name, m][k] for m in modes
+                                for k in ("psnr_db", "ssim"))]
+                for label, name in dict.fromkeys((r["dataset"], r["filter"]) for r in images)
+            ],
+        )
     if data["skipped"]:
         out += ["", "## Skipped", ""]
         out += [
@@ -324,8 +387,9 @@ def markdown(data: dict) -> str:
         "",
         "## Files",
         "",
-        "report.json (every number), table1.csv, table2.csv, accuracy.csv, "
-        "fps.png, error.png, error_images.png, frames/ (each rendering).",
+        "report.json (every number), table1.csv, table2.csv, accuracy.csv, images.csv, "
+        "fps.png, error.png, error_images.png, frames/ (each rendering: DATASET_FILTER.png in "
+        "mode iso, DATASET_MODE_FILTER.png in the others).",
         "",
     ]
     return "\n".join(out)
@@ -390,7 +454,7 @@ def plots(report: Report, out: Path) -> list[Path]:
 
     pairs = [
         (key, name, frames[name], frames["analytic"])
-        for key, frames in report.frames.items()
+        for key, frames in report.frames.get("iso", {}).items()
         if "analytic" in frames
         for name in names
         if name in frames
@@ -434,12 +498,15 @@ def write_report(report: Report, out: Path) -> list[Path]:
         write_text(out / "table1.csv", _csv(table1_rows(data))),
         write_text(out / "table2.csv", _csv(table2_rows(data))),
         write_text(out / "accuracy.csv", _csv(accuracy_rows(data))),
+        write_text(out / "images.csv", _csv(image_rows(data))),
     ]
     frames = out / "frames"
     frames.mkdir(exist_ok=True)
-    stems = frame_stems(report.frames)
-    for key, by_filter in report.frames.items():
-        for name, img in by_filter.items():
-            written.append(write_image(frames / f"{stems[key]}_{name}.png", img))
+    stems = frame_stems(data["datasets"])
+    for mode, by_dataset in report.frames.items():
+        for key, by_filter in by_dataset.items():
+            stem = stems[key] if mode == "iso" else f"{stems[key]}_{mode}"
+            for name, img in by_filter.items():
+                written.append(write_image(frames / f"{stem}_{name}.png", img))
     written += plots(report, out)
     return written

@@ -28,13 +28,18 @@ from ..kernels.storage import STORAGES, resolve_storage
 from ..lattice import datasets as builtin
 from ..lattice.volume import BCCVolume, CCVolume, Volume
 from ..rendering.camera import Camera
-from ..rendering.renderer import Renderer
+from ..rendering.renderer import TERMINATION_OPACITY, Renderer
+from ..rendering.transfer import TransferFunction
 from .accuracy import angular_errors, central_gradient, image_errors, interior_points, value_errors
 from .paper import PAPER, PAPER_DEVICE, TABLE1, TABLE2_FPS, paper_ratios
 from .timing import median_seconds
 
 REPORT_FILTERS = tuple(FILTERS)   # "all": every registered filter
 LOOKUP_POINTS = 4096
+IMAGE_MODES = ("iso", "dvr", "mip")   # images against the analytic rendering, in this order
+DVR_COLORMAP = "magma"
+DVR_OPACITY = 0.3   # per step, from the iso-value up
+DVR_RAMP = 0.1      # of the data range: the opacity ramps from 0 over this much below iso
 
 
 @dataclass
@@ -176,6 +181,27 @@ def versions() -> dict:
             "python": sys.version.split()[0], "host": platform.platform()}
 
 
+def frame_settings(ds: Dataset, analytic: bool) -> dict[str, dict]:
+    """Each mode's frame settings for `ds`, as report.json states them and the frames are
+    rendered from (docs/report.md, "Images in every mode"): iso the Table 2 frame's; dvr a
+    colormap over the values from just below the iso-value to the maximum, DVR_OPACITY per
+    step from the iso-value up (ML's rings show on the top and sides); mip a window over the
+    data range.
+    dvr and mip name their step and reference step, so the CC twin (finer spacing, so a finer
+    default step) marches the same as the BCC volume and the analytic frame. dvr and mip only
+    where there is an analytic rendering to compare with."""
+    out: dict[str, dict] = {"iso": {"iso": ds.iso, "refine": False}}
+    if analytic:
+        lo, hi = ds.volume.value_range
+        step = 0.5 * min(ds.volume.spacing)
+        opacity = [[ds.iso - DVR_RAMP * (hi - lo), 0.0], [ds.iso, DVR_OPACITY], [hi, DVR_OPACITY]]
+        out["dvr"] = {"step": step, "tf": {"colormap": DVR_COLORMAP, "opacity": opacity,
+                                           "reference_step": step},
+                      "shading": None, "termination_opacity": TERMINATION_OPACITY}
+        out["mip"] = {"step": step, "window": [(lo + hi) / 2, hi - lo]}
+    return out
+
+
 class Task(NamedTuple):
     what: str
     filter: str
@@ -189,7 +215,7 @@ class Report:
     def __init__(self, device: Device, sets: list[Dataset], filters: list[str], settings: Settings):
         self.device, self.sets, self.filters, self.settings = device, sets, filters, settings
         self.storages = [resolve_storage(s, device) for s in settings.storages]
-        self.frames: dict[str, dict[str, np.ndarray]] = {}
+        self.frames: dict[str, dict[str, dict[str, np.ndarray]]] = {}   # mode, dataset, filter
         self.data = {
             "report": "bcl report",
             "complete": False,
@@ -205,6 +231,8 @@ class Report:
                     "iso": s.iso,
                     "made": s.made,
                     "analytic": s.volume.signal is not None,
+                    "camera": {"azimuth": s.azimuth, "elevation": s.elevation},
+                    "frame_settings": frame_settings(s, s.volume.signal is not None),
                 }
                 for s in sets
             },
@@ -223,6 +251,7 @@ class Report:
                     "fps": {},
                     "fps_by_storage": {},
                     "samples": {},
+                    "images": {},
                 }
                 for name in filters
             },
@@ -245,9 +274,8 @@ class Report:
         for ds in self.sets:
             analytic = ds.volume.signal is not None
             if analytic:
-                out.append(
-                    Task("analytic frame", "analytic", ds.key, lambda d=ds: self.analytic_frame(d))
-                )
+                out += [Task(f"analytic frame ({m})", "analytic", ds.key,
+                             lambda d=ds, m=m: self.analytic_frame(d, m)) for m in IMAGE_MODES]
             for name in self.filters:
                 out += [
                     Task(f"fps ({st})", name, ds.key, lambda n=name, d=ds, s=st: self.fps(n, d, s))
@@ -260,6 +288,9 @@ class Report:
                     if best_method(name, self.device) is not None:
                         out.append(Task("accuracy (prefiltered)", name, ds.key,
                                         lambda n=name, d=ds: self.accuracy(n, d, True)))
+                    out += [Task(f"image ({m})", name, ds.key,
+                                 lambda n=name, d=ds, m=m: self.image(n, d, m))
+                            for m in IMAGE_MODES if m != "iso"]   # iso's is Table 2's frame
         return out
 
     def table1(self, name: str) -> None:
@@ -275,13 +306,20 @@ class Report:
         entry["lookups"] = int(np.median(counts))
         entry["lookups_range"] = [int(counts.min()), int(counts.max())]
 
-    def _frame_args(self, ds: Dataset) -> dict:
+    def _frame_args(self, ds: Dataset, mode: str = "iso") -> dict:
+        """Renderer.frame's arguments, made from the settings report.json states."""
+        args = dict(self.data["datasets"][ds.key]["frame_settings"][mode])
+        if "tf" in args:
+            args["tf"] = TransferFunction.from_dict(args["tf"])
         camera = Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
-        return dict(iso=ds.iso, camera=camera, size=self.settings.size, refine=False)
+        return dict(camera=camera, size=self.settings.size, **args)
 
-    def analytic_frame(self, ds: Dataset) -> None:
-        renderer = Renderer(ds.volume, "analytic", device=self.device)
-        self.frames.setdefault(ds.key, {})["analytic"] = renderer.frame(**self._frame_args(ds))
+    def _keep(self, mode: str, ds: Dataset, name: str, frame: np.ndarray) -> None:
+        self.frames.setdefault(mode, {}).setdefault(ds.key, {})[name] = frame
+
+    def analytic_frame(self, ds: Dataset, mode: str = "iso") -> None:
+        renderer = Renderer(ds.volume, "analytic", mode=mode, device=self.device)
+        self._keep(mode, ds, "analytic", renderer.frame(**self._frame_args(ds, mode)))
 
     def fps(self, name: str, ds: Dataset, storage: str) -> None:
         vol = ds.volume_for(name)
@@ -304,7 +342,7 @@ class Report:
         if storage == self.storages[0]:
             entry["fps"][ds.key] = fps
             entry["samples"][ds.key] = vol.samples
-            self.frames.setdefault(ds.key, {})[name] = frame
+            self._keep("iso", ds, name, frame)
 
     def accuracy(self, name: str, ds: Dataset, prefiltered: bool = False) -> None:
         """Value and gradient errors of `name` on `ds` (and its image's against the analytic
@@ -328,9 +366,30 @@ class Report:
         delta = 0.5 * min(vol.spacing)
         grad = central_gradient(vol, pts, name, delta, device=self.device, storage=st)
         entry.setdefault("gradient", {})[ds.key] = angular_errors(grad, signal.gradient(*pts.T))
-        frames = self.frames.get(ds.key, {})
-        if not prefiltered and "analytic" in frames and name in frames:
-            for key, v in image_errors(frames[name], frames["analytic"]).items():
+        if not prefiltered:
+            self._compare(name, ds, "iso")
+
+    def image(self, name: str, ds: Dataset, mode: str) -> None:
+        """`name`'s frame of `ds` in `mode` (dvr, mip), compared with the analytic one."""
+        vol = ds.volume_for(name)
+        if vol is None:
+            self.skip(f"image ({mode})", name, ds.key, f"{ds.label} has no CC version")
+            return
+        renderer = Renderer(vol, name, mode=mode, device=self.device, storage=self.storages[0])
+        self._keep(mode, ds, name, renderer.frame(**self._frame_args(ds, mode)))
+        self._compare(name, ds, mode)
+
+    def _compare(self, name: str, ds: Dataset, mode: str) -> None:
+        """PSNR and SSIM of `name`'s frame against the analytic one, same mode and settings,
+        under the entry's images.<mode>; iso's also stand at the entry's top level."""
+        frames = self.frames.get(mode, {}).get(ds.key, {})
+        if "analytic" not in frames or name not in frames:
+            return
+        errors = image_errors(frames[name], frames["analytic"])
+        entry = self.data["filters"][name]
+        entry["images"].setdefault(mode, {})[ds.key] = errors
+        if mode == "iso":
+            for key, v in errors.items():
                 entry.setdefault(key, {})[ds.key] = v
 
     def ratios(self) -> None:
