@@ -24,14 +24,6 @@ def test_the_paper_tables_cover_the_paper_filters():
     assert all(set(row) == set(PAPER_FILTERS) for row in TABLE2_FPS.values())
 
 
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    """The README's main job, run once: `bcl report --quick`."""
-    out = tmp_path_factory.mktemp("report")
-    assert main(["report", "--quick", "--out", str(out), "--no-progress"]) == 0
-    return out, json.loads((out / "report.json").read_text())
-
-
 def ml_points(n, seed):
     """The accuracy region written out by hand: [-1, 1]^3 shrunk by one spacing 2/63, the
     same seeded uniform draw."""
@@ -175,6 +167,8 @@ def test_changing_the_data_changes_the_numbers(quick, device):
         assert new["rmse"]["ml"] > 1.5 * old["rmse"]["ml"]
         assert new["gradient"]["ml"]["mean_deg"] > old["gradient"]["ml"]["mean_deg"]
         assert new["ssim"]["ml"] != old["ssim"]["ml"]
+        for mode in ("dvr", "mip"):
+            assert new["images"][mode]["ml"]["psnr_db"] < old["images"][mode]["ml"]["psnr_db"]
         assert new["lookups"] == old["lookups"]  # a property of the filter, not of the data
 
 
