@@ -92,5 +92,4 @@ def image_errors(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:
 
 def error_image(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """(H, W) per-pixel error: the largest colour-channel difference, composited over black."""
-    img, ref = (x[..., :3] * x[..., 3:4] for x in (image, reference))
-    return np.abs(img - ref).max(axis=2)
+    return np.abs(over_black(image) - over_black(reference)).max(axis=2)
