@@ -25,6 +25,7 @@ setup(
                  "hypothesis>=6.80", "ome-zarr>=0.12", "ome-zarr-models>=1.0",
                  "ngff-zarr>=0.50", "jsonschema>=4.18", "npe2>=0.7"],
         "bench": ["scipy>=1.10"],
+        "peer": ["vtk>=9.3"],   # tools/bench_render.py's peer (VTK's CPU ray caster), optional
         # bcl view and its tests: the server, a browser driver for the real-browser test, and
         # anywidget for bcl.widget (Jupyter)
         # (it drives Debian's chromium; Playwright's own browser download is not needed)

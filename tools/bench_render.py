@@ -6,7 +6,12 @@ configuration renders one frame per round, so a shared machine's noise falls on 
 read ratios within one run):
 - the paper's: mode iso, the paper's filters, per storage, empty-space skipping off (the
   paper marches every step), with the ratios to box-nearest beside the paper's Table 2;
-- the modes': iso, dvr and mip per filter and storage, skipping off and on, and the ratio.
+- the modes': iso, dvr and mip per filter and storage, skipping off and on, and the ratio;
+- with VTK installed (`pip install .[peer]`, and Debian's libegl1 libgl1-mesa-dri for
+  offscreen EGL), the peer: VTK's CPU ray caster (tools/peer_vtk.py) on the `a` sub-lattice
+  at the iso-value beside bcl's iso mode (box-linear, default storage and skipping), same
+  camera, size and step, in the same interleaved rounds; the pixels each covers are
+  compared as a check that both show the same surface.
 
 Two figures per configuration, and what each times: frame fps, 1 / the wall time of
 Renderer.frame (packing the camera, the kernel, reading the image and depth back: what a
@@ -21,9 +26,11 @@ import argparse
 import os
 import sys
 
+import numpy as np
 import pyopencl as cl
 
 import bcl
+import peer_vtk
 from bcl.filters.registry import PAPER_FILTERS
 from bcl.report.measure import load_datasets
 from bcl.report.paper import TABLE2_FPS as PAPER_FPS
@@ -57,6 +64,15 @@ def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size
         return (ev.profile.end - ev.profile.start) * 1e-9
 
     return run
+
+
+def peer_run(ds, camera, size, threads: int):
+    """VTK's frame of the dataset as a call to time (returns None: no kernel time), and the
+    fraction of the frame it covers."""
+    step = 0.5 * min(ds.volume.spacing)
+    window = peer_vtk.iso_window(ds.volume, ds.iso, camera, size, step, threads)
+    window.Render()
+    return window.Render, peer_vtk.covered(window)
 
 
 def markdown(result: dict) -> str:
@@ -93,6 +109,17 @@ def markdown(result: dict) -> str:
                      f"| {row['fps_off']:.2f} / {row['kernel_fps_off']:.2f} "
                      f"| {row['fps_on']:.2f} / {row['kernel_fps_on']:.2f} | "
                      f"{row['fps_on'] / row['fps_off']:.2f} |")
+    if result.get("peer"):
+        lines += ["", f"The peer: VTK's vtkFixedPointVolumeRayCastMapper (CPU, "
+                  f"{result['peer_threads']} threads, the `a` sub-lattice, an opacity step at "
+                  "the iso-value) and bcl's iso mode (box-linear, default storage and "
+                  "skipping), same camera, size and step, same rounds (frame fps):", "",
+                  "| dataset | VTK fps | bcl fps | bcl / VTK | pixels covered, VTK / bcl |",
+                  "|---|---|---|---|---|"]
+        for row in result["peer"]:
+            lines.append(f"| {row['dataset']} | {row['vtk']:.2f} | {row['bcl']:.2f} | "
+                         f"{row['bcl'] / row['vtk']:.2f} | {row['vtk_covered']:.3f} / "
+                         f"{row['bcl_covered']:.3f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -106,6 +133,8 @@ def main(argv=None) -> int:
     ap.add_argument("--filters", default="box-linear",
                     help="comma-separated filters of the modes' table (box-linear)")
     ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--peer", choices=["auto", "vtk", "none"], default="auto",
+                    help="time VTK beside bcl's iso mode: auto (when installed), vtk, none")
     ap.add_argument("--out", default=str(RESULTS / "bench_render.json"))
     args = ap.parse_args(argv)
     size = tuple(int(v) for v in args.size.split("x"))
@@ -116,7 +145,9 @@ def main(argv=None) -> int:
     load_before = os.getloadavg()
     print(f"device: {device.name} (driver {d.driver_version}); load average {load_before[0]:.2f}")
     storages, modes = args.storages.split(","), args.modes.split(",")
-    rows, mode_rows = [], []
+    peer = args.peer == "vtk" or (args.peer == "auto" and peer_vtk.available())
+    threads = d.max_compute_units
+    rows, mode_rows, peer_rows = [], [], []
     for ds in load_datasets(args.datasets):
         camera = bcl.Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
         runs = {}
@@ -131,7 +162,19 @@ def main(argv=None) -> int:
                         runs[(mode, name, storage, skipping)] = frame_run(
                             ds.volume, name, mode, storage, skipping, device, queue, camera,
                             size, **mode_settings(ds, mode))
+        coverage = {}
+        if peer:
+            runs["vtk"], coverage["vtk"] = peer_run(ds, camera, size, threads)
+            r = bcl.Renderer(ds.volume, "box-linear", device=device)
+            frame = dict(camera=camera, size=size, refine=False, iso=ds.iso)
+            coverage["bcl"] = float(np.mean(r.frame(**frame)[..., 3] > 0))
+            runs["bcl"] = lambda r=r, frame=frame: r.frame(**frame)
         fps = interleaved_rates(runs, args.frames)
+        if peer:
+            peer_rows.append(dict(dataset=ds.label, vtk=fps["vtk"][0], bcl=fps["bcl"][0],
+                                  vtk_covered=coverage["vtk"], bcl_covered=coverage["bcl"]))
+            print(f"{ds.label:<12}peer: VTK {fps['vtk'][0]:.2f} fps, bcl {fps['bcl'][0]:.2f} fps",
+                  flush=True)
         for storage in storages:
             row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso,
                        storage=storage,
@@ -165,6 +208,8 @@ def main(argv=None) -> int:
         paper_fps=PAPER_FPS,
         rows=rows,
         modes=mode_rows,
+        peer=peer_rows,
+        peer_threads=threads,
     )
     print(markdown(result))
     write_results(args.out, result, markdown(result))

@@ -1,0 +1,95 @@
+"""The peer a user of this CPU would pick instead of bcl for iso-surfaces: VTK's
+vtkFixedPointVolumeRayCastMapper (CPU ray casting: threads, min/max block skipping,
+quantised precomputed normals), offscreen through EGL (Mesa's llvmpipe needs no display).
+It renders a CC volume: bcl's BCC volumes give it their `a` sub-lattice (half the samples,
+same box). An opacity step at the iso-value, shading with bcl's Blinn-Phong parameters, the
+camera and step of bcl's frame. Optional: `pip install .[peer]` (VTK from PyPI)."""
+from __future__ import annotations
+
+import os
+
+# before VTK loads: offscreen EGL without a display (Debian: libegl1 libgl1-mesa-dri)
+os.environ.setdefault("EGL_PLATFORM", "surfaceless")
+os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+
+
+def available() -> bool:
+    try:
+        import vtk  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def iso_window(volume, iso: float, camera, size: tuple[int, int], step: float,
+               threads: int | None = None, shading=None):
+    """A VTK render window, set up once, whose Render() draws one frame of `volume`'s `a`
+    samples (z, y, x) at the iso-value; `step` in world units like bcl's."""
+    import numpy as np
+    import vtk
+    from vtk.util import numpy_support
+
+    import bcl
+
+    s = shading or bcl.Shading()
+    a = np.ascontiguousarray(volume.a, dtype=np.float32)
+    nz, ny, nx = a.shape
+    image = vtk.vtkImageData()
+    image.SetDimensions(nx, ny, nz)
+    image.SetSpacing(*volume.spacing)
+    image.SetOrigin(*volume.origin)
+    image.GetPointData().SetScalars(numpy_support.numpy_to_vtk(a.ravel(), deep=True))
+
+    mapper = vtk.vtkFixedPointVolumeRayCastMapper()
+    mapper.SetInputData(image)
+    mapper.SetNumberOfThreads(threads or os.cpu_count() or 1)
+    mapper.SetAutoAdjustSampleDistances(0)
+    mapper.SetSampleDistance(step)
+
+    lo, hi = volume.value_range
+    opacity = vtk.vtkPiecewiseFunction()   # a step at the iso-value: a surface
+    for value, alpha in ((lo, 0.0), (iso - 1e-4 * (hi - lo), 0.0), (iso, 1.0), (hi, 1.0)):
+        opacity.AddPoint(value, alpha)
+    colour = vtk.vtkColorTransferFunction()
+    colour.AddRGBPoint(lo, *s.color)
+    colour.AddRGBPoint(hi, *s.color)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetScalarOpacity(opacity)
+    prop.SetColor(colour)
+    prop.SetInterpolationTypeToLinear()
+    prop.ShadeOn()
+    prop.SetAmbient(s.ambient)
+    prop.SetDiffuse(s.diffuse)
+    prop.SetSpecular(s.specular)
+    prop.SetSpecularPower(s.shininess)
+
+    actor = vtk.vtkVolume()
+    actor.SetMapper(mapper)
+    actor.SetProperty(prop)
+    renderer = vtk.vtkRenderer()
+    renderer.AddVolume(actor)
+    window = vtk.vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.AddRenderer(renderer)
+    window.SetSize(*size)
+    cam = renderer.GetActiveCamera()
+    cam.SetPosition(*camera.eye)
+    cam.SetFocalPoint(*camera.target)
+    cam.SetViewUp(*camera.up)
+    cam.SetViewAngle(camera.fov)   # vertical, as bcl's
+    renderer.ResetCameraClippingRange()
+    return window
+
+
+def covered(window) -> float:
+    """The fraction of the frame's pixels VTK drew something in (the background is black):
+    a check that the peer shows the same surface from the same camera as bcl."""
+    import numpy as np
+    import vtk
+    from vtk.util import numpy_support
+
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.Update()
+    pixels = numpy_support.vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
+    return float(np.mean(pixels[:, :3].max(axis=1) > 0))
