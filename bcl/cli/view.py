@@ -11,7 +11,9 @@ from . import args as shared
 
 def add_parser(sub) -> None:
     p = sub.add_parser("view", help="serve an interactive viewer in the browser (bcl[viewer])")
-    p.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
+    p.add_argument("volume", nargs="?",
+                   help="a BCC volume file, or a CC scan bcl convert reads (converted in "
+                        "memory first, with a progress bar); default: Marschner-Lobb 64^3 x 2")
     p.add_argument("--port", type=int, default=8000, help="port (8000); 0 picks a free one")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (127.0.0.1); any other serves frames "
@@ -36,9 +38,15 @@ def run(args: argparse.Namespace) -> int:
     if args.snapshots and not os.path.isdir(args.snapshots):
         raise ValueError(f"--snapshots: no such folder {args.snapshots}")
     if args.volume:   # read before the server starts: a bad file is a one-line error
-        from ..files.bccfile import load
+        from ..conversion.pipeline import scan_volume
+        from ..files.bccfile import is_bcl_file, load
 
-        volume, label = load(args.volume), args.volume
+        if is_bcl_file(args.volume):
+            volume = load(args.volume)
+        else:
+            print(f"bcl view: converting {args.volume} to BCC in memory", file=sys.stderr)
+            volume = scan_volume(args.volume, progress=True)
+        label = args.volume
     else:
         from ..lattice import datasets
 

@@ -138,17 +138,43 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             with deferred_interrupt():
                 group.attrs["bcl"] = attrs
         return out
+    vol = bcc_in_memory(scan, method, boundary, progress)
+    if prefilter is not None:
+        from ..filters.prefilter import prefilter as make_coefficients
+        vol = make_coefficients(vol, prefilter, prefilter_method)
+        vol.space, vol.direction = scan.space, scan.direction
+        source = {**source, "prefilter": {"filter": vol.coefficients_for,
+                                          "method": prefilter_method}}
+    return save(vol, out, source=source, force=force, unit=scan.unit)
+
+
+def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool) -> BCCVolume:
+    """The BCC volume of a CC scan, made in memory by `method` (docs/conversion.md), with the
+    scan's placement and orientation."""
     cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
     if method == "upsample":
         b = owned(np.ascontiguousarray(half_shift(cc.a, boundary, progress), dtype=np.float32))
         vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
     else:
         vol = resample_cc_to_bcc(cc, boundary=boundary)
-    if prefilter is not None:
-        from ..filters.prefilter import prefilter as make_coefficients
-        vol = make_coefficients(vol, prefilter, prefilter_method)
-        source = {**source, "prefilter": {"filter": vol.coefficients_for,
-                                          "method": prefilter_method}}
     vol.space, vol.direction = scan.space, scan.direction
-    return save(vol, out, source=source, force=force, unit=scan.unit)
+    return vol
+
+
+def scan_volume(input: str | os.PathLike, *, method: str = "upsample",
+                boundary: str = "mirror", progress: bool = False,
+                series: str | None = None) -> BCCVolume:
+    """A CC scan (any input `convert` reads) as a BCC volume in memory, nothing written:
+    what `bcl view SCAN` shows. A scan too large for memory is refused with the way round
+    (convert it out of core to a file, then view the file)."""
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    check_boundary(boundary)
+    scan = read_scan(input, series=series)
+    need, have = in_memory_peak(scan.data.shape), available_memory() // 2
+    if need > have:
+        raise ValueError(f"{input}: converting this scan in memory needs about "
+                         f"{need / 2**30:.1f} GiB ({have / 2**30:.1f} GiB is the limit here); "
+                         f"run bcl convert --out-of-core to a file first and view that")
+    return bcc_in_memory(scan, method, boundary, progress)
 

@@ -220,6 +220,16 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
     return out
 
 
+def is_bcl_file(path: str | os.PathLike) -> bool:
+    """Whether `path` is a zarr group carrying bcl's attribute (a volume file bcl wrote,
+    damaged or not), as opposed to a scan that still needs converting."""
+    meta = Path(path) / "zarr.json"
+    try:
+        return meta.is_file() and "bcl" in json.loads(meta.read_text()).get("attributes", {})
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 def read_attrs(path: str | os.PathLike):
     """(zarr group, bcl attributes) of a volume file, or a clear error."""
     import zarr

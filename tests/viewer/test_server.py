@@ -209,3 +209,35 @@ def test_a_client_that_leaves_mid_frame_does_not_stop_the_others(viewer):
         await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 4}))
         return (await next_frame(ws))[0]
     assert run(viewer, scenario)["id"] == 4
+
+
+def test_a_scan_is_converted_in_memory_and_shown(tmp_path, monkeypatch, capsys):
+    """`bcl view SCAN`: the scan converted on the fly (nothing written), the same volume as
+    bcl convert's out-of-core path (dask, written and loaded back) makes of it."""
+    from bcl.conversion.pipeline import convert
+
+    rng = np.random.default_rng(5)
+    scan = tmp_path / "s.npy"
+    np.save(scan, rng.random((6, 7, 8)).astype(np.float32))
+    shown = {}
+    monkeypatch.setattr("bcl.viewer.server.serve",
+                        lambda viewer, *a, **k: shown.setdefault("volume", viewer.volume))
+    assert bcl.cli.main(["view", str(scan), "--port", "0"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.npy"]   # nothing written
+    reference = bcl.load(convert(scan, tmp_path / "ref.bcc.zarr", out_of_core=True))
+    vol = shown["volume"]
+    np.testing.assert_array_equal(vol.a, reference.a)
+    np.testing.assert_allclose(vol.b, reference.b, atol=1e-5)
+    assert "converting" in capsys.readouterr().err
+
+
+def test_bcl_files_are_told_from_scans(tmp_path):
+    from bcl.files.bccfile import is_bcl_file
+
+    f = bcl.save(bcl.datasets.marschner_lobb(4), tmp_path / "v.bcc.zarr")
+    (tmp_path / "g.zarr").mkdir()
+    (tmp_path / "g.zarr" / "zarr.json").write_text("{not json")
+    np.save(tmp_path / "s.npy", np.zeros((2, 2, 2)))
+    assert is_bcl_file(f)
+    assert not is_bcl_file(tmp_path / "g.zarr") and not is_bcl_file(tmp_path / "s.npy")
+    assert not is_bcl_file(tmp_path / "missing")
