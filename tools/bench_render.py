@@ -27,7 +27,8 @@ import bcl
 from bcl.filters.registry import PAPER_FILTERS
 from bcl.report.measure import load_datasets
 from bcl.report.paper import TABLE2_FPS as PAPER_FPS
-from benchlib import RESULTS, environment, interleaved_rates, write_results
+from benchlib import (RESULTS, add_device_option, bench_devices, environment,
+                      interleaved_rates, write_results)
 
 MODES = ("iso", "dvr", "mip")
 
@@ -107,9 +108,16 @@ def main(argv=None) -> int:
                     help="comma-separated filters of the modes' table (box-linear)")
     ap.add_argument("--modes", default=",".join(MODES))
     ap.add_argument("--out", default=str(RESULTS / "bench_render.json"))
+    add_device_option(ap)
     args = ap.parse_args(argv)
+    for device, out in bench_devices(args.device, args.out):
+        run_device(device, args, out)
+    return 0
+
+
+def run_device(device, args, out) -> None:
+    """Both tables on one device, written to `out`."""
     size = tuple(int(v) for v in args.size.split("x"))
-    device = bcl.default_device()
     d = device.cl_device
     queue = cl.CommandQueue(device.context,
                             properties=cl.command_queue_properties.PROFILING_ENABLE)
@@ -167,8 +175,7 @@ def main(argv=None) -> int:
         modes=mode_rows,
     )
     print(markdown(result))
-    write_results(args.out, result, markdown(result))
-    return 0
+    write_results(out, result, markdown(result))
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ import bcl
 from bcl.filters.registry import FILTERS, fetch_only, get_filter
 from bcl.filters.sampling import launch, placement_args
 from bcl.kernels import get_kernel, upload
-from benchlib import RESULTS, environment, write_results
+from benchlib import RESULTS, add_device_option, bench_devices, environment, write_results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "ceiling"))
 import ceiling  # noqa: E402
@@ -217,14 +217,20 @@ def main(argv=None) -> int:
     ap.add_argument("--filters", default="all", help="comma-separated registry names, or all")
     ap.add_argument("--no-ceiling", action="store_true", help="skip the C ceiling")
     ap.add_argument("--out", default=str(RESULTS / "bench_sample.json"))
+    add_device_option(ap)
     args = ap.parse_args(argv)
+    libs = {} if args.no_ceiling else {fm: ceiling.build(fm) for fm in (False, True)}
+    for device, out in bench_devices(args.device, args.out):
+        run_device(device, libs, args, out)
+    return 0
 
-    device = bcl.default_device()
+
+def run_device(device, libs, args, out) -> None:
+    """The whole benchmark on one device, written to `out`."""
     d = device.cl_device
     queue = cl.CommandQueue(device.context,
                             properties=cl.command_queue_properties.PROFILING_ENABLE)
     names = list(FILTERS) if args.filters == "all" else args.filters.split(",")
-    libs = {} if args.no_ceiling else {fm: ceiling.build(fm) for fm in (False, True)}
     storages = args.storages.split(",")
     rng = np.random.default_rng(0)
     load_before = os.getloadavg()
@@ -260,8 +266,7 @@ def main(argv=None) -> int:
                "output array reused); medians of interleaved rounds after a warm-up",
         rows=rows,
     )
-    write_results(args.out, result, markdown(result))
-    return 0
+    write_results(out, result, markdown(result))
 
 
 def markdown(result: dict) -> str:

@@ -48,6 +48,42 @@ def interleaved_rates(runs: dict[Hashable, Callable[[], object]], repeats: int) 
             for key, t in times.items()}
 
 
+# Short driver names for result files, by platform name; others get the platform's first word.
+DRIVERS = {"portable computing language": "pocl", "intel(r) opencl": "intel"}
+
+
+def driver_slug(device) -> str:
+    """'pocl', 'intel', ...: the driver of a bcl.Device, for result file names."""
+    platform_name = device.cl_device.platform.name.strip().lower()
+    for key, slug in DRIVERS.items():
+        if key in platform_name:
+            return slug
+    return "".join(c for c in platform_name.split()[0] if c.isalnum()) or "device"
+
+
+def add_device_option(ap) -> None:
+    """--device NAME[,NAME...]: which drivers a benchmark runs on, one after the other in one
+    run, each writing its own file (suffix: the driver); without it, the default device."""
+    ap.add_argument("--device", default=None,
+                    help="comma-separated 'platform / device' substrings or P:D (bcl info); "
+                         "each writes OUT with _DRIVER before the suffix (bench_sample_intel)")
+
+
+def bench_devices(spec: str | None, out: str | os.PathLike) -> list[tuple[object, Path]]:
+    """(device, output path) per device named in --device; the default device and `out`
+    itself without one."""
+    import bcl
+
+    if not spec:
+        return [(bcl.default_device(), Path(out))]
+    out = Path(out)
+    targets = []
+    for name in (s.strip() for s in spec.split(",") if s.strip()):
+        device = bcl.select_device(name)
+        targets.append((device, out.with_name(f"{out.stem}_{driver_slug(device)}{out.suffix}")))
+    return targets
+
+
 def environment(device=None) -> dict:
     """The machine (and OpenCL device) a result was measured on."""
     env = {"host": platform.platform(), "python": sys.version.split()[0],

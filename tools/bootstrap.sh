@@ -63,3 +63,42 @@ if [ ! -f /usr/lib/oclgrind/liboclgrind-rt-icd.so ]; then
         echo "bootstrap: apt unavailable, no oclgrind (tests/kernels/test_oclgrind.py will skip)"
     fi
 fi
+
+# Optional, off by default (CI's time budget): Intel's CPU OpenCL runtime as a second CPU
+# driver beside PoCL, with BCL_INTEL_OPENCL=1 (docs/devices.md, "Intel's CPU runtime"). PyPI's
+# wheels put libintelocl.so and its siblings (TBB, the compiler runtime) in .venv/lib, where
+# its RUNPATH ($ORIGIN) finds them, so no LD_LIBRARY_PATH is needed; the wheel's own .icd names
+# a placeholder path (/opt/anaconda1anaconda2anaconda3), so bcl writes its own. The loader
+# reads one vendors folder, so bcl's folder holds the system's drivers (linked) and Intel's,
+# and a .pth file points OCL_ICD_VENDORS at it for every Python of the venv.
+if [ "${BCL_INTEL_OPENCL:-0}" = 1 ]; then
+    .venv/bin/python -m pip install -q "intel-opencl-rt==2026.2.*" "intel-cmplr-lib-rt==2026.2.*"
+    VENV=$(cd .venv && pwd -P)
+    LIB=$(find "$VENV/lib" -maxdepth 1 -name libintelocl.so -print -quit)
+    [ -n "$LIB" ] || { echo "bootstrap: no libintelocl.so in $VENV/lib" >&2; exit 1; }
+    if ldd "$LIB" | grep -q "not found"; then
+        echo "bootstrap: $LIB misses libraries:" >&2
+        ldd "$LIB" | grep "not found" >&2
+        exit 1
+    fi
+    VENDORS="$VENV/etc/bcl/OpenCL/vendors"   # bcl's own: made anew on every run
+    rm -rf "$VENDORS"
+    mkdir -p "$VENDORS"
+    for icd in /etc/OpenCL/vendors/*.icd; do
+        if [ -e "$icd" ] && [ "$(basename "$icd")" != intel-cpu.icd ]; then
+            ln -s "$icd" "$VENDORS/"
+        fi
+    done
+    POCL=$(find "$VENV/lib" -name 'libpocl.so*' -type f -print -quit)   # PyPI's PoCL, if any
+    [ -z "$POCL" ] || echo "$POCL" > "$VENDORS/pocl-venv.icd"
+    echo "$LIB" > "$VENDORS/intel-cpu.icd"
+    SITE=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')
+    echo "import os; os.environ.setdefault('OCL_ICD_VENDORS', '$VENDORS')" \
+        > "$SITE/bcl_opencl_vendors.pth"
+    .venv/bin/python - <<'PY' || { echo "bootstrap: Intel's runtime not visible" >&2; exit 1; }
+import pyopencl as cl
+names = [p.name for p in cl.get_platforms()]
+print("bootstrap: OpenCL platforms:", "; ".join(names))
+raise SystemExit(0 if any("Intel(R) OpenCL" in n for n in names) else 1)
+PY
+fi
