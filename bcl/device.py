@@ -55,7 +55,10 @@ class Device:
         # devices a work-item takes a run of points in a loop that PoCL's compiler turns into
         # SIMD code of simd_width lanes (measured 5-6x faster than one point per work-item:
         # docs/performance.md). Elsewhere one point per work-item: GPUs run work-items as
-        # lanes, and other CPU runtimes vectorize across work-items themselves (unmeasured).
+        # lanes, and Intel's CPU runtime vectorizes across work-items itself (its build log:
+        # "16-way vectorized"); there 16 or 64 points per work-item, the SIMD pragma, a local
+        # size of 64 and 16 rays per work-item in the renderer were all within the noise
+        # of its own choice (docs/devices.md, "Intel's CPU runtime"), so it keeps that.
         # Plain attributes, so a benchmark can set them back to compare.
         pocl_cpu = (bool(d.type & cl.device_type.CPU)
                     and "portable computing" in d.platform.name.lower())
@@ -67,6 +70,10 @@ class Device:
         # Global memory is host memory (CPUs): bcl.sample then makes buffers over the
         # caller's arrays instead of copying them (CL_MEM_USE_HOST_PTR).
         self.host_memory = bool(d.type & cl.device_type.CPU)
+        # Intel's CPU runtime fills the build log of every build ("Compilation started", its
+        # vectorizer's remarks), which pyopencl turns into a warning per program
+        # (kernels.programs.build passes on only real ones).
+        self.chatty_build_log = "intel(r) opencl" in d.platform.name.lower()
 
     @property
     def name(self) -> str:

@@ -11,6 +11,7 @@ filter also avoids a PoCL crash when one kernel picks between two samplers at ru
 """
 from __future__ import annotations
 
+import warnings
 from functools import cache
 from pathlib import Path
 from typing import Protocol
@@ -84,6 +85,23 @@ def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
     if k is None:
         src = program_source(part, storage, skeleton, generated, pieces)
         opts = build_options(part, storage, count_fetches, defines)
-        prog = cl.Program(device.context, src).build(options=opts)
-        k = device.kernels[key] = cl.Kernel(prog, kernel)
+        k = device.kernels[key] = cl.Kernel(build(device, src, opts), kernel)
     return k
+
+
+def build(device: Device, src: str, options: list[str]) -> cl.Program:
+    """The built program. pyopencl warns of every non-empty build log; Intel's CPU runtime
+    logs progress and vectorizer remarks on every build and every reload from pyopencl's
+    cache (Device.chatty_build_log), so there its warning is passed on only where the log
+    has a warning or an error in it. Other drivers' warnings pass unchanged."""
+    if not device.chatty_build_log:
+        return cl.Program(device.context, src).build(options=options)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        prog = cl.Program(device.context, src).build(options=options)
+    log = prog.get_build_info(device.cl_device, cl.program_build_info.LOG).lower()
+    real = "warning:" in log or "error:" in log
+    for w in caught:
+        if real or not issubclass(w.category, cl.CompilerWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return prog

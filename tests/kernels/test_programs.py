@@ -1,4 +1,7 @@
 """Program assembly: #line markers, build defines from the registry, the generated struct."""
+import uuid
+import warnings
+
 import numpy as np
 import pyopencl as cl
 import pytest
@@ -6,7 +9,7 @@ import pytest
 import bcl
 import bcl.kernels.programs
 from bcl.filters.registry import FILTERS, fetch_only, get_filter
-from bcl.kernels.programs import build_options, program_source
+from bcl.kernels.programs import build, build_options, program_source
 from bcl.kernels.structs import VIEW_DTYPE, c_struct, pack
 
 
@@ -85,3 +88,17 @@ def test_pack_refuses_missing_and_unknown_fields():
         pack(VIEW_DTYPE, **{k: v for k, v in values.items() if k != "eye"})
     with pytest.raises(ValueError, match="unknown"):
         pack(VIEW_DTYPE, **values, extra=(1, 2, 3))
+
+
+def test_a_clean_build_does_not_warn(device):
+    """Not on Intel either, whose build log is never empty (Device.chatty_build_log)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cl.CompilerWarning)
+        build(device, "__kernel void k(__global float *x) { x[0] = 1.0f; }", [])
+
+
+def test_a_real_compiler_warning_still_reaches_the_caller(device):
+    """A unique source, so pyopencl builds it from source (its cache's reload logs none)."""
+    src = f'#warning "bcl {uuid.uuid4().hex}"\n__kernel void k(__global float *x) {{ x[0] = 1; }}'
+    with pytest.warns(cl.CompilerWarning):
+        build(device, src, [])
