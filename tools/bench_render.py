@@ -27,8 +27,14 @@ import bcl
 from bcl.filters.registry import PAPER_FILTERS
 from bcl.report.measure import load_datasets
 from bcl.report.paper import TABLE2_FPS as PAPER_FPS
-from benchlib import (RESULTS, add_device_option, bench_devices, environment,
-                      interleaved_rates, write_results)
+from benchlib import (
+    RESULTS,
+    add_device_option,
+    bench_devices,
+    environment,
+    interleaved_rates,
+    write_results,
+)
 
 MODES = ("iso", "dvr", "mip")
 
