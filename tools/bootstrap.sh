@@ -95,10 +95,14 @@ if [ "${BCL_INTEL_OPENCL:-0}" = 1 ]; then
     SITE=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')
     echo "import os; os.environ.setdefault('OCL_ICD_VENDORS', '$VENDORS')" \
         > "$SITE/bcl_opencl_vendors.pth"
-    .venv/bin/python - <<'PY' || { echo "bootstrap: Intel's runtime not visible" >&2; exit 1; }
+    if ! .venv/bin/python - <<'PY'; then
 import pyopencl as cl
 names = [p.name for p in cl.get_platforms()]
 print("bootstrap: OpenCL platforms:", "; ".join(names))
 raise SystemExit(0 if any("Intel(R) OpenCL" in n for n in names) else 1)
 PY
+        echo "bootstrap: Intel's runtime not visible (OCL_ICD_VENDORS=${OCL_ICD_VENDORS:-unset};" \
+            "bcl's folder is $VENDORS)" >&2
+        exit 1
+    fi
 fi
