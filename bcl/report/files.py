@@ -66,23 +66,19 @@ def table1_rows(data: dict) -> list[dict]:
 
 
 def table2_rows(data: dict) -> list[dict]:
+    """Table 2 per storage, dataset and mode (the modes each dataset has frame settings
+    for), every filter's fps and its ratio to box-nearest's in the same row."""
     rows = []
     for storage in data["settings"]["storages"]:
         for key, ds in data["datasets"].items():
-            fps = {
-                n: f["fps_by_storage"].get(storage, {}).get(key) for n, f in data["filters"].items()
-            }
-            base = fps.get("box-nearest")
-            for name, v in fps.items():
-                rows.append(
-                    {
-                        "dataset": ds["label"],
-                        "storage": storage,
-                        "filter": name,
-                        "fps": v,
-                        "ratio_to_box_nearest": v / base if v and base else None,
-                    }
-                )
+            for mode in ds["frame_settings"]:
+                fps = {n: f["fps_by_mode"].get(mode, {}).get(storage, {}).get(key)
+                       for n, f in data["filters"].items()}
+                base = fps.get("box-nearest")
+                rows += [{"dataset": ds["label"], "mode": mode, "storage": storage,
+                          "filter": name, "fps": v,
+                          "ratio_to_box_nearest": v / base if v and base else None}
+                         for name, v in fps.items()]
     return rows
 
 
@@ -245,22 +241,27 @@ def markdown(data: dict) -> str:
         "",
         "## Table 2: frames per second",
         "",
-        f"{w} x {h}, {s['paper_settings']}; median of {s['frames']} frames after a warm-up "
-        "frame, wall time of Renderer.frame (kernel and read-back; the program is built and "
-        "the volume uploaded once, before). cc-trilinear renders the CC "
-        "version of a dataset where there is one.",
+        f"{w} x {h}, {s['paper_settings']} (mode iso; dvr and mip as below); median of "
+        f"{s['frames']} frames after a warm-up frame, wall time of Renderer.frame (kernel and "
+        "read-back; the program is built and the volume uploaded once, before). cc-trilinear "
+        "renders the CC version of a dataset where there is one.",
         "",
     ]
     t2 = table2_rows(data)
     rows = []
-    for label, storage in dict.fromkeys((r["dataset"], r["storage"]) for r in t2):
-        cells = [r for r in t2 if (r["dataset"], r["storage"]) == (label, storage)]
+    for label, mode, storage in dict.fromkeys((r["dataset"], r["mode"], r["storage"]) for r in t2):
+        cells = [r for r in t2 if (r["dataset"], r["mode"], r["storage"]) == (label, mode, storage)]
         ratios = " / ".join(
             MISSING if r["ratio_to_box_nearest"] is None else f"{r['ratio_to_box_nearest']:.2f}"
             for r in cells
         )
-        rows.append([label, storage, *(r["fps"] for r in cells), ratios])
-    out += _md_table(["dataset", "storage", *data["filters"], "ratios to box-nearest"], rows)
+        rows.append([label, mode, storage, *(r["fps"] for r in cells), ratios])
+    out += _md_table(["dataset", "mode", "storage", *data["filters"], "ratios to box-nearest"],
+                     rows)
+    out += ["", "Each mode's frame settings (the same for every filter; the frames are in "
+            "sheets/):", "",
+            *(f"- **{ds['label']}**: {mode_settings_text(ds['frame_settings'])}."
+              for ds in data["datasets"].values())]
     out += ["", f"The paper ({data['paper']['device']}), frames per second at 512 x 512:", ""]
     paper_rows = [
         [
@@ -389,7 +390,8 @@ def markdown(data: dict) -> str:
         "",
         "report.json (every number), table1.csv, table2.csv, accuracy.csv, images.csv, "
         "fps.png, error.png, error_images.png, frames/ (each rendering: DATASET_FILTER.png in "
-        "mode iso, DATASET_MODE_FILTER.png in the others).",
+        "mode iso, DATASET_MODE_FILTER.png in the others), sheets/ (DATASET_MODE.png: every "
+        "filter's frame side by side, the analytic one first where there is one).",
         "",
     ]
     return "\n".join(out)
@@ -508,5 +510,22 @@ def write_report(report: Report, out: Path) -> list[Path]:
             stem = stems[key] if mode == "iso" else f"{stems[key]}_{mode}"
             for name, img in by_filter.items():
                 written.append(write_image(frames / f"{stem}_{name}.png", img))
+    written += sheets(report, out / "sheets", stems)
     written += plots(report, out)
     return written
+
+
+def sheets(report: Report, folder: Path, stems: dict[str, str]) -> list[Path]:
+    """sheets/DATASET_MODE.png: the mode's frames of a dataset side by side and labelled
+    (as `bcl render --all-filters`), analytic first, then the filters in the report's order,
+    so the filters compare at a glance."""
+    from ..files.images import labelled_sheet, write_image
+
+    folder.mkdir(exist_ok=True)
+    order = ["analytic", *report.data["filters"]]
+    return [
+        write_image(folder / f"{stems[key]}_{mode}.png",
+                    labelled_sheet([(n, by_filter[n]) for n in order if n in by_filter]))
+        for mode, by_dataset in report.frames.items()
+        for key, by_filter in by_dataset.items()
+    ]

@@ -36,7 +36,7 @@ from .timing import median_seconds
 
 REPORT_FILTERS = tuple(FILTERS)   # "all": every registered filter
 LOOKUP_POINTS = 4096
-IMAGE_MODES = ("iso", "dvr", "mip")   # images against the analytic rendering, in this order
+IMAGE_MODES = ("iso", "dvr", "mip")   # Table 2's modes and the images', in this order
 DVR_COLORMAP = "magma"
 DVR_OPACITY = 0.3   # per step, from the iso-value up
 DVR_RAMP = 0.1      # of the data range: the opacity ramps from 0 over this much below iso
@@ -181,25 +181,28 @@ def versions() -> dict:
             "python": sys.version.split()[0], "host": platform.platform()}
 
 
-def frame_settings(ds: Dataset, analytic: bool) -> dict[str, dict]:
-    """Each mode's frame settings for `ds`, as report.json states them and the frames are
-    rendered from (docs/report.md, "Images in every mode"): iso the Table 2 frame's; dvr a
-    colormap over the values from just below the iso-value to the maximum, DVR_OPACITY per
-    step from the iso-value up (ML's rings show on the top and sides); mip a window over the
-    data range.
+def frame_settings(ds: Dataset) -> dict[str, dict]:
+    """Each mode's frame settings for `ds`, as report.json states them and the frames (and
+    Table 2's timed frames) are rendered from (docs/report.md, "Images in every mode"): iso
+    the Table 2 frame's; dvr a colormap over the values from just below the iso-value to the
+    maximum, DVR_OPACITY per step from the iso-value up (ML's rings show on the top and
+    sides); mip a window over the data range. Only the iso-value and the data range go in,
+    so a dataset without an analytic signal (the stent CT, a user's file) gets them too.
     dvr and mip name their step and reference step, so the CC twin (finer spacing, so a finer
-    default step) marches the same as the BCC volume and the analytic frame. dvr and mip only
-    where there is an analytic rendering to compare with."""
-    out: dict[str, dict] = {"iso": {"iso": ds.iso, "refine": False}}
-    if analytic:
-        lo, hi = ds.volume.value_range
-        step = 0.5 * min(ds.volume.spacing)
-        opacity = [[ds.iso - DVR_RAMP * (hi - lo), 0.0], [ds.iso, DVR_OPACITY], [hi, DVR_OPACITY]]
-        out["dvr"] = {"step": step, "tf": {"colormap": DVR_COLORMAP, "opacity": opacity,
-                                           "reference_step": step},
-                      "shading": None, "termination_opacity": TERMINATION_OPACITY}
-        out["mip"] = {"step": step, "window": [(lo + hi) / 2, hi - lo]}
-    return out
+    default step) marches the same as the BCC volume and the analytic frame."""
+    lo, hi = ds.volume.value_range
+    span = (hi - lo) or 1.0   # a constant volume: still a valid ramp and window
+    step = 0.5 * min(ds.volume.spacing)
+    # an iso-value at or above the maximum: the opacity ramp ends there (an empty frame)
+    opacity = [[ds.iso - DVR_RAMP * span, 0.0], [ds.iso, DVR_OPACITY]]
+    opacity += [[hi, DVR_OPACITY]] if hi > ds.iso else []
+    return {
+        "iso": {"iso": ds.iso, "refine": False},
+        "dvr": {"step": step, "tf": {"colormap": DVR_COLORMAP, "opacity": opacity,
+                                     "reference_step": step},
+                "shading": None, "termination_opacity": TERMINATION_OPACITY},
+        "mip": {"step": step, "window": [(lo + hi) / 2, span]},
+    }
 
 
 class Task(NamedTuple):
@@ -232,7 +235,7 @@ class Report:
                     "made": s.made,
                     "analytic": s.volume.signal is not None,
                     "camera": {"azimuth": s.azimuth, "elevation": s.elevation},
-                    "frame_settings": frame_settings(s, s.volume.signal is not None),
+                    "frame_settings": frame_settings(s),
                 }
                 for s in sets
             },
@@ -250,6 +253,7 @@ class Report:
                     "paper": TABLE1.get(name),
                     "fps": {},
                     "fps_by_storage": {},
+                    "fps_by_mode": {},
                     "samples": {},
                     "images": {},
                 }
@@ -277,10 +281,14 @@ class Report:
                 out += [Task(f"analytic frame ({m})", "analytic", ds.key,
                              lambda d=ds, m=m: self.analytic_frame(d, m)) for m in IMAGE_MODES]
             for name in self.filters:
-                out += [
-                    Task(f"fps ({st})", name, ds.key, lambda n=name, d=ds, s=st: self.fps(n, d, s))
-                    for st in self.storages
-                ]
+                if ds.volume_for(name) is None:   # one skip per cell, not per mode and storage
+                    out.append(Task("fps", name, ds.key, lambda n=name, d=ds: self.skip(
+                        "fps", n, d.key, f"{d.label} has no CC version with the same number "
+                        f"of samples")))
+                    continue
+                out += [Task(f"fps ({m}, {st})", name, ds.key,
+                             lambda n=name, d=ds, s=st, m=m: self.fps(n, d, s, m))
+                        for m in IMAGE_MODES for st in self.storages]
                 if analytic:
                     out.append(
                         Task("accuracy", name, ds.key, lambda n=name, d=ds: self.accuracy(n, d))
@@ -288,9 +296,6 @@ class Report:
                     if best_method(name, self.device) is not None:
                         out.append(Task("accuracy (prefiltered)", name, ds.key,
                                         lambda n=name, d=ds: self.accuracy(n, d, True)))
-                    out += [Task(f"image ({m})", name, ds.key,
-                                 lambda n=name, d=ds, m=m: self.image(n, d, m))
-                            for m in IMAGE_MODES if m != "iso"]   # iso's is Table 2's frame
         return out
 
     def table1(self, name: str) -> None:
@@ -321,15 +326,13 @@ class Report:
         renderer = Renderer(ds.volume, "analytic", mode=mode, device=self.device)
         self._keep(mode, ds, "analytic", renderer.frame(**self._frame_args(ds, mode)))
 
-    def fps(self, name: str, ds: Dataset, storage: str) -> None:
+    def fps(self, name: str, ds: Dataset, storage: str, mode: str = "iso") -> None:
+        """Table 2's cell of `name` on `ds` in `mode` with `storage`: 1 / the median wall time
+        of `frames` consecutive frames after a warm-up one. The first storage's last frame is
+        the one kept (frames/, the sheets) and compared with the analytic frame."""
         vol = ds.volume_for(name)
-        if vol is None:
-            self.skip(
-                "fps", name, ds.key, f"{ds.label} has no CC version with the same number of samples"
-            )
-            return
-        renderer = Renderer(vol, name, device=self.device, storage=storage)
-        kw = self._frame_args(ds)
+        renderer = Renderer(vol, name, mode=mode, device=self.device, storage=storage)
+        kw = self._frame_args(ds, mode)
         last = {}
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # an iso outside the range: an empty frame, counted
@@ -338,15 +341,19 @@ class Report:
             )
         fps, frame = 1.0 / seconds, last["frame"]
         entry = self.data["filters"][name]
-        entry["fps_by_storage"].setdefault(storage, {})[ds.key] = fps
+        entry["fps_by_mode"].setdefault(mode, {}).setdefault(storage, {})[ds.key] = fps
+        if mode == "iso":   # where Table 2's iso numbers always were
+            entry["fps_by_storage"].setdefault(storage, {})[ds.key] = fps
         if storage == self.storages[0]:
-            entry["fps"][ds.key] = fps
+            if mode == "iso":
+                entry["fps"][ds.key] = fps
             entry["samples"][ds.key] = vol.samples
-            self._keep("iso", ds, name, frame)
+            self._keep(mode, ds, name, frame)
+            self._compare(name, ds, mode)
 
     def accuracy(self, name: str, ds: Dataset, prefiltered: bool = False) -> None:
-        """Value and gradient errors of `name` on `ds` (and its image's against the analytic
-        one); `prefiltered`: reconstructing bcl.prefilter's coefficients instead, stored
+        """Value and gradient errors of `name` on `ds` (its images are compared in `fps`);
+        `prefiltered`: reconstructing bcl.prefilter's coefficients instead, stored
         under the entry's "prefiltered" key with the method used."""
         vol = ds.volume_for(name)
         if vol is None:
@@ -366,18 +373,6 @@ class Report:
         delta = 0.5 * min(vol.spacing)
         grad = central_gradient(vol, pts, name, delta, device=self.device, storage=st)
         entry.setdefault("gradient", {})[ds.key] = angular_errors(grad, signal.gradient(*pts.T))
-        if not prefiltered:
-            self._compare(name, ds, "iso")
-
-    def image(self, name: str, ds: Dataset, mode: str) -> None:
-        """`name`'s frame of `ds` in `mode` (dvr, mip), compared with the analytic one."""
-        vol = ds.volume_for(name)
-        if vol is None:
-            self.skip(f"image ({mode})", name, ds.key, f"{ds.label} has no CC version")
-            return
-        renderer = Renderer(vol, name, mode=mode, device=self.device, storage=self.storages[0])
-        self._keep(mode, ds, name, renderer.frame(**self._frame_args(ds, mode)))
-        self._compare(name, ds, mode)
 
     def _compare(self, name: str, ds: Dataset, mode: str) -> None:
         """PSNR and SSIM of `name`'s frame against the analytic one, same mode and settings,

@@ -71,7 +71,7 @@ def test_tables_hold_the_json_numbers(quick):
         f = data["filters"][name]["prefiltered"] if rest else data["filters"][name]
         assert float(r["rmse"]) == pytest.approx(f["rmse"]["ml"], rel=1e-12)
     t2 = list(csv.DictReader((out / "table2.csv").open()))
-    fps = {(r["dataset"], r["filter"]): r["fps"] for r in t2}
+    fps = {(r["dataset"], r["filter"]): r["fps"] for r in t2 if r["mode"] == "iso"}
     assert float(fps[("ML 64^3x2", "dc-linear")]) == pytest.approx(
         data["filters"]["dc-linear"]["fps"]["ml"]
     )

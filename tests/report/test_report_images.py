@@ -10,6 +10,7 @@ from skimage.metrics import structural_similarity
 
 import bcl
 from bcl.report import measure as rep
+from support.report_settings import documented
 
 MODES = ("iso", "dvr", "mip")
 # Frames are deterministic on a device and the report renders what bcl.render renders, so
@@ -17,21 +18,6 @@ MODES = ("iso", "dvr", "mip")
 # off by a few percent moves PSNR by tenths of a dB (test_a_wrong_setting_is_caught).
 PSNR_ATOL_DB = 1e-3
 SSIM_ATOL = 1e-5
-
-
-def documented(mode, iso, bcc):
-    """The docs' settings of `mode` for a dataset whose BCC volume is `bcc` (for each frame
-    of it: a BCC filter's, its CC twin's, the analytic signal's)."""
-    lo = float(min(bcc.a.min(), bcc.b.min()))
-    hi = float(max(bcc.a.max(), bcc.b.max()))
-    h2 = min(bcc.spacing) / 2
-    if mode == "iso":   # Table 2's frame: the step is the default of the filter's volume
-        return dict(iso=iso, refine=False)
-    if mode == "dvr":
-        opacity = [(iso - 0.1 * (hi - lo), 0.0), (iso, 0.3), (hi, 0.3)]
-        return dict(step=h2, tf=bcl.TransferFunction.from_colormap(
-            "magma", opacity, reference_step=h2))
-    return dict(step=h2, window=((lo + hi) / 2, hi - lo))
 
 
 def frame(name, mode, bcc, cc, iso, size):
@@ -73,7 +59,7 @@ def test_every_filter_and_mode_appears(quick):
     filters = list(bcl.FILTERS)
     assert list(data["filters"]) == filters
     assert list(data["datasets"]["ml"]["frame_settings"]) == list(MODES)
-    assert list(data["datasets"]["stent"]["frame_settings"]) == ["iso"]  # no analytic frame
+    assert list(data["datasets"]["stent"]["frame_settings"]) == list(MODES)  # for Table 2
     for name, f in data["filters"].items():
         assert list(f["images"]) == list(MODES), name
         for mode in MODES:
@@ -130,8 +116,8 @@ def _premultiplied_twice(image, reference):
 def _settings_changed(change):
     real = rep.frame_settings
 
-    def tampered(ds, analytic):
-        fs = real(ds, analytic)
+    def tampered(ds):
+        fs = real(ds)
         change(fs)
         return fs
     return tampered
@@ -185,9 +171,9 @@ def small_images(device, small, filters):
     bcc, cc = small
     ds = rep.Dataset("ml", "ML 24^3x2", bcc, 0.5, "coarse", cc_twin=cc)
     r = rep.Report(device, [ds], filters, rep.Settings(size=(40, 40), frames=1, points=1))
-    for task in r.tasks():
-        if task.what in ("analytic frame (dvr)", "analytic frame (mip)", "image (dvr)",
-                         "image (mip)"):
+    for task in r.tasks():   # the dvr and mip frames are the timed ones of Table 2
+        if task.what.startswith(("analytic frame (dvr", "analytic frame (mip", "fps (dvr",
+                                 "fps (mip")):
             task.run()
     return r.data
 

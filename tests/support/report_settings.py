@@ -1,0 +1,21 @@
+"""The report's frame settings per mode as docs/report.md states them ("Images in every
+mode"), written out independently of bcl.report.measure.frame_settings, and the report's
+camera per dataset, for the tests that re-render the report's frames."""
+import bcl
+
+CAMERA = {"ml": (30.0, 20.0), "stent": (90.0, 5.0)}   # (azimuth, elevation), docs/report.md
+
+
+def documented(mode, iso, bcc):
+    """The docs' settings of `mode` for a dataset whose BCC volume is `bcc` (for each frame
+    of it: a BCC filter's, its CC twin's, the analytic signal's)."""
+    lo = float(min(bcc.a.min(), bcc.b.min()))
+    hi = float(max(bcc.a.max(), bcc.b.max()))
+    h2 = min(bcc.spacing) / 2
+    if mode == "iso":   # Table 2's frame: the step is the default of the filter's volume
+        return dict(iso=iso, refine=False)
+    if mode == "dvr":
+        opacity = [(iso - 0.1 * (hi - lo), 0.0), (iso, 0.3), (hi, 0.3)]
+        return dict(step=h2, tf=bcl.TransferFunction.from_colormap(
+            "magma", opacity, reference_step=h2))
+    return dict(step=h2, window=((lo + hi) / 2, hi - lo))
