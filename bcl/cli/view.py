@@ -43,8 +43,7 @@ def run(args: argparse.Namespace) -> int:
 
         if is_bcl_file(args.volume):
             volume = load(args.volume)
-        else:
-            print(f"bcl view: converting {args.volume} to BCC in memory", file=sys.stderr)
+        else:   # a scan: converted in memory (a progress bar once it is read)
             volume = scan_volume(args.volume, progress=True)
         label = args.volume
     else:

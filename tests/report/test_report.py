@@ -160,7 +160,8 @@ def test_changing_the_data_changes_the_numbers(quick, device):
     _, data = quick
     coarse = rep.Dataset("ml", "ML 40^3x2", bcl.datasets.marschner_lobb(40), 0.5, "coarser")
     r = rep.measure(
-        device, [coarse], BCC_FILTERS, rep.Settings(size=(48, 48), frames=1), progress=False
+        device, [coarse], BCC_FILTERS, rep.Settings(size=(48, 48), frames=1, points=100_000),
+        progress=False,
     )
     for name in BCC_FILTERS:
         new, old = r.data["filters"][name], data["filters"][name]

@@ -211,7 +211,7 @@ def test_a_client_that_leaves_mid_frame_does_not_stop_the_others(viewer):
     assert run(viewer, scenario)["id"] == 4
 
 
-def test_a_scan_is_converted_in_memory_and_shown(tmp_path, monkeypatch, capsys):
+def test_a_scan_is_converted_in_memory_and_shown(tmp_path, monkeypatch):
     """`bcl view SCAN`: the scan converted on the fly (nothing written), the same volume as
     bcl convert's out-of-core path (dask, written and loaded back) makes of it."""
     from bcl.conversion.pipeline import convert
@@ -228,7 +228,6 @@ def test_a_scan_is_converted_in_memory_and_shown(tmp_path, monkeypatch, capsys):
     vol = shown["volume"]
     np.testing.assert_array_equal(vol.a, reference.a)
     np.testing.assert_allclose(vol.b, reference.b, atol=1e-5)
-    assert "converting" in capsys.readouterr().err
 
 
 def test_bcl_files_are_told_from_scans(tmp_path):
