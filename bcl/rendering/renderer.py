@@ -116,8 +116,9 @@ class Renderer:
         self.rays = (dev.simd_width or 1) if vectorized else 1
         # Skipping by default where a work-item casts one ray; not where rays share SIMD
         # lanes, whose packet marches as long as its longest ray and whose walk through the
-        # grid is scalar (docs/performance.md: measured no faster there, MIP slower). The
-        # analytic signal has no samples to bound a block by: it marches every step.
+        # grid is scalar (docs/performance.md: there 0.4-1.5x by volume and mode, mip and ML
+        # slower, stent dvr faster). The analytic signal has no samples to bound a block by:
+        # it marches every step.
         if skipping is None:
             skipping = self.rays == 1
         self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
@@ -372,7 +373,7 @@ class Renderer:
         empty = None
         if mode == "iso" and not lo <= iso <= hi:
             empty = f"iso-value {iso} is outside the data range [{lo:.6g}, {hi:.6g}]"
-        elif mode == "dvr" and self._transparent(tf):
+        elif mode == "dvr" and self._transparent(tf, bool(preintegrated)):
             empty = f"the transfer function is transparent over the data range [{lo:.6g}, {hi:.6g}]"
         if empty:
             warnings.warn(f"{empty}; the image is empty", stacklevel=2)
@@ -426,7 +427,7 @@ class Renderer:
             cl.enqueue_copy(queue, depth, depth_buf)
         return (rgba, depth) if return_depth else rgba
 
-    def _transparent(self, tf: TransferFunction) -> bool:
+    def _transparent(self, tf: TransferFunction, preintegrated: bool) -> bool:
         """No value the filter can reconstruct has non-zero opacity (the samples' range,
         widened for rounding as the skipping grid; the analytic signal is not bounded by
         its samples, so there only an all-transparent table counts)."""
@@ -434,7 +435,7 @@ class Renderer:
             return tf.transparent
         lo, hi = self.value_range
         margin = ROUNDING * max(abs(lo), abs(hi))
-        return tf.transparent_over(lo - margin, hi + margin)
+        return tf.transparent_over(lo - margin, hi + margin, preintegrated)
 
 
 def render(

@@ -230,13 +230,20 @@ class TransferFunction:
         """Every value has zero opacity: DVR through it shows only the background."""
         return not np.any(self.table[:, 3] > 0)
 
-    def transparent_over(self, lo: float, hi: float) -> bool:
+    def transparent_over(self, lo: float, hi: float, preintegrated: bool = False) -> bool:
         """Every value in [lo, hi] (data units) has zero opacity: the entries such values
-        interpolate between are all transparent (the kernel's block test, on the host)."""
+        interpolate between are all transparent (the kernel's block test, on the host).
+        Pre-integrated, the P x P table is read between its grid points, so the range
+        widens to whole grid cells (cl/rendering/tf.h)."""
         vlo, vhi = self.value_range
-        scale = (len(self) - 1) / (vhi - vlo)
-        first = int(np.floor(np.clip((lo - vlo) * scale, 0, len(self) - 1)))
-        last = int(np.ceil(np.clip((hi - vlo) * scale, 0, len(self) - 1)))
+        k = len(self)
+        scale = (k - 1) / (vhi - vlo)
+        xl = float(np.clip((lo - vlo) * scale, 0, k - 1))
+        xh = float(np.clip((hi - vlo) * scale, 0, k - 1))
+        if preintegrated:
+            s = (min(k, PRE_ENTRIES) - 1) / (k - 1)
+            xl, xh = np.floor(xl * s) / s, min((np.floor(xh * s) + 1) / s, k - 1)
+        first, last = int(np.floor(xl)), int(np.ceil(xh))
         return not np.any(self.table[first:last + 1, 3] > 0)
 
     def opaque_span(self) -> tuple[int, int]:

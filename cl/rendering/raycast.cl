@@ -9,8 +9,8 @@
  *                                             function below takes (s, l, ...)
  *   int   _init(s, ray, v0, ...)              the entry sample at ray.t0; 1: ray finished
  *   int   _step(s, ray, tp, vp, t, v, live, ...)  the sample at t after the one at tp (vp
- *                                             its value, NAN when skipping jumped it: a
- *                                             piece that needs it evaluates it); a lane
+ *                                             its value; when skipping jumped it, NAN,
+ *                                             or for a piece that pairs its value); a lane
  *                                             that is not `live` must leave s as it is;
  *                                             1: ray finished
  *   int   _matters(s, lo, hi, ...)            whether a block whose values lie in [lo, hi]
@@ -19,8 +19,9 @@
  *                                             matter still may (its step reads vp, as a
  *                                             pre-integrated one): a jump then keeps it
  *   int   _refinements(view), _refining(s), _refine(s, ray, pass, ...)
- *                                             passes after the march, for the rays that
- *                                             are refining (iso: the bisection)
+ *                                             passes after the march, for packets with a
+ *                                             refining ray (iso: the bisection; the other
+ *                                             lanes' results are discarded)
  *   int   _gradient(view), float _gradient_t(s, ray, ...)
  *                                             whether the skeleton then takes the
  *                                             gradient, and where along the ray
@@ -170,6 +171,8 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, __constant bcl_v
             int inside = ray.t0 <= ray.t1;
             int done = BCL_PIECE(_init)(&states, l, &ray, v0, BCL_RAY_ARGS) | !inside;
             int n = convert_int(ceil(inside ? (ray.t1 - ray.t0) / step : 0.0f));
+            /* in float32, sample n - 1 can round onto t1: then it is the last one */
+            n -= (n > 1) & (ray.t0 + (n - 1) * step >= ray.t1);
             ns[l] = n; ks[l] = 1; dones[l] = done; tps[l] = ray.t0; vps[l] = v0;
 #ifdef BCL_SKIP
             lasts[l] = 0;   /* planned below */

@@ -65,5 +65,12 @@ inline int bcl_tf_transparent(__global const int *tf_next, __constant bcl_view *
                               float lo, float hi) {
     float xl = bcl_tf_index(view, lo), xh = bcl_tf_index(view, hi);
     if (xh <= view->tf_opaque.x || xl >= view->tf_opaque.y) return 1;
+#ifdef BCL_PREINTEGRATED
+    /* the P x P table is read between its grid points (every (K - 1) / (P - 1) entries):
+     * the entries a lookup in [xl, xh] meets span whole grid cells around it */
+    float s = view->tf_pre.y, last = view->tf.z - 1.0f;
+    xl = floor(xl * s) / s;
+    xh = fmin((floor(xh * s) + 1.0f) / s, last);
+#endif
     return tf_next[(int)floor(xl)] > (int)ceil(xh);
 }

@@ -143,10 +143,24 @@ def stent():
 
 
 STENT_TF = bcl.TransferFunction.from_colormap("bone", [(8, 0), (12, 0.3), (30, 0.9)])
+
+
+def gap_tf() -> bcl.TransferFunction:
+    """1024 entries (more than the pre-integrated table's 256 grid points) with two opaque
+    bands and a transparent gap between them: a block whose values lie in the gap is
+    transparent entry by entry, but the pre-integrated table, read between its grid points,
+    meets the bands' edges (cl/rendering/tf.h widens the block test to whole grid cells)."""
+    table = np.zeros((1024, 4))
+    table[:, :3] = 0.8
+    table[100:300, 3] = table[700:900, 3] = 0.3
+    return bcl.TransferFunction(table, (0.0, 40.0))
+
+
 STENT = {
     "iso": dict(iso=10.0),
     "dvr": dict(tf=STENT_TF, shading=bcl.Shading()),
     "dvr-preintegrated": dict(tf=STENT_TF, preintegrated=True),
+    "dvr-preintegrated-1024": dict(tf=gap_tf(), preintegrated=True),
     "mip": dict(window=(15, 30)),
 }
 

@@ -188,8 +188,9 @@ SCANS = {
     "noise .tif": (lambda d: _write(d / "g.tif", NOISE), "g.tif"),
     "noise .dcm in a folder": (lambda d: (d / "s").mkdir() or _write(
         d / "s" / "1.dcm", b"\0" * 128 + b"DICM" + NOISE), "1.dcm"),
-    "empty folder": (lambda d: (d / "empty").mkdir() or d / "empty", "empty"),
-    "zarr.json not JSON": (lambda d: _zarr_json(d / "j.zarr", "{not json"), "j.zarr"),
+    "empty folder": (lambda d: (d / "empty").mkdir() or d / "empty", "no .tif files"),
+    "zarr.json not JSON": (lambda d: _zarr_json(d / "j.zarr", "{not json"),
+                           "cannot read the zarr group"),
     "zarr group, no multiscales": (lambda d: _zarr_json(
         d / "m.zarr", {"zarr_format": 3, "node_type": "group", "attributes": {}}),
         "multiscales"),

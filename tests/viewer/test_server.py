@@ -228,6 +228,7 @@ def test_a_scan_is_converted_in_memory_and_shown(tmp_path, monkeypatch):
     vol = shown["volume"]
     np.testing.assert_array_equal(vol.a, reference.a)
     np.testing.assert_allclose(vol.b, reference.b, atol=1e-5)
+    assert vol.spacing == reference.spacing and vol.origin == reference.origin
 
 
 def test_bcl_files_are_told_from_scans(tmp_path):
