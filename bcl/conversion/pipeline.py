@@ -161,14 +161,13 @@ def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool) -> BCC
     return vol
 
 
-def scan_volume(input: str | os.PathLike, *, method: str = "upsample",
-                boundary: str = "mirror", progress: bool = False,
-                series: str | None = None) -> BCCVolume:
-    """A CC scan (any input `convert` reads) as a BCC volume in memory, nothing written:
-    what `bcl view SCAN` shows. A scan too large for memory is refused with the way round
-    (convert it out of core to a file, then view the file)."""
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+def scan_volume(input: str | os.PathLike, *, boundary: str = "mirror",
+                progress: bool = False, series: str | None = None) -> BCCVolume:
+    """A CC scan (any input `convert` reads) as a BCC volume in memory by the upsample
+    method, nothing written: what `bcl view SCAN` shows. A scan too large for memory is
+    refused with the way round (convert it out of core to a file, then view the file);
+    other methods (resample needs far more memory) go through `convert` to a file."""
+    method = "upsample"
     check_boundary(boundary)
     scan = read_scan(input, series=series)
     need, have = in_memory_peak(scan.data.shape), available_memory() // 2

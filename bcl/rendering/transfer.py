@@ -41,6 +41,15 @@ def _positive_or_none(name: str, value) -> float | None:
     return v
 
 
+CACHED_RATIOS = 4   # tables kept per transfer function (a viewer's step slider makes many)
+
+
+def _make_room(cache: dict) -> None:
+    """Drop the oldest tables so that one more fits in CACHED_RATIOS."""
+    while len(cache) >= CACHED_RATIOS:
+        cache.pop(next(iter(cache)))
+
+
 def _ratio(ratio: float) -> float:
     r = float(ratio)
     if not (math.isfinite(r) and r > 0):
@@ -175,6 +184,7 @@ class TransferFunction:
         no power). Values between entries interpolate the corrected entries."""
         ratio = _ratio(ratio)
         if ratio not in self._for_step:
+            _make_room(self._for_step)
             table = self.table.astype(np.float64)
             table[:, 3] = 1.0 - (1.0 - table[:, 3]) ** ratio
             table = table.astype(np.float32)
@@ -191,6 +201,7 @@ class TransferFunction:
         every table entry between f and b is met. Made once per ratio (about a second)."""
         ratio = _ratio(ratio)
         if ratio not in self._preintegrated:
+            _make_room(self._preintegrated)
             table = self._integrate(ratio)
             table.flags.writeable = False
             self._preintegrated[ratio] = table

@@ -144,3 +144,17 @@ def test_tf_must_be_a_transfer_function(device):
     with pytest.raises(TypeError, match="TransferFunction"):
         bcl.render(bcl.datasets.marschner_lobb(8), mode="dvr", tf="bone", size=(8, 8),
                    device=device)
+
+
+def test_step_tables_are_kept_for_a_few_ratios_and_stay_right():
+    """A viewer's step slider asks for many ratios: only the last few tables are kept, and
+    one made again equals the formula (1 - (1 - a)^ratio per entry)."""
+    from bcl.rendering.transfer import CACHED_RATIOS
+
+    tf = bcl.TransferFunction(np.array([[1, 0, 0, 0.0], [0, 1, 0, 0.5], [0, 0, 1, 1.0]]),
+                              (0.0, 1.0))
+    for ratio in (0.5, 1.5, 2.0, 2.5, 3.0, 3.5):
+        tf.for_step(ratio)
+    assert len(tf._for_step) <= CACHED_RATIOS
+    np.testing.assert_allclose(tf.for_step(0.5)[:, 3], 1 - (1 - np.array([0, 0.5, 1.0])) ** 0.5,
+                               rtol=1e-6)
