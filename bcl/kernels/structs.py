@@ -24,9 +24,8 @@ VIEW_FIELDS = (
     ("material", "ambient, diffuse, specular, shininess"), ("color", "surface rgb"),
     ("tf", "transfer function: value lo, (K - 1) / (hi - lo), K entries"),
     ("tf_opaque", "table indices at or beyond which all entries are transparent: below, above"),
-    ("tf_pre", "dvr pre-integrated: entries P, (P - 1) / (K - 1), on (0 or 1)"),
-    ("composite", "dvr: 1 / reference step, termination opacity, shade (0 or 1), "
-                  "step / reference step"),
+    ("tf_pre", "dvr pre-integrated: entries P, (P - 1) / (K - 1)"),
+    ("composite", "dvr: 1 / reference step, termination opacity, step / reference step"),
     ("window", "mip: level - width / 2, 1 / width, colour from the transfer function (0 or 1)"),
     ("blocks", "empty-space skipping: a-cells per block side, blocks along x, y, z"),
 )

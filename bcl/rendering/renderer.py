@@ -240,7 +240,7 @@ class Renderer:
         height: int,
         shading: Shading,
         tf: TransferFunction | None,
-        composite: tuple[float, float, bool, float],
+        composite: tuple[float, float, float],
         window: tuple[float, float] | None,
         preintegrated: bool,
     ) -> np.ndarray:
@@ -259,10 +259,10 @@ class Renderer:
             tf_lookup = (v_lo, (len(tf) - 1) / (v_hi - v_lo), len(tf))
             first, last = tf.opaque_span()
             tf_opaque = (first - 1, last + 1)   # indices at or beyond: transparent
-        tf_pre = (0.0, 0.0, 0.0)
+        tf_pre = (0.0, 0.0)
         if preintegrated:
             entries = min(len(tf), PRE_ENTRIES)
-            tf_pre = (entries, (entries - 1) / (len(tf) - 1), 1.0)
+            tf_pre = (entries, (entries - 1) / (len(tf) - 1))
         level, wwidth = window if window is not None else (0.0, 1.0)
         return pack(
             VIEW_DTYPE,
@@ -383,7 +383,7 @@ class Renderer:
 
         march = (iso, step, delta, refine_steps if refine else 0)
         reference = tf.reference_step if tf is not None and tf.reference_step else 0.5 * hmin
-        composite = (1.0 / reference, termination, shading is not None, step / reference)
+        composite = (1.0 / reference, termination, step / reference)
         view = self._view(camera, march, width, height, shading or Shading(), tf, composite,
                           window, bool(preintegrated))
         ctx, mf = dev.context, cl.mem_flags

@@ -241,6 +241,8 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, __constant bcl_v
             }
         }
     }
+    for (int l = 0; l < BCL_RAYS; ++l)
+        gxs[l] = gys[l] = gzs[l] = 0.0f;
     if (refining && BCL_PIECE(_gradient)(view)) {
         BCL_VECTORIZE
         for (int l = 0; l < BCL_RAYS; ++l) {
@@ -267,8 +269,6 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, __constant bcl_v
             G[l] = G[l] OP v;                                                             \
         }
         float d = view->march.z;
-        for (int l = 0; l < BCL_RAYS; ++l)
-            gxs[l] = gys[l] = gzs[l] = 0.0f;
         BCL_GRADIENT_TERM(gxs, +, d, 0.0f, 0.0f)
         BCL_GRADIENT_TERM(gxs, -, -d, 0.0f, 0.0f)
         BCL_GRADIENT_TERM(gys, +, 0.0f, d, 0.0f)
@@ -276,9 +276,6 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, __constant bcl_v
         BCL_GRADIENT_TERM(gzs, +, 0.0f, 0.0f, d)
         BCL_GRADIENT_TERM(gzs, -, 0.0f, 0.0f, -d)
 #endif
-    } else {
-        for (int l = 0; l < BCL_RAYS; ++l)
-            gxs[l] = gys[l] = gzs[l] = 0.0f;
     }
 
     /* Finish, one pixel at a time. */

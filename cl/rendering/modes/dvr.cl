@@ -4,7 +4,7 @@
  * reference step) per entry, bcl.TransferFunction.for_step), or, pre-integrated
  * (BCL_PREINTEGRATED), holds the RGBA of full-step segments running from the value before to
  * this one (Engel et al. 2001); view->composite = (1 / reference step, termination opacity,
- * shade, step / reference step). With BCL_SHADE the colour is Blinn-Phong shaded with the
+ * step / reference step). With BCL_SHADE the colour is Blinn-Phong shaded with the
  * filter's gradient. Out: premultiplied by alpha; depth the distance to the first sample
  * with non-zero opacity.
  *
@@ -69,7 +69,7 @@ inline int bcl_dvr_step(bcl_dvr_state *s, int l, const bcl_ray *ray, float tp, f
     s->lg[l] = keep * c1 + old * s->lg[l];
     s->lb[l] = keep * c2 + old * s->lb[l];
     s->la[l] = keep * c3 + old * s->la[l];
-    s->last[l] = keep * ((t - tp) * view->composite.x / view->composite.w) + old * s->last[l];
+    s->last[l] = keep * ((t - tp) * view->composite.x / view->composite.z) + old * s->last[l];
     s->t_first[l] = (seen & (s->t_first[l] == INFINITY)) ? t : s->t_first[l];
 #ifdef BCL_NO_EARLY_EXIT
     return 0;
