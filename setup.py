@@ -20,10 +20,12 @@ setup(
     extras_require={
         # the OME-Zarr interoperability tests: ome-zarr and ome-zarr-models open the files,
         # ngff-zarr ships the NGFF 0.5 JSON schemas (used offline with jsonschema) and writes
-        # third-party inputs; npe2 validates the napari manifest and calls the reader
+        # third-party inputs; npe2 validates the napari manifest and calls the reader;
+        # jupyterlab and ipykernel run bcl.widget in a real JupyterLab (tests/viewer)
         "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6",
                  "hypothesis>=6.80", "ome-zarr>=0.12", "ome-zarr-models>=1.0",
-                 "ngff-zarr>=0.50", "jsonschema>=4.18", "npe2>=0.7"],
+                 "ngff-zarr>=0.50", "jsonschema>=4.18", "npe2>=0.7", "jupyterlab>=4.2",
+                 "ipykernel>=6.29"],
         "bench": ["scipy>=1.10"],
         "peer": ["vtk>=9.3"],   # tools/bench_render.py's peer (VTK's CPU ray caster), optional
         # bcl view and its tests: the server, a browser driver for the real-browser test, and

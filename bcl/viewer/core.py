@@ -249,28 +249,38 @@ class Viewer:
             self.renderer(s.spec, s.mode)
             t1 = time.perf_counter()
             if s.panes:
-                rgba, panes = self._panes(s, request.size)
+                rgba, panes, times = self._panes(s, request.size)
             else:
-                rgba, panes = self.frame(s, request.size), []
+                rgba, panes, times = self.frame(s, request.size), [], {}
             t2 = time.perf_counter()
         png = encode_png(rgba, level=1 if request.preview else 6)
         h, w = rgba.shape[:2]
+        pane_build_ms = times.get("build_ms", 0.0)
+        reference_ms = times.get("reference_ms", 0.0)
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
-                  "preview": request.preview, "build_ms": 1e3 * (t1 - t0),
-                  "render_ms": 1e3 * (t2 - t1), "encode_ms": 1e3 * (time.perf_counter() - t2),
+                  "preview": request.preview, "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
+                  "render_ms": 1e3 * (t2 - t1) - pane_build_ms - reference_ms,
+                  "reference_ms": reference_ms,
+                  "encode_ms": 1e3 * (time.perf_counter() - t2),
                   "device": self.device.name, "panes": panes, "state": s.to_json()}
         return Frame(header, png)
 
-    def _panes(self, s: ViewState, size: tuple[int, int]) -> tuple[np.ndarray, list[dict]]:
-        """The panes of `s` at `size` each, tiled row by row into one image, and per pane
-        its filter, place, frame time and PSNR against the analytic frame (Marschner-Lobb)."""
+    def _panes(self, s: ViewState, size: tuple[int, int]
+               ) -> tuple[np.ndarray, list[dict], dict[str, float]]:
+        """The panes of `s` at `size` each, tiled row by row into one image; per pane its
+        filter, place, frame time and PSNR against the analytic frame (Marschner-Lobb); and
+        the time spent building renderers and rendering that reference (not frame time)."""
         w, h = size
         columns = 2
         image = np.zeros(((len(s.panes) // columns) * h, columns * w, 4), np.float32)
+        t0 = time.perf_counter()
         reference = self.frame(s, size, ANALYTIC) if self.analytic else None
+        times = {"reference_ms": 1e3 * (time.perf_counter() - t0), "build_ms": 0.0}
         panes = []
         for k, spec in enumerate(s.panes):
+            t0 = time.perf_counter()
             self.renderer(spec, s.mode)   # a first use builds: not part of the frame time
+            times["build_ms"] += 1e3 * (time.perf_counter() - t0)
             t0 = time.perf_counter()
             rgba = self.frame(s, size, spec)
             ms = 1e3 * (time.perf_counter() - t0)
@@ -279,7 +289,7 @@ class Viewer:
             panes.append({"filter": spec, "x": x, "y": y, "width": w, "height": h,
                           "render_ms": ms, "psnr_db": None if reference is None or
                           spec == ANALYTIC else psnr(rgba, reference)})
-        return image, panes
+        return image, panes, times
 
     def session(self) -> Session:
         return Session(self)

@@ -3,7 +3,6 @@ loads, the canvas shows bcl.render's pixels, a known drag gives a known azimuth,
 field and the filter select change the frame, and Ctrl-C stops the server cleanly.
 BCL_VIEWER_SCREENSHOT=PATH also saves the page (docs/results/viewer.png was taken so)."""
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -13,10 +12,9 @@ import numpy as np
 import pytest
 
 import bcl
+from support.browser import CHROMIUM, NO_CHROMIUM, assert_canvas_is, camera_of, canvas_pixels
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium (tools/bootstrap.sh "
-                                "installs Debian's where apt works)")
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
 playwright = pytest.importorskip("playwright.sync_api",
                                  reason="playwright is not installed (the bcl[viewer] extra)")
 
@@ -42,29 +40,6 @@ def wait_frame(page, condition: str, timeout=60_000):
     page.wait_for_function(f"(() => {{ const h = window.bclView.last; "
                            f"return h && !h.preview && ({condition}); }})()", timeout=timeout)
     return page.evaluate("window.bclView.last")
-
-
-def canvas_pixels(page) -> np.ndarray:
-    data = page.evaluate("""() => { const c = document.getElementById('view');
-        return Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data); }""")
-    w, h = page.evaluate("[document.getElementById('view').width, "
-                         "document.getElementById('view').height]")
-    return np.array(data, np.uint8).reshape(h, w, 4)
-
-
-def camera_of(state) -> bcl.Camera:
-    c = state["camera"]
-    return bcl.Camera.orbit(c["target"], c["azimuth"], c["elevation"], c["distance"], c["fov"])
-
-
-def assert_canvas_is(got: np.ndarray, want: np.ndarray) -> None:
-    """The canvas (straight 8-bit from getImageData) against a premultiplied bcl.render
-    frame, compared premultiplied: the PNG's straight colour and alpha each round by half a
-    level (1 level premultiplied, as test_core), the canvas stores premultiplied 8-bit (half
-    a level) and getImageData rounds the straight colour again (at most half a level times
-    alpha): within 2 levels."""
-    got = got.astype(np.float64) / 255
-    assert np.abs(got[..., :3] * got[..., 3:] - want[..., :3]).max() <= 2 / 255 + 1e-6
 
 
 def test_the_page_renders_drags_and_switches(server, device):
@@ -127,6 +102,12 @@ def test_the_page_renders_drags_and_switches(server, device):
         labels = page.locator(".pane-label").all_inner_texts()
         assert [p["filter"] for p in panes["panes"]] == ["box-nearest", "box-linear"]
         assert len(labels) == 2 and all("PSNR" in t and " ms" in t for t in labels)
+        # a pane's own filter select; iso again (the screenshot: box spline beside B-spline)
+        page.select_option("#mode", "iso")
+        page.select_option("#pane-1", "bspline-linear")
+        panes = wait_frame(page, "h.state.mode === 'iso' && h.panes.length === 2 && "
+                           "h.panes[1].filter === 'bspline-linear'")
+        assert panes["panes"][0]["psnr_db"] != panes["panes"][1]["psnr_db"]
         if os.environ.get("BCL_VIEWER_SCREENSHOT"):
             page.screenshot(path=os.environ["BCL_VIEWER_SCREENSHOT"])
         assert page.evaluate("window.bclView.errors") == []
@@ -136,3 +117,73 @@ def test_the_page_renders_drags_and_switches(server, device):
     start = time.monotonic()
     assert proc.wait(timeout=20) == 0 and time.monotonic() - start < 20
     assert "bcl view: stopped" in proc.stderr.read()
+
+
+def server_rss_bytes(pid: int) -> int:
+    """The server process's resident set (Linux's /proc)."""
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) * 1024
+    raise AssertionError("no VmRSS")
+
+
+def iso_burst(page, values) -> float:
+    """50 (or len(values)) input events on the iso slider in one script turn, as a fast drag
+    of the slider makes them; the value the slider holds at the end (snapped to its step)."""
+    return page.evaluate("""(values) => { const el = document.getElementById('iso');
+        for (const v of values) { el.value = v; el.dispatchEvent(new Event('input')); }
+        return Number(el.value); }""", values)
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="reads /proc (Linux)")
+def test_two_tabs_and_bursts_in_the_browser(server):
+    """Two tabs keep their own cameras; a burst of 50 slider events ends with the frame of
+    the last value (bcl.render's pixels), with fewer frames than events, and five more
+    bursts leave the server's memory flat."""
+    proc, url = server
+    ml = bcl.datasets.marschner_lobb(64)
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        one, two = (browser.new_page(viewport={"width": 1000, "height": 600})
+                    for _ in range(2))
+        for page in (one, two):
+            page.goto(url)
+            wait_frame(page, "true")
+        box = one.locator("#view").bounding_box()
+        x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        one.mouse.move(x, y)
+        one.mouse.down()
+        one.mouse.move(x - 60, y, steps=4)   # azimuth 30 + 30 (docs/viewer.md)
+        one.mouse.up()
+        moved = wait_frame(one, "h.state.camera.azimuth !== 30")
+        assert moved["state"]["camera"]["azimuth"] == pytest.approx(60)
+
+        lo, hi = one.evaluate("window.bclView.info.value_range")
+        values = list(np.linspace(lo + 0.2 * (hi - lo), lo + 0.7 * (hi - lo), 50))
+        frames = one.evaluate("window.bclView.frames")
+        last = iso_burst(one, values)
+        end = wait_frame(one, f"h.state.iso === {last!r}")
+        assert 1 <= one.evaluate("window.bclView.frames") - frames < 50   # newest wins
+        s = end["state"]
+        want = bcl.render(ml, s["filter"], last, camera_of(s), s["size"])
+        assert (want[..., 3] > 0).mean() > 0.2
+        assert_canvas_is(canvas_pixels(one), want)
+
+        # the second tab: its own camera and iso-value, untouched by the first's
+        two.fill("#iso-value", "0.4")
+        two.dispatch_event("#iso-value", "change")
+        other = wait_frame(two, "h.state.iso === 0.4")["state"]
+        assert other["camera"]["azimuth"] == 30 and s["camera"]["azimuth"] == pytest.approx(60)
+        want = bcl.render(ml, other["filter"], 0.4, camera_of(other), other["size"])
+        assert_canvas_is(canvas_pixels(two), want)
+
+        before = server_rss_bytes(proc.pid)
+        for k in range(5):
+            last = iso_burst(one, values[::-1] if k % 2 == 0 else values)
+            wait_frame(one, f"h.state.iso === {last!r}")
+        grown = server_rss_bytes(proc.pid) - before
+        # one 512^2 float32 RGBA frame is 4 MiB: a queue of stale frames, or frames kept per
+        # event, would grow by tens of them over 250 events
+        assert grown < 2 * 4 * 2**20, f"the server grew by {grown / 2**20:.1f} MiB"
+        assert one.evaluate("window.bclView.errors") == two.evaluate("window.bclView.errors") == []
+        browser.close()

@@ -173,7 +173,11 @@ def test_panes_tile_the_filters_and_measure_psnr_against_the_analytic_frame(view
     frames = {n: bcl.render(viewer.volume, n, 0.5, camera, (20, 16)) for n in names}
     f = [frames[n] for n in names]
     want = np.concatenate([np.concatenate(f[:2], axis=1), np.concatenate(f[2:], axis=1)])
-    panes = _checked_frame(viewer, want, panes=names).header["panes"]
+    header = _checked_frame(viewer, want, panes=names).header
+    panes = header["panes"]
+    # the frame's render time is its panes' (tiling aside), the analytic reference apart
+    assert header["reference_ms"] > 0
+    assert header["render_ms"] >= sum(p["render_ms"] for p in panes)
     assert [(p["filter"], p["x"], p["y"]) for p in panes] == [
         (names[0], 0, 0), (names[1], 20, 0), (names[2], 0, 16), (names[3], 20, 16)]
     for p in panes:

@@ -61,7 +61,9 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     $("camera").textContent = `azimuth ${c.azimuth.toFixed(1)}°, elevation ` +
       `${c.elevation.toFixed(1)}°, distance ${c.distance.toFixed(3)}`;
     $("status").textContent = `${header.width}×${header.height}${header.preview ? " (preview)" : ""}` +
-      `: ${header.render_ms.toFixed(1)} ms render, ${header.encode_ms.toFixed(1)} ms encode` +
+      `: ${header.render_ms.toFixed(1)} ms render` +
+      (header.reference_ms > 0 ? ` (+ ${header.reference_ms.toFixed(0)} ms analytic reference)` : "") +
+      `, ${header.encode_ms.toFixed(1)} ms encode` +
       (header.build_ms > 50 ? `, ${header.build_ms.toFixed(0)} ms build` : "");
     $("device").textContent = `device: ${header.device}`;
     paneLabels(header, w / header.width);

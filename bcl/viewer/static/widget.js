@@ -1,11 +1,14 @@
 // bcl.widget's front end (anywidget): the shared viewer (viewer.js, joined before this file)
 // over the kernel's comm. Frames arrive as custom messages whose one buffer is the PNG.
+// The record (last frame's header, frame count, errors) hangs on the cell's element as
+// `bclView`, as the page's is window.bclView, for tests and the curious.
 
 export default {
   render({ model, el }) {
     let nextId = 1;
     const send = (message) => { message.id = nextId++; model.send(message); };
-    const viewer = bclMount(el, send);
+    const record = (el.bclView = { frames: 0, last: null, info: null, errors: [] });
+    const viewer = bclMount(el, send, record);
     model.on("msg:custom", (msg, buffers) => {
       if (msg.type === "frame") {
         viewer.frame(msg, new Blob([buffers[0]], { type: "image/png" }));

@@ -1,0 +1,129 @@
+"""bcl.widget in a real JupyterLab: a JupyterLab server on loopback (everything it writes in
+a temporary folder), Debian's chromium opens a notebook, runs its cell, and the widget's
+canvas shows bcl.render's pixels; its iso field changes the frame through the kernel's comm.
+BCL_WIDGET_SCREENSHOT=PATH also saves the page (docs/results/widget-jupyterlab.png was taken
+so).
+"""
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import bcl
+from support.browser import CHROMIUM, NO_CHROMIUM, assert_canvas_is, camera_of, canvas_pixels
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
+playwright = pytest.importorskip("playwright.sync_api",
+                                 reason="playwright is not installed (the bcl[viewer] extra)")
+pytest.importorskip("jupyterlab", reason="jupyterlab is not installed (the bcl[test] extra)")
+pytest.importorskip("ipykernel", reason="ipykernel is not installed (the bcl[test] extra)")
+pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
+
+CELL = ('import bcl\n'
+        'w = bcl.widget(bcl.datasets.marschner_lobb(16), label="ML 16")\n'
+        'w')
+
+
+def notebook(path: Path) -> None:
+    """A notebook of one code cell (CELL) with the venv's python3 kernel."""
+    path.write_text(json.dumps({
+        "nbformat": 4, "nbformat_minor": 5,
+        "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                    "language": "python"}},
+        "cells": [{"cell_type": "code", "id": "bcl-widget", "metadata": {},
+                   "execution_count": None, "outputs": [], "source": CELL}]}))
+
+
+@pytest.fixture
+def jupyterlab(tmp_path, device):
+    """JupyterLab on 127.0.0.1 with a free port, its config, data, runtime, settings and
+    workspaces in tmp_path (nothing of the user's is read or written); yields its URL and
+    token, read from the server's runtime file once it listens."""
+    home = tmp_path / "jupyter"
+    env = {**os.environ, "JUPYTER_CONFIG_DIR": str(home / "config"),
+           "JUPYTER_DATA_DIR": str(home / "data"), "JUPYTER_RUNTIME_DIR": str(home / "run"),
+           "JUPYTERLAB_SETTINGS_DIR": str(home / "settings"),
+           "JUPYTERLAB_WORKSPACES_DIR": str(home / "workspaces"),
+           "IPYTHONDIR": str(home / "ipython"), "JUPYTER_PLATFORM_DIRS": "1",
+           "BCL_DEVICE": device.name}
+    settings = home / "settings" / "@jupyterlab" / "apputils-extension"
+    settings.mkdir(parents=True)   # no news or update pop-ups (they would ask the network)
+    (settings / "notification.jupyterlab-settings").write_text(
+        json.dumps({"fetchNews": "false", "checkForUpdates": False}))
+    root = tmp_path / "notebooks"
+    root.mkdir()
+    notebook(root / "widget.ipynb")
+    log = open(tmp_path / "jupyterlab.log", "w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "jupyterlab", "--no-browser", "--ServerApp.ip=127.0.0.1",
+         "--ServerApp.port=0", f"--ServerApp.root_dir={root}",
+         "--IdentityProvider.token=bcl-test", "--LabApp.expose_app_in_browser=True",
+         "--LabApp.news_url=", "--LabApp.extension_manager=readonly",
+         "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+         *(["--allow-root"] if os.geteuid() == 0 else [])],
+        env=env, stdout=log, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 90
+    info = None
+    while info is None and time.monotonic() < deadline and proc.poll() is None:
+        files = list((home / "run").glob("jpserver-*.json"))
+        if files:
+            info = json.loads(files[0].read_text())
+        else:
+            time.sleep(0.25)
+    if info is None:
+        proc.kill()
+        proc.wait()
+        pytest.fail(f"JupyterLab did not start: {(tmp_path / 'jupyterlab.log').read_text()}")
+    yield f"http://127.0.0.1:{info['port']}", info["token"]
+    proc.terminate()
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+    log.close()
+
+
+def widget_frame(page, condition: str, timeout=120_000):
+    """The header of the widget's first full frame whose header `h` satisfies `condition`."""
+    page.wait_for_function(
+        "(() => { const el = document.querySelector('.bcl-view');"
+        " const h = el && el.bclView && el.bclView.last;"
+        f" return h && !h.preview && ({condition}); }})()", timeout=timeout)
+    return page.evaluate("document.querySelector('.bcl-view').bclView.last")
+
+
+def test_the_widget_renders_in_jupyterlab(jupyterlab):
+    url, token = jupyterlab
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        page.goto(f"{url}/lab/tree/widget.ipynb?token={token}")
+        page.wait_for_function("window.jupyterapp && window.jupyterapp.shell.currentWidget"
+                               " && window.jupyterapp.shell.currentWidget.sessionContext"
+                               " && window.jupyterapp.shell.currentWidget.sessionContext"
+                               ".session", timeout=120_000)
+        page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+        first = widget_frame(page, "true")
+        s = first["state"]
+        ml = bcl.datasets.marschner_lobb(16)
+        want = bcl.render(ml, s["filter"], s["iso"], camera_of(s), s["size"])
+        assert (want[..., 3] > 0).mean() > 0.2
+        assert_canvas_is(canvas_pixels(page, '.bcl-view canvas'), want)
+
+        # the widget's iso field goes through the kernel's comm and back
+        field = page.locator(".bcl-view #iso-value")
+        field.fill("0.3")
+        field.dispatch_event("change")
+        iso = widget_frame(page, "h.state.iso === 0.3")
+        want = bcl.render(ml, iso["state"]["filter"], 0.3, camera_of(iso["state"]),
+                          iso["state"]["size"])
+        assert_canvas_is(canvas_pixels(page, '.bcl-view canvas'), want)
+        assert page.evaluate("document.querySelector('.bcl-view').bclView.errors") == []
+        if os.environ.get("BCL_WIDGET_SCREENSHOT"):
+            page.screenshot(path=os.environ["BCL_WIDGET_SCREENSHOT"])
+        browser.close()
