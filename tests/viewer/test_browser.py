@@ -21,7 +21,8 @@ playwright = pytest.importorskip("playwright.sync_api",
 
 @pytest.fixture
 def server(device):
-    """`bcl view --port 0` in its own process; yields (process, URL)."""
+    """`bcl view --port 0` in its own process; yields (process, URL); stops it with SIGINT
+    and checks it ended cleanly."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "bcl.cli", "view", "--port", "0", "--device", device.name],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -30,9 +31,15 @@ def server(device):
         proc.kill()
         pytest.fail(f"no URL from bcl view: {line!r} {proc.stderr.read()!r}")
     yield proc, line.split(" at ")[1].split()[0]
-    if proc.poll() is None:
-        proc.kill()
-        proc.wait()
+    if proc.poll() is None:   # the test's end stops the server as Ctrl-C does, cleanly
+        proc.send_signal(signal.SIGINT)
+        try:
+            code = proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            pytest.fail("bcl view did not stop within 20 s of SIGINT")
+        assert code == 0 and "bcl view: stopped" in proc.stderr.read()
 
 
 def wait_frame(page, condition: str, timeout=60_000):

@@ -2,6 +2,7 @@
 are bcl.render's, hostile messages answered and survived, separate cameras per tab; and the
 command's start-up errors."""
 import asyncio
+import dataclasses
 import json
 import socket
 import struct
@@ -209,6 +210,27 @@ def test_a_client_that_leaves_mid_frame_does_not_stop_the_others(viewer):
         await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 4}))
         return (await next_frame(ws))[0]
     assert run(viewer, scenario)["id"] == 4
+
+
+def test_a_size_beyond_the_device_limits_is_an_error_and_the_tab_goes_on(viewer,
+                                                                          monkeypatch):
+    """A device that allows 16 MiB per allocation (as small GPUs and some drivers do): a
+    1024^2 frame needs 20 MiB, so it is refused naming the limit; the same tab renders its
+    next, smaller frame."""
+    monkeypatch.setattr(viewer.device, "limits", dataclasses.replace(
+        viewer.device.limits, max_mem_alloc=16 * 2**20))
+
+    async def scenario(client):
+        ws = await client.ws_connect("/ws")
+        await ws.receive(timeout=10)
+        await ws.send_str(json.dumps({"type": "set", "size": [1024, 1024], "id": 1}))
+        refused = json.loads((await ws.receive(timeout=60)).data)
+        await ws.send_str(json.dumps({"type": "set", "size": [24, 24], "id": 2}))
+        return refused, (await next_frame(ws))[0]
+    refused, header = run(viewer, scenario)
+    assert refused["type"] == "error" and "1024 x 1024" in refused["message"]
+    assert "16.0 MiB per allocation" in refused["message"]
+    assert header["id"] == 2 and header["width"] == 24
 
 
 def test_a_scan_is_converted_in_memory_and_shown(tmp_path, monkeypatch):
