@@ -139,7 +139,8 @@ def mode_settings_text(fs: dict) -> str:
     if "dvr" in fs:
         tf = fs["dvr"]["tf"]
         points = ", ".join(f"{v:.3g}: {a:g}" for v, a in tf["opacity"])
-        parts.append(f"dvr: colormap {tf['colormap']} over the control points' span, opacity "
+        lo, hi = tf.get("value_range") or (tf["opacity"][0][0], tf["opacity"][-1][0])
+        parts.append(f"dvr: colormap {tf['colormap']} over {lo:.3g} to {hi:.3g}, opacity "
                      f"(value: opacity per {tf['reference_step']:.4g}) {points}, "
                      f"{'unshaded' if fs['dvr']['shading'] is None else 'shaded'}, early "
                      f"termination at {fs['dvr']['termination_opacity']:g}, step "

@@ -40,6 +40,9 @@ IMAGE_MODES = ("iso", "dvr", "mip")   # Table 2's modes and the images', in this
 DVR_COLORMAP = "magma"
 DVR_OPACITY = 0.3   # per step, from the iso-value up
 DVR_RAMP = 0.1      # of the data range: the opacity ramps from 0 over this much below iso
+DVR_COLOURS = 0.5   # the colormap spans the ramp and this much of the values above iso (the
+                    # rest saturate at its bright end): over the whole range, a CT's soft
+                    # tissue sits in magma's near-black low end and the frame reads dark
 
 
 @dataclass
@@ -184,22 +187,24 @@ def versions() -> dict:
 def frame_settings(ds: Dataset) -> dict[str, dict]:
     """Each mode's frame settings for `ds`, as report.json states them and the frames (and
     Table 2's timed frames) are rendered from (docs/report.md, "Images in every mode"): iso
-    the Table 2 frame's; dvr a colormap over the values from just below the iso-value to the
-    maximum, DVR_OPACITY per step from the iso-value up (ML's rings show on the top and
-    sides); mip a window over the data range. Only the iso-value and the data range go in,
-    so a dataset without an analytic signal (the stent CT, a user's file) gets them too.
-    dvr and mip name their step and reference step, so the CC twin (finer spacing, so a finer
-    default step) marches the same as the BCC volume and the analytic frame."""
+    the Table 2 frame's; dvr a colormap from just below the iso-value to halfway from it to
+    the maximum (DVR_COLOURS), DVR_OPACITY per step from the iso-value up (ML's rings show
+    on the top and sides); mip a window over the data range. Only the iso-value and the
+    data range go in, so a dataset without an analytic signal (the stent CT, a user's file)
+    gets them too. dvr and mip name their step and reference step, so the CC twin (finer
+    spacing, so a finer default step) marches the same as the BCC volume and the analytic
+    frame."""
     lo, hi = ds.volume.value_range
     span = (hi - lo) or 1.0   # a constant volume: still a valid ramp and window
     step = 0.5 * min(ds.volume.spacing)
     # an iso-value at or above the maximum: the opacity ramp ends there (an empty frame)
     opacity = [[ds.iso - DVR_RAMP * span, 0.0], [ds.iso, DVR_OPACITY]]
     opacity += [[hi, DVR_OPACITY]] if hi > ds.iso else []
+    colours = [opacity[0][0], ds.iso + DVR_COLOURS * (hi - ds.iso) if hi > ds.iso else ds.iso]
     return {
         "iso": {"iso": ds.iso, "refine": False},
         "dvr": {"step": step, "tf": {"colormap": DVR_COLORMAP, "opacity": opacity,
-                                     "reference_step": step},
+                                     "value_range": colours, "reference_step": step},
                 "shading": None, "termination_opacity": TERMINATION_OPACITY},
         "mip": {"step": step, "window": [(lo + hi) / 2, span]},
     }

@@ -16,6 +16,7 @@ def documented(mode, iso, bcc):
         return dict(iso=iso, refine=False)
     if mode == "dvr":
         opacity = [(iso - 0.1 * (hi - lo), 0.0), (iso, 0.3), (hi, 0.3)]
+        colours = (iso - 0.1 * (hi - lo), iso + 0.5 * (hi - iso))
         return dict(step=h2, tf=bcl.TransferFunction.from_colormap(
-            "magma", opacity, reference_step=h2))
+            "magma", opacity, value_range=colours, reference_step=h2))
     return dict(step=h2, window=((lo + hi) / 2, hi - lo))
