@@ -73,6 +73,9 @@ def add_parser(sub) -> None:
                    default="interpolating",
                    help="interpolating: exact (default); quasi: the quasi-interpolant, for "
                         "the BCC B-splines, which have no exact prefilter")
+    p.add_argument("--levels", type=int, default=1, metavar="N",
+                   help="also write a BCC-aware pyramid: N levels in all, each a BCC lattice "
+                        "at twice the spacing of the one before (in memory; 1: none)")
     shared.add_progress(p)
     p.set_defaults(func=run)
 
@@ -106,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
         prefilter=args.prefilter,
         prefilter_method=args.prefilter_method,
         series=args.series,
+        levels=args.levels,
     )
     print(f"wrote {out}")
     return 0

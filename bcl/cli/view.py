@@ -21,6 +21,9 @@ def add_parser(sub) -> None:
     p.add_argument("--snapshots", metavar="FOLDER",
                    help="let the page's snapshot button write PNG + camera JSON here (off)")
     p.add_argument("--open", action="store_true", help="open the page in the system browser")
+    p.add_argument("--level", type=int, default=0, metavar="K",
+                   help="show level K of the file's pyramid (bcl convert --levels; 0: full "
+                        "resolution)")
     shared.add_storage(p)
     shared.add_device(p)
     p.set_defaults(func=run)
@@ -42,10 +45,16 @@ def run(args: argparse.Namespace) -> int:
         from ..files.bccfile import is_bcl_file, load
 
         if is_bcl_file(args.volume):
-            volume = load(args.volume)
+            volume = load(args.volume, level=args.level)
+        elif args.level:
+            raise ValueError(f"--level reads a pyramid level of a BCC file; {args.volume} is a "
+                             f"scan (bcl convert --levels N makes a file with a pyramid)")
         else:   # a scan: converted in memory (a progress bar once it is read)
             volume = scan_volume(args.volume, progress=True)
-        label = args.volume
+        label = args.volume + (f" (level {args.level})" if args.level else "")
+    elif args.level:
+        raise ValueError("--level reads a pyramid level of a BCC file; give one (bcl convert "
+                         "--levels N makes it)")
     else:
         from ..lattice import datasets
 

@@ -83,7 +83,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             out_of_core: bool | None = None, chunk: int = 64,
             client: Any = None, force: bool = False, progress: bool = False,
             source: dict | None = None, prefilter: str | None = None,
-            prefilter_method: str = "interpolating", series: str | None = None) -> Path:
+            prefilter_method: str = "interpolating", series: str | None = None,
+            levels: int = 1) -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
@@ -92,9 +93,19 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     provenance to the file's `source` attribute. `prefilter` (a filter spec) stores the
     coefficients of that filter instead of the samples (bcl.prefilter, in memory), marked as
     such in the file. `series` picks one SeriesInstanceUID of a DICOM folder holding several.
-    A scan's scanner space and direction matrix (NRRD, NIfTI, DICOM) go into the file."""
+    A scan's scanner space and direction matrix (NRRD, NIfTI, DICOM) go into the file.
+    `levels` > 1 adds a BCC-aware pyramid of that many levels (in memory, with `boundary`:
+    bcl.conversion.pyramid)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
+        raise ValueError(f"levels must be a whole number >= 1 (1: no pyramid), got {levels!r}")
+    if levels > 1 and prefilter is not None:
+        raise ValueError("--levels and --prefilter cannot be combined: a pyramid is made of "
+                         "samples (convert with --levels, then prefilter a level you load)")
+    if levels > 1 and out_of_core:
+        raise ValueError("--levels runs in memory; it cannot be combined with --out-of-core "
+                         "(convert without --levels for a scan this large)")
     if prefilter is not None:
         from ..filters.prefilter import check_prefilter_request
         check_prefilter_request(prefilter, prefilter_method)
@@ -115,6 +126,9 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     dask_mode = out_of_core
     if dask_mode is None:
         dask_mode = client is not None or in_memory_peak(scan.data.shape) > available_memory() // 2
+    if dask_mode and levels > 1:
+        raise ValueError("this scan is too large for the in-memory pyramid; convert it without "
+                         "--levels")
     if dask_mode and prefilter is not None:
         raise ValueError("this scan is too large for the in-memory prefilter (it needs about "
                          "250 bytes per lattice point); convert it without --prefilter")
@@ -145,7 +159,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         vol.space, vol.direction = scan.space, scan.direction
         source = {**source, "prefilter": {"filter": vol.coefficients_for,
                                           "method": prefilter_method}}
-    return save(vol, out, source=source, force=force, unit=scan.unit)
+    return save(vol, out, source=source, force=force, unit=scan.unit, levels=levels,
+                boundary=boundary)
 
 
 def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool) -> BCCVolume:

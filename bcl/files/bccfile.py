@@ -7,8 +7,11 @@ Layout of `volume.bcc.zarr/` (version 2; docs/conversion.md has both versions):
   "content", "coefficients_for", "checksums", where the scan's orientation is known "space":
   "LPS" | "RAS" | "unknown" and "direction": [[...], [...], [...]] (the original direction
   matrix, rows; already applied to the arrays), and whatever keys later bcl versions add};
-- groups `a` (and `b` for a BCC volume), each an OME-NGFF 0.5 image (`ngff.py`) whose one
-  dataset `0` is a float32 array (nz, ny, nx), chunks of at most 64^3, Blosc zstd.
+- groups `a` (and `b` for a BCC volume), each an OME-NGFF 0.5 image (`ngff.py`) whose
+  dataset `0` is a float32 array (nz, ny, nx), chunks of at most 64^3, Blosc zstd; with
+  `"levels": n` > 1 in the attribute (a pyramid, bcl/conversion/pyramid.py), datasets `1` ..
+  `n - 1` hold the coarser levels, level k again a BCC lattice: spacing * 2^k, the same
+  origin, shape halved (rounded down) k times; `b` of level k half its spacing on.
 Version 1 (still read) had the arrays themselves at `a` and `b`, without NGFF metadata.
 `a[k, j, i]` is the sample at `origin + spacing * (i, j, k)`, `b[k, j, i]` at
 `origin + spacing * (i + 1/2, j + 1/2, k + 1/2)`; the NGFF translation of `b` says the same.
@@ -16,10 +19,11 @@ Version 1 (still read) had the arrays themselves at `a` and `b`, without NGFF me
 Integrity (docs/reliability.md): bcl writes every chunk, including chunks that are all 0
 (zarr skips those by default), so a missing chunk file means a damaged file, never zeros;
 `save` also records each sub-lattice's CRC-32 (of its float32 little-endian C-order bytes) in
-`bcl["checksums"]`, keyed "a" and "b" in both versions. `open_file` checks the attribute
-against the arrays (lattice, shape, dtype, chunking) and, in version 2, against each NGFF
-image's scale and translation; `load` also checks that every chunk file exists, that every
-chunk decodes, and the checksums where recorded, and names what is wrong in one ValueError.
+`bcl["checksums"]`, keyed "a" and "b" in both versions (a coarser level k: "a/k", "b/k").
+`open_file` checks the attribute against the arrays (lattice, shape, dtype, chunking, each
+level's) and, in version 2, against each NGFF image's scale and translation per level;
+`load` also checks that every chunk file exists, that every chunk decodes, and the
+checksums where recorded, and names what is wrong in one ValueError.
 """
 from __future__ import annotations
 
@@ -51,9 +55,28 @@ def chunks_for(shape, chunk: int = CHUNK) -> tuple[int, ...]:
     return tuple(min(chunk, n) for n in shape)
 
 
-def array_path(version: int, name: str) -> str:
-    """Where sub-lattice `name` is stored: `a` in version 1, the NGFF level `a/0` in 2."""
-    return name if version == 1 else f"{name}/{ngff.LEVEL}"
+def array_path(version: int, name: str, level: int = 0) -> str:
+    """Where sub-lattice `name` is stored: `a` in version 1, the NGFF level `a/0` in 2 (a
+    coarser level k of a pyramid: `a/k`)."""
+    return name if version == 1 else f"{name}/{level}"
+
+
+def level_key(name: str, level: int) -> str:
+    """The checksum key of sub-lattice `name` at `level`: "a", "b" for the full resolution
+    (as in files without a pyramid), "a/1", "b/1", ... for the coarser levels."""
+    return name if level == 0 else f"{name}/{level}"
+
+
+def level_shape(shape: Sequence[int], level: int) -> tuple[int, ...]:
+    """The shape of pyramid level `level`: every axis halved, rounded down, `level` times."""
+    out = tuple(int(n) for n in shape)
+    for _ in range(level):
+        out = tuple(n // 2 for n in out)
+    return out
+
+
+def level_spacing(spacing: Sequence[float], level: int) -> tuple[float, ...]:
+    return tuple(float(h) * 2 ** level for h in spacing)
 
 
 def sublattice_origin(name: str, spacing: Sequence[float], origin: Sequence[float]
@@ -175,48 +198,73 @@ def write_array(array, data) -> None:
             array[z:z + step] = data[z:z + step]
 
 
+def level_placements(name: str, attrs: dict) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+    """(spacing, origin) of sub-lattice `name` at each level the attribute records."""
+    out = []
+    for k in range(attrs.get("levels", 1)):
+        h = level_spacing(attrs["spacing"], k)
+        out.append((h, sublattice_origin(name, h, attrs["origin"])))
+    return out
+
+
 def create_file(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):
     """A new version-2 file at tmp: (the root group, {name: its empty float32 array}), one
     NGFF image group per sub-lattice placed from attrs, arrays of attrs["shape"] chunked in
-    cubes of `chunk`."""
+    cubes of `chunk`. With attrs["levels"] > 1 the coarser levels' arrays are made too (empty;
+    `group[f"{name}/{k}"]`)."""
     import zarr
     from zarr.codecs import BloscCodec
 
-    shape = tuple(attrs["shape"])
     arrays = {}
     with deferred_interrupt():
         group = zarr.open_group(str(tmp), mode="w-")
         group.attrs["bcl"] = attrs
         for name in names:
-            meta = ngff.image_metadata(name, attrs["spacing"],
-                                       sublattice_origin(name, attrs["spacing"],
-                                                         attrs["origin"]), attrs.get("unit"))
+            meta = ngff.image_metadata(name, level_placements(name, attrs), attrs.get("unit"))
             image = group.create_group(name, attributes={"ome": meta})
-            arrays[name] = image.create_array(
-                ngff.LEVEL, shape=shape, dtype="float32", chunks=chunks_for(shape, chunk),
-                dimension_names=ngff.SPACE,
-                compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
+            for k in range(attrs.get("levels", 1)):
+                shape = level_shape(attrs["shape"], k)
+                array = image.create_array(
+                    str(k), shape=shape, dtype="float32", chunks=chunks_for(shape, chunk),
+                    dimension_names=ngff.SPACE,
+                    compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
+                if k == 0:
+                    arrays[name] = array
     return group, arrays
 
 
 def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
-         force: bool = False, unit: str | None = None) -> Path:
+         force: bool = False, unit: str | None = None, levels: int = 1,
+         boundary: str = "mirror") -> Path:
     """Write `volume` to a BCC file (a zarr group folder, conventionally *.bcc.zarr), version
-    2; `unit` names the length unit of its spacing (module docstring, `describe`)."""
+    2; `unit` names the length unit of its spacing (module docstring, `describe`); `levels`
+    > 1 adds a BCC-aware pyramid of that many levels in all, made in memory with `boundary`
+    (bcl.conversion.pyramid; `bcl.load(path, level=k)` reads level k)."""
     if not isinstance(volume, (BCCVolume, CCVolume)):
         raise TypeError(
             f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}"
         )
     out = check_output(path, force)
     names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
+    volumes = [volume]
+    if levels != 1:
+        if not isinstance(volume, BCCVolume):
+            raise ValueError("a pyramid (levels > 1) is made of BCC volumes; this is a CC one")
+        from ..conversion.pyramid import pyramid
+        volumes = pyramid(volume, levels, boundary)   # checks levels
     attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source,
                      volume.signal, volume.coefficients_for, unit, volume.space,
                      volume.direction)
-    attrs["checksums"] = {name: checksum(plane) for name, plane in zip(names, volume.planes)}
+    if levels != 1:
+        attrs["levels"] = levels
+        attrs["pyramid"] = {"method": "bcc-fourier-halving", "boundary": boundary}
+    attrs["checksums"] = {level_key(name, k): checksum(plane) for k, v in enumerate(volumes)
+                          for name, plane in zip(names, v.planes)}
     with atomic_directory(out, check_replaceable if force else None) as tmp:
-        _, arrays = create_file(tmp, attrs, names)
-        for name, plane in zip(names, volume.planes):
-            write_array(arrays[name], plane)
+        group, arrays = create_file(tmp, attrs, names)
+        for k, v in enumerate(volumes):
+            for name, plane in zip(names, v.planes):
+                write_array(arrays[name] if k == 0 else group[f"{name}/{k}"], plane)
     return out
 
 
@@ -313,6 +361,13 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
     if unit is not None and (not isinstance(unit, str) or not unit):
         raise _damaged(p, f"unit {unit!r} in its bcl attribute (need null or a unit name such "
                           f"as 'millimeter')")
+    levels = attrs.get("levels", 1)
+    if (isinstance(levels, bool) or not isinstance(levels, int) or levels < 1
+            or min(level_shape(shape, levels - 1)) < 1
+            or (levels > 1 and (lattice != "bcc" or attrs.get("version") == 1))):
+        raise _damaged(p, f"levels {levels!r} in its bcl attribute (need a whole number >= 1 "
+                          f"whose coarsest level keeps a sample per axis, and > 1 only in a "
+                          f"version-2 BCC file)")
     return lattice, tuple(shape)  # type: ignore[return-value]
 
 
@@ -345,34 +400,43 @@ def _same(got: Any, want: Any) -> bool:
 
 
 def _check_image(p, group, name: str, attrs: dict) -> None:
-    """A version-2 sub-lattice's NGFF metadata places it where the bcl attribute says."""
+    """A version-2 sub-lattice's NGFF metadata places every level where the bcl attribute
+    says."""
     try:
-        where = ngff.placement(dict(group[name].attrs), f"{p}/{name}")
+        found = ngff.placements(dict(group[name].attrs), f"{p}/{name}")
     except ValueError as exc:
         raise _damaged(p, f"the OME-NGFF metadata of {name!r} is not bcl's ({exc})") from None
     except Exception as exc:  # noqa: BLE001 - zarr raises many kinds for a broken group
         raise _damaged(p, f"group {name!r} is unreadable ({type(exc).__name__})") from None
-    want = (ngff.LEVEL, tuple(float(h) for h in attrs["spacing"]),
-            sublattice_origin(name, attrs["spacing"], attrs["origin"]), attrs.get("unit"), ())
-    got = (where.path, where.spacing, where.origin, where.unit, where.extra_axes)
-    what = ("dataset path", "scale (x, y, z)", "translation (x, y, z)", "unit", "extra axes")
-    diff = "; ".join(f"{w} {g!r}, but the bcl attribute gives {v!r}"
-                     for w, g, v in zip(what, got, want) if not _same(g, v))
-    if diff:
-        raise _damaged(p, f"sub-lattice {name!r} disagrees with the root attributes: its "
-                          f"OME-NGFF {diff}")
+    wanted = level_placements(name, attrs)
+    if len(found) != len(wanted):
+        raise _damaged(p, f"sub-lattice {name!r} lists {len(found)} OME-NGFF datasets, but the "
+                          f"bcl attribute gives {len(wanted)} level(s)")
+    for k, (where, (spacing, origin)) in enumerate(zip(found, wanted)):
+        want = (str(k), spacing, origin, attrs.get("unit"), ())
+        got = (where.path, where.spacing, where.origin, where.unit, where.extra_axes)
+        what = ("dataset path", "scale (x, y, z)", "translation (x, y, z)", "unit",
+                "extra axes")
+        diff = "; ".join(f"{w} {g!r}, but the bcl attribute gives {v!r}"
+                         for w, g, v in zip(what, got, want) if not _same(g, v))
+        if diff:
+            level = "" if k == 0 else f" (level {k})"
+            raise _damaged(p, f"sub-lattice {name!r} disagrees with the root attributes: its "
+                              f"OME-NGFF{level} {diff}")
 
 
 @dataclass
 class BCCFile:
     """A volume file opened and checked without reading its samples: the bcl attribute, the
-    lattice, the shape (nz, ny, nx) and each sub-lattice's zarr array, in order a, b."""
+    lattice, the shape (nz, ny, nx) and each sub-lattice's zarr array, in order a, b; and
+    per pyramid level (levels[0] is `arrays`) the same."""
 
     path: Path
     attrs: dict
     lattice: str
     shape: tuple[int, int, int]
     arrays: dict[str, Any]
+    levels: list[dict[str, Any]]
 
     @property
     def version(self) -> int:
@@ -385,15 +449,16 @@ def open_file(path: str | os.PathLike) -> BCCFile:
     group, attrs = read_attrs(path)
     lattice, shape = check_attrs(path, attrs)
     names = ("a", "b") if lattice == "bcc" else ("a",)
-    arrays = {name: _array(path, group, array_path(attrs["version"], name), shape)
-              for name in names}
+    levels = [{name: _array(path, group, array_path(attrs["version"], name, k),
+                            level_shape(shape, k)) for name in names}
+              for k in range(attrs.get("levels", 1))]
     if attrs["version"] >= 2:
         for name in names:
             _check_image(path, group, name, attrs)
     sums = attrs.get("checksums") or {}
     if not isinstance(sums, dict):
         raise _damaged(path, f"checksums {sums!r} in its bcl attribute")
-    return BCCFile(Path(path), attrs, lattice, shape, arrays)
+    return BCCFile(Path(path), attrs, lattice, shape, levels[0], levels)
 
 
 def _check_chunks(p, arr) -> None:
@@ -411,11 +476,11 @@ def _check_chunks(p, arr) -> None:
                           f"({shown})")
 
 
-def read_slabs(f: BCCFile, name: str) -> Iterator[tuple[int, np.ndarray]]:
-    """(z, slab) of sub-lattice `name`, one slab of chunks at a time, after checking that
-    every chunk file exists; a chunk that does not decode, and at the end a checksum that
-    differs from the recorded one, are errors naming the array."""
-    arr = f.arrays[name]
+def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.ndarray]]:
+    """(z, slab) of sub-lattice `name` (at pyramid `level`), one slab of chunks at a time,
+    after checking that every chunk file exists; a chunk that does not decode, and at the
+    end a checksum that differs from the recorded one, are errors naming the array."""
+    arr = f.levels[level][name]
     _check_chunks(f.path, arr)
     step = arr.chunks[0]
     crc = 0
@@ -429,20 +494,26 @@ def read_slabs(f: BCCFile, name: str) -> Iterator[tuple[int, np.ndarray]]:
                                    f"{' '.join(str(exc).split())[:120]})") from None
         crc = zlib.crc32(slab.astype("<f4", copy=False).data, crc)
         yield z, slab
-    want = (f.attrs.get("checksums") or {}).get(name)
+    want = (f.attrs.get("checksums") or {}).get(level_key(name, level))
     if want is not None and f"{crc:08x}" != want:
         raise _damaged(f.path, f"array {arr.path!r} has CRC-32 {crc:08x}, but {want} was "
                                f"recorded when it was written")
 
 
-def load(path: str | os.PathLike) -> Volume:
+def load(path: str | os.PathLike, level: int = 0) -> Volume:
     """Read a volume file (either version) written by `save`, `bcl convert` or `bcl upgrade`
     into memory, after checking it (module docstring): a damaged file is one ValueError
-    naming what is wrong."""
+    naming what is wrong. `level` k > 0 reads that level of the file's pyramid: a BCC volume
+    at 2^k times the spacing, without the analytic signal (it holds a filtered one)."""
     from ..conversion.pipeline import available_memory
 
     f = open_file(path)
-    attrs, shape, lattice = f.attrs, f.shape, f.lattice
+    if isinstance(level, bool) or not isinstance(level, int) or not 0 <= level < len(f.levels):
+        raise ValueError(f"{path} has {len(f.levels)} level(s), 0 to {len(f.levels) - 1}; "
+                         f"level {level!r} is not one of them (bcl convert --levels N makes a "
+                         f"pyramid)")
+    attrs, lattice = f.attrs, f.lattice
+    shape = level_shape(f.shape, level)
     need = len(f.arrays) * 4 * math.prod(shape)  # the samples, read into the volume's own arrays
     have = available_memory()
     if need > have:
@@ -453,11 +524,11 @@ def load(path: str | os.PathLike) -> Volume:
     planes = []
     for name in f.arrays:
         out = np.empty(shape, dtype=np.float32)
-        for z, slab in read_slabs(f, name):
+        for z, slab in read_slabs(f, name, level):
             out[z:z + len(slab)] = slab
         planes.append(owned(out))
-    sig = attrs.get("signal")
-    kw = dict(spacing=attrs["spacing"], origin=attrs["origin"],
+    sig = attrs.get("signal") if level == 0 else None
+    kw = dict(spacing=level_spacing(attrs["spacing"], level), origin=attrs["origin"],
               signal=MarschnerLobb(sig["fm"], sig["alpha"]) if sig else None,
               coefficients_for=attrs.get("coefficients_for"))
     try:

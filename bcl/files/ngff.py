@@ -34,17 +34,19 @@ def check_unit(unit: str | None) -> str | None:
     return unit
 
 
-def image_metadata(name: str, spacing: Sequence[float], origin: Sequence[float],
+def image_metadata(name: str, levels: Sequence[tuple[Sequence[float], Sequence[float]]],
                    unit: str | None = None) -> dict[str, Any]:
-    """The `ome` attribute of an image whose sample [k, j, i] lies at world
-    `origin + spacing * (i, j, k)`; spacing and origin are (x, y, z), NGFF lists z, y, x."""
+    """The `ome` attribute of an image of one dataset per level, at paths "0", "1", ...:
+    `levels` lists (spacing, origin) per level, finest first, so that sample [k, j, i] of
+    level n lies at world `origin + spacing * (i, j, k)`; spacing and origin are (x, y, z),
+    NGFF lists z, y, x."""
     axes = [{"name": n, "type": "space", **({"unit": unit} if unit else {})} for n in SPACE]
-    transforms = [{"type": "scale", "scale": [float(h) for h in spacing][::-1]},
-                  {"type": "translation", "translation": [float(o) for o in origin][::-1]}]
+    datasets = [{"path": str(k), "coordinateTransformations": [
+        {"type": "scale", "scale": [float(h) for h in spacing][::-1]},
+        {"type": "translation", "translation": [float(o) for o in origin][::-1]}]}
+        for k, (spacing, origin) in enumerate(levels)]
     return {"version": NGFF_VERSION,
-            "multiscales": [{"name": name, "axes": axes,
-                             "datasets": [{"path": LEVEL,
-                                           "coordinateTransformations": transforms}]}]}
+            "multiscales": [{"name": name, "axes": axes, "datasets": datasets}]}
 
 
 @dataclass(frozen=True)
@@ -125,9 +127,10 @@ def _axes(ms: dict[str, Any], where: str) -> tuple[tuple[str, ...], str | None]:
     return tuple(names[:-3]), units.pop()
 
 
-def placement(attrs: Any, where: str) -> Placement:
-    """The full-resolution placement of the NGFF image whose group attributes are `attrs`
-    (`where` names it in errors); a ValueError names anything bcl cannot map."""
+def placements(attrs: Any, where: str) -> list[Placement]:
+    """The placement of every dataset (level) of the NGFF image whose group attributes are
+    `attrs`, in the metadata's order, the first the finest (`where` names the image in
+    errors); a ValueError names anything bcl cannot map."""
     ms, _ = _multiscale(attrs, where)
     extra, unit = _axes(ms, where)
     n = len(extra) + 3
@@ -137,16 +140,26 @@ def placement(attrs: Any, where: str) -> Placement:
             raise ValueError(f"{where}: dataset {i} has no 'path'")
         levels.append(_transform(ds.get("coordinateTransformations"),
                                  f"{where}, dataset {ds['path']!r}", n))
-    scale, shift = levels[0]
-    if any(s[a] < scale[a] for s, _ in levels[1:] for a in range(n)):
+    if any(s[a] < levels[0][0][a] for s, _ in levels[1:] for a in range(n)):
         raise ValueError(f"{where}: its first dataset {ms['datasets'][0]['path']!r} is not the "
                          f"finest level (a later one has a smaller scale); bcl reads the first")
+    outer = None
     if ms.get("coordinateTransformations") is not None:   # applied after the dataset's own
-        outer, outer_shift = _transform(ms["coordinateTransformations"], where, n)
-        scale = [s * o for s, o in zip(scale, outer)]
-        shift = [t * o + u for t, o, u in zip(shift, outer, outer_shift)]
-    if not all(s > 0 for s in scale[-3:]):
-        raise ValueError(f"{where}: scale {scale[-3:]} (z, y, x) must be positive; bcl does not "
-                         f"map flipped or collapsed axes")
-    return Placement(ms["datasets"][0]["path"], tuple(scale[-3:][::-1]),  # type: ignore[arg-type]
-                     tuple(shift[-3:][::-1]), unit, extra)  # type: ignore[arg-type]
+        outer = _transform(ms["coordinateTransformations"], where, n)
+    out = []
+    for ds, (scale, shift) in zip(ms["datasets"], levels):
+        if outer is not None:
+            scale = [s * o for s, o in zip(scale, outer[0])]
+            shift = [t * o + u for t, o, u in zip(shift, outer[0], outer[1])]
+        if not all(s > 0 for s in scale[-3:]):
+            raise ValueError(f"{where}: scale {scale[-3:]} (z, y, x) of dataset {ds['path']!r} "
+                             f"must be positive; bcl does not map flipped or collapsed axes")
+        out.append(Placement(ds["path"], tuple(scale[-3:][::-1]),  # type: ignore[arg-type]
+                             tuple(shift[-3:][::-1]), unit, extra))  # type: ignore[arg-type]
+    return out
+
+
+def placement(attrs: Any, where: str) -> Placement:
+    """The full-resolution placement of the NGFF image whose group attributes are `attrs`
+    (`where` names it in errors); a ValueError names anything bcl cannot map."""
+    return placements(attrs, where)[0]

@@ -36,10 +36,13 @@ def read_bcc(path: str | list[str]) -> list[LayerData]:
     layers = []
     for name, array in f.arrays.items():
         meta = {"bcl": f.attrs, "sublattice": name, "path": str(f.path)}
-        layers.append((array, {
+        # a pyramid: napari's multiscale list, finest first (it picks the level to draw)
+        data = [level[name] for level in f.levels] if len(f.levels) > 1 else array
+        layers.append((data, {
             "name": f"{name} (coefficients for {what})" if what else name,
             "scale": tuple(float(h) for h in spacing)[::-1],
             "translate": sublattice_origin(name, spacing, origin)[::-1],
             "units": (f.attrs.get("unit") or "pixel",) * 3,
+            "multiscale": len(f.levels) > 1,
             "metadata": meta}, "image"))
     return layers
