@@ -15,6 +15,7 @@ from ..files.bccfile import check_output, check_replaceable, checksum, create_fi
 from ..files.readers import Scan, read_scan
 from ..lattice.volume import BCCVolume, CCVolume, owned
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
+from .pyramid import check_levels
 
 METHODS = ("upsample", "resample")
 
@@ -31,9 +32,13 @@ def available_memory() -> int:
     return 4 << 30
 
 
-def in_memory_peak(shape: Sequence[int]) -> int:
-    """Bytes the in-memory upsampling needs: input as float32, a and b, slab temporaries."""
-    return 3 * int(np.prod(shape)) * 4 + (256 << 20)
+def in_memory_peak(shape: Sequence[int], levels: int = 1) -> int:
+    """Bytes the in-memory upsampling needs: input as float32, a and b, slab temporaries;
+    with a pyramid (levels > 1) also the first halving's: b's whole-volume half-sample shift
+    (its mirrored copy, spectrum and result: about 6 sub-lattices), then (a + b) / 2 and its
+    DCT (2 more)."""
+    pyramid = 8 * int(np.prod(shape)) * 4 if levels > 1 else 0
+    return 3 * int(np.prod(shape)) * 4 + pyramid + (256 << 20)
 
 
 MAX_SIZE_GIB = 1.0   # default cap on the BCC volume --isotropic may make (a + b, float32)
@@ -98,8 +103,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     bcl.conversion.pyramid)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
-    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
-        raise ValueError(f"levels must be a whole number >= 1 (1: no pyramid), got {levels!r}")
+    check_levels(levels)
     if levels > 1 and prefilter is not None:
         raise ValueError("--levels and --prefilter cannot be combined: a pyramid is made of "
                          "samples (convert with --levels, then prefilter a level you load)")
@@ -125,7 +129,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         scan = make_isotropic(scan, boundary)
     dask_mode = out_of_core
     if dask_mode is None:
-        dask_mode = client is not None or in_memory_peak(scan.data.shape) > available_memory() // 2
+        dask_mode = (client is not None
+                     or in_memory_peak(scan.data.shape, levels) > available_memory() // 2)
     if dask_mode and levels > 1:
         raise ValueError("this scan is too large for the in-memory pyramid; convert it without "
                          "--levels")
@@ -143,7 +148,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source,
                          unit=scan.unit, space=scan.space, direction=scan.direction)
         with atomic_directory(out, check_replaceable if force else None) as tmp:
-            group, arrays = create_file(tmp, attrs, ("a", "b"), chunk)
+            group, (arrays,) = create_file(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, arrays["a"], arrays["b"], tmp, boundary, chunk, client,
                           progress)
             # the CRC-32s of what is now on disk (one read of the output), for load to verify

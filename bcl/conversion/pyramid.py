@@ -2,9 +2,11 @@
 the one before, made by the frequency-domain method (docs/conversion.md, "Pyramid").
 
 Why it works: level k + 1 (cube side 2h) is a subset of level k's sub-lattice `a` (side h):
-its `a` at a's even indices, its `b` at a's odd ones. Its Nyquist region, the rhombic
-dodecahedron |u_i| + |u_j| <= 1/4 cycles per a-sample for every pair of axes, lies inside
-a's Nyquist cube |u_i| <= 1/2. Inside that cube, (A + B') / 2 is the fine signal's own
+its `a` at a's even indices, its `b` at a's odd ones. Its Nyquist region, the Voronoi cell of
+its reciprocal lattice (FCC, nearest points (1, 1, 0) / (2h)), is the rhombic dodecahedron
+|u_i| + |u_j| <= 1/2 cycles per a-sample for every pair of axes (volume 1/4: the lattice's
+density, 2 points per (2h)^3), inside a's Nyquist cube |u_i| <= 1/2, touching it only at
+the cube's face centres. Inside that cube, (A + B') / 2 is the fine signal's own
 spectrum there, where B' is `b` moved half a sample back along each axis: a's and b's
 aliases with an odd index sum cancel, and those with an even sum lie outside the fine
 lattice's rhombic dodecahedron |u_i| + |u_j| <= 1 (a CC sub-lattice alone would alias
@@ -24,12 +26,15 @@ from .fourier import check_boundary, shift_lines
 
 
 def coarse_band(shape: tuple[int, ...], frequencies: list[np.ndarray]) -> np.ndarray:
-    """The coarse rhombic dodecahedron on a frequency grid: True where |u_i| + |u_j| <= 1/4
-    for every pair of axes, `frequencies` in cycles per sample along each axis (z, y, x)."""
+    """The coarse rhombic dodecahedron on a frequency grid: True where |u_i| + |u_j| <= 1/2
+    for every pair of axes, `frequencies` in cycles per sample along each axis (z, y, x).
+    Its vertices on the axes, |u_i| = 1/2, are left out: there a's Nyquist term and b's,
+    whose half-sample shift is ambiguous (fourier._phase sets it to 0), cannot be combined."""
     uz, uy, ux = (np.abs(u).reshape([-1 if a == i else 1 for a in range(3)])
                   for i, u in enumerate(frequencies))
-    edge = 0.25 + 1e-9
-    return np.broadcast_to((ux + uy <= edge) & (uy + uz <= edge) & (ux + uz <= edge), shape)
+    edge, nyquist = 0.5 + 1e-9, 0.5 - 1e-9
+    band = (ux + uy <= edge) & (uy + uz <= edge) & (ux + uz <= edge)
+    return np.broadcast_to(band & (ux < nyquist) & (uy < nyquist) & (uz < nyquist), shape)
 
 
 def lowpass(c: np.ndarray, boundary: str) -> np.ndarray:
@@ -73,24 +78,25 @@ def halve(volume: BCCVolume, boundary: str = "mirror") -> BCCVolume:
     return coarse
 
 
-def max_levels(shape: tuple[int, int, int]) -> int:
+def max_levels(shape: tuple[int, ...]) -> int:
     """How many levels (the full resolution included) a volume of `shape` allows: halving
-    goes on while every axis keeps at least 1 sample."""
-    levels, n = 1, min(shape)
-    while n >= 2:
-        n //= 2
-        levels += 1
+    (rounding down) goes on while every axis keeps at least 1 sample."""
+    return int(min(shape)).bit_length()
+
+
+def check_levels(levels: object, shape: tuple[int, ...] | None = None) -> int:
+    """`levels` if it is a whole number >= 1 (and, given `shape`, one it allows)."""
+    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
+        raise ValueError(f"levels must be a whole number >= 1 (1: no pyramid), got {levels!r}")
+    if shape is not None and levels > max_levels(shape):
+        raise ValueError(f"a {' x '.join(map(str, shape[::-1]))} volume allows at most "
+                         f"{max_levels(shape)} levels (each halves every axis); ask for fewer")
     return levels
 
 
 def pyramid(volume: BCCVolume, levels: int, boundary: str = "mirror") -> list[BCCVolume]:
     """[volume, halve(volume), halve(halve(volume)), ...]: `levels` volumes in all."""
-    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
-        raise ValueError(f"levels must be a whole number >= 1 (1: no pyramid), got {levels!r}")
-    most = max_levels(volume.shape)
-    if levels > most:
-        raise ValueError(f"a {' x '.join(map(str, volume.shape[::-1]))} volume allows at most "
-                         f"{most} levels (each halves every axis); ask for fewer")
+    check_levels(levels, volume.shape)
     out = [volume]
     while len(out) < levels:
         out.append(halve(out[-1], boundary))

@@ -76,6 +76,7 @@ def level_shape(shape: Sequence[int], level: int) -> tuple[int, ...]:
 
 
 def level_spacing(spacing: Sequence[float], level: int) -> tuple[float, ...]:
+    """The spacing of pyramid level `level`: each level doubles it."""
     return tuple(float(h) * 2 ** level for h in spacing)
 
 
@@ -208,29 +209,27 @@ def level_placements(name: str, attrs: dict) -> list[tuple[tuple[float, ...], tu
 
 
 def create_file(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHUNK):
-    """A new version-2 file at tmp: (the root group, {name: its empty float32 array}), one
-    NGFF image group per sub-lattice placed from attrs, arrays of attrs["shape"] chunked in
-    cubes of `chunk`. With attrs["levels"] > 1 the coarser levels' arrays are made too (empty;
-    `group[f"{name}/{k}"]`)."""
+    """A new version-2 file at tmp: (the root group, per level {name: its empty float32
+    array}), one NGFF image group per sub-lattice placed from attrs, level 0's arrays of
+    attrs["shape"] (with attrs["levels"] > 1 also the coarser levels'), chunked in cubes of
+    `chunk`."""
     import zarr
     from zarr.codecs import BloscCodec
 
-    arrays = {}
+    levels: list[dict[str, Any]] = [{} for _ in range(attrs.get("levels", 1))]
     with deferred_interrupt():
         group = zarr.open_group(str(tmp), mode="w-")
         group.attrs["bcl"] = attrs
         for name in names:
             meta = ngff.image_metadata(name, level_placements(name, attrs), attrs.get("unit"))
             image = group.create_group(name, attributes={"ome": meta})
-            for k in range(attrs.get("levels", 1)):
+            for k, level in enumerate(levels):
                 shape = level_shape(attrs["shape"], k)
-                array = image.create_array(
+                level[name] = image.create_array(
                     str(k), shape=shape, dtype="float32", chunks=chunks_for(shape, chunk),
                     dimension_names=ngff.SPACE,
                     compressors=[BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")])
-                if k == 0:
-                    arrays[name] = array
-    return group, arrays
+    return group, levels
 
 
 def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
@@ -244,27 +243,27 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
         raise TypeError(
             f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}"
         )
+    from ..conversion.pyramid import check_levels, pyramid
+
+    check_levels(levels, volume.shape)
+    if levels > 1 and not isinstance(volume, BCCVolume):
+        raise ValueError("a pyramid (levels > 1) is made of BCC volumes; this is a CC one")
     out = check_output(path, force)
     names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
-    volumes = [volume]
-    if levels != 1:
-        if not isinstance(volume, BCCVolume):
-            raise ValueError("a pyramid (levels > 1) is made of BCC volumes; this is a CC one")
-        from ..conversion.pyramid import pyramid
-        volumes = pyramid(volume, levels, boundary)   # checks levels
+    volumes = pyramid(volume, levels, boundary) if levels > 1 else [volume]
     attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source,
                      volume.signal, volume.coefficients_for, unit, volume.space,
                      volume.direction)
-    if levels != 1:
+    if levels > 1:
         attrs["levels"] = levels
         attrs["pyramid"] = {"method": "bcc-fourier-halving", "boundary": boundary}
     attrs["checksums"] = {level_key(name, k): checksum(plane) for k, v in enumerate(volumes)
                           for name, plane in zip(names, v.planes)}
     with atomic_directory(out, check_replaceable if force else None) as tmp:
-        group, arrays = create_file(tmp, attrs, names)
-        for k, v in enumerate(volumes):
+        _, arrays = create_file(tmp, attrs, names)
+        for level, v in zip(arrays, volumes):
             for name, plane in zip(names, v.planes):
-                write_array(arrays[name] if k == 0 else group[f"{name}/{k}"], plane)
+                write_array(level[name], plane)
     return out
 
 
@@ -363,7 +362,7 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
                           f"as 'millimeter')")
     levels = attrs.get("levels", 1)
     if (isinstance(levels, bool) or not isinstance(levels, int) or levels < 1
-            or min(level_shape(shape, levels - 1)) < 1
+            or levels > min(shape).bit_length()   # the coarsest keeps a sample per axis
             or (levels > 1 and (lattice != "bcc" or attrs.get("version") == 1))):
         raise _damaged(p, f"levels {levels!r} in its bcl attribute (need a whole number >= 1 "
                           f"whose coarsest level keeps a sample per axis, and > 1 only in a "
@@ -480,6 +479,8 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
     """(z, slab) of sub-lattice `name` (at pyramid `level`), one slab of chunks at a time,
     after checking that every chunk file exists; a chunk that does not decode, and at the
     end a checksum that differs from the recorded one, are errors naming the array."""
+    if not 0 <= level < len(f.levels):
+        raise ValueError(f"{f.path} has levels 0 to {len(f.levels) - 1}, not {level}")
     arr = f.levels[level][name]
     _check_chunks(f.path, arr)
     step = arr.chunks[0]

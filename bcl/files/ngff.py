@@ -18,7 +18,6 @@ from typing import Any
 NGFF_VERSION = "0.5"
 READS = ("0.4", "0.5")          # 0.4: zarr v2, attributes at the top; 0.5: zarr v3, under "ome"
 SPACE = ("z", "y", "x")
-LEVEL = "0"                     # the dataset path of the full-resolution level
 # the space units NGFF allows (UDUNITS-2 names)
 UNITS = ("angstrom", "attometer", "centimeter", "decimeter", "exameter", "femtometer", "foot",
          "gigameter", "hectometer", "inch", "kilometer", "megameter", "meter", "micrometer",

@@ -19,6 +19,7 @@ from .bccfile import (
     checksum,
     create_file,
     every_chunk,
+    level_key,
     open_file,
     read_slabs,
 )
@@ -40,14 +41,16 @@ def upgrade(path: str | os.PathLike) -> bool:
     attrs = {**f.attrs, "version": VERSION}
     with atomic_directory(p, check_replaceable) as tmp:
         chunk = max(max(arr.chunks) for arr in f.arrays.values())
-        group, arrays = create_file(tmp, attrs, tuple(f.arrays), chunk)
-        for name, arr in arrays.items():
-            arr = every_chunk(arr)
-            for z, slab in read_slabs(f, name):   # raises on a bad chunk or checksum
-                with deferred_interrupt():
-                    arr[z:z + len(slab)] = slab
+        group, levels = create_file(tmp, attrs, tuple(f.arrays), chunk)
+        for k, level in enumerate(levels):   # every pyramid level (a version-1 file: one)
+            for name, arr in level.items():
+                arr = every_chunk(arr)
+                for z, slab in read_slabs(f, name, k):   # raises on a bad chunk or checksum
+                    with deferred_interrupt():
+                        arr[z:z + len(slab)] = slab
         # the CRC-32s of the new file as written (one more read), equal to any recorded
-        attrs["checksums"] = {name: checksum(arr, arr.chunks[0]) for name, arr in arrays.items()}
+        attrs["checksums"] = {level_key(name, k): checksum(arr, arr.chunks[0])
+                              for k, level in enumerate(levels) for name, arr in level.items()}
         with deferred_interrupt():
             group.attrs["bcl"] = attrs
     return True

@@ -19,13 +19,15 @@ from support.ngff import validator
 N, H = 16, 0.5
 ORIGIN = np.array([0.1, -0.2, 0.3])
 # cosines by their integer frequency m (x, y, z) in cycles per N samples of sub-lattice a,
-# and a phase. In a's units the coarse level's band (its rhombic dodecahedron) is
-# |m_i| + |m_j| <= N / 4 for every pair of axes, the fine lattice's |m_i| + |m_j| <= N.
-KEPT = [((2, 1, 0), 0.3), ((0, 2, 1), 1.1), ((1, 1, 2), -0.4), ((1, 0, 0), 0.2)]
-REMOVED = [((5, 1, 0), 0.7), ((3, 2, 0), 0.1),   # between the bands, inside a's cube
+# and a phase. The coarse lattice (cube side 2H) has the reciprocal FCC lattice of nearest
+# points (1, 1, 0) / (2H), so its band (the Voronoi cell, a rhombic dodecahedron) is
+# |m_i| + |m_j| <= N / 2 for every pair of axes; the fine lattice's is |m_i| + |m_j| <= N.
+KEPT = [((2, 1, 0), 0.3), ((0, 2, 1), 1.1), ((1, 1, 2), -0.4), ((1, 0, 0), 0.2),
+        ((5, 1, 0), 0.7), ((4, 3, 1), 0.1)]    # 7 of the edge's 8: near it, inside
+REMOVED = [((6, 3, 0), 0.4), ((2, 7, 2), -0.8),  # 9: just outside, inside a's cube
            ((14, 1, 1), 0.5),    # beyond a's cube (|m_x| > N / 2): a alone aliases it to
                                  # (-2, 1, 1), inside the coarse band; with b it cancels
-           ((2, 6, 3), -1.2)]
+           ((2, 6, 5), -1.2)]
 
 
 def cosines(x, y, z, parts):
@@ -66,10 +68,10 @@ def test_levels_halve_again_each_band_with_it():
     levels = pyramid(bcc_of(KEPT + REMOVED), 3, boundary="periodic")
     assert [v.shape for v in levels] == [(16,) * 3, (8,) * 3, (4,) * 3]
     assert [v.spacing[0] for v in levels] == [H, 2 * H, 4 * H]
-    # level 2's band, |m_i| + |m_j| <= N / 8 = 2, keeps only (1, 0, 0) of KEPT
-    inside = [p for p in KEPT if all(abs(p[0][i]) + abs(p[0][j]) <= N / 8
+    # level 2's band, |m_i| + |m_j| <= N / 4 = 4, keeps the first four of KEPT
+    inside = [p for p in KEPT if all(abs(p[0][i]) + abs(p[0][j]) <= N / 4
                                      for i, j in ((0, 1), (1, 2), (0, 2)))]
-    assert inside == [((1, 0, 0), 0.2)]
+    assert inside == KEPT[:4]
     assert np.abs(levels[2].a - cosines(*grid(4, 4 * H), inside)).max() < 1e-5
     assert np.abs(levels[2].b - cosines(*grid(4, 4 * H, 0.5), inside)).max() < 1e-5
 
@@ -96,11 +98,11 @@ def test_mirror_is_the_explicit_mirror_extension_low_passed():
         spectrum *= phase.reshape([-1 if a == axis else 1 for a in range(3)])
     b_at_a = np.fft.ifftn(spectrum).real
     b_at_a = b_at_a[:shape[0], :shape[1], :shape[2]]
-    # the same extension of (a + b) / 2, ideal low-pass to |u_i| + |u_j| <= 1/4, cropped
+    # the same extension of (a + b) / 2, ideal low-pass to |u_i| + |u_j| <= 1/2, cropped
     c = mirrored(0.5 * (np.asarray(vol.a, np.float64) + b_at_a))
     spectrum = np.fft.fftn(c)
     uz, uy, ux = np.meshgrid(*[np.abs(np.fft.fftfreq(n)) for n in c.shape], indexing="ij")
-    spectrum[(ux + uy > 0.25 + 1e-9) | (uy + uz > 0.25 + 1e-9) | (ux + uz > 0.25 + 1e-9)] = 0
+    spectrum[(ux + uy > 0.5 + 1e-9) | (uy + uz > 0.5 + 1e-9) | (ux + uz > 0.5 + 1e-9)] = 0
     low = np.fft.ifftn(spectrum).real[:shape[0], :shape[1], :shape[2]]
     assert got.shape == (3, 4, 5) and got.spacing == (1.0, 1.4, 2.2)
     np.testing.assert_allclose(got.a, low[0:6:2, 0:8:2, 0:10:2], atol=2e-5)
@@ -111,6 +113,8 @@ def test_mirror_is_the_explicit_mirror_extension_low_passed():
     (lambda v: pyramid(v, 0), "whole number >= 1"),
     (lambda v: pyramid(v, True), "whole number >= 1"),
     (lambda v: pyramid(v, max_levels(v.shape) + 1), "at most 5 levels"),
+    (lambda v: bcl.save(v, "/nonexistent/x.bcc.zarr", levels=True), "whole number"),
+    (lambda v: bcl.save(v, "/nonexistent/x.bcc.zarr", levels=2.0), "whole number"),
     (lambda v: halve(bcl.BCCVolume(np.zeros((1, 4, 4)), np.zeros((1, 4, 4)))),
      "at least 2 samples"),
     (lambda v: halve(v, "wrap"), "unknown boundary"),
@@ -126,9 +130,15 @@ def test_halve_takes_bcc_volumes_only():
         halve(bcl.CCVolume(np.zeros((4, 4, 4))))
 
 
+SPACING = (0.5, 0.7, 1.3)   # (x, y, z): anisotropic, so the axis order of scales shows
+
+
 @pytest.fixture
 def pyramid_file(tmp_path):
-    vol = bcc_of(KEPT + REMOVED)
+    rng = np.random.default_rng(5)
+    vol = bcl.BCCVolume(rng.random((16, 12, 8), dtype=np.float32),
+                        rng.random((16, 12, 8), dtype=np.float32), spacing=SPACING,
+                        origin=tuple(ORIGIN))
     return vol, bcl.save(vol, tmp_path / "p.bcc.zarr", unit="millimeter", levels=3,
                          boundary="periodic")
 
@@ -142,14 +152,14 @@ def test_the_file_holds_every_level_as_ngff_datasets_at_their_world_positions(py
         meta = json.loads((path / name / "zarr.json").read_text())["attributes"]
         assert list(validator("image").iter_errors(meta)) == []
         (node,) = list(Reader(parse_url(str(path / name)))())
-        assert len(node.data) == 3
+        assert len(node.data) == len(node.metadata["coordinateTransformations"]) == 3
         for k, transforms in enumerate(node.metadata["coordinateTransformations"]):
             np.testing.assert_array_equal(np.asarray(node.data[k]),
                                           getattr(levels[k], name))
             scale = next(t["scale"] for t in transforms if t["type"] == "scale")
             shift = next(t["translation"] for t in transforms if t["type"] == "translation")
-            # sample [k=1, j=1, i=1] by hand: a at origin + 2^k H (1, 1, 1), b 1.5 on
-            world = ORIGIN + 2 ** k * H * (1.5 if name == "b" else 1.0)
+            # sample [k=1, j=1, i=1] by hand: a at origin + 2^k spacing (1, 1, 1), b 1.5 on
+            world = ORIGIN + 2 ** k * np.array(SPACING) * (1.5 if name == "b" else 1.0)
             np.testing.assert_allclose((np.asarray(shift) + np.asarray(scale))[::-1], world,
                                        atol=1e-12)
 
@@ -168,7 +178,7 @@ def test_load_reads_each_level_and_napari_gets_multiscale_layers(pyramid_file):
     layers = read_bcc(str(path))
     assert [kw["multiscale"] for _, kw, _ in layers] == [True, True]
     assert [[lv.shape for lv in data] for data, _, _ in layers] == [
-        [(16,) * 3, (8,) * 3, (4,) * 3]] * 2
+        [(16, 12, 8), (8, 6, 4), (4, 3, 2)]] * 2
 
 
 def test_a_damaged_level_is_refused_naming_it(pyramid_file, tmp_path):
@@ -183,6 +193,17 @@ def test_a_damaged_level_is_refused_naming_it(pyramid_file, tmp_path):
     del meta["attributes"]["ome"]["multiscales"][0]["datasets"][2]
     meta_path.write_text(json.dumps(meta))
     with pytest.raises(ValueError, match="lists 2 OME-NGFF datasets.*3 level"):
+        bcl.load(path)
+
+
+@pytest.mark.parametrize("levels", [10**12, True, 0, 4, "3"])
+def test_a_hostile_levels_attribute_is_refused_at_once(pyramid_file, levels):
+    """4: a 16 x 12 x 8 volume allows 4 levels (8, 4, 2, 1), but the file holds 3; 10^12
+    must not be walked level by level."""
+    _, path = pyramid_file
+    group = zarr.open_group(str(path), mode="r+")
+    group.attrs["bcl"] = {**group.attrs["bcl"], "levels": levels}
+    with pytest.raises(ValueError, match="levels .* in its bcl attribute|'a/3' is missing"):
         bcl.load(path)
 
 

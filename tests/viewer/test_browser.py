@@ -128,9 +128,10 @@ def test_the_page_renders_drags_and_switches(server, device):
 
 def server_rss_bytes(pid: int) -> int:
     """The server process's resident set (Linux's /proc)."""
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) * 1024
+    with open(f"/proc/{pid}/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
     raise AssertionError("no VmRSS")
 
 
@@ -151,8 +152,8 @@ def test_two_tabs_and_bursts_in_the_browser(server):
     ml = bcl.datasets.marschner_lobb(64)
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-        one, two = (browser.new_page(viewport={"width": 1000, "height": 600})
-                    for _ in range(2))
+        tabs = browser.new_context(viewport={"width": 1000, "height": 600})
+        one, two = tabs.new_page(), tabs.new_page()   # two tabs of one browser window
         for page in (one, two):
             page.goto(url)
             wait_frame(page, "true")

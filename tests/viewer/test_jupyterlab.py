@@ -6,9 +6,11 @@ so).
 """
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
+import urllib.request
 from pathlib import Path
 
 import pytest
@@ -42,7 +44,7 @@ def notebook(path: Path) -> None:
 def jupyterlab(tmp_path, device):
     """JupyterLab on 127.0.0.1 with a free port, its config, data, runtime, settings and
     workspaces in tmp_path (nothing of the user's is read or written); yields its URL and
-    token, read from the server's runtime file once it listens."""
+    token once its API answers; stops its whole process group at the end."""
     home = tmp_path / "jupyter"
     env = {**os.environ, "JUPYTER_CONFIG_DIR": str(home / "config"),
            "JUPYTER_DATA_DIR": str(home / "data"), "JUPYTER_RUNTIME_DIR": str(home / "run"),
@@ -57,35 +59,55 @@ def jupyterlab(tmp_path, device):
     root = tmp_path / "notebooks"
     root.mkdir()
     notebook(root / "widget.ipynb")
-    log = open(tmp_path / "jupyterlab.log", "w")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "jupyterlab", "--no-browser", "--ServerApp.ip=127.0.0.1",
-         "--ServerApp.port=0", f"--ServerApp.root_dir={root}",
-         "--IdentityProvider.token=bcl-test", "--LabApp.expose_app_in_browser=True",
-         "--LabApp.news_url=", "--LabApp.extension_manager=readonly",
-         "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
-         *(["--allow-root"] if os.geteuid() == 0 else [])],
-        env=env, stdout=log, stderr=subprocess.STDOUT)
-    deadline = time.monotonic() + 90
-    info = None
-    while info is None and time.monotonic() < deadline and proc.poll() is None:
-        files = list((home / "run").glob("jpserver-*.json"))
-        if files:
-            info = json.loads(files[0].read_text())
-        else:
-            time.sleep(0.25)
-    if info is None:
-        proc.kill()
-        proc.wait()
-        pytest.fail(f"JupyterLab did not start: {(tmp_path / 'jupyterlab.log').read_text()}")
-    yield f"http://127.0.0.1:{info['port']}", info["token"]
-    proc.terminate()
+    log_path = tmp_path / "jupyterlab.log"
+    with open(log_path, "w") as log:
+        # its own process group: SIGTERM lets it shut its kernel down (stop)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "jupyterlab", "--no-browser", "--ServerApp.ip=127.0.0.1",
+             "--ServerApp.port=0", f"--ServerApp.root_dir={root}",
+             "--IdentityProvider.token=bcl-test", "--LabApp.expose_app_in_browser=True",
+             "--LabApp.news_url=", "--LabApp.extension_manager=readonly",
+             "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+             *(["--allow-root"] if os.geteuid() == 0 else [])],
+            env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
-        proc.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-    log.close()
+        url = listening(proc, home / "run", time.monotonic() + 90)
+        if url is None:
+            pytest.fail(f"JupyterLab did not start: {log_path.read_text()}")
+        yield url, "bcl-test"
+    finally:
+        stop(proc)
+
+
+def listening(proc, runtime, deadline) -> str | None:
+    """JupyterLab's URL once its API answers: the runtime file (written before the socket
+    is bound, and not atomically) gives the port, /api/status says it serves."""
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            info = json.loads(next(runtime.glob("jpserver-*.json")).read_text())
+            url = f"http://127.0.0.1:{info['port']}"
+            with urllib.request.urlopen(f"{url}/api/status?token={info['token']}",
+                                        timeout=5) as answer:
+                if answer.status == 200:
+                    return url
+        except (StopIteration, ValueError, KeyError, OSError):
+            pass
+        time.sleep(0.25)
+    return None
+
+
+def stop(proc) -> None:
+    """SIGTERM to JupyterLab's process group (it shuts its kernel down), SIGKILL after 20 s."""
+    for sig, wait in ((signal.SIGTERM, 20), (signal.SIGKILL, 10)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            proc.wait(timeout=wait)
+            break
+        except subprocess.TimeoutExpired:
+            continue
 
 
 def widget_frame(page, condition: str, timeout=120_000):
