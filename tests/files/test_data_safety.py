@@ -208,11 +208,12 @@ def test_render_on_a_full_disk_fails_cleanly_and_keeps_the_old_file(name, small_
     assert snapshot(small_disk) == before        # the old frame intact, no hidden leftover
 
 
-def test_convert_on_a_full_disk_fails_cleanly(small_disk, tmp_path, capsys):
+@pytest.mark.parametrize("extra", [[], ["--levels", "3"]], ids=["plain", "pyramid"])
+def test_convert_on_a_full_disk_fails_cleanly(extra, small_disk, tmp_path, capsys):
     np.save(tmp_path / "v.npy", np.random.default_rng(1).random((48, 48, 48), np.float32))
     fill(small_disk, 64)
     before = snapshot(small_disk)
-    assert convert(tmp_path / "v.npy", small_disk / "o.bcc.zarr") == 2
+    assert convert(tmp_path / "v.npy", small_disk / "o.bcc.zarr", *extra) == 2
     capsys.readouterr()
     assert snapshot(small_disk) == before
 
