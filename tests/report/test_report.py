@@ -14,6 +14,7 @@ from bcl.report import measure as rep
 from bcl.report.accuracy import image_errors
 from bcl.report.files import write_report
 from bcl.report.paper import TABLE1, TABLE2_FPS
+from support.cli import interruptible
 from support.references import FETCHES, reference, world_to_index
 
 BCC_FILTERS = filters_for("bcc")
@@ -348,6 +349,7 @@ def test_ctrl_c_on_the_command_line(tmp_path):
         stderr=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
+        preexec_fn=interruptible,
     )
     seen = ""
     while "fps" not in seen:  # the progress bar names the task it is on

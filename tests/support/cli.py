@@ -1,6 +1,14 @@
 """Running `bcl` as a user does (a fresh process) and checking its one-line errors."""
+import signal
 import subprocess
 import sys
+
+
+def interruptible() -> None:
+    """preexec_fn for a child the test will Ctrl-C: SIGINT back to its default action, so
+    the child's Python installs its KeyboardInterrupt handler even where this run inherited
+    SIGINT ignored (a job a non-interactive shell started in the background)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def one_line(err: str, words: str) -> None:

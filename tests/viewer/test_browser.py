@@ -13,6 +13,7 @@ import pytest
 
 import bcl
 from support.browser import CHROMIUM, NO_CHROMIUM, assert_canvas_is, camera_of, canvas_pixels
+from support.cli import interruptible
 
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
 playwright = pytest.importorskip("playwright.sync_api",
@@ -25,7 +26,7 @@ def server(device):
     and checks it ended cleanly."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "bcl.cli", "view", "--port", "0", "--device", device.name],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible)
     line = proc.stdout.readline()
     if "http://" not in line:
         proc.kill()
