@@ -59,10 +59,12 @@ def mode_settings(ds, mode: str) -> dict:
     return dict(window=((lo + hi) / 2, hi - lo))
 
 
-def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size, **settings):
+def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size,
+              block_cells=None, **settings):
     """A frame of a Renderer made now (built and uploaded once), as a call to time that
     returns the kernel's own seconds."""
-    r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage, skipping=skipping)
+    r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage, skipping=skipping,
+                     block_cells=block_cells)
     r.queue = queue
 
     def run() -> float:
@@ -107,7 +109,8 @@ def markdown(result: dict) -> str:
             + " | ".join(f"{f[n]:.2f} / {k[n]:.2f}" for n in PAPER_FILTERS)
             + f" | {ratios} | {paper_ratios} |"
         )
-    lines += ["", "Per mode, empty-space skipping off and on (frame / kernel fps; the ratio "
+    lines += ["", f"Per mode, empty-space skipping off and on (blocks of "
+              f"{result.get('block_cells', 4)} a-cells; frame / kernel fps; the ratio "
               "of frame fps):", "",
               "| dataset | mode | filter | storage | skipping off | on | on / off |",
               "|---|---|---|---|---|---|---|"]
@@ -142,6 +145,9 @@ def main(argv=None) -> int:
     ap.add_argument("--modes", default=",".join(MODES))
     ap.add_argument("--peer", choices=["auto", "vtk", "none"], default="auto",
                     help="time VTK beside bcl's iso mode: auto (when installed), vtk, none")
+    ap.add_argument("--block-cells", type=int, default=None,
+                    help="the skipping grid's block side in a-cells for the 'on' runs "
+                         "(default: the renderer's, bcl.rendering.blocks)")
     ap.add_argument("--out", default=str(RESULTS / "bench_render.json"))
     add_device_option(ap)
     args = ap.parse_args(argv)
@@ -175,7 +181,7 @@ def run_device(device, args, out) -> None:
                     for skipping in (False, True):
                         runs[(mode, name, storage, skipping)] = frame_run(
                             ds.volume, name, mode, storage, skipping, device, queue, camera,
-                            size, **mode_settings(ds, mode))
+                            size, args.block_cells, **mode_settings(ds, mode))
         coverage = {}
         if peer:
             runs["vtk"], coverage["vtk"] = peer_run(ds, camera, size, threads)
@@ -212,6 +218,7 @@ def run_device(device, args, out) -> None:
         **environment(device),
         size=list(size),
         frames=args.frames,
+        block_cells=args.block_cells or "the renderer's default",
         load_average_before=load_before[0],
         load_average_after=os.getloadavg()[0],
         settings="step = half the smallest spacing, no refinement, early termination, central "

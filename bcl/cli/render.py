@@ -46,7 +46,7 @@ def add_parser(sub) -> None:
     )
     shared.add_either(p, "--skipping", "--no-skipping", "skipping",
                       "empty-space skipping on or off (the image is the same; default: on "
-                      "where a work-item casts one ray, docs/rendering.md)")
+                      "where a work-item casts one ray, and for dvr, docs/rendering.md)")
     shared.add_storage(p)
     shared.add_device(p)
     p.add_argument(

@@ -21,7 +21,9 @@ import numpy as np
 
 from ..lattice.volume import Volume
 
-BLOCK_CELLS = 4            # a-cells per block side (docs/performance.md: measured 2, 4, 8)
+BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (measured 2, 4, 8)
+PACKET_BLOCK_CELLS = 16    # in packets of rays, whose grid walk is scalar between vector
+                           # rounds: fewer, larger blocks (measured 4, 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
 
 # volume -> {(reach, cells): grid}; weak, as the uploads (volumes are read-only).

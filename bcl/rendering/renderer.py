@@ -23,7 +23,7 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
 from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
-from .blocks import BLOCK_CELLS, ROUNDING, block_grid
+from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
 from .camera import Camera
 from .modes import Mode, get_mode
 from .shading import Shading
@@ -89,12 +89,14 @@ class Renderer:
     samples uploaded, data range and skipping grid known. Cheap to call `frame` on
     repeatedly (viewer, report). `mode` is 'iso', 'dvr' or 'mip' (docs/rendering.md);
     `skipping` jumps blocks that cannot change the image (the image is the same without;
-    None: where one ray runs per work-item, see below)."""
+    None: where one ray runs per work-item, and for dvr; see below); `block_cells`, the
+    skipping grid's block side in a-cells (default: BLOCK_CELLS for one ray per work-item,
+    PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests."""
 
     def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
                  mode: str | Mode = "iso", device: Device | None = None,
                  storage: str | None = None, early_termination: bool = True,
-                 skipping: bool | None = None) -> None:
+                 skipping: bool | None = None, block_cells: int | None = None) -> None:
         self.filter = render_filter(volume, filter)
         self.mode = get_mode(mode)
         self.volume = volume
@@ -114,16 +116,16 @@ class Renderer:
         # analytic signal's sin and cos).
         vectorized = self.storage == "buffer" and not isinstance(self.filter, Analytic)
         self.rays = (dev.simd_width or 1) if vectorized else 1
-        # Skipping by default where a work-item casts one ray; not where rays share SIMD
-        # lanes, whose packet marches as long as its longest ray and whose walk through the
-        # grid is scalar (docs/performance.md: there 0.4-1.5x by volume and mode, mip and ML
-        # slower, stent dvr faster). The analytic signal has no samples to bound a block by:
-        # it marches every step.
+        # Skipping by default where a work-item casts one ray, and for dvr in packets; not
+        # for iso and mip where rays share SIMD lanes: a packet marches as long as its
+        # longest ray and its walk through the grid is scalar (docs/performance.md, 16-cell
+        # blocks: dvr 1.36-1.38x, iso 1.00-1.05x, mip 0.66x on ML and the stent). The
+        # analytic signal has no samples to bound a block by: it marches every step.
         if skipping is None:
-            skipping = self.rays == 1
+            skipping = self.rays == 1 or self.mode.name == "dvr"
         self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
-        self._cells = BLOCK_CELLS
+        self._cells = block_cells or (BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
         if self.skipping:
             grid = block_grid(volume, self.filter.reach, self._cells)
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
@@ -464,7 +466,7 @@ def render(
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. `early_termination=False` marches every ray to its end and
     `skipping=False` visits every block, True jumps where it can (None: where one ray runs
-    per work-item; neither changes the image).
+    per work-item, and for dvr; neither changes the image).
     To render many frames of one volume, make a `Renderer` once."""
     renderer = Renderer(
         volume, filter, mode=mode, device=device, storage=storage,

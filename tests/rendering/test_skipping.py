@@ -125,12 +125,16 @@ def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
     """Bit for bit: skipping jumps only samples whose values cannot matter, of the same
     sequence, so the image and depth are identical with and without it."""
     vol = thin_features()
-    kw = dict(mode=mode.split("-")[0], return_depth=True, size=(31, 23), device=device,
-              storage="buffer", **MODES[mode])
+    settings = dict(MODES[mode])
+    preintegrated = settings.pop("preintegrated", False)
+    made = dict(mode=mode.split("-")[0], device=device, storage="buffer")
+    # blocks of B cells, also in packets (whose default blocks would hold the whole volume)
+    on_r = bcl.Renderer(vol, name, skipping=True, block_cells=B, **made)
+    off_r = bcl.Renderer(vol, name, skipping=False, **made)
     seen = []
     for camera in cameras(vol):
-        on = bcl.render(vol, name, camera=camera, skipping=True, **kw)
-        off = bcl.render(vol, name, camera=camera, skipping=False, **kw)
+        on, off = (r.frame(camera, (31, 23), return_depth=True, preintegrated=preintegrated,
+                           **settings) for r in (on_r, off_r))
         np.testing.assert_array_equal(on[0], off[0])
         np.testing.assert_array_equal(on[1], off[1])
         seen.append(on[0][..., 3].any())
@@ -186,7 +190,9 @@ def test_analytic_renders_without_a_grid(device):
 
 
 @pytest.mark.parametrize("storage", ["image", "buffer"])
-def test_skipping_by_default_where_one_ray_runs_per_work_item(device, storage):
-    r = bcl.Renderer(bcl.datasets.marschner_lobb(16), "box-linear", device=device,
+@pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
+def test_skipping_by_default_where_one_ray_runs_per_work_item_and_for_dvr(device, storage,
+                                                                          mode):
+    r = bcl.Renderer(bcl.datasets.marschner_lobb(16), "box-linear", mode=mode, device=device,
                      storage=storage)
-    assert r.skipping == (r.rays == 1)
+    assert r.skipping == (r.rays == 1 or mode == "dvr")
