@@ -135,7 +135,7 @@ def add_either(parser: argparse.ArgumentParser, on: str, off: str, dest: str,
     """Two exclusive flags for one yes / no / unset (None: decide later) option."""
     group = parser.add_mutually_exclusive_group()
     group.add_argument(on, dest=dest, action="store_true", default=None, help=help)
-    group.add_argument(off, dest=dest, action="store_false")
+    group.add_argument(off, dest=dest, action="store_false", help=f"the opposite of {on}")
 
 
 def add_progress(parser: argparse.ArgumentParser) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from ..errors import DeviceError
 from . import convert, demo, info, render, report, upgrade, view
@@ -21,9 +22,14 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(message, category, filename, lineno, line=None) -> str:
+    return f"bcl: warning: {' '.join(str(message).split())}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command. The command modules import their heavy dependencies (OpenCL, zarr,
     dask) inside `run`, so Ctrl-C while they load is caught here too."""
+    warnings.formatwarning = _one_line   # a warning is one `bcl: warning:` line, as errors
     try:
         args = parser().parse_args(argv)
         return args.func(args)

@@ -17,8 +17,13 @@ def add_parser(sub) -> None:
                                       "maximum intensity projection to an image file")
     p.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
     p.add_argument("--filter", default=None,
-                   help="box-nearest, box-linear (default for BCC), bspline-linear, dc-linear, "
-                        "cc-trilinear (default for CC), analytic")
+                   help="any of bcl.FILTERS for the volume's lattice (box-linear, the default "
+                        "for BCC, box-nearest, bspline-linear, dc-linear, bspline-cubic, "
+                        "cwb-cubic:lam=0.25, box-quintic, ...; cc-trilinear, the default for "
+                        "CC), or analytic for Marschner-Lobb")
+    p.add_argument("--level", type=int, default=0, metavar="K",
+                   help="render level K of the file's pyramid (bcl convert --levels; 0: full "
+                        "resolution)")
     shared.add_mode(p)
     p.add_argument("--size", type=shared.size, default=None, help="WIDTHxHEIGHT (512x512)")
     p.add_argument("--camera", metavar="FILE.json",
@@ -75,7 +80,10 @@ def run(args: argparse.Namespace) -> int:
     if args.volume:
         from ..files.bccfile import load
 
-        volume = load(args.volume)
+        volume = load(args.volume, level=args.level)
+    elif args.level:
+        raise ValueError("--level renders a pyramid level of a BCC file; give one (bcl convert "
+                         "--levels N makes it)")
     else:
         volume = datasets.marschner_lobb(64)
     device = shared.device(args)

@@ -10,7 +10,9 @@ from . import args as shared
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("view", help="serve an interactive viewer in the browser (bcl[viewer])")
+    p = sub.add_parser("view", help="serve an interactive viewer in the browser (bcl[viewer])",
+                       description="Serve an interactive viewer of VOLUME on a local web page "
+                                   "until Ctrl-C (docs/viewer.md).")
     p.add_argument("volume", nargs="?",
                    help="a BCC volume file, or a CC scan bcl convert reads (converted in "
                         "memory first, with a progress bar); default: Marschner-Lobb 64^3 x 2")

@@ -71,7 +71,8 @@ def halve(volume: BCCVolume, boundary: str = "mirror") -> BCCVolume:
     m = [n // 2 for n in volume.shape]
     even = tuple(slice(0, 2 * k, 2) for k in m)
     odd = tuple(slice(1, 2 * k, 2) for k in m)
-    a2, b2 = (owned(np.ascontiguousarray(c[s])) for s in (even, odd))
+    # a fresh copy each (ascontiguousarray returns a view where the slice is contiguous)
+    a2, b2 = (owned(np.array(c[s], dtype=np.float32, order="C")) for s in (even, odd))
     coarse = BCCVolume(a2, b2, spacing=tuple(2 * h for h in volume.spacing),
                        origin=volume.origin)
     coarse.space, coarse.direction = volume.space, volume.direction

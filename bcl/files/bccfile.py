@@ -284,12 +284,17 @@ def read_attrs(path: str | os.PathLike):
     p = Path(path)
     if not p.exists():
         raise ValueError(f"no such volume file: {p}")
+    if not (p / "zarr.json").is_file() and not (p / ".zgroup").is_file():
+        raise ValueError(f"{p} is not a bcl volume file (a zarr folder with a 'bcl' attribute "
+                         f"in its zarr.json); if it is a scan, convert it first: bcl convert "
+                         f"{p} OUT.bcc.zarr (bcl view shows scans directly)")
     try:
         group = zarr.open_group(str(p), mode="r")
         attrs = dict(group.attrs["bcl"])
     except Exception as exc:  # noqa: BLE001 - zarr raises many kinds; all mean "not ours"
+        why = "no 'bcl' attribute" if isinstance(exc, KeyError) else " ".join(str(exc).split())
         raise ValueError(
-            f"{p} is not a bcl volume file (a zarr group with a 'bcl' attribute): {exc}"
+            f"{p} is not a bcl volume file (a zarr group with a 'bcl' attribute): {why}"
         ) from None
     if attrs.get("format") != FORMAT:
         raise ValueError(f"{p} is not a bcl volume file (format {attrs.get('format')!r})")
@@ -510,9 +515,9 @@ def load(path: str | os.PathLike, level: int = 0) -> Volume:
 
     f = open_file(path)
     if isinstance(level, bool) or not isinstance(level, int) or not 0 <= level < len(f.levels):
+        hint = " (bcl convert --levels N makes a pyramid)" if len(f.levels) == 1 else ""
         raise ValueError(f"{path} has {len(f.levels)} level(s), 0 to {len(f.levels) - 1}; "
-                         f"level {level!r} is not one of them (bcl convert --levels N makes a "
-                         f"pyramid)")
+                         f"level {level!r} is not one of them{hint}")
     attrs, lattice = f.attrs, f.lattice
     shape = level_shape(f.shape, level)
     need = len(f.arrays) * 4 * math.prod(shape)  # the samples, read into the volume's own arrays

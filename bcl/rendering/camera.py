@@ -40,7 +40,8 @@ class Camera:
             np.linalg.norm(up), 1e-300
         ):
             raise ValueError(
-                f"up {tuple(up)} is zero or parallel to the view direction {tuple(f)}; "
+                f"up {tuple(float(x) for x in up)} is zero or parallel to the view direction "
+                f"{tuple(float(x) for x in f)}; "
                 f"pick another up vector"
             )
 

@@ -114,9 +114,10 @@ class TransferFunction:
         if not np.all(np.isfinite(points)):
             raise ValueError("opacity control points hold NaN or infinite values")
         if np.any(np.diff(values) <= 0):
-            raise ValueError(f"opacity control point values must increase, got {list(values)}")
+            raise ValueError(f"opacity control point values must increase, got "
+                             f"{[float(v) for v in values]}")
         if alphas.min() < 0 or alphas.max() > 1:
-            raise ValueError(f"opacities must lie in [0, 1], got {list(alphas)}")
+            raise ValueError(f"opacities must lie in [0, 1], got {[float(a) for a in alphas]}")
         lo, hi = _value_range((values[0], values[-1]) if value_range is None else value_range)
         if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) \
                 or not 2 <= samples <= MAX_ENTRIES:

@@ -227,3 +227,23 @@ def test_render_camera_refuses_options_it_would_override(tmp_path, capsys):
         assert f"drop {flags[0]}" in capsys.readouterr().err
     assert bcl.cli.main(["render", "--camera", str(tmp_path / "none.json")]) == 2
     assert "cannot read camera file" in capsys.readouterr().err
+
+
+def test_a_warning_is_one_bcl_line(tmp_path):
+    """An iso-value outside the data range renders an empty frame with one `bcl: warning:`
+    line, not Python's file-and-source warning (a fresh process, as a user runs it)."""
+    got = subprocess.run([sys.executable, "-m", "bcl.cli", "render", "--iso", "5", "--size",
+                          "16x16", "--out", str(tmp_path / "f.png")], capture_output=True,
+                         text=True)
+    assert got.returncode == 0, got.stderr
+    lines = got.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("bcl: warning:") and "empty" in lines[0]
+
+
+def test_a_scan_given_as_a_volume_file_says_to_convert_it(tmp_path, capsys):
+    scan = tmp_path / "scan.npy"
+    np.save(scan, np.zeros((4, 4, 4), np.float32))
+    assert bcl.cli.main(["render", str(scan), "--size", "8x8", "--out",
+                         str(tmp_path / "f.png")]) == 2
+    err = capsys.readouterr().err
+    assert "bcl convert" in err and "No group found" not in err

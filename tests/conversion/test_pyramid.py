@@ -64,6 +64,15 @@ def test_each_frequency_is_kept_or_removed_by_the_coarse_band():
     assert np.abs(alias - want_a).max() > 0.5
 
 
+@pytest.mark.parametrize("shape", [(8, 8, 8), (20, 24, 30), (4, 16, 16)])
+def test_as_many_levels_as_the_shape_allows(shape):
+    """Down to a level of one sample along the shortest axis (1 x 1 x 1 for 8^3)."""
+    rng = np.random.default_rng(2)
+    vol = bcl.BCCVolume(rng.random(shape, dtype=np.float32), rng.random(shape, dtype=np.float32))
+    levels = pyramid(vol, max_levels(shape))
+    assert min(levels[-1].shape) == 1 and all(np.isfinite(v.a).all() for v in levels)
+
+
 def test_levels_halve_again_each_band_with_it():
     levels = pyramid(bcc_of(KEPT + REMOVED), 3, boundary="periodic")
     assert [v.shape for v in levels] == [(16,) * 3, (8,) * 3, (4,) * 3]
@@ -235,3 +244,13 @@ def test_view_level_needs_a_file_with_that_level(pyramid_file, tmp_path, monkeyp
                        (["view", str(path), "--level", "3"], "3 level")):
         assert bcl.cli.main(argv) == 2
         assert says in capsys.readouterr().err
+
+
+def test_render_level_renders_that_level(pyramid_file, tmp_path, capsys):
+    _, path = pyramid_file
+    out = tmp_path / "l1.png"
+    assert bcl.cli.main(["render", str(path), "--level", "1", "--iso", "0.5", "--size",
+                         "16x16", "--out", str(out)]) == 0
+    assert out.is_file()
+    assert bcl.cli.main(["render", "--level", "1", "--out", str(out)]) == 2
+    assert "give one" in capsys.readouterr().err
