@@ -1,20 +1,82 @@
-"""`bcl info`: every OpenCL platform and device with the limits bcl checks."""
+"""`bcl info`: every OpenCL platform and device with the limits bcl checks; or, given a BCC
+file, what it holds (lattice, shape, placement, content, pyramid levels, provenance), and
+with --check whether every chunk of every level decodes and matches its recorded CRC-32."""
 from __future__ import annotations
 
 import argparse
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("info", help="list OpenCL platforms, devices and their limits")
+    p = sub.add_parser("info", help="list OpenCL devices and their limits, or describe (and "
+                                    "--check) a BCC file",
+                       description="Without FILE: every OpenCL platform and device with the "
+                                   "limits bcl checks. With FILE: what the BCC file holds.")
+    p.add_argument("file", nargs="?", help="a BCC volume file to describe")
+    p.add_argument("--check", action="store_true",
+                   help="with FILE: read every chunk of every level and compare the recorded "
+                        "CRC-32s (exit 2 naming the first damaged array)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.file:
+        return describe_file(args.file, args.check)
+    if args.check:
+        raise ValueError("--check verifies a BCC file; give one (bcl info FILE --check)")
+    return list_devices()
+
+
+def describe_file(path: str, check: bool) -> int:
+    """Print the file's metadata, checked as bcl.load checks it; with `check`, every level's
+    every chunk and checksum too (bccfile.read_slabs)."""
+    from ..files.bccfile import level_key, level_spacing, open_file, read_slabs
+
+    f = open_file(path)
+    a = f.attrs
+    print(f"{f.path}: bcl volume file, version {f.version}, {f.lattice.upper()} lattice")
+    print(f"  shape (x, y, z)     {' x '.join(map(str, f.shape[::-1]))} per sub-lattice "
+          f"({', '.join(f.arrays)})")
+    unit = f" {a['unit']}" if a.get("unit") else ""
+    print(f"  spacing (x, y, z)   {', '.join(f'{h:g}' for h in a['spacing'])}{unit}")
+    print(f"  origin (x, y, z)    {', '.join(f'{o:g}' for o in a['origin'])}{unit}")
+    content = (f"coefficients for {a['coefficients_for']}" if a.get("coefficients_for")
+               else "samples")
+    print(f"  content             {content}")
+    if a.get("space"):
+        print(f"  scanner space       {a['space']}")
+    for k, level in enumerate(f.levels if len(f.levels) > 1 else ()):   # a pyramid
+        shape = next(iter(level.values())).shape
+        spacing = ", ".join(f"{h:g}" for h in level_spacing(a["spacing"], k))
+        print(f"  level {k}             {' x '.join(map(str, shape[::-1]))}, spacing {spacing}")
+    source = a.get("source") or {}
+    if source:
+        print(f"  source              {', '.join(f'{k}={v}' for k, v in source.items())}")
+    sums = a.get("checksums") or {}
+    if check:
+        arrays = 0
+        for k, level in enumerate(f.levels):
+            for name in level:
+                for _ in read_slabs(f, name, k):   # raises on a bad chunk or checksum
+                    pass
+                arrays += 1
+        checked = sum(1 for k, level in enumerate(f.levels) for name in level
+                      if level_key(name, k) in sums)
+        sums_said = (f"{checked} CRC-32s recorded, all match" if checked else
+                     "no CRC-32s recorded (bcl upgrade adds them to a version-1 file)")
+        print(f"  check               {arrays} arrays read, every chunk decodes; {sums_said}")
+    else:
+        print(f"  checksums           {len(sums)} recorded (bcl info FILE --check verifies "
+              f"them)")
+    return 0
+
+
+def list_devices() -> int:
     import pyopencl as cl
 
-    from ..device import Device, list_devices
+    from ..device import Device
+    from ..device import list_devices as found
 
-    devices = list_devices()
+    devices = found()
     if not devices:
         print("no OpenCL devices found")
         return 1

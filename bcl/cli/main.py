@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 
@@ -33,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = parser().parse_args(argv)
         return args.func(args)
+    except BrokenPipeError:   # `bcl info | head`: the reader of stdout left; nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (DeviceError, ValueError, TypeError, OSError) as exc:
         print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -247,3 +247,25 @@ def test_a_scan_given_as_a_volume_file_says_to_convert_it(tmp_path, capsys):
                          str(tmp_path / "f.png")]) == 2
     err = capsys.readouterr().err
     assert "bcl convert" in err and "No group found" not in err
+
+
+def test_info_describes_and_checks_a_file(tmp_path, capsys):
+    path = bcl.save(bcl.datasets.marschner_lobb(16), tmp_path / "m.bcc.zarr", levels=3)
+    assert bcl.cli.main(["info", str(path), "--check"]) == 0
+    out = capsys.readouterr().out
+    assert "16 x 16 x 16" in out and "level 2             4 x 4 x 4" in out
+    assert "6 arrays read" in out and "6 CRC-32s recorded, all match" in out
+    chunk = next((path / "a" / "1").rglob("c/*/*/*"))
+    chunk.write_bytes(chunk.read_bytes()[:-3] + b"xyz")   # a damaged chunk of level 1
+    assert bcl.cli.main(["info", str(path)]) == 0        # metadata alone: fine
+    capsys.readouterr()
+    assert bcl.cli.main(["info", str(path), "--check"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bcl: error:") and "a/1" in err and len(err.splitlines()) == 1
+    assert bcl.cli.main(["info", "--check"]) == 2
+
+
+def test_info_into_a_closed_pipe_exits_quietly():
+    got = subprocess.run(f"{sys.executable} -m bcl.cli info | head -c 1", shell=True,
+                         capture_output=True, text=True)
+    assert "Broken pipe" not in got.stderr and "Traceback" not in got.stderr
