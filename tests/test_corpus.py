@@ -51,6 +51,7 @@ COMMANDS_ON_FILES = {
     "render": lambda inp, w: ["render", str(inp), "--out", str(w / "f.png"), "--size", "8x8"],
     "report": lambda inp, w: ["report", "--datasets", str(inp), "--quick", "--out",
                               str(w / "rep")],
+    "info --check": lambda inp, w: ["info", str(inp), "--check"],
 }
 
 
@@ -67,10 +68,17 @@ def test_every_bad_scan_is_refused_in_one_line(name, command, tmp_path, capsys):
             read_scan(inp)
 
 
+# what `bcl info --check` says where it differs from loading: a huge claimed shape is the
+# chunk files it lacks (counted from the disk, not walked through the claimed grid)
+INFO_CHECK_WORDS = {"huge shape": "chunk files of array 'a/0' are missing"}
+
+
 @pytest.mark.parametrize("command", COMMANDS_ON_FILES)
 @pytest.mark.parametrize("kind", DAMAGE)
 def test_every_damaged_file_is_refused_in_one_line(kind, command, tmp_path, capsys):
     words = DAMAGE[kind][1]
+    if command == "info --check":   # reads slab by slab, so it needs no memory check
+        words = INFO_CHECK_WORDS.get(kind, words)
     work = tmp_path / "work"
     work.mkdir()
     inp = damaged_file(kind, work / "v.bcc.zarr")

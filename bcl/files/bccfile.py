@@ -27,6 +27,7 @@ checksums where recorded, and names what is wrong in one ValueError.
 """
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -466,17 +467,25 @@ def open_file(path: str | os.PathLike) -> BCCFile:
 
 
 def _check_chunks(p, arr) -> None:
-    """Every chunk file of the array exists (bcl writes them all, `every_chunk`)."""
+    """Every chunk file of the array exists (bcl writes them all, `every_chunk`). The work is
+    bounded by the files on disk, not by the chunk grid the metadata claims (a hostile shape
+    can claim 10^15 chunks): the files are counted first, and the grid is walked only as far
+    as it takes to name three missing ones."""
     stored, chunks, name = tuple(arr.shape), tuple(arr.chunks), arr.path
-    grid = [range(-(-n // c)) for n, c in zip(stored, chunks)]
+    folder = Path(p) / name
+    meta = {"zarr.json", ".zarray", ".zattrs"}
+    present = sum(1 for q in folder.rglob("*") if q.is_file() and q.name not in meta)
+    total = math.prod(-(-n // c) for n, c in zip(stored, chunks))
     encode = arr.metadata.encode_chunk_key
-    missing = [key for k in grid[0] for j in grid[1] for i in grid[2]
-               if not (Path(p) / name / (key := encode((k, j, i)))).is_file()]
+    keys = itertools.product(*(range(-(-n // c)) for n, c in zip(stored, chunks)))
+    # at most `present` keys can exist, so present + 3 keys hold three missing ones if any
+    missing = [key for key in (encode(ix) for ix in itertools.islice(keys, present + 3))
+               if not (folder / key).is_file()][:3]
     if missing:
-        total = math.prod(len(g) for g in grid)
-        shown = ", ".join(f"{name}/{m}" for m in missing[:3]) + (", ..." if len(missing) > 3
-                                                                else "")
-        raise _damaged(p, f"{len(missing)} of {total} chunk files of array {name!r} are missing "
+        count = f"{total - present:,}" if total > present else "some"
+        shown = ", ".join(f"{name}/{m}" for m in missing) + (", ..." if total - present > 3
+                                                            else "")
+        raise _damaged(p, f"{count} of {total:,} chunk files of array {name!r} are missing "
                           f"({shown})")
 
 
