@@ -77,7 +77,7 @@ INFO_CHECK_WORDS = {"huge shape": "chunk files of array 'a/0' are missing"}
 @pytest.mark.parametrize("kind", DAMAGE)
 def test_every_damaged_file_is_refused_in_one_line(kind, command, tmp_path, capsys):
     words = DAMAGE[kind][1]
-    if command == "info --check":   # reads slab by slab, so it needs no memory check
+    if command == "info --check":   # reads slab by slab: no whole-volume memory check
         words = INFO_CHECK_WORDS.get(kind, words)
     work = tmp_path / "work"
     work.mkdir()

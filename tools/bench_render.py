@@ -109,8 +109,10 @@ def markdown(result: dict) -> str:
             + " | ".join(f"{f[n]:.2f} / {k[n]:.2f}" for n in PAPER_FILTERS)
             + f" | {ratios} | {paper_ratios} |"
         )
-    lines += ["", f"Per mode, empty-space skipping off and on (blocks of "
-              f"{result.get('block_cells', 4)} a-cells; frame / kernel fps; the ratio "
+    cells = result.get("block_cells")
+    blocks = f"blocks of {cells} a-cells" if cells else "the renderer's default blocks"
+    lines += ["", f"Per mode, empty-space skipping off and on ({blocks}; frame / kernel fps; "
+              "the ratio "
               "of frame fps):", "",
               "| dataset | mode | filter | storage | skipping off | on | on / off |",
               "|---|---|---|---|---|---|---|"]
@@ -218,7 +220,7 @@ def run_device(device, args, out) -> None:
         **environment(device),
         size=list(size),
         frames=args.frames,
-        block_cells=args.block_cells or "the renderer's default",
+        block_cells=args.block_cells,   # None: the renderer's default
         load_average_before=load_before[0],
         load_average_after=os.getloadavg()[0],
         settings="step = half the smallest spacing, no refinement, early termination, central "

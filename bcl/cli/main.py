@@ -23,26 +23,54 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))   # bcl/
+
+
 def _one_line(message, category, filename, lineno, line=None) -> str:
-    return f"bcl: warning: {' '.join(str(message).split())}\n"
+    """bcl's own warnings as one `bcl: warning:` line, as its errors; others as Python says."""
+    if issubclass(category, UserWarning) and os.path.abspath(filename).startswith(PACKAGE):
+        return f"bcl: warning: {' '.join(str(message).split())}\n"
+    return _python_format(message, category, filename, lineno, line)
+
+
+_python_format = warnings.formatwarning
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command. The command modules import their heavy dependencies (OpenCL, zarr,
-    dask) inside `run`, so Ctrl-C while they load is caught here too."""
-    warnings.formatwarning = _one_line   # a warning is one `bcl: warning:` line, as errors
+    dask) inside `run`, so Ctrl-C while they load is caught here too. Output is flushed
+    here, so a reader that left (`bcl info | head`) is seen as SIGPIPE's 141, quietly."""
+    before, warnings.formatwarning = warnings.formatwarning, _one_line
     try:
         args = parser().parse_args(argv)
-        return args.func(args)
-    except BrokenPipeError:   # `bcl info | head`: the reader of stdout left; nothing to say
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+        code = args.func(args)
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError as exc:
+        if not _stdout_broken():   # another pipe or socket: an error like any other
+            print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
+            return 2
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # no error at exit
+        return 141
     except (DeviceError, ValueError, TypeError, OSError) as exc:
         print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("bcl: interrupted; no output was left behind", file=sys.stderr)
         return 130
+    finally:
+        warnings.formatwarning = before
+
+
+def _stdout_broken() -> bool:
+    """Whether the broken pipe is stdout's (not a socket's or a child's)."""
+    try:
+        sys.stdout.flush()   # what failed once fails again: the unwritten bytes are kept
+    except BrokenPipeError:
+        return True
+    except (OSError, ValueError):
+        return False
+    return False
 
 
 if __name__ == "__main__":

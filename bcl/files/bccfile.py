@@ -31,6 +31,7 @@ import itertools
 import json
 import math
 import os
+import re
 import zlib
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -286,8 +287,8 @@ def read_attrs(path: str | os.PathLike):
     if not p.exists():
         raise ValueError(f"no such volume file: {p}")
     if not (p / "zarr.json").is_file() and not (p / ".zgroup").is_file():
-        raise ValueError(f"{p} is not a bcl volume file (a zarr folder with a 'bcl' attribute "
-                         f"in its zarr.json); if it is a scan, convert it first: bcl convert "
+        raise ValueError(f"{p} is not a bcl volume file (a zarr folder whose metadata holds a "
+                         f"'bcl' attribute); if it is a scan, convert it first: bcl convert "
                          f"{p} OUT.bcc.zarr (bcl view shows scans directly)")
     try:
         group = zarr.open_group(str(p), mode="r")
@@ -362,6 +363,9 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
             coefficients_for):
         raise _damaged(p, f"inconsistent content {content!r} / coefficients_for "
                           f"{coefficients_for!r} in its bcl attribute")
+    if not isinstance(attrs.get("source", {}), dict):
+        raise _damaged(p, f"source {attrs.get('source')!r} in its bcl attribute (need an "
+                          f"object of provenance fields)")
     unit = attrs.get("unit")
     if unit is not None and (not isinstance(unit, str) or not unit):
         raise _damaged(p, f"unit {unit!r} in its bcl attribute (need null or a unit name such "
@@ -466,26 +470,44 @@ def open_file(path: str | os.PathLike) -> BCCFile:
     return BCCFile(Path(path), attrs, lattice, shape, levels[0], levels)
 
 
+CHUNK_KEY = re.compile(r"c([./]\d+)+|\d+([./]\d+)*")   # zarr v3 "c/k/j/i", v2 "k.j.i"
+
+
+def _chunk_files(folder: Path) -> int:
+    """How many chunk files (names a chunk key can have) lie under `folder`, following
+    symbolic links to folders (each real folder once, so a loop of links ends)."""
+    seen, count = set(), 0
+    for root, dirs, files in os.walk(folder, followlinks=True):
+        st = os.stat(root)
+        if (st.st_dev, st.st_ino) in seen:
+            dirs[:] = []
+            continue
+        seen.add((st.st_dev, st.st_ino))
+        rel = Path(root).relative_to(folder)
+        count += sum(1 for f in files if CHUNK_KEY.fullmatch((rel / f).as_posix())
+                     and (Path(root) / f).is_file())
+    return count
+
+
 def _check_chunks(p, arr) -> None:
     """Every chunk file of the array exists (bcl writes them all, `every_chunk`). The work is
     bounded by the files on disk, not by the chunk grid the metadata claims (a hostile shape
-    can claim 10^15 chunks): the files are counted first, and the grid is walked only as far
-    as it takes to name three missing ones."""
+    can claim 10^15 chunks): the chunk files are counted first, and the grid is walked only
+    as far as it takes to name three missing ones (all of it when it holds at most the
+    files counted + 3 keys, so that the count of missing files is exact)."""
     stored, chunks, name = tuple(arr.shape), tuple(arr.chunks), arr.path
     folder = Path(p) / name
-    meta = {"zarr.json", ".zarray", ".zattrs"}
-    present = sum(1 for q in folder.rglob("*") if q.is_file() and q.name not in meta)
+    present = _chunk_files(folder)
     total = math.prod(-(-n // c) for n, c in zip(stored, chunks))
     encode = arr.metadata.encode_chunk_key
     keys = itertools.product(*(range(-(-n // c)) for n, c in zip(stored, chunks)))
-    # at most `present` keys can exist, so present + 3 keys hold three missing ones if any
-    missing = [key for key in (encode(ix) for ix in itertools.islice(keys, present + 3))
-               if not (folder / key).is_file()][:3]
+    walked = min(total, present + 3)
+    missing = [key for key in (encode(ix) for ix in itertools.islice(keys, walked))
+               if not (folder / key).is_file()]
     if missing:
-        count = f"{total - present:,}" if total > present else "some"
-        shown = ", ".join(f"{name}/{m}" for m in missing) + (", ..." if total - present > 3
-                                                            else "")
-        raise _damaged(p, f"{count} of {total:,} chunk files of array {name!r} are missing "
+        count = len(missing) if walked == total else total - present
+        shown = ", ".join(f"{name}/{m}" for m in missing[:3]) + (", ..." if count > 3 else "")
+        raise _damaged(p, f"{count:,} of {total:,} chunk files of array {name!r} are missing "
                           f"({shown})")
 
 
@@ -498,6 +520,12 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
     arr = f.levels[level][name]
     _check_chunks(f.path, arr)
     step = arr.chunks[0]
+    slab = 4 * step * math.prod(arr.shape[1:])
+    from ..conversion.pipeline import available_memory
+    if slab > available_memory() // 2:
+        raise _damaged(f.path, f"array {arr.path!r} is chunked {list(arr.chunks)}: one slab of "
+                               f"its chunks needs {slab / 2**30:.1f} GiB of memory (bcl writes "
+                               f"chunks of at most {CHUNK}^3)")
     crc = 0
     for z in range(0, arr.shape[0], step):
         try:

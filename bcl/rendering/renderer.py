@@ -125,7 +125,8 @@ class Renderer:
             skipping = self.rays == 1 or self.mode.name == "dvr"
         self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
-        self._cells = block_cells or (BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
+        self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
+                       if block_cells is None else block_cells)   # block_grid checks it
         if self.skipping:
             grid = block_grid(volume, self.filter.reach, self._cells)
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")

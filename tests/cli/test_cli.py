@@ -236,8 +236,18 @@ def test_a_warning_is_one_bcl_line(tmp_path):
                           "16x16", "--out", str(tmp_path / "f.png")], capture_output=True,
                          text=True)
     assert got.returncode == 0, got.stderr
-    lines = got.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("bcl: warning:") and "empty" in lines[0]
+    ours = [ln for ln in got.stderr.splitlines() if "empty" in ln]
+    assert len(ours) == 1 and ours[0].startswith("bcl: warning:"), got.stderr
+    assert "warnings.warn" not in got.stderr and "UserWarning" not in got.stderr
+
+
+def test_the_cli_leaves_pythons_warning_format_as_it_was(capsys):
+    import warnings
+
+    before = warnings.formatwarning
+    bcl.cli.main(["info"])
+    capsys.readouterr()
+    assert warnings.formatwarning is before
 
 
 def test_a_scan_given_as_a_volume_file_says_to_convert_it(tmp_path, capsys):
@@ -265,7 +275,18 @@ def test_info_describes_and_checks_a_file(tmp_path, capsys):
     assert bcl.cli.main(["info", "--check"]) == 2
 
 
-def test_info_into_a_closed_pipe_exits_quietly():
-    got = subprocess.run(f"{sys.executable} -m bcl.cli info | head -c 1", shell=True,
-                         capture_output=True, text=True)
-    assert "Broken pipe" not in got.stderr and "Traceback" not in got.stderr
+def test_output_into_a_closed_pipe_ends_quietly_with_sigpipes_code():
+    """stdout a pipe whose reader has gone (deterministic: the read end is closed before the
+    child starts), with Python's usual block buffering (PYTHONUNBUFFERED removed): exit 141
+    as a shell shows SIGPIPE, and nothing on stderr."""
+    import os
+
+    r, w = os.pipe()
+    os.close(r)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    try:
+        got = subprocess.run([sys.executable, "-m", "bcl.cli", "info"], stdout=w,
+                             stderr=subprocess.PIPE, text=True, env=env)
+    finally:
+        os.close(w)
+    assert got.returncode == 141 and got.stderr == "", got.stderr

@@ -247,10 +247,15 @@ def test_view_level_needs_a_file_with_that_level(pyramid_file, tmp_path, monkeyp
 
 
 def test_render_level_renders_that_level(pyramid_file, tmp_path, capsys):
+    from support.png import decode_png
+
     _, path = pyramid_file
     out = tmp_path / "l1.png"
     assert bcl.cli.main(["render", str(path), "--level", "1", "--iso", "0.5", "--size",
-                         "16x16", "--out", str(out)]) == 0
-    assert out.is_file()
+                         "24x24", "--out", str(out)]) == 0
+    want = bcl.render(bcl.load(path, level=1), iso=0.5, size=(24, 24))
+    other = bcl.render(bcl.load(path), iso=0.5, size=(24, 24))
+    got = decode_png(out.read_bytes()) / 255.0
+    assert np.abs(got - want).max() <= 0.5 / 255 + 1e-6 < np.abs(want - other).max()
     assert bcl.cli.main(["render", "--level", "1", "--out", str(out)]) == 2
     assert "give one" in capsys.readouterr().err

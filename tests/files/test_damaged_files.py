@@ -60,3 +60,57 @@ def test_good_files_load_and_older_files_without_checksums_too(good):
     assert np.array_equal(vol.a, A) and np.array_equal(vol.b, B)
     bcl_attr(lambda a: a.pop("checksums"))(good)
     assert np.array_equal(bcl.load(good).b, B)
+
+
+def _chunked(tmp_path) -> Path:
+    """A version-2 file of 8 chunks per array and no checksums (so only the chunk check can
+    see a missing chunk)."""
+    rng = np.random.default_rng(8)
+    vol = bcl.BCCVolume(rng.random((128, 70, 70), dtype=np.float32),
+                        rng.random((128, 70, 70), dtype=np.float32))
+    path = bcl.save(vol, tmp_path / "c.bcc.zarr")
+    bcl_attr(lambda a: a.pop("checksums"))(path)
+    return path
+
+
+def test_a_missing_chunk_behind_a_linked_folder_is_still_missing(tmp_path):
+    path = _chunked(tmp_path)
+    elsewhere = tmp_path / "elsewhere"
+    (path / "a" / "0" / "c").rename(elsewhere)
+    (path / "a" / "0" / "c").symlink_to(elsewhere, target_is_directory=True)
+    last = sorted(elsewhere.rglob("*"))[-1]
+    last.unlink()
+    with pytest.raises(ValueError, match="1 of 8 chunk files of array 'a/0' are missing"):
+        bcl.load(path)
+
+
+def test_stray_files_do_not_hide_or_miscount_missing_chunks(tmp_path):
+    path = _chunked(tmp_path)
+    folder = path / "b" / "0"
+    (folder / ".DS_Store").write_bytes(b"x")
+    (folder / "c" / "notes.txt").write_bytes(b"x")
+    for chunk in sorted((folder / "c").rglob("*"))[-3:]:
+        if chunk.is_file() and chunk.name != "notes.txt":
+            chunk.unlink()
+    missing = 8 - sum(1 for q in (folder / "c").rglob("*") if q.is_file()
+                      and q.name != "notes.txt")
+    with pytest.raises(ValueError, match=f"{missing} of 8 chunk files of array 'b/0'"):
+        bcl.load(path)
+
+
+def test_a_slab_too_large_for_memory_is_refused_before_reading(tmp_path, monkeypatch, capsys):
+    """bcl info --check reads slab by slab: one slab of chunks (64 x 70 x 70 floats, 1.2 MiB)
+    against 1 MiB free is refused, naming the chunking."""
+    import bcl.conversion.pipeline as pipeline
+
+    path = _chunked(tmp_path)
+    monkeypatch.setattr(pipeline, "available_memory", lambda: 2**20)
+    assert bcl.cli.main(["info", str(path), "--check"]) == 2
+    assert "one slab of its chunks needs" in capsys.readouterr().err
+
+
+def test_a_source_that_is_not_an_object_is_damage(tmp_path, capsys):
+    path = _chunked(tmp_path)
+    bcl_attr(lambda a: a.update(source=["scan.nrrd"]))(path)
+    assert bcl.cli.main(["info", str(path)]) == 2
+    assert "source ['scan.nrrd']" in capsys.readouterr().err

@@ -15,7 +15,7 @@ import bcl
 import bcl.cli
 from bcl.files.atomic import atomic_directory
 from bcl.files.bccfile import check_replaceable
-from support.cli import interruptible
+from support.cli import interruptible_bcl
 
 DATA = np.random.default_rng(3).random((6, 7, 8)).astype(np.float32)
 
@@ -131,9 +131,8 @@ def test_a_killed_writer_leaves_nothing_the_next_run_does_not_clean(tmp_path):
 # -- 2. Ctrl-C and SIGKILL at any moment -----------------------------------------------------
 
 def _run_and_signal(args, cwd: Path, delay: float, sig: int):
-    proc = subprocess.Popen([sys.executable, "-m", "bcl.cli", *args], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=interruptible)
+    proc = subprocess.Popen(interruptible_bcl(*args), cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
     time.sleep(delay)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=120)

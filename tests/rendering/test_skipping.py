@@ -4,7 +4,7 @@ import pytest
 
 import bcl
 from bcl.filters.registry import FILTERS, get_filter
-from bcl.rendering.blocks import BLOCK_CELLS, ROUNDING, block_grid
+from bcl.rendering.blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
 
 B = BLOCK_CELLS
 
@@ -196,3 +196,4 @@ def test_skipping_by_default_where_one_ray_runs_per_work_item_and_for_dvr(device
     r = bcl.Renderer(bcl.datasets.marschner_lobb(16), "box-linear", mode=mode, device=device,
                      storage=storage)
     assert r.skipping == (r.rays == 1 or mode == "dvr")
+    assert r._cells == (BLOCK_CELLS if r.rays == 1 else PACKET_BLOCK_CELLS)

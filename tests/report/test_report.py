@@ -14,7 +14,7 @@ from bcl.report import measure as rep
 from bcl.report.accuracy import image_errors
 from bcl.report.files import write_report
 from bcl.report.paper import TABLE1, TABLE2_FPS
-from support.cli import interruptible
+from support.cli import interruptible_bcl
 from support.references import FETCHES, reference, world_to_index
 
 BCC_FILTERS = filters_for("bcc")
@@ -328,28 +328,13 @@ def test_ctrl_c_on_the_command_line(tmp_path):
     """SIGINT once the measuring has begun: exit 130, DIR holds the report of what was done."""
     import signal
     import subprocess
-    import sys
 
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "bcl.cli",
-            "report",
-            "--datasets",
-            "ml",
-            "--size",
-            "256x256",
-            "--frames",
-            "20",
-            "--out",
-            str(tmp_path),
-            "--progress",
-        ],
+        interruptible_bcl("report", "--datasets", "ml", "--size", "256x256", "--frames", "20",
+                          "--out", str(tmp_path), "--progress"),
         stderr=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
-        preexec_fn=interruptible,
     )
     seen = ""
     while "fps" not in seen:  # the progress bar names the task it is on

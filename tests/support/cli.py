@@ -1,14 +1,18 @@
 """Running `bcl` as a user does (a fresh process) and checking its one-line errors."""
-import signal
 import subprocess
 import sys
 
+# `python -m bcl.cli` for a child the test will Ctrl-C: SIGINT's Python handler installed
+# first, so the child raises KeyboardInterrupt even where this run inherited SIGINT ignored
+# (a job a non-interactive shell started in the background), without a preexec_fn (unsafe
+# in a process with threads, as OpenCL's)
+INTERRUPTIBLE = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                 "from bcl.cli import main; sys.exit(main(sys.argv[1:]))")
 
-def interruptible() -> None:
-    """preexec_fn for a child the test will Ctrl-C: SIGINT back to its default action, so
-    the child's Python installs its KeyboardInterrupt handler even where this run inherited
-    SIGINT ignored (a job a non-interactive shell started in the background)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+def interruptible_bcl(*args: str) -> list[str]:
+    """The argv that runs `bcl ARGS` as `python -m bcl.cli ARGS` does, interruptibly."""
+    return [sys.executable, "-c", INTERRUPTIBLE, *args]
 
 
 def one_line(err: str, words: str) -> None:

@@ -5,7 +5,6 @@ BCL_VIEWER_SCREENSHOT=PATH also saves the page (docs/results/viewer.png was take
 import os
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
@@ -13,7 +12,7 @@ import pytest
 
 import bcl
 from support.browser import CHROMIUM, NO_CHROMIUM, assert_canvas_is, camera_of, canvas_pixels
-from support.cli import interruptible
+from support.cli import interruptible_bcl
 
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
 playwright = pytest.importorskip("playwright.sync_api",
@@ -25,8 +24,8 @@ def server(device):
     """`bcl view --port 0` in its own process; yields (process, URL); stops it with SIGINT
     and checks it ended cleanly."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "bcl.cli", "view", "--port", "0", "--device", device.name],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible)
+        interruptible_bcl("view", "--port", "0", "--device", device.name),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = proc.stdout.readline()
     if "http://" not in line:
         proc.kill()
