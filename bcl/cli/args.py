@@ -175,3 +175,16 @@ def device(args: argparse.Namespace):
     from ..device import default_device, select_device
 
     return select_device(args.device) if getattr(args, "device", None) else default_device()
+
+
+def add_level(parser: argparse.ArgumentParser, verb: str) -> None:
+    """--level K: a pyramid level of the BCC file given (bcl convert --levels)."""
+    parser.add_argument("--level", type=int, default=0, metavar="K",
+                        help=f"{verb} level K of the file's pyramid (bcl convert --levels; 0: "
+                             f"full resolution)")
+
+
+def level_without_file() -> ValueError:
+    """The error for --level with no BCC file given."""
+    return ValueError("--level reads a pyramid level of a BCC file; give one (bcl convert "
+                      "--levels N makes it)")

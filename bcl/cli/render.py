@@ -21,9 +21,7 @@ def add_parser(sub) -> None:
                         "for BCC, box-nearest, bspline-linear, dc-linear, bspline-cubic, "
                         "cwb-cubic:lam=0.25, box-quintic, ...; cc-trilinear, the default for "
                         "CC), or analytic for Marschner-Lobb")
-    p.add_argument("--level", type=int, default=0, metavar="K",
-                   help="render level K of the file's pyramid (bcl convert --levels; 0: full "
-                        "resolution)")
+    shared.add_level(p, "render")
     shared.add_mode(p)
     p.add_argument("--size", type=shared.size, default=None, help="WIDTHxHEIGHT (512x512)")
     p.add_argument("--camera", metavar="FILE.json",
@@ -82,8 +80,7 @@ def run(args: argparse.Namespace) -> int:
 
         volume = load(args.volume, level=args.level)
     elif args.level:
-        raise ValueError("--level renders a pyramid level of a BCC file; give one (bcl convert "
-                         "--levels N makes it)")
+        raise shared.level_without_file()
     else:
         volume = datasets.marschner_lobb(64)
     device = shared.device(args)

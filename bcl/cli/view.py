@@ -23,9 +23,7 @@ def add_parser(sub) -> None:
     p.add_argument("--snapshots", metavar="FOLDER",
                    help="let the page's snapshot button write PNG + camera JSON here (off)")
     p.add_argument("--open", action="store_true", help="open the page in the system browser")
-    p.add_argument("--level", type=int, default=0, metavar="K",
-                   help="show level K of the file's pyramid (bcl convert --levels; 0: full "
-                        "resolution)")
+    shared.add_level(p, "show")
     shared.add_storage(p)
     shared.add_device(p)
     p.set_defaults(func=run)
@@ -55,8 +53,7 @@ def run(args: argparse.Namespace) -> int:
             volume = scan_volume(args.volume, progress=True)
         label = args.volume + (f" (level {args.level})" if args.level else "")
     elif args.level:
-        raise ValueError("--level reads a pyramid level of a BCC file; give one (bcl convert "
-                         "--levels N makes it)")
+        raise shared.level_without_file()
     else:
         from ..lattice import datasets
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft
 
+from ..files.bccfile import level_shape, level_spacing, max_levels
 from ..lattice.volume import BCCVolume, owned
 from .fourier import check_boundary, shift_lines
 
@@ -68,21 +69,14 @@ def halve(volume: BCCVolume, boundary: str = "mirror") -> BCCVolume:
     for axis in range(3):   # b's values at a's points
         b = shift_lines(b, axis, boundary, shift=-0.5)
     c = lowpass(0.5 * (np.asarray(volume.a, dtype=np.float32) + b), boundary)
-    m = [n // 2 for n in volume.shape]
+    m = level_shape(volume.shape, 1)
     even = tuple(slice(0, 2 * k, 2) for k in m)
     odd = tuple(slice(1, 2 * k, 2) for k in m)
     # a fresh copy each (ascontiguousarray returns a view where the slice is contiguous)
     a2, b2 = (owned(np.array(c[s], dtype=np.float32, order="C")) for s in (even, odd))
-    coarse = BCCVolume(a2, b2, spacing=tuple(2 * h for h in volume.spacing),
-                       origin=volume.origin)
+    coarse = BCCVolume(a2, b2, spacing=level_spacing(volume.spacing, 1), origin=volume.origin)
     coarse.space, coarse.direction = volume.space, volume.direction
     return coarse
-
-
-def max_levels(shape: tuple[int, ...]) -> int:
-    """How many levels (the full resolution included) a volume of `shape` allows: halving
-    (rounding down) goes on while every axis keeps at least 1 sample."""
-    return int(min(shape)).bit_length()
 
 
 def check_levels(levels: object, shape: tuple[int, ...] | None = None) -> int:

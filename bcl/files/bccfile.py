@@ -77,6 +77,12 @@ def level_shape(shape: Sequence[int], level: int) -> tuple[int, ...]:
     return out
 
 
+def max_levels(shape: Sequence[int]) -> int:
+    """How many levels (the full resolution included) a volume of `shape` allows: halving
+    (rounding down) goes on while every axis keeps at least 1 sample."""
+    return int(min(shape)).bit_length()
+
+
 def level_spacing(spacing: Sequence[float], level: int) -> tuple[float, ...]:
     """The spacing of pyramid level `level`: each level doubles it."""
     return tuple(float(h) * 2 ** level for h in spacing)
@@ -372,7 +378,7 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
                           f"as 'millimeter')")
     levels = attrs.get("levels", 1)
     if (isinstance(levels, bool) or not isinstance(levels, int) or levels < 1
-            or levels > min(shape).bit_length()   # the coarsest keeps a sample per axis
+            or levels > max_levels(shape)
             or (levels > 1 and (lattice != "bcc" or attrs.get("version") == 1))):
         raise _damaged(p, f"levels {levels!r} in its bcl attribute (need a whole number >= 1 "
                           f"whose coarsest level keeps a sample per axis, and > 1 only in a "
@@ -421,11 +427,10 @@ def _check_image(p, group, name: str, attrs: dict) -> None:
     if len(found) != len(wanted):
         raise _damaged(p, f"sub-lattice {name!r} lists {len(found)} OME-NGFF datasets, but the "
                           f"bcl attribute gives {len(wanted)} level(s)")
+    what = ("dataset path", "scale (x, y, z)", "translation (x, y, z)", "unit", "extra axes")
     for k, (where, (spacing, origin)) in enumerate(zip(found, wanted)):
         want = (str(k), spacing, origin, attrs.get("unit"), ())
         got = (where.path, where.spacing, where.origin, where.unit, where.extra_axes)
-        what = ("dataset path", "scale (x, y, z)", "translation (x, y, z)", "unit",
-                "extra axes")
         diff = "; ".join(f"{w} {g!r}, but the bcl attribute gives {v!r}"
                          for w, g, v in zip(what, got, want) if not _same(g, v))
         if diff:
@@ -511,21 +516,29 @@ def _check_chunks(p, arr) -> None:
                           f"({shown})")
 
 
+def check_level(f: BCCFile, level: object) -> int:
+    """`level` if the file has it (a whole number in 0 .. levels - 1), else a clear error."""
+    if isinstance(level, bool) or not isinstance(level, int) or not 0 <= level < len(f.levels):
+        hint = " (bcl convert --levels N makes a pyramid)" if len(f.levels) == 1 else ""
+        raise ValueError(f"{f.path} has {len(f.levels)} level(s), 0 to {len(f.levels) - 1}; "
+                         f"level {level!r} is not one of them{hint}")
+    return level
+
+
 def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.ndarray]]:
     """(z, slab) of sub-lattice `name` (at pyramid `level`), one slab of chunks at a time,
     after checking that every chunk file exists; a chunk that does not decode, and at the
     end a checksum that differs from the recorded one, are errors naming the array."""
-    if not 0 <= level < len(f.levels):
-        raise ValueError(f"{f.path} has levels 0 to {len(f.levels) - 1}, not {level}")
-    arr = f.levels[level][name]
+    from ..conversion.pipeline import available_memory
+
+    arr = f.levels[check_level(f, level)][name]
     _check_chunks(f.path, arr)
     step = arr.chunks[0]
-    slab = 4 * step * math.prod(arr.shape[1:])
-    from ..conversion.pipeline import available_memory
-    if slab > available_memory() // 2:
+    slab_bytes = 4 * step * math.prod(arr.shape[1:])
+    if slab_bytes > available_memory() // 2:
         raise _damaged(f.path, f"array {arr.path!r} is chunked {list(arr.chunks)}: one slab of "
-                               f"its chunks needs {slab / 2**30:.1f} GiB of memory (bcl writes "
-                               f"chunks of at most {CHUNK}^3)")
+                               f"its chunks needs {slab_bytes / 2**30:.1f} GiB of memory (bcl "
+                               f"writes chunks of at most {CHUNK}^3)")
     crc = 0
     for z in range(0, arr.shape[0], step):
         try:
@@ -551,10 +564,7 @@ def load(path: str | os.PathLike, level: int = 0) -> Volume:
     from ..conversion.pipeline import available_memory
 
     f = open_file(path)
-    if isinstance(level, bool) or not isinstance(level, int) or not 0 <= level < len(f.levels):
-        hint = " (bcl convert --levels N makes a pyramid)" if len(f.levels) == 1 else ""
-        raise ValueError(f"{path} has {len(f.levels)} level(s), 0 to {len(f.levels) - 1}; "
-                         f"level {level!r} is not one of them{hint}")
+    check_level(f, level)
     attrs, lattice = f.attrs, f.lattice
     shape = level_shape(f.shape, level)
     need = len(f.arrays) * 4 * math.prod(shape)  # the samples, read into the volume's own arrays
