@@ -24,6 +24,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))   # bcl/
+_python_format = warnings.formatwarning
 
 
 def _one_line(message, category, filename, lineno, line=None) -> str:
@@ -33,7 +34,10 @@ def _one_line(message, category, filename, lineno, line=None) -> str:
     return _python_format(message, category, filename, lineno, line)
 
 
-_python_format = warnings.formatwarning
+def _error(exc: BaseException) -> int:
+    """The one-line error convention: `bcl: error: ...` on stderr, exit status 2."""
+    print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
+    return 2
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,13 +52,11 @@ def main(argv: list[str] | None = None) -> int:
         return code
     except BrokenPipeError as exc:
         if not _stdout_broken():   # another pipe or socket: an error like any other
-            print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
-            return 2
+            return _error(exc)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # no error at exit
         return 141
     except (DeviceError, ValueError, TypeError, OSError) as exc:
-        print(f"bcl: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
+        return _error(exc)
     except KeyboardInterrupt:
         print("bcl: interrupted; no output was left behind", file=sys.stderr)
         return 130

@@ -10,6 +10,18 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 NO_CHROMIUM = "no chromium (tools/bootstrap.sh installs Debian's where apt works)"
 
 
+PAGE = "window.bclView"                                               # the page's record
+WIDGET = "(document.querySelector('.bcl-view') || {}).bclView"        # a widget's, in a cell
+
+
+def wait_frame(page, condition: str, record: str = PAGE, timeout=60_000):
+    """The header of the first full frame whose header `h` satisfies the JS `condition`, as
+    the viewer's `record` (viewer.js: the page's or a widget cell's) holds it."""
+    page.wait_for_function(f"(() => {{ const r = {record}; const h = r && r.last; "
+                           f"return h && !h.preview && ({condition}); }})()", timeout=timeout)
+    return page.evaluate(f"{record}.last")
+
+
 def canvas_pixels(page, selector: str = "#view") -> np.ndarray:
     """The canvas `selector` as straight 8-bit RGBA (getImageData), (height, width, 4)."""
     w, h, data = page.evaluate("""(sel) => { const c = document.querySelector(sel);

@@ -11,7 +11,14 @@ import numpy as np
 import pytest
 
 import bcl
-from support.browser import CHROMIUM, NO_CHROMIUM, assert_canvas_is, camera_of, canvas_pixels
+from support.browser import (
+    CHROMIUM,
+    NO_CHROMIUM,
+    assert_canvas_is,
+    camera_of,
+    canvas_pixels,
+    wait_frame,
+)
 from support.cli import interruptible_bcl
 
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
@@ -40,13 +47,6 @@ def server(device):
             proc.wait()
             pytest.fail("bcl view did not stop within 20 s of SIGINT")
         assert code == 0 and "bcl view: stopped" in proc.stderr.read()
-
-
-def wait_frame(page, condition: str, timeout=60_000):
-    """The header of the first full frame whose header `h` satisfies the JS `condition`."""
-    page.wait_for_function(f"(() => {{ const h = window.bclView.last; "
-                           f"return h && !h.preview && ({condition}); }})()", timeout=timeout)
-    return page.evaluate("window.bclView.last")
 
 
 def test_the_page_renders_drags_and_switches(server, device):

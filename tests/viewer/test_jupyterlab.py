@@ -16,7 +16,15 @@ from pathlib import Path
 import pytest
 
 import bcl
-from support.browser import CHROMIUM, NO_CHROMIUM, assert_canvas_is, camera_of, canvas_pixels
+from support.browser import (
+    CHROMIUM,
+    NO_CHROMIUM,
+    WIDGET,
+    assert_canvas_is,
+    camera_of,
+    canvas_pixels,
+    wait_frame,
+)
 
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
 playwright = pytest.importorskip("playwright.sync_api",
@@ -110,15 +118,6 @@ def stop(proc) -> None:
             continue
 
 
-def widget_frame(page, condition: str, timeout=120_000):
-    """The header of the widget's first full frame whose header `h` satisfies `condition`."""
-    page.wait_for_function(
-        "(() => { const el = document.querySelector('.bcl-view');"
-        " const h = el && el.bclView && el.bclView.last;"
-        f" return h && !h.preview && ({condition}); }})()", timeout=timeout)
-    return page.evaluate("document.querySelector('.bcl-view').bclView.last")
-
-
 def test_the_widget_renders_in_jupyterlab(jupyterlab):
     url, token = jupyterlab
     with playwright.sync_playwright() as p:
@@ -130,7 +129,7 @@ def test_the_widget_renders_in_jupyterlab(jupyterlab):
                                " && window.jupyterapp.shell.currentWidget.sessionContext"
                                ".session", timeout=120_000)
         page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
-        first = widget_frame(page, "true")
+        first = wait_frame(page, "true", WIDGET, timeout=120_000)
         s = first["state"]
         ml = bcl.datasets.marschner_lobb(16)
         want = bcl.render(ml, s["filter"], s["iso"], camera_of(s), s["size"])
@@ -141,11 +140,11 @@ def test_the_widget_renders_in_jupyterlab(jupyterlab):
         field = page.locator(".bcl-view #iso-value")
         field.fill("0.3")
         field.dispatch_event("change")
-        iso = widget_frame(page, "h.state.iso === 0.3")
+        iso = wait_frame(page, "h.state.iso === 0.3", WIDGET, timeout=120_000)
         want = bcl.render(ml, iso["state"]["filter"], 0.3, camera_of(iso["state"]),
                           iso["state"]["size"])
         assert_canvas_is(canvas_pixels(page, '.bcl-view canvas'), want)
-        assert page.evaluate("document.querySelector('.bcl-view').bclView.errors") == []
+        assert page.evaluate(f"{WIDGET}.errors") == []
         if os.environ.get("BCL_WIDGET_SCREENSHOT"):
             page.screenshot(path=os.environ["BCL_WIDGET_SCREENSHOT"])
         browser.close()
