@@ -3,11 +3,21 @@ header names, and the comparison of a canvas with a bcl.render frame."""
 import shutil
 
 import numpy as np
+import pytest
 
 import bcl
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-NO_CHROMIUM = "no chromium (tools/bootstrap.sh installs Debian's where apt works)"
+# a browser test module's mark: skipped, saying why, without Debian's chromium
+requires_chromium = pytest.mark.skipif(
+    CHROMIUM is None, reason="no chromium (tools/bootstrap.sh installs Debian's where apt works)")
+
+
+def playwright_api():
+    """Playwright's sync API, or the calling test module skipped saying which extra brings it
+    (Debian's chromium is driven; Playwright's own browser download is not needed)."""
+    return pytest.importorskip("playwright.sync_api",
+                               reason="playwright is not installed (the bcl[viewer] extra)")
 
 
 PAGE = "window.bclView"                                               # the page's record

@@ -11,19 +11,11 @@ import numpy as np
 import pytest
 
 import bcl
-from support.browser import (
-    CHROMIUM,
-    NO_CHROMIUM,
-    assert_canvas_is,
-    camera_of,
-    canvas_pixels,
-    wait_frame,
-)
+from support import browser as ui
 from support.cli import interruptible_bcl
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
-playwright = pytest.importorskip("playwright.sync_api",
-                                 reason="playwright is not installed (the bcl[viewer] extra)")
+pytestmark = ui.requires_chromium
+playwright = ui.playwright_api()
 
 
 @pytest.fixture
@@ -52,10 +44,10 @@ def server(device):
 def test_the_page_renders_drags_and_switches(server, device):
     proc, url = server
     with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
         page = browser.new_page(viewport={"width": 1000, "height": 600})
         page.goto(url)
-        first = wait_frame(page, "true")
+        first = ui.wait_frame(page, "true")
         assert first["state"]["camera"]["azimuth"] == 30 and first["device"] == device.name
 
         box = page.locator("#view").bounding_box()
@@ -64,55 +56,55 @@ def test_the_page_renders_drags_and_switches(server, device):
         page.mouse.down()
         page.mouse.move(x + 40, y + 10, steps=5)
         page.mouse.up()
-        dragged = wait_frame(page, f"h.id > {first['id']}")
+        dragged = ui.wait_frame(page, f"h.id > {first['id']}")
         cam = dragged["state"]["camera"]   # 0.5 degree per pixel (docs/viewer.md)
         assert (cam["azimuth"], cam["elevation"]) == (pytest.approx(10), pytest.approx(25))
 
         page.fill("#iso-value", "0.3")
         page.dispatch_event("#iso-value", "change")
-        iso = wait_frame(page, "h.state.iso === 0.3")
+        iso = ui.wait_frame(page, "h.state.iso === 0.3")
         page.select_option("#filter", "dc-linear")
-        switched = wait_frame(page, "h.state.filter === 'dc-linear'")
+        switched = ui.wait_frame(page, "h.state.filter === 'dc-linear'")
         assert switched["state"]["iso"] == 0.3 and iso["state"]["filter"] == "box-linear"
 
-        iso_pixels = canvas_pixels(page)
+        iso_pixels = ui.canvas_pixels(page)
         s = switched["state"]
         ml = bcl.datasets.marschner_lobb(64)
-        want = bcl.render(ml, "dc-linear", 0.3, camera_of(s), s["size"])
+        want = bcl.render(ml, "dc-linear", 0.3, ui.camera_of(s), s["size"])
         assert (want[..., 3] > 0).mean() > 0.2
-        assert_canvas_is(iso_pixels, want)
+        ui.assert_canvas_is(iso_pixels, want)
 
         # the mode select: mip through the default window
         page.select_option("#mode", "mip")
-        mip = wait_frame(page, "h.state.mode === 'mip'")
-        want = bcl.render(ml, "dc-linear", camera=camera_of(mip["state"]), size=s["size"],
+        mip = ui.wait_frame(page, "h.state.mode === 'mip'")
+        want = bcl.render(ml, "dc-linear", camera=ui.camera_of(mip["state"]), size=s["size"],
                           mode="mip", window=mip["state"]["window"])
-        assert_canvas_is(canvas_pixels(page), want)
+        ui.assert_canvas_is(ui.canvas_pixels(page), want)
 
         # dvr through the page's preset is bcl.render's dvr frame, and differs from iso
         page.select_option("#mode", "dvr")
         page.select_option("#tf", "bone ramp")
-        dvr = wait_frame(page, "h.state.mode === 'dvr' && h.state.tf === 'bone ramp'")
+        dvr = ui.wait_frame(page, "h.state.mode === 'dvr' && h.state.tf === 'bone ramp'")
         assert page.is_hidden("#iso") and page.is_visible("#tf")
         tf = bcl.TransferFunction.from_dict(page.evaluate("window.bclView.info.tf_presets")[
             "bone ramp"])
-        want = bcl.render(ml, "dc-linear", camera=camera_of(dvr["state"]), size=s["size"],
+        want = bcl.render(ml, "dc-linear", camera=ui.camera_of(dvr["state"]), size=s["size"],
                           mode="dvr", tf=tf)
         assert 0 < want[..., 3].max() < 1
-        dvr_pixels = canvas_pixels(page)
-        assert_canvas_is(dvr_pixels, want)
+        dvr_pixels = ui.canvas_pixels(page)
+        ui.assert_canvas_is(dvr_pixels, want)
         assert np.abs(dvr_pixels.astype(int) - iso_pixels).max() > 64   # the frame changed
 
         # side by side: two panes, each labelled with its filter, time and PSNR
         page.select_option("#panes", "2")
-        panes = wait_frame(page, "h.panes.length === 2")
+        panes = ui.wait_frame(page, "h.panes.length === 2")
         labels = page.locator(".pane-label").all_inner_texts()
         assert [p["filter"] for p in panes["panes"]] == ["box-nearest", "box-linear"]
         assert len(labels) == 2 and all("PSNR" in t and " ms" in t for t in labels)
         # a pane's own filter select; iso again (the screenshot: box spline beside B-spline)
         page.select_option("#mode", "iso")
         page.select_option("#pane-1", "bspline-linear")
-        panes = wait_frame(page, "h.state.mode === 'iso' && h.panes.length === 2 && "
+        panes = ui.wait_frame(page, "h.state.mode === 'iso' && h.panes.length === 2 && "
                            "h.panes[1].filter === 'bspline-linear'")
         assert panes["panes"][0]["psnr_db"] != panes["panes"][1]["psnr_db"]
         if os.environ.get("BCL_VIEWER_SCREENSHOT"):
@@ -151,44 +143,44 @@ def test_two_tabs_and_bursts_in_the_browser(server):
     proc, url = server
     ml = bcl.datasets.marschner_lobb(64)
     with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
         tabs = browser.new_context(viewport={"width": 1000, "height": 600})
         one, two = tabs.new_page(), tabs.new_page()   # two tabs of one browser window
         for page in (one, two):
             page.goto(url)
-            wait_frame(page, "true")
+            ui.wait_frame(page, "true")
         box = one.locator("#view").bounding_box()
         x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
         one.mouse.move(x, y)
         one.mouse.down()
         one.mouse.move(x - 60, y, steps=4)   # azimuth 30 + 30 (docs/viewer.md)
         one.mouse.up()
-        moved = wait_frame(one, "h.state.camera.azimuth !== 30")
+        moved = ui.wait_frame(one, "h.state.camera.azimuth !== 30")
         assert moved["state"]["camera"]["azimuth"] == pytest.approx(60)
 
         lo, hi = one.evaluate("window.bclView.info.value_range")
         values = list(np.linspace(lo + 0.2 * (hi - lo), lo + 0.7 * (hi - lo), 50))
         frames = one.evaluate("window.bclView.frames")
         last = iso_burst(one, values)
-        end = wait_frame(one, f"h.state.iso === {last!r}")
+        end = ui.wait_frame(one, f"h.state.iso === {last!r}")
         assert 1 <= one.evaluate("window.bclView.frames") - frames < 50   # newest wins
         s = end["state"]
-        want = bcl.render(ml, s["filter"], last, camera_of(s), s["size"])
+        want = bcl.render(ml, s["filter"], last, ui.camera_of(s), s["size"])
         assert (want[..., 3] > 0).mean() > 0.2
-        assert_canvas_is(canvas_pixels(one), want)
+        ui.assert_canvas_is(ui.canvas_pixels(one), want)
 
         # the second tab: its own camera and iso-value, untouched by the first's
         two.fill("#iso-value", "0.4")
         two.dispatch_event("#iso-value", "change")
-        other = wait_frame(two, "h.state.iso === 0.4")["state"]
+        other = ui.wait_frame(two, "h.state.iso === 0.4")["state"]
         assert other["camera"]["azimuth"] == 30 and s["camera"]["azimuth"] == pytest.approx(60)
-        want = bcl.render(ml, other["filter"], 0.4, camera_of(other), other["size"])
-        assert_canvas_is(canvas_pixels(two), want)
+        want = bcl.render(ml, other["filter"], 0.4, ui.camera_of(other), other["size"])
+        ui.assert_canvas_is(ui.canvas_pixels(two), want)
 
         before = server_rss_bytes(proc.pid)
         for k in range(5):
             last = iso_burst(one, values[::-1] if k % 2 == 0 else values)
-            wait_frame(one, f"h.state.iso === {last!r}")
+            ui.wait_frame(one, f"h.state.iso === {last!r}")
         grown = server_rss_bytes(proc.pid) - before
         # one 512^2 float32 RGBA frame is 4 MiB: a queue of stale frames, or frames kept per
         # event, would grow by tens of them over 250 events

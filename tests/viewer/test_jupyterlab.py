@@ -16,19 +16,10 @@ from pathlib import Path
 import pytest
 
 import bcl
-from support.browser import (
-    CHROMIUM,
-    NO_CHROMIUM,
-    WIDGET,
-    assert_canvas_is,
-    camera_of,
-    canvas_pixels,
-    wait_frame,
-)
+from support import browser as ui
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=NO_CHROMIUM)
-playwright = pytest.importorskip("playwright.sync_api",
-                                 reason="playwright is not installed (the bcl[viewer] extra)")
+pytestmark = ui.requires_chromium
+playwright = ui.playwright_api()
 pytest.importorskip("jupyterlab", reason="jupyterlab is not installed (the bcl[test] extra)")
 pytest.importorskip("ipykernel", reason="ipykernel is not installed (the bcl[test] extra)")
 pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
@@ -121,7 +112,7 @@ def stop(proc) -> None:
 def test_the_widget_renders_in_jupyterlab(jupyterlab):
     url, token = jupyterlab
     with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
         page = browser.new_page(viewport={"width": 1200, "height": 900})
         page.goto(f"{url}/lab/tree/widget.ipynb?token={token}")
         page.wait_for_function("window.jupyterapp && window.jupyterapp.shell.currentWidget"
@@ -129,22 +120,22 @@ def test_the_widget_renders_in_jupyterlab(jupyterlab):
                                " && window.jupyterapp.shell.currentWidget.sessionContext"
                                ".session", timeout=120_000)
         page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
-        first = wait_frame(page, "true", WIDGET, timeout=120_000)
+        first = ui.wait_frame(page, "true", ui.WIDGET, timeout=120_000)
         s = first["state"]
         ml = bcl.datasets.marschner_lobb(16)
-        want = bcl.render(ml, s["filter"], s["iso"], camera_of(s), s["size"])
+        want = bcl.render(ml, s["filter"], s["iso"], ui.camera_of(s), s["size"])
         assert (want[..., 3] > 0).mean() > 0.2
-        assert_canvas_is(canvas_pixels(page, '.bcl-view canvas'), want)
+        ui.assert_canvas_is(ui.canvas_pixels(page, '.bcl-view canvas'), want)
 
         # the widget's iso field goes through the kernel's comm and back
         field = page.locator(".bcl-view #iso-value")
         field.fill("0.3")
         field.dispatch_event("change")
-        iso = wait_frame(page, "h.state.iso === 0.3", WIDGET, timeout=120_000)
-        want = bcl.render(ml, iso["state"]["filter"], 0.3, camera_of(iso["state"]),
+        iso = ui.wait_frame(page, "h.state.iso === 0.3", ui.WIDGET, timeout=120_000)
+        want = bcl.render(ml, iso["state"]["filter"], 0.3, ui.camera_of(iso["state"]),
                           iso["state"]["size"])
-        assert_canvas_is(canvas_pixels(page, '.bcl-view canvas'), want)
-        assert page.evaluate(f"{WIDGET}.errors") == []
+        ui.assert_canvas_is(ui.canvas_pixels(page, '.bcl-view canvas'), want)
+        assert page.evaluate(f"{ui.WIDGET}.errors") == []
         if os.environ.get("BCL_WIDGET_SCREENSHOT"):
             page.screenshot(path=os.environ["BCL_WIDGET_SCREENSHOT"])
         browser.close()
