@@ -7,7 +7,7 @@ A program's source is cl/common.h + cl/storage/<storage>.h + the filter's shared
 does not depend on include paths or on pyopencl's cache tracking them). Each part starts
 with `#line 1 "<file>"`, so a compiler message names the real file and line. One program per
 filter also avoids a PoCL crash when one kernel picks between two samplers at run time
-(BCC-NOTES).
+(docs/architecture.md).
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """BCC and CC volumes: validated, read-only float32 samples with their world placement.
 
-Conventions (BCC-NOTES): `a[k, j, i]` sits at `origin + h * (i, j, k)` and `b[k, j, i]` at
+Conventions (docs/lattice.md): `a[k, j, i]` sits at `origin + h * (i, j, k)` and `b[k, j, i]` at
 `origin + h * (i + 1/2, j + 1/2, k + 1/2)`, with `h` the per-axis spacing `(hx, hy, hz)`.
 
 A volume holds samples of a signal, or, when `coefficients_for` names a filter, the

@@ -1,5 +1,6 @@
-"""The published numbers of Domonkos & Csebfalvi (the paper in ../shared/seeds), set beside
-ours by the report and the benchmarks."""
+"""The published numbers of Domonkos & Csebfalvi ('Evaluation of the Linear Box-Spline Filter
+from Trilinear Texture Samples: A Feasibility Study'), set beside ours by the report and the
+benchmarks."""
 from __future__ import annotations
 
 from ..filters.registry import PAPER_FILTERS
