@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from . import args as shared
 
@@ -55,13 +56,14 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--all-filters",
         action="store_true",
-        help="one labelled comparison sheet of every filter (like the paper's Figure 3)",
+        help="one labelled comparison sheet of every filter (like the paper's Figure 3): an "
+             "about square grid, each tile at --size; a progress line per filter on stderr",
     )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..files.images import check_writable, labelled_sheet, write_image
+    from ..files.images import check_writable, labelled_sheet, square_columns, write_image
     from ..filters.registry import filters_for
     from ..lattice import datasets
     from ..rendering.camera import Camera
@@ -106,8 +108,13 @@ def run(args: argparse.Namespace) -> int:
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []
         names += filters_for(volume.lattice)
-        frames = [(n, renderer(n).frame(**kw)) for n in names]
-        write_image(args.out, labelled_sheet(frames))
+        frames = []
+        for k, name in enumerate(names, 1):
+            # each filter is its own program: its first frame builds it (seconds each)
+            print(f"bcl render: {name} ({k}/{len(names)}): building and rendering",
+                  file=sys.stderr, flush=True)
+            frames.append((name, renderer(name).frame(**kw)))
+        write_image(args.out, labelled_sheet(frames, columns=square_columns(len(frames))))
         print(f"wrote {args.out} ({', '.join(names)})")
         return 0
     img, depth = renderer(args.filter).frame(return_depth=True, **kw)

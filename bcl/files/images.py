@@ -1,6 +1,7 @@
 """Write rendered frames and depth maps through OpenImageIO, atomically."""
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -143,26 +144,37 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
         inp.close()
 
 
-def labelled_sheet(frames: list[tuple[str, np.ndarray]], label_height: int = 28) -> np.ndarray:
-    """Frames side by side on a dark background, each with its name above it (like the
-    paper's Figure 3)."""
+def labelled_sheet(frames: list[tuple[str, np.ndarray]], label_height: int = 28,
+                   columns: int | None = None) -> np.ndarray:
+    """Frames in a grid of `columns` (default: one row) on a dark background, each with its
+    name above it (like the paper's Figure 3); every tile keeps its frame's full size."""
     import OpenImageIO as oiio
 
     height, width = frames[0][1].shape[:2]
-    sheet = np.zeros((height + label_height, width * len(frames), 4), dtype=np.float32)
+    columns = len(frames) if columns is None else max(1, min(columns, len(frames)))
+    rows = -(-len(frames) // columns)
+    cell = height + label_height
+    sheet = np.zeros((rows * cell, width * columns, 4), dtype=np.float32)
     sheet[..., :3] = 0.08
     sheet[..., 3] = 1.0
-    for i, (_, img) in enumerate(frames):
+    corners = [((i // columns) * cell, (i % columns) * width) for i in range(len(frames))]
+    for (top, left), (_, img) in zip(corners, frames):
         alpha = img[..., 3:4]
-        sheet[label_height:, i * width : (i + 1) * width, :3] = img[..., :3] + (1 - alpha) * 0.08
+        sheet[top + label_height : top + cell, left : left + width, :3] = (
+            img[..., :3] + (1 - alpha) * 0.08)
     buf = oiio.ImageBuf(oiio.ImageSpec(sheet.shape[1], sheet.shape[0], 4, "float"))
     buf.set_pixels(oiio.ROI(), sheet)
-    for i, (name, _) in enumerate(frames):
+    for (top, left), (name, _) in zip(corners, frames):
         # a glyph is about 0.55 of the font size wide: shrink long names to fit their frame
         size = int(min(label_height - 10, (width - 12) / (0.55 * max(len(name), 1))))
-        oiio.ImageBufAlgo.render_text(buf, i * width + 6, label_height - 8, name, max(8, size),
+        oiio.ImageBufAlgo.render_text(buf, left + 6, top + label_height - 8, name, max(8, size),
                                       "", (1, 1, 1, 1))
     return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(sheet.shape)
+
+
+def square_columns(count: int) -> int:
+    """Columns of an about-square grid of `count` tiles (10 -> 4 x 3, 11 -> 4 x 3)."""
+    return max(1, math.ceil(math.sqrt(count)))
 
 
 if __name__ == "__main__":   # the child of _encode_in_child: TMP PATH KIND H W C, pixels on stdin

@@ -1,4 +1,5 @@
 """The `bcl` console script."""
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -63,16 +64,29 @@ def test_render_writes_png_and_exr_depth(tmp_path, capsys):
     )
 
 
-def test_render_all_filters_sheet(tmp_path):
+def test_render_all_filters_sheet(tmp_path, capsys):
+    """An about-square grid of labelled tiles, each bcl.render's frame at --size, in the
+    order analytic then the BCC filters, with one progress line per filter."""
     from bcl.files.images import read_image
 
-    out = tmp_path / "sheet.png"
-    assert bcl.cli.main(["render", "--all-filters", "--size", "32x24", "--out", str(out)]) == 0
+    out, (w, h), label = tmp_path / "sheet.png", (32, 24), 28
+    assert bcl.cli.main(["render", "--all-filters", "--size", f"{w}x{h}", "--out", str(out)]) == 0
+    names = ["analytic", *filters_for("bcc")]
+    columns = math.ceil(math.sqrt(len(names)))
+    rows = math.ceil(len(names) / columns)
+    assert rows in (columns - 1, columns)   # about square
     sheet = read_image(out)
-    n_bcc = len(filters_for("bcc"))
-    assert (
-        sheet.shape[1] == (1 + n_bcc) * 32 and sheet.shape[0] > 24
-    )  # analytic + BCC filters, labels
+    assert sheet.shape[:2] == (rows * (label + h), columns * w)
+    ml = bcl.datasets.marschner_lobb(64)
+    camera = bcl.Camera.framing(ml.bounds, 30, 20)
+    for i, name in enumerate(names):
+        img = bcl.render(ml, name, iso=0.5, camera=camera, size=(w, h))
+        want = np.clip(img[..., :3] + (1 - img[..., 3:]) * 0.08, 0, 1)
+        top, left = (i // columns) * (label + h) + label, (i % columns) * w
+        tile = sheet[top:top + h, left:left + w, :3]
+        assert np.abs(tile - want).max() <= 1 / 255 + 1e-6, name
+    err = capsys.readouterr().err.splitlines()
+    assert [line.split(" (")[0] for line in err] == [f"bcl render: {n}" for n in names]
 
 
 def test_render_unwritable_outputs_fail_before_work(tmp_path, capsys):
