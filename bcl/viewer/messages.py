@@ -33,9 +33,13 @@ def _number(lo: float = -math.inf, hi: float = math.inf) -> Callable[[str, Any],
     def check(key: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise BadMessage(f"{key} must be a number, got {type(value).__name__}")
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:   # an integer beyond float's range (JSON allows any)
+            v = math.inf
         if not (math.isfinite(v) and lo <= v <= hi):
-            raise BadMessage(f"{key} must be a finite number in [{lo:g}, {hi:g}], got {value!r}")
+            raise BadMessage(f"{key} must be a finite number in [{lo:g}, {hi:g}], "
+                             f"got {value!r:.40}")
         return v
     return check
 
@@ -43,7 +47,7 @@ def _number(lo: float = -math.inf, hi: float = math.inf) -> Callable[[str, Any],
 def _integer(lo: int, hi: int) -> Callable[[str, Any], int]:
     def check(key: str, value: Any) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-            raise BadMessage(f"{key} must be a whole number in [{lo}, {hi}], got {value!r}")
+            raise BadMessage(f"{key} must be a whole number in [{lo}, {hi}], got {value!r:.40}")
         return value
     return check
 
@@ -133,7 +137,7 @@ def parse(data: Any) -> Message:
     if not isinstance(msg, dict):
         raise BadMessage(f"a message is a JSON object, got {type(msg).__name__}")
     kind = msg.get("type")
-    if kind not in SCHEMAS:
+    if not isinstance(kind, str) or kind not in SCHEMAS:   # a list or object is unhashable
         raise BadMessage(f"unknown message type {kind!r:.40}; known: {', '.join(SCHEMAS)}")
     schema = SCHEMAS[kind]
     unknown = sorted(set(msg) - set(schema) - {"type", "id"})

@@ -1,9 +1,14 @@
-"""The protocol's checks: every hostile or malformed message is a BadMessage, never a crash."""
+"""The protocol's checks: every hostile or malformed message is a BadMessage, never a crash
+(listed cases, and hypothesis over any JSON value in every field)."""
 import json
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-from bcl.viewer.messages import MAX_MESSAGE_BYTES, BadMessage, parse
+import bcl
+from bcl.viewer.core import Viewer
+from bcl.viewer.messages import MAX_MESSAGE_BYTES, SCHEMAS, BadMessage, parse
 
 HOSTILE = [
     b"\x00binary",                                   # binary
@@ -48,3 +53,55 @@ def test_a_good_message_is_parsed_to_checked_fields():
     msg = parse('{"type": "set", "iso": 1, "size": [320, 240], "step": null, "id": 7}')
     assert (msg.type, msg.id) == ("set", 7)
     assert msg.fields == {"iso": 1.0, "size": (320, 240), "step": None}
+
+
+# any JSON value: integers well past float's range, floats with NaN and infinities (which
+# json.dumps writes as NaN / Infinity), deep lists and objects
+JSON = st.recursive(
+    st.none() | st.booleans() | st.integers(-10**400, 10**400) | st.floats() | st.text(),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(), inner, max_size=5),
+    max_leaves=20)
+FIELDS = [(kind, key) for kind, schema in SCHEMAS.items() for key in schema] + [
+    ("render", "type"), ("render", "id")]
+
+
+def parsed_or_refused(data: str):
+    """`parse(data)`'s Message, or None where it was refused; any other exception fails."""
+    try:
+        return parse(data)
+    except BadMessage as exc:
+        assert str(exc) and "\n" not in str(exc)
+        return None
+
+
+@pytest.fixture(scope="module")
+def session():
+    return Viewer(bcl.datasets.marschner_lobb(8), label="ML 8").session()
+
+
+@pytest.mark.parametrize("kind, key", FIELDS, ids=[f"{k}.{f}" for k, f in FIELDS])
+@settings(max_examples=30, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(value=JSON, others=st.dictionaries(st.sampled_from(["dx", "dy", "delta"]), JSON))
+def test_any_json_in_any_field_is_a_message_or_a_bad_message(session, kind, key, value,
+                                                             others):
+    """Every field of every type (and `type`, `id`) given any JSON value: parse refuses with
+    BadMessage or gives a Message that the core applies or refuses with BadMessage."""
+    msg = parsed_or_refused(json.dumps({"type": kind, **others, key: value}))
+    if msg is not None:
+        try:
+            session.handle(msg)
+        except BadMessage as exc:
+            assert str(exc) and "\n" not in str(exc)
+
+
+@settings(max_examples=200, deadline=None)
+@given(JSON)
+def test_any_json_message_is_parsed_or_refused(data):
+    parsed_or_refused(json.dumps(data))
+
+
+@pytest.mark.parametrize("kind", [["set"], {"set": 1}, 1, None, True])
+def test_a_type_that_is_not_a_string_is_refused(kind):
+    with pytest.raises(BadMessage, match="unknown message type"):
+        parse(json.dumps({"type": kind}))
