@@ -18,8 +18,11 @@ def add_parser(sub) -> None:
                         "memory first, with a progress bar); default: Marschner-Lobb 64^3 x 2")
     p.add_argument("--port", type=int, default=8000, help="port (8000); 0 picks a free one")
     p.add_argument("--host", default="127.0.0.1",
-                   help="address to listen on (127.0.0.1); any other serves frames "
-                        "unauthenticated to whoever reaches it")
+                   help="address to listen on (127.0.0.1); any other serves whoever reaches "
+                        "it and has the printed URL's token, over unencrypted http")
+    p.add_argument("--max-connections", type=int, metavar="N",
+                   help="connections served at once, the others refused (default: 64, or a "
+                        "quarter of the open-file limit if less)")
     p.add_argument("--snapshots", metavar="FOLDER",
                    help="let the page's snapshot button write PNG + camera JSON here (off)")
     p.add_argument("--open", action="store_true", help="open the page in the system browser")
@@ -31,6 +34,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     try:
+        from ..viewer.connections import check_cap
         from ..viewer.core import Viewer
         from ..viewer.server import serve
     except ImportError as exc:   # aiohttp missing: say which extra brings it
@@ -38,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
                          f"{exc}") from None
     if not 0 <= args.port <= 65535:
         raise ValueError(f"--port must be in [0, 65535], got {args.port}")
+    if args.max_connections is not None:
+        check_cap(args.max_connections)
     if args.snapshots and not os.path.isdir(args.snapshots):
         raise ValueError(f"--snapshots: no such folder {args.snapshots}")
     if args.volume:   # read before the server starts: a bad file is a one-line error
@@ -60,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
         volume, label = datasets.marschner_lobb(64), "Marschner-Lobb 64^3 x 2"
     viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label)
     try:
-        serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots)
+        serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots,
+              max_connections=args.max_connections)
     except KeyboardInterrupt:
         print("bcl view: stopped", file=sys.stderr)
     return 0

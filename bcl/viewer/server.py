@@ -14,11 +14,12 @@ import webbrowser
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from urllib.parse import urlsplit
 
 from aiohttp import WSMsgType, web
 
 from ..errors import DeviceError
+from .access import Access, guard
+from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
 from .messages import MAX_MESSAGE_BYTES, BadMessage, Message, parse
 from .snapshot import next_name, write_snapshot
@@ -28,6 +29,7 @@ VIEWER = web.AppKey("viewer", Viewer)
 POOL = web.AppKey("pool", ThreadPoolExecutor)
 SOCKETS = web.AppKey("sockets", set)
 SNAPSHOTS = web.AppKey("snapshots", object)   # the folder snapshots go to, or None: refused
+ACCESS = web.AppKey("access", Access)
 
 
 async def _index(request: web.Request) -> web.FileResponse:
@@ -36,13 +38,6 @@ async def _index(request: web.Request) -> web.FileResponse:
 
 async def _no_icon(request: web.Request) -> web.Response:
     return web.Response(status=204)
-
-
-def _same_origin(request: web.Request) -> bool:
-    """Browsers send Origin on WebSocket requests: refuse other sites' pages, which could
-    otherwise drive a loopback viewer from the user's own browser."""
-    origin = request.headers.get("Origin")
-    return origin is None or urlsplit(origin).netloc == request.host
 
 
 async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asyncio.Event,
@@ -81,8 +76,6 @@ async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Applic
 
 
 async def _socket(request: web.Request) -> web.WebSocketResponse:
-    if not _same_origin(request):
-        raise web.HTTPForbidden(text="cross-origin WebSocket refused")
     viewer, pool = request.app[VIEWER], request.app[POOL]
     ws = web.WebSocketResponse(max_msg_size=MAX_MESSAGE_BYTES, heartbeat=30)
     await ws.prepare(request)
@@ -117,10 +110,14 @@ async def _close_sockets(app: web.Application) -> None:
         await ws.close(code=1001, message=b"server shutting down")
 
 
-def make_app(viewer: Viewer, snapshots: str | os.PathLike | None = None) -> web.Application:
+def make_app(viewer: Viewer, snapshots: str | os.PathLike | None = None,
+             access: Access | None = None) -> web.Application:
     """The application: GET / (the page), /static/ (its script), /ws (the WebSocket);
-    `snapshots`: the folder the page's snapshot button writes to (None: no snapshots)."""
-    app = web.Application()
+    `snapshots`: the folder the page's snapshot button writes to (None: no snapshots);
+    `access`: the Host names and token requests need (default: loopback, a fresh token)."""
+    access = access or Access.for_host("127.0.0.1")
+    app = web.Application(middlewares=[guard(access)])
+    app[ACCESS] = access
     app[VIEWER] = viewer
     app[SNAPSHOTS] = None if snapshots is None else Path(snapshots)
     app[POOL] = ThreadPoolExecutor(1, thread_name_prefix="bcl-render")
@@ -147,34 +144,42 @@ def is_loopback(host: str) -> bool:
 
 
 async def _serve(viewer: Viewer, host: str, port: int, ready: Callable[[str], None],
-                 snapshots: str | os.PathLike | None) -> None:
-    runner = web.AppRunner(make_app(viewer, snapshots), handle_signals=False)
+                 snapshots: str | os.PathLike | None, max_connections: int) -> None:
+    access = Access.for_host(host)
+    runner = web.AppRunner(make_app(viewer, snapshots, access), handle_signals=False)
     await runner.setup()
+    listening, loop = None, asyncio.get_running_loop()
+    quiet_fd_exhaustion(loop)
     try:
-        site = web.TCPSite(runner, host, port)
-        try:
-            await site.start()
+        try:   # the server's own listener, so that connections over the cap are refused
+            listening = await loop.create_server(
+                Capped(runner.server, max_connections), host or None, port)
         except OSError as exc:
             why = ("is in use; pick another --port, or --port 0 for a free one"
                    if exc.errno == errno.EADDRINUSE else f"cannot be opened ({exc.strerror})")
             raise OSError(exc.errno, f"port {port} on {host} {why}") from None
-        bound = runner.addresses[0][1]
-        ready(f"http://{'[' + host + ']' if ':' in host else host}:{bound}/")
+        bound = listening.sockets[0].getsockname()[1]
+        ready(f"http://{'[' + host + ']' if ':' in host else host}:{bound}/?token={access.token}")
         await asyncio.Event().wait()
     finally:
+        if listening is not None:
+            listening.close()
         await runner.cleanup()
 
 
 def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
-          open_browser: bool = False, snapshots: str | os.PathLike | None = None) -> None:
-    """Serve until Ctrl-C: print the URL (and a warning when not bound to loopback)."""
+          open_browser: bool = False, snapshots: str | os.PathLike | None = None,
+          max_connections: int | None = None) -> None:
+    """Serve until Ctrl-C: print the URL with its token (and a warning when not bound to
+    loopback); at most `max_connections` at once (default: `connections.default_cap`)."""
     if not is_loopback(host):
-        print(f"bcl view: warning: serving on {host}: anyone who can reach this address can "
-              f"view and drive the viewer; frames are served unauthenticated", file=sys.stderr)
+        print(f"bcl view: warning: serving on {host}: whoever has the URL's token and can "
+              f"reach this address can view and drive the viewer; traffic is unencrypted "
+              f"(http), so the network can read the token", file=sys.stderr)
 
     def ready(url: str) -> None:
         print(f"bcl view: {viewer.label} on {viewer.device.name} at {url} (Ctrl-C stops)",
               flush=True)
         if open_browser:
             webbrowser.open(url)
-    asyncio.run(_serve(viewer, host, port, ready, snapshots))
+    asyncio.run(_serve(viewer, host, port, ready, snapshots, max_connections or default_cap()))

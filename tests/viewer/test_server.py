@@ -16,8 +16,10 @@ import bcl.cli
 aiohttp = pytest.importorskip("aiohttp", reason="the bcl[viewer] extra is not installed")
 from aiohttp.test_utils import TestClient, TestServer  # noqa: E402
 
+from bcl.viewer.access import Access  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
+from support.cli import one_line  # noqa: E402
 from support.png import decode_png  # noqa: E402
 
 
@@ -26,12 +28,22 @@ def viewer():
     return Viewer(bcl.datasets.marschner_lobb(16), label="ML 16")
 
 
-def run(viewer, scenario):
-    """Run `scenario(client)` against a fresh server of `viewer`."""
+TOKEN = "test-token"
+ACCESS = Access.for_host("127.0.0.1", token=TOKEN)
+
+
+def run(viewer, scenario, snapshots=None):
+    """Run `scenario(client)` against a fresh loopback server of `viewer` whose token is
+    TOKEN."""
     async def main():
-        async with TestClient(TestServer(make_app(viewer))) as client:
+        async with TestClient(TestServer(make_app(viewer, snapshots, ACCESS))) as client:
             return await scenario(client)
     return asyncio.run(main())
+
+
+def connect(client, **kwargs):
+    """The WebSocket, with the token, as the page opens it."""
+    return client.ws_connect(f"/ws?token={TOKEN}", **kwargs)
 
 
 async def next_frame(ws, timeout=60):
@@ -51,7 +63,7 @@ async def next_frame(ws, timeout=60):
 
 def test_page_and_script_are_served_from_the_package(viewer):
     async def scenario(client):
-        page = await client.get("/")
+        page = await client.get(f"/?token={TOKEN}")
         shared = await client.get("/static/viewer.js")
         script = await client.get("/static/page.js")
         return (page.status, await page.text(), shared.status, script.status,
@@ -64,7 +76,7 @@ def test_page_and_script_are_served_from_the_package(viewer):
 
 def test_websocket_frames_are_bcl_render(viewer):
     async def scenario(client):
-        ws = await client.ws_connect("/ws")
+        ws = await connect(client)
         info = json.loads((await ws.receive(timeout=10)).data)
         await ws.send_str(json.dumps({"type": "set", "filter": "bspline-linear", "iso": 0.45,
                                       "size": [40, 32], "id": 5}))
@@ -80,13 +92,14 @@ def test_websocket_frames_are_bcl_render(viewer):
     assert np.abs(px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
 
 
-HOSTILE = ['{"type": "set", "iso": NaN}', "[]", '{"type": "set", "size": [9999999, 2]}',
-           '{"type": "zap"}', '{"type": "set", "iso": 0.5, "evil": 1}', "x" * 100]
+HOSTILE = ['{"type": "set", "iso": NaN}', "[]", '{"type": ["set"]}', '{"type": {}}',
+           '{"type": "set", "size": [9999999, 2]}', '{"type": "zap"}',
+           '{"type": "set", "iso": 0.5, "evil": 1}', "x" * 100]
 
 
 def test_hostile_messages_are_answered_and_the_server_keeps_serving(viewer):
     async def scenario(client):
-        ws = await client.ws_connect("/ws")
+        ws = await connect(client)
         await ws.receive(timeout=10)
         for bad in HOSTILE:
             await ws.send_str(bad)
@@ -96,7 +109,7 @@ def test_hostile_messages_are_answered_and_the_server_keeps_serving(viewer):
         # a message over the size limit closes that socket only; a new one is served
         await ws.send_str(json.dumps({"type": "set", "filter": "x" * 70_000}))
         closed = await ws.receive(timeout=10)
-        other = await client.ws_connect("/ws")
+        other = await connect(client)
         await other.receive(timeout=10)
         await other.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 2}))
         later = await next_frame(other)
@@ -110,7 +123,7 @@ def test_hostile_messages_are_answered_and_the_server_keeps_serving(viewer):
 
 def test_two_tabs_keep_separate_cameras(viewer):
     async def scenario(client):
-        a, b = await client.ws_connect("/ws"), await client.ws_connect("/ws")
+        a, b = await connect(client), await connect(client)
         for ws in (a, b):
             await ws.receive(timeout=10)
         await a.send_str(json.dumps({"type": "orbit", "dx": 20, "dy": 0}))
@@ -124,9 +137,95 @@ def test_two_tabs_keep_separate_cameras(viewer):
 def test_other_sites_cannot_open_the_websocket(viewer):
     async def scenario(client):
         with pytest.raises(aiohttp.WSServerHandshakeError) as err:
-            await client.ws_connect("/ws", headers={"Origin": "http://evil.example"})
+            await connect(client, headers={"Origin": "http://evil.example"})
         return err.value.status
     assert run(viewer, scenario) == 403
+
+
+async def handshake_status(client, path, headers):
+    """The status of a WebSocket handshake on `path` with `headers` (101 where accepted)."""
+    try:
+        ws = await client.ws_connect(path, headers=headers)
+    except aiohttp.WSServerHandshakeError as err:
+        return err.status
+    await ws.close()
+    return 101
+
+
+def port_of(client):
+    return client.server.port
+
+
+def test_dns_rebinding_is_refused_on_every_route(viewer):
+    """A page of another site whose name resolves to 127.0.0.1 sends its own name as Host
+    (and as Origin on the WebSocket): refused with a line saying so, on the page, the
+    WebSocket and the static files, even with the token."""
+    async def scenario(client):
+        evil = f"evil.example:{port_of(client)}"
+        page = await client.get(f"/?token={TOKEN}", headers={"Host": evil})
+        static = await client.get("/static/page.js", headers={"Host": evil})
+        ws = await handshake_status(client, f"/ws?token={TOKEN}",
+                                    {"Host": evil, "Origin": f"http://{evil}"})
+        return page.status, await page.text(), static.status, ws
+    page, text, static, ws = run(viewer, scenario)
+    assert (page, static, ws) == (403, 403, 403)
+    assert text.startswith("bcl view: Host 'evil.example:") and text.count("\n") == 1
+    assert "open the URL bcl view printed" in text
+
+
+@pytest.mark.parametrize("origin", ["http://evil.example", "null", "https://127.0.0.1",
+                                    "http://127.0.0.1.evil.example"])
+def test_a_foreign_origin_is_refused_with_a_loopback_host(viewer, origin):
+    async def scenario(client):
+        page = await client.get(f"/?token={TOKEN}", headers={"Origin": origin})
+        return page.status, await handshake_status(client, f"/ws?token={TOKEN}",
+                                                   {"Origin": origin})
+    assert run(viewer, scenario) == (403, 403)
+
+
+@pytest.mark.parametrize("query", ["", "?token=", "?token=wrong", f"?token={TOKEN}x"])
+def test_the_page_and_websocket_need_the_token(viewer, query):
+    async def scenario(client):
+        page = await client.get(f"/{query}")
+        return (page.status, await page.text(),
+                await handshake_status(client, f"/ws{query}", {}))
+    status, text, ws = run(viewer, scenario)
+    assert (status, ws) == (403, 403)
+    assert text.startswith("bcl view: ") and text.count("\n") == 1
+    assert "token" in text and "open the URL bcl view printed" in text
+
+
+@pytest.mark.parametrize("name", ["127.0.0.1", "localhost", "LOCALHOST", "[::1]"])
+def test_loopback_names_with_the_token_are_served(viewer, name):
+    """Every loopback name, with the server's port or another (a tunnel's), and the
+    browser's Origin of that name."""
+    async def scenario(client):
+        statuses = []
+        for port in (port_of(client), 9):
+            host = f"{name}:{port}"
+            page = await client.get(f"/?token={TOKEN}", headers={"Host": host})
+            statuses += [page.status, await handshake_status(
+                client, f"/ws?token={TOKEN}", {"Host": host, "Origin": f"http://{host}"})]
+        statuses.append((await client.get("/static/viewer.js", headers={"Host": name})).status)
+        return statuses
+    assert run(viewer, scenario) == [200, 101, 200, 101, 200]
+
+
+def test_a_server_on_every_interface_knows_addresses_and_its_own_names():
+    """--host 0.0.0.0: any address literal (no DNS name can be rebound through one) and the
+    machine's names; still no other name."""
+    import socket as sockets
+
+    from aiohttp.test_utils import make_mocked_request
+
+    access = Access.for_host("0.0.0.0")
+    def refused(host):
+        return access.refusal(make_mocked_request(
+            "GET", f"/?token={access.token}", headers={"Host": host})) is not None
+    assert not any(refused(h) for h in ["192.0.2.7:8000", "[2001:db8::1]:8000",
+                                        f"{sockets.gethostname()}:8000", "localhost"])
+    assert all(refused(h) for h in ["evil.example:8000", "", "[::1:8000", "a:b:c"])
+    assert len(access.token) >= 32 and access.token != Access.for_host("0.0.0.0").token
 
 
 def test_an_unreadable_volume_fails_before_the_server_starts(tmp_path, capsys):
@@ -150,7 +249,7 @@ def test_snapshots_write_the_view_and_a_camera_that_reproduces_it(viewer, tmp_pa
     import OpenImageIO as oiio
 
     async def scenario(client):
-        ws = await client.ws_connect("/ws")
+        ws = await connect(client)
         info = json.loads((await ws.receive(timeout=10)).data)
         for msg in ({"type": "set", "size": [36, 28], "iso": 0.4}, {"type": "orbit", "dx": 14,
                     "dy": -6}, {"type": "snapshot", "id": 9}):
@@ -159,10 +258,7 @@ def test_snapshots_write_the_view_and_a_camera_that_reproduces_it(viewer, tmp_pa
             reply = await ws.receive(timeout=60)
             if reply.type == aiohttp.WSMsgType.TEXT:
                 return info, json.loads(reply.data)
-    async def main():
-        async with TestClient(TestServer(make_app(viewer, tmp_path))) as client:
-            return await scenario(client)
-    info, reply = asyncio.run(main())
+    info, reply = run(viewer, scenario, tmp_path)
     assert info["snapshots"] and reply["type"] == "snapshot" and reply["id"] == 9
     meta = json.loads(open(reply["camera"]).read())
     assert reply["image"] == str(tmp_path / "bcl-view-0001.png")
@@ -175,7 +271,7 @@ def test_snapshots_write_the_view_and_a_camera_that_reproduces_it(viewer, tmp_pa
 
 def test_snapshots_are_off_unless_a_folder_is_given(viewer):
     async def scenario(client):
-        ws = await client.ws_connect("/ws")
+        ws = await connect(client)
         info = json.loads((await ws.receive(timeout=10)).data)
         await ws.send_str('{"type": "snapshot"}')
         return info, json.loads((await ws.receive(timeout=10)).data)
@@ -185,7 +281,7 @@ def test_snapshots_are_off_unless_a_folder_is_given(viewer):
 
 def test_a_burst_ends_with_the_last_value_and_skips_stale_frames(viewer):
     async def scenario(client):
-        ws = await client.ws_connect("/ws")
+        ws = await connect(client)
         await ws.receive(timeout=10)
         await ws.send_str(json.dumps({"type": "set", "size": [64, 64]}))
         for i in range(1, 51):
@@ -201,11 +297,11 @@ def test_a_burst_ends_with_the_last_value_and_skips_stale_frames(viewer):
 
 def test_a_client_that_leaves_mid_frame_does_not_stop_the_others(viewer):
     async def scenario(client):
-        gone = await client.ws_connect("/ws")
+        gone = await connect(client)
         await gone.receive(timeout=10)
         await gone.send_str(json.dumps({"type": "set", "size": [256, 256]}))
         await gone.close()
-        ws = await client.ws_connect("/ws")
+        ws = await connect(client)
         await ws.receive(timeout=10)
         await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 4}))
         return (await next_frame(ws))[0]
@@ -221,7 +317,7 @@ def test_a_size_beyond_the_device_limits_is_an_error_and_the_tab_goes_on(viewer,
         viewer.device.limits, max_mem_alloc=16 * 2**20))
 
     async def scenario(client):
-        ws = await client.ws_connect("/ws")
+        ws = await connect(client)
         await ws.receive(timeout=10)
         await ws.send_str(json.dumps({"type": "set", "size": [1024, 1024], "id": 1}))
         refused = json.loads((await ws.receive(timeout=60)).data)
@@ -263,3 +359,69 @@ def test_bcl_files_are_told_from_scans(tmp_path):
     assert is_bcl_file(f)
     assert not is_bcl_file(tmp_path / "g.zarr") and not is_bcl_file(tmp_path / "s.npy")
     assert not is_bcl_file(tmp_path / "missing")
+
+
+# `bcl view` in a child whose open-file limit is 64: its default cap is a quarter, 16
+FD_LIMIT, CAP = 64, 16
+LIMITED = ("import resource, sys; hard = resource.getrlimit(resource.RLIMIT_NOFILE)[1]; "
+           f"resource.setrlimit(resource.RLIMIT_NOFILE, ({FD_LIMIT}, hard)); "
+           "from bcl.cli import main; sys.exit(main(sys.argv[1:]))")
+
+
+def test_connections_over_the_cap_are_refused_and_the_server_recovers(device):
+    """Under a low open-file limit: CAP clients are served, the extra ones (WebSocket and
+    page) get 503 saying why, and once the clients leave a new one is served a frame; no
+    traceback meanwhile (before the cap, accept() ran out of descriptors for everyone)."""
+    import subprocess
+    import sys
+    from urllib.parse import urlsplit, urlunsplit
+
+    proc = subprocess.Popen([sys.executable, "-c", LIMITED, "view", "--port", "0", "--device",
+                             device.name], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        url = proc.stdout.readline().split(" at ")[1].split()[0]
+        parts = urlsplit(url)
+        ws_url = urlunsplit(("ws", parts.netloc, "/ws", parts.query, ""))
+
+        async def scenario():
+            async with aiohttp.ClientSession(
+                    connector=aiohttp.TCPConnector(limit=0, force_close=True)) as http:
+                served = [await http.ws_connect(ws_url) for _ in range(CAP)]
+                infos = [json.loads((await ws.receive(timeout=20)).data)["type"]
+                         for ws in served]
+                refused = []
+                for _ in range(CAP // 2):
+                    with pytest.raises(aiohttp.WSServerHandshakeError) as err:
+                        await http.ws_connect(ws_url)
+                    refused.append(err.value.status)
+                async with http.get(url) as page:
+                    answer = page.status, await page.text()
+                for ws in served:
+                    await ws.close()
+                for _ in range(100):   # the server sees the closes within moments
+                    try:
+                        ws = await http.ws_connect(ws_url)
+                        break
+                    except aiohttp.WSServerHandshakeError:
+                        await asyncio.sleep(0.1)
+                await ws.receive(timeout=20)
+                await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 3}))
+                return infos, refused, answer, (await next_frame(ws))[0]
+        infos, refused, (status, text), header = asyncio.run(scenario())
+    finally:
+        proc.terminate()
+        _, err = proc.communicate(timeout=30)
+    assert infos == ["info"] * CAP and refused == [503] * (CAP // 2) and status == 503
+    assert text == (f"bcl view: too many connections (at most {CAP} at once, "
+                    f"--max-connections); close other tabs or try again later\n")
+    assert header["id"] == 3 and "Traceback" not in err
+
+
+def test_a_cap_beyond_half_the_open_file_limit_is_a_one_line_error(capsys):
+    from bcl.viewer.connections import open_file_limit
+
+    most = open_file_limit() // 2
+    for bad in (0, most + 1):
+        assert bcl.cli.main(["view", "--port", "0", "--max-connections", str(bad)]) == 2
+        one_line(capsys.readouterr().err, f"--max-connections must be in [1, {most}]")

@@ -4,7 +4,10 @@
 (() => {
   // Exposed for tests and the curious: the last frame's header and how many frames arrived.
   const record = (window.bclView = { frames: 0, last: null, info: null, errors: [] });
-  const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
+  // the start's token, from the URL bcl view printed, goes with the WebSocket's handshake
+  const token = new URLSearchParams(location.search).get("token") || "";
+  const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}` +
+                           `/ws?token=${encodeURIComponent(token)}`);
   ws.binaryType = "arraybuffer";
   let nextId = 1;
   const send = (message) => {
@@ -25,5 +28,10 @@
     const header = JSON.parse(new TextDecoder().decode(new Uint8Array(event.data, 4, n)));
     viewer.frame(header, new Blob([new Uint8Array(event.data, 4 + n)], { type: "image/png" }));
   };
-  ws.onclose = () => viewer.status("disconnected from the server");
+  let opened = false;
+  ws.onopen = () => { opened = true; };
+  // a refused handshake (no token, or the server at its connection cap) never opens
+  ws.onclose = () => viewer.status(opened ? "disconnected from the server" :
+    "the server refused the connection: open the URL bcl view printed (with its token), " +
+    "or close other tabs if it serves too many");
 })();
