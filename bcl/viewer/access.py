@@ -5,11 +5,15 @@ start's secret token, which stops other local users and processes, who can reach
 port too. Static assets stay public: they are the package's files and reveal nothing."""
 from __future__ import annotations
 
+import html
 import ipaddress
 import secrets
 import socket
+import tempfile
+import webbrowser
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
+from pathlib import Path
 from urllib.parse import urlsplit
 
 from aiohttp import web
@@ -89,3 +93,18 @@ def guard(access: Access) -> Callable[..., Awaitable[web.StreamResponse]]:
         return await handler(request)
     return check
 
+
+
+def open_privately(url: str) -> Path:
+    """Open `url` in the system browser through a page in a private folder (0700) that
+    forwards to it, as Jupyter does: a browser's command line, which other local users can
+    read, then holds the page's path, not the token. The folder, for the caller to remove
+    when the server stops."""
+    folder = Path(tempfile.mkdtemp(prefix="bcl-view-"))
+    page = folder / "open.html"
+    href = html.escape(url, quote=True)
+    page.write_text(f'<!doctype html><meta charset="utf-8"><meta http-equiv="refresh" '
+                    f'content="0;url={href}"><title>bcl view</title><p><a href="{href}">'
+                    f'open bcl view</a></p>\n')
+    webbrowser.open(page.as_uri())
+    return folder

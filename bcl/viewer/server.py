@@ -9,8 +9,8 @@ import contextlib
 import errno
 import ipaddress
 import os
+import shutil
 import sys
-import webbrowser
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -18,7 +18,7 @@ from pathlib import Path
 from aiohttp import WSMsgType, web
 
 from ..errors import DeviceError
-from .access import Access, guard
+from .access import Access, guard, open_privately
 from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
 from .messages import MAX_MESSAGE_BYTES, BadMessage, Message, parse
@@ -177,9 +177,16 @@ def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
               f"reach this address can view and drive the viewer; traffic is unencrypted "
               f"(http), so the network can read the token", file=sys.stderr)
 
+    opened: list[Path] = []   # the private folders of --open's forwarding pages
+
     def ready(url: str) -> None:
         print(f"bcl view: {viewer.label} on {viewer.device.name} at {url} (Ctrl-C stops)",
               flush=True)
         if open_browser:
-            webbrowser.open(url)
-    asyncio.run(_serve(viewer, host, port, ready, snapshots, max_connections or default_cap()))
+            opened.append(open_privately(url))
+    try:
+        asyncio.run(_serve(viewer, host, port, ready, snapshots,
+                           max_connections or default_cap()))
+    finally:
+        for folder in opened:
+            shutil.rmtree(folder, ignore_errors=True)

@@ -6,6 +6,7 @@ import dataclasses
 import json
 import socket
 import struct
+import time
 
 import numpy as np
 import pytest
@@ -425,3 +426,47 @@ def test_a_cap_beyond_half_the_open_file_limit_is_a_one_line_error(capsys):
     for bad in (0, most + 1):
         assert bcl.cli.main(["view", "--port", "0", "--max-connections", str(bad)]) == 2
         one_line(capsys.readouterr().err, f"--max-connections must be in [1, {most}]")
+
+
+# a stand-in browser ($BROWSER, which Python's webbrowser runs): records its arguments, and
+# the page it was given with that page's folder's mode
+RECORDER = """import json, os, sys
+from urllib.parse import unquote, urlsplit
+page = unquote(urlsplit(sys.argv[1]).path)
+json.dump({"argv": sys.argv[1:], "page": open(page).read(),
+           "mode": os.stat(os.path.dirname(page)).st_mode & 0o777, "path": page},
+          open(os.environ["RECORD"], "w"))
+"""
+
+
+def test_open_gives_the_browser_a_private_page_not_the_token(tmp_path, device):
+    """`--open`: the browser's command line (which other local users can read) holds a
+    page in a 0700 folder that forwards to the token URL; the page is gone once the server
+    stops."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from support.cli import interruptible_bcl
+
+    (tmp_path / "browser.py").write_text(RECORDER)
+    env = {**os.environ, "BROWSER": f"{sys.executable} {tmp_path / 'browser.py'} %s",
+           "RECORD": str(tmp_path / "record.json")}
+    proc = subprocess.Popen(interruptible_bcl("view", "--port", "0", "--open", "--device",
+                                              device.name),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        url = proc.stdout.readline().split(" at ")[1].split()[0]
+        for _ in range(200):   # the browser runs once the URL is printed
+            if (tmp_path / "record.json").exists() and (tmp_path / "record.json").stat().st_size:
+                break
+            time.sleep(0.05)
+        record = json.loads((tmp_path / "record.json").read_text())
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=30)
+    token = url.split("?token=")[1]
+    assert len(token) >= 32 and not any(token in arg for arg in record["argv"])
+    assert f'url={url}"' in record["page"] and record["mode"] == 0o700
+    assert not os.path.exists(record["path"])
