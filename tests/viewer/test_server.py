@@ -470,3 +470,27 @@ def test_open_gives_the_browser_a_private_page_not_the_token(tmp_path, device):
     assert len(token) >= 32 and not any(token in arg for arg in record["argv"])
     assert f'url={url}"' in record["page"] and record["mode"] == 0o700
     assert not os.path.exists(record["path"])
+
+
+def test_running_out_of_descriptors_is_one_warning_line_not_a_traceback_per_accept(capsys):
+    """A burst of failed accept()s (asyncio's context for each) prints one line; other
+    loop errors still go to asyncio's own handler."""
+    import errno
+
+    from bcl.viewer.connections import quiet_fd_exhaustion
+
+    loop = asyncio.new_event_loop()
+    seen = []
+    loop.default_exception_handler = seen.append
+    try:
+        quiet_fd_exhaustion(loop)
+        for _ in range(300):
+            loop.call_exception_handler({"message": "socket.accept() out of system resource",
+                                         "exception": OSError(errno.EMFILE, "Too many")})
+        other = {"message": "something else", "exception": RuntimeError("x")}
+        loop.call_exception_handler(other)
+    finally:
+        loop.close()
+    err = capsys.readouterr().err
+    assert err.startswith("bcl view: warning: out of file descriptors") and err.count("\n") == 1
+    assert seen == [other]
