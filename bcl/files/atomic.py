@@ -15,7 +15,11 @@ import threading
 import uuid
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+
+# how a finished temporary file takes its name: (temporary, name) -> None
+Place = Callable[[Path, Path], None]
 
 
 @contextmanager
@@ -90,10 +94,12 @@ def _fsync(path: Path) -> None:
 
 
 @contextmanager
-def atomic_file(path: str | os.PathLike) -> Iterator[Path]:
+def atomic_file(path: str | os.PathLike,
+                place: Place = os.replace) -> Iterator[Path]:
     """Yield a temporary name beside `path` with the same suffix (writers that pick the
-    format from the extension still work); on success it replaces `path`, on any error or
-    interrupt it is removed and `path` is untouched."""
+    format from the extension still work); on success `place(tmp, path)` gives it the name
+    (by default replacing `path`; `Reservation.place` fills a reserved name only), on any
+    error or interrupt it is removed and `path` is untouched."""
     path = Path(path)
     sweep_stale(path)
     tmp = _leftover(path, "partial", path.suffix)
@@ -101,17 +107,71 @@ def atomic_file(path: str | os.PathLike) -> Iterator[Path]:
         yield tmp
         _fsync(tmp)
         with deferred_interrupt():
-            os.replace(tmp, path)
+            place(tmp, path)
     finally:
         with deferred_interrupt():
             _remove(tmp)
 
 
-def write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write `text` to `path` atomically."""
-    with atomic_file(path) as tmp:
+def write_text(path: str | os.PathLike, text: str,
+               place: Place = os.replace) -> Path:
+    """Write `text` to `path` atomically (`place` as in `atomic_file`)."""
+    with atomic_file(path, place) as tmp:
         tmp.write_text(text)
     return Path(path)
+
+
+def _identity(st: os.stat_result) -> tuple[int, ...]:
+    """What tells one file from another at a name: device and inode, and (as a freed inode
+    can be given to the next file made) its size and change time."""
+    return st.st_dev, st.st_ino, st.st_size, st.st_ctime_ns
+
+
+@dataclass
+class Reservation:
+    """A name taken for a new file by creating it empty and exclusively (`reserve`): it
+    stays ours while the name holds the very file we made (`_identity`), so another
+    program's file is never filled, replaced or removed in its place."""
+
+    path: Path
+    ident: tuple[int, ...]
+
+    def ours(self) -> bool:
+        try:
+            return _identity(os.lstat(self.path)) == self.ident
+        except FileNotFoundError:
+            return False
+
+    def place(self, tmp: Path, path: Path) -> None:
+        """`atomic_file`'s last step for a reserved name: the finished `tmp` replaces the
+        placeholder, and only while the placeholder is still the one we created."""
+        if path != self.path or not self.ours():
+            raise ValueError(f"{path} was replaced by another program while bcl was writing "
+                             f"it; leaving it as it is")
+        os.replace(tmp, path)
+        self.ident = _identity(os.lstat(path))
+
+    def release(self) -> None:
+        """Remove what this reservation put at the name (the placeholder or the file that
+        filled it), nothing else."""
+        with deferred_interrupt():
+            if self.ours():
+                self.path.unlink()
+
+
+def reserve(path: str | os.PathLike) -> Reservation | None:
+    """Take `path` for a new file by creating it empty with O_CREAT | O_EXCL (no link is
+    followed: a name that exists in any form, a dangling symbolic link included, is not
+    free), or None when the name is taken. Atomic, so two processes never get one name."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+    except FileExistsError:
+        return None
+    try:
+        st = os.fstat(fd)
+    finally:
+        os.close(fd)
+    return Reservation(Path(path), _identity(st))
 
 
 @contextmanager

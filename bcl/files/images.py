@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_file
+from .atomic import Place, atomic_file
 
 FLOAT_FORMATS = {".exr", ".tif", ".tiff", ".hdr", ".pfm"}
 
@@ -43,18 +43,20 @@ def check_writable(path: str | os.PathLike) -> Path:
 ISOLATED_FORMATS = {".jpg", ".jpeg"}
 
 
-def write_image(path: str | os.PathLike, pixels: np.ndarray) -> Path:
+def write_image(path: str | os.PathLike, pixels: np.ndarray,
+                place: Place = os.replace) -> Path:
     """Write an (H, W) or (H, W, C) float image: 8-bit for formats like PNG (values clamped to
     [0, 1]), 32-bit float for EXR/TIFF. Atomic (a temporary name, checked, then renamed), so
     an existing file is replaced whole or not at all. The result is checked (the writer's own
     status, then a full read-back of the written file) before it takes the name; any failure,
-    a full disk included, is a ValueError and leaves nothing behind."""
+    a full disk included, is a ValueError and leaves nothing behind. `place` gives the
+    finished file its name (`atomic_file`)."""
     path = check_writable(path)
     px = np.ascontiguousarray(pixels, dtype=np.float32)
     if px.ndim == 2:
         px = px[..., None]
     is_float = path.suffix.lower() in FLOAT_FORMATS
-    with atomic_file(path) as tmp:
+    with atomic_file(path, place) as tmp:
         if path.suffix.lower() in ISOLATED_FORMATS:
             _encode_in_child(tmp, px, is_float, path)
         else:

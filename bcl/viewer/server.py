@@ -21,7 +21,7 @@ from aiohttp import WSMsgType, web
 from ..errors import DeviceError
 from .core import Session, Viewer
 from .messages import MAX_MESSAGE_BYTES, BadMessage, Message, parse
-from .snapshot import next_name, write_snapshot
+from .snapshot import snapshot_into
 
 STATIC = Path(__file__).with_name("static")
 VIEWER = web.AppKey("viewer", Viewer)
@@ -73,7 +73,7 @@ async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Applic
     state, loop = session.state, asyncio.get_running_loop()
     try:
         image, meta = await loop.run_in_executor(
-            app[POOL], lambda: write_snapshot(app[VIEWER], state, next_name(folder)))
+            app[POOL], lambda: snapshot_into(app[VIEWER], state, folder))
     except (ValueError, OSError, DeviceError) as exc:
         raise BadMessage(f"snapshot failed: {exc}") from None
     await ws.send_json({"type": "snapshot", "id": msg.id, "image": str(image),

@@ -3,12 +3,15 @@
 the reader `bcl render --camera FILE.json` replays it with."""
 from __future__ import annotations
 
+import itertools
 import json
 import os
 from pathlib import Path
 from typing import Any
 
-from ..files.atomic import write_text
+import numpy as np
+
+from ..files.atomic import Reservation, reserve, write_text
 from ..files.images import write_image
 from ..rendering.camera import Camera
 from ..rendering.modes import MODES
@@ -44,24 +47,52 @@ def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
 
 def write_snapshot(viewer: Viewer, state: ViewState,
                    path: str | os.PathLike) -> tuple[Path, Path]:
-    """Render `state` at full size and write PATH (an image; .png) and PATH's .json. The
+    """Render `state` at full size and write PATH (an image; .png) and PATH's .json, each
+    atomically (an existing file at either name is replaced: the caller named it). The
     side-by-side panes are not part of it: a snapshot is the single view of `state.filter`."""
     path = Path(path)
+    rgba, text = _render(viewer, state)
+    return write_image(path, rgba), write_text(path.with_suffix(".json"), text)
+
+
+def snapshot_into(viewer: Viewer, state: ViewState, folder: str | os.PathLike,
+                  stem: str = "bcl-view") -> tuple[Path, Path]:
+    """A snapshot (`write_snapshot`) under the first free pair of names FOLDER/STEM-NNNN.png
+    and .json, picked by the server, never the client. Both names are reserved before
+    anything is written (`reserve_pair`), so an existing file or link of either name, or
+    another server writing into the same folder, is never replaced; each file then fills its
+    reserved name atomically, and a pair that cannot be completed is removed."""
+    rgba, text = _render(viewer, state)
+    image, meta = reserve_pair(Path(folder), stem)
+    try:
+        write_image(image.path, rgba, place=image.place)
+        write_text(meta.path, text, place=meta.place)
+    except BaseException:
+        image.release()
+        meta.release()
+        raise
+    return image.path, meta.path
+
+
+def reserve_pair(folder: Path, stem: str = "bcl-view") -> tuple[Reservation, Reservation]:
+    """Reservations (`atomic.reserve`) of FOLDER/STEM-NNNN.png and .json for the first NNNN
+    where both names are free: a number either of whose names exists in any form (a file,
+    a folder, a dangling link) is skipped."""
+    for n in itertools.count(1):
+        image = reserve(folder / f"{stem}-{n:04d}.png")
+        meta = image and reserve(folder / f"{stem}-{n:04d}.json")
+        if meta is not None:
+            return image, meta
+        if image is not None:
+            image.release()
+    raise AssertionError("itertools.count never ends")
+
+
+def _render(viewer: Viewer, state: ViewState) -> tuple[np.ndarray, str]:
+    """The snapshot's pixels at full size and its camera file's text."""
     with viewer.lock:
         rgba = viewer.frame(state, state.size)
-    image = write_image(path, rgba)
-    meta = write_text(path.with_suffix(".json"),
-                      json.dumps(camera_json(state, viewer), indent=2) + "\n")
-    return image, meta
-
-
-def next_name(folder: str | os.PathLike, stem: str = "bcl-view") -> Path:
-    """The first free FOLDER/bcl-view-NNNN.png: names the server picks, never the client."""
-    folder = Path(folder)
-    n = 1
-    while (folder / f"{stem}-{n:04d}.png").exists():
-        n += 1
-    return folder / f"{stem}-{n:04d}.png"
+    return rgba, json.dumps(camera_json(state, viewer), indent=2) + "\n"
 
 
 def read_camera(path: str | os.PathLike) -> dict[str, Any]:
