@@ -121,16 +121,16 @@ def write_text(path: str | os.PathLike, text: str,
     return Path(path)
 
 
-def _identity(st: os.stat_result) -> tuple[int, ...]:
-    """What tells one file from another at a name: device and inode, and (as a freed inode
-    can be given to the next file made) its size and change time."""
+def identity(st: os.stat_result) -> tuple[int, ...]:
+    """What tells one file or folder from another at a name: device and inode, and (as a
+    freed inode can be given to the next file made) its size and change time."""
     return st.st_dev, st.st_ino, st.st_size, st.st_ctime_ns
 
 
 @dataclass
 class Reservation:
     """A name taken for a new file by creating it empty and exclusively (`reserve`): it
-    stays ours while the name holds the very file we made (`_identity`), so another
+    stays ours while the name holds the very file we made (`identity`), so another
     program's file is never filled, replaced or removed in its place."""
 
     path: Path
@@ -138,7 +138,7 @@ class Reservation:
 
     def ours(self) -> bool:
         try:
-            return _identity(os.lstat(self.path)) == self.ident
+            return identity(os.lstat(self.path)) == self.ident
         except FileNotFoundError:
             return False
 
@@ -149,7 +149,7 @@ class Reservation:
             raise ValueError(f"{path} was replaced by another program while bcl was writing "
                              f"it; leaving it as it is")
         os.replace(tmp, path)
-        self.ident = _identity(os.lstat(path))
+        self.ident = identity(os.lstat(path))
 
     def release(self) -> None:
         """Remove what this reservation put at the name (the placeholder or the file that
@@ -171,7 +171,7 @@ def reserve(path: str | os.PathLike) -> Reservation | None:
         st = os.fstat(fd)
     finally:
         os.close(fd)
-    return Reservation(Path(path), _identity(st))
+    return Reservation(Path(path), identity(st))
 
 
 @contextmanager

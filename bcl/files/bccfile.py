@@ -4,7 +4,8 @@ Layout of `volume.bcc.zarr/` (version 2; docs/conversion.md has both versions):
 - group attribute `bcl`: {"format": "bcl-volume", "version": 2, "lattice": "bcc" | "cc",
   "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "unit": ... or null,
   "dtype": "float32", "convention": ..., "source": {...}, "signal": {...} or null,
-  "content", "coefficients_for", "checksums", where the scan's orientation is known "space":
+  "content", "coefficients_for", "checksums", "generation" (random, new at every write),
+  where the scan's orientation is known "space":
   "LPS" | "RAS" | "unknown" and "direction": [[...], [...], [...]] (the original direction
   matrix, rows; already applied to the arrays), and whatever keys later bcl versions add};
 - groups `a` (and `b` for a BCC volume), each an OME-NGFF 0.5 image (`ngff.py`) whose
@@ -23,7 +24,8 @@ Integrity (docs/reliability.md): bcl writes every chunk, including chunks that a
 `open_file` checks the attribute against the arrays (lattice, shape, dtype, chunking, each
 level's) and, in version 2, against each NGFF image's scale and translation per level;
 `load` also checks that every chunk file exists, that every chunk decodes, and the
-checksums where recorded, and names what is wrong in one ValueError.
+checksums where recorded, and names what is wrong in one ValueError; a file replaced while
+`load` reads it (a new folder renamed onto its name) is read again (`reread_if_replaced`).
 """
 from __future__ import annotations
 
@@ -32,8 +34,10 @@ import json
 import math
 import os
 import re
+import time
+import uuid
 import zlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,7 +47,7 @@ import numpy as np
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
 from . import ngff
-from .atomic import atomic_directory, deferred_interrupt
+from .atomic import atomic_directory, deferred_interrupt, identity
 from .orientation import SPACES, as_rows
 
 FORMAT = "bcl-volume"
@@ -220,10 +224,12 @@ def create_file(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHU
     """A new version-2 file at tmp: (the root group, per level {name: its empty float32
     array}), one NGFF image group per sub-lattice placed from attrs, level 0's arrays of
     attrs["shape"] (with attrs["levels"] > 1 also the coarser levels'), chunked in cubes of
-    `chunk`."""
+    `chunk`. `attrs` gets a fresh random `generation`, which names this write of the file
+    (`reread_if_replaced`): a caller that writes `attrs` again later keeps it."""
     import zarr
     from zarr.codecs import BloscCodec
 
+    attrs["generation"] = uuid.uuid4().hex
     levels: list[dict[str, Any]] = [{} for _ in range(attrs.get("levels", 1))]
     with deferred_interrupt():
         group = zarr.open_group(str(tmp), mode="w-")
@@ -556,11 +562,61 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
                                f"recorded when it was written")
 
 
+REREADS = 5   # reads of a file that is replaced while being read, before giving up
+
+
+def _folder_identity(path: str | os.PathLike) -> tuple[int, ...] | None:
+    try:
+        return identity(os.stat(path))
+    except OSError:
+        return None          # nothing holds the name: a writer is between its two renames
+
+
+def _generation_now(path: str | os.PathLike) -> object:
+    """The generation recorded in the root zarr.json at `path` now (None in files from an
+    older bcl); a fresh object, equal to nothing, where it cannot be read."""
+    try:
+        meta = json.loads((Path(path) / "zarr.json").read_text())
+        return meta["attributes"]["bcl"].get("generation")
+    except (OSError, ValueError, RecursionError, LookupError, TypeError, AttributeError):
+        return object()
+
+
+def reread_if_replaced(path: str | os.PathLike, read: Callable[[], tuple[Any, object]]) -> Any:
+    """The result of `read()` (which returns it with the generation of the file it opened),
+    read again when the file at `path` was replaced meanwhile: a writer (`--force`,
+    `upgrade`) swaps a complete new folder onto the name, so one that opened the old
+    file's metadata would read the new file's chunks by path. A replacement shows as a
+    different folder at `path` (device, inode, change time) or a different generation in
+    its zarr.json than at the start. An error from a read during which nothing was replaced
+    stands: a damaged file stays damaged."""
+    for attempt in range(1, REREADS + 1):
+        before = _folder_identity(path)
+        try:
+            result, generation = read()
+        except ValueError:
+            if attempt == REREADS or _folder_identity(path) == before:
+                raise
+        else:
+            if _folder_identity(path) == before and _generation_now(path) == generation:
+                return result
+        time.sleep(0.005 * attempt)      # let the writer finish its swap
+    raise ValueError(f"{path} was replaced {REREADS} times while it was being read; read it "
+                     f"again once its writer has finished")
+
+
 def load(path: str | os.PathLike, level: int = 0) -> Volume:
     """Read a volume file (either version) written by `save`, `bcl convert` or `bcl upgrade`
     into memory, after checking it (module docstring): a damaged file is one ValueError
     naming what is wrong. `level` k > 0 reads that level of the file's pyramid: a BCC volume
-    at 2^k times the spacing, without the analytic signal (it holds a filtered one)."""
+    at 2^k times the spacing, without the analytic signal (it holds a filtered one). A file
+    replaced while it is read is read again (`reread_if_replaced`): the volume is the old
+    file's or the new one's, never a mix."""
+    return reread_if_replaced(path, lambda: _read_volume(path, level))
+
+
+def _read_volume(path: str | os.PathLike, level: int) -> tuple[Volume, object]:
+    """`load` once: (the volume, the generation of the file it read)."""
     from ..conversion.pipeline import available_memory
 
     f = open_file(path)
@@ -592,4 +648,4 @@ def load(path: str | os.PathLike, level: int = 0) -> Volume:
     vol.space = attrs.get("space")
     if attrs.get("direction") is not None:
         vol.direction = tuple(tuple(float(x) for x in row) for row in attrs["direction"])
-    return vol
+    return vol, attrs.get("generation")

@@ -106,6 +106,7 @@ def test_upgrade_rewrites_in_place_keeping_samples_and_every_root_key(tmp_path, 
     assert bcl.cli.main(["upgrade", str(f)]) == 0
     assert capsys.readouterr().out.strip() == f"upgraded {f} to version 2"
     after = attributes(f)["bcl"]
+    assert len(after.pop("generation")) == 32 and "generation" not in before   # a new write
     assert after == {**before, "version": 2}            # every key kept, unknown ones too
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.bcc.zarr"]   # no leftovers
     assert zarr.open_group(str(f), mode="r")["a/0"].chunks == (3, 3, 3)
