@@ -62,6 +62,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..files.images import check_writable, labelled_sheet, write_image
+    from ..files.outputs import check_distinct
     from ..filters.registry import filters_for
     from ..lattice import datasets
     from ..rendering.camera import Camera
@@ -71,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--depth {args.depth}: a depth map is float (distances, inf on a "
                          f"miss), which an 8-bit format would clip; give a "
                          f"{', '.join(FLOAT_FORMATS)} file")
+    check_distinct({"--out": args.out, "--depth": args.depth})
     for path in (args.out, args.depth):
         if path:
             check_writable(path)

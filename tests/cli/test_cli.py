@@ -40,6 +40,39 @@ def test_console_script_installed():
     assert "demo" in out and "info" in out
 
 
+def _same_file_outputs(folder: Path, how: str) -> tuple[Path, Path]:
+    """--out and --depth that name one file in `folder`, spelt `how`."""
+    out = folder / "same.exr"
+    if how == "same name":
+        return out, out
+    if how == "dotted path":
+        (folder / "sub").mkdir()
+        return out, folder / "sub" / ".." / "." / "same.exr"
+    if how == "link to a file not yet written":
+        (folder / "link.exr").symlink_to("same.exr")
+        return out, folder / "link.exr"
+    out.write_bytes(b"an existing frame")            # "hard link": needs the file to exist
+    (folder / "hard.exr").hardlink_to(out)
+    return out, folder / "hard.exr"
+
+
+@pytest.mark.parametrize("how", ["same name", "dotted path", "link to a file not yet written",
+                                 "hard link"])
+def test_render_refuses_out_and_depth_that_name_one_file(tmp_path, capsys, how):
+    from support.cli import one_line
+
+    out, depth = _same_file_outputs(tmp_path, how)
+    before = {p: (p.is_symlink(), p.read_bytes() if p.is_file() else None)
+              for p in tmp_path.rglob("*")}
+    assert bcl.cli.main(["render", "--size", "40x30", "--out", str(out), "--depth",
+                         str(depth)]) == 2
+    captured = capsys.readouterr()
+    one_line(captured.err, "name the same file")
+    assert "--out" in captured.err and "--depth" in captured.err and "wrote" not in captured.out
+    assert {p: (p.is_symlink(), p.read_bytes() if p.is_file() else None)
+            for p in tmp_path.rglob("*")} == before
+
+
 def test_render_writes_png_and_exr_depth(tmp_path, capsys):
     from bcl.files.images import read_image
 
