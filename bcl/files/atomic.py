@@ -4,6 +4,8 @@ output: interrupts are held back while bytes are being handed to a writer (so no
 still in flight when the partial output is removed) and while names are being swapped.
 A run killed outright (SIGKILL, power loss) can leave a hidden `.NAME.partial-PID-XXXXXXXX`
 beside the output; the next write of the same output removes it once process PID is gone.
+Names bcl picks itself are first reserved (`reserve`: an exclusive create, no link
+followed) and then filled the same way, so they never replace anything already there.
 """
 from __future__ import annotations
 

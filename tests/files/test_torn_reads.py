@@ -63,9 +63,16 @@ def test_a_damaged_file_is_still_damaged_not_reread_forever(tmp_path, monkeypatc
 
 
 def test_each_write_has_its_own_generation(tmp_path):
+    from bcl.conversion.pipeline import convert
+
     vol = two_volumes()[0]
     path = bcl.save(vol, tmp_path / "v.bcc.zarr")
-    first = bccfile.open_file(path).attrs["generation"]
+    np.save(tmp_path / "scan.npy", vol.a)
+    generations = [bccfile.open_file(path).attrs["generation"]]
     bcl.save(vol, path, force=True)
-    second = bccfile.open_file(path).attrs["generation"]
-    assert isinstance(first, str) and len(first) == 32 and first != second
+    generations.append(bccfile.open_file(path).attrs["generation"])
+    for out_of_core in (False, True):         # the two paths of bcl convert --force
+        convert(tmp_path / "scan.npy", path, out_of_core=out_of_core, force=True)
+        generations.append(bccfile.open_file(path).attrs["generation"])
+    assert all(isinstance(g, str) and len(g) == 32 for g in generations)
+    assert len(set(generations)) == len(generations), generations
