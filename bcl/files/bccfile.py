@@ -588,13 +588,14 @@ def reread_if_replaced(path: str | os.PathLike, read: Callable[[], tuple[Any, ob
     `upgrade`) swaps a complete new folder onto the name, so one that opened the old
     file's metadata would read the new file's chunks by path. A replacement shows as a
     different folder at `path` (device, inode, change time) or a different generation in
-    its zarr.json than at the start. An error from a read during which nothing was replaced
+    its zarr.json than at the start; the read may then also have failed on a chunk folder the
+    swap took away (an OSError). An error from a read during which nothing was replaced
     stands: a damaged file stays damaged."""
     for attempt in range(1, REREADS + 1):
         before = _folder_identity(path)
         try:
             result, generation = read()
-        except ValueError:
+        except (ValueError, OSError):
             if attempt == REREADS or _folder_identity(path) == before:
                 raise
         else:

@@ -22,15 +22,12 @@ from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
 from support.cli import one_line  # noqa: E402
 from support.png import decode_png  # noqa: E402
+from support.viewer_access import ACCESS, TOKEN, connect  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def viewer():
     return Viewer(bcl.datasets.marschner_lobb(16), label="ML 16")
-
-
-TOKEN = "test-token"
-ACCESS = Access.for_host("127.0.0.1", token=TOKEN)
 
 
 def run(viewer, scenario, snapshots=None):
@@ -40,11 +37,6 @@ def run(viewer, scenario, snapshots=None):
         async with TestClient(TestServer(make_app(viewer, snapshots, ACCESS))) as client:
             return await scenario(client)
     return asyncio.run(main())
-
-
-def connect(client, **kwargs):
-    """The WebSocket, with the token, as the page opens it."""
-    return client.ws_connect(f"/ws?token={TOKEN}", **kwargs)
 
 
 async def next_frame(ws, timeout=60):

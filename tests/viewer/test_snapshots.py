@@ -15,6 +15,7 @@ from aiohttp.test_utils import TestClient, TestServer  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
 from support.png import decode_png  # noqa: E402
+from support.viewer_access import ACCESS, connect  # noqa: E402
 
 SIZE = [20, 16]
 
@@ -30,7 +31,7 @@ def viewer():
 
 async def _take(client, count: int) -> list[dict]:
     """`count` snapshots over one WebSocket of `client`: the server's replies."""
-    ws = await client.ws_connect("/ws")
+    ws = await connect(client)
     await ws.receive(timeout=10)
     await ws.send_str(json.dumps({"type": "set", "size": SIZE}))
     for i in range(count):
@@ -49,7 +50,7 @@ async def _take(client, count: int) -> list[dict]:
 def snapshots(viewers, folder, count: int = 1) -> list[dict]:
     """`count` snapshots from each of one server per viewer, all on `folder`, at once."""
     async def main():
-        clients = [TestClient(TestServer(make_app(v, folder))) for v in viewers]
+        clients = [TestClient(TestServer(make_app(v, folder, ACCESS))) for v in viewers]
         for c in clients:
             await c.start_server()
         try:
