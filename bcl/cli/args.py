@@ -2,7 +2,24 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
+
+_NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+# a value that starts with '-' yet is numbers, not an option: -500, -1e3, -600,1600 (a pair),
+# -600:0,300:0.8 (control points), -10x-20x5 (a triple)
+NEGATIVE_NUMBERS = re.compile(rf"^-{_NUMBER}([,:x][-+]?{_NUMBER})*$")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, but a value such as `-600,1600` or `-600:0,300:0.8` is a value: plain
+    argparse takes only `-600` or `-0.5` for a negative number and anything else starting
+    with '-' for an option ("expected one argument"). Subparsers inherit the class."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBERS
+
 
 
 def size(text: str) -> tuple[int, int]:

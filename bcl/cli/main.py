@@ -9,12 +9,13 @@ import warnings
 
 from ..errors import DeviceError
 from . import convert, demo, info, render, report, upgrade, view
+from .args import Parser
 
 COMMANDS = (info, report, demo, render, convert, upgrade, view)
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="bcl", description="BCC-lattice volume reconstruction in OpenCL"
     )
     sub = p.add_subparsers(dest="command", required=True)
