@@ -85,19 +85,25 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mode", choices=list(MODES), default=None,
                         help="iso: first-hit surface (default); dvr: direct volume rendering; "
                              "mip: maximum intensity projection")
-    parser.add_argument("--iso", type=float, default=None, help="iso-value (mode iso; 0.5)")
+    parser.add_argument("--iso", type=float, default=None,
+                        help="iso-value (mode iso; default: from the data's histogram, printed; "
+                             "0.5 on Marschner-Lobb)")
     parser.add_argument("--tf", default=None,
-                        help="transfer function (modes dvr, mip): a matplotlib colormap name "
-                             "(dvr default: gray) or a JSON file (docs/rendering.md)")
+                        help="transfer function (modes dvr, mip): a preset (ct bone, ct skin, "
+                             "ct soft tissue, ct lung, ct vessels in HU; gray ramp, bone ramp, "
+                             "viridis band, hot linear in percentiles), a matplotlib colormap "
+                             "name or a JSON file (dvr default: ct bone on a CT, else gray "
+                             "ramp; docs/rendering.md)")
     parser.add_argument("--opacity", type=control_points, default=None,
                         help="opacity control points VALUE:OPACITY,... in data units for a "
-                             "colormap --tf (default: 0 at the middle of the data range, 0.5 at "
-                             "its maximum)")
+                             "colormap --tf (default: gray ramp's, 0 at the middle of the "
+                             "0.5..99.5th percentiles, 0.5 at the 99.5th)")
     parser.add_argument("--tf-range", type=pair, default=None,
                         help="LO,HI: the value range a colormap --tf spans (default: that of "
                              "the opacity points)")
     parser.add_argument("--window", type=pair, default=None,
-                        help="LEVEL,WIDTH: the grey window of mode mip (default: the data range)")
+                        help="LEVEL,WIDTH: the grey window of mode mip (default: the 0.5th to "
+                             "99.5th percentile of the data)")
     parser.add_argument("--shade", action="store_true",
                         help="mode dvr: Blinn-Phong shading with the filter's gradient")
     parser.add_argument("--preintegrated", action="store_true",
@@ -108,6 +114,14 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
 def mode_settings(args: argparse.Namespace, volume) -> dict:
     """The frame settings --mode and its options ask for (Renderer.frame keywords); settings
     of another mode are an error."""
+    from ..rendering.presets import (
+        default_name,
+        default_opacity,
+        is_colormap,
+        is_preset,
+        preset_tf,
+        unknown,
+    )
     from ..rendering.shading import Shading
     from ..rendering.transfer import TransferFunction
 
@@ -124,13 +138,13 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
         raise ValueError(f"{', '.join(wrong)} do{'es' if len(wrong) == 1 else ''} not apply "
                          f"to --mode {mode}")
     if mode == "iso":
-        return dict(iso=0.5 if args.iso is None else args.iso)
+        return dict(iso=volume.statistics.iso if args.iso is None else args.iso)
     settings: dict = {}
     if mode == "dvr" and args.shade:
         settings["shading"] = Shading()
     if args.preintegrated:
         settings["preintegrated"] = True
-    name = args.tf or ("gray" if mode == "dvr" else None)
+    name = args.tf or (default_name(volume.modality) if mode == "dvr" else None)
     if name is None:
         if args.opacity is not None or args.tf_range is not None:
             raise ValueError("--opacity and --tf-range shape a colormap --tf; name one")
@@ -141,8 +155,15 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
             raise ValueError("--opacity and --tf-range go with a colormap name, not a file")
         settings["tf"] = TransferFunction.load(name)
         return settings
-    lo, hi = volume.value_range
-    points = args.opacity or [((lo + hi) / 2, 0.0), (hi, 0.5)]
+    if is_preset(name):
+        if args.opacity is not None or args.tf_range is not None:
+            raise ValueError(f"--opacity and --tf-range go with a colormap name, not the "
+                             f"preset {name!r} (it sets both)")
+        settings["tf"] = preset_tf(name, volume.statistics, volume.modality)
+        return settings
+    if not is_colormap(name):
+        raise unknown(name)
+    points = args.opacity or default_opacity(volume.statistics)
     settings["tf"] = TransferFunction.from_colormap(name, points, args.tf_range)
     return settings
 

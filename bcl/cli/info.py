@@ -44,6 +44,12 @@ def describe_file(path: str, check: bool) -> int:
     print(f"  content             {content}")
     if a.get("space"):
         print(f"  scanner space       {a['space']}")
+    print(f"  modality            {a.get('modality') or 'unknown (bcl convert --modality)'}")
+    stats, said = stored_statistics(f)
+    lo, hi = stats.value_range
+    print(f"  values of a         {lo:.6g} .. {hi:.6g}; 0.5th / 99.5th percentile "
+          f"{stats.low:.6g} / {stats.high:.6g}{said}")
+    print(f"  default iso         {stats.iso:.6g} ({stats.iso_method})")
     for k, level in enumerate(f.levels if len(f.levels) > 1 else ()):   # a pyramid
         shape = next(iter(level.values())).shape
         spacing = ", ".join(f"{h:g}" for h in level_spacing(a["spacing"], k))
@@ -68,6 +74,16 @@ def describe_file(path: str, check: bool) -> int:
         print(f"  checksums           {len(sums)} recorded (bcl info FILE --check verifies "
               f"them)")
     return 0
+
+
+def stored_statistics(f) -> tuple:
+    """(the file's statistics of `a`, a note where they were computed now, not stored)."""
+    from ..lattice.statistics import KNOWN_ISO, Statistics, compute
+
+    if "statistics" in f.attrs:
+        return Statistics.from_json(f.attrs["statistics"]), ""
+    known = KNOWN_ISO if f.attrs.get("signal") else None
+    return compute(f.arrays["a"], known), " (not stored: computed now, as bcl.load does)"
 
 
 def list_devices() -> int:

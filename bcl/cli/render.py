@@ -94,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
                                                                    args.distance, fov)
         kw = dict(camera=camera, size=args.size or (512, 512), step=args.step,
                   refine=not args.no_refine, **shared.mode_settings(args, volume))
+        for line in _defaults_used(args, volume, kw):
+            print(line)
     else:
         args.filter, args.mode = replay.get("filter"), replay["mode"]
         kw = dict(camera=replay["camera"], size=replay.get("size", (512, 512)),
@@ -119,6 +121,24 @@ def run(args: argparse.Namespace) -> int:
         write_image(args.depth, depth)
         print(f"wrote {args.depth}")
     return 0
+
+
+def _defaults_used(args: argparse.Namespace, volume, kw: dict) -> list[str]:
+    """What the data chose where a setting was left out (docs/rendering.md, "Defaults")."""
+    from ..rendering.presets import default_name
+
+    stats = volume.statistics
+    how = {"otsu": "Otsu's threshold of the data", "signal": "the test signal's own"}
+    if args.mode == "iso" and args.iso is None:
+        return [f"iso {kw['iso']:.6g} ({how.get(stats.iso_method, stats.iso_method)}; "
+                f"--iso sets it)"]
+    if args.mode == "dvr" and args.tf is None:
+        return [f"transfer function preset {default_name(volume.modality)!r} (--tf sets it)"]
+    if args.mode == "mip" and args.tf is None and args.window is None:
+        level, width = stats.window
+        return [f"window {level:.6g},{width:.6g} (the data's 0.5th to 99.5th percentile; "
+                f"--window sets it)"]
+    return []
 
 
 def _replay(args: argparse.Namespace) -> dict:

@@ -11,8 +11,17 @@ from typing import Any
 import numpy as np
 
 from ..files.atomic import atomic_directory, deferred_interrupt
-from ..files.bccfile import check_output, check_replaceable, checksum, create_file, describe, save
+from ..files.bccfile import (
+    check_modality,
+    check_output,
+    check_replaceable,
+    checksum,
+    create_file,
+    describe,
+    save,
+)
 from ..files.readers import Scan, read_scan
+from ..lattice.statistics import compute
 from ..lattice.volume import BCCVolume, CCVolume, owned
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
 from .pyramid import check_levels
@@ -89,7 +98,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             client: Any = None, force: bool = False, progress: bool = False,
             source: dict | None = None, prefilter: str | None = None,
             prefilter_method: str = "interpolating", series: str | None = None,
-            levels: int = 1) -> Path:
+            levels: int = 1, modality: str | None = None) -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
@@ -100,7 +109,9 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     such in the file. `series` picks one SeriesInstanceUID of a DICOM folder holding several.
     A scan's scanner space and direction matrix (NRRD, NIfTI, DICOM) go into the file.
     `levels` > 1 adds a BCC-aware pyramid of that many levels (in memory, with `boundary`:
-    bcl.conversion.pyramid)."""
+    bcl.conversion.pyramid). `modality` ("ct", "mr", "other") overrides what the scan says
+    (DICOM's Modality); the file records it, with the statistics of the scan's values that
+    defaults come from (bcl.lattice.statistics)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
     check_levels(levels)
@@ -117,8 +128,11 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             raise ValueError("--prefilter runs in memory; it cannot be combined with "
                              "--out-of-core (convert first, then prefilter a smaller volume)")
     check_boundary(boundary)
+    if modality is not None:
+        check_modality(modality)
     out = check_output(output, force, inputs=(input,))
     scan = read_scan(input, shape, dtype, endian, offset, series)
+    scan.modality = modality or scan.modality
     if spacing is not None:
         scan.spacing = tuple(float(v) for v in spacing)
     if origin is not None:
@@ -146,7 +160,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     if dask_mode:
         from .outofcore import upsample_into
         attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source,
-                         unit=scan.unit, space=scan.space, direction=scan.direction)
+                         unit=scan.unit, space=scan.space, direction=scan.direction,
+                         statistics=compute(scan.data), modality=scan.modality)
         with atomic_directory(out, check_replaceable if force else None) as tmp:
             group, (arrays,) = create_file(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, arrays["a"], arrays["b"], tmp, boundary, chunk, client,
@@ -160,8 +175,10 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     vol = bcc_in_memory(scan, method, boundary, progress)
     if prefilter is not None:
         from ..filters.prefilter import prefilter as make_coefficients
+        samples = vol
         vol = make_coefficients(vol, prefilter, prefilter_method)
         vol.space, vol.direction = scan.space, scan.direction
+        vol.modality, vol.statistics = samples.modality, samples.statistics   # of the samples
         source = {**source, "prefilter": {"filter": vol.coefficients_for,
                                           "method": prefilter_method}}
     return save(vol, out, source=source, force=force, unit=scan.unit, levels=levels,
@@ -177,7 +194,7 @@ def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool) -> BCC
         vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
     else:
         vol = resample_cc_to_bcc(cc, boundary=boundary)
-    vol.space, vol.direction = scan.space, scan.direction
+    vol.space, vol.direction, vol.modality = scan.space, scan.direction, scan.modality
     return vol
 
 

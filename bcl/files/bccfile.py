@@ -4,7 +4,9 @@ Layout of `volume.bcc.zarr/` (version 2; docs/conversion.md has both versions):
 - group attribute `bcl`: {"format": "bcl-volume", "version": 2, "lattice": "bcc" | "cc",
   "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "unit": ... or null,
   "dtype": "float32", "convention": ..., "source": {...}, "signal": {...} or null,
-  "content", "coefficients_for", "checksums", where the scan's orientation is known "space":
+  "content", "coefficients_for", "checksums", "statistics" (value range, percentiles and
+  default iso of `a`, bcl.lattice.statistics; optional, computed on load where absent),
+  "modality" ("ct", "mr", "other"; optional), where the scan's orientation is known "space":
   "LPS" | "RAS" | "unknown" and "direction": [[...], [...], [...]] (the original direction
   matrix, rows; already applied to the arrays), and whatever keys later bcl versions add};
 - groups `a` (and `b` for a BCC volume), each an OME-NGFF 0.5 image (`ngff.py`) whose
@@ -41,7 +43,8 @@ from typing import Any
 import numpy as np
 
 from ..lattice.signals import MarschnerLobb
-from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
+from ..lattice.statistics import Statistics
+from ..lattice.volume import MODALITIES, BCCVolume, CCVolume, Volume, owned
 from . import ngff
 from .atomic import atomic_directory, deferred_interrupt
 from .orientation import SPACES, as_rows
@@ -98,13 +101,14 @@ def sublattice_origin(name: str, spacing: Sequence[float], origin: Sequence[floa
 def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
              signal: Any = None, coefficients_for: str | None = None,
              unit: str | None = None, space: str | None = None,
-             direction: Any = None) -> dict:
+             direction: Any = None, statistics: Statistics | None = None,
+             modality: str | None = None) -> dict:
     """The `bcl` attribute of a volume file. `content` says whether the arrays hold samples
     or the coefficients of one filter (`coefficients_for`, a spec such as 'cwb-cubic:lam=0.25'),
     which every reader must honour. `unit` is the length unit of spacing and origin (a
     UDUNITS-2 name such as "millimeter", as NGFF axes use), or None where unknown. `space`
     and `direction` (the scan's orientation, already applied to the arrays) are written only
-    when known."""
+    when known, as are `statistics` (of `a`) and `modality`."""
     sig = None
     if isinstance(signal, MarschnerLobb):
         sig = {"name": "marschner_lobb", "fm": signal.fm, "alpha": signal.alpha}
@@ -116,7 +120,16 @@ def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
             "content": "coefficients" if coefficients_for else "samples",
             "coefficients_for": coefficients_for,
             **({"space": space} if space is not None else {}),
-            **({"direction": as_rows(direction)} if direction is not None else {})}
+            **({"direction": as_rows(direction)} if direction is not None else {}),
+            **({"statistics": statistics.to_json()} if statistics is not None else {}),
+            **({"modality": check_modality(modality)} if modality is not None else {})}
+
+
+def check_modality(modality: str) -> str:
+    """`modality` if it is one of MODALITIES, else a clear error."""
+    if modality not in MODALITIES:
+        raise ValueError(f"modality {modality!r} is not one of {', '.join(MODALITIES)}")
+    return modality
 
 
 def check_output(path: str | os.PathLike, force: bool = False,
@@ -261,7 +274,7 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
     volumes = pyramid(volume, levels, boundary) if levels > 1 else [volume]
     attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source,
                      volume.signal, volume.coefficients_for, unit, volume.space,
-                     volume.direction)
+                     volume.direction, volume.statistics, volume.modality)
     if levels > 1:
         attrs["levels"] = levels
         attrs["pyramid"] = {"method": "bcc-fourier-halving", "boundary": boundary}
@@ -372,6 +385,14 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
     if not isinstance(attrs.get("source", {}), dict):
         raise _damaged(p, f"source {attrs.get('source')!r} in its bcl attribute (need an "
                           f"object of provenance fields)")
+    if "modality" in attrs and attrs["modality"] not in MODALITIES:
+        raise _damaged(p, f"modality {attrs['modality']!r} in its bcl attribute (need one of "
+                          f"{', '.join(MODALITIES)})")
+    if "statistics" in attrs:
+        try:
+            Statistics.from_json(attrs["statistics"])
+        except ValueError as exc:
+            raise _damaged(p, f"{exc} in its bcl attribute") from None
     unit = attrs.get("unit")
     if unit is not None and (not isinstance(unit, str) or not unit):
         raise _damaged(p, f"unit {unit!r} in its bcl attribute (need null or a unit name such "
@@ -590,6 +611,9 @@ def load(path: str | os.PathLike, level: int = 0) -> Volume:
         raise _damaged(path, str(exc)) from None
     vol.source = attrs.get("source", {})
     vol.space = attrs.get("space")
+    vol.modality = attrs.get("modality")
+    if "statistics" in attrs and level == 0:   # a coarser level's differ a little: computed
+        vol.statistics = Statistics.from_json(attrs["statistics"])
     if attrs.get("direction") is not None:
         vol.direction = tuple(tuple(float(x) for x in row) for row in attrs["direction"])
     return vol

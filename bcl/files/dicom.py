@@ -223,7 +223,8 @@ def read_series(path: Path, series: str | None = None) -> Series:
                              f"is not one volume")
         data = np.stack(planes)
     source = {"format": "dicom", "slices": len(order),
-              "series": str(getattr(first, "SeriesInstanceUID", ""))}
+              "series": str(getattr(first, "SeriesInstanceUID", "")),
+              "modality": str(getattr(first, "Modality", ""))}
     direction = np.stack([row, col, normal], axis=1)
     # PixelSpacing is (between rows, between columns): the column step runs along the row
     return Series(np.ascontiguousarray(data, dtype=np.float32),

@@ -33,6 +33,7 @@ class Scan:
     space: str | None = None
     direction: tuple[tuple[float, float, float], ...] | None = None
     unit: str | None = None     # the length unit of spacing and origin, where the file says
+    modality: str | None = None  # "ct", "mr", "other" where the file says (DICOM's Modality)
 
 
 def oriented_scan(data: Any, spacing, origin, direction, space: str, path: Path,
@@ -170,8 +171,11 @@ def read_dicom(path: Path, series: str | None = None) -> Scan:
     from .dicom import read_series
 
     got = read_series(path, series)
-    return oriented_scan(got.data, got.spacing, got.origin, got.direction, "LPS", path,
+    scan = oriented_scan(got.data, got.spacing, got.origin, got.direction, "LPS", path,
                          got.source)
+    said = got.source.get("modality")
+    scan.modality = {"CT": "ct", "MR": "mr"}.get(said, "other") if said else None
+    return scan
 
 
 def read_tiff(path: Path) -> Scan:

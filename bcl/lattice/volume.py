@@ -22,6 +22,7 @@ Signal = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 # inside float32's normal range (1.2e-38 .. 3.4e38), in which the kernels compute positions.
 SPACING_RANGE = (1e-30, 1e28)
 F32_MAX = float(np.finfo(np.float32).max)
+MODALITIES = ("ct", "mr", "other")   # what `modality` may say (DICOM's CT, MR; anything else)
 
 # The buffers volumes own, by id: a volume's samples are read-only views of one of these, so
 # the caller cannot make them writeable again (numpy refuses while the base is read-only) and
@@ -104,6 +105,9 @@ class _Placed:
     # already applied to the samples; None where unknown (docs/conversion.md, "Orientation").
     space: str | None = None
     direction: tuple[tuple[float, float, float], ...] | None = None
+    # what kind of scan ("ct", "mr", "other"; None where unknown): picks the presets that
+    # fit (Hounsfield units on a CT, percentiles otherwise; bcl.rendering.presets)
+    modality: str | None = None
 
     def _place(self, spacing: Any, origin: Any, signal: Signal | None,
                coefficients_for: str | None) -> None:
@@ -140,6 +144,16 @@ class _Placed:
     def value_range(self) -> tuple[float, float]:
         """(min, max) over every sample; computed once (the samples are read-only)."""
         return (min(float(x.min()) for x in self.planes), max(float(x.max()) for x in self.planes))
+
+    @cached_property
+    def statistics(self):
+        """bcl.lattice.statistics.Statistics of `a`: the range, percentiles and default
+        iso-value that settings left out default to; computed once (bcl.load sets the one
+        its file stores). Marschner-Lobb keeps its own iso-value 0.5."""
+        from .signals import MarschnerLobb
+        from .statistics import KNOWN_ISO, compute
+
+        return compute(self.a, KNOWN_ISO if isinstance(self.signal, MarschnerLobb) else None)
 
     @property
     def planes(self) -> tuple[np.ndarray, ...]:

@@ -26,6 +26,7 @@ from .analytic import Analytic
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
 from .camera import Camera
 from .modes import Mode, get_mode
+from .presets import default_tf
 from .shading import Shading
 from .transfer import PRE_ENTRIES, TransferFunction
 
@@ -218,21 +219,18 @@ class Renderer:
         if mode == "iso":
             if tf is not None:
                 raise ValueError("tf is a setting of modes 'dvr' and 'mip', not of mode 'iso'")
-            iso = 0.5 if iso is None else float(iso)
+            iso = self.volume.statistics.iso if iso is None else float(iso)
             if not math.isfinite(iso):
                 raise ValueError(f"iso must be a finite number, got {iso}")
             return iso, None, None
         if mode == "dvr" and tf is None:
-            raise ValueError("mode 'dvr' needs a transfer function: tf=bcl.TransferFunction"
-                             ".from_colormap('bone', [(lo, 0.0), (hi, 0.5)]) or "
-                             "TransferFunction.load('tf.json')")
+            tf = default_tf(self.volume)
         if mode == "mip":
             if tf is not None and window is not None:
                 raise ValueError("mode 'mip' maps the maximum through a window or a transfer "
                                  "function, not both")
             if tf is None:
-                lo, hi = self.value_range
-                window = _window(((lo + hi) / 2, hi - lo) if window is None else window)
+                window = _window(self.volume.statistics.window if window is None else window)
         return 0.0, tf, window
 
     def _view(
@@ -312,9 +310,14 @@ class Renderer:
         marching step in world units (default half the smallest spacing); `gradient_delta`
         the central-difference offset (default half the smallest spacing). Per mode:
 
-        - iso: the surface `iso` (default 0.5), alpha 1 on a hit, depth to the hit;
+        Settings left out come from the data (`volume.statistics`, docs/rendering.md,
+        "Defaults"):
+
+        - iso: the surface `iso` (default: Otsu's threshold of `a`; 0.5 on Marschner-Lobb),
+          alpha 1 on a hit, depth to the hit;
           `refine` adds `refine_steps` bisection steps per hit; `shading` its Blinn-Phong.
-        - dvr: emission-absorption through transfer function `tf`, opacity corrected for
+        - dvr: emission-absorption through transfer function `tf` (default: the preset
+          that fits the volume's modality, bcl.rendering.presets), opacity corrected for
           the step; a ray stops once `termination_opacity` opaque; `shading` (default None:
           unshaded) shades each sample with the filter's gradient in the TF's colour; depth
           to the first sample with non-zero opacity. `preintegrated` composites each
@@ -322,7 +325,8 @@ class Renderer:
           its two ends (Engel et al. 2001; made once per transfer function and step, about
           a second in numpy): a coarser step then matches a finer one (docs/rendering.md).
         - mip: the maximum along the ray through `window` = (level, width) in data units
-          (grey, alpha 1; default the data range) or through `tf`'s RGBA; depth to the
+          (grey, alpha 1; default the 0.5th to 99.5th percentile of `a`) or through `tf`'s
+          RGBA; depth to the
           first sample reaching the maximum.
         """
         volume, dev = self.volume, self.device

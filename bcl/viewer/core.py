@@ -21,6 +21,7 @@ from ..device import Device, resolve
 from ..filters.registry import FILTERS, get_filter
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import CCVolume, Volume
+from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
 from ..rendering.transfer import TransferFunction
 from .messages import MIN_SIDE, BadMessage, Message
@@ -36,30 +37,6 @@ PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
 
 
 @dataclass(frozen=True)
-class Preset:
-    """A transfer-function preset: a colormap over the data range and an opacity ramp whose
-    control points are fractions of the data range, so one preset suits every volume."""
-
-    colormap: str
-    ramp: tuple[tuple[float, float], ...]   # (fraction of the data range, opacity)
-
-    def spec(self, value_range: tuple[float, float]) -> dict[str, Any]:
-        """The preset in data units, as TransferFunction.from_dict takes it (and snapshots
-        write it)."""
-        lo, hi = value_range
-        return {"colormap": self.colormap, "value_range": [lo, hi],
-                "opacity": [[lo + f * (hi - lo), a] for f, a in self.ramp]}
-
-
-TF_PRESETS: dict[str, Preset] = {
-    "gray ramp": Preset("gray", ((0.5, 0.0), (1.0, 0.5))),     # bcl render's default
-    "bone ramp": Preset("bone", ((0.2, 0.0), (0.6, 0.15), (1.0, 0.8))),
-    "viridis band": Preset("viridis", ((0.35, 0.0), (0.5, 0.6), (0.65, 0.0))),
-    "hot linear": Preset("hot", ((0.0, 0.0), (1.0, 0.3))),
-}
-
-
-@dataclass(frozen=True)
 class ViewState:
     """Everything one client's frame depends on."""
 
@@ -70,7 +47,7 @@ class ViewState:
     size: tuple[int, int]                         # (width, height) of a full frame
     orbit: Orbit
     mode: str = MODES[0]
-    tf: str = next(iter(TF_PRESETS))              # a TF_PRESETS name (dvr; mip without window)
+    tf: str = DEFAULT_ANY                         # a preset's name (dvr; mip without window)
     window: tuple[float, float] | None = None     # mip's (level, width); None: through tf
     panes: tuple[str, ...] = ()                   # 2 or 4 filter specs side by side; (): one
 
@@ -176,6 +153,7 @@ class Viewer:
         if not self.filters:
             raise ValueError(f"no registered filter can render {volume!r}")
         self.value_range = tuple(float(v) for v in volume.value_range)
+        self.presets = offered(volume.modality)   # the presets that fit (HU ones on a CT)
         self._renderers: OrderedDict[tuple[str, str], Renderer] = OrderedDict()
         self._tfs: dict[str, TransferFunction] = {}
         self.analytic = isinstance(volume.signal, MarschnerLobb)
@@ -186,14 +164,14 @@ class Viewer:
         name = (held.split(":")[0] if held else
                 "cc-trilinear" if isinstance(self.volume, CCVolume) else "box-linear")
         params = tuple(get_filter(held).values) if held else ()
-        lo, hi = self.value_range
-        iso = 0.5 if lo <= 0.5 <= hi else 0.5 * (lo + hi)
-        return ViewState(name, params, iso, None, (512, 512), Orbit.framing(self.volume.bounds),
-                         window=(0.5 * (lo + hi), hi - lo))
+        stats = self.volume.statistics   # the data's defaults, as bcl render's
+        return ViewState(name, params, stats.iso, None, (512, 512),
+                         Orbit.framing(self.volume.bounds), tf=default_name(self.volume.modality),
+                         window=stats.window)
 
     def tf_spec(self, preset: str) -> dict[str, Any]:
         """Preset `preset` in this volume's data units (TransferFunction.from_dict's form)."""
-        return TF_PRESETS[preset].spec(self.value_range)
+        return PRESETS[preset].spec(self.volume.statistics)
 
     def settings(self, state: ViewState) -> dict[str, Any]:
         """The Renderer.frame keywords of `state`'s mode: iso, tf or window."""
@@ -226,7 +204,7 @@ class Viewer:
                 "value_range": list(self.value_range),
                 "default_step": 0.5 * min(self.volume.spacing),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
-                "tf_presets": {n: self.tf_spec(n) for n in TF_PRESETS},
+                "tf_presets": {n: self.tf_spec(n) for n in self.presets},
                 "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json()}
 
     def renderer(self, spec: str, mode: str = "iso") -> Renderer:
@@ -362,9 +340,9 @@ class Session:
                 raise BadMessage(f"unknown mode {f['mode']!r}; offered: {', '.join(MODES)}")
             s = replace(s, mode=f["mode"])
         if "tf" in f:
-            if f["tf"] not in TF_PRESETS:
+            if f["tf"] not in viewer.presets:
                 raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "
-                                 f"{', '.join(TF_PRESETS)}")
+                                 f"{', '.join(viewer.presets)}")
             s = replace(s, tf=f["tf"])
         if "window" in f:
             s = replace(s, window=f["window"])

@@ -122,7 +122,6 @@ TF = TransferFunction.from_colormap("gray", [(0.2, 0), (0.8, 0.5)])
 
 @pytest.mark.parametrize("kw, words", [
     (dict(mode="volume"), "unknown mode 'volume'; valid modes: iso, dvr, mip"),
-    (dict(mode="dvr"), "needs a transfer function"),
     (dict(mode="dvr", tf=TF, iso=0.5), "iso is a setting of mode 'iso'"),
     (dict(mode="iso", tf=TF), "tf is a setting of modes"),
     (dict(mode="dvr", tf=TF, window=(0.5, 1)), "window is a setting of mode 'mip'"),

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import bcl
+from bcl.rendering.presets import PRESETS
 from bcl.viewer import core
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
@@ -154,11 +155,12 @@ def _checked_frame(viewer, want, **msg):
     ("dvr", "viridis band", None), ("mip", "hot linear", None), ("mip", None, [0.6, 0.5])])
 def test_each_mode_renders_what_bcl_render_does_with_the_same_settings(viewer, mode, preset,
                                                                        window):
-    lo, hi = viewer.value_range
+    # the percentile presets span the 0.5th to 99.5th percentile of a (numpy's, here)
+    lo, hi = np.percentile(viewer.volume.a, (0.5, 99.5))
+    p = PRESETS[preset] if preset else None
     settings = {"window": tuple(window)} if window else {
         "tf": bcl.TransferFunction.from_colormap(
-            core.TF_PRESETS[preset].colormap,
-            [(lo + f * (hi - lo), a) for f, a in core.TF_PRESETS[preset].ramp], (lo, hi))}
+            p.colormap, [(lo + f * (hi - lo), a) for f, a in p.opacity], (lo, hi))}
     want = bcl.render(viewer.volume, "box-linear", camera=bcl.Camera.framing(
         viewer.volume.bounds), size=(40, 32), mode=mode, **settings)
     assert want[..., 3].max() > 0.2
