@@ -161,7 +161,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         from .outofcore import upsample_into
         attrs = describe("bcc", scan.data.shape, scan.spacing, scan.origin, source,
                          unit=scan.unit, space=scan.space, direction=scan.direction,
-                         statistics=compute(scan.data), modality=scan.modality)
+                         modality=scan.modality)
         with atomic_directory(out, check_replaceable if force else None) as tmp:
             group, (arrays,) = create_file(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, arrays["a"], arrays["b"], tmp, boundary, chunk, client,
@@ -169,6 +169,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             # the CRC-32s of what is now on disk (one read of the output), for load to verify
             attrs["checksums"] = {name: checksum(arr, arr.chunks[0])
                                   for name, arr in arrays.items()}
+            attrs["statistics"] = compute(scan.data).to_json()   # checked finite by now
             with deferred_interrupt():
                 group.attrs["bcl"] = attrs
         return out
