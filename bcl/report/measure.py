@@ -102,7 +102,7 @@ def _file(spec: str) -> Dataset:
         raise ValueError(f"{path} holds coefficients for filter {vol.coefficients_for!r}, not "
                          f"samples; the report compares every filter on samples: give it the "
                          f"file converted without --prefilter")
-    level = float(iso) if iso else float(0.5 * (vol.a.min() + vol.a.max()))
+    level = float(iso) if iso else vol.statistics.iso   # as bcl render: from the data
     return Dataset(spec, Path(path).name, vol, level, _describe_source(getattr(vol, "source", {})))
 
 

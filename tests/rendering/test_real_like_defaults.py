@@ -113,6 +113,23 @@ def test_statistics_are_stored_at_conversion_and_computed_for_older_files(ct_fil
     assert again.statistics == stored.statistics
 
 
+@pytest.mark.parametrize("field, value", [
+    ("modality", "xray"), ("statistics", {"iso": 1}),
+    ("statistics", {"value_range": [0, 1], "low": 2, "high": 3, "iso": 0}),
+    ("statistics", {"value_range": [0, 1], "low": 0, "high": 1, "iso": float("nan")})])
+def test_malformed_defaults_fields_are_damage(ct_file, tmp_path, field, value):
+    import shutil
+
+    import zarr
+
+    bad = tmp_path / "bad.bcc.zarr"
+    shutil.copytree(ct_file, bad)
+    group = zarr.open_group(str(bad), mode="r+")
+    group.attrs["bcl"] = {**group.attrs["bcl"], field: value}
+    with pytest.raises(ValueError, match=f"is damaged: .*{field}"):
+        bcl.load(bad)
+
+
 def test_info_shows_range_percentiles_iso_and_modality(ct_file, capsys):
     a = bcl.load(ct_file).a
     code, out, err = bcl_cli(capsys, "info", ct_file)
