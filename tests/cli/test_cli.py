@@ -120,7 +120,7 @@ def test_render_modes_write_what_the_api_renders(tmp_path):
     (["--mode", "iso", "--preintegrated"], "--preintegrated does not apply"),
     (["--mode", "mip", "--opacity", "0:0,1:1"], "colormap --tf"),
     (["--mode", "mip", "--window", "0.5,0"], "positive width"),
-    (["--mode", "dvr", "--tf", "no-such-map"], "unknown colormap"),
+    (["--mode", "dvr", "--tf", "no-such-map"], "unknown transfer function"),
     (["--mode", "dvr", "--tf", "missing.json"], "cannot read"),
 ])
 def test_render_mode_mistakes_are_one_line_errors(flags, words, tmp_path, capsys):

@@ -216,3 +216,20 @@ def test_render_prints_the_iso_it_chose_and_takes_negative_settings(ct_file, tmp
         code, _, err = bcl_cli(capsys, "render", ct_file, "--size", "16x16", "--out", out,
                                *args)
         assert code == 0 and out.is_file(), (args, err)
+
+
+def test_the_viewer_starts_on_the_same_defaults_and_offers_the_modality_presets(
+        ct_file, mr_file, device):
+    from bcl.viewer.core import Viewer
+    from bcl.viewer.messages import BadMessage, parse
+
+    for path, first in ((ct_file, "ct bone"), (mr_file, "gray ramp")):
+        vol = bcl.load(path)
+        viewer = Viewer(vol, device=device)
+        state = viewer.default_state()
+        assert (state.iso, state.tf, state.window) == (vol.statistics.iso, first,
+                                                       vol.statistics.window)
+        assert list(viewer.info()["tf_presets"]) == offered(vol.modality)
+    session = viewer.session()   # the MRI's: no preset in HU
+    with pytest.raises(BadMessage, match="unknown transfer function preset 'ct bone'"):
+        session.handle(parse(json.dumps({"type": "set", "tf": "ct bone"})))
