@@ -73,8 +73,8 @@ PRESETS: dict[str, Preset] = {
                              ((-150.0, 0.0), (-50.0, 0.02), (100.0, 0.02), (250.0, 0.0)), HU,
                              "soft tissue and organs (-50..100 HU), faint"),
     "ct lung": Preset("Blues_r", (-1000.0, -300.0),
-                      ((-960.0, 0.0), (-880.0, 0.03), (-550.0, 0.03), (-450.0, 0.0)), HU,
-                      "aerated lung (-900..-500 HU); the air around the body transparent"),
+                      ((-900.0, 0.0), (-800.0, 0.04), (-600.0, 0.04), (-450.0, 0.0)), HU,
+                      "aerated lung (-850..-500 HU); air, blankets and padding transparent"),
     "ct vessels": Preset("hot", (0.0, 1200.0), ((120.0, 0.0), (200.0, 0.6), (400.0, 0.8)), HU,
                          "contrast-filled vessels (above 150 HU) and bone"),
 }
