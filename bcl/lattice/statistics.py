@@ -79,5 +79,5 @@ def compute(a: np.ndarray, known_iso: float | None = None) -> Statistics:
     low, high = (float(v) for v in np.percentile(sub, PERCENTILES))
     if known_iso is not None:
         return Statistics((lo, hi), low, high, float(known_iso), "signal")
-    iso = float(threshold_otsu(sub)) if hi > lo else lo
+    iso = float(threshold_otsu(sub.ravel())) if hi > lo else lo   # 1-D: no colour guess
     return Statistics((lo, hi), low, high, iso)

@@ -233,3 +233,12 @@ def test_the_viewer_starts_on_the_same_defaults_and_offers_the_modality_presets(
     session = viewer.session()   # the MRI's: no preset in HU
     with pytest.raises(BadMessage, match="unknown transfer function preset 'ct bone'"):
         session.handle(parse(json.dumps({"type": "set", "tf": "ct bone"})))
+
+
+@pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
+def test_a_constant_volume_still_gets_valid_defaults(mode, device):
+    flat = bcl.CCVolume(np.full((4, 4, 4), 7.0))
+    stats = flat.statistics
+    assert stats.value_range == (7.0, 7.0) and stats.iso == 7.0 and stats.window[1] > 0
+    img = bcl.render(flat, size=(8, 8), mode=mode)
+    assert img.shape == (8, 8, 4) and np.all(np.isfinite(img))
