@@ -242,3 +242,19 @@ def test_a_constant_volume_still_gets_valid_defaults(mode, device):
     assert stats.value_range == (7.0, 7.0) and stats.iso == 7.0 and stats.window[1] > 0
     img = bcl.render(flat, size=(8, 8), mode=mode)
     assert img.shape == (8, 8, 4) and np.all(np.isfinite(img))
+
+
+@pytest.mark.parametrize("given, recorded", [(None, "ct"), ("other", "other")])
+def test_a_dicom_series_records_its_modality_unless_told(tmp_path, given, recorded, capsys):
+    from support.dicom import write_dicom_slices
+
+    hu = bcl.datasets.ct_phantom((5, 12, 10)).a
+    series = write_dicom_slices(tmp_path / "series", (hu + 1024) / 2, (0.6, 0.6, 5.0))
+    out = tmp_path / "ct.bcc.zarr"
+    code, _, err = bcl_cli(capsys, "convert", series, out,
+                           *(["--modality", given] if given else []))
+    assert code == 0, err
+    vol = bcl.load(out)
+    assert vol.modality == recorded
+    # stored as uint16 pixels with slope 2: each value within a step of 2 HU
+    assert vol.statistics.value_range == pytest.approx((hu.min(), hu.max()), abs=2.0)
