@@ -36,6 +36,7 @@ _EXPORTS = {
     "prefilter": ("filters.prefilter", "prefilter"),
     "load": ("files.bccfile", "load"),
     "save": ("files.bccfile", "save"),
+    "write_image": ("files.images", "write_image"),
     "resample_cc_to_bcc": ("conversion.fourier", "resample_cc_to_bcc"),
     "upsample_cc_to_bcc": ("conversion.fourier", "upsample_cc_to_bcc"),
     "widget": ("viewer.widget", "widget"),   # needs the bcl[viewer] extra (anywidget)
@@ -64,6 +65,7 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .device import Device, default_device, list_devices, select_device  # noqa: F401
     from .errors import DeviceError  # noqa: F401
     from .files.bccfile import load, save  # noqa: F401
+    from .files.images import write_image  # noqa: F401
     from .filters.prefilter import prefilter  # noqa: F401
     from .filters.registry import FILTERS, Filter  # noqa: F401
     from .filters.sampling import count_fetches, sample  # noqa: F401

@@ -107,16 +107,16 @@ def run(args: argparse.Namespace) -> int:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []
         names += filters_for(volume.lattice)
         frames = [(n, renderer(n).frame(**kw)) for n in names]
-        write_image(args.out, labelled_sheet(frames))
+        write_image(labelled_sheet(frames), args.out)
         print(f"wrote {args.out} ({', '.join(names)})")
         return 0
     img, depth = renderer(args.filter).frame(return_depth=True, **kw)
     if replay is not None and "volume" in replay:
         print(f"rendered from {args.camera} (a view of {replay['volume']})")
-    write_image(args.out, img)
+    write_image(img, args.out)
     print(f"wrote {args.out}")
     if args.depth:
-        write_image(args.depth, depth)
+        write_image(depth, args.depth)
         print(f"wrote {args.depth}")
     return 0
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -43,16 +43,33 @@ def check_writable(path: str | os.PathLike) -> Path:
 ISOLATED_FORMATS = {".jpg", ".jpeg"}
 
 
-def write_image(path: str | os.PathLike, pixels: np.ndarray) -> Path:
-    """Write an (H, W) or (H, W, C) float image: 8-bit for formats like PNG (values clamped to
-    [0, 1]), 32-bit float for EXR/TIFF. Atomic (a temporary name, checked, then renamed), so
-    an existing file is replaced whole or not at all. The result is checked (the writer's own
-    status, then a full read-back of the written file) before it takes the name; any failure,
-    a full disk included, is a ValueError and leaves nothing behind."""
-    path = check_writable(path)
-    px = np.ascontiguousarray(pixels, dtype=np.float32)
+def write_image(frame: np.ndarray, path: str | os.PathLike,
+                background: Sequence[float] | None = None) -> Path:
+    """Write a frame (H, W), (H, W, 3) or (H, W, 4) float image to `path`: 8-bit for formats
+    like PNG (values clamped to [0, 1]), 32-bit float for EXR/TIFF.
+
+    Four channels are premultiplied RGBA, as `bcl.render` and `Renderer.frame` make them. In
+    the file, alpha is **straight** in PNG (OpenImageIO divides the colour by alpha, as PNG
+    defines) and **premultiplied** (associated) in EXR and TIFF, as those formats record it.
+    `background` (an RGB triple in [0, 1]) composites the frame over that colour
+    (`rgb + (1 - alpha) * background`) and drops alpha: an opaque RGB file.
+
+    Atomic (a temporary name, checked, then renamed), so an existing file is replaced whole
+    or not at all. The result is checked (the writer's own status, then a full read-back of
+    the written file) before it takes the name; any failure, a full disk included, is a
+    ValueError and leaves nothing behind."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"write_image(frame, path): path must be a file name, got "
+                        f"{type(path).__name__}")
+    px = np.ascontiguousarray(frame, dtype=np.float32)
     if px.ndim == 2:
         px = px[..., None]
+    if px.ndim != 3 or px.shape[2] not in (1, 3, 4) or 0 in px.shape:
+        raise ValueError(f"a frame is (H, W), (H, W, 3) or (H, W, 4) pixels, got shape "
+                         f"{np.shape(frame)}")
+    if background is not None:
+        px = over_background(px, background)
+    path = check_writable(path)
     is_float = path.suffix.lower() in FLOAT_FORMATS
     with atomic_file(path) as tmp:
         if path.suffix.lower() in ISOLATED_FORMATS:
@@ -61,6 +78,18 @@ def write_image(path: str | os.PathLike, pixels: np.ndarray) -> Path:
             _encode(tmp, px, is_float, path)
         _check_written(tmp, px.shape, path)
     return path
+
+
+def over_background(px: np.ndarray, background: Sequence[float]) -> np.ndarray:
+    """Premultiplied RGBA pixels composited over an RGB colour: opaque RGB."""
+    colour = np.asarray(background, dtype=np.float64)
+    if colour.shape != (3,) or not np.all((colour >= 0) & (colour <= 1)):
+        raise ValueError(f"background must be an RGB triple in [0, 1], got {background!r}")
+    if px.shape[2] != 4:
+        raise ValueError(f"background composites an RGBA frame; this one has {px.shape[2]} "
+                         f"channels")
+    alpha = px[..., 3:4]
+    return np.ascontiguousarray(px[..., :3] + (1 - alpha) * colour.astype(np.float32))
 
 
 def _encode(tmp: Path, px: np.ndarray, is_float: bool, path: Path) -> None:

@@ -510,7 +510,7 @@ def write_report(report: Report, out: Path) -> list[Path]:
         for key, by_filter in by_dataset.items():
             stem = stems[key] if mode == "iso" else f"{stems[key]}_{mode}"
             for name, img in by_filter.items():
-                written.append(write_image(frames / f"{stem}_{name}.png", img))
+                written.append(write_image(img, frames / f"{stem}_{name}.png"))
     written += sheets(report, out / "sheets", stems)
     written += plots(report, out)
     return written
@@ -525,8 +525,8 @@ def sheets(report: Report, folder: Path, stems: dict[str, str]) -> list[Path]:
     folder.mkdir(exist_ok=True)
     order = ["analytic", *report.data["filters"]]
     return [
-        write_image(folder / f"{stems[key]}_{mode}.png",
-                    labelled_sheet([(n, by_filter[n]) for n in order if n in by_filter]))
+        write_image(labelled_sheet([(n, by_filter[n]) for n in order if n in by_filter]),
+                    folder / f"{stems[key]}_{mode}.png")
         for mode, by_dataset in report.frames.items()
         for key, by_filter in by_dataset.items()
     ]

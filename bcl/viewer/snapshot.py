@@ -49,7 +49,7 @@ def write_snapshot(viewer: Viewer, state: ViewState,
     path = Path(path)
     with viewer.lock:
         rgba = viewer.frame(state, state.size)
-    image = write_image(path, rgba)
+    image = write_image(rgba, path)
     meta = write_text(path.with_suffix(".json"),
                       json.dumps(camera_json(state, viewer), indent=2) + "\n")
     return image, meta
