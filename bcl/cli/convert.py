@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..conversion.interpolation import INTERPOLATIONS
 from . import args as shared
 
 
@@ -32,6 +33,11 @@ def add_parser(sub) -> None:
         default="mirror",
         help="mirror: symmetric extension, no ringing at borders (default); periodic: plain DFT",
     )
+    p.add_argument("--interpolation", choices=list(INTERPOLATIONS), default="auto",
+                   help="how b is interpolated between the samples: auto (default): "
+                        "band-limited (fourier), but clamped cubic along an axis more than "
+                        "twice as coarse as the finest (thick slices), where fourier rings "
+                        "beyond the scan's range; fourier, cubic or linear on every axis")
     p.add_argument("--series", metavar="UID",
                    help="DICOM only: the SeriesInstanceUID to read from a folder holding "
                         "several series (the error listing them names each)")
@@ -110,6 +116,8 @@ def run(args: argparse.Namespace) -> int:
         prefilter_method=args.prefilter_method,
         series=args.series,
         levels=args.levels,
+        interpolation=args.interpolation,
+        say=lambda line: print(f"bcl convert: {line}", flush=True),
     )
     print(f"wrote {out}")
     return 0

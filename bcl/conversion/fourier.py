@@ -9,6 +9,10 @@ samples) by evaluating the same interpolant at the new points.
 Boundaries: "periodic" is the plain DFT (exact for periodic band-limited signals);
 "mirror" first extends each line half-sample symmetrically (x0..x[n-1], x[n-1]..x0, period
 2n), so a non-periodic scan does not ring from the jump between its two ends.
+
+Along an under-sampled axis (thick slices) the interpolant rings at every edge; there both
+functions use a local, non-ringing kernel instead (`interpolation`, bcl/conversion/
+interpolation.py), chosen per axis.
 """
 from __future__ import annotations
 
@@ -19,6 +23,7 @@ import numpy as np
 import scipy.fft
 
 from ..lattice.volume import BCCVolume, CCVolume, owned
+from .interpolation import axis_interpolations, local_axis
 
 BOUNDARIES = ("mirror", "periodic")
 SLAB_BYTES = 64 << 20  # input bytes per slab of the in-place shifts, at most
@@ -85,17 +90,29 @@ def _slabs(shape: Sequence[int], axis: int, itemsize: int = 4):
         yield tuple(idx)
 
 
-def half_shift(data: np.ndarray, boundary: str = "mirror", progress: bool = False) -> np.ndarray:
-    """float32 samples of the band-limited signal at the cell centres (+1/2 on every axis),
+def shift_axis(x: np.ndarray, axis: int, boundary: str = "mirror",
+               kind: str = "fourier") -> np.ndarray:
+    """x interpolated half a sample further along `axis` by `kind` (float32): "fourier"
+    (`shift_lines`) or a local kernel ("cubic", "linear")."""
+    if kind == "fourier":
+        return shift_lines(x, axis, boundary)
+    return local_axis(x, axis, np.arange(x.shape[axis]) + 0.5, kind, boundary)
+
+
+def half_shift(data: np.ndarray, boundary: str = "mirror", progress: bool = False,
+               kinds: Sequence[str] = ("fourier",) * 3) -> np.ndarray:
+    """float32 samples of the interpolated signal at the cell centres (+1/2 on every axis),
     computed axis by axis in slabs, in place in the result: peak memory is the result plus
-    one slab's temporaries. `progress` shows a tqdm bar over the slabs."""
+    one slab's temporaries. `kinds` is the interpolation along x, y, z (`shift_axis`);
+    `progress` shows a tqdm bar over the slabs."""
     from tqdm import tqdm
 
     check_boundary(boundary)
     out = np.array(data, dtype=np.float32, order="C", copy=True)
-    work = [(axis, idx) for axis in range(3) for idx in _slabs(out.shape, axis)]
+    # x, y, then z, as the out-of-core passes do (a clamped kernel does not commute exactly)
+    work = [(axis, idx) for axis in (2, 1, 0) for idx in _slabs(out.shape, axis)]
     for axis, idx in tqdm(work, desc="half-shift", unit="slab", disable=not progress):
-        out[idx] = shift_lines(out[idx], axis, boundary)
+        out[idx] = shift_axis(out[idx], axis, boundary, kinds[2 - axis])
     return out
 
 
@@ -114,11 +131,16 @@ def upsample_cc_to_bcc(
     spacing: float | Sequence[float] = 1.0,
     origin: Sequence[float] = (0.0, 0.0, 0.0),
     boundary: str = "mirror",
+    interpolation: str | Sequence[str] = "auto",
 ) -> BCCVolume:
-    """A BCCVolume whose `a` is the CC data and `b` its band-limited interpolation at the cell
-    centres. `cc` is a (nz, ny, nx) array (placed by `spacing`, `origin`) or a CCVolume."""
+    """A BCCVolume whose `a` is the CC data and `b` its interpolation at the cell centres:
+    band-limited, or along an under-sampled axis a non-ringing local one (`interpolation`:
+    "auto", "fourier", "cubic", "linear", or one of the last three per axis x, y, z;
+    bcl/conversion/interpolation.py). `cc` is a
+    (nz, ny, nx) array (placed by `spacing`, `origin`) or a CCVolume."""
     cc = _cc_input(cc, spacing, origin)
-    b = owned(np.ascontiguousarray(half_shift(cc.a, boundary), dtype=np.float32))
+    kinds = axis_interpolations(cc.spacing, interpolation)
+    b = owned(np.ascontiguousarray(half_shift(cc.a, boundary, kinds=kinds), dtype=np.float32))
     return BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin, signal=cc.signal)
 
 
@@ -144,20 +166,25 @@ def interpolation_matrix(n: int, positions: np.ndarray, boundary: str = "mirror"
     return w.astype(np.float32)
 
 
-def resample_axis(data: np.ndarray, axis: int, positions: np.ndarray, boundary: str) -> np.ndarray:
-    """The band-limited interpolation of `data` at `positions` (index units) along `axis`."""
+def resample_axis(data: np.ndarray, axis: int, positions: np.ndarray, boundary: str,
+                  kind: str = "fourier") -> np.ndarray:
+    """The interpolation of `data` at `positions` (index units) along `axis`: band-limited,
+    or by a local kernel (`kind` "cubic", "linear")."""
+    if kind != "fourier":
+        return local_axis(data, axis, positions, kind, boundary)
     t = interpolation_matrix(data.shape[axis], positions, boundary)
     moved = np.moveaxis(np.asarray(data, dtype=np.float32), axis, -1)
     return np.moveaxis(moved @ t.T, -1, axis)
 
 
 def _resample_grid(
-    data: np.ndarray, start: float, step: Sequence[float], counts: Sequence[int], boundary: str
+    data: np.ndarray, start: float, step: Sequence[float], counts: Sequence[int], boundary: str,
+    kinds: Sequence[str],
 ) -> np.ndarray:
     out = data
     for axis in range(3):  # axis 0 = z: step and counts are given in (z, y, x) order here
         pos = (start + np.arange(counts[axis])) * step[axis]
-        out = resample_axis(out, axis, pos, boundary)
+        out = resample_axis(out, axis, pos, boundary, kinds[2 - axis])
     return np.ascontiguousarray(out)
 
 
@@ -167,18 +194,21 @@ def resample_cc_to_bcc(
     origin: Sequence[float] = (0.0, 0.0, 0.0),
     boundary: str = "mirror",
     factor: float = float(np.sqrt(2.0)),
+    interpolation: str | Sequence[str] = "auto",
 ) -> BCCVolume:
     """A BCC lattice of sub-lattice spacing `factor` times the CC spacing (sqrt(2): about 29%
     fewer samples than the CC grid, for the same spherical band), by evaluating the CC data's
-    band-limited interpolant. `a` starts at the CC origin and stays inside the CC box."""
+    band-limited interpolant (along an under-sampled axis a local one, as in
+    `upsample_cc_to_bcc`). `a` starts at the CC origin and stays inside the CC box."""
     cc = _cc_input(cc, spacing, origin)
     check_boundary(boundary)
     if not factor > 0:
         raise ValueError(f"factor must be positive, got {factor}")
     counts = [int(np.floor((n - 1) / factor + 1e-9)) + 1 for n in cc.shape]
     step = [factor] * 3
-    a = _resample_grid(cc.a, 0.0, step, counts, boundary)
-    b = _resample_grid(cc.a, 0.5, step, counts, boundary)
+    kinds = axis_interpolations(cc.spacing, interpolation)
+    a = _resample_grid(cc.a, 0.0, step, counts, boundary, kinds)
+    b = _resample_grid(cc.a, 0.5, step, counts, boundary, kinds)
     return BCCVolume(
         a, b, spacing=tuple(factor * h for h in cc.spacing), origin=cc.origin, signal=cc.signal
     )

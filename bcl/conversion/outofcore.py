@@ -16,13 +16,14 @@ every worker must see the input and output paths (a shared file system).
 from __future__ import annotations
 
 import shutil
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..files.bccfile import every_chunk
-from .fourier import check_boundary, shift_lines
+from .fourier import check_boundary, shift_axis
 
 
 class _Lazy:
@@ -45,8 +46,9 @@ def _finite_float32(block: np.ndarray) -> np.ndarray:
     return out
 
 
-def _shift_xy(block: np.ndarray, boundary: str) -> np.ndarray:
-    return shift_lines(shift_lines(_finite_float32(block), 2, boundary), 1, boundary)
+def _shift_xy(block: np.ndarray, boundary: str, kinds: Sequence[str]) -> np.ndarray:
+    return shift_axis(shift_axis(_finite_float32(block), 2, boundary, kinds[0]), 1, boundary,
+                      kinds[1])
 
 
 def _run(job: Any, client: Any, progress: bool) -> None:
@@ -83,10 +85,11 @@ def _run(job: Any, client: Any, progress: bool) -> None:
 
 
 def upsample_into(data: Any, a_array, b_array, folder: Path, boundary: str = "mirror",
-                  chunk: int = 64, client: Any = None, progress: bool = False) -> None:
+                  chunk: int = 64, client: Any = None, progress: bool = False,
+                  kinds: Sequence[str] = ("fourier",) * 3) -> None:
     """Fill the zarr arrays `a_array` and `b_array` (of the file being written at `folder`,
     chunked in cubes of `chunk`) from CC `data` [z, y, x] (any array-like: a memmap, a zarr
-    array)."""
+    array), interpolating along x, y, z by `kinds` (bcl.conversion.fourier.shift_axis)."""
     import dask.array as da
     import zarr
 
@@ -112,10 +115,11 @@ def upsample_into(data: Any, a_array, b_array, folder: Path, boundary: str = "mi
     )
     try:
         slabs = da.from_array(data, chunks=(slab, ny, nx), name=False)
-        shifted_xy = slabs.map_blocks(_shift_xy, boundary, dtype=np.float32)
+        shifted_xy = slabs.map_blocks(_shift_xy, boundary, kinds, dtype=np.float32)
         _run(da.store(shifted_xy, scratch, lock=False, compute=False), client, progress)
         columns = da.from_zarr(scratch, chunks=(nz, cy, cx))
-        b = columns.map_blocks(shift_lines, axis=0, boundary=boundary, dtype=np.float32)
+        b = columns.map_blocks(shift_axis, axis=0, boundary=boundary, kind=kinds[2],
+                               dtype=np.float32)
         _run(da.store(b, every_chunk(b_array), lock=False, compute=False), client, progress)
     finally:
         shutil.rmtree(scratch_path, ignore_errors=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +15,7 @@ from ..files.bccfile import check_output, check_replaceable, checksum, create_fi
 from ..files.readers import Scan, read_scan
 from ..lattice.volume import BCCVolume, CCVolume, owned
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
+from .interpolation import axis_interpolations, check_interpolation, describe_choice
 from .pyramid import check_levels
 
 METHODS = ("upsample", "resample")
@@ -63,8 +64,9 @@ def check_isotropic_size(shape, spacing, max_gib: float) -> None:
                          f"{np.ceil(gib):g} (GiB) to allow it")
 
 
-def make_isotropic(scan: Scan, boundary: str) -> Scan:
-    """Fourier-resample every axis to the smallest spacing (in memory)."""
+def make_isotropic(scan: Scan, boundary: str, kinds: Sequence[str] = ("fourier",) * 3) -> Scan:
+    """Resample every axis to the smallest spacing (in memory), by the interpolation `kinds`
+    gives along x, y, z."""
     h = np.asarray(scan.spacing, dtype=float)
     hmin = float(h.min())
     data = np.asarray(scan.data, dtype=np.float32)
@@ -75,7 +77,7 @@ def make_isotropic(scan: Scan, boundary: str) -> Scan:
         n = data.shape[axis]
         ratio = hmin / h[axis_xyz]              # new step in old index units
         count = int(np.floor((n - 1) / ratio + 1e-9)) + 1
-        data = resample_axis(data, axis, np.arange(count) * ratio, boundary)
+        data = resample_axis(data, axis, np.arange(count) * ratio, boundary, kinds[axis_xyz])
     return dataclasses.replace(scan, data=np.ascontiguousarray(data), spacing=(hmin,) * 3,
                                source={**scan.source, "isotropic_from": list(scan.spacing)})
 
@@ -89,7 +91,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             client: Any = None, force: bool = False, progress: bool = False,
             source: dict | None = None, prefilter: str | None = None,
             prefilter_method: str = "interpolating", series: str | None = None,
-            levels: int = 1) -> Path:
+            levels: int = 1, interpolation: str = "auto",
+            say: Callable[[str], None] | None = None) -> Path:
     """Convert the CC scan at `input` into a BCC file at `output` and return its path.
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
@@ -100,7 +103,10 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     such in the file. `series` picks one SeriesInstanceUID of a DICOM folder holding several.
     A scan's scanner space and direction matrix (NRRD, NIfTI, DICOM) go into the file.
     `levels` > 1 adds a BCC-aware pyramid of that many levels (in memory, with `boundary`:
-    bcl.conversion.pyramid)."""
+    bcl.conversion.pyramid). `interpolation` ("auto", "fourier", "cubic", "linear") is how
+    `b` (and --isotropic) interpolate: "auto" is band-limited except along an axis more than
+    twice as coarse as the finest, where it rings (bcl/conversion/interpolation.py); `say`
+    receives a line for each axis that is not band-limited."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
     check_levels(levels)
@@ -117,6 +123,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             raise ValueError("--prefilter runs in memory; it cannot be combined with "
                              "--out-of-core (convert first, then prefilter a smaller volume)")
     check_boundary(boundary)
+    check_interpolation(interpolation)
     out = check_output(output, force, inputs=(input,))
     scan = read_scan(input, shape, dtype, endian, offset, series)
     if spacing is not None:
@@ -124,9 +131,16 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     if origin is not None:
         scan.origin = tuple(float(v) for v in origin)
     CCVolume(np.zeros((1, 1, 1)), spacing=scan.spacing, origin=scan.origin)  # validates both
+    kinds = axis_interpolations(scan.spacing, interpolation)
     if isotropic and len(set(scan.spacing)) > 1:
         check_isotropic_size(scan.data.shape, scan.spacing, max_size)
-        scan = make_isotropic(scan, boundary)
+        lines = describe_choice(scan.spacing, kinds, scan.unit, "resampling to the finest")
+        scan = make_isotropic(scan, boundary, kinds)
+        kinds = axis_interpolations(scan.spacing, interpolation)
+    else:
+        lines = describe_choice(scan.spacing, kinds, scan.unit)
+    for line in lines if say else ():
+        say(line)
     dask_mode = out_of_core
     if dask_mode is None:
         dask_mode = (client is not None
@@ -141,6 +155,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         raise ValueError("out-of-core conversion supports method 'upsample' only; "
                          "resampling runs in memory (use out_of_core=False)")
     source = {**scan.source, "method": method, "boundary": boundary,
+              "interpolation": dict(zip("xyz", kinds)),
               "cc_shape": list(scan.data.shape), "cc_spacing": list(scan.spacing),
               "out_of_core": bool(dask_mode), **(source or {})}
     if dask_mode:
@@ -150,14 +165,14 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         with atomic_directory(out, check_replaceable if force else None) as tmp:
             group, (arrays,) = create_file(tmp, attrs, ("a", "b"), chunk)
             upsample_into(scan.data, arrays["a"], arrays["b"], tmp, boundary, chunk, client,
-                          progress)
+                          progress, kinds)
             # the CRC-32s of what is now on disk (one read of the output), for load to verify
             attrs["checksums"] = {name: checksum(arr, arr.chunks[0])
                                   for name, arr in arrays.items()}
             with deferred_interrupt():
                 group.attrs["bcl"] = attrs
         return out
-    vol = bcc_in_memory(scan, method, boundary, progress)
+    vol = bcc_in_memory(scan, method, boundary, progress, kinds)
     if prefilter is not None:
         from ..filters.prefilter import prefilter as make_coefficients
         vol = make_coefficients(vol, prefilter, prefilter_method)
@@ -168,15 +183,17 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
                 boundary=boundary)
 
 
-def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool) -> BCCVolume:
-    """The BCC volume of a CC scan, made in memory by `method` (docs/conversion.md), with the
-    scan's placement and orientation."""
+def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool,
+                  kinds: Sequence[str]) -> BCCVolume:
+    """The BCC volume of a CC scan, made in memory by `method` (docs/conversion.md) with the
+    interpolation `kinds` along x, y, z, with the scan's placement and orientation."""
     cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
     if method == "upsample":
-        b = owned(np.ascontiguousarray(half_shift(cc.a, boundary, progress), dtype=np.float32))
-        vol = BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin)
+        b = half_shift(cc.a, boundary, progress, kinds)
+        vol = BCCVolume(cc.a, owned(np.ascontiguousarray(b, dtype=np.float32)),
+                        spacing=cc.spacing, origin=cc.origin)
     else:
-        vol = resample_cc_to_bcc(cc, boundary=boundary)
+        vol = resample_cc_to_bcc(cc, boundary=boundary, interpolation=kinds)
     vol.space, vol.direction = scan.space, scan.direction
     return vol
 
@@ -195,5 +212,5 @@ def scan_volume(input: str | os.PathLike, *, boundary: str = "mirror",
         raise ValueError(f"{input}: converting this scan in memory needs about "
                          f"{need / 2**30:.1f} GiB ({have / 2**30:.1f} GiB is the limit here); "
                          f"run bcl convert --out-of-core to a file first and view that")
-    return bcc_in_memory(scan, method, boundary, progress)
+    return bcc_in_memory(scan, method, boundary, progress, axis_interpolations(scan.spacing))
 
