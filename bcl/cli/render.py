@@ -9,10 +9,13 @@ FLOAT_FORMATS = (".exr", ".tif", ".tiff")   # image formats that keep float32 de
 # what a --camera file sets: these options may not be given beside it
 CAMERA_SETS = ("--filter", "--mode", "--iso", "--tf", "--opacity", "--tf-range", "--window",
                "--shade", "--preintegrated", "--no-refine", "--size", "--step", "--azimuth",
-               "--elevation", "--distance", "--fov")
+               "--elevation", "--distance", "--fov", "--view", "--zoom")
+DEFAULT_FOV = 30.0   # the framing's field of view: --fov and --zoom then zoom from it
 
 
 def add_parser(sub) -> None:
+    from ..rendering.views import VIEWS
+
     p = sub.add_parser("render", help="render an iso-surface, a direct volume rendering or a "
                                       "maximum intensity projection to an image file")
     p.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
@@ -40,7 +43,15 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--distance", type=float, default=None, help="eye to volume centre (default: fits the box)"
     )
-    p.add_argument("--fov", type=float, default=None, help="vertical field of view in degrees (30)")
+    p.add_argument("--fov", type=float, default=None,
+                   help="vertical field of view in degrees (30); the camera stays where the "
+                        "30-degree framing puts it, so a smaller fov zooms in")
+    p.add_argument("--view", choices=list(VIEWS), default=None,
+                   help="look from the patient's side: anterior (facing the patient), "
+                        "posterior, left, right, superior, inferior; from the file's recorded "
+                        "LPS/RAS space (instead of --azimuth/--elevation)")
+    p.add_argument("--zoom", type=float, default=None, metavar="F",
+                   help="magnify the framed view F times (2: twice as large; default 1)")
     p.add_argument(
         "--step", type=float, default=None, help="marching step in world units (half a voxel)"
     )
@@ -86,13 +97,11 @@ def run(args: argparse.Namespace) -> int:
     device = shared.device(args)
     if replay is None:
         args.mode = args.mode or "iso"
-        az = 30.0 if args.azimuth is None else args.azimuth
-        el = 20.0 if args.elevation is None else args.elevation
-        fov = 30.0 if args.fov is None else args.fov
-        frame = Camera.framing(volume.bounds, az, el, fov=fov)
-        camera = frame if args.distance is None else Camera.orbit(frame.target, az, el,
-                                                                   args.distance, fov)
-        kw = dict(camera=camera, size=args.size or (512, 512), step=args.step,
+        size = args.size or (512, 512)
+        towards, up = _direction(args, volume)
+        camera = Camera.fit(volume.bounds, towards, up, DEFAULT_FOV, aspect=size[0] / size[1],
+                            distance=args.distance).lens(args.fov, args.zoom or 1.0)
+        kw = dict(camera=camera, size=size, step=args.step,
                   refine=not args.no_refine, **shared.mode_settings(args, volume))
     else:
         args.filter, args.mode = replay.get("filter"), replay["mode"]
@@ -119,6 +128,22 @@ def run(args: argparse.Namespace) -> int:
         write_image(depth, args.depth)
         print(f"wrote {args.depth}")
     return 0
+
+
+def _direction(args: argparse.Namespace, volume) -> tuple:
+    """(towards, up) of the camera: the named --view, or the orbit's --azimuth, --elevation."""
+    from ..rendering.camera import orbit_direction
+    from ..rendering.views import view_direction
+
+    if args.view is None:
+        az = 30.0 if args.azimuth is None else args.azimuth
+        el = 20.0 if args.elevation is None else args.elevation
+        return orbit_direction(az, el), (0.0, 0.0, 1.0)
+    if args.azimuth is not None or args.elevation is not None:
+        raise ValueError(f"--view {args.view} sets the direction; drop --azimuth and "
+                         f"--elevation")
+    return view_direction(args.view, volume.space, args.volume or "the built-in "
+                          "Marschner-Lobb volume")
 
 
 def _replay(args: argparse.Namespace) -> dict:

@@ -8,9 +8,11 @@ fov the vertical field of view in degrees.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+
+FILL = 0.85   # the share of the frame a framed box's projection reaches
 
 
 def _vec3(v, name: str) -> np.ndarray:
@@ -56,6 +58,20 @@ class Camera:
         r /= np.linalg.norm(r)
         return f, r, np.cross(r, f)
 
+    def lens(self, fov: float | None = None, zoom: float = 1.0) -> Camera:
+        """The same eye and target through another lens: `fov` replaces the field of view,
+        then `zoom` narrows it (tan(fov/2) / zoom), so the image of the scene scales by the
+        ratio of the tangents (a zoom, not a move of the eye)."""
+        if not (np.isfinite(zoom) and zoom > 0):
+            raise ValueError(f"zoom must be a positive factor (2: twice as large), got {zoom}")
+        half = np.radians(self.fov if fov is None else fov) / 2
+        if not 0.0 < half < np.pi / 2:
+            raise ValueError(
+                f"fov is the vertical field of view in degrees, in (0, 180); got {fov}"
+            )
+        narrowed = 2 * np.degrees(np.arctan(np.tan(half) / zoom))
+        return replace(self, fov=float(narrowed))
+
     @classmethod
     def orbit(
         cls,
@@ -67,16 +83,50 @@ class Camera:
     ) -> Camera:
         """A camera on a sphere around `center`, z up: azimuth in degrees from +x towards +y,
         elevation in degrees above the x-y plane (within (-90, 90))."""
-        if not -90.0 < elevation < 90.0:
-            raise ValueError(f"elevation must be within (-90, 90) degrees, got {elevation}")
         if not distance > 0:
             raise ValueError(f"distance must be positive, got {distance}")
-        az, el = np.radians(azimuth), np.radians(elevation)
         c = _vec3(center, "center")
-        eye = c + distance * np.array(
-            [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
-        )
+        eye = c + distance * orbit_direction(azimuth, elevation)
         return cls(tuple(eye), tuple(c), (0.0, 0.0, 1.0), fov)
+
+    @classmethod
+    def fit(
+        cls,
+        bounds,
+        towards: Sequence[float],
+        up: Sequence[float] = (0.0, 0.0, 1.0),
+        fov: float = 30.0,
+        fill: float = FILL,
+        aspect: float = 1.0,
+        distance: float | None = None,
+    ) -> Camera:
+        """A camera looking at the box's centre from direction `towards` (centre to eye), at
+        the distance where the box's 8 projected corners reach `fill` of the frame's half
+        width or half height, whichever they reach first (`aspect` = width / height), or at
+        `distance` when given. Exact for the perspective of the pixel convention: a corner's
+        offset over its depth, max |q.r| / ((q.f + D) tan(fov/2) aspect) and the same with
+        q.u, falls with the eye's distance D, so D solves it for the widest corner."""
+        if not 0.0 < float(fov) < 180.0:
+            raise ValueError(
+                f"fov is the vertical field of view in degrees, in (0, 180); got {fov}"
+            )
+        if not 0.0 < fill <= 1.0 or not aspect > 0:
+            raise ValueError(f"fill must be in (0, 1] and aspect positive, got {fill}, {aspect}")
+        b = np.asarray(bounds, dtype=np.float64)
+        center = b.mean(axis=1)
+        back = _vec3(towards, "towards")
+        back = back / np.linalg.norm(back)
+        probe = cls(tuple(center + back), tuple(center), tuple(up), fov)   # checks up
+        f, r, u = probe.basis()
+        if distance is None:
+            corners = np.array(np.meshgrid(*b, indexing="ij")).reshape(3, -1).T - center
+            t = np.tan(np.radians(fov) / 2)
+            need = np.maximum(np.abs(corners @ r) / (fill * t * aspect),
+                              np.abs(corners @ u) / (fill * t)) - corners @ f
+            distance = float(need.max())
+        if not distance > 0:
+            raise ValueError(f"distance must be positive, got {distance}")
+        return cls(tuple(center + distance * back), tuple(center), tuple(up), fov)
 
     @classmethod
     def framing(
@@ -85,15 +135,19 @@ class Camera:
         azimuth: float = 30.0,
         elevation: float = 20.0,
         fov: float = 30.0,
-        margin: float = 1.1,
+        fill: float = FILL,
+        aspect: float = 1.0,
     ) -> Camera:
-        """An orbit camera at the box's centre, far enough that the whole box is in view."""
-        if not 0.0 < float(fov) < 180.0:
-            raise ValueError(
-                f"fov is the vertical field of view in degrees, in (0, 180); got {fov}"
-            )
-        b = np.asarray(bounds, dtype=np.float64)
-        center = b.mean(axis=1)
-        radius = 0.5 * np.linalg.norm(b[:, 1] - b[:, 0])
-        distance = margin * radius / np.sin(np.radians(fov) / 2)
-        return cls.orbit(tuple(center), azimuth, elevation, distance, fov)
+        """An orbit camera at the box's centre (`orbit`'s angles), at the distance where the
+        box's projected bounds fill `fill` of the frame (`fit`)."""
+        return cls.fit(bounds, orbit_direction(azimuth, elevation), fov=fov, fill=fill,
+                       aspect=aspect)
+
+
+def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:
+    """The unit vector from an orbit's centre to its eye: azimuth in degrees from +x towards
+    +y, elevation in degrees above the x-y plane (within (-90, 90): z stays up)."""
+    if not -90.0 < elevation < 90.0:
+        raise ValueError(f"elevation must be within (-90, 90) degrees, got {elevation}")
+    az, el = np.radians(azimuth), np.radians(elevation)
+    return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
