@@ -100,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
         size = args.size or (512, 512)
         towards, up = _direction(args, volume)
         camera = Camera.fit(volume.bounds, towards, up, DEFAULT_FOV, aspect=size[0] / size[1],
-                            distance=args.distance).lens(args.fov, args.zoom or 1.0)
+                            distance=args.distance).lens(
+            args.fov, 1.0 if args.zoom is None else args.zoom)
         kw = dict(camera=camera, size=size, step=args.step,
                   refine=not args.no_refine, **shared.mode_settings(args, volume))
     else:

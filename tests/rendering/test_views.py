@@ -131,7 +131,7 @@ def test_cli_anterior_view_matches_for_lps_and_ras_files(tmp_path):
     assert sides == [EXPECTED["anterior"]["left"]] * 2
 
 
-def test_cli_view_without_orientation_is_one_clear_line(tmp_path):
+def test_cli_bad_view_options_are_one_clear_line(tmp_path):
     vol = phantom("LPS")
     vol.space = None
     bcl.save(vol, tmp_path / "plain.bcc.zarr")
@@ -144,3 +144,7 @@ def test_cli_view_without_orientation_is_one_clear_line(tmp_path):
                    str(tmp_path / "x.png"))
     assert done.returncode == 2
     one_line(done.stderr, "drop --azimuth")
+    done = run_bcl("render", "--zoom", "0", "--out", str(tmp_path / "x.png"))
+    assert done.returncode == 2
+    one_line(done.stderr, "zoom must be a positive factor")
+    assert not (tmp_path / "x.png").exists()
