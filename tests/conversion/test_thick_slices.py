@@ -114,3 +114,20 @@ def test_cli_says_what_it_chose_and_records_it(tmp_path):
                     "--interpolation", "fourier", "--force")
     assert again.returncode == 0 and "bcl convert:" not in again.stdout, again.stdout
     assert bcl.load(out).b.max() > 1500   # what the override asked for: the ringing one
+
+
+def test_isotropic_resampling_of_thick_slices_stays_in_the_input_range(tmp_path):
+    cc = edge_phantom(nz=6)   # in-plane wide enough that the blob is air at the faces
+    np.save(tmp_path / "scan.npy", cc)
+    lines: list[str] = []
+    path = convert(tmp_path / "scan.npy", tmp_path / "iso.bcc.zarr", spacing=THICK,
+                   isotropic=True, say=lines.append)
+    vol = bcl.load(path)
+    assert vol.spacing == (0.5, 0.5, 0.5) and vol.a.shape[0] == 51
+    assert len(lines) == 1 and "resampling to the finest along z" in lines[0], lines
+    lo, hi = float(cc.min()), float(cc.max())
+    for sub in (vol.a, vol.b):   # after the cubic resampling every axis is fine: b is Fourier
+        assert lo - 1e-4 * (hi - lo) <= sub.min() and sub.max() <= hi + 1e-4 * (hi - lo)
+    ringing = bcl.load(convert(tmp_path / "scan.npy", tmp_path / "f.bcc.zarr", spacing=THICK,
+                               isotropic=True, interpolation="fourier"))
+    assert ringing.a.max() > hi + 0.05 * (hi - lo)
