@@ -52,7 +52,7 @@ def write_snapshot(viewer: Viewer, state: ViewState,
     side-by-side panes are not part of it: a snapshot is the single view of `state.filter`."""
     path = Path(path)
     rgba, text = _render(viewer, state)
-    return write_image(path, rgba), write_text(path.with_suffix(".json"), text)
+    return write_image(rgba, path), write_text(path.with_suffix(".json"), text)
 
 
 def snapshot_into(viewer: Viewer, state: ViewState, folder: str | os.PathLike,
@@ -65,7 +65,7 @@ def snapshot_into(viewer: Viewer, state: ViewState, folder: str | os.PathLike,
     rgba, text = _render(viewer, state)
     image, meta = reserve_pair(Path(folder), stem)
     try:
-        write_image(image.path, rgba, place=image.place)
+        write_image(rgba, image.path, place=image.place)
         write_text(meta.path, text, place=meta.place)
     except BaseException:
         image.release()
