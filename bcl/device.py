@@ -110,10 +110,10 @@ class Device:
                 f"device (bcl.select_device, BCL_DEVICE)")
 
     def check_image3d(self, width: int, height: int, depth: int, channels: int,
-                      what: str) -> cl.ImageFormat:
-        """Raise DeviceError unless a float image of this size with at least `channels`
-        channels fits; return the format to use. Two channels use RG, or RGBA where the device
-        lacks RG (PoCL does), at twice the memory."""
+                      what: str, channel_type: int = cl.channel_type.FLOAT) -> cl.ImageFormat:
+        """Raise DeviceError unless an image of this size with at least `channels` channels of
+        `channel_type` (float, half or unorm16) fits; return the format to use. Two channels
+        use RG, or RGBA where the device lacks RG (PoCL does), at twice the memory."""
         lim = self.limits
         if not lim.image_support:
             raise DeviceError(
@@ -123,20 +123,21 @@ class Device:
         wanted = [order.R] if channels == 1 else [order.RG, order.RGBA]
         supported = {f.channel_order for f in cl.get_supported_image_formats(
             self.context, cl.mem_flags.READ_ONLY, cl.mem_object_type.IMAGE3D)
-            if f.channel_data_type == cl.channel_type.FLOAT}
+            if f.channel_data_type == channel_type}
         usable = [o for o in wanted if o in supported]
         if not usable:
             raise DeviceError(
-                f"{self.name} cannot make {channels}-channel float 3D images, needed for {what}; "
-                f"use storage='buffer' or another device")
-        fmt = cl.ImageFormat(usable[0], cl.channel_type.FLOAT)
+                f"{self.name} cannot make {channels}-channel 3D images of "
+                f"{cl.channel_type.to_string(channel_type)}, needed for {what}; use "
+                f"storage='buffer', another precision or another device")
+        fmt = cl.ImageFormat(usable[0], channel_type)
         mw, mh, md = lim.image3d_max
         if width > mw or height > mh or depth > md:
             raise DeviceError(
                 f"{what} needs a 3D image of {width} x {height} x {depth} texels (x, y, z), but "
                 f"{self.name} allows at most {mw} x {mh} x {md}; use storage='buffer', a smaller "
                 f"volume or another device")
-        self.check_buffer(width * height * depth * fmt.channel_count * 4, what)
+        self.check_buffer(width * height * depth * fmt.itemsize, what)
         return fmt
 
 

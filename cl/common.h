@@ -5,6 +5,7 @@
  *   BCL_FILTER=<function>      the filter the skeleton calls
  *   BCL_STORAGE_IMAGE | BCL_STORAGE_BUFFER
  *   BCL_LAYOUT_RG | BCL_LAYOUT_INTERLEAVED | BCL_LAYOUT_CC   (image storage only)
+ *   BCL_PRECISION_UNORM16 | BCL_PRECISION_HALF   16-bit samples (float32 without either)
  *   BCL_COUNT_FETCHES          count texture lookups per evaluation
  */
 
@@ -21,9 +22,25 @@
 #define BCL_COUNT() ((void)0)
 #endif
 
-/* Every filter has the signature  float name(BCL_VOLUME_PARAMS, float3 r). */
-#define BCL_VOLUME_PARAMS BCL_VOLUME_TYPE vol, int4 dims BCL_COUNTER_PARAM
-#define BCL_VOLUME_ARGS vol, dims BCL_COUNTER_ARG
+/* 16-bit unorm samples stand for quant.x + quant.y * u (a per-volume offset and scale, a
+ * kernel argument): the storage header applies it to each fetch's interpolated u, which is
+ * exact in real arithmetic since interpolation weights sum to one. Other precisions store
+ * the values themselves and take no such argument. */
+#ifdef BCL_PRECISION_UNORM16
+#define BCL_QUANT_PARAM , float2 quant
+#define BCL_QUANT_ARG , quant
+#define BCL_DEQUANT(u) (quant.x + quant.y * (u))
+#else
+#define BCL_QUANT_PARAM
+#define BCL_QUANT_ARG
+#define BCL_DEQUANT(u) (u)
+#endif
+
+/* Every filter has the signature  float name(BCL_VOLUME_PARAMS, float3 r); a skeleton's
+ * kernel takes the volume as BCL_VOLUME_KERNEL_PARAMS (the host passes DeviceVolume.args). */
+#define BCL_VOLUME_PARAMS BCL_VOLUME_TYPE vol, int4 dims BCL_QUANT_PARAM BCL_COUNTER_PARAM
+#define BCL_VOLUME_ARGS vol, dims BCL_QUANT_ARG BCL_COUNTER_ARG
+#define BCL_VOLUME_KERNEL_PARAMS BCL_VOLUME_KERNEL_TYPE vol, int4 dims BCL_QUANT_PARAM
 
 /* Code style for CPU vectorization. On CPUs, PoCL turns the skeleton's loop over points into
  * SIMD code (one point per lane) with LLVM's loop vectorizer, which gives up on a loop that

@@ -8,7 +8,7 @@
 #pragma clang attribute pop   /* pushed in common.h: the helpers are inlined, not the kernel */
 #endif
 
-__kernel void bcl_sample(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float4 origin, float4 inv_spacing,
+__kernel void bcl_sample(BCL_VOLUME_KERNEL_PARAMS, float4 origin, float4 inv_spacing,
                          __global const float *restrict points, __global float *restrict out,
                          uint n, __global int *restrict status
 #ifdef BCL_COUNT_FETCHES

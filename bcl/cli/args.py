@@ -161,6 +161,16 @@ def add_storage(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_precision(parser: argparse.ArgumentParser) -> None:
+    """--precision float32|unorm16|half."""
+    from ..kernels.precision import PRECISIONS
+
+    parser.add_argument(
+        "--precision", choices=PRECISIONS, default="float32",
+        help="how samples are stored on the device: float32, unorm16 (16 bits over the "
+        "volume's range) or half (docs/performance.md, 16-bit samples) (float32)")
+
+
 def add_device(parser: argparse.ArgumentParser) -> None:
     """--device NAME (a 'platform / device' substring or P:D indices)."""
     parser.add_argument(

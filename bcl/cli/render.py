@@ -51,6 +51,7 @@ def add_parser(sub) -> None:
                       "empty-space skipping on or off (the image is the same; default: on "
                       "where a work-item casts one ray, and for dvr, docs/rendering.md)")
     shared.add_storage(p)
+    shared.add_precision(p)
     shared.add_device(p)
     p.add_argument(
         "--all-filters",
@@ -101,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
 
     def renderer(name: str | None) -> Renderer:
         return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
-                        skipping=args.skipping)
+                        skipping=args.skipping, precision=args.precision)
 
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []

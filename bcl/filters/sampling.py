@@ -13,6 +13,7 @@ import numpy as np
 import pyopencl as cl
 
 from ..device import Device, resolve
+from ..kernels.precision import check_precision, precision_defines
 from ..kernels.programs import get_kernel
 from ..kernels.storage import DeviceVolume, resolve_storage, upload
 from ..lattice.volume import Volume
@@ -100,7 +101,7 @@ def launch(
         status_buf = _scratch.get(device)
         if status_buf is None:
             status_buf = _scratch[device] = cl.Buffer(device.context, cl.mem_flags.READ_WRITE, 4)
-    args = [dv.mem, dv.dims, *placement, pts_buf, out_buf, np.uint32(n), status_buf]
+    args = [*dv.args, *placement, pts_buf, out_buf, np.uint32(n), status_buf]
     if cnt_buf is not None:
         args.append(cnt_buf)
     local = (device.local_size,) if device.local_size else None
@@ -117,12 +118,14 @@ def run_filter(
     device: Device,
     storage: str,
     count_fetches: bool = False,
+    precision: str = "float32",
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Values (and per-point fetch counts) of filter f at points from check_points (finite or
     not: a NaN or inf raises ValueError here, found by the kernel), chunk by chunk."""
     f.check_volume(volume)
-    dv = upload(volume, f, storage, device)
-    kernel = get_kernel(device, f, storage, "bcl_sample", count_fetches=count_fetches)
+    dv = upload(volume, f, storage, device, precision)
+    kernel = get_kernel(device, f, storage, "bcl_sample", count_fetches=count_fetches,
+                        defines=precision_defines(precision))
     n = len(points)
     out = aligned_empty(n, np.float32)
     counts = aligned_empty(n, np.int32) if count_fetches else None
@@ -201,6 +204,7 @@ def sample(
     filter: str | Filter = "box-linear",
     device: Device | None = None,
     storage: str | None = None,
+    precision: str = "float32",
 ) -> np.ndarray:
     """Reconstruct `volume` with `filter` at world points `(N, 3)` (x, y, z): float32 `(N,)`.
 
@@ -209,11 +213,14 @@ def sample(
 
     `storage` picks how the volume sits on the device: 'image' (image3d_t, texture
     sampling), 'buffer' (interpolation written out over global memory) or 'auto' (default:
-    images on GPUs, buffers elsewhere)."""
+    images on GPUs, buffers elsewhere). `precision` is how the samples are stored there:
+    'float32' (default), 'unorm16' (16 bits over the volume's range) or 'half'
+    (bcl/kernels/precision.py)."""
     f = get_filter(filter)
     dev = resolve(device)
     pts = check_points(points, finite=False)
-    return run_filter(volume, pts, f, dev, resolve_storage(storage, dev))[0]
+    return run_filter(volume, pts, f, dev, resolve_storage(storage, dev),
+                      precision=check_precision(precision))[0]
 
 
 def count_fetches(

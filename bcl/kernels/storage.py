@@ -7,6 +7,7 @@ Image layouts (all float32, clamp-to-edge), cl/storage/image.h:
 - "cc": a one-channel image (nx, ny, nz) of the CC data.
 Buffer layout (cl/storage/buffer.h): one float buffer of planes [a, b] (just [a] for CC),
 each [z][y][x].
+Either storage holds float32, unorm16 or half samples (bcl/kernels/precision.py).
 """
 from __future__ import annotations
 
@@ -17,8 +18,10 @@ import numpy as np
 import pyopencl as cl
 
 from ..device import Device
+from ..errors import DeviceError
 from ..filters.registry import Filter
 from ..lattice.volume import Volume
+from .precision import check_precision, encode
 
 STORAGES = ("image", "buffer")
 
@@ -29,6 +32,12 @@ class DeviceVolume:
 
     mem: cl.MemoryObject
     dims: np.ndarray  # cl int4 (nx, ny, nz, 0)
+    quant: np.ndarray | None = None  # cl float2 (offset, scale) of unorm16 samples
+
+    @property
+    def args(self) -> tuple:
+        """The kernel arguments BCL_VOLUME_KERNEL_PARAMS stands for (cl/common.h)."""
+        return (self.mem, self.dims) if self.quant is None else (self.mem, self.dims, self.quant)
 
 
 def auto_storage(device: Device) -> str:
@@ -61,44 +70,84 @@ def storage_defines(storage: str, image_layout: str | None = None) -> tuple[str,
     return out
 
 
-def _layout_array(volume: Volume, layout: str) -> tuple[np.ndarray, int, int]:
+# the image channel type of each sample dtype (bcl/kernels/precision.py)
+CHANNEL_TYPES = {np.dtype(np.float32): cl.channel_type.FLOAT,
+                 np.dtype(np.uint16): cl.channel_type.UNORM_INT16,
+                 np.dtype(np.float16): cl.channel_type.HALF_FLOAT}
+
+
+def _layout_array(planes: tuple[np.ndarray, ...], layout: str) -> tuple[np.ndarray, int, int]:
     """(host array, channels, depth) for an image layout."""
-    nz = volume.shape[0]
+    nz = planes[0].shape[0]
     if layout == "rg":
-        return np.ascontiguousarray(np.stack([volume.a, volume.b], axis=-1)), 2, nz
+        return np.ascontiguousarray(np.stack(planes, axis=-1)), 2, nz
     if layout == "interleaved":
-        return np.ascontiguousarray(np.stack([volume.a, volume.b], axis=1).reshape(
-            2 * nz, *volume.shape[1:])), 1, 2 * nz
-    return volume.a, 1, nz
+        return np.ascontiguousarray(np.stack(planes, axis=1).reshape(
+            2 * nz, *planes[0].shape[1:])), 1, 2 * nz
+    return planes[0], 1, nz
 
 
-# volume -> {(id(device), layout): (device, DeviceVolume)}; weak, so an upload lives as long
-# as its volume (volumes are read-only, so a copy never goes stale).
+# A probe of one-channel half images: PoCL 3.1 returns a wrong constant from read_imagef on
+# CL_R / CL_HALF_FLOAT (four channels read right). device -> whether the probe read 1.5.
+_HALF_PROBE = """__constant sampler_t s = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE |
+                            CLK_FILTER_NEAREST;
+__kernel void probe(__read_only image3d_t im, __global float *out) {
+    out[0] = read_imagef(im, s, (int4)(0, 0, 0, 0)).x;
+}"""
+_half_reads: weakref.WeakKeyDictionary[Device, bool] = weakref.WeakKeyDictionary()
+
+
+def check_half_images(device: Device, what: str) -> None:
+    """Raise DeviceError where `device` misreads one-channel half images (probed once)."""
+    if device not in _half_reads:
+        mf = cl.mem_flags
+        fmt = cl.ImageFormat(cl.channel_order.R, cl.channel_type.HALF_FLOAT)
+        img = cl.create_image(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, fmt,
+                              shape=(1, 1, 1), hostbuf=np.full((1, 1, 1), 1.5, np.float16))
+        out = np.zeros(1, np.float32)
+        buf = cl.Buffer(device.context, mf.WRITE_ONLY, 4)
+        kernel = cl.Kernel(cl.Program(device.context, _HALF_PROBE).build(), "probe")
+        kernel(device.queue, (1,), None, img, buf)
+        cl.enqueue_copy(device.queue, out, buf)
+        _half_reads[device] = bool(out[0] == 1.5)
+    if not _half_reads[device]:
+        raise DeviceError(f"{device.name} reads one-channel half-float images wrongly, needed "
+                          f"for {what}; use precision='unorm16' or storage='buffer'")
+
+
+# volume -> {(id(device), layout, precision): (device, DeviceVolume)}; weak, so an upload
+# lives as long as its volume (volumes are read-only, so a copy never goes stale).
 _uploads: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()
 
 
-def upload(volume: Volume, f: Filter, storage: str, device: Device) -> DeviceVolume:
-    """The volume on `device`, laid out for filter `f` and `storage`; made once per volume."""
+def upload(volume: Volume, f: Filter, storage: str, device: Device,
+           precision: str = "float32") -> DeviceVolume:
+    """The volume on `device`, laid out for filter `f` and `storage`, its samples in
+    `precision`; made once per volume, layout and precision."""
     lay = layout(f, storage)
+    precision = check_precision(precision)
     cache = _uploads.setdefault(volume, {})
-    cached = cache.get((id(device), lay))
+    cached = cache.get((id(device), lay, precision))
     if cached is not None and cached[0] is device:
         return cached[1]
     nz, ny, nx = volume.shape
     dims = np.array([nx, ny, nz, 0], dtype=np.int32)
     mf = cl.mem_flags
     what = f"{volume!r} for filter {f.name!r}"
+    enc = encode(volume, precision)
     if storage == "image":
-        host, channels, depth = _layout_array(volume, lay)
-        fmt = device.check_image3d(nx, ny, depth, channels, what)
+        host, channels, depth = _layout_array(enc.planes, lay)
+        if channels == 1 and host.dtype == np.float16:
+            check_half_images(device, what)
+        fmt = device.check_image3d(nx, ny, depth, channels, what, CHANNEL_TYPES[host.dtype])
         if fmt.channel_count > channels:  # RGBA standing in for RG: pad with zeros
             host = np.concatenate([host, np.zeros_like(host)], axis=-1)
         mem = cl.create_image(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, fmt,
                               shape=(nx, ny, depth), hostbuf=host)
     else:
-        host = np.ascontiguousarray(np.stack(volume.planes))
+        host = np.ascontiguousarray(np.stack(enc.planes))
         device.check_buffer(host.nbytes, what)
         mem = cl.Buffer(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=host)
-    dv = DeviceVolume(mem, dims)
-    cache[(id(device), lay)] = (device, dv)
+    dv = DeviceVolume(mem, dims, enc.quant(storage))
+    cache[(id(device), lay, precision)] = (device, dv)
     return dv

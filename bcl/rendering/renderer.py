@@ -18,6 +18,7 @@ import pyopencl as cl
 from ..device import Device, resolve
 from ..filters.registry import FILTERS, Filter, get_filter
 from ..filters.sampling import aligned_empty
+from ..kernels.precision import check_precision, precision_defines, stored_volume
 from ..kernels.programs import get_kernel
 from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
@@ -91,23 +92,27 @@ class Renderer:
     `skipping` jumps blocks that cannot change the image (the image is the same without;
     None: where one ray runs per work-item, and for dvr; see below); `block_cells`, the
     skipping grid's block side in a-cells (default: BLOCK_CELLS for one ray per work-item,
-    PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests."""
+    PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests; `precision` is how the
+    samples are stored on the device: 'float32', 'unorm16' or 'half' (bcl/kernels/precision.py;
+    the analytic signal has none)."""
 
     def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
                  mode: str | Mode = "iso", device: Device | None = None,
                  storage: str | None = None, early_termination: bool = True,
-                 skipping: bool | None = None, block_cells: int | None = None) -> None:
+                 skipping: bool | None = None, block_cells: int | None = None,
+                 precision: str = "float32") -> None:
         self.filter = render_filter(volume, filter)
         self.mode = get_mode(mode)
         self.volume = volume
         self.device = dev = resolve(device)
+        self.precision = check_precision(precision)
         if isinstance(self.filter, Analytic):
-            self.storage = "buffer"   # reads no samples: a placeholder buffer
-            self._mem, self._dims = _placeholder(dev), np.zeros(4, np.int32)
+            self.storage, self.precision = "buffer", "float32"   # reads no samples
+            self._volume_args = (_placeholder(dev), np.zeros(4, np.int32))
         else:
             self.storage = resolve_storage(storage, dev)
-            dv = upload(volume, self.filter, self.storage, dev)
-            self._mem, self._dims = dv.mem, dv.dims
+            dv = upload(volume, self.filter, self.storage, dev, self.precision)
+            self._volume_args = dv.args
         self._tf_image = self.mode.uses_tf and self.storage == "image"
         # Rays per work-item (cl/rendering/raycast.cl): the SIMD width where the ray caster's
         # loops vectorize (buffers on PoCL CPUs); else one, since lanes that march in lockstep
@@ -128,12 +133,14 @@ class Renderer:
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
                        if block_cells is None else block_cells)   # block_grid checks it
         if self.skipping:
-            grid = block_grid(volume, self.filter.reach, self._cells)
+            grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
+                              self._cells)   # the values the device reads
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
                                      cl.mem_flags.COPY_HOST_PTR, hostbuf=grid)
             self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
+                         *precision_defines(self.precision),
                          *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
                          *(("BCL_SKIP",) if self.skipping else ()),
                          *(("BCL_TF_IMAGE",) if self._tf_image else ()))
@@ -415,9 +422,9 @@ class Renderer:
         items = -(-width * height // self.rays)
         group = dev.local_size or 64
         local = (dev.local_size,) if dev.local_size else None
-        self.last_event = kernel(queue, (-(-items // group) * group,), local, self._mem,
-                                 self._dims, view_buf, self._blocks, table, next_opaque, pre,
-                                 rgba_buf, depth_buf)
+        self.last_event = kernel(queue, (-(-items // group) * group,), local,
+                                 *self._volume_args, view_buf, self._blocks, table,
+                                 next_opaque, pre, rgba_buf, depth_buf)
         if dev.host_memory:
             maps = [cl.enqueue_map_buffer(queue, b, cl.map_flags.READ, 0, (a.size,), a.dtype,
                                           is_blocking=False)[0]

@@ -127,7 +127,7 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
 }
 #endif
 
-__kernel void bcl_render(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, __constant bcl_view *view,
+__kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
                          __global const float2 *restrict blocks, BCL_TF_KERNEL_TYPE tf,
                          __global const int *restrict tf_next,
                          __global const float *restrict pre,

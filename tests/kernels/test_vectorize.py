@@ -22,6 +22,7 @@ import bcl
 from bcl.filters.registry import FILTERS, fetch_only
 from bcl.filters.sampling import launch, placement_args
 from bcl.kernels import get_kernel, upload
+from bcl.kernels.precision import precision_defines
 
 dev = bcl.select_device(sys.argv[1])
 bcc, cc = bcl.datasets.marschner_lobb(8), bcl.datasets.marschner_lobb_cc(8)
@@ -39,6 +40,16 @@ for name, f in FILTERS.items():
     if f.lattice == "bcc":
         bcl.Renderer(bcc, name, device=dev, storage="buffer").frame(size=(32, 32))
         print(f"\n@@ render {name}", flush=True)
+for precision in PRECISIONS_16:
+    for name in ("box-nearest", "box-linear"):
+        f = FILTERS[name]
+        kernel = get_kernel(dev, f, "buffer", "bcl_sample", defines=precision_defines(precision))
+        launch(dev, kernel, upload(bcc, f, "buffer", dev, precision), placement_args(bcc),
+               pts_buf, out_buf, len(pts)).wait()
+        print(f"\n@@ {name} {precision}", flush=True)
+    bcl.Renderer(bcc, "box-linear", device=dev, storage="buffer",
+                 precision=precision).frame(size=(32, 32))
+    print(f"\n@@ render box-linear {precision}", flush=True)
 tf = bcl.TransferFunction.from_colormap("bone", [(0.3, 0.0), (0.8, 0.5)])
 for label, mode, skipping, kw in MODE_CASES:
     r = bcl.Renderer(bcc, "box-linear", mode=mode, device=dev, storage="buffer",
@@ -60,13 +71,17 @@ MODE_CASES = [
     ("iso skipping", "iso", True, {"iso": 0.5}),
 ]
 
+# 16-bit samples (bcl/kernels/precision.py): their loads must not stop the loops vectorizing
+PRECISIONS_16 = ("unorm16", "half")
+
 
 def remarks_per_kernel(device, cwd) -> dict[str, str]:
     """The remarks printed while each kernel was built, by kernel. The child runs in `cwd`,
     away from the checkout, so that it imports the installed bcl, as the tests do."""
     env = {**os.environ, "POCL_VECTORIZER_REMARKS": "1", "POCL_KERNEL_CACHE": "0"}
     label = f"{device.cl_device.platform.name.strip()} / {device.cl_device.name.strip()}"
-    child = CHILD.replace("MODE_CASES", repr(MODE_CASES))
+    child = CHILD.replace("MODE_CASES", repr(MODE_CASES)).replace("PRECISIONS_16",
+                                                                  repr(PRECISIONS_16))
     proc = subprocess.run([sys.executable, "-c", child, label], capture_output=True, text=True,
                           env=env, cwd=cwd, timeout=600, check=False)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -114,3 +129,12 @@ def test_render_modes_march_is_vectorized(remarks, label, device):
     found = remarks["mode " + label].count(
         f"vectorized loop (vectorization width: {device.simd_width}")
     assert found >= expected, f"mode {label}: {found} of {expected} ray-caster loops vectorized"
+
+
+@pytest.mark.parametrize("precision", PRECISIONS_16)
+def test_16_bit_kernels_are_vectorized(remarks, precision, device):
+    width = f"vectorized loop (vectorization width: {device.simd_width}"
+    for name in ("box-nearest", "box-linear"):
+        assert width in remarks[f"{name} {precision}"], f"{name} {precision}: not vectorized"
+    found = remarks[f"render box-linear {precision}"].count(width)
+    assert found >= 5, f"render box-linear {precision}: {found} phase loops vectorized"
