@@ -11,7 +11,15 @@ read ratios within one run):
   offscreen EGL), the peer: VTK's CPU ray caster (tools/peer_vtk.py) on the `a` sub-lattice
   at the iso-value beside bcl's iso mode (box-linear, default storage and skipping), same
   camera, size and step, in the same interleaved rounds; the pixels each covers are
-  compared as a check that both show the same surface.
+  compared as a check that both show the same surface;
+- with --precisions (e.g. float32,unorm16,half): bcl's iso frame (box-linear, default
+  storage and skipping) per sample precision in the same rounds as the peer, with each
+  precision's accuracy against float32 (sampled values at random points inside the volume,
+  and the iso frame's colours and depth);
+- with --scan FILE[:ISO]: a real scan as one more dataset (a BCC file, or any scan
+  `bcl convert` reads, converted in memory), bone iso at 300 (HU) by default, seen from the
+  front (anterior: -y in the LPS space bcl loads scans in); --images DIR saves bcl's and
+  VTK's frames of each dataset for a look.
 
 Two figures per configuration, and what each times: frame fps, 1 / the wall time of
 Renderer.frame (packing the camera, the kernel, reading the image and depth back: what a
@@ -25,14 +33,16 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
 
 import numpy as np
 import pyopencl as cl
 
 import bcl
 import peer_vtk
+from bcl.files.images import write_image
 from bcl.filters.registry import PAPER_FILTERS
-from bcl.report.measure import load_datasets
+from bcl.report.measure import Dataset, load_datasets
 from bcl.report.paper import TABLE2_FPS as PAPER_FPS
 from benchlib import (
     RESULTS,
@@ -44,6 +54,8 @@ from benchlib import (
 )
 
 MODES = ("iso", "dvr", "mip")
+SCAN_ISO = 300.0          # bone in a CT's Hounsfield units
+ACCURACY_POINTS = 200_000
 
 
 def mode_settings(ds, mode: str) -> dict:
@@ -60,11 +72,11 @@ def mode_settings(ds, mode: str) -> dict:
 
 
 def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size,
-              block_cells=None, **settings):
+              block_cells=None, precision="float32", **settings):
     """A frame of a Renderer made now (built and uploaded once), as a call to time that
     returns the kernel's own seconds."""
     r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage, skipping=skipping,
-                     block_cells=block_cells)
+                     block_cells=block_cells, precision=precision)
     r.queue = queue
 
     def run() -> float:
@@ -75,13 +87,63 @@ def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size
     return run
 
 
-def peer_run(ds, camera, size, threads: int):
+def peer_run(ds, camera, size, threads: int, images: Path | None = None):
     """VTK's frame of the dataset as a call to time (returns None: no kernel time), and the
-    fraction of the frame it covers."""
+    fraction of the frame it covers; with `images`, its frame saved there."""
     step = 0.5 * min(ds.volume.spacing)
     window = peer_vtk.iso_window(ds.volume, ds.iso, camera, size, step, threads)
     window.Render()
+    if images is not None:
+        write_image(images / f"{ds.key}_vtk.png", peer_vtk.pixels(window) / 255.0)
     return window.Render, peer_vtk.covered(window)
+
+
+def scan_dataset(spec: str) -> Dataset:
+    """--scan FILE[:ISO]: a BCC file as it is, any other scan converted in memory (bcl's
+    upsample method); bone at 300 by default, the anterior view."""
+    from bcl.conversion.pipeline import scan_volume
+    from bcl.files.bccfile import load
+
+    path, _, iso = spec.rpartition(":")
+    try:
+        level = float(iso)
+    except ValueError:
+        path, level = spec, SCAN_ISO
+    name = Path(path).name
+    bcc_file = name.endswith((".bcc", ".bcc.zarr", ".zarr", ".zip"))
+    volume = load(path) if bcc_file else scan_volume(path)
+    if not isinstance(volume, bcl.BCCVolume):
+        raise SystemExit(f"bcl: error: {path} holds a CC volume; give a scan or a BCC file")
+    made = "BCC file" if bcc_file else "converted in memory (upsample)"
+    return Dataset("scan", name, volume, level, made,
+                   azimuth=-90.0, elevation=0.0)
+
+
+def precision_accuracy(ds, precision: str, device, camera, size) -> dict:
+    """Max / RMS difference to float32 of box-linear values at random points inside the
+    volume and of the iso frame (colours in [0, 1], depth where both hit), beside the
+    quantisation step (unorm16: range / 65535) and the largest |value|."""
+    rng = np.random.default_rng(0)
+    (x0, x1), (y0, y1), (z0, z1) = ds.volume.bounds
+    pts = rng.uniform((x0, y0, z0), (x1, y1, z1), (ACCURACY_POINTS, 3))
+    ref, got = (bcl.sample(ds.volume, pts, "box-linear", device=device, precision=p)
+                .astype(np.float64) for p in ("float32", precision))
+    frames = [bcl.Renderer(ds.volume, "box-linear", device=device, precision=p).frame(
+        camera, size, refine=False, iso=ds.iso, return_depth=True) for p in ("float32",
+                                                                           precision)]
+    (img0, d0), (img1, d1) = frames
+    rgb = np.abs(img1[..., :3].astype(np.float64) - img0[..., :3])
+    hit = np.isfinite(d0) & np.isfinite(d1)
+    depth = np.abs(d1[hit].astype(np.float64) - d0[hit])
+    lo, hi = ds.volume.value_range
+    return dict(sample_max=float(np.abs(got - ref).max()),
+                sample_rms=float(np.sqrt(np.mean((got - ref) ** 2))),
+                step=(hi - lo) / 65535, max_abs=max(abs(lo), abs(hi)),
+                frame_max=float(rgb.max()), frame_rms=float(np.sqrt(np.mean(rgb ** 2))),
+                pixels_differing=float(np.mean(rgb.max(axis=-1) > 1 / 255)),
+                hit_changed=float(np.mean(np.isfinite(d0) != np.isfinite(d1))),
+                depth_max=float(depth.max()) if depth.size else 0.0,
+                depth_rms=float(np.sqrt(np.mean(depth ** 2))) if depth.size else 0.0)
 
 
 def markdown(result: dict) -> str:
@@ -132,6 +194,25 @@ def markdown(result: dict) -> str:
             lines.append(f"| {row['dataset']} | {row['vtk']:.2f} | {row['bcl']:.2f} | "
                          f"{row['bcl'] / row['vtk']:.2f} | {row['vtk_covered']:.3f} / "
                          f"{row['bcl_covered']:.3f} |")
+    if result.get("precisions"):
+        lines += ["", "Sample precision: bcl's iso frame (box-linear, default storage and "
+                  "skipping) per precision, in the same rounds as the others (frame / kernel "
+                  "fps; ratios of frame fps), and its difference to float32: box-linear "
+                  f"values at {ACCURACY_POINTS} random points (max / RMS, beside the unorm16 "
+                  "step range / 65535), the iso frame's RGB (max / RMS, in [0, 1]; share of "
+                  "pixels off by more than 1/255) and depth where both hit (max / RMS):", "",
+                  "| dataset | precision | fps | x float32 | x VTK | values max / RMS | "
+                  "step | frame max / RMS | pixels off | depth max / RMS |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for row in result["precisions"]:
+            a = row["accuracy"]
+            vs_vtk = f"{row['fps'] / row['vtk']:.2f}" if row.get("vtk") else "-"
+            lines.append(
+                f"| {row['dataset']} | {row['precision']} | {row['fps']:.2f} / "
+                f"{row['kernel_fps']:.2f} | {row['fps'] / row['fps_float32']:.2f} | {vs_vtk} | "
+                f"{a['sample_max']:.3g} / {a['sample_rms']:.3g} | {a['step']:.3g} | "
+                f"{a['frame_max']:.3g} / {a['frame_rms']:.3g} | {a['pixels_differing']:.4f} | "
+                f"{a['depth_max']:.3g} / {a['depth_rms']:.3g} |")
     return "\n".join(lines) + "\n"
 
 
@@ -150,6 +231,14 @@ def main(argv=None) -> int:
     ap.add_argument("--block-cells", type=int, default=None,
                     help="the skipping grid's block side in a-cells for the 'on' runs "
                          "(default: the renderer's, bcl.rendering.blocks)")
+    ap.add_argument("--scan", default=None, metavar="FILE[:ISO]",
+                    help="a real scan as one more dataset: a BCC file, or a scan bcl convert "
+                         "reads (converted in memory); iso 300 by default, anterior view")
+    ap.add_argument("--precisions", default="",
+                    help="comma-separated sample precisions to time bcl's iso frame in "
+                         "beside the peer, with their accuracy (e.g. float32,unorm16,half)")
+    ap.add_argument("--images", default=None, metavar="DIR",
+                    help="save bcl's (box-linear iso) and VTK's frames of each dataset here")
     ap.add_argument("--out", default=str(RESULTS / "bench_render.json"))
     add_device_option(ap)
     args = ap.parse_args(argv)
@@ -169,8 +258,17 @@ def run_device(device, args, out) -> None:
     storages, modes = args.storages.split(","), args.modes.split(",")
     peer = args.peer == "vtk" or (args.peer == "auto" and peer_vtk.available())
     threads = d.max_compute_units
-    rows, mode_rows, peer_rows = [], [], []
-    for ds in load_datasets(args.datasets):
+    precisions = [p for p in args.precisions.split(",") if p]
+    if precisions and "float32" not in precisions:
+        precisions.insert(0, "float32")   # the ratios' reference
+    images = Path(args.images) if args.images else None
+    if images is not None:
+        images.mkdir(parents=True, exist_ok=True)
+    datasets = load_datasets(args.datasets) if args.datasets else []
+    if args.scan:
+        datasets.append(scan_dataset(args.scan))
+    rows, mode_rows, peer_rows, precision_rows = [], [], [], []
+    for ds in datasets:
         camera = bcl.Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
         runs = {}
         for storage in storages:
@@ -185,13 +283,27 @@ def run_device(device, args, out) -> None:
                             ds.volume, name, mode, storage, skipping, device, queue, camera,
                             size, args.block_cells, **mode_settings(ds, mode))
         coverage = {}
+        frame = dict(camera=camera, size=size, refine=False, iso=ds.iso)
         if peer:
-            runs["vtk"], coverage["vtk"] = peer_run(ds, camera, size, threads)
+            runs["vtk"], coverage["vtk"] = peer_run(ds, camera, size, threads, images)
             r = bcl.Renderer(ds.volume, "box-linear", device=device)
-            frame = dict(camera=camera, size=size, refine=False, iso=ds.iso)
             coverage["bcl"] = float(np.mean(r.frame(**frame)[..., 3] > 0))
             runs["bcl"] = lambda r=r, frame=frame: r.frame(**frame)
+        if images is not None:
+            write_image(images / f"{ds.key}_bcl.png",
+                        bcl.Renderer(ds.volume, "box-linear", device=device).frame(**frame))
+        for p in precisions:
+            runs[("precision", p)] = frame_run(ds.volume, "box-linear", "iso", None, None,
+                                               device, queue, camera, size, precision=p,
+                                               iso=ds.iso)
         fps = interleaved_rates(runs, args.frames)
+        for p in precisions:
+            precision_rows.append(dict(
+                dataset=ds.label, precision=p, fps=fps[("precision", p)][0],
+                kernel_fps=fps[("precision", p)][1], fps_float32=fps[("precision", "float32")][0],
+                vtk=fps["vtk"][0] if peer else None,
+                accuracy=precision_accuracy(ds, p, device, camera, size)))
+            print(f"{ds.label:<12}{p:<9}{fps[('precision', p)][0]:8.2f} fps", flush=True)
         if peer:
             peer_rows.append(dict(dataset=ds.label, vtk=fps["vtk"][0], bcl=fps["bcl"][0],
                                   vtk_covered=coverage["vtk"], bcl_covered=coverage["bcl"]))
@@ -233,6 +345,7 @@ def run_device(device, args, out) -> None:
         modes=mode_rows,
         peer=peer_rows,
         peer_threads=threads,
+        precisions=precision_rows,
     )
     print(markdown(result))
     write_results(out, result, markdown(result))

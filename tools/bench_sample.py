@@ -39,6 +39,7 @@ import bcl
 from bcl.filters.registry import FILTERS, fetch_only, get_filter
 from bcl.filters.sampling import launch, placement_args
 from bcl.kernels import get_kernel, upload
+from bcl.kernels.precision import precision_defines
 from benchlib import RESULTS, add_device_option, bench_devices, environment, write_results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "ceiling"))
@@ -100,10 +101,12 @@ def wall(fn):
     return run
 
 
-def kernel_timer(device, queue, volume, part, storage, pts_buf, out_buf, n):
-    """Seconds of one bcl_sample launch of `part`, from its profiling event."""
-    dv = upload(volume, part, storage, device)
-    kernel = get_kernel(device, part, storage, "bcl_sample")
+def kernel_timer(device, queue, volume, part, storage, pts_buf, out_buf, n,
+                 precision="float32"):
+    """Seconds of one bcl_sample launch of `part`, from its profiling event, with the samples
+    stored in `precision`."""
+    dv = upload(volume, part, storage, device, precision)
+    kernel = get_kernel(device, part, storage, "bcl_sample", defines=precision_defines(precision))
     placement = placement_args(volume)
 
     def run():

@@ -81,15 +81,21 @@ def iso_window(volume, iso: float, camera, size: tuple[int, int], step: float,
     return window
 
 
-def covered(window) -> float:
-    """The fraction of the frame's pixels VTK drew something in (the background is black):
-    a check that the peer shows the same surface from the same camera as bcl."""
-    import numpy as np
+def pixels(window):
+    """The last frame's RGB(A) as a uint8 (height, width, channels) array, top row first."""
     import vtk
     from vtk.util import numpy_support
 
     grab = vtk.vtkWindowToImageFilter()
     grab.SetInput(window)
     grab.Update()
-    pixels = numpy_support.vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
-    return float(np.mean(pixels[:, :3].max(axis=1) > 0))
+    out = grab.GetOutput()
+    width, height, _ = out.GetDimensions()
+    flat = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars())
+    return flat.reshape(height, width, -1)[::-1]   # VTK's rows run bottom to top
+
+
+def covered(window) -> float:
+    """The fraction of the frame's pixels VTK drew something in (the background is black):
+    a check that the peer shows the same surface from the same camera as bcl."""
+    return float((pixels(window)[..., :3].max(axis=-1) > 0).mean())
