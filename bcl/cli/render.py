@@ -61,7 +61,7 @@ def add_parser(sub) -> None:
     )
     shared.add_either(p, "--skipping", "--no-skipping", "skipping",
                       "empty-space skipping on or off (the image is the same; default: on "
-                      "where a work-item casts one ray, and for dvr, docs/rendering.md)")
+                      "where a work-item casts one ray, and for dvr and iso, docs/rendering.md)")
     shared.add_storage(p)
     shared.add_precision(p)
     shared.add_device(p)

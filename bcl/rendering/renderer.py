@@ -91,7 +91,7 @@ class Renderer:
     samples uploaded, data range and skipping grid known. Cheap to call `frame` on
     repeatedly (viewer, report). `mode` is 'iso', 'dvr' or 'mip' (docs/rendering.md);
     `skipping` jumps blocks that cannot change the image (the image is the same without;
-    None: where one ray runs per work-item, and for dvr; see below); `block_cells`, the
+    None: where one ray runs per work-item, and for dvr and iso; see below); `block_cells`, the
     skipping grid's block side in a-cells (default: BLOCK_CELLS for one ray per work-item,
     PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests; `precision` is how the
     samples are stored on the device: 'float32', 'unorm16' or 'half' (bcl/kernels/precision.py;
@@ -122,13 +122,14 @@ class Renderer:
         # analytic signal's sin and cos).
         vectorized = self.storage == "buffer" and not isinstance(self.filter, Analytic)
         self.rays = (dev.simd_width or 1) if vectorized else 1
-        # Skipping by default where a work-item casts one ray, and for dvr in packets; not
-        # for iso and mip where rays share SIMD lanes: a packet marches as long as its
+        # Skipping by default where a work-item casts one ray, and for dvr and iso in
+        # packets; not for mip where rays share SIMD lanes: a packet marches as long as its
         # longest ray and its walk through the grid is scalar (docs/performance.md, 16-cell
-        # blocks: dvr 1.36-1.38x, iso 1.00-1.05x, mip 0.66x on ML and the stent). The
+        # blocks: dvr 1.36-1.38x, iso 1.00-1.05x, mip 0.66x on ML and the stent; iso 2.83x
+        # on the chest CT, whose rays cross long stretches below the iso-value). The
         # analytic signal has no samples to bound a block by: it marches every step.
         if skipping is None:
-            skipping = self.rays == 1 or self.mode.name == "dvr"
+            skipping = self.rays == 1 or self.mode.name in ("dvr", "iso")
         self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
@@ -478,7 +479,7 @@ def render(
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. `early_termination=False` marches every ray to its end and
     `skipping=False` visits every block, True jumps where it can (None: where one ray runs
-    per work-item, and for dvr; neither changes the image).
+    per work-item, and for dvr and iso; neither changes the image).
     To render many frames of one volume, make a `Renderer` once."""
     renderer = Renderer(
         volume, filter, mode=mode, device=device, storage=storage,
