@@ -155,8 +155,8 @@ def _defaults_used(args: argparse.Namespace, volume, kw: dict) -> list[str]:
         return [f"transfer function preset {default_name(volume.modality)!r} (--tf sets it)"]
     if args.mode == "mip" and args.tf is None and args.window is None:
         level, width = stats.window
-        return [f"window {level:.6g},{width:.6g} (the data's 0.5th to 99.5th percentile; "
-                f"--window sets it)"]
+        return [f"window {level:.6g},{width:.6g} (level,width: the data's 0.5th to 99.5th "
+                f"percentile, {stats.low:.6g}..{stats.high:.6g}; --window sets it)"]
     return []
 
 

@@ -3,6 +3,7 @@ phantom with background noise (bcl.datasets), converted as a user converts a sca
 left out (iso, window, transfer function) must show the anatomy: the iso between the tissue
 classes, a DVR neither empty nor a filled box, the HU presets on the right classes."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -216,6 +217,23 @@ def test_render_prints_the_iso_it_chose_and_takes_negative_settings(ct_file, tmp
         code, _, err = bcl_cli(capsys, "render", ct_file, "--size", "16x16", "--out", out,
                                *args)
         assert code == 0 and out.is_file(), (args, err)
+
+
+def test_render_says_which_values_the_default_window_spans(ct_file, tmp_path, capsys,
+                                                           device):
+    # "window L,W" alone reads as a range; the line names the order and the values it spans
+    out = tmp_path / "f.png"
+    code, said, err = bcl_cli(capsys, "render", ct_file, "--mode", "mip", "--size", "16x16",
+                              "--out", out)
+    a = np.asarray(bcl.load(ct_file).a, dtype=np.float64)
+    lo, hi = np.percentile(a, PERCENTILES)
+    level, width = (lo + hi) / 2, hi - lo
+    assert code == 0, err
+    line = next(x for x in said.splitlines() if x.startswith("window "))
+    said_lw, said_span = re.fullmatch(r"window (\S+) \(level,width: [^,]*, (\S+); "
+                                      r"--window sets it\)", line).groups()
+    assert np.allclose([float(v) for v in said_lw.split(",")], [level, width], rtol=1e-5)
+    assert np.allclose([float(v) for v in said_span.split("..")], [lo, hi], rtol=1e-5)
 
 
 def test_the_viewer_starts_on_the_same_defaults_and_offers_the_modality_presets(
