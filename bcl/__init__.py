@@ -24,6 +24,7 @@ _EXPORTS = {
     "render": ("rendering.renderer", "render"),
     "Shading": ("rendering.shading", "Shading"),
     "TransferFunction": ("rendering.transfer", "TransferFunction"),
+    "preset": ("rendering.presets", "preset"),
     "Device": ("device", "Device"),
     "default_device": ("device", "default_device"),
     "list_devices": ("device", "list_devices"),
@@ -72,6 +73,7 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .lattice import datasets, signals  # noqa: F401
     from .lattice.volume import BCCVolume, CCVolume, Volume  # noqa: F401
     from .rendering.camera import Camera  # noqa: F401
+    from .rendering.presets import preset  # noqa: F401
     from .rendering.renderer import Renderer, render  # noqa: F401
     from .rendering.shading import Shading  # noqa: F401
     from .rendering.transfer import TransferFunction  # noqa: F401

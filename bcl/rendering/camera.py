@@ -143,6 +143,23 @@ class Camera:
         return cls.fit(bounds, orbit_direction(azimuth, elevation), fov=fov, fill=fill,
                        aspect=aspect)
 
+    @classmethod
+    def named(
+        cls,
+        volume,
+        view: str,
+        zoom: float = 1.0,
+        fov: float = 30.0,
+        aspect: float = 1.0,
+    ) -> Camera:
+        """The camera of `bcl render --view VIEW --zoom ZOOM` on `volume`: from the patient's
+        side `view` (anterior, left, superior, ...: bcl.rendering.views, from the volume's
+        recorded LPS/RAS space), framed at `FILL`, then magnified `zoom` times."""
+        from .views import view_direction
+
+        towards, up = view_direction(view, volume.space)
+        return cls.fit(volume.bounds, towards, up, fov=fov, aspect=aspect).lens(zoom=zoom)
+
 
 def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:
     """The unit vector from an orbit's centre to its eye: azimuth in degrees from +x towards

@@ -126,6 +126,11 @@ def preset_tf(name: str, statistics: Statistics, modality: str | None,
     return preset.transfer_function(statistics)
 
 
+def preset(name: str, volume) -> TransferFunction:
+    """Preset `name` (PRESETS) in `volume`'s units: `bcl render --tf NAME` in Python."""
+    return preset_tf(name, volume.statistics, volume.modality)
+
+
 def default_tf(volume) -> TransferFunction:
     """The DVR transfer function of `volume` when none is given."""
     return PRESETS[default_name(volume.modality)].transfer_function(volume.statistics)

@@ -157,3 +157,23 @@ def test_step_tables_are_kept_for_a_few_ratios_and_stay_right():
     assert len(tf._for_step) <= CACHED_RATIOS
     np.testing.assert_allclose(tf.for_step(0.5)[:, 3], 1 - (1 - np.array([0, 0.5, 1.0])) ** 0.5,
                                rtol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["gray ramp", "ct skin"])
+def test_bcl_preset_is_the_named_preset_in_the_volumes_units(name):
+    # bcl.preset(NAME, vol) is `bcl render --tf NAME`'s table: the preset's spec evaluated
+    # on the volume's statistics (the CT one on a volume marked CT, so no warning)
+    import warnings
+
+    from bcl.rendering.presets import PRESETS
+
+    vol = bcl.datasets.ct_phantom()
+    vol.modality = "ct"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tf = bcl.preset(name, vol)
+    want = bcl.TransferFunction.from_dict(PRESETS[name].spec(vol.statistics))
+    assert np.array_equal(tf.table, want.table) and tf.value_range == want.value_range
+    assert tf.reference_step == want.reference_step
+    if name == "ct skin":   # in HU: air hidden, soft tissue shown
+        assert tf(-1000.0)[3] == 0 and tf(40.0)[3] > 0

@@ -148,3 +148,24 @@ def test_cli_bad_view_options_are_one_clear_line(tmp_path):
     assert done.returncode == 2
     one_line(done.stderr, "zoom must be a positive factor")
     assert not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("space", ["LPS", "RAS"])
+def test_python_named_camera_is_the_clis_view(space, tmp_path):
+    # bcl.Camera.named(vol, VIEW, zoom): the frame `bcl render --view VIEW --zoom Z` makes
+    from bcl.files.images import read_image
+
+    vol = phantom(space)
+    camera = bcl.Camera.named(vol, "anterior", zoom=1.5)
+    eye, target = np.asarray(camera.eye), np.asarray(camera.target)
+    towards = (eye - target) / np.linalg.norm(eye - target)
+    assert np.allclose(towards, SIDES[space]["anterior"], atol=1e-12)
+    assert np.abs(project(camera, corners(vol.bounds), 1.0)).max() == pytest.approx(
+        1.5 * 0.85, abs=1e-9)
+    path, out = tmp_path / "v.bcc.zarr", tmp_path / "v.png"
+    bcl.save(vol, path)
+    done = run_bcl("render", str(path), "--view", "anterior", "--zoom", "1.5", "--mode",
+                   "mip", "--window", "0.5,1", "--size", "40x40", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    img = bcl.render(vol, mode="mip", camera=camera, size=(40, 40), window=(0.5, 1.0))
+    assert np.abs(read_image(out)[..., :3] - img[..., :3]).max() < 1 / 255 + 1e-6
