@@ -127,7 +127,12 @@ def preset_tf(name: str, statistics: Statistics, modality: str | None,
 
 
 def preset(name: str, volume) -> TransferFunction:
-    """Preset `name` (PRESETS) in `volume`'s units: `bcl render --tf NAME` in Python."""
+    """Preset `name` (PRESETS) in `volume`'s units: `bcl render --tf NAME` in Python (also
+    what `tf="NAME"` means to bcl.render); an unknown name is an error listing the presets
+    and how to make any other table (Python takes no colormap names or files here)."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}: give one of {', '.join(PRESETS)}, or a "
+                         f"bcl.TransferFunction (from_colormap, load)")
     return preset_tf(name, volume.statistics, volume.modality)
 
 

@@ -26,7 +26,7 @@ from .analytic import Analytic
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
 from .camera import Camera
 from .modes import Mode, get_mode
-from .presets import default_tf
+from .presets import default_tf, preset
 from .shading import Shading
 from .transfer import PRE_ENTRIES, TransferFunction
 
@@ -210,8 +210,11 @@ class Renderer:
                                                            tuple[float, float] | None]:
         """The mode's settings checked: (iso, tf, window); settings of another mode refused."""
         mode = self.mode.name
+        if isinstance(tf, str):   # a preset's name, as `bcl render --tf NAME` takes it
+            tf = preset(tf, self.volume)
         if tf is not None and not isinstance(tf, TransferFunction):
-            raise TypeError(f"tf must be a bcl.TransferFunction, not {type(tf).__name__}")
+            raise TypeError(f"tf must be a bcl.TransferFunction or a preset's name, not "
+                            f"{type(tf).__name__}")
         if mode != "iso" and iso is not None:
             raise ValueError(f"iso is a setting of mode 'iso', not of mode {mode!r}")
         if mode != "mip" and window is not None:
@@ -299,7 +302,7 @@ class Renderer:
         gradient_delta: float | None = None,
         refine_steps: int = 8,
         *,
-        tf: TransferFunction | None = None,
+        tf: TransferFunction | str | None = None,
         window: Sequence[float] | None = None,
         termination_opacity: float = TERMINATION_OPACITY,
         preintegrated: bool = False,
@@ -316,8 +319,9 @@ class Renderer:
         - iso: the surface `iso` (default: Otsu's threshold of `a`; 0.5 on Marschner-Lobb),
           alpha 1 on a hit, depth to the hit;
           `refine` adds `refine_steps` bisection steps per hit; `shading` its Blinn-Phong.
-        - dvr: emission-absorption through transfer function `tf` (default: the preset
-          that fits the volume's modality, bcl.rendering.presets), opacity corrected for
+        - dvr: emission-absorption through transfer function `tf` (a TransferFunction or
+          a preset's name, bcl.preset; default: the preset that fits the volume's
+          modality, bcl.rendering.presets), opacity corrected for
           the step; a ray stops once `termination_opacity` opaque; `shading` (default None:
           unshaded) shades each sample with the filter's gradient in the TF's colour; depth
           to the first sample with non-zero opacity. `preintegrated` composites each
@@ -462,7 +466,7 @@ def render(
     early_termination: bool = True,
     *,
     mode: str = "iso",
-    tf: TransferFunction | None = None,
+    tf: TransferFunction | str | None = None,
     window: Sequence[float] | None = None,
     termination_opacity: float = TERMINATION_OPACITY,
     skipping: bool | None = None,

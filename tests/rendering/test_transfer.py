@@ -177,3 +177,17 @@ def test_bcl_preset_is_the_named_preset_in_the_volumes_units(name):
     assert tf.reference_step == want.reference_step
     if name == "ct skin":   # in HU: air hidden, soft tissue shown
         assert tf(-1000.0)[3] == 0 and tf(40.0)[3] > 0
+
+
+def test_render_takes_a_presets_name_and_refuses_an_unknown_one():
+    # tf="ct skin" in Python is `--tf "ct skin"`: the same frame as the preset's table
+    from bcl.rendering.presets import PRESETS
+
+    vol = bcl.datasets.ct_phantom(shape=(6, 24, 24))
+    table = bcl.TransferFunction.from_dict(PRESETS["ct skin"].spec(vol.statistics))
+    for mode in ("dvr", "mip"):
+        by_name = bcl.render(vol, mode=mode, tf="ct skin", size=(16, 16))
+        by_table = bcl.render(vol, mode=mode, tf=table, size=(16, 16))
+        assert np.array_equal(by_name, by_table) and by_name[..., 3].max() > 0, mode
+    with pytest.raises(ValueError, match="unknown preset 'viridis'.*gray ramp.*from_colormap"):
+        bcl.render(vol, mode="dvr", tf="viridis", size=(8, 8))
