@@ -140,9 +140,10 @@ def test_bad_mode_settings(kw, words, device):
 
 
 def test_tf_must_be_a_transfer_function(device):
-    with pytest.raises(TypeError, match="TransferFunction"):
-        bcl.render(bcl.datasets.marschner_lobb(8), mode="dvr", tf="bone", size=(8, 8),
-                   device=device)
+    # a string is a preset's name (below); anything else that is not a table is refused
+    with pytest.raises(TypeError, match="TransferFunction or a preset's name"):
+        bcl.render(bcl.datasets.marschner_lobb(8), mode="dvr", tf={"colormap": "bone"},
+                   size=(8, 8), device=device)
 
 
 def test_step_tables_are_kept_for_a_few_ratios_and_stay_right():
