@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from typing import NoReturn
 
 _NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
 # a value that starts with '-' yet is numbers, not an option: -500, -1e3, -600,1600 (a pair),
@@ -20,6 +21,10 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = NEGATIVE_NUMBERS
 
+    def error(self, message: str) -> NoReturn:
+        """A usage error as bcl's one line (exit 2), not argparse's usage block above a
+        `bcl render: error:` line: the options are one `--help` away."""
+        self.exit(2, f"bcl: error: {message} ({self.prog} --help lists the options)\n")
 
 
 def size(text: str) -> tuple[int, int]:

@@ -10,6 +10,7 @@ import pytest
 import bcl
 import bcl.cli
 from bcl.filters.registry import filters_for
+from support.cli import one_line
 
 
 def test_info_lists_devices_and_limits(capsys):
@@ -337,3 +338,21 @@ def test_output_into_a_closed_pipe_ends_quietly_with_sigpipes_code():
     finally:
         os.close(w)
     assert got.returncode == 141 and got.stderr == "", got.stderr
+
+
+@pytest.mark.parametrize("args, words", [
+    (["render", "--view", "front"], "argument --view: invalid choice: 'front'"),
+    (["render", "--size", "big"], "size must be WIDTHxHEIGHT"),
+    (["render", "--colour", "red"], "unrecognized arguments: --colour"),
+    (["convert"], "the following arguments are required"),
+    (["rendr"], "invalid choice: 'rendr'"),
+])
+def test_usage_errors_are_one_line(args, words, capsys):
+    # argparse's own errors follow bcl's convention: one `bcl: error:` line, exit 2, and
+    # the way to the options (not the usage block above a `bcl render: error:` line)
+    with pytest.raises(SystemExit) as done:
+        bcl.cli.main(args)
+    err = capsys.readouterr().err
+    assert done.value.code == 2
+    one_line(err, words)
+    assert "--help lists the options" in err
