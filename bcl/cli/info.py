@@ -47,9 +47,10 @@ def describe_file(path: str, check: bool) -> int:
     print(f"  modality            {a.get('modality') or 'unknown (bcl convert --modality)'}")
     stats, said = stored_statistics(f)
     lo, hi = stats.value_range
-    print(f"  values of a         {lo:.6g} .. {hi:.6g}; 0.5th / 99.5th percentile "
-          f"{stats.low:.6g} / {stats.high:.6g}{said}")
-    print(f"  default iso         {stats.iso:.6g} ({stats.iso_method})")
+    hu = " HU" if a.get("modality") == "ct" else ""   # a CT's values are Hounsfield units
+    print(f"  values of a         {lo:.6g} .. {hi:.6g}{hu}; 0.5th / 99.5th percentile "
+          f"{stats.low:.6g} / {stats.high:.6g}{hu}{said}")
+    print(f"  default iso         {stats.iso:.6g}{hu} ({stats.iso_method})")
     for k, level in enumerate(f.levels if len(f.levels) > 1 else ()):   # a pyramid
         shape = next(iter(level.values())).shape
         spacing = ", ".join(f"{h:g}" for h in level_spacing(a["spacing"], k))

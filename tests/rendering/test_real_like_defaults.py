@@ -139,7 +139,15 @@ def test_info_shows_range_percentiles_iso_and_modality(ct_file, capsys):
     assert "modality            ct" in out
     assert f"{a.min():.6g} .. {a.max():.6g}" in out
     assert f"{low:.6g} / {high:.6g}" in out
-    assert f"default iso         {bcl.load(ct_file).statistics.iso:.6g}" in out
+    assert f"default iso         {bcl.load(ct_file).statistics.iso:.6g} HU" in out
+
+
+def test_info_names_hounsfield_units_on_a_ct_only(ct_file, mr_file, capsys):
+    # a CT's values are HU (the presets' unit); an MRI's have no unit to name
+    for path, shows in ((ct_file, True), (mr_file, False)):
+        code, out, err = bcl_cli(capsys, "info", path)
+        values = next(x for x in out.splitlines() if "values of a" in x)
+        assert code == 0 and (values.count(" HU") == 2) == shows and (" HU" in out) == shows
 
 
 def coverage(img: np.ndarray) -> float:
