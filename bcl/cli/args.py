@@ -227,6 +227,15 @@ def add_level(parser: argparse.ArgumentParser, verb: str) -> None:
                              f"full resolution)")
 
 
+def add_modality(parser: argparse.ArgumentParser, where: str) -> None:
+    """--modality ct|mr|other: what the scan is (ct offers the presets in Hounsfield units)."""
+    from ..lattice.volume import MODALITIES
+
+    parser.add_argument("--modality", choices=list(MODALITIES),
+                        help=f"what the scan is, {where}: ct picks the presets in Hounsfield "
+                             f"units (default: DICOM's Modality; else unknown)")
+
+
 def level_without_file() -> ValueError:
     """The error for --level with no BCC file given."""
     return ValueError("--level reads a pyramid level of a BCC file; give one (bcl convert "

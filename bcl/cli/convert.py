@@ -82,9 +82,7 @@ def add_parser(sub) -> None:
     p.add_argument("--levels", type=int, default=1, metavar="N",
                    help="also write a BCC-aware pyramid: N levels in all, each a BCC lattice "
                         "at twice the spacing of the one before (in memory; 1: none)")
-    p.add_argument("--modality", choices=["ct", "mr", "other"],
-                   help="what the scan is, recorded in the file: ct picks the presets in "
-                        "Hounsfield units (default: DICOM's Modality; else unknown)")
+    shared.add_modality(p, "recorded in the file")
     shared.add_progress(p)
     p.set_defaults(func=run)
 

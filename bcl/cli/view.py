@@ -27,6 +27,7 @@ def add_parser(sub) -> None:
                    help="let the page's snapshot button write PNG + camera JSON here (off)")
     p.add_argument("--open", action="store_true", help="open the page in the system browser")
     shared.add_level(p, "show")
+    shared.add_modality(p, "for the presets offered (a file's recorded one is replaced)")
     shared.add_storage(p)
     shared.add_device(p)
     p.set_defaults(func=run)
@@ -46,7 +47,21 @@ def run(args: argparse.Namespace) -> int:
         check_cap(args.max_connections)
     if args.snapshots and not os.path.isdir(args.snapshots):
         raise ValueError(f"--snapshots: no such folder {args.snapshots}")
-    if args.volume:   # read before the server starts: a bad file is a one-line error
+    volume, label = read_volume(args)
+    viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label)
+    try:
+        serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots,
+              max_connections=args.max_connections)
+    except KeyboardInterrupt:
+        print("bcl view: stopped", file=sys.stderr)
+    return 0
+
+
+def read_volume(args: argparse.Namespace) -> tuple:
+    """(volume, label): the BCC file, the scan converted in memory, or Marschner-Lobb; read
+    before the server starts, so a bad file is a one-line error. `--modality` says what
+    the volume is, which picks the presets the page offers."""
+    if args.volume:
         from ..conversion.pipeline import scan_volume
         from ..files.bccfile import is_bcl_file, load
 
@@ -64,10 +79,6 @@ def run(args: argparse.Namespace) -> int:
         from ..lattice import datasets
 
         volume, label = datasets.marschner_lobb(64), "Marschner-Lobb 64^3 x 2"
-    viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label)
-    try:
-        serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots,
-              max_connections=args.max_connections)
-    except KeyboardInterrupt:
-        print("bcl view: stopped", file=sys.stderr)
-    return 0
+    if args.modality:
+        volume.modality = args.modality
+    return volume, label

@@ -261,6 +261,24 @@ def test_the_viewer_starts_on_the_same_defaults_and_offers_the_modality_presets(
         session.handle(parse(json.dumps({"type": "set", "tf": "ct bone"})))
 
 
+def test_bcl_view_of_a_ct_scan_given_modality_offers_the_hu_presets(tmp_path, mr_file,
+                                                                     device):
+    # a NRRD or .npy CT records no modality: `bcl view SCAN --modality ct`, as `bcl convert`
+    # takes it, makes the page start on `ct bone` with the HU presets
+    from bcl.cli import view
+    from bcl.cli.main import parser
+    from bcl.viewer.core import Viewer
+
+    np.save(tmp_path / "ct.npy", bcl.datasets.ct_phantom(shape=(6, 24, 24)).a)
+    for given, path, first in ((["--modality", "ct"], tmp_path / "ct.npy", "ct bone"),
+                               ([], tmp_path / "ct.npy", "gray ramp"),
+                               (["--modality", "ct"], mr_file, "ct bone")):
+        volume, _ = view.read_volume(parser().parse_args(["view", str(path), *given]))
+        viewer = Viewer(volume, device=device)
+        assert viewer.default_state().tf == first, (given, path)
+        assert ("ct lung" in viewer.info()["tf_presets"]) == (first == "ct bone")
+
+
 @pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
 def test_a_constant_volume_still_gets_valid_defaults(mode, device):
     flat = bcl.CCVolume(np.full((4, 4, 4), 7.0))
