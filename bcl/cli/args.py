@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from typing import NoReturn
 
 _NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
 # a value that starts with '-' yet is numbers, not an option: -500, -1e3, -600,1600 (a pair),
@@ -20,6 +21,10 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = NEGATIVE_NUMBERS
 
+    def error(self, message: str) -> NoReturn:
+        """A usage error as bcl's one line (exit 2), not argparse's usage block above a
+        `bcl render: error:` line: the options are one `--help` away."""
+        self.exit(2, f"bcl: error: {message} ({self.prog} --help lists the options)\n")
 
 
 def size(text: str) -> tuple[int, int]:
@@ -230,6 +235,15 @@ def add_level(parser: argparse.ArgumentParser, verb: str) -> None:
     parser.add_argument("--level", type=int, default=0, metavar="K",
                         help=f"{verb} level K of the file's pyramid (bcl convert --levels; 0: "
                              f"full resolution)")
+
+
+def add_modality(parser: argparse.ArgumentParser, where: str) -> None:
+    """--modality ct|mr|other: what the scan is (ct offers the presets in Hounsfield units)."""
+    from ..lattice.volume import MODALITIES
+
+    parser.add_argument("--modality", choices=list(MODALITIES),
+                        help=f"what the scan is, {where}: ct picks the presets in Hounsfield "
+                             f"units (default: DICOM's Modality; else unknown)")
 
 
 def level_without_file() -> ValueError:

@@ -126,6 +126,16 @@ def preset_tf(name: str, statistics: Statistics, modality: str | None,
     return preset.transfer_function(statistics)
 
 
+def preset(name: str, volume) -> TransferFunction:
+    """Preset `name` (PRESETS) in `volume`'s units: `bcl render --tf NAME` in Python (also
+    what `tf="NAME"` means to bcl.render); an unknown name is an error listing the presets
+    and how to make any other table (Python takes no colormap names or files here)."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}: give one of {', '.join(PRESETS)}, or a "
+                         f"bcl.TransferFunction (from_colormap, load)")
+    return preset_tf(name, volume.statistics, volume.modality)
+
+
 def default_tf(volume) -> TransferFunction:
     """The DVR transfer function of `volume` when none is given."""
     return PRESETS[default_name(volume.modality)].transfer_function(volume.statistics)

@@ -3,6 +3,7 @@ phantom with background noise (bcl.datasets), converted as a user converts a sca
 left out (iso, window, transfer function) must show the anatomy: the iso between the tissue
 classes, a DVR neither empty nor a filled box, the HU presets on the right classes."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -138,7 +139,15 @@ def test_info_shows_range_percentiles_iso_and_modality(ct_file, capsys):
     assert "modality            ct" in out
     assert f"{a.min():.6g} .. {a.max():.6g}" in out
     assert f"{low:.6g} / {high:.6g}" in out
-    assert f"default iso         {bcl.load(ct_file).statistics.iso:.6g}" in out
+    assert f"default iso         {bcl.load(ct_file).statistics.iso:.6g} HU" in out
+
+
+def test_info_names_hounsfield_units_on_a_ct_only(ct_file, mr_file, capsys):
+    # a CT's values are HU (the presets' unit); an MRI's have no unit to name
+    for path, shows in ((ct_file, True), (mr_file, False)):
+        code, out, err = bcl_cli(capsys, "info", path)
+        values = next(x for x in out.splitlines() if "values of a" in x)
+        assert code == 0 and (values.count(" HU") == 2) == shows and (" HU" in out) == shows
 
 
 def coverage(img: np.ndarray) -> float:
@@ -218,6 +227,23 @@ def test_render_prints_the_iso_it_chose_and_takes_negative_settings(ct_file, tmp
         assert code == 0 and out.is_file(), (args, err)
 
 
+def test_render_says_which_values_the_default_window_spans(ct_file, tmp_path, capsys,
+                                                           device):
+    # "window L,W" alone reads as a range; the line names the order and the values it spans
+    out = tmp_path / "f.png"
+    code, said, err = bcl_cli(capsys, "render", ct_file, "--mode", "mip", "--size", "16x16",
+                              "--out", out)
+    a = np.asarray(bcl.load(ct_file).a, dtype=np.float64)
+    lo, hi = np.percentile(a, PERCENTILES)
+    level, width = (lo + hi) / 2, hi - lo
+    assert code == 0, err
+    line = next(x for x in said.splitlines() if x.startswith("window "))
+    said_lw, said_span = re.fullmatch(r"window (\S+) \(level,width: [^,]*, (\S+); "
+                                      r"--window sets it\)", line).groups()
+    assert np.allclose([float(v) for v in said_lw.split(",")], [level, width], rtol=1e-5)
+    assert np.allclose([float(v) for v in said_span.split("..")], [lo, hi], rtol=1e-5)
+
+
 def test_the_viewer_starts_on_the_same_defaults_and_offers_the_modality_presets(
         ct_file, mr_file, device):
     from bcl.viewer.core import Viewer
@@ -233,6 +259,24 @@ def test_the_viewer_starts_on_the_same_defaults_and_offers_the_modality_presets(
     session = viewer.session()   # the MRI's: no preset in HU
     with pytest.raises(BadMessage, match="unknown transfer function preset 'ct bone'"):
         session.handle(parse(json.dumps({"type": "set", "tf": "ct bone"})))
+
+
+def test_bcl_view_of_a_ct_scan_given_modality_offers_the_hu_presets(tmp_path, mr_file,
+                                                                     device):
+    # a NRRD or .npy CT records no modality: `bcl view SCAN --modality ct`, as `bcl convert`
+    # takes it, makes the page start on `ct bone` with the HU presets
+    from bcl.cli import view
+    from bcl.cli.main import parser
+    from bcl.viewer.core import Viewer
+
+    np.save(tmp_path / "ct.npy", bcl.datasets.ct_phantom(shape=(6, 24, 24)).a)
+    for given, path, first in ((["--modality", "ct"], tmp_path / "ct.npy", "ct bone"),
+                               ([], tmp_path / "ct.npy", "gray ramp"),
+                               (["--modality", "ct"], mr_file, "ct bone")):
+        volume, _ = view.read_volume(parser().parse_args(["view", str(path), *given]))
+        viewer = Viewer(volume, device=device)
+        assert viewer.default_state().tf == first, (given, path)
+        assert ("ct lung" in viewer.info()["tf_presets"]) == (first == "ct bone")
 
 
 @pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])

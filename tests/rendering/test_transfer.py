@@ -140,9 +140,10 @@ def test_bad_mode_settings(kw, words, device):
 
 
 def test_tf_must_be_a_transfer_function(device):
-    with pytest.raises(TypeError, match="TransferFunction"):
-        bcl.render(bcl.datasets.marschner_lobb(8), mode="dvr", tf="bone", size=(8, 8),
-                   device=device)
+    # a string is a preset's name (below); anything else that is not a table is refused
+    with pytest.raises(TypeError, match="TransferFunction or a preset's name"):
+        bcl.render(bcl.datasets.marschner_lobb(8), mode="dvr", tf={"colormap": "bone"},
+                   size=(8, 8), device=device)
 
 
 def test_step_tables_are_kept_for_a_few_ratios_and_stay_right():
@@ -157,3 +158,37 @@ def test_step_tables_are_kept_for_a_few_ratios_and_stay_right():
     assert len(tf._for_step) <= CACHED_RATIOS
     np.testing.assert_allclose(tf.for_step(0.5)[:, 3], 1 - (1 - np.array([0, 0.5, 1.0])) ** 0.5,
                                rtol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["gray ramp", "ct skin"])
+def test_bcl_preset_is_the_named_preset_in_the_volumes_units(name):
+    # bcl.preset(NAME, vol) is `bcl render --tf NAME`'s table: the preset's spec evaluated
+    # on the volume's statistics (the CT one on a volume marked CT, so no warning)
+    import warnings
+
+    from bcl.rendering.presets import PRESETS
+
+    vol = bcl.datasets.ct_phantom()
+    vol.modality = "ct"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tf = bcl.preset(name, vol)
+    want = bcl.TransferFunction.from_dict(PRESETS[name].spec(vol.statistics))
+    assert np.array_equal(tf.table, want.table) and tf.value_range == want.value_range
+    assert tf.reference_step == want.reference_step
+    if name == "ct skin":   # in HU: air hidden, soft tissue shown
+        assert tf(-1000.0)[3] == 0 and tf(40.0)[3] > 0
+
+
+def test_render_takes_a_presets_name_and_refuses_an_unknown_one():
+    # tf="ct skin" in Python is `--tf "ct skin"`: the same frame as the preset's table
+    from bcl.rendering.presets import PRESETS
+
+    vol = bcl.datasets.ct_phantom(shape=(6, 24, 24))
+    table = bcl.TransferFunction.from_dict(PRESETS["ct skin"].spec(vol.statistics))
+    for mode in ("dvr", "mip"):
+        by_name = bcl.render(vol, mode=mode, tf="ct skin", size=(16, 16))
+        by_table = bcl.render(vol, mode=mode, tf=table, size=(16, 16))
+        assert np.array_equal(by_name, by_table) and by_name[..., 3].max() > 0, mode
+    with pytest.raises(ValueError, match="unknown preset 'viridis'.*gray ramp.*from_colormap"):
+        bcl.render(vol, mode="dvr", tf="viridis", size=(8, 8))
