@@ -3,14 +3,16 @@ rendering, maximum intensity projection (cl/rendering/raycast.cl and a mode's pi
 
 `Renderer` compiles once and renders many frames (reikna's compile-then-call): it builds the
 program, uploads the volume, reads the data range and builds the empty-space skipping grid
-when made; `frame` only packs the camera and the mode's settings and launches. `render` is
-the one-call wrapper.
+when made; `frame` only packs the camera and the mode's settings and launches, a big frame
+in tiles (bcl/rendering/tiles.py) that a caller can stop between. `render` is the one-call
+wrapper.
 """
 from __future__ import annotations
 
 import math
+import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Generator, Sequence
 
 import numpy as np
 import pyopencl as cl
@@ -29,6 +31,7 @@ from .camera import Camera
 from .modes import Mode, get_mode
 from .presets import default_tf
 from .shading import Shading
+from .tiles import Speed, TilePlan, ready, run_steps
 from .transfer import PRE_ENTRIES, TransferFunction
 
 MAX_STEPS_PER_RAY = 100_000
@@ -157,9 +160,11 @@ class Renderer:
         self._no_pre = _placeholder(dev)
         self._pre: tuple[TransferFunction, float, cl.Buffer] | None = None
         # The queue frames run on (None: the device's); a benchmark sets one with profiling
-        # enabled and reads the kernel's own time from last_event, the last frame's launch.
+        # enabled and reads the kernel's own time from last_event, the last frame's launch
+        # (of a frame in tiles, its last tile's).
         self.queue: cl.CommandQueue | None = None
         self.last_event: cl.Event | None = None
+        self.speed = Speed()   # what sizes the tiles of big frames, learnt from each launch
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
@@ -295,7 +300,13 @@ class Renderer:
             blocks=(self._cells, *self._block_shape),
         )
 
-    def frame(
+    def frame(self, *args, cancel: Callable[[], bool] | None = None, **kwargs):
+        """One frame, `frame_steps(*args, **kwargs)` rendered to its end: see there for the
+        arguments and the result. `cancel` is asked between the tiles of a big frame; True
+        abandons it (bcl.rendering.tiles.FrameCancelled)."""
+        return run_steps(self.frame_steps(*args, **kwargs), cancel)
+
+    def frame_steps(
         self,
         camera: Camera | None = None,
         size: Sequence[int] = (512, 512),
@@ -311,8 +322,11 @@ class Renderer:
         window: Sequence[float] | None = None,
         termination_opacity: float = TERMINATION_OPACITY,
         preintegrated: bool = False,
-    ):
-        """One frame: an (H, W, 4) float32 RGBA image, premultiplied (transparent black where
+    ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
+        """One frame in steps: the arguments are checked now (ValueError), and each `next()`
+        of the generator returned renders one tile, the last returning the frame (a frame
+        predicted to take well under a second is one step; bcl/rendering/tiles.py): an
+        (H, W, 4) float32 RGBA image, premultiplied (transparent black where
         the ray shows nothing) and, with `return_depth`, an (H, W) float32 depth (distance
         from the eye along the ray, inf on a miss). `size` is (width, height); `step` the
         marching step in world units (default half the smallest spacing); `gradient_delta`
@@ -391,10 +405,10 @@ class Renderer:
         elif mode == "dvr" and self._transparent(tf, bool(preintegrated)):
             empty = f"the transfer function is transparent over the data range [{lo:.6g}, {hi:.6g}]"
         if empty:
-            warnings.warn(f"{empty}; the image is empty", stacklevel=2)
+            warnings.warn(f"{empty}; the image is empty", stacklevel=3)   # frame's caller
             rgba = np.zeros((height, width, 4), dtype=np.float32)
             depth = np.full((height, width), np.inf, dtype=np.float32)
-            return (rgba, depth) if return_depth else rgba
+            return ready((rgba, depth) if return_depth else rgba)
 
         march = (iso, step, delta, refine_steps if refine else 0)
         reference = tf.reference_step if tf is not None and tf.reference_step else 0.5 * hmin
@@ -406,7 +420,8 @@ class Renderer:
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
         # The kernel writes every pixel. On host-memory devices (CPUs) it writes straight into
         # the arrays returned (buffers over them, then a map, as bcl.sample does); elsewhere
-        # into device buffers kept per size, read back after.
+        # into device buffers kept per size, each tile's pixels read back after it (another
+        # frame of this size may use the buffers between two tiles).
         rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
         depth = aligned_empty(height * width, np.float32).reshape(height, width)
         if dev.host_memory:
@@ -424,23 +439,47 @@ class Renderer:
         table, next_opaque = self._tf_memory(tf, step / reference if mode == "dvr" else None)
         pre = self._pre_memory(tf, step / reference) if preintegrated else self._no_pre
         kernel = self._kernel(mode == "dvr" and shading is not None, bool(preintegrated))
-        items = -(-width * height // self.rays)
-        group = dev.local_size or 64
-        local = (dev.local_size,) if dev.local_size else None
-        self.last_event = kernel(queue, (-(-items // group) * group,), local,
-                                 *self._volume_args, view_buf, self._blocks, table,
-                                 next_opaque, pre, rgba_buf, depth_buf)
-        if dev.host_memory:
-            maps = [cl.enqueue_map_buffer(queue, b, cl.map_flags.READ, 0, (a.size,), a.dtype,
-                                          is_blocking=False)[0]
-                    for b, a in ((rgba_buf, rgba), (depth_buf, depth))]
+        args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre,
+                rgba_buf, depth_buf)
+        # samples per work-item: at most the diagonal's steps per ray (what sizes the tiles)
+        samples = self.rays * (math.ceil(diagonal / step) + 1)
+        plan = TilePlan(-(-width * height // self.rays), dev.local_size or 64, samples,
+                        self.speed)
+        return self._launch(queue, kernel, args, plan, (rgba, depth), return_depth)
+
+    def _launch(self, queue: cl.CommandQueue, kernel: cl.Kernel, args: tuple, plan: TilePlan,
+                outputs: tuple[np.ndarray, np.ndarray], return_depth: bool
+                ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
+        """Launch the tiles of `plan`, one per step, into `outputs` (rgba, depth; the
+        buffers `args` ends with): the kernel's work-items take their pixels from
+        get_global_id(0), so a tile is a global offset and size."""
+        local = (self.device.local_size,) if self.device.local_size else None
+        host = self.device.host_memory
+        buffers = args[-2:]
+        read = outputs if return_depth else outputs[:1]
+        pixels = outputs[1].size
+        for start, stop in plan:
+            t0 = time.perf_counter()
+            self.last_event = kernel(queue, (stop - start,), local, *args,
+                                     global_offset=(start,) if start else None)
+            if host:
+                self.last_event.wait()
+            else:
+                first, last = start * self.rays, min(stop * self.rays, pixels)
+                for buf, out in zip(buffers, read):
+                    band = out.reshape(pixels, -1)[first:last]
+                    cl.enqueue_copy(queue, band, buf, src_offset=first * band[0].nbytes)
+            plan.took(time.perf_counter() - t0)
+            if stop < plan.end:
+                yield
+        if host:
+            maps = [cl.enqueue_map_buffer(queue, buf, cl.map_flags.READ, 0, (out.size,),
+                                          out.dtype, is_blocking=False)[0]
+                    for buf, out in zip(buffers, outputs)]
             queue.finish()
             for m in maps:
                 m.base.release(queue)
-        else:
-            cl.enqueue_copy(queue, rgba, rgba_buf)
-            cl.enqueue_copy(queue, depth, depth_buf)
-        return (rgba, depth) if return_depth else rgba
+        return outputs if return_depth else outputs[0]
 
     def _transparent(self, tf: TransferFunction, preintegrated: bool) -> bool:
         """No value the filter can reconstruct has non-zero opacity (the samples' range,
