@@ -31,7 +31,7 @@ from .camera import Camera
 from .modes import Mode, get_mode
 from .presets import default_tf
 from .shading import Shading
-from .tiles import Speed, TilePlan, ready, run_steps
+from .tiles import Speed, TilePlan, ready, row_samples, run_steps
 from .transfer import PRE_ENTRIES, TransferFunction
 
 MAX_STEPS_PER_RAY = 100_000
@@ -441,10 +441,8 @@ class Renderer:
         kernel = self._kernel(mode == "dvr" and shading is not None, bool(preintegrated))
         args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre,
                 rgba_buf, depth_buf)
-        # samples per work-item: at most the diagonal's steps per ray (what sizes the tiles)
-        samples = self.rays * (math.ceil(diagonal / step) + 1)
-        plan = TilePlan(-(-width * height // self.rays), dev.local_size or 64, samples,
-                        self.speed)
+        plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
+                        dev.cl_device.max_compute_units)
         return self._launch(queue, kernel, args, plan, (rgba, depth), return_depth)
 
     def _launch(self, queue: cl.CommandQueue, kernel: cl.Kernel, args: tuple, plan: TilePlan,

@@ -17,12 +17,13 @@ from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
 from typing import TypeVar
 
+import numpy as np
+
 T = TypeVar("T")
 
 TILE_SECONDS = 0.2        # a tile's target time: how long Ctrl-C or another client waits
 FIRST_TILE_SAMPLES = 2**25  # a tile's samples before any frame of its renderer was timed
-GROWTH = 4                # a tile at most this many times the one before: a band of rays
-#                           that miss the volume is fast, the next band may not be
+EASING = 0.8              # a launch faster than the estimate lowers it by this factor at most
 ONE_LAUNCH_TILES = 2      # a frame predicted within this many tiles' time: one launch
 NO_LOCK = contextlib.nullcontext()
 
@@ -33,15 +34,18 @@ class FrameCancelled(Exception):
 
 @dataclass
 class Speed:
-    """A renderer's measured seconds per sample, counting the samples as the bound every ray
-    could take (rays x steps across the volume): learnt from each launch timed, newest wins
-    (the next band of rows is most like the last one)."""
+    """A renderer's measured seconds per sample (as `row_samples` estimates them), learnt
+    from each launch timed: a slower launch raises the estimate at once, a faster one lowers
+    it by EASING at most (rays that stop early, at a surface or once opaque, are faster than
+    estimated, and the next band may not be; an estimate too slow only makes shorter
+    launches)."""
 
     seconds_per_sample: float | None = None
 
     def learn(self, samples: float, seconds: float) -> None:
         if samples > 0 and seconds > 0:
-            self.seconds_per_sample = seconds / samples
+            old, new = self.seconds_per_sample, seconds / samples
+            self.seconds_per_sample = new if old is None else max(new, EASING * old)
 
     def tile_samples(self) -> float:
         """The samples of a tile of about TILE_SECONDS."""
@@ -50,35 +54,83 @@ class Speed:
         return TILE_SECONDS / self.seconds_per_sample
 
 
+def row_samples(view: np.ndarray) -> np.ndarray:
+    """The samples each image row's rays take, estimated from a sub-grid of rays (every
+    4th row, up to 64 columns) cast through the box as cl/rendering/ray.h casts them from the
+    packed bcl_view `view`: each chord over the step, plus one per ray for what a ray costs
+    that misses. Rows of rays that miss cost little, the rows through the volume's middle
+    the most: the estimate that sizes tiles evenly."""
+    def field(name: str) -> np.ndarray:
+        return view[name].view(np.float32).reshape(-1).astype(np.float64)
+
+    eye, f, r, u, lo, hi = (field(n)[:3] for n in ("eye", "forward", "right", "up",
+                                                    "box_lo", "box_hi"))
+    width, height, tan_half, aspect = field("image")
+    width, height, step = int(width), int(height), field("march")[1]
+    rows = np.unique(np.r_[np.arange(0, height, 4), height - 1])
+    cols = np.unique(np.linspace(0, width - 1, min(width, 64)).round().astype(int))
+    x = (2.0 * (cols + 0.5) / width - 1.0) * tan_half * aspect
+    y = (1.0 - 2.0 * (rows + 0.5) / height) * tan_half
+    d = f + x[None, :, None] * r + y[:, None, None] * u
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b = (lo - eye) / d, (hi - eye) / d
+    t0 = np.maximum(np.nanmax(np.minimum(a, b), axis=-1), 0.0)
+    t1 = np.nanmin(np.maximum(a, b), axis=-1)
+    per_ray = np.maximum(t1 - t0, 0.0) / step + 1.0
+    return np.interp(np.arange(height), rows, per_ray.mean(axis=1)) * width
+
+
 class TilePlan:
-    """The work-item ranges [start, stop) of one frame of `items` work-items of
-    `samples_per_item` samples each, launched in groups of `group`: every boundary a
-    multiple of `group`, the last stop `items` rounded up to one. Iterate it, telling it
-    each tile's time (`took`) before asking for the next: each tile is sized from the speed
-    measured on the one before."""
+    """The work-item ranges [start, stop) of one frame whose image rows take `rows` samples
+    each (`row_samples`), `rays` consecutive pixels per work-item, launched in groups of
+    `group`: every boundary a multiple of `group`, the last stop the work-items rounded up
+    to one, a tile at least `min_groups` groups (one per compute unit keeps them all busy).
+    Iterate it, telling it each tile's time (`took`) before asking for the next: each tile
+    is sized from the speed measured on the ones before."""
 
-    def __init__(self, items: int, group: int, samples_per_item: float, speed: Speed) -> None:
-        self.group, self.speed, self.samples_per_item = group, speed, samples_per_item
+    def __init__(self, rows: np.ndarray, width: int, rays: int, group: int, speed: Speed,
+                 min_groups: int = 1) -> None:
+        self.width, self.rays, self.group, self.speed = width, rays, group, speed
+        self.min_groups = max(1, min_groups)
+        self._rows = np.asarray(rows, np.float64)
+        self._before = np.r_[0.0, np.cumsum(self._rows)]   # samples before each row
+        items = -(-len(self._rows) * width // rays)
         self.end = -(-items // group) * group
-        self.whole = items * samples_per_item <= ONE_LAUNCH_TILES * speed.tile_samples()
-        self._start, self._size = 0, 0
+        self.whole = self._before[-1] <= ONE_LAUNCH_TILES * speed.tile_samples()
+        self._start, self._samples = 0, 0.0
 
-    def _next_size(self) -> int:
-        groups = max(1, math.floor(self.speed.tile_samples() / self.samples_per_item /
-                                   self.group))
-        size = groups * self.group
-        return size if not self._size else min(size, GROWTH * self._size)
+    def samples_before(self, item: int) -> float:
+        """The samples of the work-items before `item`."""
+        pixel = min(item * self.rays, len(self._rows) * self.width)
+        row, col = divmod(pixel, self.width)
+        part = self._rows[row] * col / self.width if row < len(self._rows) else 0.0
+        return float(self._before[row] + part)
+
+    def _item_after(self, samples: float) -> int:
+        """The first work-item at which `samples` more than at the tile's start are done."""
+        goal = self.samples_before(self._start) + samples
+        row = int(np.searchsorted(self._before, goal, side="right")) - 1
+        if row >= len(self._rows):
+            return self.end
+        per_pixel = self._rows[row] / self.width
+        col = (goal - self._before[row]) / per_pixel if per_pixel > 0 else self.width
+        return math.floor((row * self.width + min(col, self.width)) / self.rays)
 
     def __iter__(self) -> Iterator[tuple[int, int]]:
         while self._start < self.end:
-            stop = self.end if self.whole else min(self.end, self._start + self._next_size())
-            self._size = stop - self._start
+            if self.whole:
+                stop = self.end
+            else:
+                stop = self._item_after(self.speed.tile_samples()) // self.group * self.group
+                stop = min(self.end, max(stop, self._start + self.min_groups * self.group))
+            self._samples = self.samples_before(stop) - self.samples_before(self._start)
             yield self._start, stop
             self._start = stop
 
     def took(self, seconds: float) -> None:
         """The time of the tile just rendered: what sizes the next."""
-        self.speed.learn(self._size * self.samples_per_item, seconds)
+        self.speed.learn(self._samples, seconds)
 
 
 def ready(value: T) -> Generator[None, None, T]:

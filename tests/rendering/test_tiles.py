@@ -11,6 +11,7 @@ import bcl
 from bcl.rendering import tiles
 from bcl.rendering.renderer import Renderer
 from support.cli import interruptible_bcl
+from support.render_reference import clip, pixel_directions
 
 W, H = 61, 23   # odd sides: the last tile ends inside a work-item's packet
 CAMERA = bcl.Camera.orbit((0.1, 0, 0), azimuth=35, elevation=25, distance=4.0, fov=35)
@@ -18,8 +19,9 @@ TF = bcl.TransferFunction.from_colormap("viridis", [(0.3, 0.0), (0.5, 0.05), (0.
 SETTINGS = {"iso": {}, "dvr": {"tf": TF}, "mip": {"window": (0.5, 1.0)}}
 
 
-class OneGroup(tiles.Speed):
-    """A speed whose every tile is one work-group (the smallest), whatever was measured."""
+class Smallest(tiles.Speed):
+    """A speed whose every tile is the smallest (a work-group per compute unit), whatever
+    was measured."""
 
     def tile_samples(self) -> float:
         return 1.0
@@ -28,6 +30,17 @@ class OneGroup(tiles.Speed):
 @pytest.fixture(scope="module")
 def ml():
     return bcl.datasets.marschner_lobb(16)
+
+
+def smallest_tile(renderer):
+    """The pixels of the smallest tile: a work-group per compute unit."""
+    dev = renderer.device
+    return (dev.local_size or 64) * renderer.rays * dev.cl_device.max_compute_units
+
+
+def sized(renderer):
+    """(W, height): a frame of at least 3.5 smallest tiles."""
+    return W, max(H, -(-7 * smallest_tile(renderer) // (2 * W)))
 
 
 def steps_of(renderer, **kw):
@@ -47,60 +60,88 @@ def test_a_frame_in_tiles_is_the_one_launch_frame_bit_for_bit(ml, device, storag
                                                               host_memory, monkeypatch):
     """Every pixel and depth equal, in every mode and storage, with the image written in
     place (host memory) and read back tile by tile (as on a GPU)."""
-    kw = dict(camera=CAMERA, size=(W, H), return_depth=True, **SETTINGS[mode])
     whole = Renderer(ml, mode=mode, device=device, storage=storage)
+    size = sized(whole)
+    kw = dict(camera=CAMERA, size=size, return_depth=True, **SETTINGS[mode])
     monkeypatch.setattr(device, "host_memory", host_memory)
     (want, want_depth), launches = steps_of(whole, **kw)
     tiled = Renderer(ml, mode=mode, device=device, storage=storage)
-    tiled.speed = OneGroup()
+    tiled.speed = Smallest()
     (got, got_depth), steps = steps_of(tiled, **kw)
-    group = (device.local_size or 64) * tiled.rays
-    assert launches == 1 and steps == -(-W * H // group) > 2
+    assert launches == 1 and steps == -(-size[0] * size[1] // smallest_tile(whole)) > 3
     assert (want[..., 3] > 0).mean() > 0.2   # something to compare
     assert np.array_equal(got, want) and np.array_equal(got_depth, want_depth)
 
 
 def test_tiles_cover_the_frame_in_groups_sized_from_the_measured_speed():
     speed = tiles.Speed(seconds_per_sample=1e-9)
-    plan = tiles.TilePlan(items=2_000_000, group=64, samples_per_item=1000, speed=speed)
+    rows = np.full(2000, 1000 * 1000.0)   # 2000 rows of 1000 rays of 1000 samples each
+    plan = tiles.TilePlan(rows, width=1000, rays=1, group=64, speed=speed, min_groups=2)
     assert not plan.whole
     # tile 0 runs at the speed given, tile 1 ten times as fast (rays that miss), tile 2 a
-    # million times as slow, tile 3 (one group, 64000 samples) and the rest at the speed given
-    seconds = {1: 0.02, 2: 1e6, 3: 64e-6}
+    # million times as slow, the rest at the speed given
+    seconds = {1: 0.02, 2: 1e6}
     ranges, learnt = [], []
     for k, (start, stop) in enumerate(plan):
         ranges.append((start, stop))
-        plan.took(seconds.get(k, 0.2))
+        plan.took(seconds.get(k, (stop - start) * 1000 * 1e-9))
         learnt.append(speed.seconds_per_sample)
     starts, stops = zip(*ranges)
     assert starts[0] == 0 and stops[-1] == -(-2_000_000 // 64) * 64 and starts[1:] == stops[:-1]
     assert all(s % 64 == 0 for s in starts)
     sizes = [b - a for a, b in ranges]
     assert sizes[0] == pytest.approx(tiles.TILE_SECONDS / 1e-9 / 1000, abs=64)   # 0.2 s
-    assert learnt[0] == pytest.approx(0.2 / (sizes[0] * 1000))
+    assert learnt[0] == pytest.approx(1e-9)
     assert sizes[1] == pytest.approx(sizes[0], abs=64)
-    assert sizes[2] == tiles.GROWTH * sizes[1]   # ten times as fast, grown by GROWTH only
-    assert sizes[3] == 64                        # a million times as slow: one group
-    assert sizes[4] == tiles.GROWTH * 64         # back to speed: grows again
+    # ten times as fast lowers the estimate by EASING only; a million times as slow raises
+    # it at once, to the smallest tile; back at speed, it eases down again
+    assert learnt[1] == pytest.approx(tiles.EASING * learnt[0])
+    assert sizes[2] == pytest.approx(sizes[1] / tiles.EASING, abs=64)
+    assert sizes[3] == sizes[4] == 2 * 64
+    assert learnt[4] == pytest.approx(tiles.EASING ** 2 * learnt[2])
+
+
+@pytest.mark.parametrize("camera", [CAMERA, bcl.Camera.orbit((0, 0, 0), 0, 0, 1.5, fov=60)],
+                         ids=["outside", "eye-near-the-box"])
+def test_the_rows_work_is_each_rays_chord_over_the_step(ml, camera):
+    """row_samples against every pixel's ray clipped by numpy (the documented pixel
+    convention): the total within 3%; each row within 8% of the largest (rows between the
+    4th rows it casts are interpolated: the silhouette's first rows are off by ~5%)."""
+    w, h, step = 90, 70, 0.01
+    renderer = Renderer(ml, mode="mip")
+    o = np.asarray(ml.origin)
+    view = renderer._view(camera, (0.0, step, step, 0), w, h, bcl.Shading(), None,
+                          (1.0, 1.0, 1.0), (0.5, 1.0), False)
+    got = tiles.row_samples(view)
+    dirs = pixel_directions(camera.eye, camera.target, camera.up, camera.fov, w, h)
+    t0, t1 = clip(np.asarray(camera.eye) - o, dirs.reshape(-1, 3),
+                  [(lo - c, hi - c) for (lo, hi), c in zip(ml.bounds, o)])
+    want = (np.maximum(t1 - t0, 0) / step + 1).reshape(h, w).sum(axis=1)
+    assert want.max() > 10 * w   # rays through the volume
+    assert got.sum() == pytest.approx(want.sum(), rel=0.03)
+    assert np.abs(got - want).max() <= 0.08 * want.max()
 
 
 def test_a_frame_predicted_within_two_tiles_is_one_launch():
     speed = tiles.Speed(seconds_per_sample=1e-9)   # a tile: 2e8 samples
-    assert tiles.TilePlan(200, 64, 1e6, speed).whole
-    assert not tiles.TilePlan(401, 64, 1e6, speed).whole
-    assert list(tiles.TilePlan(200, 64, 1e6, speed)) == [(0, 256)]
-    assert tiles.TilePlan(10, 8, 1e6, tiles.Speed()).whole   # unmeasured: FIRST_TILE_SAMPLES
+    rows = np.full(10, 4e7)                        # 10 rows of 10 pixels, 4e8 samples
+    assert tiles.TilePlan(rows, 10, 1, 64, speed).whole
+    assert list(tiles.TilePlan(rows, 10, 1, 64, speed)) == [(0, 128)]
+    assert not tiles.TilePlan(np.r_[rows, 1e6], 10, 1, 64, speed).whole
+    assert tiles.TilePlan(rows / 10, 10, 1, 64, tiles.Speed()).whole   # FIRST_TILE_SAMPLES
 
 
 def test_a_cancelled_frame_stops_after_the_tile_it_is_in(ml, device):
     renderer = Renderer(ml, mode="mip", device=device)
-    renderer.speed = OneGroup()
+    renderer.speed = Smallest()
     asked = []
     with pytest.raises(tiles.FrameCancelled):
-        renderer.frame(CAMERA, (W, H), cancel=lambda: asked.append(1) or len(asked) == 2)
+        renderer.frame(CAMERA, sized(renderer),
+                       cancel=lambda: asked.append(1) or len(asked) == 2)
     assert len(asked) == 2
-    full = renderer.frame(CAMERA, (W, H), cancel=lambda: False)   # not cancelled: whole
-    assert np.array_equal(full, Renderer(ml, mode="mip", device=device).frame(CAMERA, (W, H)))
+    full = renderer.frame(CAMERA, sized(renderer), cancel=lambda: False)   # not cancelled
+    want = Renderer(ml, mode="mip", device=device).frame(CAMERA, sized(renderer))
+    assert np.array_equal(full, want)
 
 
 def test_ctrl_c_of_a_big_render_acts_within_seconds_and_leaves_no_file(tmp_path):
