@@ -12,6 +12,7 @@ import struct
 import threading
 import time
 from collections import OrderedDict
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -23,6 +24,7 @@ from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import CCVolume, Volume
 from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
+from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
 from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
@@ -34,6 +36,12 @@ PREVIEW_DIVISOR = 3     # while dragging: a third of the width and height, a nin
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
 PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
+# The work one request may ask for, so that no client can make a frame of minutes: samples
+# (rays x steps across the volume's diagonal, over every pane and the analytic reference;
+# about 6 s on 2 CPU cores), and steps no finer than 1/STEP_FLOOR of the smallest spacing
+# (finer ones add time, not detail).
+MAX_FRAME_SAMPLES = 2e9
+STEP_FLOOR = 64
 
 
 @dataclass(frozen=True)
@@ -186,9 +194,26 @@ class Viewer:
     def frame(self, state: ViewState, size: tuple[int, int], spec: str | None = None):
         """The float RGBA image of `state` (its filter, or `spec`) at `size`; callers hold
         `lock`. What bcl.render gives for the same camera and settings."""
+        return run_steps(self.frame_steps(state, size, spec))
+
+    def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None
+                    ) -> Generator[None, None, np.ndarray]:
+        """`frame` one tile per step (Renderer.frame_steps)."""
         renderer = self.renderer(state.spec if spec is None else spec, state.mode)
-        return renderer.frame(state.orbit.camera(), size, step=state.step,
-                              **self.settings(state))
+        return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
+                                    **self.settings(state))
+
+    def step(self, state: ViewState) -> float:
+        """`state`'s marching step in world units (Renderer.frame's default where None)."""
+        return 0.5 * min(self.volume.spacing) if state.step is None else state.step
+
+    def samples(self, state: ViewState) -> float:
+        """The most samples a full frame of `state` can take: every pane's rays (and the
+        analytic reference's, beside panes) times the steps across the volume's diagonal."""
+        w, h = state.pane_size
+        frames = max(1, len(state.panes)) + (self.analytic and bool(state.panes))
+        diagonal = math.dist(*zip(*self.volume.bounds))
+        return frames * w * h * (math.ceil(diagonal / self.step(state)) + 1)
 
     def info(self) -> dict[str, Any]:
         """What a client needs to build its controls (the first message it gets)."""
@@ -219,18 +244,24 @@ class Viewer:
             self._renderers.popitem(last=False)
         return r
 
-    def render(self, request: Request) -> Frame:
-        """Render and encode one request (ValueError or bcl.DeviceError if it cannot be)."""
+    def render(self, request: Request, cancel: Callable[[], bool] | None = None) -> Frame:
+        """Render and encode one request (ValueError or bcl.DeviceError if it cannot be);
+        `cancel` is asked between tiles (True: FrameCancelled)."""
+        return run_steps(self.render_steps(request), cancel, self.lock)
+
+    def render_steps(self, request: Request) -> Generator[None, None, Frame]:
+        """`render` one tile per step; the caller holds `lock` for each step (not between
+        them, so that other clients' tiles can run there). A frame in tiles counts its
+        render_ms from its first tile to its last, other clients' tiles between included."""
         s = request.state
-        with self.lock:
-            t0 = time.perf_counter()
-            self.renderer(s.spec, s.mode)
-            t1 = time.perf_counter()
-            if s.panes:
-                rgba, panes, times = self._panes(s, request.size)
-            else:
-                rgba, panes, times = self.frame(s, request.size), [], {}
-            t2 = time.perf_counter()
+        t0 = time.perf_counter()
+        self.renderer(s.spec, s.mode)
+        t1 = time.perf_counter()
+        if s.panes:
+            rgba, panes, times = yield from self._panes(s, request.size)
+        else:
+            rgba, panes, times = (yield from self.frame_steps(s, request.size)), [], {}
+        t2 = time.perf_counter()
         png = encode_png(rgba, level=1 if request.preview else 6)
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
@@ -244,7 +275,7 @@ class Viewer:
         return Frame(header, png)
 
     def _panes(self, s: ViewState, size: tuple[int, int]
-               ) -> tuple[np.ndarray, list[dict], dict[str, float]]:
+               ) -> Generator[None, None, tuple[np.ndarray, list[dict], dict[str, float]]]:
         """The panes of `s` at `size` each, tiled row by row into one image; per pane its
         filter, place, frame time and PSNR against the analytic frame (Marschner-Lobb); and
         the time spent building renderers and rendering that reference (not frame time)."""
@@ -252,7 +283,7 @@ class Viewer:
         columns = 2
         image = np.zeros(((len(s.panes) // columns) * h, columns * w, 4), np.float32)
         t0 = time.perf_counter()
-        reference = self.frame(s, size, ANALYTIC) if self.analytic else None
+        reference = (yield from self.frame_steps(s, size, ANALYTIC)) if self.analytic else None
         times = {"reference_ms": 1e3 * (time.perf_counter() - t0), "build_ms": 0.0}
         panes = []
         for k, spec in enumerate(s.panes):
@@ -260,7 +291,7 @@ class Viewer:
             self.renderer(spec, s.mode)   # a first use builds: not part of the frame time
             times["build_ms"] += 1e3 * (time.perf_counter() - t0)
             t0 = time.perf_counter()
-            rgba = self.frame(s, size, spec)
+            rgba = yield from self.frame_steps(s, size, spec)
             ms = 1e3 * (time.perf_counter() - t0)
             x, y = (k % columns) * w, (k // columns) * h
             image[y:y + h, x:x + w] = rgba
@@ -332,6 +363,10 @@ class Session:
             if step is not None and diagonal / step > MAX_STEPS_PER_RAY:
                 raise BadMessage(f"step {step:g} would take more than {MAX_STEPS_PER_RAY} "
                                  f"steps across the volume")
+            floor = min(viewer.volume.spacing) / STEP_FLOOR
+            if step is not None and step < floor:
+                raise BadMessage(f"step {step:.3g} is below {floor:.3g}, 1/{STEP_FLOOR} of "
+                                 f"the smallest spacing: finer steps add time, not detail")
             s = replace(s, step=step)
         if "size" in f:
             s = replace(s, size=f["size"])
@@ -351,6 +386,13 @@ class Session:
                 raise BadMessage(f"panes must be 2 or 4 filters (or [] for one view), got "
                                  f"{len(f['panes'])}")
             s = replace(s, panes=tuple(pane_spec(viewer, spec) for spec in f["panes"]))
+        samples = viewer.samples(s)
+        if samples > MAX_FRAME_SAMPLES:
+            (w, h), panes = s.size, f" in {len(s.panes)} panes" if s.panes else ""
+            raise BadMessage(f"a {w} x {h} frame{panes} at step {viewer.step(s):.3g} would "
+                             f"take up to {samples:.3g} samples, over the limit of "
+                             f"{MAX_FRAME_SAMPLES:.3g} samples per frame: use a smaller size or a "
+                             f"larger step")
         return s
 
     def take(self) -> Request | None:

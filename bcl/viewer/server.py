@@ -1,6 +1,9 @@
 """The web viewer: aiohttp serves the page, its script and one WebSocket per tab; each tab is
 a `core.Session`. Renders run on one worker thread (the device's queue is shared), so the
-event loop keeps reading messages while a frame renders, and newest-wins holds per tab.
+event loop keeps reading messages while a frame renders, and newest-wins holds per tab. A big
+frame is rendered in tiles, each one job on that thread, so the tabs' tiles take turns (the
+thread's queue is first come, first served) and a tab that left, or sent newer input, stops
+its frame at the next tile.
 """
 from __future__ import annotations
 
@@ -18,6 +21,7 @@ from pathlib import Path
 from aiohttp import WSMsgType, web
 
 from ..errors import DeviceError
+from ..rendering.tiles import advance
 from .access import Access, guard, open_privately
 from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
@@ -42,7 +46,9 @@ async def _no_icon(request: web.Request) -> web.Response:
 
 async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asyncio.Event,
                        viewer: Viewer, pool: ThreadPoolExecutor) -> None:
-    """Render the session's newest request whenever there is one; one frame in flight."""
+    """Render the session's newest request whenever there is one; one frame in flight, one
+    tile of it at a time on the pool, abandoned between tiles once the tab has closed or has
+    newer input (which is rendered next)."""
     loop = asyncio.get_running_loop()
     while not ws.closed:
         await wake.wait()
@@ -51,9 +57,15 @@ async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asynci
         if request is None:
             continue
         try:
-            frame = await loop.run_in_executor(pool, viewer.render, request)
+            steps = viewer.render_steps(request)
+            done, frame = False, None
+            while not done and not ws.closed and session.pending is None:
+                done, frame = await loop.run_in_executor(pool, advance, steps, viewer.lock)
         except (ValueError, DeviceError) as exc:
             await ws.send_json({"type": "error", "message": " ".join(str(exc).split())})
+            continue
+        if not done:
+            steps.close()   # abandoned between tiles: no step of it is running
             continue
         with contextlib.suppress(ConnectionError):   # the tab went away mid-frame
             await ws.send_bytes(frame.message())

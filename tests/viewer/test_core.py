@@ -76,6 +76,9 @@ def test_moves_ask_for_previews_and_render_for_the_full_frame(viewer):
     {"type": "set", "filter": "analytic", "params": {"lam": 0.5}},
     {"type": "set", "iso": 5},                         # outside the data range
     {"type": "set", "step": 1e-6},                     # too many steps
+    {"type": "set", "mode": "mip", "step": 3.5e-5, "size": [1024, 1024]},   # below 1/64 h
+    {"type": "set", "step": 0.0021, "size": [2048, 2048]},   # 6.9e9 samples: over 2e9
+    {"type": "set", "step": 0.0021, "size": [1024, 1024], "panes": ["box-linear"] * 2},
     {"type": "set", "mode": "volume"},                 # not a mode
     {"type": "set", "tf": "rainbow"},                  # not a preset
     {"type": "set", "panes": ["box-linear"] * 3},      # 2 or 4

@@ -486,3 +486,90 @@ def test_running_out_of_descriptors_is_one_warning_line_not_a_traceback_per_acce
     err = capsys.readouterr().err
     assert err.startswith("bcl view: warning: out of file descriptors") and err.count("\n") == 1
     assert seen == [other]
+def floor_step(viewer):
+    """The finest step the viewer takes: 1/64 of the smallest spacing (rounded up)."""
+    return float(np.nextafter(min(viewer.volume.spacing) / 64, 1))
+
+
+def big_frame(viewer, size, **more):
+    """A mip frame at the finest step: about 1.7e9 samples at 1024^2 on ML 16 (seconds)."""
+    return json.dumps({"type": "set", "mode": "mip", "step": floor_step(viewer),
+                       "size": list(size), **more})
+
+
+def test_a_huge_frame_from_a_client_that_leaves_does_not_stall_another(viewer):
+    """The frame of a client that left is abandoned at its next tile: another client's
+    frame comes within a few tiles' time, not after the huge one (seconds)."""
+    async def scenario(client):
+        gone = await connect(client)
+        await gone.receive(timeout=10)
+        await gone.send_str(big_frame(viewer, (1024, 1024)))
+        await asyncio.sleep(0.2)   # its frame has started
+        await gone.close()
+        ws = await connect(client)
+        await ws.receive(timeout=10)
+        await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 4}))
+        first = (await next_frame(ws, timeout=3))[0]
+        await ws.send_str(json.dumps({"type": "set", "size": [24, 24], "id": 5}))
+        return first, (await next_frame(ws, timeout=3))[0]
+    first, second = run(viewer, scenario)
+    assert first["id"] == 4 and second["id"] == 5
+
+
+def test_a_big_frame_takes_turns_with_another_clients_frames(viewer):
+    """Two clients, one rendering a frame of about a second in tiles: the other's small
+    frame comes first, and then the big one, whole."""
+    async def scenario(client):
+        big, small = await connect(client), await connect(client)
+        for ws in (big, small):
+            await ws.receive(timeout=10)
+        await big.send_str(big_frame(viewer, (384, 384), id=1))
+        await asyncio.sleep(0.2)   # its frame has started
+        await small.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 2}))
+        order = []
+
+        async def collect(ws):
+            header, px, errors = await next_frame(ws, timeout=60)
+            order.append(header["id"])
+            return px, errors
+        (big_px, big_errors), _ = await asyncio.gather(collect(big), collect(small))
+        return order, big_px, big_errors
+    order, big_px, errors = run(viewer, scenario)
+    assert order == [2, 1] and not errors
+    camera = bcl.Camera.framing(viewer.volume.bounds)
+    want = bcl.render(viewer.volume, mode="mip", camera=camera, size=(384, 384),
+                      step=floor_step(viewer), window=viewer.default_state().window)
+    assert np.abs(big_px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
+
+
+def test_newer_input_abandons_a_big_frame_at_its_next_tile(viewer):
+    async def scenario(client):
+        ws = await connect(client)
+        await ws.receive(timeout=10)
+        await ws.send_str(big_frame(viewer, (1024, 1024), id=1))
+        await asyncio.sleep(0.2)   # its frame has started
+        await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 2}))
+        return (await next_frame(ws, timeout=3))[0]
+    assert run(viewer, scenario)["id"] == 2
+
+
+def test_frames_over_the_work_limits_are_refused_naming_the_limit(viewer):
+    """A step finer than 1/64 of the spacing, and a frame of over 2e9 samples, each get one
+    error naming the limit; the tab goes on."""
+    async def scenario(client):
+        ws = await connect(client)
+        await ws.receive(timeout=10)
+        replies = []
+        for bad in ('{"type":"set","mode":"mip","step":3.5e-5,"size":[1024,1024]}',
+                    big_frame(viewer, (2048, 2048)),
+                    big_frame(viewer, (1024, 1024), panes=["box-linear", "bspline-linear"])):
+            await ws.send_str(bad)
+            replies.append(json.loads((await ws.receive(timeout=10)).data))
+        await ws.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 3}))
+        return replies, await next_frame(ws, timeout=10)
+    (floor, budget, panes), (header, _, errors) = run(viewer, scenario)
+    assert floor["type"] == "error" and "1/64 of the smallest spacing" in floor["message"]
+    for reply in (budget, panes):
+        assert reply["type"] == "error" and "limit of 2e+09 samples" in reply["message"]
+    assert "2 panes" in panes["message"]
+    assert header["id"] == 3 and not errors and header["state"]["step"] is None
