@@ -17,6 +17,7 @@ import bcl.cli
 aiohttp = pytest.importorskip("aiohttp", reason="the bcl[viewer] extra is not installed")
 from aiohttp.test_utils import TestClient, TestServer  # noqa: E402
 
+from bcl.rendering import tiles  # noqa: E402
 from bcl.viewer.access import Access  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
@@ -516,15 +517,19 @@ def test_a_huge_frame_from_a_client_that_leaves_does_not_stall_another(viewer):
     assert first["id"] == 4 and second["id"] == 5
 
 
-def test_a_big_frame_takes_turns_with_another_clients_frames(viewer):
-    """Two clients, one rendering a frame of about a second in tiles: the other's small
-    frame comes first, and then the big one, whole."""
+def test_a_big_frame_takes_turns_with_another_clients_frames(viewer, monkeypatch):
+    """Two clients, one rendering a frame of about a second in tiles (of 20 ms here, so that
+    the frame is tiled whatever the renderer measured before): the other's small frame
+    comes first, and then the big one, whole."""
+    monkeypatch.setattr(tiles, "TILE_SECONDS", 0.02)
+    monkeypatch.setattr(tiles, "FIRST_TILE_SAMPLES", 2**20)
+
     async def scenario(client):
         big, small = await connect(client), await connect(client)
         for ws in (big, small):
             await ws.receive(timeout=10)
         await big.send_str(big_frame(viewer, (384, 384), id=1))
-        await asyncio.sleep(0.2)   # its frame has started
+        await asyncio.sleep(0.1)   # its frame has started
         await small.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 2}))
         order = []
 
