@@ -28,7 +28,6 @@ checksums where recorded, and names what is wrong in one ValueError.
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import os
 import re
@@ -44,6 +43,7 @@ from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
 from . import ngff
 from .atomic import atomic_directory, deferred_interrupt
+from .jsonfile import check_zarr_metadata, read_json
 from .orientation import SPACES, as_rows
 
 FORMAT = "bcl-volume"
@@ -171,9 +171,14 @@ def check_replaceable(path: Path) -> None:
     if any(p.is_symlink() or not p.is_dir() for p in arrays):
         raise ValueError(f"{what} has an array that is not a plain folder; not replacing it")
     try:
-        meta = json.loads((path / "zarr.json").read_text())
+        meta = read_json(path / "zarr.json", "its metadata") if os.path.lexists(
+            path / "zarr.json") else {}
+    except ValueError as exc:
+        raise ValueError(f"{what} is not one: {exc}; remove it yourself or choose another "
+                         f"output") from None
+    try:
         ours = meta["attributes"]["bcl"]["format"] == FORMAT
-    except (OSError, ValueError, KeyError, TypeError):
+    except (KeyError, TypeError):
         ours = False
     if not ours:
         raise ValueError(f"{what} is not one (no bcl attribute in its zarr.json); remove it "
@@ -280,8 +285,8 @@ def is_bcl_file(path: str | os.PathLike) -> bool:
     damaged or not), as opposed to a scan that still needs converting."""
     meta = Path(path) / "zarr.json"
     try:
-        return meta.is_file() and "bcl" in json.loads(meta.read_text()).get("attributes", {})
-    except (OSError, ValueError, AttributeError):
+        return meta.is_file() and "bcl" in read_json(meta, "metadata").get("attributes", {})
+    except (ValueError, AttributeError):
         return False
 
 
@@ -296,6 +301,10 @@ def read_attrs(path: str | os.PathLike):
         raise ValueError(f"{p} is not a bcl volume file (a zarr folder whose metadata holds a "
                          f"'bcl' attribute); if it is a scan, convert it first: bcl convert "
                          f"{p} OUT.bcc.zarr (bcl view shows scans directly)")
+    try:        # before zarr reads any of it: a pipe or a deep nesting would hang or crash it
+        check_zarr_metadata(p)
+    except ValueError as exc:
+        raise _damaged(p, str(exc)) from None
     try:
         group = zarr.open_group(str(p), mode="r")
         attrs = dict(group.attrs["bcl"])

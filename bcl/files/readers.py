@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .jsonfile import check_zarr_metadata
 from .orientation import as_rows, orient, split_steps
 
 RAW_DTYPES = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64")
@@ -228,6 +229,7 @@ def read_ome_zarr(path: Path) -> Scan:
 
     from .ngff import placement
 
+    check_zarr_metadata(path, "zarr metadata")
     try:
         group = zarr.open_group(str(path), mode="r")
         attrs = group.attrs.asdict()

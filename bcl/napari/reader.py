@@ -19,11 +19,9 @@ def get_reader(path: str | list[str]) -> Callable[[str | list[str]], list[LayerD
             return None
         path = path[0]
     p = Path(path)
-    try:
-        text = (p / "zarr.json").read_text()
-    except OSError:
-        return None
-    return read_bcc if '"bcl"' in text else None
+    from ..files.bccfile import is_bcl_file
+
+    return read_bcc if is_bcl_file(p) else None
 
 
 def read_bcc(path: str | list[str]) -> list[LayerData]:

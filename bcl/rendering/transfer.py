@@ -157,13 +157,10 @@ class TransferFunction:
     @classmethod
     def load(cls, path: str | os.PathLike) -> TransferFunction:
         """A transfer function from a JSON file (the form of `from_dict`)."""
+        from ..files.jsonfile import read_json
+
         path = Path(path)
-        try:
-            spec = json.loads(path.read_text())
-        except OSError as exc:
-            raise ValueError(f"cannot read transfer function {path}: {exc.strerror}") from None
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"transfer function {path} is not JSON: {exc}") from None
+        spec = read_json(path, "transfer function")
         try:
             return cls.from_dict(spec)
         except ValueError as exc:

@@ -10,6 +10,7 @@ from typing import Any
 
 from ..files.atomic import write_text
 from ..files.images import write_image
+from ..files.jsonfile import read_json
 from ..rendering.camera import Camera
 from ..rendering.modes import MODES
 from ..rendering.transfer import TransferFunction
@@ -69,12 +70,7 @@ def read_camera(path: str | os.PathLike) -> dict[str, Any]:
     "step", "size", and the mode's Renderer.frame settings under "settings"}, each key
     present only where the file has it. ValueError naming the file and the key otherwise."""
     path = Path(path)
-    try:
-        spec = json.loads(path.read_text(), parse_constant=_refuse_constant)
-    except OSError as exc:
-        raise ValueError(f"cannot read camera file {path}: {exc.strerror}") from None
-    except (ValueError, RecursionError) as exc:
-        raise ValueError(f"camera file {path} is not JSON: {exc}") from None
+    spec = read_json(path, "camera file", parse_constant=_refuse_constant)
     try:
         return _checked(spec)
     except ValueError as exc:

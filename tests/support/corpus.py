@@ -6,6 +6,7 @@ each, with the words bcl's error must hold), and bad CC scans (SCANS: a file or 
 """
 import gzip
 import json
+import os
 import re
 import shutil
 import sys
@@ -62,6 +63,18 @@ def huge(f):
         edit_json(f / name / "0" / "zarr.json", lambda m: m.update(shape=n))
 
 
+DEEP = "[" * 100_000   # json recursed without bound on it (RecursionError)
+
+
+def replace_file(path: Path, by: str) -> None:
+    """`path` replaced by JSON text `by`, or by a FIFO for by="fifo" (a reader would block)."""
+    path.unlink()
+    if by == "fifo":
+        os.mkfifo(path)
+    else:
+        path.write_text(by)
+
+
 def chunk_shape_zero(f):
     edit_json(f / "a" / "0" / "zarr.json", lambda m: m["chunk_grid"]["configuration"].update(
         chunk_shape=[0, 5, 6]))
@@ -98,6 +111,13 @@ DAMAGE = {
     "chunk shape 0": (chunk_shape_zero, "array 'a/0'"),
     "huge shape": (huge, "GiB of memory"),
     "float64 array": (lambda f: float64_array(f), "holds float64"),
+    "deep b/0/zarr.json": (lambda f: replace_file(f / "b" / "0" / "zarr.json", DEEP),
+                           "nests 100000 levels deep"),
+    "deep zarr.json": (lambda f: replace_file(f / "zarr.json", DEEP), "nests 100000 levels"),
+    "FIFO b/0/zarr.json": (lambda f: replace_file(f / "b" / "0" / "zarr.json", "fifo"),
+                           "b/0/zarr.json is a pipe (FIFO), not a regular file"),
+    "FIFO a/zarr.json": (lambda f: replace_file(f / "a" / "zarr.json", "fifo"),
+                         "a/zarr.json is a pipe (FIFO)"),
     # version 2: each sub-lattice's NGFF metadata must place it where the root says
     "b not shifted": (ngff("b", lambda ms: transforms(ms)[1].update(translation=[0, 0, 0])),
                       "sub-lattice 'b' disagrees with the root attributes: its OME-NGFF "
@@ -154,7 +174,10 @@ def _nrrd(path: Path, header: str, data: bytes) -> Path:
 
 def _zarr_json(folder: Path, meta) -> Path:
     folder.mkdir()
-    (folder / "zarr.json").write_text(meta if isinstance(meta, str) else json.dumps(meta))
+    if meta == "fifo":
+        os.mkfifo(folder / "zarr.json")
+    else:
+        (folder / "zarr.json").write_text(meta if isinstance(meta, str) else json.dumps(meta))
     return folder
 
 
@@ -191,6 +214,8 @@ SCANS = {
     "empty folder": (lambda d: (d / "empty").mkdir() or d / "empty", "no .tif files"),
     "zarr.json not JSON": (lambda d: _zarr_json(d / "j.zarr", "{not json"),
                            "cannot read the zarr group"),
+    "zarr.json nested deep": (lambda d: _zarr_json(d / "d.zarr", DEEP), "nests 100000"),
+    "zarr.json a FIFO": (lambda d: _zarr_json(d / "p.zarr", "fifo"), "pipe (FIFO)"),
     "zarr group, no multiscales": (lambda d: _zarr_json(
         d / "m.zarr", {"zarr_format": 3, "node_type": "group", "attributes": {}}),
         "multiscales"),
