@@ -33,12 +33,15 @@ def read_bytes(path: str | os.PathLike, what: str, max_bytes: int = MAX_BYTES) -
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
         raise ValueError(f"cannot read {what} {path}: {exc.strerror}") from None
-    with os.fdopen(fd, "rb") as f:
+    try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
             raise ValueError(f"{what} {path} is {_kind(mode)}, not a regular file; give a "
                              f"file")
-        data = f.read(max_bytes + 1)
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            data = f.read(max_bytes + 1)
+    finally:
+        os.close(fd)
     if len(data) > max_bytes:
         raise ValueError(f"{what} {path} is larger than {max_bytes // 2**20} MiB, the most "
                          f"bcl reads as JSON; is it the right file?")

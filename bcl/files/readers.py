@@ -217,8 +217,10 @@ class _Leading:
 
 
 def is_zarr_group(path: Path) -> bool:
-    """A zarr v3 (zarr.json) or v2 (.zgroup) group folder."""
-    return path.is_dir() and ((path / "zarr.json").is_file() or (path / ".zgroup").is_file())
+    """A zarr v3 (zarr.json) or v2 (.zgroup) group folder (whatever the metadata file is:
+    `read_ome_zarr` refuses one that is not a regular JSON file)."""
+    return path.is_dir() and any(os.path.lexists(path / name) for name in ("zarr.json",
+                                                                          ".zgroup"))
 
 
 def read_ome_zarr(path: Path) -> Scan:
