@@ -232,3 +232,31 @@ def test_a_render_larger_than_host_memory_is_refused_before_allocating(volume):
     dev = fake_device(max_mem_alloc=2**60, global_mem=2**60)
     with pytest.raises(ValueError, match="GiB of host memory"):
         bcl.render(volume, size=(900_000, 900_000), device=dev, storage="buffer")
+
+
+RAW = np.arange(64, dtype="<u2")     # a 4x4x4 uint16 raw file, and one a byte short of it
+
+
+@pytest.mark.parametrize("inp, args, words", [
+    ("short.raw", ["--shape", "4x4x4", "--dtype", "uint16", "--offset", "-1"],
+     "--offset is the header's size in bytes, a whole number in [0, 127]"),
+    ("r.raw", ["--shape", "4x4x4", "--dtype", "uint16", "--offset", "9" * 23],
+     "[0, 128] (the file's size), got 1e+23"),
+    ("r.raw", ["--shape", "4x4x1e300", "--dtype", "uint16"], "[1, 2147483647], got 4x4x1e+300"),
+    ("v.npy", ["--chunk", "-5"], "--chunk is a chunk's edge in samples, a whole number in"),
+    ("v.npy", ["--chunk", "0", "--out-of-core"], "[1, 1024], got 0"),
+    ("v.npy", ["--isotropic", "--spacing", "1,1,2", "--max-size", "nan"],
+     "--max-size is the largest --isotropic result in GiB, a positive finite number, got nan"),
+    ("v.npy", ["--isotropic", "--spacing", "1,1,2", "--max-size", "-1"], "got -1.0"),
+])
+def test_convert_refuses_numbers_out_of_range(inp, args, words, tmp_path, capsys):
+    import bcl.cli
+
+    RAW.tofile(tmp_path / "r.raw")
+    (tmp_path / "short.raw").write_bytes(RAW.tobytes()[:-1])
+    np.save(tmp_path / "v.npy", np.ones((4, 4, 4), np.float32))
+    before = sorted(tmp_path.iterdir())
+    assert bcl.cli.main(["convert", str(tmp_path / inp), str(tmp_path / "o.bcc.zarr"),
+                         *args]) == 2
+    one_line(capsys.readouterr().err, words)
+    assert sorted(tmp_path.iterdir()) == before

@@ -3,6 +3,7 @@ resample, write atomically. Used by `bcl convert` and callable from Python."""
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -63,6 +64,21 @@ def check_isotropic_size(shape, spacing, max_gib: float) -> None:
                          f"{np.ceil(gib):g} (GiB) to allow it")
 
 
+MAX_CHUNK = 1024   # a chunk of 1024^3 float32 samples is 4 GiB, each held whole in memory
+
+
+def check_numbers(chunk: int, max_size: float) -> None:
+    """Refuse a chunk edge or an --isotropic cap that is no usable number (zarr's message
+    for a negative chunk named neither, and a NaN cap let any size through)."""
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or not (
+            1 <= chunk <= MAX_CHUNK):
+        raise ValueError(f"--chunk is a chunk's edge in samples, a whole number in "
+                         f"[1, {MAX_CHUNK}], got {chunk!r}")
+    if not (isinstance(max_size, (int, float)) and math.isfinite(max_size) and max_size > 0):
+        raise ValueError(f"--max-size is the largest --isotropic result in GiB, a positive "
+                         f"finite number, got {max_size!r}")
+
+
 def make_isotropic(scan: Scan, boundary: str) -> Scan:
     """Fourier-resample every axis to the smallest spacing (in memory)."""
     h = np.asarray(scan.spacing, dtype=float)
@@ -104,6 +120,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
     check_levels(levels)
+    check_numbers(chunk, max_size)
     if levels > 1 and prefilter is not None:
         raise ValueError("--levels and --prefilter cannot be combined: a pyramid is made of "
                          "samples (convert with --levels, then prefilter a level you load)")

@@ -60,6 +60,19 @@ def _check_3d(data: Any, path: Path) -> Any:
     return data
 
 
+MAX_AXIS = 2**31 - 1   # samples per axis: the kernels index in 32 bits
+
+
+def _g(n) -> str:
+    """A number as %g (a 300-digit integer is unreadable), anything else as Python shows it."""
+    return f"{n:g}" if isinstance(n, (int, float, np.number)) else repr(n)
+
+
+def _whole(n, low: int, high: int) -> bool:
+    return (isinstance(n, (int, np.integer)) and not isinstance(n, bool)
+            and low <= n <= high)
+
+
 def read_raw(path: Path, shape: tuple[int, int, int] | None, dtype: str | None,
              endian: str = "little", offset: int = 0) -> Scan:
     """Headerless samples; `shape` is (x, y, z), x fastest."""
@@ -70,8 +83,12 @@ def read_raw(path: Path, shape: tuple[int, int, int] | None, dtype: str | None,
         raise ValueError(f"unknown dtype {dtype!r}; expected one of {', '.join(RAW_DTYPES)}")
     if endian not in ("little", "big"):
         raise ValueError(f"endian must be 'little' or 'big', got {endian!r}")
-    if len(shape) != 3 or min(shape) < 1:
-        raise ValueError(f"shape must be three positive sizes X, Y, Z, got {shape}")
+    if len(shape) != 3 or not all(_whole(n, 1, MAX_AXIS) for n in shape):
+        raise ValueError(f"{path}: --shape must be three whole numbers of samples X, Y, Z in "
+                         f"[1, {MAX_AXIS}], got {'x'.join(map(_g, shape))}")
+    if not _whole(offset, 0, path.stat().st_size):
+        raise ValueError(f"{path}: --offset is the header's size in bytes, a whole number in "
+                         f"[0, {path.stat().st_size}] (the file's size), got {_g(offset)}")
     dt = np.dtype(dtype).newbyteorder("<" if endian == "little" else ">")
     nx, ny, nz = shape
     want = offset + nx * ny * nz * dt.itemsize
