@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import select
 import sys
 import warnings
 
@@ -65,12 +66,18 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _stdout_broken() -> bool:
-    """Whether the broken pipe is stdout's (not a socket's or a child's)."""
+    """Whether the broken pipe is stdout's (not a socket's or a child's): a pipe whose reader
+    has gone polls as an error. (Flushing again does not tell: a failed flush may drop what
+    it could not write, and the next one succeeds.)"""
     try:
-        sys.stdout.flush()   # what failed once fails again: the unwritten bytes are kept
+        poll = select.poll()
+        poll.register(sys.stdout.fileno(), select.POLLOUT)
+        if any(events & select.POLLERR for _, events in poll.poll(0)):
+            return True
+        sys.stdout.flush()
     except BrokenPipeError:
         return True
-    except (OSError, ValueError):
+    except (OSError, ValueError, AttributeError):   # no stdout, or not a file
         return False
     return False
 

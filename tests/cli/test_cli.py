@@ -290,3 +290,29 @@ def test_output_into_a_closed_pipe_ends_quietly_with_sigpipes_code():
     finally:
         os.close(w)
     assert got.returncode == 141 and got.stderr == "", got.stderr
+
+
+@pytest.mark.parametrize("argv, runs", [(["info"], 1), (["info", "{file}"], 2),
+                                        (["info", "{file}", "--check"], 1),
+                                        (["demo", "--points", "3"], 1)])
+def test_a_reader_that_stops_after_one_line_ends_quietly(argv, runs, tmp_path):
+    """`bcl ... | head -1`, a real pipeline (head leaves after the first line, while bcl may
+    still be writing): every command that prints more than a line exits 141 or 0 with
+    nothing on stderr (it said `bcl: error: [Errno 32] Broken pipe`). Unbuffered
+    (PYTHONUNBUFFERED=1, as the probe ran), so each line is its own write and a later one
+    meets the closed pipe; `info FILE` raced (head may still be there): it is run twice."""
+    import os
+    import shlex
+
+    path = tmp_path / "v.bcc.zarr"
+    bcl.save(bcl.BCCVolume(np.ones((4, 4, 4)), np.ones((4, 4, 4))), path)
+    line = " ".join(shlex.quote(a.replace("{file}", str(path))) for a in argv)
+    err = tmp_path / "err"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    for _ in range(runs):
+        got = subprocess.run(f"{shlex.quote(sys.executable)} -m bcl.cli {line} 2>{err} "
+                             f"| head -1; exit ${{PIPESTATUS[0]}}", shell=True,
+                             executable="/bin/bash", capture_output=True, text=True, env=env,
+                             timeout=120)
+        assert got.returncode in (0, 141) and err.read_text() == "", err.read_text()
+        assert len(got.stdout.splitlines()) == 1
