@@ -260,3 +260,43 @@ def test_convert_refuses_numbers_out_of_range(inp, args, words, tmp_path, capsys
                          *args]) == 2
     one_line(capsys.readouterr().err, words)
     assert sorted(tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("change, words", [
+    (dict(reference_step=1e-300), "reference_step must be a length in world units in "
+                                  "[1e-30, 1e+28]"),   # it rendered NaN pixels
+    (dict(reference_step=[1]), "reference_step must be a length in world units"),
+    (dict(reference_step="1"), "got '1'"),
+    (dict(value_range="01"), "value_range must be (lo, hi) in data units, got '01'"),
+])
+def test_a_transfer_function_file_names_itself_and_the_field(change, words, tmp_path):
+    import json
+
+    path = tmp_path / "tf.json"
+    path.write_text(json.dumps({"colormap": "gray", "opacity": [[0, 0], [1, 1]], **change}))
+    with pytest.raises(ValueError) as err:
+        bcl.TransferFunction.load(path)
+    assert str(err.value).startswith(f"transfer function {path}: ") and words in str(err.value)
+
+
+def test_finite_samples_beyond_float32_are_not_called_nan():
+    a = np.zeros((3, 4, 5))
+    a[1, 2, 3], a[2, 0, 0] = 1e300, -1e39
+    with pytest.raises(ValueError, match=r"holds 2 samples beyond float32's range .*"
+                                         r"\[z=1, y=2, x=3\]: 1e\+300") as err:
+        bcl.BCCVolume(a, GOOD)
+    assert "NaN" not in str(err.value)
+
+
+def test_an_eye_beyond_float32_is_said_so_not_called_parallel():
+    with pytest.raises(ValueError, match=r"eye \(1e\+300, 0, 0\) lies beyond float32 range"):
+        bcl.Camera((1e300, 0, 0), (0, 0, 0))
+    with pytest.raises(ValueError, match="target"):
+        bcl.Camera((0, 0, 0), (0, -1e39, 0))
+
+
+def test_a_tiny_step_is_reported_in_a_short_number(volume, device):
+    with pytest.raises(ValueError, match=r"step 1e-300 would take \d\.\d+e\+30\d steps") as err:
+        bcl.render(volume, camera=bcl.Camera.framing(volume.bounds), size=(4, 4),
+                   step=1e-300, device=device)
+    assert len(str(err.value)) < 150

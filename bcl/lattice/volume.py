@@ -69,10 +69,17 @@ def _samples(arr: Any, name: str) -> np.ndarray:
         raise ValueError(f"{name} is empty (shape {a.shape}); every axis needs at least one sample")
     if _is_owned(a):
         return a  # already a volume's own read-only samples, checked: share, do not copy
-    out = np.array(a, dtype=np.float32, order="C", copy=True)
+    with np.errstate(over="ignore"):    # a float64 beyond float32's range: said below
+        out = np.array(a, dtype=np.float32, order="C", copy=True)
     bad = ~np.isfinite(out)
     if bad.any():
         k, j, i = np.argwhere(bad)[0]
+        if np.isfinite(a[k, j, i]):
+            raise ValueError(
+                f"{name} holds {int(np.isfinite(np.asarray(a)[bad]).sum())} samples beyond "
+                f"float32's range (|value| <= {F32_MAX:.4g}; first at [z={k}, y={j}, x={i}]: "
+                f"{float(a[k, j, i]):g}); rescale them (other units) before building a volume"
+            )
         raise ValueError(
             f"{name} holds {int(bad.sum())} NaN or inf samples (first at "
             f"[z={k}, y={j}, x={i}]); replace them before building a volume"

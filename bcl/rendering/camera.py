@@ -12,11 +12,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..lattice.volume import F32_MAX
+
 
 def _vec3(v, name: str) -> np.ndarray:
     a = np.asarray(v, dtype=np.float64)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be a finite (x, y, z) triple, got {v!r}")
+    if name != "up" and np.max(np.abs(a)) > F32_MAX / 4:   # the renderer packs it in float32
+        shown = ", ".join(f"{x:g}" for x in a)
+        raise ValueError(f"{name} ({shown}) lies beyond float32 range (each coordinate within "
+                         f"+-{F32_MAX / 4:.3g}); move it nearer the volume")
     return a
 
 

@@ -348,7 +348,7 @@ class Renderer:
         diagonal = math.dist(*zip(*volume.bounds))
         if diagonal / step > MAX_STEPS_PER_RAY:
             raise ValueError(
-                f"step {step} would take {diagonal / step:.0f} steps across the "
+                f"step {step:g} would take {diagonal / step:.3g} steps across the "
                 f"volume (at most {MAX_STEPS_PER_RAY}); use a larger step"
             )
         if (

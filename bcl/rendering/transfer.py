@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..lattice.volume import SPACING_RANGE
+
 MAX_ENTRIES = 4096     # a 1-D image this wide fits every OpenCL device
 PRE_ENTRIES = 256      # a pre-integrated table is P x P, P = min(K, PRE_ENTRIES)
 JSON_KEYS = ("colormap", "opacity", "value_range", "samples", "table", "reference_step")
@@ -20,6 +22,8 @@ JSON_KEYS = ("colormap", "opacity", "value_range", "samples", "table", "referenc
 
 def _value_range(value_range) -> tuple[float, float]:
     try:
+        if isinstance(value_range, (str, bytes)):   # "01" is no pair of numbers
+            raise TypeError
         lo, hi = (float(v) for v in value_range)
     except (TypeError, ValueError):
         raise ValueError(f"value_range must be (lo, hi) in data units, got {value_range!r}") \
@@ -33,11 +37,19 @@ def _value_range(value_range) -> tuple[float, float]:
 
 
 def _positive_or_none(name: str, value) -> float | None:
+    """A length within SPACING_RANGE, or None: the kernels take its inverse in float32 (a
+    1e-300 reference step made NaN pixels)."""
     if value is None:
         return None
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a positive length in world units, got {value!r}")
+    lo, hi = SPACING_RANGE
+    try:
+        v = float(value) if not isinstance(value, (str, bytes, bool)) else math.nan
+    except (TypeError, ValueError):
+        v = math.nan
+    if not lo <= v <= hi:
+        shown = f"{value:g}" if isinstance(value, (int, float)) else repr(value)
+        raise ValueError(f"{name} must be a length in world units in [{lo:g}, {hi:g}] (the "
+                         f"renderer uses its inverse in float32), got {shown[:80]}")
     return v
 
 
@@ -163,7 +175,7 @@ class TransferFunction:
         spec = read_json(path, "transfer function")
         try:
             return cls.from_dict(spec)
-        except ValueError as exc:
+        except (ValueError, TypeError) as exc:
             raise ValueError(f"transfer function {path}: {exc}") from None
 
     def save(self, path: str | os.PathLike) -> Path:

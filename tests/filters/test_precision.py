@@ -46,3 +46,17 @@ def test_render_far_from_the_origin_matches_the_render_at_zero(device, storage):
     hit = np.isfinite(d0)
     assert hit.mean() > 0.3 and np.array_equal(hit, np.isfinite(d1))
     np.testing.assert_allclose(d1[hit], d0[hit], rtol=0, atol=1e-3 * h)
+
+
+@pytest.mark.parametrize("name", filters_for("bcc") + filters_for("cc"))
+def test_a_constant_near_float32s_largest_stays_finite(name, device, storage):
+    """Every filter is a weighted mean of samples, so a constant 3e38 volume (within float32,
+    whose largest is 3.4e38) samples to 3e38 everywhere; bspline-linear and bspline-cubic
+    summed before halving and gave inf at every point."""
+    value = np.float32(3e38)
+    cls = bcl.CCVolume if name in filters_for("cc") else bcl.BCCVolume
+    samples = [np.full((6, 6, 6), value)] * (2 if cls is bcl.BCCVolume else 1)
+    vol = cls(*samples)
+    pts = np.random.default_rng(4).uniform(-1, 7, (200, 3)) * np.asarray(vol.spacing)
+    got = bcl.sample(vol, pts, name, device=device, storage=storage)
+    np.testing.assert_allclose(got, np.full(len(pts), value, np.float64), rtol=1e-6)
