@@ -41,7 +41,7 @@ import numpy as np
 
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
-from . import ngff
+from . import ngff, zarr_reads
 from .atomic import atomic_directory, deferred_interrupt
 from .jsonfile import check_zarr_metadata, read_json
 from .orientation import SPACES, as_rows
@@ -553,6 +553,7 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
         try:
             slab = np.asarray(arr[z:z + step], dtype=np.float32)
         except Exception as exc:  # noqa: BLE001 - a codec error, a short chunk, garbage
+            zarr_reads.settle()   # the slab's other reads, before the one error line
             raise _damaged(f.path, f"a chunk of array {arr.path!r} at z "
                                    f"{z}..{min(z + step, arr.shape[0])} does not decode "
                                    f"({type(exc).__name__}: "

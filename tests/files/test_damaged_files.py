@@ -114,3 +114,38 @@ def test_a_source_that_is_not_an_object_is_damage(tmp_path, capsys):
     bcl_attr(lambda a: a.update(source=["scan.nrrd"]))(path)
     assert bcl.cli.main(["info", str(path)]) == 2
     assert "source ['scan.nrrd']" in capsys.readouterr().err
+
+
+def _reads_in_flight() -> int:
+    """Tasks still pending on zarr's I/O loop (zarr 3 reads a slab's chunks concurrently)."""
+    import asyncio
+
+    from zarr.core import sync
+
+    async def count() -> int:
+        return sum(1 for t in asyncio.all_tasks() if t is not asyncio.current_task()
+                   and not t.done())
+    return asyncio.run_coroutine_threadsafe(count(), sync.loop[0]).result(5)
+
+
+def test_a_slab_of_undecodable_chunks_leaves_no_read_behind(tmp_path, caplog):
+    """16 garbage chunks in one slab: the error comes with no read of the slab still in
+    flight and none of their errors unretrieved (at exit asyncio printed up to 200 lines of
+    `Task was destroyed but it is pending!` / `Future exception was never retrieved` after
+    the one error line, in 1 of 12 `info --check` runs and 4 of 12 renders)."""
+    import gc
+
+    rng = np.random.default_rng(2)
+    path = bcl.save(bcl.BCCVolume(*rng.random((2, 8, 256, 256))), tmp_path / "v.bcc.zarr")
+    for chunk in (path / "a" / "0" / "c").rglob("*"):
+        if chunk.is_file():
+            chunk.write_bytes(rng.bytes(chunk.stat().st_size))
+    left = []
+    for _ in range(12):
+        with pytest.raises(ValueError, match="does not decode"):
+            bcl.load(path)
+        left.append(_reads_in_flight())
+    gc.collect()
+    assert left == [0] * 12
+    said = [r.getMessage() for r in caplog.records if r.name == "asyncio"]
+    assert not said, said[:2]
