@@ -51,13 +51,16 @@ def check_points(points: Any, finite: bool = True) -> np.ndarray:
             raise ValueError(NONFINITE)
         return p
     p = np.ascontiguousarray(p, dtype=np.float64)
-    if not np.all(np.isfinite(p)):
-        raise ValueError(NONFINITE)
-    big = np.abs(p) > F32_MAX
-    if big.any():
-        i = int(np.argwhere(big)[0][0])
-        raise ValueError(f"point {i} {tuple(p[i].tolist())} is finite but outside float32 "
-                         f"range (|coordinate| <= {F32_MAX:.4g}), which the device computes in")
+    for start in range(0, len(p), CHUNK):   # per chunk: no temporary the size of p
+        part = p[start:start + CHUNK]
+        if not np.all(np.isfinite(part)):
+            raise ValueError(NONFINITE)
+        big = np.abs(part) > F32_MAX
+        if big.any():
+            i = start + int(np.argwhere(big)[0][0])
+            raise ValueError(f"point {i} {tuple(p[i].tolist())} is finite but outside float32 "
+                             f"range (|coordinate| <= {F32_MAX:.4g}), which the device "
+                             f"computes in")
     return p
 
 
@@ -129,12 +132,30 @@ def run_filter(
     if n == 0:
         return out, counts
     relative = points.dtype != np.float32
-    if relative:   # float64 points: the origin subtracted here, in float64
-        points = relative_points(points, volume.origin)
+    if relative:   # float64 points: the origin subtracted here, in float64, chunk by chunk
+        chunks = Chunks(points, CHUNK, lambda p: relative_points(p, volume.origin))
+    else:
+        chunks = Chunks(points, HOST_CHUNK if device.host_memory else CHUNK)
     run = _run_in_place if device.host_memory else _run_copied
-    if run(device, kernel, dv, placement_args(volume, relative), points, out, counts):
+    if run(device, kernel, dv, placement_args(volume, relative), chunks, out, counts):
         raise ValueError(NONFINITE)
     return out, counts
+
+
+class Chunks:
+    """The points a launch takes, `size` at a time, each made float32 by `prepare` only when
+    its launch comes (float64 points converted all at once held three copies of them: 7.3
+    GiB for 2.3 GiB of points)."""
+
+    def __init__(self, points: np.ndarray, size: int, prepare=None) -> None:
+        self.points, self.size, self.prepare = points, size, prepare or (lambda p: p)
+        self.converted = prepare is not None   # each chunk a new array (else a view)
+
+    def __iter__(self):
+        """(start, stop, float32 (stop - start, 3) points) per chunk."""
+        for start in range(0, len(self.points), self.size):
+            stop = min(start + self.size, len(self.points))
+            yield start, stop, self.prepare(self.points[start:stop])
 
 
 def aligned_empty(n: int, dtype, align: int = ALIGN) -> np.ndarray:
@@ -156,9 +177,11 @@ def _run_in_place(device, kernel, dv, placement, points, out, counts) -> bool:
     status[0] = 0
     status_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=status)
     bufs = [status_buf]
-    for start in range(0, len(points), HOST_CHUNK):
-        stop = min(start + HOST_CHUNK, len(points))
-        pts_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=points[start:stop])
+    # the caller's float32 points are read in place; converted ones are copied by the
+    # driver when the buffer is made, so each chunk's array may go at once
+    pts_flags = mf.READ_ONLY | (mf.COPY_HOST_PTR if points.converted else mf.USE_HOST_PTR)
+    for start, stop, pts in points:
+        pts_buf = cl.Buffer(ctx, pts_flags, hostbuf=pts)
         outs = [cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=a[start:stop])
                 for a in (out, counts) if a is not None]
         launch(device, kernel, dv, placement, pts_buf, outs[0], stop - start, *outs[1:],
@@ -177,16 +200,15 @@ def _run_copied(device, kernel, dv, placement, points, out, counts) -> bool:
     """Other devices: chunks of CHUNK points through device buffers made once per call. True
     if a point was not finite."""
     ctx, queue, mf = device.context, device.queue, cl.mem_flags
-    n = len(points)
-    chunk = min(n, CHUNK)
+    chunk = min(len(points.points), points.size)
     status = np.zeros(1, np.int32)
     status_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=status)
     pts_buf = cl.Buffer(ctx, mf.READ_ONLY, chunk * 12)
     out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4)
     cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if counts is not None else None
-    for start in range(0, n, chunk):
-        m = min(chunk, n - start)
-        cl.enqueue_copy(queue, pts_buf, points[start : start + m])
+    for start, stop, pts in points:
+        m = stop - start
+        cl.enqueue_copy(queue, pts_buf, pts)   # blocking: pts may go after
         launch(device, kernel, dv, placement, pts_buf, out_buf, m, cnt_buf, status_buf=status_buf)
         cl.enqueue_copy(queue, out[start : start + m], out_buf, is_blocking=False)
         if counts is not None:

@@ -60,3 +60,24 @@ def test_a_constant_near_float32s_largest_stays_finite(name, device, storage):
     pts = np.random.default_rng(4).uniform(-1, 7, (200, 3)) * np.asarray(vol.spacing)
     got = bcl.sample(vol, pts, name, device=device, storage=storage)
     np.testing.assert_allclose(got, np.full(len(pts), value, np.float64), rtol=1e-6)
+
+
+def test_float64_points_are_converted_chunk_by_chunk(volume, device, monkeypatch):
+    """float64 points become float32 relative points one launch's chunk at a time, never all
+    at once (three whole copies made 10^8 points peak at 3.2x their size): with the chunk
+    made 1024 points, no conversion sees more than 1024, every point is converted once, and
+    the values are those of an unchunked run."""
+    from bcl.filters import sampling
+
+    rng = np.random.default_rng(6)
+    lo, hi = np.asarray(volume.bounds).T
+    pts = rng.uniform(lo, hi, (4500, 3))
+    whole = bcl.sample(volume, pts, "box-linear", device=device)
+    seen = []
+    convert = sampling.relative_points
+    monkeypatch.setattr(sampling, "CHUNK", 1024)
+    monkeypatch.setattr(sampling, "relative_points",
+                        lambda p, origin: seen.append(len(p)) or convert(p, origin))
+    chunked = bcl.sample(volume, pts, "box-linear", device=device)
+    assert max(seen) <= 1024 and sum(seen) == len(pts), seen
+    np.testing.assert_array_equal(chunked, whole)
