@@ -53,11 +53,11 @@ def check_points(points: Any, finite: bool = True) -> np.ndarray:
     p = np.ascontiguousarray(p, dtype=np.float64)
     for start in range(0, len(p), CHUNK):   # per chunk: no temporary the size of p
         part = p[start:start + CHUNK]
-        if not np.all(np.isfinite(part)):
+        lo, hi = (part.min(), part.max()) if len(part) else (0.0, 0.0)   # NaN: both NaN
+        if not (np.isfinite(lo) and np.isfinite(hi)):
             raise ValueError(NONFINITE)
-        big = np.abs(part) > F32_MAX
-        if big.any():
-            i = start + int(np.argwhere(big)[0][0])
+        if max(-lo, hi) > F32_MAX:   # where, looked for only then
+            i = start + int(np.argwhere(np.abs(part) > F32_MAX)[0][0])
             raise ValueError(f"point {i} {tuple(p[i].tolist())} is finite but outside float32 "
                              f"range (|coordinate| <= {F32_MAX:.4g}), which the device "
                              f"computes in")
@@ -68,7 +68,7 @@ def relative_points(points: np.ndarray, origin) -> np.ndarray:
     """float32 (N, 3) points - origin, subtracted in float64; a clear error where the
     difference leaves float32 range."""
     rel = np.asarray(points, dtype=np.float64) - np.asarray(origin, dtype=np.float64)
-    if np.any(np.abs(rel) > F32_MAX):
+    if len(rel) and max(-rel.min(), rel.max()) > F32_MAX:
         raise ValueError(f"points lie more than {F32_MAX:.4g} from the volume's origin "
                          f"{tuple(origin)}, outside float32 range")
     return np.ascontiguousarray(rel, dtype=np.float32)
@@ -136,7 +136,9 @@ def run_filter(
         chunks = Chunks(points, CHUNK, lambda p: relative_points(p, volume.origin))
     else:
         chunks = Chunks(points, HOST_CHUNK if device.host_memory else CHUNK)
-    run = _run_in_place if device.host_memory else _run_copied
+    # in place: the caller's own float32 points; converted chunks go through one buffer
+    # (the driver kept a copy of every chunk made over host memory: 0.5 x the input)
+    run = _run_in_place if device.host_memory and not chunks.converted else _run_copied
     if run(device, kernel, dv, placement_args(volume, relative), chunks, out, counts):
         raise ValueError(NONFINITE)
     return out, counts
@@ -177,11 +179,8 @@ def _run_in_place(device, kernel, dv, placement, points, out, counts) -> bool:
     status[0] = 0
     status_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=status)
     bufs = [status_buf]
-    # the caller's float32 points are read in place; converted ones are copied by the
-    # driver when the buffer is made, so each chunk's array may go at once
-    pts_flags = mf.READ_ONLY | (mf.COPY_HOST_PTR if points.converted else mf.USE_HOST_PTR)
     for start, stop, pts in points:
-        pts_buf = cl.Buffer(ctx, pts_flags, hostbuf=pts)
+        pts_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=pts)
         outs = [cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=a[start:stop])
                 for a in (out, counts) if a is not None]
         launch(device, kernel, dv, placement, pts_buf, outs[0], stop - start, *outs[1:],
