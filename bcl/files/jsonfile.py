@@ -36,8 +36,7 @@ def read_bytes(path: str | os.PathLike, what: str, max_bytes: int = MAX_BYTES) -
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
-            raise ValueError(f"{what} {path} is {_kind(mode)}, not a regular file; give a "
-                             f"file")
+            raise ValueError(f"{what} {path} is {_kind(mode)}, not a regular file")
         with os.fdopen(fd, "rb", closefd=False) as f:
             data = f.read(max_bytes + 1)
     finally:

@@ -13,7 +13,7 @@ import pytest
 import bcl.cli
 from bcl.files.jsonfile import MAX_DEPTH, nesting, read_json
 from support.cli import one_line, run_bcl
-from support.corpus import DEEP
+from support.corpus import DEEP, good_file, replace_file
 
 BAD = {   # kind -> (make(path), words the error holds)
     "deep": (lambda p: p.write_text(DEEP), "nests 100000 levels deep"),
@@ -60,6 +60,17 @@ def test_a_bad_json_file_is_one_line_naming_it(role, kind, tmp_path, capsys):
     one_line(err, words)
     assert f"{what} {bad}" in err, err
     assert not (tmp_path / "f.png").exists()
+
+
+@pytest.mark.parametrize("command", ["upgrade", "info --check"])
+def test_a_fifo_inside_a_volume_is_refused_not_waited_on(command, tmp_path):
+    """`bcl upgrade` and `bcl info --check` of a file whose b/0/zarr.json is a FIFO (zarr
+    would block opening it): one line naming it, exit 2 (a fresh process with a timeout)."""
+    path = good_file(tmp_path / "v.bcc.zarr")
+    replace_file(path / "b" / "0" / "zarr.json", "fifo")
+    done = run_bcl(*command.split()[:1], str(path), *command.split()[1:])
+    assert done.returncode == 2
+    one_line(done.stderr, "b/0/zarr.json is a pipe (FIFO), not a regular file")
 
 
 def _random_json(rng: random.Random, depth: int):
