@@ -248,8 +248,8 @@ def read_ome_zarr(path: Path) -> Scan:
 
     from .ngff import placement
 
-    check_zarr_metadata(path, "zarr metadata")
-    try:
+    try:        # before zarr reads any of it: a pipe or a deep nesting would hang or crash it
+        check_zarr_metadata(path, "its metadata")
         group = zarr.open_group(str(path), mode="r")
         attrs = group.attrs.asdict()
     except Exception as exc:  # noqa: BLE001 - zarr raises many kinds for a broken group
