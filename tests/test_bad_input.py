@@ -232,3 +232,71 @@ def test_a_render_larger_than_host_memory_is_refused_before_allocating(volume):
     dev = fake_device(max_mem_alloc=2**60, global_mem=2**60)
     with pytest.raises(ValueError, match="GiB of host memory"):
         bcl.render(volume, size=(900_000, 900_000), device=dev, storage="buffer")
+
+
+RAW = np.arange(64, dtype="<u2")     # a 4x4x4 uint16 raw file, and one a byte short of it
+
+
+@pytest.mark.parametrize("inp, args, words", [
+    ("short.raw", ["--shape", "4x4x4", "--dtype", "uint16", "--offset", "-1"],
+     "--offset is the header's size in bytes, a whole number in [0, 127]"),
+    ("r.raw", ["--shape", "4x4x4", "--dtype", "uint16", "--offset", "9" * 23],
+     "[0, 128] (the file's size), got 1e+23"),
+    ("r.raw", ["--shape", "4x4x1e300", "--dtype", "uint16"], "[1, 2147483647], got 4x4x1e+300"),
+    ("v.npy", ["--chunk", "-5"], "--chunk is a chunk's edge in samples, a whole number in"),
+    ("v.npy", ["--chunk", "0", "--out-of-core"], "[1, 1024], got 0"),
+    ("v.npy", ["--isotropic", "--spacing", "1,1,2", "--max-size", "nan"],
+     "--max-size is the largest --isotropic result in GiB, a positive finite number, got nan"),
+    ("v.npy", ["--isotropic", "--spacing", "1,1,2", "--max-size", "-1"], "got -1.0"),
+])
+def test_convert_refuses_numbers_out_of_range(inp, args, words, tmp_path, capsys):
+    import bcl.cli
+
+    RAW.tofile(tmp_path / "r.raw")
+    (tmp_path / "short.raw").write_bytes(RAW.tobytes()[:-1])
+    np.save(tmp_path / "v.npy", np.ones((4, 4, 4), np.float32))
+    before = sorted(tmp_path.iterdir())
+    assert bcl.cli.main(["convert", str(tmp_path / inp), str(tmp_path / "o.bcc.zarr"),
+                         *args]) == 2
+    one_line(capsys.readouterr().err, words)
+    assert sorted(tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("change, words", [
+    (dict(reference_step=1e-300), "reference_step must be a length in world units in "
+                                  "[1e-30, 1e+28]"),   # it rendered NaN pixels
+    (dict(reference_step=[1]), "reference_step must be a length in world units"),
+    (dict(reference_step="1"), "got '1'"),
+    (dict(value_range="01"), "value_range must be (lo, hi) in data units, got '01'"),
+])
+def test_a_transfer_function_file_names_itself_and_the_field(change, words, tmp_path):
+    import json
+
+    path = tmp_path / "tf.json"
+    path.write_text(json.dumps({"colormap": "gray", "opacity": [[0, 0], [1, 1]], **change}))
+    with pytest.raises(ValueError) as err:
+        bcl.TransferFunction.load(path)
+    assert str(err.value).startswith(f"transfer function {path}: ") and words in str(err.value)
+
+
+def test_finite_samples_beyond_float32_are_not_called_nan():
+    a = np.zeros((3, 4, 5))
+    a[1, 2, 3], a[2, 0, 0] = 1e300, -1e39
+    with pytest.raises(ValueError, match=r"holds 2 samples beyond float32's range .*"
+                                         r"\[z=1, y=2, x=3\]: 1e\+300") as err:
+        bcl.BCCVolume(a, GOOD)
+    assert "NaN" not in str(err.value)
+
+
+def test_an_eye_beyond_float32_is_said_so_not_called_parallel():
+    with pytest.raises(ValueError, match=r"eye \(1e\+300, 0, 0\) lies beyond float32 range"):
+        bcl.Camera((1e300, 0, 0), (0, 0, 0))
+    with pytest.raises(ValueError, match="target"):
+        bcl.Camera((0, 0, 0), (0, -1e39, 0))
+
+
+def test_a_tiny_step_is_reported_in_a_short_number(volume, device):
+    with pytest.raises(ValueError, match=r"step 1e-300 would take \d\.\d+e\+30\d steps") as err:
+        bcl.render(volume, camera=bcl.Camera.framing(volume.bounds), size=(4, 4),
+                   step=1e-300, device=device)
+    assert len(str(err.value)) < 150

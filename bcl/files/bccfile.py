@@ -32,7 +32,6 @@ checksums where recorded, and names what is wrong in one ValueError; a file repl
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import os
 import re
@@ -49,8 +48,9 @@ import numpy as np
 from ..lattice.signals import MarschnerLobb
 from ..lattice.statistics import Statistics
 from ..lattice.volume import MODALITIES, BCCVolume, CCVolume, Volume, owned
-from . import ngff
+from . import ngff, zarr_reads
 from .atomic import atomic_directory, deferred_interrupt, identity
+from .jsonfile import check_zarr_metadata, read_json
 from .orientation import SPACES, as_rows
 
 FORMAT = "bcl-volume"
@@ -188,9 +188,14 @@ def check_replaceable(path: Path) -> None:
     if any(p.is_symlink() or not p.is_dir() for p in arrays):
         raise ValueError(f"{what} has an array that is not a plain folder; not replacing it")
     try:
-        meta = json.loads((path / "zarr.json").read_text())
+        meta = read_json(path / "zarr.json", "its metadata") if os.path.lexists(
+            path / "zarr.json") else {}
+    except ValueError as exc:
+        raise ValueError(f"{what} is not one: {exc}; remove it yourself or choose another "
+                         f"output") from None
+    try:
         ours = meta["attributes"]["bcl"]["format"] == FORMAT
-    except (OSError, ValueError, KeyError, TypeError):
+    except (KeyError, TypeError):
         ours = False
     if not ours:
         raise ValueError(f"{what} is not one (no bcl attribute in its zarr.json); remove it "
@@ -299,8 +304,8 @@ def is_bcl_file(path: str | os.PathLike) -> bool:
     damaged or not), as opposed to a scan that still needs converting."""
     meta = Path(path) / "zarr.json"
     try:
-        return meta.is_file() and "bcl" in json.loads(meta.read_text()).get("attributes", {})
-    except (OSError, ValueError, AttributeError):
+        return meta.is_file() and "bcl" in read_json(meta, "metadata").get("attributes", {})
+    except (ValueError, AttributeError):
         return False
 
 
@@ -315,6 +320,10 @@ def read_attrs(path: str | os.PathLike):
         raise ValueError(f"{p} is not a bcl volume file (a zarr folder whose metadata holds a "
                          f"'bcl' attribute); if it is a scan, convert it first: bcl convert "
                          f"{p} OUT.bcc.zarr (bcl view shows scans directly)")
+    try:        # before zarr reads any of it: a pipe or a deep nesting would hang or crash it
+        check_zarr_metadata(p)
+    except ValueError as exc:
+        raise _damaged(p, str(exc)) from None
     try:
         group = zarr.open_group(str(p), mode="r")
         attrs = dict(group.attrs["bcl"])
@@ -571,6 +580,7 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
         try:
             slab = np.asarray(arr[z:z + step], dtype=np.float32)
         except Exception as exc:  # noqa: BLE001 - a codec error, a short chunk, garbage
+            zarr_reads.settle()   # the slab's other reads, before the one error line
             raise _damaged(f.path, f"a chunk of array {arr.path!r} at z "
                                    f"{z}..{min(z + step, arr.shape[0])} does not decode "
                                    f"({type(exc).__name__}: "

@@ -46,3 +46,38 @@ def test_render_far_from_the_origin_matches_the_render_at_zero(device, storage):
     hit = np.isfinite(d0)
     assert hit.mean() > 0.3 and np.array_equal(hit, np.isfinite(d1))
     np.testing.assert_allclose(d1[hit], d0[hit], rtol=0, atol=1e-3 * h)
+
+
+@pytest.mark.parametrize("name", filters_for("bcc") + filters_for("cc"))
+def test_a_constant_near_float32s_largest_stays_finite(name, device, storage):
+    """Every filter is a weighted mean of samples, so a constant 3e38 volume (within float32,
+    whose largest is 3.4e38) samples to 3e38 everywhere; bspline-linear and bspline-cubic
+    summed before halving and gave inf at every point."""
+    value = np.float32(3e38)
+    cls = bcl.CCVolume if name in filters_for("cc") else bcl.BCCVolume
+    samples = [np.full((6, 6, 6), value)] * (2 if cls is bcl.BCCVolume else 1)
+    vol = cls(*samples)
+    pts = np.random.default_rng(4).uniform(-1, 7, (200, 3)) * np.asarray(vol.spacing)
+    got = bcl.sample(vol, pts, name, device=device, storage=storage)
+    np.testing.assert_allclose(got, np.full(len(pts), value, np.float64), rtol=1e-6)
+
+
+def test_float64_points_are_converted_chunk_by_chunk(volume, device, monkeypatch):
+    """float64 points become float32 relative points one launch's chunk at a time, never all
+    at once (three whole copies made 10^8 points peak at 3.2x their size): with the chunk
+    made 1024 points, no conversion sees more than 1024, every point is converted once, and
+    the values are those of an unchunked run."""
+    from bcl.filters import sampling
+
+    rng = np.random.default_rng(6)
+    lo, hi = np.asarray(volume.bounds).T
+    pts = rng.uniform(lo, hi, (4500, 3))
+    whole = bcl.sample(volume, pts, "box-linear", device=device)
+    seen = []
+    convert = sampling.relative_points
+    monkeypatch.setattr(sampling, "CHUNK", 1024)
+    monkeypatch.setattr(sampling, "relative_points",
+                        lambda p, origin: seen.append(len(p)) or convert(p, origin))
+    chunked = bcl.sample(volume, pts, "box-linear", device=device)
+    assert max(seen) <= 1024 and sum(seen) == len(pts), seen
+    np.testing.assert_array_equal(chunked, whole)
