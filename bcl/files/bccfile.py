@@ -607,9 +607,9 @@ def _generation_now(path: str | os.PathLike) -> object:
     """The generation recorded in the root zarr.json at `path` now (None in files from an
     older bcl); a fresh object, equal to nothing, where it cannot be read."""
     try:
-        meta = json.loads((Path(path) / "zarr.json").read_text())
+        meta = read_json(Path(path) / "zarr.json", "the metadata of")
         return meta["attributes"]["bcl"].get("generation")
-    except (OSError, ValueError, RecursionError, LookupError, TypeError, AttributeError):
+    except (OSError, ValueError, LookupError, TypeError, AttributeError):
         return object()
 
 
