@@ -63,8 +63,20 @@ class Statistics:
 def strided(a: np.ndarray, max_samples: int = MAX_SAMPLES) -> np.ndarray:
     """A regular subsample of `a` with at most about `max_samples` samples (every axis
     strided alike), so the histogram of a large scan costs no more than a small one's."""
-    step = max(1, math.ceil((a.size / max_samples) ** (1 / 3)))
+    step = max(1, math.ceil((math.prod(a.shape) / max_samples) ** (1 / 3)))
     return np.asarray(a[::step, ::step, ::step], dtype=np.float32)
+
+
+def value_range(a: np.ndarray, slab_samples: int = MAX_SAMPLES) -> tuple[float, float]:
+    """(min, max) of every sample of `a`, read a slab of leading-axis planes at a time, so a
+    scan that is memory-mapped or read from zarr (out-of-core conversion) is never whole in
+    memory."""
+    planes = max(1, slab_samples // max(1, math.prod(a.shape[1:])))
+    lo, hi = math.inf, -math.inf
+    for k in range(0, a.shape[0], planes):
+        slab = np.asarray(a[k:k + planes])
+        lo, hi = min(lo, float(slab.min())), max(hi, float(slab.max()))
+    return lo, hi
 
 
 def compute(a: np.ndarray, known_iso: float | None = None) -> Statistics:
@@ -74,8 +86,8 @@ def compute(a: np.ndarray, known_iso: float | None = None) -> Statistics:
 
     sub = strided(a)
     lo, hi = float(sub.min()), float(sub.max())
-    if sub.size < a.size:   # the range of every sample, not just of the subsample
-        lo, hi = float(np.min(a)), float(np.max(a))
+    if sub.size < math.prod(a.shape):   # the range of every sample, not just the subsample's
+        lo, hi = value_range(a)
     low, high = (float(v) for v in np.percentile(sub, PERCENTILES))
     if known_iso is not None:
         return Statistics((lo, hi), low, high, float(known_iso), "signal")

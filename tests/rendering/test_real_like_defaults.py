@@ -302,3 +302,22 @@ def test_a_dicom_series_records_its_modality_unless_told(tmp_path, given, record
     assert vol.modality == recorded
     # stored as uint16 pixels with slope 2: each value within a step of 2 HU
     assert vol.statistics.value_range == pytest.approx((hu.min(), hu.max()), abs=2.0)
+
+
+def test_value_range_reads_slab_by_slab_any_array_like():
+    """The exact range of a scan seen through an object that only indexes (out-of-core
+    conversion's zarr view): no `.size`, read a few planes at a time, equal to numpy's."""
+    from bcl.lattice.statistics import value_range
+
+    class Planes:                       # indexes like zarr; records what it was asked for
+        def __init__(self, a):
+            self.a, self.shape, self.read = a, a.shape, []
+
+        def __getitem__(self, index):
+            self.read.append(index)
+            return self.a[index]
+
+    a = np.random.default_rng(3).normal(size=(9, 7, 5)).astype(np.float32)
+    view = Planes(a)
+    assert value_range(view, slab_samples=2 * 7 * 5) == (float(a.min()), float(a.max()))
+    assert all(s.stop - s.start <= 2 for s in view.read) and len(view.read) == 5
