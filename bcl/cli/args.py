@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+import warnings
 from typing import NoReturn
 
 _NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
@@ -128,7 +129,7 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
         unknown,
     )
     from ..rendering.shading import Shading
-    from ..rendering.transfer import TransferFunction
+    from ..rendering.transfer import TransferFunction, fit_to_data
 
     mode = args.mode or "iso"
     given = {"--iso": args.iso is not None, "--tf": args.tf is not None,
@@ -159,6 +160,9 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
         if args.opacity is not None or args.tf_range is not None:
             raise ValueError("--opacity and --tf-range go with a colormap name, not a file")
         settings["tf"] = TransferFunction.load(name)
+        why = fit_to_data(settings["tf"].value_range, volume.statistics.value_range)
+        if why:
+            warnings.warn(f"transfer function {name}: {why}", stacklevel=2)
         return settings
     if is_preset(name):
         if args.opacity is not None or args.tf_range is not None:

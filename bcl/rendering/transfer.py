@@ -56,6 +56,22 @@ def _positive_or_none(name: str, value) -> float | None:
 CACHED_RATIOS = 4   # tables kept per transfer function (a viewer's step slider makes many)
 
 
+def fit_to_data(tf_range: tuple[float, float], data_range: tuple[float, float]) -> str | None:
+    """Why a transfer function spanning `tf_range` looks made for other data (a table in
+    other units, or for another scan), or None: when it misses the data's range altogether
+    (every sample takes one end entry's colour and opacity), or spans more than 4 times that
+    range (most of its table is never met). A narrow span inside the data is a normal ramp.
+    The renderer still uses it, clamped to its end entries."""
+    (tlo, thi), (lo, hi) = tf_range, data_range
+    span = hi - lo
+    if span <= 0:
+        return None
+    if thi <= lo or tlo >= hi or thi - tlo > 4 * span:
+        return (f"its values span {tlo:.6g}..{thi:.6g}, the data's {lo:.6g}..{hi:.6g}: values "
+                f"outside its span take its end entries; made for other units?")
+    return None
+
+
 def _make_room(cache: dict) -> None:
     """Drop the oldest tables so that one more fits in CACHED_RATIOS."""
     while len(cache) >= CACHED_RATIOS:

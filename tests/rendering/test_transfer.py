@@ -192,3 +192,35 @@ def test_render_takes_a_presets_name_and_refuses_an_unknown_one():
         assert np.array_equal(by_name, by_table) and by_name[..., 3].max() > 0, mode
     with pytest.raises(ValueError, match="unknown preset 'viridis'.*gray ramp.*from_colormap"):
         bcl.render(vol, mode="dvr", tf="viridis", size=(8, 8))
+
+
+@pytest.mark.parametrize("tf_range, warned", [
+    ((-50.0, 90.0), True),      # a table in other units: 140 x the data's span
+    ((2.0, 3.0), True),         # beside the data: every sample takes one end entry
+    ((-1.0, 0.0), True),        # touching only at the data's edge
+    ((0.3, 0.6), False),        # a narrow ramp inside the data
+    ((-1.0, 2.0), False),       # a little wider than the data (3 x)
+])
+def test_a_transfer_function_for_other_data_is_named(tf_range, warned):
+    from bcl.rendering.transfer import fit_to_data
+
+    why = fit_to_data(tf_range, (0.0, 1.0))
+    assert (why is not None) == warned
+    if warned:
+        assert f"{tf_range[0]:g}..{tf_range[1]:g}" in why and "0..1" in why
+
+
+def test_render_warns_of_a_tf_file_in_other_units_and_still_renders(tmp_path):
+    from support.cli import run_bcl
+
+    vol = tmp_path / "ml.bcc.zarr"
+    bcl.save(bcl.datasets.marschner_lobb(8), vol)
+    spec = tmp_path / "tf.json"
+    spec.write_text(json.dumps({"colormap": "bone", "opacity": [[-50, 0], [90, 1]]}))
+    out = tmp_path / "o.png"
+    done = run_bcl("render", str(vol), "--mode", "dvr", "--tf", str(spec), "--size", "16x16",
+                   "--out", str(out))
+    assert done.returncode == 0 and out.exists()
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("bcl: warning: transfer function")
+    assert "-50..90" in lines[0] and "other units" in lines[0]
