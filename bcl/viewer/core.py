@@ -28,7 +28,7 @@ from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
 from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
-from .png import encode_png
+from .pixels import rgba8
 
 # Rendering modes offered (bcl.rendering.modes.MODES); the page shows a select for them.
 MODES: tuple[str, ...] = ("iso", "dvr", "mip")
@@ -100,15 +100,16 @@ class Request:
 
 @dataclass(frozen=True)
 class Frame:
-    """A rendered, encoded frame: the header (JSON) and the PNG bytes."""
+    """A rendered frame: the header (JSON; its width and height size the pixels) and the
+    pixels as raw 8-bit straight-alpha RGBA (`pixels.rgba8`)."""
 
     header: dict[str, Any]
-    png: bytes
+    pixels: bytes
 
     def message(self) -> bytes:
-        """The binary WebSocket message: header length (uint32, big-endian), header, PNG."""
+        """The binary WebSocket message: header length (uint32, big-endian), header, pixels."""
         head = json.dumps(self.header).encode()
-        return struct.pack(">I", len(head)) + head + self.png
+        return struct.pack(">I", len(head)) + head + self.pixels
 
 
 def _filter_names(volume: Volume) -> list[str]:
@@ -262,17 +263,18 @@ class Viewer:
         else:
             rgba, panes, times = (yield from self.frame_steps(s, request.size)), [], {}
         t2 = time.perf_counter()
-        png = encode_png(rgba, level=1 if request.preview else 6)
+        pixels = rgba8(rgba)
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
         reference_ms = times.get("reference_ms", 0.0)
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
-                  "preview": request.preview, "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
+                  "preview": request.preview, "encoding": "rgba8",
+                  "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
                   "render_ms": 1e3 * (t2 - t1) - pane_build_ms - reference_ms,
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
                   "device": self.device.name, "panes": panes, "state": s.to_json()}
-        return Frame(header, png)
+        return Frame(header, pixels)
 
     def _panes(self, s: ViewState, size: tuple[int, int]
                ) -> Generator[None, None, tuple[np.ndarray, list[dict], dict[str, float]]]:

@@ -1,8 +1,8 @@
 """`bcl.widget`: the viewer as a Jupyter widget (anywidget). The same core as the web page
 (`core.Viewer`, `core.Session`, the protocol's checks) and the same page script
 (static/viewer.js), over the kernel's comm instead of a WebSocket: no extra port, no asset
-from a CDN. Frames are custom messages, the header as content and the PNG as one binary
-buffer; a worker thread renders the newest request, so a burst of slider events costs at
+from a CDN. Frames are custom messages, the header as content and the raw RGBA8 pixels as
+one binary buffer; a worker thread renders the newest request, so a burst of slider events costs at
 most one stale frame, as on the page.
 """
 from __future__ import annotations
@@ -71,7 +71,7 @@ class ViewerWidget(anywidget.AnyWidget):
             except (ValueError, DeviceError) as exc:
                 self.send({"type": "error", "message": " ".join(str(exc).split())})
                 continue
-            self.send(frame.header, buffers=[frame.png])
+            self.send(frame.header, buffers=[frame.pixels])
 
     def close(self) -> None:
         """Stop the render thread, then close the widget."""

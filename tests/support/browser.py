@@ -49,7 +49,7 @@ def camera_of(state) -> bcl.Camera:
 
 def assert_canvas_is(got: np.ndarray, want: np.ndarray) -> None:
     """The canvas (straight 8-bit from getImageData) against a premultiplied bcl.render
-    frame, compared premultiplied: the PNG's straight colour and alpha each round by half a
+    frame, compared premultiplied: the frame's straight colour and alpha each round by half a
     level (1 level premultiplied, as test_core), the canvas stores premultiplied 8-bit (half
     a level) and getImageData rounds the straight colour again (at most half a level times
     alpha): within 2 levels."""

@@ -2,7 +2,6 @@
 and frames whose pixels are bcl.render's."""
 import json
 import struct
-import zlib
 
 import numpy as np
 import pytest
@@ -12,8 +11,8 @@ from bcl.rendering.presets import PRESETS
 from bcl.viewer import core
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
-from bcl.viewer.png import encode_png
-from support.png import decode_png
+from bcl.viewer.pixels import rgba8
+from support.frames import rgba8_pixels, straight_rgba8
 
 
 @pytest.fixture(scope="module")
@@ -25,12 +24,18 @@ def send(session, **msg):
     session.handle(parse(json.dumps(msg)))
 
 
-def test_png_encoder_round_trips_with_straight_colour():
+def test_frame_bytes_are_straight_alpha_levels():
+    """Translucent, transparent and out-of-range pixels as the page's ImageData holds them."""
     plain = np.random.default_rng(0).random((5, 7, 4)).astype(np.float32)
+    plain[0, :3, 3] = 0.0                         # transparent: colour 0 whatever it was
+    plain[1, :2] = [[1.5, -0.2, 0.5, 1.0], [0.2, 0.3, 0.4, 2.0]]   # clamped
     premultiplied = np.concatenate([plain[..., :3] * plain[..., 3:], plain[..., 3:]], axis=-1)
-    px = decode_png(encode_png(premultiplied))
-    assert px.shape == (5, 7, 4)
-    assert np.abs(px / 255.0 - plain).max() <= 0.5 / 255 + 1e-5
+    data = rgba8(premultiplied)
+    assert len(data) == 5 * 7 * 4
+    got = np.frombuffer(data, np.uint8).reshape(5, 7, 4)
+    np.testing.assert_array_equal(got, straight_rgba8(premultiplied))
+    with pytest.raises(ValueError, match="shape"):
+        rgba8(np.zeros((2, 3), np.float32))
 
 
 def test_info_offers_every_filter_of_the_lattice_and_the_reference(viewer):
@@ -105,7 +110,7 @@ def _frame_pixels(frame):
     (n,) = struct.unpack(">I", frame.message()[:4])
     header = json.loads(frame.message()[4:4 + n])
     assert header == frame.header
-    return decode_png(frame.message()[4 + n:])
+    return rgba8_pixels(frame.message()[4 + n:], header)
 
 
 def test_frames_are_bcl_render_with_the_same_camera(viewer):
@@ -119,8 +124,7 @@ def test_frames_are_bcl_render_with_the_same_camera(viewer):
     want = bcl.render(viewer.volume, "dc-linear", 0.4, camera, (48, 40))
     got = _frame_pixels(frame)
     assert (want[..., 3] > 0).mean() > 0.2       # the surface is in view
-    # 8-bit PNG: each channel within half a level of the float frame
-    assert np.abs(got / 255.0 - want).max() <= 0.5 / 255 + 1e-6
+    np.testing.assert_array_equal(got, straight_rgba8(want))
 
 
 def test_renderer_cache_is_bounded(viewer):
@@ -129,25 +133,14 @@ def test_renderer_cache_is_bounded(viewer):
     assert len(viewer._renderers) == core.RENDERER_CACHE
 
 
-def test_png_chunks_are_well_formed():
-    data = encode_png(np.zeros((2, 3, 4), np.float32))
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    pos = 8
-    while pos < len(data):
-        (n,) = struct.unpack(">I", data[pos:pos + 4])
-        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + n]
-        assert struct.unpack(">I", data[pos + 8 + n:pos + 12 + n])[0] == zlib.crc32(kind + body)
-        pos += 12 + n
-    assert kind == b"IEND"
-
-
 def _checked_frame(viewer, want, **msg):
     """The session's full frame after `set` msg, against `want` (a premultiplied bcl.render
-    frame). The PNG holds straight colour c and alpha a, each within half a level, so the
+    frame). The bytes are want's straight colour c and alpha a in 8 bits, so the
     premultiplied colour c a is within |dc| a + c |da| <= 1 level, alpha within half."""
     s = viewer.session()
     send(s, type="set", size=[40, 32], **msg)
     frame = viewer.render(s.take())
+    np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
     got = _frame_pixels(frame) / 255.0
     assert np.abs(got[..., 3] - want[..., 3]).max() <= 0.5 / 255 + 1e-6
     assert np.abs(got[..., :3] * got[..., 3:] - want[..., :3]).max() <= 1 / 255 + 1e-6

@@ -22,7 +22,7 @@ from bcl.viewer.access import Access  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
 from support.cli import one_line  # noqa: E402
-from support.png import decode_png  # noqa: E402
+from support.frames import rgba8_pixels  # noqa: E402
 from support.viewer_access import ACCESS, TOKEN, connect  # noqa: E402
 
 
@@ -52,7 +52,8 @@ async def next_frame(ws, timeout=60):
             continue
         assert msg.type == aiohttp.WSMsgType.BINARY, msg
         (n,) = struct.unpack(">I", msg.data[:4])
-        return json.loads(msg.data[4:4 + n]), decode_png(msg.data[4 + n:]), errors
+        header = json.loads(msg.data[4:4 + n])
+        return header, rgba8_pixels(msg.data[4 + n:], header), errors
 
 
 def test_page_and_script_are_served_from_the_package(viewer):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import bcl
-from support.png import decode_png
+from support.frames import rgba8_pixels, straight_rgba8
 
 pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
 
@@ -36,8 +36,7 @@ def test_widget_frames_are_bcl_render_as_binary_buffers(widget):
     want = bcl.render(w.viewer.volume, "dc-linear", 0.4, bcl.Camera.framing(
         w.viewer.volume.bounds), (40, 32))
     assert (want[..., 3] > 0).mean() > 0.2
-    got = decode_png(bytes(buffers[0]))
-    assert np.abs(got / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
+    np.testing.assert_array_equal(rgba8_pixels(buffers[0], header), straight_rgba8(want))
 
 
 @pytest.mark.parametrize("msg", [{"type": "set", "iso": float("nan")},

@@ -22,11 +22,11 @@
       if (msg.type === "info") viewer.info(msg); else viewer.message(msg);
       return;
     }
-    // a frame: a big-endian uint32 n, n bytes of JSON header, the PNG
+    // a frame: a big-endian uint32 n, n bytes of JSON header, the raw RGBA8 pixels
     const view = new DataView(event.data);
     const n = view.getUint32(0);
     const header = JSON.parse(new TextDecoder().decode(new Uint8Array(event.data, 4, n)));
-    viewer.frame(header, new Blob([new Uint8Array(event.data, 4 + n)], { type: "image/png" }));
+    viewer.frame(header, new Uint8Array(event.data, 4 + n));
   };
   let opened = false;
   ws.onopen = () => { opened = true; };

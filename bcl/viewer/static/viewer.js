@@ -40,7 +40,7 @@ const BCL_VIEW_HTML = `
   </form>`;
 
 // Build the viewer inside `root`. `send(message)` delivers a protocol message; the returned
-// handlers take the server's `info`, its frames (header, PNG blob) and its other messages.
+// handlers take the server's `info`, its frames (header, raw RGBA8 bytes) and its other messages.
 // `record` (optional) collects the last frame's header, the frame count and the errors.
 function bclMount(root, send, record = { frames: 0, last: null, info: null, errors: [] }) {
   root.classList.add("bcl-view");
@@ -49,8 +49,10 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
   const canvas = $("view");
   const ctx = canvas.getContext("2d");
 
-  async function frame(header, png) {
-    const bitmap = await createImageBitmap(png);
+  // `pixels`: header.width x header.height x 4 bytes, straight-alpha RGBA as ImageData holds
+  async function frame(header, pixels) {
+    const data = new Uint8ClampedArray(pixels.buffer, pixels.byteOffset, pixels.byteLength);
+    const bitmap = await createImageBitmap(new ImageData(data, header.width, header.height));
     const [w, h] = header.state.size;
     if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
     ctx.imageSmoothingEnabled = header.preview;

@@ -1,5 +1,6 @@
 // bcl.widget's front end (anywidget): the shared viewer (viewer.js, joined before this file)
-// over the kernel's comm. Frames arrive as custom messages whose one buffer is the PNG.
+// over the kernel's comm. Frames arrive as custom messages whose one buffer is the raw RGBA8
+// pixels (a DataView or ArrayBuffer, as the comm delivers it).
 // The record (last frame's header, frame count, errors) hangs on the cell's element as
 // `bclView`, as the page's is window.bclView, for tests and the curious.
 
@@ -11,7 +12,8 @@ export default {
     const viewer = bclMount(el, send, record);
     model.on("msg:custom", (msg, buffers) => {
       if (msg.type === "frame") {
-        viewer.frame(msg, new Blob([buffers[0]], { type: "image/png" }));
+        const b = buffers[0];
+        viewer.frame(msg, ArrayBuffer.isView(b) ? b : new Uint8Array(b));
       } else {
         viewer.message(msg);
       }
