@@ -26,6 +26,7 @@ from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
 from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
+from .builds import Builds, make_renderer
 from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
 from .pixels import rgba8
@@ -167,6 +168,7 @@ class Viewer:
         self._tfs: dict[str, TransferFunction] = {}
         self.analytic = isinstance(volume.signal, MarschnerLobb)
         self.lock = threading.Lock()   # one render at a time: they share the device queue
+        self.builds = Builds(self, MODES)   # started by the server and the widget
 
     def default_state(self) -> ViewState:
         held = self.volume.coefficients_for
@@ -231,7 +233,8 @@ class Viewer:
                 "default_step": 0.5 * min(self.volume.spacing),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
-                "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json()}
+                "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json(),
+                "builds": self.builds.to_json()}
 
     def renderer(self, spec: str, mode: str = "iso") -> Renderer:
         """The renderer for filter `spec` in `mode`, built on first use, least recently used
@@ -239,7 +242,7 @@ class Viewer:
         key = (spec, mode)
         r = self._renderers.pop(key, None)
         if r is None:
-            r = Renderer(self.volume, spec, mode=mode, device=self.device, storage=self.storage)
+            r = make_renderer(self, spec, mode)
         self._renderers[key] = r
         while len(self._renderers) > RENDERER_CACHE:
             self._renderers.popitem(last=False)
@@ -273,7 +276,8 @@ class Viewer:
                   "render_ms": 1e3 * (t2 - t1) - pane_build_ms - reference_ms,
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
-                  "device": self.device.name, "panes": panes, "state": s.to_json()}
+                  "device": self.device.name, "panes": panes, "state": s.to_json(),
+                  "builds": self.builds.to_json()}
         return Frame(header, pixels)
 
     def _panes(self, s: ViewState, size: tuple[int, int]
@@ -376,6 +380,11 @@ class Session:
             if f["mode"] not in MODES:
                 raise BadMessage(f"unknown mode {f['mode']!r}; offered: {', '.join(MODES)}")
             s = replace(s, mode=f["mode"])
+        if "filter" in f or "mode" in f:
+            why = viewer.builds.unavailable(s.filter, s.mode)
+            if why is not None:
+                raise BadMessage(f"filter {s.filter!r} is unavailable in mode {s.mode}: its "
+                                 f"program failed to build: {why}")
         if "tf" in f:
             if f["tf"] not in viewer.presets:
                 raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "

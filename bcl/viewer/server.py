@@ -31,6 +31,7 @@ from .snapshot import snapshot_into
 STATIC = Path(__file__).with_name("static")
 VIEWER = web.AppKey("viewer", Viewer)
 POOL = web.AppKey("pool", ThreadPoolExecutor)
+BUILD_POLL_S = 0.25   # how often a tab's task looks for finished background builds
 SOCKETS = web.AppKey("sockets", set)
 SNAPSHOTS = web.AppKey("snapshots", object)   # the folder snapshots go to, or None: refused
 ACCESS = web.AppKey("access", Access)
@@ -87,6 +88,18 @@ async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Applic
                         "camera": str(meta)})
 
 
+async def _build_news(ws: web.WebSocketResponse, viewer: Viewer) -> None:
+    """Tell the tab of each finished background build until none is left (Builds)."""
+    seen = viewer.builds.version
+    while viewer.builds.waiting:
+        await asyncio.sleep(BUILD_POLL_S)
+        if viewer.builds.version != seen:
+            seen = viewer.builds.version
+            await ws.send_json(viewer.builds.to_json())
+    if viewer.builds.version != seen:
+        await ws.send_json(viewer.builds.to_json())
+
+
 async def _socket(request: web.Request) -> web.WebSocketResponse:
     viewer, pool = request.app[VIEWER], request.app[POOL]
     ws = web.WebSocketResponse(max_msg_size=MAX_MESSAGE_BYTES, heartbeat=30)
@@ -94,8 +107,10 @@ async def _socket(request: web.Request) -> web.WebSocketResponse:
     request.app[SOCKETS].add(ws)
     session, wake = viewer.session(), asyncio.Event()
     renderer = asyncio.create_task(_render_loop(ws, session, wake, viewer, pool))
+    news = None
     try:
         await ws.send_json({**viewer.info(), "snapshots": request.app[SNAPSHOTS] is not None})
+        news = asyncio.create_task(_build_news(ws, viewer))
         async for raw in ws:
             if raw.type not in (WSMsgType.TEXT, WSMsgType.BINARY):
                 break
@@ -111,9 +126,11 @@ async def _socket(request: web.Request) -> web.WebSocketResponse:
             wake.set()
     finally:
         request.app[SOCKETS].discard(ws)
-        renderer.cancel()
-        with contextlib.suppress(asyncio.CancelledError):
-            await renderer
+        for task in (renderer, news):
+            if task is not None:
+                task.cancel()
+                with contextlib.suppress(asyncio.CancelledError, ConnectionResetError):
+                    await task
     return ws
 
 
@@ -196,9 +213,11 @@ def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
               flush=True)
         if open_browser:
             opened.append(open_privately(url))
+    viewer.builds.start()
     try:
         asyncio.run(_serve(viewer, host, port, ready, snapshots,
                            max_connections or default_cap()))
     finally:
+        viewer.builds.stop()
         for folder in opened:
             shutil.rmtree(folder, ignore_errors=True)

@@ -77,11 +77,16 @@ class ViewerWidget(anywidget.AnyWidget):
         """Stop the render thread, then close the widget."""
         self._closed = True
         self._wake.set()
+        self.viewer.builds.stop()
         super().close()
 
 
 def widget(volume: Any, *, device: Any = None, storage: str | None = None,
-           label: str = "volume") -> ViewerWidget:
+           label: str = "volume", prebuild: bool = True) -> ViewerWidget:
     """An interactive viewer of `volume` for a notebook cell: the controls of `bcl view`
-    (filter, mode, transfer-function preset, window, iso-value, panes), server-rendered."""
-    return ViewerWidget(Viewer(volume, device=device, storage=storage, label=label))
+    (filter, mode, transfer-function preset, window, iso-value, panes), server-rendered;
+    `prebuild`: build every filter's and mode's program in the background from the start."""
+    viewer = Viewer(volume, device=device, storage=storage, label=label)
+    if prebuild:   # every filter's and mode's program, in the background (viewer/builds.py)
+        viewer.builds.start()
+    return ViewerWidget(viewer)

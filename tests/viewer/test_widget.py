@@ -15,7 +15,7 @@ pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[vie
 
 @pytest.fixture
 def widget():
-    w = bcl.widget(bcl.datasets.marschner_lobb(16), label="ML 16")
+    w = bcl.widget(bcl.datasets.marschner_lobb(16), label="ML 16", prebuild=False)
     sent = queue.Queue()
     w.send = lambda content, buffers=None: sent.put((content, buffers))
     yield w, sent

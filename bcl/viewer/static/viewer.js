@@ -36,6 +36,7 @@ const BCL_VIEW_HTML = `
     <div class="note" id="camera"></div>
     <div class="note" id="status">connecting…</div>
     <div class="note" id="device"></div>
+    <div class="note" id="builds"></div>
     <div class="error" id="error"></div>
   </form>`;
 
@@ -68,6 +69,7 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
       `, ${header.encode_ms.toFixed(1)} ms encode` +
       (header.build_ms > 50 ? `, ${header.build_ms.toFixed(0)} ms build` : "");
     $("device").textContent = `device: ${header.device}`;
+    builds(header.builds);
     paneLabels(header, w / header.width);
     record.last = header;
     record.frames += 1;
@@ -177,10 +179,30 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     $("step").placeholder = info.default_step.toPrecision(3);
     $("size").value = s.size.join("x");
     $("snapshot").hidden = !info.snapshots;
+    builds(info.builds);
     send({ type: "render" });
   }
 
+  // The background builds (bcl/viewer/builds.py): what is still building, and the filters
+  // whose build failed, marked unavailable in the filter menu with the build's first error.
+  function builds(status) {
+    if (!status) return;
+    record.builds = status;
+    const failed = status.failed.map((f) => `${f.filter} (${f.mode}): ${f.error}`);
+    $("builds").textContent = (status.building.length ?
+      `building ${status.building.length} programs: ${status.building.slice(0, 3).join(", ")}` +
+      (status.building.length > 3 ? ", …" : "") : "") +
+      (failed.length ? ` unavailable: ${failed.join("; ")}` : "");
+    for (const option of $("filter").options) {
+      const why = status.failed.filter((f) => f.filter === option.value);
+      option.disabled = why.length === record.info.modes.length;
+      option.title = why.map((f) => `unavailable in ${f.mode}: ${f.error}`).join("\n");
+      option.textContent = option.value + (why.length ? " (unavailable)" : "");
+    }
+  }
+
   function message(msg) {
+    if (msg.type === "builds") { builds(msg); return; }
     if (msg.type === "snapshot") $("status").textContent = `wrote ${msg.image}, ${msg.camera}`;
     else if (msg.type === "error") { $("error").textContent = msg.message; record.errors.push(msg.message); }
   }

@@ -1,0 +1,100 @@
+"""Every filter's and mode's program for the viewer's volume, built on a background thread
+at start, so that switching filter or mode on the page costs one frame, not a kernel build
+of seconds. The device caches built programs (kernels/programs.py): a build here is reused
+by the renderer a frame later creates. A build that fails marks that filter unavailable in
+that mode with the build log's first error; the others are unaffected."""
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
+
+import pyopencl as cl
+
+from ..errors import DeviceError
+from ..rendering.renderer import Renderer
+
+if TYPE_CHECKING:
+    from .core import Viewer
+
+WARM_SIZE = (16, 16)   # the frame each build renders once: the variants frames use get built
+
+
+def first_error(text: str) -> str:
+    """The first line of a build log (or message) that names an error, else its first line."""
+    lines = [line.strip() for line in str(text).splitlines() if line.strip()]
+    for line in lines:
+        if "error" in line.lower() and line.lower() != "build failed":
+            return line[:300]
+    return (lines[0] if lines else "build failed")[:300]
+
+
+class Builds:
+    """The background builds of one viewer: each (filter, mode) waiting, ready or failed."""
+
+    def __init__(self, viewer: Viewer, modes: Sequence[str]) -> None:
+        self.viewer = viewer
+        self.waiting = [(f, m) for f in viewer.filters for m in modes]
+        self.failed: dict[tuple[str, str], str] = {}
+        self.version = 0   # counts changes, so that pollers send only news
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+
+    def start(self) -> None:
+        """Build in the background (a daemon thread: an interrupted start leaves nothing)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="bcl-builds", daemon=True)
+            self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def join(self, timeout: float | None = None) -> None:
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            with self._lock:
+                if not self.waiting:
+                    return
+                key = self.waiting[0]
+            error = self._build(*key)
+            with self._lock:
+                self.waiting.remove(key)
+                if error is not None:
+                    self.failed[key] = error
+                self.version += 1
+
+    def _build(self, name: str, mode: str) -> str | None:
+        """Build (name, mode): a renderer built off the render lock, one tiny frame under it
+        (the device's queue is shared); None, or the first error."""
+        viewer = self.viewer
+        state = replace(viewer.default_state(), filter=name, params=(), mode=mode)
+        try:
+            r = make_renderer(viewer, state.spec, mode)
+            with viewer.lock:
+                r.frame(state.orbit.camera(), WARM_SIZE, **viewer.settings(state))
+        except (cl.Error, DeviceError, ValueError) as exc:
+            return first_error(str(exc))
+        return None
+
+    def unavailable(self, name: str, mode: str) -> str | None:
+        """Why (name, mode) cannot be rendered (its build's first error), or None."""
+        with self._lock:
+            return self.failed.get((name, mode))
+
+    def to_json(self) -> dict[str, Any]:
+        """The page's view: what is still building, and what failed with its error."""
+        with self._lock:
+            return {"type": "builds", "building": [f"{f} ({m})" for f, m in self.waiting],
+                    "failed": [{"filter": f, "mode": m, "error": e}
+                               for (f, m), e in self.failed.items()]}
+
+
+def make_renderer(viewer: Viewer, spec: str, mode: str) -> Renderer:
+    """The renderer of (spec, mode) for the viewer's volume, device and storage."""
+    return Renderer(viewer.volume, spec, mode=mode, device=viewer.device,
+                    storage=viewer.storage)
