@@ -26,6 +26,10 @@ def add_parser(sub) -> None:
     p.add_argument("--snapshots", metavar="FOLDER",
                    help="let the page's snapshot button write PNG + camera JSON here (off)")
     p.add_argument("--open", action="store_true", help="open the page in the system browser")
+    p.add_argument("--fps", type=float, default=30.0,
+                   help="frame budget while dragging (30): each preview's size and step are "
+                        "chosen from the last previews' measured cost to render this many "
+                        "frames per second")
     shared.add_level(p, "show")
     shared.add_modality(p, "for the presets offered (a file's recorded one is replaced)")
     shared.add_storage(p)
@@ -35,6 +39,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     try:
+        from ..viewer.budget import check_fps
         from ..viewer.connections import check_cap
         from ..viewer.core import Viewer
         from ..viewer.server import serve
@@ -43,12 +48,14 @@ def run(args: argparse.Namespace) -> int:
                          f"{exc}") from None
     if not 0 <= args.port <= 65535:
         raise ValueError(f"--port must be in [0, 65535], got {args.port}")
+    check_fps(args.fps)
     if args.max_connections is not None:
         check_cap(args.max_connections)
     if args.snapshots and not os.path.isdir(args.snapshots):
         raise ValueError(f"--snapshots: no such folder {args.snapshots}")
     volume, label = read_volume(args)
-    viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label)
+    viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label,
+                    fps=args.fps)
     try:
         serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots,
               max_connections=args.max_connections)

@@ -26,6 +26,7 @@ from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
 from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
+from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
 from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
@@ -33,7 +34,6 @@ from .pixels import rgba8
 
 # Rendering modes offered (bcl.rendering.modes.MODES); the page shows a select for them.
 MODES: tuple[str, ...] = ("iso", "dvr", "mip")
-PREVIEW_DIVISOR = 3     # while dragging: a third of the width and height, a ninth of the rays
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
 PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
@@ -89,14 +89,15 @@ class Request:
     state: ViewState
     preview: bool
     id: int | None
+    divisor: int = 1         # of each side (previews: chosen by the frame budget)
+    step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
 
     @property
     def size(self) -> tuple[int, int]:
         """The size of one pane's image: previews at a fraction of each side."""
         w, h = self.state.pane_size
-        if not self.preview:
-            return w, h
-        return max(MIN_SIDE, w // PREVIEW_DIVISOR), max(MIN_SIDE, h // PREVIEW_DIVISOR)
+        d = self.divisor
+        return (w, h) if d == 1 else (max(MIN_SIDE, w // d), max(MIN_SIDE, h // d))
 
 
 @dataclass(frozen=True)
@@ -156,7 +157,9 @@ class Viewer:
     serialised by a lock, as they share the device's queue."""
 
     def __init__(self, volume: Volume, *, device: Device | None = None,
-                 storage: str | None = None, label: str = "volume") -> None:
+                 storage: str | None = None, label: str = "volume",
+                 fps: float = DEFAULT_FPS) -> None:
+        self.budget = FrameBudget(fps)   # first: a bad budget is refused before any work
         self.volume, self.label, self.storage = volume, label, storage
         self.device = resolve(device)
         self.filters = _filter_names(volume)
@@ -258,6 +261,8 @@ class Viewer:
         them, so that other clients' tiles can run there). A frame in tiles counts its
         render_ms from its first tile to its last, other clients' tiles between included."""
         s = request.state
+        if request.step_multiple != 1:
+            s = replace(s, step=self.step(s) * request.step_multiple)
         t0 = time.perf_counter()
         self.renderer(s.spec, s.mode)
         t1 = time.perf_counter()
@@ -270,10 +275,14 @@ class Viewer:
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
         reference_ms = times.get("reference_ms", 0.0)
+        render_ms = 1e3 * (t2 - t1) - pane_build_ms - reference_ms
+        if request.preview:
+            self.budget.record(render_ms, w * h, request.step_multiple)
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "encoding": "rgba8",
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
-                  "render_ms": 1e3 * (t2 - t1) - pane_build_ms - reference_ms,
+                  "render_ms": render_ms, "level": 0, "step": self.step(s),
+                  "budget_ms": self.budget.budget_ms,
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
                   "device": self.device.name, "panes": panes, "state": s.to_json(),
@@ -341,7 +350,10 @@ class Session:
         elif msg.type != "render":
             raise BadMessage(f"{msg.type!r} is not handled by this viewer")
         self.state = s
-        self.pending = Request(s, preview, msg.id)
+        panes = max(1, len(s.panes))
+        divisor, multiple = (self.viewer.budget.choose(s.pane_size, MIN_SIDE, panes)
+                             if preview else (1, 1))
+        self.pending = Request(s, preview, msg.id, divisor, multiple)
 
     def _set(self, s: ViewState, f: dict[str, Any]) -> ViewState:
         viewer = self.viewer

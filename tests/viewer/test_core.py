@@ -9,6 +9,7 @@ import pytest
 import bcl
 from bcl.rendering.presets import PRESETS
 from bcl.viewer import core
+from bcl.viewer.budget import UNMEASURED
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
 from bcl.viewer.pixels import rgba8
@@ -64,11 +65,12 @@ def test_newest_request_wins(viewer):
 
 
 def test_moves_ask_for_previews_and_render_for_the_full_frame(viewer):
+    viewer.budget.costs.clear()   # no preview measured yet
     s = viewer.session()
     send(s, type="orbit", dx=3, dy=4)
     send(s, type="zoom", delta=10)
     r = s.take()
-    assert r.preview and r.size == (512 // core.PREVIEW_DIVISOR,) * 2
+    assert r.preview and r.size == (512 // UNMEASURED[0],) * 2
     send(s, type="render")
     assert s.take().size == (512, 512)
 

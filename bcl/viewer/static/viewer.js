@@ -64,6 +64,7 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     $("camera").textContent = `azimuth ${c.azimuth.toFixed(1)}°, elevation ` +
       `${c.elevation.toFixed(1)}°, distance ${c.distance.toFixed(3)}`;
     $("status").textContent = `${header.width}×${header.height}${header.preview ? " (preview)" : ""}` +
+      `, step ${header.step.toPrecision(3)}, level ${header.level}` +
       `: ${header.render_ms.toFixed(1)} ms render` +
       (header.reference_ms > 0 ? ` (+ ${header.reference_ms.toFixed(0)} ms analytic reference)` : "") +
       `, ${header.encode_ms.toFixed(1)} ms encode` +

@@ -1,0 +1,70 @@
+"""The frame budget: previews sized from the measured cost of the last ones, a bad budget
+refused, and the frame header saying what a frame used."""
+import json
+import math
+
+import pytest
+
+import bcl
+from bcl.viewer.budget import CHOICES, FrameBudget, check_fps
+from bcl.viewer.core import Viewer
+from bcl.viewer.messages import MIN_SIDE, parse
+from support.cli import one_line, run_bcl
+
+
+def send(session, **msg):
+    session.handle(parse(json.dumps(msg)))
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    return Viewer(bcl.datasets.marschner_lobb(8), label="ML 8", fps=30)
+
+
+def predicted(cost_ms_per_ray, size, choice, panes=1):
+    """Brute force: the time a choice takes at a cost per ray (ray-steps at the base step)."""
+    d, k = choice
+    w, h = size
+    return cost_ms_per_ray * panes * max(MIN_SIDE, w // d) * max(MIN_SIDE, h // d) / k
+
+
+@pytest.mark.parametrize("cost", [1e-6, 1e-4, 4e-4, 1e-3, 1e-1])
+def test_budget_picks_the_best_preview_predicted_to_fit(cost):
+    budget = FrameBudget(30)
+    for _ in range(3):
+        budget.record(render_ms=cost * 1000, rays=1000, step_multiple=1)   # faked measurement
+    fits = [c for c in CHOICES if predicted(cost, (512, 512), c) <= 1000 / 30]
+    assert budget.choose((512, 512), MIN_SIDE) == (fits[0] if fits else CHOICES[-1])
+
+
+def test_slow_frames_make_smaller_previews(viewer):
+    s = viewer.session()
+    viewer.budget.costs.clear()
+    viewer.budget.record(render_ms=1.0, rays=512 * 512, step_multiple=1)   # fast: full size
+    send(s, type="orbit", dx=3, dy=0)
+    fast = s.take()
+    for _ in range(5):
+        viewer.budget.record(render_ms=2000.0, rays=512 * 512, step_multiple=1)   # slow
+    send(s, type="orbit", dx=3, dy=0)
+    slow = s.take()
+    assert fast.size == (512, 512) and fast.step_multiple == 1
+    assert slow.size[0] < fast.size[0] and slow.step_multiple > 1
+    # the preview renders at that size and step, and its header says so
+    frame = viewer.render(slow)
+    h = frame.header
+    assert (h["width"], h["height"]) == slow.size and h["preview"] and h["level"] == 0
+    assert h["step"] == pytest.approx(0.5 * min(viewer.volume.spacing) * slow.step_multiple)
+    assert h["budget_ms"] == pytest.approx(1000 / 30)
+
+
+@pytest.mark.parametrize("fps", [0, -5, math.nan, math.inf])
+def test_bad_budget_is_refused(fps):
+    with pytest.raises(ValueError, match="--fps must be a positive number"):
+        check_fps(fps)
+
+
+@pytest.mark.parametrize("fps", ["0", "nan"])
+def test_bcl_view_refuses_a_bad_fps(fps):
+    result = run_bcl("view", "--fps", fps, "--port", "0")
+    assert result.returncode == 2
+    one_line(result.stderr, "--fps must be a positive number")
