@@ -43,6 +43,10 @@ PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
 # (finer ones add time, not detail).
 MAX_FRAME_SAMPLES = 2e9
 STEP_FLOOR = 64
+# The full frame after a gesture, where it would take longer than the frame budget, comes
+# after frames at these divisors of each side, so that a sharper frame shows soon after
+# release and the full one follows.
+REFINE_DIVISORS = (4, 2)
 
 
 @dataclass(frozen=True)
@@ -326,6 +330,10 @@ class Session:
     viewer: Viewer
     state: ViewState = field(init=False)
     pending: Request | None = field(default=None, init=False)
+    # after a gesture, the full frame's coarser forerunners still to send (REFINE_DIVISORS);
+    # not "newer input": they never abandon a frame, and any input drops them
+    refinements: list[Request] = field(default_factory=list, init=False)
+    moving: bool = field(default=False, init=False)   # the last request was a preview
 
     def __post_init__(self) -> None:
         self.state = self.viewer.default_state()
@@ -353,7 +361,14 @@ class Session:
         panes = max(1, len(s.panes))
         divisor, multiple = (self.viewer.budget.choose(s.pane_size, MIN_SIDE, panes)
                              if preview else (1, 1))
-        self.pending = Request(s, preview, msg.id, divisor, multiple)
+        full = Request(s, preview, msg.id, divisor, multiple)
+        w, h = s.pane_size
+        budget = self.viewer.budget
+        slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
+        chain = ([Request(s, True, msg.id, d) for d in REFINE_DIVISORS] + [full]
+                 if self.moving and not preview and slow else [full])
+        self.pending, self.refinements = chain[0], chain[1:]
+        self.moving = preview
 
     def _set(self, s: ViewState, f: dict[str, Any]) -> ViewState:
         viewer = self.viewer
@@ -419,6 +434,9 @@ class Session:
         return s
 
     def take(self) -> Request | None:
-        """The newest request, if any, and clear it: what to render next."""
+        """The newest request, if any, and clear it: what to render next; else the next
+        refinement of the last full frame."""
         request, self.pending = self.pending, None
+        if request is None and self.refinements:
+            request = self.refinements.pop(0)
         return request

@@ -70,6 +70,8 @@ async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asynci
             continue
         with contextlib.suppress(ConnectionError):   # the tab went away mid-frame
             await ws.send_bytes(frame.message())
+        if session.refinements:   # the next, sharper frame of the same state
+            wake.set()
 
 
 async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Application,

@@ -72,6 +72,8 @@ class ViewerWidget(anywidget.AnyWidget):
                 self.send({"type": "error", "message": " ".join(str(exc).split())})
                 continue
             self.send(frame.header, buffers=[frame.pixels])
+            if self.session.refinements:   # the next, sharper frame of the same state
+                self._wake.set()
 
     def close(self) -> None:
         """Stop the render thread, then close the widget."""

@@ -68,3 +68,34 @@ def test_bcl_view_refuses_a_bad_fps(fps):
     result = run_bcl("view", "--fps", fps, "--port", "0")
     assert result.returncode == 2
     one_line(result.stderr, "--fps must be a positive number")
+
+
+def test_release_after_slow_previews_refines_quarter_half_full(viewer):
+    s = viewer.session()
+    viewer.budget.costs.clear()
+    for _ in range(5):
+        viewer.budget.record(render_ms=2000.0, rays=512 * 512, step_multiple=1)   # slow
+    send(s, type="orbit", dx=3, dy=0)
+    s.take()
+    send(s, type="render", id=7)
+    taken = [s.take() for _ in range(4)]
+    assert [(r.size, r.preview, r.id) for r in taken[:3]] == [
+        ((128, 128), True, 7), ((256, 256), True, 7), ((512, 512), False, 7)]
+    assert taken[3] is None
+    # new input drops the refinements still to come
+    send(s, type="orbit", dx=3, dy=0)
+    s.take()
+    send(s, type="render")
+    s.take()
+    send(s, type="set", iso=0.3)
+    assert s.take().size == (512, 512) and s.take() is None
+
+
+def test_release_after_fast_previews_is_the_full_frame_at_once(viewer):
+    s = viewer.session()
+    viewer.budget.costs.clear()
+    viewer.budget.record(render_ms=1.0, rays=512 * 512, step_multiple=1)
+    send(s, type="orbit", dx=3, dy=0)
+    s.take()
+    send(s, type="render")
+    assert s.take().size == (512, 512) and s.take() is None

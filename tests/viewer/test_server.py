@@ -87,6 +87,27 @@ def test_websocket_frames_are_bcl_render(viewer):
     assert np.abs(px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
 
 
+def test_release_after_slow_previews_sends_quarter_half_full_frames():
+    viewer = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+    for _ in range(5):   # faked: previews measured slow, so the full frame is refined
+        viewer.budget.record(render_ms=5000.0, rays=64 * 48, step_multiple=1)
+
+    async def scenario(client):
+        ws = await connect(client)
+        await ws.receive(timeout=10)   # info
+        await ws.send_str(json.dumps({"type": "set", "size": [64, 48]}))
+        await next_frame(ws)
+        await ws.send_str(json.dumps({"type": "orbit", "dx": 5, "dy": 0}))
+        await next_frame(ws)
+        await ws.send_str(json.dumps({"type": "render", "id": 9}))
+        frames = [await next_frame(ws) for _ in range(3)]
+        await ws.close()
+        return frames
+    frames = run(viewer, scenario)
+    assert [(h["width"], h["height"], h["preview"], h["id"]) for h, _, _ in frames] == [
+        (16, 16, True, 9), (32, 24, True, 9), (64, 48, False, 9)]
+
+
 HOSTILE = ['{"type": "set", "iso": NaN}', "[]", '{"type": ["set"]}', '{"type": {}}',
            '{"type": "set", "size": [9999999, 2]}', '{"type": "zap"}',
            '{"type": "set", "iso": 0.5, "evil": 1}', "x" * 100]
