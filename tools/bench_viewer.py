@@ -1,0 +1,176 @@
+"""`bcl view` measured in the real browser (Debian's chromium driven by Playwright, as
+tests/viewer/test_browser.py does): frames per second received during a scripted 4 s drag,
+latency from input to the frame on the canvas (p50/p95) for an iso-slider change and for
+the release of a drag, and the time to switch filter and mode. On the shipped stent, or on
+a scan or BCC file given with --scan. Writes JSON (docs/results/bench_viewer.json).
+
+    PYTHONPATH=. .venv/bin/python tools/bench_viewer.py [--scan FILE] [--out PATH]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+STENT = ROOT / "data" / "stent.bcc.zarr"
+DRAG_S = 4.0
+REPEATS = 7   # slider changes and releases measured
+
+
+def start_server(volume: str, fps: float) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen([sys.executable, "-m", "bcl.cli", "view", volume, "--port", "0",
+                             "--fps", str(fps)], stdout=subprocess.PIPE, text=True,
+                            cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    line = proc.stdout.readline()
+    if "http://" not in line:
+        proc.kill()
+        raise SystemExit(f"bench_viewer: no URL from bcl view: {line!r}")
+    return proc, line.split(" at ")[1].split()[0]
+
+
+# in the page: resolves with performance.now() when a frame with h satisfying COND is drawn
+WAIT = """([cond, since]) => new Promise((resolve) => {
+  const tick = () => { const h = window.bclView.last;
+    if (window.bclView.frames > since && h && eval(cond)) resolve(performance.now());
+    else requestAnimationFrame(tick); };
+  tick(); })"""
+
+
+def frames(page) -> int:
+    return page.evaluate("window.bclView.frames")
+
+
+def wait_full(page, since: int) -> float:
+    return page.evaluate(WAIT, ["!h.preview", since])
+
+
+def idle(page) -> None:
+    """Until the server is quiet: no frame for 0.5 s."""
+    n = frames(page)
+    while True:
+        time.sleep(0.5)
+        if frames(page) == n:
+            return
+        n = frames(page)
+
+
+def percentiles(ms: list[float]) -> dict:
+    return {"p50_ms": float(np.percentile(ms, 50)), "p95_ms": float(np.percentile(ms, 95)),
+            "runs_ms": [round(m, 1) for m in ms]}
+
+
+def measure(page) -> dict:
+    page.evaluate(WAIT, ["true", 0])
+    idle(page)
+    box = page.locator("#view").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    # the drag: a pointer move every 16 ms (a 60 Hz mouse) for DRAG_S seconds
+    page.mouse.move(x, y)
+    page.mouse.down()
+    n0, t0, k = frames(page), time.perf_counter(), 0
+    while time.perf_counter() - t0 < DRAG_S:
+        k += 1
+        page.mouse.move(x + 60 * np.sin(k / 20), y + 20 * np.cos(k / 20))
+        time.sleep(0.016)
+    drag_frames = frames(page) - n0
+    last = page.evaluate("window.bclView.last")
+    since = frames(page)
+    t_up = page.evaluate("performance.now()")
+    page.mouse.up()
+    release = [wait_full(page, since) - t_up]
+    for _ in range(REPEATS - 1):   # short drags, each released
+        idle(page)
+        page.mouse.move(x, y)
+        page.mouse.down()
+        for j in range(10):
+            page.mouse.move(x + 3 * j, y)
+            time.sleep(0.016)
+        since, t_up = frames(page), page.evaluate("performance.now()")
+        page.mouse.up()
+        release.append(wait_full(page, since) - t_up)
+    slider = []
+    lo, hi = page.evaluate("[Number(document.querySelector('#iso').min), "
+                           "Number(document.querySelector('#iso').max)]")
+    for i in range(REPEATS):
+        idle(page)
+        value = lo + (0.3 + 0.05 * i) * (hi - lo)
+        since = frames(page)
+        t = page.evaluate("""(v) => { const el = document.querySelector('#iso'); el.value = v;
+            const t = performance.now(); el.dispatchEvent(new Event('input')); return t; }""",
+                          value)
+        slider.append(wait_full(page, since) - t)
+
+    def switch(selector: str, value: str) -> float:
+        idle(page)
+        since = frames(page)
+        t = page.evaluate("""([sel, v]) => { const el = document.querySelector(sel);
+            el.value = v; const t = performance.now(); el.dispatchEvent(new Event('change'));
+            return t; }""", [selector, value])
+        return wait_full(page, since) - t
+    names = page.evaluate("window.bclView.info.filters.map((f) => f.name)")
+    other = next(n for n in names if n != page.evaluate("window.bclView.last.state.filter"))
+    return {"drag": {"seconds": DRAG_S, "frames": drag_frames, "fps": drag_frames / DRAG_S,
+                     "last_preview": {k: last[k] for k in ("width", "height", "step", "level",
+                                                           "render_ms", "encode_ms")}},
+            "release_to_full_frame": percentiles(release),
+            "slider_to_frame": percentiles(slider),
+            "switch_filter_ms": switch("#filter", other),
+            "switch_mode_ms": switch("#mode", "dvr"),
+            "builds_left_at_switch": len(page.evaluate("window.bclView.builds || {building: []}")
+                                         ["building"])}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scan", help="a scan bcl convert reads, or a BCC file (default: stent)")
+    ap.add_argument("--fps", type=float, default=30.0, help="bcl view's frame budget (30)")
+    ap.add_argument("--warm-s", type=float, default=60.0,
+                    help="most seconds to wait for the background builds first (60)")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "results" / "bench_viewer.json"))
+    args = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    volume = args.scan or str(STENT)
+    proc, url = start_server(volume, args.fps)
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+            page = browser.new_page(viewport={"width": 1000, "height": 600})
+            page.goto(url)
+            page.evaluate(WAIT, ["true", 0])
+            t0 = time.perf_counter()
+            while (time.perf_counter() - t0 < args.warm_s and
+                   (page.evaluate("window.bclView.builds") or {}).get("building")):
+                time.sleep(0.5)
+            result = {"volume": volume, "device": page.evaluate("window.bclView.info.device"),
+                      "builds_s": time.perf_counter() - t0, "fps_budget": args.fps,
+                      "size": page.evaluate("window.bclView.last.state.size"),
+                      "cpu": platform.processor() or platform.machine(),
+                      "load_average": os.getloadavg(), **measure(page)}
+            result["load_average_after"] = os.getloadavg()
+            browser.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(json.dumps(result, indent=1) + "\n")
+    os.replace(tmp, out)
+    print(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
