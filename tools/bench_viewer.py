@@ -153,7 +153,8 @@ def main() -> int:
             while (time.perf_counter() - t0 < args.warm_s and
                    (page.evaluate("window.bclView.builds") or {}).get("building")):
                 time.sleep(0.5)
-            result = {"volume": os.path.relpath(volume, ROOT) if args.scan is None else volume, "device": page.evaluate("window.bclView.info.device"),
+            shown = volume if args.scan else os.path.relpath(volume, ROOT)
+            result = {"volume": shown, "device": page.evaluate("window.bclView.info.device"),
                       "builds_s": time.perf_counter() - t0, "fps_budget": args.fps,
                       "size": page.evaluate("window.bclView.last.state.size"),
                       "cpu": platform.processor() or platform.machine(),
