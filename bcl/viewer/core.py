@@ -26,13 +26,14 @@ from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
 from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
+from .budget import DEFAULT_FPS, FrameBudget
+from .builds import Builds, make_renderer
 from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
-from .png import encode_png
+from .pixels import rgba8
 
 # Rendering modes offered (bcl.rendering.modes.MODES); the page shows a select for them.
 MODES: tuple[str, ...] = ("iso", "dvr", "mip")
-PREVIEW_DIVISOR = 3     # while dragging: a third of the width and height, a ninth of the rays
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
 PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
@@ -42,6 +43,10 @@ PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
 # (finer ones add time, not detail).
 MAX_FRAME_SAMPLES = 2e9
 STEP_FLOOR = 64
+# The full frame after a gesture, where it would take longer than the frame budget, comes
+# after frames at these divisors of each side, so that a sharper frame shows soon after
+# release and the full one follows.
+REFINE_DIVISORS = (4, 2)
 
 
 @dataclass(frozen=True)
@@ -88,27 +93,29 @@ class Request:
     state: ViewState
     preview: bool
     id: int | None
+    divisor: int = 1         # of each side (previews: chosen by the frame budget)
+    step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
 
     @property
     def size(self) -> tuple[int, int]:
         """The size of one pane's image: previews at a fraction of each side."""
         w, h = self.state.pane_size
-        if not self.preview:
-            return w, h
-        return max(MIN_SIDE, w // PREVIEW_DIVISOR), max(MIN_SIDE, h // PREVIEW_DIVISOR)
+        d = self.divisor
+        return (w, h) if d == 1 else (max(MIN_SIDE, w // d), max(MIN_SIDE, h // d))
 
 
 @dataclass(frozen=True)
 class Frame:
-    """A rendered, encoded frame: the header (JSON) and the PNG bytes."""
+    """A rendered frame: the header (JSON; its width and height size the pixels) and the
+    pixels as raw 8-bit straight-alpha RGBA (`pixels.rgba8`)."""
 
     header: dict[str, Any]
-    png: bytes
+    pixels: bytes
 
     def message(self) -> bytes:
-        """The binary WebSocket message: header length (uint32, big-endian), header, PNG."""
+        """The binary WebSocket message: header length (uint32, big-endian), header, pixels."""
         head = json.dumps(self.header).encode()
-        return struct.pack(">I", len(head)) + head + self.png
+        return struct.pack(">I", len(head)) + head + self.pixels
 
 
 def _filter_names(volume: Volume) -> list[str]:
@@ -154,7 +161,9 @@ class Viewer:
     serialised by a lock, as they share the device's queue."""
 
     def __init__(self, volume: Volume, *, device: Device | None = None,
-                 storage: str | None = None, label: str = "volume") -> None:
+                 storage: str | None = None, label: str = "volume",
+                 fps: float = DEFAULT_FPS) -> None:
+        self.budget = FrameBudget(fps)   # first: a bad budget is refused before any work
         self.volume, self.label, self.storage = volume, label, storage
         self.device = resolve(device)
         self.filters = _filter_names(volume)
@@ -166,6 +175,7 @@ class Viewer:
         self._tfs: dict[str, TransferFunction] = {}
         self.analytic = isinstance(volume.signal, MarschnerLobb)
         self.lock = threading.Lock()   # one render at a time: they share the device queue
+        self.builds = Builds(self, MODES)   # started by the server and the widget
 
     def default_state(self) -> ViewState:
         held = self.volume.coefficients_for
@@ -230,7 +240,8 @@ class Viewer:
                 "default_step": 0.5 * min(self.volume.spacing),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
-                "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json()}
+                "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json(),
+                "builds": self.builds.to_json()}
 
     def renderer(self, spec: str, mode: str = "iso") -> Renderer:
         """The renderer for filter `spec` in `mode`, built on first use, least recently used
@@ -238,7 +249,7 @@ class Viewer:
         key = (spec, mode)
         r = self._renderers.pop(key, None)
         if r is None:
-            r = Renderer(self.volume, spec, mode=mode, device=self.device, storage=self.storage)
+            r = make_renderer(self, spec, mode)
         self._renderers[key] = r
         while len(self._renderers) > RENDERER_CACHE:
             self._renderers.popitem(last=False)
@@ -254,6 +265,8 @@ class Viewer:
         them, so that other clients' tiles can run there). A frame in tiles counts its
         render_ms from its first tile to its last, other clients' tiles between included."""
         s = request.state
+        if request.step_multiple != 1:
+            s = replace(s, step=self.step(s) * request.step_multiple)
         t0 = time.perf_counter()
         self.renderer(s.spec, s.mode)
         t1 = time.perf_counter()
@@ -262,17 +275,23 @@ class Viewer:
         else:
             rgba, panes, times = (yield from self.frame_steps(s, request.size)), [], {}
         t2 = time.perf_counter()
-        png = encode_png(rgba, level=1 if request.preview else 6)
+        pixels = rgba8(rgba)
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
         reference_ms = times.get("reference_ms", 0.0)
+        render_ms = 1e3 * (t2 - t1) - pane_build_ms - reference_ms
+        if request.preview:
+            self.budget.record(render_ms, w * h, request.step_multiple)
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
-                  "preview": request.preview, "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
-                  "render_ms": 1e3 * (t2 - t1) - pane_build_ms - reference_ms,
+                  "preview": request.preview, "encoding": "rgba8",
+                  "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
+                  "render_ms": render_ms, "level": 0, "step": self.step(s),
+                  "budget_ms": self.budget.budget_ms,
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
-                  "device": self.device.name, "panes": panes, "state": s.to_json()}
-        return Frame(header, png)
+                  "device": self.device.name, "panes": panes, "state": s.to_json(),
+                  "builds": self.builds.to_json()}
+        return Frame(header, pixels)
 
     def _panes(self, s: ViewState, size: tuple[int, int]
                ) -> Generator[None, None, tuple[np.ndarray, list[dict], dict[str, float]]]:
@@ -311,6 +330,10 @@ class Session:
     viewer: Viewer
     state: ViewState = field(init=False)
     pending: Request | None = field(default=None, init=False)
+    # after a gesture, the full frame's coarser forerunners still to send (REFINE_DIVISORS);
+    # not "newer input": they never abandon a frame, and any input drops them
+    refinements: list[Request] = field(default_factory=list, init=False)
+    moving: bool = field(default=False, init=False)   # the last request was a preview
 
     def __post_init__(self) -> None:
         self.state = self.viewer.default_state()
@@ -335,7 +358,17 @@ class Session:
         elif msg.type != "render":
             raise BadMessage(f"{msg.type!r} is not handled by this viewer")
         self.state = s
-        self.pending = Request(s, preview, msg.id)
+        panes = max(1, len(s.panes))
+        divisor, multiple = (self.viewer.budget.choose(s.pane_size, MIN_SIDE, panes)
+                             if preview else (1, 1))
+        full = Request(s, preview, msg.id, divisor, multiple)
+        w, h = s.pane_size
+        budget = self.viewer.budget
+        slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
+        chain = ([Request(s, True, msg.id, d) for d in REFINE_DIVISORS] + [full]
+                 if self.moving and not preview and slow else [full])
+        self.pending, self.refinements = chain[0], chain[1:]
+        self.moving = preview
 
     def _set(self, s: ViewState, f: dict[str, Any]) -> ViewState:
         viewer = self.viewer
@@ -374,6 +407,11 @@ class Session:
             if f["mode"] not in MODES:
                 raise BadMessage(f"unknown mode {f['mode']!r}; offered: {', '.join(MODES)}")
             s = replace(s, mode=f["mode"])
+        if "filter" in f or "mode" in f:
+            why = viewer.builds.unavailable(s.filter, s.mode)
+            if why is not None:
+                raise BadMessage(f"filter {s.filter!r} is unavailable in mode {s.mode}: its "
+                                 f"program failed to build: {why}")
         if "tf" in f:
             if f["tf"] not in viewer.presets:
                 raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "
@@ -396,6 +434,9 @@ class Session:
         return s
 
     def take(self) -> Request | None:
-        """The newest request, if any, and clear it: what to render next."""
+        """The newest request, if any, and clear it: what to render next; else the next
+        refinement of the last full frame."""
         request, self.pending = self.pending, None
+        if request is None and self.refinements:
+            request = self.refinements.pop(0)
         return request

@@ -1,8 +1,8 @@
 """`bcl.widget`: the viewer as a Jupyter widget (anywidget). The same core as the web page
 (`core.Viewer`, `core.Session`, the protocol's checks) and the same page script
 (static/viewer.js), over the kernel's comm instead of a WebSocket: no extra port, no asset
-from a CDN. Frames are custom messages, the header as content and the PNG as one binary
-buffer; a worker thread renders the newest request, so a burst of slider events costs at
+from a CDN. Frames are custom messages, the header as content and the raw RGBA8 pixels as
+one binary buffer; a worker thread renders the newest request, so a burst of slider events costs at
 most one stale frame, as on the page.
 """
 from __future__ import annotations
@@ -71,17 +71,24 @@ class ViewerWidget(anywidget.AnyWidget):
             except (ValueError, DeviceError) as exc:
                 self.send({"type": "error", "message": " ".join(str(exc).split())})
                 continue
-            self.send(frame.header, buffers=[frame.png])
+            self.send(frame.header, buffers=[frame.pixels])
+            if self.session.refinements:   # the next, sharper frame of the same state
+                self._wake.set()
 
     def close(self) -> None:
         """Stop the render thread, then close the widget."""
         self._closed = True
         self._wake.set()
+        self.viewer.builds.stop()
         super().close()
 
 
 def widget(volume: Any, *, device: Any = None, storage: str | None = None,
-           label: str = "volume") -> ViewerWidget:
+           label: str = "volume", prebuild: bool = True) -> ViewerWidget:
     """An interactive viewer of `volume` for a notebook cell: the controls of `bcl view`
-    (filter, mode, transfer-function preset, window, iso-value, panes), server-rendered."""
-    return ViewerWidget(Viewer(volume, device=device, storage=storage, label=label))
+    (filter, mode, transfer-function preset, window, iso-value, panes), server-rendered;
+    `prebuild`: build every filter's and mode's program in the background from the start."""
+    viewer = Viewer(volume, device=device, storage=storage, label=label)
+    if prebuild:   # every filter's and mode's program, in the background (viewer/builds.py)
+        viewer.builds.start()
+    return ViewerWidget(viewer)

@@ -22,7 +22,7 @@ from bcl.viewer.access import Access  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
 from support.cli import one_line  # noqa: E402
-from support.png import decode_png  # noqa: E402
+from support.frames import rgba8_pixels  # noqa: E402
 from support.viewer_access import ACCESS, TOKEN, connect  # noqa: E402
 
 
@@ -52,7 +52,8 @@ async def next_frame(ws, timeout=60):
             continue
         assert msg.type == aiohttp.WSMsgType.BINARY, msg
         (n,) = struct.unpack(">I", msg.data[:4])
-        return json.loads(msg.data[4:4 + n]), decode_png(msg.data[4 + n:]), errors
+        header = json.loads(msg.data[4:4 + n])
+        return header, rgba8_pixels(msg.data[4 + n:], header), errors
 
 
 def test_page_and_script_are_served_from_the_package(viewer):
@@ -84,6 +85,27 @@ def test_websocket_frames_are_bcl_render(viewer):
     want = bcl.render(viewer.volume, "bspline-linear", 0.45, camera, (40, 32))
     assert (want[..., 3] > 0).mean() > 0.2
     assert np.abs(px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
+
+
+def test_release_after_slow_previews_sends_quarter_half_full_frames():
+    viewer = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+    for _ in range(5):   # faked: previews measured slow, so the full frame is refined
+        viewer.budget.record(render_ms=5000.0, rays=64 * 48, step_multiple=1)
+
+    async def scenario(client):
+        ws = await connect(client)
+        await ws.receive(timeout=10)   # info
+        await ws.send_str(json.dumps({"type": "set", "size": [64, 48]}))
+        await next_frame(ws)
+        await ws.send_str(json.dumps({"type": "orbit", "dx": 5, "dy": 0}))
+        await next_frame(ws)
+        await ws.send_str(json.dumps({"type": "render", "id": 9}))
+        frames = [await next_frame(ws) for _ in range(3)]
+        await ws.close()
+        return frames
+    frames = run(viewer, scenario)
+    assert [(h["width"], h["height"], h["preview"], h["id"]) for h, _, _ in frames] == [
+        (16, 16, True, 9), (32, 24, True, 9), (64, 48, False, 9)]
 
 
 HOSTILE = ['{"type": "set", "iso": NaN}', "[]", '{"type": ["set"]}', '{"type": {}}',

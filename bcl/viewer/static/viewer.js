@@ -36,11 +36,12 @@ const BCL_VIEW_HTML = `
     <div class="note" id="camera"></div>
     <div class="note" id="status">connecting…</div>
     <div class="note" id="device"></div>
+    <div class="note" id="builds"></div>
     <div class="error" id="error"></div>
   </form>`;
 
 // Build the viewer inside `root`. `send(message)` delivers a protocol message; the returned
-// handlers take the server's `info`, its frames (header, PNG blob) and its other messages.
+// handlers take the server's `info`, its frames (header, raw RGBA8 bytes) and its other messages.
 // `record` (optional) collects the last frame's header, the frame count and the errors.
 function bclMount(root, send, record = { frames: 0, last: null, info: null, errors: [] }) {
   root.classList.add("bcl-view");
@@ -49,8 +50,10 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
   const canvas = $("view");
   const ctx = canvas.getContext("2d");
 
-  async function frame(header, png) {
-    const bitmap = await createImageBitmap(png);
+  // `pixels`: header.width x header.height x 4 bytes, straight-alpha RGBA as ImageData holds
+  async function frame(header, pixels) {
+    const data = new Uint8ClampedArray(pixels.buffer, pixels.byteOffset, pixels.byteLength);
+    const bitmap = await createImageBitmap(new ImageData(data, header.width, header.height));
     const [w, h] = header.state.size;
     if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
     ctx.imageSmoothingEnabled = header.preview;
@@ -61,11 +64,13 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     $("camera").textContent = `azimuth ${c.azimuth.toFixed(1)}°, elevation ` +
       `${c.elevation.toFixed(1)}°, distance ${c.distance.toFixed(3)}`;
     $("status").textContent = `${header.width}×${header.height}${header.preview ? " (preview)" : ""}` +
+      `, step ${header.step.toPrecision(3)}, level ${header.level}` +
       `: ${header.render_ms.toFixed(1)} ms render` +
       (header.reference_ms > 0 ? ` (+ ${header.reference_ms.toFixed(0)} ms analytic reference)` : "") +
       `, ${header.encode_ms.toFixed(1)} ms encode` +
       (header.build_ms > 50 ? `, ${header.build_ms.toFixed(0)} ms build` : "");
     $("device").textContent = `device: ${header.device}`;
+    builds(header.builds);
     paneLabels(header, w / header.width);
     record.last = header;
     record.frames += 1;
@@ -175,10 +180,30 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     $("step").placeholder = info.default_step.toPrecision(3);
     $("size").value = s.size.join("x");
     $("snapshot").hidden = !info.snapshots;
+    builds(info.builds);
     send({ type: "render" });
   }
 
+  // The background builds (bcl/viewer/builds.py): what is still building, and the filters
+  // whose build failed, marked unavailable in the filter menu with the build's first error.
+  function builds(status) {
+    if (!status) return;
+    record.builds = status;
+    const failed = status.failed.map((f) => `${f.filter} (${f.mode}): ${f.error}`);
+    $("builds").textContent = (status.building.length ?
+      `building ${status.building.length} programs: ${status.building.slice(0, 3).join(", ")}` +
+      (status.building.length > 3 ? ", …" : "") : "") +
+      (failed.length ? ` unavailable: ${failed.join("; ")}` : "");
+    for (const option of $("filter").options) {
+      const why = status.failed.filter((f) => f.filter === option.value);
+      option.disabled = why.length === record.info.modes.length;
+      option.title = why.map((f) => `unavailable in ${f.mode}: ${f.error}`).join("\n");
+      option.textContent = option.value + (why.length ? " (unavailable)" : "");
+    }
+  }
+
   function message(msg) {
+    if (msg.type === "builds") { builds(msg); return; }
     if (msg.type === "snapshot") $("status").textContent = `wrote ${msg.image}, ${msg.camera}`;
     else if (msg.type === "error") { $("error").textContent = msg.message; record.errors.push(msg.message); }
   }
