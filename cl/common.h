@@ -2,7 +2,7 @@
  * (storage/image.h or storage/buffer.h), then one filter, then generated structs, then one
  * skeleton (sample.cl, render/raycast.cl). Build-time defines chosen by the host
  * (bcl/kernels/programs.py):
- *   BCL_FILTER=<function>      the filter the skeleton calls
+ *   BCL_FILTER=<name>          the filter: cl/filters/<name>.cl, bcl_<name>_index (api.h)
  *   BCL_STORAGE_IMAGE | BCL_STORAGE_BUFFER
  *   BCL_LAYOUT_RG | BCL_LAYOUT_INTERLEAVED | BCL_LAYOUT_CC   (image storage only)
  *   BCL_PRECISION_UNORM16 | BCL_PRECISION_HALF   16-bit samples (float32 without either)
@@ -50,7 +50,8 @@
  * scalars: a vector is only built from components, (float3)(x, y, z), and read by component,
  * r.x, which the compiler folds away. tests/kernels/test_vectorize.py checks every filter. */
 #ifdef __clang__
-#pragma clang attribute push (__attribute__((always_inline)), apply_to = function)
+/* (the always_inline push is the host's first part in bcl's programs, and bcl.h's own
+ * push and pop in a user's: kernels/programs.py INLINE_ALL) */
 /* The loop pragma asks for a width the first compile stage cannot honour (PoCL vectorizes
  * later, when it builds the work-group function): keep that stage's warning out of the log. */
 #pragma clang diagnostic ignored "-Wpass-failed"

@@ -20,18 +20,16 @@ __kernel void bcl_sample(BCL_VOLUME_KERNEL_PARAMS, float4 origin, float4 inv_spa
     size_t first = get_global_id(0) * per;
     size_t end = min(first + per, (size_t)n);
     int bad = 0;
+    bcl_volume v = bcl_volume_make(dims, origin, inv_spacing);   /* the device API: api.h */
     BCL_VECTORIZE
     for (size_t g = first; g < end; ++g) {
         float px = points[3 * g], py = points[3 * g + 1], pz = points[3 * g + 2];
         bad |= !((fabs(px) <= FLT_MAX) & (fabs(py) <= FLT_MAX) & (fabs(pz) <= FLT_MAX));
-        float x = bcl_clamp_position((px - origin.x) * inv_spacing.x);
-        float y = bcl_clamp_position((py - origin.y) * inv_spacing.y);
-        float z = bcl_clamp_position((pz - origin.z) * inv_spacing.z);
 #ifdef BCL_COUNT_FETCHES
         int count = 0;
         int *bcl_nfetch = &count;
 #endif
-        out[g] = BCL_FILTER(BCL_VOLUME_ARGS, (float3)(x, y, z));
+        out[g] = bcl_filter(vol, v BCL_COUNTER_ARG, (float3)(px, py, pz));
 #ifdef BCL_COUNT_FETCHES
         fetches[g] = count;
 #endif

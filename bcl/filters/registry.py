@@ -1,7 +1,7 @@
 """The filter registry: every reconstruction filter and what it needs from the host.
 
-Adding a filter is one `.cl` file in `cl/filters/` (a function `float name(BCL_VOLUME_PARAMS,
-float3 r)` written against the fetch primitives) and one `Filter(...)` line in `FILTERS`
+Adding a filter is one `.cl` file in `cl/filters/` (a function `float bcl_<name>_index(
+BCL_VOLUME_PARAMS, float3 r)` written against the fetch primitives) and one `Filter(...)` line in `FILTERS`
 (docs/architecture.md). Every list of filters (the paper's, the report's, the tests') is
 derived from `FILTERS`.
 """
@@ -65,6 +65,11 @@ class Filter:
     def source(self) -> str:
         """The filter's source, relative to cl/."""
         return f"filters/{self.function}.cl"
+
+    @property
+    def entry(self) -> str:
+        """Its C function, r in a-index units (the device API's bcl_<name>_index)."""
+        return f"bcl_{self.function}_index"
 
     @property
     def defines(self) -> tuple[str, ...]:

@@ -126,9 +126,9 @@ def operation_counts(f: Filter) -> dict[str, int]:
     for name in ("common.h", *f.includes):
         helpers.update(functions(read_source(name)))
     own = functions(read_source(f.source))
-    if f.function not in own:
-        raise ValueError(f"{f.source} defines no function {f.function!r}")
-    counts = count_tokens(own[f.function], {**helpers, **own})
+    if f.entry not in own:
+        raise ValueError(f"{f.source} defines no function {f.entry!r}")
+    counts = count_tokens(own[f.entry], {**helpers, **own})
     out = {k: int(counts[k]) for k in KINDS}
     out["total"] = sum(out.values())
     out["lookups"] = int(counts["lookups"])

@@ -2,7 +2,7 @@
  * a-edge r1-r2 at tA = (x-y)/(1-2y), one on the b-edge r4-r3 at (y-z)/(2y) (the paper's
  * -tB), blended by 2y. The divisions are guarded: where a denominator is 0 so is its
  * numerator, and the limit (a fetch at the edge's start) is used. */
-float box_linear(BCL_VOLUME_PARAMS, float3 r) {
+float bcl_box_linear_index(BCL_VOLUME_PARAMS, float3 r) {
     bcl_tetrahedron t = bcl_tetrahedron_at(r);
     float two_y = 2.0f * t.y;
     float fA = bcl_edge_a(BCL_VOLUME_ARGS, t.r1, t.step_a, bcl_div(t.x - t.y, 1.0f - two_y));

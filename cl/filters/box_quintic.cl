@@ -3,7 +3,7 @@
  * edge are one linear fetch at t = w1 / (w0 + w1) weighted w0 + w1 (the seed's Eq. 18). No
  * four of the points have weights of the bilinear form (checked by the derivation), so no
  * fetch covers more than one edge. The guarded division gives t = 0 where both are 0. */
-float box_quintic(BCL_VOLUME_PARAMS, float3 r) {
+float bcl_box_quintic_index(BCL_VOLUME_PARAMS, float3 r) {
     bcl_quintic_frame f = bcl_quintic_frame_at(r);
     float w[BCL_QUINTIC_POINTS];
     bcl_quintic_weights(f, w);

@@ -1,7 +1,7 @@
 /* Quintic BCC box spline (Entezari, Van De Ville & Moller 2008) from its piecewise
  * polynomials (box_quintic_pieces.h, derived exactly by tools/derive_box_quintic.py), one
  * nearest fetch per lattice point its support reaches: 32 (16 a, 16 b). The baseline. */
-float box_quintic_nearest(BCL_VOLUME_PARAMS, float3 r) {
+float bcl_box_quintic_nearest_index(BCL_VOLUME_PARAMS, float3 r) {
     bcl_quintic_frame f = bcl_quintic_frame_at(r);
     float w[BCL_QUINTIC_POINTS];
     bcl_quintic_weights(f, w);

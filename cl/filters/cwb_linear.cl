@@ -1,7 +1,7 @@
 /* Cosine-weighted trilinear B-spline (Csebfalvi, TVCG 2013): W F_a + (1 - W) F_b with F the
  * trilinear fetch of each sub-lattice and W of cosine_weight.h: 2 fetches. At lambda = 1 it
  * interpolates without a prefilter. */
-float cwb_linear(BCL_VOLUME_PARAMS, float3 r) {
+float bcl_cwb_linear_index(BCL_VOLUME_PARAMS, float3 r) {
     return bcl_cosine_blend(bcl_cosine_weight(r), bcl_fetch_a(BCL_VOLUME_ARGS, r),
                             bcl_fetch_b(BCL_VOLUME_ARGS, r));
 }

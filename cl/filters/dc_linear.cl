@@ -18,7 +18,7 @@ inline void bcl_dc_axis(float r, float *u, int *step, int *ea) {
     *ea = convert_int(0.5f * E);
 }
 
-float dc_linear(BCL_VOLUME_PARAMS, float3 r) {
+float bcl_dc_linear_index(BCL_VOLUME_PARAMS, float3 r) {
     float ux, uy, uz;
     int sx, sy, sz, ax, ay, az;
     bcl_dc_axis(r.x, &ux, &sx, &ax);

@@ -4,7 +4,7 @@
  * step along an axis picked from r (as a filter's tetrahedron does), so they touch as many
  * cache lines as the filter's own, not just neighbours along x. Scalar, as every kernel
  * (common.h), and unrolled, so that the skeleton's loop over points stays innermost. */
-float fetch_only(BCL_VOLUME_PARAMS, float3 r) {
+float bcl_fetch_only_index(BCL_VOLUME_PARAMS, float3 r) {
     float sum = 0.0f;
     float fx = bcl_floor(r.x), fy = bcl_floor(r.y);
     int ix = convert_int(fx), iy = convert_int(fy), iz = convert_int(bcl_floor(r.z));

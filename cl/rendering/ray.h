@@ -9,7 +9,7 @@
 #ifdef BCL_SIGNAL
 #define BCL_VALUE(X, Y, Z) bcl_signal((float3)(X, Y, Z))
 #else
-#define BCL_VALUE(X, Y, Z) BCL_FILTER(BCL_VOLUME_ARGS, (float3)(                          \
+#define BCL_VALUE(X, Y, Z) BCL_FILTER_INDEX(BCL_VOLUME_ARGS, (float3)(                    \
     bcl_clamp_position(((X) - view->origin.x) * view->inv_spacing.x),                  \
     bcl_clamp_position(((Y) - view->origin.y) * view->inv_spacing.y),                  \
     bcl_clamp_position(((Z) - view->origin.z) * view->inv_spacing.z)))
