@@ -19,8 +19,7 @@
 #endif
 
 #ifdef __clang__
-#pragma clang diagnostic push
-#pragma clang attribute push (__attribute__((always_inline)), apply_to = function)
+#pragma clang diagnostic push   /* common.h's -Wpass-failed setting ends with bcl.h */
 #endif
 
 #include "common.h"
@@ -51,7 +50,7 @@
 #include "api.h"
 
 #ifdef __clang__
-#pragma clang attribute pop
+#pragma clang attribute pop   /* pushed in common.h: bcl's helpers are inlined, not the user's code */
 #pragma clang diagnostic pop
 #endif
 

@@ -50,8 +50,8 @@
  * scalars: a vector is only built from components, (float3)(x, y, z), and read by component,
  * r.x, which the compiler folds away. tests/kernels/test_vectorize.py checks every filter. */
 #ifdef __clang__
-/* (the always_inline push is the host's first part in bcl's programs, and bcl.h's own
- * push and pop in a user's: kernels/programs.py INLINE_ALL) */
+/* popped by the skeleton in bcl's programs, at the end of bcl.h in a user's */
+#pragma clang attribute push (__attribute__((always_inline)), apply_to = function)
 /* The loop pragma asks for a width the first compile stage cannot honour (PoCL vectorizes
  * later, when it builds the work-group function): keep that stage's warning out of the log. */
 #pragma clang diagnostic ignored "-Wpass-failed"

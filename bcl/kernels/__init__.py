@@ -4,7 +4,7 @@ structs, and the operation counter of a filter's source.
 Exported here, for benchmarks and extensions (docs/architecture.md, "Below the top level"):
 `get_kernel`, `upload`, `resolve_storage`, `STORAGES`, `DeviceVolume`, and the device API
 for users' own kernels: `device_api`, `include_dir`, `DeviceApi` (docs/kernel-api.md)."""
-from .device_api import DeviceApi, device_api, include_dir
+from .kernel_api import DeviceApi, device_api, include_dir
 from .programs import get_kernel
 from .storage import STORAGES, DeviceVolume, resolve_storage, upload
 

@@ -37,13 +37,6 @@ class KernelPart(Protocol):
     def defines(self) -> tuple[str, ...]: ...
 
 
-# First part of bcl's own programs: every function up to the skeleton (which pops it) is
-# inlined, so no call is left in a vectorized loop (docs/architecture.md). A user's program
-# gets the same push and its pop inside bcl.h.
-INLINE_ALL = ("<bcl-inline>", "#ifdef __clang__\n#pragma clang attribute push "
-              "(__attribute__((always_inline)), apply_to = function)\n#endif")
-
-
 def kernel_dir() -> Path:
     """Where the .cl sources are (bcl/cl when installed, the checkout's cl/ otherwise)."""
     return shipped("cl", "common.h")
@@ -72,7 +65,7 @@ def program_source(part: KernelPart, storage: str, skeleton: str,
     storage_defines(storage)  # validates the storage name
     names = ("common.h", f"storage/{storage}.h", *part.includes, part.source, "api.h")
     files = [(p, read_source(p)) for p in names]
-    parts = [INLINE_ALL, *files, *generated, *((p, read_source(p)) for p in pieces),
+    parts = [*files, *generated, *((p, read_source(p)) for p in pieces),
              (skeleton, read_source(skeleton))]
     return "\n".join(f'#line 1 "{name}"\n{text}' for name, text in parts)
 

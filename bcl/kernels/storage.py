@@ -60,6 +60,28 @@ def layout(f: Filter, storage: str) -> str:
     return f.image_layout if storage == "image" else "planes"
 
 
+# What each image layout can serve: the lattice it holds and the fetch kinds it provides
+# (cl/storage/image.h); buffers provide every fetch of either lattice.
+IMAGE_LAYOUTS = {"rg": ("bcc", ("linear", "edge")), "interleaved": ("bcc", ("nearest",)),
+                 "cc": ("cc", ("linear", "edge"))}
+
+
+def check_pair(f: Filter, storage: str) -> None:
+    """A ValueError with the reason unless `f` can run over `storage` (before any C build:
+    a layout that lacks a fetch the filter calls would fail there as an undeclared name)."""
+    if storage != "image":
+        return
+    if f.image_layout not in IMAGE_LAYOUTS:
+        raise ValueError(f"filter {f.name!r} names image layout {f.image_layout!r}; known "
+                         f"layouts: {', '.join(IMAGE_LAYOUTS)}")
+    lattice, kinds = IMAGE_LAYOUTS[f.image_layout]
+    if f.lattice != lattice or f.fetch_kind not in kinds:
+        raise ValueError(f"filter {f.name!r} ({f.lattice}, {f.fetch_kind} fetches) cannot run "
+                         f"over image layout {f.image_layout!r}, which holds a {lattice} "
+                         f"volume and provides {' and '.join(kinds)} fetches only; use "
+                         f"storage='buffer'")
+
+
 def storage_defines(storage: str, image_layout: str | None = None) -> tuple[str, ...]:
     """Build defines that select the storage header's fetch primitives (and image layout)."""
     if storage not in STORAGES:

@@ -17,7 +17,7 @@ def test_every_part_starts_with_a_line_marker():
     src = program_source(get_filter("dc-linear"), "buffer", "sample.cl")
     markers = [ln for ln in src.splitlines() if ln.startswith("#line")]
     assert markers == ['#line 1 "common.h"', '#line 1 "storage/buffer.h"',
-                       '#line 1 "filters/dc_linear.cl"', '#line 1 "sample.cl"']
+                       '#line 1 "filters/dc_linear.cl"', '#line 1 "api.h"', '#line 1 "sample.cl"']
 
 
 def test_a_compile_error_names_the_real_file_and_line(device):

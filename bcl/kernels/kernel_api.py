@@ -16,7 +16,7 @@ from ..device import Device, resolve
 from ..files.paths import shipped
 from ..filters.registry import Filter, get_filter
 from ..lattice.volume import Volume
-from .storage import resolve_storage, storage_defines, upload
+from .storage import check_pair, resolve_storage, storage_defines, upload
 
 HEADER = "bcl.h"
 
@@ -69,6 +69,7 @@ def device_api(filter: str | Filter, storage: str | None = None,
     if st == "image" and not dev.limits.image_support:
         raise ValueError(f"storage 'image' needs image support, which {dev.name!r} lacks; "
                          f"use storage='buffer'")
+    check_pair(f, st)
     defines = (*f.defines, *helper_defines(f), *storage_defines(st, f.image_layout))
     options = (f"-I{include_dir()}", *(f"-D{d}" for d in defines))
     return DeviceApi(f, st, dev, options)
