@@ -1,7 +1,7 @@
 """Run the two device-API examples (mip.cl, gradient.cl) on a volume: how a user's own
 kernel calls a bcl filter. `python examples/run_examples.py [filter] [storage]` prints a
-summary of each result on a small Marschner-Lobb volume; tests/kernels/test_device_api.py checks both
-against bcl.sample and independent references."""
+summary of each result on a small Marschner-Lobb volume; tests/kernels/test_device_api.py
+checks both against bcl.sample and independent references."""
 from __future__ import annotations
 
 import sys

@@ -1,9 +1,9 @@
 """The filter registry: every reconstruction filter and what it needs from the host.
 
 Adding a filter is one `.cl` file in `cl/filters/` (a function `float bcl_<name>_index(
-BCL_VOLUME_PARAMS, float3 r)` written against the fetch primitives) and one `Filter(...)` line in `FILTERS`
-(docs/architecture.md). Every list of filters (the paper's, the report's, the tests') is
-derived from `FILTERS`.
+BCL_VOLUME_PARAMS, float3 r)` written against the fetch primitives) and one `Filter(...)`
+line in `FILTERS` (docs/architecture.md). Every list of filters (the paper's, the report's,
+the tests') is derived from `FILTERS`.
 """
 from __future__ import annotations
 

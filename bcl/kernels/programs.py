@@ -1,7 +1,9 @@
 """Assemble and build OpenCL programs: one program per filter, storage, skeleton and option set.
 
 A program's source is cl/common.h + cl/storage/<storage>.h + the filter's shared helpers
-(Filter.includes) + the filter (or analytic signal) + any generated parts (host/C structs)
+(Filter.includes) + the filter (or analytic signal) + cl/api.h (the device API the
+skeletons call, as a user's kernel gets it from bcl.h: kernel_api.py) + any generated parts
+(host/C structs)
 + the skeleton's pieces (a rendering mode's helpers and its piece, cl/rendering/modes/)
 + a skeleton (cl/sample.cl, cl/rendering/raycast.cl), joined here (no #include, so the build
 does not depend on include paths or on pyopencl's cache tracking them). Each part starts
