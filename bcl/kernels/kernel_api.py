@@ -7,6 +7,7 @@ functions (cl/api.h), so the API is exercised by every sampling and rendering te
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from ..device import Device, resolve
 from ..files.paths import shipped
 from ..filters.registry import Filter, get_filter
 from ..lattice.volume import Volume
+from .programs import read_source
 from .storage import check_pair, resolve_storage, storage_defines, upload
 
 HEADER = "bcl.h"
@@ -31,6 +33,16 @@ def helper_defines(f: Filter) -> tuple[str, ...]:
     """BCL_USES_<HELPER> for each shared helper the filter needs (its `includes`), which
     bcl.h includes before the filter: filters/tricubic.h -> BCL_USES_TRICUBIC."""
     return tuple(f"BCL_USES_{Path(h).stem.upper()}" for h in f.includes)
+
+
+def source_digest(f: Filter, storage: str) -> str:
+    """A digest of the files bcl.h includes for `f` over `storage`, as a define: pyopencl's
+    own binary cache (on drivers without a source cache) follows only literal #include
+    lines, not bcl.h's include of the filter by its define, so a changed bcl must change
+    the options to be rebuilt."""
+    names = (HEADER, "api.h", "common.h", f"storage/{storage}.h", *f.includes, f.source)
+    text = "\0".join(read_source(n) for n in names)
+    return f"BCL_SOURCE_DIGEST=0x{hashlib.sha256(text.encode()).hexdigest()[:16]}"
 
 
 @dataclass(frozen=True)
@@ -70,6 +82,7 @@ def device_api(filter: str | Filter, storage: str | None = None,
         raise ValueError(f"storage 'image' needs image support, which {dev.name!r} lacks; "
                          f"use storage='buffer'")
     check_pair(f, st)
-    defines = (*f.defines, *helper_defines(f), *storage_defines(st, f.image_layout))
+    defines = (*f.defines, *helper_defines(f), *storage_defines(st, f.image_layout),
+               source_digest(f, st))
     options = (f"-I{include_dir()}", *(f"-D{d}" for d in defines))
     return DeviceApi(f, st, dev, options)

@@ -207,3 +207,17 @@ def test_include_dir_of_a_broken_install_names_the_fix(monkeypatch):
     monkeypatch.setattr(module, "HEADER", "missing-bcl.h")
     with pytest.raises(FileNotFoundError, match="reinstall bcl with 'pip install .'"):
         module.include_dir()
+
+
+def test_options_change_with_the_sources_bcl_h_includes(monkeypatch):
+    """pyopencl's binary cache keys on the options: they must follow the filter's file."""
+    import bcl.kernels.kernel_api as module
+
+    box, dc = bcl.FILTERS["box-linear"], bcl.FILTERS["dc-linear"]
+    before = {f.name: module.source_digest(f, "buffer") for f in (box, dc)}
+    real = module.read_source
+    monkeypatch.setattr(module, "read_source",
+                        lambda n: real(n) + ("/* changed */" if n == box.source else ""))
+    assert module.source_digest(box, "buffer") != before[box.name]
+    assert module.source_digest(dc, "buffer") == before[dc.name]
+    assert f"-D{module.source_digest(box, 'buffer')}" in module.device_api(box, "buffer").options
