@@ -36,7 +36,7 @@
 #define BCL_DEQUANT(u) (u)
 #endif
 
-/* Every filter has the signature  float name(BCL_VOLUME_PARAMS, float3 r); a skeleton's
+/* Every filter has the signature  float bcl_<name>_index(BCL_VOLUME_PARAMS, float3 r); a skeleton's
  * kernel takes the volume as BCL_VOLUME_KERNEL_PARAMS (the host passes DeviceVolume.args). */
 #define BCL_VOLUME_PARAMS BCL_VOLUME_TYPE vol, int4 dims BCL_QUANT_PARAM BCL_COUNTER_PARAM
 #define BCL_VOLUME_ARGS vol, dims BCL_QUANT_ARG BCL_COUNTER_ARG
