@@ -1,7 +1,8 @@
 /* bcl's device API for a user's own kernels (docs/kernel-api.md). Build with the options of
  * bcl.kernels.device_api(filter, storage): -I <bcl.kernels.include_dir()>, the storage
  * (BCL_STORAGE_IMAGE with its BCL_LAYOUT_*, or BCL_STORAGE_BUFFER) and the filter
- * (BCL_FILTER=<name>, with the BCL_USES_* helpers and parameters it needs). One filter per
+ * (BCL_FILTER=<name>, with the BCL_USES_* helpers and parameters it needs), and the
+ * samples' precision (BCL_PRECISION_UNORM16 / _HALF; float32 without). One filter per
  * program: PoCL crashes when one kernel picks between two samplers at run time.
  * Everything defined here is named bcl_* or BCL_*; no pragma is left in effect after it. */
 #ifndef BCL_H
@@ -57,4 +58,6 @@
 /* bcl's own internals, which take names from their caller's scope: not for user code */
 #undef BCL_VOLUME_PARAMS
 #undef BCL_VOLUME_ARGS
+#undef BCL_VOLUME_KERNEL_PARAMS
+#undef BCL_KERNEL_QUANT
 #endif

@@ -20,7 +20,7 @@ __kernel void bcl_sample(BCL_VOLUME_KERNEL_PARAMS, float4 origin, float4 inv_spa
     size_t first = get_global_id(0) * per;
     size_t end = min(first + per, (size_t)n);
     int bad = 0;
-    bcl_volume v = bcl_volume_make(dims, origin, inv_spacing);   /* the device API: api.h */
+    bcl_volume v = bcl_volume_make(dims, BCL_KERNEL_QUANT, origin, inv_spacing);   /* the device API: api.h */
     BCL_VECTORIZE
     for (size_t g = first; g < end; ++g) {
         float px = points[3 * g], py = points[3 * g + 1], pz = points[3 * g + 2];

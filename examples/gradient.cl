@@ -5,11 +5,11 @@
  * the ones below. */
 #include <bcl.h>
 
-__kernel void gradient_magnitude(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float4 origin,
-                                 float4 inv_spacing, float4 corner, float4 spacing,
+__kernel void gradient_magnitude(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float2 quant,
+                                 float4 origin, float4 inv_spacing, float4 corner, float4 spacing,
                                  int4 size, float h, __global float *restrict out) {
     int i = get_global_id(0), j = get_global_id(1), k = get_global_id(2);
-    bcl_volume v = bcl_volume_make(dims, origin, inv_spacing);
+    bcl_volume v = bcl_volume_make(dims, quant, origin, inv_spacing);
     float x = corner.x + i * spacing.x, y = corner.y + j * spacing.y;
     float z = corner.z + k * spacing.z;
     float gx = bcl_filter(vol, v, (float3)(x + h, y, z)) - bcl_filter(vol, v, (float3)(x - h, y, z));

@@ -6,11 +6,11 @@
  * the ones below. */
 #include <bcl.h>
 
-__kernel void mip(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float4 origin, float4 inv_spacing,
-                  float4 corner, float4 step, int width, int samples,
+__kernel void mip(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float2 quant, float4 origin,
+                  float4 inv_spacing, float4 corner, float4 step, int width, int samples,
                   __global float *restrict image) {
     int i = get_global_id(0), j = get_global_id(1);
-    bcl_volume v = bcl_volume_make(dims, origin, inv_spacing);
+    bcl_volume v = bcl_volume_make(dims, quant, origin, inv_spacing);
     float x = corner.x + i * step.x, y = corner.y + j * step.y;
     float best = -INFINITY;
     for (int s = 0; s < samples; ++s)

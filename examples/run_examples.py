@@ -16,8 +16,8 @@ from bcl.kernels import device_api
 HERE = Path(__file__).resolve().parent
 
 
-def _program(name: str, filter: str, storage: str | None):
-    api = device_api(filter, storage)
+def _program(name: str, filter: str, storage: str | None, precision: str = "float32"):
+    api = device_api(filter, storage, precision=precision)
     return api, api.build((HERE / name).read_text())
 
 
@@ -33,9 +33,9 @@ def _float4(v) -> np.ndarray:
 
 
 def mip(volume: bcl.Volume, filter: str = "box-linear", storage: str | None = None,
-        width: int = 16, height: int = 12, samples: int = 20):
+        width: int = 16, height: int = 12, samples: int = 20, precision: str = "float32"):
     """(image (height, width), corner, step): the maximum along +z rays over the box."""
-    api, prog = _program("mip.cl", filter, storage)
+    api, prog = _program("mip.cl", filter, storage, precision)
     lo, hi = _box(volume)
     step = (hi - lo) / np.array([width - 1, height - 1, samples - 1])
     image = np.empty((height, width), np.float32)

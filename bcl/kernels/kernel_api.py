@@ -11,12 +11,14 @@ import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pyopencl as cl
 
 from ..device import Device, resolve
 from ..files.paths import shipped
 from ..filters.registry import Filter, get_filter
 from ..lattice.volume import Volume
+from .precision import check_precision, precision_defines
 from .programs import read_source
 from .storage import check_pair, resolve_storage, storage_defines, upload
 
@@ -52,17 +54,20 @@ class DeviceApi:
     filter: Filter
     storage: str
     device: Device
+    precision: str             # how the samples are stored: float32, unorm16 or half
     options: tuple[str, ...]   # -I<include_dir> and the -D defines bcl.h needs
 
     def arguments(self, volume: Volume) -> list:
         """The kernel arguments for `volume`, in the documented order: its memory object
-        (an image or a buffer, uploaded once per volume and layout), dims (int4),
-        origin (float4) and inv_spacing (float4)."""
+        (an image or a buffer, uploaded once per volume, layout and precision), dims
+        (int4), quant (float2: the unorm16 samples' offset and scale, else (0, 1)), origin
+        (float4) and inv_spacing (float4)."""
         from ..filters.sampling import placement_args
 
         self.filter.check_volume(volume)
-        dv = upload(volume, self.filter, self.storage, self.device)
-        return [dv.mem, dv.dims, *placement_args(volume)]
+        dv = upload(volume, self.filter, self.storage, self.device, self.precision)
+        quant = dv.quant if dv.quant is not None else np.array([0.0, 1.0], np.float32)
+        return [dv.mem, dv.dims, quant, *placement_args(volume)]
 
     def build(self, source: str) -> cl.Program:
         """`source` (which includes <bcl.h>) built with these options on this device."""
@@ -70,10 +75,11 @@ class DeviceApi:
 
 
 def device_api(filter: str | Filter, storage: str | None = None,
-               device: Device | None = None) -> DeviceApi:
+               device: Device | None = None, precision: str = "float32") -> DeviceApi:
     """The build options and argument maker for `filter` (a name of bcl.FILTERS, with
     parameters as 'cwb-cubic:lam=0.25', or a Filter) over `storage` ('image', 'buffer', or
-    None/'auto': per device) on `device`. A pair that cannot work is refused here with the
+    None/'auto': per device) on `device`, the samples stored as `precision` ('float32',
+    'unorm16' or 'half': bcl/kernels/precision.py). A pair that cannot work is refused here with the
     reason (ValueError), not left to the C compiler."""
     f = get_filter(filter)
     dev = resolve(device)
@@ -82,7 +88,8 @@ def device_api(filter: str | Filter, storage: str | None = None,
         raise ValueError(f"storage 'image' needs image support, which {dev.name!r} lacks; "
                          f"use storage='buffer'")
     check_pair(f, st)
+    prec = check_precision(precision)
     defines = (*f.defines, *helper_defines(f), *storage_defines(st, f.image_layout),
-               source_digest(f, st))
+               *precision_defines(prec), source_digest(f, st))
     options = (f"-I{include_dir()}", *(f"-D{d}" for d in defines))
-    return DeviceApi(f, st, dev, options)
+    return DeviceApi(f, st, dev, prec, options)

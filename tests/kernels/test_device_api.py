@@ -75,19 +75,20 @@ def test_user_gradient_magnitude_matches_sample_and_reference(name, device, stor
 
 
 NAMED = """#include <bcl.h>
-__kernel void named(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float4 origin, float4 inv_spacing,
-                    __global const float *p, __global const float *r, __global float *out) {
+__kernel void named(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float2 quant, float4 origin,
+                    float4 inv_spacing, __global const float *p, __global const float *r,
+                    __global float *out) {
     int g = get_global_id(0);
-    bcl_volume v = bcl_volume_make(dims, origin, inv_spacing);
+    bcl_volume v = bcl_volume_make(dims, quant, origin, inv_spacing);
     out[2 * g] = bcl_NAME(vol, v, (float3)(p[3 * g], p[3 * g + 1], p[3 * g + 2]));
-    out[2 * g + 1] = bcl_NAME_index(vol, v.dims, (float3)(r[3 * g], r[3 * g + 1], r[3 * g + 2]));
+    out[2 * g + 1] = bcl_filter_index(vol, v, (float3)(r[3 * g], r[3 * g + 1], r[3 * g + 2]));
 }
 """
 
 
 @pytest.mark.parametrize("name", ["dc-linear", "bspline-cubic"])
 def test_named_world_and_index_functions_equal_sample(name, device, storage):
-    """bcl_<name>(vol, v, world p) and bcl_<name>_index(vol, dims, a-index r) at the same
+    """bcl_<name>(vol, v, world p) and bcl_filter_index(vol, v, a-index r) at the same
     points give bcl.sample's values."""
     api = device_api(name, storage, device)
     vol = volume_for(api.filter.name)
@@ -107,14 +108,28 @@ def test_named_world_and_index_functions_equal_sample(name, device, storage):
     np.testing.assert_allclose(out[:, 1], want, atol=atol(device, storage))
 
 
+@pytest.mark.parametrize("precision", ["unorm16", "half"])
+def test_user_mip_over_16_bit_samples_matches_sample(precision, device, storage):
+    """The 16-bit storages: the user's kernel gets the same values as bcl.sample's."""
+    vol = volume_for("box-linear")
+    image, corner, step = examples.mip(vol, "box-linear", storage, 4, 3, 5, precision)
+    i, j, s = np.meshgrid(np.arange(4), np.arange(3), np.arange(5))
+    c, d = corner.astype(np.float32), step.astype(np.float32)
+    pts = np.stack([c[0] + i * d[0], c[1] + j * d[1], c[2] + s * d[2]], axis=-1)
+    got = bcl.sample(vol, pts.reshape(-1, 3), "box-linear", device=device, storage=storage,
+                     precision=precision)
+    np.testing.assert_allclose(image, got.reshape(3, 4, 5).max(-1), atol=atol(device, storage))
+
+
 def test_options_and_arguments_are_documented_order(device):
     api = device_api("bspline-cubic", "buffer", device)
     assert api.options[0] == f"-I{include_dir()}"
     assert "-DBCL_FILTER=bspline_cubic" in api.options
     assert "-DBCL_USES_TRICUBIC" in api.options and "-DBCL_STORAGE_BUFFER" in api.options
     vol = random_bcc(shape=(4, 5, 6))
-    mem, dims, origin, inv_h = api.arguments(vol)
+    mem, dims, quant, origin, inv_h = api.arguments(vol)
     assert isinstance(mem, cl.Buffer)
+    assert quant.tolist() == [0.0, 1.0]
     assert dims.tolist() == [6, 5, 4, 0]
     np.testing.assert_allclose(origin[:3], vol.origin)
     np.testing.assert_allclose(inv_h[:3], 1 / np.asarray(vol.spacing), rtol=1e-6)
