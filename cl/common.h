@@ -2,7 +2,7 @@
  * (storage/image.h or storage/buffer.h), then one filter, then generated structs, then one
  * skeleton (sample.cl, render/raycast.cl). Build-time defines chosen by the host
  * (bcl/kernels/programs.py):
- *   BCL_FILTER=<function>      the filter the skeleton calls
+ *   BCL_FILTER=<name>          the filter: cl/filters/<name>.cl, bcl_<name>_index (api.h)
  *   BCL_STORAGE_IMAGE | BCL_STORAGE_BUFFER
  *   BCL_LAYOUT_RG | BCL_LAYOUT_INTERLEAVED | BCL_LAYOUT_CC   (image storage only)
  *   BCL_PRECISION_UNORM16 | BCL_PRECISION_HALF   16-bit samples (float32 without either)
@@ -36,7 +36,7 @@
 #define BCL_DEQUANT(u) (u)
 #endif
 
-/* Every filter has the signature  float name(BCL_VOLUME_PARAMS, float3 r); a skeleton's
+/* Every filter has the signature  float bcl_<name>_index(BCL_VOLUME_PARAMS, float3 r); a skeleton's
  * kernel takes the volume as BCL_VOLUME_KERNEL_PARAMS (the host passes DeviceVolume.args). */
 #define BCL_VOLUME_PARAMS BCL_VOLUME_TYPE vol, int4 dims BCL_QUANT_PARAM BCL_COUNTER_PARAM
 #define BCL_VOLUME_ARGS vol, dims BCL_QUANT_ARG BCL_COUNTER_ARG
@@ -50,6 +50,7 @@
  * scalars: a vector is only built from components, (float3)(x, y, z), and read by component,
  * r.x, which the compiler folds away. tests/kernels/test_vectorize.py checks every filter. */
 #ifdef __clang__
+/* popped by the skeleton in bcl's programs, at the end of bcl.h in a user's */
 #pragma clang attribute push (__attribute__((always_inline)), apply_to = function)
 /* The loop pragma asks for a width the first compile stage cannot honour (PoCL vectorizes
  * later, when it builds the work-group function): keep that stage's warning out of the log. */

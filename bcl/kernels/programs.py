@@ -1,7 +1,9 @@
 """Assemble and build OpenCL programs: one program per filter, storage, skeleton and option set.
 
 A program's source is cl/common.h + cl/storage/<storage>.h + the filter's shared helpers
-(Filter.includes) + the filter (or analytic signal) + any generated parts (host/C structs)
+(Filter.includes) + the filter (or analytic signal) + cl/api.h (the device API the
+skeletons call, as a user's kernel gets it from bcl.h: kernel_api.py) + any generated parts
+(host/C structs)
 + the skeleton's pieces (a rendering mode's helpers and its piece, cl/rendering/modes/)
 + a skeleton (cl/sample.cl, cl/rendering/raycast.cl), joined here (no #include, so the build
 does not depend on include paths or on pyopencl's cache tracking them). Each part starts
@@ -63,7 +65,7 @@ def program_source(part: KernelPart, storage: str, skeleton: str,
     """The whole program text: each file (or generated (name, text) part) after a #line.
     `pieces` (relative to cl/) come after the generated parts, just before the skeleton."""
     storage_defines(storage)  # validates the storage name
-    names = ("common.h", f"storage/{storage}.h", *part.includes, part.source)
+    names = ("common.h", f"storage/{storage}.h", *part.includes, part.source, "api.h")
     files = [(p, read_source(p)) for p in names]
     parts = [*files, *generated, *((p, read_source(p)) for p in pieces),
              (skeleton, read_source(skeleton))]
