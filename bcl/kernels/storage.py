@@ -11,6 +11,7 @@ Either storage holds float32, unorm16 or half samples (bcl/kernels/precision.py)
 """
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 
@@ -76,15 +77,73 @@ CHANNEL_TYPES = {np.dtype(np.float32): cl.channel_type.FLOAT,
                  np.dtype(np.float16): cl.channel_type.HALF_FLOAT}
 
 
-def _layout_array(planes: tuple[np.ndarray, ...], layout: str) -> tuple[np.ndarray, int, int]:
-    """(host array, channels, depth) for an image layout."""
-    nz = planes[0].shape[0]
+SAMPLE_DTYPES = {"float32": np.dtype(np.float32), "unorm16": np.dtype(np.uint16),
+                 "half": np.dtype(np.float16)}   # what each precision stores a sample as
+SLAB_BYTES = 16 * 2**20   # an image is uploaded in z-slabs of about this many host bytes
+
+
+def image_shape(layout: str, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
+    """(nx, ny, depth, channels) of the image of a layout for planes of `shape` (nz, ny, nx)."""
+    nz, ny, nx = shape
+    return nx, ny, 2 * nz if layout == "interleaved" else nz, 2 if layout == "rg" else 1
+
+
+def _layout_slab(planes: tuple[np.ndarray, ...], layout: str, z0: int, z1: int,
+                 channels: int) -> np.ndarray:
+    """Slices z0..z1 of the planes as the image of `layout` holds them, with `channels`
+    channels (RGBA standing in for RG: padded with zeros)."""
     if layout == "rg":
-        return np.ascontiguousarray(np.stack(planes, axis=-1)), 2, nz
+        slab = np.zeros((z1 - z0, *planes[0].shape[1:], channels), planes[0].dtype)
+        for c, p in enumerate(planes):
+            slab[..., c] = p[z0:z1]
+        return slab
     if layout == "interleaved":
-        return np.ascontiguousarray(np.stack(planes, axis=1).reshape(
-            2 * nz, *planes[0].shape[1:])), 1, 2 * nz
-    return planes[0], 1, nz
+        return np.ascontiguousarray(np.stack([p[z0:z1] for p in planes], axis=1).reshape(
+            2 * (z1 - z0), *planes[0].shape[1:]))
+    return np.ascontiguousarray(planes[0][z0:z1])
+
+
+def check_fits(device: Device, shape: tuple[int, ...], planes: int, f: Filter, storage: str,
+               precision: str, what: str) -> cl.ImageFormat | None:
+    """Raise DeviceError unless `planes` planes of `shape` in `precision` fit `device` in
+    `storage` (laid out for `f`); the image format to use, None for a buffer. Needs only the
+    sizes, so a caller can check before reading any samples."""
+    dtype = SAMPLE_DTYPES[check_precision(precision)]
+    if storage == "image":
+        nx, ny, depth, channels = image_shape(f.image_layout, shape)
+        if channels == 1 and dtype == np.float16:
+            check_half_images(device, what)
+        return device.check_image3d(nx, ny, depth, channels, what, CHANNEL_TYPES[dtype])
+    device.check_buffer(planes * math.prod(shape) * dtype.itemsize, what)
+    return None
+
+
+def _upload_image(device: Device, planes: tuple[np.ndarray, ...], layout: str,
+                  fmt: cl.ImageFormat) -> cl.Image:
+    """An image of the planes, written a z-slab at a time: the host holds one slab of the
+    layout, not a whole interleaved copy of the volume."""
+    nx, ny, depth, _ = image_shape(layout, planes[0].shape)
+    image = cl.create_image(device.context, cl.mem_flags.READ_ONLY, fmt, shape=(nx, ny, depth))
+    per_z = nx * ny * fmt.itemsize * (depth // planes[0].shape[0])
+    step = max(1, SLAB_BYTES // per_z)
+    nz = planes[0].shape[0]
+    for z0 in range(0, nz, step):
+        z1 = min(nz, z0 + step)
+        slab = _layout_slab(planes, layout, z0, z1, fmt.channel_count)
+        d0, d1 = z0 * depth // nz, z1 * depth // nz
+        cl.enqueue_copy(device.queue, image, slab, origin=(0, 0, d0), region=(nx, ny, d1 - d0))
+    return image
+
+
+def _upload_buffer(device: Device, planes: tuple[np.ndarray, ...]) -> cl.Buffer:
+    """One buffer of the planes, each copied to its offset (no stacked host copy)."""
+    size = sum(p.nbytes for p in planes)
+    buf = cl.Buffer(device.context, cl.mem_flags.READ_ONLY, size=size)
+    offset = 0
+    for p in planes:
+        cl.enqueue_copy(device.queue, buf, np.ascontiguousarray(p), dst_offset=offset)
+        offset += p.nbytes
+    return buf
 
 
 # A probe of one-channel half images: PoCL 3.1 returns a wrong constant from read_imagef on
@@ -132,22 +191,11 @@ def upload(volume: Volume, f: Filter, storage: str, device: Device,
         return cached[1]
     nz, ny, nx = volume.shape
     dims = np.array([nx, ny, nz, 0], dtype=np.int32)
-    mf = cl.mem_flags
     what = f"{volume!r} for filter {f.name!r}"
+    fmt = check_fits(device, volume.shape, len(volume.planes), f, storage, precision, what)
     enc = encode(volume, precision)
-    if storage == "image":
-        host, channels, depth = _layout_array(enc.planes, lay)
-        if channels == 1 and host.dtype == np.float16:
-            check_half_images(device, what)
-        fmt = device.check_image3d(nx, ny, depth, channels, what, CHANNEL_TYPES[host.dtype])
-        if fmt.channel_count > channels:  # RGBA standing in for RG: pad with zeros
-            host = np.concatenate([host, np.zeros_like(host)], axis=-1)
-        mem = cl.create_image(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, fmt,
-                              shape=(nx, ny, depth), hostbuf=host)
-    else:
-        host = np.ascontiguousarray(np.stack(enc.planes))
-        device.check_buffer(host.nbytes, what)
-        mem = cl.Buffer(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=host)
+    mem = (_upload_image(device, enc.planes, lay, fmt) if storage == "image"
+           else _upload_buffer(device, enc.planes))
     dv = DeviceVolume(mem, dims, enc.quant(storage))
     cache[(id(device), lay, precision)] = (device, dv)
     return dv

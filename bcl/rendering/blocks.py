@@ -58,15 +58,16 @@ def _block_ranges(planes: tuple[np.ndarray, ...], grow: tuple[tuple[int, int], .
 
 
 def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[int, int], cells: int) -> np.ndarray:
-    """op over a[i - below : i + above + 1] along every axis (edge repeated), then per block."""
+    """op over a[i - below : i + above + 1] along every axis (edge repeated), then per block:
+    the same as op over each block's grown window clamped to the volume, reduced a block at
+    a time so no temporary larger than one block's slab is made (the first axis, z, sees
+    the whole plane)."""
     below, above = grow
     for axis in range(a.ndim):
         n = a.shape[axis]
-        pad = [(0, 0)] * a.ndim
-        pad[axis] = (below, above)
-        padded = np.moveaxis(np.pad(a, pad, mode="edge"), axis, 0)
-        window = padded[:n].copy()
-        for shift in range(1, below + above + 1):
-            op(window, padded[shift:shift + n], out=window)
-        a = op.reduceat(np.moveaxis(window, 0, axis), np.arange(0, n, cells), axis=axis)
+        moved = np.moveaxis(a, axis, 0)
+        out = np.empty((-(-n // cells), *moved.shape[1:]), a.dtype)
+        for k, s in enumerate(range(0, n, cells)):
+            op.reduce(moved[max(0, s - below):min(n, s + cells + above)], axis=0, out=out[k])
+        a = np.moveaxis(out, 0, axis)
     return a

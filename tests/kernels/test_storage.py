@@ -36,3 +36,40 @@ def test_uploads_go_with_their_volume(device):
     gc.collect()
     # <=: garbage volumes of earlier tests may go in the same collection
     assert ref() is None and len(storage._uploads) <= n - 1
+
+
+@pytest.mark.parametrize("name,precision", [("box-linear", "float32"), ("box-nearest", "float32"),
+                                            ("box-linear", "half"), ("cc-trilinear", "unorm16")])
+def test_uploads_in_slabs_hold_the_planes_as_laid_out(device, monkeypatch, name, precision):
+    """Images are written a few z-slices at a time and buffers a plane at a time; read back,
+    the device memory is the layout numpy makes of the encoded planes in one go."""
+    import numpy as np
+    import pyopencl as cl
+
+    import bcl
+    from bcl.kernels.precision import encode
+
+    rng = np.random.default_rng(2)
+    vol = (bcl.CCVolume(rng.random((5, 6, 7)), spacing=1.0) if name.startswith("cc")
+           else random_bcc())
+    monkeypatch.setattr(storage, "SLAB_BYTES", 1)   # one z-slice per slab
+    planes = encode(vol, precision).planes
+    nz, ny, nx = vol.shape
+    buf = storage.upload(vol, get_filter(name), "buffer", device, precision).mem
+    got = np.empty((len(planes), nz, ny, nx), planes[0].dtype)
+    cl.enqueue_copy(device.queue, got, buf)
+    np.testing.assert_array_equal(got, np.array(planes))
+    img = storage.upload(vol, get_filter(name), "image", device, precision).mem
+    layout = get_filter(name).image_layout
+    depth = 2 * nz if layout == "interleaved" else nz
+    channels = img.format.channel_count
+    got = np.empty((depth, ny, nx, channels), planes[0].dtype)
+    cl.enqueue_copy(device.queue, got, img, origin=(0, 0, 0), region=(nx, ny, depth))
+    if layout == "rg":
+        want = np.zeros_like(got)
+        want[..., 0], want[..., 1] = planes
+    else:   # slice 2k = a[k], 2k + 1 = b[k]; or the one CC plane
+        want = np.empty_like(got)
+        for k, p in enumerate(planes):
+            want[k::len(planes), ..., 0] = p
+    np.testing.assert_array_equal(got, want)
