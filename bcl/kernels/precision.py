@@ -89,9 +89,18 @@ def _encode(volume: Volume, precision: str) -> Encoded:
                              f"precision's +-{HALF_MAX:g}; use precision='unorm16'")
         return Encoded(tuple(p.astype(np.float16) for p in volume.planes))
     scale = (hi - lo) / UNORM16_MAX if hi > lo else 1.0
-    planes = tuple(np.rint((p - np.float64(lo)) / scale).clip(0, UNORM16_MAX).astype(np.uint16)
-                   for p in volume.planes)
-    return Encoded(planes, lo, scale)
+    return Encoded(tuple(_unorm16(p, lo, scale) for p in volume.planes), lo, scale)
+
+
+def _unorm16(plane: np.ndarray, lo: float, scale: float, slab: int = 8) -> np.ndarray:
+    """rint((plane - lo) / scale) as uint16, in float64 a few z-slices at a time: the float64
+    temporaries of the whole plane would be four times the plane."""
+    out = np.empty(plane.shape, np.uint16)
+    for z in range(0, plane.shape[0], slab):
+        part = plane[z:z + slab] - np.float64(lo)
+        part /= scale
+        out[z:z + slab] = np.clip(np.rint(part, out=part), 0, UNORM16_MAX, out=part)
+    return out
 
 
 def stored_volume(volume: Volume, precision: str) -> Volume:

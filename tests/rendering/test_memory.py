@@ -15,10 +15,10 @@ from bcl.rendering.blocks import block_grid
 N = 64   # 2 x 64^3 float32: 2 MiB
 
 
-def _volume(seed: int) -> bcl.BCCVolume:
+def _volume(seed: int, shape=(N, N, N)) -> bcl.BCCVolume:
     rng = np.random.default_rng(seed)
-    return bcl.BCCVolume(rng.random((N, N, N), dtype=np.float32),
-                         rng.random((N, N, N), dtype=np.float32), spacing=1.0)
+    return bcl.BCCVolume(rng.random(shape, dtype=np.float32),
+                         rng.random(shape, dtype=np.float32), spacing=1.0)
 
 
 def _peak(work) -> int:
@@ -48,3 +48,15 @@ def test_the_skipping_grid_makes_no_copy_of_a_plane():
     plane = vol.planes[0].nbytes
     peak = _peak(lambda: block_grid(vol, get_filter("bspline-cubic").reach, 8))
     assert peak < plane / 4, f"{peak / 2**20:.2f} MiB for {plane / 2**20:.0f} MiB planes"
+
+
+def test_16_bit_encoding_makes_no_float64_copy_of_a_plane():
+    """unorm16 keeps its uint16 planes (half the volume); the float64 arithmetic runs on a
+    few slices at a time (a whole plane's would be as large as the whole volume): a volume
+    of many slices, so a few are a small part of it."""
+    from bcl.kernels.precision import encode
+
+    vol = _volume(6, (256, 32, 32))
+    nbytes = sum(p.nbytes for p in vol.planes)
+    peak = _peak(lambda: encode(vol, "unorm16"))
+    assert peak < 0.75 * nbytes, f"{peak / 2**20:.2f} MiB for a {nbytes / 2**20:.0f} MiB volume"
