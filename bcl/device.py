@@ -99,12 +99,13 @@ class Device:
         items = -(-n // self.points_per_item)
         return max(64, -(-items // 64) * 64)  # 64: a multiple of local_size
 
-    def check_buffer(self, nbytes: int, what: str) -> None:
-        """Raise DeviceError if a buffer of nbytes does not fit."""
+    def check_buffer(self, nbytes: int, what: str, kind: str = "buffer") -> None:
+        """Raise DeviceError if an allocation (a `kind`: buffer or image) of nbytes does not
+        fit."""
         lim = self.limits
         if nbytes > lim.max_mem_alloc or nbytes > lim.global_mem:
             raise DeviceError(
-                f"{what} needs a {nbytes / 2**20:.1f} MiB buffer, but {self.name} allows at most "
+                f"{what} needs a {nbytes / 2**20:.1f} MiB {kind}, but {self.name} allows at most "
                 f"{lim.max_mem_alloc / 2**20:.1f} MiB per allocation "
                 f"({lim.global_mem / 2**20:.1f} MiB in all); use a smaller volume or another "
                 f"device (bcl.select_device, BCL_DEVICE)")
@@ -137,7 +138,7 @@ class Device:
                 f"{what} needs a 3D image of {width} x {height} x {depth} texels (x, y, z), but "
                 f"{self.name} allows at most {mw} x {mh} x {md}; use storage='buffer', a smaller "
                 f"volume or another device")
-        self.check_buffer(width * height * depth * fmt.itemsize, what)
+        self.check_buffer(width * height * depth * fmt.itemsize, what, "3D image")
         return fmt
 
 

@@ -94,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if args.volume:
         from ..files.bccfile import load
 
+        _check_fits_before_loading(args, shared.device(args))
         volume = load(args.volume, level=args.level)
     elif args.level:
         raise shared.level_without_file()
@@ -141,6 +142,37 @@ def run(args: argparse.Namespace) -> int:
         write_image(depth, args.depth)
         print(f"wrote {args.depth}")
     return 0
+
+
+def _check_fits_before_loading(args: argparse.Namespace, device) -> None:
+    """Refuse, from the file's metadata alone, a volume the device cannot hold in the storage
+    the render would use, before seconds and gigabytes of reading it; the error suggests a
+    coarser pyramid level (or making one) and 16-bit samples."""
+    from ..errors import DeviceError
+    from ..files.bccfile import check_level, level_shape, open_file
+    from ..filters.registry import get_filter
+    from ..kernels.storage import check_fits, resolve_storage
+
+    f = open_file(args.volume)
+    level = check_level(f, args.level)
+    name = args.filter or ("cc-trilinear" if f.lattice == "cc" else "box-linear")
+    if args.camera or args.all_filters or name == "analytic":
+        return   # the filter comes later (or reads no samples): the renderer checks then
+    storage = resolve_storage(args.storage, device)
+    shape = level_shape(f.shape, level)
+    what = (f"{args.volume} (level {level}, {' x '.join(map(str, shape[::-1]))} x "
+            f"{len(f.arrays)}, {args.precision}) in {storage} storage")
+    try:
+        check_fits(device, shape, len(f.arrays), get_filter(name), storage, args.precision,
+                   what)
+    except DeviceError as exc:
+        coarser = (f"render a coarser level of its pyramid (--level {level + 1}"
+                   f"{f'..{len(f.levels) - 1}' if len(f.levels) > level + 2 else ''})"
+                   if level + 1 < len(f.levels) else
+                   "make a pyramid (bcl convert SCAN OUT.bcc.zarr --levels 3) and render "
+                   "--level 1")
+        half = "" if args.precision != "float32" else "; --precision unorm16 halves it"
+        raise DeviceError(f"{exc}; or {coarser}{half}") from None
 
 
 def _defaults_used(args: argparse.Namespace, volume, kw: dict) -> list[str]:

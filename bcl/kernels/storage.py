@@ -191,7 +191,7 @@ def upload(volume: Volume, f: Filter, storage: str, device: Device,
         return cached[1]
     nz, ny, nx = volume.shape
     dims = np.array([nx, ny, nz, 0], dtype=np.int32)
-    what = f"{volume!r} for filter {f.name!r}"
+    what = f"{volume!r} for filter {f.name!r} in {storage} storage"
     fmt = check_fits(device, volume.shape, len(volume.planes), f, storage, precision, what)
     enc = encode(volume, precision)
     mem = (_upload_image(device, enc.planes, lay, fmt) if storage == "image"
