@@ -94,7 +94,7 @@ def peer_run(ds, camera, size, threads: int, images: Path | None = None):
     window = peer_vtk.iso_window(ds.volume, ds.iso, camera, size, step, threads)
     window.Render()
     if images is not None:
-        write_image(images / f"{ds.key}_vtk.png", peer_vtk.pixels(window) / 255.0)
+        write_image(peer_vtk.pixels(window) / 255.0, images / f"{ds.key}_vtk.png")
     return window.Render, peer_vtk.covered(window)
 
 
@@ -290,8 +290,8 @@ def run_device(device, args, out) -> None:
             coverage["bcl"] = float(np.mean(r.frame(**frame)[..., 3] > 0))
             runs["bcl"] = lambda r=r, frame=frame: r.frame(**frame)
         if images is not None:
-            write_image(images / f"{ds.key}_bcl.png",
-                        bcl.Renderer(ds.volume, "box-linear", device=device).frame(**frame))
+            write_image(bcl.Renderer(ds.volume, "box-linear", device=device).frame(**frame),
+                        images / f"{ds.key}_bcl.png")
         for p in precisions:
             runs[("precision", p)] = frame_run(ds.volume, "box-linear", "iso", None, None,
                                                device, queue, camera, size, precision=p,

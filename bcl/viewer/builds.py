@@ -48,8 +48,11 @@ class Builds:
             self._thread = threading.Thread(target=self._run, name="bcl-builds", daemon=True)
             self._thread.start()
 
-    def stop(self) -> None:
+    def stop(self, timeout: float | None = 30.0) -> None:
+        """Stop after the build in progress and wait for it (a daemon thread cut inside a
+        driver's compiler at interpreter exit may crash it)."""
         self._stop.set()
+        self.join(timeout)
 
     def join(self, timeout: float | None = None) -> None:
         if self._thread is not None:
@@ -79,6 +82,8 @@ class Builds:
                 r.frame(state.orbit.camera(), WARM_SIZE, **viewer.settings(state))
         except (cl.Error, DeviceError, ValueError) as exc:
             return first_error(str(exc))
+        except Exception as exc:   # anything else too: the page must not show it building forever
+            return first_error(f"{type(exc).__name__}: {exc}")
         return None
 
     def unavailable(self, name: str, mode: str) -> str | None:
@@ -95,6 +100,8 @@ class Builds:
 
 
 def make_renderer(viewer: Viewer, spec: str, mode: str) -> Renderer:
-    """The renderer of (spec, mode) for the viewer's volume, device and storage."""
-    return Renderer(viewer.volume, spec, mode=mode, device=viewer.device,
-                    storage=viewer.storage)
+    """The renderer of (spec, mode) for the viewer's volume, device and storage, made under
+    the viewer's build lock (never while holding it is the render lock taken: no cycle)."""
+    with viewer.build_lock:
+        return Renderer(viewer.volume, spec, mode=mode, device=viewer.device,
+                        storage=viewer.storage)

@@ -175,6 +175,10 @@ class Viewer:
         self._tfs: dict[str, TransferFunction] = {}
         self.analytic = isinstance(volume.signal, MarschnerLobb)
         self.lock = threading.Lock()   # one render at a time: they share the device queue
+        # one renderer made at a time (the background builds' thread and the render thread):
+        # the upload and program caches are not thread-safe, and two threads missing one
+        # at once would upload the volume twice and compile one program twice
+        self.build_lock = threading.Lock()
         self.builds = Builds(self, MODES)   # started by the server and the widget
 
     def default_state(self) -> ViewState:

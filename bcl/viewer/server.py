@@ -18,6 +18,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import pyopencl as cl
 from aiohttp import WSMsgType, web
 
 from ..errors import DeviceError
@@ -62,8 +63,11 @@ async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asynci
             done, frame = False, None
             while not done and not ws.closed and session.pending is None:
                 done, frame = await loop.run_in_executor(pool, advance, steps, viewer.lock)
-        except (ValueError, DeviceError) as exc:
-            await ws.send_json({"type": "error", "message": " ".join(str(exc).split())})
+        except (ValueError, DeviceError, cl.Error, MemoryError) as exc:
+            # a driver's error or a full host memory ends this frame, not the tab's renders
+            what = str(exc) if isinstance(exc, ValueError | DeviceError) else (
+                f"the device failed this frame ({type(exc).__name__}: {exc})")
+            await ws.send_json({"type": "error", "message": " ".join(what.split())})
             continue
         if not done:
             steps.close()   # abandoned between tiles: no step of it is running

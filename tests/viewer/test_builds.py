@@ -58,3 +58,36 @@ def test_background_builds_report_progress_and_failures(viewer):
     assert len(viewer.device.kernels) == programs          # nothing was built for the frame
     assert frame.header["builds"]["building"] == []
     send(s, type="set", mode="dvr", filter="box-linear")   # not failed in dvr: allowed
+
+
+def test_a_build_that_raises_anything_is_a_failure_not_a_build_forever(monkeypatch):
+    """An unexpected exception in a build (not a driver's error) marks that build failed
+    with its message; the thread goes on and ends, so the page stops showing it building."""
+    v = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+
+    def broken(viewer, spec, mode):
+        raise KeyError("a bug")
+    monkeypatch.setattr(builds_module, "make_renderer", broken)
+    v.builds = Builds(v, ["iso"])
+    v.builds.waiting = [("box-linear", "iso"), ("dc-linear", "iso")]
+    v.builds.start()
+    v.builds.stop(timeout=60)            # waits for the thread
+    assert not v.builds._thread.is_alive()
+    status = v.builds.to_json()
+    assert status["building"] in ([], ["dc-linear (iso)"])   # stopped after the one in progress
+    assert status["failed"][0] == {"filter": "box-linear", "mode": "iso",
+                                   "error": "KeyError: 'a bug'"}
+
+
+def test_renderers_are_made_one_at_a_time(monkeypatch):
+    """The builds' thread and the render thread never construct renderers at once (their
+    upload and program caches are shared): make_renderer holds the viewer's build lock."""
+    v = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+    seen = []
+
+    class Probe:
+        def __init__(self, *args, **kwargs):
+            seen.append(v.build_lock.locked())
+    monkeypatch.setattr(builds_module, "Renderer", Probe)
+    builds_module.make_renderer(v, "box-linear", "iso")
+    assert seen == [True] and not v.build_lock.locked()

@@ -600,3 +600,34 @@ def test_frames_over_the_work_limits_are_refused_naming_the_limit(viewer):
         assert reply["type"] == "error" and "limit of 2e+09 samples" in reply["message"]
     assert "2 panes" in panes["message"]
     assert header["id"] == 3 and not errors and header["state"]["step"] is None
+
+
+def test_a_driver_error_in_a_frame_is_an_error_line_and_the_tab_renders_on(viewer,
+                                                                           monkeypatch):
+    """An OpenCL error (or a full host memory) from one frame reaches the tab as one error
+    line; the tab's render task goes on and serves its next frame (it used to end silently:
+    the tab got no more frames)."""
+    import pyopencl as cl
+
+    v = viewer
+    real, calls = v.render_steps, []
+
+    def flaky(request):
+        calls.append(1)
+        if len(calls) == 1:
+            raise cl.RuntimeError("clEnqueueNDRangeKernel failed: OUT_OF_RESOURCES")
+        return real(request)
+    monkeypatch.setattr(v, "render_steps", flaky)
+
+    async def scenario(client):
+        ws = await connect(client)
+        await ws.receive(timeout=10)   # info
+        await ws.send_str(json.dumps({"type": "set", "size": [16, 16]}))
+        error = json.loads((await ws.receive(timeout=60)).data)
+        await ws.send_str(json.dumps({"type": "set", "size": [24, 16]}))
+        header, _, _ = await next_frame(ws)
+        await ws.close()
+        return error, header
+    error, header = run(v, scenario)
+    assert error["type"] == "error" and "OUT_OF_RESOURCES" in error["message"]
+    assert "\n" not in error["message"] and (header["width"], header["height"]) == (24, 16)
