@@ -41,10 +41,15 @@ def read_bytes(path: str | os.PathLike, what: str, max_bytes: int = MAX_BYTES) -
             data = f.read(max_bytes + 1)
     finally:
         os.close(fd)
-    if len(data) > max_bytes:
-        raise ValueError(f"{what} {path} is larger than {max_bytes // 2**20} MiB, the most "
-                         f"bcl reads as JSON; is it the right file?")
+    _check_size(data, f"{what} {path}", max_bytes)
     return data
+
+
+def _check_size(data: bytes, name: str, max_bytes: int) -> None:
+    if len(data) > max_bytes:
+        size = (f"{max_bytes // 2**20} MiB" if max_bytes >= 2**20 else f"{max_bytes // 2**10} KiB")
+        raise ValueError(f"{name} is larger than {size}, the most bcl reads as JSON; is it "
+                         f"the right file?")
 
 
 def nesting(data: bytes) -> int:
@@ -60,20 +65,27 @@ def read_json(path: str | os.PathLike, what: str, max_bytes: int = MAX_BYTES,
               **loads: Any) -> Any:
     """JSON file `path` parsed (keywords go to json.loads), after `read_bytes` and a check
     that it is UTF-8 nesting at most MAX_DEPTH deep; ValueError naming the file otherwise."""
-    data = read_bytes(path, what, max_bytes)
+    return parse_json(read_bytes(path, what, max_bytes), f"{what} {path}", max_bytes, **loads)
+
+
+def parse_json(data: bytes, name: str, max_bytes: int = MAX_BYTES, **loads: Any) -> Any:
+    """JSON text already in memory (`data`, e.g. a file a client sent) parsed under the bounds
+    of `read_json`: at most `max_bytes`, UTF-8, nesting at most MAX_DEPTH deep; ValueError
+    starting with `name` ("transfer function x.json") otherwise."""
+    _check_size(data, name, max_bytes)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ValueError(f"{what} {path} is not JSON text (not UTF-8 at byte {exc.start}; a "
+        raise ValueError(f"{name} is not JSON text (not UTF-8 at byte {exc.start}; a "
                          f"binary file?)") from None
     depth = nesting(data)
     if depth > MAX_DEPTH:
-        raise ValueError(f"{what} {path} nests {depth} levels deep; bcl reads JSON up to "
+        raise ValueError(f"{name} nests {depth} levels deep; bcl reads JSON up to "
                          f"{MAX_DEPTH} levels")
     try:
         return json.loads(text, **loads)
     except ValueError as exc:   # JSONDecodeError, or a parse hook's refusal
-        raise ValueError(f"{what} {path} is not JSON: {exc}") from None
+        raise ValueError(f"{name} is not JSON: {exc}") from None
 
 
 def check_zarr_metadata(root: str | os.PathLike, what: str = "volume metadata") -> None:

@@ -198,10 +198,14 @@ class TransferFunction:
         """Write the table form of `from_dict` (atomically); `load` gives it back."""
         from ..files.atomic import write_text
 
+        return write_text(path, json.dumps(self.to_dict()))
+
+    def to_dict(self) -> dict:
+        """The table form of `from_dict`: what `save` writes."""
         spec = {"table": self.table.tolist(), "value_range": list(self.value_range)}
         if self.reference_step is not None:
             spec["reference_step"] = self.reference_step
-        return write_text(path, json.dumps(spec))
+        return spec
 
     def for_step(self, ratio: float) -> np.ndarray:
         """(K, 4) float32: the table with each entry's opacity corrected for a step of

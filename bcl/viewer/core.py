@@ -22,10 +22,12 @@ from ..device import Device, resolve
 from ..filters.registry import FILTERS, get_filter
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import CCVolume, Volume
+from ..rendering.camera import Camera
 from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
 from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
+from ..rendering.views import SIDES, VIEWS, view_direction
 from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
 from .messages import MIN_SIDE, BadMessage, Message
@@ -63,6 +65,7 @@ class ViewState:
     tf: str = DEFAULT_ANY                         # a preset's name (dvr; mip without window)
     window: tuple[float, float] | None = None     # mip's (level, width); None: through tf
     panes: tuple[str, ...] = ()                   # 2 or 4 filter specs side by side; (): one
+    tf_loaded: str | None = None                  # a loaded TF's from_dict JSON; replaces tf
 
     @property
     def pane_size(self) -> tuple[int, int]:
@@ -83,7 +86,8 @@ class ViewState:
         return {"filter": self.filter, "params": dict(self.params), "iso": self.iso,
                 "step": self.step, "size": list(self.size), "mode": self.mode, "tf": self.tf,
                 "window": None if self.window is None else list(self.window),
-                "panes": list(self.panes), "camera": self.orbit.to_json()}
+                "panes": list(self.panes), "camera": self.orbit.to_json(),
+                "tf_loaded": self.tf_loaded is not None}
 
 
 @dataclass(frozen=True)
@@ -187,9 +191,44 @@ class Viewer:
                          Orbit.framing(self.volume.bounds), tf=default_name(self.volume.modality),
                          window=stats.window)
 
+    @property
+    def views_unavailable(self) -> str | None:
+        """Why the named views (anterior, left, ...) are not offered, or None: they are."""
+        if self.volume.space in SIDES:
+            return None
+        recorded = ("no orientation" if self.volume.space is None
+                    else f"scanner space {self.volume.space!r}")
+        return (f"{self.label} records {recorded}, so its anatomical sides are unknown (an LPS "
+                f"or RAS space comes from NRRD, NIfTI or DICOM input)")
+
+    def view_orbit(self, name: str, state: ViewState) -> Orbit:
+        """The orbit of named view `name` (`bcl.Camera.named`, framed for `state`'s size);
+        BadMessage where the volume records no LPS/RAS space or the name is unknown."""
+        why = self.views_unavailable
+        if why is not None:
+            raise BadMessage(f"view {name!r}: {why}")
+        if name not in VIEWS:
+            raise BadMessage(f"unknown view {name!r}; offered: {', '.join(VIEWS)}")
+        w, h = state.pane_size
+        camera = Camera.named(self.volume, name, fov=state.orbit.fov, aspect=w / h)
+        _, up = view_direction(name, self.volume.space)
+        return Orbit.facing(camera, up, state.orbit.home)
+
     def tf_spec(self, preset: str) -> dict[str, Any]:
         """Preset `preset` in this volume's data units (TransferFunction.from_dict's form)."""
         return PRESETS[preset].spec(self.volume.statistics)
+
+    def tf_json(self, state: ViewState) -> dict[str, Any]:
+        """`state`'s transfer function (loaded, else its preset) in from_dict's form."""
+        return self.tf_spec(state.tf) if state.tf_loaded is None else json.loads(state.tf_loaded)
+
+    def transfer(self, state: ViewState) -> TransferFunction:
+        """`state`'s transfer function; presets kept, loaded ones made on each use (cheap)."""
+        if state.tf_loaded is not None:
+            return TransferFunction.from_dict(json.loads(state.tf_loaded))
+        if state.tf not in self._tfs:
+            self._tfs[state.tf] = TransferFunction.from_dict(self.tf_spec(state.tf))
+        return self._tfs[state.tf]
 
     def settings(self, state: ViewState) -> dict[str, Any]:
         """The Renderer.frame keywords of `state`'s mode: iso, tf or window."""
@@ -197,9 +236,7 @@ class Viewer:
             return {"iso": state.iso}
         if state.mode == "mip" and state.window is not None:
             return {"window": state.window}
-        if state.tf not in self._tfs:
-            self._tfs[state.tf] = TransferFunction.from_dict(self.tf_spec(state.tf))
-        return {"tf": self._tfs[state.tf]}
+        return {"tf": self.transfer(state)}
 
     def frame(self, state: ViewState, size: tuple[int, int], spec: str | None = None):
         """The float RGBA image of `state` (its filter, or `spec`) at `size`; callers hold
@@ -240,6 +277,8 @@ class Viewer:
                 "default_step": 0.5 * min(self.volume.spacing),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
+                "views": [] if self.views_unavailable else list(VIEWS),
+                "views_unavailable": self.views_unavailable,
                 "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json(),
                 "builds": self.builds.to_json()}
 
@@ -338,11 +377,15 @@ class Session:
     def __post_init__(self) -> None:
         self.state = self.viewer.default_state()
 
-    def handle(self, msg: Message) -> None:
+    def handle(self, msg: Message) -> dict[str, Any] | None:
         """Apply a checked message to the state and replace the pending request with one for
         the new state: a preview while the camera is being moved, else a full frame.
-        BadMessage (state unchanged) if it asks for what this volume cannot do."""
+        BadMessage (state unchanged) if it asks for what this volume cannot do. A message
+        answered without a frame (save_tf) returns its answer and leaves the request be."""
         s, f, preview = self.state, msg.fields, False
+        if msg.type == "save_tf":   # the current TF as TransferFunction.save writes it
+            return {"type": "tf", "id": msg.id, "name": "bcl-view-tf.json",
+                    "json": json.dumps(self.viewer.transfer(s).to_dict())}
         if msg.type == "set":
             s = self._set(s, f)
         elif msg.type == "orbit":
@@ -353,6 +396,10 @@ class Session:
             s, preview = replace(s, orbit=s.orbit.zoom(f["delta"])), True
         elif msg.type == "camera":
             s = replace(s, orbit=replace(s.orbit, **f))
+        elif msg.type == "load_tf":
+            s = replace(s, tf_loaded=f["text"])
+        elif msg.type == "view":
+            s = replace(s, orbit=self.viewer.view_orbit(f["name"], s))
         elif msg.type == "reset":
             s = replace(s, orbit=self.viewer.default_state().orbit)
         elif msg.type != "render":
@@ -369,6 +416,7 @@ class Session:
                  if self.moving and not preview and slow else [full])
         self.pending, self.refinements = chain[0], chain[1:]
         self.moving = preview
+        return None
 
     def _set(self, s: ViewState, f: dict[str, Any]) -> ViewState:
         viewer = self.viewer
@@ -416,7 +464,7 @@ class Session:
             if f["tf"] not in viewer.presets:
                 raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "
                                  f"{', '.join(viewer.presets)}")
-            s = replace(s, tf=f["tf"])
+            s = replace(s, tf=f["tf"], tf_loaded=None)
         if "window" in f:
             s = replace(s, window=f["window"])
         if "panes" in f:

@@ -13,7 +13,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from ..files.jsonfile import parse_json
+from ..rendering.transfer import TransferFunction
+
 MAX_MESSAGE_BYTES = 4096
+MAX_TF_BYTES = 256 * 2**10   # a loaded transfer function file (save's 256-entry table: 20 KiB)
+# the most a message of each type may hold; the rest MAX_MESSAGE_BYTES (the WebSocket's bound
+# is the largest of these)
+LARGE_MESSAGES = {"load_tf": 2 * MAX_TF_BYTES}
+MAX_WS_MESSAGE_BYTES = max(MAX_MESSAGE_BYTES, *LARGE_MESSAGES.values())
 MIN_SIDE, MAX_SIDE = 16, 2048   # frame sides in pixels; the device may allow less
 MAX_PIXELS_MOVED = 1e5          # one drag or wheel event
 
@@ -102,6 +110,24 @@ def _panes(key: str, value: Any) -> tuple[str, ...]:
     return tuple(_text(f"{key}[{k}]", v) for k, v in enumerate(value))
 
 
+def _tf_text(key: str, value: Any) -> str:
+    """A transfer function file's text as a client sent it, checked as bcl checks the file
+    (`jsonfile.parse_json`'s size, UTF-8 and depth bounds, then TransferFunction.from_dict);
+    its from_dict form back as JSON text."""
+    if not isinstance(value, str):
+        raise BadMessage(f"{key} must be the text of a JSON file, got {type(value).__name__}")
+    try:
+        spec = parse_json(value.encode("utf-8", "surrogatepass"), "transfer function",
+                          MAX_TF_BYTES, parse_constant=_no_constant)
+    except ValueError as exc:   # names the bound it broke
+        raise BadMessage(" ".join(str(exc).split())) from None
+    try:
+        TransferFunction.from_dict(spec)
+    except ValueError as exc:
+        raise BadMessage(f"transfer function: {' '.join(str(exc).split())}") from None
+    return json.dumps(spec)
+
+
 _delta = _number(-MAX_PIXELS_MOVED, MAX_PIXELS_MOVED)
 
 # type -> {field: check}; fields marked required in REQUIRED
@@ -113,11 +139,15 @@ SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
     "zoom": {"delta": _delta},
     "camera": {"target": _triple, "azimuth": _number(-360, 360), "elevation": _number(-89, 89),
                "distance": _number(1e-6, 1e6), "fov": _number(1, 179)},
+    "view": {"name": _text},
+    "load_tf": {"text": _tf_text},
+    "save_tf": {},
     "render": {},
     "reset": {},
     "snapshot": {},
 }
-REQUIRED = {"orbit": ("dx", "dy"), "pan": ("dx", "dy"), "zoom": ("delta",)}
+REQUIRED = {"view": ("name",), "load_tf": ("text",), "orbit": ("dx", "dy"), "pan": ("dx", "dy"),
+            "zoom": ("delta",)}
 
 
 def _no_constant(name: str) -> Any:
@@ -128,8 +158,8 @@ def parse(data: Any) -> Message:
     """A checked `Message` from a WebSocket text message, or `BadMessage` saying why not."""
     if not isinstance(data, str):
         raise BadMessage("messages are JSON text, not binary")
-    if len(data) > MAX_MESSAGE_BYTES:
-        raise BadMessage(f"message of {len(data)} characters (at most {MAX_MESSAGE_BYTES})")
+    if len(data) > MAX_WS_MESSAGE_BYTES:
+        raise BadMessage(f"message of {len(data)} characters (at most {MAX_WS_MESSAGE_BYTES})")
     try:
         msg = json.loads(data, parse_constant=_no_constant)
     except (ValueError, RecursionError) as exc:   # includes BadMessage, huge integers
@@ -139,6 +169,9 @@ def parse(data: Any) -> Message:
     kind = msg.get("type")
     if not isinstance(kind, str) or kind not in SCHEMAS:   # a list or object is unhashable
         raise BadMessage(f"unknown message type {kind!r:.40}; known: {', '.join(SCHEMAS)}")
+    bound = LARGE_MESSAGES.get(kind, MAX_MESSAGE_BYTES)
+    if len(data) > bound:
+        raise BadMessage(f"{kind!r} message of {len(data)} characters (at most {bound})")
     schema = SCHEMAS[kind]
     unknown = sorted(set(msg) - set(schema) - {"type", "id"})
     if unknown:

@@ -38,6 +38,22 @@ class Orbit:
         target = tuple(float(v) for v in cam.target)
         return cls(target, azimuth, elevation, distance, fov, distance)  # type: ignore[arg-type]
 
+    @classmethod
+    def facing(cls, camera: Camera, up, home: float) -> Orbit:
+        """The orbit closest to `camera` (a named view, `Camera.named`) whose image up is
+        `up`: the same target, distance and direction, except that a view along z (superior,
+        inferior) stays MAX_ELEVATION degrees off the pole, tilted so that `up` shows up."""
+        offset = np.subtract(camera.eye, camera.target)
+        distance = float(np.linalg.norm(offset))
+        t = offset / distance
+        el = math.degrees(math.asin(max(-1.0, min(1.0, t[2]))))
+        if abs(el) > MAX_ELEVATION:   # z-up's image up near the pole is -sign(z) x the eye's side
+            t = -np.sign(t[2]) * np.asarray(up, dtype=np.float64)
+            el = math.copysign(MAX_ELEVATION, el)
+        az = math.degrees(math.atan2(t[1], t[0]))
+        target = tuple(float(v) for v in camera.target)
+        return cls(target, az, el, distance, camera.fov, home)  # type: ignore[arg-type]
+
     def camera(self) -> Camera:
         return Camera.orbit(self.target, self.azimuth, self.elevation, self.distance, self.fov)
 

@@ -25,7 +25,7 @@ from ..rendering.tiles import advance
 from .access import Access, guard, open_privately
 from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
-from .messages import MAX_MESSAGE_BYTES, BadMessage, Message, parse
+from .messages import MAX_WS_MESSAGE_BYTES, BadMessage, Message, parse
 from .snapshot import snapshot_into
 
 STATIC = Path(__file__).with_name("static")
@@ -104,7 +104,7 @@ async def _build_news(ws: web.WebSocketResponse, viewer: Viewer) -> None:
 
 async def _socket(request: web.Request) -> web.WebSocketResponse:
     viewer, pool = request.app[VIEWER], request.app[POOL]
-    ws = web.WebSocketResponse(max_msg_size=MAX_MESSAGE_BYTES, heartbeat=30)
+    ws = web.WebSocketResponse(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
     await ws.prepare(request)
     request.app[SOCKETS].add(ws)
     session, wake = viewer.session(), asyncio.Event()
@@ -121,7 +121,10 @@ async def _socket(request: web.Request) -> web.WebSocketResponse:
                 if msg.type == "snapshot":
                     await _snapshot(ws, session, request.app, msg)
                     continue
-                session.handle(msg)
+                answer = session.handle(msg)
+                if answer is not None:   # answered without a frame (save_tf)
+                    await ws.send_json(answer)
+                    continue
             except BadMessage as exc:
                 await ws.send_json({"type": "error", "message": str(exc)})
                 continue

@@ -42,7 +42,7 @@ def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
     elif state.mode == "mip" and state.window is not None:
         out["window"] = list(state.window)
     elif viewer is not None:
-        out["tf"] = viewer.tf_spec(state.tf)
+        out["tf"] = viewer.tf_json(state)
     return out
 
 

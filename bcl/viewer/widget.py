@@ -52,9 +52,12 @@ class ViewerWidget(anywidget.AnyWidget):
                                  "bcl.viewer.snapshot.write_snapshot(w.viewer, w.session.state, "
                                  "PATH)")
             with self._lock:
-                self.session.handle(msg)
+                answer = self.session.handle(msg)
         except (BadMessage, TypeError, ValueError) as exc:
             self.send({"type": "error", "message": str(exc)})
+            return
+        if answer is not None:   # answered without a frame (save_tf)
+            self.send(answer)
             return
         self._wake.set()
 

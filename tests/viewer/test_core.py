@@ -188,3 +188,91 @@ def test_panes_tile_the_filters_and_measure_psnr_against_the_analytic_frame(view
         img, ref = (f[..., :3] for f in (frames[p["filter"]], frames["analytic"]))
         mse = np.mean((img.astype(np.float64) - ref) ** 2)
         assert p["psnr_db"] == pytest.approx(10 * np.log10(1 / mse), rel=1e-6)
+
+
+def _oriented(space):
+    """A small volume recorded in scanner space `space` (None: no orientation)."""
+    rng = np.random.default_rng(3)
+    vol = bcl.BCCVolume(rng.random((6, 7, 8), np.float32), rng.random((6, 7, 8), np.float32),
+                        spacing=(1.0, 0.8, 1.2), origin=(-3, 2, 1))
+    vol.space = space
+    return vol
+
+
+def _angle(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    cos = np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b))
+    return np.degrees(np.arccos(np.clip(cos, -1, 1)))
+
+
+@pytest.mark.parametrize("space", ["LPS", "RAS"])
+def test_a_view_message_sets_the_camera_of_camera_named(space):
+    """Each named view's orbit camera looks the way bcl.Camera.named does (direction and the
+    image's up; superior and inferior one degree off the pole, where the orbit stops), at the
+    same target and distance."""
+    vol = _oriented(space)
+    viewer = Viewer(vol, label="oriented")
+    assert viewer.info()["views"] == list(bcl.rendering.views.VIEWS)
+    session = viewer.session()
+    send(session, type="set", size=[64, 48])
+    for name in bcl.rendering.views.VIEWS:
+        send(session, type="view", name=name)
+        got = session.state.orbit.camera()
+        want = bcl.Camera.named(vol, name, fov=got.fov, aspect=64 / 48)
+        tolerance = 1.0 + 1e-6 if name in ("superior", "inferior") else 1e-6
+        (gf, _, gu), (wf, _, wu) = got.basis(), want.basis()
+        assert _angle(gf, wf) <= tolerance, name
+        assert _angle(gu, wu) <= tolerance, name
+        np.testing.assert_allclose(got.target, want.target, atol=1e-9)
+        np.testing.assert_allclose(np.linalg.norm(np.subtract(got.eye, got.target)),
+                                   np.linalg.norm(np.subtract(want.eye, want.target)))
+        assert session.take().preview is False
+
+
+@pytest.mark.parametrize("space", [None, "unknown"])
+def test_views_are_refused_without_an_lps_or_ras_space(space):
+    viewer = Viewer(_oriented(space), label="plain")
+    info = viewer.info()
+    assert info["views"] == [] and "anatomical sides are unknown" in info["views_unavailable"]
+    session = viewer.session()
+    before = session.state
+    with pytest.raises(BadMessage, match="anatomical sides are unknown"):
+        send(session, type="view", name="anterior")
+    assert session.state == before
+
+
+def _tf_spec(viewer):
+    """A transfer function file over the volume's data range, in from_dict's colormap form."""
+    lo, hi = viewer.value_range
+    return {"colormap": "viridis", "value_range": [lo, hi],
+            "opacity": [[lo, 0.0], [lo + 0.4 * (hi - lo), 0.0], [hi, 0.8]]}
+
+
+def test_a_loaded_transfer_function_renders_saves_and_snapshots_as_bcl_does(viewer, tmp_path):
+    from bcl.viewer.snapshot import read_camera, write_snapshot
+
+    spec = _tf_spec(viewer)
+    tf = bcl.TransferFunction.from_dict(spec)
+    s = viewer.session()
+    send(s, type="set", size=[40, 32], mode="dvr")
+    send(s, type="load_tf", text=json.dumps(spec, indent=1))
+    frame = viewer.render(s.take())
+    want = bcl.render(viewer.volume, "box-linear", camera=bcl.Camera.framing(
+        viewer.volume.bounds), size=(40, 32), mode="dvr", tf=tf)
+    assert want[..., 3].max() > 0.2 and frame.header["state"]["tf_loaded"] is True
+    np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
+    # save: the text TransferFunction.save writes, and no frame asked for
+    answer = s.handle(parse(json.dumps({"type": "save_tf", "id": 9})))
+    tf.save(tmp_path / "tf.json")
+    assert answer["type"] == "tf" and answer["id"] == 9 and s.take() is None
+    assert answer["json"] == (tmp_path / "tf.json").read_text()
+    # a snapshot's camera file holds it, so bcl render --camera reproduces the frame
+    _, meta = write_snapshot(viewer, s.state, tmp_path / "view.png")
+    replay = read_camera(meta)
+    np.testing.assert_array_equal(replay["settings"]["tf"].table, tf.table)
+    # a preset replaces it
+    send(s, type="set", tf="gray ramp")
+    assert s.state.tf_loaded is None
+    saved = json.loads(s.handle(parse('{"type": "save_tf"}'))["json"])
+    np.testing.assert_array_equal(bcl.TransferFunction.from_dict(saved).table,
+                                  viewer.transfer(s.state).table)

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 import bcl
 from bcl.viewer.core import Viewer
-from bcl.viewer.messages import MAX_MESSAGE_BYTES, SCHEMAS, BadMessage, parse
+from bcl.viewer.messages import MAX_MESSAGE_BYTES, MAX_TF_BYTES, SCHEMAS, BadMessage, parse
 
 HOSTILE = [
     b"\x00binary",                                   # binary
@@ -105,3 +105,33 @@ def test_any_json_message_is_parsed_or_refused(data):
 def test_a_type_that_is_not_a_string_is_refused(kind):
     with pytest.raises(BadMessage, match="unknown message type"):
         parse(json.dumps({"type": kind}))
+
+
+def _load_tf(text):
+    return json.dumps({"type": "load_tf", "text": text})
+
+
+GOOD_TF = {"colormap": "gray", "opacity": [[0, 0], [1, 1]], "value_range": [0, 1]}
+
+
+@pytest.mark.parametrize("text, why", [
+    ("not json", "transfer function is not JSON"),
+    ('{"colormap": "gray", "opacity": [[0, NaN]]}', "not a number this protocol accepts"),
+    ("[" * 100 + "]" * 100, "nests 100 levels deep"),
+    (json.dumps({**GOOD_TF, "pad": " " * MAX_TF_BYTES}), "larger than 256 KiB"),
+    (json.dumps({**GOOD_TF, "colour": 1}), "unknown transfer function keys"),
+    (json.dumps([GOOD_TF]), "holds one JSON object"),
+])
+def test_a_bad_transfer_function_file_is_refused_in_one_line(text, why):
+    with pytest.raises(BadMessage, match=why) as err:
+        parse(_load_tf(text))
+    assert "\n" not in str(err.value)
+
+
+def test_a_transfer_function_file_may_be_larger_than_other_messages():
+    text = json.dumps({**GOOD_TF, "samples": 256}, indent=MAX_MESSAGE_BYTES // 10)
+    assert len(_load_tf(text)) > MAX_MESSAGE_BYTES
+    msg = parse(_load_tf(text))
+    assert json.loads(msg.fields["text"]) == {**GOOD_TF, "samples": 256}
+    with pytest.raises(BadMessage, match="'set' message of"):
+        parse(json.dumps({"type": "set", "filter": "x" * MAX_MESSAGE_BYTES}))

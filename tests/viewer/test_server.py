@@ -20,6 +20,7 @@ from aiohttp.test_utils import TestClient, TestServer  # noqa: E402
 from bcl.rendering import tiles  # noqa: E402
 from bcl.viewer.access import Access  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
+from bcl.viewer.messages import MAX_WS_MESSAGE_BYTES  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
 from support.cli import one_line  # noqa: E402
 from support.frames import rgba8_pixels  # noqa: E402
@@ -123,7 +124,7 @@ def test_hostile_messages_are_answered_and_the_server_keeps_serving(viewer):
         await ws.send_str(json.dumps({"type": "set", "size": [24, 24], "id": 1}))
         frame = await next_frame(ws)
         # a message over the size limit closes that socket only; a new one is served
-        await ws.send_str(json.dumps({"type": "set", "filter": "x" * 70_000}))
+        await ws.send_str(json.dumps({"type": "set", "filter": "x" * (MAX_WS_MESSAGE_BYTES + 1)}))
         closed = await ws.receive(timeout=10)
         other = await connect(client)
         await other.receive(timeout=10)
@@ -135,6 +136,37 @@ def test_hostile_messages_are_answered_and_the_server_keeps_serving(viewer):
     assert closed.type in (aiohttp.WSMsgType.CLOSE, aiohttp.WSMsgType.CLOSED,
                            aiohttp.WSMsgType.ERROR)
     assert later["id"] == 2
+
+
+def test_a_transfer_function_file_loads_over_the_socket_and_saves_back(viewer):
+    """A TF file larger than other messages may be is taken (the socket's bound is the
+    largest message's), a bad one answered in one line, and save_tf answers with its JSON."""
+    lo, hi = viewer.value_range
+    spec = {"colormap": "hot", "opacity": [[lo, 0], [hi, 1]], "value_range": [lo, hi]}
+    big = json.dumps(spec, indent=5000)
+
+    async def scenario(client):
+        ws = await connect(client)
+        await ws.receive(timeout=10)
+        await ws.send_str(json.dumps({"type": "load_tf", "text": "{]"}))
+        error = json.loads((await ws.receive(timeout=10)).data)
+        await ws.send_str(json.dumps({"type": "set", "mode": "dvr", "size": [20, 20]}))
+        await ws.send_str(json.dumps({"type": "load_tf", "text": big, "id": 4}))
+        header, _, errors = await next_frame(ws)
+        while header["id"] != 4:
+            header, _, more = await next_frame(ws)
+            errors += more
+        await ws.send_str(json.dumps({"type": "save_tf", "id": 5}))
+        saved = json.loads((await ws.receive(timeout=10)).data)
+        await ws.close()
+        return error, header, errors, saved
+    error, header, errors, saved = run(viewer, scenario)
+    assert len(big) > 4096 and error["type"] == "error" and not errors
+    assert error["message"].startswith("transfer function is not JSON")
+    assert header["state"]["tf_loaded"] is True
+    assert (saved["type"], saved["id"]) == ("tf", 5)
+    np.testing.assert_array_equal(bcl.TransferFunction.from_dict(json.loads(saved["json"])).table,
+                                  bcl.TransferFunction.from_dict(spec).table)
 
 
 def test_two_tabs_keep_separate_cameras(viewer):

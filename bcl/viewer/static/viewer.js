@@ -30,6 +30,11 @@ const BCL_VIEW_HTML = `
       <option>1024x1024</option></select></label>
     <label title="the same camera, a filter per pane">panes <select id="panes"></select></label>
     <div class="pane-filters" id="pane-filters"></div>
+    <label class="for-dvr for-mip">
+      <input id="tf-file" type="file" accept=".json,application/json" hidden>
+      <button id="tf-load" type="button" title="a transfer function JSON file (TransferFunction.from_dict's form)">load TF…</button>
+      <button id="tf-save" type="button" title="the current transfer function as JSON">save TF</button></label>
+    <label id="view-row">view <select id="view-name"><option value="">—</option></select></label>
     <button id="reset" type="button">reset camera</button>
     <button id="snapshot" type="button" hidden
       title="write a PNG and its camera JSON into the server's --snapshots folder">snapshot</button>
@@ -177,6 +182,10 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     Object.assign($("window-width"), { value: width, step: (hi - lo) / 100 || "any" });
     for (const id of ["window-on", "window-level", "window-width"]) $(id).onchange = sendWindow;
     paneControls(info);
+    // named views from the volume's recorded LPS/RAS space; disabled, with why, without one
+    $("view-name").replaceChildren(new Option("—", ""), ...info.views.map((v) => new Option(v, v)));
+    $("view-name").disabled = info.views.length === 0;
+    $("view-row").title = info.views_unavailable ?? "look from the patient's side";
     $("step").placeholder = info.default_step.toPrecision(3);
     $("size").value = s.size.join("x");
     $("snapshot").hidden = !info.snapshots;
@@ -204,8 +213,18 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
 
   function message(msg) {
     if (msg.type === "builds") { builds(msg); return; }
+    if (msg.type === "tf") { download(msg.name, msg.json); return; }
     if (msg.type === "snapshot") $("status").textContent = `wrote ${msg.image}, ${msg.camera}`;
     else if (msg.type === "error") { $("error").textContent = msg.message; record.errors.push(msg.message); }
+  }
+
+  // "save TF": the server's JSON text, downloaded through a Blob
+  function download(name, text) {
+    const a = document.createElement("a");
+    a.href = URL.createObjectURL(new Blob([text], { type: "application/json" }));
+    a.download = name;
+    a.click();
+    setTimeout(() => URL.revokeObjectURL(a.href), 1000);
   }
 
   // Controls: each change is one "set"; the server answers with a full frame.
@@ -221,6 +240,18 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
   $("size").addEventListener("change", () =>
     send({ type: "set", size: $("size").value.split("x").map(Number) }));
   $("reset").addEventListener("click", () => send({ type: "reset" }));
+  $("view-name").addEventListener("change", () => {
+    if ($("view-name").value) send({ type: "view", name: $("view-name").value });
+  });
+  $("tf-load").addEventListener("click", () => $("tf-file").click());
+  $("tf-file").addEventListener("change", async () => {
+    const file = $("tf-file").files[0];
+    $("tf-file").value = "";
+    if (!file) return;
+    $("error").textContent = "";
+    send({ type: "load_tf", text: await file.text() });   // the server checks it (size too)
+  });
+  $("tf-save").addEventListener("click", () => send({ type: "save_tf" }));
   $("snapshot").addEventListener("click", () => send({ type: "snapshot" }));
 
   // The camera: drag orbits, shift-drag pans, the wheel zooms. Moves ask for previews; the
