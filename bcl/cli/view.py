@@ -55,13 +55,27 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--snapshots: no such folder {args.snapshots}")
     volume, label = read_volume(args)
     viewer = Viewer(volume, device=shared.device(args), storage=args.storage, label=label,
-                    fps=args.fps)
+                    fps=args.fps, coarse=read_coarse(args, volume))
     try:
         serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots,
               max_connections=args.max_connections)
     except KeyboardInterrupt:
         print("bcl view: stopped", file=sys.stderr)
     return 0
+
+
+def read_coarse(args: argparse.Namespace, volume) -> object:
+    """The BCC file's pyramid level after the one shown, for previews the frame budget finds
+    too slow at full resolution; None where the file has no such level (or is no file)."""
+    if not args.volume:
+        return None
+    from ..files.bccfile import is_bcl_file, load, open_file
+
+    if not is_bcl_file(args.volume) or len(open_file(args.volume).levels) <= args.level + 1:
+        return None
+    coarse = load(args.volume, level=args.level + 1)
+    coarse.modality = volume.modality
+    return coarse
 
 
 def read_volume(args: argparse.Namespace) -> tuple:

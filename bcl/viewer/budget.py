@@ -34,7 +34,7 @@ class FrameBudget:
     def budget_ms(self) -> float:
         return 1e3 / self.fps
 
-    def record(self, render_ms: float, rays: int, step_multiple: int) -> None:
+    def record(self, render_ms: float, rays: int, step_multiple: float) -> None:
         """A preview's measured render time for `rays` rays at `step_multiple` x the step."""
         if rays > 0 and render_ms > 0:
             self.costs.append(render_ms * step_multiple / rays)

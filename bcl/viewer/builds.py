@@ -94,7 +94,8 @@ class Builds:
                                for (f, m), e in self.failed.items()]}
 
 
-def make_renderer(viewer: Viewer, spec: str, mode: str) -> Renderer:
-    """The renderer of (spec, mode) for the viewer's volume, device and storage."""
-    return Renderer(viewer.volume, spec, mode=mode, device=viewer.device,
+def make_renderer(viewer: Viewer, spec: str, mode: str, level: int = 0) -> Renderer:
+    """The renderer of (spec, mode) for the viewer's volume (at pyramid `level`: 0, or 1 for
+    previews, `Viewer.levels`), device and storage."""
+    return Renderer(viewer.levels[level], spec, mode=mode, device=viewer.device,
                     storage=viewer.storage)

@@ -99,6 +99,7 @@ class Request:
     id: int | None
     divisor: int = 1         # of each side (previews: chosen by the frame budget)
     step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
+    level: int = 0           # the pyramid level rendered (1: a preview, `Viewer.levels`)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -166,16 +167,22 @@ class Viewer:
 
     def __init__(self, volume: Volume, *, device: Device | None = None,
                  storage: str | None = None, label: str = "volume",
-                 fps: float = DEFAULT_FPS) -> None:
+                 fps: float = DEFAULT_FPS, coarse: Volume | None = None) -> None:
+        """`coarse`: the file's next pyramid level, for previews the budget finds the full
+        level too slow for (`bcl.load(path, level=1)`)."""
         self.budget = FrameBudget(fps)   # first: a bad budget is refused before any work
         self.volume, self.label, self.storage = volume, label, storage
+        self.levels = [volume] if coarse is None else [volume, coarse]
+        # the filters the coarse level takes (not 'analytic': it holds a filtered signal)
+        self.coarse_filters = set() if coarse is None else {
+            n for n in _filter_names(coarse) if n != ANALYTIC}
         self.device = resolve(device)
         self.filters = _filter_names(volume)
         if not self.filters:
             raise ValueError(f"no registered filter can render {volume!r}")
         self.value_range = tuple(float(v) for v in volume.value_range)
         self.presets = offered(volume.modality)   # the presets that fit (HU ones on a CT)
-        self._renderers: OrderedDict[tuple[str, str], Renderer] = OrderedDict()
+        self._renderers: OrderedDict[tuple[str, str, int], Renderer] = OrderedDict()
         self._tfs: dict[str, TransferFunction] = {}
         self.analytic = isinstance(volume.signal, MarschnerLobb)
         self.lock = threading.Lock()   # one render at a time: they share the device queue
@@ -243,16 +250,17 @@ class Viewer:
         `lock`. What bcl.render gives for the same camera and settings."""
         return run_steps(self.frame_steps(state, size, spec))
 
-    def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None
-                    ) -> Generator[None, None, np.ndarray]:
-        """`frame` one tile per step (Renderer.frame_steps)."""
-        renderer = self.renderer(state.spec if spec is None else spec, state.mode)
+    def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None,
+                    level: int = 0) -> Generator[None, None, np.ndarray]:
+        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`."""
+        renderer = self.renderer(state.spec if spec is None else spec, state.mode, level)
         return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
                                     **self.settings(state))
 
-    def step(self, state: ViewState) -> float:
-        """`state`'s marching step in world units (Renderer.frame's default where None)."""
-        return 0.5 * min(self.volume.spacing) if state.step is None else state.step
+    def step(self, state: ViewState, level: int = 0) -> float:
+        """`state`'s marching step in world units (Renderer.frame's default where None: half
+        the smallest spacing of pyramid `level`)."""
+        return 0.5 * min(self.levels[level].spacing) if state.step is None else state.step
 
     def samples(self, state: ViewState) -> float:
         """The most samples a full frame of `state` can take: every pane's rays (and the
@@ -282,13 +290,18 @@ class Viewer:
                 "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json(),
                 "builds": self.builds.to_json()}
 
-    def renderer(self, spec: str, mode: str = "iso") -> Renderer:
-        """The renderer for filter `spec` in `mode`, built on first use, least recently used
-        dropped."""
-        key = (spec, mode)
+    def preview_level(self, state: ViewState) -> int:
+        """The pyramid level a reduced preview of `state` renders: 1 where the file has it
+        and it takes the filter (a single view: panes compare filters at level 0), else 0."""
+        return int(not state.panes and state.filter in self.coarse_filters)
+
+    def renderer(self, spec: str, mode: str = "iso", level: int = 0) -> Renderer:
+        """The renderer for filter `spec` in `mode` at pyramid `level`, built on first use,
+        least recently used dropped."""
+        key = (spec, mode, level)
         r = self._renderers.pop(key, None)
         if r is None:
-            r = make_renderer(self, spec, mode)
+            r = make_renderer(self, spec, mode, level)
         self._renderers[key] = r
         while len(self._renderers) > RENDERER_CACHE:
             self._renderers.popitem(last=False)
@@ -304,15 +317,16 @@ class Viewer:
         them, so that other clients' tiles can run there). A frame in tiles counts its
         render_ms from its first tile to its last, other clients' tiles between included."""
         s = request.state
-        if request.step_multiple != 1:
-            s = replace(s, step=self.step(s) * request.step_multiple)
+        if request.step_multiple != 1 or request.level:
+            s = replace(s, step=self.step(s, request.level) * request.step_multiple)
         t0 = time.perf_counter()
-        self.renderer(s.spec, s.mode)
+        self.renderer(s.spec, s.mode, request.level)
         t1 = time.perf_counter()
         if s.panes:
             rgba, panes, times = yield from self._panes(s, request.size)
         else:
-            rgba, panes, times = (yield from self.frame_steps(s, request.size)), [], {}
+            rgba = yield from self.frame_steps(s, request.size, level=request.level)
+            panes, times = [], {}
         t2 = time.perf_counter()
         pixels = rgba8(rgba)
         h, w = rgba.shape[:2]
@@ -320,11 +334,12 @@ class Viewer:
         reference_ms = times.get("reference_ms", 0.0)
         render_ms = 1e3 * (t2 - t1) - pane_build_ms - reference_ms
         if request.preview:
-            self.budget.record(render_ms, w * h, request.step_multiple)
+            # the step relative to the state's: the budget's costs are per ray at that step
+            self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "encoding": "rgba8",
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
-                  "render_ms": render_ms, "level": 0, "step": self.step(s),
+                  "render_ms": render_ms, "level": request.level, "step": self.step(s),
                   "budget_ms": self.budget.budget_ms,
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
@@ -408,7 +423,10 @@ class Session:
         panes = max(1, len(s.panes))
         divisor, multiple = (self.viewer.budget.choose(s.pane_size, MIN_SIDE, panes)
                              if preview else (1, 1))
-        full = Request(s, preview, msg.id, divisor, multiple)
+        # a reduced preview means the full level at full size is over the budget: the
+        # coarser pyramid level, where there is one
+        level = self.viewer.preview_level(s) if divisor > 1 else 0
+        full = Request(s, preview, msg.id, divisor, multiple, level)
         w, h = s.pane_size
         budget = self.viewer.budget
         slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms

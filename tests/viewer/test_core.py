@@ -276,3 +276,68 @@ def test_a_loaded_transfer_function_renders_saves_and_snapshots_as_bcl_does(view
     saved = json.loads(s.handle(parse('{"type": "save_tf"}'))["json"])
     np.testing.assert_array_equal(bcl.TransferFunction.from_dict(saved).table,
                                   viewer.transfer(s.state).table)
+
+
+@pytest.fixture(scope="module")
+def pyramid_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("pyramid") / "ml.bcc.zarr"
+    bcl.save(bcl.datasets.marschner_lobb(16), path, levels=2)
+    return path
+
+
+def test_previews_over_the_budget_use_the_coarser_level_and_full_frames_the_file(
+        pyramid_file):
+    """While dragging, a reduced preview renders level 1 (what bcl.render gives on
+    bcl.load(path, level=1), at its own default step: half its spacing); the full frame
+    after it renders level 0 at level 0's."""
+    full, coarse = bcl.load(pyramid_file), bcl.load(pyramid_file, level=1)
+    viewer = Viewer(full, label="pyramid", coarse=coarse)
+    s = viewer.session()
+    send(s, type="set", filter="box-linear", iso=0.4, size=[64, 48])
+    viewer.render(s.take())
+    send(s, type="orbit", dx=10, dy=4)          # unmeasured: a reduced preview
+    request = s.take()
+    assert request.preview and request.divisor > 1 and request.level == 1
+    frame = viewer.render(request)
+    camera = s.state.orbit.camera()
+    assert frame.header["level"] == 1 and frame.header["step"] == 0.5 * min(coarse.spacing)
+    want = bcl.render(coarse, "box-linear", 0.4, camera, request.size)
+    assert (want[..., 3] > 0).mean() > 0.1
+    np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
+    send(s, type="render")
+    while (request := s.take()).preview:        # refinements, if any, then the full frame
+        assert request.level == 0
+    frame = viewer.render(request)
+    assert frame.header["level"] == 0 and frame.header["step"] == 0.5 * min(full.spacing)
+    want = bcl.render(full, "box-linear", 0.4, camera, (64, 48))
+    np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
+
+
+def test_a_preview_the_budget_takes_at_full_size_stays_on_level_0(pyramid_file):
+    viewer = Viewer(bcl.load(pyramid_file), label="pyramid",
+                    coarse=bcl.load(pyramid_file, level=1))
+    viewer.budget.record(1e-6, 10**6, 1)   # measured: full size fits the budget
+    s = viewer.session()
+    send(s, type="orbit", dx=10, dy=4)
+    request = s.take()
+    assert (request.divisor, request.level) == (1, 0)
+    # without a coarser level a reduced preview stays on level 0
+    plain = Viewer(bcl.load(pyramid_file), label="no pyramid").session()
+    send(plain, type="orbit", dx=10, dy=4)
+    request = plain.take()
+    assert request.divisor > 1 and request.level == 0
+
+
+def test_bcl_view_reads_the_next_level_of_a_pyramid_file(pyramid_file, tmp_path):
+    from bcl.cli import view
+    from bcl.cli.main import parser
+
+    def coarse(*argv):
+        args = parser().parse_args(["view", *argv])
+        return view.read_coarse(args, view.read_volume(args)[0])
+
+    got = coarse(str(pyramid_file))
+    np.testing.assert_allclose(got.spacing, 2 * np.asarray(bcl.load(pyramid_file).spacing))
+    assert coarse(str(pyramid_file), "--level", "1") is None
+    bcl.save(bcl.datasets.marschner_lobb(16), tmp_path / "one.bcc.zarr")
+    assert coarse(str(tmp_path / "one.bcc.zarr")) is None
