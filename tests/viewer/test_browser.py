@@ -2,6 +2,8 @@
 loads, the canvas shows bcl.render's pixels, a known drag gives a known azimuth, the iso
 field and the filter select change the frame, and Ctrl-C stops the server cleanly.
 BCL_VIEWER_SCREENSHOT=PATH also saves the page (docs/results/viewer.png was taken so)."""
+import contextlib
+import json
 import os
 import signal
 import subprocess
@@ -11,6 +13,7 @@ import numpy as np
 import pytest
 
 import bcl
+from bcl.rendering.views import VIEWS
 from support import browser as ui
 from support.cli import interruptible_bcl
 
@@ -20,16 +23,26 @@ playwright = ui.playwright_api()
 
 @pytest.fixture
 def server(device):
-    """`bcl view --port 0` in its own process; yields (process, URL); stops it with SIGINT
-    and checks it ended cleanly."""
+    """`bcl view --port 0` in its own process; yields (process, URL)."""
+    yield from serving(device)
+
+
+def serving(device, *args):
+    """`bcl view ARGS --port 0` in its own process; yields (process, URL); stops it with
+    SIGINT and checks it ended cleanly."""
     proc = subprocess.Popen(
-        interruptible_bcl("view", "--port", "0", "--device", device.name),
+        interruptible_bcl("view", *args, "--port", "0", "--device", device.name),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = proc.stdout.readline()
     if "http://" not in line:
         proc.kill()
         pytest.fail(f"no URL from bcl view: {line!r} {proc.stderr.read()!r}")
-    yield proc, line.split(" at ")[1].split()[0]
+    try:
+        yield proc, line.split(" at ")[1].split()[0]
+    except BaseException:   # the `with` body failed: stop the server, report that failure
+        proc.kill()
+        proc.wait()
+        raise
     if proc.poll() is None:   # the test's end stops the server as Ctrl-C does, cleanly
         proc.send_signal(signal.SIGINT)
         try:
@@ -187,3 +200,43 @@ def test_two_tabs_and_bursts_in_the_browser(server):
         assert grown < 2 * 4 * 2**20, f"the server grew by {grown / 2**20:.1f} MiB"
         assert one.evaluate("window.bclView.errors") == two.evaluate("window.bclView.errors") == []
         browser.close()
+
+
+def test_named_views_and_transfer_function_files_on_the_page(device, tmp_path):
+    """The view menu of an LPS file sets Camera.named's direction; "load TF…" sends a file
+    that the next frame uses, a bad one shows its one-line error; "save TF" downloads the
+    JSON TransferFunction.save writes."""
+    rng = np.random.default_rng(1)
+    vol = bcl.BCCVolume(*(rng.random((12, 12, 12), np.float32) for _ in "ab"))
+    vol.space = "LPS"
+    bcl.save(vol, tmp_path / "lps.bcc.zarr")
+    spec = {"colormap": "hot", "opacity": [[0, 0], [1, 0.5]], "value_range": [0, 1]}
+    (tmp_path / "tf.json").write_text(json.dumps(spec))
+    (tmp_path / "bad.json").write_text("{]")
+    with contextlib.contextmanager(serving)(device, str(tmp_path / "lps.bcc.zarr")) as (_, url):
+        with playwright.sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
+            page = browser.new_page(viewport={"width": 1000, "height": 600})
+            page.goto(url)
+            first = ui.wait_frame(page, "true")
+            options = page.eval_on_selector_all("#view-name option", "els => els.map(e => e.value)")
+            assert options == ["", *VIEWS]
+            page.select_option("#view-name", "left")
+            left = ui.wait_frame(page, f"h.id > {first['id']}")
+            w, h = left["state"]["size"]
+            want = bcl.Camera.named(bcl.load(tmp_path / "lps.bcc.zarr"), "left", aspect=w / h)
+            np.testing.assert_allclose(ui.camera_of(left["state"]).basis()[0], want.basis()[0],
+                                       atol=1e-9)
+            page.select_option("#mode", "dvr")
+            page.set_input_files("#tf-file", str(tmp_path / "tf.json"))
+            ui.wait_frame(page, "h.state.tf_loaded && h.state.mode === 'dvr'")
+            page.set_input_files("#tf-file", str(tmp_path / "bad.json"))
+            page.wait_for_function("window.bclView.errors.length > 0")
+            errors = page.evaluate("window.bclView.errors")
+            assert errors[0].startswith("transfer function is not JSON"), errors
+            with page.expect_download() as download:
+                page.click("#tf-save")
+            bcl.TransferFunction.from_dict(spec).save(tmp_path / "want.json")
+            got = open(download.value.path()).read()
+            assert got == (tmp_path / "want.json").read_text()
+            browser.close()

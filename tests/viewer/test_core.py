@@ -8,6 +8,7 @@ import pytest
 
 import bcl
 from bcl.rendering.presets import PRESETS
+from bcl.rendering.views import VIEWS
 from bcl.viewer import core
 from bcl.viewer.budget import UNMEASURED
 from bcl.viewer.core import Viewer
@@ -212,10 +213,10 @@ def test_a_view_message_sets_the_camera_of_camera_named(space):
     same target and distance."""
     vol = _oriented(space)
     viewer = Viewer(vol, label="oriented")
-    assert viewer.info()["views"] == list(bcl.rendering.views.VIEWS)
+    assert viewer.info()["views"] == list(VIEWS)
     session = viewer.session()
     send(session, type="set", size=[64, 48])
-    for name in bcl.rendering.views.VIEWS:
+    for name in VIEWS:
         send(session, type="view", name=name)
         got = session.state.orbit.camera()
         want = bcl.Camera.named(vol, name, fov=got.fov, aspect=64 / 48)

@@ -30,10 +30,10 @@ const BCL_VIEW_HTML = `
       <option>1024x1024</option></select></label>
     <label title="the same camera, a filter per pane">panes <select id="panes"></select></label>
     <div class="pane-filters" id="pane-filters"></div>
-    <label class="for-dvr for-mip">
+    <div class="for-dvr for-mip">
       <input id="tf-file" type="file" accept=".json,application/json" hidden>
       <button id="tf-load" type="button" title="a transfer function JSON file (TransferFunction.from_dict's form)">load TF…</button>
-      <button id="tf-save" type="button" title="the current transfer function as JSON">save TF</button></label>
+      <button id="tf-save" type="button" title="the current transfer function as JSON">save TF</button></div>
     <label id="view-row">view <select id="view-name"><option value="">—</option></select></label>
     <button id="reset" type="button">reset camera</button>
     <button id="snapshot" type="button" hidden
