@@ -56,3 +56,17 @@ def test_widget_front_end_is_the_page_script_and_loads_nothing_from_elsewhere(wi
     assert "function bclMount" in w._esm and "export default" in w._esm
     assert "http" not in w._esm.replace("https:", "") and "import " not in w._esm
     json.dumps(w._info)   # the synced trait is plain JSON
+
+
+def test_widget_loads_a_transfer_function_file_and_saves_it_back(widget):
+    w, sent = widget
+    lo, hi = w.viewer.value_range
+    spec = {"colormap": "gray", "opacity": [[lo, 0], [hi, 1]], "value_range": [lo, hi]}
+    drive(w, type="load_tf", text=json.dumps(spec), id=2)
+    header, _ = sent.get(timeout=60)
+    assert header["id"] == 2 and header["state"]["tf_loaded"] is True
+    drive(w, type="save_tf", id=3)
+    content, buffers = sent.get(timeout=10)
+    assert (content["type"], content["id"], buffers) == ("tf", 3, None)
+    np.testing.assert_array_equal(bcl.TransferFunction.from_dict(json.loads(content["json"])).table,
+                                  bcl.TransferFunction.from_dict(spec).table)
