@@ -22,10 +22,12 @@ from ..device import Device, resolve
 from ..filters.registry import FILTERS, get_filter
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import CCVolume, Volume
+from ..rendering.camera import Camera
 from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
 from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
+from ..rendering.views import SIDES, VIEWS, view_direction
 from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
 from .messages import MIN_SIDE, BadMessage, Message
@@ -63,6 +65,7 @@ class ViewState:
     tf: str = DEFAULT_ANY                         # a preset's name (dvr; mip without window)
     window: tuple[float, float] | None = None     # mip's (level, width); None: through tf
     panes: tuple[str, ...] = ()                   # 2 or 4 filter specs side by side; (): one
+    tf_loaded: str | None = None                  # a loaded TF's from_dict JSON; replaces tf
 
     @property
     def pane_size(self) -> tuple[int, int]:
@@ -83,7 +86,8 @@ class ViewState:
         return {"filter": self.filter, "params": dict(self.params), "iso": self.iso,
                 "step": self.step, "size": list(self.size), "mode": self.mode, "tf": self.tf,
                 "window": None if self.window is None else list(self.window),
-                "panes": list(self.panes), "camera": self.orbit.to_json()}
+                "panes": list(self.panes), "camera": self.orbit.to_json(),
+                "tf_loaded": self.tf_loaded is not None}
 
 
 @dataclass(frozen=True)
@@ -95,6 +99,7 @@ class Request:
     id: int | None
     divisor: int = 1         # of each side (previews: chosen by the frame budget)
     step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
+    level: int = 0           # the pyramid level rendered (1: a preview, `Viewer.levels`)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -162,16 +167,22 @@ class Viewer:
 
     def __init__(self, volume: Volume, *, device: Device | None = None,
                  storage: str | None = None, label: str = "volume",
-                 fps: float = DEFAULT_FPS) -> None:
+                 fps: float = DEFAULT_FPS, coarse: Volume | None = None) -> None:
+        """`coarse`: the file's next pyramid level, for previews the budget finds the full
+        level too slow for (`bcl.load(path, level=1)`)."""
         self.budget = FrameBudget(fps)   # first: a bad budget is refused before any work
         self.volume, self.label, self.storage = volume, label, storage
+        self.levels = [volume] if coarse is None else [volume, coarse]
+        # the filters the coarse level takes (not 'analytic': it holds a filtered signal)
+        self.coarse_filters = set() if coarse is None else {
+            n for n in _filter_names(coarse) if n != ANALYTIC}
         self.device = resolve(device)
         self.filters = _filter_names(volume)
         if not self.filters:
             raise ValueError(f"no registered filter can render {volume!r}")
         self.value_range = tuple(float(v) for v in volume.value_range)
         self.presets = offered(volume.modality)   # the presets that fit (HU ones on a CT)
-        self._renderers: OrderedDict[tuple[str, str], Renderer] = OrderedDict()
+        self._renderers: OrderedDict[tuple[str, str, int], Renderer] = OrderedDict()
         self._tfs: dict[str, TransferFunction] = {}
         self.analytic = isinstance(volume.signal, MarschnerLobb)
         self.lock = threading.Lock()   # one render at a time: they share the device queue
@@ -191,9 +202,44 @@ class Viewer:
                          Orbit.framing(self.volume.bounds), tf=default_name(self.volume.modality),
                          window=stats.window)
 
+    @property
+    def views_unavailable(self) -> str | None:
+        """Why the named views (anterior, left, ...) are not offered, or None: they are."""
+        if self.volume.space in SIDES:
+            return None
+        recorded = ("no orientation" if self.volume.space is None
+                    else f"scanner space {self.volume.space!r}")
+        return (f"{self.label} records {recorded}, so its anatomical sides are unknown (an LPS "
+                f"or RAS space comes from NRRD, NIfTI or DICOM input)")
+
+    def view_orbit(self, name: str, state: ViewState) -> Orbit:
+        """The orbit of named view `name` (`bcl.Camera.named`, framed for `state`'s size);
+        BadMessage where the volume records no LPS/RAS space or the name is unknown."""
+        why = self.views_unavailable
+        if why is not None:
+            raise BadMessage(f"view {name!r}: {why}")
+        if name not in VIEWS:
+            raise BadMessage(f"unknown view {name!r}; offered: {', '.join(VIEWS)}")
+        w, h = state.pane_size
+        camera = Camera.named(self.volume, name, fov=state.orbit.fov, aspect=w / h)
+        _, up = view_direction(name, self.volume.space)
+        return Orbit.facing(camera, up, state.orbit.home)
+
     def tf_spec(self, preset: str) -> dict[str, Any]:
         """Preset `preset` in this volume's data units (TransferFunction.from_dict's form)."""
         return PRESETS[preset].spec(self.volume.statistics)
+
+    def tf_json(self, state: ViewState) -> dict[str, Any]:
+        """`state`'s transfer function (loaded, else its preset) in from_dict's form."""
+        return self.tf_spec(state.tf) if state.tf_loaded is None else json.loads(state.tf_loaded)
+
+    def transfer(self, state: ViewState) -> TransferFunction:
+        """`state`'s transfer function; presets kept, loaded ones made on each use (cheap)."""
+        if state.tf_loaded is not None:
+            return TransferFunction.from_dict(json.loads(state.tf_loaded))
+        if state.tf not in self._tfs:
+            self._tfs[state.tf] = TransferFunction.from_dict(self.tf_spec(state.tf))
+        return self._tfs[state.tf]
 
     def settings(self, state: ViewState) -> dict[str, Any]:
         """The Renderer.frame keywords of `state`'s mode: iso, tf or window."""
@@ -201,25 +247,24 @@ class Viewer:
             return {"iso": state.iso}
         if state.mode == "mip" and state.window is not None:
             return {"window": state.window}
-        if state.tf not in self._tfs:
-            self._tfs[state.tf] = TransferFunction.from_dict(self.tf_spec(state.tf))
-        return {"tf": self._tfs[state.tf]}
+        return {"tf": self.transfer(state)}
 
     def frame(self, state: ViewState, size: tuple[int, int], spec: str | None = None):
         """The float RGBA image of `state` (its filter, or `spec`) at `size`; callers hold
         `lock`. What bcl.render gives for the same camera and settings."""
         return run_steps(self.frame_steps(state, size, spec))
 
-    def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None
-                    ) -> Generator[None, None, np.ndarray]:
-        """`frame` one tile per step (Renderer.frame_steps)."""
-        renderer = self.renderer(state.spec if spec is None else spec, state.mode)
+    def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None,
+                    level: int = 0) -> Generator[None, None, np.ndarray]:
+        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`."""
+        renderer = self.renderer(state.spec if spec is None else spec, state.mode, level)
         return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
                                     **self.settings(state))
 
-    def step(self, state: ViewState) -> float:
-        """`state`'s marching step in world units (Renderer.frame's default where None)."""
-        return 0.5 * min(self.volume.spacing) if state.step is None else state.step
+    def step(self, state: ViewState, level: int = 0) -> float:
+        """`state`'s marching step in world units (Renderer.frame's default where None: half
+        the smallest spacing of pyramid `level`)."""
+        return 0.5 * min(self.levels[level].spacing) if state.step is None else state.step
 
     def samples(self, state: ViewState) -> float:
         """The most samples a full frame of `state` can take: every pane's rays (and the
@@ -244,16 +289,23 @@ class Viewer:
                 "default_step": 0.5 * min(self.volume.spacing),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
+                "views": [] if self.views_unavailable else list(VIEWS),
+                "views_unavailable": self.views_unavailable,
                 "pane_counts": list(PANE_COUNTS), "state": self.default_state().to_json(),
                 "builds": self.builds.to_json()}
 
-    def renderer(self, spec: str, mode: str = "iso") -> Renderer:
-        """The renderer for filter `spec` in `mode`, built on first use, least recently used
-        dropped."""
-        key = (spec, mode)
+    def preview_level(self, state: ViewState) -> int:
+        """The pyramid level a reduced preview of `state` renders: 1 where the file has it
+        and it takes the filter (a single view: panes compare filters at level 0), else 0."""
+        return int(not state.panes and state.filter in self.coarse_filters)
+
+    def renderer(self, spec: str, mode: str = "iso", level: int = 0) -> Renderer:
+        """The renderer for filter `spec` in `mode` at pyramid `level`, built on first use,
+        least recently used dropped."""
+        key = (spec, mode, level)
         r = self._renderers.pop(key, None)
         if r is None:
-            r = make_renderer(self, spec, mode)
+            r = make_renderer(self, spec, mode, level)
         self._renderers[key] = r
         while len(self._renderers) > RENDERER_CACHE:
             self._renderers.popitem(last=False)
@@ -269,15 +321,16 @@ class Viewer:
         them, so that other clients' tiles can run there). A frame in tiles counts its
         render_ms from its first tile to its last, other clients' tiles between included."""
         s = request.state
-        if request.step_multiple != 1:
-            s = replace(s, step=self.step(s) * request.step_multiple)
+        if request.step_multiple != 1 or request.level:
+            s = replace(s, step=self.step(s, request.level) * request.step_multiple)
         t0 = time.perf_counter()
-        self.renderer(s.spec, s.mode)
+        self.renderer(s.spec, s.mode, request.level)
         t1 = time.perf_counter()
         if s.panes:
             rgba, panes, times = yield from self._panes(s, request.size)
         else:
-            rgba, panes, times = (yield from self.frame_steps(s, request.size)), [], {}
+            rgba = yield from self.frame_steps(s, request.size, level=request.level)
+            panes, times = [], {}
         t2 = time.perf_counter()
         pixels = rgba8(rgba)
         h, w = rgba.shape[:2]
@@ -285,11 +338,12 @@ class Viewer:
         reference_ms = times.get("reference_ms", 0.0)
         render_ms = 1e3 * (t2 - t1) - pane_build_ms - reference_ms
         if request.preview:
-            self.budget.record(render_ms, w * h, request.step_multiple)
+            # the step relative to the state's: the budget's costs are per ray at that step
+            self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "encoding": "rgba8",
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
-                  "render_ms": render_ms, "level": 0, "step": self.step(s),
+                  "render_ms": render_ms, "level": request.level, "step": self.step(s),
                   "budget_ms": self.budget.budget_ms,
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
@@ -342,11 +396,15 @@ class Session:
     def __post_init__(self) -> None:
         self.state = self.viewer.default_state()
 
-    def handle(self, msg: Message) -> None:
+    def handle(self, msg: Message) -> dict[str, Any] | None:
         """Apply a checked message to the state and replace the pending request with one for
         the new state: a preview while the camera is being moved, else a full frame.
-        BadMessage (state unchanged) if it asks for what this volume cannot do."""
+        BadMessage (state unchanged) if it asks for what this volume cannot do. A message
+        answered without a frame (save_tf) returns its answer and leaves the request be."""
         s, f, preview = self.state, msg.fields, False
+        if msg.type == "save_tf":   # the current TF as TransferFunction.save writes it
+            return {"type": "tf", "id": msg.id, "name": "bcl-view-tf.json",
+                    "json": json.dumps(self.viewer.transfer(s).to_dict())}
         if msg.type == "set":
             s = self._set(s, f)
         elif msg.type == "orbit":
@@ -357,6 +415,10 @@ class Session:
             s, preview = replace(s, orbit=s.orbit.zoom(f["delta"])), True
         elif msg.type == "camera":
             s = replace(s, orbit=replace(s.orbit, **f))
+        elif msg.type == "load_tf":
+            s = replace(s, tf_loaded=f["text"])
+        elif msg.type == "view":
+            s = replace(s, orbit=self.viewer.view_orbit(f["name"], s))
         elif msg.type == "reset":
             s = replace(s, orbit=self.viewer.default_state().orbit)
         elif msg.type != "render":
@@ -365,7 +427,10 @@ class Session:
         panes = max(1, len(s.panes))
         divisor, multiple = (self.viewer.budget.choose(s.pane_size, MIN_SIDE, panes)
                              if preview else (1, 1))
-        full = Request(s, preview, msg.id, divisor, multiple)
+        # a reduced preview means the full level at full size is over the budget: the
+        # coarser pyramid level, where there is one
+        level = self.viewer.preview_level(s) if divisor > 1 else 0
+        full = Request(s, preview, msg.id, divisor, multiple, level)
         w, h = s.pane_size
         budget = self.viewer.budget
         slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
@@ -373,6 +438,7 @@ class Session:
                  if self.moving and not preview and slow else [full])
         self.pending, self.refinements = chain[0], chain[1:]
         self.moving = preview
+        return None
 
     def _set(self, s: ViewState, f: dict[str, Any]) -> ViewState:
         viewer = self.viewer
@@ -420,7 +486,7 @@ class Session:
             if f["tf"] not in viewer.presets:
                 raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "
                                  f"{', '.join(viewer.presets)}")
-            s = replace(s, tf=f["tf"])
+            s = replace(s, tf=f["tf"], tf_loaded=None)
         if "window" in f:
             s = replace(s, window=f["window"])
         if "panes" in f:

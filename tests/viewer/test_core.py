@@ -8,6 +8,7 @@ import pytest
 
 import bcl
 from bcl.rendering.presets import PRESETS
+from bcl.rendering.views import VIEWS
 from bcl.viewer import core
 from bcl.viewer.budget import UNMEASURED
 from bcl.viewer.core import Viewer
@@ -188,3 +189,156 @@ def test_panes_tile_the_filters_and_measure_psnr_against_the_analytic_frame(view
         img, ref = (f[..., :3] for f in (frames[p["filter"]], frames["analytic"]))
         mse = np.mean((img.astype(np.float64) - ref) ** 2)
         assert p["psnr_db"] == pytest.approx(10 * np.log10(1 / mse), rel=1e-6)
+
+
+def _oriented(space):
+    """A small volume recorded in scanner space `space` (None: no orientation)."""
+    rng = np.random.default_rng(3)
+    vol = bcl.BCCVolume(rng.random((6, 7, 8), np.float32), rng.random((6, 7, 8), np.float32),
+                        spacing=(1.0, 0.8, 1.2), origin=(-3, 2, 1))
+    vol.space = space
+    return vol
+
+
+def _angle(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    cos = np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b))
+    return np.degrees(np.arccos(np.clip(cos, -1, 1)))
+
+
+@pytest.mark.parametrize("space", ["LPS", "RAS"])
+def test_a_view_message_sets_the_camera_of_camera_named(space):
+    """Each named view's orbit camera looks the way bcl.Camera.named does (direction and the
+    image's up; superior and inferior one degree off the pole, where the orbit stops), at the
+    same target and distance."""
+    vol = _oriented(space)
+    viewer = Viewer(vol, label="oriented")
+    assert viewer.info()["views"] == list(VIEWS)
+    session = viewer.session()
+    send(session, type="set", size=[64, 48])
+    for name in VIEWS:
+        send(session, type="view", name=name)
+        got = session.state.orbit.camera()
+        want = bcl.Camera.named(vol, name, fov=got.fov, aspect=64 / 48)
+        tolerance = 1.0 + 1e-6 if name in ("superior", "inferior") else 1e-6
+        (gf, _, gu), (wf, _, wu) = got.basis(), want.basis()
+        assert _angle(gf, wf) <= tolerance, name
+        assert _angle(gu, wu) <= tolerance, name
+        np.testing.assert_allclose(got.target, want.target, atol=1e-9)
+        np.testing.assert_allclose(np.linalg.norm(np.subtract(got.eye, got.target)),
+                                   np.linalg.norm(np.subtract(want.eye, want.target)))
+        assert session.take().preview is False
+
+
+@pytest.mark.parametrize("space", [None, "unknown"])
+def test_views_are_refused_without_an_lps_or_ras_space(space):
+    viewer = Viewer(_oriented(space), label="plain")
+    info = viewer.info()
+    assert info["views"] == [] and "anatomical sides are unknown" in info["views_unavailable"]
+    session = viewer.session()
+    before = session.state
+    with pytest.raises(BadMessage, match="anatomical sides are unknown"):
+        send(session, type="view", name="anterior")
+    assert session.state == before
+
+
+def _tf_spec(viewer):
+    """A transfer function file over the volume's data range, in from_dict's colormap form."""
+    lo, hi = viewer.value_range
+    return {"colormap": "viridis", "value_range": [lo, hi],
+            "opacity": [[lo, 0.0], [lo + 0.4 * (hi - lo), 0.0], [hi, 0.8]]}
+
+
+def test_a_loaded_transfer_function_renders_saves_and_snapshots_as_bcl_does(viewer, tmp_path):
+    from bcl.viewer.snapshot import read_camera, write_snapshot
+
+    spec = _tf_spec(viewer)
+    tf = bcl.TransferFunction.from_dict(spec)
+    s = viewer.session()
+    send(s, type="set", size=[40, 32], mode="dvr")
+    send(s, type="load_tf", text=json.dumps(spec, indent=1))
+    frame = viewer.render(s.take())
+    want = bcl.render(viewer.volume, "box-linear", camera=bcl.Camera.framing(
+        viewer.volume.bounds), size=(40, 32), mode="dvr", tf=tf)
+    assert want[..., 3].max() > 0.2 and frame.header["state"]["tf_loaded"] is True
+    np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
+    # save: the text TransferFunction.save writes, and no frame asked for
+    answer = s.handle(parse(json.dumps({"type": "save_tf", "id": 9})))
+    tf.save(tmp_path / "tf.json")
+    assert answer["type"] == "tf" and answer["id"] == 9 and s.take() is None
+    assert answer["json"] == (tmp_path / "tf.json").read_text()
+    # a snapshot's camera file holds it, so bcl render --camera reproduces the frame
+    _, meta = write_snapshot(viewer, s.state, tmp_path / "view.png")
+    replay = read_camera(meta)
+    np.testing.assert_array_equal(replay["settings"]["tf"].table, tf.table)
+    # a preset replaces it
+    send(s, type="set", tf="gray ramp")
+    assert s.state.tf_loaded is None
+    saved = json.loads(s.handle(parse('{"type": "save_tf"}'))["json"])
+    np.testing.assert_array_equal(bcl.TransferFunction.from_dict(saved).table,
+                                  viewer.transfer(s.state).table)
+
+
+@pytest.fixture(scope="module")
+def pyramid_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("pyramid") / "ml.bcc.zarr"
+    bcl.save(bcl.datasets.marschner_lobb(16), path, levels=2)
+    return path
+
+
+def test_previews_over_the_budget_use_the_coarser_level_and_full_frames_the_file(
+        pyramid_file):
+    """While dragging, a reduced preview renders level 1 (what bcl.render gives on
+    bcl.load(path, level=1), at its own default step: half its spacing); the full frame
+    after it renders level 0 at level 0's."""
+    full, coarse = bcl.load(pyramid_file), bcl.load(pyramid_file, level=1)
+    viewer = Viewer(full, label="pyramid", coarse=coarse)
+    s = viewer.session()
+    send(s, type="set", filter="box-linear", iso=0.4, size=[64, 48])
+    viewer.render(s.take())
+    send(s, type="orbit", dx=10, dy=4)          # unmeasured: a reduced preview
+    request = s.take()
+    assert request.preview and request.divisor > 1 and request.level == 1
+    frame = viewer.render(request)
+    camera = s.state.orbit.camera()
+    assert frame.header["level"] == 1 and frame.header["step"] == 0.5 * min(coarse.spacing)
+    want = bcl.render(coarse, "box-linear", 0.4, camera, request.size)
+    assert (want[..., 3] > 0).mean() > 0.1
+    np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
+    send(s, type="render")
+    while (request := s.take()).preview:        # refinements, if any, then the full frame
+        assert request.level == 0
+    frame = viewer.render(request)
+    assert frame.header["level"] == 0 and frame.header["step"] == 0.5 * min(full.spacing)
+    want = bcl.render(full, "box-linear", 0.4, camera, (64, 48))
+    np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
+
+
+def test_a_preview_the_budget_takes_at_full_size_stays_on_level_0(pyramid_file):
+    viewer = Viewer(bcl.load(pyramid_file), label="pyramid",
+                    coarse=bcl.load(pyramid_file, level=1))
+    viewer.budget.record(1e-6, 10**6, 1)   # measured: full size fits the budget
+    s = viewer.session()
+    send(s, type="orbit", dx=10, dy=4)
+    request = s.take()
+    assert (request.divisor, request.level) == (1, 0)
+    # without a coarser level a reduced preview stays on level 0
+    plain = Viewer(bcl.load(pyramid_file), label="no pyramid").session()
+    send(plain, type="orbit", dx=10, dy=4)
+    request = plain.take()
+    assert request.divisor > 1 and request.level == 0
+
+
+def test_bcl_view_reads_the_next_level_of_a_pyramid_file(pyramid_file, tmp_path):
+    from bcl.cli import view
+    from bcl.cli.main import parser
+
+    def coarse(*argv):
+        args = parser().parse_args(["view", *argv])
+        return view.read_coarse(args, view.read_volume(args)[0])
+
+    got = coarse(str(pyramid_file))
+    np.testing.assert_allclose(got.spacing, 2 * np.asarray(bcl.load(pyramid_file).spacing))
+    assert coarse(str(pyramid_file), "--level", "1") is None
+    bcl.save(bcl.datasets.marschner_lobb(16), tmp_path / "one.bcc.zarr")
+    assert coarse(str(tmp_path / "one.bcc.zarr")) is None
