@@ -36,7 +36,7 @@ _EXPORTS = {
     "count_fetches": ("filters.sampling", "count_fetches"),
     "prefilter": ("filters.prefilter", "prefilter"),
     "load": ("files.bccfile", "load"),
-    "save": ("files.bccfile", "save"),
+    "save": ("conversion.pyramid", "save"),
     "write_image": ("files.images", "write_image"),
     "resample_cc_to_bcc": ("conversion.fourier", "resample_cc_to_bcc"),
     "upsample_cc_to_bcc": ("conversion.fourier", "upsample_cc_to_bcc"),
@@ -63,9 +63,10 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .conversion.fourier import resample_cc_to_bcc, upsample_cc_to_bcc  # noqa: F401
+    from .conversion.pyramid import save  # noqa: F401
     from .device import Device, default_device, list_devices, select_device  # noqa: F401
     from .errors import DeviceError  # noqa: F401
-    from .files.bccfile import load, save  # noqa: F401
+    from .files.bccfile import load  # noqa: F401
     from .files.images import write_image  # noqa: F401
     from .filters.prefilter import prefilter  # noqa: F401
     from .filters.registry import FILTERS, Filter  # noqa: F401

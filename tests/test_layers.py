@@ -26,23 +26,20 @@ def _module_name(path: Path) -> str:
 def layer_table() -> list[tuple[str, list[str]]]:
     """The table's rows, top first: (layer, the modules its Python column names).
 
-    A cell lists a folder (`lattice/`) then its modules (`volume.py`), or modules of `bcl/`
-    itself (`device.py`); names in parentheses are descriptions and carry no backticks that
-    end in `.py` or `/` outside the first folder.
+    A cell opens with its folder (`lattice/`:) and lists that folder's modules (`volume.py`),
+    or lists modules of `bcl/` itself (`device.py`); any backticked name ending in `.py` is a
+    module, so descriptions in parentheses name none.
     """
     rows = []
     for line in ARCHITECTURE.read_text().splitlines():
         cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
         if len(cells) < 2 or cells[0] in ("layer", "") or set(cells[0]) <= set("-:"):
             continue
-        names = re.findall(r"`([^`]+)`", cells[1])
-        folder = next((n for n in names if n.endswith("/")), "")
-        modules = []
-        for name in names:
-            if name == folder:
-                modules.append("bcl." + folder.strip("/"))
-            elif name.endswith(".py"):
-                modules.append("bcl." + (folder + name)[:-3].replace("/", "."))
+        opening = re.match(r"`([\w/]+/)`:", cells[1])
+        folder = opening.group(1) if opening else ""
+        modules = ["bcl." + folder.strip("/").replace("/", ".")] if folder else []
+        modules += ["bcl." + (folder + name)[:-3].replace("/", ".")
+                    for name in re.findall(r"`([\w/]+\.py)`", cells[1])]
         rows.append((cells[0], modules))
     return rows
 

@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
 def describe_file(path: str, check: bool) -> int:
     """Print the file's metadata, checked as bcl.load checks it; with `check`, every level's
     every chunk and checksum too (bccfile.read_slabs)."""
-    from ..files.bccfile import level_key, level_spacing, open_file, read_slabs
+    from ..files.bccfile import level_key, open_file, read_slabs
+    from ..lattice.levels import level_spacing
 
     f = open_file(path)
     a = f.attrs

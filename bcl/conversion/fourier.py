@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
+from ..lattice.mirror import mirror
 from ..lattice.volume import BCCVolume, CCVolume, owned
 from .interpolation import axis_interpolations, local_axis
 
@@ -46,15 +47,6 @@ def _phase(n: int, shift: float) -> np.ndarray:
     if n % 2 == 0:
         phase[-1] = np.cos(np.pi * shift)
     return phase.astype(np.complex64)
-
-
-def mirror(x: np.ndarray, axes: Sequence[int]) -> np.ndarray:
-    """x extended half-sample symmetrically along `axes` (x0 .. x[n-1], x[n-1] .. x0: period
-    2n), so a DFT of the result sees no jump between the two ends of a line. Shared by the
-    half-shift here and the prefilters (bcl/filters/prefilter.py)."""
-    for axis in axes:
-        x = np.concatenate([x, np.flip(x, axis)], axis=axis)
-    return x
 
 
 def shift_lines(

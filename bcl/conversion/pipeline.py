@@ -19,28 +19,16 @@ from ..files.bccfile import (
     checksum,
     create_file,
     describe,
-    save,
 )
 from ..files.readers import Scan, read_scan
 from ..lattice.statistics import compute
 from ..lattice.volume import BCCVolume, CCVolume, owned
+from ..memory import available_memory
 from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
 from .interpolation import axis_interpolations, check_interpolation, describe_choice
-from .pyramid import check_levels
+from .pyramid import check_levels, save
 
 METHODS = ("upsample", "resample")
-
-
-def available_memory() -> int:
-    """Bytes of memory available now (Linux), or 4 GiB where it cannot be told."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return 4 << 30
 
 
 def in_memory_peak(shape: Sequence[int], levels: int = 1) -> int:

@@ -18,11 +18,15 @@ the jump between its two ends (exact away from the faces only).
 """
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import scipy.fft
 
-from ..files.bccfile import level_shape, level_spacing, max_levels
-from ..lattice.volume import BCCVolume, owned
+from ..files.bccfile import check_output, check_volume, save_levels
+from ..lattice.levels import check_levels, level_shape, level_spacing, max_levels  # noqa: F401
+from ..lattice.volume import BCCVolume, Volume, owned
 from .fourier import check_boundary, shift_lines
 
 
@@ -79,16 +83,6 @@ def halve(volume: BCCVolume, boundary: str = "mirror") -> BCCVolume:
     return coarse
 
 
-def check_levels(levels: object, shape: tuple[int, ...] | None = None) -> int:
-    """`levels` if it is a whole number >= 1 (and, given `shape`, one it allows)."""
-    if isinstance(levels, bool) or not isinstance(levels, int) or levels < 1:
-        raise ValueError(f"levels must be a whole number >= 1 (1: no pyramid), got {levels!r}")
-    if shape is not None and levels > max_levels(shape):
-        raise ValueError(f"a {' x '.join(map(str, shape[::-1]))} volume allows at most "
-                         f"{max_levels(shape)} levels (each halves every axis); ask for fewer")
-    return levels
-
-
 def pyramid(volume: BCCVolume, levels: int, boundary: str = "mirror") -> list[BCCVolume]:
     """[volume, halve(volume), halve(halve(volume)), ...]: `levels` volumes in all."""
     check_levels(levels, volume.shape)
@@ -96,3 +90,19 @@ def pyramid(volume: BCCVolume, levels: int, boundary: str = "mirror") -> list[BC
     while len(out) < levels:
         out.append(halve(out[-1], boundary))
     return out
+
+
+def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
+         force: bool = False, unit: str | None = None, levels: int = 1,
+         boundary: str = "mirror") -> Path:
+    """`bcl.save`: write `volume` to a BCC file (bcl.files.bccfile.save_levels); `levels` > 1
+    adds a BCC-aware pyramid of that many levels in all, made in memory with `boundary`
+    (`bcl.load(path, level=k)` reads level k). The output is checked before the pyramid is
+    made, so a bad path costs no work."""
+    check_volume(volume)
+    check_levels(levels, volume.shape)
+    if levels > 1 and not isinstance(volume, BCCVolume):
+        raise ValueError("a pyramid (levels > 1) is made of BCC volumes; this is a CC one")
+    check_output(path, force)
+    volumes = pyramid(volume, levels, boundary) if levels > 1 else [volume]
+    return save_levels(volumes, path, source, force, unit, boundary)

@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from .. import memory
+from ..lattice.levels import level_shape, level_spacing, max_levels
 from ..lattice.signals import MarschnerLobb
 from ..lattice.statistics import Statistics
 from ..lattice.volume import MODALITIES, BCCVolume, CCVolume, Volume, owned
@@ -74,25 +76,6 @@ def level_key(name: str, level: int) -> str:
     """The checksum key of sub-lattice `name` at `level`: "a", "b" for the full resolution
     (as in files without a pyramid), "a/1", "b/1", ... for the coarser levels."""
     return name if level == 0 else f"{name}/{level}"
-
-
-def level_shape(shape: Sequence[int], level: int) -> tuple[int, ...]:
-    """The shape of pyramid level `level`: every axis halved, rounded down, `level` times."""
-    out = tuple(int(n) for n in shape)
-    for _ in range(level):
-        out = tuple(n // 2 for n in out)
-    return out
-
-
-def max_levels(shape: Sequence[int]) -> int:
-    """How many levels (the full resolution included) a volume of `shape` allows: halving
-    (rounding down) goes on while every axis keeps at least 1 sample."""
-    return int(min(shape)).bit_length()
-
-
-def level_spacing(spacing: Sequence[float], level: int) -> tuple[float, ...]:
-    """The spacing of pyramid level `level`: each level doubles it."""
-    return tuple(float(h) * 2 ** level for h in spacing)
 
 
 def sublattice_origin(name: str, spacing: Sequence[float], origin: Sequence[float]
@@ -264,25 +247,27 @@ def create_file(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHU
     return group, levels
 
 
-def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
-         force: bool = False, unit: str | None = None, levels: int = 1,
-         boundary: str = "mirror") -> Path:
-    """Write `volume` to a BCC file (a zarr group folder, conventionally *.bcc.zarr), version
-    2; `unit` names the length unit of its spacing (module docstring, `describe`); `levels`
-    > 1 adds a BCC-aware pyramid of that many levels in all, made in memory with `boundary`
-    (bcl.conversion.pyramid; `bcl.load(path, level=k)` reads level k)."""
+def check_volume(volume: object) -> Volume:
+    """`volume` if it is one a BCC file stores (a BCCVolume or a CCVolume)."""
     if not isinstance(volume, (BCCVolume, CCVolume)):
         raise TypeError(
             f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}"
         )
-    from ..conversion.pyramid import check_levels, pyramid
+    return volume
 
-    check_levels(levels, volume.shape)
-    if levels > 1 and not isinstance(volume, BCCVolume):
-        raise ValueError("a pyramid (levels > 1) is made of BCC volumes; this is a CC one")
+
+def save_levels(volumes: Sequence[Volume], path: str | os.PathLike, source: dict | None = None,
+                force: bool = False, unit: str | None = None,
+                boundary: str = "mirror") -> Path:
+    """Write a BCC file (a zarr group folder, conventionally *.bcc.zarr), version 2: the
+    full-resolution `volumes[0]`, then the coarser levels of its pyramid, already made with
+    `boundary` (by bcl.conversion.pyramid, which `bcl.save` calls; `bcl.load(path, level=k)`
+    reads level k); `unit` names the length unit of its spacing (module docstring,
+    `describe`)."""
+    volume, levels = volumes[0], len(volumes)
+    check_volume(volume)
     out = check_output(path, force)
     names = ("a", "b") if isinstance(volume, BCCVolume) else ("a",)
-    volumes = pyramid(volume, levels, boundary) if levels > 1 else [volume]
     attrs = describe(volume.lattice, volume.shape, volume.spacing, volume.origin, source,
                      volume.signal, volume.coefficients_for, unit, volume.space,
                      volume.direction, volume.statistics, volume.modality)
@@ -565,13 +550,11 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
     """(z, slab) of sub-lattice `name` (at pyramid `level`), one slab of chunks at a time,
     after checking that every chunk file exists; a chunk that does not decode, and at the
     end a checksum that differs from the recorded one, are errors naming the array."""
-    from ..conversion.pipeline import available_memory
-
     arr = f.levels[check_level(f, level)][name]
     _check_chunks(f.path, arr)
     step = arr.chunks[0]
     slab_bytes = 4 * step * math.prod(arr.shape[1:])
-    if slab_bytes > available_memory() // 2:
+    if slab_bytes > memory.available_memory() // 2:
         raise _damaged(f.path, f"array {arr.path!r} is chunked {list(arr.chunks)}: one slab of "
                                f"its chunks needs {slab_bytes / 2**30:.1f} GiB of memory (bcl "
                                f"writes chunks of at most {CHUNK}^3)")
@@ -649,14 +632,12 @@ def load(path: str | os.PathLike, level: int = 0) -> Volume:
 
 def _read_volume(path: str | os.PathLike, level: int) -> tuple[Volume, object]:
     """`load` once: (the volume, the generation of the file it read)."""
-    from ..conversion.pipeline import available_memory
-
     f = open_file(path)
     check_level(f, level)
     attrs, lattice = f.attrs, f.lattice
     shape = level_shape(f.shape, level)
     need = len(f.arrays) * 4 * math.prod(shape)  # the samples, read into the volume's own arrays
-    have = available_memory()
+    have = memory.available_memory()
     if need > have:
         raise ValueError(f"{path}: loading its {' x '.join(map(str, shape[::-1]))} "
                          f"{lattice.upper()} volume needs about {need / 2**30:.1f} GiB of memory, "

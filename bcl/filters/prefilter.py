@@ -23,8 +23,8 @@ import numpy as np
 import scipy.fft
 import scipy.sparse.linalg as spla
 
-from ..conversion.fourier import mirror
 from ..device import Device
+from ..lattice.mirror import mirror
 from ..lattice.volume import BCCVolume, CCVolume, Volume
 from .registry import Filter, get_filter
 from .stencil import Stencil, stencil

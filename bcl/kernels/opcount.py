@@ -15,8 +15,15 @@ from __future__ import annotations
 import re
 from collections import Counter
 from functools import cache
+from typing import Protocol
 
-from ..filters.registry import Filter
+
+class CountedPart(Protocol):
+    """What the count reads of a filter: its function, its source and shared helpers."""
+
+    function: str
+    source: str
+    includes: tuple[str, ...]
 
 ARITHMETIC = {"+", "-", "*", "/", "%", "+=", "-=", "*=", "/="}
 COMPARISON = {"<", ">", "<=", ">=", "==", "!=", "&&", "||", "!", "?"}
@@ -117,10 +124,10 @@ def count_tokens(tokens: list[str], helpers: dict[str, list[str]], _stack: tuple
 
 
 @cache
-def operation_counts(f: Filter) -> dict[str, int]:
+def operation_counts(f: CountedPart) -> dict[str, int]:
     """{'arithmetic', 'comparison', 'builtin', 'conversion', 'total', 'lookups'} for filter f:
     its source's operations per evaluation (see the module docstring for the rules)."""
-    from .programs import read_source
+    from .programs import read_source  # lazily: it loads pyopencl
 
     helpers = {}
     for name in ("common.h", *f.includes):

@@ -21,7 +21,7 @@ from typing import Protocol
 import pyopencl as cl
 
 from ..device import Device
-from ..files.paths import shipped
+from ..paths import shipped
 from .storage import storage_defines
 
 

@@ -14,13 +14,13 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import pyopencl as cl
 
 from ..device import Device
 from ..errors import DeviceError
-from ..filters.registry import Filter
 from ..lattice.volume import Volume
 from .precision import check_precision, encode
 
@@ -56,9 +56,24 @@ def resolve_storage(storage: str | None, device: Device) -> str:
     return storage
 
 
-def layout(f: Filter, storage: str) -> str:
-    """The layout `f` reads in `storage`: its image layout, or 'planes' in a buffer."""
-    return f.image_layout if storage == "image" else "planes"
+class StoredPart(Protocol):
+    """What the storage reads of a part that samples a volume (a `Filter`): the kernels
+    store layouts, so they need no filter."""
+
+    name: str
+    image_layout: str   # how the image storage lays the volume out for it
+    lattice: str
+    fetch_kind: str
+
+
+def image_layout_of(part: str | StoredPart) -> str:
+    """The image layout `part` names: itself (a layout's name) or a part's `image_layout`."""
+    return part if isinstance(part, str) else part.image_layout
+
+
+def layout(part: str | StoredPart, storage: str) -> str:
+    """The layout `part` reads in `storage`: its image layout, or 'planes' in a buffer."""
+    return image_layout_of(part) if storage == "image" else "planes"
 
 
 # What each image layout can serve: the lattice it holds and the fetch kinds it provides
@@ -67,7 +82,7 @@ IMAGE_LAYOUTS = {"rg": ("bcc", ("linear", "edge")), "interleaved": ("bcc", ("nea
                  "cc": ("cc", ("linear", "edge"))}
 
 
-def check_pair(f: Filter, storage: str) -> None:
+def check_pair(f: StoredPart, storage: str) -> None:
     """A ValueError with the reason unless `f` can run over `storage` (before any C build:
     a layout that lacks a fetch the filter calls would fail there as an undeclared name)."""
     if storage != "image":
@@ -125,14 +140,15 @@ def _layout_slab(planes: tuple[np.ndarray, ...], layout: str, z0: int, z1: int,
     return np.ascontiguousarray(planes[0][z0:z1])
 
 
-def check_fits(device: Device, shape: tuple[int, ...], planes: int, f: Filter, storage: str,
+def check_fits(device: Device, shape: tuple[int, ...], planes: int, f: str | StoredPart,
+               storage: str,
                precision: str, what: str) -> cl.ImageFormat | None:
     """Raise DeviceError unless `planes` planes of `shape` in `precision` fit `device` in
-    `storage` (laid out for `f`); the image format to use, None for a buffer. Needs only the
-    sizes, so a caller can check before reading any samples."""
+    `storage` (laid out for `f`, a layout or a part); the image format to use, None for a
+    buffer. Needs only the sizes, so a caller can check before reading any samples."""
     dtype = SAMPLE_DTYPES[check_precision(precision)]
     if storage == "image":
-        nx, ny, depth, channels = image_shape(f.image_layout, shape)
+        nx, ny, depth, channels = image_shape(image_layout_of(f), shape)
         if channels == 1 and dtype == np.float16:
             check_half_images(device, what)
         return device.check_image3d(nx, ny, depth, channels, what, CHANNEL_TYPES[dtype])
@@ -201,10 +217,11 @@ def check_half_images(device: Device, what: str) -> None:
 _uploads: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()
 
 
-def upload(volume: Volume, f: Filter, storage: str, device: Device,
+def upload(volume: Volume, f: str | StoredPart, storage: str, device: Device,
            precision: str = "float32") -> DeviceVolume:
-    """The volume on `device`, laid out for filter `f` and `storage`, its samples in
-    `precision`; made once per volume, layout and precision."""
+    """The volume on `device`, laid out for `f` (an image layout's name, or the part, such as
+    a `Filter`, that reads it) and `storage`, its samples in `precision`; made once per
+    volume, layout and precision."""
     lay = layout(f, storage)
     precision = check_precision(precision)
     cache = _uploads.setdefault(volume, {})
@@ -213,7 +230,8 @@ def upload(volume: Volume, f: Filter, storage: str, device: Device,
         return cached[1]
     nz, ny, nx = volume.shape
     dims = np.array([nx, ny, nz, 0], dtype=np.int32)
-    what = f"{volume!r} for filter {f.name!r} in {storage} storage"
+    reader = f"the {f!r} layout" if isinstance(f, str) else f"filter {f.name!r}"
+    what = f"{volume!r} for {reader} in {storage} storage"
     fmt = check_fits(device, volume.shape, len(volume.planes), f, storage, precision, what)
     enc = encode(volume, precision)
     mem = (_upload_image(device, enc.planes, lay, fmt) if storage == "image"

@@ -34,7 +34,7 @@ def stent() -> BCCVolume:
     CC, upsampled to BCC in the frequency domain (72 x 80 x 184 x 2; iso 10: the wires).
     Its `.source` says how it was made (data/README.md)."""
     from ..files.bccfile import load
-    from ..files.paths import shipped
+    from ..paths import shipped
 
     return load(shipped("data", "stent.bcc.zarr/zarr.json") / "stent.bcc.zarr")
 

@@ -394,7 +394,7 @@ class Renderer:
         if not 0.0 < termination <= 1.0:
             raise ValueError(f"termination_opacity must be in (0, 1], got {termination_opacity!r}")
         dev.check_buffer(width * height * 20, f"a {width} x {height} image")
-        from ..conversion.pipeline import available_memory
+        from ..memory import available_memory
 
         host = width * height * 20 * 2          # rgba + depth, and the caller's copy
         if host > available_memory():

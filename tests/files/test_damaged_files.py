@@ -101,10 +101,10 @@ def test_stray_files_do_not_hide_or_miscount_missing_chunks(tmp_path):
 def test_a_slab_too_large_for_memory_is_refused_before_reading(tmp_path, monkeypatch, capsys):
     """bcl info --check reads slab by slab: one slab of chunks (64 x 70 x 70 floats, 1.2 MiB)
     against 1 MiB free is refused, naming the chunking."""
-    import bcl.conversion.pipeline as pipeline
+    import bcl.memory as memory
 
     path = _chunked(tmp_path)
-    monkeypatch.setattr(pipeline, "available_memory", lambda: 2**20)
+    monkeypatch.setattr(memory, "available_memory", lambda: 2**20)
     assert bcl.cli.main(["info", str(path), "--check"]) == 2
     assert "one slab of its chunks needs" in capsys.readouterr().err
 

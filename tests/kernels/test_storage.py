@@ -28,6 +28,15 @@ def test_upload_once_per_layout_and_never_inside_the_volume(device):
     assert {k: v for k, v in vars(vol).items() if k != "value_range"} == before
 
 
+def test_an_upload_is_asked_for_by_its_layout(device):
+    """The kernels layer stores a layout, not a filter: a filter's upload is its layout's."""
+    vol = random_bcc()
+    for f in map(get_filter, ("box-linear", "box-nearest")):
+        for where in ("buffer", "image"):
+            assert storage.upload(vol, f.image_layout, where, device) is storage.upload(
+                vol, f, where, device)
+
+
 def test_uploads_go_with_their_volume(device):
     vol = random_bcc()
     storage.upload(vol, get_filter("box-linear"), "buffer", device)

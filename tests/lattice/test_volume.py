@@ -99,7 +99,7 @@ def test_stent_ships_inside_the_installed_package():
     """The real scan of data/ is installed with the package and loads from there."""
     from pathlib import Path
 
-    from bcl.files.paths import shipped
+    from bcl.paths import shipped
     assert (
         shipped("data", "stent.bcc.zarr/zarr.json") == Path(bcl.__file__).resolve().parent / "data"
     )

@@ -10,7 +10,7 @@ def shipped(folder: str, marker: str) -> Path:
     """The folder `folder` ('cl' or 'data') that holds `marker`, or a FileNotFoundError that
     says how to repair the installation."""
     installed = Path(str(resources.files("bcl"))) / folder
-    checkout = Path(__file__).resolve().parents[2] / folder
+    checkout = Path(__file__).resolve().parents[1] / folder
     for place in (installed, checkout):
         if (place / marker).exists():
             return place
