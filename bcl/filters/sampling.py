@@ -15,7 +15,7 @@ import pyopencl as cl
 from ..device import Device, resolve
 from ..kernels.precision import check_precision, precision_defines
 from ..kernels.programs import get_kernel
-from ..kernels.storage import DeviceVolume, resolve_storage, upload
+from ..kernels.storage import DeviceVolume, placement_args, resolve_storage, upload
 from ..lattice.volume import Volume
 from .registry import Filter, get_filter
 
@@ -73,15 +73,6 @@ def relative_points(points: np.ndarray, origin) -> np.ndarray:
         raise ValueError(f"points lie more than {F32_MAX:.4g} from the volume's origin "
                          f"{tuple(origin)}, outside float32 range")
     return np.ascontiguousarray(rel, dtype=np.float32)
-
-
-def placement_args(volume: Volume, relative: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """(origin, 1 / spacing) as cl float4 kernel arguments; with `relative` the origin is 0,
-    for points already made relative to it (`relative_points`, as `run_filter` does)."""
-    origin = np.array([*((0.0, 0.0, 0.0) if relative else volume.origin), 0.0],
-                      dtype=np.float32)
-    inv_h = np.array([1.0 / h for h in volume.spacing] + [0.0], dtype=np.float32)
-    return origin, inv_h
 
 
 def launch(

@@ -15,12 +15,12 @@ import numpy as np
 import pyopencl as cl
 
 from ..device import Device, resolve
-from ..files.paths import shipped
 from ..filters.registry import Filter, get_filter
 from ..lattice.volume import Volume
+from ..paths import shipped
 from .precision import check_precision, precision_defines
 from .programs import read_source
-from .storage import check_pair, resolve_storage, storage_defines, upload
+from .storage import check_pair, placement_args, resolve_storage, storage_defines, upload
 
 HEADER = "bcl.h"
 
@@ -62,8 +62,6 @@ class DeviceApi:
         (an image or a buffer, uploaded once per volume, layout and precision), dims
         (int4), quant (float2: the unorm16 samples' offset and scale, else (0, 1)), origin
         (float4) and inv_spacing (float4)."""
-        from ..filters.sampling import placement_args
-
         self.filter.check_volume(volume)
         dv = upload(volume, self.filter, self.storage, self.device, self.precision)
         quant = dv.quant if dv.quant is not None else np.array([0.0, 1.0], np.float32)

@@ -41,6 +41,15 @@ class DeviceVolume:
         return (self.mem, self.dims) if self.quant is None else (self.mem, self.dims, self.quant)
 
 
+def placement_args(volume: Volume, relative: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(origin, 1 / spacing) as cl float4 kernel arguments; with `relative` the origin is 0,
+    for points already made relative to it (`relative_points`, as `run_filter` does)."""
+    origin = np.array([*((0.0, 0.0, 0.0) if relative else volume.origin), 0.0],
+                      dtype=np.float32)
+    inv_h = np.array([1.0 / h for h in volume.spacing] + [0.0], dtype=np.float32)
+    return origin, inv_h
+
+
 def auto_storage(device: Device) -> str:
     """Images where texture units filter in hardware (GPUs); buffers elsewhere, where the
     software image sampler is several times slower (measured: docs/performance.md)."""
