@@ -213,9 +213,11 @@ def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool,
     interpolation `kinds` along x, y, z, with the scan's placement and orientation."""
     cc = CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin)
     if method == "upsample":
+        # half_shift's result is a fresh C-contiguous float32 array, ours alone (owned's
+        # condition); np.ascontiguousarray would make a view of a '<f4' one (a raw float32
+        # scan read as little-endian), which owned rightly refuses
         b = half_shift(cc.a, boundary, progress, kinds)
-        vol = BCCVolume(cc.a, owned(np.ascontiguousarray(b, dtype=np.float32)),
-                        spacing=cc.spacing, origin=cc.origin)
+        vol = BCCVolume(cc.a, owned(b), spacing=cc.spacing, origin=cc.origin)
     else:
         vol = resample_cc_to_bcc(cc, boundary=boundary, interpolation=kinds)
     vol.space, vol.direction, vol.modality = scan.space, scan.direction, scan.modality

@@ -4,6 +4,7 @@ import pytest
 
 import bcl
 from bcl.conversion.fourier import half_shift, interpolation_matrix
+from bcl.conversion.pipeline import convert
 
 
 def trig_signal(shape, axis):
@@ -166,3 +167,19 @@ def test_bad_cc_input(bad, words):
 def test_unknown_boundary():
     with pytest.raises(ValueError, match="boundary"):
         bcl.upsample_cc_to_bcc(np.zeros((3, 3, 3)), boundary="zero")
+
+
+@pytest.mark.parametrize("dtype", ["float32", "float64", "uint16"])
+def test_a_raw_scan_of_any_sample_type_converts_in_memory(dtype, tmp_path):
+    """A raw file read little-endian (float32 ones came back as '<f4' arrays, which once
+    made the in-memory path refuse its own samples): `a` is the file's samples, `b` the
+    half-shift of them, as bcl.conversion.fourier.half_shift gives from a float64 copy."""
+    data = (np.random.default_rng(1).random((8, 10, 12)) * 1000).astype(dtype)
+    raw = tmp_path / "scan.raw"
+    data.tofile(raw)
+    out = convert(raw, tmp_path / "o.bcc.zarr", shape=(12, 10, 8), dtype=dtype,
+                      out_of_core=False)
+    vol = bcl.load(out)
+    np.testing.assert_array_equal(vol.a, data.astype(np.float32))
+    want = half_shift(data.astype(np.float64))
+    np.testing.assert_allclose(vol.b, want, rtol=1e-5, atol=1e-3)
