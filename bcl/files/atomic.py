@@ -58,11 +58,13 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def sweep_stale(path: Path) -> list[Path]:
+def sweep_stale(path: Path, folders: bool = False) -> list[Path]:
     """Clean up after a writer of `path` that was killed outright (see `_leftover`; only
     leftovers whose process is gone): a partial write is removed; an old copy is removed if
     `path` exists (the swap was done) and put back as `path` if not (killed between the two
-    renames). Returns the leftovers handled."""
+    renames). Only leftovers of the kind this writer makes are touched: regular files for a
+    file's writer, real folders for a folder's (`folders`), so a folder that merely carries
+    such a name beside an image is never removed. Returns the leftovers handled."""
     removed: list[Path] = []
     if not path.parent.is_dir():
         return removed
@@ -70,7 +72,8 @@ def sweep_stale(path: Path) -> list[Path]:
                          rf"\.(?:partial|old)-(\d+)-[0-9a-f]{{8}}(?:{re.escape(path.suffix)})?")
     for left in path.parent.iterdir():
         m = pattern.fullmatch(left.name)
-        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+        kind = (left.is_dir() if folders else left.is_file()) and not left.is_symlink()
+        if m and kind and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
             if ".old-" in left.name and not os.path.lexists(path):
                 os.replace(left, path)
             else:
@@ -184,7 +187,7 @@ def atomic_directory(path: Path, replaceable: Callable[[Path], None] | None = No
     only if `replaceable` is given and accepts it (it raises to refuse); it is checked again
     at the moment of replacing, and the old folder is removed only after the new one holds
     the name."""
-    sweep_stale(path)
+    sweep_stale(path, folders=True)
     tmp = _leftover(path, "partial")
     try:
         yield tmp

@@ -128,6 +128,28 @@ def test_a_killed_writer_leaves_nothing_the_next_run_does_not_clean(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o.bcc.zarr", "p.bcc.zarr", "v.npy"]
 
 
+def test_a_file_writer_sweeps_only_files_a_folder_writer_only_folders(tmp_path):
+    """A dead writer's leftovers are swept only in the kind that writer makes: an image's
+    writer removes a stale partial *file*, never a user's folder that carries such a name
+    (with their files in it), nor a link; a folder's writer likewise leaves files alone."""
+    from bcl.files.atomic import sweep_stale
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / f".f.png.partial-{dead.pid}-0123abcd.png"
+    stale.write_bytes(b"half an image")
+    folder = tmp_path / f".f.png.old-{dead.pid}-89abcdef.png"
+    folder.mkdir()
+    (folder / "keep").write_text("a user's file")
+    link = tmp_path / f".f.png.partial-{dead.pid}-01234567.png"
+    link.symlink_to(tmp_path / "elsewhere")
+    assert sweep_stale(tmp_path / "f.png") == [stale]
+    assert (folder / "keep").read_text() == "a user's file" and link.is_symlink()
+    lone = tmp_path / f".o.bcc.zarr.partial-{dead.pid}-0123abcd"
+    lone.write_text("not a folder")
+    assert sweep_stale(tmp_path / "o.bcc.zarr", folders=True) == [] and lone.exists()
+
+
 # -- 2. Ctrl-C and SIGKILL at any moment -----------------------------------------------------
 
 def _run_and_signal(args, cwd: Path, delay: float, sig: int):
