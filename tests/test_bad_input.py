@@ -300,3 +300,12 @@ def test_a_tiny_step_is_reported_in_a_short_number(volume, device):
         bcl.render(volume, camera=bcl.Camera.framing(volume.bounds), size=(4, 4),
                    step=1e-300, device=device)
     assert len(str(err.value)) < 150
+
+
+@pytest.mark.parametrize("field", ["step", "gradient_delta"])
+def test_a_length_beyond_float32_is_refused_not_rendered_as_inf(volume, device, field):
+    # 1e300 became inf in the kernel's float32 view and the frame was written, exit 0
+    with pytest.raises(ValueError, match=rf"{field} must be a positive length.*at most "
+                                         r"8\.507e\+37.*got 1e\+300"):
+        bcl.render(volume, camera=bcl.Camera.framing(volume.bounds), size=(4, 4),
+                   device=device, **{field: 1e300})

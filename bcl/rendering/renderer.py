@@ -24,7 +24,7 @@ from ..kernels.precision import check_precision, precision_defines, stored_volum
 from ..kernels.programs import get_kernel
 from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
-from ..lattice.volume import CCVolume, Volume
+from ..lattice.volume import F32_MAX, CCVolume, Volume
 from .analytic import Analytic
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
 from .camera import Camera
@@ -66,9 +66,12 @@ def _size(size: Sequence[int]) -> tuple[int, int]:
 
 
 def _positive(name: str, value: float) -> float:
+    """A positive length the kernels can hold: finite in float32 with room to add to it
+    (a step of 1e300 became inf in the view struct and rendered without a word)."""
     v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a positive length in world units, got {v}")
+    if not (math.isfinite(v) and 0 < v <= F32_MAX / 4):
+        raise ValueError(f"{name} must be a positive length in world units, at most "
+                         f"{F32_MAX / 4:.4g} (float32's range / 4), got {v:g}")
     return v
 
 
