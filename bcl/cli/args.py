@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import sys
 import warnings
@@ -35,7 +36,21 @@ def size(text: str) -> tuple[int, int]:
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"size must be WIDTHxHEIGHT, e.g. 512x512, got {text!r}") from None
+    if w < 1 or h < 1:
+        raise argparse.ArgumentTypeError(
+            f"size must be WIDTHxHEIGHT of at least 1 pixel each, got {text!r}")
     return w, h
+
+
+def degrees(text: str) -> float:
+    """An angle in degrees: a finite number (inf made NaN directions and four warnings)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an angle in degrees, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"an angle in degrees must be finite, got {text!r}")
+    return v
 
 
 def triple(text: str) -> tuple[float, float, float]:

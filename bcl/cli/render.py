@@ -39,8 +39,10 @@ def add_parser(sub) -> None:
         help="also write the depth map (eye to the hit, the first visible sample or the "
         "maximum; inf where nothing shows), e.g. depth.exr",
     )
-    p.add_argument("--azimuth", type=float, default=None, help="degrees from +x towards +y (30)")
-    p.add_argument("--elevation", type=float, default=None, help="degrees above the x-y plane (20)")
+    p.add_argument("--azimuth", type=shared.degrees, default=None,
+                   help="degrees from +x towards +y (30)")
+    p.add_argument("--elevation", type=shared.degrees, default=None,
+                   help="degrees above the x-y plane (20)")
     p.add_argument(
         "--distance", type=float, default=None, help="eye to volume centre (default: fits the box)"
     )

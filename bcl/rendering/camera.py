@@ -15,6 +15,7 @@ import numpy as np
 from ..lattice.volume import F32_MAX
 
 FILL = 0.85   # the share of the frame a framed box's projection reaches
+MIN_ZOOM, MAX_ZOOM = 1e-3, 1e4   # zooms that keep the field of view inside (0, 180) degrees
 
 
 def _vec3(v, name: str) -> np.ndarray:
@@ -68,8 +69,10 @@ class Camera:
         """The same eye and target through another lens: `fov` replaces the field of view,
         then `zoom` narrows it (tan(fov/2) / zoom), so the image of the scene scales by the
         ratio of the tangents (a zoom, not a move of the eye)."""
-        if not (np.isfinite(zoom) and zoom > 0):
-            raise ValueError(f"zoom must be a positive factor (2: twice as large), got {zoom}")
+        if not (np.isfinite(zoom) and MIN_ZOOM <= zoom <= MAX_ZOOM):
+            # beyond these the field of view rounds to 180 or to 0 degrees
+            raise ValueError(f"zoom must be a factor in [{MIN_ZOOM:g}, {MAX_ZOOM:g}] (2: twice "
+                             f"as large), got {zoom:g}")
         half = np.radians(self.fov if fov is None else fov) / 2
         if not 0.0 < half < np.pi / 2:
             raise ValueError(

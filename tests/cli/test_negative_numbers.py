@@ -12,7 +12,7 @@ from bcl.cli.main import parser
 # numpy, not by the types under test)
 NEGATIVE = {float: "-1e3", int: "-7", shared.pair: "-600,1600",
             shared.triple: "-10.5,-20,-0.25", shared.control_points: "-600:0,300:0.8,-.5:1",
-            shared.shape: "-4x5x6", shared.size: "-64x64"}
+            shared.shape: "-4x5x6", shared.size: "-64x64", shared.degrees: "-90"}
 POSITIONAL = "volume.bcc.zarr"
 
 

@@ -144,9 +144,16 @@ def test_cli_bad_view_options_are_one_clear_line(tmp_path):
                    str(tmp_path / "x.png"))
     assert done.returncode == 2
     one_line(done.stderr, "drop --azimuth")
-    done = run_bcl("render", "--zoom", "0", "--out", str(tmp_path / "x.png"))
-    assert done.returncode == 2
-    one_line(done.stderr, "zoom must be a positive factor")
+    for zoom in ("0", "1e-300", "1e300"):   # 1e-300 made the field of view 180 degrees
+        done = run_bcl("render", "--zoom", zoom, "--out", str(tmp_path / "x.png"))
+        assert done.returncode == 2
+        one_line(done.stderr, "zoom must be a factor in [0.001, 10000]")
+    for option, value in (("--size", "0x16"), ("--size", "-5x16"), ("--azimuth", "inf"),
+                          ("--elevation", "nan")):   # messages that named other things
+        done = run_bcl("render", option, value, "--out", str(tmp_path / "x.png"))
+        assert done.returncode == 2
+        one_line(done.stderr, f"argument {option}")
+        assert "at least 1 pixel" in done.stderr or "must be finite" in done.stderr
     assert not (tmp_path / "x.png").exists()
 
 
