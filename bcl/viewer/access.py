@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import html
 import ipaddress
+import re
 import secrets
 import socket
 import tempfile
@@ -23,12 +24,20 @@ WILDCARD = ("", "0.0.0.0", "::")   # --host values that listen on every interfac
 PUBLIC = ("/static/", "/favicon.ico")
 
 
+# a Host header or an Origin's netloc: a name or an IPv4 address, or an IPv6 address in
+# brackets, then an optional port; nothing else (no user part, no path, no spaces)
+NETLOC = re.compile(r"(?:[A-Za-z0-9.-]+|\[[0-9A-Fa-f:.]+\])(?::[0-9]{1,5})?")
+
+
 def _hostname(netloc: str) -> str | None:
     """The host name of a Host header or an Origin's netloc (lowercase, no brackets, no
-    port), or None where it is not one."""
+    port), or None where it is not one (`evil@localhost` is not: urlsplit would read it as
+    user 'evil' at localhost)."""
+    if not NETLOC.fullmatch(netloc):
+        return None
     try:
         return urlsplit("//" + netloc).hostname
-    except ValueError:   # a bad port or an unclosed bracket
+    except ValueError:   # a bad port
         return None
 
 
@@ -54,7 +63,7 @@ class Access:
         """Loopback and the `--host` the server listens on; every interface: the machine's
         own names and any address."""
         names = {*LOOPBACK, host.strip("[]").lower()}
-        any_ip = host in WILDCARD
+        any_ip = host.strip("[]") in WILDCARD   # --host [::] listens on every interface too
         if any_ip:
             names |= {socket.gethostname().lower(), socket.getfqdn().lower()}
         return cls(token or secrets.token_urlsafe(24), frozenset(names - {""}), any_ip)

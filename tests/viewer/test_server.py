@@ -663,3 +663,21 @@ def test_a_driver_error_in_a_frame_is_an_error_line_and_the_tab_renders_on(viewe
     error, header = run(v, scenario)
     assert error["type"] == "error" and "OUT_OF_RESOURCES" in error["message"]
     assert "\n" not in error["message"] and (header["width"], header["height"]) == (24, 16)
+
+
+def test_a_host_is_a_name_and_port_only():
+    """A Host with a user part, a path, a backslash or spaces is refused, even where what
+    follows the '@' is loopback (urlsplit read 'evil@localhost' as user 'evil' at localhost);
+    --host [::] listens on every interface like '::'."""
+    from aiohttp.test_utils import make_mocked_request
+
+    def refused(access, host):
+        return access.refusal(make_mocked_request(
+            "GET", f"/?token={access.token}", headers={"Host": host})) is not None
+    loopback = Access.for_host("127.0.0.1")
+    assert all(refused(loopback, h) for h in [
+        "evil@localhost", "x@127.0.0.1:8000", "evil.com\\@localhost", "localhost/x",
+        "localhost :8000", "localhost:8000:9000", "localhost:99999x"])
+    assert not any(refused(loopback, h) for h in ["localhost", "LOCALHOST:8000",
+                                                  "127.0.0.1:8000", "[::1]:8000"])
+    assert Access.for_host("[::]").any_ip and Access.for_host("::").any_ip
