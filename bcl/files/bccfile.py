@@ -515,7 +515,7 @@ def _chunk_files(folder: Path) -> int:
     return count
 
 
-def _check_chunks(p, arr) -> None:
+def check_chunks(p, arr) -> None:
     """Every chunk file of the array exists (bcl writes them all, `every_chunk`). The work is
     bounded by the files on disk, not by the chunk grid the metadata claims (a hostile shape
     can claim 10^15 chunks): the chunk files are counted first, and the grid is walked only
@@ -551,7 +551,7 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
     after checking that every chunk file exists; a chunk that does not decode, and at the
     end a checksum that differs from the recorded one, are errors naming the array."""
     arr = f.levels[check_level(f, level)][name]
-    _check_chunks(f.path, arr)
+    check_chunks(f.path, arr)
     step = arr.chunks[0]
     slab_bytes = 4 * step * math.prod(arr.shape[1:])
     if slab_bytes > memory.available_memory() // 2:

@@ -26,9 +26,14 @@ def get_reader(path: str | list[str]) -> Callable[[str | list[str]], list[LayerD
 
 def read_bcc(path: str | list[str]) -> list[LayerData]:
     """One image layer per sub-lattice, in napari's (data, kwargs, "image") form."""
-    from ..files.bccfile import open_file, sublattice_origin
+    from ..files.bccfile import check_chunks, open_file, sublattice_origin
 
     f = open_file(path[0] if isinstance(path, list) else path)
+    # napari reads the chunks later, lazily: refuse a missing one, or one that is no regular
+    # file (a FIFO would block napari's read forever), now, as bcl.load does
+    for level in f.levels:
+        for array in level.values():
+            check_chunks(f.path, array)
     spacing, origin = f.attrs["spacing"], f.attrs["origin"]
     what = f.attrs.get("coefficients_for")
     layers = []

@@ -95,3 +95,20 @@ def test_a_damaged_file_is_one_clear_error(bcc_file):
     (bcc_file / "b" / "zarr.json").write_text("{}")
     with pytest.raises(ValueError, match="is damaged"):
         get_reader(str(bcc_file))(str(bcc_file))
+
+
+@pytest.mark.parametrize("kind", ["fifo", "missing"])
+def test_a_chunk_that_is_no_regular_file_is_refused_when_the_file_is_opened(tmp_path, kind):
+    """napari reads chunks lazily, later: a FIFO chunk blocked that read forever. The reader
+    checks every chunk of every level at once, as bcl.load does, and names the damage."""
+    import os
+
+    path = tmp_path / "v.bcc.zarr"
+    bcl.save(bcl.datasets.marschner_lobb(8), path, levels=2)
+    chunk = next(p for p in sorted((path / "b" / "1").rglob("*")) if p.is_file()
+                 and p.name != "zarr.json")
+    chunk.unlink()
+    if kind == "fifo":
+        os.mkfifo(chunk)
+    with pytest.raises(ValueError, match=r"1 of \d+ chunk files of array 'b/1' are missing"):
+        get_reader(str(path))(str(path))
