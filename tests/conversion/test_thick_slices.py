@@ -10,7 +10,7 @@ import pytest
 import bcl
 from bcl.conversion.interpolation import axis_interpolations
 from bcl.conversion.pipeline import convert
-from tests.support.cli import run_bcl
+from support.cli import run_bcl
 
 THICK = (0.5, 0.5, 5.0)   # x, y, z: a 10x coarser slice axis
 

@@ -10,7 +10,7 @@ import pytest
 
 import bcl
 from bcl.rendering.views import VIEWS, view_direction
-from tests.support.cli import one_line, run_bcl
+from support.cli import one_line, run_bcl
 
 N = 24
 LEFT_VALUE, FRONT_VALUE, BODY_VALUE = 1.0, 0.6, 0.25
