@@ -309,3 +309,19 @@ def test_a_length_beyond_float32_is_refused_not_rendered_as_inf(volume, device, 
                                          r"8\.507e\+37.*got 1e\+300"):
         bcl.render(volume, camera=bcl.Camera.framing(volume.bounds), size=(4, 4),
                    device=device, **{field: 1e300})
+
+
+@pytest.mark.parametrize("value, words", [(1e300, "beyond float32's range"),
+                                          (np.inf, "NaN or inf")])
+def test_out_of_core_conversion_names_samples_beyond_float32_as_in_memory(tmp_path, value,
+                                                                          words):
+    # out of core said "NaN or inf" (and warned of an overflow) for finite 1e300 samples
+    from support.cli import one_line, run_bcl
+
+    raw = tmp_path / "big.raw"
+    np.full((8, 8, 8), value).tofile(raw)
+    done = run_bcl("convert", str(raw), str(tmp_path / "o.bcc.zarr"), "--shape", "8x8x8",
+                   "--dtype", "float64", "--out-of-core")
+    assert done.returncode == 2
+    one_line(done.stderr, words)
+    assert not (tmp_path / "o.bcc.zarr").exists()

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..files.bccfile import every_chunk
+from ..lattice.volume import F32_MAX
 from .fourier import check_boundary, shift_axis
 
 
@@ -40,8 +41,14 @@ class _Lazy:
 
 
 def _finite_float32(block: np.ndarray) -> np.ndarray:
-    out = np.asarray(block, dtype=np.float32)
+    """The block in float32, or the in-memory path's reasons: finite samples beyond
+    float32's range (other units) are said to be so, not called NaN or inf."""
+    with np.errstate(over="ignore", invalid="ignore"):   # said below, not warned
+        out = np.asarray(block, dtype=np.float32)
     if not np.all(np.isfinite(out)):
+        if np.all(np.isfinite(block)):
+            raise ValueError(f"the input holds samples beyond float32's range (|value| <= "
+                             f"{F32_MAX:.4g}); rescale them (other units) before converting")
         raise ValueError("the input holds NaN or inf samples; replace them before converting")
     return out
 
