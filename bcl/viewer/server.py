@@ -84,10 +84,16 @@ async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Applic
     folder = app[SNAPSHOTS]
     if folder is None:
         raise BadMessage("snapshots are off; start bcl view with --snapshots FOLDER")
-    state, loop = session.state, asyncio.get_running_loop()
+    state, loop, viewer = session.state, asyncio.get_running_loop(), app[VIEWER]
     try:
+        # one tile per pool job, as frames are, so a big snapshot takes turns with other
+        # tabs' tiles instead of holding the one render thread for its whole frame
+        steps = viewer.frame_steps(state, state.size)
+        done, rgba = False, None
+        while not done:
+            done, rgba = await loop.run_in_executor(app[POOL], advance, steps, viewer.lock)
         image, meta = await loop.run_in_executor(
-            app[POOL], lambda: snapshot_into(app[VIEWER], state, folder))
+            app[POOL], lambda: snapshot_into(viewer, state, folder, rgba))
     except (ValueError, OSError, DeviceError) as exc:
         raise BadMessage(f"snapshot failed: {exc}") from None
     await ws.send_json({"type": "snapshot", "id": msg.id, "image": str(image),

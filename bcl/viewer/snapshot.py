@@ -57,13 +57,14 @@ def write_snapshot(viewer: Viewer, state: ViewState,
 
 
 def snapshot_into(viewer: Viewer, state: ViewState, folder: str | os.PathLike,
-                  stem: str = "bcl-view") -> tuple[Path, Path]:
+                  rgba: np.ndarray | None = None, stem: str = "bcl-view") -> tuple[Path, Path]:
     """A snapshot (`write_snapshot`) under the first free pair of names FOLDER/STEM-NNNN.png
     and .json, picked by the server, never the client. Both names are reserved before
     anything is written (`reserve_pair`), so an existing file or link of either name, or
     another server writing into the same folder, is never replaced; each file then fills its
-    reserved name atomically, and a pair that cannot be completed is removed."""
-    rgba, text = _render(viewer, state)
+    reserved name atomically, and a pair that cannot be completed is removed. `rgba`: the
+    frame when the caller rendered it already (the server does, one tile per turn)."""
+    rgba, text = _render(viewer, state, rgba)
     image, meta = reserve_pair(Path(folder), stem)
     try:
         write_image(rgba, image.path, place=image.place)
@@ -89,10 +90,13 @@ def reserve_pair(folder: Path, stem: str = "bcl-view") -> tuple[Reservation, Res
     raise AssertionError("itertools.count never ends")
 
 
-def _render(viewer: Viewer, state: ViewState) -> tuple[np.ndarray, str]:
-    """The snapshot's pixels at full size and its camera file's text."""
-    with viewer.lock:
-        rgba = viewer.frame(state, state.size)
+def _render(viewer: Viewer, state: ViewState,
+            rgba: np.ndarray | None = None) -> tuple[np.ndarray, str]:
+    """The snapshot's pixels at full size (rendered here unless given: the server renders
+    them tile by tile) and its camera file's text."""
+    if rgba is None:
+        with viewer.lock:
+            rgba = viewer.frame(state, state.size)
     return rgba, json.dumps(camera_json(state, viewer), indent=2) + "\n"
 
 
