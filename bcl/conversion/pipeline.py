@@ -152,10 +152,12 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         scan.origin = tuple(float(v) for v in origin)
     CCVolume(np.zeros((1, 1, 1)), spacing=scan.spacing, origin=scan.origin)  # validates both
     kinds = axis_interpolations(scan.spacing, interpolation)
+    resampled: dict = {}
     if isotropic and len(set(scan.spacing)) > 1:
         check_isotropic_size(scan.data.shape, scan.spacing, max_size)
         lines = describe_choice(scan.spacing, kinds, scan.unit, "resampling to the finest")
         scan = make_isotropic(scan, boundary, kinds)
+        resampled = {"isotropic_interpolation": dict(zip("xyz", kinds))}   # what it used
         kinds = axis_interpolations(scan.spacing, interpolation)
     else:
         lines = describe_choice(scan.spacing, kinds, scan.unit)
@@ -175,7 +177,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
         raise ValueError("out-of-core conversion supports method 'upsample' only; "
                          "resampling runs in memory (use out_of_core=False)")
     source = {**scan.source, "method": method, "boundary": boundary,
-              "interpolation": dict(zip("xyz", kinds)),
+              "interpolation": dict(zip("xyz", kinds)), **resampled,
               "cc_shape": list(scan.data.shape), "cc_spacing": list(scan.spacing),
               "out_of_core": bool(dask_mode), **(source or {})}
     if dask_mode:

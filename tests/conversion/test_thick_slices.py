@@ -125,6 +125,10 @@ def test_isotropic_resampling_of_thick_slices_stays_in_the_input_range(tmp_path)
     vol = bcl.load(path)
     assert vol.spacing == (0.5, 0.5, 0.5) and vol.a.shape[0] == 51
     assert len(lines) == 1 and "resampling to the finest along z" in lines[0], lines
+    # the file says what made it: cubic along z for the resampling, then band-limited b
+    assert vol.source["isotropic_interpolation"] == {"x": "fourier", "y": "fourier",
+                                                     "z": "cubic"}
+    assert vol.source["interpolation"] == {"x": "fourier", "y": "fourier", "z": "fourier"}
     lo, hi = float(cc.min()), float(cc.max())
     for sub in (vol.a, vol.b):   # after the cubic resampling every axis is fine: b is Fourier
         assert lo - 1e-4 * (hi - lo) <= sub.min() and sub.max() <= hi + 1e-4 * (hi - lo)
