@@ -109,7 +109,7 @@ DAMAGE = {
     "signal a string": (bcl_attr(lambda a: a.update(signal="ml")), "signal 'ml'"),
     "version string": (bcl_attr(lambda a: a.update(version="2")), "whole number"),
     "chunk shape 0": (chunk_shape_zero, "array 'a/0'"),
-    "huge shape": (huge, "GiB of memory"),
+    "huge shape": (huge, "needs"),   # host memory (load) or the device (render checks first)
     "float64 array": (lambda f: float64_array(f), "holds float64"),
     "deep b/0/zarr.json": (lambda f: replace_file(f / "b" / "0" / "zarr.json", DEEP),
                            "nests 100000 levels deep"),
