@@ -576,7 +576,8 @@ def read_slabs(f: BCCFile, name: str, level: int = 0) -> Iterator[tuple[int, np.
                                f"recorded when it was written")
 
 
-REREADS = 5   # reads of a file that is replaced while being read, before giving up
+REREADS = 20   # reads of a file that is replaced while being read, before giving up
+MISSING_REREADS = 10   # of them, reads of a name that holds no folder (mid-swap: ~0.3 s)
 
 
 def _folder_identity(path: str | os.PathLike) -> tuple[int, ...] | None:
@@ -588,12 +589,13 @@ def _folder_identity(path: str | os.PathLike) -> tuple[int, ...] | None:
 
 def _generation_now(path: str | os.PathLike) -> object:
     """The generation recorded in the root zarr.json at `path` now (None in files from an
-    older bcl); a fresh object, equal to nothing, where it cannot be read."""
+    older bcl); "unreadable" where it cannot be read (the same each time, so a damaged file
+    is not read again and again: a folder missing mid-swap shows in its identity)."""
     try:
         meta = read_json(Path(path) / "zarr.json", "the metadata of")
         return meta["attributes"]["bcl"].get("generation")
     except (OSError, ValueError, LookupError, TypeError, AttributeError):
-        return object()
+        return "unreadable"
 
 
 def reread_if_replaced(path: str | os.PathLike, read: Callable[[], tuple[Any, object]]) -> Any:
@@ -606,16 +608,23 @@ def reread_if_replaced(path: str | os.PathLike, read: Callable[[], tuple[Any, ob
     swap took away (an OSError). An error from a read during which nothing was replaced
     stands: a damaged file stays damaged."""
     for attempt in range(1, REREADS + 1):
-        before = _folder_identity(path)
+        # the folder and the generation its zarr.json names: a folder's inode number can be
+        # reused at once by the next writer's folder, the random generation cannot
+        before = (_folder_identity(path), _generation_now(path))
         try:
             result, generation = read()
         except (ValueError, OSError):
-            if attempt == REREADS or _folder_identity(path) == before:
+            after = (_folder_identity(path), _generation_now(path))
+            # no folder at the name: maybe a writer between its two renames (microseconds),
+            # so look again a few times; a file that is really missing is said soon after
+            mid_swap = None in (before[0], after[0]) and attempt <= MISSING_REREADS
+            if attempt == REREADS or (after == before and not mid_swap):
                 raise
         else:
-            if _folder_identity(path) == before and _generation_now(path) == generation:
+            if ((_folder_identity(path), _generation_now(path)) == before
+                    and generation == before[1]):
                 return result
-        time.sleep(0.005 * attempt)      # let the writer finish its swap
+        time.sleep(min(0.1, 0.005 * attempt))      # let the writer finish its swap
     raise ValueError(f"{path} was replaced {REREADS} times while it was being read; read it "
                      f"again once its writer has finished")
 
