@@ -68,7 +68,9 @@ MODE_CASES = [
     ("dvr pre-integrated", "dvr", True, {"tf": "tf", "preintegrated": True}),
     ("mip", "mip", False, {}),
     ("mip skipping", "mip", True, {}),
-    ("iso skipping", "iso", True, {"iso": 0.5}),
+    # iso skips by default in packets, so "render box-linear" above built (and checked) the
+    # skipping variant; this case builds the other one, which a cached build would hide
+    ("iso no skipping", "iso", False, {"iso": 0.5}),
 ]
 
 # 16-bit samples (bcl/kernels/precision.py): their loads must not stop the loops vectorizing
