@@ -52,7 +52,9 @@ def test_table2_has_every_filter_dataset_and_mode(quick):
                     if name in names(key):
                         assert fps > 0 and np.isfinite(fps), (key, mode, st, name)
                         assert float(t2[label, mode, st, name]) == pytest.approx(fps, rel=1e-12)
-                        assert cell == f"{fps:.2f}"
+                        # two decimals, or three significant digits below 1 fps (a slow
+                        # or loaded machine: 0.0686 would print as 0.07)
+                        assert cell == (f"{fps:.2f}" if fps >= 1 else f"{fps:.3g}")
                     else:   # cc-* on the stent: no CC version, said once under Skipped
                         assert fps is None and t2[label, mode, st, name] == "" and cell == "-"
     for name, f in data["filters"].items():   # iso's numbers are also where they always were
