@@ -261,10 +261,13 @@ class Viewer:
         return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
                                     **self.settings(state))
 
+    def default_step(self, level: int = 0) -> float:
+        """Renderer.frame's default step for pyramid `level`: half its smallest spacing."""
+        return 0.5 * min(self.levels[level].spacing)
+
     def step(self, state: ViewState, level: int = 0) -> float:
-        """`state`'s marching step in world units (Renderer.frame's default where None: half
-        the smallest spacing of pyramid `level`)."""
-        return 0.5 * min(self.levels[level].spacing) if state.step is None else state.step
+        """`state`'s marching step in world units (`default_step` where None)."""
+        return self.default_step(level) if state.step is None else state.step
 
     def samples(self, state: ViewState) -> float:
         """The most samples a full frame of `state` can take: every pane's rays (and the
@@ -286,7 +289,7 @@ class Viewer:
                                 "high": p.high, "summary": p.summary} for p in f.params]}
         return {"type": "info", "device": self.device.name, "volume": self.label,
                 "value_range": list(self.value_range),
-                "default_step": 0.5 * min(self.volume.spacing),
+                "default_step": self.default_step(),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
                 "views": [] if self.views_unavailable else list(VIEWS),
