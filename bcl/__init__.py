@@ -35,7 +35,7 @@ _EXPORTS = {
     "sample": ("filters.sampling", "sample"),
     "count_fetches": ("filters.sampling", "count_fetches"),
     "prefilter": ("filters.prefilter", "prefilter"),
-    "load": ("files.bccfile", "load"),
+    "load": ("files.lattice_file.read", "load"),
     "save": ("conversion.pyramid", "save"),
     "write_image": ("files.images", "write_image"),
     "resample_cc_to_bcc": ("conversion.fourier", "resample_cc_to_bcc"),
@@ -66,8 +66,8 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .conversion.pyramid import save  # noqa: F401
     from .device import Device, default_device, list_devices, select_device  # noqa: F401
     from .errors import DeviceError  # noqa: F401
-    from .files.bccfile import load  # noqa: F401
     from .files.images import write_image  # noqa: F401
+    from .files.lattice_file.read import load  # noqa: F401
     from .filters.prefilter import prefilter  # noqa: F401
     from .filters.registry import FILTERS, Filter  # noqa: F401
     from .filters.sampling import count_fetches, sample  # noqa: F401

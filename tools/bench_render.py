@@ -102,7 +102,7 @@ def scan_dataset(spec: str) -> Dataset:
     """--scan FILE[:ISO]: a BCC file as it is, any other scan converted in memory (bcl's
     upsample method); bone at 300 by default, the anterior view."""
     from bcl.conversion.pipeline import scan_volume
-    from bcl.files.bccfile import load
+    from bcl.files.lattice_file.read import load
 
     path, _, iso = spec.rpartition(":")
     try:

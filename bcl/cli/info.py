@@ -28,8 +28,10 @@ def run(args: argparse.Namespace) -> int:
 
 def describe_file(path: str, check: bool) -> int:
     """Print the file's metadata, checked as bcl.load checks it; with `check`, every level's
-    every chunk and checksum too (bccfile.read_slabs)."""
-    from ..files.bccfile import level_key, open_file, read_slabs
+    every chunk and checksum too (lattice_file.read.read_slabs)."""
+    from ..files.lattice_file.layout import level_key
+    from ..files.lattice_file.metadata import open_file
+    from ..files.lattice_file.read import read_slabs
     from ..lattice.levels import level_spacing
 
     f = open_file(path)

@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
             check_writable(path)
     replay = _replay(args) if args.camera else None
     if args.volume:
-        from ..files.bccfile import load
+        from ..files.lattice_file.read import load
 
         _check_fits_before_loading(args, shared.device(args))
         volume = load(args.volume, level=args.level)
@@ -151,9 +151,10 @@ def _check_fits_before_loading(args: argparse.Namespace, device) -> None:
     the render would use, before seconds and gigabytes of reading it; the error suggests a
     coarser pyramid level (or making one) and 16-bit samples."""
     from ..errors import DeviceError
-    from ..files.bccfile import check_level, level_shape, open_file
+    from ..files.lattice_file.metadata import check_level, open_file
     from ..filters.registry import get_filter
     from ..kernels.storage import check_fits, resolve_storage
+    from ..lattice.levels import level_shape
 
     f = open_file(args.volume)
     level = check_level(f, args.level)

@@ -19,7 +19,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..files.bccfile import VERSION
+    from ..files.lattice_file.layout import VERSION
     from ..files.upgrade import upgrade
 
     if upgrade(args.file):

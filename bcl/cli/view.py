@@ -69,7 +69,8 @@ def read_coarse(args: argparse.Namespace, volume) -> object:
     too slow at full resolution; None where the file has no such level (or is no file)."""
     if not args.volume:
         return None
-    from ..files.bccfile import is_bcl_file, load, open_file
+    from ..files.lattice_file.metadata import is_bcl_file, open_file
+    from ..files.lattice_file.read import load
 
     if not is_bcl_file(args.volume) or len(open_file(args.volume).levels) <= args.level + 1:
         return None
@@ -84,7 +85,8 @@ def read_volume(args: argparse.Namespace) -> tuple:
     the volume is, which picks the presets the page offers."""
     if args.volume:
         from ..conversion.pipeline import scan_volume
-        from ..files.bccfile import is_bcl_file, load
+        from ..files.lattice_file.metadata import is_bcl_file
+        from ..files.lattice_file.read import load
 
         if is_bcl_file(args.volume):
             volume = load(args.volume, level=args.level)

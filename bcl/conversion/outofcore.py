@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..files.bccfile import every_chunk
+from ..files.lattice_file.write import every_chunk
 from ..lattice.volume import F32_MAX
 from .fourier import check_boundary, shift_axis
 

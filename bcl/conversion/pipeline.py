@@ -12,14 +12,9 @@ from typing import Any
 import numpy as np
 
 from ..files.atomic import atomic_directory, deferred_interrupt
-from ..files.bccfile import (
-    check_modality,
-    check_output,
-    check_replaceable,
-    checksum,
-    create_file,
-    describe,
-)
+from ..files.lattice_file.attributes import check_modality, describe
+from ..files.lattice_file.output import check_output, check_replaceable
+from ..files.lattice_file.write import checksum, create_file
 from ..files.readers import Scan, read_scan
 from ..lattice.statistics import compute
 from ..lattice.volume import BCCVolume, CCVolume, owned

@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 import scipy.fft
 
-from ..files.bccfile import check_output, check_volume, save_levels
+from ..files.lattice_file.output import check_output
+from ..files.lattice_file.write import check_volume, save_levels
 from ..lattice.levels import check_levels, level_shape, level_spacing, max_levels  # noqa: F401
 from ..lattice.volume import BCCVolume, Volume, owned
 from .fourier import check_boundary, shift_lines
@@ -95,10 +96,10 @@ def pyramid(volume: BCCVolume, levels: int, boundary: str = "mirror") -> list[BC
 def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
          force: bool = False, unit: str | None = None, levels: int = 1,
          boundary: str = "mirror") -> Path:
-    """`bcl.save`: write `volume` to a BCC file (bcl.files.bccfile.save_levels); `levels` > 1
-    adds a BCC-aware pyramid of that many levels in all, made in memory with `boundary`
-    (`bcl.load(path, level=k)` reads level k). The output is checked before the pyramid is
-    made, so a bad path costs no work."""
+    """`bcl.save`: write `volume` to a BCC file (bcl.files.lattice_file.write.save_levels);
+    `levels` > 1 adds a BCC-aware pyramid of that many levels in all, made in memory with
+    `boundary` (`bcl.load(path, level=k)` reads level k). The output is checked before the
+    pyramid is made, so a bad path costs no work."""
     check_volume(volume)
     check_levels(levels, volume.shape)
     if levels > 1 and not isinstance(volume, BCCVolume):

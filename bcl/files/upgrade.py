@@ -13,16 +13,11 @@ import os
 from pathlib import Path
 
 from .atomic import atomic_directory, deferred_interrupt
-from .bccfile import (
-    VERSION,
-    check_replaceable,
-    checksum,
-    create_file,
-    every_chunk,
-    level_key,
-    open_file,
-    read_slabs,
-)
+from .lattice_file.layout import VERSION, level_key
+from .lattice_file.metadata import open_file
+from .lattice_file.output import check_replaceable
+from .lattice_file.read import read_slabs
+from .lattice_file.write import checksum, create_file, every_chunk
 
 
 def upgrade(path: str | os.PathLike) -> bool:

@@ -19,14 +19,16 @@ def get_reader(path: str | list[str]) -> Callable[[str | list[str]], list[LayerD
             return None
         path = path[0]
     p = Path(path)
-    from ..files.bccfile import is_bcl_file
+    from ..files.lattice_file.metadata import is_bcl_file
 
     return read_bcc if is_bcl_file(p) else None
 
 
 def read_bcc(path: str | list[str]) -> list[LayerData]:
     """One image layer per sub-lattice, in napari's (data, kwargs, "image") form."""
-    from ..files.bccfile import check_chunks, open_file, sublattice_origin
+    from ..files.lattice_file.layout import sublattice_origin
+    from ..files.lattice_file.metadata import open_file
+    from ..files.lattice_file.read import check_chunks
 
     f = open_file(path[0] if isinstance(path, list) else path)
     # napari reads the chunks later, lazily: refuse a missing one, or one that is no regular
@@ -44,7 +46,7 @@ def read_bcc(path: str | list[str]) -> list[LayerData]:
         layers.append((data, {
             "name": f"{name} (coefficients for {what})" if what else name,
             "scale": tuple(float(h) for h in spacing)[::-1],
-            "translate": sublattice_origin(name, spacing, origin)[::-1],
+            "translate": sublattice_origin(name, spacing, origin, f.lattice)[::-1],
             "units": (f.attrs.get("unit") or "pixel",) * 3,
             "multiscale": len(f.levels) > 1,
             "metadata": meta}, "image"))

@@ -91,7 +91,7 @@ def _stent() -> Dataset:
 
 
 def _file(spec: str) -> Dataset:
-    from ..files.bccfile import load
+    from ..files.lattice_file.read import load
 
     path, _, iso = spec.partition(":")
     vol = load(path)

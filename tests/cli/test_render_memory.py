@@ -36,7 +36,7 @@ def _refused(path, capsys, monkeypatch, *extra: str) -> str:
     def no_loading(*a, **k):
         raise AssertionError("the volume was read before the device limit was checked")
 
-    monkeypatch.setattr("bcl.files.bccfile.load", no_loading)
+    monkeypatch.setattr("bcl.files.lattice_file.read.load", no_loading)
     assert bcl.cli.main(["render", str(path), "--size", "8x8", *extra]) == 2
     return capsys.readouterr().err
 

@@ -14,7 +14,7 @@ import pytest
 import bcl
 import bcl.cli
 from bcl.files.atomic import atomic_directory
-from bcl.files.bccfile import check_replaceable
+from bcl.files.lattice_file.output import check_replaceable
 from support.cli import interruptible_bcl
 
 DATA = np.random.default_rng(3).random((6, 7, 8)).astype(np.float32)

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import bcl
-from bcl.files import bccfile
+from bcl.files.lattice_file import read
+from bcl.files.lattice_file.metadata import open_file
 
 LOADS = 200
 
@@ -55,8 +56,8 @@ def test_a_damaged_file_is_still_damaged_not_reread_forever(tmp_path, monkeypatc
     path = bcl.save(two_volumes()[0], tmp_path / "v.bcc.zarr")
     (path / "a" / "0" / "c" / "0" / "0" / "0").write_bytes(b"garbage")
     reads = []
-    real = bccfile._read_volume
-    monkeypatch.setattr(bccfile, "_read_volume", lambda *a: reads.append(1) or real(*a))
+    real = read._read_volume
+    monkeypatch.setattr(read, "_read_volume", lambda *a: reads.append(1) or real(*a))
     with pytest.raises(ValueError, match="is damaged: a chunk of array 'a/0'"):
         bcl.load(path)
     assert len(reads) == 1
@@ -68,11 +69,11 @@ def test_each_write_has_its_own_generation(tmp_path):
     vol = two_volumes()[0]
     path = bcl.save(vol, tmp_path / "v.bcc.zarr")
     np.save(tmp_path / "scan.npy", vol.a)
-    generations = [bccfile.open_file(path).attrs["generation"]]
+    generations = [open_file(path).attrs["generation"]]
     bcl.save(vol, path, force=True)
-    generations.append(bccfile.open_file(path).attrs["generation"])
+    generations.append(open_file(path).attrs["generation"])
     for out_of_core in (False, True):         # the two paths of bcl convert --force
         convert(tmp_path / "scan.npy", path, out_of_core=out_of_core, force=True)
-        generations.append(bccfile.open_file(path).attrs["generation"])
+        generations.append(open_file(path).attrs["generation"])
     assert all(isinstance(g, str) and len(g) == 32 for g in generations)
     assert len(set(generations)) == len(generations), generations

@@ -398,7 +398,7 @@ def test_a_scan_is_converted_in_memory_and_shown(tmp_path, monkeypatch):
 
 
 def test_bcl_files_are_told_from_scans(tmp_path):
-    from bcl.files.bccfile import is_bcl_file
+    from bcl.files.lattice_file.metadata import is_bcl_file
 
     f = bcl.save(bcl.datasets.marschner_lobb(4), tmp_path / "v.bcc.zarr")
     (tmp_path / "g.zarr").mkdir()
