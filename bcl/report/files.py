@@ -3,10 +3,7 @@ the rendered frames. Each file is written under a temporary name and renamed, so
 DIR is whole or absent; the measurements come from bcl.report."""
 from __future__ import annotations
 
-import csv
-import io
 import json
-import math
 import os
 import re
 from pathlib import Path
@@ -16,10 +13,9 @@ import numpy as np
 from ..files.atomic import atomic_file, write_text
 from ..filters.registry import PAPER_FILTERS
 from .accuracy import error_image
-from .measure import IMAGE_MODES, Report
+from .measure import Report
 from .paper import TABLE2_FPS
-
-MISSING = "-"
+from .tables import ACCURACY, IMAGES, MISSING, TABLE1, TABLE2, TABLES, markdown_table
 
 
 def check_output_dir(path: str | os.PathLike) -> Path:
@@ -34,102 +30,6 @@ def check_output_dir(path: str | os.PathLike) -> Path:
     if not os.access(out, os.W_OK | os.X_OK):
         raise ValueError(f"cannot write the report to {out}: permission denied")
     return out
-
-
-def _fmt(value, digits: int = 2) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return MISSING
-    if isinstance(value, float):
-        if math.isinf(value):
-            return "inf"
-        return f"{value:.{digits}f}" if abs(value) >= 1 or value == 0 else f"{value:.3g}"
-    return f"{value:,}" if isinstance(value, int) else str(value)
-
-
-def table1_rows(data: dict) -> list[dict]:
-    rows = []
-    for name, f in data["filters"].items():
-        ops = f.get("operations", {})
-        paper = f.get("paper") or {}
-        rows.append(
-            {
-                "filter": name,
-                "lookups": f.get("lookups"),
-                "lookups_in_source": ops.get("lookups"),
-                "arithmetic_ops": ops.get("total"),
-                "of_which_comparisons": ops.get("comparison"),
-                "paper_lookups": paper.get("lookups"),
-                "paper_complexity": paper.get("complexity"),
-            }
-        )
-    return rows
-
-
-def table2_rows(data: dict) -> list[dict]:
-    """Table 2 per storage, dataset and mode (the modes each dataset has frame settings
-    for), every filter's fps and its ratio to box-nearest's in the same row."""
-    rows = []
-    for storage in data["settings"]["storages"]:
-        for key, ds in data["datasets"].items():
-            for mode in ds["frame_settings"]:
-                fps = {n: f["fps_by_mode"].get(mode, {}).get(storage, {}).get(key)
-                       for n, f in data["filters"].items()}
-                base = fps.get("box-nearest")
-                rows += [{"dataset": ds["label"], "mode": mode, "storage": storage,
-                          "filter": name, "fps": v,
-                          "ratio_to_box_nearest": v / base if v and base else None}
-                         for name, v in fps.items()]
-    return rows
-
-
-def accuracy_rows(data: dict) -> list[dict]:
-    rows = []
-    for key, ds in data["datasets"].items():
-        if not ds["analytic"]:
-            continue
-        variants = [(n, f) for n, f in data["filters"].items()]
-        variants += [(f"{n} prefiltered ({f['prefiltered']['method']})", {**f, **f["prefiltered"],
-                      "psnr_db": {}, "ssim": {}})
-                     for n, f in data["filters"].items() if "prefiltered" in f]
-        for name, f in variants:
-            g = f.get("gradient", {}).get(key, {})
-            rows.append(
-                {
-                    "dataset": ds["label"],
-                    "filter": name,
-                    "lattice": f.get("lattice"),
-                    "lookups": f.get("lookups"),
-                    "samples": f.get("samples", {}).get(key),
-                    "fps": f.get("fps", {}).get(key),
-                    "rmse": f.get("rmse", {}).get(key),
-                    "max_error": f.get("max_error", {}).get(key),
-                    "gradient_mean_deg": g.get("mean_deg"),
-                    "gradient_rms_deg": g.get("rms_deg"),
-                    "gradient_p95_deg": g.get("p95_deg"),
-                    "psnr_db": f.get("psnr_db", {}).get(key),
-                    "ssim": f.get("ssim", {}).get(key),
-                }
-            )
-    return rows
-
-
-def image_rows(data: dict) -> list[dict]:
-    """PSNR and SSIM of each filter's rendering against the analytic one, per dataset with
-    an analytic signal and per mode (images.csv, report.md's "Images in every mode")."""
-    return [
-        {
-            "dataset": ds["label"],
-            "filter": name,
-            "mode": mode,
-            "psnr_db": f["images"].get(mode, {}).get(key, {}).get("psnr_db"),
-            "ssim": f["images"].get(mode, {}).get(key, {}).get("ssim"),
-        }
-        for key, ds in data["datasets"].items()
-        if ds["analytic"]
-        for name, f in data["filters"].items()
-        for mode in IMAGE_MODES
-        if mode in ds["frame_settings"]
-    ]
 
 
 def mode_settings_text(fs: dict) -> str:
@@ -181,17 +81,6 @@ def headline(rows: list[dict]) -> list[str]:
     return out
 
 
-def _md_table(header: list[str], rows: list[list]) -> list[str]:
-    return [
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *(
-            "| " + " | ".join(_fmt(c) if not isinstance(c, str) else c for c in r) + " |"
-            for r in rows
-        ),
-    ]
-
-
 def markdown(data: dict) -> str:
     dev, s = data["device"], data["settings"]
     w, h = s["size"]
@@ -226,18 +115,7 @@ def markdown(data: dict) -> str:
         "counts once, fetch addressing not included).",
         "",
     ]
-    out += _md_table(
-        [
-            "filter",
-            "lookups (measured)",
-            "lookups in source",
-            "arithmetic ops",
-            "of which comparisons",
-            "paper: lookups",
-            "paper: complexity",
-        ],
-        [list(r.values()) for r in table1_rows(data)],
-    )
+    out += TABLE1.markdown(data, TABLE1.rows(data))
     out += [
         "",
         "## Table 2: frames per second",
@@ -248,32 +126,14 @@ def markdown(data: dict) -> str:
         "renders the CC version of a dataset where there is one.",
         "",
     ]
-    t2 = table2_rows(data)
-    rows = []
-    for label, mode, storage in dict.fromkeys((r["dataset"], r["mode"], r["storage"]) for r in t2):
-        cells = [r for r in t2 if (r["dataset"], r["mode"], r["storage"]) == (label, mode, storage)]
-        ratios = " / ".join(
-            MISSING if r["ratio_to_box_nearest"] is None else f"{r['ratio_to_box_nearest']:.2f}"
-            for r in cells
-        )
-        rows.append([label, mode, storage, *(r["fps"] for r in cells), ratios])
-    out += _md_table(["dataset", "mode", "storage", *data["filters"], "ratios to box-nearest"],
-                     rows)
+    out += fps_markdown(data)
     out += ["", "Each mode's frame settings (the same for every filter; the frames are in "
             "sheets/):", "",
             *(f"- **{ds['label']}**: {mode_settings_text(ds['frame_settings'])}."
               for ds in data["datasets"].values())]
     out += ["", f"The paper ({data['paper']['device']}), frames per second at 512 x 512:", ""]
-    paper_rows = [
-        [
-            ds,
-            *(fps[n] for n in PAPER_FILTERS),
-            " / ".join(f"{fps[n] / fps['box-nearest']:.2f}" for n in PAPER_FILTERS),
-        ]
-        for ds, fps in TABLE2_FPS.items()
-    ]
-    out += _md_table(["dataset", *PAPER_FILTERS, "ratios to box-nearest"], paper_rows)
-    acc = accuracy_rows(data)
+    out += paper_fps_markdown(data)
+    acc = ACCURACY.rows(data)
     if acc:
         out += [
             "",
@@ -288,33 +148,7 @@ def markdown(data: dict) -> str:
             f"({s['storages'][0]} storage).",
             "",
         ]
-        out += _md_table(
-            [
-                "dataset",
-                "filter",
-                "RMS error",
-                "max error",
-                "gradient mean deg",
-                "gradient RMS deg",
-                "gradient p95 deg",
-                "PSNR dB",
-                "SSIM",
-            ],
-            [
-                [
-                    r["dataset"],
-                    r["filter"],
-                    r["rmse"],
-                    r["max_error"],
-                    r["gradient_mean_deg"],
-                    r["gradient_rms_deg"],
-                    r["gradient_p95_deg"],
-                    r["psnr_db"],
-                    r["ssim"],
-                ]
-                for r in acc
-            ],
-        )
+        out += ACCURACY.markdown(data, acc, ACCURACY_KEYS)
         out += [
             "",
             "## What BCC buys",
@@ -327,36 +161,9 @@ def markdown(data: dict) -> str:
             *headline(acc),
             "",
         ]
-        out += _md_table(
-            [
-                "dataset",
-                "filter",
-                "lattice",
-                "lookups",
-                "samples",
-                "RMS error",
-                "gradient mean deg",
-                "SSIM",
-                f"fps ({s['storages'][0]})",
-            ],
-            [
-                [
-                    r["dataset"],
-                    r["filter"],
-                    (r["lattice"] or "").upper(),
-                    r["lookups"],
-                    r["samples"],
-                    r["rmse"],
-                    r["gradient_mean_deg"],
-                    r["ssim"],
-                    r["fps"],
-                ]
-                for r in acc
-            ],
-        )
-    images = image_rows(data)
+        out += ACCURACY.markdown(data, acc, BCC_BUYS_KEYS)
+    images = IMAGES.rows(data)
     if images:
-        modes = list(dict.fromkeys(r["mode"] for r in images))
         out += [
             "",
             "## Images in every mode",
@@ -370,15 +177,7 @@ def markdown(data: dict) -> str:
               for ds in data["datasets"].values() if ds["analytic"]),
             "",
         ]
-        cells = {(r["dataset"], r["filter"], r["mode"]): r for r in images}
-        out += _md_table(
-            ["dataset", "filter", *(f"{m} {k}" for m in modes for k in ("PSNR dB", "SSIM"))],
-            [
-                [label, name, *(cells[label, name, m][k] for m in modes
-                                for k in ("psnr_db", "ssim"))]
-                for label, name in dict.fromkeys((r["dataset"], r["filter"]) for r in images)
-            ],
-        )
+        out += images_markdown(data, images)
     if data["skipped"]:
         out += ["", "## Skipped", ""]
         out += [
@@ -398,13 +197,51 @@ def markdown(data: dict) -> str:
     return "\n".join(out)
 
 
-def _csv(rows: list[dict]) -> str:
-    buf = io.StringIO()
-    if rows:
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        writer.writeheader()
-        writer.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
-    return buf.getvalue()
+# report.md's two views of the accuracy table: the errors, and the BCC/CC comparison
+ACCURACY_KEYS = ("dataset", "filter", "rmse", "max_error", "gradient_mean_deg",
+                 "gradient_rms_deg", "gradient_p95_deg", "psnr_db", "ssim")
+BCC_BUYS_KEYS = ("dataset", "filter", "lattice", "lookups", "samples", "rmse",
+                 "gradient_mean_deg", "ssim", "fps")
+GROUP_KEYS = ("dataset", "mode", "storage")   # a row of Table 2 in report.md
+
+
+def fps_markdown(data: dict) -> list[str]:
+    """Table 2 in report.md: one row per dataset, mode and storage, a column of frame rates
+    per filter, then the ratios to box-nearest (table2.csv has a row per filter)."""
+    fps, ratios = TABLE2.column("fps"), TABLE2.column("ratio_to_box_nearest")
+    groups: dict[tuple, list[dict]] = {}
+    for r in TABLE2.rows(data):
+        groups.setdefault(tuple(r[k] for k in GROUP_KEYS), []).append(r)
+    return markdown_table(
+        [*(TABLE2.column(k).heading(data) for k in GROUP_KEYS), *data["filters"],
+         ratios.heading(data)],
+        [[*(TABLE2.column(k).show(v) for k, v in zip(GROUP_KEYS, group)),
+          *(fps.show(r["fps"]) for r in cells),
+          " / ".join(ratios.show(r["ratio_to_box_nearest"]) for r in cells)]
+         for group, cells in groups.items()])
+
+
+def paper_fps_markdown(data: dict) -> list[str]:
+    """The paper's Table 2, in the columns of ours."""
+    fps, ratios = TABLE2.column("fps"), TABLE2.column("ratio_to_box_nearest")
+    return markdown_table(
+        [TABLE2.column("dataset").heading(data), *PAPER_FILTERS, ratios.heading(data)],
+        [[ds, *(fps.show(row[n]) for n in PAPER_FILTERS),
+          " / ".join(ratios.show(row[n] / row["box-nearest"]) for n in PAPER_FILTERS)]
+         for ds, row in TABLE2_FPS.items()])
+
+
+def images_markdown(data: dict, rows: list[dict]) -> list[str]:
+    """The image table in report.md: one row per dataset and filter, PSNR and SSIM per mode
+    (images.csv has a row per mode)."""
+    measures = [IMAGES.column(k) for k in ("psnr_db", "ssim")]
+    modes = list(dict.fromkeys(r["mode"] for r in rows))
+    cells = {(r["dataset"], r["filter"], r["mode"]): r for r in rows}
+    return markdown_table(
+        [IMAGES.column("dataset").heading(data), IMAGES.column("filter").heading(data),
+         *(f"{m} {c.heading(data)}" for m in modes for c in measures)],
+        [[label, name, *(c.show(cells[label, name, m][c.key]) for m in modes for c in measures)]
+         for label, name in dict.fromkeys((r["dataset"], r["filter"]) for r in rows)])
 
 
 def _save_figure(fig, path: Path) -> None:
@@ -440,7 +277,7 @@ def plots(report: Report, out: Path) -> list[Path]:
     plt.close(fig)
     written.append(out / "fps.png")
 
-    acc = [r for r in accuracy_rows(data) if r["rmse"] is not None]
+    acc = [r for r in ACCURACY.rows(data) if r["rmse"] is not None]
     if acc:
         fig, ax = plt.subplots(figsize=(7, 3.5))
         labels = [f"{r['filter']}\n{r['dataset']}" for r in acc]
@@ -498,10 +335,7 @@ def write_report(report: Report, out: Path) -> list[Path]:
     written = [
         write_text(out / "report.json", json.dumps(data, indent=1, allow_nan=True)),
         write_text(out / "report.md", markdown(data)),
-        write_text(out / "table1.csv", _csv(table1_rows(data))),
-        write_text(out / "table2.csv", _csv(table2_rows(data))),
-        write_text(out / "accuracy.csv", _csv(accuracy_rows(data))),
-        write_text(out / "images.csv", _csv(image_rows(data))),
+        *(write_text(out / table.csv_name, table.csv(data)) for table in TABLES),
     ]
     frames = out / "frames"
     frames.mkdir(exist_ok=True)

@@ -3,7 +3,7 @@
 Every number comes from a measurement made here: lookups from the fetch-counting build,
 arithmetic from the kernel source (bcl.opcount), frames per second from timed renders,
 errors against the analytic signal. `measure` returns a plain dict (what report.json holds);
-bcl.report_files turns it into tables, CSV files and plots.
+bcl.report.files turns it into tables, CSV files and plots.
 """
 from __future__ import annotations
 
