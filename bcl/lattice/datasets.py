@@ -33,7 +33,7 @@ def stent() -> BCCVolume:
     """The real CT scan shipped in data/: the visvis stent CT (BSD-3-Clause), 72 x 80 x 184 on
     CC, upsampled to BCC in the frequency domain (72 x 80 x 184 x 2; iso 10: the wires).
     Its `.source` says how it was made (data/README.md)."""
-    from ..files.bccfile import load
+    from ..files.lattice_file.read import load
     from ..paths import shipped
 
     return load(shipped("data", "stent.bcc.zarr/zarr.json") / "stent.bcc.zarr")

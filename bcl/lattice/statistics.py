@@ -4,7 +4,7 @@ iso-value (Otsu's threshold: the value that best splits the histogram in two cla
 CT the air from the body, on an MRI the background noise from the head). Made from the
 samples of `a` only: on a converted scan `a` holds the scan itself, while `b` is interpolated
 and can ring beyond the scan's range. Computed once at conversion and stored in the BCC file
-(bcl.files.bccfile); a file without it gets it computed on load.
+(bcl.files.lattice_file); a file without it gets it computed on load.
 """
 from __future__ import annotations
 
