@@ -98,14 +98,20 @@ def test_render_writes_png_and_exr_depth(tmp_path, capsys):
     )
 
 
-def test_render_all_filters_sheet(tmp_path, capsys):
+def test_render_all_filters_sheet(tmp_path, capsys, monkeypatch):
     """An about-square grid of labelled tiles, each bcl.render's frame at --size, in the
-    order analytic then the BCC filters, with one progress line per filter."""
+    order analytic then the lattice's filters, with one progress line per filter. The
+    lattice's filters are cut to three here: the sheet's arithmetic is the same for any
+    count, and each filter's render program takes seconds to build on two cores (every
+    filter's renders are checked in tests/rendering)."""
     from bcl.files.images import read_image
+    import bcl.filters.registry as registry
 
+    listed = filters_for("bcc")
+    monkeypatch.setattr(registry, "filters_for", lambda lattice: listed[:3])
     out, (w, h), label = tmp_path / "sheet.png", (32, 24), 28
     assert bcl.cli.main(["render", "--all-filters", "--size", f"{w}x{h}", "--out", str(out)]) == 0
-    names = ["analytic", *filters_for("bcc")]
+    names = ["analytic", *listed[:3]]
     columns = math.ceil(math.sqrt(len(names)))
     rows = math.ceil(len(names) / columns)
     assert rows in (columns - 1, columns)   # about square
@@ -113,9 +119,7 @@ def test_render_all_filters_sheet(tmp_path, capsys):
     assert sheet.shape[:2] == (rows * (label + h), columns * w)
     ml = bcl.datasets.marschner_lobb(64)
     camera = bcl.Camera.framing(ml.bounds, 30, 20)
-    # the first, a middle and the last tile (each bcl.render builds its program again: the
-    # ten take minutes on two cores); the grid's arithmetic is the same for every tile
-    for i in (0, len(names) // 2, len(names) - 1):
+    for i in range(len(names)):
         name = names[i]
         img = bcl.render(ml, name, iso=0.5, camera=camera, size=(w, h))
         want = np.clip(img[..., :3] + (1 - img[..., 3:]) * 0.08, 0, 1)
