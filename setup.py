@@ -22,7 +22,7 @@ setup(
         # ngff-zarr ships the NGFF 0.5 JSON schemas (used offline with jsonschema) and writes
         # third-party inputs; npe2 validates the napari manifest and calls the reader;
         # jupyterlab and ipykernel run bcl.widget in a real JupyterLab (tests/viewer)
-        "test": ["pytest>=7", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6",
+        "test": ["pytest>=7", "pytest-xdist>=3.5", "scipy>=1.10", "scikit-image>=0.21", "ruff>=0.6",
                  "hypothesis>=6.80", "ome-zarr>=0.12", "ome-zarr-models>=1.0",
                  "ngff-zarr>=0.50", "jsonschema>=4.18", "npe2>=0.7", "jupyterlab>=4.2",
                  "ipykernel>=6.29"],

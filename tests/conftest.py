@@ -8,6 +8,7 @@ Each test that uses a device runs once per chosen device, and that device is als
 default for code that passes none.
 """
 import os
+from pathlib import Path
 
 import pytest
 
@@ -54,3 +55,14 @@ def storage(request) -> str:
 @pytest.fixture
 def volume() -> bcl.BCCVolume:
     return random_bcc()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (the README runs `-n auto --dist loadgroup`), the tests that share a
+    module or session fixture run on one worker, so that it is made once: one group per test
+    file, and one for tests/report/ (its files share one report run)."""
+    here = Path(__file__).parent
+    for item in items:
+        rel = Path(item.path).relative_to(here)
+        group = "report" if rel.parts[0] == "report" else rel.as_posix()
+        item.add_marker(pytest.mark.xdist_group(group))
