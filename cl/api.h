@@ -59,5 +59,59 @@ inline float BCL_NAME3(bcl_, BCL_FILTER, )(BCL_VOLUME_TYPE vol, bcl_volume v BCL
                                            float3 p) {
     return bcl_filter(vol, v BCL_COUNTER_ARG, p);
 }
+
+/* Exact derivatives, where the program is built with BCL_DERIVATIVES=1 or 2 for a filter
+ * that has them (bcl.FILTERS[n].derivatives >= that order): the filter's own
+ * bcl_<name>_grad_index / bcl_<name>_hess_index (a-index units) write d[0] the value,
+ * d[1..3] d/dx, d/dy, d/dz and (hess) d[4..9] h_xx, h_yy, h_zz, h_xy, h_xz, h_yz. Here they
+ * are also given at world p, in world units: each derivative along axis i scaled by
+ * inv_spacing_i (the chain rule through r = (p - origin) * inv_spacing). */
+inline void bcl_derivatives_to_world(bcl_volume v, int order, float *d) {
+    float sx = v.inv_spacing.x, sy = v.inv_spacing.y, sz = v.inv_spacing.z;
+    d[1] *= sx;
+    d[2] *= sy;
+    d[3] *= sz;
+    if (order >= 2) {
+        d[4] *= sx * sx;
+        d[5] *= sy * sy;
+        d[6] *= sz * sz;
+        d[7] *= sx * sy;
+        d[8] *= sx * sz;
+        d[9] *= sy * sz;
+    }
+}
+
+#if defined(BCL_DERIVATIVES) && BCL_DERIVATIVES >= 1
+inline void bcl_filter_grad_index(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 r,
+                                  float *d) {
+    BCL_NAME3(bcl_, BCL_FILTER, _grad_index)(vol, v.dims BCL_VOLUME_QUANT(v) BCL_COUNTER_ARG, r, d);
+}
+inline void bcl_filter_grad(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 p,
+                            float *d) {
+    bcl_filter_grad_index(vol, v BCL_COUNTER_ARG, bcl_world_to_index(v, p), d);
+    bcl_derivatives_to_world(v, 1, d);
+}
+/* bcl_<name>_grad(vol, v, p, d): e.g. bcl_box_linear_grad */
+inline void BCL_NAME3(bcl_, BCL_FILTER, _grad)(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM,
+                                               float3 p, float *d) {
+    bcl_filter_grad(vol, v BCL_COUNTER_ARG, p, d);
+}
+#endif
+#if defined(BCL_DERIVATIVES) && BCL_DERIVATIVES >= 2
+inline void bcl_filter_hess_index(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 r,
+                                  float *d) {
+    BCL_NAME3(bcl_, BCL_FILTER, _hess_index)(vol, v.dims BCL_VOLUME_QUANT(v) BCL_COUNTER_ARG, r, d);
+}
+inline void bcl_filter_hess(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 p,
+                            float *d) {
+    bcl_filter_hess_index(vol, v BCL_COUNTER_ARG, bcl_world_to_index(v, p), d);
+    bcl_derivatives_to_world(v, 2, d);
+}
+/* bcl_<name>_hess(vol, v, p, d): e.g. bcl_bspline_cubic_hess */
+inline void BCL_NAME3(bcl_, BCL_FILTER, _hess)(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM,
+                                               float3 p, float *d) {
+    bcl_filter_hess(vol, v BCL_COUNTER_ARG, p, d);
+}
+#endif
 #endif
 #endif

@@ -151,3 +151,25 @@ inline bcl_tetrahedron bcl_tetrahedron_at(float3 r) {
     t.y = bcl_median3(ax, ay, az);
     return t;
 }
+
+/* The signed axis of the middle |r - base| (neither step_a's nor step_b's axis), one component:
+ * the sign of r - base there is 1 + 2 (r4 - r1) (r4 = base + min(sign, 0)). */
+inline int bcl_tetrahedron_middle(int r1, int r4, int step_a, int step_b) {
+    return (1 + 2 * (r4 - r1)) * (1 - step_a * step_a - step_b * step_b);
+}
+
+/* Value and gradient (a-index units) of the linear box spline on tetrahedron t from its
+ * vertices' samples s1..s4: f = s1 + x (s2 - s1) + y (s3 + s4 - s1 - s2) + z (s4 - s3) with
+ * x, y, z the sorted |r - base| along the signed axes step_a, the middle one and -step_b, so
+ * the gradient is constant on the tetrahedron. d[0] value, d[1..3] d/dx, d/dy, d/dz. */
+inline void bcl_tetrahedron_gradient(bcl_tetrahedron t, float s1, float s2, float s3, float s4,
+                                     float *d) {
+    float gx = s2 - s1, gy = s3 + s4 - s1 - s2, gz = s4 - s3;
+    d[0] = s1 + t.x * gx + t.y * gy + t.z * gz;
+    d[1] = gx * t.step_a.x + gy * bcl_tetrahedron_middle(t.r1.x, t.r4.x, t.step_a.x, t.step_b.x)
+         - gz * t.step_b.x;
+    d[2] = gx * t.step_a.y + gy * bcl_tetrahedron_middle(t.r1.y, t.r4.y, t.step_a.y, t.step_b.y)
+         - gz * t.step_b.y;
+    d[3] = gx * t.step_a.z + gy * bcl_tetrahedron_middle(t.r1.z, t.r4.z, t.step_a.z, t.step_b.z)
+         - gz * t.step_b.z;
+}

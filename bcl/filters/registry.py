@@ -58,6 +58,8 @@ class Filter:
     extra_defines: tuple[str, ...] = ()  # NAME or NAME=VALUE build defines of this filter alone
     includes: tuple[str, ...] = ()  # shared helpers (relative to cl/) joined before the source
     reach: int = 1        # cells beyond floor(r) whose samples enter (1 linear, 2 cubic)
+    derivatives: int = 0  # highest derivative order its kernel evaluates exactly: 1 gradient
+    #                       (piecewise linear / trilinear: no second derivatives), 2 Hessian
     params: tuple[Param, ...] = ()
     values: tuple[tuple[str, float], ...] = ()  # chosen parameter values (the rest: defaults)
 
@@ -137,10 +139,10 @@ class Filter:
 FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("box-nearest", "box_nearest", "bcc", "interleaved", 4, "nearest",
            "linear box spline, 4 nearest-neighbour fetches (Finkbeiner et al. 2010)", paper=True,
-           interpolating=True),
+           interpolating=True, derivatives=1),
     Filter("box-linear", "box_linear", "bcc", "rg", 2, "edge",
            "linear box spline, 2 trilinear fetches (Domonkos & Csebfalvi)", paper=True,
-           interpolating=True),
+           interpolating=True, derivatives=1),
     Filter("bspline-linear", "bspline_linear", "bcc", "rg", 2, "linear",
            "BCC trilinear B-spline, mean of 2 trilinear fetches", paper=True),
     Filter("dc-linear", "dc_linear", "bcc", "rg", 6, "edge",

@@ -17,7 +17,7 @@ from ..kernels.precision import check_precision, precision_defines
 from ..kernels.programs import get_kernel
 from ..kernels.storage import DeviceVolume, placement_args, resolve_storage, upload
 from ..lattice.volume import Volume
-from .registry import Filter, get_filter
+from .registry import FILTERS, Filter, get_filter
 
 CHUNK = 1 << 20  # points per launch through device buffers: 16 MiB of them for any N
 HOST_CHUNK = 1 << 26  # points per launch where buffers are made over host memory (uint n)
@@ -63,6 +63,29 @@ def check_points(points: Any, finite: bool = True) -> np.ndarray:
                              f"range (|coordinate| <= {F32_MAX:.4g}), which the device "
                              f"computes in")
     return p
+
+
+# Floats per point in bcl_sample's output, per derivative order (cl/sample.cl): the value;
+# and d/dx, d/dy, d/dz; and h_xx, h_yy, h_zz, h_xy, h_xz, h_yz.
+OUTPUT_WIDTH = {0: 1, 1: 4, 2: 10}
+
+
+def check_derivatives(f: Filter, derivatives: Any) -> int:
+    """The derivative order asked for (0, 1 or 2), or a ValueError: another value, or an order
+    the filter has no exact kernel for (never a silent finite difference)."""
+    if isinstance(derivatives, (bool, np.bool_)) or not isinstance(derivatives, (int, np.integer)) \
+            or int(derivatives) not in OUTPUT_WIDTH:
+        raise ValueError(f"derivatives must be 0 (values), 1 (and gradients) or 2 (and Hessians), "
+                         f"got {derivatives!r}")
+    order = int(derivatives)
+    if order > f.derivatives:
+        having = [n for n, g in FILTERS.items() if g.derivatives >= order]
+        why = ("it is piecewise linear or trilinear: its gradient jumps across its pieces' "
+               "faces, so it has no second derivatives" if f.derivatives == 1
+               else "its kernel has no exact derivative")
+        raise ValueError(f"filter {f.name!r} cannot give derivatives={order}: {why}; filters "
+                         f"that can: {', '.join(having)}")
+    return order
 
 
 def relative_points(points: np.ndarray, origin) -> np.ndarray:
@@ -113,15 +136,21 @@ def run_filter(
     storage: str,
     count_fetches: bool = False,
     precision: str = "float32",
+    derivatives: int = 0,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Values (and per-point fetch counts) of filter f at points from check_points (finite or
-    not: a NaN or inf raises ValueError here, found by the kernel), chunk by chunk."""
+    not: a NaN or inf raises ValueError here, found by the kernel), chunk by chunk; with
+    `derivatives` (checked by check_derivatives) (n, 4) or (n, 10) rows of value and
+    derivatives."""
     f.check_volume(volume)
     dv = upload(volume, f, storage, device, precision)
+    order = (f"BCL_DERIVATIVES={derivatives}",) if derivatives else ()
     kernel = get_kernel(device, f, storage, "bcl_sample", count_fetches=count_fetches,
-                        defines=precision_defines(precision))
+                        defines=(*precision_defines(precision), *order))
     n = len(points)
-    out = aligned_empty(n, np.float32)
+    width = OUTPUT_WIDTH[derivatives]
+    out = aligned_empty(n * width, np.float32)
+    out = out.reshape(n, width) if derivatives else out
     counts = aligned_empty(n, np.int32) if count_fetches else None
     if n == 0:
         return out, counts
@@ -197,7 +226,8 @@ def _run_copied(device, kernel, dv, placement, points, out, counts) -> bool:
     status = np.zeros(1, np.int32)
     status_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=status)
     pts_buf = cl.Buffer(ctx, mf.READ_ONLY, chunk * 12)
-    out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4)
+    width = out.shape[1] if out.ndim == 2 else 1   # floats per point (OUTPUT_WIDTH)
+    out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4 * width)
     cnt_buf = cl.Buffer(ctx, mf.WRITE_ONLY, chunk * 4) if counts is not None else None
     for start, stop, pts in points:
         m = stop - start
@@ -217,8 +247,13 @@ def sample(
     device: Device | None = None,
     storage: str | None = None,
     precision: str = "float32",
+    derivatives: int = 0,
 ) -> np.ndarray:
     """Reconstruct `volume` with `filter` at world points `(N, 3)` (x, y, z): float32 `(N,)`.
+
+    `derivatives=1` gives `(N, 4)`: the value, d/dx, d/dy, d/dz; `derivatives=2` gives
+    `(N, 10)`: also h_xx, h_yy, h_zz, h_xy, h_xz, h_yz; in world units, from the filter's
+    own exact derivative in its kernel (`bcl.FILTERS[n].derivatives`, docs/filters.md).
 
     `filter` is a name of bcl.FILTERS, optionally with parameters ('cwb-cubic:lam=0.25'),
     or a bcl.Filter (bcl.FILTERS['cwb-cubic'].with_params(lam=0.25)).
@@ -229,10 +264,11 @@ def sample(
     'float32' (default), 'unorm16' (16 bits over the volume's range) or 'half'
     (bcl/kernels/precision.py)."""
     f = get_filter(filter)
+    order = check_derivatives(f, derivatives)
     dev = resolve(device)
     pts = check_points(points, finite=False)
     return run_filter(volume, pts, f, dev, resolve_storage(storage, dev),
-                      precision=check_precision(precision))[0]
+                      precision=check_precision(precision), derivatives=order)[0]
 
 
 def count_fetches(
@@ -241,9 +277,12 @@ def count_fetches(
     filter: str | Filter,
     device: Device | None = None,
     storage: str | None = None,
+    derivatives: int = 0,
 ) -> np.ndarray:
-    """Texture lookups each evaluation performed, from a build of the filter that counts them."""
+    """Texture lookups each evaluation performed (of the value, or with `derivatives` of the
+    value and its derivatives), from a build of the filter that counts them."""
     f = get_filter(filter)
+    order = check_derivatives(f, derivatives)
     dev = resolve(device)
     return run_filter(volume, check_points(points, finite=False), f, dev,
-                      resolve_storage(storage, dev), count_fetches=True)[1]
+                      resolve_storage(storage, dev), count_fetches=True, derivatives=order)[1]

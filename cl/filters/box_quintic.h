@@ -21,14 +21,13 @@ typedef struct {
 
 inline bcl_quintic_frame bcl_quintic_frame_at(float3 r) {
     bcl_tetrahedron t = bcl_tetrahedron_at(r);
-    /* signs of r - base: r4 = base + min(sign, 0); step_a = sign_p1 e_p1, step_b = -sign_p3 e_p3;
-     * the middle axis is the one neither step takes */
+    /* step_a = sign_p1 e_p1, step_b = -sign_p3 e_p3, the middle axis the one neither takes */
     bcl_quintic_frame f;
     f.bx = t.r1.x; f.by = t.r1.y; f.bz = t.r1.z;
     f.e1x = t.step_a.x; f.e1y = t.step_a.y; f.e1z = t.step_a.z;
-    f.e2x = (1 + 2 * (t.r4.x - t.r1.x)) * (1 - t.step_a.x * t.step_a.x - t.step_b.x * t.step_b.x);
-    f.e2y = (1 + 2 * (t.r4.y - t.r1.y)) * (1 - t.step_a.y * t.step_a.y - t.step_b.y * t.step_b.y);
-    f.e2z = (1 + 2 * (t.r4.z - t.r1.z)) * (1 - t.step_a.z * t.step_a.z - t.step_b.z * t.step_b.z);
+    f.e2x = bcl_tetrahedron_middle(t.r1.x, t.r4.x, t.step_a.x, t.step_b.x);
+    f.e2y = bcl_tetrahedron_middle(t.r1.y, t.r4.y, t.step_a.y, t.step_b.y);
+    f.e2z = bcl_tetrahedron_middle(t.r1.z, t.r4.z, t.step_a.z, t.step_b.z);
     f.e3x = -t.step_b.x; f.e3y = -t.step_b.y; f.e3z = -t.step_b.z;
     f.dx = t.x; f.dy = t.y; f.dz = t.z;
     return f;

@@ -15,3 +15,19 @@ GPU_ATOL = 1.5e-2
 def atol(device: "bcl.Device", storage: str) -> float:
     """Buffers interpolate in float32 on any device; images follow the texture unit."""
     return GPU_ATOL if (storage == "image" and device.is_gpu) else CPU_ATOL
+
+
+def derivative_atol(device: "bcl.Device", storage: str, order: int,
+                    spacing: float) -> tuple[float, ...]:
+    """Tolerances of (value, gradient, Hessian) in world units, for data of range 1 on a
+    lattice of smallest spacing `spacing` (a derivative of order k scales as 1 / spacing^k).
+    On a CPU the kernel's derivatives are sums of a few fetches with float32 weights of size
+    up to about 2 (per index unit): 1e-5 per order covers their rounding and that of the
+    point coordinates (float32, ~1e-6 cells at 10 cells, times a second or third derivative
+    of up to ~10); the central differences of the float64 reference are good to ~1e-7. On a GPU
+    image each fetch is off by up to 1/512 of the local data difference (module docstring),
+    which a derivative's differences of fetches amplify by its weights' size, about 4 per
+    order."""
+    base = GPU_ATOL if (storage == "image" and device.is_gpu) else CPU_ATOL
+    scale = 4.0 if base == GPU_ATOL else 10.0
+    return tuple(base * scale ** k / spacing ** k for k in range(order + 1))

@@ -1,0 +1,133 @@
+"""Exact derivatives from the kernels (bcl.sample(..., derivatives=1 or 2)) against central
+finite differences of each filter's independent float64 reference (support/references.py),
+in world units on an anisotropic volume, away from the kinks of the piecewise-linear and
+trilinear filters; their fetch counts per order from the counting build; and the bad input.
+
+Program builds: one counting build on buffers per (filter, order), which gives both the
+counts and the values checked, plus the plain build on both storages for the representative
+filters (REPRESENTATIVE)."""
+import numpy as np
+import pytest
+
+import bcl
+from bcl.filters.registry import get_filter
+from bcl.filters.sampling import check_points, run_filter
+from support.references import index_to_world, reference, world_to_index
+from support.tolerances import derivative_atol
+from support.volumes import random_bcc
+
+CASES = [(n, order) for n, f in bcl.FILTERS.items() for order in range(1, f.derivatives + 1)]
+
+# Fetches per evaluation of the value with its derivatives (each counted by the counting
+# build): the linear box spline's 4 tetrahedron vertices (box-linear reads them as the ends
+# of its 2 edges).
+FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4}
+
+# Checked on both storages with the plain build too; the rest on buffers with the counting one.
+REPRESENTATIVE = [("box-linear", 1)]
+
+STEP = 1e-4           # finite-difference step, in cells (each axis: STEP * its spacing)
+KINK_MARGIN = 1e-3    # cells: C0 filters are checked this far from their pieces' faces
+
+
+def volume_for(name):
+    """Random samples on a small anisotropic lattice (spacing 0.5, 0.7, 1.3)."""
+    vol = random_bcc(shape=(6, 7, 8), seed=3)
+    return vol if bcl.FILTERS[name].lattice == "bcc" else bcl.CCVolume(vol.a, spacing=vol.spacing,
+                                                                         origin=vol.origin)
+
+
+def away_from_kinks(r) -> np.ndarray:
+    """Rows of r (a-index units) farther than KINK_MARGIN from every plane where a C0 filter's
+    gradient may jump: x_i in Z/2 (trilinear cells of both sub-lattices, the DC-spline's dense
+    cells) and x_i +- x_j in Z (the BCC tetrahedral mesh of the box splines)."""
+    def far(v):
+        return np.abs(v - np.round(v)) > KINK_MARGIN
+
+    keep = np.all(far(2 * r), axis=1)
+    for i, j in ((0, 1), (0, 2), (1, 2)):
+        keep &= far(r[:, i] + r[:, j]) & far(r[:, i] - r[:, j])
+    return keep
+
+
+def points(vol, n=300, seed=0):
+    """float32 world points of a-index positions over the volume and a cell beyond it."""
+    nz, ny, nx = vol.shape
+    r = np.random.default_rng(seed).uniform(-1, [nx, ny, nz], size=(n, 3))
+    return index_to_world(r, vol.origin, vol.spacing).astype(np.float32)
+
+
+def finite_differences(name, vol, pts, order) -> np.ndarray:
+    """(N, 4) or (N, 10): the reference's value and its central differences in world units,
+    step STEP cells along each axis (float64: rounding ~1e-16 / STEP^2 = 1e-8)."""
+    p = pts.astype(np.float64)
+    h = STEP * np.asarray(vol.spacing)
+    e = np.eye(3) * h
+
+    def f(q):
+        return reference(name, vol, world_to_index(q, vol.origin, vol.spacing))
+
+    f0 = f(p)
+    plus = [f(p + e[i]) for i in range(3)]
+    minus = [f(p - e[i]) for i in range(3)]
+    cols = [f0] + [(plus[i] - minus[i]) / (2 * h[i]) for i in range(3)]
+    if order == 2:
+        cols += [(plus[i] - 2 * f0 + minus[i]) / h[i] ** 2 for i in range(3)]
+        for i, j in ((0, 1), (0, 2), (1, 2)):
+            cross = (f(p + e[i] + e[j]) - f(p + e[i] - e[j]) - f(p - e[i] + e[j])
+                     + f(p - e[i] - e[j]))
+            cols.append(cross / (4 * h[i] * h[j]))
+    return np.stack(cols, axis=1)
+
+
+def compare(name, order, vol, pts, got, device, storage):
+    f = bcl.FILTERS[name]
+    keep = np.ones(len(pts), bool) if f.derivatives == 2 else away_from_kinks(
+        world_to_index(pts, vol.origin, vol.spacing))
+    assert keep.sum() > 0.8 * len(pts)
+    want = finite_differences(name, vol, pts[keep], order)
+    assert got.shape == (len(pts), 4 if order == 1 else 10) and got.dtype == np.float32
+    tol = derivative_atol(device, storage, order, min(vol.spacing))
+    np.testing.assert_allclose(got[keep, 0], want[:, 0], rtol=0, atol=tol[0])
+    np.testing.assert_allclose(got[keep, 1:4], want[:, 1:4], rtol=0, atol=tol[1])
+    if order == 2:
+        np.testing.assert_allclose(got[keep, 4:], want[:, 4:], rtol=0, atol=tol[2])
+
+
+@pytest.mark.parametrize("name,order", CASES)
+def test_counted_derivatives_match_finite_differences(name, order, device):
+    """The counting build on buffers: its fetch count per evaluation, and its values."""
+    vol = volume_for(name)
+    pts = points(vol)
+    got, counts = run_filter(vol, check_points(pts), get_filter(name), device, "buffer",
+                             count_fetches=True, derivatives=order)
+    assert np.all(counts == FETCHES[name, order])
+    compare(name, order, vol, pts, got, device, "buffer")
+
+
+@pytest.mark.parametrize("name,order", REPRESENTATIVE)
+def test_derivatives_match_finite_differences(name, order, device, storage):
+    vol = volume_for(name)
+    pts = points(vol, seed=1)
+    got = bcl.sample(vol, pts, name, device=device, storage=storage, derivatives=order)
+    compare(name, order, vol, pts, got, device, storage)
+
+
+def test_every_case_has_a_fetch_count_and_the_representatives_exist():
+    assert set(FETCHES) == set(CASES)
+    assert set(REPRESENTATIVE) <= set(CASES)
+
+
+@pytest.mark.parametrize("bad", [3, -1, 1.0, 1.5, "1", True, None])
+def test_bad_orders_are_refused(bad):
+    vol = volume_for("box-linear")
+    with pytest.raises(ValueError, match="derivatives must be 0 .*, 1 .* or 2"):
+        bcl.sample(vol, points(vol, 4), "box-linear", derivatives=bad)
+
+
+@pytest.mark.parametrize("name", [n for n, f in bcl.FILTERS.items() if f.derivatives < 2])
+def test_filters_without_second_derivatives_say_why(name):
+    vol = volume_for(name)
+    order = bcl.FILTERS[name].derivatives + 1
+    with pytest.raises(ValueError, match=f"filter '{name}' cannot give derivatives={order}"):
+        bcl.sample(vol, points(vol, 4), name, derivatives=order)
