@@ -31,6 +31,9 @@
 #endif
 
 /* the shared helpers a filter needs (Filter.includes), in their dependency order */
+#ifdef BCL_USES_SUBLATTICE
+#include "filters/sublattice.h"
+#endif
 #ifdef BCL_USES_TRICUBIC
 #include "filters/tricubic.h"
 #endif

@@ -38,6 +38,12 @@ LAMBDA = Param("lam", "BCL_CWB_LAMBDA", 1.0, 0.0, 1.0,
                "the cosine weight's amplitude; 1: the filter is exact on both sub-lattices")
 
 
+# Shared helpers (Filter.includes): one sub-lattice's fetch and trilinear gradient, the
+# tricubic B-spline built on it, the cosine weight.
+SUBLATTICE = "filters/sublattice.h"
+TRICUBIC = (SUBLATTICE, "filters/tricubic.h")
+COSINE = "filters/cosine_weight.h"
+
 # The quintic box spline's generated polynomials and point table, then its canonical frame.
 QUINTIC = ("filters/box_quintic_pieces.h", "filters/box_quintic.h")
 
@@ -144,29 +150,30 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
            "linear box spline, 2 trilinear fetches (Domonkos & Csebfalvi)", paper=True,
            interpolating=True, derivatives=1),
     Filter("bspline-linear", "bspline_linear", "bcc", "rg", 2, "linear",
-           "BCC trilinear B-spline, mean of 2 trilinear fetches", paper=True),
+           "BCC trilinear B-spline, mean of 2 trilinear fetches", paper=True,
+           includes=(SUBLATTICE,), derivatives=1),
     Filter("dc-linear", "dc_linear", "bcc", "rg", 6, "edge",
            "linear DC-spline, 6 linear fetches", paper=True, interpolating=True),
     Filter("bspline-cubic", "bspline_cubic", "bcc", "rg", 16, "linear",
            "BCC tricubic B-spline, mean of 2 x 8 trilinear fetches (Sigg & Hadwiger)",
-           includes=("filters/tricubic.h",), reach=2),
+           includes=TRICUBIC, reach=2, derivatives=2),
     Filter("cwb-linear", "cwb_linear", "bcc", "rg", 2, "linear",
            "cosine-weighted trilinear B-spline, 2 trilinear fetches (Csebfalvi 2013)",
-           interpolating=True, includes=("filters/cosine_weight.h",), params=(LAMBDA,)),
+           interpolating=True, includes=(SUBLATTICE, COSINE), params=(LAMBDA,), derivatives=1),
     Filter("cwb-cubic", "cwb_cubic", "bcc", "rg", 16, "linear",
            "cosine-weighted tricubic B-spline, 2 x 8 trilinear fetches (Csebfalvi 2013)",
-           includes=("filters/tricubic.h", "filters/cosine_weight.h"), reach=2,
-           params=(LAMBDA,)),
+           includes=(*TRICUBIC, COSINE), reach=2, params=(LAMBDA,), derivatives=2),
     Filter("box-quintic-nearest", "box_quintic_nearest", "bcc", "interleaved", 32, "nearest",
            "quintic box spline, 32 nearest-neighbour fetches (Entezari et al. 2008)",
            includes=QUINTIC, reach=2),
     Filter("box-quintic", "box_quintic", "bcc", "rg", 16, "edge",
            "quintic box spline, 16 linear fetches on lattice edges", includes=QUINTIC, reach=2),
     Filter("cc-trilinear", "cc_trilinear", "cc", "cc", 1, "linear",
-           "trilinear interpolation on a CC volume", interpolating=True),
+           "trilinear interpolation on a CC volume", interpolating=True,
+           includes=(SUBLATTICE,), derivatives=1),
     Filter("cc-tricubic", "cc_tricubic", "cc", "cc", 8, "linear",
            "tricubic B-spline on a CC volume, 8 trilinear fetches (Sigg & Hadwiger)",
-           includes=("filters/tricubic.h",), reach=2),
+           includes=TRICUBIC, reach=2, derivatives=2),
 )}
 
 PAPER_FILTERS: tuple[str, ...] = tuple(n for n, f in FILTERS.items() if f.paper)

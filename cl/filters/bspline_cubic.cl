@@ -5,3 +5,18 @@
 float bcl_bspline_cubic_index(BCL_VOLUME_PARAMS, float3 r) {
     return 0.5f * bcl_tricubic(BCL_VOLUME_ARGS, 0, r) + 0.5f * bcl_tricubic(BCL_VOLUME_ARGS, 1, r);
 }
+
+/* Derivatives up to `order`: the mean of each sub-lattice's (tricubic.h), 64 fetches with
+ * the gradient, 184 with the Hessian. */
+inline void bcl_bspline_cubic_derivatives(BCL_VOLUME_PARAMS, float3 r, int order, float *d) {
+    float da[10], db[10];
+    bcl_tricubic_derivatives(BCL_VOLUME_ARGS, 0, r, order, da);
+    bcl_tricubic_derivatives(BCL_VOLUME_ARGS, 1, r, order, db);
+    bcl_derivatives_mean(BCL_DERIVATIVE_FLOATS(order), da, db, d);
+}
+void bcl_bspline_cubic_grad_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
+    bcl_bspline_cubic_derivatives(BCL_VOLUME_ARGS, r, 1, d);
+}
+void bcl_bspline_cubic_hess_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
+    bcl_bspline_cubic_derivatives(BCL_VOLUME_ARGS, r, 2, d);
+}

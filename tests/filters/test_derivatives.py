@@ -3,9 +3,10 @@ finite differences of each filter's independent float64 reference (support/refer
 in world units on an anisotropic volume, away from the kinks of the piecewise-linear and
 trilinear filters; their fetch counts per order from the counting build; and the bad input.
 
-Program builds: one counting build on buffers per (filter, order), which gives both the
-counts and the values checked, plus the plain build on both storages for the representative
-filters (REPRESENTATIVE)."""
+Program builds: one counting build on image storage per (filter, order), which gives both the
+counts and the values checked, plus the plain build on buffers for the representative cases
+(REPRESENTATIVE: both storages). Images first: a buffer build inlines 8 reads per linear
+fetch, which makes the 92- and 184-fetch Hessian builds take 10-35 s each to compile."""
 import numpy as np
 import pytest
 
@@ -19,12 +20,20 @@ from support.volumes import random_bcc
 CASES = [(n, order) for n, f in bcl.FILTERS.items() for order in range(1, f.derivatives + 1)]
 
 # Fetches per evaluation of the value with its derivatives (each counted by the counting
-# build): the linear box spline's 4 tetrahedron vertices (box-linear reads them as the ends
-# of its 2 edges).
-FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4}
+# build). The linear box spline: its 4 tetrahedron vertices (box-linear reads them as the
+# ends of its 2 edges). Trilinear, per sub-lattice: 2 fetches on the cell's faces across each
+# axis, 6. Tricubic, per sub-lattice: 8 per partial derivative (2 per axis), 12 for a pure
+# second one (3 along its axis): 4 x 8 = 32 with the gradient, 32 + 3 x 12 + 3 x 8 = 92 with
+# the Hessian. The BCC ones twice that.
+TRILINEAR, TRICUBIC = {1: 6}, {1: 32, 2: 92}
+FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4, ("cc-trilinear", 1): TRILINEAR[1],
+           ("bspline-linear", 1): 2 * TRILINEAR[1], ("cwb-linear", 1): 2 * TRILINEAR[1]}
+FETCHES |= {("cc-tricubic", k): TRICUBIC[k] for k in (1, 2)}
+FETCHES |= {(n, k): 2 * TRICUBIC[k] for n in ("bspline-cubic", "cwb-cubic") for k in (1, 2)}
 
-# Checked on both storages with the plain build too; the rest on buffers with the counting one.
-REPRESENTATIVE = [("box-linear", 1)]
+# Checked on buffers with the plain build too (the tricubic derivatives on one sub-lattice: the
+# BCC cubic filters are two of them); every case on images with the counting build.
+REPRESENTATIVE = [("box-linear", 1), ("cc-tricubic", 1), ("cc-tricubic", 2)]
 
 STEP = 1e-4           # finite-difference step, in cells (each axis: STEP * its spacing)
 KINK_MARGIN = 1e-3    # cells: C0 filters are checked this far from their pieces' faces
@@ -96,21 +105,21 @@ def compare(name, order, vol, pts, got, device, storage):
 
 @pytest.mark.parametrize("name,order", CASES)
 def test_counted_derivatives_match_finite_differences(name, order, device):
-    """The counting build on buffers: its fetch count per evaluation, and its values."""
+    """The counting build on images: its fetch count per evaluation, and its values."""
     vol = volume_for(name)
     pts = points(vol)
-    got, counts = run_filter(vol, check_points(pts), get_filter(name), device, "buffer",
+    got, counts = run_filter(vol, check_points(pts), get_filter(name), device, "image",
                              count_fetches=True, derivatives=order)
     assert np.all(counts == FETCHES[name, order])
-    compare(name, order, vol, pts, got, device, "buffer")
+    compare(name, order, vol, pts, got, device, "image")
 
 
 @pytest.mark.parametrize("name,order", REPRESENTATIVE)
-def test_derivatives_match_finite_differences(name, order, device, storage):
+def test_derivatives_match_finite_differences_on_buffers(name, order, device):
     vol = volume_for(name)
     pts = points(vol, seed=1)
-    got = bcl.sample(vol, pts, name, device=device, storage=storage, derivatives=order)
-    compare(name, order, vol, pts, got, device, storage)
+    got = bcl.sample(vol, pts, name, device=device, storage="buffer", derivatives=order)
+    compare(name, order, vol, pts, got, device, "buffer")
 
 
 def test_every_case_has_a_fetch_count_and_the_representatives_exist():
