@@ -23,6 +23,11 @@ Everything is exact (fractions):
    one fixed polynomial. The partition of unity is checked exactly at random d.
 5. Pairs of those points one lattice edge apart on the same sub-lattice (a perfect matching,
    8 pairs per sub-lattice) are what box-quintic fetches with one linear fetch each.
+6. The derivative pieces: each polynomial's exact partial derivatives, first and second, in
+   its sorted coordinates (bcl_m8_<k>_x .. _yz), which the kernels carry back through the sort
+   and the absolute values to d (box_quintic.h). Checked exactly the same way: at random d
+   the weights' derivatives sum to 0 (the derivative of the partition of unity) and their
+   first moments to the identity (of linear reproduction, sum_j q_j w_j(d) = d).
 
 Run from the repository root: `python tools/derive_box_quintic.py` rewrites the header,
 `--check` exits 1 if the committed header differs from what it would write.
@@ -225,6 +230,50 @@ def derive():
     return polys, points
 
 
+# The partial derivatives each piece gets, by name, as orders in its sorted coordinates.
+PARTIALS = (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1)), ("xx", (2, 0, 0)),
+            ("yy", (0, 2, 0)), ("zz", (0, 0, 2)), ("xy", (1, 1, 0)), ("xz", (1, 0, 1)),
+            ("yz", (0, 1, 1)))
+
+
+def differentiated(coef: dict, orders) -> dict:
+    """Coefficients of the partial derivative of p (orders per variable)."""
+    out = {}
+    for m, c in coef.items():
+        if all(e >= k for e, k in zip(m, orders)):
+            factor = math.prod(math.perm(e, k) for e, k in zip(m, orders))
+            out[tuple(e - k for e, k in zip(m, orders))] = c * factor
+    return {m: c for m, c in out.items() if c}
+
+
+def slots(e) -> list:
+    """The place of each |e_c| in the descending sort, ties by axis (box_quintic.h)."""
+    a = [abs(v) for v in e]
+    return [(a[1] > a[0]) + (a[2] > a[0]), (a[0] >= a[1]) + (a[2] > a[1]),
+            (a[0] >= a[2]) + (a[1] >= a[2])]
+
+
+def weight_gradient(polys, point, d) -> list:
+    """d w / d d_c of one table point, the kernels' way: w = M8(sorted |q - d|), so
+    d w / d d_c = -sign(q_c - d_c) (dM8/de at the place of c)."""
+    piece, _, q = point
+    e = [q[c] - d[c] for c in range(3)]
+    u, place = sorted_abs(e), slots(e)
+    grad = [evaluate(differentiated(polys[piece][0], o), u) for _, o in PARTIALS[:3]]
+    return [-(1 if e[c] >= 0 else -1) * grad[place[c]] for c in range(3)]
+
+
+def check_derivatives(polys, points):
+    for i in range(40):
+        d = sorted_abs((F(1 + (i * 7) % 19, 40), F(1 + (i * 5) % 13, 40), F(1 + i % 7, 40)))
+        grads = [weight_gradient(polys, p, d) for p in points]
+        for c in range(3):
+            assert sum(g[c] for g in grads) == 0, f"weight derivatives do not sum to 0 at {d}"
+            for c2 in range(3):
+                moment = sum(p[2][c2] * g[c] for p, g in zip(points, grads))
+                assert moment == (c == c2), f"first moments of derivatives fail at {d}"
+
+
 def check_partition_of_unity(polys, points):
     for i in range(40):
         d = sorted_abs((F(1 + (i * 7) % 19, 40), F(1 + (i * 5) % 13, 40), F(1 + i % 7, 40)))
@@ -327,7 +376,8 @@ def header(polys, points, a_pairs, b_pairs) -> str:
         " * derivation, see its docstring): do not edit, rerun it.",
         " *",
         " * bcl_m8_<k>(u): M8 at e = bcl_m8_origin_<k> + u, for e = sorted |e| (e.x >= e.y >= e.z)",
-        " * in the piece's cells (listed by their vertices). bcl_quintic_q[j]: the lattice points",
+        " * in the piece's cells (listed by their vertices); bcl_m8_<k>_x .. _yz(u) its first and",
+        " * second partial derivatives in e. bcl_quintic_q[j]: the lattice points",
         " * whose M8 reaches the canonical region 1/2 >= d.x >= d.y >= d.z >= 0 (offsets from the",
         " * a point round(r) in the canonical frame, a-index units; w = 0 for a, 1 for b), grouped",
         " * by the piece that gives their weight M8(q - d) (bcl_quintic_weights).",
@@ -348,6 +398,10 @@ def header(polys, points, a_pairs, b_pairs) -> str:
         expr = horner(local)
         lines.append(f"    return {expr};")
         lines.append("}")
+        for name, orders in PARTIALS:
+            part = differentiated(local, orders)
+            lines.append(f"inline float bcl_m8_{k}_{name}(float3 u) {{ "
+                         f"return {horner(part) if part else c_float(F(0))}; }}")
         lines.append(f"__constant float3 bcl_m8_origin_{k} = "
                      f"(float3)({', '.join(c_float(c) for c in origin)});")
         lines.append("")
@@ -398,6 +452,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     polys, points = derive()
     check_partition_of_unity(polys, points)
+    check_derivatives(polys, points)
     # the lattice samples: 2/5 at the centre, 1/20 at b neighbours, 1/30 at a neighbours
     for p, want in (((0, 0, 0), F(2, 5)), ((HALF,) * 3, F(1, 20)), ((1, 0, 0), F(1, 30)),
                     ((1, 1, 0), 0), ((2, 0, 0), 0), ((3 * HALF, HALF, HALF), 0)):

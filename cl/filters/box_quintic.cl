@@ -26,3 +26,32 @@ float bcl_box_quintic_index(BCL_VOLUME_PARAMS, float3 r) {
     }
     return sum;
 }
+
+/* Derivatives: their weights change sign within an edge, so no pair is one linear fetch;
+ * each point is read alone, as its edge's end (t = 0 or 1): 32 fetches, from which the value
+ * and every derivative come (box_quintic.h: bcl_quintic_derivatives). */
+inline void bcl_box_quintic_derivatives(BCL_VOLUME_PARAMS, float3 r, int order, float *d) {
+    bcl_quintic_frame f = bcl_quintic_frame_at(r);
+    float s[BCL_QUINTIC_POINTS];
+    #pragma unroll
+    for (int m = 0; m < 8; ++m) {
+        int2 p = bcl_quintic_pairs_a[m];
+        int3 i = bcl_quintic_index(f, p.x), e = bcl_quintic_edge(f, p.x, p.y);
+        s[p.x] = bcl_edge_a(BCL_VOLUME_ARGS, i, e, 0.0f);
+        s[p.y] = bcl_edge_a(BCL_VOLUME_ARGS, i, e, 1.0f);
+    }
+    #pragma unroll
+    for (int m = 0; m < 8; ++m) {
+        int2 p = bcl_quintic_pairs_b[m];
+        int3 i = bcl_quintic_index(f, p.x), e = bcl_quintic_edge(f, p.x, p.y);
+        s[p.x] = bcl_edge_b(BCL_VOLUME_ARGS, i, e, 0.0f);
+        s[p.y] = bcl_edge_b(BCL_VOLUME_ARGS, i, e, 1.0f);
+    }
+    bcl_quintic_derivatives(f, s, order, d);
+}
+void bcl_box_quintic_grad_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
+    bcl_box_quintic_derivatives(BCL_VOLUME_ARGS, r, 1, d);
+}
+void bcl_box_quintic_hess_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
+    bcl_box_quintic_derivatives(BCL_VOLUME_ARGS, r, 2, d);
+}

@@ -3,7 +3,8 @@
  * derivation, see its docstring): do not edit, rerun it.
  *
  * bcl_m8_<k>(u): M8 at e = bcl_m8_origin_<k> + u, for e = sorted |e| (e.x >= e.y >= e.z)
- * in the piece's cells (listed by their vertices). bcl_quintic_q[j]: the lattice points
+ * in the piece's cells (listed by their vertices); bcl_m8_<k>_x .. _yz(u) its first and
+ * second partial derivatives in e. bcl_quintic_q[j]: the lattice points
  * whose M8 reaches the canonical region 1/2 >= d.x >= d.y >= d.z >= 0 (offsets from the
  * a point round(r) in the canonical frame, a-index units; w = 0 for a, 1 for b), grouped
  * by the piece that gives their weight M8(q - d) (bcl_quintic_weights).
@@ -25,6 +26,39 @@ inline float bcl_m8_0(float3 u) {
         + u.y * (0.8333333f))) + u.x * (-0.33333334f + u.z * (u.z * (0.16666667f))
         + u.y * (u.y * (0.16666667f)) + u.x * (-0.5f + u.x * (-0.033333335f)))));
 }
+inline float bcl_m8_0_x(float3 u) { return -0.16666667f + u.z * (u.z * (0.5f))
+        + u.y * (u.z * (u.z * (1.0f)) + u.y * (0.5f + u.z * (u.z * (0.5f)) + u.y * (0.33333334f)))
+        + u.x * (0.6666667f + u.z * (u.z * (-1.0f)) + u.y * (u.z * (u.z * (5.0f)) + u.y * (-1.0f
+        + u.y * (1.6666666f))) + u.x * (-1.0f + u.z * (u.z * (0.5f)) + u.y * (u.y * (0.5f))
+        + u.x * (-2.0f + u.x * (-0.16666667f)))); }
+inline float bcl_m8_0_y(float3 u) { return u.z * (u.z * (0.5f)) + u.y * (-0.33333334f
+        + u.z * (u.z * (-1.0f)) + u.y * (0.5f + u.z * (u.z * (2.5f)) + u.y * (1.3333334f
+        + u.y * (-0.8333333f)))) + u.x * (u.z * (u.z * (1.0f)) + u.y * (1.0f + u.z * (u.z * (1.0f))
+        + u.y * (1.0f)) + u.x * (u.z * (u.z * (2.5f)) + u.y * (-1.0f + u.y * (2.5f))
+        + u.x * (u.y * (0.33333334f)))); }
+inline float bcl_m8_0_z(float3 u) { return u.z * (-0.33333334f + u.z * (u.z * (1.3333334f)))
+        + u.y * (u.z * (1.0f) + u.y * (u.z * (-1.0f) + u.y * (u.z * (1.6666666f))))
+        + u.x * (u.z * (1.0f) + u.y * (u.z * (2.0f) + u.y * (u.z * (1.0f))) + u.x * (u.z * (-1.0f)
+        + u.y * (u.z * (5.0f)) + u.x * (u.z * (0.33333334f)))); }
+inline float bcl_m8_0_xx(float3 u) { return 0.6666667f + u.z * (u.z * (-1.0f))
+        + u.y * (u.z * (u.z * (5.0f)) + u.y * (-1.0f + u.y * (1.6666666f))) + u.x * (-2.0f
+        + u.z * (u.z * (1.0f)) + u.y * (u.y * (1.0f)) + u.x * (-6.0f + u.x * (-0.6666667f))); }
+inline float bcl_m8_0_yy(float3 u) { return -0.33333334f + u.z * (u.z * (-1.0f)) + u.y * (1.0f
+        + u.z * (u.z * (5.0f)) + u.y * (4.0f + u.y * (-3.3333333f))) + u.x * (1.0f
+        + u.z * (u.z * (1.0f)) + u.y * (2.0f) + u.x * (-1.0f + u.y * (5.0f)
+        + u.x * (0.33333334f))); }
+inline float bcl_m8_0_zz(float3 u) { return -0.33333334f + u.z * (u.z * (4.0f)) + u.y * (1.0f
+        + u.y * (-1.0f + u.y * (1.6666666f))) + u.x * (1.0f + u.y * (2.0f + u.y * (1.0f))
+        + u.x * (-1.0f + u.y * (5.0f) + u.x * (0.33333334f))); }
+inline float bcl_m8_0_xy(float3 u) { return u.z * (u.z * (1.0f)) + u.y * (1.0f
+        + u.z * (u.z * (1.0f)) + u.y * (1.0f)) + u.x * (u.z * (u.z * (5.0f)) + u.y * (-2.0f
+        + u.y * (5.0f)) + u.x * (u.y * (1.0f))); }
+inline float bcl_m8_0_xz(float3 u) { return u.z * (1.0f) + u.y * (u.z * (2.0f)
+        + u.y * (u.z * (1.0f))) + u.x * (u.z * (-2.0f) + u.y * (u.z * (10.0f))
+        + u.x * (u.z * (1.0f))); }
+inline float bcl_m8_0_yz(float3 u) { return u.z * (1.0f) + u.y * (u.z * (-2.0f)
+        + u.y * (u.z * (5.0f))) + u.x * (u.z * (2.0f) + u.y * (u.z * (2.0f))
+        + u.x * (u.z * (5.0f))); }
 __constant float3 bcl_m8_origin_0 = (float3)(1.0f, 0.0f, 0.0f);
 
 /* piece 1: origin (1, 1, 0); cells:
@@ -38,6 +72,33 @@ inline float bcl_m8_1(float3 u) {
         + u.y * (u.y * (0.16666667f))) + u.x * (-0.16666667f + u.z * (u.z * (-0.5f))
         + u.y * (-0.33333334f + u.y * (-0.5f)) + u.x * (-0.16666667f + u.x * (0.1f)))));
 }
+inline float bcl_m8_1_x(float3 u) { return u.y * (u.z * (u.z * (-2.0f)) + u.y * (-0.5f
+        + u.z * (u.z * (-1.5f)) + u.y * (-0.33333334f))) + u.x * (u.y * (-1.0f
+        + u.z * (u.z * (1.0f)) + u.y * (u.y * (0.33333334f))) + u.x * (-0.5f + u.z * (u.z * (-1.5f))
+        + u.y * (-1.0f + u.y * (-1.5f)) + u.x * (-0.6666667f + u.x * (0.5f)))); }
+inline float bcl_m8_1_y(float3 u) { return u.y * (u.y * (-0.5f + u.z * (u.z * (0.5f))
+        + u.y * (-0.6666667f + u.y * (-0.16666667f)))) + u.x * (u.z * (u.z * (-2.0f)) + u.y * (-1.0f
+        + u.z * (u.z * (-3.0f)) + u.y * (-1.0f)) + u.x * (-0.5f + u.z * (u.z * (0.5f))
+        + u.y * (u.y * (0.5f)) + u.x * (-0.33333334f + u.y * (-1.0f)))); }
+inline float bcl_m8_1_z(float3 u) { return u.z * (u.z * (u.z * (1.3333334f)))
+        + u.y * (u.y * (u.y * (u.z * (0.33333334f)))) + u.x * (u.y * (u.z * (-4.0f)
+        + u.y * (u.z * (-3.0f))) + u.x * (u.y * (u.z * (1.0f)) + u.x * (u.z * (-1.0f)))); }
+inline float bcl_m8_1_xx(float3 u) { return u.y * (-1.0f + u.z * (u.z * (1.0f))
+        + u.y * (u.y * (0.33333334f))) + u.x * (-1.0f + u.z * (u.z * (-3.0f)) + u.y * (-2.0f
+        + u.y * (-3.0f)) + u.x * (-2.0f + u.x * (2.0f))); }
+inline float bcl_m8_1_yy(float3 u) { return u.y * (-1.0f + u.z * (u.z * (1.0f)) + u.y * (-2.0f
+        + u.y * (-0.6666667f))) + u.x * (-1.0f + u.z * (u.z * (-3.0f)) + u.y * (-2.0f)
+        + u.x * (u.y * (1.0f) + u.x * (-1.0f))); }
+inline float bcl_m8_1_zz(float3 u) { return u.z * (u.z * (4.0f))
+        + u.y * (u.y * (u.y * (0.33333334f))) + u.x * (u.y * (-4.0f + u.y * (-3.0f))
+        + u.x * (u.y * (1.0f) + u.x * (-1.0f))); }
+inline float bcl_m8_1_xy(float3 u) { return u.z * (u.z * (-2.0f)) + u.y * (-1.0f
+        + u.z * (u.z * (-3.0f)) + u.y * (-1.0f)) + u.x * (-1.0f + u.z * (u.z * (1.0f))
+        + u.y * (u.y * (1.0f)) + u.x * (-1.0f + u.y * (-3.0f))); }
+inline float bcl_m8_1_xz(float3 u) { return u.y * (u.z * (-4.0f) + u.y * (u.z * (-3.0f)))
+        + u.x * (u.y * (u.z * (2.0f)) + u.x * (u.z * (-3.0f))); }
+inline float bcl_m8_1_yz(float3 u) { return u.y * (u.y * (u.z * (1.0f))) + u.x * (u.z * (-4.0f)
+        + u.y * (u.z * (-6.0f)) + u.x * (u.z * (1.0f))); }
 __constant float3 bcl_m8_origin_1 = (float3)(1.0f, 1.0f, 0.0f);
 
 /* piece 2: origin (3/2, 1/2, 1/2); cells:
@@ -53,6 +114,38 @@ inline float bcl_m8_2(float3 u) {
         + u.z * (-0.16666667f)) + u.y * (0.16666667f + u.y * (-0.16666667f)) + u.x * (0.083333336f
         + u.x * (0.033333335f)))));
 }
+inline float bcl_m8_2_x(float3 u) { return u.y * (u.y * (u.z * (0.5f + u.z * (-0.5f))
+        + u.y * (-0.16666667f))) + u.x * (u.z * (u.z * (u.z * (0.6666667f))) + u.y * (u.z * (1.0f
+        + u.z * (1.0f)) + u.y * (u.z * (2.0f) + u.y * (0.33333334f))) + u.x * (u.z * (0.5f
+        + u.z * (-0.5f)) + u.y * (0.5f + u.y * (-0.5f)) + u.x * (0.33333334f
+        + u.x * (0.16666667f)))); }
+inline float bcl_m8_2_y(float3 u) { return u.y * (u.z * (u.z * (u.z * (0.6666667f)))
+        + u.y * (u.z * (0.5f + u.z * (0.5f)) + u.y * (-0.33333334f + u.y * (-0.16666667f))))
+        + u.x * (u.y * (u.z * (1.0f + u.z * (-1.0f)) + u.y * (-0.5f)) + u.x * (u.z * (0.5f
+        + u.z * (0.5f)) + u.y * (u.z * (2.0f) + u.y * (0.5f)) + u.x * (0.16666667f
+        + u.y * (-0.33333334f)))); }
+inline float bcl_m8_2_z(float3 u) { return u.z * (u.z * (u.z * (u.z * (-0.33333334f))))
+        + u.y * (u.y * (u.z * (u.z * (1.0f)) + u.y * (0.16666667f + u.z * (0.33333334f))))
+        + u.x * (u.y * (u.y * (0.5f + u.z * (-1.0f))) + u.x * (u.z * (u.z * (1.0f)) + u.y * (0.5f
+        + u.z * (1.0f) + u.y * (1.0f)) + u.x * (0.16666667f + u.z * (-0.33333334f)))); }
+inline float bcl_m8_2_xx(float3 u) { return u.z * (u.z * (u.z * (0.6666667f))) + u.y * (u.z * (1.0f
+        + u.z * (1.0f)) + u.y * (u.z * (2.0f) + u.y * (0.33333334f))) + u.x * (u.z * (1.0f
+        + u.z * (-1.0f)) + u.y * (1.0f + u.y * (-1.0f)) + u.x * (1.0f + u.x * (0.6666667f))); }
+inline float bcl_m8_2_yy(float3 u) { return u.z * (u.z * (u.z * (0.6666667f))) + u.y * (u.z * (1.0f
+        + u.z * (1.0f)) + u.y * (-1.0f + u.y * (-0.6666667f))) + u.x * (u.z * (1.0f + u.z * (-1.0f))
+        + u.y * (-1.0f) + u.x * (u.z * (2.0f) + u.y * (1.0f) + u.x * (-0.33333334f))); }
+inline float bcl_m8_2_zz(float3 u) { return u.z * (u.z * (u.z * (-1.3333334f)))
+        + u.y * (u.y * (u.z * (2.0f) + u.y * (0.33333334f))) + u.x * (u.y * (u.y * (-1.0f))
+        + u.x * (u.z * (2.0f) + u.y * (1.0f) + u.x * (-0.33333334f))); }
+inline float bcl_m8_2_xy(float3 u) { return u.y * (u.z * (1.0f + u.z * (-1.0f)) + u.y * (-0.5f))
+        + u.x * (u.z * (1.0f + u.z * (1.0f)) + u.y * (u.z * (4.0f) + u.y * (1.0f)) + u.x * (0.5f
+        + u.y * (-1.0f))); }
+inline float bcl_m8_2_xz(float3 u) { return u.y * (u.y * (0.5f + u.z * (-1.0f)))
+        + u.x * (u.z * (u.z * (2.0f)) + u.y * (1.0f + u.z * (2.0f) + u.y * (2.0f)) + u.x * (0.5f
+        + u.z * (-1.0f))); }
+inline float bcl_m8_2_yz(float3 u) { return u.y * (u.z * (u.z * (2.0f)) + u.y * (0.5f
+        + u.z * (1.0f))) + u.x * (u.y * (1.0f + u.z * (-2.0f)) + u.x * (0.5f + u.z * (1.0f)
+        + u.y * (2.0f))); }
 __constant float3 bcl_m8_origin_2 = (float3)(1.5f, 0.5f, 0.5f);
 
 /* piece 3: origin (3/2, 1/2, 1/2); cells:
@@ -66,6 +159,32 @@ inline float bcl_m8_3(float3 u) {
         + u.y * (0.16666667f + u.y * (-0.16666667f)) + u.x * (0.083333336f
         + u.x * (0.033333335f)))));
 }
+inline float bcl_m8_3_x(float3 u) { return u.y * (u.y * (u.z * (0.5f + u.z * (-0.5f))
+        + u.y * (-0.16666667f))) + u.x * (u.y * (u.z * (1.0f + u.z * (-1.0f))
+        + u.y * (u.y * (-0.33333334f))) + u.x * (u.z * (0.5f + u.z * (-0.5f)) + u.y * (0.5f
+        + u.y * (-0.5f)) + u.x * (0.33333334f + u.x * (0.16666667f)))); }
+inline float bcl_m8_3_y(float3 u) { return u.y * (u.y * (u.z * (0.5f + u.z * (-0.5f))
+        + u.y * (-0.33333334f + u.y * (0.16666667f)))) + u.x * (u.y * (u.z * (1.0f + u.z * (-1.0f))
+        + u.y * (-0.5f)) + u.x * (u.z * (0.5f + u.z * (-0.5f)) + u.y * (u.y * (-0.5f))
+        + u.x * (0.16666667f + u.y * (-0.33333334f)))); }
+inline float bcl_m8_3_z(float3 u) { return u.y * (u.y * (u.y * (0.16666667f
+        + u.z * (-0.33333334f)))) + u.x * (u.y * (u.y * (0.5f + u.z * (-1.0f))) + u.x * (u.y * (0.5f
+        + u.z * (-1.0f)) + u.x * (0.16666667f + u.z * (-0.33333334f)))); }
+inline float bcl_m8_3_xx(float3 u) { return u.y * (u.z * (1.0f + u.z * (-1.0f))
+        + u.y * (u.y * (-0.33333334f))) + u.x * (u.z * (1.0f + u.z * (-1.0f)) + u.y * (1.0f
+        + u.y * (-1.0f)) + u.x * (1.0f + u.x * (0.6666667f))); }
+inline float bcl_m8_3_yy(float3 u) { return u.y * (u.z * (1.0f + u.z * (-1.0f)) + u.y * (-1.0f
+        + u.y * (0.6666667f))) + u.x * (u.z * (1.0f + u.z * (-1.0f)) + u.y * (-1.0f)
+        + u.x * (u.y * (-1.0f) + u.x * (-0.33333334f))); }
+inline float bcl_m8_3_zz(float3 u) { return u.y * (u.y * (u.y * (-0.33333334f)))
+        + u.x * (u.y * (u.y * (-1.0f)) + u.x * (u.y * (-1.0f) + u.x * (-0.33333334f))); }
+inline float bcl_m8_3_xy(float3 u) { return u.y * (u.z * (1.0f + u.z * (-1.0f)) + u.y * (-0.5f))
+        + u.x * (u.z * (1.0f + u.z * (-1.0f)) + u.y * (u.y * (-1.0f)) + u.x * (0.5f
+        + u.y * (-1.0f))); }
+inline float bcl_m8_3_xz(float3 u) { return u.y * (u.y * (0.5f + u.z * (-1.0f)))
+        + u.x * (u.y * (1.0f + u.z * (-2.0f)) + u.x * (0.5f + u.z * (-1.0f))); }
+inline float bcl_m8_3_yz(float3 u) { return u.y * (u.y * (0.5f + u.z * (-1.0f)))
+        + u.x * (u.y * (1.0f + u.z * (-2.0f)) + u.x * (0.5f + u.z * (-1.0f))); }
 __constant float3 bcl_m8_origin_3 = (float3)(1.5f, 0.5f, 0.5f);
 
 /* piece 4: origin (2, 0, 0); cells:
@@ -78,6 +197,29 @@ inline float bcl_m8_4(float3 u) {
         + u.y * (u.y * (0.16666667f))) + u.x * (u.z * (u.z * (0.16666667f))
         + u.y * (u.y * (0.16666667f)) + u.x * (u.x * (-0.033333335f)))));
 }
+inline float bcl_m8_4_x(float3 u) { return u.y * (u.y * (u.z * (u.z * (0.5f))))
+        + u.x * (u.y * (u.z * (u.z * (1.0f)) + u.y * (u.y * (0.33333334f)))
+        + u.x * (u.z * (u.z * (0.5f)) + u.y * (u.y * (0.5f)) + u.x * (u.x * (-0.16666667f)))); }
+inline float bcl_m8_4_y(float3 u) { return u.y * (u.y * (u.z * (u.z * (0.5f))
+        + u.y * (u.y * (-0.16666667f)))) + u.x * (u.y * (u.z * (u.z * (1.0f)))
+        + u.x * (u.z * (u.z * (0.5f)) + u.y * (u.y * (0.5f)) + u.x * (u.y * (0.33333334f)))); }
+inline float bcl_m8_4_z(float3 u) { return u.y * (u.y * (u.y * (u.z * (0.33333334f))))
+        + u.x * (u.y * (u.y * (u.z * (1.0f))) + u.x * (u.y * (u.z * (1.0f))
+        + u.x * (u.z * (0.33333334f)))); }
+inline float bcl_m8_4_xx(float3 u) { return u.y * (u.z * (u.z * (1.0f))
+        + u.y * (u.y * (0.33333334f))) + u.x * (u.z * (u.z * (1.0f)) + u.y * (u.y * (1.0f))
+        + u.x * (u.x * (-0.6666667f))); }
+inline float bcl_m8_4_yy(float3 u) { return u.y * (u.z * (u.z * (1.0f))
+        + u.y * (u.y * (-0.6666667f))) + u.x * (u.z * (u.z * (1.0f)) + u.x * (u.y * (1.0f)
+        + u.x * (0.33333334f))); }
+inline float bcl_m8_4_zz(float3 u) { return u.y * (u.y * (u.y * (0.33333334f)))
+        + u.x * (u.y * (u.y * (1.0f)) + u.x * (u.y * (1.0f) + u.x * (0.33333334f))); }
+inline float bcl_m8_4_xy(float3 u) { return u.y * (u.z * (u.z * (1.0f)))
+        + u.x * (u.z * (u.z * (1.0f)) + u.y * (u.y * (1.0f)) + u.x * (u.y * (1.0f))); }
+inline float bcl_m8_4_xz(float3 u) { return u.y * (u.y * (u.z * (1.0f)))
+        + u.x * (u.y * (u.z * (2.0f)) + u.x * (u.z * (1.0f))); }
+inline float bcl_m8_4_yz(float3 u) { return u.y * (u.y * (u.z * (1.0f)))
+        + u.x * (u.y * (u.z * (2.0f)) + u.x * (u.z * (1.0f))); }
 __constant float3 bcl_m8_origin_4 = (float3)(2.0f, 0.0f, 0.0f);
 
 #define BCL_QUINTIC_POINTS 32

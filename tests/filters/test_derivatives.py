@@ -24,16 +24,22 @@ CASES = [(n, order) for n, f in bcl.FILTERS.items() for order in range(1, f.deri
 # ends of its 2 edges). Trilinear, per sub-lattice: 2 fetches on the cell's faces across each
 # axis, 6. Tricubic, per sub-lattice: 8 per partial derivative (2 per axis), 12 for a pure
 # second one (3 along its axis): 4 x 8 = 32 with the gradient, 32 + 3 x 12 + 3 x 8 = 92 with
-# the Hessian. The BCC ones twice that.
+# the Hessian. The BCC ones twice that. The quintic box spline: its 32 points, one each.
 TRILINEAR, TRICUBIC = {1: 6}, {1: 32, 2: 92}
 FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4, ("cc-trilinear", 1): TRILINEAR[1],
            ("bspline-linear", 1): 2 * TRILINEAR[1], ("cwb-linear", 1): 2 * TRILINEAR[1]}
 FETCHES |= {("cc-tricubic", k): TRICUBIC[k] for k in (1, 2)}
 FETCHES |= {(n, k): 2 * TRICUBIC[k] for n in ("bspline-cubic", "cwb-cubic") for k in (1, 2)}
+FETCHES |= {(n, k): 32 for n in ("box-quintic", "box-quintic-nearest") for k in (1, 2)}
 
 # Checked on buffers with the plain build too (the tricubic derivatives on one sub-lattice: the
 # BCC cubic filters are two of them); every case on images with the counting build.
 REPRESENTATIVE = [("box-linear", 1), ("cc-tricubic", 1), ("cc-tricubic", 2)]
+
+# Points per case: the quintic reference (3072 linear box spline evaluations per point, 19
+# points per Hessian) gets few; it is cached on its points, so both quintic filters and both
+# orders share one set of evaluations.
+POINTS = {"box-quintic": 32, "box-quintic-nearest": 32}
 
 STEP = 1e-4           # finite-difference step, in cells (each axis: STEP * its spacing)
 KINK_MARGIN = 1e-3    # cells: C0 filters are checked this far from their pieces' faces
@@ -107,7 +113,7 @@ def compare(name, order, vol, pts, got, device, storage):
 def test_counted_derivatives_match_finite_differences(name, order, device):
     """The counting build on images: its fetch count per evaluation, and its values."""
     vol = volume_for(name)
-    pts = points(vol)
+    pts = points(vol, POINTS.get(name, 300))
     got, counts = run_filter(vol, check_points(pts), get_filter(name), device, "image",
                              count_fetches=True, derivatives=order)
     assert np.all(counts == FETCHES[name, order])
@@ -117,7 +123,7 @@ def test_counted_derivatives_match_finite_differences(name, order, device):
 @pytest.mark.parametrize("name,order", REPRESENTATIVE)
 def test_derivatives_match_finite_differences_on_buffers(name, order, device):
     vol = volume_for(name)
-    pts = points(vol, seed=1)
+    pts = points(vol, POINTS.get(name, 300), seed=1)
     got = bcl.sample(vol, pts, name, device=device, storage="buffer", derivatives=order)
     compare(name, order, vol, pts, got, device, "buffer")
 
