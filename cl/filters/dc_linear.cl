@@ -46,3 +46,42 @@ float bcl_dc_linear_index(BCL_VOLUME_PARAMS, float3 r) {
          + cby * bcl_edge_b(BCL_VOLUME_ARGS, eb, (int3)(0, -sy, 0), bcl_div(0.5f * wby, cby))
          + cbz * bcl_edge_b(BCL_VOLUME_ARGS, eb, (int3)(0, 0, -sz), bcl_div(0.5f * wbz, cbz));
 }
+
+/* Value and gradient (a-index units): trilinear on the dense cell, so its derivative along
+ * each axis is the bilinear blend of the four corner differences across that axis, times
+ * du/dr = 2 step. The 8 corners come from the 8 samples they average (a(E) and its 3
+ * neighbours E + step_i e_i, b(O) and its 3 neighbours O - step_i e_i), each read alone, as
+ * an edge's end (t = 0 or 1): 8 fetches. Piecewise trilinear: no Hessian. */
+void bcl_dc_linear_grad_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
+    float ux, uy, uz;
+    int sx, sy, sz, ax, ay, az;
+    bcl_dc_axis(r.x, &ux, &sx, &ax);
+    bcl_dc_axis(r.y, &uy, &sy, &ay);
+    bcl_dc_axis(r.z, &uz, &sz, &az);
+    float vx = 1.0f - ux, vy = 1.0f - uy, vz = 1.0f - uz;
+    int3 ea = (int3)(ax, ay, az);
+    int3 eb = (int3)(ax + min(sx, 0), ay + min(sy, 0), az + min(sz, 0));
+    int3 stx = (int3)(sx, 0, 0), sty = (int3)(0, sy, 0), stz = (int3)(0, 0, sz);
+    int3 btx = (int3)(-sx, 0, 0), bty = (int3)(0, -sy, 0), btz = (int3)(0, 0, -sz);
+    float a0 = bcl_edge_a(BCL_VOLUME_ARGS, ea, stx, 0.0f);
+    float b0 = bcl_edge_b(BCL_VOLUME_ARGS, eb, btx, 0.0f);
+    /* corners c<x><y><z> by their offsets from E into the cell */
+    float c000 = a0, c111 = b0;
+    float c100 = 0.5f * (a0 + bcl_edge_a(BCL_VOLUME_ARGS, ea, stx, 1.0f));
+    float c010 = 0.5f * (a0 + bcl_edge_a(BCL_VOLUME_ARGS, ea, sty, 1.0f));
+    float c001 = 0.5f * (a0 + bcl_edge_a(BCL_VOLUME_ARGS, ea, stz, 1.0f));
+    float c011 = 0.5f * (b0 + bcl_edge_b(BCL_VOLUME_ARGS, eb, btx, 1.0f));
+    float c101 = 0.5f * (b0 + bcl_edge_b(BCL_VOLUME_ARGS, eb, bty, 1.0f));
+    float c110 = 0.5f * (b0 + bcl_edge_b(BCL_VOLUME_ARGS, eb, btz, 1.0f));
+    float fx = vz * (vy * (c100 - c000) + uy * (c110 - c010))
+             + uz * (vy * (c101 - c001) + uy * (c111 - c011));
+    float fy = vz * (vx * (c010 - c000) + ux * (c110 - c100))
+             + uz * (vx * (c011 - c001) + ux * (c111 - c101));
+    float fz = vy * (vx * (c001 - c000) + ux * (c101 - c100))
+             + uy * (vx * (c011 - c010) + ux * (c111 - c110));
+    d[0] = vz * (vy * (vx * c000 + ux * c100) + uy * (vx * c010 + ux * c110))
+         + uz * (vy * (vx * c001 + ux * c101) + uy * (vx * c011 + ux * c111));
+    d[1] = 2.0f * sx * fx;
+    d[2] = 2.0f * sy * fy;
+    d[3] = 2.0f * sz * fz;
+}

@@ -21,12 +21,14 @@ CASES = [(n, order) for n, f in bcl.FILTERS.items() for order in range(1, f.deri
 
 # Fetches per evaluation of the value with its derivatives (each counted by the counting
 # build). The linear box spline: its 4 tetrahedron vertices (box-linear reads them as the
-# ends of its 2 edges). Trilinear, per sub-lattice: 2 fetches on the cell's faces across each
+# ends of its 2 edges). The DC-spline: the 8 samples its dense cell's corners average.
+# Trilinear, per sub-lattice: 2 fetches on the cell's faces across each
 # axis, 6. Tricubic, per sub-lattice: 8 per partial derivative (2 per axis), 12 for a pure
 # second one (3 along its axis): 4 x 8 = 32 with the gradient, 32 + 3 x 12 + 3 x 8 = 92 with
 # the Hessian. The BCC ones twice that. The quintic box spline: its 32 points, one each.
 TRILINEAR, TRICUBIC = {1: 6}, {1: 32, 2: 92}
-FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4, ("cc-trilinear", 1): TRILINEAR[1],
+FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4, ("dc-linear", 1): 8,
+           ("cc-trilinear", 1): TRILINEAR[1],
            ("bspline-linear", 1): 2 * TRILINEAR[1], ("cwb-linear", 1): 2 * TRILINEAR[1]}
 FETCHES |= {("cc-tricubic", k): TRICUBIC[k] for k in (1, 2)}
 FETCHES |= {(n, k): 2 * TRICUBIC[k] for n in ("bspline-cubic", "cwb-cubic") for k in (1, 2)}

@@ -21,13 +21,14 @@ def derivative_atol(device: "bcl.Device", storage: str, order: int,
                     spacing: float) -> tuple[float, ...]:
     """Tolerances of (value, gradient, Hessian) in world units, for data of range 1 on a
     lattice of smallest spacing `spacing` (a derivative of order k scales as 1 / spacing^k).
-    On a CPU the kernel's derivatives are sums of a few fetches with float32 weights of size
-    up to about 2 (per index unit): 1e-5 per order covers their rounding and that of the
-    point coordinates (float32, ~1e-6 cells at 10 cells, times a second or third derivative
-    of up to ~10); the central differences of the float64 reference are good to ~1e-7. On a GPU
-    image each fetch is off by up to 1/512 of the local data difference (module docstring),
-    which a derivative's differences of fetches amplify by its weights' size, about 4 per
-    order."""
+    On a CPU the kernel's derivatives are sums of differences of a few to 184 fetches with
+    float32 weights (the point coordinates themselves are rounded to ~1e-6 cells at 10 cells,
+    times a second or third derivative of a few): CPU_ATOL times 2 per order, in index units.
+    Measured on 300 random points of tests/filters/test_derivatives.py: at most 4e-6 (gradient)
+    and 2e-5 (Hessian) in index units, so this leaves a margin of 10 or more; the central
+    differences of the float64 reference are good to ~1e-7. On a GPU image each fetch is off
+    by up to 1/512 of the local data difference (module docstring), which a derivative's
+    differences of fetches amplify by its weights' size, about 4 per order."""
     base = GPU_ATOL if (storage == "image" and device.is_gpu) else CPU_ATOL
-    scale = 4.0 if base == GPU_ATOL else 10.0
+    scale = 4.0 if base == GPU_ATOL else 2.0
     return tuple(base * scale ** k / spacing ** k for k in range(order + 1))
