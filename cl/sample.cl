@@ -49,6 +49,7 @@ __kernel void bcl_sample(BCL_VOLUME_KERNEL_PARAMS, float4 origin, float4 inv_spa
 #else
         float d[BCL_SAMPLE_WIDTH];
         BCL_SAMPLE_DERIVATIVES(vol, v BCL_COUNTER_ARG, (float3)(px, py, pz), d);
+        #pragma unroll
         for (int k = 0; k < BCL_SAMPLE_WIDTH; ++k)
             out[BCL_SAMPLE_WIDTH * g + k] = d[k];
 #endif

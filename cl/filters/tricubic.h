@@ -9,7 +9,7 @@
  * (both >= 1/6, so the divisions are safe). A trilinear fetch clamps each corner, so this
  * equals the 4x4x4 B-spline sum over clamped (clamp-to-edge) neighbour indices. Joined after
  * sublattice.h (bcl_fetch_lattice). The derivatives use the same construction with each
- * axis's derivative weights (bcl_cubic_taps_at). */
+ * axis's derivative weights (bcl_cubic_taps). */
 #ifndef BCL_TRICUBIC_H
 #define BCL_TRICUBIC_H
 
@@ -51,62 +51,63 @@ inline float bcl_tricubic(BCL_VOLUME_PARAMS, int lattice, float3 r) {
 }
 
 /* One axis's linear fetches for the k-th derivative (k = 0, 1, 2) of the cubic B-spline along
- * it: n positions p (a-index units) and weights w. k = 0: the value's pair (bcl_cubic_axis).
- * k = 1: the derivative weights w0' = -(1-t)^2/2, w1' = (3t^2 - 4t)/2 (both <= 0),
- * w2' = (1-t)(3t+1)/2, w3' = t^2/2 (both >= 0): each pair has one sign, so it is one linear
- * fetch at i - 1 + w1'/g0 and i + 1 + w3'/g1, weighted g0 = w0' + w1' = t^2 - t - 1/2 (in
- * [-3/4, -1/2]: the division is safe) and g1 = -g0 (Sigg & Hadwiger). k = 2: the second
+ * it: positions p0, p1 (and p2 for k = 2; else 0) in a-index units, weights w0, w1 (w2). k = 0: the value's pair
+ * (bcl_cubic_axis). k = 1: the derivative weights w0' = -(1-t)^2/2, w1' = (3t^2 - 4t)/2 (both
+ * <= 0), w2' = (1-t)(3t+1)/2, w3' = t^2/2 (both >= 0): each pair has one sign, so it is one
+ * linear fetch at i - 1 + w1'/g0 and i + 1 + w3'/g1, weighted g0 = w0' + w1' = t^2 - t - 1/2
+ * (in [-3/4, -1/2]: the division is safe) and g1 = -g0 (Sigg & Hadwiger). k = 2: the second
  * derivative is the linear interpolant of the second differences, c_(i-1) - 2 c_i + c_(i+1)
- * blended with the next by t: three linear fetches at q - 1, q, q + 1 weighted 1, -2, 1. */
-typedef struct {
-    float p[3], w[3];
-    int n;
-} bcl_cubic_taps;
-
-inline bcl_cubic_taps bcl_cubic_taps_at(float q, float shift, int k) {
-    bcl_cubic_taps a;
+ * blended with the next by t: three linear fetches at q - 1, q, q + 1 weighted 1, -2, 1.
+ * k is a constant at every call, so the branches fold away. Scalars throughout: with arrays
+ * (or a struct of them) and loops over the taps the sampling loop stayed scalar. */
+inline void bcl_cubic_taps(float q, float shift, int k, float *p0, float *p1, float *p2,
+                           float *w0, float *w1, float *w2) {
+    *p2 = 0.0f;
+    *w2 = 0.0f;
     if (k == 0) {
-        bcl_cubic_axis(q, shift, &a.p[0], &a.p[1], &a.w[0]);
-        a.w[1] = 1.0f - a.w[0];
-        a.n = 2;
+        bcl_cubic_axis(q, shift, p0, p1, w0);
+        *w1 = 1.0f - *w0;
     } else if (k == 1) {
         float i = bcl_floor(q);
         float t = q - i;
         float g0 = t * t - t - 0.5f;
-        a.p[0] = i - 1.0f + 0.5f * (3.0f * t * t - 4.0f * t) / g0 + shift;
-        a.p[1] = i + 1.0f + 0.5f * t * t / -g0 + shift;
-        a.w[0] = g0;
-        a.w[1] = -g0;
-        a.n = 2;
+        *p0 = i - 1.0f + 0.5f * (3.0f * t * t - 4.0f * t) / g0 + shift;
+        *p1 = i + 1.0f + 0.5f * t * t / -g0 + shift;
+        *w0 = g0;
+        *w1 = -g0;
     } else {
-        a.p[0] = q - 1.0f + shift;
-        a.p[1] = q + shift;
-        a.p[2] = q + 1.0f + shift;
-        a.w[0] = 1.0f;
-        a.w[1] = -2.0f;
-        a.w[2] = 1.0f;
-        a.n = 3;
+        *p0 = q - 1.0f + shift;
+        *p1 = q + shift;
+        *p2 = q + 1.0f + shift;
+        *w0 = 1.0f;
+        *w1 = -2.0f;
+        *w2 = 1.0f;
     }
-    return a;
 }
 
-/* The tensor product of three axes' taps: one partial derivative of the sub-lattice's tricubic
- * B-spline, from x.n * y.n * z.n linear fetches. */
-inline float bcl_tricubic_taps(BCL_VOLUME_PARAMS, int lattice, bcl_cubic_taps x,
-                               bcl_cubic_taps y, bcl_cubic_taps z) {
-    float sum = 0.0f;
-    #pragma unroll
-    for (int c = 0; c < z.n; ++c) {
-        #pragma unroll
-        for (int b = 0; b < y.n; ++b) {
-            float row = 0.0f;
-            #pragma unroll
-            for (int a = 0; a < x.n; ++a)
-                row += x.w[a] * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice,
-                                                  (float3)(x.p[a], y.p[b], z.p[c]));
-            sum += z.w[c] * y.w[b] * row;
-        }
-    }
+/* The taps along x at (y, z): 2 fetches, 3 for k = 2. */
+inline float bcl_tricubic_line(BCL_VOLUME_PARAMS, int lattice, int k, float x0, float x1,
+                               float x2, float a0, float a1, float a2, float y, float z) {
+    float s = a0 * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x0, y, z))
+            + a1 * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x1, y, z));
+    return k == 2 ? s + a2 * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x2, y, z)) : s;
+}
+
+/* The partial derivative of order (kx, ky, kz) of the sub-lattice's tricubic B-spline at r
+ * (a-index units): the tensor product of the three axes' taps, 8 or 12 linear fetches. */
+inline float bcl_tricubic_partial(BCL_VOLUME_PARAMS, int lattice, float3 r, int kx, int ky,
+                                  int kz) {
+    float shift = lattice ? 0.5f : 0.0f;
+    float x0, x1, x2, a0, a1, a2, y0, y1, y2, b0, b1, b2, z0, z1, z2, c0, c1, c2;
+    bcl_cubic_taps(r.x - shift, shift, kx, &x0, &x1, &x2, &a0, &a1, &a2);
+    bcl_cubic_taps(r.y - shift, shift, ky, &y0, &y1, &y2, &b0, &b1, &b2);
+    bcl_cubic_taps(r.z - shift, shift, kz, &z0, &z1, &z2, &c0, &c1, &c2);
+#define BCL_LINE(y, z) bcl_tricubic_line(BCL_VOLUME_ARGS, lattice, kx, x0, x1, x2, a0, a1, a2, y, z)
+#define BCL_PLANE(z) (b0 * BCL_LINE(y0, z) + b1 * BCL_LINE(y1, z) \
+                      + (ky == 2 ? b2 * BCL_LINE(y2, z) : 0.0f))
+    float sum = c0 * BCL_PLANE(z0) + c1 * BCL_PLANE(z1) + (kz == 2 ? c2 * BCL_PLANE(z2) : 0.0f);
+#undef BCL_PLANE
+#undef BCL_LINE
     return sum;
 }
 
@@ -115,25 +116,17 @@ inline float bcl_tricubic_taps(BCL_VOLUME_PARAMS, int lattice, bcl_cubic_taps x,
  * for each first and mixed second derivative, 12 for each pure second one (32 or 92). */
 inline void bcl_tricubic_derivatives(BCL_VOLUME_PARAMS, int lattice, float3 r, int order,
                                      float *d) {
-    float shift = lattice ? 0.5f : 0.0f;
-    bcl_cubic_taps x[3], y[3], z[3];
-    #pragma unroll
-    for (int k = 0; k <= order; ++k) {
-        x[k] = bcl_cubic_taps_at(r.x - shift, shift, k);
-        y[k] = bcl_cubic_taps_at(r.y - shift, shift, k);
-        z[k] = bcl_cubic_taps_at(r.z - shift, shift, k);
-    }
-    d[0] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[0], y[0], z[0]);
-    d[1] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[1], y[0], z[0]);
-    d[2] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[0], y[1], z[0]);
-    d[3] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[0], y[0], z[1]);
+    d[0] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 0, 0);
+    d[1] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 1, 0, 0);
+    d[2] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 1, 0);
+    d[3] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 0, 1);
     if (order >= 2) {
-        d[4] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[2], y[0], z[0]);
-        d[5] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[0], y[2], z[0]);
-        d[6] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[0], y[0], z[2]);
-        d[7] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[1], y[1], z[0]);
-        d[8] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[1], y[0], z[1]);
-        d[9] = bcl_tricubic_taps(BCL_VOLUME_ARGS, lattice, x[0], y[1], z[1]);
+        d[4] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 2, 0, 0);
+        d[5] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 2, 0);
+        d[6] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 0, 2);
+        d[7] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 1, 1, 0);
+        d[8] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 1, 0, 1);
+        d[9] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 1, 1);
     }
 }
 #endif

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import bcl
-from bcl.filters.registry import get_filter
+from bcl.filters.registry import fetch_only, get_filter
 from bcl.filters.sampling import check_points, run_filter
 from support.references import index_to_world, reference, world_to_index
 from support.tolerances import derivative_atol
@@ -148,3 +148,12 @@ def test_filters_without_second_derivatives_say_why(name):
     order = bcl.FILTERS[name].derivatives + 1
     with pytest.raises(ValueError, match=f"filter '{name}' cannot give derivatives={order}"):
         bcl.sample(vol, points(vol, 4), name, derivatives=order)
+
+
+def test_a_filter_without_an_exact_derivative_refuses_it():
+    """Never a silent finite difference: a filter whose kernel has none (the fetch-only bound)
+    says so."""
+    f = fetch_only(bcl.FILTERS["box-linear"])
+    vol = volume_for("box-linear")
+    with pytest.raises(ValueError, match="its kernel has no exact derivative"):
+        bcl.sample(vol, points(vol, 4), f, derivatives=1)
