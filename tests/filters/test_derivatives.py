@@ -3,16 +3,19 @@ finite differences of each filter's independent float64 reference (support/refer
 in world units on an anisotropic volume, away from the kinks of the piecewise-linear and
 trilinear filters; their fetch counts per order from the counting build; and the bad input.
 
-Program builds: one counting build on image storage per (filter, order), which gives both the
-counts and the values checked, plus the plain build on buffers for the representative cases
-(REPRESENTATIVE: both storages). Images first: a buffer build inlines 8 reads per linear
-fetch, which makes the 92- and 184-fetch Hessian builds take 10-35 s each to compile."""
+Program builds (20): one counting build on image storage per (filter, order) (16), which
+gives both the counts and the values checked, the plain build on buffers for the
+representative cases (REPRESENTATIVE, 3: both storages), and one user kernel through bcl.h.
+Images first: a buffer build inlines 8 reads per linear fetch, which makes the 92- and
+184-fetch Hessian builds take 10-35 s each to compile."""
 import numpy as np
+import pyopencl as cl
 import pytest
 
 import bcl
 from bcl.filters.registry import fetch_only, get_filter
 from bcl.filters.sampling import check_points, run_filter
+from bcl.kernels import device_api
 from support.references import index_to_world, reference, world_to_index
 from support.tolerances import derivative_atol
 from support.volumes import random_bcc
@@ -157,3 +160,34 @@ def test_a_filter_without_an_exact_derivative_refuses_it():
     vol = volume_for("box-linear")
     with pytest.raises(ValueError, match="its kernel has no exact derivative"):
         bcl.sample(vol, points(vol, 4), f, derivatives=1)
+
+
+USER_KERNEL = """
+#include <bcl.h>
+__kernel void gradients(BCL_VOLUME_KERNEL_TYPE vol, int4 dims, float2 quant, float4 origin,
+                        float4 inv_spacing, __global const float *pts, __global float *out) {
+    int g = get_global_id(0);
+    bcl_volume v = bcl_volume_make(dims, quant, origin, inv_spacing);
+    float d[4];
+    bcl_box_linear_grad(vol, v, (float3)(pts[3 * g], pts[3 * g + 1], pts[3 * g + 2]), d);
+    for (int k = 0; k < 4; ++k)
+        out[4 * g + k] = d[k];
+}
+"""
+
+
+def test_a_users_kernel_gets_the_gradient_in_world_units(device):
+    """The device API (docs/kernel-api.md): bcl.h built with -DBCL_DERIVATIVES=1 gives
+    bcl_<name>_grad, in world units."""
+    vol = volume_for("box-linear")
+    pts = points(vol, 64, seed=2)
+    api = device_api("box-linear", "buffer", device)
+    prog = cl.Program(device.context, USER_KERNEL).build(
+        options=[*api.options, "-DBCL_DERIVATIVES=1"])
+    mf = cl.mem_flags
+    pts_buf = cl.Buffer(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pts)
+    out = np.empty((len(pts), 4), np.float32)
+    out_buf = cl.Buffer(device.context, mf.WRITE_ONLY, out.nbytes)
+    prog.gradients(device.queue, (len(pts),), None, *api.arguments(vol), pts_buf, out_buf)
+    cl.enqueue_copy(device.queue, out, out_buf)
+    compare("box-linear", 1, vol, pts, out, device, "buffer")
