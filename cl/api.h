@@ -81,37 +81,30 @@ inline void bcl_derivatives_to_world(bcl_volume v, int order, float *d) {
     }
 }
 
+/* bcl_filter_<kind>_index (a-index units), bcl_filter_<kind> and bcl_<name>_<kind> (world p,
+ * world units; e.g. bcl_box_linear_grad) for kind grad (order 1) and hess (order 2). */
+#define BCL_DERIVATIVE_FUNCTIONS(KIND, ORDER)                                                 \
+    inline void bcl_filter_##KIND##_index(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM,  \
+                                          float3 r, float *d) {                               \
+        BCL_NAME3(bcl_, BCL_FILTER, _##KIND##_index)(vol, v.dims BCL_VOLUME_QUANT(v)           \
+                                                    BCL_COUNTER_ARG, r, d);                   \
+    }                                                                                         \
+    inline void bcl_filter_##KIND(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM,          \
+                                  float3 p, float *d) {                                       \
+        bcl_filter_##KIND##_index(vol, v BCL_COUNTER_ARG, bcl_world_to_index(v, p), d);       \
+        bcl_derivatives_to_world(v, ORDER, d);                                                \
+    }                                                                                         \
+    inline void BCL_NAME3(bcl_, BCL_FILTER, _##KIND)(BCL_VOLUME_TYPE vol,                      \
+                                                    bcl_volume v BCL_COUNTER_PARAM, float3 p, \
+                                                    float *d) {                               \
+        bcl_filter_##KIND(vol, v BCL_COUNTER_ARG, p, d);                                      \
+    }
 #if defined(BCL_DERIVATIVES) && BCL_DERIVATIVES >= 1
-inline void bcl_filter_grad_index(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 r,
-                                  float *d) {
-    BCL_NAME3(bcl_, BCL_FILTER, _grad_index)(vol, v.dims BCL_VOLUME_QUANT(v) BCL_COUNTER_ARG, r, d);
-}
-inline void bcl_filter_grad(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 p,
-                            float *d) {
-    bcl_filter_grad_index(vol, v BCL_COUNTER_ARG, bcl_world_to_index(v, p), d);
-    bcl_derivatives_to_world(v, 1, d);
-}
-/* bcl_<name>_grad(vol, v, p, d): e.g. bcl_box_linear_grad */
-inline void BCL_NAME3(bcl_, BCL_FILTER, _grad)(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM,
-                                               float3 p, float *d) {
-    bcl_filter_grad(vol, v BCL_COUNTER_ARG, p, d);
-}
+BCL_DERIVATIVE_FUNCTIONS(grad, 1)
 #endif
 #if defined(BCL_DERIVATIVES) && BCL_DERIVATIVES >= 2
-inline void bcl_filter_hess_index(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 r,
-                                  float *d) {
-    BCL_NAME3(bcl_, BCL_FILTER, _hess_index)(vol, v.dims BCL_VOLUME_QUANT(v) BCL_COUNTER_ARG, r, d);
-}
-inline void bcl_filter_hess(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM, float3 p,
-                            float *d) {
-    bcl_filter_hess_index(vol, v BCL_COUNTER_ARG, bcl_world_to_index(v, p), d);
-    bcl_derivatives_to_world(v, 2, d);
-}
-/* bcl_<name>_hess(vol, v, p, d): e.g. bcl_bspline_cubic_hess */
-inline void BCL_NAME3(bcl_, BCL_FILTER, _hess)(BCL_VOLUME_TYPE vol, bcl_volume v BCL_COUNTER_PARAM,
-                                               float3 p, float *d) {
-    bcl_filter_hess(vol, v BCL_COUNTER_ARG, p, d);
-}
+BCL_DERIVATIVE_FUNCTIONS(hess, 2)
 #endif
+#undef BCL_DERIVATIVE_FUNCTIONS
 #endif
 #endif

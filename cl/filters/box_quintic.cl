@@ -33,20 +33,17 @@ float bcl_box_quintic_index(BCL_VOLUME_PARAMS, float3 r) {
 inline void bcl_box_quintic_derivatives(BCL_VOLUME_PARAMS, float3 r, int order, float *d) {
     bcl_quintic_frame f = bcl_quintic_frame_at(r);
     float s[BCL_QUINTIC_POINTS];
-    #pragma unroll
-    for (int m = 0; m < 8; ++m) {
-        int2 p = bcl_quintic_pairs_a[m];
-        int3 i = bcl_quintic_index(f, p.x), e = bcl_quintic_edge(f, p.x, p.y);
-        s[p.x] = bcl_edge_a(BCL_VOLUME_ARGS, i, e, 0.0f);
-        s[p.y] = bcl_edge_a(BCL_VOLUME_ARGS, i, e, 1.0f);
+#define BCL_QUINTIC_EDGE_ENDS(PAIRS, EDGE)                                   \
+    _Pragma("unroll")                                                        \
+    for (int m = 0; m < 8; ++m) {                                            \
+        int2 p = PAIRS[m];                                                   \
+        int3 i = bcl_quintic_index(f, p.x), e = bcl_quintic_edge(f, p.x, p.y); \
+        s[p.x] = EDGE(BCL_VOLUME_ARGS, i, e, 0.0f);                          \
+        s[p.y] = EDGE(BCL_VOLUME_ARGS, i, e, 1.0f);                          \
     }
-    #pragma unroll
-    for (int m = 0; m < 8; ++m) {
-        int2 p = bcl_quintic_pairs_b[m];
-        int3 i = bcl_quintic_index(f, p.x), e = bcl_quintic_edge(f, p.x, p.y);
-        s[p.x] = bcl_edge_b(BCL_VOLUME_ARGS, i, e, 0.0f);
-        s[p.y] = bcl_edge_b(BCL_VOLUME_ARGS, i, e, 1.0f);
-    }
+    BCL_QUINTIC_EDGE_ENDS(bcl_quintic_pairs_a, bcl_edge_a)
+    BCL_QUINTIC_EDGE_ENDS(bcl_quintic_pairs_b, bcl_edge_b)
+#undef BCL_QUINTIC_EDGE_ENDS
     bcl_quintic_derivatives(f, s, order, d);
 }
 void bcl_box_quintic_grad_index(BCL_VOLUME_PARAMS, float3 r, float *d) {

@@ -18,15 +18,31 @@ inline void bcl_dc_axis(float r, float *u, int *step, int *ea) {
     *ea = convert_int(0.5f * E);
 }
 
-float bcl_dc_linear_index(BCL_VOLUME_PARAMS, float3 r) {
+/* The dense cell around r: per axis u and the step (bcl_dc_axis), E's a-index and O's
+ * b-index. */
+typedef struct {
     float ux, uy, uz;
-    int sx, sy, sz, ax, ay, az;
-    bcl_dc_axis(r.x, &ux, &sx, &ax);
-    bcl_dc_axis(r.y, &uy, &sy, &ay);
-    bcl_dc_axis(r.z, &uz, &sz, &az);
+    int sx, sy, sz;
+    int3 ea, eb;
+} bcl_dc_cell;
+
+inline bcl_dc_cell bcl_dc_cell_at(float3 r) {
+    bcl_dc_cell c;
+    int ax, ay, az;
+    bcl_dc_axis(r.x, &c.ux, &c.sx, &ax);
+    bcl_dc_axis(r.y, &c.uy, &c.sy, &ay);
+    bcl_dc_axis(r.z, &c.uz, &c.sz, &az);
+    c.ea = (int3)(ax, ay, az);                                             /* a-index of E */
+    c.eb = (int3)(ax + min(c.sx, 0), ay + min(c.sy, 0), az + min(c.sz, 0));  /* b-index of O */
+    return c;
+}
+
+float bcl_dc_linear_index(BCL_VOLUME_PARAMS, float3 r) {
+    bcl_dc_cell cell = bcl_dc_cell_at(r);
+    float ux = cell.ux, uy = cell.uy, uz = cell.uz;
+    int sx = cell.sx, sy = cell.sy, sz = cell.sz;
+    int3 ea = cell.ea, eb = cell.eb;
     float vx = 1.0f - ux, vy = 1.0f - uy, vz = 1.0f - uz;
-    int3 ea = (int3)(ax, ay, az);                                   /* a-index of E */
-    int3 eb = (int3)(ax + min(sx, 0), ay + min(sy, 0), az + min(sz, 0));  /* b-index of O */
 
     /* Dense-corner weights: wa0 at E, wa_i at E + dir_i e_i (mixed: mean of a(E) and
      * a(E + 2 dir_i e_i)); wb0 at O, wb_i at O - dir_i e_i (mean of b(O), b(O - 2 dir_i e_i)). */
@@ -53,14 +69,11 @@ float bcl_dc_linear_index(BCL_VOLUME_PARAMS, float3 r) {
  * neighbours E + step_i e_i, b(O) and its 3 neighbours O - step_i e_i), each read alone, as
  * an edge's end (t = 0 or 1): 8 fetches. Piecewise trilinear: no Hessian. */
 void bcl_dc_linear_grad_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
-    float ux, uy, uz;
-    int sx, sy, sz, ax, ay, az;
-    bcl_dc_axis(r.x, &ux, &sx, &ax);
-    bcl_dc_axis(r.y, &uy, &sy, &ay);
-    bcl_dc_axis(r.z, &uz, &sz, &az);
+    bcl_dc_cell cell = bcl_dc_cell_at(r);
+    float ux = cell.ux, uy = cell.uy, uz = cell.uz;
+    int sx = cell.sx, sy = cell.sy, sz = cell.sz;
+    int3 ea = cell.ea, eb = cell.eb;
     float vx = 1.0f - ux, vy = 1.0f - uy, vz = 1.0f - uz;
-    int3 ea = (int3)(ax, ay, az);
-    int3 eb = (int3)(ax + min(sx, 0), ay + min(sy, 0), az + min(sz, 0));
     int3 stx = (int3)(sx, 0, 0), sty = (int3)(0, sy, 0), stz = (int3)(0, 0, sz);
     int3 btx = (int3)(-sx, 0, 0), bty = (int3)(0, -sy, 0), btz = (int3)(0, 0, -sz);
     float a0 = bcl_edge_a(BCL_VOLUME_ARGS, ea, stx, 0.0f);
