@@ -191,3 +191,16 @@ def test_a_users_kernel_gets_the_gradient_in_world_units(device):
     prog.gradients(device.queue, (len(pts),), None, *api.arguments(vol), pts_buf, out_buf)
     cl.enqueue_copy(device.queue, out, out_buf)
     compare("box-linear", 1, vol, pts, out, device, "buffer")
+
+
+def test_float64_points_give_the_same_rows(device):
+    """float64 points go through device buffers chunk by chunk (run_filter's copied path),
+    float32 ones in place: both lay out the (N, 4) rows alike."""
+    vol = volume_for("box-linear")
+    pts = points(vol, 50, seed=3)
+    in_place = bcl.sample(vol, pts, "box-linear", storage="buffer", derivatives=1)
+    copied = bcl.sample(vol, pts.astype(np.float64), "box-linear", storage="buffer",
+                        derivatives=1)
+    np.testing.assert_allclose(copied, in_place, rtol=0, atol=1e-5)
+    assert copied.shape == (50, 4)
+    assert bcl.sample(vol, pts[:0], "box-linear", storage="buffer", derivatives=1).shape == (0, 4)
