@@ -104,8 +104,8 @@ def test_render_all_filters_sheet(tmp_path, capsys, monkeypatch):
     lattice's filters are cut to three here: the sheet's arithmetic is the same for any
     count, and each filter's render program takes seconds to build on two cores (every
     filter's renders are checked in tests/rendering)."""
-    from bcl.files.images import read_image
     import bcl.filters.registry as registry
+    from bcl.files.images import read_image
 
     listed = filters_for("bcc")
     monkeypatch.setattr(registry, "filters_for", lambda lattice: listed[:3])
