@@ -16,6 +16,9 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "BCCVolume": ("lattice.volume", "BCCVolume"),
     "CCVolume": ("lattice.volume", "CCVolume"),
+    "FCCVolume": ("lattice.volume", "FCCVolume"),
+    "LATTICES": ("lattice.lattices", "LATTICES"),
+    "Lattice": ("lattice.lattices", "Lattice"),
     "Volume": ("lattice.volume", "Volume"),
     "datasets": ("lattice.datasets", None),
     "signals": ("lattice.signals", None),
@@ -72,7 +75,8 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .filters.registry import FILTERS, Filter  # noqa: F401
     from .filters.sampling import count_fetches, sample  # noqa: F401
     from .lattice import datasets, signals  # noqa: F401
-    from .lattice.volume import BCCVolume, CCVolume, Volume  # noqa: F401
+    from .lattice.lattices import LATTICES, Lattice  # noqa: F401
+    from .lattice.volume import BCCVolume, CCVolume, FCCVolume, Volume  # noqa: F401
     from .rendering.camera import Camera  # noqa: F401
     from .rendering.presets import preset  # noqa: F401
     from .rendering.renderer import Renderer, render  # noqa: F401

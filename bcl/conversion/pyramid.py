@@ -26,7 +26,7 @@ import scipy.fft
 
 from ..files.bccfile import check_output, check_volume, save_levels
 from ..lattice.levels import check_levels, level_shape, level_spacing, max_levels  # noqa: F401
-from ..lattice.volume import BCCVolume, Volume, owned
+from ..lattice.volume import BCCVolume, FCCVolume, Volume, owned
 from .fourier import check_boundary, shift_lines
 
 
@@ -99,6 +99,10 @@ def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
     adds a BCC-aware pyramid of that many levels in all, made in memory with `boundary`
     (`bcl.load(path, level=k)` reads level k). The output is checked before the pyramid is
     made, so a bad path costs no work."""
+    if isinstance(volume, FCCVolume):
+        raise ValueError("FCC files are not supported yet: bcl.save writes BCC and CC volumes "
+                         "only (keep the FCC cosets as arrays, e.g. numpy.save each of "
+                         "volume.planes)")
     check_volume(volume)
     check_levels(levels, volume.shape)
     if levels > 1 and not isinstance(volume, BCCVolume):

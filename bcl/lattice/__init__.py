@@ -1,6 +1,7 @@
-"""The lattices: BCC and CC volumes with their world placement, analytic signals and the
-built-in datasets."""
+"""The lattices: their descriptors (CC, BCC, FCC), volumes with their world placement,
+analytic signals and the built-in datasets."""
 
-from .volume import BCCVolume, CCVolume, Volume
+from .lattices import LATTICES, Lattice
+from .volume import BCCVolume, CCVolume, FCCVolume, Volume
 
-__all__ = ["BCCVolume", "CCVolume", "Volume"]
+__all__ = ["LATTICES", "BCCVolume", "CCVolume", "FCCVolume", "Lattice", "Volume"]

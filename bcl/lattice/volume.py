@@ -1,7 +1,9 @@
-"""BCC and CC volumes: validated, read-only float32 samples with their world placement.
+"""CC, BCC and FCC volumes: validated, read-only float32 samples with their world placement.
 
-Conventions (docs/lattice.md): `a[k, j, i]` sits at `origin + h * (i, j, k)` and `b[k, j, i]` at
-`origin + h * (i + 1/2, j + 1/2, k + 1/2)`, with `h` the per-axis spacing `(hx, hy, hz)`.
+Conventions (docs/lattice.md): a volume holds its lattice's cosets (bcl.LATTICES), cubic
+arrays of one shape; coset s's sample `[k, j, i]` sits at `origin + h * ((i, j, k) +
+offsets[s])`, with `h` the per-axis spacing `(hx, hy, hz)`. On BCC the cosets are `a` (offset
+0) and `b` (offset 1/2 on every axis); a CC volume has the one coset `a`.
 
 A volume holds samples of a signal, or, when `coefficients_for` names a filter, the
 coefficients `bcl.prefilter` made for that filter (docs/filters.md, "Prefilters"): then only
@@ -11,10 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from functools import cached_property
-from typing import Any
+from typing import Any, Self
 from weakref import WeakValueDictionary
 
 import numpy as np
+
+from .lattices import LATTICES, Lattice
 
 Signal = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
@@ -101,8 +105,10 @@ def _triple(value: Any, name: str, positive: bool) -> tuple[float, float, float]
 
 
 class _Placed:
-    """Spacing and origin shared by BCC and CC volumes."""
+    """Cosets, spacing and origin, shared by the volumes of every lattice."""
 
+    lattice: str   # a key of LATTICES, which describes the cosets
+    a: np.ndarray  # the first coset (its shape is every coset's)
     spacing: tuple[float, float, float]
     origin: tuple[float, float, float]
     signal: Signal | None
@@ -115,6 +121,20 @@ class _Placed:
     # what kind of scan ("ct", "mr", "other"; None where unknown): picks the presets that
     # fit (Hounsfield units on a CT, percentiles otherwise; bcl.rendering.presets)
     modality: str | None = None
+
+    def _hold(self, arrays: Sequence[Any]) -> None:
+        """Check and keep the cosets (in the lattice's order): as many as the lattice has,
+        all of one shape; `a` is the first."""
+        lat = self.descriptor
+        if len(arrays) != lat.cosets:
+            raise ValueError(f"a {lat.title} volume ({lat.volume}) takes {lat.cosets} cosets "
+                             f"({', '.join(lat.coset_names)}), got {len(arrays)}")
+        planes = tuple(_samples(arr, name) for arr, name in zip(arrays, lat.coset_names))
+        if len({p.shape for p in planes}) > 1:
+            raise ValueError(f"{_listed(lat.coset_names)} must have the same shape, got "
+                             f"{_listed([str(p.shape) for p in planes])}")
+        self._planes = planes
+        self.a = planes[0]
 
     def _place(self, spacing: Any, origin: Any, signal: Signal | None,
                coefficients_for: str | None) -> None:
@@ -163,9 +183,37 @@ class _Placed:
         return compute(self.a, KNOWN_ISO if isinstance(self.signal, MarschnerLobb) else None)
 
     @property
+    def descriptor(self) -> Lattice:
+        """The lattice's cosets and names (bcl.LATTICES[self.lattice])."""
+        return LATTICES[self.lattice]
+
+    @property
     def planes(self) -> tuple[np.ndarray, ...]:
-        """The sub-lattices in storage order: (a, b) on BCC, (a,) on CC."""
-        raise NotImplementedError
+        """The cosets in storage order: (a, b) on BCC, (a,) on CC, (c0, c1, c2, c3) on FCC."""
+        return self._planes
+
+    @property
+    def samples(self) -> int:
+        """Samples over every coset."""
+        return sum(p.size for p in self._planes)
+
+    @classmethod
+    def from_function(cls, f: Signal, shape: Sequence[int],
+                      bounds: Sequence[Sequence[float]]) -> Self:
+        """Sample f(x, y, z) on every coset; the first spans `bounds` ((x0, x1), (y0, y1),
+        (z0, z1)) with `shape` (nz, ny, nx) samples, the others sit at their offsets from it
+        (on BCC, `b` at the cell centres, its last layer half a cell beyond the upper bounds).
+        The volume keeps `f` as its analytic signal."""
+        shape, origin, spacing = _grid(shape, bounds)
+        cosets = [_evaluate(f, shape, origin, spacing, offset)
+                  for offset in LATTICES[cls.lattice].offsets]
+        return cls(*cosets, spacing=spacing, origin=origin, signal=f)
+
+    def __repr__(self) -> str:
+        nz, ny, nx = self.shape
+        count = f" x {len(self._planes)}" if len(self._planes) > 1 else ""
+        return (f"{type(self).__name__}({nx}x{ny}x{nz}{count}, spacing={self.spacing}, "
+                f"origin={self.origin}{self._held()})")
 
     @property
     def bounds(self) -> tuple[tuple[float, float], ...]:
@@ -188,38 +236,9 @@ class BCCVolume(_Placed):
         signal: Signal | None = None,
         coefficients_for: str | None = None,
     ) -> None:
-        self.a = _samples(a, "a")
-        self.b = _samples(b, "b")
-        if self.a.shape != self.b.shape:
-            raise ValueError(
-                f"a and b must have the same shape, got {self.a.shape} and {self.b.shape}"
-            )
+        self._hold((a, b))
+        self.b = self._planes[1]
         self._place(spacing, origin, signal, coefficients_for)
-
-    @classmethod
-    def from_function(
-        cls, f: Signal, shape: Sequence[int], bounds: Sequence[Sequence[float]]
-    ) -> BCCVolume:
-        """Sample f(x, y, z) on both sub-lattices; `a` spans `bounds` ((x0, x1), (y0, y1), (z0, z1))
-        with `shape` (nz, ny, nx) samples, `b` sits at the cell centres (its last layer half a
-        cell beyond the upper bounds). The volume keeps `f` as its analytic signal."""
-        shape, origin, spacing = _grid(shape, bounds)
-        a = _evaluate(f, shape, origin, spacing, 0.0)
-        b = _evaluate(f, shape, origin, spacing, 0.5)
-        return cls(a, b, spacing=spacing, origin=origin, signal=f)
-
-    @property
-    def planes(self) -> tuple[np.ndarray, ...]:
-        return (self.a, self.b)
-
-    @property
-    def samples(self) -> int:
-        return 2 * self.a.size
-
-    def __repr__(self) -> str:
-        nz, ny, nx = self.shape
-        return (f"BCCVolume({nx}x{ny}x{nz} x 2, spacing={self.spacing}, origin={self.origin}"
-                f"{self._held()})")
 
 
 class CCVolume(_Placed):
@@ -235,35 +254,35 @@ class CCVolume(_Placed):
         signal: Signal | None = None,
         coefficients_for: str | None = None,
     ) -> None:
-        self.a = _samples(data, "data")
+        self._hold((data,))
         self._place(spacing, origin, signal, coefficients_for)
 
     @property
     def data(self) -> np.ndarray:
         return self.a
 
-    @classmethod
-    def from_function(
-        cls, f: Signal, shape: Sequence[int], bounds: Sequence[Sequence[float]]
-    ) -> CCVolume:
-        """Sample f(x, y, z) with `shape` (nz, ny, nx) samples spanning `bounds`."""
-        shape, origin, spacing = _grid(shape, bounds)
-        return cls(
-            _evaluate(f, shape, origin, spacing, 0.0), spacing=spacing, origin=origin, signal=f
-        )
 
-    @property
-    def planes(self) -> tuple[np.ndarray, ...]:
-        return (self.a,)
+class FCCVolume(_Placed):
+    """An FCC volume: four interleaved CC cosets c0..c3 of the same shape, coset s shifted by
+    bcl.LATTICES["fcc"].offsets[s]: (0, 0, 0), (0, 1/2, 1/2), (1/2, 0, 1/2), (1/2, 1/2, 0)."""
 
-    @property
-    def samples(self) -> int:
-        return self.a.size
+    lattice = "fcc"
 
-    def __repr__(self) -> str:
-        nz, ny, nx = self.shape
-        return (f"CCVolume({nx}x{ny}x{nz}, spacing={self.spacing}, origin={self.origin}"
-                f"{self._held()})")
+    def __init__(
+        self,
+        *cosets: Any,
+        spacing: float | Sequence[float] = 1.0,
+        origin: Sequence[float] = (0.0, 0.0, 0.0),
+        signal: Signal | None = None,
+        coefficients_for: str | None = None,
+    ) -> None:
+        self._hold(cosets)
+        self._place(spacing, origin, signal, coefficients_for)
+
+
+def _listed(items: Sequence[str]) -> str:
+    """'a and b', 'c0, c1, c2 and c3'."""
+    return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} and {items[-1]}"
 
 
 def _grid(shape: Sequence[int], bounds: Sequence[Sequence[float]]):
@@ -283,16 +302,17 @@ def _grid(shape: Sequence[int], bounds: Sequence[Sequence[float]]):
     return shape, origin, spacing
 
 
-def _evaluate(f: Signal, shape, origin, spacing, shift: float) -> np.ndarray:
+def _evaluate(f: Signal, shape, origin, spacing, offset) -> np.ndarray:
+    """f at one coset's points: `offset` its (x, y, z) shift in units of the spacing."""
     nz, ny, nx = shape
     z, y, x = np.meshgrid(
         *(
             o + h * (np.arange(m) + shift)
-            for o, h, m in zip(origin[::-1], spacing[::-1], (nz, ny, nx))
+            for o, h, m, shift in zip(origin[::-1], spacing[::-1], (nz, ny, nx), offset[::-1])
         ),
         indexing="ij",
     )
     return np.asarray(f(x, y, z), dtype=np.float64)
 
 
-Volume = BCCVolume | CCVolume
+Volume = BCCVolume | CCVolume | FCCVolume
