@@ -114,14 +114,15 @@ class Device:
                       what: str, channel_type: int = cl.channel_type.FLOAT) -> cl.ImageFormat:
         """Raise DeviceError unless an image of this size with at least `channels` channels of
         `channel_type` (float, half or unorm16) fits; return the format to use. Two channels
-        use RG, or RGBA where the device lacks RG (PoCL does), at twice the memory."""
+        use RG, or RGBA where the device lacks RG (PoCL does), at twice the memory; four
+        use RGBA."""
         lim = self.limits
         if not lim.image_support:
             raise DeviceError(
                 f"{self.name} has no image support, needed for {what}; use storage='buffer' "
                 f"or another device (bcl.select_device, BCL_DEVICE)")
         order = cl.channel_order
-        wanted = [order.R] if channels == 1 else [order.RG, order.RGBA]
+        wanted = {1: [order.R], 2: [order.RG, order.RGBA]}.get(channels, [order.RGBA])
         supported = {f.channel_order for f in cl.get_supported_image_formats(
             self.context, cl.mem_flags.READ_ONLY, cl.mem_object_type.IMAGE3D)
             if f.channel_data_type == channel_type}

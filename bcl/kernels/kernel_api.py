@@ -87,7 +87,7 @@ def device_api(filter: str | Filter, storage: str | None = None,
                          f"use storage='buffer'")
     check_pair(f, st)
     prec = check_precision(precision)
-    defines = (*f.defines, *helper_defines(f), *storage_defines(st, f.image_layout),
+    defines = (*f.defines, *helper_defines(f), *storage_defines(st, f),
                *precision_defines(prec), source_digest(f, st))
     options = (f"-I{include_dir()}", *(f"-D{d}" for d in defines))
     return DeviceApi(f, st, dev, prec, options)

@@ -53,7 +53,7 @@ def read_source(name: str) -> str:
 def build_options(part: KernelPart, storage: str, count_fetches: bool = False,
                   defines: tuple[str, ...] = ()) -> list[str]:
     """-D options: the part's own defines, the storage's, then the caller's."""
-    opts = [*part.defines, *storage_defines(storage, part.image_layout), *defines]
+    opts = [*part.defines, *storage_defines(storage, part), *defines]
     if count_fetches:
         opts.append("BCL_COUNT_FETCHES")
     return [f"-D{d}" for d in opts]

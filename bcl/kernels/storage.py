@@ -3,10 +3,17 @@
 Image layouts (all float32, clamp-to-edge), cl/storage/image.h:
 - "rg": a two-channel image (nx, ny, nz), channel x = a, channel y = b (RGBA with z, w = 0
   on devices without two-channel float images, such as PoCL);
-- "interleaved": a one-channel image (nx, ny, 2 nz), slice 2k = a[k], slice 2k + 1 = b[k];
+- "rgba": a four-channel image (nx, ny, nz) of an FCC volume, channel s = coset s: one memory
+  object per volume as on BCC (so the kernels' volume argument and every cache stay as they
+  are), and one texture read gives a coset's trilinear fetch; the cosets share one shape, so
+  no texel is padding (one image per coset would need four image arguments per kernel);
+- "interleaved": a one-channel image (nx, ny, cosets x nz), slice cosets x k + s = coset s's
+  slice k (BCC: slice 2k = a[k], slice 2k + 1 = b[k]);
 - "cc": a one-channel image (nx, ny, nz) of the CC data.
-Buffer layout (cl/storage/buffer.h): one float buffer of planes [a, b] (just [a] for CC),
-each [z][y][x].
+Buffer layout (cl/storage/buffer.h): one float buffer of the cosets' planes one after another
+([a, b] on BCC, [a] on CC, [c0, c1, c2, c3] on FCC), each [z][y][x].
+The kernels find coset s at its offset from the lattice's descriptor (bcl.LATTICES), whose
+table `storage_defines` passes to the build.
 Either storage holds float32, unorm16 or half samples (bcl/kernels/precision.py).
 """
 from __future__ import annotations
@@ -21,6 +28,7 @@ import pyopencl as cl
 
 from ..device import Device
 from ..errors import DeviceError
+from ..lattice.lattices import LATTICES
 from ..lattice.volume import Volume
 from .precision import check_precision, encode
 
@@ -86,9 +94,11 @@ def layout(part: str | StoredPart, storage: str) -> str:
 
 
 # What each image layout can serve: the lattice it holds and the fetch kinds it provides
-# (cl/storage/image.h); buffers provide every fetch of either lattice.
+# (cl/storage/image.h); buffers provide every fetch of every lattice.
 IMAGE_LAYOUTS = {"rg": ("bcc", ("linear", "edge")), "interleaved": ("bcc", ("nearest",)),
-                 "cc": ("cc", ("linear", "edge"))}
+                 "cc": ("cc", ("linear", "edge")), "rgba": ("fcc", ("linear", "edge"))}
+# the layouts whose channel s holds coset s, with their channel counts
+CHANNELS = {"rg": 2, "rgba": 4}
 
 
 def check_pair(f: StoredPart, storage: str) -> None:
@@ -107,13 +117,20 @@ def check_pair(f: StoredPart, storage: str) -> None:
                          f"storage='buffer'")
 
 
-def storage_defines(storage: str, image_layout: str | None = None) -> tuple[str, ...]:
-    """Build defines that select the storage header's fetch primitives (and image layout)."""
+def storage_defines(storage: str, part: object | None = None) -> tuple[str, ...]:
+    """Build defines that select the storage header's fetch primitives: the storage, the
+    image layout `part` (a `StoredPart`, or a program's part) reads, and its lattice's coset
+    table (Lattice.c_defines). A part that reads no volume (an analytic signal: no layout,
+    no lattice) gets neither."""
     if storage not in STORAGES:
         raise ValueError(f"unknown storage {storage!r}; expected one of {STORAGES}")
     out = (f"BCL_STORAGE_{storage.upper()}",)
+    image_layout = getattr(part, "image_layout", None)
     if storage == "image" and image_layout is not None:
         out += (f"BCL_LAYOUT_{image_layout.upper()}",)
+    lattice = getattr(part, "lattice", None)   # signals have none
+    if lattice is not None:
+        out += LATTICES[lattice].c_defines()
     return out
 
 
@@ -128,24 +145,26 @@ SAMPLE_DTYPES = {"float32": np.dtype(np.float32), "unorm16": np.dtype(np.uint16)
 SLAB_BYTES = 16 * 2**20   # an image is uploaded in z-slabs of about this many host bytes
 
 
-def image_shape(layout: str, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
-    """(nx, ny, depth, channels) of the image of a layout for planes of `shape` (nz, ny, nx)."""
+def image_shape(layout: str, shape: tuple[int, ...],
+                cosets: int) -> tuple[int, int, int, int]:
+    """(nx, ny, depth, channels) of the image of a layout for `cosets` planes of `shape`
+    (nz, ny, nx)."""
     nz, ny, nx = shape
-    return nx, ny, 2 * nz if layout == "interleaved" else nz, 2 if layout == "rg" else 1
+    return nx, ny, cosets * nz if layout == "interleaved" else nz, CHANNELS.get(layout, 1)
 
 
 def _layout_slab(planes: tuple[np.ndarray, ...], layout: str, z0: int, z1: int,
                  channels: int) -> np.ndarray:
     """Slices z0..z1 of the planes as the image of `layout` holds them, with `channels`
     channels (RGBA standing in for RG: padded with zeros)."""
-    if layout == "rg":
+    if layout in CHANNELS:
         slab = np.zeros((z1 - z0, *planes[0].shape[1:], channels), planes[0].dtype)
         for c, p in enumerate(planes):
             slab[..., c] = p[z0:z1]
         return slab
     if layout == "interleaved":
         return np.ascontiguousarray(np.stack([p[z0:z1] for p in planes], axis=1).reshape(
-            2 * (z1 - z0), *planes[0].shape[1:]))
+            len(planes) * (z1 - z0), *planes[0].shape[1:]))
     return np.ascontiguousarray(planes[0][z0:z1])
 
 
@@ -157,7 +176,7 @@ def check_fits(device: Device, shape: tuple[int, ...], planes: int, f: str | Sto
     buffer. Needs only the sizes, so a caller can check before reading any samples."""
     dtype = SAMPLE_DTYPES[check_precision(precision)]
     if storage == "image":
-        nx, ny, depth, channels = image_shape(image_layout_of(f), shape)
+        nx, ny, depth, channels = image_shape(image_layout_of(f), shape, planes)
         if channels == 1 and dtype == np.float16:
             check_half_images(device, what)
         return device.check_image3d(nx, ny, depth, channels, what, CHANNEL_TYPES[dtype])
@@ -169,7 +188,7 @@ def _upload_image(device: Device, planes: tuple[np.ndarray, ...], layout: str,
                   fmt: cl.ImageFormat) -> cl.Image:
     """An image of the planes, written a z-slab at a time: the host holds one slab of the
     layout, not a whole interleaved copy of the volume."""
-    nx, ny, depth, _ = image_shape(layout, planes[0].shape)
+    nx, ny, depth, _ = image_shape(layout, planes[0].shape, len(planes))
     image = cl.create_image(device.context, cl.mem_flags.READ_ONLY, fmt, shape=(nx, ny, depth))
     per_z = nx * ny * fmt.itemsize * (depth // planes[0].shape[0])
     step = max(1, SLAB_BYTES // per_z)

@@ -1,5 +1,6 @@
-/* Buffer storage: the volume is a __global array of planes [lattice][z][y][x] (plane 0 = a,
- * plane 1 = b; a CC volume has only plane 0), and interpolation is written out here. Same
+/* Buffer storage: the volume is a __global array of planes [coset][z][y][x], one after
+ * another (BCC: plane 0 = a, plane 1 = b; CC: plane 0 only; FCC: planes 0..3 = c0..c3),
+ * and interpolation is written out here. Same
  * semantics as the image path: clamp-to-edge, trilinear weights in full float precision. On
  * CPUs this is much faster than PoCL's software image sampler. Scalar code throughout, so
  * that the skeleton's loop over points vectorizes (common.h).
@@ -21,8 +22,8 @@
  * leave an llvm.experimental.noalias.scope.decl call, which Oclgrind cannot run */
 #define BCL_VOLUME_KERNEL_TYPE __global const BCL_SAMPLE *restrict
 
-inline BCL_VOLUME_TYPE bcl_plane(BCL_VOLUME_TYPE vol, int4 dims, int lattice) {
-    return vol + (size_t)lattice * dims.x * dims.y * dims.z;
+inline BCL_VOLUME_TYPE bcl_plane(BCL_VOLUME_TYPE vol, int4 dims, int coset) {
+    return vol + (size_t)coset * dims.x * dims.y * dims.z;
 }
 
 /* The stored sample (u, before BCL_DEQUANT) at integer (i, j, k), clamped to the plane
@@ -55,32 +56,25 @@ inline float bcl_trilinear(BCL_VOLUME_TYPE plane, int4 dims, float x, float y, f
     return mix(mix(c00, c10, ty), mix(c01, c11, ty), tz);
 }
 
-inline float bcl_fetch_a(BCL_VOLUME_PARAMS, float3 r) {
-    BCL_COUNT();
-    return BCL_DEQUANT(bcl_trilinear(bcl_plane(vol, dims, 0), dims, r.x, r.y, r.z));
-}
-inline float bcl_fetch_b(BCL_VOLUME_PARAMS, float3 r) {
-    BCL_COUNT();
-    return BCL_DEQUANT(bcl_trilinear(bcl_plane(vol, dims, 1), dims,
-                                     r.x - 0.5f, r.y - 0.5f, r.z - 0.5f));
-}
 inline float bcl_edge(BCL_VOLUME_TYPE plane, int4 dims, int3 i, int3 step, float t) {
     return mix(bcl_texel3(plane, dims, i.x, i.y, i.z),
                bcl_texel3(plane, dims, i.x + step.x, i.y + step.y, i.z + step.z), t);
 }
-inline float bcl_edge_a(BCL_VOLUME_PARAMS, int3 i, int3 step, float t) {
+
+/* The coset fetches (common.h): coset s is plane s; a linear fetch at a-index r reads the
+ * plane at its own index position r - offset. */
+#ifdef BCL_COSETS
+inline float bcl_fetch_coset(int s, BCL_VOLUME_PARAMS, float3 r) {
     BCL_COUNT();
-    return BCL_DEQUANT(bcl_edge(bcl_plane(vol, dims, 0), dims, i, step, t));
+    return BCL_DEQUANT(bcl_trilinear(bcl_plane(vol, dims, s), dims, r.x - bcl_coset_x(s),
+                                     r.y - bcl_coset_y(s), r.z - bcl_coset_z(s)));
 }
-inline float bcl_edge_b(BCL_VOLUME_PARAMS, int3 i, int3 step, float t) {
+inline float bcl_edge_coset(int s, BCL_VOLUME_PARAMS, int3 i, int3 step, float t) {
     BCL_COUNT();
-    return BCL_DEQUANT(bcl_edge(bcl_plane(vol, dims, 1), dims, i, step, t));
+    return BCL_DEQUANT(bcl_edge(bcl_plane(vol, dims, s), dims, i, step, t));
 }
-inline float bcl_fetch_a_nearest(BCL_VOLUME_PARAMS, int3 i) {
+inline float bcl_fetch_coset_nearest(int s, BCL_VOLUME_PARAMS, int3 i) {
     BCL_COUNT();
-    return BCL_DEQUANT(bcl_texel(bcl_plane(vol, dims, 0), dims, i));
+    return BCL_DEQUANT(bcl_texel(bcl_plane(vol, dims, s), dims, i));
 }
-inline float bcl_fetch_b_nearest(BCL_VOLUME_PARAMS, int3 i) {
-    BCL_COUNT();
-    return BCL_DEQUANT(bcl_texel(bcl_plane(vol, dims, 1), dims, i));
-}
+#endif
