@@ -12,8 +12,11 @@
 #if !defined(BCL_STORAGE_IMAGE) && !defined(BCL_STORAGE_BUFFER)
 #error "bcl.h: define BCL_STORAGE_IMAGE or BCL_STORAGE_BUFFER: build with bcl.kernels.device_api(filter, storage).options"
 #endif
-#if defined(BCL_STORAGE_IMAGE) && !defined(BCL_LAYOUT_RG) && !defined(BCL_LAYOUT_INTERLEAVED) && !defined(BCL_LAYOUT_CC)
-#error "bcl.h: BCL_STORAGE_IMAGE needs BCL_LAYOUT_RG, BCL_LAYOUT_INTERLEAVED or BCL_LAYOUT_CC: build with bcl.kernels.device_api(filter, storage).options"
+#if defined(BCL_STORAGE_IMAGE) && !defined(BCL_LAYOUT_RG) && !defined(BCL_LAYOUT_INTERLEAVED) && !defined(BCL_LAYOUT_CC) && !defined(BCL_LAYOUT_RGBA)
+#error "bcl.h: BCL_STORAGE_IMAGE needs BCL_LAYOUT_RG, BCL_LAYOUT_INTERLEAVED, BCL_LAYOUT_CC or BCL_LAYOUT_RGBA: build with bcl.kernels.device_api(filter, storage).options"
+#endif
+#if !defined(BCL_COSETS) || !defined(BCL_COSET_OFFSETS)
+#error "bcl.h: define BCL_COSETS and BCL_COSET_OFFSETS (the lattice's coset table): build with bcl.kernels.device_api(filter, storage).options"
 #endif
 #ifndef BCL_FILTER
 #error "bcl.h: define BCL_FILTER=<name> (a filter of bcl.FILTERS): build with bcl.kernels.device_api(filter, storage).options"

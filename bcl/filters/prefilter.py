@@ -36,6 +36,10 @@ MAX_ITERATIONS = 200
 QUASI_TERMS = 8     # J of the quasi-interpolant: gain at most J + 1 (docs/filters.md, "Prefilters")
 
 
+# The lattices whose per-frequency solve exists (the FCC 4 x 4 one is still to come).
+PREFILTER_LATTICES = ("bcc", "cc")
+
+
 def prefilter(
     volume: Volume,
     filter: str | Filter,
@@ -69,6 +73,10 @@ def prefilter(
         raise ValueError(f"this volume already holds coefficients for filter {held!r} (made by "
                          f"bcl.prefilter): prefilter the samples it was made from, once")
     f.check_volume(volume)
+    if volume.lattice not in PREFILTER_LATTICES:
+        raise ValueError(f"bcl.prefilter does not support {volume.lattice.upper()} volumes yet "
+                         f"(lattices: {', '.join(PREFILTER_LATTICES)}); reconstruct the samples "
+                         f"as they are")
     f, st = check_prefilter_request(f, method, device)
     samples = [np.asarray(p, np.float64) for p in volume.planes]
     if method == "quasi":

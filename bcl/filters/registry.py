@@ -48,8 +48,8 @@ class Filter:
 
     name: str
     function: str
-    lattice: str          # "bcc" or "cc": the volume kind it reconstructs
-    image_layout: str     # "rg", "interleaved" or "cc": how the image storage lays the volume out
+    lattice: str          # "bcc", "cc" or "fcc" (bcl.LATTICES): the volumes it reconstructs
+    image_layout: str     # "rg", "interleaved", "cc", "rgba": how the image storage lays them out
     fetches: int          # texture lookups per evaluation (the paper's Table 1)
     fetch_kind: str       # "linear" (trilinear), "edge" (linear on a lattice edge), "nearest"
     summary: str
@@ -117,15 +117,16 @@ class Filter:
     def check_volume(self, volume: Volume) -> None:
         """Raise a TypeError / ValueError unless `volume` is a volume of this filter's lattice
         that holds samples, or coefficients made for this very filter."""
-        from ..lattice.volume import BCCVolume, CCVolume
+        from ..lattice.lattices import LATTICES
+        from ..lattice.volume import BCCVolume, CCVolume, FCCVolume
 
-        if not isinstance(volume, (BCCVolume, CCVolume)):
-            raise TypeError(f"volume must be a bcl.BCCVolume or bcl.CCVolume, "
+        if not isinstance(volume, (BCCVolume, CCVolume, FCCVolume)):
+            raise TypeError(f"volume must be a bcl.BCCVolume, bcl.CCVolume or bcl.FCCVolume, "
                             f"not {type(volume).__name__}")
         if volume.lattice != self.lattice:
-            want = "bcl.BCCVolume" if self.lattice == "bcc" else "bcl.CCVolume"
-            raise ValueError(f"filter {self.name!r} needs a {want}, got a "
-                             f"{type(volume).__name__}; filters for it: "
+            raise ValueError(f"filter {self.name!r} needs a {LATTICES[self.lattice].volume} "
+                             f"(lattice {self.lattice}), got a {type(volume).__name__} "
+                             f"(lattice {volume.lattice}); filters for {volume.lattice}: "
                              f"{', '.join(filters_for(volume.lattice))}")
         held = volume.coefficients_for
         if held is not None and held != self.spec:
@@ -165,13 +166,18 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("cc-tricubic", "cc_tricubic", "cc", "cc", 8, "linear",
            "tricubic B-spline on a CC volume, 8 trilinear fetches (Sigg & Hadwiger)",
            includes=("filters/tricubic.h",), reach=2),
+    Filter("fcc-trilinear", "fcc_trilinear", "fcc", "rgba", 4, "linear",
+           "FCC trilinear B-spline, mean of the 4 cosets' trilinear fetches"),
+    Filter("fcc-tricubic", "fcc_tricubic", "fcc", "rgba", 32, "linear",
+           "FCC tricubic B-spline, mean of 4 x 8 trilinear fetches (Sigg & Hadwiger)",
+           includes=("filters/tricubic.h",), reach=2),
 )}
 
 PAPER_FILTERS: tuple[str, ...] = tuple(n for n, f in FILTERS.items() if f.paper)
 
 
 def filters_for(lattice: str) -> list[str]:
-    """Names of the filters that reconstruct volumes of `lattice` ('bcc' or 'cc')."""
+    """Names of the filters that reconstruct volumes of `lattice` ('bcc', 'cc' or 'fcc')."""
     return [n for n, f in FILTERS.items() if f.lattice == lattice]
 
 

@@ -1,24 +1,35 @@
 """Built-in volumes: generated, so they need no download."""
 from __future__ import annotations
 
+from .lattices import get_lattice
 from .signals import MarschnerLobb
-from .volume import BCCVolume, CCVolume
+from .volume import VOLUMES, BCCVolume, CCVolume, Volume
 
 ML_BOUNDS = ((-1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0))
 
 
-def marschner_lobb(n: int = 64, fm: float = 6.0, alpha: float = 0.25) -> BCCVolume:
-    """Marschner-Lobb on the BCC lattice, n^3 samples per sub-lattice (the paper's "64^3 x 2"):
-    `a` spans [-1, 1]^3 with spacing 2/(n-1), `b` sits at the cell centres."""
+def marschner_lobb(n: int = 64, fm: float = 6.0, alpha: float = 0.25,
+                   lattice: str = "bcc") -> Volume:
+    """Marschner-Lobb on `lattice` ('bcc', 'cc' or 'fcc', bcl.LATTICES), n^3 samples per coset
+    (the paper's "64^3 x 2" on BCC): the first coset spans [-1, 1]^3 with spacing 2/(n-1), the
+    others sit at their offsets from it (BCC's `b` at the cell centres). At equal sample
+    counts: BCC 64, CC 81, FCC 51 (`edge_matching`)."""
     if isinstance(n, bool) or int(n) != n or int(n) < 2:
         raise ValueError(f"n must be a whole number of at least 2, got {n}")
-    return BCCVolume.from_function(MarschnerLobb(fm, alpha), (n, n, n), ML_BOUNDS)
+    get_lattice(lattice)
+    return VOLUMES[lattice].from_function(MarschnerLobb(fm, alpha), (n, n, n), ML_BOUNDS)
+
+
+def edge_matching(n: int, lattice: str) -> int:
+    """The edge of the `lattice` volume with about as many samples as n^3 x 2 on BCC (CC 81,
+    FCC 51 for 64): the fair comparison, same storage."""
+    return int(round((2 * n**3 / get_lattice(lattice).cosets) ** (1 / 3)))
 
 
 def cc_edge_matching(n: int) -> int:
     """The edge of the CC grid with about as many samples as n^3 x 2 on BCC (81 for 64): the
     fair CC comparison, same storage."""
-    return int(round((2 * n**3) ** (1 / 3)))
+    return edge_matching(n, "cc")
 
 
 def marschner_lobb_cc(n: int = 81, fm: float = 6.0, alpha: float = 0.25) -> CCVolume:

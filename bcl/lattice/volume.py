@@ -316,3 +316,4 @@ def _evaluate(f: Signal, shape, origin, spacing, offset) -> np.ndarray:
 
 
 Volume = BCCVolume | CCVolume | FCCVolume
+VOLUMES: dict[str, type[_Placed]] = {cls.lattice: cls for cls in (CCVolume, BCCVolume, FCCVolume)}

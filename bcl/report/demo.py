@@ -18,14 +18,16 @@ def filter_accuracy(n: int = 64, points: int = 1_000_000, device: Device | None 
     dev = resolve(device)
     st = resolve_storage(storage, dev)
     bcc = datasets.marschner_lobb(n)
-    # The CC reference point with about the same number of samples as the BCC volume.
-    cc = datasets.marschner_lobb_cc(datasets.cc_edge_matching(n))
+    # CC and FCC with about the same number of samples as the BCC volume (CC: the reference)
+    volumes = {lattice: datasets.marschner_lobb(datasets.edge_matching(n, lattice),
+                                                lattice=lattice) for lattice in ("cc", "fcc")}
+    volumes["bcc"] = bcc
     pts64 = interior_points(bcc, points)
     truth = bcc.signal(*pts64.T)
     pts = check_points(pts64)
     rows = []
     for name, f in FILTERS.items():
-        vol = cc if f.lattice == "cc" else bcc
+        vol = volumes[f.lattice]
         seconds = median_seconds(lambda v=vol, f=f: run_filter(v, pts, f, dev, st), repeats)
         values, _ = run_filter(vol, pts, f, dev, st)
         rows.append(dict(filter=name, volume=repr(vol), samples=vol.samples,

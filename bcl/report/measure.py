@@ -34,7 +34,10 @@ from .accuracy import angular_errors, central_gradient, image_errors, interior_p
 from .paper import PAPER, PAPER_DEVICE, TABLE1, TABLE2_FPS, paper_ratios
 from .timing import median_seconds
 
-REPORT_FILTERS = tuple(FILTERS)   # "all": every registered filter
+# The lattices the report has datasets and renders for (FCC is sampled only, so far).
+REPORT_LATTICES = ("bcc", "cc")
+REPORT_FILTERS = tuple(n for n, f in FILTERS.items()   # "all": every filter of those
+                       if f.lattice in REPORT_LATTICES)
 LOOKUP_POINTS = 4096
 IMAGE_MODES = ("iso", "dvr", "mip")   # Table 2's modes and the images', in this order
 DVR_COLORMAP = "magma"
@@ -131,7 +134,11 @@ def parse_filters(spec: str | Sequence[str]) -> list[str]:
     names = list(REPORT_FILTERS) if spec == "all" else (
         [s.strip() for s in spec.split(",") if s.strip()] if isinstance(spec, str) else list(spec))
     for name in names:
-        get_filter(name)
+        f = get_filter(name)
+        if f.lattice not in REPORT_LATTICES:
+            raise ValueError(f"filter {name!r} reconstructs {f.lattice.upper()} volumes, which "
+                             f"the report does not measure yet; valid: all, "
+                             f"{', '.join(REPORT_FILTERS)}")
     if not names:
         raise ValueError(f"no filters given; valid: all, {', '.join(FILTERS)}")
     return names

@@ -4,6 +4,7 @@ import pytest
 
 import bcl
 from support.references import FETCHES as PAPER_TABLE_1
+from support.volumes import random_fcc
 
 
 def test_every_filter_has_an_expected_count():
@@ -12,7 +13,8 @@ def test_every_filter_has_an_expected_count():
 
 @pytest.mark.parametrize("name", list(PAPER_TABLE_1))
 def test_fetch_counts_match_the_paper(name, volume, device, storage):
-    vol = volume if bcl.FILTERS[name].lattice == "bcc" else bcl.CCVolume(volume.a)
+    vol = {"bcc": volume, "cc": bcl.CCVolume(volume.a), "fcc": random_fcc()}[
+        bcl.FILTERS[name].lattice]
     pts = np.random.default_rng(7).uniform(-1, 8, size=(500, 3))
     counts = bcl.count_fetches(vol, pts, name, device=device, storage=storage)
     assert counts.shape == (500,)

@@ -12,13 +12,16 @@ rng = np.random.default_rng(0)
 bcc = bcl.BCCVolume(rng.random((4, 4, 4)), rng.random((4, 4, 4)))
 cc = bcl.CCVolume(rng.random((4, 4, 4)))
 pts = rng.uniform(-1.5, 5.5, (24, 3))      # inside, on the border and outside (clamp-to-edge)
+volumes = {"bcc": bcc, "cc": cc, "fcc": bcl.FCCVolume(*(rng.random((4, 4, 4)) for _ in range(4)))}
 n = 0
 for name, f in FILTERS.items():
-    vol = cc if f.lattice == "cc" else bcc
+    vol = volumes[f.lattice]
     for storage in ("image", "buffer"):
         assert np.isfinite(bcl.sample(vol, pts, name, device=dev, storage=storage)).all()
-        bcl.render(vol, name, iso=0.5, size=(5, 3), device=dev, storage=storage)
-        n += 2
+        n += 1
+        if f.lattice != "fcc":   # FCC volumes are sampled only, not rendered yet
+            bcl.render(vol, name, iso=0.5, size=(5, 3), device=dev, storage=storage)
+            n += 1
 ctx, queue = dev.context, dev.queue
 buf = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY, 4 * 4)
 prg = cl.Program(ctx, "__kernel void oob(__global float *x) { x[get_global_id(0) + 4] = 1; }")

@@ -6,7 +6,7 @@ import pytest
 import bcl
 import bcl.cli
 from bcl.errors import DeviceError
-from bcl.filters.registry import FILTERS
+from bcl.filters.registry import FILTERS, filters_for
 from bcl.kernels import precision as prec
 from bcl.kernels.storage import check_half_images
 from support.cli import run_bcl
@@ -47,7 +47,7 @@ def inner_points(vol, count=1500, seed=4):
 
 
 @pytest.mark.parametrize("precision", ["unorm16", "half"])
-@pytest.mark.parametrize("name", list(FILTERS))
+@pytest.mark.parametrize("name", filters_for("bcc") + filters_for("cc"))   # FCC: test_fcc_filters
 def test_sampled_values_within_the_quantisation_bound(name, precision, device, storage):
     vol = lattice_volume(name)
     pts = inner_points(vol)

@@ -26,13 +26,14 @@ from bcl.kernels.precision import precision_defines
 
 dev = bcl.select_device(sys.argv[1])
 bcc, cc = bcl.datasets.marschner_lobb(8), bcl.datasets.marschner_lobb_cc(8)
+volumes = {"bcc": bcc, "cc": cc, "fcc": bcl.datasets.marschner_lobb(6, lattice="fcc")}
 pts = np.zeros((4096, 3), np.float32)
 mf = cl.mem_flags
 pts_buf = cl.Buffer(dev.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pts)
 out_buf = cl.Buffer(dev.context, mf.WRITE_ONLY, 4 * len(pts))
 for name, f in FILTERS.items():
     for label, part in ((name, f), ("fetch-only " + name, fetch_only(f))):
-        vol = cc if f.lattice == "cc" else bcc
+        vol = volumes[f.lattice]
         kernel = get_kernel(dev, part, "buffer", "bcl_sample")
         launch(dev, kernel, upload(vol, part, "buffer", dev), placement_args(vol), pts_buf,
                out_buf, len(pts)).wait()

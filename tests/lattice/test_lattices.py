@@ -98,3 +98,30 @@ def test_saving_an_fcc_volume_says_files_are_not_supported(tmp_path):
     with pytest.raises(ValueError, match="FCC files are not supported yet"):
         bcl.save(v, tmp_path / "v.bcc.zarr")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_marschner_lobb_on_every_lattice_at_equal_samples():
+    assert {lat: bcl.datasets.edge_matching(64, lat) for lat in bcl.LATTICES} == {
+        "cc": 81, "bcc": 64, "fcc": 51}
+    fcc = bcl.datasets.marschner_lobb(lattice="fcc", n=51)
+    assert isinstance(fcc, bcl.FCCVolume) and fcc.samples == 51**3 * 4 == 530_604
+    assert fcc.bounds == ((-1, 1),) * 3 and fcc.signal.fm == 6
+
+
+@pytest.mark.parametrize("lattice", ["cc", "bcc", "fcc"])
+def test_marschner_lobb_samples_the_signal_at_each_coset(lattice):
+    n = 5
+    v = bcl.datasets.marschner_lobb(n, lattice=lattice)
+    h = 2 / (n - 1)
+    want = _brute_force(bcl.signals.marschner_lobb, (n, n, n), (-1, -1, -1), (h, h, h),
+                        [tuple(float(d) for d in o) for o in bcl.LATTICES[lattice].offsets])
+    for got, ref in zip(v.planes, want, strict=True):
+        np.testing.assert_allclose(got, ref, atol=1e-6)
+    twin = {"bcc": bcl.datasets.marschner_lobb(n), "cc": bcl.datasets.marschner_lobb_cc(n)}
+    if lattice in twin:   # the BCC and CC datasets as they were
+        assert all(np.array_equal(p, q) for p, q in zip(v.planes, twin[lattice].planes))
+
+
+def test_marschner_lobb_refuses_an_unknown_lattice():
+    with pytest.raises(ValueError, match="unknown lattice 'hcp'; known lattices: cc, bcc, fcc"):
+        bcl.datasets.marschner_lobb(8, lattice="hcp")

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import bcl
-from bcl.filters.registry import FILTERS, get_filter
+from bcl.filters.registry import FILTERS, filters_for, get_filter
 from bcl.rendering.blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
 
 B = BLOCK_CELLS
@@ -43,7 +43,7 @@ def spiky_bcc():
     return bcl.BCCVolume(a, b, spacing=(0.5, 0.7, 1.3), origin=(-1.2, 0.3, 2.0))
 
 
-@pytest.mark.parametrize("name", [*FILTERS, "cwb-cubic:lam=0.3"])
+@pytest.mark.parametrize("name", [*filters_for("bcc"), *filters_for("cc"), "cwb-cubic:lam=0.3"])
 def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
     """The bound skipping rests on: each filter's value lies between the min and max of the
     samples of its reach (float32 rounding aside). Checked on sparse spikes of both signs and

@@ -9,6 +9,7 @@ import pytest
 
 import bcl
 from bcl.files.images import read_image
+from bcl.report.measure import REPORT_FILTERS
 from support.report_settings import CAMERA, documented
 
 MODES = ("iso", "dvr", "mip")
@@ -32,7 +33,7 @@ def names(key):
     filters that have a volume to render."""
     twin = volumes(key)[1] is not None
     return ["analytic"] * (key == "ml") + [
-        n for n, f in bcl.FILTERS.items() if twin or f.lattice == "bcc"]
+        n for n in REPORT_FILTERS if twin or bcl.FILTERS[n].lattice == "bcc"]
 
 
 def test_table2_has_every_filter_dataset_and_mode(quick):

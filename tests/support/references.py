@@ -21,7 +21,7 @@ from scipy.ndimage import map_coordinates
 FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
            "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16,
            "box-quintic-nearest": 32, "box-quintic": 16, "cc-trilinear": 1,
-           "cc-tricubic": 8}
+           "cc-tricubic": 8, "fcc-trilinear": 4, "fcc-tricubic": 32}
 
 # References slow enough that a test checks a filter at most this many of its points (a
 # fixed random subset; every point is still checked to be finite).
@@ -146,6 +146,17 @@ def cc_trilinear(data, r) -> np.ndarray:
     return _trilinear(data, np.asarray(r, np.float64))
 
 
+# The FCC cosets' offsets (x, y, z) in units of h, written out here as the lattice's
+# definition has them (not read from bcl.LATTICES, which tests/lattice checks against them).
+FCC_OFFSETS = np.array([[0, 0, 0], [0, 0.5, 0.5], [0.5, 0, 0.5], [0.5, 0.5, 0]])
+
+
+def fcc_mean(planes, r, per_coset) -> np.ndarray:
+    """The mean over the four FCC cosets of per_coset(coset, its own index r - offset)."""
+    r = np.asarray(r, np.float64)
+    return sum(per_coset(c, r - o) for c, o in zip(planes, FCC_OFFSETS, strict=True)) / 4
+
+
 def dense_upsample(a, b, pad: int = 3) -> np.ndarray:
     """The DC-spline's discrete step, done explicitly: the dense CC lattice of spacing h/2 over
     the edge-padded sub-lattices, mixed-parity points the mean of their two BCC neighbours along
@@ -254,4 +265,8 @@ def reference(name: str, volume, r) -> np.ndarray:
         return cc_trilinear(volume.a, r)
     if name == "cc-tricubic":
         return tricubic(volume.a, r)
+    if name == "fcc-trilinear":
+        return fcc_mean(volume.planes, r, _trilinear)
+    if name == "fcc-tricubic":
+        return fcc_mean(volume.planes, r, tricubic)
     raise KeyError(name)
