@@ -71,6 +71,8 @@ def wall(fn):
 
 out = {"sample": {}, "render": {}}
 for name, f in FILTERS.items() if sample else ():
+    if f.lattice not in ("bcc", "cc"):   # the BCC and CC filters, which every tree has
+        continue
     vol = cc if f.lattice == "cc" else bcc
     for st in storages:
         dv = upload(vol, f, st, dev)

@@ -233,7 +233,8 @@ def run_device(device, libs, args, out) -> None:
     d = device.cl_device
     queue = cl.CommandQueue(device.context,
                             properties=cl.command_queue_properties.PROFILING_ENABLE)
-    names = list(FILTERS) if args.filters == "all" else args.filters.split(",")
+    names = ([n for n, f in FILTERS.items() if f.lattice in ("bcc", "cc")]   # FCC: no C
+             if args.filters == "all" else args.filters.split(","))          # ceiling yet
     storages = args.storages.split(",")
     rng = np.random.default_rng(0)
     load_before = os.getloadavg()
