@@ -104,7 +104,16 @@ def remarks(device, tmp_path_factory):
     return remarks_per_kernel(device, tmp_path_factory.mktemp("vectorize"))
 
 
-@pytest.mark.parametrize("name", FILTERS)
+# fcc-tricubic reads 4 cosets x 64 samples = 256 values per point in a buffer (and its
+# fetch-only bound as many), over the ~250 pointers of one alias set at which LLVM gives up
+# on proving them apart ("cannot identify array bounds"; docs/architecture.md): it runs as
+# scalar code on CPUs. Strict: a PoCL that vectorizes it fails here, to drop the mark.
+TOO_MANY_LOADS = pytest.mark.xfail(strict=True, reason="256 loads per point: over LLVM's "
+                                   "alias-set limit of about 250")
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=TOO_MANY_LOADS)
+                                  if n == "fcc-tricubic" else n for n in FILTERS])
 def test_sampling_kernel_is_vectorized(remarks, name, device):
     for label in (name, "fetch-only " + name):
         assert f"vectorized loop (vectorization width: {device.simd_width}" in remarks[label], (
