@@ -8,6 +8,7 @@ import pytest
 import bcl
 from bcl.filters.registry import filters_for
 from bcl.kernels.storage import IMAGE_LAYOUTS
+from support.cli import one_line, run_bcl
 from support.references import FCC_OFFSETS, _trilinear, index_to_world, reference, world_to_index
 from support.tolerances import atol
 from support.volumes import random_bcc, random_fcc
@@ -81,6 +82,15 @@ def test_what_fcc_lacks_yet_is_refused_clearly(device):
         bcl.render(vol, "fcc-trilinear", size=(8, 8), device=device)
     with pytest.raises(ValueError, match="bcl.prefilter does not support FCC volumes yet"):
         bcl.prefilter(vol, "fcc-tricubic", device=device)
+
+
+def test_the_report_refuses_fcc_filters_in_one_line(tmp_path):
+    run = run_bcl("report", "--quick", "--filters", "box-linear,fcc-trilinear", "--out",
+                  str(tmp_path / "out"))
+    assert run.returncode == 2
+    one_line(run.stderr, "filter 'fcc-trilinear' reconstructs FCC volumes, which the report "
+                         "does not measure yet")
+    assert not (tmp_path / "out").exists()
 
 
 def test_four_channel_images_are_rgba(device):
