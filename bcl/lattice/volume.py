@@ -127,8 +127,9 @@ class _Placed:
         all of one shape; `a` is the first."""
         lat = self.descriptor
         if len(arrays) != lat.cosets:
+            extra = "; spacing and origin go by keyword" if len(arrays) > lat.cosets else ""
             raise ValueError(f"a {lat.title} volume ({lat.volume}) takes {lat.cosets} cosets "
-                             f"({', '.join(lat.coset_names)}), got {len(arrays)}")
+                             f"({', '.join(lat.coset_names)}), got {len(arrays)}{extra}")
         planes = tuple(_samples(arr, name) for arr, name in zip(arrays, lat.coset_names))
         if len({p.shape for p in planes}) > 1:
             raise ValueError(f"{_listed(lat.coset_names)} must have the same shape, got "

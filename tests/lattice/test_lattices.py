@@ -79,6 +79,7 @@ GOOD = np.zeros((2, 3, 4))
 @pytest.mark.parametrize("cosets, kwargs, error, match", [
     ([GOOD] * 3, {}, ValueError, r"takes 4 cosets \(c0, c1, c2, c3\), got 3"),
     ([GOOD] * 5, {}, ValueError, "takes 4 cosets.*got 5"),
+    ([GOOD] * 4 + [0.5], {}, ValueError, "got 5; spacing and origin go by keyword"),
     ([GOOD, GOOD, np.zeros((2, 3, 5)), GOOD], {}, ValueError,
      r"c0, c1, c2 and c3 must have the same shape.*\(2, 3, 5\)"),
     ([GOOD] * 4, {"spacing": np.inf}, ValueError, "spacing must be positive and finite"),
