@@ -18,7 +18,7 @@ from bcl.filters.sampling import check_points, run_filter
 from bcl.kernels import device_api
 from support.references import index_to_world, reference, world_to_index
 from support.tolerances import derivative_atol
-from support.volumes import random_bcc
+from support.volumes import random_bcc, random_fcc
 
 CASES = [(n, order) for n, f in bcl.FILTERS.items() for order in range(1, f.derivatives + 1)]
 
@@ -53,8 +53,9 @@ KINK_MARGIN = 1e-3    # cells: C0 filters are checked this far from their pieces
 def volume_for(name):
     """Random samples on a small anisotropic lattice (spacing 0.5, 0.7, 1.3)."""
     vol = random_bcc(shape=(6, 7, 8), seed=3)
-    return vol if bcl.FILTERS[name].lattice == "bcc" else bcl.CCVolume(vol.a, spacing=vol.spacing,
-                                                                         origin=vol.origin)
+    return {"bcc": lambda: vol, "fcc": random_fcc,
+            "cc": lambda: bcl.CCVolume(vol.a, spacing=vol.spacing, origin=vol.origin)}[
+        bcl.FILTERS[name].lattice]()
 
 
 def away_from_kinks(r) -> np.ndarray:

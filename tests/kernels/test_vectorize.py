@@ -26,13 +26,14 @@ from bcl.kernels.precision import precision_defines
 
 dev = bcl.select_device(sys.argv[1])
 bcc, cc = bcl.datasets.marschner_lobb(8), bcl.datasets.marschner_lobb_cc(8)
+volumes = {"bcc": bcc, "cc": cc, "fcc": bcl.datasets.marschner_lobb(6, lattice="fcc")}
 pts = np.zeros((4096, 3), np.float32)
 mf = cl.mem_flags
 pts_buf = cl.Buffer(dev.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pts)
 out_buf = cl.Buffer(dev.context, mf.WRITE_ONLY, 4 * len(pts))
 for name, f in FILTERS.items():
     for label, part in ((name, f), ("fetch-only " + name, fetch_only(f))):
-        vol = cc if f.lattice == "cc" else bcc
+        vol = volumes[f.lattice]
         kernel = get_kernel(dev, part, "buffer", "bcl_sample")
         launch(dev, kernel, upload(vol, part, "buffer", dev), placement_args(vol), pts_buf,
                out_buf, len(pts)).wait()
@@ -103,7 +104,16 @@ def remarks(device, tmp_path_factory):
     return remarks_per_kernel(device, tmp_path_factory.mktemp("vectorize"))
 
 
-@pytest.mark.parametrize("name", FILTERS)
+# fcc-tricubic reads 4 cosets x 64 samples = 256 values per point in a buffer (and its
+# fetch-only bound as many), over the ~250 pointers of one alias set at which LLVM gives up
+# on proving them apart ("cannot identify array bounds"; docs/architecture.md): it runs as
+# scalar code on CPUs. Strict: a PoCL that vectorizes it fails here, to drop the mark.
+TOO_MANY_LOADS = pytest.mark.xfail(strict=True, reason="256 loads per point: over LLVM's "
+                                   "alias-set limit of about 250")
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=TOO_MANY_LOADS)
+                                  if n == "fcc-tricubic" else n for n in FILTERS])
 def test_sampling_kernel_is_vectorized(remarks, name, device):
     for label in (name, "fetch-only " + name):
         assert f"vectorized loop (vectorization width: {device.simd_width}" in remarks[label], (
