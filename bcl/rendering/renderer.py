@@ -306,16 +306,18 @@ class Renderer:
             blocks=(self._cells, *self._block_shape),
         )
 
-    def frame(self, *args, cancel: Callable[[], bool] | None = None, **kwargs):
-        """One frame, `frame_steps(*args, **kwargs)` rendered to its end: see there for the
-        arguments and the result. `cancel` is asked between the tiles of a big frame; True
+    def frame(self, camera: Camera | None = None, size: Sequence[int] = (512, 512), *,
+              cancel: Callable[[], bool] | None = None, **settings):
+        """One frame, `frame_steps(camera, size, **settings)` rendered to its end: see there
+        for the settings (keywords only) and the result. `cancel` is asked between the tiles of a big frame; True
         abandons it (bcl.rendering.tiles.FrameCancelled)."""
-        return run_steps(self.frame_steps(*args, **kwargs), cancel)
+        return run_steps(self.frame_steps(camera, size, **settings), cancel)
 
     def frame_steps(
         self,
         camera: Camera | None = None,
         size: Sequence[int] = (512, 512),
+        *,
         iso: float | None = None,
         step: float | None = None,
         refine: bool = True,
@@ -323,7 +325,6 @@ class Renderer:
         shading: Shading | None = None,
         gradient_delta: float | None = None,
         refine_steps: int = 8,
-        *,
         tf: TransferFunction | str | None = None,
         window: Sequence[float] | None = None,
         termination_opacity: float = TERMINATION_OPACITY,
@@ -530,7 +531,7 @@ def render(
         early_termination=early_termination, skipping=skipping,
     )
     return renderer.frame(
-        camera, size, iso, step, refine, return_depth, shading, gradient_delta, refine_steps,
-        tf=tf, window=window, termination_opacity=termination_opacity,
+        camera, size, iso=iso, step=step, refine=refine, return_depth=return_depth,
+        shading=shading, gradient_delta=gradient_delta, refine_steps=refine_steps, tf=tf, window=window, termination_opacity=termination_opacity,
         preintegrated=preintegrated,
     )
