@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 if TYPE_CHECKING:
     from ..lattice.volume import Volume
@@ -60,6 +60,11 @@ class Filter:
     reach: int = 1        # cells beyond floor(r) whose samples enter (1 linear, 2 cubic)
     params: tuple[Param, ...] = ()
     values: tuple[tuple[str, float], ...] = ()  # chosen parameter values (the rest: defaults)
+    # What the ray caster asks of what it reconstructs with (bcl.rendering.analytic answers
+    # the other way): a filter reads stored samples (uploaded; they bound a skipping block)
+    # at a-index positions.
+    reads_samples: ClassVar[bool] = True
+    world_positions: ClassVar[bool] = False
 
     @property
     def source(self) -> str:

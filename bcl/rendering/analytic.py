@@ -22,6 +22,10 @@ class Analytic:
     image_layout: ClassVar[None] = None   # reads no volume
     includes: ClassVar[tuple[str, ...]] = ()
     fetches: ClassVar[int] = 0
+    # the capabilities the ray caster asks (bcl.filters.registry.Filter has them too): no
+    # samples to upload or to bound a skipping block by; evaluated at world positions
+    reads_samples: ClassVar[bool] = False
+    world_positions: ClassVar[bool] = True
 
     @property
     def defines(self) -> tuple[str, ...]:

@@ -113,8 +113,8 @@ class Renderer:
         self.volume = volume
         self.device = dev = resolve(device)
         self.precision = check_precision(precision)
-        if isinstance(self.filter, Analytic):
-            self.storage, self.precision = "buffer", "float32"   # reads no samples
+        if not self.filter.reads_samples:
+            self.storage, self.precision = "buffer", "float32"
             self._volume_args = (_placeholder(dev), np.zeros(4, np.int32))
         else:
             self.storage = resolve_storage(storage, dev)
@@ -126,7 +126,7 @@ class Renderer:
         # past their ray's end only cost time in scalar code (measured: image frames at half
         # the speed with 16 rays per work-item: PoCL's image sampler is a call, as are the
         # analytic signal's sin and cos).
-        vectorized = self.storage == "buffer" and not isinstance(self.filter, Analytic)
+        vectorized = self.storage == "buffer" and self.filter.reads_samples
         self.rays = (dev.simd_width or 1) if vectorized else 1
         # Skipping by default where a work-item casts one ray, and for dvr and iso in
         # packets; not for mip where rays share SIMD lanes: a packet marches as long as its
@@ -136,7 +136,7 @@ class Renderer:
         # analytic signal has no samples to bound a block by: it marches every step.
         if skipping is None:
             skipping = self.rays == 1 or self.mode.name in ("dvr", "iso")
-        self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
+        self.skipping = bool(skipping) and self.filter.reads_samples
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
                        if block_cells is None else block_cells)   # block_grid checks it
@@ -269,7 +269,7 @@ class Renderer:
         # positions); the kernel then sees a zero origin. Depths are unchanged. The analytic
         # signal is evaluated at world positions, so its frame stays the world's.
         f, r, u = camera.basis()
-        world = isinstance(self.filter, Analytic)
+        world = self.filter.world_positions
         o = np.zeros(3) if world else np.asarray(self.volume.origin, dtype=np.float64)
         lo, hi = (np.array(b, dtype=np.float64) - o for b in zip(*self.volume.bounds))
         s = shading
@@ -491,7 +491,7 @@ class Renderer:
         """No value the filter can reconstruct has non-zero opacity (the samples' range,
         widened for rounding as the skipping grid; the analytic signal is not bounded by
         its samples, so there only an all-transparent table counts)."""
-        if isinstance(self.filter, Analytic):
+        if not self.filter.reads_samples:
             return tf.transparent
         lo, hi = self.value_range
         margin = ROUNDING * max(abs(lo), abs(hi))
