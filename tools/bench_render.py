@@ -63,7 +63,7 @@ def mode_settings(ds, mode: str) -> dict:
     opacity 0 at 0.8 iso, 0.3 at 1.2 iso, 0.9 at 3 iso (stent: 8, 12, 30); mip through the
     data range as window."""
     if mode == "iso":
-        return dict(iso=ds.iso)
+        return dict(iso=ds.iso, refine=False)
     if mode == "dvr":
         points = [(0.8 * ds.iso, 0.0), (1.2 * ds.iso, 0.3), (3.0 * ds.iso, 0.9)]
         return dict(tf=bcl.TransferFunction.from_colormap("bone", points))
@@ -80,7 +80,7 @@ def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size
     r.queue = queue
 
     def run() -> float:
-        r.frame(camera, size, refine=False, **settings)
+        r.frame(camera, size, **settings)
         ev = r.last_event
         return (ev.profile.end - ev.profile.start) * 1e-9
 
@@ -275,7 +275,7 @@ def run_device(device, args, out) -> None:
             for name in PAPER_FILTERS:
                 runs[("paper", name, storage)] = frame_run(
                     ds.volume, name, "iso", storage, False, device, queue, camera, size,
-                    iso=ds.iso)
+                    iso=ds.iso, refine=False)
             for mode in modes:
                 for name in args.filters.split(","):
                     for skipping in (False, True):
@@ -295,7 +295,7 @@ def run_device(device, args, out) -> None:
         for p in precisions:
             runs[("precision", p)] = frame_run(ds.volume, "box-linear", "iso", None, None,
                                                device, queue, camera, size, precision=p,
-                                               iso=ds.iso)
+                                               iso=ds.iso, refine=False)
         fps = interleaved_rates(runs, args.frames)
         for p in precisions:
             precision_rows.append(dict(

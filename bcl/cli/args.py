@@ -97,18 +97,30 @@ def control_points(text: str) -> list[tuple[float, float]]:
     return points  # type: ignore[return-value]
 
 
+def setting_help(mode: str, name: str, text: str) -> str:
+    """An option's help: `text`, then the range from the setting's declaration (the value
+    is checked by that declaration too: `Renderer.frame` checks every setting it gets)."""
+    from ..rendering.modes import get_mode
+
+    return f"{text} ({get_mode(mode).setting(name).range})"
+
+
 def add_mode(parser: argparse.ArgumentParser) -> None:
-    """--mode and its settings: --iso (iso), --tf, --opacity, --tf-range (dvr, mip),
-    --window (mip), --shade, --preintegrated (dvr); `mode_settings(args, volume)` reads
-    them."""
+    """--mode and its settings: --iso, --no-refine (iso), --tf, --opacity, --tf-range (dvr,
+    mip), --window (mip), --shade, --preintegrated (dvr); `mode_settings(args, volume)`
+    reads them. Which mode an option belongs to (`Setting.options`) and the ranges in the
+    help come from the modes' setting declarations."""
     from ..rendering.modes import MODES
 
     parser.add_argument("--mode", choices=list(MODES), default=None,
                         help="iso: first-hit surface (default); dvr: direct volume rendering; "
                              "mip: maximum intensity projection")
     parser.add_argument("--iso", type=float, default=None,
-                        help="iso-value (mode iso; default: from the data's histogram, printed; "
-                             "0.5 on Marschner-Lobb)")
+                        help=setting_help("iso", "iso", "iso-value (mode iso; default: from "
+                                          "the data's histogram, printed; 0.5 on "
+                                          "Marschner-Lobb)"))
+    parser.add_argument("--no-refine", action="store_true",
+                        help="mode iso: no bisection of hits (as in the paper)")
     parser.add_argument("--tf", default=None,
                         help="transfer function (modes dvr, mip): a preset (ct bone, ct skin, "
                              "ct soft tissue, ct lung, ct vessels in HU; gray ramp, bone ramp, "
@@ -123,8 +135,9 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
                         help="LO,HI: the value range a colormap --tf spans (default: that of "
                              "the opacity points)")
     parser.add_argument("--window", type=pair, default=None,
-                        help="LEVEL,WIDTH: the grey window of mode mip (default: the 0.5th to "
-                             "99.5th percentile of the data)")
+                        help=setting_help("mip", "window", "LEVEL,WIDTH: the grey window of "
+                                          "mode mip (default: the 0.5th to 99.5th percentile "
+                                          "of the data)"))
     parser.add_argument("--shade", action="store_true",
                         help="mode dvr: Blinn-Phong shading with the filter's gradient")
     parser.add_argument("--preintegrated", action="store_true",
@@ -135,6 +148,7 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
 def mode_settings(args: argparse.Namespace, volume) -> dict:
     """The frame settings --mode and its options ask for (Renderer.frame keywords); settings
     of another mode are an error."""
+    from ..rendering.modes import get_mode
     from ..rendering.presets import (
         default_name,
         default_opacity,
@@ -146,26 +160,25 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     from ..rendering.shading import Shading
     from ..rendering.transfer import TransferFunction, fit_to_data
 
-    mode = args.mode or "iso"
-    given = {"--iso": args.iso is not None, "--tf": args.tf is not None,
-             "--opacity": args.opacity is not None, "--tf-range": args.tf_range is not None,
-             "--window": args.window is not None, "--shade": args.shade,
-             "--preintegrated": args.preintegrated}
-    allowed = {"iso": {"--iso"},
-               "dvr": {"--tf", "--opacity", "--tf-range", "--shade", "--preintegrated"},
-               "mip": {"--tf", "--opacity", "--tf-range", "--window"}}[mode]
+    mode = get_mode(args.mode or "iso")
+    given = {"--iso": args.iso is not None, "--no-refine": args.no_refine,
+             "--tf": args.tf is not None, "--opacity": args.opacity is not None,
+             "--tf-range": args.tf_range is not None, "--window": args.window is not None,
+             "--shade": args.shade, "--preintegrated": args.preintegrated}
+    allowed = {option for s in mode.settings for option in s.options}
     wrong = [name for name, on in given.items() if on and name not in allowed]
     if wrong:
         raise ValueError(f"{', '.join(wrong)} do{'es' if len(wrong) == 1 else ''} not apply "
-                         f"to --mode {mode}")
-    if mode == "iso":
-        return dict(iso=volume.statistics.iso if args.iso is None else args.iso)
+                         f"to --mode {mode.name}")
+    if mode.name == "iso":
+        return dict(iso=volume.statistics.iso if args.iso is None else args.iso,
+                    refine=not args.no_refine)
     settings: dict = {}
-    if mode == "dvr" and args.shade:
+    if args.shade:
         settings["shading"] = Shading()
     if args.preintegrated:
         settings["preintegrated"] = True
-    name = args.tf or (default_name(volume.modality) if mode == "dvr" else None)
+    name = args.tf or (default_name(volume.modality) if mode.name == "dvr" else None)
     if name is None:
         if args.opacity is not None or args.tf_range is not None:
             raise ValueError("--opacity and --tf-range shape a colormap --tf; name one")

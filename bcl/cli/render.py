@@ -55,12 +55,9 @@ def add_parser(sub) -> None:
                         "LPS/RAS space (instead of --azimuth/--elevation)")
     p.add_argument("--zoom", type=float, default=None, metavar="F",
                    help="magnify the framed view F times (2: twice as large; default 1)")
-    p.add_argument(
-        "--step", type=float, default=None, help="marching step in world units (half a voxel)"
-    )
-    p.add_argument(
-        "--no-refine", action="store_true", help="mode iso: no bisection of hits (as in the paper)"
-    )
+    p.add_argument("--step", type=float, default=None,
+                   help=shared.setting_help("iso", "step", "marching step in world units "
+                                            "(half a voxel)"))
     shared.add_either(p, "--skipping", "--no-skipping", "skipping",
                       "empty-space skipping on or off (the image is the same; default: on "
                       "where a work-item casts one ray, and for dvr and iso, docs/rendering.md)")
@@ -111,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
                             distance=args.distance).lens(
             args.fov, 1.0 if args.zoom is None else args.zoom)
         kw = dict(camera=camera, size=size, step=args.step,
-                  refine=not args.no_refine, **shared.mode_settings(args, volume))
+                  **shared.mode_settings(args, volume))
         for line in _defaults_used(args, volume, kw):
             print(line)
     else:

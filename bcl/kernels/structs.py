@@ -6,30 +6,34 @@ struct cannot drift apart. The typedef enters a program as a generated part.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pyopencl.cltypes as cltypes
 import pyopencl.tools as cltools
 
 from ..device import Device
 
-# The ray caster's per-frame constants (cl/rendering/raycast.cl and its pieces read them by
-# these names).
-VIEW_FIELDS = (
-    ("eye", "camera position"), ("forward", "camera basis"), ("right", "camera basis"),
-    ("up", "camera basis"),
-    ("box_lo", "the box spanned by sub-lattice a (world)"), ("box_hi", "its upper corner"),
-    ("origin", "world -> a-index: subtract"), ("inv_spacing", "then multiply"),
-    ("march", "iso, step, gradient delta, refine steps"),
-    ("image", "width, height, tan(fov / 2), width / height"),
-    ("material", "ambient, diffuse, specular, shininess"), ("color", "surface rgb"),
-    ("tf", "transfer function: value lo, (K - 1) / (hi - lo), K entries"),
-    ("tf_opaque", "table indices at or beyond which all entries are transparent: below, above"),
-    ("tf_pre", "dvr pre-integrated: entries P, (P - 1) / (K - 1)"),
-    ("composite", "dvr: 1 / reference step, termination opacity, step / reference step"),
-    ("window", "mip: level - width / 2, 1 / width, colour from the transfer function (0 or 1)"),
-    ("blocks", "empty-space skipping: a-cells per block side, blocks along x, y, z"),
-)
-VIEW_DTYPE = np.dtype([(name, cltypes.float4) for name, _ in VIEW_FIELDS])
+VECTOR_ALIGNMENT = 16   # OpenCL C aligns a float4 (and a struct holding one) to 16 bytes
+
+
+def struct_dtype(fields: Sequence[tuple[str, np.dtype]]) -> np.dtype:
+    """The dtype of a C struct of `fields` (name, dtype: a scalar or a float4) in that order,
+    each at its C alignment and the size rounded up to the struct's (`c_struct` checks the
+    device agrees)."""
+    names, formats, offsets, offset, align = [], [], [], 0, 4
+    for name, dtype in fields:
+        dtype = np.dtype(dtype)
+        size = dtype.itemsize
+        field_align = VECTOR_ALIGNMENT if size == VECTOR_ALIGNMENT else size
+        offset = -(-offset // field_align) * field_align
+        names.append(name)
+        formats.append(dtype)
+        offsets.append(offset)
+        offset += size
+        align = max(align, field_align)
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets,
+                     "itemsize": -(-offset // align) * align})
 
 
 def c_struct(device: Device, name: str, dtype: np.dtype) -> tuple[str, str]:
@@ -49,13 +53,17 @@ def c_struct(device: Device, name: str, dtype: np.dtype) -> tuple[str, str]:
 
 def pack(dtype: np.dtype, **fields) -> np.ndarray:
     """One struct of `dtype` with every field given by name (a missing or unknown field is an
-    error, so the packing cannot silently shift)."""
+    error, so the packing cannot silently shift); a float4 field takes up to four numbers
+    (the rest 0), a scalar one a number."""
     missing = set(dtype.names) - set(fields)
     unknown = set(fields) - set(dtype.names)
     if missing or unknown:
         raise ValueError(f"struct fields missing {sorted(missing)}, unknown {sorted(unknown)}")
     out = np.zeros(1, dtype=dtype)
     for name, value in fields.items():
-        vals = tuple(value) + (0.0,) * (4 - len(tuple(value)))
-        out[name] = np.array(vals, dtype=np.float32).view(cltypes.float4)[0]
+        if dtype[name] == cltypes.float4:
+            vals = tuple(value) + (0.0,) * (4 - len(tuple(value)))
+            out[name] = np.array(vals, dtype=np.float32).view(cltypes.float4)[0]
+        else:
+            out[name] = value
     return out

@@ -1,26 +1,128 @@
 """Rendering modes: what a ray does with its samples. Each is one piece of OpenCL
 (cl/rendering/modes/<name>.cl: its state, init, step, block test and finish) slotted into
 the one marching skeleton (cl/rendering/raycast.cl) by the build-time define BCL_MODE, after
-the shared helpers it calls. Adding a mode is its piece and one line in MODES.
+the shared helpers it calls, and one `Mode` here declaring its settings (`Setting`s:
+bcl/rendering/settings.py), from which come their checks (`check_settings`), the view
+struct's fields the piece reads, `bcl render`'s options and the viewer's messages and
+snapshots (docs/architecture.md, "Adding a mode").
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+from ..lattice.volume import F32_MAX
+from .presets import default_tf
+from .settings import (
+    FLOAT,
+    INT,
+    SHADING_FIELDS,
+    TF_FIELDS,
+    Field,
+    Flag,
+    Lighting,
+    Number,
+    Setting,
+    Transfer,
+    Window,
+    half_spacing,
+    shading_fields,
+    tf_fields,
+)
+from .settings import check_settings as check_declared
+from .shading import Shading
 
 RAY = "rendering/ray.h"        # the value along a ray, the gradient, the ray: every mode's
 SKIP = "rendering/skip.h"      # the skeleton's walk through the skipping grid
 SHADE = "rendering/shade.h"    # Blinn-Phong
 TF = "rendering/tf.h"          # the transfer function
 
+MAX_REFINE_STEPS = 64
+TERMINATION_OPACITY = 0.99   # dvr: a ray stops once this opaque (early ray termination)
+LENGTH = dict(low=0.0, low_open=True, high=F32_MAX / 4,
+              bounds=f"a positive length in world units, at most {F32_MAX / 4:.4g} "
+                     f"(float32's range / 4)")
+
+# Every mode's: the march and the skeleton's gradient.
+STEP = Number("step", "the marching step in world units (default: half the smallest "
+              "spacing)", from_volume=half_spacing, options=("--step",),
+              fields=(Field("step", FLOAT, "the marching step, world units"),), **LENGTH)
+GRADIENT_DELTA = Number(
+    "gradient_delta", "the central-difference offset in world units (default: half the "
+    "smallest spacing)", from_volume=half_spacing,
+    fields=(Field("gradient_delta", FLOAT, "the central-difference offset, world units"),),
+    **LENGTH)
+COMMON = (STEP, GRADIENT_DELTA)
+
+TRANSFER = Transfer(
+    "tf", "the transfer function: a bcl.TransferFunction or a preset's name (bcl.preset)",
+    fields=TF_FIELDS, fill=tf_fields, options=("--tf", "--opacity", "--tf-range"))
+SHADING = Lighting("shading", "Blinn-Phong shading", fields=SHADING_FIELDS,
+                   fill=shading_fields)
+
+
+def _refine_steps(value: int, settings: Mapping[str, Any], volume) -> dict[str, int]:
+    return {"refine_steps": value if settings["refine"] else 0}
+
+
+def _window(window: tuple[float, float] | None, settings: Mapping[str, Any],
+            volume) -> dict[str, float]:
+    level, width = window if window is not None else (0.0, 1.0)
+    return dict(window_low=level - width / 2, window_scale=1.0 / width,
+                window_tf=int(window is None and settings.get("tf") is not None))
+
+
+ISO_SETTINGS = (
+    *COMMON,
+    Number("iso", "the iso-value in data units (default: Otsu's threshold of a; 0.5 on "
+           "Marschner-Lobb)", from_volume=lambda volume: volume.statistics.iso,
+           fields=(Field("iso", FLOAT, "the iso-value; values at or above it are inside"),),
+           options=("--iso",)),
+    Flag("refine", "bisect each hit, refine_steps steps", default=True,
+         options=("--no-refine",)),
+    Number("refine_steps", "bisection steps per hit", default=8, low=0, high=MAX_REFINE_STEPS,
+           whole=True, fill=_refine_steps,
+           fields=(Field("refine_steps", INT, "bisection steps per hit (0: no refinement)"),)),
+    replace(SHADING, default=Shading()),
+)
+DVR_SETTINGS = (
+    *COMMON,
+    replace(TRANSFER, from_volume=default_tf),
+    Number("termination_opacity", "a ray stops once this opaque", default=TERMINATION_OPACITY,
+           low=0.0, low_open=True, high=1.0,
+           fields=(Field("termination", FLOAT, "a ray stops once this opaque"),)),
+    Flag("preintegrated", "composite each segment from the pre-integrated table (a coarser "
+         "step matches a finer one)", default=False, options=("--preintegrated",)),
+    replace(SHADING, summary="shade each sample with the filter's gradient in the transfer "
+            "function's colour (default: unshaded)", options=("--shade",)),
+)
+MIP_SETTINGS = (
+    *COMMON,
+    Window("window", "(level, width) in data units: the grey window (default: the 0.5th to "
+           "99.5th percentile of a)", from_volume=lambda volume: volume.statistics.window,
+           fill=_window, options=("--window",), fields=(
+               Field("window_low", FLOAT, "level - width / 2"),
+               Field("window_scale", FLOAT, "1 / width"),
+               Field("window_tf", INT, "1: the colour from the transfer function instead"))),
+    TRANSFER,
+)
+
 
 @dataclass(frozen=True)
 class Mode:
-    """A rendering mode: its piece cl/rendering/modes/<name>.cl and the helpers it calls."""
+    """A rendering mode: its piece cl/rendering/modes/<name>.cl, the helpers it calls and its
+    settings. `either`: settings of which at most one may be given (the first's default
+    applies when neither is); `skips_in_packets`: skipping pays where rays share SIMD lanes
+    (a packet marches as long as its longest ray: docs/performance.md)."""
 
     name: str
     summary: str
     helpers: tuple[str, ...]
     uses_tf: bool    # reads a transfer function (then the kernel gets its table)
+    settings: tuple[Setting, ...]
+    skips_in_packets: bool = True
+    either: tuple[str, ...] = ()
 
     @property
     def source(self) -> str:
@@ -35,14 +137,23 @@ class Mode:
     def defines(self) -> tuple[str, ...]:
         return (f"BCL_MODE={self.name}",)
 
+    def setting(self, name: str) -> Setting:
+        return next(s for s in self.settings if s.name == name)
+
 
 MODES: dict[str, Mode] = {m.name: m for m in (
-    Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded", (SHADE,), False),
+    Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded", (SHADE,), False,
+         ISO_SETTINGS),
     Mode("dvr", "front-to-back emission-absorption through a transfer function",
-         (SHADE, TF), True),
+         (SHADE, TF), True, DVR_SETTINGS),
     Mode("mip", "maximum intensity projection, through a window or a transfer function",
-         (TF,), True),
+         (TF,), True, MIP_SETTINGS, skips_in_packets=False, either=("window", "tf")),
 )}
+# setting name -> the modes that have it (to name them when another mode is given it)
+OWNERS: dict[str, tuple[str, ...]] = {}
+for _mode in MODES.values():
+    for _s in _mode.settings:
+        OWNERS[_s.name] = (*OWNERS.get(_s.name, ()), _mode.name)
 
 
 def get_mode(name: str | Mode) -> Mode:
@@ -52,3 +163,23 @@ def get_mode(name: str | Mode) -> Mode:
     if not isinstance(name, str) or name not in MODES:
         raise ValueError(f"unknown mode {name!r}; valid modes: {', '.join(MODES)}")
     return MODES[name]
+
+
+def check_settings(mode: str | Mode, given: Mapping[str, Any], volume=None) -> dict[str, Any]:
+    """`given` (setting -> value; None: not given) checked against `mode`'s declarations:
+    the one check of the Python API, `bcl render`, the viewer's messages and snapshots.
+    ValueError (SettingTypeError for a wrong type) naming the setting and its range, or the
+    modes a setting belongs to. With `volume`, every setting not given takes its default."""
+    mode = get_mode(mode)
+    out = check_declared(mode.name, mode.settings, given, OWNERS)
+    chosen = [n for n in mode.either if out.get(n) is not None]
+    if len(chosen) > 1:
+        raise ValueError(f"mode {mode.name!r} takes {' or '.join(mode.either)}, not both")
+    if volume is None:
+        return out
+    skip = set(mode.either) - set(chosen or mode.either[:1])
+    for s in mode.settings:
+        if out.get(s.name) is None and s.name not in skip:
+            default = s.default_for(volume)   # from the data: checked as if given
+            out[s.name] = None if default is None else s.check(default)
+    return {s.name: out.get(s.name) for s in mode.settings}

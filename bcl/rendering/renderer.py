@@ -13,6 +13,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Generator, Sequence
+from typing import Any
 
 import numpy as np
 import pyopencl as cl
@@ -23,21 +24,20 @@ from ..filters.sampling import aligned_empty
 from ..kernels.precision import check_precision, precision_defines, stored_volume
 from ..kernels.programs import get_kernel
 from ..kernels.storage import resolve_storage, upload
-from ..kernels.structs import VIEW_DTYPE, c_struct, pack
-from ..lattice.volume import F32_MAX, CCVolume, Volume
+from ..kernels.structs import c_struct
+from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
 from .camera import Camera
-from .modes import Mode, get_mode
-from .presets import default_tf, preset
+from .modes import Mode, check_settings, get_mode
+from .settings import reference_step, transfer_function
 from .shading import Shading
 from .tiles import Speed, TilePlan, ready, row_samples, run_steps
-from .transfer import PRE_ENTRIES, TransferFunction
+from .transfer import TransferFunction
+from .view import VIEW_DTYPE, view_struct
 
 MAX_STEPS_PER_RAY = 100_000
-MAX_REFINE_STEPS = 64
 SKELETON = "rendering/raycast.cl"
-TERMINATION_OPACITY = 0.99   # dvr: a ray stops once this opaque (early ray termination)
 
 
 def render_filter(volume: Volume, name: str | Filter | None) -> Filter | Analytic:
@@ -65,31 +65,9 @@ def _size(size: Sequence[int]) -> tuple[int, int]:
     return w, h
 
 
-def _positive(name: str, value: float) -> float:
-    """A positive length the kernels can hold: finite in float32 with room to add to it
-    (a step of 1e300 became inf in the view struct and rendered without a word)."""
-    v = float(value)
-    if not (math.isfinite(v) and 0 < v <= F32_MAX / 4):
-        raise ValueError(f"{name} must be a positive length in world units, at most "
-                         f"{F32_MAX / 4:.4g} (float32's range / 4), got {v:g}")
-    return v
-
-
 def _placeholder(dev: Device) -> cl.Buffer:
     """A 16-byte buffer for a kernel argument the build does not read."""
     return cl.Buffer(dev.context, cl.mem_flags.READ_ONLY, 16)
-
-
-def _window(window: Sequence[float]) -> tuple[float, float]:
-    try:
-        level, width = (float(v) for v in window)
-    except (TypeError, ValueError):
-        raise ValueError(f"window must be (level, width) in data units, got {window!r}") \
-            from None
-    if not (math.isfinite(level) and math.isfinite(width) and width > 0):
-        raise ValueError(f"window (level, width) needs a finite level and a positive width, "
-                         f"got ({level:g}, {width:g})")
-    return level, width
 
 
 class Renderer:
@@ -128,14 +106,15 @@ class Renderer:
         # analytic signal's sin and cos).
         vectorized = self.storage == "buffer" and self.filter.reads_samples
         self.rays = (dev.simd_width or 1) if vectorized else 1
-        # Skipping by default where a work-item casts one ray, and for dvr and iso in
-        # packets; not for mip where rays share SIMD lanes: a packet marches as long as its
+        # Skipping by default where a work-item casts one ray, and in packets for the modes
+        # it pays for there (Mode.skips_in_packets: dvr and iso); not for mip where rays
+        # share SIMD lanes: a packet marches as long as its
         # longest ray and its walk through the grid is scalar (docs/performance.md, 16-cell
         # blocks: dvr 1.36-1.38x, iso 1.00-1.05x, mip 0.66x on ML and the stent; iso 2.83x
         # on the chest CT, whose rays cross long stretches below the iso-value). The
         # analytic signal has no samples to bound a block by: it marches every step.
         if skipping is None:
-            skipping = self.rays == 1 or self.mode.name in ("dvr", "iso")
+            skipping = self.rays == 1 or self.mode.skips_in_packets
         self.skipping = bool(skipping) and self.filter.reads_samples
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
@@ -221,96 +200,33 @@ class Renderer:
             self._pre = (tf, ratio, mem)
         return self._pre[2]
 
-    def _settings(self, iso: float | None, tf: TransferFunction | None,
-                  window: Sequence[float] | None) -> tuple[float, TransferFunction | None,
-                                                           tuple[float, float] | None]:
-        """The mode's settings checked: (iso, tf, window); settings of another mode refused."""
-        mode = self.mode.name
-        if isinstance(tf, str):   # a preset's name, as `bcl render --tf NAME` takes it
-            tf = preset(tf, self.volume)
-        if tf is not None and not isinstance(tf, TransferFunction):
-            raise TypeError(f"tf must be a bcl.TransferFunction or a preset's name, not "
-                            f"{type(tf).__name__}")
-        if mode != "iso" and iso is not None:
-            raise ValueError(f"iso is a setting of mode 'iso', not of mode {mode!r}")
-        if mode != "mip" and window is not None:
-            raise ValueError(f"window is a setting of mode 'mip', not of mode {mode!r}")
-        if mode == "iso":
-            if tf is not None:
-                raise ValueError("tf is a setting of modes 'dvr' and 'mip', not of mode 'iso'")
-            iso = self.volume.statistics.iso if iso is None else float(iso)
-            if not math.isfinite(iso):
-                raise ValueError(f"iso must be a finite number, got {iso}")
-            return iso, None, None
-        if mode == "dvr" and tf is None:
-            tf = default_tf(self.volume)
-        if mode == "mip":
-            if tf is not None and window is not None:
-                raise ValueError("mode 'mip' maps the maximum through a window or a transfer "
-                                 "function, not both")
-            if tf is None:
-                window = _window(self.volume.statistics.window if window is None else window)
-        return 0.0, tf, window
-
-    def _view(
-        self,
-        camera: Camera,
-        march: tuple[float, float, float, int],
-        width: int,
-        height: int,
-        shading: Shading,
-        tf: TransferFunction | None,
-        composite: tuple[float, float, float],
-        window: tuple[float, float] | None,
-        preintegrated: bool,
-    ) -> np.ndarray:
+    def _view(self, camera: Camera, width: int, height: int,
+              settings: dict[str, Any]) -> np.ndarray:
+        """The packed view struct of one frame: the camera, the image, the volume's place
+        and the skipping grid, then the mode's checked settings into their fields."""
         # Every position is made relative to the volume's origin here, in float64, before
         # the kernel's float32 (a volume far from 0 would otherwise lose its sub-sample
-        # positions); the kernel then sees a zero origin. Depths are unchanged. The analytic
-        # signal is evaluated at world positions, so its frame stays the world's.
+        # positions); the kernel then sees a zero origin. Depths are unchanged. A
+        # reconstruction evaluated at world positions (the analytic signal) keeps the
+        # world's frame.
         f, r, u = camera.basis()
         world = self.filter.world_positions
         o = np.zeros(3) if world else np.asarray(self.volume.origin, dtype=np.float64)
         lo, hi = (np.array(b, dtype=np.float64) - o for b in zip(*self.volume.bounds))
-        s = shading
-        tf_lookup, tf_opaque = (0.0, 0.0, 0.0), (0.0, 0.0)
-        if tf is not None:
-            v_lo, v_hi = tf.value_range
-            tf_lookup = (v_lo, (len(tf) - 1) / (v_hi - v_lo), len(tf))
-            first, last = tf.opaque_span()
-            tf_opaque = (first - 1, last + 1)   # indices at or beyond: transparent
-        tf_pre = (0.0, 0.0)
-        if preintegrated:
-            entries = min(len(tf), PRE_ENTRIES)
-            tf_pre = (entries, (entries - 1) / (len(tf) - 1))
-        level, wwidth = window if window is not None else (0.0, 1.0)
-        return pack(
-            VIEW_DTYPE,
-            eye=np.asarray(camera.eye, dtype=np.float64) - o,
-            forward=f,
-            right=r,
-            up=u,
-            box_lo=lo,
-            box_hi=hi,
+        return view_struct(
+            self.mode, settings, self.volume,
+            eye=np.asarray(camera.eye, dtype=np.float64) - o, forward=f, right=r, up=u,
+            box_lo=lo, box_hi=hi,
             origin=self.volume.origin if world else (0.0, 0.0, 0.0),
             inv_spacing=[1.0 / h for h in self.volume.spacing],
-            march=march,
-            image=(width, height, math.tan(math.radians(camera.fov) / 2), width / height),
-            material=(s.ambient, s.diffuse, s.specular, s.shininess),
-            color=s.color,
-            tf=tf_lookup,
-            tf_opaque=tf_opaque,
-            tf_pre=tf_pre,
-            composite=composite,
-            window=(level - wwidth / 2, 1.0 / wwidth, float(window is None and tf is not None)),
-            blocks=(self._cells, *self._block_shape),
-        )
+            width=width, height=height, tan_half_fov=math.tan(math.radians(camera.fov) / 2),
+            aspect=width / height, block_cells=self._cells, block_count=self._block_shape)
 
     def frame(self, camera: Camera | None = None, size: Sequence[int] = (512, 512), *,
               cancel: Callable[[], bool] | None = None, **settings):
         """One frame, `frame_steps(camera, size, **settings)` rendered to its end: see there
-        for the settings (keywords only) and the result. `cancel` is asked between the tiles of a big frame; True
-        abandons it (bcl.rendering.tiles.FrameCancelled)."""
+        for the settings (keywords only) and the result. `cancel` is asked between the tiles
+        of a big frame; True abandons it (bcl.rendering.tiles.FrameCancelled)."""
         return run_steps(self.frame_steps(camera, size, **settings), cancel)
 
     def frame_steps(
@@ -318,29 +234,21 @@ class Renderer:
         camera: Camera | None = None,
         size: Sequence[int] = (512, 512),
         *,
-        iso: float | None = None,
-        step: float | None = None,
-        refine: bool = True,
         return_depth: bool = False,
-        shading: Shading | None = None,
-        gradient_delta: float | None = None,
-        refine_steps: int = 8,
-        tf: TransferFunction | str | None = None,
-        window: Sequence[float] | None = None,
-        termination_opacity: float = TERMINATION_OPACITY,
-        preintegrated: bool = False,
+        **settings: Any,
     ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
         """One frame in steps: the arguments are checked now (ValueError), and each `next()`
         of the generator returned renders one tile, the last returning the frame (a frame
         predicted to take well under a second is one step; bcl/rendering/tiles.py): an
         (H, W, 4) float32 RGBA image, premultiplied (transparent black where
         the ray shows nothing) and, with `return_depth`, an (H, W) float32 depth (distance
-        from the eye along the ray, inf on a miss). `size` is (width, height); `step` the
-        marching step in world units (default half the smallest spacing); `gradient_delta`
-        the central-difference offset (default half the smallest spacing). Per mode:
-
-        Settings left out come from the data (`volume.statistics`, docs/rendering.md,
-        "Defaults"):
+        from the eye along the ray, inf on a miss). `size` is (width, height). The settings
+        are the mode's (`Mode.settings`, bcl/rendering/modes.py: each one's type, range and
+        default; a setting of another mode is an error), checked by `check_settings`;
+        every mode takes `step`, the marching step in world units, and `gradient_delta`, the
+        central-difference offset (both default half the smallest spacing). Settings left
+        out (or None) take their defaults, some from the data (`volume.statistics`,
+        docs/rendering.md, "Defaults"). Per mode:
 
         - iso: the surface `iso` (default: Otsu's threshold of `a`; 0.5 on Marschner-Lobb),
           alpha 1 on a hit, depth to the hit;
@@ -368,35 +276,18 @@ class Renderer:
         camera = camera if camera is not None else Camera.framing(volume.bounds)
         if not isinstance(camera, Camera):
             raise TypeError(f"camera must be a bcl.Camera, not {type(camera).__name__}")
-        iso, tf, window = self._settings(iso, tf, window)
         mode = self.mode.name
-        if preintegrated and mode != "dvr":
-            raise ValueError(f"preintegrated is a setting of mode 'dvr', not of mode {mode!r}")
-        if shading is None and mode == "iso":
-            shading = Shading()
-        hmin = min(volume.spacing)
-        step = _positive("step", 0.5 * hmin if step is None else step)
-        delta = _positive(
-            "gradient_delta", 0.5 * hmin if gradient_delta is None else gradient_delta
-        )
+        settings = check_settings(self.mode, settings, volume)
+        if "tf" in settings:
+            settings["tf"] = transfer_function(settings["tf"], volume)
+        step, tf, preintegrated = settings["step"], settings.get("tf"), settings.get(
+            "preintegrated", False)
         diagonal = math.dist(*zip(*volume.bounds))
         if diagonal / step > MAX_STEPS_PER_RAY:
             raise ValueError(
                 f"step {step:g} would take {diagonal / step:.3g} steps across the "
                 f"volume (at most {MAX_STEPS_PER_RAY}); use a larger step"
             )
-        if (
-            isinstance(refine_steps, bool)
-            or not isinstance(refine_steps, (int, np.integer))
-            or not 0 <= refine_steps <= MAX_REFINE_STEPS
-        ):
-            raise ValueError(
-                f"refine_steps must be a whole number in [0, {MAX_REFINE_STEPS}], "
-                f"got {refine_steps!r}"
-            )
-        termination = float(termination_opacity)
-        if not 0.0 < termination <= 1.0:
-            raise ValueError(f"termination_opacity must be in (0, 1], got {termination_opacity!r}")
         dev.check_buffer(width * height * 20, f"a {width} x {height} image")
         from ..memory import available_memory
 
@@ -408,9 +299,9 @@ class Renderer:
 
         lo, hi = self.value_range
         empty = None
-        if mode == "iso" and not lo <= iso <= hi:
-            empty = f"iso-value {iso} is outside the data range [{lo:.6g}, {hi:.6g}]"
-        elif mode == "dvr" and self._transparent(tf, bool(preintegrated)):
+        if mode == "iso" and not lo <= settings["iso"] <= hi:
+            empty = f"iso-value {settings['iso']} is outside the data range [{lo:.6g}, {hi:.6g}]"
+        elif mode == "dvr" and self._transparent(tf, preintegrated):
             empty = f"the transfer function is transparent over the data range [{lo:.6g}, {hi:.6g}]"
         if empty:
             warnings.warn(f"{empty}; the image is empty", stacklevel=3)   # frame's caller
@@ -418,11 +309,7 @@ class Renderer:
             depth = np.full((height, width), np.inf, dtype=np.float32)
             return ready((rgba, depth) if return_depth else rgba)
 
-        march = (iso, step, delta, refine_steps if refine else 0)
-        reference = tf.reference_step if tf is not None and tf.reference_step else 0.5 * hmin
-        composite = (1.0 / reference, termination, step / reference)
-        view = self._view(camera, march, width, height, shading or Shading(), tf, composite,
-                          window, bool(preintegrated))
+        view = self._view(camera, width, height, settings)
         ctx, mf = dev.context, cl.mem_flags
         queue = self.queue or dev.queue
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
@@ -444,9 +331,10 @@ class Renderer:
                     )
                 }
             rgba_buf, depth_buf = self._outputs[(width, height)]
-        table, next_opaque = self._tf_memory(tf, step / reference if mode == "dvr" else None)
-        pre = self._pre_memory(tf, step / reference) if preintegrated else self._no_pre
-        kernel = self._kernel(mode == "dvr" and shading is not None, bool(preintegrated))
+        ratio = step / reference_step(tf, volume) if tf is not None else None
+        table, next_opaque = self._tf_memory(tf, ratio if mode == "dvr" else None)
+        pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
+        kernel = self._kernel(mode == "dvr" and settings["shading"] is not None, preintegrated)
         args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre,
                 rgba_buf, depth_buf)
         plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
@@ -505,24 +393,27 @@ def render(
     camera: Camera | None = None,
     size: Sequence[int] = (512, 512),
     step: float | None = None,
-    refine: bool = True,
+    refine: bool | None = None,
     return_depth: bool = False,
     device: Device | None = None,
     storage: str | None = None,
     shading: Shading | None = None,
     gradient_delta: float | None = None,
-    refine_steps: int = 8,
+    refine_steps: int | None = None,
     early_termination: bool = True,
     *,
     mode: str = "iso",
     tf: TransferFunction | str | None = None,
     window: Sequence[float] | None = None,
-    termination_opacity: float = TERMINATION_OPACITY,
+    termination_opacity: float | None = None,
     skipping: bool | None = None,
-    preintegrated: bool = False,
+    preintegrated: bool | None = None,
 ):
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
-    arguments and the result. `early_termination=False` marches every ray to its end and
+    arguments and the result. The settings left None are not given: they take the mode's
+    defaults (bcl/rendering/modes.py; refine True, refine_steps 8, termination_opacity
+    0.99, preintegrated False), and only the mode's own may be given.
+    `early_termination=False` marches every ray to its end and
     `skipping=False` visits every block, True jumps where it can (None: where one ray runs
     per work-item, and for dvr and iso; neither changes the image).
     To render many frames of one volume, make a `Renderer` once."""
@@ -530,8 +421,9 @@ def render(
         volume, filter, mode=mode, device=device, storage=storage,
         early_termination=early_termination, skipping=skipping,
     )
-    return renderer.frame(
-        camera, size, iso=iso, step=step, refine=refine, return_depth=return_depth,
-        shading=shading, gradient_delta=gradient_delta, refine_steps=refine_steps, tf=tf, window=window, termination_opacity=termination_opacity,
-        preintegrated=preintegrated,
-    )
+    settings = dict(iso=iso, step=step, refine=refine, shading=shading,
+                    gradient_delta=gradient_delta, refine_steps=refine_steps, tf=tf,
+                    window=window, termination_opacity=termination_opacity,
+                    preintegrated=preintegrated)
+    return renderer.frame(camera, size, return_depth=return_depth,
+                          **{k: v for k, v in settings.items() if v is not None})

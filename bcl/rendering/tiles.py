@@ -65,8 +65,8 @@ def row_samples(view: np.ndarray) -> np.ndarray:
 
     eye, f, r, u, lo, hi = (field(n)[:3] for n in ("eye", "forward", "right", "up",
                                                     "box_lo", "box_hi"))
-    width, height, tan_half, aspect = field("image")
-    width, height, step = int(width), int(height), field("march")[1]
+    width, height = int(view["width"][0]), int(view["height"][0])
+    tan_half, aspect, step = (float(view[n][0]) for n in ("tan_half_fov", "aspect", "step"))
     rows = np.unique(np.r_[np.arange(0, height, 4), height - 1])
     cols = np.unique(np.linspace(0, width - 1, min(width, 64)).round().astype(int))
     x = (2.0 * (cols + 0.5) / width - 1.0) * tan_half * aspect

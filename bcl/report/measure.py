@@ -28,7 +28,8 @@ from ..kernels.storage import STORAGES, resolve_storage
 from ..lattice import datasets as builtin
 from ..lattice.volume import BCCVolume, CCVolume, Volume
 from ..rendering.camera import Camera
-from ..rendering.renderer import TERMINATION_OPACITY, Renderer
+from ..rendering.modes import TERMINATION_OPACITY
+from ..rendering.renderer import Renderer
 from ..rendering.transfer import TransferFunction
 from .accuracy import angular_errors, central_gradient, image_errors, interior_points, value_errors
 from .paper import PAPER, PAPER_DEVICE, TABLE1, TABLE2_FPS, paper_ratios

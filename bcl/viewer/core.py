@@ -23,6 +23,8 @@ from ..filters.registry import FILTERS, get_filter
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import CCVolume, Volume
 from ..rendering.camera import Camera
+from ..rendering.modes import MODES as RENDERING_MODES
+from ..rendering.modes import get_mode
 from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
 from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
 from ..rendering.tiles import run_steps
@@ -34,8 +36,8 @@ from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
 from .pixels import rgba8
 
-# Rendering modes offered (bcl.rendering.modes.MODES); the page shows a select for them.
-MODES: tuple[str, ...] = ("iso", "dvr", "mip")
+# Rendering modes offered, every one bcl renders; the page shows a select for them.
+MODES: tuple[str, ...] = tuple(RENDERING_MODES)
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
 PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
@@ -242,12 +244,15 @@ class Viewer:
         return self._tfs[state.tf]
 
     def settings(self, state: ViewState) -> dict[str, Any]:
-        """The Renderer.frame keywords of `state`'s mode: iso, tf or window."""
-        if state.mode == "iso":
-            return {"iso": state.iso}
-        if state.mode == "mip" and state.window is not None:
-            return {"window": state.window}
-        return {"tf": self.transfer(state)}
+        """The Renderer.frame keywords of `state`'s mode, those of iso, tf and window it has
+        (bcl.rendering.modes: a window, where set, in place of the transfer function)."""
+        own = {s.name for s in get_mode(state.mode).settings}
+        out: dict[str, Any] = {"iso": state.iso} if "iso" in own else {}
+        if "window" in own and state.window is not None:
+            out["window"] = state.window
+        elif "tf" in own:
+            out["tf"] = self.transfer(state)
+        return out
 
     def frame(self, state: ViewState, size: tuple[int, int], spec: str | None = None):
         """The float RGBA image of `state` (its filter, or `spec`) at `size`; callers hold

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..files.jsonfile import parse_json
+from ..rendering.modes import get_mode
 from ..rendering.transfer import TransferFunction
 
 MAX_MESSAGE_BYTES = 4096
@@ -86,21 +87,25 @@ def _params(key: str, value: Any) -> dict[str, float]:
     return {_text(f"{key} name", k): _number()(f"{key}.{k}", v) for k, v in value.items()}
 
 
-def _step(key: str, value: Any) -> float | None:
-    return None if value is None else _number(1e-6, 1e6)(key, value)
+def _setting(mode: str, name: str, nullable: bool = False) -> Callable[[str, Any], Any]:
+    """The check of setting `name` of `mode` as the renderer declares it (bcl/rendering/
+    modes.py: one definition for the Python API, `bcl render` and these messages); null
+    where `nullable` (the default)."""
+    setting = get_mode(mode).setting(name)
+
+    def check(key: str, value: Any) -> Any:
+        if value is None and nullable:
+            return None
+        try:
+            return setting.check(value)
+        except ValueError as exc:
+            raise BadMessage(str(exc)) from None
+    return check
 
 
-def _window(key: str, value: Any) -> tuple[float, float] | None:
-    """mip's [level, width] in data units (width > 0), or null: through the preset."""
-    if value is None:
-        return None
-    if not isinstance(value, list) or len(value) != 2:
-        raise BadMessage(f"{key} must be [level, width] or null, got {value!r:.80}")
-    level = _number(-1e30, 1e30)(f"{key} level", value[0])
-    width = _number(0, 1e30)(f"{key} width", value[1])
-    if width == 0:
-        raise BadMessage(f"{key} width must be positive, got 0")
-    return level, width
+_step = _setting("iso", "step", nullable=True)          # every mode's; None: the default
+_window = _setting("mip", "window", nullable=True)      # None: through the preset
+_iso = _setting("iso", "iso")
 
 
 def _panes(key: str, value: Any) -> tuple[str, ...]:
@@ -132,7 +137,7 @@ _delta = _number(-MAX_PIXELS_MOVED, MAX_PIXELS_MOVED)
 
 # type -> {field: check}; fields marked required in REQUIRED
 SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
-    "set": {"filter": _text, "params": _params, "iso": _number(-1e30, 1e30), "step": _step,
+    "set": {"filter": _text, "params": _params, "iso": _iso, "step": _step,
             "size": _pair, "mode": _text, "tf": _text, "window": _window, "panes": _panes},
     "orbit": {"dx": _delta, "dy": _delta},
     "pan": {"dx": _delta, "dy": _delta},

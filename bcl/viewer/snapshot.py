@@ -15,14 +15,15 @@ from ..files.atomic import Reservation, reserve, write_text
 from ..files.images import write_image
 from ..files.jsonfile import read_json
 from ..rendering.camera import Camera
-from ..rendering.modes import MODES
+from ..rendering.modes import MODES, check_settings, get_mode
 from ..rendering.transfer import TransferFunction
 from .core import Viewer, ViewState
-from .messages import BadMessage, _number, _pair, _step, _text, _triple, _window
+from .messages import BadMessage, _number, _pair, _step, _text, _triple
 
+# the settings a viewer's state holds (the rest take their defaults), a camera file's keys
+STATE_SETTINGS = ("iso", "tf", "window")
 # keys of a camera file; `camera` is required, the rest set the frame's settings
-CAMERA_KEYS = ("camera", "orbit", "volume", "filter", "mode", "iso", "tf", "window", "step",
-               "size")
+CAMERA_KEYS = ("camera", "orbit", "volume", "filter", "mode", *STATE_SETTINGS, "step", "size")
 
 
 def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
@@ -37,12 +38,9 @@ def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
         "step": state.step, "size": list(state.size)}
     if viewer is not None:
         out["volume"] = viewer.label
-    if state.mode == "iso":
-        out["iso"] = state.iso
-    elif state.mode == "mip" and state.window is not None:
-        out["window"] = list(state.window)
-    elif viewer is not None:
-        out["tf"] = viewer.tf_json(state)
+        for name, value in viewer.settings(state).items():   # the mode's, as it renders them
+            out[name] = (viewer.tf_json(state) if name == "tf" else
+                         list(value) if name == "window" else value)
     return out
 
 
@@ -142,17 +140,17 @@ def _checked(spec: Any) -> dict[str, Any]:
         out["step"] = _step("step", spec["step"])
     if "size" in spec:
         out["size"] = _pair("size", spec["size"])
-    allowed = {"iso": {"iso"}, "dvr": {"tf"}, "mip": {"tf", "window"}}[mode]
-    wrong = sorted({"iso", "tf", "window"} & set(spec) - allowed)
-    if wrong or {"tf", "window"} <= set(spec):
-        raise BadMessage(f"mode {mode} does not take {', '.join(wrong) or 'both tf and window'}")
-    settings: dict[str, Any] = {}
-    if "iso" in spec:
-        settings["iso"] = _number(-1e30, 1e30)("iso", spec["iso"])
-    if spec.get("window") is not None:
-        settings["window"] = _window("window", spec["window"])
-    if "tf" in spec:
-        settings["tf"] = TransferFunction.from_dict(spec["tf"])
+    own = {s.name for s in get_mode(mode).settings} & set(STATE_SETTINGS)
+    wrong = sorted(set(STATE_SETTINGS) & set(spec) - own)
+    if wrong:
+        raise BadMessage(f"mode {mode} does not take {', '.join(wrong)}")
+    settings = {name: spec[name] for name in own if spec.get(name) is not None}
+    if "tf" in settings:
+        settings["tf"] = TransferFunction.from_dict(settings["tf"])
+    try:
+        settings = check_settings(mode, settings)   # as the renderer checks them
+    except ValueError as exc:
+        raise BadMessage(str(exc)) from None
     if mode == "dvr" and "tf" not in settings:
         raise BadMessage('mode dvr needs "tf"')
     out["settings"] = settings

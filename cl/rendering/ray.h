@@ -50,10 +50,10 @@ typedef struct {
  * entered through has that distance == t0), into *ray. */
 inline void bcl_ray_through(__constant bcl_view *view, int pixel, bcl_ray *ray, float *nx,
                             float *ny, float *nz) {
-    int width = (int)view->image.x, height = (int)view->image.y;
+    int width = view->width, height = view->height;
     int col = pixel % width, row = pixel / width;
-    float tan_half = view->image.z;
-    float x = (2.0f * (col + 0.5f) / width - 1.0f) * tan_half * view->image.w;
+    float tan_half = view->tan_half_fov;
+    float x = (2.0f * (col + 0.5f) / width - 1.0f) * tan_half * view->aspect;
     float y = (1.0f - 2.0f * (row + 0.5f) / height) * tan_half;
     float fx = view->forward.x + x * view->right.x + y * view->up.x;
     float fy = view->forward.y + x * view->right.y + y * view->up.y;
@@ -77,14 +77,15 @@ inline void bcl_ray_through(__constant bcl_view *view, int pixel, bcl_ray *ray, 
 
 /* The gradient of the reconstruction at world (x, y, z), scalar by scalar: the analytic
  * signal's exact one, or central differences through the same filter with offset
- * view->march.z. (The iso skeleton's phases take the same differences one term per loop.) */
+ * view->gradient_delta. (The iso skeleton's phases take the same differences one term per
+ * loop.) */
 inline void bcl_gradient_at(BCL_RAY_PARAMS, float x, float y, float z, float *gx, float *gy,
                             float *gz) {
 #ifdef BCL_SIGNAL
     float3 g = bcl_signal_gradient((float3)(x, y, z));
     *gx = g.x; *gy = g.y; *gz = g.z;
 #else
-    float d = view->march.z;
+    float d = view->gradient_delta;
     *gx = BCL_VALUE(x + d, y, z) - BCL_VALUE(x - d, y, z);
     *gy = BCL_VALUE(x, y + d, z) - BCL_VALUE(x, y - d, z);
     *gz = BCL_VALUE(x, y, z + d) - BCL_VALUE(x, y, z - d);

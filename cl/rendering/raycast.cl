@@ -45,7 +45,8 @@
  * the very ones it takes without skipping.
  *
  * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
- * typedef the host generates from its dtype (bcl/kernels/structs.py: VIEW_FIELDS). */
+ * typedef the host generates from its dtype (bcl/rendering/view.py: the frame's fields and
+ * each mode's settings' fields, by name). */
 #ifdef __clang__
 #pragma clang attribute pop   /* pushed in common.h: the helpers are inlined, not the kernel */
 #endif
@@ -71,7 +72,7 @@ inline float bcl_sample_t(int k, int n, float t0, float t1, float step) {
 inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int *jump_, float *tp,
                      float *vp, int n, float dx, float dy, float dz, float t0, float t1,
                      __global const float2 *blocks, BCL_RAY_PARAMS) {
-    float step = view->march.y, inv_step = 1.0f / step;
+    float step = view->step, inv_step = 1.0f / step;
     int k = *k_, last = *last_, jump = *jump_;
     while (k <= n && k > last) {
         if (jump >= k) {   /* the planned samples marched: jump */
@@ -132,14 +133,14 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
                          __global const int *restrict tf_next,
                          __global const float *restrict pre,
                          __global float4 *restrict rgba, __global float *restrict depth) {
-    int pixels = (int)view->image.x * (int)view->image.y;
+    int pixels = view->width * view->height;
     int first = get_global_id(0) * BCL_RAYS;
     if (first >= pixels) return;
 #ifdef BCL_COUNT_FETCHES
     int count = 0;
     int *bcl_nfetch = &count;
 #endif
-    float step = view->march.y;
+    float step = view->step;
 
     /* Per ray: the ray (eye uniform), its samples n, the next one k, the last one planned
      * (all of them without skipping), finished, the sample before (tp, vp), the mode's
@@ -268,7 +269,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
                                 view->eye.z + t * dzs[l] + (SZ));                         \
             G[l] = G[l] OP v;                                                             \
         }
-        float d = view->march.z;
+        float d = view->gradient_delta;
         BCL_GRADIENT_TERM(gxs, +, d, 0.0f, 0.0f)
         BCL_GRADIENT_TERM(gxs, -, -d, 0.0f, 0.0f)
         BCL_GRADIENT_TERM(gys, +, 0.0f, d, 0.0f)

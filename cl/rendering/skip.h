@@ -11,8 +11,9 @@
  * faces and the last block's faces moved in by the margin. The samples it takes are the
  * very ones it takes without skipping (the same equidistant sequence).
  *
- * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz); view->blocks =
- * (a-cells per block side, nbx, nby, nbz). Positions q are in block units:
+ * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz);
+ * view->block_cells is a block's side in a-cells, view->block_count.xyz = (nbx, nby, nbz).
+ * Positions q are in block units:
  * q = (eye + t dir - origin) * inv_spacing / cells. */
 
 #define BCL_SKIP_MARGIN (1.0f / 64.0f)
@@ -31,11 +32,11 @@ typedef struct {
 
 inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir, float t0) {
     bcl_walk w;
-    float cells = view->blocks.x, m = BCL_SKIP_MARGIN / cells;
+    float cells = view->block_cells, m = BCL_SKIP_MARGIN / cells;
     float3 q_dir = dir * view->inv_spacing.xyz / cells;
     float3 q_eye = (eye - view->origin.xyz) * view->inv_spacing.xyz / cells;
     int3 parallel = q_dir == 0.0f, rising = q_dir > 0.0f;
-    w.last = view->blocks.yzw - 1.0f;
+    w.last = view->block_count.xyz - 1.0f;
     w.block = clamp(floor(q_eye + t0 * q_dir), (float3)(0.0f), w.last);
     w.up = select((float3)(-1.0f), (float3)(1.0f), rising);
     w.q_inv = select(1.0f / q_dir, (float3)(0.0f), parallel);
@@ -46,7 +47,7 @@ inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir
     w.t_last = w.block * w.q_inv + c_last;
     w.t_next = w.block * w.q_inv + w.c_next;
     w.margin = fabs(w.q_inv) * m;
-    int3 n = convert_int3(view->blocks.yzw);
+    int3 n = convert_int3(view->block_count.xyz);
     w.stride = (int3)(1, n.x, n.x * n.y) * select((int3)(-1), (int3)(1), rising);
     int3 b = convert_int3(w.block);
     w.index = (b.z * n.y + b.y) * n.x + b.x;

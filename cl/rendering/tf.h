@@ -1,5 +1,5 @@
-/* The transfer function, for modes dvr and mip. view->tf = (value lo, (K - 1) / (hi - lo),
- * K, 0): entry k of the K-entry table holds the RGBA at value lo + k (hi - lo) / (K - 1),
+/* The transfer function, for modes dvr and mip: view->tf_low (lo), view->tf_scale
+ * ((K - 1) / (hi - lo)), view->tf_entries (K): entry k of the K-entry table holds the RGBA at value lo + k (hi - lo) / (K - 1),
  * linear in between, clamped outside; colour straight (not premultiplied), opacity per
  * reference step (bcl/rendering/transfer.py). In scalars (rendering/ray.h). */
 
@@ -10,7 +10,7 @@ __constant sampler_t bcl_tf_sampler = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_
 
 /* Where value v falls in the table, in [0, K - 1]. */
 inline float bcl_tf_index(__constant bcl_view *view, float v) {
-    return clamp((v - view->tf.x) * view->tf.y, 0.0f, view->tf.z - 1.0f);
+    return clamp((v - view->tf_low) * view->tf_scale, 0.0f, view->tf_entries - 1.0f);
 }
 
 /* The RGBA at table index x (bcl_tf_index), as *r, *g, *b, *a. */
@@ -20,7 +20,7 @@ inline void bcl_tf_at(BCL_TF_TYPE tf, __constant bcl_view *view, float x, float 
     float4 c = read_imagef(tf, bcl_tf_sampler, x + 0.5f);   /* texel k: centre at k + 1/2 */
     *r = c.x; *g = c.y; *b = c.z; *a = c.w;
 #else
-    int i = min((int)x, (int)view->tf.z - 2);
+    int i = min((int)x, (int)view->tf_entries - 2);
     float w = x - (float)i;
     __global const float *e = tf + 4 * i;
     *r = e[0] + w * (e[4] - e[0]);
@@ -30,9 +30,9 @@ inline void bcl_tf_at(BCL_TF_TYPE tf, __constant bcl_view *view, float x, float 
 #endif
 }
 
-/* True when table index x lies beyond the opaque entries (view->tf_opaque): zero opacity. */
+/* True when table index x lies beyond the opaque entries (view->tf_clear_below, _above): zero opacity. */
 inline int bcl_tf_beyond(__constant bcl_view *view, float x) {
-    return (x <= view->tf_opaque.x) | (x >= view->tf_opaque.y);
+    return (x <= view->tf_clear_below) | (x >= view->tf_clear_above);
 }
 
 /* Component k between rows e (front) and f (front + 1) of the pre-integrated table, weight
@@ -44,11 +44,11 @@ inline float bcl_tf_bilinear(__global const float *e, __global const float *f, i
 }
 
 /* The pre-integrated RGBA (premultiplied) of a full-step segment whose value runs from
- * table index xf to xb: bilinear in the P x P table of view->tf_pre = (P, (P - 1) / (K - 1)). */
+ * table index xf to xb: bilinear in the P x P table (view->pre_entries = P, view->pre_scale = (P - 1) / (K - 1)). */
 inline void bcl_tf_segment(__global const float *pre, __constant bcl_view *view,
                            float xf, float xb, float *r, float *g, float *b, float *a) {
-    int p = (int)view->tf_pre.x;
-    float qf = xf * view->tf_pre.y, qb = xb * view->tf_pre.y;
+    int p = view->pre_entries;
+    float qf = xf * view->pre_scale, qb = xb * view->pre_scale;
     int i = min((int)qf, p - 2), j = min((int)qb, p - 2);
     float wf = qf - (float)i, wb = qb - (float)j;
     __global const float *e = pre + 4 * (i * p + j), *f = e + 4 * p;
@@ -59,16 +59,16 @@ inline void bcl_tf_segment(__global const float *pre, __constant bcl_view *view,
 }
 
 /* True when every value in [lo, hi] has zero opacity: the range lies beyond the opaque
- * entries (view->tf_opaque), or all the entries its values interpolate between are
+ * entries (view->tf_clear_below, _above), or all the entries its values interpolate between are
  * transparent (tf_next: the first non-transparent entry). The same index as the lookup. */
 inline int bcl_tf_transparent(__global const int *tf_next, __constant bcl_view *view,
                               float lo, float hi) {
     float xl = bcl_tf_index(view, lo), xh = bcl_tf_index(view, hi);
-    if (xh <= view->tf_opaque.x || xl >= view->tf_opaque.y) return 1;
+    if (xh <= view->tf_clear_below || xl >= view->tf_clear_above) return 1;
 #ifdef BCL_PREINTEGRATED
     /* the P x P table is read between its grid points (every (K - 1) / (P - 1) entries):
      * the entries a lookup in [xl, xh] meets span whole grid cells around it */
-    float s = view->tf_pre.y, last = view->tf.z - 1.0f;
+    float s = view->pre_scale, last = view->tf_entries - 1.0f;
     xl = floor(xl * s) / s;
     xh = fmin((floor(xh * s) + 1.0f) / s, last);
 #endif

@@ -10,7 +10,8 @@ import bcl
 import bcl.kernels.programs
 from bcl.filters.registry import FILTERS, fetch_only, get_filter
 from bcl.kernels.programs import build, build_options, program_source
-from bcl.kernels.structs import VIEW_DTYPE, c_struct, pack
+from bcl.kernels.structs import c_struct, pack
+from bcl.rendering.view import VIEW_DTYPE, VIEW_FIELDS
 
 
 def test_every_part_starts_with_a_line_marker():
@@ -55,23 +56,34 @@ def test_unknown_storage_is_refused():
         program_source(get_filter("box-linear"), "texture", "sample.cl")
 
 
+C_TYPES = {"float32": "float", "int32": "int"}   # and cltypes.float4: float4
+
+
+def c_type(dtype):
+    return C_TYPES.get(dtype.name, "float4")
+
+
 def test_view_struct_is_generated_from_the_dtype(device):
     name, decl = c_struct(device, "bcl_view", VIEW_DTYPE)
     assert name == "<generated: bcl_view>"
-    for field in VIEW_DTYPE.names:
-        assert f"float4 {field};" in decl
-    assert VIEW_DTYPE.itemsize == 16 * len(VIEW_DTYPE.names)
+    for field in VIEW_FIELDS:
+        assert f"{c_type(field.dtype)} {field.name};" in decl
+    # the modes' settings by name, not by position in a float4
+    for named in ("iso", "step", "refine_steps", "termination", "window_low", "window_tf"):
+        assert named in VIEW_DTYPE.names
 
 
 def test_the_kernel_reads_the_struct_by_field_name(device):
     """A probe kernel copies every field of the packed struct back: the host packing and the
-    generated typedef agree on every offset."""
+    generated typedef agree on every offset and type."""
     name, decl = c_struct(device, "bcl_view", VIEW_DTYPE)
     fields = VIEW_DTYPE.names
-    body = "".join(f"out[{i}] = v->{f};\n" for i, f in enumerate(fields))
+    body = "".join(f"out[{i}] = (float4)(v->{f});\n" if c_type(VIEW_DTYPE[f]) != "float4"
+                   else f"out[{i}] = v->{f};\n" for i, f in enumerate(fields))
     src = decl + f"__kernel void probe(__constant bcl_view *v, __global float4 *out) {{ {body} }}"
     prog = cl.Program(device.context, src).build()
-    values = {f: (i, i + 0.25, i + 0.5, i + 0.75) for i, f in enumerate(fields)}
+    values = {f: (i, i + 0.25, i + 0.5, i + 0.75) if c_type(VIEW_DTYPE[f]) == "float4" else
+              i + (0.5 if c_type(VIEW_DTYPE[f]) == "float" else 0) for i, f in enumerate(fields)}
     view = pack(VIEW_DTYPE, **values)
     mf = cl.mem_flags
     vbuf = cl.Buffer(device.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
@@ -79,7 +91,7 @@ def test_the_kernel_reads_the_struct_by_field_name(device):
     obuf = cl.Buffer(device.context, mf.WRITE_ONLY, out.nbytes)
     prog.probe(device.queue, (1,), None, vbuf, obuf)
     cl.enqueue_copy(device.queue, out, obuf)
-    np.testing.assert_array_equal(out, [values[f] for f in fields])
+    np.testing.assert_array_equal(out, [np.broadcast_to(values[f], 4) for f in fields])
 
 
 def test_pack_refuses_missing_and_unknown_fields():

@@ -9,6 +9,7 @@ import pytest
 
 import bcl
 from bcl.rendering import tiles
+from bcl.rendering.modes import check_settings
 from bcl.rendering.renderer import Renderer
 from support.cli import interruptible_bcl
 from support.render_reference import clip, pixel_directions
@@ -110,8 +111,8 @@ def test_the_rows_work_is_each_rays_chord_over_the_step(ml, camera):
     w, h, step = 90, 70, 0.01
     renderer = Renderer(ml, mode="mip")
     o = np.asarray(ml.origin)
-    view = renderer._view(camera, (0.0, step, step, 0), w, h, bcl.Shading(), None,
-                          (1.0, 1.0, 1.0), (0.5, 1.0), False)
+    view = renderer._view(camera, w, h, check_settings(
+        "mip", {"step": step, "gradient_delta": step, "window": (0.5, 1.0)}, ml))
     got = tiles.row_samples(view)
     dirs = pixel_directions(camera.eye, camera.target, camera.up, camera.fov, w, h)
     t0, t1 = clip(np.asarray(camera.eye) - o, dirs.reshape(-1, 3),

@@ -3,8 +3,8 @@
  * reads is already corrected for a full step (the host: alpha' = 1 - (1 - alpha)^(step /
  * reference step) per entry, bcl.TransferFunction.for_step), or, pre-integrated
  * (BCL_PREINTEGRATED), holds the RGBA of full-step segments running from the value before to
- * this one (Engel et al. 2001); view->composite = (1 / reference step, termination opacity,
- * step / reference step). With BCL_SHADE the colour is Blinn-Phong shaded with the
+ * this one (Engel et al. 2001); view->inv_reference_step = 1 / reference step,
+ * view->termination the opacity a ray stops at, view->step_ratio = step / reference step. With BCL_SHADE the colour is Blinn-Phong shaded with the
  * filter's gradient. Out: premultiplied by alpha; depth the distance to the first sample
  * with non-zero opacity.
  *
@@ -37,8 +37,8 @@ inline void bcl_dvr_segment(float vp, float v, float *r, float *g, float *b, flo
 #else
     float xp = bcl_tf_index(view, vp);
     bcl_tf_segment(pre, view, xp, x, r, g, b, a);
-    int clear = ((x <= view->tf_opaque.x) & (xp <= view->tf_opaque.x)) |
-                ((x >= view->tf_opaque.y) & (xp >= view->tf_opaque.y));
+    int clear = ((x <= view->tf_clear_below) & (xp <= view->tf_clear_below)) |
+                ((x >= view->tf_clear_above) & (xp >= view->tf_clear_above));
     float keep = clear ? 0.0f : 1.0f;   /* the segment beyond the opaque entries */
     *a *= keep;
 #endif
@@ -55,7 +55,8 @@ inline int bcl_dvr_step(bcl_dvr_state *s, int l, const bcl_ray *ray, float tp, f
         float r = c0 * inv, g = c1 * inv, b = c2 * inv;
         bcl_gradient_at(BCL_RAY_ARGS, ray->ex + t * ray->dx, ray->ey + t * ray->dy,
                         ray->ez + t * ray->dz, &gx, &gy, &gz);
-        bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, view->material, &r, &g, &b);
+        bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, (float4)(view->ambient,
+                        view->diffuse, view->specular, view->shininess), &r, &g, &b);
         c0 = r * c3; c1 = g * c3; c2 = b * c3;
     }
 #endif
@@ -69,12 +70,12 @@ inline int bcl_dvr_step(bcl_dvr_state *s, int l, const bcl_ray *ray, float tp, f
     s->lg[l] = keep * c1 + old * s->lg[l];
     s->lb[l] = keep * c2 + old * s->lb[l];
     s->la[l] = keep * c3 + old * s->la[l];
-    s->last[l] = keep * ((t - tp) * view->composite.x / view->composite.z) + old * s->last[l];
+    s->last[l] = keep * ((t - tp) * view->inv_reference_step / view->step_ratio) + old * s->last[l];
     s->t_first[l] = (seen & (s->t_first[l] == INFINITY)) ? t : s->t_first[l];
 #ifdef BCL_NO_EARLY_EXIT
     return 0;
 #else
-    return live & !last & (s->a[l] >= view->composite.y);
+    return live & !last & (s->a[l] >= view->termination);
 #endif
 }
 

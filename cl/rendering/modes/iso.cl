@@ -1,5 +1,5 @@
-/* Mode iso: the first hit of the iso-surface view->march.x (values >= iso are inside),
- * refined by view->march.w bisection steps, Blinn-Phong shaded in view->color; depth the
+/* Mode iso: the first hit of the iso-surface view->iso (values >= iso are inside),
+ * refined by view->refine_steps bisection steps, Blinn-Phong shaded in view->color; depth the
  * distance to the hit. An object cut by the box is closed there (the entry point counts). */
 
 typedef struct {   /* per ray (lane [l]): */
@@ -10,7 +10,7 @@ typedef struct {   /* per ray (lane [l]): */
 } bcl_iso_state;
 
 inline int bcl_iso_init(bcl_iso_state *s, int l, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
-    s->hit[l] = s->cap[l] = v0 >= view->march.x;   /* inside at the entry: the box closes it */
+    s->hit[l] = s->cap[l] = v0 >= view->iso;   /* inside at the entry: the box closes it */
     s->lo[l] = s->hi[l] = s->t[l] = ray->t0;
     s->vlo[l] = s->vhi[l] = v0;
     return s->hit[l];
@@ -19,7 +19,7 @@ inline int bcl_iso_init(bcl_iso_state *s, int l, const bcl_ray *ray, float v0, B
 /* The first sample at or above iso: remember the bracket (the sample before and this). */
 inline int bcl_iso_step(bcl_iso_state *s, int l, const bcl_ray *ray, float tp, float vp, float t,
                         float v, int live, BCL_RAY_PARAMS) {
-    int cross = live & (v >= view->march.x) & !s->hit[l];
+    int cross = live & (v >= view->iso) & !s->hit[l];
     s->hit[l] |= cross;
     s->lo[l] = cross ? tp : s->lo[l];
     s->hi[l] = cross ? t : s->hi[l];
@@ -33,7 +33,7 @@ inline int bcl_iso_step(bcl_iso_state *s, int l, const bcl_ray *ray, float tp, f
 
 /* A block all below the iso-value holds no hit. */
 inline int bcl_iso_matters(const bcl_iso_state *s, int l, float lo, float hi, BCL_RAY_PARAMS) {
-    return hi >= view->march.x;
+    return hi >= view->iso;
 }
 
 /* A segment into a sample below the iso-value holds no first hit. */
@@ -42,7 +42,7 @@ inline int bcl_iso_pairs(__constant bcl_view *view) { return 0; }
 /* Refinement: pass 0 takes the value before the crossing (skipping may have jumped it),
  * passes 1..refine steps bisect the bracket. */
 inline int bcl_iso_refinements(__constant bcl_view *view) {
-    int steps = (int)view->march.w;
+    int steps = view->refine_steps;
     return steps > 0 ? steps + 1 : 0;
 }
 inline int bcl_iso_refining(const bcl_iso_state *s, int l) { return s->hit[l]; }
@@ -51,7 +51,7 @@ inline void bcl_iso_refine(bcl_iso_state *s, int l, const bcl_ray *ray, int pass
     float lo = s->lo[l], hi = s->hi[l];
     float mid = pass == 0 ? lo : 0.5f * (lo + hi);
     float vm = BCL_RAY_VALUE(ray, mid);
-    int up = (pass > 0) & (vm >= view->march.x);
+    int up = (pass > 0) & (vm >= view->iso);
     int down = (pass == 0) | !up;
     s->hi[l] = up ? mid : hi;
     s->vhi[l] = up ? vm : s->vhi[l];
@@ -63,9 +63,9 @@ inline void bcl_iso_refine(bcl_iso_state *s, int l, const bcl_ray *ray, int pass
 inline int bcl_iso_gradient(__constant bcl_view *view) { return 1; }
 
 inline float bcl_iso_gradient_t(bcl_iso_state *s, int l, const bcl_ray *ray, BCL_RAY_PARAMS) {
-    float lo = s->lo[l], hi = s->hi[l], iso = view->march.x;
+    float lo = s->lo[l], hi = s->hi[l], iso = view->iso;
     float t = s->cap[l] ? ray->t0
-            : view->march.w > 0.0f
+            : view->refine_steps > 0
             ? lo + (hi - lo) * clamp((iso - s->vlo[l]) / (s->vhi[l] - s->vlo[l]), 0.0f, 1.0f) : hi;
     s->t[l] = t;
     return s->hit[l] ? t : ray->t0;
@@ -83,6 +83,7 @@ inline float4 bcl_iso_finish(const bcl_iso_state *s, int l, const bcl_ray *ray, 
         gz = nz == ray->t0;
     }
     float r = view->color.x, g = view->color.y, b = view->color.z;
-    bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, view->material, &r, &g, &b);
+    bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, (float4)(view->ambient,
+                    view->diffuse, view->specular, view->shininess), &r, &g, &b);
     return (float4)(r, g, b, 1.0f);
 }

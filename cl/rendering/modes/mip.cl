@@ -1,7 +1,7 @@
 /* Mode mip: the maximum value along the ray (the entry point included), mapped through the
- * window view->window = (level - width / 2, 1 / width, use the transfer function, 0) to
- * grey with alpha 1, or through the transfer function to its RGBA, premultiplied; depth the
- * distance to the first sample that reaches the maximum. */
+ * window (view->window_low = level - width / 2, view->window_scale = 1 / width) to grey
+ * with alpha 1, or where view->window_tf through the transfer function to its RGBA,
+ * premultiplied; depth the distance to the first sample that reaches the maximum. */
 
 typedef struct {
     float max[BCL_RAYS], t[BCL_RAYS];    /* the maximum so far and where it was first reached */
@@ -35,11 +35,11 @@ inline float4 bcl_mip_finish(const bcl_mip_state *s, int l, const bcl_ray *ray, 
                              float gz, float nx, float ny, float nz, float *depth,
                              BCL_RAY_PARAMS) {
     *depth = s->t[l];
-    if (view->window.z != 0.0f) {
+    if (view->window_tf != 0) {
         float r, g, b, a;
         bcl_tf_at(tf, view, bcl_tf_index(view, s->max[l]), &r, &g, &b, &a);
         return (float4)(r * a, g * a, b * a, a);
     }
-    float grey = clamp((s->max[l] - view->window.x) * view->window.y, 0.0f, 1.0f);
+    float grey = clamp((s->max[l] - view->window_low) * view->window_scale, 0.0f, 1.0f);
     return (float4)(grey, grey, grey, 1.0f);
 }
