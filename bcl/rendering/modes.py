@@ -114,7 +114,11 @@ class Mode:
     """A rendering mode: its piece cl/rendering/modes/<name>.cl, the helpers it calls and its
     settings. `either`: settings of which at most one may be given (the first's default
     applies when neither is); `skips_in_packets`: skipping pays where rays share SIMD lanes
-    (a packet marches as long as its longest ray: docs/performance.md)."""
+    (a packet marches as long as its longest ray: docs/performance.md); `composites`: it
+    composites samples front to back through its transfer function (the table's opacities
+    corrected for the step, per-sample shading a build variant, BCL_SHADE, and a table
+    transparent over the data an empty frame); `empty_outside_data`: settings whose value
+    outside the data range leaves the frame empty (a UserWarning says so)."""
 
     name: str
     summary: str
@@ -123,6 +127,8 @@ class Mode:
     settings: tuple[Setting, ...]
     skips_in_packets: bool = True
     either: tuple[str, ...] = ()
+    composites: bool = False
+    empty_outside_data: tuple[str, ...] = ()
 
     @property
     def source(self) -> str:
@@ -143,9 +149,9 @@ class Mode:
 
 MODES: dict[str, Mode] = {m.name: m for m in (
     Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded", (SHADE,), False,
-         ISO_SETTINGS),
+         ISO_SETTINGS, empty_outside_data=("iso",)),
     Mode("dvr", "front-to-back emission-absorption through a transfer function",
-         (SHADE, TF), True, DVR_SETTINGS),
+         (SHADE, TF), True, DVR_SETTINGS, composites=True),
     Mode("mip", "maximum intensity projection, through a window or a transfer function",
          (TF,), True, MIP_SETTINGS, skips_in_packets=False, either=("window", "tf")),
 )}
@@ -165,13 +171,25 @@ def get_mode(name: str | Mode) -> Mode:
     return MODES[name]
 
 
+def _asks_nothing(name: str, value: Any) -> bool:
+    """Whether another mode's setting `name` given `value` asks for nothing: None, or the
+    fixed default of a mode that has it (`preintegrated=False` is accepted by every mode)."""
+    defaults = [MODES[m].setting(name).default for m in OWNERS.get(name, ())]
+    return value is None or any(type(value) is type(d) and value == d for d in defaults)
+
+
 def check_settings(mode: str | Mode, given: Mapping[str, Any], volume=None) -> dict[str, Any]:
     """`given` (setting -> value; None: not given) checked against `mode`'s declarations:
     the one check of the Python API, `bcl render`, the viewer's messages and snapshots.
     ValueError (SettingTypeError for a wrong type) naming the setting and its range, or the
-    modes a setting belongs to. With `volume`, every setting not given takes its default."""
+    modes a setting belongs to (another mode's setting that asks for nothing, None or its
+    default there, is left out). With `volume`, every setting not given takes its
+    default."""
     mode = get_mode(mode)
-    out = check_declared(mode.name, mode.settings, given, OWNERS)
+    own = {s.name for s in mode.settings}
+    asked = {name: value for name, value in given.items()
+             if name in own or not _asks_nothing(name, value)}
+    out = check_declared(mode.name, mode.settings, asked, OWNERS)
     chosen = [n for n in mode.either if out.get(n) is not None]
     if len(chosen) > 1:
         raise ValueError(f"mode {mode.name!r} takes {' or '.join(mode.either)}, not both")

@@ -276,8 +276,8 @@ class Renderer:
         camera = camera if camera is not None else Camera.framing(volume.bounds)
         if not isinstance(camera, Camera):
             raise TypeError(f"camera must be a bcl.Camera, not {type(camera).__name__}")
-        mode = self.mode.name
-        settings = check_settings(self.mode, settings, volume)
+        mode = self.mode
+        settings = check_settings(mode, settings, volume)
         if "tf" in settings:
             settings["tf"] = transfer_function(settings["tf"], volume)
         step, tf, preintegrated = settings["step"], settings.get("tf"), settings.get(
@@ -299,9 +299,11 @@ class Renderer:
 
         lo, hi = self.value_range
         empty = None
-        if mode == "iso" and not lo <= settings["iso"] <= hi:
-            empty = f"iso-value {settings['iso']} is outside the data range [{lo:.6g}, {hi:.6g}]"
-        elif mode == "dvr" and self._transparent(tf, preintegrated):
+        for name in mode.empty_outside_data:
+            if not lo <= settings[name] <= hi:
+                empty = (f"{name}-value {settings[name]} is outside the data range "
+                         f"[{lo:.6g}, {hi:.6g}]")
+        if mode.composites and self._transparent(tf, preintegrated):
             empty = f"the transfer function is transparent over the data range [{lo:.6g}, {hi:.6g}]"
         if empty:
             warnings.warn(f"{empty}; the image is empty", stacklevel=3)   # frame's caller
@@ -332,9 +334,9 @@ class Renderer:
                 }
             rgba_buf, depth_buf = self._outputs[(width, height)]
         ratio = step / reference_step(tf, volume) if tf is not None else None
-        table, next_opaque = self._tf_memory(tf, ratio if mode == "dvr" else None)
+        table, next_opaque = self._tf_memory(tf, ratio if mode.composites else None)
         pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
-        kernel = self._kernel(mode == "dvr" and settings["shading"] is not None, preintegrated)
+        kernel = self._kernel(mode.composites and settings["shading"] is not None, preintegrated)
         args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre,
                 rgba_buf, depth_buf)
         plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,

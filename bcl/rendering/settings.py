@@ -20,8 +20,7 @@ from .shading import Shading
 from .transfer import PRE_ENTRIES, TransferFunction
 
 FLOAT, INT, FLOAT4 = np.dtype(np.float32), np.dtype(np.int32), cltypes.float4
-# a setting's default: a value, or chosen from the volume (docs/rendering.md, "Defaults")
-Default = Any
+# a default the data choose: the volume -> the value (docs/rendering.md, "Defaults")
 FromVolume = Callable[[Any], Any]
 # what fills a setting's fields: (its value, every setting of the frame, the volume) -> fields
 Fill = Callable[[Any, Mapping[str, Any], Any], dict[str, Any]]
@@ -43,13 +42,14 @@ class Field:
 
 @dataclass(frozen=True)
 class Setting:
-    """One setting of a mode. `default`: a value, or a function of the volume (from the
-    data); `fields`: the view struct's fields it fills, by `fill` (default: its value into
-    its one field); `options`: the `bcl render` options that set it."""
+    """One setting of a mode. `default`: its value when not given, unless `from_volume`
+    chooses it from the data; `fields`: the view struct's fields it fills, by `fill`
+    (without one: its value into its one field); `options`: the `bcl render` options that
+    set it."""
 
     name: str
     summary: str
-    default: Default = None
+    default: Any = None
     from_volume: FromVolume | None = None
     fields: tuple[Field, ...] = ()
     fill: Fill | None = None

@@ -77,9 +77,14 @@ def test_unknown_and_other_modes_settings_are_named(mode):
     own = {s.name for s in mode.settings}
     for name, owners in OWNERS.items():
         if name not in own:
+            other = MODES[owners[0]].setting(name)
             with pytest.raises(ValueError, match=f"{name} is a setting of mode.*'{owners[0]}'"
                                                  f".*not of mode '{mode.name}'"):
-                check_settings(mode.name, {name: None})
+                check_settings(mode.name, {name: wrong_type(other)})
+            # asking nothing of it (None, or its default there) is no error
+            assert check_settings(mode.name, {name: None}) == {}
+            if other.default is not None:
+                assert check_settings(mode.name, {name: other.default}) == {}
 
 
 def test_defaults_fill_every_setting_and_mip_takes_one_of_window_and_tf():
