@@ -5,6 +5,7 @@ from scipy import ndimage
 
 import bcl
 from bcl.filters.registry import FILTERS
+from support.coverage import filter_storage_cases
 from support.render_reference import composite, maximum, pixel_directions
 
 W, H = 48, 36          # non-square on purpose
@@ -154,13 +155,16 @@ def test_orientation_of_an_off_centre_ball(mode, device):
 
 
 @pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
-@pytest.mark.parametrize("name", [*(n for n, f in FILTERS.items() if f.lattice == "bcc"),
-                                  "analytic"])
+@pytest.mark.parametrize("name, storage", [
+    *filter_storage_cases([n for n, f in FILTERS.items() if f.lattice == "bcc"]),
+    ("analytic", "buffer")])
 def test_every_filter_renders_in_every_mode(name, mode, ml, device, storage):
     """Finite, premultiplied (colour <= alpha), alpha in [0, 1], depth inf exactly where
     nothing shows; and like the analytic rendering of the same mode: SSIM of the luminance
     above 0.7 (measured at 32^3 x 2 on PoCL: iso 0.78-0.85, the cubic B-splines lowest, as
-    they blur the rings most; dvr 0.96-0.98; mip 0.94-0.97)."""
+    they blur the rings most; dvr 0.96-0.98; mip 0.94-0.97). Every filter on buffers, and
+    images for one filter per storage path (support/coverage.py); the analytic signal reads
+    no storage."""
     from skimage.metrics import structural_similarity
 
     settings = {"iso": {}, "dvr": dict(tf=TF), "mip": {}}[mode]

@@ -1,0 +1,29 @@
+"""Which filters stand for the others where a test's subject is not the filter itself.
+
+A program build takes seconds on a two-core CPU, so a grid of every filter x mode x storage
+costs minutes; what differs between filters in a storage is how it lays out and fetches the
+samples (`Filter.image_layout`, `Filter.fetch_kind`), which cl/storage/*.h implements once
+per pair. A test over every filter on one storage therefore covers the other storage with
+one filter per (layout, fetch kind) pair: every storage code path is still built and run.
+"""
+from bcl.filters.registry import FILTERS
+
+
+def one_per_storage_path(names) -> list[str]:
+    """The first of `names` for each (image layout, fetch kind) pair among them."""
+    seen, out = set(), []
+    for name in names:
+        f = FILTERS[name]
+        key = (f.image_layout, f.fetch_kind)
+        if key not in seen:
+            seen.add(key)
+            out.append(name)
+    return out
+
+
+def filter_storage_cases(names, everywhere: str = "buffer") -> list[tuple[str, str]]:
+    """(filter, storage): every filter on `everywhere`, and the other storage for one
+    filter per storage path."""
+    other = "image" if everywhere == "buffer" else "buffer"
+    return ([(n, everywhere) for n in names]
+            + [(n, other) for n in one_per_storage_path(names)])
