@@ -25,6 +25,7 @@ BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (meas
 PACKET_BLOCK_CELLS = 16    # in packets of rays, whose grid walk is scalar between vector
                            # rounds: fewer, larger blocks (measured 4, 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
+COARSE = 4                 # blocks per coarse block side (cl/rendering/skip.h: BCL_SKIP_COARSE)
 
 # volume -> {(reach, cells): grid}; weak, as the uploads (volumes are read-only).
 _grids: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()
@@ -71,3 +72,15 @@ def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[int, int], cells: int) -
             op.reduce(moved[max(0, s - below):min(n, s + cells + above)], axis=0, out=out[k])
         a = np.moveaxis(out, 0, axis)
     return a
+
+
+def with_coarse_level(grid: np.ndarray, coarse: int = COARSE) -> np.ndarray:
+    """The grid as the ray caster reads it: (n, 2) float32, the blocks (x fastest) followed
+    by a coarse level, the (min, max) over each `coarse`^3 blocks (fewer at the far edges),
+    whose empty runs a ray jumps at once (cl/rendering/skip.h)."""
+    lo, hi = grid[..., 0], grid[..., 1]
+    for axis in range(3):
+        starts = np.arange(0, grid.shape[axis], coarse)
+        lo = np.minimum.reduceat(lo, starts, axis=axis)
+        hi = np.maximum.reduceat(hi, starts, axis=axis)
+    return np.concatenate([grid.reshape(-1, 2), np.stack([lo, hi], axis=-1).reshape(-1, 2)])

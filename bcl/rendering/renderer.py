@@ -26,7 +26,7 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import VIEW_DTYPE, c_struct, pack
 from ..lattice.volume import F32_MAX, CCVolume, Volume
 from .analytic import Analytic
-from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
+from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
 from .camera import Camera
 from .modes import Mode, get_mode
 from .presets import default_tf, preset
@@ -145,7 +145,8 @@ class Renderer:
                               self._cells)   # the values the device reads
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
-                                     cl.mem_flags.COPY_HOST_PTR, hostbuf=grid)
+                                     cl.mem_flags.COPY_HOST_PTR,
+                                     hostbuf=with_coarse_level(grid))
             self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
                          *precision_defines(self.precision),

@@ -111,9 +111,16 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
          * samples near its entry, jump those inside it; the ones near its exit go with the
          * block that ended it. */
         float t_from = bcl_walk_from(w), t_to;
-        do {
-            t_to = bcl_walk_to(w);
-        } while (bcl_walk_next_clean(w) && w->inside &&
+        bool clean;
+        do {   /* a block whose coarse block cannot matter: that whole coarse block at once */
+            float2 coarse = blocks[bcl_walk_coarse_index(w)];
+            if (!BCL_PIECE(_matters)(s, l, coarse.x, coarse.y, BCL_RAY_ARGS)) {
+                t_to = bcl_walk_leave_coarse(w, &clean);
+            } else {
+                t_to = bcl_walk_to(w);
+                clean = bcl_walk_next_clean(w);
+            }
+        } while (clean && w->inside &&
                  !BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
                                       BCL_RAY_ARGS));
         /* a piece whose step reads the sample before keeps the segment into the run: it
@@ -198,14 +205,17 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
     /* The march: a round takes the next sample of every ray that has one planned. (The
      * round counter and the break keep LLVM from merging this loop with the one over rays,
      * which drops the latter's vectorize pragma.) */
+    int replan = 1;
     for (int round = 0; more; ++round) {
 #ifdef BCL_SKIP
+        if (replan)
         for (int l = 0; l < BCL_RAYS; ++l)
             if (!dones[l] && ks[l] <= ns[l] && ks[l] > lasts[l])
                 bcl_plan(&states, l, &walks[l], &ks[l], &lasts[l], &jumps[l], &tps[l], &vps[l],
                          ns[l], dxs[l], dys[l], dzs[l], t0s[l], t1s[l], blocks, BCL_RAY_ARGS);
 #endif
         more = 0;
+        replan = 0;
         BCL_VECTORIZE
         for (int l = 0; l < BCL_RAYS; ++l) {
             bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
@@ -222,6 +232,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             ks[l] = k;
             dones[l] = done;
             more |= !done & (k <= n);
+            replan |= !done & (k <= n) & (k > lasts[l]);
         }
         if (!more) break;
     }

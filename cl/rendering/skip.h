@@ -13,18 +13,31 @@
  *
  * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz); view->blocks =
  * (a-cells per block side, nbx, nby, nbz). Positions q are in block units:
- * q = (eye + t dir - origin) * inv_spacing / cells. */
+ * q = (eye + t dir - origin) * inv_spacing / cells.
+ *
+ * A second, coarse level follows the blocks: (min, max) over BCL_SKIP_COARSE^3 blocks, at
+ * nb + (cz * ncy + cy) * ncx + cx (nb blocks in all, nc = ceil(nb / BCL_SKIP_COARSE) per
+ * axis). A ray in a block whose coarse block cannot matter jumps that whole coarse block
+ * at once (bcl_walk_leave_coarse), instead of stepping through its blocks one by one: the
+ * walk's steps are scalar code, and on a fine grid they cost more than the samples saved.
+ * The coarse block is a box, so a sample at least the margin inside it lies in it however
+ * its position rounds; the walk then starts again in the block after it. */
 
 #define BCL_SKIP_MARGIN (1.0f / 64.0f)
+#define BCL_SKIP_COARSE 4   /* blocks per coarse block side (bcl/rendering/blocks.py: COARSE) */
 
 typedef struct {
     float3 block;            /* the current block (whole numbers) */
     float3 t_last, t_next;   /* where the ray crosses its slab faces, entering and leaving */
     float3 q_inv, c_next;    /* t_next = block * q_inv + c_next (q_inv 0 on parallel axes) */
+    float3 c_last;           /* t_last = block * q_inv + c_last */
+    float3 q_eye, q_dir;     /* the ray in block units: q = q_eye + t q_dir */
     float3 margin;           /* BCL_SKIP_MARGIN in t along each axis (0 on parallel axes) */
     float3 up, last;         /* +1 or -1: the way the ray goes per axis; the last block */
     int3 stride;             /* what a step along each axis adds to the index */
     int index;               /* the current block's index in the grid */
+    int3 coarse;             /* coarse blocks along x, y, z */
+    int coarse_base;         /* where the coarse level starts in blocks[] */
     bool inside;             /* the current block is in the grid */
     bool jumps;              /* no parallel axis runs within the margin of a face */
 } bcl_walk;
@@ -43,6 +56,9 @@ inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir
     float3 enter = select((float3)(1.0f), (float3)(0.0f), rising);
     float3 c_last = select((enter - q_eye) * w.q_inv, (float3)(-INFINITY), parallel);
     w.c_next = select((1.0f - enter - q_eye) * w.q_inv, (float3)(INFINITY), parallel);
+    w.c_last = c_last;
+    w.q_eye = q_eye;
+    w.q_dir = q_dir;
     w.t_last = w.block * w.q_inv + c_last;
     w.t_next = w.block * w.q_inv + w.c_next;
     w.margin = fabs(w.q_inv) * m;
@@ -50,6 +66,8 @@ inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir
     w.stride = (int3)(1, n.x, n.x * n.y) * select((int3)(-1), (int3)(1), rising);
     int3 b = convert_int3(w.block);
     w.index = (b.z * n.y + b.y) * n.x + b.x;
+    w.coarse = (n + BCL_SKIP_COARSE - 1) / BCL_SKIP_COARSE;
+    w.coarse_base = n.x * n.y * n.z;
     float3 f = q_eye - floor(q_eye);   /* where a parallel axis sits in its block */
     w.jumps = !any(parallel & ((f < m) | (f > 1.0f - m)));
     w.inside = true;
@@ -90,6 +108,37 @@ inline void bcl_walk_step(bcl_walk *w, bool *clean) {
 }
 
 inline void bcl_walk_next(bcl_walk *w) { bcl_walk_step(w, 0); }
+
+/* The coarse block around the current block (in the grid): its index in blocks[]. */
+inline int bcl_walk_coarse_index(const bcl_walk *w) {
+    int3 c = convert_int3(w->block) / BCL_SKIP_COARSE;
+    return w->coarse_base + (c.z * w->coarse.y + c.y) * w->coarse.x + c.x;
+}
+
+/* Past the coarse block around the current block: returns where a jump through it ends (its
+ * exit faces moved in by the margin) and starts the walk again in the block the ray enters
+ * next (on the exit axis the one beyond, on the others where its position falls, within
+ * the coarse block: rounding near an edge can only add a block to visit, as at the start).
+ * *clean tells whether the crossing is clean: the exit point at least the margin inside the
+ * new block's slabs on the other axes (so a run may go on into it). */
+inline float bcl_walk_leave_coarse(bcl_walk *w, bool *clean) {
+    float3 lo = floor(w->block / BCL_SKIP_COARSE) * BCL_SKIP_COARSE;
+    float3 hi = fmin(lo + (BCL_SKIP_COARSE - 1), w->last);
+    float3 far = select(lo, hi, w->up > 0.0f);
+    float3 t = far * w->q_inv + w->c_next;   /* the exit faces (INFINITY on parallel axes) */
+    float3 to = t - w->margin;
+    float tc = fmin(fmin(t.x, t.y), t.z);
+    int3 e = bcl_axis(t.x == tc ? 0 : (t.y == tc ? 1 : 2)) != 0;
+    float3 b = select(clamp(floor(w->q_eye + tc * w->q_dir), lo, hi), far + w->up, e);
+    w->block = b;
+    w->t_last = b * w->q_inv + w->c_last;
+    w->t_next = b * w->q_inv + w->c_next;
+    int3 i = convert_int3(b), stride = convert_int3(abs(w->stride));
+    w->index = i.x * stride.x + i.y * stride.y + i.z * stride.z;
+    w->inside = all((b >= 0.0f) & (b <= w->last));
+    *clean = all(((tc - w->t_last >= w->margin) & (w->t_next - tc >= w->margin)) | e);
+    return fmin(fmin(to.x, to.y), to.z);
+}
 
 inline bool bcl_walk_next_clean(bcl_walk *w) {
     bool clean;
