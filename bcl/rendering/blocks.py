@@ -12,6 +12,11 @@ filter is a convex combination of the samples it reads (non-negative weights sum
 tests/rendering/test_skipping.py checks each registered one with these index ranges), so its
 value lies in the range, up to float32 rounding: the range is widened by ROUNDING times the
 block's largest magnitude (so a block of zeros stays exactly zero).
+
+The device reads the grid with a coarse level after it (with_coarse_level): a ray jumps a
+whole coarse block whose range cannot matter in one step of its scalar walk, so the blocks
+can stay small (fewer samples marched) without the walk through empty space costing more
+than it saves.
 """
 from __future__ import annotations
 
@@ -22,10 +27,11 @@ import numpy as np
 from ..lattice.volume import Volume
 
 BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (measured 2, 4, 8)
-PACKET_BLOCK_CELLS = 16    # in packets of rays, whose grid walk is scalar between vector
-                           # rounds: fewer, larger blocks (measured 4, 8, 16; performance.md)
+PACKET_BLOCK_CELLS = 4     # in packets of rays: with the coarse level, as fine (measured 4,
+                           # 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
-COARSE = 4                 # blocks per coarse block side (cl/rendering/skip.h: BCL_SKIP_COARSE)
+COARSE = 4                 # blocks per coarse block side (cl/rendering/skip.h: BCL_SKIP_COARSE;
+                           # measured 2, 4, 8)
 
 # volume -> {(reach, cells): grid}; weak, as the uploads (volumes are read-only).
 _grids: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()

@@ -30,19 +30,22 @@
  *                                             the entry planes' distances (bcl_ray_through)
  * Rays that miss the box are transparent black at depth INFINITY.
  *
- * Each work-item casts BCL_RAYS rays, consecutive pixels in row-major order: the SIMD width
- * where these loops vectorize (buffer storage on PoCL's CPU devices), else one. The work is
- * in phases, each a loop over the rays (lanes) that CPU compilers vectorize (cl/common.h):
- * set-up and entry value; the march, one sample of every ray per round (each ray its own
- * sample number: with skipping, rays jump apart); the refinement passes; the gradient (one
- * term per loop); the finish (scalar). Per ray it computes exactly what one ray per
+ * Each work-item casts BCL_RAYS rays (its tile: consecutive pixels in row-major order),
+ * BCL_LANES of them at a time: where these loops vectorize (buffer storage on PoCL's CPU
+ * devices) the lanes are the SIMD width and the tile a few times that, else both are one.
+ * The work is in phases, each a loop that CPU compilers vectorize (cl/common.h): set-up and
+ * entry value (over the tile); the march, over the lanes, one sample of every lane's ray
+ * per round (each ray its own sample number: with skipping, rays jump apart), a lane whose
+ * ray is done taking the tile's next ray (so a lane does not idle while the longest ray of
+ * its first packet marches on); the refinement passes, the gradient (one term per loop)
+ * and the finish (scalar), over the tile. Per ray it computes exactly what one ray per
  * work-item would: the same samples, values and result. A lane with nothing to do computes
  * on harmless positions and its result is discarded.
  *
  * With BCL_SKIP a ray jumps the samples in blocks that cannot matter to its mode
- * (rendering/skip.h): before each round, a scalar loop plans, for each ray that has marched
- * its planned samples, the next ones to march and the next jump. The samples it takes are
- * the very ones it takes without skipping.
+ * (rendering/skip.h): before a round, when a lane needs it, a scalar loop refills and plans,
+ * for each lane whose ray has marched its planned samples, the next ones to march and the
+ * next jump. The samples it takes are the very ones it takes without skipping.
  *
  * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
  * typedef the host generates from its dtype (bcl/kernels/structs.py: VIEW_FIELDS). */
@@ -64,6 +67,26 @@ inline float bcl_sample_t(int k, int n, float t0, float t1, float step) {
     return k == n ? t1 : t0 + k * step;
 }
 
+/* Lanes that march at once: the SIMD width, within the BCL_RAYS rays (slots) of the tile. */
+#ifndef BCL_LANES
+#if defined(BCL_SIMD_WIDTH) && BCL_SIMD_WIDTH < BCL_RAYS
+#define BCL_LANES BCL_SIMD_WIDTH
+#else
+#define BCL_LANES BCL_RAYS
+#endif
+#endif
+
+/* Ray `sl`'s state in `src` to ray `dl`'s in `dst`: a piece's state is a struct of arrays
+ * [BCL_RAYS] of 4-byte fields, so field f of ray l is word f * BCL_RAYS + l (copied byte by
+ * byte: a char may alias any type). */
+inline void bcl_state_copy(bcl_state *dst, int dl, const bcl_state *src, int sl) {
+    __private uchar *d = (__private uchar *)dst;
+    const __private uchar *s = (const __private uchar *)src;
+    for (int f = 0; f < (int)(sizeof(bcl_state) / (4 * BCL_RAYS)); ++f)
+        for (int b = 0; b < 4; ++b)
+            d[4 * (f * BCL_RAYS + dl) + b] = s[4 * (f * BCL_RAYS + sl) + b];
+}
+
 #ifdef BCL_SKIP
 /* Plan a ray that marched its planned samples (rendering/skip.h): march samples *k..*last
  * next, then go on after sample *jump if it is ahead. After a jump the sample before is
@@ -73,6 +96,7 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
                      __global const float2 *blocks, BCL_RAY_PARAMS) {
     float step = view->march.y, inv_step = 1.0f / step;
     int k = *k_, last = *last_, jump = *jump_;
+    int coarse_matters = -1;   /* a coarse block found to matter (the state is the same here) */
     while (k <= n && k > last) {
         if (jump >= k) {   /* the planned samples marched: jump */
             k = jump + 1;
@@ -99,12 +123,14 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
         if (BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y, BCL_RAY_ARGS)) {
             /* march this block and the ones after it that matter too (now: planning again
              * at every block costs the vector loop more than the samples it could save) */
+            float t_exit;
             do {
-                last = bcl_last_sample_before(bcl_walk_exit(w), t0, t1, inv_step, n);
+                t_exit = bcl_walk_exit(w);
                 bcl_walk_next(w);
-            } while (w->inside && last < n &&
+            } while (w->inside && t_exit < t1 &&
                      BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
                                          BCL_RAY_ARGS));
+            last = bcl_last_sample_before(t_exit, t0, t1, inv_step, n);
             break;
         }
         /* A run of blocks that cannot matter, joined across clean crossings: march the
@@ -113,10 +139,12 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
         float t_from = bcl_walk_from(w), t_to;
         bool clean;
         do {   /* a block whose coarse block cannot matter: that whole coarse block at once */
-            float2 coarse = blocks[bcl_walk_coarse_index(w)];
-            if (!BCL_PIECE(_matters)(s, l, coarse.x, coarse.y, BCL_RAY_ARGS)) {
+            int c = bcl_walk_coarse_index(w);
+            if (c != coarse_matters &&
+                !BCL_PIECE(_matters)(s, l, blocks[c].x, blocks[c].y, BCL_RAY_ARGS)) {
                 t_to = bcl_walk_leave_coarse(w, &clean);
             } else {
+                coarse_matters = c;
                 t_to = bcl_walk_to(w);
                 clean = bcl_walk_next_clean(w);
             }
@@ -148,16 +176,15 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 #endif
     float step = view->march.y;
 
-    /* Per ray: the ray (eye uniform), its samples n, the next one k, the last one planned
-     * (all of them without skipping), finished, the sample before (tp, vp), the mode's
-     * state. */
+    /* Per ray of the tile (slot): the ray (eye uniform), its samples n, its entry value,
+     * whether it has samples to march, the mode's state. */
     float dxs[BCL_RAYS], dys[BCL_RAYS], dzs[BCL_RAYS], t0s[BCL_RAYS], t1s[BCL_RAYS];
-    float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS];
+    float v0s[BCL_RAYS], tgs[BCL_RAYS], nxs[BCL_RAYS], nys[BCL_RAYS], nzs[BCL_RAYS];
     float gxs[BCL_RAYS], gys[BCL_RAYS], gzs[BCL_RAYS];
-    int ns[BCL_RAYS], ks[BCL_RAYS], lasts[BCL_RAYS], dones[BCL_RAYS];
-    bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
+    int ns[BCL_RAYS], works[BCL_RAYS];
+    bcl_state states;   /* the mode's, a struct of arrays: slot l at [l] */
 
-    /* Set-up: the ray and, where it enters the box, the mode's start. A packet whose rays
+    /* Set-up: the ray and, where it enters the box, the mode's start. A tile whose rays
      * all miss skips the march. */
     int live = 0;
     BCL_VECTORIZE
@@ -166,6 +193,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         bcl_ray ray;
         bcl_ray_through(view, min(first + l, pixels - 1), &ray, &nx, &ny, &nz);
         dxs[l] = ray.dx; dys[l] = ray.dy; dzs[l] = ray.dz; t0s[l] = ray.t0; t1s[l] = ray.t1;
+        nxs[l] = nx; nys[l] = ny; nzs[l] = nz;
         live |= ray.t0 <= ray.t1;
     }
     int more = 0;
@@ -180,61 +208,94 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             int n = convert_int(ceil(inside ? (ray.t1 - ray.t0) / step : 0.0f));
             /* in float32, sample n - 1 can round onto t1: then it is the last one */
             n -= (n > 1) & (ray.t0 + (n - 1) * step >= ray.t1);
-            ns[l] = n; ks[l] = 1; dones[l] = done; tps[l] = ray.t0; vps[l] = v0;
-#ifdef BCL_SKIP
-            lasts[l] = 0;   /* planned below */
-#else
-            lasts[l] = n;
-#endif
-            more |= !done & (n >= 1);
+            ns[l] = n; v0s[l] = v0;
+            works[l] = !done & (n >= 1);
+            more |= works[l];
         }
     }
 
+    /* The march, in lanes: each lane marches one ray of the tile at a time and, when it is
+     * done, hands its state back to the ray's slot and takes the next ray that has samples
+     * (so the lanes stay busy until the tile's last rays). Per lane: its slot (-1: none left),
+     * the ray, its samples n, the next one k, the last one planned (all of them without
+     * skipping), finished, the sample before (tp, vp), and the mode's state. */
+    int slots[BCL_LANES], lns[BCL_LANES], ks[BCL_LANES], lasts[BCL_LANES], dones[BCL_LANES];
+    float ldxs[BCL_LANES], ldys[BCL_LANES], ldzs[BCL_LANES], lt0s[BCL_LANES], lt1s[BCL_LANES];
+    float tps[BCL_LANES], vps[BCL_LANES];
+    bcl_state lanes;    /* lane l's state at [l] (l < BCL_LANES) */
 #ifdef BCL_SKIP
-    bcl_walk walks[BCL_RAYS];
-    int jumps[BCL_RAYS];   /* the sample to jump to after the planned ones; 0: none */
-    if (more) {
-        for (int l = 0; l < BCL_RAYS; ++l) {
-            float3 eye = view->eye.xyz, dir = (float3)(dxs[l], dys[l], dzs[l]);
-            walks[l] = bcl_walk_start(view, eye, dir, t0s[l]);
-            jumps[l] = 0;
-        }
-    }
+    bcl_walk walks[BCL_LANES];
+    int jumps[BCL_LANES];   /* the sample to jump to after the planned ones; 0: none */
 #endif
+    for (int l = 0; l < BCL_LANES; ++l) {
+        slots[l] = -1; dones[l] = 1; ks[l] = 1; lasts[l] = 0; lns[l] = 0;
+        ldxs[l] = ldys[l] = ldzs[l] = lt0s[l] = lt1s[l] = tps[l] = vps[l] = 0.0f;
+    }
+    int next = 0;   /* the next slot to hand out */
 
-    /* The march: a round takes the next sample of every ray that has one planned. (The
+    /* A round takes the next sample of every lane's ray that has one planned; before it, a
+     * scalar loop refills (and, skipping, plans) the lanes that need it, when one does. (The
      * round counter and the break keep LLVM from merging this loop with the one over rays,
      * which drops the latter's vectorize pragma.) */
-    int replan = 1;
+    int refill = 1;
     for (int round = 0; more; ++round) {
+        if (refill) {
+            more = 0;
+            for (int l = 0; l < BCL_LANES; ++l) {
+                for (;;) {
+                    if (!dones[l] && ks[l] <= lns[l]) {
 #ifdef BCL_SKIP
-        if (replan)
-        for (int l = 0; l < BCL_RAYS; ++l)
-            if (!dones[l] && ks[l] <= ns[l] && ks[l] > lasts[l])
-                bcl_plan(&states, l, &walks[l], &ks[l], &lasts[l], &jumps[l], &tps[l], &vps[l],
-                         ns[l], dxs[l], dys[l], dzs[l], t0s[l], t1s[l], blocks, BCL_RAY_ARGS);
+                        if (ks[l] > lasts[l])
+                            bcl_plan(&lanes, l, &walks[l], &ks[l], &lasts[l], &jumps[l],
+                                     &tps[l], &vps[l], lns[l], ldxs[l], ldys[l], ldzs[l],
+                                     lt0s[l], lt1s[l], blocks, BCL_RAY_ARGS);
+                        if (ks[l] <= lns[l])
 #endif
-        more = 0;
-        replan = 0;
+                        break;   /* samples planned */
+                    }
+                    if (slots[l] >= 0)   /* done: its state back to its slot */
+                        bcl_state_copy(&states, slots[l], &lanes, l);
+                    while (next < BCL_RAYS && !works[next])
+                        ++next;
+                    slots[l] = next < BCL_RAYS ? next : -1;
+                    if (next == BCL_RAYS)
+                        break;
+                    int r = next++;   /* the next ray with samples: this lane's now */
+                    bcl_state_copy(&lanes, l, &states, r);
+                    ldxs[l] = dxs[r]; ldys[l] = dys[r]; ldzs[l] = dzs[r];
+                    lt0s[l] = t0s[r]; lt1s[l] = t1s[r]; lns[l] = ns[r];
+                    ks[l] = 1; dones[l] = 0; tps[l] = t0s[r]; vps[l] = v0s[r];
+#ifdef BCL_SKIP
+                    lasts[l] = 0;   /* planned above */
+                    float3 eye = view->eye.xyz, dir = (float3)(dxs[r], dys[r], dzs[r]);
+                    walks[l] = bcl_walk_start(view, eye, dir, t0s[r]);
+                    jumps[l] = 0;
+#else
+                    lasts[l] = ns[r];
+#endif
+                }
+                more |= slots[l] >= 0;
+            }
+            if (!more) break;
+        }
+        refill = 0;
         BCL_VECTORIZE
-        for (int l = 0; l < BCL_RAYS; ++l) {
-            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
-                           t0s[l], t1s[l]};
-            int k = ks[l], n = ns[l], done = dones[l];
+        for (int l = 0; l < BCL_LANES; ++l) {
+            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, ldxs[l], ldys[l], ldzs[l],
+                           lt0s[l], lt1s[l]};
+            int k = ks[l], n = lns[l], done = dones[l];
             int go = !done & (k <= lasts[l]);
             float t = bcl_sample_t(k, n, ray.t0, ray.t1, step);
             float v = BCL_RAY_VALUE(&ray, t);
-            done |= BCL_PIECE(_step)(&states, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
+            done |= BCL_PIECE(_step)(&lanes, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
                     go;
             tps[l] = go ? t : tps[l];
             vps[l] = go ? v : vps[l];
             k += go;
             ks[l] = k;
             dones[l] = done;
-            more |= !done & (k <= n);
-            replan |= !done & (k <= n) & (k > lasts[l]);
+            refill |= (slots[l] >= 0) & (done | (k > lasts[l]));
         }
-        if (!more) break;
     }
 
     /* The refinement passes and the gradient, for packets with a ray that needs them. */
@@ -291,13 +352,13 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 
     /* Finish, one pixel at a time. */
     for (int l = 0; l < BCL_RAYS && first + l < pixels; ++l) {
-        float nx, ny, nz, t_depth = INFINITY;
-        bcl_ray ray;
-        bcl_ray_through(view, first + l, &ray, &nx, &ny, &nz);
+        float t_depth = INFINITY;
+        bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l], t0s[l],
+                       t1s[l]};
         float4 color = (float4)(0.0f);
         if (ray.t0 <= ray.t1)
-            color = BCL_PIECE(_finish)(&states, l, &ray, gxs[l], gys[l], gzs[l], nx, ny, nz,
-                                       &t_depth, BCL_RAY_ARGS);
+            color = BCL_PIECE(_finish)(&states, l, &ray, gxs[l], gys[l], gzs[l], nxs[l], nys[l],
+                                       nzs[l], &t_depth, BCL_RAY_ARGS);
         rgba[first + l] = color;
         depth[first + l] = t_depth;
     }

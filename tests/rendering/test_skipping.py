@@ -4,7 +4,14 @@ import pytest
 
 import bcl
 from bcl.filters.registry import FILTERS, get_filter
-from bcl.rendering.blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
+from bcl.rendering.blocks import (
+    BLOCK_CELLS,
+    COARSE,
+    PACKET_BLOCK_CELLS,
+    ROUNDING,
+    block_grid,
+    with_coarse_level,
+)
 
 B = BLOCK_CELLS
 
@@ -89,6 +96,22 @@ def test_block_grid_matches_a_loop_over_blocks():
     assert block_grid(vol, 1) is block_grid(vol, 1)   # made once per volume
 
 
+def test_coarse_level_follows_the_blocks_and_bounds_them():
+    """The grid as the device reads it: the blocks in order, then per coarse block (x
+    fastest) the min and max over its COARSE^3 blocks, fewer at the far edges."""
+    grid = block_grid(spiky_bcc(), 2, cells=1)   # 8 x 7 x 6 blocks: edges cut on every axis
+    flat = with_coarse_level(grid)
+    nb = grid.shape[:3]
+    nc = [-(-n // COARSE) for n in nb]
+    assert flat.shape == (grid[..., 0].size + np.prod(nc), 2)
+    np.testing.assert_array_equal(flat[:grid[..., 0].size], grid.reshape(-1, 2))
+    coarse = flat[grid[..., 0].size:]
+    for index, (cz, cy, cx) in enumerate(np.ndindex(*nc)):
+        part = grid[cz * COARSE:(cz + 1) * COARSE, cy * COARSE:(cy + 1) * COARSE,
+                    cx * COARSE:(cx + 1) * COARSE]
+        assert coarse[index, 0] == part[..., 0].min() and coarse[index, 1] == part[..., 1].max()
+
+
 def thin_features():
     """Single samples on the faces, edges and corners of blocks, in a and in b, on an
     anisotropic lattice: what a block grown too little would cut."""
@@ -128,15 +151,20 @@ def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
     settings = dict(MODES[mode])
     preintegrated = settings.pop("preintegrated", False)
     made = dict(mode=mode.split("-")[0], device=device, storage="buffer")
-    # blocks of B cells, also in packets (whose default blocks would hold the whole volume)
+    # blocks of B cells; and of one cell, whose coarse blocks (COARSE cells) the features'
+    # faces, edges and corners cut too, so that rays jump whole coarse blocks beside them
+    # (the same program: the block size is the host's)
     on_r = bcl.Renderer(vol, name, skipping=True, block_cells=B, **made)
+    fine_r = bcl.Renderer(vol, name, skipping=True, block_cells=1, **made)
     off_r = bcl.Renderer(vol, name, skipping=False, **made)
     seen = []
     for camera in cameras(vol):
-        on, off = (r.frame(camera, (31, 23), return_depth=True, preintegrated=preintegrated,
-                           **settings) for r in (on_r, off_r))
-        np.testing.assert_array_equal(on[0], off[0])
-        np.testing.assert_array_equal(on[1], off[1])
+        on, fine, off = (r.frame(camera, (31, 23), return_depth=True,
+                                 preintegrated=preintegrated, **settings)
+                         for r in (on_r, fine_r, off_r))
+        for got in (on, fine):
+            np.testing.assert_array_equal(got[0], off[0])
+            np.testing.assert_array_equal(got[1], off[1])
         seen.append(on[0][..., 3].any())
     assert all(seen)   # the features are in every view
 
