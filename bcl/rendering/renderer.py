@@ -37,7 +37,6 @@ from .transfer import PRE_ENTRIES, TransferFunction
 MAX_STEPS_PER_RAY = 100_000
 MAX_REFINE_STEPS = 64
 SKELETON = "rendering/raycast.cl"
-TILE_PACKETS = 2   # a work-item's rays in packets of SIMD lanes (measured 1, 2, 4: performance.md)
 TERMINATION_OPACITY = 0.99   # dvr: a ray stops once this opaque (early ray termination)
 
 
@@ -122,14 +121,13 @@ class Renderer:
             dv = upload(volume, self.filter, self.storage, dev, self.precision)
             self._volume_args = dv.args
         self._tf_image = self.mode.uses_tf and self.storage == "image"
-        # Rays per work-item (cl/rendering/raycast.cl): TILE_PACKETS times the SIMD width
-        # where the ray caster's loops vectorize (buffers on PoCL CPUs: its lanes take the
-        # tile's next ray when theirs is done); else one, since lanes that march in lockstep
+        # Rays per work-item (cl/rendering/raycast.cl): the SIMD width where the ray caster's
+        # loops vectorize (buffers on PoCL CPUs); else one, since lanes that march in lockstep
         # past their ray's end only cost time in scalar code (measured: image frames at half
         # the speed with 16 rays per work-item: PoCL's image sampler is a call, as are the
         # analytic signal's sin and cos).
         vectorized = self.storage == "buffer" and not isinstance(self.filter, Analytic)
-        self.rays = (dev.simd_width or 1) * TILE_PACKETS if vectorized else 1
+        self.rays = (dev.simd_width or 1) if vectorized else 1
         # Skipping by default where a work-item casts one ray, and for dvr and iso in
         # packets; not for mip where rays share SIMD lanes: its test depends on each ray's
         # maximum so far, so rays jump apart and the scalar walk through the grid costs more

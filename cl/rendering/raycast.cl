@@ -30,21 +30,18 @@
  *                                             the entry planes' distances (bcl_ray_through)
  * Rays that miss the box are transparent black at depth INFINITY.
  *
- * Each work-item casts BCL_RAYS rays (its tile: consecutive pixels in row-major order),
- * BCL_LANES of them at a time: where these loops vectorize (buffer storage on PoCL's CPU
- * devices) the lanes are the SIMD width and the tile a few times that, else both are one.
- * The work is in phases, each a loop that CPU compilers vectorize (cl/common.h): set-up and
- * entry value (over the tile); the march, over the lanes, one sample of every lane's ray
- * per round (each ray its own sample number: with skipping, rays jump apart), a lane whose
- * ray is done taking the tile's next ray (so a lane does not idle while the longest ray of
- * its first packet marches on); the refinement passes, the gradient (one term per loop)
- * and the finish (scalar), over the tile. Per ray it computes exactly what one ray per
+ * Each work-item casts BCL_RAYS rays, consecutive pixels in row-major order: the SIMD width
+ * where these loops vectorize (buffer storage on PoCL's CPU devices), else one. The work is
+ * in phases, each a loop over the rays (lanes) that CPU compilers vectorize (cl/common.h):
+ * set-up and entry value; the march, one sample of every ray per round (each ray its own
+ * sample number: with skipping, rays jump apart); the refinement passes; the gradient (one
+ * term per loop); the finish (scalar). Per ray it computes exactly what one ray per
  * work-item would: the same samples, values and result. A lane with nothing to do computes
  * on harmless positions and its result is discarded.
  *
  * With BCL_SKIP a ray jumps the samples in blocks that cannot matter to its mode
- * (rendering/skip.h): before a round, when a lane needs it, a scalar loop refills and plans,
- * for each lane whose ray has marched its planned samples, the next ones to march and the
+ * (rendering/skip.h): before a round, when the one before left a ray that has marched its
+ * planned samples, a scalar loop plans for each such ray the next ones to march and the
  * next jump. The samples it takes are the very ones it takes without skipping.
  *
  * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
@@ -65,26 +62,6 @@ typedef BCL_PIECE(_state) bcl_state;
 /* Sample k of n along the ray: equidistant from t0, the last one on the exit point. */
 inline float bcl_sample_t(int k, int n, float t0, float t1, float step) {
     return k == n ? t1 : t0 + k * step;
-}
-
-/* Lanes that march at once: the SIMD width, within the BCL_RAYS rays (slots) of the tile. */
-#ifndef BCL_LANES
-#if defined(BCL_SIMD_WIDTH) && BCL_SIMD_WIDTH < BCL_RAYS
-#define BCL_LANES BCL_SIMD_WIDTH
-#else
-#define BCL_LANES BCL_RAYS
-#endif
-#endif
-
-/* Ray `sl`'s state in `src` to ray `dl`'s in `dst`: a piece's state is a struct of arrays
- * [BCL_RAYS] of 4-byte fields, so field f of ray l is word f * BCL_RAYS + l (copied byte by
- * byte: a char may alias any type). */
-inline void bcl_state_copy(bcl_state *dst, int dl, const bcl_state *src, int sl) {
-    __private uchar *d = (__private uchar *)dst;
-    const __private uchar *s = (const __private uchar *)src;
-    for (int f = 0; f < (int)(sizeof(bcl_state) / (4 * BCL_RAYS)); ++f)
-        for (int b = 0; b < 4; ++b)
-            d[4 * (f * BCL_RAYS + dl) + b] = s[4 * (f * BCL_RAYS + sl) + b];
 }
 
 #ifdef BCL_SKIP
@@ -176,15 +153,16 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 #endif
     float step = view->march.y;
 
-    /* Per ray of the tile (slot): the ray (eye uniform), its samples n, its entry value,
-     * whether it has samples to march, the mode's state. */
+    /* Per ray: the ray (eye uniform), its samples n, the next one k, the last one planned
+     * (all of them without skipping), finished, the sample before (tp, vp), the mode's
+     * state. */
     float dxs[BCL_RAYS], dys[BCL_RAYS], dzs[BCL_RAYS], t0s[BCL_RAYS], t1s[BCL_RAYS];
-    float v0s[BCL_RAYS], tgs[BCL_RAYS], nxs[BCL_RAYS], nys[BCL_RAYS], nzs[BCL_RAYS];
+    float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS], nxs[BCL_RAYS], nys[BCL_RAYS], nzs[BCL_RAYS];
     float gxs[BCL_RAYS], gys[BCL_RAYS], gzs[BCL_RAYS];
-    int ns[BCL_RAYS], works[BCL_RAYS];
-    bcl_state states;   /* the mode's, a struct of arrays: slot l at [l] */
+    int ns[BCL_RAYS], ks[BCL_RAYS], lasts[BCL_RAYS], dones[BCL_RAYS];
+    bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
 
-    /* Set-up: the ray and, where it enters the box, the mode's start. A tile whose rays
+    /* Set-up: the ray and, where it enters the box, the mode's start. A packet whose rays
      * all miss skips the march. */
     int live = 0;
     BCL_VECTORIZE
@@ -193,7 +171,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         bcl_ray ray;
         bcl_ray_through(view, min(first + l, pixels - 1), &ray, &nx, &ny, &nz);
         dxs[l] = ray.dx; dys[l] = ray.dy; dzs[l] = ray.dz; t0s[l] = ray.t0; t1s[l] = ray.t1;
-        nxs[l] = nx; nys[l] = ny; nzs[l] = nz;
+        nxs[l] = nx; nys[l] = ny; nzs[l] = nz;   /* for the finish */
         live |= ray.t0 <= ray.t1;
     }
     int more = 0;
@@ -208,94 +186,61 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             int n = convert_int(ceil(inside ? (ray.t1 - ray.t0) / step : 0.0f));
             /* in float32, sample n - 1 can round onto t1: then it is the last one */
             n -= (n > 1) & (ray.t0 + (n - 1) * step >= ray.t1);
-            ns[l] = n; v0s[l] = v0;
-            works[l] = !done & (n >= 1);
-            more |= works[l];
+            ns[l] = n; ks[l] = 1; dones[l] = done; tps[l] = ray.t0; vps[l] = v0;
+#ifdef BCL_SKIP
+            lasts[l] = 0;   /* planned below */
+#else
+            lasts[l] = n;
+#endif
+            more |= !done & (n >= 1);
         }
     }
 
-    /* The march, in lanes: each lane marches one ray of the tile at a time and, when it is
-     * done, hands its state back to the ray's slot and takes the next ray that has samples
-     * (so the lanes stay busy until the tile's last rays). Per lane: its slot (-1: none left),
-     * the ray, its samples n, the next one k, the last one planned (all of them without
-     * skipping), finished, the sample before (tp, vp), and the mode's state. */
-    int slots[BCL_LANES], lns[BCL_LANES], ks[BCL_LANES], lasts[BCL_LANES], dones[BCL_LANES];
-    float ldxs[BCL_LANES], ldys[BCL_LANES], ldzs[BCL_LANES], lt0s[BCL_LANES], lt1s[BCL_LANES];
-    float tps[BCL_LANES], vps[BCL_LANES];
-    bcl_state lanes;    /* lane l's state at [l] (l < BCL_LANES) */
 #ifdef BCL_SKIP
-    bcl_walk walks[BCL_LANES];
-    int jumps[BCL_LANES];   /* the sample to jump to after the planned ones; 0: none */
-#endif
-    for (int l = 0; l < BCL_LANES; ++l) {
-        slots[l] = -1; dones[l] = 1; ks[l] = 1; lasts[l] = 0; lns[l] = 0;
-        ldxs[l] = ldys[l] = ldzs[l] = lt0s[l] = lt1s[l] = tps[l] = vps[l] = 0.0f;
+    bcl_walk walks[BCL_RAYS];
+    int jumps[BCL_RAYS];   /* the sample to jump to after the planned ones; 0: none */
+    if (more) {
+        for (int l = 0; l < BCL_RAYS; ++l) {
+            float3 eye = view->eye.xyz, dir = (float3)(dxs[l], dys[l], dzs[l]);
+            walks[l] = bcl_walk_start(view, eye, dir, t0s[l]);
+            jumps[l] = 0;
+        }
     }
-    int next = 0;   /* the next slot to hand out */
+#endif
 
-    /* A round takes the next sample of every lane's ray that has one planned; before it, a
-     * scalar loop refills (and, skipping, plans) the lanes that need it, when one does. (The
+    /* The march: a round takes the next sample of every ray that has one planned. (The
      * round counter and the break keep LLVM from merging this loop with the one over rays,
      * which drops the latter's vectorize pragma.) */
-    int refill = 1;
+    int replan = 1;
     for (int round = 0; more; ++round) {
-        if (refill) {
-            more = 0;
-            for (int l = 0; l < BCL_LANES; ++l) {
-                for (;;) {
-                    if (!dones[l] && ks[l] <= lns[l]) {
 #ifdef BCL_SKIP
-                        if (ks[l] > lasts[l])
-                            bcl_plan(&lanes, l, &walks[l], &ks[l], &lasts[l], &jumps[l],
-                                     &tps[l], &vps[l], lns[l], ldxs[l], ldys[l], ldzs[l],
-                                     lt0s[l], lt1s[l], blocks, BCL_RAY_ARGS);
-                        if (ks[l] <= lns[l])
+        if (replan)
+        for (int l = 0; l < BCL_RAYS; ++l)
+            if (!dones[l] && ks[l] <= ns[l] && ks[l] > lasts[l])
+                bcl_plan(&states, l, &walks[l], &ks[l], &lasts[l], &jumps[l], &tps[l], &vps[l],
+                         ns[l], dxs[l], dys[l], dzs[l], t0s[l], t1s[l], blocks, BCL_RAY_ARGS);
 #endif
-                        break;   /* samples planned */
-                    }
-                    if (slots[l] >= 0)   /* done: its state back to its slot */
-                        bcl_state_copy(&states, slots[l], &lanes, l);
-                    while (next < BCL_RAYS && !works[next])
-                        ++next;
-                    slots[l] = next < BCL_RAYS ? next : -1;
-                    if (next == BCL_RAYS)
-                        break;
-                    int r = next++;   /* the next ray with samples: this lane's now */
-                    bcl_state_copy(&lanes, l, &states, r);
-                    ldxs[l] = dxs[r]; ldys[l] = dys[r]; ldzs[l] = dzs[r];
-                    lt0s[l] = t0s[r]; lt1s[l] = t1s[r]; lns[l] = ns[r];
-                    ks[l] = 1; dones[l] = 0; tps[l] = t0s[r]; vps[l] = v0s[r];
-#ifdef BCL_SKIP
-                    lasts[l] = 0;   /* planned above */
-                    float3 eye = view->eye.xyz, dir = (float3)(dxs[r], dys[r], dzs[r]);
-                    walks[l] = bcl_walk_start(view, eye, dir, t0s[r]);
-                    jumps[l] = 0;
-#else
-                    lasts[l] = ns[r];
-#endif
-                }
-                more |= slots[l] >= 0;
-            }
-            if (!more) break;
-        }
-        refill = 0;
+        more = 0;
+        replan = 0;
         BCL_VECTORIZE
-        for (int l = 0; l < BCL_LANES; ++l) {
-            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, ldxs[l], ldys[l], ldzs[l],
-                           lt0s[l], lt1s[l]};
-            int k = ks[l], n = lns[l], done = dones[l];
+        for (int l = 0; l < BCL_RAYS; ++l) {
+            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
+                           t0s[l], t1s[l]};
+            int k = ks[l], n = ns[l], done = dones[l];
             int go = !done & (k <= lasts[l]);
             float t = bcl_sample_t(k, n, ray.t0, ray.t1, step);
             float v = BCL_RAY_VALUE(&ray, t);
-            done |= BCL_PIECE(_step)(&lanes, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
+            done |= BCL_PIECE(_step)(&states, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
                     go;
             tps[l] = go ? t : tps[l];
             vps[l] = go ? v : vps[l];
             k += go;
             ks[l] = k;
             dones[l] = done;
-            refill |= (slots[l] >= 0) & (done | (k > lasts[l]));
+            more |= !done & (k <= n);
+            replan |= !done & (k <= n) & (k > lasts[l]);
         }
+        if (!more) break;
     }
 
     /* The refinement passes and the gradient, for packets with a ray that needs them. */
