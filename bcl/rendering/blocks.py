@@ -27,8 +27,8 @@ import numpy as np
 from ..lattice.volume import Volume
 
 BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (measured 2, 4, 8)
-PACKET_BLOCK_CELLS = 4     # in packets of rays: with the coarse level, as fine (measured 4,
-                           # 8, 16; performance.md)
+PACKET_BLOCK_CELLS = 8     # in packets of rays, whose walk through the grid is scalar
+                           # between vector rounds (measured 4, 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
 COARSE = 4                 # blocks per coarse block side (cl/rendering/skip.h: BCL_SKIP_COARSE;
                            # measured 2, 4, 8)

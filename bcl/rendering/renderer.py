@@ -131,10 +131,10 @@ class Renderer:
         # Skipping by default where a work-item casts one ray, and for dvr and iso in
         # packets; not for mip where rays share SIMD lanes: its test depends on each ray's
         # maximum so far, so rays jump apart and the scalar walk through the grid costs more
-        # than it saves (docs/performance.md, "Skipping in packets": 4-cell blocks with a
-        # coarse level, 512^2: stent iso and dvr about 2.1x, ML iso 1.4x, dvr 1.0x, mip
-        # 0.7-0.8x). The analytic signal has no samples to bound a block by: it marches
-        # every step.
+        # than it saves (docs/performance.md, "Skipping in packets": 8-cell blocks with a
+        # coarse level, 512^2: stent iso 1.7-1.9x, dvr 1.6-2.1x, ML iso 1.4-1.75x, dvr
+        # 0.95-0.97x, mip 0.65-0.8x). The analytic signal has no samples to bound a block
+        # by: it marches every step.
         if skipping is None:
             skipping = self.rays == 1 or self.mode.name in ("dvr", "iso")
         self.skipping = bool(skipping) and not isinstance(self.filter, Analytic)
