@@ -12,6 +12,11 @@ filter is a convex combination of the samples it reads (non-negative weights sum
 tests/rendering/test_skipping.py checks each registered one with these index ranges), so its
 value lies in the range, up to float32 rounding: the range is widened by ROUNDING times the
 block's largest magnitude (so a block of zeros stays exactly zero).
+
+The device reads the grid with a coarse level after it (with_coarse_level): a ray jumps a
+whole coarse block whose range cannot matter in one step of its scalar walk, so the blocks
+can stay small (fewer samples marched) without the walk through empty space costing more
+than it saves.
 """
 from __future__ import annotations
 
@@ -22,9 +27,11 @@ import numpy as np
 from ..lattice.volume import Volume
 
 BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (measured 2, 4, 8)
-PACKET_BLOCK_CELLS = 16    # in packets of rays, whose grid walk is scalar between vector
-                           # rounds: fewer, larger blocks (measured 4, 8, 16; performance.md)
+PACKET_BLOCK_CELLS = 8     # in packets of rays, whose walk through the grid is scalar
+                           # between vector rounds (measured 4, 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
+COARSE = 4                 # blocks per coarse block side (cl/rendering/skip.h: BCL_SKIP_COARSE;
+                           # measured 2, 4, 8)
 
 # volume -> {(reach, cells): grid}; weak, as the uploads (volumes are read-only).
 _grids: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()
@@ -71,3 +78,15 @@ def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[int, int], cells: int) -
             op.reduce(moved[max(0, s - below):min(n, s + cells + above)], axis=0, out=out[k])
         a = np.moveaxis(out, 0, axis)
     return a
+
+
+def with_coarse_level(grid: np.ndarray, coarse: int = COARSE) -> np.ndarray:
+    """The grid as the ray caster reads it: (n, 2) float32, the blocks (x fastest) followed
+    by a coarse level, the (min, max) over each `coarse`^3 blocks (fewer at the far edges),
+    whose empty runs a ray jumps at once (cl/rendering/skip.h)."""
+    lo, hi = grid[..., 0], grid[..., 1]
+    for axis in range(3):
+        starts = np.arange(0, grid.shape[axis], coarse)
+        lo = np.minimum.reduceat(lo, starts, axis=axis)
+        hi = np.maximum.reduceat(hi, starts, axis=axis)
+    return np.concatenate([grid.reshape(-1, 2), np.stack([lo, hi], axis=-1).reshape(-1, 2)])

@@ -27,7 +27,7 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import c_struct
 from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
-from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid
+from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
 from .camera import Camera
 from .modes import Mode, check_settings, get_mode
 from .settings import reference_step, transfer_function
@@ -106,13 +106,13 @@ class Renderer:
         # analytic signal's sin and cos).
         vectorized = self.storage == "buffer" and self.filter.reads_samples
         self.rays = (dev.simd_width or 1) if vectorized else 1
-        # Skipping by default where a work-item casts one ray, and in packets for the modes
-        # it pays for there (Mode.skips_in_packets: dvr and iso); not for mip where rays
-        # share SIMD lanes: a packet marches as long as its
-        # longest ray and its walk through the grid is scalar (docs/performance.md, 16-cell
-        # blocks: dvr 1.36-1.38x, iso 1.00-1.05x, mip 0.66x on ML and the stent; iso 2.83x
-        # on the chest CT, whose rays cross long stretches below the iso-value). The
-        # analytic signal has no samples to bound a block by: it marches every step.
+        # Skipping by default where a work-item casts one ray, and for dvr and iso in
+        # packets (Mode.skips_in_packets); not for mip where rays share SIMD lanes: its test depends on each ray's
+        # maximum so far, so rays jump apart and the scalar walk through the grid costs more
+        # than it saves (docs/performance.md, "Skipping in packets": 8-cell blocks with a
+        # coarse level, 512^2: stent iso 1.7-1.9x, dvr 1.6-2.1x, ML iso 1.4-1.75x, dvr
+        # 0.95-0.97x, mip 0.65-0.8x). The analytic signal has no samples to bound a block
+        # by: it marches every step.
         if skipping is None:
             skipping = self.rays == 1 or self.mode.skips_in_packets
         self.skipping = bool(skipping) and self.filter.reads_samples
@@ -124,7 +124,8 @@ class Renderer:
                               self._cells)   # the values the device reads
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
-                                     cl.mem_flags.COPY_HOST_PTR, hostbuf=grid)
+                                     cl.mem_flags.COPY_HOST_PTR,
+                                     hostbuf=with_coarse_level(grid))
             self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
                          *precision_defines(self.precision),

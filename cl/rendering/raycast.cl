@@ -40,9 +40,9 @@
  * on harmless positions and its result is discarded.
  *
  * With BCL_SKIP a ray jumps the samples in blocks that cannot matter to its mode
- * (rendering/skip.h): before each round, a scalar loop plans, for each ray that has marched
- * its planned samples, the next ones to march and the next jump. The samples it takes are
- * the very ones it takes without skipping.
+ * (rendering/skip.h): before a round, when the one before left a ray that has marched its
+ * planned samples, a scalar loop plans for each such ray the next ones to march and the
+ * next jump. The samples it takes are the very ones it takes without skipping.
  *
  * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
  * typedef the host generates from its dtype (bcl/rendering/view.py: the frame's fields and
@@ -74,6 +74,7 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
                      __global const float2 *blocks, BCL_RAY_PARAMS) {
     float step = view->step, inv_step = 1.0f / step;
     int k = *k_, last = *last_, jump = *jump_;
+    int coarse_matters = -1;   /* a coarse block found to matter (the state is the same here) */
     while (k <= n && k > last) {
         if (jump >= k) {   /* the planned samples marched: jump */
             k = jump + 1;
@@ -100,21 +101,32 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
         if (BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y, BCL_RAY_ARGS)) {
             /* march this block and the ones after it that matter too (now: planning again
              * at every block costs the vector loop more than the samples it could save) */
+            float t_exit;
             do {
-                last = bcl_last_sample_before(bcl_walk_exit(w), t0, t1, inv_step, n);
+                t_exit = bcl_walk_exit(w);
                 bcl_walk_next(w);
-            } while (w->inside && last < n &&
+            } while (w->inside && t_exit < t1 &&
                      BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
                                          BCL_RAY_ARGS));
+            last = bcl_last_sample_before(t_exit, t0, t1, inv_step, n);
             break;
         }
         /* A run of blocks that cannot matter, joined across clean crossings: march the
          * samples near its entry, jump those inside it; the ones near its exit go with the
          * block that ended it. */
         float t_from = bcl_walk_from(w), t_to;
-        do {
-            t_to = bcl_walk_to(w);
-        } while (bcl_walk_next_clean(w) && w->inside &&
+        bool clean;
+        do {   /* a block whose coarse block cannot matter: that whole coarse block at once */
+            int c = bcl_walk_coarse_index(w);
+            if (c != coarse_matters &&
+                !BCL_PIECE(_matters)(s, l, blocks[c].x, blocks[c].y, BCL_RAY_ARGS)) {
+                t_to = bcl_walk_leave_coarse(w, &clean);
+            } else {
+                coarse_matters = c;
+                t_to = bcl_walk_to(w);
+                clean = bcl_walk_next_clean(w);
+            }
+        } while (clean && w->inside &&
                  !BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
                                       BCL_RAY_ARGS));
         /* a piece whose step reads the sample before keeps the segment into the run: it
@@ -146,7 +158,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
      * (all of them without skipping), finished, the sample before (tp, vp), the mode's
      * state. */
     float dxs[BCL_RAYS], dys[BCL_RAYS], dzs[BCL_RAYS], t0s[BCL_RAYS], t1s[BCL_RAYS];
-    float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS];
+    float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS], nxs[BCL_RAYS], nys[BCL_RAYS], nzs[BCL_RAYS];
     float gxs[BCL_RAYS], gys[BCL_RAYS], gzs[BCL_RAYS];
     int ns[BCL_RAYS], ks[BCL_RAYS], lasts[BCL_RAYS], dones[BCL_RAYS];
     bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
@@ -160,6 +172,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         bcl_ray ray;
         bcl_ray_through(view, min(first + l, pixels - 1), &ray, &nx, &ny, &nz);
         dxs[l] = ray.dx; dys[l] = ray.dy; dzs[l] = ray.dz; t0s[l] = ray.t0; t1s[l] = ray.t1;
+        nxs[l] = nx; nys[l] = ny; nzs[l] = nz;   /* for the finish */
         live |= ray.t0 <= ray.t1;
     }
     int more = 0;
@@ -199,14 +212,17 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
     /* The march: a round takes the next sample of every ray that has one planned. (The
      * round counter and the break keep LLVM from merging this loop with the one over rays,
      * which drops the latter's vectorize pragma.) */
+    int replan = 1;
     for (int round = 0; more; ++round) {
 #ifdef BCL_SKIP
+        if (replan)
         for (int l = 0; l < BCL_RAYS; ++l)
             if (!dones[l] && ks[l] <= ns[l] && ks[l] > lasts[l])
                 bcl_plan(&states, l, &walks[l], &ks[l], &lasts[l], &jumps[l], &tps[l], &vps[l],
                          ns[l], dxs[l], dys[l], dzs[l], t0s[l], t1s[l], blocks, BCL_RAY_ARGS);
 #endif
         more = 0;
+        replan = 0;
         BCL_VECTORIZE
         for (int l = 0; l < BCL_RAYS; ++l) {
             bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
@@ -223,6 +239,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             ks[l] = k;
             dones[l] = done;
             more |= !done & (k <= n);
+            replan |= !done & (k <= n) & (k > lasts[l]);
         }
         if (!more) break;
     }
@@ -281,13 +298,13 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 
     /* Finish, one pixel at a time. */
     for (int l = 0; l < BCL_RAYS && first + l < pixels; ++l) {
-        float nx, ny, nz, t_depth = INFINITY;
-        bcl_ray ray;
-        bcl_ray_through(view, first + l, &ray, &nx, &ny, &nz);
+        float t_depth = INFINITY;
+        bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l], t0s[l],
+                       t1s[l]};
         float4 color = (float4)(0.0f);
         if (ray.t0 <= ray.t1)
-            color = BCL_PIECE(_finish)(&states, l, &ray, gxs[l], gys[l], gzs[l], nx, ny, nz,
-                                       &t_depth, BCL_RAY_ARGS);
+            color = BCL_PIECE(_finish)(&states, l, &ray, gxs[l], gys[l], gzs[l], nxs[l], nys[l],
+                                       nzs[l], &t_depth, BCL_RAY_ARGS);
         rgba[first + l] = color;
         depth[first + l] = t_depth;
     }
