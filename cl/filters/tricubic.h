@@ -1,14 +1,15 @@
-/* bcl: the tricubic B-spline of one sub-lattice from 8 trilinear fetches (Sigg & Hadwiger,
- * GPU Gems 2 ch. 20), shared by bspline_cubic.cl and cwb_cubic.cl. Not a filter itself: the
- * host joins it after the storage header and before a filter that needs it (there is no
- * #include in bcl's programs). Needs bcl_fetch_a / bcl_fetch_b (buffer or BCL_LAYOUT_RG).
+/* bcl: the tricubic B-spline of one coset from 8 trilinear fetches (Sigg & Hadwiger, GPU
+ * Gems 2 ch. 20), shared by bspline_cubic.cl, cwb_cubic.cl, cc_tricubic.cl and
+ * fcc_tricubic.cl. Not a filter itself: the host joins it after the storage header and before
+ * a filter that needs it (there is no #include in bcl's programs). The coset s is any of the
+ * lattice's (common.h's table: BCC a = 0, b = 1; FCC 0..3; CC 0), read by bcl_fetch_coset at
+ * its offset (bcl_coset_x/y/z), so one helper serves every lattice.
  *
  * Per axis, in the sub-lattice's own index q: i = floor(q), t = q - i, the cubic B-spline
  * weights of samples i-1 .. i+2 are w0..w3; the pairs (i-1, i) and (i+1, i+2) are each one
  * linear fetch, at i - 1 + w1/g0 and i + 1 + w3/g1, weighted g0 = w0 + w1 and g1 = w2 + w3
  * (both >= 1/6, so the divisions are safe). A trilinear fetch clamps each corner, so this
- * equals the 4x4x4 B-spline sum over clamped (clamp-to-edge) neighbour indices. Joined after
- * sublattice.h (bcl_fetch_lattice). The derivatives use the same construction with each
+ * equals the 4x4x4 B-spline sum over clamped (clamp-to-edge) neighbour indices. The derivatives use the same construction with each
  * axis's derivative weights (bcl_cubic_taps). */
 #ifndef BCL_TRICUBIC_H
 #define BCL_TRICUBIC_H
@@ -28,26 +29,27 @@ inline void bcl_cubic_axis(float q, float shift, float *p0, float *p1, float *g0
     *p1 = i + 1.0f + w3 / (1.0f - g) + shift;   /* 1 - g = w2 + w3: the weights sum to 1 */
 }
 
-/* One x-pair of fetches at (y, z), at x positions x0 and x1 weighted g0x and 1 - g0x. */
-inline float bcl_tricubic_row(BCL_VOLUME_PARAMS, int lattice, float x0, float x1, float g0x,
+/* One x-pair of fetches of coset s at (y, z), at x positions x0 and x1 weighted g0x and
+ * 1 - g0x. */
+inline float bcl_tricubic_row(BCL_VOLUME_PARAMS, int s, float x0, float x1, float g0x,
                               float y, float z) {
-    return g0x * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x0, y, z))
-         + (1.0f - g0x) * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x1, y, z));
+    return g0x * bcl_fetch_coset(s, BCL_VOLUME_ARGS, (float3)(x0, y, z))
+         + (1.0f - g0x) * bcl_fetch_coset(s, BCL_VOLUME_ARGS, (float3)(x1, y, z));
 }
 
-/* Tricubic B-spline of sub-lattice `lattice` at r (a-index units). Its own index is
- * q = r - shift (shift 0 for a, 1/2 for b); the weights come from q, the fetch positions
- * go back to a-index units by + shift. 8 fetches. */
-inline float bcl_tricubic(BCL_VOLUME_PARAMS, int lattice, float3 r) {
-    float shift = lattice ? 0.5f : 0.0f;
+/* Tricubic B-spline of coset s at r (a-index units). Its own index is q = r - offset, per
+ * axis (BCC's b: 1/2 on every axis; FCC's cosets: 0 or 1/2 by axis); the weights come from
+ * q, the fetch positions go back to a-index units by + offset. 8 fetches. */
+inline float bcl_tricubic(BCL_VOLUME_PARAMS, int s, float3 r) {
+    float ox = bcl_coset_x(s), oy = bcl_coset_y(s), oz = bcl_coset_z(s);
     float x0, x1, gx, y0, y1, gy, z0, z1, gz;
-    bcl_cubic_axis(r.x - shift, shift, &x0, &x1, &gx);
-    bcl_cubic_axis(r.y - shift, shift, &y0, &y1, &gy);
-    bcl_cubic_axis(r.z - shift, shift, &z0, &z1, &gz);
-    return gz * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y0, z0)
-                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y1, z0))
-         + (1.0f - gz) * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y0, z1)
-                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, lattice, x0, x1, gx, y1, z1));
+    bcl_cubic_axis(r.x - ox, ox, &x0, &x1, &gx);
+    bcl_cubic_axis(r.y - oy, oy, &y0, &y1, &gy);
+    bcl_cubic_axis(r.z - oz, oz, &z0, &z1, &gz);
+    return gz * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y0, z0)
+                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y1, z0))
+         + (1.0f - gz) * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y0, z1)
+                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y1, z1));
 }
 
 /* One axis's linear fetches for the k-th derivative (k = 0, 1, 2) of the cubic B-spline along
@@ -86,23 +88,23 @@ inline void bcl_cubic_taps(float q, float shift, int k, float *p0, float *p1, fl
 }
 
 /* The taps along x at (y, z): 2 fetches, 3 for k = 2. */
-inline float bcl_tricubic_line(BCL_VOLUME_PARAMS, int lattice, int k, float x0, float x1,
+inline float bcl_tricubic_line(BCL_VOLUME_PARAMS, int s, int k, float x0, float x1,
                                float x2, float a0, float a1, float a2, float y, float z) {
-    float s = a0 * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x0, y, z))
-            + a1 * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x1, y, z));
-    return k == 2 ? s + a2 * bcl_fetch_lattice(BCL_VOLUME_ARGS, lattice, (float3)(x2, y, z)) : s;
+    float sum = a0 * bcl_fetch_coset(s, BCL_VOLUME_ARGS, (float3)(x0, y, z))
+              + a1 * bcl_fetch_coset(s, BCL_VOLUME_ARGS, (float3)(x1, y, z));
+    return k == 2 ? sum + a2 * bcl_fetch_coset(s, BCL_VOLUME_ARGS, (float3)(x2, y, z)) : sum;
 }
 
-/* The partial derivative of order (kx, ky, kz) of the sub-lattice's tricubic B-spline at r
- * (a-index units): the tensor product of the three axes' taps, 8 or 12 linear fetches. */
-inline float bcl_tricubic_partial(BCL_VOLUME_PARAMS, int lattice, float3 r, int kx, int ky,
+/* The partial derivative of order (kx, ky, kz) of coset s's tricubic B-spline at r (a-index
+ * units): the tensor product of the three axes' taps, 8 or 12 linear fetches. */
+inline float bcl_tricubic_partial(BCL_VOLUME_PARAMS, int s, float3 r, int kx, int ky,
                                   int kz) {
-    float shift = lattice ? 0.5f : 0.0f;
+    float ox = bcl_coset_x(s), oy = bcl_coset_y(s), oz = bcl_coset_z(s);
     float x0, x1, x2, a0, a1, a2, y0, y1, y2, b0, b1, b2, z0, z1, z2, c0, c1, c2;
-    bcl_cubic_taps(r.x - shift, shift, kx, &x0, &x1, &x2, &a0, &a1, &a2);
-    bcl_cubic_taps(r.y - shift, shift, ky, &y0, &y1, &y2, &b0, &b1, &b2);
-    bcl_cubic_taps(r.z - shift, shift, kz, &z0, &z1, &z2, &c0, &c1, &c2);
-#define BCL_LINE(y, z) bcl_tricubic_line(BCL_VOLUME_ARGS, lattice, kx, x0, x1, x2, a0, a1, a2, y, z)
+    bcl_cubic_taps(r.x - ox, ox, kx, &x0, &x1, &x2, &a0, &a1, &a2);
+    bcl_cubic_taps(r.y - oy, oy, ky, &y0, &y1, &y2, &b0, &b1, &b2);
+    bcl_cubic_taps(r.z - oz, oz, kz, &z0, &z1, &z2, &c0, &c1, &c2);
+#define BCL_LINE(y, z) bcl_tricubic_line(BCL_VOLUME_ARGS, s, kx, x0, x1, x2, a0, a1, a2, y, z)
 #define BCL_PLANE(z) (b0 * BCL_LINE(y0, z) + b1 * BCL_LINE(y1, z) \
                       + (ky == 2 ? b2 * BCL_LINE(y2, z) : 0.0f))
     float sum = c0 * BCL_PLANE(z0) + c1 * BCL_PLANE(z1) + (kz == 2 ? c2 * BCL_PLANE(z2) : 0.0f);
@@ -112,21 +114,21 @@ inline float bcl_tricubic_partial(BCL_VOLUME_PARAMS, int lattice, float3 r, int 
 }
 
 /* Value and derivatives up to `order` (1: d[0..3], 2: d[0..9], the layout of api.h) of
- * sub-lattice `lattice`'s tricubic B-spline at r (a-index units): 8 fetches for the value, 8
+ * coset s's tricubic B-spline at r (a-index units): 8 fetches for the value, 8
  * for each first and mixed second derivative, 12 for each pure second one (32 or 92). */
-inline void bcl_tricubic_derivatives(BCL_VOLUME_PARAMS, int lattice, float3 r, int order,
+inline void bcl_tricubic_derivatives(BCL_VOLUME_PARAMS, int s, float3 r, int order,
                                      float *d) {
-    d[0] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 0, 0);
-    d[1] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 1, 0, 0);
-    d[2] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 1, 0);
-    d[3] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 0, 1);
+    d[0] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 0, 0, 0);
+    d[1] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 1, 0, 0);
+    d[2] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 0, 1, 0);
+    d[3] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 0, 0, 1);
     if (order >= 2) {
-        d[4] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 2, 0, 0);
-        d[5] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 2, 0);
-        d[6] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 0, 2);
-        d[7] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 1, 1, 0);
-        d[8] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 1, 0, 1);
-        d[9] = bcl_tricubic_partial(BCL_VOLUME_ARGS, lattice, r, 0, 1, 1);
+        d[4] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 2, 0, 0);
+        d[5] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 0, 2, 0);
+        d[6] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 0, 0, 2);
+        d[7] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 1, 1, 0);
+        d[8] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 1, 0, 1);
+        d[9] = bcl_tricubic_partial(BCL_VOLUME_ARGS, s, r, 0, 1, 1);
     }
 }
 #endif
