@@ -2,14 +2,16 @@
 interpolation), or a quasi-interpolant where no such coefficients exist.
 
 A filter evaluated at the lattice points applies its sampled kernel (bcl/filters/stencil.py)
-to the coefficients: s = K c. The interpolating prefilter solves K c = s. Per sub-lattice
-frequency w that is the 2 x 2 system of issue 9 (P0 and R the kernel's sums over integer and
-half-integer offsets), in general the transfer matrix H(w) of the stencil. It is inverted by
+to the coefficients: s = K c. The interpolating prefilter solves K c = s. Per coset
+frequency w that is a P x P system, P the lattice's cosets (CC 1, BCC 2, FCC 4): H(w)[t, s]
+sums the stencil's weights from coset s to coset t times exp(i w . offset), the offsets
+between cosets taking up the descriptor's shifts (bcl/filters/stencil.py). It is inverted by
 FFT for a periodic extension of the planes, and that inverse preconditions BiCGSTAB on the
 true operator, whose border is the kernels' clamp-to-edge, so the samples are reproduced at
 every lattice point, faces and corners included (no periodic extension equals clamp-to-edge
 for a kernel that couples a and b and reads across a face: docs/filters.md, "Prefilters").
-Where H(w) is singular (the BCC B-splines, at w = 0) there is no interpolating prefilter;
+Where H(w) is singular (the B-splines of BCC and FCC, the mean of their cosets' own
+interpolants, at w = 0) there is no interpolating prefilter;
 `method="quasi"` gives the truncated Neumann series c = sum_{j <= J} (1 - K)^j s instead, a
 quasi-interpolant of the kernel's full order.
 
@@ -24,8 +26,9 @@ import scipy.fft
 import scipy.sparse.linalg as spla
 
 from ..device import Device
+from ..lattice.lattices import LATTICES
 from ..lattice.mirror import mirror
-from ..lattice.volume import BCCVolume, CCVolume, Volume
+from ..lattice.volume import Volume
 from .registry import Filter, get_filter
 from .stencil import Stencil, stencil
 
@@ -34,10 +37,6 @@ MAX_GAIN = 1e4      # an exact prefilter amplifying some frequency more than thi
 TOLERANCE = 1e-9    # largest |K c - s| of the exact solve, relative to the largest |s|
 MAX_ITERATIONS = 200
 QUASI_TERMS = 8     # J of the quasi-interpolant: gain at most J + 1 (docs/filters.md, "Prefilters")
-
-
-# The lattices whose per-frequency solve exists (the FCC 4 x 4 one is still to come).
-PREFILTER_LATTICES = ("bcc", "cc")
 
 
 def prefilter(
@@ -51,10 +50,11 @@ def prefilter(
     """The coefficient volume for `filter`: a volume of the same shape and placement whose
     reconstruction with `filter` reproduces `volume`'s samples at every lattice point
     (method 'interpolating'), or the quasi-interpolant c = sum_{j <= terms} (1 - K)^j s
-    ('quasi', `terms` default QUASI_TERMS), K the filter at the lattice points. 'quasi' is
-    for the BCC B-splines, which have no interpolating prefilter: it keeps their polynomial
-    reproduction, leaves (1 - K)^(terms + 1) s of the samples unreproduced and amplifies no
-    frequency more than terms + 1 times (docs/filters.md, "Prefilters").
+    ('quasi', `terms` default QUASI_TERMS), K the filter at the lattice points, on every
+    lattice (CC, BCC, FCC). 'quasi' is for the B-splines of BCC and FCC, which have no
+    interpolating prefilter: it keeps their polynomial reproduction, leaves
+    (1 - K)^(terms + 1) s of the samples unreproduced and amplifies no frequency more than
+    terms + 1 times (docs/filters.md, "Prefilters").
 
     The result records `coefficients_for = filter.spec`: bcl.sample, bcl.Renderer and
     bcl.render reconstruct it with that filter only. Refused, with a ValueError: a volume of
@@ -73,10 +73,6 @@ def prefilter(
         raise ValueError(f"this volume already holds coefficients for filter {held!r} (made by "
                          f"bcl.prefilter): prefilter the samples it was made from, once")
     f.check_volume(volume)
-    if volume.lattice not in PREFILTER_LATTICES:
-        raise ValueError(f"bcl.prefilter does not support {volume.lattice.upper()} volumes yet "
-                         f"(lattices: {', '.join(PREFILTER_LATTICES)}); reconstruct the samples "
-                         f"as they are")
     f, st = check_prefilter_request(f, method, device)
     samples = [np.asarray(p, np.float64) for p in volume.planes]
     if method == "quasi":
@@ -104,7 +100,7 @@ def check_prefilter_request(filter: str | Filter, method: str = "interpolating",
 
 def best_method(filter: str | Filter, device: Device | None = None) -> str | None:
     """The best prefilter `filter` has: 'interpolating' where it exists, 'quasi' where the
-    system is singular (the BCC B-splines), None where the filter interpolates already."""
+    system is singular (the BCC and FCC B-splines), None where the filter interpolates already."""
     st = stencil(get_filter(filter), device)
     if st.is_identity():
         return None
@@ -120,7 +116,7 @@ def check_invertible(st: Stencil) -> None:
     smallest, w, pattern = st.worst_frequency()
     if smallest * MAX_GAIN >= 1.0:
         return
-    names = ("a", "b") if st.planes == 2 else ("data",)
+    names = next(lat.coset_names for lat in LATTICES.values() if lat.cosets == st.planes)
     first = np.argmax(np.abs(pattern) > 0.999 * np.abs(pattern).max())  # scale it to +1
     values = ", ".join(f"{x.real:+.3g}" if abs(x.imag) < 1e-9 else f"{x:.3g}"
                        for x in pattern / pattern[first])
@@ -152,8 +148,11 @@ def half_sample(plane: np.ndarray, index: int) -> np.ndarray:
 
 
 def _invert(h: np.ndarray) -> np.ndarray:
-    """(..., P, P) matrices inverted in place for P = 1 or 2 (CC, BCC): half the peak
-    memory of np.linalg.inv, whose result is a second array of the symbol's size."""
+    """(..., P, P) matrices inverted, in place for P = 1 or 2 (CC, BCC): half the peak
+    memory of np.linalg.inv, whose result is a second array of the symbol's size. FCC's
+    4 x 4 ones go through np.linalg.inv."""
+    if h.shape[-1] > 2:
+        return np.linalg.inv(h)
     if h.shape[-1] == 1:
         np.reciprocal(h, out=h)
         return h
@@ -222,8 +221,5 @@ def solve(st: Stencil, samples: list[np.ndarray]) -> list[np.ndarray]:
 
 
 def _coefficient_volume(volume: Volume, planes: list[np.ndarray], f: Filter) -> Volume:
-    place = dict(spacing=volume.spacing, origin=volume.origin, signal=volume.signal,
-                 coefficients_for=f.spec)
-    if isinstance(volume, BCCVolume):
-        return BCCVolume(planes[0], planes[1], **place)
-    return CCVolume(planes[0], **place)
+    return type(volume)(*planes, spacing=volume.spacing, origin=volume.origin,
+                        signal=volume.signal, coefficients_for=f.spec)

@@ -7,11 +7,12 @@ delta volume (one coefficient 1, the rest 0) at every lattice point around it, w
 buffer storage (float32 weights on every device). So any registered filter, present or
 future, gets them from its own kernel, and no second copy of its formula can drift.
 
-Indices are (z, y, x) over the planes of a volume (BCC: 0 = a, 1 = b; CC: 0), offsets in
-index units of the source plane: the value at point m of plane t takes
-`weight * c_s[m + offset]` from plane s, with clamp-to-edge indices (the filters' border,
-bcl/filters/sampling.py). A b index is the a index of the point half a cell below, so for a
-BCC filter the a-to-b offsets of the integer lattice absorb the half-integer ones.
+Indices are (z, y, x) over the planes of a volume, one per coset of its lattice (bcl.LATTICES:
+BCC 0 = a, 1 = b; CC 0; FCC 0..3), offsets in index units of the source plane: the value at
+point m of plane t takes `weight * c_s[m + offset]` from plane s, with clamp-to-edge indices
+(the filters' border, bcl/filters/sampling.py). Index m of coset s is the point m + its
+offset (a b index is the a index of the point half a cell below), so the integer offsets
+between planes absorb the cosets' shifts.
 """
 from __future__ import annotations
 
@@ -23,7 +24,8 @@ import numpy as np
 import scipy.fft
 
 from ..device import Device, resolve
-from ..lattice.volume import BCCVolume, CCVolume
+from ..lattice.lattices import LATTICES
+from ..lattice.volume import VOLUMES, Volume
 from .registry import Filter
 from .sampling import run_filter
 
@@ -114,25 +116,25 @@ class Stencil:
         return 1.0 / smallest if smallest > 0 else float("inf")
 
 
-def _delta_volume(f: Filter, plane: int, size: int) -> BCCVolume | CCVolume:
-    planes = [np.zeros((size,) * 3) for _ in range(2 if f.lattice == "bcc" else 1)]
+def _delta_volume(f: Filter, plane: int, size: int) -> Volume:
+    planes = [np.zeros((size,) * 3) for _ in range(LATTICES[f.lattice].cosets)]
     planes[plane][(size // 2,) * 3] = 1.0
-    return BCCVolume(*planes) if f.lattice == "bcc" else CCVolume(planes[0])
+    return VOLUMES[f.lattice](*planes)
 
 
-def _lattice_points(planes: int, size: int) -> np.ndarray:
-    """World (x, y, z) of every point of every plane of a size^3 volume (unit spacing, origin
-    0): a at the integers, b at +1/2."""
+def _lattice_points(lattice: str, size: int) -> np.ndarray:
+    """World (x, y, z) of every point of every coset of a size^3 volume of `lattice` (unit
+    spacing, origin 0): coset s at the integers plus its offset."""
     k, j, i = np.meshgrid(*(np.arange(size),) * 3, indexing="ij")
     a = np.stack([i, j, k], axis=-1).reshape(-1, 3).astype(np.float32)
-    return np.concatenate([a + 0.5 * p for p in range(planes)])
+    return np.concatenate([a + np.float32(o) for o in LATTICES[lattice].offsets])
 
 
 def _responses(f: Filter, device: Device, size: int) -> np.ndarray:
     """(source, target, z, y, x): filter f at every lattice point of a size^3 volume holding
     one coefficient 1, at the centre of plane `source`."""
-    planes = 2 if f.lattice == "bcc" else 1
-    pts = _lattice_points(planes, size)
+    planes = LATTICES[f.lattice].cosets
+    pts = _lattice_points(f.lattice, size)
     out = [run_filter(_delta_volume(f, s, size), pts, f, device, "buffer")[0]
            for s in range(planes)]
     return np.stack(out).reshape(planes, planes, size, size, size).astype(np.float64)

@@ -80,8 +80,6 @@ def test_what_fcc_lacks_yet_is_refused_clearly(device):
     vol = random_fcc()
     with pytest.raises(ValueError, match="rendering FCC volumes is not supported yet"):
         bcl.render(vol, "fcc-trilinear", size=(8, 8), device=device)
-    with pytest.raises(ValueError, match="bcl.prefilter does not support FCC volumes yet"):
-        bcl.prefilter(vol, "fcc-tricubic", device=device)
 
 
 def test_the_report_refuses_fcc_filters_in_one_line(tmp_path):
