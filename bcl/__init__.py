@@ -42,6 +42,7 @@ _EXPORTS = {
     "save": ("conversion.pyramid", "save"),
     "write_image": ("files.images", "write_image"),
     "resample_cc_to_bcc": ("conversion.fourier", "resample_cc_to_bcc"),
+    "upsample_cc": ("conversion.fourier", "upsample_cc"),
     "upsample_cc_to_bcc": ("conversion.fourier", "upsample_cc_to_bcc"),
     "widget": ("viewer.widget", "widget"),   # needs the bcl[viewer] extra (anywidget)
 }
@@ -65,7 +66,11 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
-    from .conversion.fourier import resample_cc_to_bcc, upsample_cc_to_bcc  # noqa: F401
+    from .conversion.fourier import (  # noqa: F401
+        resample_cc_to_bcc,
+        upsample_cc,
+        upsample_cc_to_bcc,
+    )
     from .conversion.pyramid import save  # noqa: F401
     from .device import Device, default_device, list_devices, select_device  # noqa: F401
     from .errors import DeviceError  # noqa: F401

@@ -1,6 +1,10 @@
-"""CC to BCC by frequency-domain methods (Csebfalvi & Domonkos, VMV 2009).
+"""CC to BCC and FCC by frequency-domain methods (Csebfalvi & Domonkos, VMV 2009).
 
-`upsample_cc_to_bcc` keeps the CC samples as sub-lattice `a` and computes `b` at the cell
+`upsample_cc(data, lattice)` keeps the CC samples as coset 0 and computes every other coset
+of the lattice (bcl.LATTICES) as the band-limited interpolation of the CC signal at that
+coset's offset: a phase shift along each axis its offset moves, separable, one 1D FFT per
+line (BCC's b: +1/2 on every axis; FCC's cosets: +1/2 on two axes each). `upsample_cc_to_bcc`
+is its BCC case and keeps the CC samples as sub-lattice `a` and computes `b` at the cell
 centres as the band-limited (trigonometric) interpolation of the CC signal: a half-sample
 phase shift along each axis, separable, one 1D FFT per line. `resample_cc_to_bcc` builds a
 sparser BCC lattice (sub-lattice spacing sqrt(2) times the CC spacing, about 29% fewer
@@ -22,8 +26,9 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
+from ..lattice.lattices import Offset, get_lattice
 from ..lattice.mirror import mirror
-from ..lattice.volume import BCCVolume, CCVolume, owned
+from ..lattice.volume import VOLUMES, BCCVolume, CCVolume, Volume, owned
 from .interpolation import axis_interpolations, local_axis
 
 BOUNDARIES = ("mirror", "periodic")
@@ -83,29 +88,38 @@ def _slabs(shape: Sequence[int], axis: int, itemsize: int = 4):
 
 
 def shift_axis(x: np.ndarray, axis: int, boundary: str = "mirror",
-               kind: str = "fourier") -> np.ndarray:
-    """x interpolated half a sample further along `axis` by `kind` (float32): "fourier"
-    (`shift_lines`) or a local kernel ("cubic", "linear")."""
+               kind: str = "fourier", shift: float = 0.5) -> np.ndarray:
+    """x interpolated `shift` samples (default half a sample) further along `axis` by `kind`
+    (float32): "fourier" (`shift_lines`) or a local kernel ("cubic", "linear")."""
     if kind == "fourier":
-        return shift_lines(x, axis, boundary)
-    return local_axis(x, axis, np.arange(x.shape[axis]) + 0.5, kind, boundary)
+        return shift_lines(x, axis, boundary, shift)
+    return local_axis(x, axis, np.arange(x.shape[axis]) + shift, kind, boundary)
 
 
-def half_shift(data: np.ndarray, boundary: str = "mirror", progress: bool = False,
-               kinds: Sequence[str] = ("fourier",) * 3) -> np.ndarray:
-    """float32 samples of the interpolated signal at the cell centres (+1/2 on every axis),
-    computed axis by axis in slabs, in place in the result: peak memory is the result plus
-    one slab's temporaries. `kinds` is the interpolation along x, y, z (`shift_axis`);
-    `progress` shows a tqdm bar over the slabs."""
+def coset_shift(data: np.ndarray, offset: Offset, boundary: str = "mirror",
+                progress: bool = False, kinds: Sequence[str] = ("fourier",) * 3) -> np.ndarray:
+    """float32 samples of the interpolated signal at the points `offset` (x, y, z, in
+    samples) from the grid's, computed axis by axis (those the offset moves) in slabs, in
+    place in the result: peak memory is the result plus one slab's temporaries. `kinds` is
+    the interpolation along x, y, z (`shift_axis`); `progress` shows a tqdm bar over the
+    slabs."""
     from tqdm import tqdm
 
     check_boundary(boundary)
     out = np.array(data, dtype=np.float32, order="C", copy=True)
     # x, y, then z, as the out-of-core passes do (a clamped kernel does not commute exactly)
-    work = [(axis, idx) for axis in (2, 1, 0) for idx in _slabs(out.shape, axis)]
-    for axis, idx in tqdm(work, desc="half-shift", unit="slab", disable=not progress):
-        out[idx] = shift_axis(out[idx], axis, boundary, kinds[2 - axis])
+    work = [(axis, idx) for axis in (2, 1, 0) if offset[2 - axis]
+            for idx in _slabs(out.shape, axis)]
+    for axis, idx in tqdm(work, desc="coset shift", unit="slab", disable=not progress):
+        out[idx] = shift_axis(out[idx], axis, boundary, kinds[2 - axis], offset[2 - axis])
     return out
+
+
+def half_shift(data: np.ndarray, boundary: str = "mirror", progress: bool = False,
+               kinds: Sequence[str] = ("fourier",) * 3) -> np.ndarray:
+    """float32 samples of the interpolated signal at the cell centres (+1/2 on every axis):
+    BCC's b (`coset_shift`)."""
+    return coset_shift(data, (0.5, 0.5, 0.5), boundary, progress, kinds)
 
 
 def _cc_input(cc: Any, spacing: Any, origin: Any) -> CCVolume:
@@ -130,10 +144,30 @@ def upsample_cc_to_bcc(
     "auto", "fourier", "cubic", "linear", or one of the last three per axis x, y, z;
     bcl/conversion/interpolation.py). `cc` is a
     (nz, ny, nx) array (placed by `spacing`, `origin`) or a CCVolume."""
+    return upsample_cc(cc, "bcc", spacing, origin, boundary, interpolation)
+
+
+def upsample_cc(
+    cc: Any,
+    lattice: str = "fcc",
+    spacing: float | Sequence[float] = 1.0,
+    origin: Sequence[float] = (0.0, 0.0, 0.0),
+    boundary: str = "mirror",
+    interpolation: str | Sequence[str] = "auto",
+) -> Volume:
+    """A volume of `lattice` ("bcc", "fcc"; bcl.LATTICES) at the CC grid's spacing: coset 0
+    is the CC data, every other coset its interpolation at that coset's offset, band-limited
+    (exact for band-limited periodic data with boundary="periodic") or along an under-sampled
+    axis a non-ringing local one (`interpolation`, as in `upsample_cc_to_bcc`). `cc` is a
+    (nz, ny, nx) array (placed by `spacing`, `origin`) or a CCVolume. The result holds
+    lattice.cosets times the CC samples (BCC 2, FCC 4)."""
+    lat = get_lattice(lattice)
+    check_boundary(boundary)
     cc = _cc_input(cc, spacing, origin)
     kinds = axis_interpolations(cc.spacing, interpolation)
-    b = owned(np.ascontiguousarray(half_shift(cc.a, boundary, kinds=kinds), dtype=np.float32))
-    return BCCVolume(cc.a, b, spacing=cc.spacing, origin=cc.origin, signal=cc.signal)
+    cosets = [cc.a] + [owned(coset_shift(cc.a, offset, boundary, kinds=kinds))
+                       for offset in lat.offsets[1:]]
+    return VOLUMES[lat.name](*cosets, spacing=cc.spacing, origin=cc.origin, signal=cc.signal)
 
 
 def interpolation_matrix(n: int, positions: np.ndarray, boundary: str = "mirror") -> np.ndarray:
