@@ -107,8 +107,9 @@ class Renderer:
         vectorized = self.storage == "buffer" and self.filter.reads_samples
         self.rays = (dev.simd_width or 1) if vectorized else 1
         # Skipping by default where a work-item casts one ray, and for dvr and iso in
-        # packets (Mode.skips_in_packets); not for mip where rays share SIMD lanes: its test depends on each ray's
-        # maximum so far, so rays jump apart and the scalar walk through the grid costs more
+        # packets (Mode.skips_in_packets); not for mip where rays share SIMD lanes: its
+        # test depends on each ray's maximum so far, so rays jump apart and the scalar walk
+        # through the grid costs more
         # than it saves (docs/performance.md, "Skipping in packets": 8-cell blocks with a
         # coarse level, 512^2: stent iso 1.7-1.9x, dvr 1.6-2.1x, ML iso 1.4-1.75x, dvr
         # 0.95-0.97x, mip 0.65-0.8x). The analytic signal has no samples to bound a block
