@@ -284,13 +284,18 @@ def test_prefilter_raises_the_order_of_convergence(spec, device):
 
 
 def test_coefficient_volumes_reconstruct_with_their_own_filter_only(device):
+    """A coefficient volume names the filter (and parameters) it was made for; every other
+    filter is refused by every entry point. cwb-linear with a parameter: its programs are
+    the ones test_measured_weights_match_the_reference builds, and cheap to render (a cubic
+    filter's render program took minutes to build on two cores)."""
+    spec = "cwb-linear:lam=0.25"
     vol = bcl.datasets.marschner_lobb(12)
-    c = bcl.prefilter(vol, "cwb-cubic:lam=0.5", device=device)
+    c = bcl.prefilter(vol, spec, device=device)
     pts = [[0.1, 0.2, 0.3]]
-    bcl.sample(c, pts, "cwb-cubic:lam=0.5", device=device)
-    bcl.sample(c, pts, FILTERS["cwb-cubic"].with_params(lam=0.5), device=device)
-    for wrong in ("cwb-cubic", "cwb-cubic:lam=0.25", "box-linear"):
-        with pytest.raises(ValueError, match="holds coefficients for filter 'cwb-cubic:lam=0.5'"):
+    bcl.sample(c, pts, spec, device=device)
+    bcl.sample(c, pts, FILTERS["cwb-linear"].with_params(lam=0.25), device=device)
+    for wrong in ("cwb-linear", "cwb-linear:lam=0.5", "box-linear"):
+        with pytest.raises(ValueError, match=f"holds coefficients for filter '{spec}'"):
             bcl.sample(c, pts, wrong, device=device)
         with pytest.raises(ValueError, match="holds coefficients for filter"):
             bcl.count_fetches(c, pts, wrong, device=device)
@@ -298,7 +303,7 @@ def test_coefficient_volumes_reconstruct_with_their_own_filter_only(device):
             bcl.Renderer(c, wrong, device=device)
         with pytest.raises(ValueError, match="holds coefficients for filter"):
             bcl.render(c, wrong, size=(8, 8), device=device)
-    image = bcl.render(c, "cwb-cubic:lam=0.5", size=(8, 8), device=device)
+    image = bcl.render(c, spec, size=(8, 8), device=device)
     assert image.shape == (8, 8, 4)
 
 

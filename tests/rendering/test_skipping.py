@@ -12,6 +12,7 @@ from bcl.rendering.blocks import (
     block_grid,
     with_coarse_level,
 )
+from support.coverage import one_per_reach
 
 B = BLOCK_CELLS
 
@@ -142,8 +143,16 @@ MODES = {
 }
 
 
-@pytest.mark.parametrize("mode", MODES)
-@pytest.mark.parametrize("name", [n for n, f in FILTERS.items() if f.lattice == "bcc"])
+BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
+# Every filter in dvr, and every mode with one filter per reach: what skipping reads of a
+# filter is its reach (how far blocks grow), and of a mode its block test, so these pairs
+# cover both (each case builds two render programs; the full grid took ten minutes on two
+# cores).
+BORDER_CASES = sorted({*(("dvr", n) for n in BCC_FILTERS),
+                       *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))})
+
+
+@pytest.mark.parametrize("mode, name", BORDER_CASES)
 def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
     """Bit for bit: skipping jumps only samples whose values cannot matter, of the same
     sequence, so the image and depth are identical with and without it."""

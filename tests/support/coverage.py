@@ -27,3 +27,14 @@ def filter_storage_cases(names, everywhere: str = "buffer") -> list[tuple[str, s
     other = "image" if everywhere == "buffer" else "buffer"
     return ([(n, everywhere) for n in names]
             + [(n, other) for n in one_per_storage_path(names)])
+
+
+def one_per_reach(names) -> list[str]:
+    """The first of `names` for each `Filter.reach` among them: what the skipping grid grows
+    its blocks by, the one thing about a filter that skipping depends on."""
+    seen, out = set(), []
+    for name in names:
+        if FILTERS[name].reach not in seen:
+            seen.add(FILTERS[name].reach)
+            out.append(name)
+    return out
