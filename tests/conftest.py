@@ -60,9 +60,12 @@ def volume() -> bcl.BCCVolume:
 def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist (the README runs `-n auto --dist loadgroup`), the tests that share a
     module or session fixture run on one worker, so that it is made once: one group per test
-    file, and one for tests/report/ (its files share one report run)."""
+    file, one for tests/report/ (its files share one report run) and one for
+    tests/rendering/ (its files render the same filters in the same modes: PoCL compiles a
+    render program in ~10-40 s at its first launch, once per process)."""
     here = Path(__file__).parent
     for item in items:
         rel = Path(item.path).relative_to(here)
-        group = "report" if rel.parts[0] == "report" else rel.as_posix()
+        shared = rel.parts[0] in ("report", "rendering")
+        group = rel.parts[0] if shared else rel.as_posix()
         item.add_marker(pytest.mark.xdist_group(group))

@@ -10,6 +10,7 @@ from bcl.filters.registry import FILTERS, filters_for
 from bcl.kernels import precision as prec
 from bcl.kernels.storage import check_half_images
 from support.cli import run_bcl
+from support.coverage import one_per_storage_path
 from support.tolerances import atol
 from support.volumes import random_bcc
 
@@ -46,9 +47,16 @@ def inner_points(vol, count=1500, seed=4):
     return np.random.default_rng(seed).uniform((x0, y0, z0), (x1, y1, z1), (count, 3))
 
 
-@pytest.mark.parametrize("precision", ["unorm16", "half"])
-@pytest.mark.parametrize("name", filters_for("bcc") + filters_for("cc"))   # FCC: test_fcc_filters
-def test_sampled_values_within_the_quantisation_bound(name, precision, device, storage):
+SAMPLED = filters_for("bcc") + filters_for("cc")   # FCC: test_fcc_filters
+# Every filter with unorm16 in buffers; the other precision and storage pairs with one filter
+# per storage path (support/coverage.py: what a precision changes is the storage's loads).
+QUANTISED_CASES = [(n, "unorm16", "buffer") for n in SAMPLED] + [
+    (n, precision, storage) for precision in ("unorm16", "half") for storage in ("buffer", "image")
+    if (precision, storage) != ("unorm16", "buffer") for n in one_per_storage_path(SAMPLED)]
+
+
+@pytest.mark.parametrize("name, precision, storage", QUANTISED_CASES)
+def test_sampled_values_within_the_quantisation_bound(name, precision, storage, device):
     vol = lattice_volume(name)
     pts = inner_points(vol)
     ref = bcl.sample(vol, pts, name, device=device, storage=storage)

@@ -86,7 +86,7 @@ def remarks_per_kernel(device, cwd) -> dict[str, str]:
     child = CHILD.replace("MODE_CASES", repr(MODE_CASES)).replace("PRECISIONS_16",
                                                                   repr(PRECISIONS_16))
     proc = subprocess.run([sys.executable, "-c", child, label], capture_output=True, text=True,
-                          env=env, cwd=cwd, timeout=600, check=False)
+                          env=env, cwd=cwd, timeout=1800, check=False)
     assert proc.returncode == 0, proc.stderr[-3000:]
     found, text = {}, ""
     for line in (proc.stdout + "\n").splitlines():

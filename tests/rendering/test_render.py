@@ -6,6 +6,7 @@ from skimage.metrics import structural_similarity
 
 import bcl
 from bcl.filters.registry import filters_for
+from support.coverage import filter_storage_cases
 from support.render_reference import first_hit, pixel_directions
 
 W, H = 72, 48          # non-square on purpose
@@ -39,8 +40,8 @@ def test_analytic_depth_matches_numpy_ray_caster(ml, analytic):
     assert close.mean() > 0.98, f"only {close.mean():.3f} of pixels within 0.05 step"
 
 
-@pytest.mark.parametrize("name", filters_for("bcc"))
-def test_filters_agree_with_the_analytic_image(name, ml, analytic, device, storage):
+@pytest.mark.parametrize("name, storage", filter_storage_cases(filters_for("bcc")))
+def test_filters_agree_with_the_analytic_image(name, storage, ml, analytic, device):
     """Hit masks agree on at least 99% of pixels (measured 99.6-99.9% on PoCL) and the SSIM of
     the shaded luminance against the analytic rendering is above 0.85. At 64^3 x 2 the filters
     blur and alias ML's rings (the paper's Figure 3), so it is not 1: measured 0.93 (B-spline)
