@@ -81,7 +81,6 @@ def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
     pieces), built once per device. `defines` are extra NAME or NAME=VALUE build-time
     defines, after the device's own (Device.kernel_defines); `pieces` the skeleton's pieces
     (cl/ files joined before it)."""
-    check_skeleton(part, skeleton)
     defines = (*device.kernel_defines, *defines)
     key = (part, storage, skeleton, count_fetches, defines, generated, pieces, kernel)
     k = device.kernels.get(key)
@@ -90,20 +89,6 @@ def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
         opts = build_options(part, storage, count_fetches, defines)
         k = device.kernels[key] = cl.Kernel(build(device, src, opts), kernel)
     return k
-
-
-# Lattices only the sampling skeleton serves so far: the ray caster's skipping grid and
-# the files know BCC and CC only, so a render of another lattice is refused, not drawn wrong.
-SAMPLED_ONLY = {"fcc": "sample.cl"}
-
-
-def check_skeleton(part: KernelPart, skeleton: str) -> None:
-    """A ValueError unless `skeleton` serves the lattice `part` reads (SAMPLED_ONLY)."""
-    lattice = getattr(part, "lattice", None)   # signals read no volume: any skeleton
-    only = SAMPLED_ONLY.get(lattice)
-    if only is not None and skeleton != only:
-        raise ValueError(f"rendering {lattice.upper()} volumes is not supported yet (filter "
-                         f"{part.name!r}); evaluate them with bcl.sample")
 
 
 def build(device: Device, src: str, options: list[str]) -> cl.Program:

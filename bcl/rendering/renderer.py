@@ -38,6 +38,9 @@ from .view import VIEW_DTYPE, view_struct
 
 MAX_STEPS_PER_RAY = 100_000
 SKELETON = "rendering/raycast.cl"
+# The lattices the ray caster draws: its skipping grid and its box know BCC and CC only, so
+# a volume of another lattice is refused before anything is uploaded, not drawn wrong.
+RENDERED_LATTICES = ("bcc", "cc")
 
 
 def render_filter(volume: Volume, name: str | Filter | None) -> Filter | Analytic:
@@ -52,6 +55,9 @@ def render_filter(volume: Volume, name: str | Filter | None) -> Filter | Analyti
                          f"{', '.join([*FILTERS, Analytic.name])}")
     f = get_filter(name)
     f.check_volume(volume)
+    if f.lattice not in RENDERED_LATTICES:
+        raise ValueError(f"rendering {f.lattice.upper()} volumes is not supported yet (filter "
+                         f"{f.name!r}); evaluate them with bcl.sample")
     return f
 
 
