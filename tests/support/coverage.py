@@ -9,16 +9,17 @@ one filter per (layout, fetch kind) pair: every storage code path is still built
 from bcl.filters.registry import FILTERS
 
 
+def first_per(names, key) -> list[str]:
+    """The first of `names` for each value of key(filter) among them, in their order."""
+    firsts: dict = {}
+    for name in names:
+        firsts.setdefault(key(FILTERS[name]), name)
+    return list(firsts.values())
+
+
 def one_per_storage_path(names) -> list[str]:
     """The first of `names` for each (image layout, fetch kind) pair among them."""
-    seen, out = set(), []
-    for name in names:
-        f = FILTERS[name]
-        key = (f.image_layout, f.fetch_kind)
-        if key not in seen:
-            seen.add(key)
-            out.append(name)
-    return out
+    return first_per(names, lambda f: (f.image_layout, f.fetch_kind))
 
 
 def filter_storage_cases(names, everywhere: str = "buffer") -> list[tuple[str, str]]:
@@ -32,9 +33,4 @@ def filter_storage_cases(names, everywhere: str = "buffer") -> list[tuple[str, s
 def one_per_reach(names) -> list[str]:
     """The first of `names` for each `Filter.reach` among them: what the skipping grid grows
     its blocks by, the one thing about a filter that skipping depends on."""
-    seen, out = set(), []
-    for name in names:
-        if FILTERS[name].reach not in seen:
-            seen.add(FILTERS[name].reach)
-            out.append(name)
-    return out
+    return first_per(names, lambda f: f.reach)
