@@ -159,7 +159,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
      * state. */
     float dxs[BCL_RAYS], dys[BCL_RAYS], dzs[BCL_RAYS], t0s[BCL_RAYS], t1s[BCL_RAYS];
     float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS], nxs[BCL_RAYS], nys[BCL_RAYS], nzs[BCL_RAYS];
-    float gxs[BCL_RAYS], gys[BCL_RAYS], gzs[BCL_RAYS];
+    float gs[3][BCL_RAYS];   /* the gradient at the hit, by axis */
     int ns[BCL_RAYS], ks[BCL_RAYS], lasts[BCL_RAYS], dones[BCL_RAYS];
     bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
 
@@ -260,7 +260,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         }
     }
     for (int l = 0; l < BCL_RAYS; ++l)
-        gxs[l] = gys[l] = gzs[l] = 0.0f;
+        gs[0][l] = gs[1][l] = gs[2][l] = 0.0f;
     if (refining && BCL_PIECE(_gradient)(view)) {
         BCL_VECTORIZE
         for (int l = 0; l < BCL_RAYS; ++l) {
@@ -272,27 +272,29 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         for (int l = 0; l < BCL_RAYS; ++l) {
             float t = tgs[l], ex = view->eye.x, ey = view->eye.y, ez = view->eye.z;
             bcl_gradient_at(BCL_RAY_ARGS, ex + t * dxs[l], ey + t * dys[l], ez + t * dzs[l],
-                            &gxs[l], &gys[l], &gzs[l]);
+                            &gs[0][l], &gs[1][l], &gs[2][l]);
         }
 #else
-        /* g = value(p + d e_i) - value(p - d e_i) per axis, one value per loop (with two
-         * cubic filters' worth of loads in one loop, LLVM's dependence analysis gives up). */
-#define BCL_GRADIENT_TERM(G, OP, SX, SY, SZ)                                              \
-        BCL_VECTORIZE                                                                     \
-        for (int l = 0; l < BCL_RAYS; ++l) {                                             \
-            float t = tgs[l];                                                             \
-            float v = BCL_VALUE(view->eye.x + t * dxs[l] + (SX),                          \
-                                view->eye.y + t * dys[l] + (SY),                          \
-                                view->eye.z + t * dzs[l] + (SZ));                         \
-            G[l] = G[l] OP v;                                                             \
-        }
+        /* g = value(p + d e_i) - value(p - d e_i) per axis: six terms, one value per
+         * vector loop, in a loop over the terms that stays a loop (nounroll): the filter's
+         * code is compiled once, not six times (a cubic filter's iso program compiles in
+         * about half the time), at one loop's overhead per term. (With two cubic filters'
+         * worth of loads in one vector loop, LLVM's dependence analysis gives up.) */
         float d = view->gradient_delta;
-        BCL_GRADIENT_TERM(gxs, +, d, 0.0f, 0.0f)
-        BCL_GRADIENT_TERM(gxs, -, -d, 0.0f, 0.0f)
-        BCL_GRADIENT_TERM(gys, +, 0.0f, d, 0.0f)
-        BCL_GRADIENT_TERM(gys, -, 0.0f, -d, 0.0f)
-        BCL_GRADIENT_TERM(gzs, +, 0.0f, 0.0f, d)
-        BCL_GRADIENT_TERM(gzs, -, 0.0f, 0.0f, -d)
+#pragma nounroll
+        for (int term = 0; term < 6; ++term) {
+            int axis = term >> 1;
+            float off = (term & 1) ? -d : d, sign = (term & 1) ? -1.0f : 1.0f;
+            float sx = axis == 0 ? off : 0.0f, sy = axis == 1 ? off : 0.0f,
+                  sz = axis == 2 ? off : 0.0f;
+            BCL_VECTORIZE
+            for (int l = 0; l < BCL_RAYS; ++l) {
+                float t = tgs[l];
+                float v = BCL_VALUE(view->eye.x + t * dxs[l] + sx, view->eye.y + t * dys[l] + sy,
+                                    view->eye.z + t * dzs[l] + sz);
+                gs[axis][l] += sign * v;
+            }
+        }
 #endif
     }
 
@@ -303,7 +305,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
                        t1s[l]};
         float4 color = (float4)(0.0f);
         if (ray.t0 <= ray.t1)
-            color = BCL_PIECE(_finish)(&states, l, &ray, gxs[l], gys[l], gzs[l], nxs[l], nys[l],
+            color = BCL_PIECE(_finish)(&states, l, &ray, gs[0][l], gs[1][l], gs[2][l], nxs[l], nys[l],
                                        nzs[l], &t_depth, BCL_RAY_ARGS);
         rgba[first + l] = color;
         depth[first + l] = t_depth;

@@ -125,8 +125,8 @@ def test_sampling_kernel_is_vectorized(remarks, name, device):
 @pytest.mark.parametrize("name", filters_for("bcc"))
 def test_render_kernel_phases_are_vectorized(remarks, name, device):
     lines = [ln.strip() for ln in read_source("rendering/raycast.cl").splitlines()]
-    # each BCL_VECTORIZE loop, and each use of the gradient macro (one such loop each)
-    loops = lines.count("BCL_VECTORIZE") + sum(ln.startswith("BCL_GRADIENT_TERM(") for ln in lines)
+    # each BCL_VECTORIZE loop (the gradient's is one loop, run once per difference term)
+    loops = lines.count("BCL_VECTORIZE")
     found = remarks["render " + name].count(
         f"vectorized loop (vectorization width: {device.simd_width}")
     assert loops >= 5 and found >= loops, (
@@ -135,9 +135,10 @@ def test_render_kernel_phases_are_vectorized(remarks, name, device):
 
 @pytest.mark.parametrize("label", [case[0] for case in MODE_CASES])
 def test_render_modes_march_is_vectorized(remarks, label, device):
-    # every mode's set-up loops (2) and its march (1); iso's refinement and gradient phases
-    # too (the other modes' compile away); with skipping, the plan between rounds is scalar
-    expected = 11 if label.startswith("iso") else 3
+    # every mode's set-up loops (2) and its march (1); iso's refinement, gradient position
+    # and gradient phases too (the other modes' compile away); with skipping, the plan
+    # between rounds is scalar
+    expected = 6 if label.startswith("iso") else 3
     found = remarks["mode " + label].count(
         f"vectorized loop (vectorization width: {device.simd_width}")
     assert found >= expected, f"mode {label}: {found} of {expected} ray-caster loops vectorized"
