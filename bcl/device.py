@@ -7,6 +7,7 @@ then the first device of any kind.
 from __future__ import annotations
 
 import os
+import shlex
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,6 +36,25 @@ POINTS_PER_ITEM = 64  # on PoCL CPU devices: 16-1024 were within the noise of ea
 LOCAL_SIZE = 64  # work-items per work-group on PoCL CPU devices (global sizes are multiples)
 
 
+def build_options_from_env() -> tuple[str, ...]:
+    """The OpenCL build options in BCL_BUILD_OPTIONS (shell words, each starting with '-'),
+    added to every program bcl builds: e.g. -cl-opt-disable, which makes PoCL compile a
+    render program 3-5x sooner and run it ~10x slower (the test suite's setting:
+    docs/devices.md, "Build options")."""
+    text = os.environ.get("BCL_BUILD_OPTIONS", "")
+    try:
+        words = tuple(shlex.split(text))
+    except ValueError as exc:
+        raise DeviceError(f"BCL_BUILD_OPTIONS={text!r} is not a list of options ({exc}); "
+                          f"write them as on a command line, e.g. '-cl-opt-disable'") from None
+    for w in words:
+        if not w.startswith("-"):
+            raise DeviceError(f"BCL_BUILD_OPTIONS={text!r}: {w!r} is not an OpenCL build "
+                              f"option (they start with '-', e.g. -cl-opt-disable); "
+                              f"unset it for the default build")
+    return words
+
+
 class Device:
     """One OpenCL device with its own context, queue and program cache."""
 
@@ -43,6 +63,8 @@ class Device:
         self.context = cl.Context([cl_device])
         self.queue = cl.CommandQueue(self.context)
         self.kernels: dict[Any, Any] = {}  # built once: kernels (kernels.programs), structs
+        # Options after bcl's own in every program's build (BCL_BUILD_OPTIONS).
+        self.build_options: tuple[str, ...] = build_options_from_env()
         d = cl_device
         self.limits = Limits(
             image_support=bool(d.image_support),

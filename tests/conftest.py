@@ -6,11 +6,19 @@ unset: the PoCL CPU device where there is one, else the default device; "all": e
 device; otherwise a comma-separated list of 'platform / device' substrings or P:D indices.
 Each test that uses a device runs once per chosen device, and that device is also the
 default for code that passes none.
+
+The suite builds its programs with -cl-opt-disable (BCL_BUILD_OPTIONS, unless the caller
+sets it): PoCL then compiles a render program 3-5x sooner, which is most of the suite's
+time, and tiny test images run fast enough either way. What users run, the optimized
+build, is built and checked by tests/kernels/test_vectorize.py: every kernel vectorized,
+and its frames equal to this build's.
 """
 import os
 from pathlib import Path
 
 import pytest
+
+os.environ.setdefault("BCL_BUILD_OPTIONS", "-cl-opt-disable")  # before any device exists
 
 import bcl
 from support.volumes import random_bcc

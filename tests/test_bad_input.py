@@ -178,6 +178,8 @@ def test_small_and_large_spacings_inside_the_range_sample_right(device):
     ({"PYOPENCL_CTX": "9"}, "PYOPENCL_CTX='9' names no OpenCL device"),
     ({"PYOPENCL_CTX": "0:7"}, "PYOPENCL_CTX='0:7' names no OpenCL device"),
     ({"BCL_DEVICE": "0:0:0"}, "not PLATFORM:DEVICE"),
+    ({"BCL_BUILD_OPTIONS": "opt"}, "'opt' is not an OpenCL build option"),
+    ({"BCL_BUILD_OPTIONS": "-cl-no-such-option"}, "refuses the build options"),
 ])
 def test_bad_device_environment_is_one_line(env, words, tmp_path):
     import os

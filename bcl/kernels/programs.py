@@ -21,6 +21,7 @@ from typing import Protocol
 import pyopencl as cl
 
 from ..device import Device
+from ..errors import DeviceError
 from ..paths import shipped
 from .storage import storage_defines
 
@@ -92,18 +93,33 @@ def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
 
 
 def build(device: Device, src: str, options: list[str]) -> cl.Program:
-    """The built program. pyopencl warns of every non-empty build log; Intel's CPU runtime
-    logs progress and vectorizer remarks on every build and every reload from pyopencl's
-    cache (Device.chatty_build_log), so there its warning is passed on only where the log
-    has a warning or an error in it. Other drivers' warnings pass unchanged."""
+    """The built program, with the device's extra options (BCL_BUILD_OPTIONS) last.
+    pyopencl warns of every non-empty build log; Intel's CPU runtime logs progress and
+    vectorizer remarks on every build and every reload from pyopencl's cache
+    (Device.chatty_build_log), so there its warning is passed on only where the log has a
+    warning or an error in it. Other drivers' warnings pass unchanged."""
+    options = [*options, *device.build_options]
     if not device.chatty_build_log:
-        return cl.Program(device.context, src).build(options=options)
+        return _build(device, src, options)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        prog = cl.Program(device.context, src).build(options=options)
+        prog = _build(device, src, options)
     log = prog.get_build_info(device.cl_device, cl.program_build_info.LOG).lower()
     real = "warning:" in log or "error:" in log
     for w in caught:
         if real or not issubclass(w.category, cl.CompilerWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return prog
+
+
+def _build(device: Device, src: str, options: list[str]) -> cl.Program:
+    """cl.Program(...).build, with options the driver refuses named as BCL_BUILD_OPTIONS's."""
+    try:
+        return cl.Program(device.context, src).build(options=options)
+    except cl.Error as exc:
+        refused = getattr(exc, "code", None) == cl.status_code.INVALID_BUILD_OPTIONS
+        if device.build_options and refused:
+            raise DeviceError(f"{device.name} refuses the build options "
+                              f"BCL_BUILD_OPTIONS={' '.join(device.build_options)!r}; "
+                              f"fix or unset BCL_BUILD_OPTIONS") from None
+        raise
