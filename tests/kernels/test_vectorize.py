@@ -4,7 +4,9 @@ a vector-typed value, a vector built-in, a call left in the loop); so must every
 of the ray caster (cl/rendering/raycast.cl), for every BCC filter. Checked from PoCL's
 vectorizer remarks, which PoCL prints (on stdout) only when POCL_VECTORIZER_REMARKS is set
 before it starts: hence one child process that builds and launches every kernel and prints
-a marker after each."""
+a marker after each. The child builds what users run (no BCL_BUILD_OPTIONS, where the suite
+sets -cl-opt-disable: tests/conftest.py), so it also saves frames, which must equal the
+suite build's."""
 import os
 import subprocess
 import sys
@@ -25,6 +27,7 @@ from bcl.kernels import get_kernel, upload
 from bcl.kernels.precision import precision_defines
 
 dev = bcl.select_device(sys.argv[1])
+frames = {}
 bcc, cc = bcl.datasets.marschner_lobb(8), bcl.datasets.marschner_lobb_cc(8)
 volumes = {"bcc": bcc, "cc": cc, "fcc": bcl.datasets.marschner_lobb(6, lattice="fcc")}
 pts = np.zeros((4096, 3), np.float32)
@@ -39,7 +42,8 @@ for name, f in FILTERS.items():
                out_buf, len(pts)).wait()
         print(f"\n@@ {label}", flush=True)
     if f.lattice == "bcc":
-        bcl.Renderer(bcc, name, device=dev, storage="buffer").frame(size=(32, 32))
+        frames[f"render {name}"] = bcl.Renderer(bcc, name, device=dev,
+                                                storage="buffer").frame(size=(32, 32))
         print(f"\n@@ render {name}", flush=True)
 for precision in PRECISIONS_16:
     for name in ("box-nearest", "box-linear"):
@@ -55,10 +59,12 @@ tf = bcl.TransferFunction.from_colormap("bone", [(0.3, 0.0), (0.8, 0.5)])
 for label, mode, skipping, kw in MODE_CASES:
     r = bcl.Renderer(bcc, "box-linear", mode=mode, device=dev, storage="buffer",
                      skipping=skipping)
-    r.frame(size=(32, 32), **{k: (tf if v == "tf" else bcl.Shading() if v == "shading" else v)
-                              for k, v in kw.items()})
+    kw = {k: (tf if v == "tf" else bcl.Shading() if v == "shading" else v) for k, v in kw.items()}
+    frames[f"mode {label}"] = r.frame(size=(32, 32), **kw)
     print(f"\n@@ mode {label}", flush=True)
+np.savez("frames.npz", **frames)
 """
+
 
 # Modes dvr and mip (box-linear), with and without skipping, and dvr's variants: (label,
 # mode, skipping, frame keywords; "tf" / "shading" stand for the objects the child makes).
@@ -81,7 +87,8 @@ PRECISIONS_16 = ("unorm16", "half")
 def remarks_per_kernel(device, cwd) -> dict[str, str]:
     """The remarks printed while each kernel was built, by kernel. The child runs in `cwd`,
     away from the checkout, so that it imports the installed bcl, as the tests do."""
-    env = {**os.environ, "POCL_VECTORIZER_REMARKS": "1", "POCL_KERNEL_CACHE": "0"}
+    env = {k: v for k, v in os.environ.items() if k != "BCL_BUILD_OPTIONS"}
+    env.update(POCL_VECTORIZER_REMARKS="1", POCL_KERNEL_CACHE="0")
     label = f"{device.cl_device.platform.name.strip()} / {device.cl_device.name.strip()}"
     child = CHILD.replace("MODE_CASES", repr(MODE_CASES)).replace("PRECISIONS_16",
                                                                   repr(PRECISIONS_16))
@@ -98,10 +105,47 @@ def remarks_per_kernel(device, cwd) -> dict[str, str]:
 
 
 @pytest.fixture(scope="module")
-def remarks(device, tmp_path_factory):
+def child_dir(tmp_path_factory):
+    """Where the child runs and leaves frames.npz."""
+    return tmp_path_factory.mktemp("vectorize")
+
+
+@pytest.fixture(scope="module")
+def remarks(device, child_dir):
     if not device.simd_width:
         pytest.skip(f"{device.name}: bcl asks for SIMD loops on PoCL's CPU devices only")
-    return remarks_per_kernel(device, tmp_path_factory.mktemp("vectorize"))
+    return remarks_per_kernel(device, child_dir)
+
+
+# The optimized frames compared with the suite's build: every mode case, and iso with the
+# filters whose code is largest (cubic, quintic), where the optimizer has the most to change.
+# On PoCL 3.1 they were equal bit for bit; 1e-6 leaves room for a compiler that contracts
+# a multiply-add differently at -O0.
+COMPARED_FILTERS = ("box-linear", "bspline-cubic", "box-quintic")
+
+
+@pytest.mark.parametrize("label", [f"render {n}" for n in COMPARED_FILTERS]
+                         + [f"mode {case[0]}" for case in MODE_CASES])
+def test_optimized_build_draws_what_the_suite_build_draws(remarks, child_dir, label, device):
+    import numpy as np
+
+    import bcl
+
+    optimized = np.load(child_dir / "frames.npz")[label]
+    bcc = bcl.datasets.marschner_lobb(8)
+    tf = bcl.TransferFunction.from_colormap("bone", [(0.3, 0.0), (0.8, 0.5)])
+    if label.startswith("render "):
+        r = bcl.Renderer(bcc, label[7:], device=device, storage="buffer")
+        kw = {}
+    else:
+        _, mode, skipping, kw = next(c for c in MODE_CASES if c[0] == label[5:])
+        r = bcl.Renderer(bcc, "box-linear", mode=mode, device=device, storage="buffer",
+                         skipping=skipping)
+        kw = {k: (tf if v == "tf" else bcl.Shading() if v == "shading" else v)
+              for k, v in kw.items()}
+    ours = r.frame(size=(32, 32), **kw)
+    assert optimized.shape == ours.shape and (ours[..., 3] > 0).any()
+    np.testing.assert_allclose(ours, optimized, rtol=0, atol=1e-6, err_msg=label)
 
 
 # fcc-tricubic reads 4 cosets x 64 samples = 256 values per point in a buffer (and its
