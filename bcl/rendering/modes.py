@@ -118,7 +118,9 @@ class Mode:
     composites samples front to back through its transfer function (the table's opacities
     corrected for the step, per-sample shading a build variant, BCL_SHADE, and a table
     transparent over the data an empty frame); `empty_outside_data`: settings whose value
-    outside the data range leaves the frame empty (a UserWarning says so)."""
+    outside the data range leaves the frame empty (a UserWarning says so); `merge`: how the
+    images of a volume's bricks combine (bcl/rendering/bricks.py: 'over' front to back,
+    'nearest' hit, 'max')."""
 
     name: str
     summary: str
@@ -129,6 +131,7 @@ class Mode:
     either: tuple[str, ...] = ()
     composites: bool = False
     empty_outside_data: tuple[str, ...] = ()
+    merge: str = "nearest"
 
     @property
     def source(self) -> str:
@@ -151,9 +154,10 @@ MODES: dict[str, Mode] = {m.name: m for m in (
     Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded", (SHADE,), False,
          ISO_SETTINGS, empty_outside_data=("iso",)),
     Mode("dvr", "front-to-back emission-absorption through a transfer function",
-         (SHADE, TF), True, DVR_SETTINGS, composites=True),
+         (SHADE, TF), True, DVR_SETTINGS, composites=True, merge="over"),
     Mode("mip", "maximum intensity projection, through a window or a transfer function",
-         (TF,), True, MIP_SETTINGS, skips_in_packets=False, either=("window", "tf")),
+         (TF,), True, MIP_SETTINGS, skips_in_packets=False, either=("window", "tf"),
+         merge="max"),
 )}
 # setting name -> the modes that have it (to name them when another mode is given it)
 OWNERS: dict[str, tuple[str, ...]] = {}

@@ -27,6 +27,7 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import c_struct
 from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
+from .bricks import bricks_for
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
 from .camera import Camera
 from .modes import Mode, check_settings, get_mode
@@ -91,19 +92,17 @@ class Renderer:
                  mode: str | Mode = "iso", device: Device | None = None,
                  storage: str | None = None, early_termination: bool = True,
                  skipping: bool | None = None, block_cells: int | None = None,
-                 precision: str = "float32") -> None:
+                 precision: str = "float32", device_memory: int | str | None = None) -> None:
         self.filter = render_filter(volume, filter)
         self.mode = get_mode(mode)
         self.volume = volume
         self.device = dev = resolve(device)
         self.precision = check_precision(precision)
+        self._volume_args = (_placeholder(dev), np.zeros(4, np.int32))
         if not self.filter.reads_samples:
             self.storage, self.precision = "buffer", "float32"
-            self._volume_args = (_placeholder(dev), np.zeros(4, np.int32))
         else:
             self.storage = resolve_storage(storage, dev)
-            dv = upload(volume, self.filter, self.storage, dev, self.precision)
-            self._volume_args = dv.args
         self._tf_image = self.mode.uses_tf and self.storage == "image"
         # Rays per work-item (cl/rendering/raycast.cl): the SIMD width where the ray caster's
         # loops vectorize (buffers on PoCL CPUs); else one, since lanes that march in lockstep
@@ -126,7 +125,12 @@ class Renderer:
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
                        if block_cells is None else block_cells)   # block_grid checks it
-        if self.skipping:
+        self.early_termination = early_termination
+        self._bricks = bricks_for(self, device_memory)   # None: the volume is uploaded whole
+        if self._bricks is None and self.filter.reads_samples:
+            self._volume_args = upload(volume, self.filter, self.storage, dev,
+                                       self.precision).args
+        if self.skipping and self._bricks is None:
             grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
                               self._cells)   # the values the device reads
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
@@ -224,9 +228,9 @@ class Renderer:
         return view_struct(
             self.mode, settings, self.volume,
             eye=np.asarray(camera.eye, dtype=np.float64) - o, forward=f, right=r, up=u,
-            box_lo=lo, box_hi=hi,
+            box_lo=lo, box_hi=hi, clip_lo=lo, clip_hi=hi,
             origin=self.volume.origin if world else (0.0, 0.0, 0.0),
-            inv_spacing=[1.0 / h for h in self.volume.spacing],
+            inv_spacing=[1.0 / h for h in self.volume.spacing], index_offset=(0.0, 0.0, 0.0),
             width=width, height=height, tan_half_fov=math.tan(math.radians(camera.fov) / 2),
             aspect=width / height, block_cells=self._cells, block_count=self._block_shape)
 
@@ -320,36 +324,39 @@ class Renderer:
             return ready((rgba, depth) if return_depth else rgba)
 
         view = self._view(camera, width, height, settings)
-        ctx, mf = dev.context, cl.mem_flags
-        queue = self.queue or dev.queue
-        view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
-        # The kernel writes every pixel. On host-memory devices (CPUs) it writes straight into
-        # the arrays returned (buffers over them, then a map, as bcl.sample does); elsewhere
-        # into device buffers kept per size, each tile's pixels read back after it (another
-        # frame of this size may use the buffers between two tiles).
-        rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
-        depth = aligned_empty(height * width, np.float32).reshape(height, width)
-        if dev.host_memory:
-            rgba_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=rgba)
-            depth_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=depth)
-        else:
-            if (width, height) not in self._outputs:
-                self._outputs = {
-                    (width, height): (
-                        cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
-                        cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
-                    )
-                }
-            rgba_buf, depth_buf = self._outputs[(width, height)]
         ratio = step / reference_step(tf, volume) if tf is not None else None
         table, next_opaque = self._tf_memory(tf, ratio if mode.composites else None)
         pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
         kernel = self._kernel(mode.composites and settings["shading"] is not None, preintegrated)
-        args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre,
-                rgba_buf, depth_buf)
+        if self._bricks is not None:
+            return self._bricks.frame_steps(kernel, view, (table, next_opaque, pre), settings,
+                                            return_depth)
+        queue = self.queue or dev.queue
+        view_buf = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
+                             hostbuf=view)
+        outputs, buffers = self._frame_outputs(width, height)
+        args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre, *buffers)
         plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
                         dev.cl_device.max_compute_units)
-        return self._launch(queue, kernel, args, plan, (rgba, depth), return_depth)
+        return self._launch(queue, kernel, args, plan, outputs, return_depth)
+
+    def _frame_outputs(self, width: int, height: int
+                       ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[cl.Buffer, cl.Buffer]]:
+        """The arrays a frame returns (rgba, depth) and the buffers the kernel writes them
+        through. The kernel writes every pixel. On host-memory devices (CPUs) it writes
+        straight into the arrays (buffers over them, then a map, as bcl.sample does);
+        elsewhere into device buffers kept per size, each tile's pixels read back after it
+        (another frame of this size may use the buffers between two tiles)."""
+        ctx, mf = self.device.context, cl.mem_flags
+        rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
+        depth = aligned_empty(height * width, np.float32).reshape(height, width)
+        if self.device.host_memory:
+            return (rgba, depth), (cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=rgba),
+                                   cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=depth))
+        if (width, height) not in self._outputs:
+            self._outputs = {(width, height): (cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
+                                               cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes))}
+        return (rgba, depth), self._outputs[(width, height)]
 
     def _launch(self, queue: cl.CommandQueue, kernel: cl.Kernel, args: tuple, plan: TilePlan,
                 outputs: tuple[np.ndarray, np.ndarray], return_depth: bool

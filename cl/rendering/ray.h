@@ -10,10 +10,23 @@
 #define BCL_VALUE(X, Y, Z) bcl_signal((float3)(X, Y, Z))
 #else
 #define BCL_VALUE(X, Y, Z) BCL_FILTER_INDEX(BCL_VOLUME_ARGS, (float3)(                    \
-    bcl_clamp_position(((X) - view->origin.x) * view->inv_spacing.x),                  \
-    bcl_clamp_position(((Y) - view->origin.y) * view->inv_spacing.y),                  \
-    bcl_clamp_position(((Z) - view->origin.z) * view->inv_spacing.z)))
+    bcl_clamp_position(bcl_uploaded_index((X), view->origin.x, view->inv_spacing.x,      \
+                                          view->index_offset.x)),                        \
+    bcl_clamp_position(bcl_uploaded_index((Y), view->origin.y, view->inv_spacing.y,      \
+                                          view->index_offset.y)),                        \
+    bcl_clamp_position(bcl_uploaded_index((Z), view->origin.z, view->inv_spacing.z,      \
+                                          view->index_offset.z))))
 #endif
+
+/* World x to an index into the uploaded samples: the volume's a-index, less the whole
+ * number of samples before the upload (a brick's first; 0 for the whole volume). Two
+ * statements, so the subtraction is not fused with the product: the index is the whole
+ * volume's, rounded once, then shifted exactly (0 <= offset <= index < 2^24), so a filter
+ * that fetches at whole-number positions reads a brick as it reads the volume. */
+inline float bcl_uploaded_index(float x, float origin, float inv_spacing, float offset) {
+    float r = (x - origin) * inv_spacing;
+    return r - offset;
+}
 
 /* The transfer function's table (modes dvr and mip): a 1-D RGBA image read with a linear
  * sampler (BCL_TF_IMAGE, where texture units filter in hardware) or a float buffer of K x 4
@@ -44,6 +57,20 @@ typedef struct {
 #define BCL_RAY_VALUE(RAY, T) \
     BCL_VALUE((RAY)->ex + (T) * (RAY)->dx, (RAY)->ey + (T) * (RAY)->dy, (RAY)->ez + (T) * (RAY)->dz)
 
+/* The distances along the ray to the planes of the box from (lx, ly, lz) to (hx, hy, hz),
+ * entering (*nx, *ny, *nz) and leaving (*fx, *fy, *fz) per axis (slabs; scalars, for the
+ * vectorized loops). */
+inline void bcl_ray_box(const bcl_ray *r, float lx, float ly, float lz, float hx, float hy,
+                        float hz, float *nx, float *ny, float *nz, float *fx, float *fy,
+                        float *fz) {
+    float ix = 1.0f / r->dx, iy = 1.0f / r->dy, iz = 1.0f / r->dz;
+    float ax = (lx - r->ex) * ix, bx = (hx - r->ex) * ix;
+    float ay = (ly - r->ey) * iy, by = (hy - r->ey) * iy;
+    float az = (lz - r->ez) * iz, bz = (hz - r->ez) * iz;
+    *nx = fmin(ax, bx); *ny = fmin(ay, by); *nz = fmin(az, bz);
+    *fx = fmax(ax, bx); *fy = fmax(ay, by); *fz = fmax(az, bz);
+}
+
 /* The ray through pixel `pixel` (the camera convention of bcl.Camera): its unit direction,
  * its entry and exit distances t0 <= t1 through the box (slabs; the eye may be inside;
  * t0 > t1 when it misses), and the distances to the three entry planes (the face it
@@ -63,16 +90,23 @@ inline void bcl_ray_through(__constant bcl_view *view, int pixel, bcl_ray *ray, 
                   * inlining leaves calls Oclgrind cannot run */
     r.ex = view->eye.x; r.ey = view->eye.y; r.ez = view->eye.z;
     r.dx = fx / len; r.dy = fy / len; r.dz = fz / len;
-    float ix = 1.0f / r.dx, iy = 1.0f / r.dy, iz = 1.0f / r.dz;
-    float ax = (view->box_lo.x - r.ex) * ix, bx = (view->box_hi.x - r.ex) * ix;
-    float ay = (view->box_lo.y - r.ey) * iy, by = (view->box_hi.y - r.ey) * iy;
-    float az = (view->box_lo.z - r.ez) * iz, bz = (view->box_hi.z - r.ez) * iz;
-    *nx = fmin(ax, bx);
-    *ny = fmin(ay, by);
-    *nz = fmin(az, bz);
+    float ox, oy, oz;   /* the exit planes' distances */
+    bcl_ray_box(&r, view->box_lo.x, view->box_lo.y, view->box_lo.z, view->box_hi.x,
+                view->box_hi.y, view->box_hi.z, nx, ny, nz, &ox, &oy, &oz);
     r.t0 = fmax(fmax(*nx, *ny), fmax(*nz, 0.0f));
-    r.t1 = fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmax(az, bz));
+    r.t1 = fmin(fmin(ox, oy), oz);
     *ray = r;
+}
+
+/* The part [*c0, *c1] of the ray inside the clip box (a brick; the whole box: t0, t1).
+ * Neighbouring bricks compute their shared face's distance from the same numbers, so the
+ * half-open parts [c0, c1) of a ray's bricks tile [t0, t1) with no gap and no overlap. */
+inline void bcl_ray_clip(__constant bcl_view *view, const bcl_ray *r, float *c0, float *c1) {
+    float nx, ny, nz, fx, fy, fz;
+    bcl_ray_box(r, view->clip_lo.x, view->clip_lo.y, view->clip_lo.z, view->clip_hi.x,
+                view->clip_hi.y, view->clip_hi.z, &nx, &ny, &nz, &fx, &fy, &fz);
+    *c0 = fmax(fmax(nx, ny), fmax(nz, 0.0f));
+    *c1 = fmin(fmin(fx, fy), fz);
 }
 
 /* The gradient of the reconstruction at world (x, y, z), scalar by scalar: the analytic

@@ -30,6 +30,14 @@
  *                                             the entry planes' distances (bcl_ray_through)
  * Rays that miss the box are transparent black at depth INFINITY.
  *
+ * A launch takes only the samples in the clip box (view->clip_lo..clip_hi; the whole box for
+ * a whole frame): a brick of a bricked volume (bcl/rendering/bricks.py), whose samples are
+ * uploaded from view->index_offset on. Its rays are still the whole box's, sample for
+ * sample; a brick takes those at distances in [c0, c1) (bcl_ray_clip; the last one, on the
+ * exit, too where c1 reaches it), starting from the sample before its first as the mode's
+ * entry. A ray that the mode finishes at that entry sample (iso: already inside) was
+ * finished by a brick in front: the brick shows nothing there.
+ *
  * Each work-item casts BCL_RAYS rays, consecutive pixels in row-major order: the SIMD width
  * where these loops vectorize (buffer storage on PoCL's CPU devices), else one. The work is
  * in phases, each a loop over the rays (lanes) that CPU compilers vectorize (cl/common.h):
@@ -63,6 +71,16 @@ typedef BCL_PIECE(_state) bcl_state;
 /* Sample k of n along the ray: equidistant from t0, the last one on the exit point. */
 inline float bcl_sample_t(int k, int n, float t0, float t1, float step) {
     return k == n ? t1 : t0 + k * step;
+}
+
+/* The first of samples 0..n at or after distance c, n + 1 if none: estimated, then put
+ * right by the samples' own distances (so every brick of a ray splits the one sequence of
+ * samples at the same places). */
+inline int bcl_first_sample_from(float c, int n, float t0, float t1, float step) {
+    int k = convert_int(clamp(ceil((c - t0) / step), 0.0f, n + 1.0f));
+    k -= (k > 0) & (bcl_sample_t(max(k - 1, 0), n, t0, t1, step) >= c);
+    k += (k <= n) & (bcl_sample_t(k, n, t0, t1, step) < c);
+    return k;
 }
 
 #ifdef BCL_SKIP
@@ -159,8 +177,10 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
      * state. */
     float dxs[BCL_RAYS], dys[BCL_RAYS], dzs[BCL_RAYS], t0s[BCL_RAYS], t1s[BCL_RAYS];
     float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS], nxs[BCL_RAYS], nys[BCL_RAYS], nzs[BCL_RAYS];
+    float c0s[BCL_RAYS], c1s[BCL_RAYS];   /* the part in the clip box */
     float gs[3][BCL_RAYS];   /* the gradient at the hit, by axis */
     int ns[BCL_RAYS], ks[BCL_RAYS], lasts[BCL_RAYS], dones[BCL_RAYS];
+    int ends[BCL_RAYS];   /* the last sample in the clip box */
     bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
 
     /* Set-up: the ray and, where it enters the box, the mode's start. A packet whose rays
@@ -170,7 +190,10 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
     for (int l = 0; l < BCL_RAYS; ++l) {
         float nx, ny, nz;
         bcl_ray ray;
+        float c0, c1;
         bcl_ray_through(view, min(first + l, pixels - 1), &ray, &nx, &ny, &nz);
+        bcl_ray_clip(view, &ray, &c0, &c1);
+        c0s[l] = c0; c1s[l] = c1;
         dxs[l] = ray.dx; dys[l] = ray.dy; dzs[l] = ray.dz; t0s[l] = ray.t0; t1s[l] = ray.t1;
         nxs[l] = nx; nys[l] = ny; nzs[l] = nz;   /* for the finish */
         live |= ray.t0 <= ray.t1;
@@ -181,19 +204,32 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         for (int l = 0; l < BCL_RAYS; ++l) {
             bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
                            t0s[l], t1s[l]};
-            float v0 = BCL_RAY_VALUE(&ray, ray.t0);
             int inside = ray.t0 <= ray.t1;
-            int done = BCL_PIECE(_init)(&states, l, &ray, v0, BCL_RAY_ARGS) | !inside;
             int n = convert_int(ceil(inside ? (ray.t1 - ray.t0) / step : 0.0f));
             /* in float32, sample n - 1 can round onto t1: then it is the last one */
             n -= (n > 1) & (ray.t0 + (n - 1) * step >= ray.t1);
-            ns[l] = n; ks[l] = 1; dones[l] = done; tps[l] = ray.t0; vps[l] = v0;
+            /* the clip box's samples: first..end; the exit one where [c0, c1] reaches it (a
+             * ray with t0 == t1 has only that one) */
+            float c0 = c0s[l], c1 = c1s[l];
+            int from = bcl_first_sample_from(c0, n, ray.t0, ray.t1, step);
+            int end = (c1 >= ray.t1) & ((c0 < c1) | (ray.t0 >= ray.t1)) ? n
+                    : bcl_first_sample_from(c1, n, ray.t0, ray.t1, step) - 1;
+            int k = max(from, 1);   /* the first sample marched; the one before is the entry */
+            bcl_ray entry = ray;
+            entry.t0 = inside ? bcl_sample_t(k - 1, n, ray.t0, ray.t1, step) : ray.t0;
+            float v0 = BCL_RAY_VALUE(&ray, entry.t0);
+            int done = BCL_PIECE(_init)(&states, l, &entry, v0, BCL_RAY_ARGS) | !inside;
+            /* nothing in the clip box, or finished at an entry in front of it: no pixel */
+            int shows = inside & (from <= end) & !(done & (from > 0));
+            t1s[l] = shows ? ray.t1 : -1.0f;   /* a miss (t0 >= 0), with finite positions */
+            done |= !shows;
+            ns[l] = n; ks[l] = k; ends[l] = end; dones[l] = done; tps[l] = entry.t0; vps[l] = v0;
 #ifdef BCL_SKIP
-            lasts[l] = 0;   /* planned below */
+            lasts[l] = k - 1;   /* planned below */
 #else
-            lasts[l] = n;
+            lasts[l] = end;
 #endif
-            more |= !done & (n >= 1);
+            more |= !done & (k <= end);
         }
     }
 
@@ -203,7 +239,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
     if (more) {
         for (int l = 0; l < BCL_RAYS; ++l) {
             float3 eye = view->eye.xyz, dir = (float3)(dxs[l], dys[l], dzs[l]);
-            walks[l] = bcl_walk_start(view, eye, dir, t0s[l]);
+            walks[l] = bcl_walk_start(view, eye, dir, tps[l]);   /* from the entry sample */
             jumps[l] = 0;
         }
     }
@@ -217,7 +253,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 #ifdef BCL_SKIP
         if (replan)
         for (int l = 0; l < BCL_RAYS; ++l)
-            if (!dones[l] && ks[l] <= ns[l] && ks[l] > lasts[l])
+            if (!dones[l] && ks[l] <= ends[l] && ks[l] > lasts[l])
                 bcl_plan(&states, l, &walks[l], &ks[l], &lasts[l], &jumps[l], &tps[l], &vps[l],
                          ns[l], dxs[l], dys[l], dzs[l], t0s[l], t1s[l], blocks, BCL_RAY_ARGS);
 #endif
@@ -228,7 +264,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
                            t0s[l], t1s[l]};
             int k = ks[l], n = ns[l], done = dones[l];
-            int go = !done & (k <= lasts[l]);
+            int go = !done & (k <= lasts[l]) & (k <= ends[l]);
             float t = bcl_sample_t(k, n, ray.t0, ray.t1, step);
             float v = BCL_RAY_VALUE(&ray, t);
             done |= BCL_PIECE(_step)(&states, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
@@ -238,8 +274,8 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             k += go;
             ks[l] = k;
             dones[l] = done;
-            more |= !done & (k <= n);
-            replan |= !done & (k <= n) & (k > lasts[l]);
+            more |= !done & (k <= ends[l]);
+            replan |= !done & (k <= ends[l]) & (k > lasts[l]);
         }
         if (!more) break;
     }

@@ -14,7 +14,7 @@
  * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz);
  * view->block_cells is a block's side in a-cells, view->block_count.xyz = (nbx, nby, nbz).
  * Positions q are in block units:
- * q = (eye + t dir - origin) * inv_spacing / cells.
+ * q = ((eye + t dir - origin) * inv_spacing - index_offset) / cells.
  *
  * A second, coarse level follows the blocks: (min, max) over BCL_SKIP_COARSE^3 blocks, at
  * nb + (cz * ncy + cy) * ncx + cx (nb blocks in all, nc = ceil(nb / BCL_SKIP_COARSE) per
@@ -47,7 +47,8 @@ inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir
     bcl_walk w;
     float cells = view->block_cells, m = BCL_SKIP_MARGIN / cells;
     float3 q_dir = dir * view->inv_spacing.xyz / cells;
-    float3 q_eye = (eye - view->origin.xyz) * view->inv_spacing.xyz / cells;
+    float3 q_eye = ((eye - view->origin.xyz) * view->inv_spacing.xyz - view->index_offset.xyz) /
+                   cells;   /* in the uploaded samples' grid (a brick's own) */
     int3 parallel = q_dir == 0.0f, rising = q_dir > 0.0f;
     w.last = view->block_count.xyz - 1.0f;
     w.block = clamp(floor(q_eye + t0 * q_dir), (float3)(0.0f), w.last);

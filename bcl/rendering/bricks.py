@@ -1,0 +1,297 @@
+"""Bricked rendering: a volume whose samples do not fit the device, or a budget
+(`Renderer(..., device_memory=...)`, BCL_DEVICE_MEMORY, `bcl render --device-memory`), cut
+into bricks that do, each uploaded, rendered and let go in turn, the images composited
+sort-last (docs/rendering.md, "Bricks").
+
+A brick is a box of a-cells (its core) and the samples its rays read: the core grown by
+ghost layers as wide as the filter's reach, plus the distance a ray reads outside the core
+(the sample before the brick's first, the gradient's offset), clamped to the volume. Every
+brick's launch casts the whole frame's rays with the whole volume's samples along them
+(cl/rendering/raycast.cl: the view's clip box picks the brick's samples, its index offset
+where its upload starts), so the bricks split one sequence of samples per ray, and the
+modes' results combine by their Mode.merge: dvr over, front to back, iso the nearest hit,
+mip the maximum.
+"""
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pyopencl as cl
+
+from ..errors import DeviceError
+from ..kernels.precision import stored_volume
+from ..kernels.storage import SAMPLE_DTYPES, check_fits, image_layout_of, image_shape, upload
+from ..lattice.volume import Volume
+from ..memory import parse_bytes
+from .blocks import COARSE, block_grid, with_coarse_level
+from .tiles import TilePlan, row_samples
+
+if TYPE_CHECKING:
+    from .renderer import Renderer
+
+ENV = "BCL_DEVICE_MEMORY"
+# Bricks are cut for rays that read up to this many cells (of the smallest spacing) outside
+# a brick's box: step + gradient_delta, one cell at their defaults (half a spacing each). A
+# frame that reads further gets bricks cut with wider ghost layers.
+DEFAULT_OUTSIDE = 1.0
+
+
+def budget_of(device_memory: int | str | None) -> int | None:
+    """The budget given (bytes or '512MiB'), else BCL_DEVICE_MEMORY's, else None."""
+    if device_memory is None:
+        device_memory = os.environ.get(ENV) or None
+        if device_memory is None:
+            return None
+        return parse_bytes(device_memory, f"{ENV}")
+    return parse_bytes(device_memory, "device_memory")
+
+
+def ghost_for(reach: int, outside: float) -> int:
+    """Samples beyond a brick's core on each side: a filter of `reach` reads, at a-index r,
+    samples up to `reach` past floor(r) (b one more below), and the rays read positions up to
+    `outside` cells past the core (and float32 rounding a little more)."""
+    return reach + 1 + math.floor(outside)
+
+
+@dataclass(frozen=True)
+class Brick:
+    """One brick: per axis (x, y, z), its core, the a-index box [lo, hi] whose samples its
+    launch takes, and `data`, the samples uploaded, [lo, hi)."""
+
+    core: tuple[tuple[int, int], ...]
+    data: tuple[tuple[int, int], ...]
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(nz, ny, nx) of the samples uploaded."""
+        return tuple(hi - lo for lo, hi in self.data[::-1])   # type: ignore[return-value]
+
+
+def cuts(cells: int, parts: int) -> list[int]:
+    """The a-indices that split `cells` cells into `parts` cores as equal as they can be."""
+    return [round(i * cells / parts) for i in range(parts + 1)]
+
+
+class BrickPlan:
+    """A volume of `samples` (nx, ny, nz) per sub-lattice cut `counts` times per axis, each
+    brick with `ghost` samples beyond its core (clamped to the volume)."""
+
+    def __init__(self, samples: Sequence[int], counts: Sequence[int], ghost: int) -> None:
+        self.samples, self.counts, self.ghost = tuple(samples), tuple(counts), ghost
+        self.cuts = [cuts(n - 1, m) for n, m in zip(samples, counts)]
+        self.bricks = [
+            Brick(core, tuple((max(0, lo - ghost), min(n, hi + ghost + 1))
+                              for (lo, hi), n in zip(core, samples)))
+            for core in _products([list(zip(c[:-1], c[1:])) for c in self.cuts])]
+
+    def order(self, eye_index: Sequence[float]) -> list[Brick]:
+        """The bricks in an order front to back along every ray from an eye at a-index
+        `eye_index` (x, y, z): along each axis a ray moves away from the eye's slab of
+        bricks, so the sum of the slabs' distances from it grows along every ray."""
+        def rank(brick: Brick) -> int:
+            total = 0
+            for (lo, _), c, e in zip(brick.core, self.cuts, eye_index):
+                slab = min(max(int(np.searchsorted(c, e, side="right")) - 1, 0), len(c) - 2)
+                total += abs(c.index(lo) - slab)
+            return total
+        return sorted(self.bricks, key=rank)
+
+
+def _products(axes: list[list]) -> list[tuple]:
+    """Every combination of one item per axis, x fastest."""
+    return [(x, y, z) for z in axes[2] for y in axes[1] for x in axes[0]]
+
+
+def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
+    """Device bytes of `renderer`'s volume pieces for samples of `shape` (nz, ny, nx): the
+    samples as stored and, with skipping, the grid with its coarse level. DeviceError where
+    the samples exceed one allocation of the device."""
+    r = renderer
+    planes = len(r.volume.planes)
+    fmt = check_fits(r.device, shape, planes, r.filter, r.storage, r.precision, "a brick")
+    if fmt is None:   # a buffer of the planes
+        data = planes * math.prod(shape) * SAMPLE_DTYPES[r.precision].itemsize
+    else:             # an image of the layout's texels
+        nx, ny, depth, _ = image_shape(image_layout_of(r.filter), shape, planes)
+        data = nx * ny * depth * fmt.itemsize
+    grid = 0
+    if r.skipping:
+        nb = [-(-n // r._cells) for n in shape]
+        nc = [-(-n // COARSE) for n in nb]
+        grid = (math.prod(nb) + math.prod(nc)) * 2 * 4
+    return data + grid
+
+
+def bricks_for(renderer: Renderer, device_memory: int | str | None) -> Bricks | None:
+    """Bricks for `renderer`'s volume where its samples and skipping grid exceed the budget
+    (`device_memory`, else BCL_DEVICE_MEMORY), or, with no budget, the device (one allocation
+    or its global memory); None where they fit, and for a reconstruction that reads no
+    samples (the analytic signal)."""
+    budget = budget_of(device_memory)
+    if not renderer.filter.reads_samples:
+        return None
+    try:
+        need = device_bytes(renderer, renderer.volume.shape)
+    except DeviceError:
+        need = math.inf
+    limit = renderer.device.limits.global_mem if budget is None else budget
+    return None if need <= limit else Bricks(renderer, limit)
+
+
+class Bricks:
+    """A volume rendered in bricks within `budget` bytes of device memory for its samples and
+    skipping grids (the frame's image and transfer-function tables come on top, as for a
+    whole volume)."""
+
+    def __init__(self, renderer: Renderer, budget: int) -> None:
+        self.renderer, self.budget = renderer, budget
+        volume = renderer.volume
+        self.volume = volume
+        if renderer.precision == "unorm16":
+            raise ValueError("bricked rendering takes precision 'float32' or 'half' (unorm16 "
+                             "quantizes by the range of each upload); use one of them or a "
+                             "larger device memory budget")
+        self._plans: dict[int, BrickPlan] = {}
+        self.peak_bytes = 0          # the most the bricks' device objects held at once
+        self.plan(ghost_for(renderer.filter.reach, DEFAULT_OUTSIDE))   # a too small budget: now
+
+    def plan(self, ghost: int) -> BrickPlan:
+        """The fewest bricks, cutting the longest cores first, each within the budget; made
+        once per ghost width. ValueError naming the smallest budget when one brick of a
+        single cell with its ghost layers does not fit."""
+        plan = self._plans.get(ghost)
+        if plan is not None:
+            return plan
+        samples = self.volume.shape[::-1]
+        counts = [1, 1, 1]
+
+        def worst(counts: list[int]) -> float:
+            """The bytes of the largest brick (inf: beyond one allocation of the device)."""
+            shape = [min(n, -(-(n - 1) // m) + 1 + 2 * ghost) for n, m in zip(samples, counts)]
+            try:
+                return device_bytes(self.renderer, tuple(shape[::-1]))
+            except DeviceError:
+                return math.inf
+
+        while worst(counts) > self.budget:
+            core = [-(-(n - 1) // m) for n, m in zip(samples, counts)]
+            axis = int(np.argmax(core))
+            if core[axis] <= 1:
+                least = worst([n - 1 for n in samples])
+                raise ValueError(
+                    f"device memory budget {self.budget} bytes is smaller than one brick with "
+                    f"its ghost layers ({least} bytes for filter {self.renderer.filter.name!r}"
+                    f", {ghost} samples of ghost per side); give at least {least} bytes")
+            counts[axis] += 1
+        plan = self._plans[ghost] = BrickPlan(samples, counts, ghost)
+        return plan
+
+    def brick_volume(self, brick: Brick) -> Volume:
+        """The samples of `brick` as a volume of their own, placed where they are."""
+        v = self.volume
+        (x0, x1), (y0, y1), (z0, z1) = brick.data
+        planes = [np.ascontiguousarray(p[z0:z1, y0:y1, x0:x1]) for p in v.planes]
+        origin = [o + h * lo for o, h, (lo, _) in zip(v.origin, v.spacing, brick.data)]
+        return type(v)(*planes, spacing=v.spacing, origin=origin,
+                       coefficients_for=v.coefficients_for)
+
+    def frame_steps(self, kernel: cl.Kernel, view: np.ndarray, tables: tuple,
+                    settings: dict[str, Any], return_depth: bool
+                    ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
+        """The frame of `view` brick by brick (front to back), one step per tile; each
+        brick's samples uploaded, drawn and released before the next is uploaded."""
+        r, volume = self.renderer, self.volume
+        merge = MERGES[r.mode.merge]
+        if merge is merge_max and settings.get("tf") is not None:
+            raise ValueError(f"mode {r.mode.name!r} through a transfer function cannot be "
+                             f"drawn in bricks (the maximum of colours is not the colour of "
+                             f"the maximum); give a window, or a larger device memory budget")
+        outside = (settings["step"] + settings["gradient_delta"]) / min(volume.spacing)
+        plan = self.plan(ghost_for(r.filter.reach, outside))
+        width, height = int(view["width"][0]), int(view["height"][0])
+        eye = [float(view["eye"][0][i]) / h for i, h in enumerate(volume.spacing)]
+        acc = merge_start(height, width)
+        lo = np.asarray(volume.origin, dtype=np.float64)
+        ctx, mf = r.device.context, cl.mem_flags
+        for i, brick in enumerate(plan.order(eye)):
+            if i:
+                yield
+            bview = view.copy()
+            corner = [[o + h * c[k] for o, h, c in zip(volume.origin, volume.spacing,
+                                                        brick.core)] for k in (0, 1)]
+            bview["clip_lo"] = _float4(np.asarray(corner[0]) - lo)
+            bview["clip_hi"] = _float4(np.asarray(corner[1]) - lo)
+            bview["index_offset"] = _float4([d[0] for d in brick.data])
+            part = self.brick_volume(brick)
+            samples = upload(part, r.filter, r.storage, r.device, r.precision)
+            held = [samples.mem]
+            blocks = r._blocks
+            if r.skipping:
+                grid = block_grid(stored_volume(part, r.precision), r.filter.reach, r._cells)
+                blocks = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
+                                   hostbuf=with_coarse_level(grid))
+                held.append(blocks)
+                bview["block_count"] = _float4(grid.shape[2::-1])
+            self.peak_bytes = max(self.peak_bytes, sum(m.size for m in held))
+            view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=bview)
+            outputs, buffers = r._frame_outputs(width, height)
+            args = (*samples.args, view_buf, blocks, *tables, *buffers)
+            tiles = TilePlan(row_samples(bview), width, r.rays, r.device.local_size or 64,
+                             r.speed, r.device.cl_device.max_compute_units)
+            rgba, depth = yield from r._launch(r.queue or r.device.queue, kernel, args, tiles,
+                                               outputs, True)
+            merge(acc, rgba, depth, settings, r)
+            del samples, held, blocks, part   # the brick's device objects go with them
+        return acc if return_depth else acc[0]
+
+
+def _float4(values) -> np.ndarray:
+    v = np.zeros(4, np.float32)
+    v[:len(values)] = values
+    return v.view(cl.cltypes.float4)[0]
+
+
+def merge_start(height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """An empty frame: transparent black at depth inf."""
+    return (np.zeros((height, width, 4), np.float32),
+            np.full((height, width), np.inf, np.float32))
+
+
+def merge_over(acc, rgba, depth, settings, renderer) -> None:
+    """dvr: the brick behind, premultiplied, under what is in front (front to back); none of
+    it where the rays in front already stopped (early ray termination)."""
+    front, front_depth = acc
+    a = front[..., 3:]
+    keep = 1.0 - a
+    if renderer.early_termination:
+        keep = np.where(a >= settings["termination_opacity"], np.float32(0), keep)
+    front += keep * rgba
+    first = np.isinf(front_depth) & (keep[..., 0] > 0)
+    front_depth[first] = depth[first]
+
+
+def merge_nearest(acc, rgba, depth, settings, renderer) -> None:
+    """iso: the nearer hit (a tie to the brick in front)."""
+    front, front_depth = acc
+    near = depth < front_depth
+    front[near] = rgba[near]
+    front_depth[near] = depth[near]
+
+
+def merge_max(acc, rgba, depth, settings, renderer) -> None:
+    """mip through a window: the brighter maximum (the window's grey grows with the value);
+    a tie to the brick in front, whose maximum was reached first."""
+    front, front_depth = acc
+    key = np.where(np.isinf(depth), -1.0, rgba[..., 0])
+    front_key = np.where(np.isinf(front_depth), -1.0, front[..., 0])
+    more = key > front_key
+    front[more] = rgba[more]
+    front_depth[more] = depth[more]
+
+
+MERGES = {"over": merge_over, "nearest": merge_nearest, "max": merge_max}
