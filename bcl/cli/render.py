@@ -64,6 +64,11 @@ def add_parser(sub) -> None:
     shared.add_storage(p)
     shared.add_precision(p)
     shared.add_device(p)
+    p.add_argument("--device-memory", default=None, metavar="SIZE",
+                   help="device memory the volume may take, e.g. 512MiB: a volume beyond it "
+                        "(or beyond the device) is drawn in bricks that fit "
+                        "(docs/rendering.md, Bricks; default: BCL_DEVICE_MEMORY, else the "
+                        "device's)")
     p.add_argument(
         "--all-filters",
         action="store_true",
@@ -78,8 +83,11 @@ def run(args: argparse.Namespace) -> int:
     from ..files.outputs import check_distinct
     from ..filters.registry import filters_for
     from ..lattice import datasets
+    from ..rendering.bricks import budget_of
     from ..rendering.camera import Camera
     from ..rendering.renderer import Renderer
+
+    budget = budget_of(args.device_memory, "--device-memory")   # bad: an error before reading
 
     if args.depth and not str(args.depth).lower().endswith(FLOAT_FORMATS):
         raise ValueError(f"--depth {args.depth}: a depth map is float (distances, inf on a "
@@ -93,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
     if args.volume:
         from ..files.lattice_file.read import load
 
-        _check_fits_before_loading(args, shared.device(args))
+        if budget is None:   # with a budget, bricks hold what the device cannot
+            _check_fits_before_loading(args, shared.device(args))
         volume = load(args.volume, level=args.level)
     elif args.level:
         raise shared.level_without_file()
@@ -118,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
 
     def renderer(name: str | None) -> Renderer:
         return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
-                        skipping=args.skipping, precision=args.precision)
+                        skipping=args.skipping, precision=args.precision, device_memory=budget)
 
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []

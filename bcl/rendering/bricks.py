@@ -41,14 +41,13 @@ ENV = "BCL_DEVICE_MEMORY"
 DEFAULT_OUTSIDE = 1.0
 
 
-def budget_of(device_memory: int | str | None) -> int | None:
-    """The budget given (bytes or '512MiB'), else BCL_DEVICE_MEMORY's, else None."""
+def budget_of(device_memory: int | str | None, what: str = "device_memory") -> int | None:
+    """The budget given (bytes or '512MiB'; `what` names it in an error), else
+    BCL_DEVICE_MEMORY's, else None."""
     if device_memory is None:
         device_memory = os.environ.get(ENV) or None
-        if device_memory is None:
-            return None
-        return parse_bytes(device_memory, f"{ENV}")
-    return parse_bytes(device_memory, "device_memory")
+        return None if device_memory is None else parse_bytes(device_memory, ENV)
+    return parse_bytes(device_memory, what)
 
 
 def ghost_for(reach: int, outside: float) -> int:
@@ -171,8 +170,11 @@ class Bricks:
         counts = [1, 1, 1]
 
         def worst(counts: list[int]) -> float:
-            """The bytes of the largest brick (inf: beyond one allocation of the device)."""
-            shape = [min(n, -(-(n - 1) // m) + 1 + 2 * ghost) for n, m in zip(samples, counts)]
+            """The bytes of the largest brick (inf: beyond one allocation of the device): per
+            axis the most samples a brick takes (its ghost layers clamped to the volume)."""
+            shape = [max(min(n, hi + ghost + 1) - max(0, lo - ghost)
+                         for lo, hi in zip(c[:-1], c[1:]))
+                     for n, c in ((n, cuts(n - 1, m)) for n, m in zip(samples, counts))]
             try:
                 return device_bytes(self.renderer, tuple(shape[::-1]))
             except DeviceError:
@@ -246,7 +248,8 @@ class Bricks:
             rgba, depth = yield from r._launch(r.queue or r.device.queue, kernel, args, tiles,
                                                outputs, True)
             merge(acc, rgba, depth, settings, r)
-            del samples, held, blocks, part   # the brick's device objects go with them
+            # the brick's device objects go with these, before the next brick is uploaded
+            del samples, held, blocks, part, args, view_buf, outputs, buffers
         return acc if return_depth else acc[0]
 
 

@@ -27,8 +27,8 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import c_struct
 from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
-from .bricks import bricks_for
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
+from .bricks import bricks_for
 from .camera import Camera
 from .modes import Mode, check_settings, get_mode
 from .settings import reference_step, transfer_function

@@ -32,3 +32,21 @@ def derivative_atol(device: "bcl.Device", storage: str, order: int,
     base = GPU_ATOL if (storage == "image" and device.is_gpu) else CPU_ATOL
     scale = 4.0 if base == GPU_ATOL else 2.0
     return tuple(base * scale ** k / spacing ** k for k in range(order + 1))
+
+
+# Bricked against whole frames (bcl/rendering/bricks.py). Every brick takes the whole frame's
+# samples along each ray, so what differs is float32 rounding:
+# - positions: a brick reads its upload at index r - offset, exact, but a filter that fetches
+#   at fractional positions (bspline-cubic's trilinear fetches, any image sampler) rounds
+#   them at the brick's smaller magnitudes: ~2^-24 x 16 cells ~ 1e-6 cells at 16^3, so values,
+#   colours and depths move by ~1e-6 (measured at most 1.5e-6); an iso-value crossing that
+#   moves to the next sample keeps the surface in its bracket, so the refined hit moves by
+#   at most the last bisection bracket, step / 2^refine_steps;
+# - dvr's compositing order: each brick composites its own samples from zero, then over the
+#   ones in front: float32 sums of the same terms associated differently, ~samples x 2^-24
+#   (about 100 samples per ray here; measured at most 3.6e-7).
+BRICK_ROUNDING = 2e-5
+# dvr with early ray termination: a ray stops once the opacity of its own brick's samples,
+# not the whole ray's, reaches termination_opacity, so a brick behind may add what the whole
+# ray would have dropped: at most the transmittance left, 1 - termination_opacity, per
+# channel (measured 0.008 at 0.99).
