@@ -157,7 +157,14 @@ class Bricks:
                              "larger device memory budget")
         self._plans: dict[int, BrickPlan] = {}
         self.peak_bytes = 0          # the most the bricks' device objects held at once
-        self.plan(ghost_for(renderer.filter.reach, DEFAULT_OUTSIDE))   # a too small budget: now
+        # the plan of the last frame (at first, for the default step): a too small budget
+        # is an error now
+        self.last = self.plan(ghost_for(renderer.filter.reach, DEFAULT_OUTSIDE))
+
+    @property
+    def count(self) -> int:
+        """How many bricks the last frame was drawn in."""
+        return len(self.last.bricks)
 
     def plan(self, ghost: int) -> BrickPlan:
         """The fewest bricks, cutting the longest cores first, each within the budget; made
@@ -214,7 +221,7 @@ class Bricks:
                              f"drawn in bricks (the maximum of colours is not the colour of "
                              f"the maximum); give a window, or a larger device memory budget")
         outside = (settings["step"] + settings["gradient_delta"]) / min(volume.spacing)
-        plan = self.plan(ghost_for(r.filter.reach, outside))
+        plan = self.last = self.plan(ghost_for(r.filter.reach, outside))
         width, height = int(view["width"][0]), int(view["height"][0])
         eye = [float(view["eye"][0][i]) / h for i, h in enumerate(volume.spacing)]
         acc = merge_start(height, width)

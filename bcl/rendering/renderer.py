@@ -86,7 +86,9 @@ class Renderer:
     skipping grid's block side in a-cells (default: BLOCK_CELLS for one ray per work-item,
     PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests; `precision` is how the
     samples are stored on the device: 'float32', 'unorm16' or 'half' (bcl/kernels/precision.py;
-    the analytic signal has none)."""
+    the analytic signal has none); `device_memory` (bytes or '512MiB'; default
+    BCL_DEVICE_MEMORY) is a budget for the volume's device objects: a volume beyond it, or
+    beyond the device, is drawn in bricks (`bricks`, bcl/rendering/bricks.py; else None)."""
 
     def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
                  mode: str | Mode = "iso", device: Device | None = None,
@@ -126,11 +128,11 @@ class Renderer:
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
                        if block_cells is None else block_cells)   # block_grid checks it
         self.early_termination = early_termination
-        self._bricks = bricks_for(self, device_memory)   # None: the volume is uploaded whole
-        if self._bricks is None and self.filter.reads_samples:
+        self.bricks = bricks_for(self, device_memory)   # None: the volume is uploaded whole
+        if self.bricks is None and self.filter.reads_samples:
             self._volume_args = upload(volume, self.filter, self.storage, dev,
                                        self.precision).args
-        if self.skipping and self._bricks is None:
+        if self.skipping and self.bricks is None:
             grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
                               self._cells)   # the values the device reads
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
@@ -328,8 +330,8 @@ class Renderer:
         table, next_opaque = self._tf_memory(tf, ratio if mode.composites else None)
         pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
         kernel = self._kernel(mode.composites and settings["shading"] is not None, preintegrated)
-        if self._bricks is not None:
-            return self._bricks.frame_steps(kernel, view, (table, next_opaque, pre), settings,
+        if self.bricks is not None:
+            return self.bricks.frame_steps(kernel, view, (table, next_opaque, pre), settings,
                                             return_depth)
         queue = self.queue or dev.queue
         view_buf = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,

@@ -36,11 +36,6 @@ def both(volume, name, mode, camera, budget, **settings):
     return whole, r.frame(camera, SIZE, return_depth=True, **settings), r
 
 
-def count_bricks(r) -> int:
-    (plan,) = r._bricks._plans.values()
-    return len(plan.bricks)
-
-
 @pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
 @pytest.mark.parametrize("name", ["box-linear", "bspline-cubic"])
 def test_bricked_frames_equal_the_whole_volume(ml, name, mode):
@@ -52,7 +47,7 @@ def test_bricked_frames_equal_the_whole_volume(ml, name, mode):
     for camera in CAMERAS:
         (img, depth), (bimg, bdepth), r = both(ml, name, mode, camera,
                                                int(0.6 * whole_bytes(ml)), **SETTINGS[mode])
-        assert 2 <= count_bricks(r) <= 8
+        assert 2 <= r.bricks.count <= 8
         assert img[..., 3].any()
         np.testing.assert_array_equal(np.isinf(bdepth), np.isinf(depth))
         hit = np.isfinite(depth)
@@ -103,12 +98,12 @@ def test_the_budget_holds_one_brick_at_a_time(ml, monkeypatch):
     assert whole_bytes(ml) > budget
     assert Counted.peak <= budget + frame
     assert Counted.peak > max(whole_bytes(ml) // 8, frame)   # the bricks were counted
-    assert r._bricks.peak_bytes <= budget
+    assert r.bricks.peak_bytes <= budget
 
 
 def test_a_volume_within_the_budget_is_not_bricked(ml):
-    assert bcl.Renderer(ml, "box-linear", device_memory="1GiB")._bricks is None
-    assert bcl.Renderer(ml, "box-linear", device_memory=2 * whole_bytes(ml))._bricks is None
+    assert bcl.Renderer(ml, "box-linear", device_memory="1GiB").bricks is None
+    assert bcl.Renderer(ml, "box-linear", device_memory=2 * whole_bytes(ml)).bricks is None
 
 
 def test_a_budget_below_one_brick_names_the_smallest_that_works(ml):
@@ -135,7 +130,7 @@ def test_the_budget_reads_its_units():
 
 def test_the_environment_gives_the_budget(ml, monkeypatch):
     monkeypatch.setenv(bricks.ENV, str(int(0.6 * whole_bytes(ml))))
-    assert bcl.Renderer(ml, "box-linear", storage="buffer")._bricks is not None
+    assert bcl.Renderer(ml, "box-linear", storage="buffer").bricks is not None
     monkeypatch.setenv(bricks.ENV, "much")
     with pytest.raises(ValueError, match=bricks.ENV):
         bcl.Renderer(ml, "box-linear")
