@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from collections.abc import Generator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -29,9 +30,10 @@ from ..kernels.storage import SAMPLE_DTYPES, check_fits, image_layout_of, image_
 from ..lattice.volume import Volume
 from ..memory import parse_bytes
 from .blocks import COARSE, block_grid, with_coarse_level
-from .tiles import TilePlan, row_samples
+from .tiles import TilePlan, row_samples, run_steps
 
 if TYPE_CHECKING:
+    from ..device import Device
     from .renderer import Renderer
 
 ENV = "BCL_DEVICE_MEMORY"
@@ -126,11 +128,13 @@ def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
     return data + grid
 
 
-def bricks_for(renderer: Renderer, device_memory: int | str | None) -> Bricks | None:
+def bricks_for(renderer: Renderer, device_memory: int | str | None,
+               devices: Sequence[Device] = ()) -> Bricks | None:
     """Bricks for `renderer`'s volume where its samples and skipping grid exceed the budget
     (`device_memory`, else BCL_DEVICE_MEMORY), or, with no budget, the device (one allocation
-    or its global memory); None where they fit, and for a reconstruction that reads no
-    samples (the analytic signal)."""
+    or its global memory), or where `devices` (the renderer's and others) share the work:
+    then each holds at most its share; None where the volume fits one device, and for a
+    reconstruction that reads no samples (the analytic signal)."""
     budget = budget_of(device_memory)
     if not renderer.filter.reads_samples:
         return None
@@ -139,7 +143,13 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None) -> Bricks | 
     except DeviceError:
         need = math.inf
     limit = renderer.device.limits.global_mem if budget is None else budget
-    return None if need <= limit else Bricks(renderer, limit)
+    if len(devices) > 1 and need < math.inf:
+        limit = min(limit, -(-need // len(devices)))   # a brick or more for every device
+    if need <= limit:
+        return None
+    bricks = Bricks(renderer, limit)
+    bricks.helpers = [renderer.alike(d, limit) for d in devices[1:]]
+    return bricks
 
 
 class Bricks:
@@ -149,6 +159,8 @@ class Bricks:
 
     def __init__(self, renderer: Renderer, budget: int) -> None:
         self.renderer, self.budget = renderer, budget
+        self.helpers: list[Renderer] = []    # renderers on other devices sharing the bricks
+        self.drawn: list[int] = []   # with helpers: the bricks each device drew last frame
         volume = renderer.volume
         self.volume = volume
         if renderer.precision == "unorm16":
@@ -156,6 +168,9 @@ class Bricks:
                              "quantizes by the range of each upload); use one of them or a "
                              "larger device memory budget")
         self._plans: dict[int, BrickPlan] = {}
+        # each brick's skipping grid, by the samples it covers (host memory:
+        # about 1 / cells^3 of theirs), so a frame only uploads
+        self._grids: dict[tuple, np.ndarray] = {}
         self.peak_bytes = 0          # the most the bricks' device objects held at once
         # the plan of the last frame (at first, for the default step): a too small budget
         # is an error now
@@ -209,11 +224,12 @@ class Bricks:
         return type(v)(*planes, spacing=v.spacing, origin=origin,
                        coefficients_for=v.coefficients_for)
 
-    def frame_steps(self, kernel: cl.Kernel, view: np.ndarray, tables: tuple,
-                    settings: dict[str, Any], return_depth: bool
+    def frame_steps(self, view: np.ndarray, settings: dict[str, Any], return_depth: bool
                     ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
-        """The frame of `view` brick by brick (front to back), one step per tile; each
-        brick's samples uploaded, drawn and released before the next is uploaded."""
+        """The frame of `view` brick by brick, front to back, one step per tile; each
+        brick's samples uploaded, drawn and released before the next is uploaded. With
+        helpers (renderers on other devices), every device draws its share of the bricks at
+        once, in threads, in one step."""
         r, volume = self.renderer, self.volume
         merge = MERGES[r.mode.merge]
         if merge is merge_max and settings.get("tf") is not None:
@@ -222,42 +238,86 @@ class Bricks:
                              f"the maximum); give a window, or a larger device memory budget")
         outside = (settings["step"] + settings["gradient_delta"]) / min(volume.spacing)
         plan = self.last = self.plan(ghost_for(r.filter.reach, outside))
-        width, height = int(view["width"][0]), int(view["height"][0])
         eye = [float(view["eye"][0][i]) / h for i, h in enumerate(volume.spacing)]
-        acc = merge_start(height, width)
+        order = plan.order(eye)
+        acc = merge_start(int(view["height"][0]), int(view["width"][0]))
+        if self.helpers:
+            for rgba, depth in self._draw_on_every_device(order, view, settings):
+                merge(acc, rgba, depth, settings, r)
+        else:
+            kernel, tables = r._frame_program(settings)
+            for i, brick in enumerate(order):
+                if i:
+                    yield
+                rgba, depth = yield from self._draw(r, brick, kernel, view, tables)
+                merge(acc, rgba, depth, settings, r)
+        return acc if return_depth else acc[0]
+
+    def _draw(self, r: Renderer, brick: Brick, kernel: cl.Kernel, view: np.ndarray,
+              tables: tuple) -> Generator[None, None, tuple[np.ndarray, np.ndarray]]:
+        """`brick` drawn by renderer `r` (this one or a helper) into a frame of its own:
+        (rgba, depth), one step per tile."""
+        volume = self.volume
         lo = np.asarray(volume.origin, dtype=np.float64)
         ctx, mf = r.device.context, cl.mem_flags
-        for i, brick in enumerate(plan.order(eye)):
-            if i:
-                yield
-            bview = view.copy()
-            corner = [[o + h * c[k] for o, h, c in zip(volume.origin, volume.spacing,
-                                                        brick.core)] for k in (0, 1)]
-            bview["clip_lo"] = _float4(np.asarray(corner[0]) - lo)
-            bview["clip_hi"] = _float4(np.asarray(corner[1]) - lo)
-            bview["index_offset"] = _float4([d[0] for d in brick.data])
-            part = self.brick_volume(brick)
-            samples = upload(part, r.filter, r.storage, r.device, r.precision)
-            held = [samples.mem]
-            blocks = r._blocks
-            if r.skipping:
-                grid = block_grid(stored_volume(part, r.precision), r.filter.reach, r._cells)
-                blocks = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
-                                   hostbuf=with_coarse_level(grid))
-                held.append(blocks)
-                bview["block_count"] = _float4(grid.shape[2::-1])
-            self.peak_bytes = max(self.peak_bytes, sum(m.size for m in held))
-            view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=bview)
-            outputs, buffers = r._frame_outputs(width, height)
-            args = (*samples.args, view_buf, blocks, *tables, *buffers)
-            tiles = TilePlan(row_samples(bview), width, r.rays, r.device.local_size or 64,
-                             r.speed, r.device.cl_device.max_compute_units)
-            rgba, depth = yield from r._launch(r.queue or r.device.queue, kernel, args, tiles,
-                                               outputs, True)
-            merge(acc, rgba, depth, settings, r)
-            # the brick's device objects go with these, before the next brick is uploaded
-            del samples, held, blocks, part, args, view_buf, outputs, buffers
-        return acc if return_depth else acc[0]
+        bview = view.copy()
+        corner = [[o + h * c[k] for o, h, c in zip(volume.origin, volume.spacing, brick.core)]
+                  for k in (0, 1)]
+        bview["clip_lo"] = _float4(np.asarray(corner[0]) - lo)
+        bview["clip_hi"] = _float4(np.asarray(corner[1]) - lo)
+        bview["index_offset"] = _float4([d[0] for d in brick.data])
+        part = self.brick_volume(brick)
+        samples = upload(part, r.filter, r.storage, r.device, r.precision)
+        held = [samples.mem]
+        blocks = r._blocks
+        if r.skipping:
+            grid = self._grids.get(brick.data)
+            if grid is None:
+                grid = self._grids[brick.data] = block_grid(
+                    stored_volume(part, r.precision), r.filter.reach, r._cells)
+            blocks = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
+                               hostbuf=with_coarse_level(grid))
+            held.append(blocks)
+            bview["block_count"] = _float4(grid.shape[2::-1])
+        self.peak_bytes = max(self.peak_bytes, sum(m.size for m in held))
+        width = int(view["width"][0])
+        view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=bview)
+        outputs, buffers = r._frame_outputs(width, int(view["height"][0]))
+        args = (*samples.args, view_buf, blocks, *tables, *buffers)
+        tiles = TilePlan(row_samples(bview), width, r.rays, r.device.local_size or 64, r.speed,
+                         r.device.cl_device.max_compute_units)
+        # the brick's device objects go with this call, before the next brick is uploaded
+        return (yield from r._launch(r.queue or r.device.queue, kernel, args, tiles, outputs,
+                                     True))
+
+    def _draw_on_every_device(self, order: list[Brick], view: np.ndarray,
+                              settings: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Every brick of `order` drawn, brick k by device k mod the devices (this renderer's,
+        then the helpers'), each device in a thread of its own; their images in `order`. A
+        device that fails fails the frame, naming it."""
+        renderers = [self.renderer, *self.helpers]
+        images: list = [None] * len(order)
+        failed: list[tuple[Renderer, BaseException]] = []
+
+        def work(k: int, r: Renderer) -> None:
+            try:
+                kernel, tables = r._frame_program(settings)
+                for i in range(k, len(order), len(renderers)):
+                    images[i] = run_steps(self._draw(r, order[i], kernel, view, tables))
+            except Exception as exc:   # reported below, with the device
+                failed.append((r, exc))
+
+        threads = [threading.Thread(target=work, args=(k, r), daemon=True)
+                   for k, r in enumerate(renderers)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        if failed:
+            r, exc = failed[0]
+            raise DeviceError(f"rendering bricks on {r.device.name} failed: {exc}") from exc
+        self.drawn = [len(order[k::len(renderers)]) for k in range(len(renderers))]
+        return images
 
 
 def _float4(values) -> np.ndarray:

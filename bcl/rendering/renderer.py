@@ -72,6 +72,21 @@ def _size(size: Sequence[int]) -> tuple[int, int]:
     return w, h
 
 
+def _devices(device: Device | None, devices: Sequence[Device] | None) -> list[Device]:
+    """The devices a renderer draws on: `devices` (the first is the renderer's own), or
+    `device` (default: the default device); not both."""
+    if devices is None:
+        return [resolve(device)]
+    if device is not None:
+        raise ValueError("give device or devices, not both")
+    devices = list(devices)
+    if not devices or not all(isinstance(d, Device) for d in devices):
+        raise ValueError(f"devices must be a non-empty list of bcl.Device, got {devices!r}")
+    if len(set(map(id, devices))) < len(devices):
+        raise ValueError("devices lists a device twice")
+    return devices
+
+
 def _placeholder(dev: Device) -> cl.Buffer:
     """A 16-byte buffer for a kernel argument the build does not read."""
     return cl.Buffer(dev.context, cl.mem_flags.READ_ONLY, 16)
@@ -94,11 +109,13 @@ class Renderer:
                  mode: str | Mode = "iso", device: Device | None = None,
                  storage: str | None = None, early_termination: bool = True,
                  skipping: bool | None = None, block_cells: int | None = None,
-                 precision: str = "float32", device_memory: int | str | None = None) -> None:
+                 precision: str = "float32", device_memory: int | str | None = None,
+                 devices: Sequence[Device] | None = None) -> None:
         self.filter = render_filter(volume, filter)
         self.mode = get_mode(mode)
         self.volume = volume
-        self.device = dev = resolve(device)
+        devices = _devices(device, devices)
+        self.device = dev = devices[0]
         self.precision = check_precision(precision)
         self._volume_args = (_placeholder(dev), np.zeros(4, np.int32))
         if not self.filter.reads_samples:
@@ -128,7 +145,8 @@ class Renderer:
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
                        if block_cells is None else block_cells)   # block_grid checks it
         self.early_termination = early_termination
-        self.bricks = bricks_for(self, device_memory)   # None: the volume is uploaded whole
+        self._storage_asked = storage
+        self.bricks = bricks_for(self, device_memory, devices)   # None: uploaded whole
         if self.bricks is None and self.filter.reads_samples:
             self._volume_args = upload(volume, self.filter, self.storage, dev,
                                        self.precision).args
@@ -161,6 +179,14 @@ class Renderer:
         self.queue: cl.CommandQueue | None = None
         self.last_event: cl.Event | None = None
         self.speed = Speed()   # what sizes the tiles of big frames, learnt from each launch
+
+    def alike(self, device: Device, device_memory: int) -> Renderer:
+        """This renderer's volume, filter, mode and build on another device, in bricks of at
+        most `device_memory` bytes (a helper drawing some of this one's bricks)."""
+        return Renderer(self.volume, self.filter, mode=self.mode, device=device,
+                        storage=self._storage_asked, early_termination=self.early_termination,
+                        skipping=self.skipping, block_cells=self._cells,
+                        precision=self.precision, device_memory=device_memory)
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
@@ -326,21 +352,27 @@ class Renderer:
             return ready((rgba, depth) if return_depth else rgba)
 
         view = self._view(camera, width, height, settings)
-        ratio = step / reference_step(tf, volume) if tf is not None else None
-        table, next_opaque = self._tf_memory(tf, ratio if mode.composites else None)
-        pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
-        kernel = self._kernel(mode.composites and settings["shading"] is not None, preintegrated)
         if self.bricks is not None:
-            return self.bricks.frame_steps(kernel, view, (table, next_opaque, pre), settings,
-                                            return_depth)
+            return self.bricks.frame_steps(view, settings, return_depth)
+        kernel, tables = self._frame_program(settings)
         queue = self.queue or dev.queue
         view_buf = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
                              hostbuf=view)
         outputs, buffers = self._frame_outputs(width, height)
-        args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre, *buffers)
+        args = (*self._volume_args, view_buf, self._blocks, *tables, *buffers)
         plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
                         dev.cl_device.max_compute_units)
         return self._launch(queue, kernel, args, plan, outputs, return_depth)
+
+    def _frame_program(self, settings: dict[str, Any]) -> tuple[cl.Kernel, tuple]:
+        """The kernel of a frame's variant and its transfer function's arguments (the table,
+        its next-opaque index, the pre-integrated table) on this renderer's device."""
+        tf, preintegrated = settings.get("tf"), settings.get("preintegrated", False)
+        ratio = settings["step"] / reference_step(tf, self.volume) if tf is not None else None
+        table, next_opaque = self._tf_memory(tf, ratio if self.mode.composites else None)
+        pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
+        shade = self.mode.composites and settings["shading"] is not None
+        return self._kernel(shade, preintegrated), (table, next_opaque, pre)
 
     def _frame_outputs(self, width: int, height: int
                        ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[cl.Buffer, cl.Buffer]]:

@@ -161,3 +161,40 @@ def test_bad_budgets_on_the_command_line_are_one_line_errors(tmp_path):
         assert res.returncode == 2
         one_line(res.stderr, words)
     assert not (tmp_path / "f.png").exists()
+
+
+def two_sub_devices(device) -> list:
+    """Two devices made by device fission of `device` (PoCL's CPU: a compute unit each)."""
+    props = device.cl_device.partition_properties or []
+    if cl.device_partition_property.EQUALLY not in props or device.cl_device.max_compute_units < 2:
+        pytest.skip(f"{device.name} cannot be split into two sub-devices (device fission)")
+    half = device.cl_device.max_compute_units // 2
+    subs = device.cl_device.create_sub_devices([cl.device_partition_property.EQUALLY, half])
+    return [bcl.Device(s) for s in subs[:2]]
+
+
+@pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
+def test_two_devices_draw_the_bricks_of_one_frame(ml, mode, device):
+    """Two sub-devices of the CPU (device fission) share the bricks, each drawing its own at
+    once, and the frame equals the whole volume's as on one device (box-linear: iso and mip
+    bit for bit, dvr within BRICK_ROUNDING)."""
+    devices = two_sub_devices(device)
+    (img, depth) = bcl.Renderer(ml, "box-linear", mode=mode, storage="buffer").frame(
+        None, SIZE, return_depth=True, **SETTINGS[mode])
+    r = bcl.Renderer(ml, "box-linear", mode=mode, storage="buffer", devices=devices)
+    bimg, bdepth = r.frame(None, SIZE, return_depth=True, **SETTINGS[mode])
+    assert len(r.bricks.drawn) == 2 and min(r.bricks.drawn) >= 1
+    assert r.bricks.helpers[0].device is devices[1]
+    if mode == "dvr":
+        np.testing.assert_allclose(bimg, img, rtol=0, atol=BRICK_ROUNDING)
+    else:
+        np.testing.assert_array_equal(bimg, img)
+    np.testing.assert_array_equal(bdepth, depth)
+
+
+def test_devices_are_a_list_of_distinct_devices(ml, device):
+    for bad in ([], [device, device], ["cpu"]):
+        with pytest.raises(ValueError, match="devices"):
+            bcl.Renderer(ml, "box-linear", devices=bad)
+    with pytest.raises(ValueError, match="device or devices, not both"):
+        bcl.Renderer(ml, "box-linear", device=device, devices=[device])
