@@ -103,7 +103,9 @@ class Renderer:
     samples are stored on the device: 'float32', 'unorm16' or 'half' (bcl/kernels/precision.py;
     the analytic signal has none); `device_memory` (bytes or '512MiB'; default
     BCL_DEVICE_MEMORY) is a budget for the volume's device objects: a volume beyond it, or
-    beyond the device, is drawn in bricks (`bricks`, bcl/rendering/bricks.py; else None)."""
+    beyond the device, is drawn in bricks (`bricks`, bcl/rendering/bricks.py; else None);
+    `devices` (instead of `device`) share the bricks of every frame, each drawing its own at
+    once."""
 
     def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
                  mode: str | Mode = "iso", device: Device | None = None,

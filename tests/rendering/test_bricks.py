@@ -198,3 +198,21 @@ def test_devices_are_a_list_of_distinct_devices(ml, device):
             bcl.Renderer(ml, "box-linear", devices=bad)
     with pytest.raises(ValueError, match="device or devices, not both"):
         bcl.Renderer(ml, "box-linear", device=device, devices=[device])
+
+
+def test_a_device_that_fails_fails_the_frame_naming_it(ml, device, monkeypatch):
+    """A helper's failure mid-frame is a DeviceError naming its device; the renderer then
+    draws the next frame."""
+    devices = two_sub_devices(device)
+    r = bcl.Renderer(ml, "box-linear", mode="mip", storage="buffer", devices=devices)
+    want = r.frame(None, SIZE)
+    helper = r.bricks.helpers[0]
+
+    def broken(settings):
+        raise cl.LogicError("clEnqueueNDRangeKernel failed: OUT_OF_RESOURCES")
+
+    monkeypatch.setattr(helper, "_frame_program", broken)
+    with pytest.raises(bcl.DeviceError, match=f"on {devices[1].name}.*OUT_OF_RESOURCES"):
+        r.frame(None, SIZE)
+    monkeypatch.undo()
+    np.testing.assert_array_equal(r.frame(None, SIZE), want)
