@@ -181,7 +181,8 @@ def _check_fits_before_loading(args: argparse.Namespace, device) -> None:
                    "make a pyramid (bcl convert SCAN OUT.bcc.zarr --levels 3) and render "
                    "--level 1")
         half = "" if args.precision != "float32" else "; --precision unorm16 halves it"
-        raise DeviceError(f"{exc}; or {coarser}{half}") from None
+        raise DeviceError(f"{exc}; or {coarser}{half}; or draw it in bricks "
+                          f"(--device-memory SIZE)") from None
 
 
 def _defaults_used(args: argparse.Namespace, volume, kw: dict) -> list[str]:

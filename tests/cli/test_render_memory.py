@@ -65,8 +65,14 @@ def test_the_coarser_level_it_suggests_renders(tmp_path, small_device):
                          "buffer", "--out", str(tmp_path / "f.png")]) == 0
 
 
-def test_the_renderer_checks_the_same_sizes(tmp_path, small_device):
-    """The upload refuses what the pre-load check refuses (one computation of the sizes)."""
+def test_the_renderer_draws_what_one_allocation_cannot_hold_in_bricks(tmp_path, small_device):
+    """What the pre-load check refuses, the renderer draws in bricks that each fit one
+    allocation (bcl/rendering/bricks.py), with the whole volume's image."""
     vol = bcl.load(_file(tmp_path, levels=1))
-    with pytest.raises(bcl.DeviceError, match="MiB buffer"):
-        Renderer(vol, device=small_device, storage="buffer")
+    r = Renderer(vol, device=small_device, storage="buffer", mode="mip")
+    assert r.bricks is not None
+    img = r.frame(size=(8, 8))
+    assert r.bricks.count >= 4 and r.bricks.peak_bytes <= 64 * 2**10
+    whole = bcl.Device(small_device.cl_device)   # the same device, its real limits
+    np.testing.assert_array_equal(img, Renderer(vol, device=whole, storage="buffer",
+                                                mode="mip").frame(size=(8, 8)))

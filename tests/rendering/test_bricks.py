@@ -216,3 +216,21 @@ def test_a_device_that_fails_fails_the_frame_naming_it(ml, device, monkeypatch):
         r.frame(None, SIZE)
     monkeypatch.undo()
     np.testing.assert_array_equal(r.frame(None, SIZE), want)
+
+
+def test_bcl_render_draws_a_file_in_bricks(ml, tmp_path):
+    """`bcl render FILE --device-memory SIZE`: the whole frame's depth (mip, float EXR)."""
+    import bcl.cli
+    from bcl.files.images import read_image
+
+    path = tmp_path / "ml.bcc.zarr"
+    bcl.save(ml, path)
+    depths = []
+    for name, extra in (("whole", []), ("bricks", ["--device-memory", "20KiB"])):
+        out, depth = tmp_path / f"{name}.png", tmp_path / f"{name}.exr"
+        assert bcl.cli.main(["render", str(path), "--size", "24x20", "--mode", "mip",
+                             "--storage", "buffer", "--out", str(out), "--depth", str(depth),
+                             *extra]) == 0
+        depths.append(read_image(depth))
+    np.testing.assert_array_equal(depths[1], depths[0])
+    assert np.isfinite(depths[0]).any()
