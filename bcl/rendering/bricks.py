@@ -67,11 +67,6 @@ class Brick:
     core: tuple[tuple[int, int], ...]
     data: tuple[tuple[int, int], ...]
 
-    @property
-    def shape(self) -> tuple[int, int, int]:
-        """(nz, ny, nx) of the samples uploaded."""
-        return tuple(hi - lo for lo, hi in self.data[::-1])   # type: ignore[return-value]
-
 
 def cuts(cells: int, parts: int) -> list[int]:
     """The a-indices that split `cells` cells into `parts` cores as equal as they can be."""
@@ -229,17 +224,24 @@ class Bricks:
         """The frame of `view` brick by brick, front to back, one step per tile; each
         brick's samples uploaded, drawn and released before the next is uploaded. With
         helpers (renderers on other devices), every device draws its share of the bricks at
-        once, in threads, in one step."""
+        once, in threads, in one step. What cannot be drawn in bricks is a ValueError now,
+        before the first step (as Renderer.frame_steps checks its arguments)."""
         r, volume = self.renderer, self.volume
-        merge = MERGES[r.mode.merge]
-        if merge is merge_max and settings.get("tf") is not None:
+        if r.mode.merge == "max" and settings.get("tf") is not None:
             raise ValueError(f"mode {r.mode.name!r} through a transfer function cannot be "
                              f"drawn in bricks (the maximum of colours is not the colour of "
                              f"the maximum); give a window, or a larger device memory budget")
         outside = (settings["step"] + settings["gradient_delta"]) / min(volume.spacing)
         plan = self.last = self.plan(ghost_for(r.filter.reach, outside))
         eye = [float(view["eye"][0][i]) / h for i, h in enumerate(volume.spacing)]
-        order = plan.order(eye)
+        return self._steps(plan.order(eye), view, settings, return_depth)
+
+    def _steps(self, order: list[Brick], view: np.ndarray, settings: dict[str, Any],
+               return_depth: bool
+               ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
+        """The bricks of `order` drawn and merged: frame_steps' steps."""
+        r = self.renderer
+        merge = MERGES[r.mode.merge]
         acc = merge_start(int(view["height"][0]), int(view["width"][0]))
         if self.helpers:
             for rgba, depth in self._draw_on_every_device(order, view, settings):

@@ -234,3 +234,17 @@ def test_bcl_render_draws_a_file_in_bricks(ml, tmp_path):
         depths.append(read_image(depth))
     np.testing.assert_array_equal(depths[1], depths[0])
     assert np.isfinite(depths[0]).any()
+
+
+def test_what_bricks_cannot_draw_is_refused_before_the_first_step(ml):
+    """mip through a transfer function (its maximum's colour is not the maximum of the
+    bricks' colours) and unorm16 samples (quantized by each upload's range): ValueErrors
+    naming the fix, mip's when frame_steps is called."""
+    budget = int(0.6 * whole_bytes(ml))
+    r = bcl.Renderer(ml, "box-linear", mode="mip", storage="buffer", device_memory=budget)
+    tf = bcl.TransferFunction.from_colormap("viridis", [(0.2, 0.0), (0.8, 1.0)])
+    with pytest.raises(ValueError, match="give a window"):
+        r.frame_steps(None, SIZE, tf=tf)
+    with pytest.raises(ValueError, match="unorm16"):
+        bcl.Renderer(ml, "box-linear", storage="buffer", precision="unorm16",
+                     device_memory=budget // 3)   # 16-bit samples: half the bytes
