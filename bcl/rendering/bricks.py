@@ -244,21 +244,22 @@ class Bricks:
         merge = MERGES[r.mode.merge]
         acc = merge_start(int(view["height"][0]), int(view["width"][0]))
         if self.helpers:
-            for rgba, depth in self._draw_on_every_device(order, view, settings):
-                merge(acc, rgba, depth, settings, r)
+            for rows, rgba, depth in self._draw_on_every_device(order, view, settings):
+                merge((acc[0][rows], acc[1][rows]), rgba, depth, settings, r)
         else:
             kernel, tables = r._frame_program(settings)
             for i, brick in enumerate(order):
                 if i:
                     yield
-                rgba, depth = yield from self._draw(r, brick, kernel, view, tables)
-                merge(acc, rgba, depth, settings, r)
+                rows, rgba, depth = yield from self._draw(r, brick, kernel, view, tables)
+                merge((acc[0][rows], acc[1][rows]), rgba, depth, settings, r)
         return acc if return_depth else acc[0]
 
     def _draw(self, r: Renderer, brick: Brick, kernel: cl.Kernel, view: np.ndarray,
-              tables: tuple) -> Generator[None, None, tuple[np.ndarray, np.ndarray]]:
-        """`brick` drawn by renderer `r` (this one or a helper) into a frame of its own:
-        (rgba, depth), one step per tile."""
+              tables: tuple) -> Generator[None, None, tuple[slice, np.ndarray, np.ndarray]]:
+        """`brick` drawn by renderer `r` (this one or a helper) into a frame of its own, one
+        step per tile: (rows, rgba, depth), the rows of the image its box covers (only
+        their rays are launched) and their pixels."""
         volume = self.volume
         lo = np.asarray(volume.origin, dtype=np.float64)
         ctx, mf = r.device.context, cl.mem_flags
@@ -288,12 +289,14 @@ class Bricks:
         args = (*samples.args, view_buf, blocks, *tables, *buffers)
         tiles = TilePlan(row_samples(bview), width, r.rays, r.device.local_size or 64, r.speed,
                          r.device.cl_device.max_compute_units)
+        rows = screen_rows(bview, np.asarray(corner[0]) - lo, np.asarray(corner[1]) - lo)
         # the brick's device objects go with this call, before the next brick is uploaded
-        return (yield from r._launch(r.queue or r.device.queue, kernel, args, tiles, outputs,
-                                     True))
+        rgba, depth = yield from r._launch(r.queue or r.device.queue, kernel, args,
+                                           Band(tiles, rows, width, r.rays), outputs, True)
+        return rows, rgba[rows], depth[rows]
 
     def _draw_on_every_device(self, order: list[Brick], view: np.ndarray,
-                              settings: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
+                              settings: dict[str, Any]) -> list[tuple]:
         """Every brick of `order` drawn, brick k by device k mod the devices (this renderer's,
         then the helpers'), each device in a thread of its own; their images in `order`. A
         device that fails fails the frame, naming it."""
@@ -320,6 +323,46 @@ class Bricks:
             raise DeviceError(f"rendering bricks on {r.device.name} failed: {exc}") from exc
         self.drawn = [len(order[k::len(renderers)]) for k in range(len(renderers))]
         return images
+
+
+def screen_rows(view: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> slice:
+    """The image rows whose rays can cross the box [lo, hi] (the view's frame): those of its
+    corners' projections, a row more each side for rounding; every row where a corner is
+    not in front of the eye."""
+    def field(name: str) -> np.ndarray:
+        return view[name].view(np.float32).reshape(-1)[:3].astype(np.float64)
+
+    eye, forward, up = field("eye"), field("forward"), field("up")
+    height, tan_half = int(view["height"][0]), float(view["tan_half_fov"][0])
+    corners = np.array([[(lo, hi)[(k >> a) & 1][a] for a in range(3)] for k in range(8)])
+    d = corners - eye
+    z = d @ forward
+    if np.any(z <= 1e-6 * np.linalg.norm(d, axis=1)):
+        return slice(0, height)
+    y = (d @ up) / z / tan_half
+    row = (1.0 - y) * height / 2 - 0.5
+    return slice(max(0, math.floor(row.min()) - 1), min(height, math.ceil(row.max()) + 2))
+
+
+class Band:
+    """The tiles of `plan` (a whole frame's TilePlan) within the work-items that cast the
+    rays of image `rows` (`width` pixels a row, `rays` per work-item), at whole groups."""
+
+    def __init__(self, plan: TilePlan, rows: slice, width: int, rays: int) -> None:
+        self.plan, group = plan, plan.group
+        self.first = rows.start * width // rays // group * group
+        items = -(-rows.stop * width // rays)   # the work-items up to the last row's end
+        self.end = min(plan.end, -(-items // group) * group)
+
+    def __iter__(self):
+        for start, stop in self.plan:
+            if start >= self.end:
+                break
+            if stop > self.first:
+                yield max(start, self.first), min(stop, self.end)
+
+    def took(self, seconds: float) -> None:
+        self.plan.took(seconds)
 
 
 def _float4(values) -> np.ndarray:
