@@ -28,6 +28,7 @@ from ..kernels.structs import c_struct
 from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
+from .bricks import bricks_for
 from .camera import Camera
 from .modes import Mode, check_settings, get_mode
 from .settings import reference_step, transfer_function
@@ -71,6 +72,21 @@ def _size(size: Sequence[int]) -> tuple[int, int]:
     return w, h
 
 
+def _devices(device: Device | None, devices: Sequence[Device] | None) -> list[Device]:
+    """The devices a renderer draws on: `devices` (the first is the renderer's own), or
+    `device` (default: the default device); not both."""
+    if devices is None:
+        return [resolve(device)]
+    if device is not None:
+        raise ValueError("give device or devices, not both")
+    devices = list(devices)
+    if not devices or not all(isinstance(d, Device) for d in devices):
+        raise ValueError(f"devices must be a non-empty list of bcl.Device, got {devices!r}")
+    if len(set(map(id, devices))) < len(devices):
+        raise ValueError("devices lists a device twice")
+    return devices
+
+
 def _placeholder(dev: Device) -> cl.Buffer:
     """A 16-byte buffer for a kernel argument the build does not read."""
     return cl.Buffer(dev.context, cl.mem_flags.READ_ONLY, 16)
@@ -85,25 +101,29 @@ class Renderer:
     skipping grid's block side in a-cells (default: BLOCK_CELLS for one ray per work-item,
     PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests; `precision` is how the
     samples are stored on the device: 'float32', 'unorm16' or 'half' (bcl/kernels/precision.py;
-    the analytic signal has none)."""
+    the analytic signal has none); `device_memory` (bytes or '512MiB'; default
+    BCL_DEVICE_MEMORY) is a budget for the volume's device objects: a volume beyond it, or
+    beyond the device, is drawn in bricks (`bricks`, bcl/rendering/bricks.py; else None);
+    `devices` (instead of `device`) share the bricks of every frame, each drawing its own at
+    once."""
 
     def __init__(self, volume: Volume, filter: str | Filter | None = None, *,
                  mode: str | Mode = "iso", device: Device | None = None,
                  storage: str | None = None, early_termination: bool = True,
                  skipping: bool | None = None, block_cells: int | None = None,
-                 precision: str = "float32") -> None:
+                 precision: str = "float32", device_memory: int | str | None = None,
+                 devices: Sequence[Device] | None = None) -> None:
         self.filter = render_filter(volume, filter)
         self.mode = get_mode(mode)
         self.volume = volume
-        self.device = dev = resolve(device)
+        devices = _devices(device, devices)
+        self.device = dev = devices[0]
         self.precision = check_precision(precision)
+        self._volume_args = (_placeholder(dev), np.zeros(4, np.int32))
         if not self.filter.reads_samples:
             self.storage, self.precision = "buffer", "float32"
-            self._volume_args = (_placeholder(dev), np.zeros(4, np.int32))
         else:
             self.storage = resolve_storage(storage, dev)
-            dv = upload(volume, self.filter, self.storage, dev, self.precision)
-            self._volume_args = dv.args
         self._tf_image = self.mode.uses_tf and self.storage == "image"
         # Rays per work-item (cl/rendering/raycast.cl): the SIMD width where the ray caster's
         # loops vectorize (buffers on PoCL CPUs); else one, since lanes that march in lockstep
@@ -126,7 +146,13 @@ class Renderer:
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)
                        if block_cells is None else block_cells)   # block_grid checks it
-        if self.skipping:
+        self.early_termination = early_termination
+        self._storage_asked = storage
+        self.bricks = bricks_for(self, device_memory, devices)   # None: uploaded whole
+        if self.bricks is None and self.filter.reads_samples:
+            self._volume_args = upload(volume, self.filter, self.storage, dev,
+                                       self.precision).args
+        if self.skipping and self.bricks is None:
             grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
                               self._cells)   # the values the device reads
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
@@ -155,6 +181,14 @@ class Renderer:
         self.queue: cl.CommandQueue | None = None
         self.last_event: cl.Event | None = None
         self.speed = Speed()   # what sizes the tiles of big frames, learnt from each launch
+
+    def alike(self, device: Device, device_memory: int) -> Renderer:
+        """This renderer's volume, filter, mode and build on another device, in bricks of at
+        most `device_memory` bytes (a helper drawing some of this one's bricks)."""
+        return Renderer(self.volume, self.filter, mode=self.mode, device=device,
+                        storage=self._storage_asked, early_termination=self.early_termination,
+                        skipping=self.skipping, block_cells=self._cells,
+                        precision=self.precision, device_memory=device_memory)
 
     def __repr__(self) -> str:
         label = getattr(self.filter, "label", self.filter.name)
@@ -224,9 +258,9 @@ class Renderer:
         return view_struct(
             self.mode, settings, self.volume,
             eye=np.asarray(camera.eye, dtype=np.float64) - o, forward=f, right=r, up=u,
-            box_lo=lo, box_hi=hi,
+            box_lo=lo, box_hi=hi, clip_lo=lo, clip_hi=hi,
             origin=self.volume.origin if world else (0.0, 0.0, 0.0),
-            inv_spacing=[1.0 / h for h in self.volume.spacing],
+            inv_spacing=[1.0 / h for h in self.volume.spacing], index_offset=(0.0, 0.0, 0.0),
             width=width, height=height, tan_half_fov=math.tan(math.radians(camera.fov) / 2),
             aspect=width / height, block_cells=self._cells, block_count=self._block_shape)
 
@@ -320,36 +354,45 @@ class Renderer:
             return ready((rgba, depth) if return_depth else rgba)
 
         view = self._view(camera, width, height, settings)
-        ctx, mf = dev.context, cl.mem_flags
+        if self.bricks is not None:
+            return self.bricks.frame_steps(view, settings, return_depth)
+        kernel, tables = self._frame_program(settings)
         queue = self.queue or dev.queue
-        view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=view)
-        # The kernel writes every pixel. On host-memory devices (CPUs) it writes straight into
-        # the arrays returned (buffers over them, then a map, as bcl.sample does); elsewhere
-        # into device buffers kept per size, each tile's pixels read back after it (another
-        # frame of this size may use the buffers between two tiles).
-        rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
-        depth = aligned_empty(height * width, np.float32).reshape(height, width)
-        if dev.host_memory:
-            rgba_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=rgba)
-            depth_buf = cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=depth)
-        else:
-            if (width, height) not in self._outputs:
-                self._outputs = {
-                    (width, height): (
-                        cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
-                        cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes),
-                    )
-                }
-            rgba_buf, depth_buf = self._outputs[(width, height)]
-        ratio = step / reference_step(tf, volume) if tf is not None else None
-        table, next_opaque = self._tf_memory(tf, ratio if mode.composites else None)
-        pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
-        kernel = self._kernel(mode.composites and settings["shading"] is not None, preintegrated)
-        args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre,
-                rgba_buf, depth_buf)
+        view_buf = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
+                             hostbuf=view)
+        outputs, buffers = self._frame_outputs(width, height)
+        args = (*self._volume_args, view_buf, self._blocks, *tables, *buffers)
         plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
                         dev.cl_device.max_compute_units)
-        return self._launch(queue, kernel, args, plan, (rgba, depth), return_depth)
+        return self._launch(queue, kernel, args, plan, outputs, return_depth)
+
+    def _frame_program(self, settings: dict[str, Any]) -> tuple[cl.Kernel, tuple]:
+        """The kernel of a frame's variant and its transfer function's arguments (the table,
+        its next-opaque index, the pre-integrated table) on this renderer's device."""
+        tf, preintegrated = settings.get("tf"), settings.get("preintegrated", False)
+        ratio = settings["step"] / reference_step(tf, self.volume) if tf is not None else None
+        table, next_opaque = self._tf_memory(tf, ratio if self.mode.composites else None)
+        pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
+        shade = self.mode.composites and settings["shading"] is not None
+        return self._kernel(shade, preintegrated), (table, next_opaque, pre)
+
+    def _frame_outputs(self, width: int, height: int
+                       ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[cl.Buffer, cl.Buffer]]:
+        """The arrays a frame returns (rgba, depth) and the buffers the kernel writes them
+        through. The kernel writes every pixel. On host-memory devices (CPUs) it writes
+        straight into the arrays (buffers over them, then a map, as bcl.sample does);
+        elsewhere into device buffers kept per size, each tile's pixels read back after it
+        (another frame of this size may use the buffers between two tiles)."""
+        ctx, mf = self.device.context, cl.mem_flags
+        rgba = aligned_empty(height * width * 4, np.float32).reshape(height, width, 4)
+        depth = aligned_empty(height * width, np.float32).reshape(height, width)
+        if self.device.host_memory:
+            return (rgba, depth), (cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=rgba),
+                                   cl.Buffer(ctx, mf.WRITE_ONLY | mf.USE_HOST_PTR, hostbuf=depth))
+        if (width, height) not in self._outputs:
+            self._outputs = {(width, height): (cl.Buffer(ctx, mf.WRITE_ONLY, rgba.nbytes),
+                                               cl.Buffer(ctx, mf.WRITE_ONLY, depth.nbytes))}
+        return (rgba, depth), self._outputs[(width, height)]
 
     def _launch(self, queue: cl.CommandQueue, kernel: cl.Kernel, args: tuple, plan: TilePlan,
                 outputs: tuple[np.ndarray, np.ndarray], return_depth: bool

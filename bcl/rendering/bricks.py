@@ -1,0 +1,412 @@
+"""Bricked rendering: a volume whose samples do not fit the device, or a budget
+(`Renderer(..., device_memory=...)`, BCL_DEVICE_MEMORY, `bcl render --device-memory`), cut
+into bricks that do, each uploaded, rendered and let go in turn, the images composited
+sort-last (docs/rendering.md, "Bricks").
+
+A brick is a box of a-cells (its core) and the samples its rays read: the core grown by
+ghost layers as wide as the filter's reach, plus the distance a ray reads outside the core
+(the sample before the brick's first, the gradient's offset), clamped to the volume. Every
+brick's launch casts the whole frame's rays with the whole volume's samples along them
+(cl/rendering/raycast.cl: the view's clip box picks the brick's samples, its index offset
+where its upload starts), so the bricks split one sequence of samples per ray, and the
+modes' results combine by their Mode.merge: dvr over, front to back, iso the nearest hit,
+mip the maximum.
+"""
+from __future__ import annotations
+
+import math
+import os
+import threading
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pyopencl as cl
+
+from ..errors import DeviceError
+from ..kernels.precision import stored_volume
+from ..kernels.storage import SAMPLE_DTYPES, check_fits, image_layout_of, image_shape, upload
+from ..lattice.volume import Volume
+from ..memory import parse_bytes
+from .blocks import COARSE, block_grid, with_coarse_level
+from .tiles import TilePlan, row_samples, run_steps
+
+if TYPE_CHECKING:
+    from ..device import Device
+    from .renderer import Renderer
+
+ENV = "BCL_DEVICE_MEMORY"
+# Bricks are cut for rays that read up to this many cells (of the smallest spacing) outside
+# a brick's box: step + gradient_delta, one cell at their defaults (half a spacing each). A
+# frame that reads further gets bricks cut with wider ghost layers.
+DEFAULT_OUTSIDE = 1.0
+
+
+def budget_of(device_memory: int | str | None, what: str = "device_memory") -> int | None:
+    """The budget given (bytes or '512MiB'; `what` names it in an error), else
+    BCL_DEVICE_MEMORY's, else None."""
+    if device_memory is None:
+        device_memory = os.environ.get(ENV) or None
+        return None if device_memory is None else parse_bytes(device_memory, ENV)
+    return parse_bytes(device_memory, what)
+
+
+def ghost_for(reach: int, outside: float) -> int:
+    """Samples beyond a brick's core on each side: a filter of `reach` reads, at a-index r,
+    samples up to `reach` past floor(r) (b one more below), and the rays read positions up to
+    `outside` cells past the core (and float32 rounding a little more)."""
+    return reach + 1 + math.floor(outside)
+
+
+@dataclass(frozen=True)
+class Brick:
+    """One brick: per axis (x, y, z), its core, the a-index box [lo, hi] whose samples its
+    launch takes, and `data`, the samples uploaded, [lo, hi)."""
+
+    core: tuple[tuple[int, int], ...]
+    data: tuple[tuple[int, int], ...]
+
+
+def cuts(cells: int, parts: int) -> list[int]:
+    """The a-indices that split `cells` cells into `parts` cores as equal as they can be."""
+    return [round(i * cells / parts) for i in range(parts + 1)]
+
+
+class BrickPlan:
+    """A volume of `samples` (nx, ny, nz) per sub-lattice cut `counts` times per axis, each
+    brick with `ghost` samples beyond its core (clamped to the volume)."""
+
+    def __init__(self, samples: Sequence[int], counts: Sequence[int], ghost: int) -> None:
+        self.samples, self.counts, self.ghost = tuple(samples), tuple(counts), ghost
+        self.cuts = [cuts(n - 1, m) for n, m in zip(samples, counts)]
+        self.bricks = [
+            Brick(core, tuple((max(0, lo - ghost), min(n, hi + ghost + 1))
+                              for (lo, hi), n in zip(core, samples)))
+            for core in _products([list(zip(c[:-1], c[1:])) for c in self.cuts])]
+
+    def order(self, eye_index: Sequence[float]) -> list[Brick]:
+        """The bricks in an order front to back along every ray from an eye at a-index
+        `eye_index` (x, y, z): along each axis a ray moves away from the eye's slab of
+        bricks, so the sum of the slabs' distances from it grows along every ray."""
+        def rank(brick: Brick) -> int:
+            total = 0
+            for (lo, _), c, e in zip(brick.core, self.cuts, eye_index):
+                slab = min(max(int(np.searchsorted(c, e, side="right")) - 1, 0), len(c) - 2)
+                total += abs(c.index(lo) - slab)
+            return total
+        return sorted(self.bricks, key=rank)
+
+
+def _products(axes: list[list]) -> list[tuple]:
+    """Every combination of one item per axis, x fastest."""
+    return [(x, y, z) for z in axes[2] for y in axes[1] for x in axes[0]]
+
+
+def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
+    """Device bytes of `renderer`'s volume pieces for samples of `shape` (nz, ny, nx): the
+    samples as stored and, with skipping, the grid with its coarse level. DeviceError where
+    the samples exceed one allocation of the device."""
+    r = renderer
+    planes = len(r.volume.planes)
+    fmt = check_fits(r.device, shape, planes, r.filter, r.storage, r.precision, "a brick")
+    if fmt is None:   # a buffer of the planes
+        data = planes * math.prod(shape) * SAMPLE_DTYPES[r.precision].itemsize
+    else:             # an image of the layout's texels
+        nx, ny, depth, _ = image_shape(image_layout_of(r.filter), shape, planes)
+        data = nx * ny * depth * fmt.itemsize
+    grid = 0
+    if r.skipping:
+        nb = [-(-n // r._cells) for n in shape]
+        nc = [-(-n // COARSE) for n in nb]
+        grid = (math.prod(nb) + math.prod(nc)) * 2 * 4
+    return data + grid
+
+
+def bricks_for(renderer: Renderer, device_memory: int | str | None,
+               devices: Sequence[Device] = ()) -> Bricks | None:
+    """Bricks for `renderer`'s volume where its samples and skipping grid exceed the budget
+    (`device_memory`, else BCL_DEVICE_MEMORY), or, with no budget, the device (one allocation
+    or its global memory), or where `devices` (the renderer's and others) share the work:
+    then each holds at most its share; None where the volume fits one device, and for a
+    reconstruction that reads no samples (the analytic signal)."""
+    budget = budget_of(device_memory)
+    if not renderer.filter.reads_samples:
+        return None
+    try:
+        need = device_bytes(renderer, renderer.volume.shape)
+    except DeviceError:
+        need = math.inf
+    limit = renderer.device.limits.global_mem if budget is None else budget
+    if len(devices) > 1 and need < math.inf:
+        limit = min(limit, -(-need // len(devices)))   # a brick or more for every device
+    if need <= limit:
+        return None
+    bricks = Bricks(renderer, limit)
+    bricks.helpers = [renderer.alike(d, limit) for d in devices[1:]]
+    return bricks
+
+
+class Bricks:
+    """A volume rendered in bricks within `budget` bytes of device memory for its samples and
+    skipping grids (the frame's image and transfer-function tables come on top, as for a
+    whole volume)."""
+
+    def __init__(self, renderer: Renderer, budget: int) -> None:
+        self.renderer, self.budget = renderer, budget
+        self.helpers: list[Renderer] = []    # renderers on other devices sharing the bricks
+        self.drawn: list[int] = []   # with helpers: the bricks each device drew last frame
+        volume = renderer.volume
+        self.volume = volume
+        if renderer.precision == "unorm16":
+            raise ValueError("bricked rendering takes precision 'float32' or 'half' (unorm16 "
+                             "quantizes by the range of each upload); use one of them or a "
+                             "larger device memory budget")
+        self._plans: dict[int, BrickPlan] = {}
+        # each brick's skipping grid, by the samples it covers (host memory:
+        # about 1 / cells^3 of theirs), so a frame only uploads
+        self._grids: dict[tuple, np.ndarray] = {}
+        self.peak_bytes = 0          # the most the bricks' device objects held at once
+        # the plan of the last frame (at first, for the default step): a too small budget
+        # is an error now
+        self.last = self.plan(ghost_for(renderer.filter.reach, DEFAULT_OUTSIDE))
+
+    @property
+    def count(self) -> int:
+        """How many bricks the last frame was drawn in."""
+        return len(self.last.bricks)
+
+    def plan(self, ghost: int) -> BrickPlan:
+        """The fewest bricks, cutting the longest cores first, each within the budget; made
+        once per ghost width. ValueError naming the smallest budget when one brick of a
+        single cell with its ghost layers does not fit."""
+        plan = self._plans.get(ghost)
+        if plan is not None:
+            return plan
+        samples = self.volume.shape[::-1]
+        counts = [1, 1, 1]
+
+        def worst(counts: list[int]) -> float:
+            """The bytes of the largest brick (inf: beyond one allocation of the device): per
+            axis the most samples a brick takes (its ghost layers clamped to the volume)."""
+            shape = [max(min(n, hi + ghost + 1) - max(0, lo - ghost)
+                         for lo, hi in zip(c[:-1], c[1:]))
+                     for n, c in ((n, cuts(n - 1, m)) for n, m in zip(samples, counts))]
+            try:
+                return device_bytes(self.renderer, tuple(shape[::-1]))
+            except DeviceError:
+                return math.inf
+
+        while worst(counts) > self.budget:
+            core = [-(-(n - 1) // m) for n, m in zip(samples, counts)]
+            axis = int(np.argmax(core))
+            if core[axis] <= 1:
+                least = worst([n - 1 for n in samples])
+                raise ValueError(
+                    f"device memory budget {self.budget} bytes is smaller than one brick with "
+                    f"its ghost layers ({least} bytes for filter {self.renderer.filter.name!r}"
+                    f", {ghost} samples of ghost per side); give at least {least} bytes")
+            counts[axis] += 1
+        plan = self._plans[ghost] = BrickPlan(samples, counts, ghost)
+        return plan
+
+    def brick_volume(self, brick: Brick) -> Volume:
+        """The samples of `brick` as a volume of their own, placed where they are."""
+        v = self.volume
+        (x0, x1), (y0, y1), (z0, z1) = brick.data
+        planes = [np.ascontiguousarray(p[z0:z1, y0:y1, x0:x1]) for p in v.planes]
+        origin = [o + h * lo for o, h, (lo, _) in zip(v.origin, v.spacing, brick.data)]
+        return type(v)(*planes, spacing=v.spacing, origin=origin,
+                       coefficients_for=v.coefficients_for)
+
+    def frame_steps(self, view: np.ndarray, settings: dict[str, Any], return_depth: bool
+                    ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
+        """The frame of `view` brick by brick, front to back, one step per tile; each
+        brick's samples uploaded, drawn and released before the next is uploaded. With
+        helpers (renderers on other devices), every device draws its share of the bricks at
+        once, in threads, in one step. What cannot be drawn in bricks is a ValueError now,
+        before the first step (as Renderer.frame_steps checks its arguments)."""
+        r, volume = self.renderer, self.volume
+        if r.mode.merge == "max" and settings.get("tf") is not None:
+            raise ValueError(f"mode {r.mode.name!r} through a transfer function cannot be "
+                             f"drawn in bricks (the maximum of colours is not the colour of "
+                             f"the maximum); give a window, or a larger device memory budget")
+        outside = (settings["step"] + settings["gradient_delta"]) / min(volume.spacing)
+        plan = self.last = self.plan(ghost_for(r.filter.reach, outside))
+        eye = [float(view["eye"][0][i]) / h for i, h in enumerate(volume.spacing)]
+        return self._steps(plan.order(eye), view, settings, return_depth)
+
+    def _steps(self, order: list[Brick], view: np.ndarray, settings: dict[str, Any],
+               return_depth: bool
+               ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
+        """The bricks of `order` drawn and merged: frame_steps' steps."""
+        r = self.renderer
+        merge = MERGES[r.mode.merge]
+        acc = merge_start(int(view["height"][0]), int(view["width"][0]))
+        if self.helpers:
+            for rows, rgba, depth in self._draw_on_every_device(order, view, settings):
+                merge((acc[0][rows], acc[1][rows]), rgba, depth, settings, r)
+        else:
+            kernel, tables = r._frame_program(settings)
+            for i, brick in enumerate(order):
+                if i:
+                    yield
+                rows, rgba, depth = yield from self._draw(r, brick, kernel, view, tables)
+                merge((acc[0][rows], acc[1][rows]), rgba, depth, settings, r)
+        return acc if return_depth else acc[0]
+
+    def _draw(self, r: Renderer, brick: Brick, kernel: cl.Kernel, view: np.ndarray,
+              tables: tuple) -> Generator[None, None, tuple[slice, np.ndarray, np.ndarray]]:
+        """`brick` drawn by renderer `r` (this one or a helper) into a frame of its own, one
+        step per tile: (rows, rgba, depth), the rows of the image its box covers (only
+        their rays are launched) and their pixels."""
+        volume = self.volume
+        lo = np.asarray(volume.origin, dtype=np.float64)
+        ctx, mf = r.device.context, cl.mem_flags
+        bview = view.copy()
+        corner = [[o + h * c[k] for o, h, c in zip(volume.origin, volume.spacing, brick.core)]
+                  for k in (0, 1)]
+        bview["clip_lo"] = _float4(np.asarray(corner[0]) - lo)
+        bview["clip_hi"] = _float4(np.asarray(corner[1]) - lo)
+        bview["index_offset"] = _float4([d[0] for d in brick.data])
+        part = self.brick_volume(brick)
+        samples = upload(part, r.filter, r.storage, r.device, r.precision)
+        held = [samples.mem]
+        blocks = r._blocks
+        if r.skipping:
+            grid = self._grids.get(brick.data)
+            if grid is None:
+                grid = self._grids[brick.data] = block_grid(
+                    stored_volume(part, r.precision), r.filter.reach, r._cells)
+            blocks = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
+                               hostbuf=with_coarse_level(grid))
+            held.append(blocks)
+            bview["block_count"] = _float4(grid.shape[2::-1])
+        self.peak_bytes = max(self.peak_bytes, sum(m.size for m in held))
+        width = int(view["width"][0])
+        view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=bview)
+        outputs, buffers = r._frame_outputs(width, int(view["height"][0]))
+        args = (*samples.args, view_buf, blocks, *tables, *buffers)
+        tiles = TilePlan(row_samples(bview), width, r.rays, r.device.local_size or 64, r.speed,
+                         r.device.cl_device.max_compute_units)
+        rows = screen_rows(bview, np.asarray(corner[0]) - lo, np.asarray(corner[1]) - lo)
+        # the brick's device objects go with this call, before the next brick is uploaded
+        rgba, depth = yield from r._launch(r.queue or r.device.queue, kernel, args,
+                                           Band(tiles, rows, width, r.rays), outputs, True)
+        return rows, rgba[rows], depth[rows]
+
+    def _draw_on_every_device(self, order: list[Brick], view: np.ndarray,
+                              settings: dict[str, Any]) -> list[tuple]:
+        """Every brick of `order` drawn, brick k by device k mod the devices (this renderer's,
+        then the helpers'), each device in a thread of its own; their images in `order`. A
+        device that fails fails the frame, naming it."""
+        renderers = [self.renderer, *self.helpers]
+        images: list = [None] * len(order)
+        failed: list[tuple[Renderer, BaseException]] = []
+
+        def work(k: int, r: Renderer) -> None:
+            try:
+                kernel, tables = r._frame_program(settings)
+                for i in range(k, len(order), len(renderers)):
+                    images[i] = run_steps(self._draw(r, order[i], kernel, view, tables))
+            except Exception as exc:   # reported below, with the device
+                failed.append((r, exc))
+
+        threads = [threading.Thread(target=work, args=(k, r), daemon=True)
+                   for k, r in enumerate(renderers)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        if failed:
+            r, exc = failed[0]
+            raise DeviceError(f"rendering bricks on {r.device.name} failed: {exc}") from exc
+        self.drawn = [len(order[k::len(renderers)]) for k in range(len(renderers))]
+        return images
+
+
+def screen_rows(view: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> slice:
+    """The image rows whose rays can cross the box [lo, hi] (the view's frame): those of its
+    corners' projections, a row more each side for rounding; every row where a corner is
+    not in front of the eye."""
+    def field(name: str) -> np.ndarray:
+        return view[name].view(np.float32).reshape(-1)[:3].astype(np.float64)
+
+    eye, forward, up = field("eye"), field("forward"), field("up")
+    height, tan_half = int(view["height"][0]), float(view["tan_half_fov"][0])
+    corners = np.array([[(lo, hi)[(k >> a) & 1][a] for a in range(3)] for k in range(8)])
+    d = corners - eye
+    z = d @ forward
+    if np.any(z <= 1e-6 * np.linalg.norm(d, axis=1)):
+        return slice(0, height)
+    y = (d @ up) / z / tan_half
+    row = (1.0 - y) * height / 2 - 0.5
+    return slice(max(0, math.floor(row.min()) - 1), min(height, math.ceil(row.max()) + 2))
+
+
+class Band:
+    """The tiles of `plan` (a whole frame's TilePlan) within the work-items that cast the
+    rays of image `rows` (`width` pixels a row, `rays` per work-item), at whole groups."""
+
+    def __init__(self, plan: TilePlan, rows: slice, width: int, rays: int) -> None:
+        self.plan, group = plan, plan.group
+        self.first = rows.start * width // rays // group * group
+        items = -(-rows.stop * width // rays)   # the work-items up to the last row's end
+        self.end = min(plan.end, -(-items // group) * group)
+
+    def __iter__(self):
+        for start, stop in self.plan:
+            if start >= self.end:
+                break
+            if stop > self.first:
+                yield max(start, self.first), min(stop, self.end)
+
+    def took(self, seconds: float) -> None:
+        self.plan.took(seconds)
+
+
+def _float4(values) -> np.ndarray:
+    v = np.zeros(4, np.float32)
+    v[:len(values)] = values
+    return v.view(cl.cltypes.float4)[0]
+
+
+def merge_start(height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """An empty frame: transparent black at depth inf."""
+    return (np.zeros((height, width, 4), np.float32),
+            np.full((height, width), np.inf, np.float32))
+
+
+def merge_over(acc, rgba, depth, settings, renderer) -> None:
+    """dvr: the brick behind, premultiplied, under what is in front (front to back); none of
+    it where the rays in front already stopped (early ray termination)."""
+    front, front_depth = acc
+    a = front[..., 3:]
+    keep = 1.0 - a
+    if renderer.early_termination:
+        keep = np.where(a >= settings["termination_opacity"], np.float32(0), keep)
+    front += keep * rgba
+    first = np.isinf(front_depth) & (keep[..., 0] > 0)
+    front_depth[first] = depth[first]
+
+
+def merge_nearest(acc, rgba, depth, settings, renderer) -> None:
+    """iso: the nearer hit (a tie to the brick in front)."""
+    front, front_depth = acc
+    near = depth < front_depth
+    front[near] = rgba[near]
+    front_depth[near] = depth[near]
+
+
+def merge_max(acc, rgba, depth, settings, renderer) -> None:
+    """mip through a window: the brighter maximum (the window's grey grows with the value);
+    a tie to the brick in front, whose maximum was reached first."""
+    front, front_depth = acc
+    key = np.where(np.isinf(depth), -1.0, rgba[..., 0])
+    front_key = np.where(np.isinf(front_depth), -1.0, front[..., 0])
+    more = key > front_key
+    front[more] = rgba[more]
+    front_depth[more] = depth[more]
+
+
+MERGES = {"over": merge_over, "nearest": merge_nearest, "max": merge_max}
