@@ -108,20 +108,20 @@ def m8(x) -> F:
     return box((2, 2, 2, 2), tuple(F(v) for v in x)) / 2
 
 
-def signature(x) -> tuple:
-    """The mesh cell of a generic point x: the integer part of each x_i +- x_j."""
-    return tuple(math.floor(sum(n[i] * F(x[i]) for i in range(3))) for n in NORMALS)
+def signature(x, normals=NORMALS) -> tuple:
+    """The mesh cell of a generic point x: the integer part of each n . x (M8: x_i +- x_j)."""
+    return tuple(math.floor(sum(n[i] * F(x[i]) for i in range(3))) for n in normals)
 
 
-def cell_vertices(sig) -> list:
-    planes = [(n, k + o) for n, k in zip(NORMALS, sig) for o in (0, 1)]
+def cell_vertices(sig, normals=NORMALS) -> list:
+    planes = [(n, k + o) for n, k in zip(normals, sig) for o in (0, 1)]
     verts = set()
     for p in itertools.combinations(planes, 3):
         basis = [tuple(F(p[r][0][c]) for r in range(3)) for c in range(3)]
         if det3([[F(p[r][0][c]) for c in range(3)] for r in range(3)]) == 0:
             continue
         x, _ = coordinates(basis, tuple(F(k) for _, k in p))
-        if all(k <= sum(n[i] * x[i] for i in range(3)) <= k + 1 for n, k in zip(NORMALS, sig)):
+        if all(k <= sum(n[i] * x[i] for i in range(3)) <= k + 1 for n, k in zip(normals, sig)):
             verts.add(tuple(x))
     return sorted(verts)
 
@@ -163,13 +163,14 @@ def shifted(coef: dict, v) -> dict:
     return {m: c for m, c in out.items() if c}
 
 
-def fit(verts) -> dict:
-    pts = [inside(verts, i) for i in range(len(MONOMIALS))]
-    a = [[p[0] ** i * p[1] ** j * p[2] ** k for i, j, k in MONOMIALS] for p in pts]
-    coef = dict(zip(MONOMIALS, solve(a, [m8(p) for p in pts])))
-    for i in range(len(MONOMIALS), len(MONOMIALS) + 8):
+def fit(verts, value=m8, monomials=MONOMIALS) -> dict:
+    """The polynomial (in `monomials`) that equals `value` on the cell, checked at 8 more points."""
+    pts = [inside(verts, i) for i in range(len(monomials))]
+    a = [[p[0] ** i * p[1] ** j * p[2] ** k for i, j, k in monomials] for p in pts]
+    coef = dict(zip(monomials, solve(a, [value(p) for p in pts])))
+    for i in range(len(monomials), len(monomials) + 8):
         q = inside(verts, i)
-        assert evaluate(coef, q) == m8(q), "M8 is not one quintic on this cell"
+        assert evaluate(coef, q) == value(q), "not one polynomial on this cell"
     return {m: c for m, c in coef.items() if c}
 
 
@@ -177,25 +178,30 @@ def sorted_abs(x) -> tuple:
     return tuple(sorted((abs(F(v)) for v in x), reverse=True))
 
 
-def wedge_cells() -> list:
-    """Signatures of the mesh cells in the wedge x >= y >= z >= 0 where M8 is not 0."""
+def in_m8_support(e) -> bool:
+    """e (sorted, non-negative) inside M8's support: twice the rhombic dodecahedron."""
+    return e[0] + e[1] < 2
+
+
+def wedge_cells(normals=NORMALS, in_support=in_m8_support) -> list:
+    """Signatures of the mesh cells in the wedge x >= y >= z >= 0 where the spline is not 0."""
     o = (F(11, 100), F(23, 100), F(37, 100))        # no o_i +- o_j is an integer
     found = []
     for i, j, k in itertools.product(range(64), repeat=3):
         x = ((i + o[0]) / 32, (j + o[1]) / 32, (k + o[2]) / 32)
-        if x[0] >= x[1] >= x[2] and x[0] + x[1] < 2:
-            s = signature(x)
+        if x[0] >= x[1] >= x[2] and in_support(x):
+            s = signature(x, normals)
             if s not in found:
                 found.append(s)
     return found
 
 
-def derive():
-    """Polynomials (each with its cells and local origin) and the 32-point table."""
+def derive(value=m8, monomials=MONOMIALS, normals=NORMALS, in_support=in_m8_support):
+    """Polynomials (each with its cells and local origin) and the point table (M8: 32)."""
     polys = []                   # [coef (global), [cells], origin]
-    for sig in wedge_cells():
-        verts = cell_vertices(sig)
-        coef = fit(verts)
+    for sig in wedge_cells(normals, in_support):
+        verts = cell_vertices(sig, normals)
+        coef = fit(verts, value, monomials)
         same = next((p for p in polys if p[0] == coef), None)
         if same:
             same[1].append((sig, verts))
@@ -207,14 +213,14 @@ def derive():
     polys.sort(key=lambda p: (p[2][0] + p[2][1], p[2]))
 
     def table(d):
-        """(piece, lattice, q) of every lattice point q whose M8 reaches d."""
+        """(piece, lattice, q) of every lattice point q whose spline reaches d."""
         out = []
         for i, j, k in itertools.product(range(-3, 4), repeat=3):
             for lattice in (0, 1):
                 q = (i + HALF * lattice, j + HALF * lattice, k + HALF * lattice)
                 e = sorted_abs(q[c] - d[c] for c in range(3))
-                if e[0] + e[1] < 2:
-                    sig = signature(e)
+                if in_support(e):
+                    sig = signature(e, normals)
                     which = [n for n, p in enumerate(polys) if any(s == sig for s, _ in p[1])]
                     out.append((which[0], lattice, q))
         return sorted(out)

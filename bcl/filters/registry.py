@@ -44,8 +44,11 @@ SUBLATTICE = "filters/sublattice.h"
 TRICUBIC = (SUBLATTICE, "filters/tricubic.h")
 COSINE = "filters/cosine_weight.h"
 
-# The quintic box spline's generated polynomials and point table, then its canonical frame.
-QUINTIC = ("filters/box_quintic_pieces.h", "filters/box_quintic.h")
+# The BCC box splines' canonical frame, then each one's generated polynomials and point table
+# (the quintic's tables indexed by box_quintic.h).
+BOX_FRAME = "filters/box_frame.h"
+QUINTIC = (BOX_FRAME, "filters/box_quintic_pieces.h", "filters/box_quintic.h")
+QUARTIC7 = (BOX_FRAME, "filters/box_quartic7_pieces.h")
 
 
 @dataclass(frozen=True)
@@ -176,6 +179,9 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("box-quintic", "box_quintic", "bcc", "rg", 16, "edge",
            "quintic box spline, 16 linear fetches on lattice edges", includes=QUINTIC, reach=2,
            derivatives=2),
+    Filter("box-quartic7", "box_quartic7", "bcc", "interleaved", 30, "nearest",
+           "7-direction quartic box spline, 30 nearest-neighbour fetches (bcc7)",
+           includes=QUARTIC7, reach=2, derivatives=2),
     Filter("cc-trilinear", "cc_trilinear", "cc", "cc", 1, "linear",
            "trilinear interpolation on a CC volume", interpolating=True,
            includes=(SUBLATTICE,), derivatives=1),

@@ -4,7 +4,7 @@
  * four of the points have weights of the bilinear form (checked by the derivation), so no
  * fetch covers more than one edge. The guarded division gives t = 0 where both are 0. */
 float bcl_box_quintic_index(BCL_VOLUME_PARAMS, float3 r) {
-    bcl_quintic_frame f = bcl_quintic_frame_at(r);
+    bcl_box_frame f = bcl_box_frame_at(r);
     float w[BCL_QUINTIC_POINTS];
     bcl_quintic_weights(f, w);
     float sum = 0.0f;
@@ -31,7 +31,7 @@ float bcl_box_quintic_index(BCL_VOLUME_PARAMS, float3 r) {
  * each point is read alone, as its edge's end (t = 0 or 1): 32 fetches, from which the value
  * and every derivative come (box_quintic.h: bcl_quintic_derivatives). */
 inline void bcl_box_quintic_derivatives(BCL_VOLUME_PARAMS, float3 r, int order, float *d) {
-    bcl_quintic_frame f = bcl_quintic_frame_at(r);
+    bcl_box_frame f = bcl_box_frame_at(r);
     float s[BCL_QUINTIC_POINTS];
 #define BCL_QUINTIC_EDGE_ENDS(PAIRS, EDGE)                                   \
     _Pragma("unroll")                                                        \

@@ -1,149 +1,35 @@
-/* bcl: the canonical frame of the quintic box spline, shared by box_quintic.cl and
- * box_quintic_nearest.cl; joined after box_quintic_pieces.h (the tables it indexes).
- * M8 has the 48 symmetries of the cube, so r is reduced to d = sorted |r - round(r)|
- * (bcl_tetrahedron_at: 1/2 >= d.x >= d.y >= d.z >= 0), where one fixed table of 32 lattice
- * points with one polynomial each gives the weights; a point q of that table (canonical
- * frame) is the lattice point round(r) + q.x e1 + q.y e2 + q.z e3, e_c the signed real axis
- * that canonical axis c came from. The filters unroll their loops over the tables
- * (#pragma unroll), so the tables fold into constants and the weights stay in registers.
- * In scalars, so the sampling loop vectorizes (cl/common.h): a vector is only built from
- * components and read by component. */
+/* bcl: the quintic box spline's tables in the canonical frame (box_frame.h), shared by
+ * box_quintic.cl and box_quintic_nearest.cl; joined after box_frame.h and
+ * box_quintic_pieces.h (the tables it indexes): 32 lattice points with one polynomial each. */
 #ifndef BCL_BOX_QUINTIC_H
 #define BCL_BOX_QUINTIC_H
 
-typedef struct {
-    int bx, by, bz;      /* round(r), an a point */
-    int e1x, e1y, e1z;   /* real signed axes of the canonical x, y, z (+-1 or 0 each) */
-    int e2x, e2y, e2z;
-    int e3x, e3y, e3z;
-    float dx, dy, dz;    /* r - base in the canonical frame */
-} bcl_quintic_frame;
-
-inline bcl_quintic_frame bcl_quintic_frame_at(float3 r) {
-    bcl_tetrahedron t = bcl_tetrahedron_at(r);
-    /* step_a = sign_p1 e_p1, step_b = -sign_p3 e_p3, the middle axis the one neither takes */
-    bcl_quintic_frame f;
-    f.bx = t.r1.x; f.by = t.r1.y; f.bz = t.r1.z;
-    f.e1x = t.step_a.x; f.e1y = t.step_a.y; f.e1z = t.step_a.z;
-    f.e2x = bcl_tetrahedron_middle(t.r1.x, t.r4.x, t.step_a.x, t.step_b.x);
-    f.e2y = bcl_tetrahedron_middle(t.r1.y, t.r4.y, t.step_a.y, t.step_b.y);
-    f.e2z = bcl_tetrahedron_middle(t.r1.z, t.r4.z, t.step_a.z, t.step_b.z);
-    f.e3x = -t.step_b.x; f.e3y = -t.step_b.y; f.e3z = -t.step_b.z;
-    f.dx = t.x; f.dy = t.y; f.dz = t.z;
-    return f;
-}
-
-/* One component of table point j's index in its own sub-lattice: a points sit at integer
- * offsets, b points at half-integer ones, whose b index is the offset rounded down (b[i] is
- * at i + 1/2). */
-inline int bcl_quintic_offset(int base, int e1, int e2, int e3, int j) {
-    float4 q = bcl_quintic_q[j];
-    return base + convert_int(bcl_floor(q.x * e1 + q.y * e2 + q.z * e3));
-}
-
-inline int3 bcl_quintic_index(bcl_quintic_frame f, int j) {
-    return (int3)(bcl_quintic_offset(f.bx, f.e1x, f.e2x, f.e3x, j),
-                  bcl_quintic_offset(f.by, f.e1y, f.e2y, f.e3y, j),
-                  bcl_quintic_offset(f.bz, f.e1z, f.e2z, f.e3z, j));
+inline int3 bcl_quintic_index(bcl_box_frame f, int j) {
+    return bcl_box_frame_index(f, bcl_quintic_q[j]);
 }
 
 /* The lattice edge from table point j0 to j1 (one unit step). */
-inline int3 bcl_quintic_edge(bcl_quintic_frame f, int j0, int j1) {
+inline int3 bcl_quintic_edge(bcl_box_frame f, int j0, int j1) {
     int3 i = bcl_quintic_index(f, j0), k = bcl_quintic_index(f, j1);
     return (int3)(k.x - i.x, k.y - i.y, k.z - i.z);
 }
 
-/* w[j] = M8(q_j - d) for d in the canonical region: each point's own piece, at the sorted
- * |q_j - d| relative to the piece's origin. M8 >= 0; the max drops float32 rounding below 0
- * so that pair ratios stay in [0, 1]. Unrolled, the table folds into constants and w stays
- * in registers (1.5x faster on PoCL). */
-#define BCL_QUINTIC_WEIGHTS_OF(K, FIRST, END)                                              \
-    _Pragma("unroll")                                                                      \
-    for (int j = FIRST; j < END; ++j) {                                                   \
-        float4 q = bcl_quintic_q[j];                                                       \
-        float ax = fabs(q.x - f.dx), ay = fabs(q.y - f.dy), az = fabs(q.z - f.dz);         \
-        float3 u = (float3)(bcl_max(ax, bcl_max(ay, az)) - bcl_m8_origin_##K.x,           \
-                            bcl_median3(ax, ay, az) - bcl_m8_origin_##K.y,                 \
-                            bcl_min(ax, bcl_min(ay, az)) - bcl_m8_origin_##K.z);           \
-        w[j] = bcl_max(bcl_m8_##K(u), 0.0f);                                               \
-    }
+/* w[j] = M8(q_j - d), each point by its own piece (box_frame.h: BCL_BOX_WEIGHTS_OF). */
+#define BCL_QUINTIC_WEIGHTS_OF(K, FIRST, END) \
+    BCL_BOX_WEIGHTS_OF(bcl_quintic_q, bcl_m8, K, FIRST, END)
 
-inline void bcl_quintic_weights(bcl_quintic_frame f, float *w) {
+inline void bcl_quintic_weights(bcl_box_frame f, float *w) {
     BCL_QUINTIC_PIECES(BCL_QUINTIC_WEIGHTS_OF)
 }
 
-/* Derivatives from the 32 samples s[j] (in table order) of the points, by the derivative
- * pieces (bcl_m8_<k>_x .. _yz, generated with the values). w_j = M8(e) at e = sorted |q_j - d|:
- * with place(c) the slot of |q_c - d_c| in the sort (descending, ties by axis, as the
- * generator checks) and sign_c that of q_c - d_c, d w / d d_c = -sign_c M8_place(c) and
- * d2 w / d d_c d d_c' = sign_c sign_c' M8_place(c)place(c') (M8 is C2, so ties and zero
- * components give the same value on either side). Accumulated in the canonical frame, c[0..9]
- * in api.h's layout. */
-inline float bcl_pick3(int p, float a, float b, float c) { return p == 0 ? a : (p == 1 ? b : c); }
-
-/* The symmetric slot-Hessian's entry (p, q) from its 6 entries. */
-inline float bcl_pick_hessian(int p, int q, float xx, float yy, float zz, float xy, float xz,
-                              float yz) {
-    return p == q ? bcl_pick3(p, xx, yy, zz) : bcl_pick3(p + q - 1, xy, xz, yz);
-}
-
-#define BCL_QUINTIC_DERIVATIVES_OF(K, FIRST, END)                                          \
-    _Pragma("unroll")                                                                      \
-    for (int j = FIRST; j < END; ++j) {                                                   \
-        float4 q = bcl_quintic_q[j];                                                       \
-        float ex = q.x - f.dx, ey = q.y - f.dy, ez = q.z - f.dz;                           \
-        float ax = fabs(ex), ay = fabs(ey), az = fabs(ez);                                 \
-        int px = (ay > ax) + (az > ax), py = (ax >= ay) + (az > ay);                       \
-        int pz = (ax >= az) + (ay >= az);                                                  \
-        float3 u = (float3)(bcl_max(ax, bcl_max(ay, az)) - bcl_m8_origin_##K.x,           \
-                            bcl_median3(ax, ay, az) - bcl_m8_origin_##K.y,                 \
-                            bcl_min(ax, bcl_min(ay, az)) - bcl_m8_origin_##K.z);           \
-        float sx = ex < 0.0f ? -s[j] : s[j], sy = ey < 0.0f ? -s[j] : s[j];               \
-        float sz = ez < 0.0f ? -s[j] : s[j];                                               \
-        float gx = bcl_m8_##K##_x(u), gy = bcl_m8_##K##_y(u), gz = bcl_m8_##K##_z(u);      \
-        c[0] += s[j] * bcl_m8_##K(u);                                                      \
-        c[1] -= sx * bcl_pick3(px, gx, gy, gz);                                            \
-        c[2] -= sy * bcl_pick3(py, gx, gy, gz);                                            \
-        c[3] -= sz * bcl_pick3(pz, gx, gy, gz);                                            \
-        if (order >= 2) {                                                                  \
-            float hxx = bcl_m8_##K##_xx(u), hyy = bcl_m8_##K##_yy(u);                      \
-            float hzz = bcl_m8_##K##_zz(u), hxy = bcl_m8_##K##_xy(u);                      \
-            float hxz = bcl_m8_##K##_xz(u), hyz = bcl_m8_##K##_yz(u);                      \
-            float tx = ex < 0.0f ? -1.0f : 1.0f, ty = ey < 0.0f ? -1.0f : 1.0f;           \
-            c[4] += s[j] * bcl_pick_hessian(px, px, hxx, hyy, hzz, hxy, hxz, hyz);         \
-            c[5] += s[j] * bcl_pick_hessian(py, py, hxx, hyy, hzz, hxy, hxz, hyz);         \
-            c[6] += s[j] * bcl_pick_hessian(pz, pz, hxx, hyy, hzz, hxy, hxz, hyz);         \
-            c[7] += tx * sy * bcl_pick_hessian(px, py, hxx, hyy, hzz, hxy, hxz, hyz);      \
-            c[8] += tx * sz * bcl_pick_hessian(px, pz, hxx, hyy, hzz, hxy, hxz, hyz);      \
-            c[9] += ty * sz * bcl_pick_hessian(py, pz, hxx, hyy, hzz, hxy, hxz, hyz);      \
-        }                                                                                  \
-    }
+#define BCL_QUINTIC_DERIVATIVES_OF(K, FIRST, END) \
+    BCL_BOX_DERIVATIVES_OF(bcl_quintic_q, bcl_m8, K, FIRST, END)
 
 /* Value and derivatives up to `order` (api.h's layout, a-index units) of sum_j s[j] w_j at the
- * frame's point: accumulated in the canonical frame, then carried to the real axes. Canonical
- * d_c = e_c . (r - base), e_c a signed real axis, so the real gradient is sum_c c_c e_c and the
- * real Hessian E C E^T (E's columns the e_c: a signed permutation). */
-inline void bcl_quintic_derivatives(bcl_quintic_frame f, const float *s, int order, float *d) {
+ * frame's point (box_frame.h: BCL_BOX_DERIVATIVES_OF, bcl_box_frame_derivatives). */
+inline void bcl_quintic_derivatives(bcl_box_frame f, const float *s, int order, float *d) {
     float c[10] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     BCL_QUINTIC_PIECES(BCL_QUINTIC_DERIVATIVES_OF)
-    float e[3][3] = {{f.e1x, f.e2x, f.e3x}, {f.e1y, f.e2y, f.e3y}, {f.e1z, f.e2z, f.e3z}};
-    float h[3][3] = {{c[4], c[7], c[8]}, {c[7], c[5], c[9]}, {c[8], c[9], c[6]}};
-    d[0] = c[0];
-    #pragma unroll
-    for (int a = 0; a < 3; ++a)
-        d[1 + a] = e[a][0] * c[1] + e[a][1] * c[2] + e[a][2] * c[3];
-    if (order >= 2) {
-        const int rows[6] = {0, 1, 2, 0, 0, 1}, cols[6] = {0, 1, 2, 1, 2, 2};
-        #pragma unroll
-        for (int k = 0; k < 6; ++k) {
-            float sum = 0.0f;
-            #pragma unroll
-            for (int m = 0; m < 3; ++m)
-                #pragma unroll
-                for (int n = 0; n < 3; ++n)
-                    sum += e[rows[k]][m] * h[m][n] * e[cols[k]][n];
-            d[4 + k] = sum;
-        }
-    }
+    bcl_box_frame_derivatives(f, c, order, d);
 }
 #endif

@@ -2,7 +2,7 @@
  * polynomials (box_quintic_pieces.h, derived exactly by tools/derive_box_quintic.py), one
  * nearest fetch per lattice point its support reaches: 32 (16 a, 16 b). The baseline. */
 float bcl_box_quintic_nearest_index(BCL_VOLUME_PARAMS, float3 r) {
-    bcl_quintic_frame f = bcl_quintic_frame_at(r);
+    bcl_box_frame f = bcl_box_frame_at(r);
     float w[BCL_QUINTIC_POINTS];
     bcl_quintic_weights(f, w);
     float sum = 0.0f;
@@ -24,7 +24,7 @@ float bcl_box_quintic_nearest_index(BCL_VOLUME_PARAMS, float3 r) {
 /* Derivatives from the same 32 nearest fetches (box_quintic.h: bcl_quintic_derivatives). */
 inline void bcl_box_quintic_nearest_derivatives(BCL_VOLUME_PARAMS, float3 r, int order,
                                                 float *d) {
-    bcl_quintic_frame f = bcl_quintic_frame_at(r);
+    bcl_box_frame f = bcl_box_frame_at(r);
     float s[BCL_QUINTIC_POINTS];
     #pragma unroll
     for (int m = 0; m < 8; ++m) {

@@ -12,6 +12,9 @@ from support.references import box_quintic_by_quadrature, box_quintic_kernel
 from support.tolerances import atol
 
 QUINTIC = ["box-quintic-nearest", "box-quintic"]
+# The 7-direction quartic box spline has the same second moments (1/6 per axis: M4's 1/12
+# plus the unit cube's 1/12) and the same 48 symmetries: the tests of both properties cover it.
+SAME_MOMENTS = [*QUINTIC, "box-quartic7"]
 
 # M8 = 2 (M4 * M4) on the lattice (BCC-NOTES): 2/5 at the centre, 1/20 at the 8 nearest
 # (other sub-lattice) neighbours, 1/30 at the 6 second (same sub-lattice) ones, 0 beyond.
@@ -61,7 +64,7 @@ def interior(n, count, seed, margin=2.0):
     return np.random.default_rng(seed).uniform(margin, n - 1 - margin, size=(count, 3))
 
 
-@pytest.mark.parametrize("name", QUINTIC)
+@pytest.mark.parametrize("name", SAME_MOMENTS)
 def test_cubics_come_out_as_p_plus_laplacian_over_12(name, device, storage):
     """Approximation order 4: for every cubic p the samples p(k) reconstruct to p + Lap p / 12
     (the second moment of M8 is 1/6 per axis, odd moments vanish): linear functions and
@@ -93,7 +96,7 @@ def test_cubics_come_out_as_p_plus_laplacian_over_12(name, device, storage):
     assert np.abs(laplacian(*r.T)).max() > 0.05      # the test would see a missing term
 
 
-@pytest.mark.parametrize("name", QUINTIC)
+@pytest.mark.parametrize("name", SAME_MOMENTS)
 def test_symmetries(name, device, storage):
     """Swapping axes of the data swaps them in the result everywhere (clamping commutes); a
     point reflection of the data reflects the result at interior points."""

@@ -18,14 +18,16 @@ from scipy.ndimage import map_coordinates
 # around any point (density 2; the same 32 for a whole mesh tetrahedron, 16 a and 16 b): one
 # nearest fetch each, or one linear fetch per pair of them one lattice edge apart (8 pairs
 # per sub-lattice; no 2 x 2 face of them has bilinear weights, so no fetch covers more).
+# The 7-direction quartic box spline's support (|x_i| <= 3/2, |x_i| + |x_j| <= 2, volume 15)
+# holds 30: one nearest fetch each.
 FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
            "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16,
-           "box-quintic-nearest": 32, "box-quintic": 16, "cc-trilinear": 1,
+           "box-quintic-nearest": 32, "box-quintic": 16, "box-quartic7": 30, "cc-trilinear": 1,
            "cc-tricubic": 8, "fcc-trilinear": 4, "fcc-tricubic": 32}
 
 # References slow enough that a test checks a filter at most this many of its points (a
 # fixed random subset; every point is still checked to be finite).
-REFERENCE_POINTS = {"box-quintic-nearest": 300, "box-quintic": 300}
+REFERENCE_POINTS = {"box-quintic-nearest": 300, "box-quintic": 300, "box-quartic7": 300}
 
 
 def world_to_index(points, origin, spacing) -> np.ndarray:
@@ -224,6 +226,74 @@ def cwb(a, b, r, cubic: bool, lam: float = 1.0) -> np.ndarray:
     return w * fa + (1 - w) * fb
 
 
+# The 7-direction quartic box spline M7 is M4 (the four principal directions) convolved
+# with the three centred axis segments: M4 averaged over the unit cube around the point, and
+# sum s(p) M7(r - p) is f4 averaged over r - t, t in [-1/2, 1/2]^3. Every partial average is
+# a polynomial between the planes x_i in Z/2 and x_i +- x_j in Z/2 (the knot planes of box
+# splines made of these directions, centred, hold only those), of degree 1, 2, 3 along the
+# next axis: Gauss-Legendre with 1, 2, 2 nodes between the crossings is exact. Written from
+# the definition, not from the kernel's polynomials: about 5000 f4 evaluations per point.
+def _axis_average(f, y, axis: int, nodes: int) -> np.ndarray:
+    """int_{-1/2}^{1/2} f(y - t e_axis) dt, exact for f polynomial of degree < 2 nodes between
+    those planes: along e_axis they are t = v - k/2 for v = y_axis and y_axis +- y_other."""
+    others = [c for c in range(3) if c != axis]
+    v = np.stack([y[:, axis]] + [y[:, axis] + s * y[:, c] for c in others for s in (1, -1)],
+                 axis=1)
+    first = np.mod(v + 0.5, 0.5) - 0.5                      # in [-1/2, 0)
+    crossing = np.concatenate([first, first + 0.5], axis=1)  # and in [0, 1/2)
+    ends = np.full((len(y), 1), -0.5), np.full((len(y), 1), 0.5)
+    breaks = np.sort(np.concatenate([ends[0], crossing, ends[1]], axis=1), axis=1)
+    g, gw = np.polynomial.legendre.leggauss(nodes)
+    lo, width = breaks[:, :-1], np.diff(breaks, axis=1)
+    t = lo[..., None] + width[..., None] * (g + 1) / 2
+    shifted = np.repeat(y[:, None, None, :], t.shape[1], 1).repeat(nodes, 2)
+    shifted[..., axis] -= t
+    values = f(shifted.reshape(-1, 3)).reshape(t.shape)
+    return np.sum(values * width[..., None] * gw / 2, axis=(1, 2))
+
+
+def cube_average(f, r) -> np.ndarray:
+    """f (piecewise linear on the BCC mesh) averaged over the unit cube around each point of
+    r: M7 from f = M4, the 7-direction box spline of s from f = f4."""
+    def along(axis, nodes, inner):
+        return lambda y: _axis_average(inner, y, axis, nodes)
+
+    g = f
+    for axis, nodes in enumerate((1, 2, 2)):
+        g = along(axis, nodes, g)
+    r = np.asarray(r, np.float64)
+    return np.concatenate([g(chunk) for chunk in np.array_split(r, max(1, len(r) // 64))])
+
+
+def box_quartic7_kernel(d) -> np.ndarray:
+    """M7 itself at offsets d (a-index units)."""
+    return cube_average(box_kernel, d)
+
+
+def box_quartic7(a, b, r) -> np.ndarray:
+    """sum over lattice points p of s(p) M7(r - p), clamped samples, from f4 (box_spline);
+    at lattice points (the prefilter tests' many) as the sum over the lattice offsets o
+    within the support, |o_i| <= 1 on the point's own sub-lattice and (+-1/2)^3 on the
+    other, of M7(o) s(r + o)."""
+    r = np.asarray(r, np.float64)
+    twice = 2 * r
+    on = np.all(twice == np.round(twice), axis=1)
+    on &= np.all(np.mod(twice, 2) == np.mod(twice[:, :1], 2), axis=1)
+    out = np.empty(len(r))
+    out[~on] = cube_average(lambda y: box_spline(a, b, y), r[~on])
+    own = np.array(list(itertools.product((-1, 0, 1), repeat=3)), float)
+    other = np.array(list(itertools.product((-0.5, 0.5), repeat=3)))
+    offsets = np.concatenate([own, other])
+    weights = box_quartic7_kernel(offsets)
+    p = r[on][:, None, :] + offsets                       # (N, 35, 3) lattice points
+    is_b = np.mod(p[..., 0], 1.0) == 0.5
+    pa = np.round(p).astype(np.int64)
+    pb = np.round(p - 0.5).astype(np.int64)
+    samples = np.where(is_b, clamped(b, pb), clamped(a, pa))
+    out[on] = samples @ weights
+    return out
+
+
 _CACHE: dict = {}
 
 
@@ -253,6 +323,8 @@ def reference(name: str, volume, r) -> np.ndarray:
         return box_spline(volume.a, volume.b, r)
     if name in ("box-quintic-nearest", "box-quintic"):
         return _cached(box_quintic, volume.a, volume.b, r)
+    if name == "box-quartic7":
+        return _cached(box_quartic7, volume.a, volume.b, r)
     if name == "bspline-linear":
         return bspline(volume.a, volume.b, r)
     if name == "bspline-cubic":

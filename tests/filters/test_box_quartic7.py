@@ -1,0 +1,97 @@
+"""The 7-direction quartic box spline (box-quartic7): its reference checked on the lattice and
+against brute-force quadrature, the kernel's lattice samples, its 30 points, and its
+prefilter (singular: the quasi-interpolant only). Against the reference at random points, on
+faces and vertices, partition of unity and linear reproduction: the registry-driven tests of
+test_filters.py; cubics and symmetries: test_box_quintic.py (the same second moments); its
+derivatives: test_derivatives.py; its fetch count: test_fetches.py."""
+import itertools
+
+import numpy as np
+import pytest
+
+import bcl
+from support.references import FETCHES, box_kernel, box_quartic7_kernel
+from support.tolerances import atol
+
+NAME = "box-quartic7"
+
+# M7 = M4 averaged over the unit cube [-1/2, 1/2]^3 around the point (M4 the linear box
+# spline, mass 1/2: the rhombic dodecahedron is that cube and six square pyramids of height
+# 1/2; M4's mass in one pyramid, whose cross-section at |x| = 1 - L is the square of half-side
+# L where M4 = L - max(|y|, |z|), is int_0^(1/2) (4/3) L^3 dL = 1/48). So M7 is, at the
+# centre, the mass inside the cube, 1/2 - 6/48 = 3/8; at an axis neighbour (1, 0, 0) one
+# pyramid, 1/48; at a nearest (b) neighbour (1/2, 1/2, 1/2) the cube's octant, (3/8) / 8, and
+# a quarter of three pyramids, 3/192: 1/16; 0 beyond. 3/8 + 6/48 = 8/16 = 1/2: each
+# sub-lattice carries half, so the checkerboard a = +1, b = -1 reconstructs to 0.
+LATTICE_SAMPLES = [((0, 0, 0), 3 / 8)]
+LATTICE_SAMPLES += [(s, 1 / 16) for s in itertools.product((-0.5, 0.5), repeat=3)]
+LATTICE_SAMPLES += [(tuple(v * np.eye(3, dtype=int)[i]), 1 / 48) for i in range(3) for v in (-1, 1)]
+LATTICE_SAMPLES += [((1, 1, 0), 0.0), ((0, -1, 1), 0.0), ((1.5, 0.5, 0.5), 0.0),
+                    ((0.5, -1.5, 0.5), 0.0), ((2, 0, 0), 0.0), ((1, 1, 1), 0.0)]
+
+
+def test_reference_kernel_on_the_lattice():
+    d = np.array([p for p, _ in LATTICE_SAMPLES], float)
+    want = np.array([v for _, v in LATTICE_SAMPLES])
+    np.testing.assert_allclose(box_quartic7_kernel(d), want, rtol=0, atol=1e-15)
+
+
+def test_reference_is_the_cube_average_of_the_linear_box_spline():
+    """The axis-segment construction of the reference against int_cube M4(d - t) dt by the
+    midpoint rule on n^3 cells, Richardson-extrapolated from n and n / 2 (its own error is
+    about 1e-6 here)."""
+    d = np.array([[0.31, 0.67, -0.21], [1.23, 0.41, 0.17], [0.05, 0.02, 0.01],
+                  [-0.8, 0.45, 0.3], [1.3, 0.1, -0.05]])
+
+    def midpoint(m):
+        c = (np.arange(m) + 0.5) / m - 0.5
+        t = np.stack(np.meshgrid(c, c, c, indexing="ij"), axis=-1).reshape(-1, 3)
+        return np.array([box_kernel(p - t).mean() for p in d])
+
+    want = (4 * midpoint(96) - midpoint(48)) / 3
+    np.testing.assert_allclose(box_quartic7_kernel(d), want, rtol=0, atol=1e-5)
+
+
+def test_thirty_points_reach_every_point():
+    """The support, |x_i| < 3/2 and |x_i| + |x_j| < 2 (volume 15, the sum of |det| over the
+    direction triples), holds 30 lattice points around any point (density 2): counted where
+    the reference is nonzero, at random points, as the kernel fetches them."""
+    directions = np.vstack([[[1, -1, -1], [-1, 1, -1], [-1, -1, 1], [1, 1, 1]], 2 * np.eye(3)]) / 2
+    volume = sum(abs(np.linalg.det(t)) for t in itertools.combinations(directions, 3))
+    assert volume == pytest.approx(15)
+    grid = np.array(list(itertools.product(range(-3, 4), repeat=3)), float)
+    lattice = np.concatenate([grid, grid + 0.5])
+    for r in np.random.default_rng(1).uniform(-0.5, 0.5, size=(4, 3)):
+        assert np.count_nonzero(box_quartic7_kernel(r - lattice) > 1e-12) == 30
+    assert FETCHES[NAME] == bcl.FILTERS[NAME].fetches == 2 * volume
+
+
+@pytest.mark.parametrize("lattice", ["a", "b"])
+def test_kernel_samples_on_the_lattice(lattice, device, storage):
+    """One sample 1 among zeros: the filter read at lattice points around it is M7 there."""
+    zero, one = np.zeros((9, 9, 9)), np.zeros((9, 9, 9))
+    one[4, 4, 4] = 1.0
+    a, b = (one, zero) if lattice == "a" else (zero, one)
+    vol = bcl.BCCVolume(a, b, spacing=1.0, origin=(0.0, 0.0, 0.0))
+    centre = np.full(3, 4.0 if lattice == "a" else 4.5)
+    pts = centre + np.array([p for p, _ in LATTICE_SAMPLES], float)
+    got = bcl.sample(vol, pts, NAME, device=device, storage=storage)
+    want = [v for _, v in LATTICE_SAMPLES]
+    np.testing.assert_allclose(got, want, rtol=0, atol=atol(device, storage))
+
+
+def test_no_interpolating_prefilter_but_a_quasi_one(volume, device):
+    """The checkerboard reconstructs to 0 (LATTICE_SAMPLES), so the interpolating prefilter
+    is refused as singular; the quasi-interpolant brings the samples closer than the spline
+    alone does."""
+    assert not bcl.FILTERS[NAME].interpolating
+    with pytest.raises(ValueError, match="no interpolating prefilter"):
+        bcl.prefilter(volume, NAME, device=device)
+    coeffs = bcl.prefilter(volume, NAME, method="quasi", device=device)
+    assert coeffs.coefficients_for == NAME
+    k, j, i = np.meshgrid(*[np.arange(3, 6)] * 3, indexing="ij")
+    pts = np.asarray(volume.origin) + np.stack([i, j, k], -1).reshape(-1, 3) * volume.spacing
+    want = volume.a[k, j, i].ravel()
+    plain = np.abs(bcl.sample(volume, pts, NAME, device=device) - want).max()
+    quasi = np.abs(bcl.sample(coeffs, pts, NAME, device=device) - want).max()
+    assert quasi < plain / 2
