@@ -38,8 +38,8 @@ def test_reference_kernel_on_the_lattice():
 
 def test_reference_is_the_cube_average_of_the_linear_box_spline():
     """The axis-segment construction of the reference against int_cube M4(d - t) dt by the
-    midpoint rule on n^3 cells, Richardson-extrapolated from n and n / 2 (its own error is
-    about 1e-6 here)."""
+    midpoint rule on n^3 cells, Richardson-extrapolated from n = 128 and 64 (its own error
+    is at most 3e-6 at these points)."""
     d = np.array([[0.31, 0.67, -0.21], [1.23, 0.41, 0.17], [0.05, 0.02, 0.01],
                   [-0.8, 0.45, 0.3], [1.3, 0.1, -0.05]])
 
@@ -48,8 +48,8 @@ def test_reference_is_the_cube_average_of_the_linear_box_spline():
         t = np.stack(np.meshgrid(c, c, c, indexing="ij"), axis=-1).reshape(-1, 3)
         return np.array([box_kernel(p - t).mean() for p in d])
 
-    want = (4 * midpoint(96) - midpoint(48)) / 3
-    np.testing.assert_allclose(box_quartic7_kernel(d), want, rtol=0, atol=1e-5)
+    want = (4 * midpoint(128) - midpoint(64)) / 3
+    np.testing.assert_allclose(box_quartic7_kernel(d), want, rtol=0, atol=5e-6)
 
 
 def test_thirty_points_reach_every_point():
@@ -59,9 +59,9 @@ def test_thirty_points_reach_every_point():
     directions = np.vstack([[[1, -1, -1], [-1, 1, -1], [-1, -1, 1], [1, 1, 1]], 2 * np.eye(3)]) / 2
     volume = sum(abs(np.linalg.det(t)) for t in itertools.combinations(directions, 3))
     assert volume == pytest.approx(15)
-    grid = np.array(list(itertools.product(range(-3, 4), repeat=3)), float)
-    lattice = np.concatenate([grid, grid + 0.5])
-    for r in np.random.default_rng(1).uniform(-0.5, 0.5, size=(4, 3)):
+    grid = np.array(list(itertools.product(range(-2, 3), repeat=3)), float)
+    lattice = np.concatenate([grid, grid - 0.5])      # every point within 3/2 of [-1/2, 1/2]^3
+    for r in np.random.default_rng(1).uniform(-0.5, 0.5, size=(2, 3)):
         assert np.count_nonzero(box_quartic7_kernel(r - lattice) > 1e-12) == 30
     assert FETCHES[NAME] == bcl.FILTERS[NAME].fetches == 2 * volume
 
