@@ -43,19 +43,17 @@ from functools import cache
 from pathlib import Path
 
 from derive_box_quintic import (
-    PARTIALS,
     XI,
     bspline,
-    c_float,
     check_derivatives,
     check_partition_of_unity,
     coordinates,
     derive,
     det3,
-    differentiated,
     evaluate,
-    horner,
-    shifted,
+    piece_lines,
+    pieces_macro_entries,
+    table_lines,
     wrap,
 )
 
@@ -143,41 +141,15 @@ def header(polys, points) -> str:
         "#define BCL_BOX_QUARTIC7_PIECES_H",
         "",
     ]
-    for k, (coef, cells, origin) in enumerate(polys):
-        local = shifted(coef, origin)
-        count = sum(1 for p in points if p[0] == k)
-        lines.append(f"/* piece {k}: origin ({', '.join(map(str, origin))}); {len(cells)} cells:")
-        for _, verts in cells:
-            lines.append(" *   " + " ".join("(" + ", ".join(map(str, v)) + ")" for v in verts))
-        lines.append(f" * {len(local)} terms; weights {count} lattice points. */")
-        lines.append(f"inline float bcl_m7_{k}(float3 u) {{")
-        lines.append(f"    return {horner(local)};")
-        lines.append("}")
-        for name, orders in PARTIALS:
-            part = differentiated(local, orders)
-            lines.append(f"inline float bcl_m7_{k}_{name}(float3 u) {{ "
-                         f"return {horner(part) if part else c_float(F(0))}; }}")
-        lines.append(f"__constant float3 bcl_m7_origin_{k} = "
-                     f"(float3)({', '.join(c_float(c) for c in origin)});")
-        lines.append("")
-    lines.append(f"#define BCL_BOX7_POINTS {len(points)}")
-    lines.append(f"__constant float4 bcl_box7_q[{len(points)}] = {{")
-    for k, lattice, q in points:
-        lines.append(f"    (float4)({', '.join(c_float(c) for c in q)}, {lattice}.0f),"
-                     f"  /* piece {k} */")
-    lines.append("};")
+    lines += piece_lines(polys, points, "bcl_m7")
+    lines += table_lines(points, "bcl_box7_q", "BCL_BOX7_POINTS")
     lines += [
         "",
         "/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose",
         " * weight is piece k's. */",
         "#define BCL_BOX7_PIECES(X) \\",
     ]
-    first, entries = 0, []
-    for k in range(len(polys)):
-        end = first + sum(1 for p in points if p[0] == k)
-        entries.append(f"X({k}, {first}, {end})")
-        first = end
-    lines.append("    " + " ".join(entries))
+    lines.append(pieces_macro_entries(polys, points))
     lines += ["#endif", ""]
     return "\n".join(wrap(line) for line in lines)
 

@@ -375,6 +375,49 @@ def horner(coef: dict, names=("u.x", "u.y", "u.z")) -> str:
     return expr
 
 
+def piece_lines(polys, points, spline: str) -> list[str]:
+    """Each piece's polynomial, its nine partial derivatives and its origin, as C: spline_<k>,
+    spline_<k>_x .. _yz, spline_origin_<k>."""
+    lines = []
+    for k, (coef, cells, origin) in enumerate(polys):
+        local = shifted(coef, origin)
+        count = sum(1 for p in points if p[0] == k)
+        lines.append(f"/* piece {k}: origin ({', '.join(map(str, origin))}); cells:")
+        for _, verts in cells:
+            lines.append(" *   " + " ".join("(" + ", ".join(map(str, v)) + ")" for v in verts))
+        lines.append(f" * {len(local)} terms; weights {count} lattice points. */")
+        lines.append(f"inline float {spline}_{k}(float3 u) {{")
+        lines.append(f"    return {horner(local)};")
+        lines.append("}")
+        for name, orders in PARTIALS:
+            part = differentiated(local, orders)
+            lines.append(f"inline float {spline}_{k}_{name}(float3 u) {{ "
+                         f"return {horner(part) if part else c_float(F(0))}; }}")
+        lines.append(f"__constant float3 {spline}_origin_{k} = "
+                     f"(float3)({', '.join(c_float(c) for c in origin)});")
+        lines.append("")
+    return lines
+
+
+def table_lines(points, table: str, count: str) -> list[str]:
+    """The point table as C: `count` (a #define) float4s (q, sub-lattice), by piece."""
+    lines = [f"#define {count} {len(points)}", f"__constant float4 {table}[{len(points)}] = {{"]
+    for k, lattice, q in points:
+        lines.append(f"    (float4)({', '.join(c_float(c) for c in q)}, {lattice}.0f),"
+                     f"  /* piece {k} */")
+    return lines + ["};"]
+
+
+def pieces_macro_entries(polys, points) -> str:
+    """The body of the X-macro over the pieces: X(k, first, end) in table order."""
+    first, entries = 0, []
+    for k in range(len(polys)):
+        end = first + sum(1 for p in points if p[0] == k)
+        entries.append(f"X({k}, {first}, {end})")
+        first = end
+    return "    " + " ".join(entries)
+
+
 def header(polys, points, a_pairs, b_pairs) -> str:
     lines = [
         "/* bcl: the quintic BCC box spline M8 = 2 (M4 * M4) as piecewise polynomials, and the",
@@ -393,30 +436,8 @@ def header(polys, points, a_pairs, b_pairs) -> str:
         "#define BCL_BOX_QUINTIC_PIECES_H",
         "",
     ]
-    for k, (coef, cells, origin) in enumerate(polys):
-        local = shifted(coef, origin)
-        count = sum(1 for p in points if p[0] == k)
-        lines.append(f"/* piece {k}: origin ({', '.join(map(str, origin))}); cells:")
-        for _, verts in cells:
-            lines.append(" *   " + " ".join("(" + ", ".join(map(str, v)) + ")" for v in verts))
-        lines.append(f" * {len(local)} terms; weights {count} lattice points. */")
-        lines.append(f"inline float bcl_m8_{k}(float3 u) {{")
-        expr = horner(local)
-        lines.append(f"    return {expr};")
-        lines.append("}")
-        for name, orders in PARTIALS:
-            part = differentiated(local, orders)
-            lines.append(f"inline float bcl_m8_{k}_{name}(float3 u) {{ "
-                         f"return {horner(part) if part else c_float(F(0))}; }}")
-        lines.append(f"__constant float3 bcl_m8_origin_{k} = "
-                     f"(float3)({', '.join(c_float(c) for c in origin)});")
-        lines.append("")
-    lines.append(f"#define BCL_QUINTIC_POINTS {len(points)}")
-    lines.append(f"__constant float4 bcl_quintic_q[{len(points)}] = {{")
-    for k, lattice, q in points:
-        lines.append(f"    (float4)({', '.join(c_float(c) for c in q)}, {lattice}.0f),"
-                     f"  /* piece {k} */")
-    lines.append("};")
+    lines += piece_lines(polys, points, "bcl_m8")
+    lines += table_lines(points, "bcl_quintic_q", "BCL_QUINTIC_POINTS")
     for name, pr in (("a", a_pairs), ("b", b_pairs)):
         body = ", ".join(f"(int2)({j0}, {j1})" for j0, j1 in pr)
         lines.append(f"__constant int2 bcl_quintic_pairs_{name}[{len(pr)}] = {{{body}}};")
@@ -426,12 +447,7 @@ def header(polys, points, a_pairs, b_pairs) -> str:
         " * weight is piece k's (box_quintic.h: bcl_quintic_weights). */",
         "#define BCL_QUINTIC_PIECES(X) \\",
     ]
-    first, entries = 0, []
-    for k in range(len(polys)):
-        end = first + sum(1 for p in points if p[0] == k)
-        entries.append(f"X({k}, {first}, {end})")
-        first = end
-    lines.append("    " + " ".join(entries))
+    lines.append(pieces_macro_entries(polys, points))
     lines += ["#endif", ""]
     return "\n".join(wrap(line) for line in lines)
 

@@ -12,7 +12,7 @@
 #ifndef BCL_BOX_QUARTIC7_PIECES_H
 #define BCL_BOX_QUARTIC7_PIECES_H
 
-/* piece 0: origin (1/2, 1/2, 1/2); 1 cells:
+/* piece 0: origin (1/2, 1/2, 1/2); cells:
  *   (0, 0, 0) (1/2, 0, 0) (1/2, 1/2, 0) (1/2, 1/2, 1/2)
  * 18 terms; weights 2 lattice points. */
 inline float bcl_m7_0(float3 u) {
@@ -42,7 +42,7 @@ inline float bcl_m7_0_xz(float3 u) { return 0.5f + u.z * (1.0f) + u.y * (-1.0f +
 inline float bcl_m7_0_yz(float3 u) { return 0.5f + u.z * (1.0f) + u.x * (-1.0f + u.z * (-2.0f)); }
 __constant float3 bcl_m7_origin_0 = (float3)(0.5f, 0.5f, 0.5f);
 
-/* piece 1: origin (1, 0, 0); 1 cells:
+/* piece 1: origin (1, 0, 0); cells:
  *   (1/2, 0, 0) (1/2, 1/2, 0) (1/2, 1/2, 1/2) (1, 0, 0)
  * 10 terms; weights 2 lattice points. */
 inline float bcl_m7_1(float3 u) {
@@ -66,7 +66,7 @@ inline float bcl_m7_1_xz(float3 u) { return u.z * (2.0f) + u.y * (u.z * (-2.0f))
 inline float bcl_m7_1_yz(float3 u) { return u.x * (u.z * (-2.0f)); }
 __constant float3 bcl_m7_origin_1 = (float3)(1.0f, 0.0f, 0.0f);
 
-/* piece 2: origin (1, 1/2, 0); 1 cells:
+/* piece 2: origin (1, 1/2, 0); cells:
  *   (1/2, 1/2, 0) (1/2, 1/2, 1/2) (1, 0, 0) (1, 1/2, 0)
  * 14 terms; weights 2 lattice points. */
 inline float bcl_m7_2(float3 u) {
@@ -92,7 +92,7 @@ inline float bcl_m7_2_xz(float3 u) { return u.z * (1.0f) + u.y * (u.z * (-2.0f))
 inline float bcl_m7_2_yz(float3 u) { return u.x * (u.z * (-2.0f)); }
 __constant float3 bcl_m7_origin_2 = (float3)(1.0f, 0.5f, 0.0f);
 
-/* piece 3: origin (1, 1/2, 1/2); 1 cells:
+/* piece 3: origin (1, 1/2, 1/2); cells:
  *   (1/2, 1/2, 1/2) (1, 0, 0) (1, 1/2, 0) (1, 1/2, 1/2)
  * 25 terms; weights 2 lattice points. */
 inline float bcl_m7_3(float3 u) {
@@ -129,7 +129,7 @@ inline float bcl_m7_3_yz(float3 u) { return 0.125f + u.z * (0.5f + u.z * (0.5f))
         + u.z * (-1.0f) + u.x * (0.5f)); }
 __constant float3 bcl_m7_origin_3 = (float3)(1.0f, 0.5f, 0.5f);
 
-/* piece 4: origin (1, 1, 0); 1 cells:
+/* piece 4: origin (1, 1, 0); cells:
  *   (1/2, 1/2, 0) (1/2, 1/2, 1/2) (1, 1/2, 0) (1, 1, 0)
  * 9 terms; weights 2 lattice points. */
 inline float bcl_m7_4(float3 u) {
@@ -154,7 +154,7 @@ inline float bcl_m7_4_xz(float3 u) { return u.y * (u.z * (-2.0f)); }
 inline float bcl_m7_4_yz(float3 u) { return u.x * (u.z * (-2.0f)); }
 __constant float3 bcl_m7_origin_4 = (float3)(1.0f, 1.0f, 0.0f);
 
-/* piece 5: origin (1, 1, 0); 1 cells:
+/* piece 5: origin (1, 1, 0); cells:
  *   (1/2, 1/2, 1/2) (1, 1/2, 0) (1, 1/2, 1/2) (1, 1, 0)
  * 14 terms; weights 2 lattice points. */
 inline float bcl_m7_5(float3 u) {
@@ -187,7 +187,7 @@ inline float bcl_m7_5_yz(float3 u) { return u.z * (u.z * (0.5f)) + u.x * (u.z * 
         + u.x * (0.5f)); }
 __constant float3 bcl_m7_origin_5 = (float3)(1.0f, 1.0f, 0.0f);
 
-/* piece 6: origin (1, 1, 1); 2 cells:
+/* piece 6: origin (1, 1, 1); cells:
  *   (1/2, 1/2, 1/2) (1, 1/2, 1/2) (1, 1, 0) (1, 1, 1/2)
  *   (1/2, 1/2, 1/2) (1, 1/2, 1/2) (1, 1, 1/2) (1, 1, 1)
  * 8 terms; weights 4 lattice points. */
@@ -216,7 +216,7 @@ inline float bcl_m7_6_yz(float3 u) { return u.y * (u.y * (0.5f)) + u.x * (u.y * 
         + u.x * (0.5f)); }
 __constant float3 bcl_m7_origin_6 = (float3)(1.0f, 1.0f, 1.0f);
 
-/* piece 7: origin (3/2, 1/2, 1/2); 1 cells:
+/* piece 7: origin (3/2, 1/2, 1/2); cells:
  *   (1, 0, 0) (1, 1/2, 0) (1, 1/2, 1/2) (3/2, 1/2, 1/2)
  * 10 terms; weights 2 lattice points. */
 inline float bcl_m7_7(float3 u) {
@@ -247,7 +247,7 @@ inline float bcl_m7_7_yz(float3 u) { return u.z * (u.z * (0.5f)) + u.x * (u.z * 
         + u.x * (0.5f)); }
 __constant float3 bcl_m7_origin_7 = (float3)(1.5f, 0.5f, 0.5f);
 
-/* piece 8: origin (3/2, 1/2, 1/2); 1 cells:
+/* piece 8: origin (3/2, 1/2, 1/2); cells:
  *   (1, 1/2, 0) (1, 1/2, 1/2) (1, 1, 0) (3/2, 1/2, 1/2)
  * 10 terms; weights 2 lattice points. */
 inline float bcl_m7_8(float3 u) {
@@ -278,7 +278,7 @@ inline float bcl_m7_8_yz(float3 u) { return u.z * (u.z * (0.5f)) + u.x * (u.z * 
         + u.x * (0.5f)); }
 __constant float3 bcl_m7_origin_8 = (float3)(1.5f, 0.5f, 0.5f);
 
-/* piece 9: origin (3/2, 1/2, 1/2); 2 cells:
+/* piece 9: origin (3/2, 1/2, 1/2); cells:
  *   (1, 1/2, 1/2) (1, 1, 0) (1, 1, 1/2) (3/2, 1/2, 1/2)
  *   (1, 1/2, 1/2) (1, 1, 1/2) (1, 1, 1) (3/2, 1/2, 1/2)
  * 8 terms; weights 4 lattice points. */
@@ -308,7 +308,7 @@ inline float bcl_m7_9_yz(float3 u) { return u.y * (u.y * (0.5f)) + u.x * (u.y * 
         + u.x * (0.5f)); }
 __constant float3 bcl_m7_origin_9 = (float3)(1.5f, 0.5f, 0.5f);
 
-/* piece 10: origin (3/2, 1/2, 1/2); 1 cells:
+/* piece 10: origin (3/2, 1/2, 1/2); cells:
  *   (1, 0, 0) (1, 1/2, 0) (3/2, 1/2, 0) (3/2, 1/2, 1/2)
  * 4 terms; weights 2 lattice points. */
 inline float bcl_m7_10(float3 u) {
@@ -328,7 +328,7 @@ inline float bcl_m7_10_xz(float3 u) { return 0.0f; }
 inline float bcl_m7_10_yz(float3 u) { return 0.0f; }
 __constant float3 bcl_m7_origin_10 = (float3)(1.5f, 0.5f, 0.5f);
 
-/* piece 11: origin (3/2, 1/2, 1/2); 1 cells:
+/* piece 11: origin (3/2, 1/2, 1/2); cells:
  *   (1, 1/2, 0) (1, 1, 0) (3/2, 1/2, 0) (3/2, 1/2, 1/2)
  * 4 terms; weights 2 lattice points. */
 inline float bcl_m7_11(float3 u) {
@@ -349,7 +349,7 @@ inline float bcl_m7_11_xz(float3 u) { return 0.0f; }
 inline float bcl_m7_11_yz(float3 u) { return 0.0f; }
 __constant float3 bcl_m7_origin_11 = (float3)(1.5f, 0.5f, 0.5f);
 
-/* piece 12: origin (3/2, 1/2, 1/2); 1 cells:
+/* piece 12: origin (3/2, 1/2, 1/2); cells:
  *   (1, 0, 0) (3/2, 0, 0) (3/2, 1/2, 0) (3/2, 1/2, 1/2)
  * 1 terms; weights 2 lattice points. */
 inline float bcl_m7_12(float3 u) {

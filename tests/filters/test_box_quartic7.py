@@ -1,38 +1,25 @@
 """The 7-direction quartic box spline (box-quartic7): its reference checked on the lattice and
-against brute-force quadrature, the kernel's lattice samples, its 30 points, and its
-prefilter (singular: the quasi-interpolant only). Against the reference at random points, on
-faces and vertices, partition of unity and linear reproduction: the registry-driven tests of
-test_filters.py; cubics and symmetries: test_box_quintic.py (the same second moments); its
-derivatives: test_derivatives.py; its fetch count: test_fetches.py."""
+against brute-force quadrature, its 30 points, and its prefilter (singular: the
+quasi-interpolant only). Against the reference at random points, on faces and vertices,
+partition of unity and linear reproduction: the registry-driven tests of test_filters.py;
+the kernel's lattice samples, cubics and symmetries: test_box_quintic.py (the same second
+moments); its derivatives: test_derivatives.py; its fetch count: test_fetches.py."""
 import itertools
 
 import numpy as np
 import pytest
 
 import bcl
-from support.references import FETCHES, box_kernel, box_quartic7_kernel
-from support.tolerances import atol
+from support.references import FETCHES, QUARTIC7_LATTICE, box_kernel, box_quartic7_kernel
 
 NAME = "box-quartic7"
 
-# M7 = M4 averaged over the unit cube [-1/2, 1/2]^3 around the point (M4 the linear box
-# spline, mass 1/2: the rhombic dodecahedron is that cube and six square pyramids of height
-# 1/2; M4's mass in one pyramid, whose cross-section at |x| = 1 - L is the square of half-side
-# L where M4 = L - max(|y|, |z|), is int_0^(1/2) (4/3) L^3 dL = 1/48). So M7 is, at the
-# centre, the mass inside the cube, 1/2 - 6/48 = 3/8; at an axis neighbour (1, 0, 0) one
-# pyramid, 1/48; at a nearest (b) neighbour (1/2, 1/2, 1/2) the cube's octant, (3/8) / 8, and
-# a quarter of three pyramids, 3/192: 1/16; 0 beyond. 3/8 + 6/48 = 8/16 = 1/2: each
-# sub-lattice carries half, so the checkerboard a = +1, b = -1 reconstructs to 0.
-LATTICE_SAMPLES = [((0, 0, 0), 3 / 8)]
-LATTICE_SAMPLES += [(s, 1 / 16) for s in itertools.product((-0.5, 0.5), repeat=3)]
-LATTICE_SAMPLES += [(tuple(v * np.eye(3, dtype=int)[i]), 1 / 48) for i in range(3) for v in (-1, 1)]
-LATTICE_SAMPLES += [((1, 1, 0), 0.0), ((0, -1, 1), 0.0), ((1.5, 0.5, 0.5), 0.0),
-                    ((0.5, -1.5, 0.5), 0.0), ((2, 0, 0), 0.0), ((1, 1, 1), 0.0)]
-
 
 def test_reference_kernel_on_the_lattice():
-    d = np.array([p for p, _ in LATTICE_SAMPLES], float)
-    want = np.array([v for _, v in LATTICE_SAMPLES])
+    """Its samples derived by hand (support/references.py: QUARTIC7_LATTICE); the kernel's
+    own: test_box_quintic.py, test_kernel_samples_on_the_lattice."""
+    d = np.array([p for p, _ in QUARTIC7_LATTICE], float)
+    want = np.array([v for _, v in QUARTIC7_LATTICE])
     np.testing.assert_allclose(box_quartic7_kernel(d), want, rtol=0, atol=1e-15)
 
 
@@ -64,20 +51,6 @@ def test_thirty_points_reach_every_point():
     for r in np.random.default_rng(1).uniform(-0.5, 0.5, size=(2, 3)):
         assert np.count_nonzero(box_quartic7_kernel(r - lattice) > 1e-12) == 30
     assert FETCHES[NAME] == bcl.FILTERS[NAME].fetches == 2 * volume
-
-
-@pytest.mark.parametrize("lattice", ["a", "b"])
-def test_kernel_samples_on_the_lattice(lattice, device, storage):
-    """One sample 1 among zeros: the filter read at lattice points around it is M7 there."""
-    zero, one = np.zeros((9, 9, 9)), np.zeros((9, 9, 9))
-    one[4, 4, 4] = 1.0
-    a, b = (one, zero) if lattice == "a" else (zero, one)
-    vol = bcl.BCCVolume(a, b, spacing=1.0, origin=(0.0, 0.0, 0.0))
-    centre = np.full(3, 4.0 if lattice == "a" else 4.5)
-    pts = centre + np.array([p for p, _ in LATTICE_SAMPLES], float)
-    got = bcl.sample(vol, pts, NAME, device=device, storage=storage)
-    want = [v for _, v in LATTICE_SAMPLES]
-    np.testing.assert_allclose(got, want, rtol=0, atol=atol(device, storage))
 
 
 def test_no_interpolating_prefilter_but_a_quasi_one(volume, device):

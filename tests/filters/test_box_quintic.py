@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 
 import bcl
-from support.references import box_quintic_by_quadrature, box_quintic_kernel
+from support.references import (
+    QUARTIC7_LATTICE,
+    QUINTIC_LATTICE,
+    box_quintic_by_quadrature,
+    box_quintic_kernel,
+)
 from support.tolerances import atol
 
 QUINTIC = ["box-quintic-nearest", "box-quintic"]
@@ -16,18 +21,14 @@ QUINTIC = ["box-quintic-nearest", "box-quintic"]
 # plus the unit cube's 1/12) and the same 48 symmetries: the tests of both properties cover it.
 SAME_MOMENTS = [*QUINTIC, "box-quartic7"]
 
-# M8 = 2 (M4 * M4) on the lattice (BCC-NOTES): 2/5 at the centre, 1/20 at the 8 nearest
-# (other sub-lattice) neighbours, 1/30 at the 6 second (same sub-lattice) ones, 0 beyond.
-LATTICE_SAMPLES = [((0, 0, 0), 2 / 5)]
-LATTICE_SAMPLES += [(s, 1 / 20) for s in itertools.product((-0.5, 0.5), repeat=3)]
-LATTICE_SAMPLES += [(tuple(v * np.eye(3, dtype=int)[i]), 1 / 30) for i in range(3) for v in (-1, 1)]
-LATTICE_SAMPLES += [((1, 1, 0), 0.0), ((0, -1, 1), 0.0), ((1.5, 0.5, 0.5), 0.0),
-                    ((0.5, -1.5, 0.5), 0.0), ((2, 0, 0), 0.0), ((1, 1, 1), 0.0)]
+# Each kernel's samples on the lattice (support/references.py derives them).
+LATTICE_SAMPLES = {"box-quintic-nearest": QUINTIC_LATTICE, "box-quintic": QUINTIC_LATTICE,
+                   "box-quartic7": QUARTIC7_LATTICE}
 
 
 def test_reference_kernel_on_the_lattice():
-    d = np.array([p for p, _ in LATTICE_SAMPLES], float)
-    want = np.array([v for _, v in LATTICE_SAMPLES])
+    d = np.array([p for p, _ in QUINTIC_LATTICE], float)
+    want = np.array([v for _, v in QUINTIC_LATTICE])
     np.testing.assert_allclose(box_quintic_kernel(d), want, rtol=0, atol=1e-15)
 
 
@@ -46,16 +47,17 @@ def unit_volume(a, b):
 
 
 @pytest.mark.parametrize("lattice", ["a", "b"])
-@pytest.mark.parametrize("name", QUINTIC)
+@pytest.mark.parametrize("name", list(LATTICE_SAMPLES))
 def test_kernel_samples_on_the_lattice(name, lattice, device, storage):
-    """One sample 1 among zeros: the filter read at lattice points around it is M8 there."""
+    """One sample 1 among zeros: the filter read at lattice points around it is its kernel
+    there (M8; M7 for box-quartic7)."""
     zero, one = np.zeros((9, 9, 9)), np.zeros((9, 9, 9))
     one[4, 4, 4] = 1.0
     vol = unit_volume(one, zero) if lattice == "a" else unit_volume(zero, one)
     centre = np.full(3, 4.0 if lattice == "a" else 4.5)
-    pts = centre + np.array([p for p, _ in LATTICE_SAMPLES], float)
+    pts = centre + np.array([p for p, _ in LATTICE_SAMPLES[name]], float)
     got = bcl.sample(vol, pts, name, device=device, storage=storage)
-    want = [v for _, v in LATTICE_SAMPLES]
+    want = [v for _, v in LATTICE_SAMPLES[name]]
     np.testing.assert_allclose(got, want, rtol=0, atol=atol(device, storage))
 
 

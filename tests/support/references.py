@@ -107,6 +107,22 @@ def quintic_average(f, r) -> np.ndarray:
     return np.concatenate([g(chunk) for chunk in np.array_split(r, max(1, len(r) // 64))])
 
 
+def lattice_shells(centre: float, nearest: float, second: float) -> list:
+    """(offset, value) of a BCC box spline of reach < 2 at the lattice points around 0: the
+    centre, the 8 nearest (other sub-lattice) neighbours, the 6 second (same sub-lattice)
+    ones, and a few farther points where it is 0 (a-index units)."""
+    out = [((0, 0, 0), centre)]
+    out += [(s, nearest) for s in itertools.product((-0.5, 0.5), repeat=3)]
+    out += [(tuple(v * np.eye(3, dtype=int)[i]), second) for i in range(3) for v in (-1, 1)]
+    return out + [((1, 1, 0), 0.0), ((0, -1, 1), 0.0), ((1.5, 0.5, 0.5), 0.0),
+                  ((0.5, -1.5, 0.5), 0.0), ((2, 0, 0), 0.0), ((1, 1, 1), 0.0)]
+
+
+# M8 = 2 (M4 * M4) on the lattice (BCC-NOTES): 2/5 at the centre, 1/20 at the 8 nearest
+# (other sub-lattice) neighbours, 1/30 at the 6 second (same sub-lattice) ones, 0 beyond.
+QUINTIC_LATTICE = lattice_shells(2 / 5, 1 / 20, 1 / 30)
+
+
 def box_quintic(a, b, r) -> np.ndarray:
     """sum over lattice points p of s(p) M8(r - p), clamped samples, from f4 (box_spline)."""
     return quintic_average(lambda y: box_spline(a, b, y), r)
@@ -263,6 +279,17 @@ def cube_average(f, r) -> np.ndarray:
         g = along(axis, nodes, g)
     r = np.asarray(r, np.float64)
     return np.concatenate([g(chunk) for chunk in np.array_split(r, max(1, len(r) // 64))])
+
+
+# M7 = M4 averaged over the unit cube [-1/2, 1/2]^3 around the point (M4 the linear box
+# spline, mass 1/2: the rhombic dodecahedron is that cube and six square pyramids of height
+# 1/2; M4's mass in one pyramid, whose cross-section at |x| = 1 - L is the square of half-side
+# L where M4 = L - max(|y|, |z|), is int_0^(1/2) (4/3) L^3 dL = 1/48). So M7 is, at the
+# centre, the mass inside the cube, 1/2 - 6/48 = 3/8; at an axis neighbour (1, 0, 0) one
+# pyramid, 1/48; at a nearest (b) neighbour (1/2, 1/2, 1/2) the cube's octant, (3/8) / 8, and
+# a quarter of three pyramids, 3/192: 1/16; 0 beyond. 3/8 + 6/48 = 8/16 = 1/2: each
+# sub-lattice carries half, so the checkerboard a = +1, b = -1 reconstructs to 0.
+QUARTIC7_LATTICE = lattice_shells(3 / 8, 1 / 16, 1 / 48)
 
 
 def box_quartic7_kernel(d) -> np.ndarray:
