@@ -26,6 +26,10 @@ float bcl_box_quartic7_index(BCL_VOLUME_PARAMS, float3 r) {
     return sum;
 }
 
+/* Built only where a program asks for derivatives (api.h's condition): the 13 pieces' nine
+ * partials are most of the filter's code, which the value-only programs (every render
+ * program) then do not compile. */
+#if defined(BCL_DERIVATIVES) && BCL_DERIVATIVES >= 1
 inline void bcl_box_quartic7_derivatives(BCL_VOLUME_PARAMS, float3 r, int order, float *d) {
     bcl_box_frame f = bcl_box_frame_at(r);
     float s[BCL_BOX7_POINTS];
@@ -39,6 +43,9 @@ inline void bcl_box_quartic7_derivatives(BCL_VOLUME_PARAMS, float3 r, int order,
 void bcl_box_quartic7_grad_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
     bcl_box_quartic7_derivatives(BCL_VOLUME_ARGS, r, 1, d);
 }
+#if BCL_DERIVATIVES >= 2
 void bcl_box_quartic7_hess_index(BCL_VOLUME_PARAMS, float3 r, float *d) {
     bcl_box_quartic7_derivatives(BCL_VOLUME_ARGS, r, 2, d);
 }
+#endif
+#endif
