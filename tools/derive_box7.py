@@ -4,7 +4,8 @@ cl/filters/box_quartic7_pieces.h (the filter box-quartic7 includes it).
 
 M7 is the box spline of the seven directions of the BCC lattice's two shortest vector
 families: the four nearest-neighbour directions (+-1, +-1, +-1)/2 (up to sign) and the three
-axes (Entezari, Alim & Moller's bcc7), centred and normalised to a partition of unity on the
+axes (the filter of the GLSL renderer bcc7; Kim & Peters' box spline compendium,
+arXiv 2304.04799, surveys it), centred and normalised to a partition of unity on the
 BCC lattice (density 2 per unit volume in a-index units: M7 = M_Xi(x + c) / 2, int M_Xi = 1,
 c = (1/2, 1/2, 1/2) the centre of M_Xi's support). Degree 7 - 3 = 4; C2 (removing four
 directions, at the fewest, leaves three in a plane: e.g. e3, (1, 1, 1)/2, (1, 1, -1)/2).
