@@ -53,9 +53,10 @@ from derive_box_quintic import (
     det3,
     evaluate,
     piece_lines,
-    pieces_macro_entries,
+    pieces_macro_lines,
     table_lines,
     wrap,
+    write_or_check,
 )
 
 HEADER = Path(__file__).resolve().parent.parent / "cl" / "filters" / "box_quartic7_pieces.h"
@@ -144,13 +145,7 @@ def header(polys, points) -> str:
     ]
     lines += piece_lines(polys, points, "bcl_m7")
     lines += table_lines(points, "bcl_box7_q", "BCL_BOX7_POINTS")
-    lines += [
-        "",
-        "/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose",
-        " * weight is piece k's. */",
-        "#define BCL_BOX7_PIECES(X) \\",
-    ]
-    lines.append(pieces_macro_entries(polys, points))
+    lines += pieces_macro_lines(polys, points, "BCL_BOX7_PIECES")
     lines += ["#endif", ""]
     return "\n".join(wrap(line) for line in lines)
 
@@ -189,11 +184,9 @@ def main(argv=None) -> int:
     check_partition_of_unity(polys, points)
     check_derivatives(polys, points)
     text = header(polys, points)
-    if args.check:
-        same = HEADER.read_text() == text
-        print("up to date" if same else f"{HEADER} differs from the derivation")
+    same = write_or_check(HEADER, text, args.check)
+    if same is not None:
         return 0 if same else 1
-    HEADER.write_text(text)
     counts = [sum(1 for p in points if p[1] == s) for s in (0, 1)]
     print(f"wrote {HEADER}: {len(polys)} polynomials, {len(points)} points "
           f"({counts[0]} a, {counts[1]} b)")

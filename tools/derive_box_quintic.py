@@ -408,14 +408,27 @@ def table_lines(points, table: str, count: str) -> list[str]:
     return lines + ["};"]
 
 
-def pieces_macro_entries(polys, points) -> str:
-    """The body of the X-macro over the pieces: X(k, first, end) in table order."""
+def pieces_macro_lines(polys, points, macro: str, used_by: str = "") -> list[str]:
+    """The X-macro over the pieces, X(k, first, end) in table order, with its comment."""
     first, entries = 0, []
     for k in range(len(polys)):
         end = first + sum(1 for p in points if p[0] == k)
         entries.append(f"X({k}, {first}, {end})")
         first = end
-    return "    " + " ".join(entries)
+    return ["",
+            "/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose",
+            f" * weight is piece k's{used_by}. */", f"#define {macro}(X) \\",
+            "    " + " ".join(entries)]
+
+
+def write_or_check(path: Path, text: str, check: bool) -> bool | None:
+    """With `check`: whether the committed file equals `text` (printed). Else write it."""
+    if not check:
+        path.write_text(text)
+        return None
+    same = path.read_text() == text
+    print("up to date" if same else f"{path} differs from the derivation")
+    return same
 
 
 def header(polys, points, a_pairs, b_pairs) -> str:
@@ -441,13 +454,8 @@ def header(polys, points, a_pairs, b_pairs) -> str:
     for name, pr in (("a", a_pairs), ("b", b_pairs)):
         body = ", ".join(f"(int2)({j0}, {j1})" for j0, j1 in pr)
         lines.append(f"__constant int2 bcl_quintic_pairs_{name}[{len(pr)}] = {{{body}}};")
-    lines += [
-        "",
-        "/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose",
-        " * weight is piece k's (box_quintic.h: bcl_quintic_weights). */",
-        "#define BCL_QUINTIC_PIECES(X) \\",
-    ]
-    lines.append(pieces_macro_entries(polys, points))
+    lines += pieces_macro_lines(polys, points, "BCL_QUINTIC_PIECES",
+                                " (box_quintic.h: bcl_quintic_weights)")
     lines += ["#endif", ""]
     return "\n".join(wrap(line) for line in lines)
 
@@ -484,11 +492,9 @@ def main(argv=None) -> int:
     faces = check_no_bilinear_faces(polys, points)
     a_pairs, b_pairs = pairs(points, 0), pairs(points, 1)
     text = header(polys, points, a_pairs, b_pairs)
-    if args.check:
-        same = HEADER.read_text() == text
-        print("up to date" if same else f"{HEADER} differs from the derivation")
+    same = write_or_check(HEADER, text, args.check)
+    if same is not None:
         return 0 if same else 1
-    HEADER.write_text(text)
     print(f"wrote {HEADER}: {len(polys)} polynomials, {len(points)} points, "
           f"{len(a_pairs)} + {len(b_pairs)} pairs; none of {faces} faces bilinear")
     return 0
