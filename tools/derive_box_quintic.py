@@ -108,20 +108,20 @@ def m8(x) -> F:
     return box((2, 2, 2, 2), tuple(F(v) for v in x)) / 2
 
 
-def signature(x) -> tuple:
-    """The mesh cell of a generic point x: the integer part of each x_i +- x_j."""
-    return tuple(math.floor(sum(n[i] * F(x[i]) for i in range(3))) for n in NORMALS)
+def signature(x, normals=NORMALS) -> tuple:
+    """The mesh cell of a generic point x: the integer part of each n . x (M8: x_i +- x_j)."""
+    return tuple(math.floor(sum(n[i] * F(x[i]) for i in range(3))) for n in normals)
 
 
-def cell_vertices(sig) -> list:
-    planes = [(n, k + o) for n, k in zip(NORMALS, sig) for o in (0, 1)]
+def cell_vertices(sig, normals=NORMALS) -> list:
+    planes = [(n, k + o) for n, k in zip(normals, sig) for o in (0, 1)]
     verts = set()
     for p in itertools.combinations(planes, 3):
         basis = [tuple(F(p[r][0][c]) for r in range(3)) for c in range(3)]
         if det3([[F(p[r][0][c]) for c in range(3)] for r in range(3)]) == 0:
             continue
         x, _ = coordinates(basis, tuple(F(k) for _, k in p))
-        if all(k <= sum(n[i] * x[i] for i in range(3)) <= k + 1 for n, k in zip(NORMALS, sig)):
+        if all(k <= sum(n[i] * x[i] for i in range(3)) <= k + 1 for n, k in zip(normals, sig)):
             verts.add(tuple(x))
     return sorted(verts)
 
@@ -163,13 +163,14 @@ def shifted(coef: dict, v) -> dict:
     return {m: c for m, c in out.items() if c}
 
 
-def fit(verts) -> dict:
-    pts = [inside(verts, i) for i in range(len(MONOMIALS))]
-    a = [[p[0] ** i * p[1] ** j * p[2] ** k for i, j, k in MONOMIALS] for p in pts]
-    coef = dict(zip(MONOMIALS, solve(a, [m8(p) for p in pts])))
-    for i in range(len(MONOMIALS), len(MONOMIALS) + 8):
+def fit(verts, value=m8, monomials=MONOMIALS) -> dict:
+    """The polynomial (in `monomials`) that equals `value` on the cell, checked at 8 more points."""
+    pts = [inside(verts, i) for i in range(len(monomials))]
+    a = [[p[0] ** i * p[1] ** j * p[2] ** k for i, j, k in monomials] for p in pts]
+    coef = dict(zip(monomials, solve(a, [value(p) for p in pts])))
+    for i in range(len(monomials), len(monomials) + 8):
         q = inside(verts, i)
-        assert evaluate(coef, q) == m8(q), "M8 is not one quintic on this cell"
+        assert evaluate(coef, q) == value(q), "not one polynomial on this cell"
     return {m: c for m, c in coef.items() if c}
 
 
@@ -177,25 +178,30 @@ def sorted_abs(x) -> tuple:
     return tuple(sorted((abs(F(v)) for v in x), reverse=True))
 
 
-def wedge_cells() -> list:
-    """Signatures of the mesh cells in the wedge x >= y >= z >= 0 where M8 is not 0."""
+def in_m8_support(e) -> bool:
+    """e (sorted, non-negative) inside M8's support: twice the rhombic dodecahedron."""
+    return e[0] + e[1] < 2
+
+
+def wedge_cells(normals=NORMALS, in_support=in_m8_support) -> list:
+    """Signatures of the mesh cells in the wedge x >= y >= z >= 0 where the spline is not 0."""
     o = (F(11, 100), F(23, 100), F(37, 100))        # no o_i +- o_j is an integer
     found = []
     for i, j, k in itertools.product(range(64), repeat=3):
         x = ((i + o[0]) / 32, (j + o[1]) / 32, (k + o[2]) / 32)
-        if x[0] >= x[1] >= x[2] and x[0] + x[1] < 2:
-            s = signature(x)
+        if x[0] >= x[1] >= x[2] and in_support(x):
+            s = signature(x, normals)
             if s not in found:
                 found.append(s)
     return found
 
 
-def derive():
-    """Polynomials (each with its cells and local origin) and the 32-point table."""
+def derive(value=m8, monomials=MONOMIALS, normals=NORMALS, in_support=in_m8_support):
+    """Polynomials (each with its cells and local origin) and the point table (M8: 32)."""
     polys = []                   # [coef (global), [cells], origin]
-    for sig in wedge_cells():
-        verts = cell_vertices(sig)
-        coef = fit(verts)
+    for sig in wedge_cells(normals, in_support):
+        verts = cell_vertices(sig, normals)
+        coef = fit(verts, value, monomials)
         same = next((p for p in polys if p[0] == coef), None)
         if same:
             same[1].append((sig, verts))
@@ -207,14 +213,14 @@ def derive():
     polys.sort(key=lambda p: (p[2][0] + p[2][1], p[2]))
 
     def table(d):
-        """(piece, lattice, q) of every lattice point q whose M8 reaches d."""
+        """(piece, lattice, q) of every lattice point q whose spline reaches d."""
         out = []
         for i, j, k in itertools.product(range(-3, 4), repeat=3):
             for lattice in (0, 1):
                 q = (i + HALF * lattice, j + HALF * lattice, k + HALF * lattice)
                 e = sorted_abs(q[c] - d[c] for c in range(3))
-                if e[0] + e[1] < 2:
-                    sig = signature(e)
+                if in_support(e):
+                    sig = signature(e, normals)
                     which = [n for n, p in enumerate(polys) if any(s == sig for s, _ in p[1])]
                     out.append((which[0], lattice, q))
         return sorted(out)
@@ -369,6 +375,62 @@ def horner(coef: dict, names=("u.x", "u.y", "u.z")) -> str:
     return expr
 
 
+def piece_lines(polys, points, spline: str) -> list[str]:
+    """Each piece's polynomial, its nine partial derivatives and its origin, as C: spline_<k>,
+    spline_<k>_x .. _yz, spline_origin_<k>."""
+    lines = []
+    for k, (coef, cells, origin) in enumerate(polys):
+        local = shifted(coef, origin)
+        count = sum(1 for p in points if p[0] == k)
+        lines.append(f"/* piece {k}: origin ({', '.join(map(str, origin))}); cells:")
+        for _, verts in cells:
+            lines.append(" *   " + " ".join("(" + ", ".join(map(str, v)) + ")" for v in verts))
+        lines.append(f" * {len(local)} terms; weights {count} lattice points. */")
+        lines.append(f"inline float {spline}_{k}(float3 u) {{")
+        lines.append(f"    return {horner(local)};")
+        lines.append("}")
+        for name, orders in PARTIALS:
+            part = differentiated(local, orders)
+            lines.append(f"inline float {spline}_{k}_{name}(float3 u) {{ "
+                         f"return {horner(part) if part else c_float(F(0))}; }}")
+        lines.append(f"__constant float3 {spline}_origin_{k} = "
+                     f"(float3)({', '.join(c_float(c) for c in origin)});")
+        lines.append("")
+    return lines
+
+
+def table_lines(points, table: str, count: str) -> list[str]:
+    """The point table as C: `count` (a #define) float4s (q, sub-lattice), by piece."""
+    lines = [f"#define {count} {len(points)}", f"__constant float4 {table}[{len(points)}] = {{"]
+    for k, lattice, q in points:
+        lines.append(f"    (float4)({', '.join(c_float(c) for c in q)}, {lattice}.0f),"
+                     f"  /* piece {k} */")
+    return lines + ["};"]
+
+
+def pieces_macro_lines(polys, points, macro: str, used_by: str = "") -> list[str]:
+    """The X-macro over the pieces, X(k, first, end) in table order, with its comment."""
+    first, entries = 0, []
+    for k in range(len(polys)):
+        end = first + sum(1 for p in points if p[0] == k)
+        entries.append(f"X({k}, {first}, {end})")
+        first = end
+    return ["",
+            "/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose",
+            f" * weight is piece k's{used_by}. */", f"#define {macro}(X) \\",
+            "    " + " ".join(entries)]
+
+
+def write_or_check(path: Path, text: str, check: bool) -> bool | None:
+    """With `check`: whether the committed file equals `text` (printed). Else write it."""
+    if not check:
+        path.write_text(text)
+        return None
+    same = path.read_text() == text
+    print("up to date" if same else f"{path} differs from the derivation")
+    return same
+
+
 def header(polys, points, a_pairs, b_pairs) -> str:
     lines = [
         "/* bcl: the quintic BCC box spline M8 = 2 (M4 * M4) as piecewise polynomials, and the",
@@ -387,45 +449,13 @@ def header(polys, points, a_pairs, b_pairs) -> str:
         "#define BCL_BOX_QUINTIC_PIECES_H",
         "",
     ]
-    for k, (coef, cells, origin) in enumerate(polys):
-        local = shifted(coef, origin)
-        count = sum(1 for p in points if p[0] == k)
-        lines.append(f"/* piece {k}: origin ({', '.join(map(str, origin))}); cells:")
-        for _, verts in cells:
-            lines.append(" *   " + " ".join("(" + ", ".join(map(str, v)) + ")" for v in verts))
-        lines.append(f" * {len(local)} terms; weights {count} lattice points. */")
-        lines.append(f"inline float bcl_m8_{k}(float3 u) {{")
-        expr = horner(local)
-        lines.append(f"    return {expr};")
-        lines.append("}")
-        for name, orders in PARTIALS:
-            part = differentiated(local, orders)
-            lines.append(f"inline float bcl_m8_{k}_{name}(float3 u) {{ "
-                         f"return {horner(part) if part else c_float(F(0))}; }}")
-        lines.append(f"__constant float3 bcl_m8_origin_{k} = "
-                     f"(float3)({', '.join(c_float(c) for c in origin)});")
-        lines.append("")
-    lines.append(f"#define BCL_QUINTIC_POINTS {len(points)}")
-    lines.append(f"__constant float4 bcl_quintic_q[{len(points)}] = {{")
-    for k, lattice, q in points:
-        lines.append(f"    (float4)({', '.join(c_float(c) for c in q)}, {lattice}.0f),"
-                     f"  /* piece {k} */")
-    lines.append("};")
+    lines += piece_lines(polys, points, "bcl_m8")
+    lines += table_lines(points, "bcl_quintic_q", "BCL_QUINTIC_POINTS")
     for name, pr in (("a", a_pairs), ("b", b_pairs)):
         body = ", ".join(f"(int2)({j0}, {j1})" for j0, j1 in pr)
         lines.append(f"__constant int2 bcl_quintic_pairs_{name}[{len(pr)}] = {{{body}}};")
-    lines += [
-        "",
-        "/* The pieces in table order: X(k, first, end) for the points first..end - 1 whose",
-        " * weight is piece k's (box_quintic.h: bcl_quintic_weights). */",
-        "#define BCL_QUINTIC_PIECES(X) \\",
-    ]
-    first, entries = 0, []
-    for k in range(len(polys)):
-        end = first + sum(1 for p in points if p[0] == k)
-        entries.append(f"X({k}, {first}, {end})")
-        first = end
-    lines.append("    " + " ".join(entries))
+    lines += pieces_macro_lines(polys, points, "BCL_QUINTIC_PIECES",
+                                " (box_quintic.h: bcl_quintic_weights)")
     lines += ["#endif", ""]
     return "\n".join(wrap(line) for line in lines)
 
@@ -462,11 +492,9 @@ def main(argv=None) -> int:
     faces = check_no_bilinear_faces(polys, points)
     a_pairs, b_pairs = pairs(points, 0), pairs(points, 1)
     text = header(polys, points, a_pairs, b_pairs)
-    if args.check:
-        same = HEADER.read_text() == text
-        print("up to date" if same else f"{HEADER} differs from the derivation")
+    same = write_or_check(HEADER, text, args.check)
+    if same is not None:
         return 0 if same else 1
-    HEADER.write_text(text)
     print(f"wrote {HEADER}: {len(polys)} polynomials, {len(points)} points, "
           f"{len(a_pairs)} + {len(b_pairs)} pairs; none of {faces} faces bilinear")
     return 0

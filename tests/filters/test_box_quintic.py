@@ -8,23 +8,27 @@ import numpy as np
 import pytest
 
 import bcl
-from support.references import box_quintic_by_quadrature, box_quintic_kernel
+from support.references import (
+    QUARTIC7_LATTICE,
+    QUINTIC_LATTICE,
+    box_quintic_by_quadrature,
+    box_quintic_kernel,
+)
 from support.tolerances import atol
 
 QUINTIC = ["box-quintic-nearest", "box-quintic"]
+# The 7-direction quartic box spline has the same second moments (1/6 per axis: M4's 1/12
+# plus the unit cube's 1/12) and the same 48 symmetries: the tests of both properties cover it.
+SAME_MOMENTS = [*QUINTIC, "box-quartic7"]
 
-# M8 = 2 (M4 * M4) on the lattice (BCC-NOTES): 2/5 at the centre, 1/20 at the 8 nearest
-# (other sub-lattice) neighbours, 1/30 at the 6 second (same sub-lattice) ones, 0 beyond.
-LATTICE_SAMPLES = [((0, 0, 0), 2 / 5)]
-LATTICE_SAMPLES += [(s, 1 / 20) for s in itertools.product((-0.5, 0.5), repeat=3)]
-LATTICE_SAMPLES += [(tuple(v * np.eye(3, dtype=int)[i]), 1 / 30) for i in range(3) for v in (-1, 1)]
-LATTICE_SAMPLES += [((1, 1, 0), 0.0), ((0, -1, 1), 0.0), ((1.5, 0.5, 0.5), 0.0),
-                    ((0.5, -1.5, 0.5), 0.0), ((2, 0, 0), 0.0), ((1, 1, 1), 0.0)]
+# Each kernel's samples on the lattice (support/references.py derives them).
+LATTICE_SAMPLES = {"box-quintic-nearest": QUINTIC_LATTICE, "box-quintic": QUINTIC_LATTICE,
+                   "box-quartic7": QUARTIC7_LATTICE}
 
 
 def test_reference_kernel_on_the_lattice():
-    d = np.array([p for p, _ in LATTICE_SAMPLES], float)
-    want = np.array([v for _, v in LATTICE_SAMPLES])
+    d = np.array([p for p, _ in QUINTIC_LATTICE], float)
+    want = np.array([v for _, v in QUINTIC_LATTICE])
     np.testing.assert_allclose(box_quintic_kernel(d), want, rtol=0, atol=1e-15)
 
 
@@ -43,16 +47,17 @@ def unit_volume(a, b):
 
 
 @pytest.mark.parametrize("lattice", ["a", "b"])
-@pytest.mark.parametrize("name", QUINTIC)
+@pytest.mark.parametrize("name", list(LATTICE_SAMPLES))
 def test_kernel_samples_on_the_lattice(name, lattice, device, storage):
-    """One sample 1 among zeros: the filter read at lattice points around it is M8 there."""
+    """One sample 1 among zeros: the filter read at lattice points around it is its kernel
+    there (M8; M7 for box-quartic7)."""
     zero, one = np.zeros((9, 9, 9)), np.zeros((9, 9, 9))
     one[4, 4, 4] = 1.0
     vol = unit_volume(one, zero) if lattice == "a" else unit_volume(zero, one)
     centre = np.full(3, 4.0 if lattice == "a" else 4.5)
-    pts = centre + np.array([p for p, _ in LATTICE_SAMPLES], float)
+    pts = centre + np.array([p for p, _ in LATTICE_SAMPLES[name]], float)
     got = bcl.sample(vol, pts, name, device=device, storage=storage)
-    want = [v for _, v in LATTICE_SAMPLES]
+    want = [v for _, v in LATTICE_SAMPLES[name]]
     np.testing.assert_allclose(got, want, rtol=0, atol=atol(device, storage))
 
 
@@ -61,7 +66,7 @@ def interior(n, count, seed, margin=2.0):
     return np.random.default_rng(seed).uniform(margin, n - 1 - margin, size=(count, 3))
 
 
-@pytest.mark.parametrize("name", QUINTIC)
+@pytest.mark.parametrize("name", SAME_MOMENTS)
 def test_cubics_come_out_as_p_plus_laplacian_over_12(name, device, storage):
     """Approximation order 4: for every cubic p the samples p(k) reconstruct to p + Lap p / 12
     (the second moment of M8 is 1/6 per axis, odd moments vanish): linear functions and
@@ -93,7 +98,7 @@ def test_cubics_come_out_as_p_plus_laplacian_over_12(name, device, storage):
     assert np.abs(laplacian(*r.T)).max() > 0.05      # the test would see a missing term
 
 
-@pytest.mark.parametrize("name", QUINTIC)
+@pytest.mark.parametrize("name", SAME_MOMENTS)
 def test_symmetries(name, device, storage):
     """Swapping axes of the data swaps them in the result everywhere (clamping commutes); a
     point reflection of the data reflects the result at interior points."""
