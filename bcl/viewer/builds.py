@@ -2,9 +2,16 @@
 at start, so that switching filter or mode on the page costs one frame, not a kernel build
 of seconds. The device caches built programs (kernels/programs.py): a build here is reused
 by the renderer a frame later creates. A build that fails marks that filter unavailable in
-that mode with the build log's first error; the others are unaffected."""
+that mode with the build log's first error; the others are unaffected.
+
+PoCL compiles a kernel's work-group function at its first launch, not at its build, and
+once per specialization: among them whether the launch's global offset is zero. A frame in
+tiles (rendering/tiles.py) launches with offsets after its first tile, so a build here
+renders its frame in two tiles, one launch of each kind; else the user's first full frame
+after a switch would still compile for seconds (measured: tools/bench_viewer_switch.py)."""
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Sequence
 from dataclasses import replace
@@ -14,11 +21,31 @@ import pyopencl as cl
 
 from ..errors import DeviceError
 from ..rendering.renderer import Renderer
+from ..rendering.tiles import Speed
 
 if TYPE_CHECKING:
     from .core import Viewer
 
-WARM_SIZE = (16, 16)   # the frame each build renders once: the variants frames use get built
+
+
+def warm_size(renderer: Renderer) -> tuple[int, int]:
+    """The smallest square frame that `renderer` renders in two tiles when each tile is
+    made as small as tiles go (one work-group per compute unit, `warm`)."""
+    device = renderer.device
+    items = (device.local_size or 64) * device.cl_device.max_compute_units
+    side = math.isqrt(items * renderer.rays) + 1   # more pixels than one tile's rays
+    return side, side
+
+
+def warm(renderer: Renderer, camera, settings: dict[str, Any]) -> None:
+    """Render one small frame in two tiles (offset zero, then not), so that every kernel
+    specialization a frame of the viewer's sizes launches is compiled now; the renderer's
+    learnt speed is left as it was."""
+    learnt, renderer.speed = renderer.speed, Speed(seconds_per_sample=math.inf)
+    try:
+        renderer.frame(camera, warm_size(renderer), **settings)
+    finally:
+        renderer.speed = learnt
 
 
 def first_error(text: str) -> str:
@@ -72,14 +99,14 @@ class Builds:
                 self.version += 1
 
     def _build(self, name: str, mode: str) -> str | None:
-        """Build (name, mode): a renderer built off the render lock, one tiny frame under it
-        (the device's queue is shared); None, or the first error."""
+        """Build (name, mode): a renderer built off the render lock, one small frame in two
+        tiles under it (the device's queue is shared, `warm`); None, or the first error."""
         viewer = self.viewer
         state = replace(viewer.default_state(), filter=name, params=(), mode=mode)
         try:
             r = make_renderer(viewer, state.spec, mode)
             with viewer.lock:
-                r.frame(state.orbit.camera(), WARM_SIZE, **viewer.settings(state))
+                warm(r, state.orbit.camera(), viewer.settings(state))
         except (cl.Error, DeviceError, ValueError) as exc:
             return first_error(str(exc))
         except Exception as exc:   # anything else too: the page must not show it building forever

@@ -91,3 +91,28 @@ def test_renderers_are_made_one_at_a_time(monkeypatch):
     monkeypatch.setattr(builds_module, "Renderer", Probe)
     builds_module.make_renderer(v, "box-linear", "iso")
     assert seen == [True] and not v.build_lock.locked()
+
+
+def test_a_build_launches_at_a_zero_and_a_nonzero_offset(monkeypatch):
+    """PoCL compiles a work-group function per launch kind at the first launch (a zero global
+    offset, or not); a frame in tiles launches both, so a background build must too, or the
+    first full frame after a switch still compiles for seconds."""
+    from bcl.rendering import renderer as renderer_module
+
+    launches = []
+
+    class Recorded(renderer_module.TilePlan):
+        def __iter__(self):
+            for start, stop in super().__iter__():
+                launches.append((start, stop))
+                yield start, stop
+    monkeypatch.setattr(renderer_module, "TilePlan", Recorded)
+    v = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+    v.builds = Builds(v, ["iso"])
+    v.builds.waiting = [("box-linear", "iso")]
+    v.builds.start()
+    v.builds.join(120)
+    assert v.builds.to_json()["failed"] == []
+    starts = [start for start, _ in launches]
+    assert 0 in starts and any(s > 0 for s in starts), launches
+    assert all(a[1] == b[0] for a, b in zip(launches, launches[1:]))   # one frame's tiles
