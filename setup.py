@@ -29,9 +29,9 @@ setup(
         "bench": ["scipy>=1.10"],
         "peer": ["vtk>=9.3"],   # tools/bench_render.py's peer (VTK's CPU ray caster), optional
         # bcl view and its tests: the server, a browser driver for the real-browser test, and
-        # anywidget for bcl.widget (Jupyter)
+        # anywidget for bcl.widget (Jupyter), simplejpeg for frames to clients across a network
         # (it drives Debian's chromium; Playwright's own browser download is not needed)
-        "viewer": ["aiohttp>=3.9", "playwright>=1.40", "anywidget>=0.11"],
+        "viewer": ["aiohttp>=3.9", "playwright>=1.40", "anywidget>=0.11", "simplejpeg>=1.7"],
         # the napari reader plugin (bcl/napari/; napari finds it through the entry point);
         # napari needs a Qt binding of your choice to show a window (e.g. napari[pyqt6])
         "napari": ["napari>=0.9", "npe2>=0.7"],

@@ -34,7 +34,7 @@ from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
 from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
-from .pixels import rgba8
+from .pixels import ENCODINGS
 
 # Rendering modes offered, every one bcl renders; the page shows a select for them.
 MODES: tuple[str, ...] = tuple(RENDERING_MODES)
@@ -102,6 +102,7 @@ class Request:
     divisor: int = 1         # of each side (previews: chosen by the frame budget)
     step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
     level: int = 0           # the pyramid level rendered (1: a preview, `Viewer.levels`)
+    encoding: str = "rgba8"  # of the pixels sent (`pixels.ENCODINGS`): the client's
 
     @property
     def size(self) -> tuple[int, int]:
@@ -114,7 +115,8 @@ class Request:
 @dataclass(frozen=True)
 class Frame:
     """A rendered frame: the header (JSON; its width and height size the pixels) and the
-    pixels as raw 8-bit straight-alpha RGBA (`pixels.rgba8`)."""
+    pixels in the header's `encoding`: raw 8-bit straight-alpha RGBA (`pixels.rgba8`) or a
+    JPEG (`pixels.jpeg`)."""
 
     header: dict[str, Any]
     pixels: bytes
@@ -340,7 +342,7 @@ class Viewer:
             rgba = yield from self.frame_steps(s, request.size, level=request.level)
             panes, times = [], {}
         t2 = time.perf_counter()
-        pixels = rgba8(rgba)
+        pixels = ENCODINGS[request.encoding](rgba)
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
         reference_ms = times.get("reference_ms", 0.0)
@@ -349,7 +351,7 @@ class Viewer:
             # the step relative to the state's: the budget's costs are per ray at that step
             self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
-                  "preview": request.preview, "encoding": "rgba8",
+                  "preview": request.preview, "encoding": request.encoding,
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
                   "render_ms": render_ms, "level": request.level, "step": self.step(s),
                   "budget_ms": self.budget.budget_ms,
@@ -400,6 +402,7 @@ class Session:
     # not "newer input": they never abandon a frame, and any input drops them
     refinements: list[Request] = field(default_factory=list, init=False)
     moving: bool = field(default=False, init=False)   # the last request was a preview
+    encoding: str = field(default="rgba8", init=False)   # of its frames: set by its transport
 
     def __post_init__(self) -> None:
         self.state = self.viewer.default_state()
@@ -438,11 +441,12 @@ class Session:
         # a reduced preview means the full level at full size is over the budget: the
         # coarser pyramid level, where there is one
         level = self.viewer.preview_level(s) if divisor > 1 else 0
-        full = Request(s, preview, msg.id, divisor, multiple, level)
+        full = Request(s, preview, msg.id, divisor, multiple, level, self.encoding)
         w, h = s.pane_size
         budget = self.viewer.budget
         slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
-        chain = ([Request(s, True, msg.id, d) for d in REFINE_DIVISORS] + [full]
+        chain = ([Request(s, True, msg.id, d, encoding=self.encoding)
+                  for d in REFINE_DIVISORS] + [full]
                  if self.moving and not preview and slow else [full])
         self.pending, self.refinements = chain[0], chain[1:]
         self.moving = preview

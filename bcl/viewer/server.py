@@ -27,6 +27,7 @@ from .access import Access, guard, open_privately
 from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
 from .messages import MAX_WS_MESSAGE_BYTES, BadMessage, Message, parse
+from .pixels import check_encoding
 from .snapshot import snapshot_into
 
 STATIC = Path(__file__).with_name("static")
@@ -112,12 +113,27 @@ async def _build_news(ws: web.WebSocketResponse, viewer: Viewer) -> None:
         await ws.send_json(viewer.builds.to_json())
 
 
-async def _socket(request: web.Request) -> web.WebSocketResponse:
+def frame_encoding(asked: str | None, peer: str | None) -> str:
+    """The encoding of a tab's frames: what its page URL asks (`frames=rgba8|jpeg`, e.g.
+    jpeg through an ssh tunnel, whose far end is loopback here), else raw RGBA8 for a
+    loopback peer and JPEG for one across a network (pixels.py: 1 MiB against ~30 KiB a
+    512^2 frame). ValueError for an unknown name."""
+    if asked is not None:
+        return check_encoding(asked)
+    return "rgba8" if peer is not None and is_loopback(peer) else "jpeg"
+
+
+async def _socket(request: web.Request) -> web.StreamResponse:
     viewer, pool = request.app[VIEWER], request.app[POOL]
+    try:
+        encoding = frame_encoding(request.query.get("frames"), request.remote)
+    except ValueError as exc:
+        return web.Response(status=400, text=f"bcl view: {exc}\n")
     ws = web.WebSocketResponse(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
     await ws.prepare(request)
     request.app[SOCKETS].add(ws)
     session, wake = viewer.session(), asyncio.Event()
+    session.encoding = encoding
     renderer = asyncio.create_task(_render_loop(ws, session, wake, viewer, pool))
     news = None
     try:

@@ -1,9 +1,9 @@
 """`bcl.widget`: the viewer as a Jupyter widget (anywidget). The same core as the web page
 (`core.Viewer`, `core.Session`, the protocol's checks) and the same page script
 (static/viewer.js), over the kernel's comm instead of a WebSocket: no extra port, no asset
-from a CDN. Frames are custom messages, the header as content and the raw RGBA8 pixels as
-one binary buffer; a worker thread renders the newest request, so a burst of slider events costs at
-most one stale frame, as on the page.
+from a CDN. Frames are custom messages, the header as content and the pixels (raw RGBA8, or
+JPEG for a kernel across a network) as one binary buffer; a worker thread renders the
+newest request, so a burst of slider events costs at most one stale frame, as on the page.
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ import traitlets
 from ..errors import DeviceError
 from .core import Session, Viewer
 from .messages import BadMessage, parse
+from .pixels import check_encoding
 
 STATIC = Path(__file__).with_name("static")
 
@@ -29,10 +30,12 @@ class ViewerWidget(anywidget.AnyWidget):
     _css = (STATIC / "viewer.css").read_text()
     _info = traitlets.Dict().tag(sync=True)   # the page's `info` message, read on render
 
-    def __init__(self, viewer: Viewer, **kwargs: Any) -> None:
+    def __init__(self, viewer: Viewer, frames: str = "rgba8", **kwargs: Any) -> None:
+        check_encoding(frames)   # first: a bad name is refused before the widget exists
         super().__init__(**kwargs)
         self.viewer = viewer
         self.session: Session = viewer.session()
+        self.session.encoding = frames
         self._info = {**viewer.info(), "snapshots": False}
         self._wake = threading.Event()
         self._lock = threading.Lock()   # the comm's thread hands, the worker takes
@@ -87,11 +90,15 @@ class ViewerWidget(anywidget.AnyWidget):
 
 
 def widget(volume: Any, *, device: Any = None, storage: str | None = None,
-           label: str = "volume", prebuild: bool = True) -> ViewerWidget:
+           label: str = "volume", prebuild: bool = True, frames: str = "rgba8"
+           ) -> ViewerWidget:
     """An interactive viewer of `volume` for a notebook cell: the controls of `bcl view`
     (filter, mode, transfer-function preset, window, iso-value, panes), server-rendered;
-    `prebuild`: build every filter's and mode's program in the background from the start."""
+    `prebuild`: build every filter's and mode's program in the background from the start;
+    `frames`: 'rgba8' (raw, for a kernel on the browser's machine) or 'jpeg' (a kernel
+    across a network: about 30 KiB a 512^2 frame instead of 1 MiB)."""
+    check_encoding(frames)
     viewer = Viewer(volume, device=device, storage=storage, label=label)
     if prebuild:   # every filter's and mode's program, in the background (viewer/builds.py)
         viewer.builds.start()
-    return ViewerWidget(viewer)
+    return ViewerWidget(viewer, frames)

@@ -16,6 +16,7 @@ import bcl
 from bcl.rendering.views import VIEWS
 from support import browser as ui
 from support.cli import interruptible_bcl
+from support.frames import over_black8, psnr8
 
 pytestmark = ui.requires_chromium
 playwright = ui.playwright_api()
@@ -152,15 +153,16 @@ def iso_burst(page, values) -> float:
 def test_two_tabs_and_bursts_in_the_browser(server):
     """Two tabs keep their own cameras; a burst of 50 slider events ends with the frame of
     the last value (bcl.render's pixels), with fewer frames than events, and five more
-    bursts leave the server's memory flat."""
+    bursts leave the server's memory flat. The second tab asks for JPEG frames (as across
+    a network): its canvas holds bcl.render's colour over black, opaque."""
     proc, url = server
     ml = bcl.datasets.marschner_lobb(64)
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
         tabs = browser.new_context(viewport={"width": 1000, "height": 600})
         one, two = tabs.new_page(), tabs.new_page()   # two tabs of one browser window
-        for page in (one, two):
-            page.goto(url)
+        for page, frames in ((one, ""), (two, "&frames=jpeg")):
+            page.goto(url + frames)
             ui.wait_frame(page, "true")
         box = one.locator("#view").bounding_box()
         x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -185,10 +187,14 @@ def test_two_tabs_and_bursts_in_the_browser(server):
         # the second tab: its own camera and iso-value, untouched by the first's
         two.fill("#iso-value", "0.4")
         two.dispatch_event("#iso-value", "change")
-        other = ui.wait_frame(two, "h.state.iso === 0.4")["state"]
+        other = ui.wait_frame(two, "h.state.iso === 0.4")
+        assert other["encoding"] == "jpeg"
+        assert one.evaluate("window.bclView.last.encoding") == "rgba8"
+        other = other["state"]
         assert other["camera"]["azimuth"] == 30 and s["camera"]["azimuth"] == pytest.approx(60)
         want = bcl.render(ml, other["filter"], 0.4, ui.camera_of(other), other["size"])
-        ui.assert_canvas_is(ui.canvas_pixels(two), want)
+        got = ui.canvas_pixels(two)
+        assert (got[..., 3] == 255).all() and psnr8(got[..., :3], over_black8(want)) >= 30
 
         before = server_rss_bytes(proc.pid)
         for k in range(5):

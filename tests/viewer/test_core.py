@@ -13,8 +13,8 @@ from bcl.viewer import core
 from bcl.viewer.budget import UNMEASURED
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
-from bcl.viewer.pixels import rgba8
-from support.frames import rgba8_pixels, straight_rgba8
+from bcl.viewer.pixels import check_encoding, jpeg, rgba8
+from support.frames import jpeg_pixels, over_black8, psnr8, rgba8_pixels, straight_rgba8
 
 
 @pytest.fixture(scope="module")
@@ -128,6 +128,36 @@ def test_frames_are_bcl_render_with_the_same_camera(viewer):
     got = _frame_pixels(frame)
     assert (want[..., 3] > 0).mean() > 0.2       # the surface is in view
     np.testing.assert_array_equal(got, straight_rgba8(want))
+
+
+def test_jpeg_is_the_premultiplied_colour_over_black():
+    """A JPEG frame decodes (Pillow) to the frame's colour over black, clamped, within JPEG's
+    loss at quality 85 (PSNR >= 35 dB on a smooth image); names outside the encodings are
+    refused naming them."""
+    y, x = np.mgrid[0:40, 0:48] / 48.0
+    alpha = np.clip(1.2 - x - y, 0, 1)
+    colour = np.stack([x, y, 0.5 + 0.5 * x * y], axis=-1)
+    frame = np.concatenate([colour * alpha[..., None], alpha[..., None]], -1).astype(np.float32)
+    frame[0, 0, :3] = [1.5, -0.2, 0.3]   # out of range: clamped
+    got = jpeg_pixels(jpeg(frame), {"encoding": "jpeg", "width": 48, "height": 40})
+    assert psnr8(got, over_black8(frame)) >= 35
+    with pytest.raises(ValueError, match="rgba8, jpeg.*got 'png'"):
+        check_encoding("png")
+
+
+def test_jpeg_frames_are_bcl_render_over_black(viewer):
+    """A session whose transport asks for JPEG (a client across a network) gets bcl.render's
+    colour over black, as the header says."""
+    s = viewer.session()
+    s.encoding = "jpeg"
+    send(s, type="set", filter="dc-linear", iso=0.4, size=[48, 40])
+    frame = viewer.render(s.take())
+    (n,) = struct.unpack(">I", frame.message()[:4])
+    want = bcl.render(viewer.volume, "dc-linear", 0.4, bcl.Camera.framing(viewer.volume.bounds),
+                      (48, 40))
+    got = jpeg_pixels(frame.message()[4 + n:], frame.header)
+    assert (want[..., 3] > 0).mean() > 0.2
+    assert psnr8(got, over_black8(want)) >= 30   # a rendered surface: edges cost JPEG more
 
 
 def test_renderer_cache_is_bounded(viewer):

@@ -21,9 +21,9 @@ from bcl.rendering import tiles  # noqa: E402
 from bcl.viewer.access import Access  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.messages import MAX_WS_MESSAGE_BYTES  # noqa: E402
-from bcl.viewer.server import make_app  # noqa: E402
+from bcl.viewer.server import frame_encoding, make_app  # noqa: E402
 from support.cli import one_line  # noqa: E402
-from support.frames import rgba8_pixels  # noqa: E402
+from support.frames import jpeg_pixels, over_black8, psnr8, rgba8_pixels  # noqa: E402
 from support.viewer_access import ACCESS, TOKEN, connect  # noqa: E402
 
 
@@ -42,7 +42,8 @@ def run(viewer, scenario, snapshots=None):
 
 
 async def next_frame(ws, timeout=60):
-    """The next frame (header, pixels), collecting the error messages before it."""
+    """The next frame (header, pixels: RGBA8, or RGB decoded from a JPEG), collecting the
+    error messages before it."""
     errors = []
     while True:
         msg = await ws.receive(timeout=timeout)
@@ -54,7 +55,8 @@ async def next_frame(ws, timeout=60):
         assert msg.type == aiohttp.WSMsgType.BINARY, msg
         (n,) = struct.unpack(">I", msg.data[:4])
         header = json.loads(msg.data[4:4 + n])
-        return header, rgba8_pixels(msg.data[4 + n:], header), errors
+        decode = jpeg_pixels if header["encoding"] == "jpeg" else rgba8_pixels
+        return header, decode(msg.data[4 + n:], header), errors
 
 
 def test_page_and_script_are_served_from_the_package(viewer):
@@ -86,6 +88,34 @@ def test_websocket_frames_are_bcl_render(viewer):
     want = bcl.render(viewer.volume, "bspline-linear", 0.45, camera, (40, 32))
     assert (want[..., 3] > 0).mean() > 0.2
     assert np.abs(px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
+
+
+def test_frames_are_raw_on_loopback_and_jpeg_across_a_network_or_as_asked():
+    assert frame_encoding(None, "127.0.0.1") == frame_encoding(None, "::1") == "rgba8"
+    assert frame_encoding(None, "192.0.2.7") == frame_encoding(None, None) == "jpeg"
+    assert frame_encoding("jpeg", "127.0.0.1") == "jpeg"      # e.g. through an ssh tunnel
+    assert frame_encoding("rgba8", "192.0.2.7") == "rgba8"
+    with pytest.raises(ValueError, match="frames must be one of rgba8, jpeg"):
+        frame_encoding("png", "127.0.0.1")
+
+
+def test_a_page_that_asks_for_jpeg_gets_bcl_render_over_black_and_a_bad_name_one_line(viewer):
+    async def scenario(client):
+        bad = await client.get(f"/ws?token={TOKEN}&frames=png")
+        ws = await client.ws_connect(f"/ws?token={TOKEN}&frames=jpeg")
+        await ws.receive(timeout=10)   # info
+        await ws.send_str(json.dumps({"type": "set", "filter": "bspline-linear", "iso": 0.45,
+                                      "size": [40, 32]}))
+        header, px, errors = await next_frame(ws)
+        await ws.close()
+        return bad.status, await bad.text(), header, px, errors
+    status, text, header, px, errors = run(viewer, scenario)
+    assert status == 400 and text.startswith("bcl view: frames must be one of rgba8, jpeg")
+    assert text.count("\n") == 1 and "got 'png'" in text
+    assert header["encoding"] == "jpeg" and px.shape == (32, 40, 3) and not errors
+    want = bcl.render(viewer.volume, "bspline-linear", 0.45,
+                      bcl.Camera.framing(viewer.volume.bounds), (40, 32))
+    assert psnr8(px, over_black8(want)) >= 30
 
 
 def test_release_after_slow_previews_sends_quarter_half_full_frames():

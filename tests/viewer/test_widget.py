@@ -1,5 +1,6 @@
 """bcl.widget without JupyterLab: the widget's message handler driven from Python, its
-frames (custom messages with the PNG as a binary buffer) equal to bcl.render's, refusals
+frames (custom messages with the pixels as a binary buffer: raw RGBA8, or JPEG) equal to
+bcl.render's, refusals
 answered, and a front end that loads nothing from elsewhere."""
 import json
 import queue
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 import bcl
-from support.frames import rgba8_pixels, straight_rgba8
+from support.frames import jpeg_pixels, over_black8, psnr8, rgba8_pixels, straight_rgba8
 
 pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
 
@@ -37,6 +38,22 @@ def test_widget_frames_are_bcl_render_as_binary_buffers(widget):
         w.viewer.volume.bounds), (40, 32))
     assert (want[..., 3] > 0).mean() > 0.2
     np.testing.assert_array_equal(rgba8_pixels(buffers[0], header), straight_rgba8(want))
+
+
+def test_a_widget_for_a_kernel_across_a_network_sends_jpeg_frames():
+    volume = bcl.datasets.marschner_lobb(16)
+    with pytest.raises(ValueError, match="frames must be one of rgba8, jpeg"):
+        bcl.widget(volume, prebuild=False, frames="png")
+    w = bcl.widget(volume, label="ML 16", prebuild=False, frames="jpeg")
+    sent = queue.Queue()
+    w.send = lambda content, buffers=None: sent.put((content, buffers))
+    try:
+        drive(w, type="set", filter="dc-linear", iso=0.4, size=[40, 32], mode="iso", id=4)
+        header, buffers = sent.get(timeout=60)
+    finally:
+        w.close()
+    want = bcl.render(volume, "dc-linear", 0.4, bcl.Camera.framing(volume.bounds), (40, 32))
+    assert psnr8(jpeg_pixels(buffers[0], header), over_black8(want)) >= 30
 
 
 @pytest.mark.parametrize("msg", [{"type": "set", "iso": float("nan")},

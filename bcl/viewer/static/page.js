@@ -5,9 +5,13 @@
   // Exposed for tests and the curious: the last frame's header and how many frames arrived.
   const record = (window.bclView = { frames: 0, last: null, info: null, errors: [] });
   // the start's token, from the URL bcl view printed, goes with the WebSocket's handshake
-  const token = new URLSearchParams(location.search).get("token") || "";
+  const query = new URLSearchParams(location.search);
+  const token = query.get("token") || "";
+  // frames=jpeg|rgba8 in the page's URL picks the frames' encoding (default: raw RGBA8 on
+  // loopback, JPEG across a network; jpeg suits an ssh tunnel, which looks like loopback)
+  const frames = query.get("frames") ? `&frames=${encodeURIComponent(query.get("frames"))}` : "";
   const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}` +
-                           `/ws?token=${encodeURIComponent(token)}`);
+                           `/ws?token=${encodeURIComponent(token)}${frames}`);
   ws.binaryType = "arraybuffer";
   let nextId = 1;
   const send = (message) => {
@@ -22,7 +26,7 @@
       if (msg.type === "info") viewer.info(msg); else viewer.message(msg);
       return;
     }
-    // a frame: a big-endian uint32 n, n bytes of JSON header, the raw RGBA8 pixels
+    // a frame: a big-endian uint32 n, n bytes of JSON header, the pixels (header.encoding)
     const view = new DataView(event.data);
     const n = view.getUint32(0);
     const header = JSON.parse(new TextDecoder().decode(new Uint8Array(event.data, 4, n)));

@@ -55,10 +55,17 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
   const canvas = $("view");
   const ctx = canvas.getContext("2d");
 
-  // `pixels`: header.width x header.height x 4 bytes, straight-alpha RGBA as ImageData holds
+  // `pixels` (a Uint8Array) in header.encoding: "rgba8", header.width x header.height x 4
+  // bytes of straight-alpha RGBA as ImageData holds them; "jpeg", a JPEG the browser decodes
   async function frame(header, pixels) {
-    const data = new Uint8ClampedArray(pixels.buffer, pixels.byteOffset, pixels.byteLength);
-    const bitmap = await createImageBitmap(new ImageData(data, header.width, header.height));
+    let image;
+    if (header.encoding === "jpeg") {
+      image = new Blob([pixels], { type: "image/jpeg" });
+    } else {
+      const data = new Uint8ClampedArray(pixels.buffer, pixels.byteOffset, pixels.byteLength);
+      image = new ImageData(data, header.width, header.height);
+    }
+    const bitmap = await createImageBitmap(image);
     const [w, h] = header.state.size;
     if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
     ctx.imageSmoothingEnabled = header.preview;
