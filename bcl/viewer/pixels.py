@@ -6,6 +6,7 @@ simplejpeg (libjpeg-turbo: the fastest maintained encoder measured, 30-60x fewer
 clients across a network, composited over black since JPEG has no alpha."""
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
 
 import numpy as np
@@ -50,9 +51,18 @@ def jpeg(rgba: np.ndarray, quality: int = JPEG_QUALITY) -> bytes:
 ENCODINGS: dict[str, Callable[[np.ndarray], bytes]] = {"rgba8": rgba8, "jpeg": jpeg}
 
 
+def jpeg_available() -> bool:
+    """Whether simplejpeg (the viewer extra's) is installed."""
+    return importlib.util.find_spec("simplejpeg") is not None
+
+
 def check_encoding(name: str) -> str:
-    """`name` if it is a frame encoding, else ValueError naming the valid ones."""
+    """`name` if it is a frame encoding this installation can send, else ValueError naming
+    the valid ones (or the package jpeg needs)."""
     if name not in ENCODINGS:
         raise ValueError(f"frames must be one of {', '.join(ENCODINGS)} (raw RGBA8 for a "
                          f"client on this machine, JPEG across a network), got {name!r}")
+    if name == "jpeg" and not jpeg_available():
+        raise ValueError("frames=jpeg needs simplejpeg: pip install 'bcl[viewer]' (or "
+                         "simplejpeg), or use frames=rgba8")
     return name

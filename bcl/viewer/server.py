@@ -27,7 +27,7 @@ from .access import Access, guard, open_privately
 from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
 from .messages import MAX_WS_MESSAGE_BYTES, BadMessage, Message, parse
-from .pixels import check_encoding
+from .pixels import check_encoding, jpeg_available
 from .snapshot import snapshot_into
 
 STATIC = Path(__file__).with_name("static")
@@ -117,10 +117,11 @@ def frame_encoding(asked: str | None, peer: str | None) -> str:
     """The encoding of a tab's frames: what its page URL asks (`frames=rgba8|jpeg`, e.g.
     jpeg through an ssh tunnel, whose far end is loopback here), else raw RGBA8 for a
     loopback peer and JPEG for one across a network (pixels.py: 1 MiB against ~30 KiB a
-    512^2 frame). ValueError for an unknown name."""
+    512^2 frame; raw where simplejpeg is not installed). ValueError for an unknown name."""
     if asked is not None:
         return check_encoding(asked)
-    return "rgba8" if peer is not None and is_loopback(peer) else "jpeg"
+    local = peer is not None and is_loopback(peer)
+    return "jpeg" if not local and jpeg_available() else "rgba8"
 
 
 async def _socket(request: web.Request) -> web.StreamResponse:

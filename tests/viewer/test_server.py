@@ -99,6 +99,16 @@ def test_frames_are_raw_on_loopback_and_jpeg_across_a_network_or_as_asked():
         frame_encoding("png", "127.0.0.1")
 
 
+def test_without_simplejpeg_remote_frames_are_raw_and_asking_for_jpeg_names_it(monkeypatch):
+    from bcl.viewer import pixels, server
+
+    monkeypatch.setattr(pixels, "jpeg_available", lambda: False)
+    monkeypatch.setattr(server, "jpeg_available", lambda: False)
+    assert frame_encoding(None, "192.0.2.7") == "rgba8"
+    with pytest.raises(ValueError, match="frames=jpeg needs simplejpeg: pip install"):
+        frame_encoding("jpeg", "192.0.2.7")
+
+
 def test_a_page_that_asks_for_jpeg_gets_bcl_render_over_black_and_a_bad_name_one_line(viewer):
     async def scenario(client):
         bad = await client.get(f"/ws?token={TOKEN}&frames=png")
