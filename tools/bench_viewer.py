@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bcl.files.atomic import write_text
+
 ROOT = Path(__file__).resolve().parents[1]
 STENT = ROOT / "data" / "stent.bcc.zarr"
 DRAG_S = 4.0
@@ -161,15 +163,15 @@ def main() -> int:
                       "load_average": os.getloadavg(), **measure(page)}
             result["load_average_after"] = os.getloadavg()
             browser.close()
+        write_text(Path(args.out), json.dumps(result, indent=1) + "\n")   # before the stop
+        print(json.dumps(result, indent=1))
     finally:
         proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=30)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(result, indent=1) + "\n")
-    os.replace(tmp, out)
-    print(json.dumps(result, indent=1))
+        try:   # the server waits for the background build in progress (up to 30 s)
+            proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
     return 0
 
 
