@@ -74,6 +74,12 @@ class Setting:
     def default_for(self, volume) -> Any:
         return self.from_volume(volume) if self.from_volume else self.default
 
+    def to_json(self) -> dict[str, Any]:
+        """The declaration as plain JSON (the viewer builds its controls from it): `kind` is
+        the class's name in lower case, `range` the values it takes in words."""
+        return {"name": self.name, "kind": type(self).__name__.lower(),
+                "summary": self.summary, "range": self.range}
+
     def fields_of(self, value: Any, settings: Mapping[str, Any], volume) -> dict[str, Any]:
         if self.fill is not None:
             return self.fill(value, settings, volume)
@@ -96,6 +102,10 @@ class Number(Setting):
         noun = "a whole number" if self.whole else "a number"
         return self.bounds or (f"{noun} in {'(' if self.low_open else '['}{self.low:.4g}, "
                                f"{self.high:.4g}]")
+
+    def to_json(self) -> dict[str, Any]:
+        return {**super().to_json(), "low": self.low, "high": self.high,
+                "low_open": self.low_open, "whole": self.whole}
 
     def check(self, value: Any) -> float | int:
         if isinstance(value, (bool, np.bool_)) or not isinstance(

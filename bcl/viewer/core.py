@@ -32,12 +32,16 @@ from ..rendering.transfer import TransferFunction
 from ..rendering.views import SIDES, VIEWS, view_direction
 from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
-from .messages import MIN_SIDE, BadMessage, Message
+from .controls import controls, to_json
+from .messages import MIN_SIDE, BadMessage, Message, setting_checks
 from .orbit import Orbit
 from .pixels import rgba8
 
 # Rendering modes offered, every one bcl renders; the page shows a select for them.
 MODES: tuple[str, ...] = tuple(RENDERING_MODES)
+# the settings ViewState holds in fields of their own, with the viewer's own checks (iso
+# within the data range, the step's limits, tf a preset offered, window null: through tf)
+OWN_FIELDS = ("iso", "step", "tf", "window")
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
 PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
@@ -68,6 +72,9 @@ class ViewState:
     window: tuple[float, float] | None = None     # mip's (level, width); None: through tf
     panes: tuple[str, ...] = ()                   # 2 or 4 filter specs side by side; (): one
     tf_loaded: str | None = None                  # a loaded TF's from_dict JSON; replaces tf
+    # the other declared settings that were set (name, value as Renderer.frame takes it),
+    # by name; each mode reads its own, the rest take their defaults
+    settings: tuple[tuple[str, Any], ...] = ()
 
     @property
     def pane_size(self) -> tuple[int, int]:
@@ -85,7 +92,9 @@ class ViewState:
         return get_filter(self.filter).with_params(**dict(self.params)).spec
 
     def to_json(self) -> dict[str, Any]:
-        return {"filter": self.filter, "params": dict(self.params), "iso": self.iso,
+        """The state as frame headers carry it: its own fields and every setting set."""
+        return {**{n: to_json(v) for n, v in self.settings}, "filter": self.filter,
+                "params": dict(self.params), "iso": self.iso,
                 "step": self.step, "size": list(self.size), "mode": self.mode, "tf": self.tf,
                 "window": None if self.window is None else list(self.window),
                 "panes": list(self.panes), "camera": self.orbit.to_json(),
@@ -244,10 +253,13 @@ class Viewer:
         return self._tfs[state.tf]
 
     def settings(self, state: ViewState) -> dict[str, Any]:
-        """The Renderer.frame keywords of `state`'s mode, those of iso, tf and window it has
-        (bcl.rendering.modes: a window, where set, in place of the transfer function)."""
+        """The Renderer.frame keywords of `state`'s mode (but step): those of iso, tf and
+        window it has (bcl.rendering.modes: a window, where set, in place of the transfer
+        function) and its other settings that were set."""
         own = {s.name for s in get_mode(state.mode).settings}
-        out: dict[str, Any] = {"iso": state.iso} if "iso" in own else {}
+        out: dict[str, Any] = {n: v for n, v in state.settings if n in own}
+        if "iso" in own:
+            out["iso"] = state.iso
         if "window" in own and state.window is not None:
             out["window"] = state.window
         elif "tf" in own:
@@ -296,6 +308,7 @@ class Viewer:
                 "value_range": list(self.value_range),
                 "default_step": self.default_step(),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
+                "settings": controls(self),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
                 "views": [] if self.views_unavailable else list(VIEWS),
                 "views_unavailable": self.views_unavailable,
@@ -464,10 +477,11 @@ class Session:
                 raise BadMessage(str(exc)) from None
         if "iso" in f:
             lo, hi = viewer.value_range
-            if not lo <= f["iso"] <= hi:
+            iso = viewer.volume.statistics.iso if f["iso"] is None else f["iso"]
+            if not lo <= iso <= hi:
                 raise BadMessage(f"iso must be within the data range [{lo:.6g}, {hi:.6g}], "
-                                 f"got {f['iso']:g}")
-            s = replace(s, iso=f["iso"])
+                                 f"got {iso:g}")
+            s = replace(s, iso=iso)
         if "step" in f:
             step = f["step"]
             diagonal = math.dist(*zip(*viewer.volume.bounds))
@@ -490,6 +504,8 @@ class Session:
             if why is not None:
                 raise BadMessage(f"filter {s.filter!r} is unavailable in mode {s.mode}: its "
                                  f"program failed to build: {why}")
+        if f.get("tf", "") is None:   # null: the starting preset
+            f = {**f, "tf": viewer.default_state().tf}
         if "tf" in f:
             if f["tf"] not in viewer.presets:
                 raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "
@@ -497,6 +513,11 @@ class Session:
             s = replace(s, tf=f["tf"], tf_loaded=None)
         if "window" in f:
             s = replace(s, window=f["window"])
+        others = {n: v for n, v in f.items() if n in setting_checks() and n not in OWN_FIELDS}
+        if others:   # None: not set, the mode's default
+            merged = {**dict(s.settings), **others}
+            s = replace(s, settings=tuple(sorted((n, v) for n, v in merged.items()
+                                                 if v is not None)))
         if "panes" in f:
             if len(f["panes"]) not in (0, *PANE_COUNTS[1:]):
                 raise BadMessage(f"panes must be 2 or 4 filters (or [] for one view), got "

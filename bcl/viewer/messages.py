@@ -14,8 +14,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..files.jsonfile import parse_json
-from ..rendering.modes import get_mode
+from ..rendering.settings import Lighting, Setting, Transfer
 from ..rendering.transfer import TransferFunction
+from .controls import declarations, from_json
 
 MAX_MESSAGE_BYTES = 4096
 MAX_TF_BYTES = 256 * 2**10   # a loaded transfer function file (save's 256-entry table: 20 KiB)
@@ -87,15 +88,20 @@ def _params(key: str, value: Any) -> dict[str, float]:
     return {_text(f"{key} name", k): _number()(f"{key}.{k}", v) for k, v in value.items()}
 
 
-def _setting(mode: str, name: str, nullable: bool = False) -> Callable[[str, Any], Any]:
-    """The check of setting `name` of `mode` as the renderer declares it (bcl/rendering/
-    modes.py: one definition for the Python API, `bcl render` and these messages); null
-    where `nullable` (the default)."""
-    setting = get_mode(mode).setting(name)
-
+def setting_check(setting: Setting) -> Callable[[str, Any], Any]:
+    """The check of a `set` message's value of `setting`, by its declaration (bcl/rendering/
+    modes.py: one definition for the Python API, `bcl render` and these messages); null is
+    "not set" (the mode's default). A transfer function is a preset's name (the core knows
+    which this volume offers; a file comes by `load_tf`), a lighting true or false."""
     def check(key: str, value: Any) -> Any:
-        if value is None and nullable:
+        if value is None:
             return None
+        if isinstance(setting, Transfer):
+            return _text(key, value)
+        if isinstance(setting, Lighting):
+            if not isinstance(value, bool):
+                raise BadMessage(f"{key} must be true (shaded) or false, got {value!r:.40}")
+            return from_json(setting, value)
         try:
             return setting.check(value)
         except ValueError as exc:
@@ -103,9 +109,13 @@ def _setting(mode: str, name: str, nullable: bool = False) -> Callable[[str, Any
     return check
 
 
-_step = _setting("iso", "step", nullable=True)          # every mode's; None: the default
-_window = _setting("mip", "window", nullable=True)      # None: through the preset
-_iso = _setting("iso", "iso")
+def setting_checks() -> dict[str, Callable[[str, Any], Any]]:
+    """Every declared setting's check, as a `set` message's field, by the declaration of
+    the first mode that has it (read from the modes on each call)."""
+    return {name: setting_check(owners[0][1]) for name, owners in declarations().items()}
+
+
+_step = setting_checks()["step"]   # a camera file's (every mode's; None: the default)
 
 
 def _panes(key: str, value: Any) -> tuple[str, ...]:
@@ -135,10 +145,11 @@ def _tf_text(key: str, value: Any) -> str:
 
 _delta = _number(-MAX_PIXELS_MOVED, MAX_PIXELS_MOVED)
 
-# type -> {field: check}; fields marked required in REQUIRED
+# type -> {field: check}; fields marked required in REQUIRED; `set` also takes every
+# declared setting (`fields`)
 SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
-    "set": {"filter": _text, "params": _params, "iso": _iso, "step": _step,
-            "size": _pair, "mode": _text, "tf": _text, "window": _window, "panes": _panes},
+    "set": {"filter": _text, "params": _params, "size": _pair, "mode": _text,
+            "panes": _panes},
     "orbit": {"dx": _delta, "dy": _delta},
     "pan": {"dx": _delta, "dy": _delta},
     "zoom": {"delta": _delta},
@@ -153,6 +164,18 @@ SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
 }
 REQUIRED = {"view": ("name",), "load_tf": ("text",), "orbit": ("dx", "dy"), "pan": ("dx", "dy"),
             "zoom": ("delta",)}
+
+
+def fields(kind: str) -> dict[str, Callable[[str, Any], Any]]:
+    """The fields message type `kind` takes and their checks: `set`'s are its own and
+    every setting the modes declare."""
+    if kind != "set":
+        return SCHEMAS[kind]
+    checks = setting_checks()
+    clash = set(checks) & {*SCHEMAS["set"], "type", "id"}
+    if clash:   # a setting named like one of set's own fields could never be set
+        raise AssertionError(f"settings named like a set message's field: {sorted(clash)}")
+    return {**SCHEMAS["set"], **checks}
 
 
 def _no_constant(name: str) -> Any:
@@ -177,7 +200,7 @@ def parse(data: Any) -> Message:
     bound = LARGE_MESSAGES.get(kind, MAX_MESSAGE_BYTES)
     if len(data) > bound:
         raise BadMessage(f"{kind!r} message of {len(data)} characters (at most {bound})")
-    schema = SCHEMAS[kind]
+    schema = fields(kind)
     unknown = sorted(set(msg) - set(schema) - {"type", "id"})
     if unknown:
         raise BadMessage(f"unknown keys for {kind!r}: {', '.join(map(str, unknown))[:200]}; "

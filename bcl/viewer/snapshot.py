@@ -16,14 +16,15 @@ from ..files.images import write_image
 from ..files.jsonfile import read_json
 from ..rendering.camera import Camera
 from ..rendering.modes import MODES, check_settings, get_mode
+from ..rendering.settings import Transfer
 from ..rendering.transfer import TransferFunction
+from .controls import declarations, to_json
 from .core import Viewer, ViewState
-from .messages import BadMessage, _number, _pair, _step, _text, _triple
+from .messages import BadMessage, _number, _pair, _step, _text, _triple, setting_check
 
-# the settings a viewer's state holds (the rest take their defaults), a camera file's keys
-STATE_SETTINGS = ("iso", "tf", "window")
-# keys of a camera file; `camera` is required, the rest set the frame's settings
-CAMERA_KEYS = ("camera", "orbit", "volume", "filter", "mode", *STATE_SETTINGS, "step", "size")
+# a camera file's own keys (`camera` is required); besides them it holds its mode's settings
+# (but step, one of these), each by its declared name
+CAMERA_KEYS = ("camera", "orbit", "volume", "filter", "mode", "step", "size")
 
 
 def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
@@ -39,8 +40,7 @@ def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
     if viewer is not None:
         out["volume"] = viewer.label
         for name, value in viewer.settings(state).items():   # the mode's, as it renders them
-            out[name] = (viewer.tf_json(state) if name == "tf" else
-                         list(value) if name == "window" else value)
+            out[name] = viewer.tf_json(state) if name == "tf" else to_json(value)
     return out
 
 
@@ -117,10 +117,11 @@ def _refuse_constant(name: str) -> Any:
 def _checked(spec: Any) -> dict[str, Any]:
     if not isinstance(spec, dict):
         raise BadMessage(f"a camera file holds one JSON object, got {type(spec).__name__}")
-    unknown = sorted(set(spec) - set(CAMERA_KEYS))
+    declared = set(declarations())
+    unknown = sorted(set(spec) - set(CAMERA_KEYS) - declared)
     if unknown:
         raise BadMessage(f"unknown keys {', '.join(map(str, unknown))[:200]}; known: "
-                         f"{', '.join(CAMERA_KEYS)}")
+                         f"{', '.join(CAMERA_KEYS)} and the mode's settings")
     cam = spec.get("camera")
     if not isinstance(cam, dict) or not {"eye", "target"} <= set(cam) \
             or set(cam) - {"eye", "target", "up", "fov"}:
@@ -140,13 +141,13 @@ def _checked(spec: Any) -> dict[str, Any]:
         out["step"] = _step("step", spec["step"])
     if "size" in spec:
         out["size"] = _pair("size", spec["size"])
-    own = {s.name for s in get_mode(mode).settings} & set(STATE_SETTINGS)
-    wrong = sorted(set(STATE_SETTINGS) & set(spec) - own)
+    own = {s.name: s for s in get_mode(mode).settings if s.name != "step"}
+    wrong = sorted(declared & set(spec) - set(own) - {"step"})
     if wrong:
         raise BadMessage(f"mode {mode} does not take {', '.join(wrong)}")
-    settings = {name: spec[name] for name in own if spec.get(name) is not None}
-    if "tf" in settings:
-        settings["tf"] = TransferFunction.from_dict(settings["tf"])
+    settings = {name: TransferFunction.from_dict(spec[name]) if isinstance(s, Transfer)
+                else setting_check(s)(name, spec[name])
+                for name, s in own.items() if spec.get(name) is not None}
     try:
         settings = check_settings(mode, settings)   # as the renderer checks them
     except ValueError as exc:

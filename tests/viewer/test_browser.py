@@ -19,6 +19,7 @@ from support.cli import interruptible_bcl
 
 pytestmark = ui.requires_chromium
 playwright = ui.playwright_api()
+ROW_NAMES = "rows => rows.map(r => r.id.replace('setting-', ''))"   # the controls' settings
 
 
 @pytest.fixture
@@ -86,6 +87,20 @@ def test_the_page_renders_drags_and_switches(server, device):
         want = bcl.render(ml, "dc-linear", 0.3, ui.camera_of(s), s["size"])
         assert (want[..., 3] > 0).mean() > 0.2
         ui.assert_canvas_is(iso_pixels, want)
+
+        # the settings' controls are the server's declarations (info.settings), one row
+        # each, shown in their modes; one the page names nowhere (refine) renders as
+        # bcl.render does with it
+        controls = page.evaluate("window.bclView.info.settings")
+        assert [c["name"] for c in controls] == page.eval_on_selector_all(
+            "#settings > .setting", ROW_NAMES)
+        assert [c["name"] for c in controls if "iso" in c["modes"]] == page.eval_on_selector_all(
+            "#settings > .setting:not([hidden])", ROW_NAMES)
+        page.uncheck("#refine")
+        unrefined = ui.wait_frame(page, "h.state.refine === false")
+        want = bcl.render(ml, "dc-linear", 0.3, ui.camera_of(unrefined["state"]), s["size"],
+                          refine=False)
+        ui.assert_canvas_is(ui.canvas_pixels(page), want)
 
         # the mode select: mip through the default window
         page.select_option("#mode", "mip")

@@ -8,7 +8,14 @@ from hypothesis import strategies as st
 
 import bcl
 from bcl.viewer.core import Viewer
-from bcl.viewer.messages import MAX_MESSAGE_BYTES, MAX_TF_BYTES, SCHEMAS, BadMessage, parse
+from bcl.viewer.messages import (
+    MAX_MESSAGE_BYTES,
+    MAX_TF_BYTES,
+    SCHEMAS,
+    BadMessage,
+    fields,
+    parse,
+)
 
 HOSTILE = [
     b"\x00binary",                                   # binary
@@ -61,7 +68,7 @@ JSON = st.recursive(
     st.none() | st.booleans() | st.integers(-10**400, 10**400) | st.floats() | st.text(),
     lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(), inner, max_size=5),
     max_leaves=20)
-FIELDS = [(kind, key) for kind, schema in SCHEMAS.items() for key in schema] + [
+FIELDS = [(kind, key) for kind in SCHEMAS for key in fields(kind)] + [
     ("render", "type"), ("render", "id")]
 
 

@@ -9,11 +9,8 @@
   const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}` +
                            `/ws?token=${encodeURIComponent(token)}`);
   ws.binaryType = "arraybuffer";
-  let nextId = 1;
-  const send = (message) => {
-    if (ws.readyState !== WebSocket.OPEN) return;
-    message.id = nextId++;
-    ws.send(JSON.stringify(message));
+  const send = (message) => {   // bclMount numbers each message
+    if (ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(message));
   };
   const viewer = bclMount(document.getElementById("app"), send, record);
   ws.onmessage = (event) => {

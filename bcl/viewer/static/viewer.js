@@ -15,25 +15,13 @@ const BCL_VIEW_HTML = `
     <label>filter <select id="filter"></select></label>
     <div id="params"></div>
     <label id="mode-row" hidden>mode <select id="mode"></select></label>
-    <label class="for-iso">iso-value <input id="iso" type="range" step="any">
-      <input id="iso-value" type="number" step="any"></label>
-    <label class="for-dvr for-mip" title="colormap and opacity ramp over the data range">transfer function
-      <select id="tf"></select></label>
-    <label class="for-mip" title="off: the maximum through the transfer function">
-      <input id="window-on" type="checkbox" checked> grey window</label>
-    <label class="for-mip">level <input id="window-level" type="number" step="any">
-      width <input id="window-width" type="number" step="any" min="0"></label>
+    <div class="settings" id="settings"></div>
     <div class="note">data range <span id="range"></span></div>
-    <label>step <input id="step" type="number" step="any" min="0"></label>
     <label>size <select id="size">
       <option>256x256</option><option selected>512x512</option><option>768x768</option>
       <option>1024x1024</option></select></label>
     <label title="the same camera, a filter per pane">panes <select id="panes"></select></label>
     <div class="pane-filters" id="pane-filters"></div>
-    <div class="for-dvr for-mip">
-      <input id="tf-file" type="file" accept=".json,application/json" hidden>
-      <button id="tf-load" type="button" title="a transfer function JSON file (TransferFunction.from_dict's form)">load TF…</button>
-      <button id="tf-save" type="button" title="the current transfer function as JSON">save TF</button></div>
     <label id="view-row">view <select id="view-name"><option value="">—</option></select></label>
     <button id="reset" type="button">reset camera</button>
     <button id="snapshot" type="button" hidden
@@ -45,15 +33,24 @@ const BCL_VIEW_HTML = `
     <div class="error" id="error"></div>
   </form>`;
 
-// Build the viewer inside `root`. `send(message)` delivers a protocol message; the returned
+// Build the viewer inside `root`. `deliver(message)` delivers a protocol message; the returned
 // handlers take the server's `info`, its frames (header, raw RGBA8 bytes) and its other messages.
 // `record` (optional) collects the last frame's header, the frame count and the errors.
-function bclMount(root, send, record = { frames: 0, last: null, info: null, errors: [] }) {
+function bclMount(root, deliver, record = { frames: 0, last: null, info: null, errors: [] }) {
   root.classList.add("bcl-view");
   root.innerHTML = BCL_VIEW_HTML;
   const $ = (id) => root.querySelector(`#${id}`);
   const canvas = $("view");
   const ctx = canvas.getContext("2d");
+
+  function showError(text) { $("error").textContent = text; record.errors.push(text); }
+
+  // Every message gets the next id here.
+  let nextId = 1;
+  function send(message) {
+    message.id = nextId++;
+    deliver(message);
+  }
 
   // `pixels`: header.width x header.height x 4 bytes, straight-alpha RGBA as ImageData holds
   async function frame(header, pixels) {
@@ -97,17 +94,128 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     }));
   }
 
-  function showMode(mode) {
-    for (const el of root.querySelectorAll(".for-iso, .for-dvr, .for-mip")) {
-      el.hidden = !el.classList.contains(`for-${mode}`);
-    }
+  // The settings' controls: one per entry of info.settings (bcl/viewer/controls.py, made
+  // from the modes' setting declarations), drawn by its kind, shown in its modes; each change
+  // is one "set" of that setting (null: its mode's default). A kind without a drawing here
+  // gets a JSON field, checked by the server.
+  const current = () => (record.last ?? record.info).state;
+  function setSetting(name, value) {
+    $("error").textContent = "";
+    send({ type: "set", [name]: value });
+  }
+  const element = (tag, props) => Object.assign(document.createElement(tag), props);
+  const shown = (v) => (typeof v === "number" ? String(Number(v.toPrecision(6))) : "");
+
+  function numberControl(row, c) {
+    const field = element("input", { type: "number", step: c.whole ? 1 : "any", id: `${c.name}-value` });
+    const [lo, hi] = c.slider ?? [];
+    const slider = c.slider && element("input", { type: "range", id: c.name, min: lo, max: hi,
+      step: c.whole ? 1 : (hi - lo) / 1000 || "any" });
+    const set = (v) => {
+      field.value = v;
+      if (slider) slider.value = v;
+      setSetting(c.name, v === "" ? null : Number(v));
+    };
+    field.addEventListener("change", () => set(field.value));
+    if (slider) slider.addEventListener("input", () => set(slider.value));
+    row.append(element("label", {}));
+    row.firstChild.append(`${c.label} `, ...(slider ? [slider] : []), field);
+    return (mode, value) => {   // empty: the default, shown as the placeholder
+      field.placeholder = shown(c.default[mode]);
+      field.value = value ?? "";
+      if (slider) slider.value = value ?? c.default[mode];
+    };
   }
 
-  function sendWindow() {
-    const on = $("window-on").checked;
-    $("window-level").disabled = $("window-width").disabled = !on;
-    send({ type: "set", window: on ? [Number($("window-level").value),
-      Number($("window-width").value)] : null });
+  function flagControl(row, c) {   // a flag, or a lighting: on is bcl.Shading()
+    const box = element("input", { type: "checkbox", id: c.name });
+    box.addEventListener("change", () => setSetting(c.name, box.checked));
+    row.append(element("label", {}));
+    row.firstChild.append(box, ` ${c.label}`);
+    return (mode, value) => { box.checked = value ?? c.default[mode]; };
+  }
+
+  function windowControl(row, c) {   // off: null (mip through the transfer function)
+    const on = element("input", { type: "checkbox", id: `${c.name}-on` });
+    const level = element("input", { type: "number", step: "any", id: `${c.name}-level` });
+    const width = element("input", { type: "number", step: "any", min: 0, id: `${c.name}-width` });
+    const send = () => {
+      level.disabled = width.disabled = !on.checked;
+      setSetting(c.name, on.checked ? [Number(level.value), Number(width.value)] : null);
+    };
+    for (const el of [on, level, width]) el.onchange = send;
+    const [lo, hi] = record.info.value_range;
+    for (const el of [level, width]) el.step = (hi - lo) / 100 || "any";
+    row.append(element("label", {}), element("label", {}));
+    row.children[0].append(on, ` ${c.label}`);
+    row.children[1].append("level ", level, " width ", width);
+    return (mode, value) => {
+      on.checked = value !== null;
+      [level.value, width.value] = value ?? c.default[mode];
+      level.disabled = width.disabled = !on.checked;
+    };
+  }
+
+  function transferControl(row, c) {   // a preset by name; a file through load_tf
+    const select = element("select", { id: c.name });
+    select.replaceChildren(...Object.keys(record.info.tf_presets).map((n) => new Option(n, n)));
+    select.onchange = () => setSetting(c.name, select.value);
+    const file = element("input", { type: "file", accept: ".json,application/json", hidden: true,
+      id: `${c.name}-file` });
+    const load = element("button", { type: "button", id: `${c.name}-load`, textContent: "load TF…",
+      title: "a transfer function JSON file (TransferFunction.from_dict's form)" });
+    const save = element("button", { type: "button", id: `${c.name}-save`, textContent: "save TF",
+      title: "the current transfer function as JSON" });
+    load.onclick = () => file.click();
+    file.onchange = async () => {
+      const f = file.files[0];
+      file.value = "";
+      if (!f) return;
+      $("error").textContent = "";
+      send({ type: "load_tf", text: await f.text() });   // the server checks it
+    };
+    save.onclick = () => send({ type: "save_tf" });
+    row.append(element("label", {}), element("div", {}));
+    row.children[0].append(`${c.label} `, select);
+    row.children[1].append(file, load, " ", save);
+    return (mode, value) => { select.value = value ?? c.default[mode]; };
+  }
+
+  function jsonControl(row, c) {
+    const field = element("input", { type: "text", id: `${c.name}-value` });
+    field.onchange = () => {
+      let value = field.value.trim() === "" ? null : field.value;
+      try { value = JSON.parse(field.value); } catch { /* sent as text */ }
+      setSetting(c.name, value);
+    };
+    row.append(element("label", {}));
+    row.firstChild.append(`${c.label} `, field);
+    return (mode, value) => {
+      field.placeholder = JSON.stringify(c.default[mode] ?? null);
+      field.value = value === undefined ? "" : JSON.stringify(value);
+    };
+  }
+
+  const DRAW = { number: numberControl, flag: flagControl, lighting: flagControl,
+                 window: windowControl, transfer: transferControl };
+  let refreshers = [];
+
+  function settingControls(controls) {
+    refreshers = [];
+    $("settings").replaceChildren(...controls.map((c) => {
+      const row = element("div", { className: "setting", id: `setting-${c.name}`,
+                                   title: `${c.summary}: ${c.range}` });
+      row.dataset.modes = c.modes.join(" ");
+      const refresh = (DRAW[c.kind] ?? jsonControl)(row, c);
+      refreshers.push((mode) => refresh(mode, current()[c.name]));
+      return row;
+    }));
+  }
+
+  // Show the controls of `mode`, with the values of the state (the mode's default where unset).
+  function showMode(mode) {
+    for (const row of $("settings").children) row.hidden = !row.dataset.modes.split(" ").includes(mode);
+    for (const refresh of refreshers) refresh(mode);
   }
 
   // The pane count select and one filter select per pane; any change sends the whole list.
@@ -156,9 +264,6 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     $("device").textContent = `device: ${info.device}`;
     const [lo, hi] = info.value_range;
     $("range").textContent = `[${lo.toPrecision(6)}, ${hi.toPrecision(6)}]`;
-    for (const el of [$("iso"), $("iso-value")]) {
-      Object.assign(el, { min: lo, max: hi, step: (hi - lo) / 1000 || "any", value: s.iso });
-    }
     const filters = $("filter");
     filters.replaceChildren(...info.filters.map((f) => new Option(f.name, f.name)));
     filters.value = s.filter;
@@ -171,22 +276,14 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     $("mode").replaceChildren(...info.modes.map((m) => new Option(m, m)));
     $("mode-row").hidden = info.modes.length < 2;
     $("mode").value = s.mode;
+    settingControls(info.settings);
     showMode(s.mode);
     $("mode").onchange = () => { showMode($("mode").value); send({ type: "set", mode: $("mode").value }); };
-    $("tf").replaceChildren(...Object.keys(info.tf_presets).map((n) => new Option(n, n)));
-    $("tf").value = s.tf;
-    $("tf").onchange = () => send({ type: "set", tf: $("tf").value });
-    $("window-on").checked = s.window !== null;
-    const [level, width] = s.window ?? [(lo + hi) / 2, hi - lo];
-    Object.assign($("window-level"), { value: level, step: (hi - lo) / 100 || "any" });
-    Object.assign($("window-width"), { value: width, step: (hi - lo) / 100 || "any" });
-    for (const id of ["window-on", "window-level", "window-width"]) $(id).onchange = sendWindow;
     paneControls(info);
     // named views from the volume's recorded LPS/RAS space; disabled, with why, without one
     $("view-name").replaceChildren(new Option("—", ""), ...info.views.map((v) => new Option(v, v)));
     $("view-name").disabled = info.views.length === 0;
     $("view-row").title = info.views_unavailable ?? "look from the patient's side";
-    $("step").placeholder = info.default_step.toPrecision(3);
     $("size").value = s.size.join("x");
     $("snapshot").hidden = !info.snapshots;
     builds(info.builds);
@@ -215,7 +312,7 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     if (msg.type === "builds") { builds(msg); return; }
     if (msg.type === "tf") { download(msg.name, msg.json); return; }
     if (msg.type === "snapshot") $("status").textContent = `wrote ${msg.image}, ${msg.camera}`;
-    else if (msg.type === "error") { $("error").textContent = msg.message; record.errors.push(msg.message); }
+    else if (msg.type === "error") showError(msg.message);
   }
 
   // "save TF": the server's JSON text, downloaded through a Blob
@@ -227,31 +324,13 @@ function bclMount(root, send, record = { frames: 0, last: null, info: null, erro
     setTimeout(() => URL.revokeObjectURL(a.href), 1000);
   }
 
-  // Controls: each change is one "set"; the server answers with a full frame.
-  function sendIso(value) {
-    $("iso").value = value; $("iso-value").value = value;
-    $("error").textContent = "";
-    send({ type: "set", iso: Number(value) });
-  }
-  $("iso").addEventListener("input", () => sendIso($("iso").value));
-  $("iso-value").addEventListener("change", () => sendIso($("iso-value").value));
-  $("step").addEventListener("change", () =>
-    send({ type: "set", step: $("step").value === "" ? null : Number($("step").value) }));
+  // The other controls: each change is one message; the server answers with a full frame.
   $("size").addEventListener("change", () =>
     send({ type: "set", size: $("size").value.split("x").map(Number) }));
   $("reset").addEventListener("click", () => send({ type: "reset" }));
   $("view-name").addEventListener("change", () => {
     if ($("view-name").value) send({ type: "view", name: $("view-name").value });
   });
-  $("tf-load").addEventListener("click", () => $("tf-file").click());
-  $("tf-file").addEventListener("change", async () => {
-    const file = $("tf-file").files[0];
-    $("tf-file").value = "";
-    if (!file) return;
-    $("error").textContent = "";
-    send({ type: "load_tf", text: await file.text() });   // the server checks it (size too)
-  });
-  $("tf-save").addEventListener("click", () => send({ type: "save_tf" }));
   $("snapshot").addEventListener("click", () => send({ type: "snapshot" }));
 
   // The camera: drag orbits, shift-drag pans, the wheel zooms. Moves ask for previews; the

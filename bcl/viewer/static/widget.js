@@ -6,8 +6,7 @@
 
 export default {
   render({ model, el }) {
-    let nextId = 1;
-    const send = (message) => { message.id = nextId++; model.send(message); };
+    const send = (message) => model.send(message);   // numbered and size-checked by bclMount
     const record = (el.bclView = { frames: 0, last: null, info: null, errors: [] });
     const viewer = bclMount(el, send, record);
     model.on("msg:custom", (msg, buffers) => {

@@ -1,0 +1,154 @@
+"""The viewer's setting controls come from the modes' declarations: every declared setting is
+offered (name, kind, range, default, modes) with no edit of the viewer, a `set` message of
+it is checked by its declaration, it reaches the state and the renderer's keywords, and
+snapshots carry it. No frame is rendered here (no program build)."""
+import dataclasses
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import bcl
+from bcl.rendering import modes as rendering_modes
+from bcl.rendering.settings import Flag, Lighting, Number, Setting, Transfer, Window
+from bcl.viewer.core import Viewer
+from bcl.viewer.messages import BadMessage, parse
+from bcl.viewer.snapshot import _checked, camera_json
+
+KINDS = {Number: "number", Flag: "flag", Window: "window", Transfer: "transfer",
+         Lighting: "lighting"}
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    return Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+
+
+def send(session, **msg):
+    session.handle(parse(json.dumps(msg)))
+
+
+def test_every_declared_setting_is_offered_as_declared(viewer):
+    """Brute force over the modes: each (setting, mode) pair is offered in that mode (but
+    iso's always-on shading), with its declaration's kind and range and its default here."""
+    vol, stats = viewer.volume, viewer.volume.statistics
+    offered = {c["name"]: c for c in viewer.info()["settings"]}
+    seen = set()
+    for mode in rendering_modes.MODES.values():
+        for s in mode.settings:
+            if isinstance(s, Lighting) and s.default is not None:
+                assert mode.name not in offered.get(s.name, {"modes": []})["modes"]
+                continue
+            c = offered[s.name]
+            seen.add(s.name)
+            assert mode.name in c["modes"] and c["kind"] == KINDS[type(s)]
+            assert c["summary"] and c["range"] == s.range
+            default = c["default"][mode.name]
+            if isinstance(s, Transfer):     # the preset the viewer starts on
+                assert default == viewer.default_state().tf
+            elif isinstance(s, Window):
+                assert default == pytest.approx(list(stats.window))
+            elif isinstance(s, Lighting):
+                assert default is False
+            elif s.from_volume is not None:
+                assert default == pytest.approx(s.from_volume(vol))
+            else:
+                assert default == s.default
+    assert seen == set(offered)
+    iso = offered["iso"]   # iso shows nothing outside the data: its slider spans the data
+    both = np.concatenate([vol.a.ravel(), vol.b.ravel()])   # both cosets' samples
+    assert iso["slider"] == pytest.approx([both.min(), both.max()], rel=1e-6)
+    assert offered["refine_steps"]["slider"] == [0, 64] and offered["step"]["slider"] is None
+
+
+@dataclasses.dataclass(frozen=True)
+class Choice(Setting):
+    """A kind the page has no drawing for: one of a few words (sent as JSON, checked here)."""
+
+    @property
+    def range(self) -> str:
+        return "'near' or 'far'"
+
+    def check(self, value):
+        if value not in ("near", "far"):
+            raise self.refuse(value)
+        return value
+
+
+@pytest.fixture
+def declared(monkeypatch):
+    """Mode dvr with two settings declared only here, as a developer would add them."""
+    knob = Number("test_knob", "a test-only knob", default=2, low=0, high=4, whole=True)
+    choice = Choice("test_choice", "a test-only choice", default="near")
+    dvr = rendering_modes.MODES["dvr"]
+    monkeypatch.setitem(rendering_modes.MODES, "dvr",
+                        replace(dvr, settings=(*dvr.settings, knob, choice)))
+    for s in (knob, choice):
+        monkeypatch.setitem(rendering_modes.OWNERS, s.name, ("dvr",))
+    return knob, choice
+
+
+def test_a_setting_declared_in_a_mode_appears_in_the_viewer(viewer, declared):
+    by_name = {c["name"]: c for c in viewer.info()["settings"]}
+    knob, choice = by_name["test_knob"], by_name["test_choice"]
+    assert (knob["kind"], knob["range"], knob["modes"], knob["default"], knob["slider"]) == (
+        "number", "a whole number in [0, 4]", ["dvr"], {"dvr": 2}, [0, 4])
+    assert (knob["low"], knob["high"], knob["whole"], knob["label"]) == (0, 4, True, "test knob")
+    assert (choice["kind"], choice["range"], choice["default"]) == (
+        "choice", "'near' or 'far'", {"dvr": "near"})
+
+    s = viewer.session()
+    send(s, type="set", mode="dvr", test_knob=3, test_choice="far")
+    assert (s.state.to_json()["test_knob"], s.state.to_json()["test_choice"]) == (3, "far")
+    assert viewer.settings(s.state)["test_knob"] == 3        # Renderer.frame's keywords
+    with pytest.raises(BadMessage, match=r"test_knob must be a whole number in \[0, 4\]"):
+        send(s, type="set", test_knob=5)
+    with pytest.raises(BadMessage, match="test_choice must be 'near' or 'far'"):
+        send(s, type="set", test_choice="up")
+    send(s, type="set", test_knob=None)                       # null: the default again
+    assert "test_knob" not in s.state.to_json()
+    send(s, type="set", mode="iso")                          # iso has neither
+    assert "test_choice" not in viewer.settings(s.state)
+
+
+def test_the_other_settings_reach_the_renderer_and_the_snapshot(viewer):
+    """Settings the viewer names nowhere (refine, refine_steps, gradient_delta; dvr's
+    termination_opacity, preintegrated, shading): set by message, given to Renderer.frame,
+    written into the camera file and read back as bcl render --camera takes them."""
+    s = viewer.session()
+    send(s, type="set", refine=False, refine_steps=3, gradient_delta=0.25)
+    assert viewer.settings(s.state) == {"refine": False, "refine_steps": 3,
+                                        "gradient_delta": 0.25, "iso": s.state.iso}
+    send(s, type="set", mode="dvr", termination_opacity=0.5, preintegrated=True, shading=True)
+    got = viewer.settings(s.state)
+    assert (got["termination_opacity"], got["preintegrated"], got["shading"]) == (
+        0.5, True, bcl.Shading())
+    spec = json.loads(json.dumps(camera_json(s.state, viewer)))
+    assert (spec["shading"], spec["preintegrated"], spec["termination_opacity"]) == (True, True,
+                                                                                      0.5)
+    replay = _checked(spec)["settings"]
+    assert {k: replay[k] for k in ("shading", "preintegrated", "termination_opacity",
+                                   "gradient_delta")} == {
+        "shading": bcl.Shading(), "preintegrated": True, "termination_opacity": 0.5,
+        "gradient_delta": 0.25}
+    send(s, type="set", shading=False)                       # off: dvr's default, unshaded
+    assert "shading" not in viewer.settings(s.state)
+
+
+@pytest.mark.parametrize("msg, words", [
+    ({"refine": 1}, "refine must be True or False"),
+    ({"refine_steps": 2.5}, "refine_steps must be a whole number in [0, 64]"),
+    ({"termination_opacity": 0}, "termination_opacity must be a number in (0, 1]"),
+    ({"shading": "yes"}, "shading must be true (shaded) or false"),
+    ({"gradient_delta": -1}, "gradient_delta must be a positive length"),
+    ({"tf": ["gray ramp"]}, "tf must be a short string"),
+    ({"tf": "sepia"}, "unknown transfer function preset 'sepia'"),
+])
+def test_a_bad_value_of_a_declared_setting_is_refused_naming_it(viewer, msg, words):
+    s = viewer.session()
+    before = s.state
+    with pytest.raises(BadMessage) as err:
+        send(s, type="set", **msg)
+    assert words in str(err.value) and "\n" not in str(err.value)
+    assert s.state == before
