@@ -207,7 +207,7 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
                                    title: `${c.summary}: ${c.range}` });
       row.dataset.modes = c.modes.join(" ");
       const refresh = (DRAW[c.kind] ?? jsonControl)(row, c);
-      refreshers.push((mode) => refresh(mode, current()[c.name]));
+      refreshers.push((mode) => { if (c.modes.includes(mode)) refresh(mode, current()[c.name]); });
       return row;
     }));
   }
