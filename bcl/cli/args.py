@@ -105,6 +105,34 @@ def setting_help(mode: str, name: str, text: str) -> str:
     return f"{text} ({get_mode(mode).setting(name).range})"
 
 
+def modes_help(width: int = 80) -> str:
+    """The rendering modes and their settings, from the declarations (bcl/rendering/
+    modes.py): the settings every mode has, then per mode its summary and its own settings,
+    each with the `bcl render` options that set it (else: Python only, a keyword of
+    `bcl.render` and `Renderer.frame`), what it is and its range. `bcl render --help`'s
+    epilog."""
+    import textwrap
+
+    from ..rendering.modes import MODES
+
+    modes = list(MODES.values())
+    common = [s for s in modes[0].settings
+              if all(s.name in {t.name for t in m.settings} for m in modes)]
+
+    def listed(settings) -> list[str]:
+        return [line for s in settings for line in textwrap.wrap(
+            f"{s.name} ({', '.join(s.options) or 'Python only'}): {s.summary}; {s.range}",
+            width, initial_indent="    ", subsequent_indent="      ", break_on_hyphens=False)]
+
+    lines = ["settings (bcl.render and Renderer.frame take each by name; the options named "
+             "set it here):", "  every mode:", *listed(common)]
+    for mode in modes:
+        lines += textwrap.wrap(f"--mode {mode.name}: {mode.summary}", width,
+                               initial_indent="  ", subsequent_indent="    ")
+        lines += listed(s for s in mode.settings if s.name not in {c.name for c in common})
+    return "\n".join(lines)
+
+
 def add_mode(parser: argparse.ArgumentParser) -> None:
     """--mode and its settings: --iso, --no-refine (iso), --tf, --opacity, --tf-range (dvr,
     mip), --window (mip), --shade, --preintegrated (dvr); `mode_settings(args, volume)`
@@ -113,8 +141,8 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
     from ..rendering.modes import MODES
 
     parser.add_argument("--mode", choices=list(MODES), default=None,
-                        help="iso: first-hit surface (default); dvr: direct volume rendering; "
-                             "mip: maximum intensity projection")
+                        help=f"{', '.join(MODES)} (default: {next(iter(MODES))}); each mode and "
+                             f"its settings are listed below")
     parser.add_argument("--iso", type=float, default=None,
                         help=setting_help("iso", "iso", "iso-value (mode iso; default: from "
                                           "the data's histogram, printed; 0.5 on "

@@ -18,7 +18,9 @@ def add_parser(sub) -> None:
     from ..rendering.views import VIEWS
 
     p = sub.add_parser("render", help="render an iso-surface, a direct volume rendering or a "
-                                      "maximum intensity projection to an image file")
+                                      "maximum intensity projection to an image file",
+                       epilog=shared.modes_help(),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("volume", nargs="?", help="a BCC volume file (default: Marschner-Lobb 64^3 x 2)")
     p.add_argument("--filter", default=None,
                    help="any of bcl.FILTERS for the volume's lattice (box-linear, the default "
