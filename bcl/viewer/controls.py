@@ -42,7 +42,7 @@ def offered(setting: Setting) -> bool:
     return not (isinstance(setting, Lighting) and setting.default is not None)
 
 
-def from_json(setting: Setting, value: Any) -> Any:
+def frame_value(setting: Setting, value: Any) -> Any:
     """A value a message gave (already checked, not None) as Renderer.frame takes it: a
     Lighting's true is bcl.Shading(), false none (the mode's default)."""
     if isinstance(setting, Lighting):
@@ -50,13 +50,15 @@ def from_json(setting: Setting, value: Any) -> Any:
     return value
 
 
-def to_json(value: Any) -> Any:
+def json_value(value: Any) -> Any:
     """A setting's value as the state's JSON shows it: a Shading as true, a tuple as a
-    list, numpy scalars as Python numbers, anything else not plain JSON as None."""
+    list, numpy scalars as Python numbers, anything else that is not JSON as None."""
     if isinstance(value, Shading):
         return True
     if isinstance(value, (tuple, list)):
-        return [to_json(v) for v in value]
+        return [json_value(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): json_value(v) for k, v in value.items()}
     if isinstance(value, np.generic):
         value = value.item()
     return value if value is None or isinstance(value, (bool, int, float, str)) else None
@@ -69,7 +71,7 @@ def _default(viewer: Viewer, setting: Setting) -> Any:
         return viewer.default_state().tf
     if isinstance(setting, Lighting):
         return setting.default is not None
-    return to_json(setting.default_for(viewer.volume))
+    return json_value(setting.default_for(viewer.volume))
 
 
 def _slider(viewer: Viewer, name: str, setting: Number, modes: list[str]) -> list | None:

@@ -32,8 +32,8 @@ from ..rendering.transfer import TransferFunction
 from ..rendering.views import SIDES, VIEWS, view_direction
 from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
-from .controls import controls, to_json
-from .messages import MIN_SIDE, BadMessage, Message, setting_checks
+from .controls import controls, declarations, json_value
+from .messages import MIN_SIDE, BadMessage, Message
 from .orbit import Orbit
 from .pixels import rgba8
 
@@ -93,7 +93,7 @@ class ViewState:
 
     def to_json(self) -> dict[str, Any]:
         """The state as frame headers carry it: its own fields and every setting set."""
-        return {**{n: to_json(v) for n, v in self.settings}, "filter": self.filter,
+        return {**{n: json_value(v) for n, v in self.settings}, "filter": self.filter,
                 "params": dict(self.params), "iso": self.iso,
                 "step": self.step, "size": list(self.size), "mode": self.mode, "tf": self.tf,
                 "window": None if self.window is None else list(self.window),
@@ -513,7 +513,8 @@ class Session:
             s = replace(s, tf=f["tf"], tf_loaded=None)
         if "window" in f:
             s = replace(s, window=f["window"])
-        others = {n: v for n, v in f.items() if n in setting_checks() and n not in OWN_FIELDS}
+        declared = declarations()
+        others = {n: v for n, v in f.items() if n in declared and n not in OWN_FIELDS}
         if others:   # None: not set, the mode's default
             merged = {**dict(s.settings), **others}
             s = replace(s, settings=tuple(sorted((n, v) for n, v in merged.items()

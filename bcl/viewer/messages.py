@@ -16,7 +16,7 @@ from typing import Any
 from ..files.jsonfile import parse_json
 from ..rendering.settings import Lighting, Setting, Transfer
 from ..rendering.transfer import TransferFunction
-from .controls import declarations, from_json
+from .controls import declarations, frame_value
 
 MAX_MESSAGE_BYTES = 4096
 MAX_TF_BYTES = 256 * 2**10   # a loaded transfer function file (save's 256-entry table: 20 KiB)
@@ -101,7 +101,7 @@ def setting_check(setting: Setting) -> Callable[[str, Any], Any]:
         if isinstance(setting, Lighting):
             if not isinstance(value, bool):
                 raise BadMessage(f"{key} must be true (shaded) or false, got {value!r:.40}")
-            return from_json(setting, value)
+            return frame_value(setting, value)
         try:
             return setting.check(value)
         except ValueError as exc:

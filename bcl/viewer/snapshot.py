@@ -18,7 +18,7 @@ from ..rendering.camera import Camera
 from ..rendering.modes import MODES, check_settings, get_mode
 from ..rendering.settings import Transfer
 from ..rendering.transfer import TransferFunction
-from .controls import declarations, to_json
+from .controls import declarations, json_value
 from .core import Viewer, ViewState
 from .messages import BadMessage, _number, _pair, _step, _text, _triple, setting_check
 
@@ -40,7 +40,7 @@ def camera_json(state: ViewState, viewer: Viewer | None = None) -> dict:
     if viewer is not None:
         out["volume"] = viewer.label
         for name, value in viewer.settings(state).items():   # the mode's, as it renders them
-            out[name] = viewer.tf_json(state) if name == "tf" else to_json(value)
+            out[name] = viewer.tf_json(state) if name == "tf" else json_value(value)
     return out
 
 

@@ -60,6 +60,8 @@ def test_the_page_renders_drags_and_switches(server, device):
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
         page = browser.new_page(viewport={"width": 1000, "height": 600})
+        thrown = []   # the page's uncaught exceptions: a handler that throws sends nothing
+        page.on("pageerror", lambda exc: thrown.append(str(exc)))
         page.goto(url)
         first = ui.wait_frame(page, "true")
         assert first["state"]["camera"]["azimuth"] == 30 and first["device"] == device.name
@@ -137,7 +139,7 @@ def test_the_page_renders_drags_and_switches(server, device):
         assert panes["panes"][0]["psnr_db"] != panes["panes"][1]["psnr_db"]
         if os.environ.get("BCL_VIEWER_SCREENSHOT"):
             page.screenshot(path=os.environ["BCL_VIEWER_SCREENSHOT"])
-        assert page.evaluate("window.bclView.errors") == []
+        assert page.evaluate("window.bclView.errors") == [] and thrown == []
         browser.close()
 
     proc.send_signal(signal.SIGINT)

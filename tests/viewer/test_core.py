@@ -150,20 +150,24 @@ def _checked_frame(viewer, want, **msg):
     return frame
 
 
-@pytest.mark.parametrize("mode, preset, window", [
-    ("dvr", "viridis band", None), ("mip", "hot linear", None), ("mip", None, [0.6, 0.5])])
+# the last: a setting the viewer names nowhere, set as its declaration allows
+@pytest.mark.parametrize("mode, preset, window, declared", [
+    ("dvr", "viridis band", None, {}), ("mip", "hot linear", None, {}),
+    ("mip", None, [0.6, 0.5], {}), ("dvr", "viridis band", None, {"termination_opacity": 0.3}),
+    ("iso", None, None, {"refine_steps": 1, "gradient_delta": 0.3})])
 def test_each_mode_renders_what_bcl_render_does_with_the_same_settings(viewer, mode, preset,
-                                                                       window):
+                                                                       window, declared):
     # the percentile presets span the 0.5th to 99.5th percentile of a (numpy's, here)
     lo, hi = np.percentile(viewer.volume.a, (0.5, 99.5))
     p = PRESETS[preset] if preset else None
-    settings = {"window": tuple(window)} if window else {
+    settings = {"window": tuple(window)} if window else {} if mode == "iso" else {
         "tf": bcl.TransferFunction.from_colormap(
             p.colormap, [(lo + f * (hi - lo), a) for f, a in p.opacity], (lo, hi))}
     want = bcl.render(viewer.volume, "box-linear", camera=bcl.Camera.framing(
-        viewer.volume.bounds), size=(40, 32), mode=mode, **settings)
+        viewer.volume.bounds), size=(40, 32), mode=mode, **settings, **declared)
     assert want[..., 3].max() > 0.2
-    msg = {"mode": mode, "window": window, **({"tf": preset} if preset else {})}
+    msg = {"mode": mode, **({"window": window} if mode == "mip" else {}),
+           **({"tf": preset} if preset else {}), **declared}
     frame = _checked_frame(viewer, want, **msg)
     assert frame.header["state"]["mode"] == mode
 

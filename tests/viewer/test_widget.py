@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import bcl
+from bcl.viewer.controls import controls
 from support.frames import rgba8_pixels, straight_rgba8
 
 pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
@@ -30,6 +31,7 @@ def drive(w, **msg):
 def test_widget_frames_are_bcl_render_as_binary_buffers(widget):
     w, sent = widget
     assert w._info["filters"] and w._info["modes"] == ["iso", "dvr", "mip"]
+    assert w._info["settings"] == controls(w.viewer)   # the controls from the declarations
     drive(w, type="set", filter="dc-linear", iso=0.4, size=[40, 32], mode="iso", id=4)
     header, buffers = sent.get(timeout=60)
     assert header["type"] == "frame" and header["id"] == 4 and len(buffers) == 1
