@@ -33,7 +33,7 @@ from ..rendering.views import SIDES, VIEWS, view_direction
 from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
 from .controls import controls, declarations, json_value
-from .messages import MIN_SIDE, BadMessage, Message
+from .messages import MIN_SIDE, BadMessage, Message, limits
 from .orbit import Orbit
 from .pixels import rgba8
 
@@ -308,7 +308,7 @@ class Viewer:
                 "value_range": list(self.value_range),
                 "default_step": self.default_step(),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
-                "settings": controls(self),
+                "settings": controls(self), "limits": limits(),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
                 "views": [] if self.views_unavailable else list(VIEWS),
                 "views_unavailable": self.views_unavailable,

@@ -182,6 +182,15 @@ def _no_constant(name: str) -> Any:
     raise BadMessage(f"{name} is not a number this protocol accepts")
 
 
+def limits() -> dict[str, Any]:
+    """The sizes a client must keep to, for the `info` message (the page refuses a longer
+    message itself, with the server's words, instead of sending it): a message's characters
+    (`message_chars`, and per type `by_type`), a loaded transfer function file's bytes, and
+    the WebSocket's bound in bytes, past which the server closes the socket (1009)."""
+    return {"message_chars": MAX_MESSAGE_BYTES, "by_type": dict(LARGE_MESSAGES),
+            "tf_file_bytes": MAX_TF_BYTES, "socket_bytes": MAX_WS_MESSAGE_BYTES}
+
+
 def parse(data: Any) -> Message:
     """A checked `Message` from a WebSocket text message, or `BadMessage` saying why not."""
     if not isinstance(data, str):

@@ -19,14 +19,14 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pyopencl as cl
-from aiohttp import WSMsgType, web
+from aiohttp import WSCloseCode, WSMsgType, web
 
 from ..errors import DeviceError
 from ..rendering.tiles import advance
 from .access import Access, guard, open_privately
 from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
-from .messages import MAX_WS_MESSAGE_BYTES, BadMessage, Message, parse
+from .messages import MAX_TF_BYTES, MAX_WS_MESSAGE_BYTES, BadMessage, Message, parse
 from .snapshot import snapshot_into
 
 STATIC = Path(__file__).with_name("static")
@@ -36,6 +36,24 @@ BUILD_POLL_S = 0.25   # how often a tab's task looks for finished background bui
 SOCKETS = web.AppKey("sockets", set)
 SNAPSHOTS = web.AppKey("snapshots", object)   # the folder snapshots go to, or None: refused
 ACCESS = web.AppKey("access", Access)
+
+
+class _Socket(web.WebSocketResponse):
+    """aiohttp's WebSocket, bounded to the largest message the protocol takes; a message
+    over that bound cannot be skipped (its bytes would have to be read), so aiohttp closes
+    the socket (1009) and this says why in the close frame (the page shows it)."""
+
+    TOO_BIG = (f"a message over {MAX_WS_MESSAGE_BYTES} bytes, the most bcl view takes "
+               f"(a transfer function file: {MAX_TF_BYTES // 1024} KiB)").encode()
+
+    def __init__(self) -> None:
+        super().__init__(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
+
+    async def close(self, *, code: int = WSCloseCode.OK, message: bytes = b"",
+                    drain: bool = True) -> bool:
+        if code == WSCloseCode.MESSAGE_TOO_BIG and not message:
+            message = self.TOO_BIG
+        return await super().close(code=code, message=message, drain=drain)
 
 
 async def _index(request: web.Request) -> web.FileResponse:
@@ -114,7 +132,7 @@ async def _build_news(ws: web.WebSocketResponse, viewer: Viewer) -> None:
 
 async def _socket(request: web.Request) -> web.WebSocketResponse:
     viewer, pool = request.app[VIEWER], request.app[POOL]
-    ws = web.WebSocketResponse(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
+    ws = _Socket()
     await ws.prepare(request)
     request.app[SOCKETS].add(ws)
     session, wake = viewer.session(), asyncio.Event()

@@ -14,6 +14,7 @@ import pytest
 
 import bcl
 from bcl.rendering.views import VIEWS
+from bcl.viewer.messages import MAX_WS_MESSAGE_BYTES
 from support import browser as ui
 from support.cli import interruptible_bcl
 
@@ -230,6 +231,8 @@ def test_named_views_and_transfer_function_files_on_the_page(device, tmp_path):
     spec = {"colormap": "hot", "opacity": [[0, 0], [1, 0.5]], "value_range": [0, 1]}
     (tmp_path / "tf.json").write_text(json.dumps(spec))
     (tmp_path / "bad.json").write_text("{]")
+    big = MAX_WS_MESSAGE_BYTES + 1   # a valid file, but larger than any message may be
+    (tmp_path / "big.json").write_text(json.dumps(spec).ljust(big))
     with contextlib.contextmanager(serving)(device, str(tmp_path / "lps.bcc.zarr")) as (_, url):
         with playwright.sync_playwright() as p:
             browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
@@ -251,6 +254,14 @@ def test_named_views_and_transfer_function_files_on_the_page(device, tmp_path):
             page.wait_for_function("window.bclView.errors.length > 0")
             errors = page.evaluate("window.bclView.errors")
             assert errors[0].startswith("transfer function is not JSON"), errors
+            # a file over the socket's bound is refused on the page; the connection goes on
+            page.set_input_files("#tf-file", str(tmp_path / "big.json"))
+            page.wait_for_function("window.bclView.errors.length > 1")
+            assert page.evaluate("window.bclView.errors[1]").startswith(
+                f"transfer function file big.json of {big} bytes is larger than 256 KiB")
+            last = page.evaluate("window.bclView.last.id")
+            page.select_option("#view-name", "right")
+            assert ui.wait_frame(page, f"h.id > {last}")["state"]["mode"] == "dvr"
             with page.expect_download() as download:
                 page.click("#tf-save")
             bcl.TransferFunction.from_dict(spec).save(tmp_path / "want.json")

@@ -133,8 +133,9 @@ def test_hostile_messages_are_answered_and_the_server_keeps_serving(viewer):
         return frame, closed, later
     (header, _, errors), closed, (later, _, _) = run(viewer, scenario)
     assert len(errors) == len(HOSTILE) + 1 and header["id"] == 1
-    assert closed.type in (aiohttp.WSMsgType.CLOSE, aiohttp.WSMsgType.CLOSED,
-                           aiohttp.WSMsgType.ERROR)
+    # the close frame says why: the bound, in bytes (docs/viewer.md, "Limits")
+    assert (closed.type, closed.data) == (aiohttp.WSMsgType.CLOSE, 1009)
+    assert f"a message over {MAX_WS_MESSAGE_BYTES} bytes" in closed.extra
     assert later["id"] == 2
 
 

@@ -9,7 +9,8 @@
   const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}` +
                            `/ws?token=${encodeURIComponent(token)}`);
   ws.binaryType = "arraybuffer";
-  const send = (message) => {   // bclMount numbers each message
+  // bclMount numbers each message and holds it to the server's sizes
+  const send = (message) => {
     if (ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(message));
   };
   const viewer = bclMount(document.getElementById("app"), send, record);
@@ -28,7 +29,9 @@
   let opened = false;
   ws.onopen = () => { opened = true; };
   // a refused handshake (no token, or the server at its connection cap) never opens
-  ws.onclose = () => viewer.status(opened ? "disconnected from the server" :
+  // the server's reason where it gave one (a message over its bound: docs/viewer.md)
+  ws.onclose = (event) => viewer.status(opened ? "disconnected from the server" +
+    (event.reason ? `: ${event.reason}` : "") :
     "the server refused the connection: open the URL bcl view printed (with its token), " +
     "or close other tabs if it serves too many");
 })();

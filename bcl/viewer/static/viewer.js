@@ -45,10 +45,22 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
 
   function showError(text) { $("error").textContent = text; record.errors.push(text); }
 
-  // Every message gets the next id here.
+  // Every message gets the next id and is held to the server's sizes (info.limits) here: a
+  // longer one is refused on the page, in the server's words, and the connection goes on
+  // (the server closes a socket whose message is over its bound).
   let nextId = 1;
   function send(message) {
     message.id = nextId++;
+    const limits = record.info?.limits;
+    if (limits) {
+      const text = JSON.stringify(message);
+      const bound = limits.by_type[message.type] ?? limits.message_chars;
+      const bytes = new TextEncoder().encode(text).length;
+      if (text.length > bound || bytes > limits.socket_bytes) {
+        showError(`'${message.type}' message of ${text.length} characters (at most ${bound})`);
+        return;
+      }
+    }
     deliver(message);
   }
 
@@ -172,6 +184,12 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
       file.value = "";
       if (!f) return;
       $("error").textContent = "";
+      const most = record.info.limits.tf_file_bytes;
+      if (f.size > most) {   // not read: the server would refuse it
+        showError(`transfer function file ${f.name} of ${f.size} bytes is larger than ` +
+                  `${most / 1024} KiB`);
+        return;
+      }
       send({ type: "load_tf", text: await f.text() });   // the server checks it
     };
     save.onclick = () => send({ type: "save_tf" });
