@@ -246,6 +246,7 @@ def test_render_camera_in_a_subprocess_reproduces_a_dvr_snapshot(ml_viewer, tmp_
 
 
 CAMERA = '{"camera": {"eye": [3, 0, 0], "target": [0, 0, 0]}'
+TF = '{"colormap": "gray", "opacity": [[0, 0], [1, 1]], "value_range": [0, 1]}'
 
 
 @pytest.mark.parametrize("text, words", [
@@ -264,6 +265,12 @@ CAMERA = '{"camera": {"eye": [3, 0, 0], "target": [0, 0, 0]}'
     (CAMERA + ', "size": [5, 5]}', "size width"),
     (CAMERA + ', "mode": "dvr", "tf": {"colormap": "nope", "opacity": [[0, 0], [1, 1]]}}',
      "unknown colormap"),
+    # the other declared settings a snapshot may hold, each checked by its declaration
+    (CAMERA + ', "refine_steps": 1e9}', "refine_steps must be a whole number in [0, 64]"),
+    (CAMERA + ', "refine": "no"}', "refine must be True or False"),
+    (CAMERA + ', "termination_opacity": 0.5}', "does not take termination_opacity"),
+    (CAMERA + ', "gradient_delta": -1}', "gradient_delta must be a positive length"),
+    (CAMERA + ', "mode": "dvr", "tf": ' + TF + ', "shading": 1}', "shading must be true"),
 ])
 def test_render_bad_camera_files_are_one_line_errors(tmp_path, capsys, text, words):
     path = tmp_path / "cam.json"
