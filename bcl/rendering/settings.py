@@ -6,6 +6,7 @@ from the same declarations (bcl/rendering/view.py), so none of them can disagree
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -76,9 +77,15 @@ class Setting:
 
     def to_json(self) -> dict[str, Any]:
         """The declaration as plain JSON (the viewer builds its controls from it): `kind` is
-        the class's name in lower case, `range` the values it takes in words."""
+        the class's name in lower case, `range` the values it takes in words, then each
+        field its kind adds that JSON can hold (a Number's `low`, `high`, ...)."""
+        common = {f.name for f in dataclasses.fields(Setting)}
+        own = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+               if f.name not in common}
         return {"name": self.name, "kind": type(self).__name__.lower(),
-                "summary": self.summary, "range": self.range}
+                "summary": self.summary, "range": self.range,
+                **{k: list(v) if isinstance(v, tuple) else v for k, v in own.items()
+                   if isinstance(v, (bool, int, float, str, tuple, type(None)))}}
 
     def fields_of(self, value: Any, settings: Mapping[str, Any], volume) -> dict[str, Any]:
         if self.fill is not None:
@@ -102,10 +109,6 @@ class Number(Setting):
         noun = "a whole number" if self.whole else "a number"
         return self.bounds or (f"{noun} in {'(' if self.low_open else '['}{self.low:.4g}, "
                                f"{self.high:.4g}]")
-
-    def to_json(self) -> dict[str, Any]:
-        return {**super().to_json(), "low": self.low, "high": self.high,
-                "low_open": self.low_open, "whole": self.whole}
 
     def check(self, value: Any) -> float | int:
         if isinstance(value, (bool, np.bool_)) or not isinstance(

@@ -64,14 +64,17 @@ def test_every_declared_setting_is_offered_as_declared(viewer):
 
 @dataclasses.dataclass(frozen=True)
 class Choice(Setting):
-    """A kind the page has no drawing for: one of a few words (sent as JSON, checked here)."""
+    """A kind the viewer does not know: one of its `choices` (offered with them, as its
+    declaration's JSON has them; sent as JSON, checked here)."""
+
+    choices: tuple[str, ...] = ()
 
     @property
     def range(self) -> str:
-        return "'near' or 'far'"
+        return " or ".join(map(repr, self.choices))
 
     def check(self, value):
-        if value not in ("near", "far"):
+        if value not in self.choices:
             raise self.refuse(value)
         return value
 
@@ -80,7 +83,8 @@ class Choice(Setting):
 def declared(monkeypatch):
     """Mode dvr with two settings declared only here, as a developer would add them."""
     knob = Number("test_knob", "a test-only knob", default=2, low=0, high=4, whole=True)
-    choice = Choice("test_choice", "a test-only choice", default="near")
+    choice = Choice("test_choice", "a test-only choice", default="near",
+                    choices=("near", "far"))
     dvr = rendering_modes.MODES["dvr"]
     monkeypatch.setitem(rendering_modes.MODES, "dvr",
                         replace(dvr, settings=(*dvr.settings, knob, choice)))
@@ -95,8 +99,8 @@ def test_a_setting_declared_in_a_mode_appears_in_the_viewer(viewer, declared):
     assert (knob["kind"], knob["range"], knob["modes"], knob["default"], knob["slider"]) == (
         "number", "a whole number in [0, 4]", ["dvr"], {"dvr": 2}, [0, 4])
     assert (knob["low"], knob["high"], knob["whole"], knob["label"]) == (0, 4, True, "test knob")
-    assert (choice["kind"], choice["range"], choice["default"]) == (
-        "choice", "'near' or 'far'", {"dvr": "near"})
+    assert (choice["kind"], choice["range"], choice["default"], choice["choices"]) == (
+        "choice", "'near' or 'far'", {"dvr": "near"}, ["near", "far"])
 
     s = viewer.session()
     send(s, type="set", mode="dvr", test_knob=3, test_choice="far")

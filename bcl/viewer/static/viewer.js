@@ -109,7 +109,7 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
   // The settings' controls: one per entry of info.settings (bcl/viewer/controls.py, made
   // from the modes' setting declarations), drawn by its kind, shown in its modes; each change
   // is one "set" of that setting (null: its mode's default). A kind without a drawing here
-  // gets a JSON field, checked by the server.
+  // gets a select where it declares `choices`, else a JSON field, checked by the server.
   const current = () => (record.last ?? record.info).state;
   function setSetting(name, value) {
     $("error").textContent = "";
@@ -199,6 +199,15 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
     return (mode, value) => { select.value = value ?? c.default[mode]; };
   }
 
+  function choiceControl(row, c) {   // a kind declaring its `choices`; "": the default
+    const select = element("select", { id: c.name });
+    select.replaceChildren(new Option("(default)", ""), ...c.choices.map((v) => new Option(v, v)));
+    select.onchange = () => setSetting(c.name, select.value === "" ? null : select.value);
+    row.append(element("label", {}));
+    row.firstChild.append(`${c.label} `, select);
+    return (mode, value) => { select.value = value ?? c.default[mode] ?? ""; };
+  }
+
   function jsonControl(row, c) {
     const field = element("input", { type: "text", id: `${c.name}-value` });
     field.onchange = () => {
@@ -224,7 +233,8 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
       const row = element("div", { className: "setting", id: `setting-${c.name}`,
                                    title: `${c.summary}: ${c.range}` });
       row.dataset.modes = c.modes.join(" ");
-      const refresh = (DRAW[c.kind] ?? jsonControl)(row, c);
+      const draw = DRAW[c.kind] ?? (Array.isArray(c.choices) ? choiceControl : jsonControl);
+      const refresh = draw(row, c);
       refreshers.push((mode) => { if (c.modes.includes(mode)) refresh(mode, current()[c.name]); });
       return row;
     }));
