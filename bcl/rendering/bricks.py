@@ -11,12 +11,18 @@ brick's launch casts the whole frame's rays with the whole volume's samples alon
 where its upload starts), so the bricks split one sequence of samples per ray, and the
 modes' results combine by their Mode.merge: dvr over, front to back, iso the nearest hit,
 mip the maximum.
+
+A volume streamed from its file (bcl/files/lattice_file/stream.py) is always drawn in
+bricks, each at most a share of the budget (STREAM_SHARE): read from the file when a frame
+first needs it and kept on the device, least recently used out first, within the budget, so
+the frames of an orbit read the file once where the budget holds all its bricks.
 """
 from __future__ import annotations
 
 import math
 import os
 import threading
+from collections import OrderedDict
 from collections.abc import Generator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -41,6 +47,9 @@ ENV = "BCL_DEVICE_MEMORY"
 # a brick's box: step + gradient_delta, one cell at their defaults (half a spacing each). A
 # frame that reads further gets bricks cut with wider ghost layers.
 DEFAULT_OUTSIDE = 1.0
+# A streamed volume is cut in bricks of at most this share of its budget: a read takes one
+# brick's host memory, and several bricks stay on the device between frames.
+STREAM_SHARE = 4
 
 
 def budget_of(device_memory: int | str | None, what: str = "device_memory") -> int | None:
@@ -140,6 +149,8 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
     limit = renderer.device.limits.global_mem if budget is None else budget
     if len(devices) > 1 and need < math.inf:
         limit = min(limit, -(-need // len(devices)))   # a brick or more for every device
+    if is_streamed(renderer.volume):   # read brick by brick, several kept between frames
+        return Bricks(renderer, limit // STREAM_SHARE, cache=limit)
     if need <= limit:
         return None
     bricks = Bricks(renderer, limit)
@@ -147,13 +158,22 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
     return bricks
 
 
-class Bricks:
-    """A volume rendered in bricks within `budget` bytes of device memory for its samples and
-    skipping grids (the frame's image and transfer-function tables come on top, as for a
-    whole volume)."""
+def is_streamed(volume: Volume) -> bool:
+    """The volume's samples are read from its file as bricks need them (it counts its
+    reads: bcl/files/lattice_file/stream.py)."""
+    return getattr(volume, "reads", None) is not None
 
-    def __init__(self, renderer: Renderer, budget: int) -> None:
-        self.renderer, self.budget = renderer, budget
+
+class Bricks:
+    """A volume rendered in bricks of at most `budget` bytes of device memory each for their
+    samples and skipping grids (the frame's image and transfer-function tables come on top,
+    as for a whole volume); with a `cache` of bytes, the bricks stay on the device between
+    frames within it (least recently used out first), else each is let go once drawn."""
+
+    def __init__(self, renderer: Renderer, budget: int, cache: int | None = None) -> None:
+        self.renderer, self.budget, self.cache = renderer, budget, cache
+        # per renderer (this one, the helpers): its bricks on the device, least recent first
+        self._kept: dict[int, OrderedDict[tuple, tuple]] = {}
         self.helpers: list[Renderer] = []    # renderers on other devices sharing the bricks
         self.drawn: list[int] = []   # with helpers: the bricks each device drew last frame
         volume = renderer.volume
@@ -269,20 +289,9 @@ class Bricks:
         bview["clip_lo"] = _float4(np.asarray(corner[0]) - lo)
         bview["clip_hi"] = _float4(np.asarray(corner[1]) - lo)
         bview["index_offset"] = _float4([d[0] for d in brick.data])
-        part = self.brick_volume(brick)
-        samples = upload(part, r.filter, r.storage, r.device, r.precision)
-        held = [samples.mem]
-        blocks = r._blocks
-        if r.skipping:
-            grid = self._grids.get(brick.data)
-            if grid is None:
-                grid = self._grids[brick.data] = block_grid(
-                    stored_volume(part, r.precision), r.filter.reach, r._cells)
-            blocks = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
-                               hostbuf=with_coarse_level(grid))
-            held.append(blocks)
-            bview["block_count"] = _float4(grid.shape[2::-1])
-        self.peak_bytes = max(self.peak_bytes, sum(m.size for m in held))
+        samples, blocks, count = self._on_device(r, brick)
+        if count is not None:
+            bview["block_count"] = _float4(count)
         width = int(view["width"][0])
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=bview)
         outputs, buffers = r._frame_outputs(width, int(view["height"][0]))
@@ -294,6 +303,37 @@ class Bricks:
         rgba, depth = yield from r._launch(r.queue or r.device.queue, kernel, args,
                                            Band(tiles, rows, width, r.rays), outputs, True)
         return rows, rgba[rows], depth[rows]
+
+    def _on_device(self, r: Renderer, brick: Brick) -> tuple[Any, cl.Buffer, tuple | None]:
+        """`brick` on renderer `r`'s device: its samples, its skipping grid (or r's
+        placeholder) and the grid's blocks along x, y, z (None without skipping). With a
+        cache, a brick kept from an earlier frame, or one uploaded after letting go of the
+        least recently used until it fits."""
+        kept = self._kept.setdefault(id(r), OrderedDict())
+        if brick.data in kept:
+            kept.move_to_end(brick.data)
+            return kept[brick.data][1:4]
+        part = self.brick_volume(brick)
+        size = device_bytes(r, part.shape)
+        if self.cache is not None:
+            while kept and sum(k[4] for k in kept.values()) + size > self.cache:
+                kept.popitem(last=False)
+        samples = upload(part, r.filter, r.storage, r.device, r.precision)
+        blocks, count = r._blocks, None
+        if r.skipping:
+            grid = self._grids.get(brick.data)
+            if grid is None:
+                grid = self._grids[brick.data] = block_grid(
+                    stored_volume(part, r.precision), r.filter.reach, r._cells)
+            blocks = cl.Buffer(r.device.context, cl.mem_flags.READ_ONLY |
+                               cl.mem_flags.COPY_HOST_PTR, hostbuf=with_coarse_level(grid))
+            count = grid.shape[2::-1]
+        held = samples.mem.size + (blocks.size if r.skipping else 0)
+        if self.cache is not None:
+            kept[brick.data] = (part, samples, blocks, count, held)
+            held = sum(k[4] for k in kept.values())
+        self.peak_bytes = max(self.peak_bytes, held)
+        return samples, blocks, count
 
     def _draw_on_every_device(self, order: list[Brick], view: np.ndarray,
                               settings: dict[str, Any]) -> list[tuple]:

@@ -1,0 +1,108 @@
+"""Streaming from the file (bcl/files/lattice_file/stream.py, bcl/rendering/bricks.py): a
+volume file rendered brick by brick as its frames need them, the bricks kept on the device
+between frames within the budget. Marschner-Lobb 16^3 x 2 saved by bcl.save, box-linear in
+buffer storage, iso and mip's default builds (test_bricks.py's programs): no new program."""
+import numpy as np
+import pytest
+
+import bcl
+from bcl.files.lattice_file.stream import stream
+from bcl.rendering.bricks import STREAM_SHARE, device_bytes
+
+SIZE = (24, 20)
+ORBIT = [bcl.Camera.framing(((-1, 1),) * 3, azimuth, 20) for azimuth in (0, 40, 80, 120)]
+
+
+@pytest.fixture(scope="module")
+def ml():
+    return bcl.datasets.marschner_lobb(16)
+
+
+@pytest.fixture(scope="module")
+def path(ml, tmp_path_factory):
+    p = tmp_path_factory.mktemp("stream") / "ml.bcc.zarr"
+    bcl.save(ml, p)
+    return p
+
+
+def whole(ml, mode="iso") -> int:
+    """The device bytes of the whole volume, samples and skipping grid."""
+    return device_bytes(bcl.Renderer(ml, "box-linear", mode=mode, storage="buffer"), ml.shape)
+
+
+def brick_bytes(renderer) -> list[int]:
+    """The device bytes of each brick of the renderer's last plan."""
+    return [device_bytes(renderer, tuple(hi - lo for lo, hi in b.data[::-1]))
+            for b in renderer.bricks.last.bricks]
+
+
+def test_a_streamed_volume_is_the_loaded_one_without_its_samples(ml, path):
+    v = stream(path)
+    assert type(v) is type(ml) and v.shape == ml.shape
+    assert (v.spacing, v.origin, v.bounds) == (ml.spacing, ml.origin, ml.bounds)
+    assert v.value_range == ml.value_range
+    assert v.statistics.iso == pytest.approx(ml.statistics.iso)
+    box = (slice(3, 9), slice(0, 5), slice(7, 16))
+    for plane, want in zip(v.planes, ml.planes):
+        np.testing.assert_array_equal(plane[box], want[box])
+
+
+@pytest.mark.parametrize("mode", ["iso", "mip"])
+def test_streamed_frames_equal_the_in_memory_bricked_ones(ml, path, mode):
+    """The same bricks (a budget STREAM_SHARE times the in-memory one's) give the same frame,
+    bit for bit, with depth."""
+    budget = int(2.5 * whole(ml, mode))
+    streamed = bcl.Renderer(stream(path), "box-linear", mode=mode, storage="buffer",
+                            device_memory=budget)
+    loaded = bcl.Renderer(ml, "box-linear", mode=mode, storage="buffer",
+                          device_memory=budget // STREAM_SHARE)
+    for camera in ORBIT[:2]:
+        img, depth = streamed.frame(camera, SIZE, return_depth=True)
+        want, want_depth = loaded.frame(camera, SIZE, return_depth=True)
+        assert streamed.bricks.count == loaded.bricks.count >= 2
+        assert want[..., 3].any()
+        np.testing.assert_array_equal(img, want)
+        np.testing.assert_array_equal(depth, want_depth)
+
+
+def test_an_orbit_reads_each_brick_once_where_the_budget_holds_them(ml, path):
+    v = stream(path)
+    r = bcl.Renderer(v, "box-linear", mode="iso", storage="buffer",
+                     device_memory=int(2.5 * whole(ml)))
+    before = v.reads.boxes
+    r.frame(ORBIT[0], SIZE)
+    assert sum(brick_bytes(r)) <= r.bricks.cache       # all of them fit together
+    first = v.reads.boxes - before
+    assert first == len(v.planes) * r.bricks.count     # each brick's planes read once
+    for camera in ORBIT[1:]:
+        r.frame(camera, SIZE)
+    assert v.reads.boxes - before == first             # the orbit read nothing more
+
+
+def test_a_budget_below_the_bricks_rereads_within_it_and_a_read_is_one_brick(ml, path):
+    """Bricks beyond the budget are let go least recently used first and read again when
+    needed: the device holds at most the budget, and no read takes more than one brick's
+    samples (host memory), never a whole plane."""
+    v = stream(path)
+    budget = int(2 * whole(ml))
+    r = bcl.Renderer(v, "box-linear", mode="iso", storage="buffer", device_memory=budget)
+    before, v.reads.largest = v.reads.boxes, 0   # from here: the frames' reads
+    for camera in ORBIT[:2]:
+        r.frame(camera, SIZE)
+    assert sum(brick_bytes(r)) > budget
+    assert v.reads.boxes - before > len(v.planes) * r.bricks.count   # some read again
+    assert r.bricks.peak_bytes <= budget
+    largest = max(np.prod([hi - lo for lo, hi in b.data]) for b in r.bricks.last.bricks)
+    assert v.reads.largest == largest < v.planes[0].size
+
+
+def test_a_chunk_that_does_not_decode_names_the_brick(ml, path, tmp_path):
+    import shutil
+
+    bad = tmp_path / "bad.bcc.zarr"
+    shutil.copytree(path, bad)
+    chunk = next(p for p in (bad / "a").rglob("*") if p.is_file() and p.name != "zarr.json")
+    chunk.write_bytes(b"not a chunk")
+    with pytest.raises(ValueError, match=r"bad.bcc.zarr is damaged: a chunk of array 'a.*' in "
+                                         r"the box \[z, y, x\] = \[0\.\.\d+, 0\.\.16, "):
+        stream(bad)   # its range is read when opened, then a brick's chunks in a frame
