@@ -25,6 +25,7 @@ _EXPORTS = {
     "Camera": ("rendering.camera", "Camera"),
     "Renderer": ("rendering.renderer", "Renderer"),
     "render": ("rendering.renderer", "render"),
+    "render_many": ("rendering.many", "render_many"),
     "Shading": ("rendering.shading", "Shading"),
     "TransferFunction": ("rendering.transfer", "TransferFunction"),
     "preset": ("rendering.presets", "preset"),

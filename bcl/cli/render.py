@@ -69,6 +69,16 @@ def add_parser(sub) -> None:
                         "(or beyond the device) is drawn in bricks that fit "
                         "(docs/rendering.md, Bricks; default: BCL_DEVICE_MEMORY, else the "
                         "device's)")
+    p.add_argument("--orbit", type=int, default=None, metavar="N",
+                   help="N frames around the volume (azimuth in even steps from --azimuth, "
+                        "at --elevation) into the folder --out, frame_0000.png on, each "
+                        "written whole as it finishes")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="with --orbit: render the frames on this dask.distributed scheduler's "
+                        "workers (tcp://HOST:8786), one renderer per worker, the volume read "
+                        "once per worker from the file (default: in this process)")
+    p.add_argument("--force", action="store_true",
+                   help="with --orbit: replace the frames of an --out folder bcl wrote")
     p.add_argument(
         "--all-filters",
         action="store_true",
@@ -93,17 +103,27 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--depth {args.depth}: a depth map is float (distances, inf on a "
                          f"miss), which an 8-bit format would clip; give a "
                          f"{', '.join(FLOAT_FORMATS)} file")
-    check_distinct({"--out": args.out, "--depth": args.depth})
-    for path in (args.out, args.depth):
-        if path:
-            check_writable(path)
+    if args.orbit is None:
+        if args.scheduler or args.force:
+            raise ValueError(f"{'--scheduler' if args.scheduler else '--force'} goes with "
+                             f"--orbit N (frames into a folder)")
+        check_distinct({"--out": args.out, "--depth": args.depth})
+        for path in (args.out, args.depth):
+            if path:
+                check_writable(path)
+    else:
+        _check_orbit(args)
     replay = _replay(args) if args.camera else None
     if args.volume:
         from ..files.lattice_file.read import load
 
         if budget is None:   # with a budget, bricks hold what the device cannot
             _check_fits_before_loading(args, shared.device(args))
-        volume = load(args.volume, level=args.level)
+            volume = load(args.volume, level=args.level)
+        else:                # read brick by brick as the frames need them
+            from ..files.lattice_file.stream import stream
+
+            volume = stream(args.volume, level=args.level)
     elif args.level:
         raise shared.level_without_file()
     else:
@@ -129,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
         return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
                         skipping=args.skipping, precision=args.precision, device_memory=budget)
 
+    if args.orbit is not None:
+        return _orbit(args, volume, kw, budget)
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []
         names += filters_for(volume.lattice)
@@ -149,6 +171,60 @@ def run(args: argparse.Namespace) -> int:
     if args.depth:
         write_image(depth, args.depth)
         print(f"wrote {args.depth}")
+    return 0
+
+
+def _check_orbit(args: argparse.Namespace) -> None:
+    """What --orbit refuses before anything is read: the options of one frame, a folder
+    --out that is not free (rendering.many.check_frames_folder), a scheduler that does not
+    answer (then kept in args.client)."""
+    from ..rendering.many import check_frames_folder, connect
+
+    if args.orbit < 1:
+        raise ValueError(f"--orbit {args.orbit}: give a number of frames >= 1")
+    clashing = [flag for flag, given in (("--depth", args.depth), ("--camera", args.camera),
+                                         ("--view", args.view),
+                                         ("--all-filters", args.all_filters)) if given]
+    if clashing:
+        raise ValueError(f"--orbit places the cameras and writes frames only; drop "
+                         f"{', '.join(clashing)}")
+    if args.out == "frame.png":
+        args.out = "frames"
+    check_frames_folder(args.out, args.force)
+    args.client = connect(args.scheduler) if args.scheduler else None
+
+
+def _orbit(args: argparse.Namespace, volume, kw: dict, budget) -> int:
+    """`--orbit N`: the frames of the orbit into the folder --out, as they finish, with a
+    progress bar on stderr."""
+    from tqdm import tqdm
+
+    from ..rendering.many import orbit_cameras, render_many
+
+    size = kw.pop("size")
+    kw.pop("camera")
+    cameras = orbit_cameras(volume.bounds, args.orbit,
+                            20.0 if args.elevation is None else args.elevation,
+                            DEFAULT_FOV, size[0] / size[1],
+                            30.0 if args.azimuth is None else args.azimuth)
+    cameras = [c.lens(args.fov, 1.0 if args.zoom is None else args.zoom) for c in cameras]
+    options = dict(storage=args.storage, skipping=args.skipping, precision=args.precision,
+                   device_memory=budget)
+    settings = {k: v for k, v in kw.items() if v is not None}
+    # on a cluster the workers read the file themselves: its path travels, not its samples
+    source = args.volume if args.client is not None and args.volume else volume
+    bar = tqdm(total=args.orbit, desc="bcl render", unit="frame", file=sys.stderr,
+               disable=None)
+    try:
+        render_many(source, cameras, client=args.client, out=args.out, force=args.force,
+                    size=size, filter=args.filter, mode=args.mode, level=args.level or 0,
+                    renderer_options=options, progress=lambda done, total: bar.update(1),
+                    **settings)
+    finally:
+        bar.close()
+        if args.client is not None:
+            args.client.close()
+    print(f"wrote {args.orbit} frames to {args.out}")
     return 0
 
 

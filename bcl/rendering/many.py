@@ -1,0 +1,169 @@
+"""Many frames of one volume, on a dask.distributed cluster or in this process
+(`bcl.render_many`, `bcl render FILE --orbit N --out FOLDER --scheduler ADDRESS`;
+docs/rendering.md, "Frames on a cluster").
+
+Each worker keeps one renderer per volume and settings (the volume read once per worker from
+its path, or sent once to every worker), so a frame's task only carries its camera. The
+frames come back to the caller, which writes each one atomically (bcl/files/atomic.py) as it
+arrives: Ctrl-C leaves only whole frames.
+"""
+from __future__ import annotations
+
+import os
+import re
+import threading
+import uuid
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..lattice.volume import Volume
+from .camera import Camera, orbit_direction
+
+MARKER = ".bcl-frames"    # the file that says a frames folder is bcl's
+FRAME = "frame_{:04d}.png"
+FRAME_NAME = re.compile(r"frame_\d{4,}\.png")
+SCHEDULER_TIMEOUT = 5.0   # seconds a scheduler has to answer
+
+# on each worker (and in this process): renderers by (volume token, filter, mode, options)
+_RENDERERS: dict[tuple, Any] = {}
+_LOCK = threading.Lock()
+
+
+def orbit_cameras(bounds, frames: int, elevation: float = 20.0, fov: float = 30.0,
+                  aspect: float = 1.0, start: float = 30.0) -> list[Camera]:
+    """`frames` cameras around the box `bounds` at `elevation`, evenly in azimuth from
+    `start`, each framing the box as `bcl render` frames it."""
+    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+        raise ValueError(f"an orbit takes a whole number of frames >= 1, got {frames!r}")
+    return [Camera.fit(bounds, orbit_direction(start + 360.0 * k / frames, elevation),
+                       (0.0, 0.0, 1.0), fov, aspect=aspect)
+            for k in range(frames)]
+
+
+def check_frames_folder(out: str | os.PathLike, force: bool = False) -> Path:
+    """The folder frames go to: a new or empty one, or with `force` one that bcl filled (its
+    marker and frames, nothing else); anything else is refused, so frames never land among
+    files bcl did not write."""
+    folder = Path(out)
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise ValueError(f"--out {folder}: not a folder; frames of an orbit go to a folder "
+                         f"(it is made if missing)")
+    if folder.is_dir():
+        entries = sorted(p.name for p in folder.iterdir())
+        if entries and not force:
+            raise ValueError(f"--out {folder} exists and is not empty; pass --force "
+                             f"(force=True) to replace the frames bcl wrote there")
+        other = [e for e in entries if e != MARKER and not FRAME_NAME.fullmatch(e)]
+        if entries and (MARKER not in entries or other):
+            shown = ", ".join(other[:3]) or "no " + MARKER
+            raise ValueError(f"--force replaces only a frames folder that bcl wrote, and "
+                             f"{folder} holds other things ({shown}); choose another --out")
+    elif not folder.parent.is_dir():
+        raise ValueError(f"--out {folder}: folder {folder.parent} does not exist")
+    return folder
+
+
+def connect(address: str, timeout: float = SCHEDULER_TIMEOUT):
+    """A dask.distributed client of the scheduler at `address`, or a ValueError naming it
+    when none answers within `timeout` seconds."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise ValueError(f"--scheduler {address}: no dask scheduler answered within "
+                         f"{timeout:g} s ({type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())[:100]}); start one (dask scheduler) "
+                         f"or give its address, e.g. tcp://HOST:8786") from None
+
+
+def render_many(volume_or_path: Volume | str | os.PathLike, cameras: Sequence[Camera], *,
+                client=None, out: str | os.PathLike | None = None, force: bool = False,
+                size: Sequence[int] = (512, 512), filter: str | None = None,
+                mode: str = "iso", level: int = 0,
+                renderer_options: Mapping[str, Any] | None = None,
+                progress: Callable[[int, int], None] | None = None,
+                **settings: Any) -> list[np.ndarray] | list[Path]:
+    """The frame of every camera: on `client`'s dask.distributed workers (one renderer per
+    worker, the volume read there once from its path, or a Volume sent once), else in this
+    process. `renderer_options` are Renderer's keywords (storage, precision, skipping,
+    device_memory); the settings are Renderer.frame's. With `out` (a folder,
+    check_frames_folder) each frame is written there atomically as it arrives,
+    frame_0000.png on, and the paths are returned; else the frames, in camera order.
+    `progress(done, total)` is called after each frame."""
+    cameras = list(cameras)
+    if not cameras or not all(isinstance(c, Camera) for c in cameras):
+        raise ValueError("cameras must be a non-empty list of bcl.Camera")
+    options = dict(renderer_options or {})
+    folder = None if out is None else check_frames_folder(out, force)
+    if isinstance(volume_or_path, (str, os.PathLike)):
+        source: Any = (os.fspath(volume_or_path), level)
+    else:
+        source = volume_or_path
+    token = (source if isinstance(source, tuple) else uuid.uuid4().hex, filter, mode,
+             tuple(sorted(options.items())))
+    if folder is not None:
+        folder.mkdir(exist_ok=True)
+        (folder / MARKER).touch()
+    results: list = [None] * len(cameras)
+
+    def arrived(k: int, frame: np.ndarray) -> None:
+        if folder is None:
+            results[k] = frame
+        else:
+            from ..files.images import write_image
+
+            results[k] = write_image(frame, folder / FRAME.format(k))
+        if progress is not None:
+            progress(sum(r is not None for r in results), len(cameras))
+
+    if client is None:
+        for k, camera in enumerate(cameras):
+            arrived(k, render_frame(source, token, camera, tuple(size), settings))
+        return results
+    from distributed import as_completed
+
+    if not isinstance(source, tuple):
+        source = client.scatter(source, broadcast=True)
+    futures = {client.submit(render_frame, source, token, camera, tuple(size), settings,
+                             pure=False): k for k, camera in enumerate(cameras)}
+    try:
+        for future in as_completed(futures):
+            arrived(futures[future], future.result())
+    finally:
+        client.cancel(list(futures))
+    return results
+
+
+def render_frame(source, token: tuple, camera: Camera, size: tuple[int, int],
+                 settings: dict[str, Any]) -> np.ndarray:
+    """One frame by this process's renderer for `token` (made on first use: the volume read
+    from `source`'s (path, level), or `source` itself)."""
+    with _LOCK:
+        renderer = _RENDERERS.get(token)
+        if renderer is None:
+            renderer = _RENDERERS[token] = _renderer(source, token)
+    return renderer.frame(camera, size, **settings)
+
+
+def _renderer(source, token: tuple):
+    """The renderer `token` names: its volume from `source`, streamed from the file where
+    a device memory budget is given (bcl/rendering/bricks.py), else read whole."""
+    from .renderer import Renderer
+
+    _, filter, mode, options = token
+    options = dict(options)
+    if isinstance(source, tuple):
+        path, level = source
+        if options.get("device_memory") is not None:
+            from ..files.lattice_file.stream import stream
+            volume = stream(path, level)
+        else:
+            from ..files.lattice_file.read import load
+            volume = load(path, level)
+    else:
+        volume = source
+    return Renderer(volume, filter, mode=mode, **options)

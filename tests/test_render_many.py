@@ -1,0 +1,132 @@
+"""Frames of an orbit on a dask.distributed cluster (bcl/rendering/many.py, `bcl render
+--orbit N --out FOLDER --scheduler ADDRESS`): the same frames as a loop of Renderer.frame,
+written whole as they arrive, and the bad input (a scheduler that does not answer, a folder
+bcl did not fill, Ctrl-C) as one-line errors. Marschner-Lobb 16^3 x 2, box-linear iso in
+buffer storage (test_bricks.py's program; the workers build the same one): no new program."""
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import bcl
+from bcl.files.images import read_image, write_image
+from bcl.rendering import many
+from support.cli import interruptible_bcl, one_line, run_bcl
+
+SIZE = (24, 20)
+KW = dict(filter="box-linear", mode="iso", renderer_options=dict(storage="buffer"))
+
+
+@pytest.fixture(scope="module")
+def path(tmp_path_factory):
+    p = tmp_path_factory.mktemp("many") / "ml.bcc.zarr"
+    bcl.save(bcl.datasets.marschner_lobb(16), p)
+    return p
+
+
+@pytest.fixture(scope="module")
+def volume(path):
+    return bcl.load(path)
+
+
+@pytest.fixture(scope="module")
+def cameras(volume):
+    return many.orbit_cameras(volume.bounds, 4, aspect=SIZE[0] / SIZE[1])
+
+
+@pytest.fixture(scope="module")
+def loop(volume, cameras):
+    """The frames of a plain loop over Renderer.frame."""
+    r = bcl.Renderer(volume, "box-linear", mode="iso", storage="buffer")
+    return [r.frame(c, SIZE) for c in cameras]
+
+
+@pytest.fixture(scope="module")
+def client():
+    import distributed
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as c:
+        yield c
+
+
+def test_a_local_cluster_renders_the_loops_frames_one_renderer_per_worker(
+        client, path, volume, cameras, loop):
+    """From the path (each worker reads the file once) and from a Volume (sent once)."""
+    for source in (path, volume):
+        frames = bcl.render_many(source, cameras, client=client, size=SIZE, **KW)
+        assert len(frames) == len(loop)
+        for got, want in zip(frames, loop):
+            np.testing.assert_array_equal(got, want)
+    assert loop[0][..., 3].any()
+    counts = client.run(lambda: len(many._RENDERERS))
+    assert len(counts) == 2 and all(n <= 2 for n in counts.values())   # one per source
+
+
+def test_frames_are_written_into_the_folder_as_the_loop_writes_them(
+        client, path, cameras, loop, tmp_path):
+    out = tmp_path / "frames"
+    written = bcl.render_many(path, cameras, client=client, out=out, size=SIZE, **KW)
+    assert [p.name for p in written] == [f"frame_{k:04d}.png" for k in range(len(loop))]
+    for k, (p, want) in enumerate(zip(written, loop)):
+        np.testing.assert_array_equal(read_image(p), read_image(write_image(
+            want, tmp_path / f"want{k}.png")))
+    assert sorted(q.name for q in out.iterdir()) == sorted(
+        [many.MARKER, *(p.name for p in written)])
+
+
+def test_bcl_render_orbit_writes_the_frames_and_force_replaces_only_its_own(
+        path, volume, tmp_path):
+    import bcl.cli
+
+    out = tmp_path / "orbit"
+    args = ["render", str(path), "--orbit", "3", "--out", str(out), "--size", "24x20",
+            "--storage", "buffer", "--iso", "0.4"]
+    assert bcl.cli.main(args) == 0
+    cameras = many.orbit_cameras(volume.bounds, 3, aspect=24 / 20)
+    r = bcl.Renderer(volume, "box-linear", mode="iso", storage="buffer")
+    for k, camera in enumerate(cameras):
+        want = read_image(write_image(r.frame(camera, SIZE, iso=0.4), tmp_path / "w.png"))
+        np.testing.assert_array_equal(read_image(out / f"frame_{k:04d}.png"), want)
+    assert bcl.cli.main(args + ["--force"]) == 0
+    again = run_bcl(*args)
+    assert again.returncode == 2
+    one_line(again.stderr, "exists and is not empty; pass --force")
+    (out / "notes.txt").write_text("mine")
+    forced = run_bcl(*args, "--force")
+    assert forced.returncode == 2
+    one_line(forced.stderr, "holds other things (notes.txt)")
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_a_scheduler_that_does_not_answer_is_one_line_within_seconds(path, tmp_path):
+    t0 = time.monotonic()
+    res = run_bcl("render", str(path), "--orbit", "2", "--out", str(tmp_path / "f"),
+                  "--scheduler", "tcp://127.0.0.1:9")
+    assert res.returncode == 2
+    one_line(res.stderr, "--scheduler tcp://127.0.0.1:9: no dask scheduler answered within")
+    assert time.monotonic() - t0 < many.SCHEDULER_TIMEOUT + 20   # the child's start on top
+    assert not (tmp_path / "f").exists()
+
+
+def test_ctrl_c_mid_orbit_leaves_only_whole_frames(path, tmp_path):
+    out = tmp_path / "frames"
+    child = subprocess.Popen(interruptible_bcl(
+        "render", str(path), "--orbit", "400", "--out", str(out), "--size", "32x32",
+        "--storage", "buffer"), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(list(out.glob("frame_*.png"))) < 2:
+        time.sleep(0.05)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 130, err
+    frames = sorted(out.glob("frame_*.png"))
+    assert 2 <= len(frames) < 400
+    for f in frames:
+        assert read_image(f).shape[:2] == (32, 32)
+    leftovers = [p.name for p in out.iterdir()
+                 if p.name != many.MARKER and not many.FRAME_NAME.fullmatch(p.name)]
+    assert leftovers == []
