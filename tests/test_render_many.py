@@ -13,7 +13,7 @@ import pytest
 import bcl
 from bcl.files.images import read_image, write_image
 from bcl.rendering import many
-from support.cli import interruptible_bcl, one_line, run_bcl
+from support.cli import interruptible_bcl, one_line
 
 SIZE = (24, 20)
 KW = dict(filter="box-linear", mode="iso", renderer_options=dict(storage="buffer"))
@@ -78,8 +78,17 @@ def test_frames_are_written_into_the_folder_as_the_loop_writes_them(
         [many.MARKER, *(p.name for p in written)])
 
 
+def bcl_error(capsys, args: list[str], words: str) -> None:
+    """`bcl ARGS` (in this process) exits 2 with one error line holding `words`."""
+    import bcl.cli
+
+    capsys.readouterr()
+    assert bcl.cli.main(args) == 2
+    one_line(capsys.readouterr().err, words)
+
+
 def test_bcl_render_orbit_writes_the_frames_and_force_replaces_only_its_own(
-        path, volume, tmp_path):
+        path, volume, tmp_path, capsys):
     import bcl.cli
 
     out = tmp_path / "orbit"
@@ -92,23 +101,22 @@ def test_bcl_render_orbit_writes_the_frames_and_force_replaces_only_its_own(
         want = read_image(write_image(r.frame(camera, SIZE, iso=0.4), tmp_path / "w.png"))
         np.testing.assert_array_equal(read_image(out / f"frame_{k:04d}.png"), want)
     assert bcl.cli.main(args + ["--force"]) == 0
-    again = run_bcl(*args)
-    assert again.returncode == 2
-    one_line(again.stderr, "exists and is not empty; pass --force")
+    bcl_error(capsys, args, "exists and is not empty; pass --force")
     (out / "notes.txt").write_text("mine")
-    forced = run_bcl(*args, "--force")
-    assert forced.returncode == 2
-    one_line(forced.stderr, "holds other things (notes.txt)")
+    bcl_error(capsys, [*args, "--force"], "holds other things (notes.txt)")
     assert (out / "notes.txt").read_text() == "mine"
+    (out / "notes.txt").unlink()
+    (out / "frame_0000.png").unlink()
+    (out / "frame_0000.png").mkdir()
+    bcl_error(capsys, [*args, "--force"], "holds other things (frame_0000.png)")
 
 
-def test_a_scheduler_that_does_not_answer_is_one_line_within_seconds(path, tmp_path):
+def test_a_scheduler_that_does_not_answer_is_one_line_within_seconds(path, tmp_path, capsys):
     t0 = time.monotonic()
-    res = run_bcl("render", str(path), "--orbit", "2", "--out", str(tmp_path / "f"),
-                  "--scheduler", "tcp://127.0.0.1:9")
-    assert res.returncode == 2
-    one_line(res.stderr, "--scheduler tcp://127.0.0.1:9: no dask scheduler answered within")
-    assert time.monotonic() - t0 < many.SCHEDULER_TIMEOUT + 20   # the child's start on top
+    bcl_error(capsys, ["render", str(path), "--orbit", "2", "--out", str(tmp_path / "f"),
+                       "--scheduler", "tcp://127.0.0.1:9"],
+              "--scheduler tcp://127.0.0.1:9: no dask scheduler answered within")
+    assert time.monotonic() - t0 < many.SCHEDULER_TIMEOUT + 5
     assert not (tmp_path / "f").exists()
 
 

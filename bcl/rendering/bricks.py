@@ -13,7 +13,7 @@ modes' results combine by their Mode.merge: dvr over, front to back, iso the nea
 mip the maximum.
 
 A volume streamed from its file (bcl/files/lattice_file/stream.py) is always drawn in
-bricks, each at most a share of the budget (STREAM_SHARE): read from the file when a frame
+bricks, each at most a share of the budget (streamed_bricks): read from the file when a frame
 first needs it and kept on the device, least recently used out first, within the budget, so
 the frames of an orbit read the file once where the budget holds all its bricks.
 """
@@ -47,8 +47,8 @@ ENV = "BCL_DEVICE_MEMORY"
 # a brick's box: step + gradient_delta, one cell at their defaults (half a spacing each). A
 # frame that reads further gets bricks cut with wider ghost layers.
 DEFAULT_OUTSIDE = 1.0
-# A streamed volume is cut in bricks of at most this share of its budget: a read takes one
-# brick's host memory, and several bricks stay on the device between frames.
+# A streamed volume is cut in bricks of at most this share of its budget (streamed_bricks):
+# a read takes one brick's host memory, and several bricks stay on the device between frames.
 STREAM_SHARE = 4
 
 
@@ -150,7 +150,7 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
     if len(devices) > 1 and need < math.inf:
         limit = min(limit, -(-need // len(devices)))   # a brick or more for every device
     if is_streamed(renderer.volume):   # read brick by brick, several kept between frames
-        return Bricks(renderer, limit // STREAM_SHARE, cache=limit)
+        return streamed_bricks(renderer, limit)
     if need <= limit:
         return None
     bricks = Bricks(renderer, limit)
@@ -162,6 +162,18 @@ def is_streamed(volume: Volume) -> bool:
     """The volume's samples are read from its file as bricks need them (it counts its
     reads: bcl/files/lattice_file/stream.py)."""
     return getattr(volume, "reads", None) is not None
+
+
+def streamed_bricks(renderer: Renderer, budget: int) -> Bricks:
+    """Bricks of a streamed volume, kept within `budget`: each of a STREAM_SHARE of it,
+    unless their ghost layers make that many times more bricks than the budget's own (small
+    volumes, small budgets): then bricks of the whole budget, read again each frame."""
+    whole = Bricks(renderer, budget, cache=budget)
+    try:
+        shared = Bricks(renderer, budget // STREAM_SHARE, cache=budget)
+    except ValueError:   # a share is below one brick
+        return whole
+    return shared if shared.count <= 2 * STREAM_SHARE * whole.count else whole
 
 
 class Bricks:

@@ -56,7 +56,8 @@ def check_frames_folder(out: str | os.PathLike, force: bool = False) -> Path:
         if entries and not force:
             raise ValueError(f"--out {folder} exists and is not empty; pass --force "
                              f"(force=True) to replace the frames bcl wrote there")
-        other = [e for e in entries if e != MARKER and not FRAME_NAME.fullmatch(e)]
+        other = [e for e in entries if e != MARKER and not (
+            FRAME_NAME.fullmatch(e) and (folder / e).is_file() and not (folder / e).is_symlink())]
         if entries and (MARKER not in entries or other):
             shown = ", ".join(other[:3]) or "no " + MARKER
             raise ValueError(f"--force replaces only a frames folder that bcl wrote, and "

@@ -106,3 +106,28 @@ def test_a_chunk_that_does_not_decode_names_the_brick(ml, path, tmp_path):
     with pytest.raises(ValueError, match=r"bad.bcc.zarr is damaged: a chunk of array 'a.*' in "
                                          r"the box \[z, y, x\] = \[0\.\.\d+, 0\.\.16, "):
         stream(bad)   # its range is read when opened, then a brick's chunks in a frame
+
+
+def test_bcl_render_with_a_budget_streams_the_file(ml, path, tmp_path, monkeypatch):
+    """`bcl render FILE --device-memory SIZE` never loads the volume whole, and draws the
+    in-memory bricked frame."""
+    import bcl.cli
+    from bcl.files.images import read_image, write_image
+    from bcl.files.lattice_file import read
+
+    def no_load(*args, **kwargs):
+        raise AssertionError("loaded whole")
+
+    budget = int(2.5 * whole(ml, "mip"))
+    monkeypatch.setattr(read, "load", no_load)
+    out = tmp_path / "streamed.png"
+    assert bcl.cli.main(["render", str(path), "--size", "24x20", "--mode", "mip",
+                         "--storage", "buffer", "--out", str(out),
+                         "--device-memory", str(budget)]) == 0
+    monkeypatch.undo()
+    camera = bcl.Camera.fit(ml.bounds, bcl.rendering.camera.orbit_direction(30, 20),
+                            (0, 0, 1), 30, aspect=24 / 20)
+    want = bcl.Renderer(ml, "box-linear", mode="mip", storage="buffer",
+                        device_memory=budget // STREAM_SHARE).frame(camera, SIZE)
+    np.testing.assert_array_equal(read_image(out), read_image(write_image(
+        want, tmp_path / "want.png")))
