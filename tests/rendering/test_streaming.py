@@ -104,7 +104,7 @@ def test_a_chunk_that_does_not_decode_names_the_brick(ml, path, tmp_path):
     chunk = next(p for p in (bad / "a").rglob("*") if p.is_file() and p.name != "zarr.json")
     chunk.write_bytes(b"not a chunk")
     with pytest.raises(ValueError, match=r"bad.bcc.zarr is damaged: a chunk of array 'a.*' in "
-                                         r"the box \[z, y, x\] = \[0\.\.\d+, 0\.\.16, "):
+                                         r"the box \[z, y, x\] = \[0\.\.\d+, 0\.\.\d+, 0\.\.\d+\]"):
         stream(bad)   # its range is read when opened, then a brick's chunks in a frame
 
 

@@ -3,13 +3,14 @@ box by box as a bricked renderer needs them (bcl/rendering/bricks.py), so host m
 a few bricks, not the volume (docs/rendering.md, "Streaming from the file").
 
 Opening checks the metadata and that every chunk file is present (as `load`), and reads the
-samples once, slab by slab, for their range where the file records none; a chunk that does
-not decode is an error naming the box (the brick, or the slab) that read it.
+samples once, a chunk at a time, for their range where the file records none; a chunk that
+does not decode is an error naming the box (the brick, or the chunk) that read it.
 The recorded checksums cover whole arrays, so a stream cannot match them: `bcl info --check`
 does.
 """
 from __future__ import annotations
 
+import itertools
 import os
 from dataclasses import dataclass
 
@@ -107,14 +108,15 @@ def stream(path: str | os.PathLike, level: int = 0) -> Volume:
 
 def _value_range(vol: Volume, attrs: dict, stats: Statistics) -> tuple[float, float]:
     """(min, max) over every sub-lattice: the file's `value_range` where it records one,
-    else one read of each plane, slab by slab."""
+    else one read of each plane, a chunk at a time."""
     if "value_range" in attrs:
         lo, hi = attrs["value_range"]
         return float(lo), float(hi)
     lo, hi = np.inf, -np.inf
     for plane in vol.planes:
-        step = plane.array.chunks[0]
-        for z in range(0, plane.shape[0], step):
-            slab = plane[slice(z, z + step), slice(0, plane.shape[1]), slice(0, plane.shape[2])]
-            lo, hi = min(lo, float(slab.min())), max(hi, float(slab.max()))
+        for box in itertools.product(*(
+                [slice(i, i + c) for i in range(0, n, c)]
+                for n, c in zip(plane.shape, plane.array.chunks))):
+            chunk = plane[box]
+            lo, hi = min(lo, float(chunk.min())), max(hi, float(chunk.max()))
     return lo, hi
