@@ -27,7 +27,8 @@ FRAME = "frame_{:04d}.png"
 FRAME_NAME = re.compile(r"frame_\d{4,}\.png")
 SCHEDULER_TIMEOUT = 5.0   # seconds a scheduler has to answer
 
-# on each worker (and in this process): renderers by (volume token, filter, mode, options)
+# on each worker: renderers by (volume token, filter, mode, options), the most recent last
+KEPT_RENDERERS = 4
 _RENDERERS: dict[tuple, Any] = {}
 _LOCK = threading.Lock()
 
@@ -122,8 +123,9 @@ def render_many(volume_or_path: Volume | str | os.PathLike, cameras: Sequence[Ca
             progress(sum(r is not None for r in results), len(cameras))
 
     if client is None:
+        renderer = _renderer(source, token)
         for k, camera in enumerate(cameras):
-            arrived(k, render_frame(source, token, camera, tuple(size), settings))
+            arrived(k, renderer.frame(camera, tuple(size), **settings))
         return results
     from distributed import as_completed
 
@@ -141,13 +143,18 @@ def render_many(volume_or_path: Volume | str | os.PathLike, cameras: Sequence[Ca
 
 def render_frame(source, token: tuple, camera: Camera, size: tuple[int, int],
                  settings: dict[str, Any]) -> np.ndarray:
-    """One frame by this process's renderer for `token` (made on first use: the volume read
-    from `source`'s (path, level), or `source` itself)."""
+    """One frame by this worker's renderer for `token` (made on first use: the volume read
+    from `source`'s (path, level), or `source` itself); a worker of several threads draws
+    one frame at a time (its renderer, on its one device, is not shared between threads)."""
     with _LOCK:
-        renderer = _RENDERERS.get(token)
+        renderer = _RENDERERS.pop(token, None)
         if renderer is None:
-            renderer = _RENDERERS[token] = _renderer(source, token)
-    return renderer.frame(camera, size, **settings)
+            renderer = _renderer(source, token)
+        _RENDERERS[token] = renderer             # the most recent last
+        while len(_RENDERERS) > KEPT_RENDERERS:  # a long-lived worker's older volumes go
+            _RENDERERS.pop(next(iter(_RENDERERS)))
+        # one frame at a time per worker: a renderer is not shared between threads
+        return renderer.frame(camera, size, **settings)
 
 
 def _renderer(source, token: tuple):
