@@ -138,3 +138,37 @@ def test_ctrl_c_mid_orbit_leaves_only_whole_frames(path, tmp_path):
     leftovers = [p.name for p in out.iterdir()
                  if p.name != many.MARKER and not many.FRAME_NAME.fullmatch(p.name)]
     assert leftovers == []
+
+
+def test_bcl_render_cameras_from_json_writes_their_frames(path, volume, tmp_path, capsys):
+    import json
+
+    import bcl.cli
+
+    cameras = [dict(eye=[3, 0.5, 1], target=[0, 0, 0]),
+               dict(eye=[0.2, -3, 0.4], target=[0, 0.1, 0], up=[0, 0, 1], fov=40)]
+    spec = tmp_path / "cameras.json"
+    spec.write_text(json.dumps(cameras))
+    out = tmp_path / "frames"
+    assert bcl.cli.main(["render", str(path), "--cameras", str(spec), "--out", str(out),
+                         "--size", "24x20", "--storage", "buffer", "--iso", "0.4"]) == 0
+    r = bcl.Renderer(volume, "box-linear", mode="iso", storage="buffer")
+    for k, cam in enumerate(cameras):
+        want = write_image(r.frame(bcl.Camera(**cam), SIZE, iso=0.4), tmp_path / "w.png")
+        np.testing.assert_array_equal(read_image(out / f"frame_{k:04d}.png"), read_image(want))
+
+
+@pytest.mark.parametrize("text, words", [
+    ("[]", "give a non-empty JSON list of cameras"),
+    ('{"eye": [1, 0, 0]}', "give a non-empty JSON list of cameras, got dict"),
+    ('[{"eye": [1, 0, 0]}]', "camera 0 must be"),
+    ('[{"eye": [1, 0, 0], "target": [1, 0, 0]}]', "camera 0: eye and target coincide"),
+    ('[{"eye": [NaN, 0, 0], "target": [0, 0, 0]}]', "NaN is not a number a camera may hold"),
+    ("not json", "cameras file"),
+])
+def test_a_bad_cameras_file_is_one_line_naming_it(path, tmp_path, capsys, text, words):
+    spec = tmp_path / "cameras.json"
+    spec.write_text(text)
+    bcl_error(capsys, ["render", str(path), "--cameras", str(spec), "--out",
+                       str(tmp_path / "f")], words)
+    assert not (tmp_path / "f").exists()

@@ -73,12 +73,18 @@ def add_parser(sub) -> None:
                    help="N frames around the volume (azimuth in even steps from --azimuth, "
                         "at --elevation) into the folder --out, frame_0000.png on, each "
                         "written whole as it finishes")
+    p.add_argument("--cameras", default=None, metavar="FILE.json",
+                   help="instead of --orbit: the frames of these cameras, a JSON list of "
+                        '{"eye": [x, y, z], "target": [x, y, z], "up": [x, y, z], "fov": '
+                        "degrees}, into the folder --out")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="with --orbit: render the frames on this dask.distributed scheduler's "
-                        "workers (tcp://HOST:8786), one renderer per worker, the volume read "
-                        "once per worker from the file (default: in this process)")
+                   help="with --orbit or --cameras: render the frames on this "
+                        "dask.distributed scheduler's workers (tcp://HOST:8786), one "
+                        "renderer per worker, the volume read once per worker from the file "
+                        "(default: in this process)")
     p.add_argument("--force", action="store_true",
-                   help="with --orbit: replace the frames of an --out folder bcl wrote")
+                   help="with --orbit or --cameras: replace the frames of an --out folder "
+                        "bcl wrote")
     p.add_argument(
         "--all-filters",
         action="store_true",
@@ -103,10 +109,10 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--depth {args.depth}: a depth map is float (distances, inf on a "
                          f"miss), which an 8-bit format would clip; give a "
                          f"{', '.join(FLOAT_FORMATS)} file")
-    if args.orbit is None:
+    if args.orbit is None and args.cameras is None:
         if args.scheduler or args.force:
             raise ValueError(f"{'--scheduler' if args.scheduler else '--force'} goes with "
-                             f"--orbit N (frames into a folder)")
+                             f"--orbit N or --cameras FILE.json (frames into a folder)")
         check_distinct({"--out": args.out, "--depth": args.depth})
         for path in (args.out, args.depth):
             if path:
@@ -149,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
         return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
                         skipping=args.skipping, precision=args.precision, device_memory=budget)
 
-    if args.orbit is not None:
+    if args.orbit is not None or args.cameras is not None:
         return _orbit(args, volume, kw, budget)
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []
@@ -175,18 +181,22 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check_orbit(args: argparse.Namespace) -> None:
-    """What --orbit refuses before anything is read: the options of one frame, a folder
+    """What --orbit and --cameras refuse before anything is read: a cameras file that is
+    not one (kept in args.camera_list), the options of one frame, a folder
     --out that is not free (rendering.many.check_frames_folder), a scheduler that does not
     answer (then kept in args.client)."""
-    from ..rendering.many import check_frames_folder, connect
+    from ..rendering.many import check_frames_folder, connect, read_cameras
 
-    if args.orbit < 1:
+    if args.orbit is not None and args.cameras is not None:
+        raise ValueError("give --orbit N or --cameras FILE.json, not both")
+    if args.orbit is not None and args.orbit < 1:
         raise ValueError(f"--orbit {args.orbit}: give a number of frames >= 1")
+    args.camera_list = read_cameras(args.cameras) if args.cameras else None
     clashing = [flag for flag, given in (("--depth", args.depth), ("--camera", args.camera),
                                          ("--view", args.view),
                                          ("--all-filters", args.all_filters)) if given]
     if clashing:
-        raise ValueError(f"--orbit places the cameras and writes frames only; drop "
+        raise ValueError(f"--orbit and --cameras place the cameras and write frames only; drop "
                          f"{', '.join(clashing)}")
     if args.out == "frame.png":
         args.out = "frames"
@@ -195,25 +205,26 @@ def _check_orbit(args: argparse.Namespace) -> None:
 
 
 def _orbit(args: argparse.Namespace, volume, kw: dict, budget) -> int:
-    """`--orbit N`: the frames of the orbit into the folder --out, as they finish, with a
-    progress bar on stderr."""
+    """`--orbit N` or `--cameras FILE.json`: the frames into the folder --out, as they
+    finish, with a progress bar on stderr."""
     from tqdm import tqdm
 
     from ..rendering.many import orbit_cameras, render_many
 
     size = kw.pop("size")
     kw.pop("camera")
-    cameras = orbit_cameras(volume.bounds, args.orbit,
-                            20.0 if args.elevation is None else args.elevation,
-                            DEFAULT_FOV, size[0] / size[1],
-                            30.0 if args.azimuth is None else args.azimuth)
-    cameras = [c.lens(args.fov, 1.0 if args.zoom is None else args.zoom) for c in cameras]
+    cameras = args.camera_list or [
+        c.lens(args.fov, 1.0 if args.zoom is None else args.zoom)
+        for c in orbit_cameras(volume.bounds, args.orbit,
+                               20.0 if args.elevation is None else args.elevation,
+                               DEFAULT_FOV, size[0] / size[1],
+                               30.0 if args.azimuth is None else args.azimuth)]
     options = dict(storage=args.storage, skipping=args.skipping, precision=args.precision,
                    device_memory=budget)
     settings = {k: v for k, v in kw.items() if v is not None}
     # on a cluster the workers read the file themselves: its path travels, not its samples
     source = args.volume if args.client is not None and args.volume else volume
-    bar = tqdm(total=args.orbit, desc="bcl render", unit="frame", file=sys.stderr,
+    bar = tqdm(total=len(cameras), desc="bcl render", unit="frame", file=sys.stderr,
                disable=None)
     try:
         render_many(source, cameras, client=args.client, out=args.out, force=args.force,
@@ -224,7 +235,7 @@ def _orbit(args: argparse.Namespace, volume, kw: dict, budget) -> int:
         bar.close()
         if args.client is not None:
             args.client.close()
-    print(f"wrote {args.orbit} frames to {args.out}")
+    print(f"wrote {len(cameras)} frames to {args.out}")
     return 0
 
 

@@ -44,6 +44,33 @@ def orbit_cameras(bounds, frames: int, elevation: float = 20.0, fov: float = 30.
             for k in range(frames)]
 
 
+def read_cameras(path: str | os.PathLike) -> list[Camera]:
+    """The cameras of a JSON file: a non-empty list of {"eye": [x, y, z], "target": [x, y,
+    z], "up": [x, y, z], "fov": degrees} (up and fov optional); ValueError naming the file
+    and the camera otherwise."""
+    from ..files.jsonfile import read_json
+
+    def refuse(name: str):
+        raise ValueError(f"cameras file {path}: {name} is not a number a camera may hold")
+
+    spec = read_json(path, "cameras file", parse_constant=refuse)
+    if not isinstance(spec, list) or not spec:
+        raise ValueError(f"cameras file {path}: give a non-empty JSON list of cameras, got "
+                         f"{type(spec).__name__ if spec else 'an empty list'}")
+    cameras = []
+    for k, cam in enumerate(spec):
+        if not isinstance(cam, dict) or not {"eye", "target"} <= set(cam) \
+                or set(cam) - {"eye", "target", "up", "fov"}:
+            raise ValueError(f'cameras file {path}: camera {k} must be {{"eye": [x, y, z], '
+                             f'"target": [x, y, z], "up": [x, y, z], "fov": degrees}} (up '
+                             f'and fov optional)')
+        try:
+            cameras.append(Camera(**cam))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"cameras file {path}: camera {k}: {exc}") from None
+    return cameras
+
+
 def check_frames_folder(out: str | os.PathLike, force: bool = False) -> Path:
     """The folder frames go to: a new or empty one, or with `force` one that bcl filled (its
     marker and frames, nothing else); anything else is refused, so frames never land among
