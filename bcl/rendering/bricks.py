@@ -150,10 +150,11 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
     if len(devices) > 1 and need < math.inf:
         limit = min(limit, -(-need // len(devices)))   # a brick or more for every device
     if is_streamed(renderer.volume):   # read brick by brick, several kept between frames
-        return streamed_bricks(renderer, limit)
-    if need <= limit:
+        bricks = streamed_bricks(renderer, limit)
+    elif need <= limit:
         return None
-    bricks = Bricks(renderer, limit)
+    else:
+        bricks = Bricks(renderer, limit)
     bricks.helpers = [renderer.alike(d, limit) for d in devices[1:]]
     return bricks
 

@@ -131,3 +131,18 @@ def test_bcl_render_with_a_budget_streams_the_file(ml, path, tmp_path, monkeypat
                         device_memory=budget // STREAM_SHARE).frame(camera, SIZE)
     np.testing.assert_array_equal(read_image(out), read_image(write_image(
         want, tmp_path / "want.png")))
+
+
+def test_two_devices_share_the_streamed_bricks(ml, path, device):
+    """Two sub-devices of the CPU (test_bricks.py's) draw a streamed volume's bricks, each
+    keeping its own: the frame of one device, bit for bit (box-linear iso)."""
+    from rendering.test_bricks import two_sub_devices
+
+    budget = int(2.5 * whole(ml))
+    one = bcl.Renderer(stream(path), "box-linear", mode="iso", storage="buffer",
+                       device_memory=budget)
+    two = bcl.Renderer(stream(path), "box-linear", mode="iso", storage="buffer",
+                       device_memory=budget, devices=two_sub_devices(device))
+    for camera in ORBIT[:2]:
+        np.testing.assert_array_equal(two.frame(camera, SIZE), one.frame(camera, SIZE))
+    assert len(two.bricks.drawn) == 2 and min(two.bricks.drawn) >= 1
