@@ -112,7 +112,7 @@ def connect(address: str, timeout: float = SCHEDULER_TIMEOUT):
 def render_many(volume_or_path: Volume | str | os.PathLike, cameras: Sequence[Camera], *,
                 client=None, out: str | os.PathLike | None = None, force: bool = False,
                 size: Sequence[int] = (512, 512), filter: str | None = None,
-                mode: str = "iso", level: int = 0,
+                mode: str = "iso", level: int | str = 0,
                 renderer_options: Mapping[str, Any] | None = None,
                 progress: Callable[[int, int], None] | None = None,
                 **settings: Any) -> list[np.ndarray] | list[Path]:
@@ -122,18 +122,27 @@ def render_many(volume_or_path: Volume | str | os.PathLike, cameras: Sequence[Ca
     device_memory); the settings are Renderer.frame's. With `out` (a folder,
     check_frames_folder) each frame is written there atomically as it arrives,
     frame_0000.png on, and the paths are returned; else the frames, in camera order.
-    `progress(done, total)` is called after each frame."""
+    `level` is the pyramid level a path is read at, or "auto": per frame the coarsest
+    whose voxel covers at most a pixel (bcl/rendering/levels.py). `progress(done, total)`
+    is called after each frame."""
     cameras = list(cameras)
     if not cameras or not all(isinstance(c, Camera) for c in cameras):
         raise ValueError("cameras must be a non-empty list of bcl.Camera")
     options = dict(renderer_options or {})
     folder = None if out is None else check_frames_folder(out, force)
     if isinstance(volume_or_path, (str, os.PathLike)):
-        source: Any = (os.fspath(volume_or_path), level)
+        levels = _frame_levels(volume_or_path, level, cameras, size)
+        sources: list = [(os.fspath(volume_or_path), k) for k in levels]
+    elif level not in (0, "auto"):
+        raise ValueError(f"level {level!r} is for a volume file's pyramid; a volume in "
+                         f"memory has one level")
     else:
-        source = volume_or_path
-    token = (source if isinstance(source, tuple) else uuid.uuid4().hex, filter, mode,
-             tuple(sorted(options.items())))
+        sources = [volume_or_path] * len(cameras)
+    rest = (filter, mode, tuple(sorted(options.items())))
+    if isinstance(sources[0], tuple):   # a renderer per level of the file
+        tokens = [(s, *rest) for s in sources]
+    else:                               # one for the volume sent
+        tokens = [(uuid.uuid4().hex, *rest)] * len(cameras)
     if folder is not None:
         folder.mkdir(exist_ok=True)
         (folder / MARKER).touch()
@@ -150,22 +159,40 @@ def render_many(volume_or_path: Volume | str | os.PathLike, cameras: Sequence[Ca
             progress(sum(r is not None for r in results), len(cameras))
 
     if client is None:
-        renderer = _renderer(source, token)
+        renderers: dict = {}
         for k, camera in enumerate(cameras):
-            arrived(k, renderer.frame(camera, tuple(size), **settings))
+            if tokens[k] not in renderers:
+                renderers[tokens[k]] = _renderer(sources[k], tokens[k])
+            arrived(k, renderers[tokens[k]].frame(camera, tuple(size), **settings))
         return results
     from distributed import as_completed
 
-    if not isinstance(source, tuple):
-        source = client.scatter(source, broadcast=True)
-    futures = {client.submit(render_frame, source, token, camera, tuple(size), settings,
-                             pure=False): k for k, camera in enumerate(cameras)}
+    if not isinstance(sources[0], tuple):
+        sources = [client.scatter(sources[0], broadcast=True)] * len(cameras)
+    futures = {client.submit(render_frame, sources[k], tokens[k], camera, tuple(size),
+                             settings, pure=False): k for k, camera in enumerate(cameras)}
     try:
         for future in as_completed(futures):
             arrived(futures[future], future.result())
     finally:
         client.cancel(list(futures))
     return results
+
+
+def _frame_levels(path, level: int | str, cameras: list[Camera], size: Sequence[int]
+                  ) -> list[int]:
+    """The level of the file at `path` each frame reads: `level`, or for "auto" the
+    coarsest whose voxel covers at most a pixel (bcl/rendering/levels.py)."""
+    if level != "auto":
+        return [level] * len(cameras)
+    from ..files.lattice_file.metadata import open_file
+    from ..lattice.levels import level_spacing
+    from .levels import level_for
+
+    f = open_file(path)
+    spacing = level_spacing(f.attrs["spacing"], 0)
+    bounds = [(o, o + h * (n - 1)) for o, h, n in zip(f.attrs["origin"], spacing, f.shape[::-1])]
+    return [level_for(c, size, bounds, spacing, len(f.levels)) for c in cameras]
 
 
 def render_frame(source, token: tuple, camera: Camera, size: tuple[int, int],

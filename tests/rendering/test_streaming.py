@@ -146,3 +146,52 @@ def test_two_devices_share_the_streamed_bricks(ml, path, device):
     for camera in ORBIT[:2]:
         np.testing.assert_array_equal(two.frame(camera, SIZE), one.frame(camera, SIZE))
     assert len(two.bricks.drawn) == 2 and min(two.bricks.drawn) >= 1
+
+
+def projected_pixels(camera, height, point, length) -> float:
+    """Brute force: the image rows between `point` and `point` moved `length` along the
+    camera's true up, through the pixel convention (row = (1 - y) * height / 2)."""
+    f, _, u = camera.basis()
+    eye = np.asarray(camera.eye, dtype=np.float64)
+    tan = np.tan(np.radians(camera.fov) / 2)
+
+    def row(p):
+        d = np.asarray(p) - eye
+        return (1 - (d @ u) / (d @ f) / tan) * height / 2
+
+    return abs(row(point + length * u) - row(point))
+
+
+@pytest.mark.parametrize("distance", [3.0, 12.0, 40.0, 200.0])
+def test_the_level_chosen_is_the_coarsest_whose_voxel_covers_a_pixel(distance):
+    """Against the projection of a voxel at the box's nearest point, on the view axis."""
+    from bcl.rendering.levels import level_for
+
+    bounds, spacing, height = ((-1, 1),) * 3, (0.02,) * 3, 32
+    camera = bcl.Camera(eye=(distance, 0, 0), target=(0, 0, 0))
+    k = level_for(camera, (32, height), bounds, spacing, 6)
+    near = np.array([1.0, 0, 0])
+    pixels = [projected_pixels(camera, height, near, 0.02 * 2 ** j) for j in range(7)]
+    assert k == 0 or pixels[k] <= 1 + 1e-9
+    assert k == 5 or pixels[k + 1] > 1 - 1e-9
+    assert bcl.rendering.levels.level_for(bcl.Camera(eye=(0.5, 0, 0), target=(0, 0, 1)),
+                                          (32, height), bounds, spacing, 6) == 0   # inside
+
+
+def test_render_many_at_level_auto_reads_the_level_each_frame_needs(ml, tmp_path):
+    """A far camera and a near one over a 2-level file: the far frame is level 1's (8^3
+    x 2) frame, the near one level 0's."""
+    p = tmp_path / "levels.bcc.zarr"
+    bcl.save(ml, p, levels=2)
+    from bcl.rendering.levels import level_for
+
+    far = bcl.Camera(eye=(60.0, 0.5, 0.3), target=(0, 0, 0))
+    near = bcl.Camera(eye=(2.5, 0.5, 0.3), target=(0, 0, 0))
+    assert [level_for(c, SIZE, ml.bounds, ml.spacing, 2) for c in (far, near)] == [1, 0]
+    frames = bcl.render_many(p, [far, near], size=SIZE, level="auto", filter="box-linear",
+                             mode="mip", renderer_options=dict(storage="buffer"))
+    for frame, camera, level in zip(frames, (far, near), (1, 0)):
+        want = bcl.Renderer(bcl.load(p, level=level), "box-linear", mode="mip",
+                            storage="buffer").frame(camera, SIZE)
+        np.testing.assert_array_equal(frame, want)
+    assert frames[0][..., 3].any()
