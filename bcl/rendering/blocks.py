@@ -17,6 +17,12 @@ The device reads the grid with a coarse level after it (with_coarse_level): a ra
 whole coarse block whose range cannot matter in one step of its scalar walk, so the blocks
 can stay small (fewer samples marched) without the walk through empty space costing more
 than it saves.
+
+On a thick-slice scan (an axis at least THICK times as coarse as the finest, such as a CT's
+5 mm slices beside 0.57 mm pixels) a block of `cells` a-cells per side would be that many
+times longer along the coarse axis, so most blocks would hold some bone and none could be
+jumped: there a block spans fewer cells, about as long in world units as along the finest
+axis (block_cells_for; measured on a chest CT: docs/performance.md).
 """
 from __future__ import annotations
 
@@ -33,49 +39,65 @@ ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter
 COARSE = 4                 # blocks per coarse block side (cl/rendering/skip.h: BCL_SKIP_COARSE;
                            # measured 2, 4, 8)
 
+THICK = 2.0               # an axis this many times as coarse as the finest gets shorter blocks
+
 # volume -> {(reach, cells): grid}; weak, as the uploads (volumes are read-only).
 _grids: weakref.WeakKeyDictionary[Volume, dict] = weakref.WeakKeyDictionary()
 
 
-def block_grid(volume: Volume, reach: int, cells: int = BLOCK_CELLS) -> np.ndarray:
-    """(nbz, nby, nbx, 2) float32 (min, max) per block of `cells` a-cells per side, for a
-    filter that reads `reach` cells around floor(r) (Filter.reach); nb = ceil(n / cells) per
-    axis, (z, y, x) order like the planes. Made once per volume, reach and block size."""
+def block_cells_for(spacing, cells: int) -> tuple[int, int, int]:
+    """(cx, cy, cz): a-cells per block along x, y, z for blocks of `cells` along the finest
+    axis: `cells` on every axis less than THICK times as coarse as the finest, and on the
+    others round(cells * finest / spacing), at least 1 (a block about as long in world units)."""
     if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or cells < 1:
         raise ValueError(f"cells must be a positive whole number, got {cells!r}")
+    finest = min(spacing)
+    return tuple(int(cells) if h < THICK * finest else max(1, round(cells * finest / h))
+                 for h in spacing)  # type: ignore[return-value]
+
+
+def block_grid(volume: Volume, reach: int, cells: int = BLOCK_CELLS) -> np.ndarray:
+    """(nbz, nby, nbx, 2) float32 (min, max) per block of block_cells_for(spacing, cells)
+    a-cells, for a filter that reads `reach` cells around floor(r) (Filter.reach);
+    nb = ceil(n / cells along that axis), (z, y, x) order like the planes. Made once per
+    volume, reach and block size."""
+    per_axis = block_cells_for(volume.spacing, cells)
     cache = _grids.setdefault(volume, {})
-    grid = cache.get((reach, cells))
+    grid = cache.get((reach, per_axis))
     if grid is None:
         # (below, above) floor(r) per plane: a, then b (a CC volume has only a)
         grow = ((reach - 1, reach), (reach, reach))
-        grid = cache[(reach, cells)] = _block_ranges(volume.planes, grow, cells)
+        grid = cache[(reach, per_axis)] = _block_ranges(volume.planes, grow, per_axis[::-1])
         grid.flags.writeable = False
     return grid
 
 
 def _block_ranges(planes: tuple[np.ndarray, ...], grow: tuple[tuple[int, int], ...],
-                  cells: int) -> np.ndarray:
+                  cells: tuple[int, int, int]) -> np.ndarray:
     """Min and max over each block of every plane p grown by grow[p] = (below, above) samples
     (clamped to the volume). Separable, axis by axis: a running min / max over the window
-    (the edge sample repeated beyond the border), then one value per block of `cells`."""
+    (the edge sample repeated beyond the border), then one value per block of `cells`
+    (z, y, x) a-cells."""
     lo = np.minimum.reduce([_per_block(p, np.minimum, g, cells) for p, g in zip(planes, grow)])
     hi = np.maximum.reduce([_per_block(p, np.maximum, g, cells) for p, g in zip(planes, grow)])
     margin = ROUNDING * np.maximum(np.abs(lo), np.abs(hi))
     return np.stack([lo - margin, hi + margin], axis=-1).astype(np.float32)
 
 
-def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[int, int], cells: int) -> np.ndarray:
-    """op over a[i - below : i + above + 1] along every axis (edge repeated), then per block:
+def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[int, int],
+               cells: tuple[int, int, int]) -> np.ndarray:
+    """op over a[i - below : i + above + 1] along every axis (edge repeated), then per block
+    of cells[axis] samples along each axis:
     the same as op over each block's grown window clamped to the volume, reduced a block at
     a time so no temporary larger than one block's slab is made (the first axis, z, sees
     the whole plane)."""
     below, above = grow
     for axis in range(a.ndim):
-        n = a.shape[axis]
+        n, c = a.shape[axis], cells[axis]
         moved = np.moveaxis(a, axis, 0)
-        out = np.empty((-(-n // cells), *moved.shape[1:]), a.dtype)
-        for k, s in enumerate(range(0, n, cells)):
-            op.reduce(moved[max(0, s - below):min(n, s + cells + above)], axis=0, out=out[k])
+        out = np.empty((-(-n // c), *moved.shape[1:]), a.dtype)
+        for k, s in enumerate(range(0, n, c)):
+            op.reduce(moved[max(0, s - below):min(n, s + c + above)], axis=0, out=out[k])
         a = np.moveaxis(out, 0, axis)
     return a
 

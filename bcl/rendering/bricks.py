@@ -29,7 +29,7 @@ from ..kernels.precision import stored_volume
 from ..kernels.storage import SAMPLE_DTYPES, check_fits, image_layout_of, image_shape, upload
 from ..lattice.volume import Volume
 from ..memory import parse_bytes
-from .blocks import COARSE, block_grid, with_coarse_level
+from .blocks import COARSE, block_cells_for, block_grid, with_coarse_level
 from .tiles import TilePlan, row_samples, run_steps
 
 if TYPE_CHECKING:
@@ -117,7 +117,8 @@ def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
         data = nx * ny * depth * fmt.itemsize
     grid = 0
     if r.skipping:
-        nb = [-(-n // r._cells) for n in shape]
+        cells = block_cells_for(r.volume.spacing, r._cells)[::-1]   # z, y, x as shape
+        nb = [-(-n // c) for n, c in zip(shape, cells)]
         nc = [-(-n // COARSE) for n in nb]
         grid = (math.prod(nb) + math.prod(nc)) * 2 * 4
     return data + grid

@@ -27,7 +27,14 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import c_struct
 from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
-from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
+from .blocks import (
+    BLOCK_CELLS,
+    PACKET_BLOCK_CELLS,
+    ROUNDING,
+    block_cells_for,
+    block_grid,
+    with_coarse_level,
+)
 from .bricks import bricks_for
 from .camera import Camera
 from .modes import Mode, check_settings, get_mode
@@ -262,7 +269,8 @@ class Renderer:
             origin=self.volume.origin if world else (0.0, 0.0, 0.0),
             inv_spacing=[1.0 / h for h in self.volume.spacing], index_offset=(0.0, 0.0, 0.0),
             width=width, height=height, tan_half_fov=math.tan(math.radians(camera.fov) / 2),
-            aspect=width / height, block_cells=self._cells, block_count=self._block_shape)
+            aspect=width / height, block_count=self._block_shape,
+            block_cells=block_cells_for(self.volume.spacing, self._cells))
 
     def frame(self, camera: Camera | None = None, size: Sequence[int] = (512, 512), *,
               cancel: Callable[[], bool] | None = None, **settings):

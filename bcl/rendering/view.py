@@ -27,10 +27,10 @@ FRAME_FIELDS = (
     Field("inv_spacing", FLOAT4, "then multiply"),
     Field("index_offset", FLOAT4, "then subtract: where the uploaded samples start (a brick)"),
     Field("block_count", FLOAT4, "empty-space skipping: blocks along x, y, z"),
+    Field("block_cells", FLOAT4, "empty-space skipping: a-cells per block along x, y, z"),
     Field("width", INT, "image width in pixels"), Field("height", INT, "image height"),
     Field("tan_half_fov", FLOAT, "tan(vertical field of view / 2)"),
     Field("aspect", FLOAT, "width / height"),
-    Field("block_cells", FLOAT, "empty-space skipping: a-cells per block side"),
 )
 
 

@@ -12,7 +12,8 @@
  * very ones it takes without skipping (the same equidistant sequence).
  *
  * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz);
- * view->block_cells is a block's side in a-cells, view->block_count.xyz = (nbx, nby, nbz).
+ * view->block_cells.xyz is a block's side in a-cells along x, y, z (fewer along a
+ * thick-slice axis: blocks.py, block_cells_for), view->block_count.xyz = (nbx, nby, nbz).
  * Positions q are in block units:
  * q = ((eye + t dir - origin) * inv_spacing - index_offset) / cells.
  *
@@ -45,7 +46,7 @@ typedef struct {
 
 inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir, float t0) {
     bcl_walk w;
-    float cells = view->block_cells, m = BCL_SKIP_MARGIN / cells;
+    float3 cells = view->block_cells.xyz, m = BCL_SKIP_MARGIN / cells;   /* m per axis */
     float3 q_dir = dir * view->inv_spacing.xyz / cells;
     float3 q_eye = ((eye - view->origin.xyz) * view->inv_spacing.xyz - view->index_offset.xyz) /
                    cells;   /* in the uploaded samples' grid (a brick's own) */

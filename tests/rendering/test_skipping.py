@@ -9,6 +9,8 @@ from bcl.rendering.blocks import (
     COARSE,
     PACKET_BLOCK_CELLS,
     ROUNDING,
+    THICK,
+    block_cells_for,
     block_grid,
     with_coarse_level,
 )
@@ -80,21 +82,46 @@ def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
     assert escaped or f.reach < 2
 
 
-def test_block_grid_matches_a_loop_over_blocks():
-    vol = spiky_bcc()
+def thick_slices(volume):
+    """`volume`'s samples with its slices THICK times as far apart as its pixels (the least
+    anisotropy whose blocks get fewer cells along z: half as many)."""
+    h = min(volume.spacing)
+    return bcl.BCCVolume(volume.a, volume.b, spacing=(h, h, THICK * h), origin=volume.origin)
+
+
+@pytest.mark.parametrize("spacing, per_axis", [((0.5, 0.7, 0.9), (B, B, B)),
+                                               ((0.5, 0.5, 0.5 * THICK), (B, B, B // 2))])
+def test_block_grid_matches_a_loop_over_blocks(spacing, per_axis):
+    spiky = spiky_bcc()
+    vol = bcl.BCCVolume(spiky.a, spiky.b, spacing=spacing, origin=spiky.origin)
+    assert block_cells_for(vol.spacing, B) == per_axis
     for reach in (1, 2):
         grid = block_grid(vol, reach)
         nz, ny, nx = vol.shape
-        assert grid.shape == (-(-nz // B), -(-ny // B), -(-nx // B), 2)
-        offsets = np.array(np.meshgrid(*[range(B)] * 3)).reshape(3, -1).T
+        bx, by, bz = per_axis
+        assert grid.shape == (-(-nz // bz), -(-ny // by), -(-nx // bx), 2)
+        offsets = np.array(np.meshgrid(*map(range, per_axis))).reshape(3, -1).T
         for k, j, i in np.ndindex(grid.shape[:3]):
-            cells = np.array([[i, j, k]]) * B + offsets
+            cells = np.array([[i, j, k]]) * per_axis + offsets
             cells = cells[np.all(cells < [nx, ny, nz], axis=1)]
             lo, hi = windows(vol, cells.astype(float), reach)
             margin = ROUNDING * max(abs(lo.min()), abs(hi.max()))
             np.testing.assert_allclose(grid[k, j, i], (lo.min() - margin, hi.max() + margin),
                                        rtol=0, atol=1e-6)
     assert block_grid(vol, 1) is block_grid(vol, 1)   # made once per volume
+
+
+def test_blocks_are_shorter_only_along_thick_slices():
+    """A block is `cells` a-cells along every axis less than THICK times as coarse as the
+    finest, and about as long in world units as along the finest axis on the others (so a
+    CT's 5 mm slices do not make 8-slice blocks), never less than one cell."""
+    assert block_cells_for((0.5, 0.7, 0.99), 8) == (8, 8, 8)
+    assert block_cells_for((0.57, 0.57, 5.0), 8) == (8, 8, 1)   # a chest CT's spacing
+    assert block_cells_for((2.0, 0.5, 0.5), 8) == (2, 8, 8)
+    assert block_cells_for((0.1, 0.1, 10.0), 4) == (4, 4, 1)
+    for bad in (0, -1, 2.5, True):
+        with pytest.raises(ValueError, match="positive whole number"):
+            block_cells_for((1.0, 1.0, 1.0), bad)
 
 
 def test_coarse_level_follows_the_blocks_and_bounds_them():
@@ -216,6 +243,36 @@ def test_skipping_changes_no_pixel_on_the_stent(mode, stent, device, storage):
         np.testing.assert_array_equal(on[0], off[0])
         np.testing.assert_array_equal(on[1], off[1])
         assert on[0][..., 3].any()
+
+
+def test_skipping_changes_no_pixel_on_thick_slices(device):
+    """Blocks shorter along thick slices (block_cells_for): the same pixels with and
+    without skipping, in packets, single samples on the blocks' faces, edges and corners
+    along the thick axis too (the programs of the stent's buffer cases)."""
+    vol = thick_slices(thin_features())
+    cx, cy, cz = block_cells_for(vol.spacing, PACKET_BLOCK_CELLS)
+    assert cz < cx == cy == PACKET_BLOCK_CELLS
+    a, b = np.zeros(vol.shape), np.zeros(vol.shape)
+    for plane, points in ((a, [(cz, 5, 6), (2 * cz - 1, cy, 2), (3 * cz, cy - 1, cx)]),
+                          (b, [(cz + 1, cy - 1, cx - 1), (2 * cz, 1, cx), (3, 2, cx - 1)])):
+        for k, j, i in points:
+            plane[k, j, i] = 20.0
+    vol = bcl.BCCVolume(a, b, spacing=vol.spacing, origin=vol.origin)
+    (x0, x1), (y0, y1), (z0, z1) = vol.bounds
+    face_x = vol.origin[0] + cx * vol.spacing[0]
+    face_z = vol.origin[2] + cz * vol.spacing[2]
+    views = [bcl.Camera.framing(vol.bounds, 30, 20), bcl.Camera.framing(vol.bounds, 200, -35),
+             bcl.Camera((face_x, y1 + 6, face_z), (face_x, y0, face_z), (0, 0, 1), 25)]
+    for mode in ("iso", "dvr", "mip"):
+        kw = dict(mode=mode, device=device, storage="buffer")
+        on_r, off_r = (bcl.Renderer(vol, "box-linear", skipping=s, **kw) for s in (True, False))
+        assert on_r.skipping
+        for camera in views:
+            on, off = (r.frame(camera, (31, 23), return_depth=True, **STENT[mode])
+                       for r in (on_r, off_r))
+            np.testing.assert_array_equal(on[0], off[0])
+            np.testing.assert_array_equal(on[1], off[1])
+            assert on[0][..., 3].any()
 
 
 def test_analytic_renders_without_a_grid(device):
