@@ -19,18 +19,24 @@ read ratios within one run):
 - with --scan FILE[:ISO]: a real scan as one more dataset (a BCC file, or any scan
   `bcl convert` reads, converted in memory), bone iso at 300 (HU) by default, seen from the
   front (anterior: -y in the LPS space bcl loads scans in); --images DIR saves bcl's and
-  VTK's frames of each dataset for a look.
+  VTK's frames of each dataset for a look. On a scan of thick slices (whose skipping
+  blocks are fewer cells along the slice axis, bcl.rendering.blocks) the peer table has bcl
+  with the same number of cells along every axis beside (the blocks of before);
+- --no-paper leaves out the paper's table (on a large scan most of the run's time).
 
 Two figures per configuration, and what each times: frame fps, 1 / the wall time of
 Renderer.frame (packing the camera, the kernel, reading the image and depth back: what a
 viewer sees; the program is built and the volume uploaded once, in the Renderer), and kernel
 fps, 1 / the bcl_render kernel's own time from OpenCL profiling events (a queue with
-profiling enabled, used only here); medians over --frames rounds after a warm-up frame.
+profiling enabled, used only here; summed over the tiles of a frame in tiles); medians
+over --frames rounds after a warm-up frame.
 Writes JSON (default docs/results/bench_render.json) and the markdown tables beside it.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
 import os
 import sys
 from pathlib import Path
@@ -42,6 +48,8 @@ import bcl
 import peer_vtk
 from bcl.files.images import write_image
 from bcl.filters.registry import PAPER_FILTERS
+from bcl.rendering import blocks
+from bcl.rendering.blocks import block_cells_for
 from bcl.report.measure import Dataset, load_datasets
 from bcl.report.paper import TABLE2_FPS as PAPER_FPS
 from benchlib import (
@@ -71,20 +79,46 @@ def mode_settings(ds, mode: str) -> dict:
     return dict(window=((lo + hi) / 2, hi - lo))
 
 
+def kernel_seconds(event) -> float:
+    """A launch's own time from its profiling event."""
+    return (event.profile.end - event.profile.start) * 1e-9
+
+
 def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size,
-              block_cells=None, precision="float32", **settings):
+              block_cells=None, precision="float32", thick=blocks.THICK, **settings):
     """A frame of a Renderer made now (built and uploaded once), as a call to time that
-    returns the kernel's own seconds."""
-    r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage, skipping=skipping,
-                     block_cells=block_cells, precision=precision)
+    returns the kernel's own seconds: of every tile, for a frame in tiles (the renderer
+    keeps only the last launch's event; its cancel check runs after each of the others).
+    `thick` stands in for blocks.THICK while the renderer is made and in each frame (inf:
+    blocks of `block_cells` along every axis, as before thick slices got shorter ones)."""
+    with thick_blocks(thick):
+        r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage,
+                         skipping=skipping, block_cells=block_cells, precision=precision)
     r.queue = queue
 
     def run() -> float:
-        r.frame(camera, size, **settings)
-        ev = r.last_event
-        return (ev.profile.end - ev.profile.start) * 1e-9
+        tiles = []
+
+        def after_tile() -> bool:
+            tiles.append(kernel_seconds(r.last_event))
+            return False
+
+        with thick_blocks(thick):
+            r.frame(camera, size, cancel=after_tile, **settings)
+        return sum(tiles) + kernel_seconds(r.last_event)
 
     return run
+
+
+@contextlib.contextmanager
+def thick_blocks(thick: float):
+    """blocks.THICK set to `thick` inside (what a benchmark compares the shorter blocks of
+    thick slices with), restored after."""
+    saved, blocks.THICK = blocks.THICK, thick
+    try:
+        yield
+    finally:
+        blocks.THICK = saved
 
 
 def peer_run(ds, camera, size, threads: int, images: Path | None = None):
@@ -96,6 +130,13 @@ def peer_run(ds, camera, size, threads: int, images: Path | None = None):
     if images is not None:
         write_image(peer_vtk.pixels(window) / 255.0, images / f"{ds.key}_vtk.png")
     return window.Render, peer_vtk.covered(window)
+
+
+def renderer_cells(r: bcl.Renderer) -> tuple[int, int, int]:
+    """The a-cells per skipping block along x, y, z of a renderer made with the default
+    block size (bcl.rendering.blocks: one per packets or single rays)."""
+    side = blocks.PACKET_BLOCK_CELLS if r.rays > 1 else blocks.BLOCK_CELLS
+    return block_cells_for(r.volume.spacing, side)
 
 
 def scan_dataset(spec: str) -> Dataset:
@@ -153,14 +194,17 @@ def markdown(result: dict) -> str:
         f"a warm-up, medians; load average {result['load_average_before']:.2f} before, "
         f"{result['load_average_after']:.2f} after. Each cell: frame fps (wall time of "
         f"Renderer.frame: kernel and read-back) / kernel fps (profiling events).",
-        "",
-        "Mode iso, skipping off (the paper's settings):",
-        "",
-        "| dataset | storage | "
-        + " | ".join(PAPER_FILTERS)
-        + " | ratios to box-nearest (frame) | paper's ratios (ML) |",
-        "|---|---|" + "---|" * len(PAPER_FILTERS) + "---|---|",
     ]
+    if result["rows"]:
+        lines += [
+            "",
+            "Mode iso, skipping off (the paper's settings):",
+            "",
+            "| dataset | storage | "
+            + " | ".join(PAPER_FILTERS)
+            + " | ratios to box-nearest (frame) | paper's ratios (ML) |",
+            "|---|---|" + "---|" * len(PAPER_FILTERS) + "---|---|",
+        ]
     paper = PAPER_FPS["ML"]
     paper_ratios = " / ".join(f"{paper[f] / paper['box-nearest']:.2f}" for f in PAPER_FILTERS)
     for row in result["rows"]:
@@ -188,12 +232,17 @@ def markdown(result: dict) -> str:
                   f"{result['peer_threads']} threads, the `a` sub-lattice, an opacity step at "
                   "the iso-value) and bcl's iso mode (box-linear, default storage and "
                   "skipping), same camera, size and step, same rounds (frame fps):", "",
-                  "| dataset | VTK fps | bcl fps | bcl / VTK | pixels covered, VTK / bcl |",
-                  "|---|---|---|---|---|"]
+                  "| dataset | VTK fps | bcl fps | bcl / VTK | skipping blocks (a-cells x, y, z) "
+                  "| bcl, as many cells on every axis | x VTK | pixels covered, VTK / bcl |",
+                  "|---|---|---|---|---|---|---|---|"]
         for row in result["peer"]:
+            cubic = row.get("bcl_cubic")
+            cubic_cells = (f"{cubic:.2f} | {cubic / row['vtk']:.2f}" if cubic
+                           else "- (no thick axis) | -")
+            cells = " x ".join(str(c) for c in row["block_cells"])
             lines.append(f"| {row['dataset']} | {row['vtk']:.2f} | {row['bcl']:.2f} | "
-                         f"{row['bcl'] / row['vtk']:.2f} | {row['vtk_covered']:.3f} / "
-                         f"{row['bcl_covered']:.3f} |")
+                         f"{row['bcl'] / row['vtk']:.2f} | {cells} | {cubic_cells} | "
+                         f"{row['vtk_covered']:.3f} / {row['bcl_covered']:.3f} |")
     if result.get("precisions"):
         lines += ["", "Sample precision: bcl's iso frame (box-linear, default storage and "
                   "skipping) per precision, in the same rounds as the others (frame / kernel "
@@ -226,6 +275,9 @@ def main(argv=None) -> int:
     ap.add_argument("--filters", default="box-linear",
                     help="comma-separated filters of the modes' table (box-linear)")
     ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--no-paper", dest="paper", action="store_false",
+                    help="leave out the paper's table (four filters per storage, skipping off: "
+                         "minutes per frame round on a large scan)")
     ap.add_argument("--peer", choices=["auto", "vtk", "none"], default="auto",
                     help="time VTK beside bcl's iso mode: auto (when installed), vtk, none")
     ap.add_argument("--block-cells", type=int, default=None,
@@ -272,7 +324,7 @@ def run_device(device, args, out) -> None:
         camera = bcl.Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
         runs = {}
         for storage in storages:
-            for name in PAPER_FILTERS:
+            for name in PAPER_FILTERS if args.paper else ():
                 runs[("paper", name, storage)] = frame_run(
                     ds.volume, name, "iso", storage, False, device, queue, camera, size,
                     iso=ds.iso, refine=False)
@@ -289,6 +341,11 @@ def run_device(device, args, out) -> None:
             r = bcl.Renderer(ds.volume, "box-linear", device=device)
             coverage["bcl"] = float(np.mean(r.frame(**frame)[..., 3] > 0))
             runs["bcl"] = lambda r=r, frame=frame: r.frame(**frame)
+            cells = renderer_cells(r)
+            if len(set(cells)) > 1:   # thick slices: the blocks of before beside (cubic)
+                runs["bcl_cubic"] = frame_run(ds.volume, "box-linear", "iso", None, None,
+                                              device, queue, camera, size, iso=ds.iso,
+                                              refine=False, thick=math.inf)
         if images is not None:
             write_image(bcl.Renderer(ds.volume, "box-linear", device=device).frame(**frame),
                         images / f"{ds.key}_bcl.png")
@@ -306,18 +363,21 @@ def run_device(device, args, out) -> None:
             print(f"{ds.label:<12}{p:<9}{fps[('precision', p)][0]:8.2f} fps", flush=True)
         if peer:
             peer_rows.append(dict(dataset=ds.label, vtk=fps["vtk"][0], bcl=fps["bcl"][0],
+                                  bcl_cubic=fps["bcl_cubic"][0] if "bcl_cubic" in fps else None,
+                                  block_cells=cells,
                                   vtk_covered=coverage["vtk"], bcl_covered=coverage["bcl"]))
             print(f"{ds.label:<12}peer: VTK {fps['vtk'][0]:.2f} fps, bcl {fps['bcl'][0]:.2f} fps",
                   flush=True)
         for storage in storages:
-            row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso,
-                       storage=storage,
-                       fps={n: fps[("paper", n, storage)][0] for n in PAPER_FILTERS},
-                       kernel_fps={n: fps[("paper", n, storage)][1] for n in PAPER_FILTERS})
-            row["ratio_to_box_nearest"] = {
-                n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS
-            }
-            rows.append(row)
+            if args.paper:
+                row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso,
+                           storage=storage,
+                           fps={n: fps[("paper", n, storage)][0] for n in PAPER_FILTERS},
+                           kernel_fps={n: fps[("paper", n, storage)][1] for n in PAPER_FILTERS})
+                row["ratio_to_box_nearest"] = {
+                    n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS
+                }
+                rows.append(row)
             for mode in modes:
                 for name in args.filters.split(","):
                     (off, k_off), (on, k_on) = (fps[(mode, name, storage, s)]
