@@ -135,3 +135,24 @@ def test_isotropic_resampling_of_thick_slices_stays_in_the_input_range(tmp_path)
     ringing = bcl.load(convert(tmp_path / "scan.npy", tmp_path / "f.bcc.zarr", spacing=THICK,
                                isotropic=True, interpolation="fourier"))
     assert ringing.a.max() > hi + 0.05 * (hi - lo)
+
+
+def test_neither_method_oversamples_the_thick_axis():
+    """How the BCC lattice of a thick-slice scan is sized: `upsample` keeps the scan's
+    spacing on every axis (`a` is the scan, `b` as many samples again: twice the samples,
+    never a finer z), `resample` scales every axis alike by sqrt(2), so z gets no more
+    samples per millimetre than x and y and the lattice holds 1 / sqrt(2) of the scan's
+    samples per unit volume (the density the same spherical band needs on BCC)."""
+    scan = bcl.CCVolume(edge_phantom(nz=24, n=31), spacing=THICK)
+    up = bcl.upsample_cc_to_bcc(scan)
+    assert up.shape == scan.shape and up.spacing == scan.spacing
+    assert up.samples == 2 * scan.samples
+    rs = bcl.resample_cc_to_bcc(scan)
+    ratios = np.asarray(rs.spacing) / np.asarray(scan.spacing)
+    np.testing.assert_allclose(ratios, np.sqrt(2), rtol=1e-12)   # z no finer than x, y
+    per_volume = 2 / np.prod(rs.spacing) / (1 / np.prod(scan.spacing))   # BCC: 2 per cell
+    assert per_volume == pytest.approx(1 / np.sqrt(2), rel=1e-12)
+    # in counts: floor((n - 1) / sqrt(2)) + 1 samples per axis stay inside the scan's box
+    counts = [int((n - 1) / np.sqrt(2)) + 1 for n in scan.shape]
+    assert rs.shape == tuple(counts)
+    assert rs.samples / scan.samples <= 0.75
