@@ -121,15 +121,24 @@ def thick_blocks(thick: float):
         blocks.THICK = saved
 
 
-def peer_run(ds, camera, size, threads: int, images: Path | None = None):
-    """VTK's frame of the dataset as a call to time (returns None: no kernel time), and the
-    fraction of the frame it covers; with `images`, its frame saved there."""
+def peer_run(ds, mode: str, camera, size, threads: int, images: Path | None = None):
+    """VTK's frame of the dataset in `mode` (iso, or dvr through bcl's transfer function of
+    mode_settings) as a call to time (returns None: no kernel time), and the fraction of the
+    frame it covers; with `images`, its frame saved there."""
     step = 0.5 * min(ds.volume.spacing)
-    window = peer_vtk.iso_window(ds.volume, ds.iso, camera, size, step, threads)
+    window = (peer_vtk.iso_window(ds.volume, ds.iso, camera, size, step, threads)
+              if mode == "iso" else
+              peer_vtk.dvr_window(ds.volume, mode_settings(ds, mode)["tf"], camera, size, step,
+                                  threads))
     window.Render()
     if images is not None:
-        write_image(peer_vtk.pixels(window) / 255.0, images / f"{ds.key}_vtk.png")
+        write_image(peer_vtk.pixels(window) / 255.0, images / image_name(ds, "vtk", mode))
     return window.Render, peer_vtk.covered(window)
+
+
+def image_name(ds, who: str, mode: str) -> str:
+    """The file a frame is saved as: KEY_WHO.png for iso, KEY_WHO_MODE.png for another."""
+    return f"{ds.key}_{who}.png" if mode == "iso" else f"{ds.key}_{who}_{mode}.png"
 
 
 def renderer_cells(r: bcl.Renderer) -> tuple[int, int, int]:
@@ -229,20 +238,23 @@ def markdown(result: dict) -> str:
                      f"{row['fps_on'] / row['fps_off']:.2f} |")
     if result.get("peer"):
         lines += ["", f"The peer: VTK's vtkFixedPointVolumeRayCastMapper (CPU, "
-                  f"{result['peer_threads']} threads, the `a` sub-lattice, an opacity step at "
-                  "the iso-value) and bcl's iso mode (box-linear, default storage and "
-                  "skipping), same camera, size and step, same rounds (frame fps):", "",
-                  "| dataset | VTK fps | bcl fps | bcl / VTK | skipping blocks (a-cells x, y, z) "
-                  "| bcl, as many cells on every axis | x VTK | pixels covered, VTK / bcl |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  f"{result['peer_threads']} threads, the `a` sub-lattice; iso: an opacity "
+                  "step at the iso-value, shaded; dvr: bcl's transfer function, unshaded) "
+                  "and bcl's mode (box-linear, default storage and skipping), same camera, "
+                  "size and step, same rounds (frame fps); on thick slices bcl with as many "
+                  "cells per block on every axis (the blocks of before) beside:", "",
+                  "| dataset | mode | VTK fps | bcl fps | bcl / VTK | skipping blocks "
+                  "(a-cells x, y, z) | bcl, as many cells on every axis | x VTK | pixels "
+                  "covered, VTK / bcl |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for row in result["peer"]:
             cubic = row.get("bcl_cubic")
-            cubic_cells = (f"{cubic:.2f} | {cubic / row['vtk']:.2f}" if cubic
-                           else "- (no thick axis) | -")
+            cubic_cells = f"{cubic:.2f} | {cubic / row['vtk']:.2f}" if cubic else "- | -"
             cells = " x ".join(str(c) for c in row["block_cells"])
-            lines.append(f"| {row['dataset']} | {row['vtk']:.2f} | {row['bcl']:.2f} | "
-                         f"{row['bcl'] / row['vtk']:.2f} | {cells} | {cubic_cells} | "
-                         f"{row['vtk_covered']:.3f} / {row['bcl_covered']:.3f} |")
+            lines.append(f"| {row['dataset']} | {row.get('mode', 'iso')} | {row['vtk']:.2f} | "
+                         f"{row['bcl']:.2f} | {row['bcl'] / row['vtk']:.2f} | {cells} | "
+                         f"{cubic_cells} | {row['vtk_covered']:.3f} / "
+                         f"{row['bcl_covered']:.3f} |")
     if result.get("precisions"):
         lines += ["", "Sample precision: bcl's iso frame (box-linear, default storage and "
                   "skipping) per precision, in the same rounds as the others (frame / kernel "
@@ -309,6 +321,7 @@ def run_device(device, args, out) -> None:
     print(f"device: {device.name} (driver {d.driver_version}); load average {load_before[0]:.2f}")
     storages, modes = args.storages.split(","), args.modes.split(",")
     peer = args.peer == "vtk" or (args.peer == "auto" and peer_vtk.available())
+    peer_modes = [m for m in ("iso", "dvr") if m == "iso" or m in modes] if peer else []
     threads = d.max_compute_units
     precisions = [p for p in args.precisions.split(",") if p]
     if precisions and "float32" not in precisions:
@@ -336,19 +349,24 @@ def run_device(device, args, out) -> None:
                             size, args.block_cells, **mode_settings(ds, mode))
         coverage = {}
         frame = dict(camera=camera, size=size, refine=False, iso=ds.iso)
-        if peer:
-            runs["vtk"], coverage["vtk"] = peer_run(ds, camera, size, threads, images)
-            r = bcl.Renderer(ds.volume, "box-linear", device=device)
-            coverage["bcl"] = float(np.mean(r.frame(**frame)[..., 3] > 0))
-            runs["bcl"] = lambda r=r, frame=frame: r.frame(**frame)
+        for mode in peer_modes:
+            runs[("vtk", mode)], coverage[("vtk", mode)] = peer_run(ds, mode, camera, size,
+                                                                     threads, images)
+            r = bcl.Renderer(ds.volume, "box-linear", mode=mode, device=device)
+            settings = dict(camera=camera, size=size, **mode_settings(ds, mode))
+            picture = r.frame(**settings)
+            coverage[("bcl", mode)] = float(np.mean(picture[..., 3] > 0))
+            if images is not None:
+                write_image(picture, images / image_name(ds, "bcl", mode))
+            runs[("bcl", mode)] = lambda r=r, settings=settings: r.frame(**settings)
             cells = renderer_cells(r)
-            if len(set(cells)) > 1:   # thick slices: the blocks of before beside (cubic)
+            if mode == "iso" and len(set(cells)) > 1:   # thick slices: cubic blocks beside
                 runs["bcl_cubic"] = frame_run(ds.volume, "box-linear", "iso", None, None,
                                               device, queue, camera, size, iso=ds.iso,
                                               refine=False, thick=math.inf)
-        if images is not None:
+        if images is not None and not peer_modes:
             write_image(bcl.Renderer(ds.volume, "box-linear", device=device).frame(**frame),
-                        images / f"{ds.key}_bcl.png")
+                        images / image_name(ds, "bcl", "iso"))
         for p in precisions:
             runs[("precision", p)] = frame_run(ds.volume, "box-linear", "iso", None, None,
                                                device, queue, camera, size, precision=p,
@@ -358,16 +376,17 @@ def run_device(device, args, out) -> None:
             precision_rows.append(dict(
                 dataset=ds.label, precision=p, fps=fps[("precision", p)][0],
                 kernel_fps=fps[("precision", p)][1], fps_float32=fps[("precision", "float32")][0],
-                vtk=fps["vtk"][0] if peer else None,
+                vtk=fps[("vtk", "iso")][0] if peer else None,
                 accuracy=precision_accuracy(ds, p, device, camera, size)))
             print(f"{ds.label:<12}{p:<9}{fps[('precision', p)][0]:8.2f} fps", flush=True)
-        if peer:
-            peer_rows.append(dict(dataset=ds.label, vtk=fps["vtk"][0], bcl=fps["bcl"][0],
-                                  bcl_cubic=fps["bcl_cubic"][0] if "bcl_cubic" in fps else None,
-                                  block_cells=cells,
-                                  vtk_covered=coverage["vtk"], bcl_covered=coverage["bcl"]))
-            print(f"{ds.label:<12}peer: VTK {fps['vtk'][0]:.2f} fps, bcl {fps['bcl'][0]:.2f} fps",
-                  flush=True)
+        for mode in peer_modes:
+            cubic = fps["bcl_cubic"][0] if mode == "iso" and "bcl_cubic" in fps else None
+            peer_rows.append(dict(dataset=ds.label, mode=mode, vtk=fps[("vtk", mode)][0],
+                                  bcl=fps[("bcl", mode)][0], bcl_cubic=cubic,
+                                  block_cells=cells, vtk_covered=coverage[("vtk", mode)],
+                                  bcl_covered=coverage[("bcl", mode)]))
+            print(f"{ds.label:<12}peer {mode}: VTK {fps[('vtk', mode)][0]:.2f} fps, "
+                  f"bcl {fps[('bcl', mode)][0]:.2f} fps", flush=True)
         for storage in storages:
             if args.paper:
                 row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso,

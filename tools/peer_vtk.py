@@ -2,8 +2,9 @@
 vtkFixedPointVolumeRayCastMapper (CPU ray casting: threads, min/max block skipping,
 quantised precomputed normals), offscreen through EGL (Mesa's llvmpipe needs no display).
 It renders a CC volume: bcl's BCC volumes give it their `a` sub-lattice (half the samples,
-same box). An opacity step at the iso-value, shading with bcl's Blinn-Phong parameters, the
-camera and step of bcl's frame. Optional: `pip install .[peer]` (VTK from PyPI)."""
+same box). For iso an opacity step at the iso-value, shading with bcl's Blinn-Phong
+parameters; for dvr bcl's transfer function, unshaded; the camera and step of bcl's frame.
+Optional: `pip install .[peer]` (VTK from PyPI)."""
 from __future__ import annotations
 
 import os
@@ -24,14 +25,62 @@ def available() -> bool:
 def iso_window(volume, iso: float, camera, size: tuple[int, int], step: float,
                threads: int | None = None, shading=None):
     """A VTK render window, set up once, whose Render() draws one frame of `volume`'s `a`
-    samples (z, y, x) at the iso-value; `step` in world units like bcl's."""
-    import numpy as np
+    samples (z, y, x) at the iso-value, shaded with bcl's Blinn-Phong parameters; `step` in
+    world units like bcl's."""
     import vtk
-    from vtk.util import numpy_support
 
     import bcl
 
     s = shading or bcl.Shading()
+    lo, hi = volume.value_range
+    opacity = vtk.vtkPiecewiseFunction()   # a step at the iso-value: a surface
+    for value, alpha in ((lo, 0.0), (iso - 1e-4 * (hi - lo), 0.0), (iso, 1.0), (hi, 1.0)):
+        opacity.AddPoint(value, alpha)
+    colour = vtk.vtkColorTransferFunction()
+    colour.AddRGBPoint(lo, *s.color)
+    colour.AddRGBPoint(hi, *s.color)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetScalarOpacity(opacity)
+    prop.SetColor(colour)
+    prop.ShadeOn()
+    prop.SetAmbient(s.ambient)
+    prop.SetDiffuse(s.diffuse)
+    prop.SetSpecular(s.specular)
+    prop.SetSpecularPower(s.shininess)
+    return _window(volume, prop, camera, size, step, threads)
+
+
+def dvr_window(volume, tf, camera, size: tuple[int, int], step: float,
+               threads: int | None = None):
+    """A VTK render window whose Render() composites `volume`'s `a` samples through bcl's
+    transfer function `tf` unshaded, as bcl's dvr without shading: its table's entries as
+    the colour and opacity functions' points, opacities per tf's reference step (the
+    renderer's default, half the smallest spacing, where it names none)."""
+    import numpy as np
+    import vtk
+
+    from bcl.rendering.settings import reference_step
+
+    lo, hi = tf.value_range
+    opacity, colour = vtk.vtkPiecewiseFunction(), vtk.vtkColorTransferFunction()
+    for value, (r, g, b, a) in zip(np.linspace(lo, hi, len(tf.table)), tf.table):
+        opacity.AddPoint(float(value), float(a))
+        colour.AddRGBPoint(float(value), float(r), float(g), float(b))
+    prop = vtk.vtkVolumeProperty()
+    prop.SetScalarOpacity(opacity)
+    prop.SetColor(colour)
+    prop.SetScalarOpacityUnitDistance(reference_step(tf, volume))
+    prop.ShadeOff()
+    return _window(volume, prop, camera, size, step, threads)
+
+
+def _window(volume, prop, camera, size: tuple[int, int], step: float, threads: int | None):
+    """The offscreen window drawing `volume`'s `a` samples through `prop` (linear
+    interpolation), from bcl's camera, at `step`."""
+    import numpy as np
+    import vtk
+    from vtk.util import numpy_support
+
     a = np.ascontiguousarray(volume.a, dtype=np.float32)
     nz, ny, nx = a.shape
     image = vtk.vtkImageData()
@@ -45,23 +94,7 @@ def iso_window(volume, iso: float, camera, size: tuple[int, int], step: float,
     mapper.SetNumberOfThreads(threads or os.cpu_count() or 1)
     mapper.SetAutoAdjustSampleDistances(0)
     mapper.SetSampleDistance(step)
-
-    lo, hi = volume.value_range
-    opacity = vtk.vtkPiecewiseFunction()   # a step at the iso-value: a surface
-    for value, alpha in ((lo, 0.0), (iso - 1e-4 * (hi - lo), 0.0), (iso, 1.0), (hi, 1.0)):
-        opacity.AddPoint(value, alpha)
-    colour = vtk.vtkColorTransferFunction()
-    colour.AddRGBPoint(lo, *s.color)
-    colour.AddRGBPoint(hi, *s.color)
-    prop = vtk.vtkVolumeProperty()
-    prop.SetScalarOpacity(opacity)
-    prop.SetColor(colour)
     prop.SetInterpolationTypeToLinear()
-    prop.ShadeOn()
-    prop.SetAmbient(s.ambient)
-    prop.SetDiffuse(s.diffuse)
-    prop.SetSpecular(s.specular)
-    prop.SetSpecularPower(s.shininess)
 
     actor = vtk.vtkVolume()
     actor.SetMapper(mapper)
