@@ -105,8 +105,9 @@ class Renderer:
     repeatedly (viewer, report). `mode` is 'iso', 'dvr' or 'mip' (docs/rendering.md);
     `skipping` jumps blocks that cannot change the image (the image is the same without;
     None: where one ray runs per work-item, and for dvr and iso; see below); `block_cells`, the
-    skipping grid's block side in a-cells (default: BLOCK_CELLS for one ray per work-item,
-    PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests; `precision` is how the
+    skipping grid's block side in a-cells (fewer along thick slices: blocks.block_cells_for;
+    default: BLOCK_CELLS for one ray per work-item, PACKET_BLOCK_CELLS for packets), is there
+    for benchmarks and tests; `precision` is how the
     samples are stored on the device: 'float32', 'unorm16' or 'half' (bcl/kernels/precision.py;
     the analytic signal has none); `device_memory` (bytes or '512MiB'; default
     BCL_DEVICE_MEMORY) is a budget for the volume's device objects: a volume beyond it, or
