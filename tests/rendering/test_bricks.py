@@ -9,6 +9,7 @@ import pytest
 
 import bcl
 from bcl.rendering import bricks
+from bcl.rendering.blocks import block_grid, with_coarse_level
 from support.cli import one_line, run_bcl
 from support.tolerances import BRICK_ROUNDING
 
@@ -248,3 +249,21 @@ def test_what_bricks_cannot_draw_is_refused_before_the_first_step(ml):
     with pytest.raises(ValueError, match="unorm16"):
         bcl.Renderer(ml, "box-linear", storage="buffer", precision="unorm16",
                      device_memory=budget // 3)   # 16-bit samples: half the bytes
+
+
+def test_thick_slices_in_bricks_equal_the_whole_volume_and_size_their_grid(ml):
+    """Slices 4x as far apart as the pixels: skipping blocks of fewer cells along z
+    (blocks.block_cells_for); the bricked iso frame equals the whole one bit for bit, and
+    the memory a brick is sized by counts the grid those blocks make."""
+    h = ml.spacing[0]
+    thick = bcl.BCCVolume(ml.a, ml.b, spacing=(h, h, 4 * h), origin=ml.origin)
+    camera = bcl.Camera.framing(thick.bounds, 30, 20)
+    (img, depth), (bimg, bdepth), r = both(thick, "box-linear", "iso", camera,
+                                           int(0.6 * whole_bytes(thick)))
+    assert r.bricks.count >= 2 and img[..., 3].any()
+    np.testing.assert_array_equal(bimg, img)
+    np.testing.assert_array_equal(bdepth, depth)
+    whole = bcl.Renderer(thick, "box-linear", storage="buffer")
+    grid = with_coarse_level(block_grid(thick, whole.filter.reach, whole._cells))
+    samples = whole_bytes(thick)
+    assert bricks.device_bytes(whole, thick.shape) == samples + grid.nbytes
