@@ -19,18 +19,24 @@ read ratios within one run):
 - with --scan FILE[:ISO]: a real scan as one more dataset (a BCC file, or any scan
   `bcl convert` reads, converted in memory), bone iso at 300 (HU) by default, seen from the
   front (anterior: -y in the LPS space bcl loads scans in); --images DIR saves bcl's and
-  VTK's frames of each dataset for a look.
+  VTK's frames of each dataset for a look. On a scan of thick slices (whose skipping
+  blocks are fewer cells along the slice axis, bcl.rendering.blocks) the peer table has bcl
+  with the same number of cells along every axis beside (the blocks of before);
+- --no-paper leaves out the paper's table (on a large scan most of the run's time).
 
 Two figures per configuration, and what each times: frame fps, 1 / the wall time of
 Renderer.frame (packing the camera, the kernel, reading the image and depth back: what a
 viewer sees; the program is built and the volume uploaded once, in the Renderer), and kernel
 fps, 1 / the bcl_render kernel's own time from OpenCL profiling events (a queue with
-profiling enabled, used only here); medians over --frames rounds after a warm-up frame.
+profiling enabled, used only here; summed over the tiles of a frame in tiles); medians
+over --frames rounds after a warm-up frame.
 Writes JSON (default docs/results/bench_render.json) and the markdown tables beside it.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
 import os
 import sys
 from pathlib import Path
@@ -42,6 +48,8 @@ import bcl
 import peer_vtk
 from bcl.files.images import write_image
 from bcl.filters.registry import PAPER_FILTERS
+from bcl.rendering import blocks
+from bcl.rendering.blocks import block_cells_for
 from bcl.report.measure import Dataset, load_datasets
 from bcl.report.paper import TABLE2_FPS as PAPER_FPS
 from benchlib import (
@@ -71,31 +79,73 @@ def mode_settings(ds, mode: str) -> dict:
     return dict(window=((lo + hi) / 2, hi - lo))
 
 
+def kernel_seconds(event) -> float:
+    """A launch's own time from its profiling event."""
+    return (event.profile.end - event.profile.start) * 1e-9
+
+
 def frame_run(volume, name, mode, storage, skipping, device, queue, camera, size,
-              block_cells=None, precision="float32", **settings):
+              block_cells=None, precision="float32", thick=blocks.THICK, **settings):
     """A frame of a Renderer made now (built and uploaded once), as a call to time that
-    returns the kernel's own seconds."""
-    r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage, skipping=skipping,
-                     block_cells=block_cells, precision=precision)
+    returns the kernel's own seconds: of every tile, for a frame in tiles (the renderer
+    keeps only the last launch's event; its cancel check runs after each of the others).
+    `thick` stands in for blocks.THICK while the renderer is made and in each frame (inf:
+    blocks of `block_cells` along every axis, as before thick slices got shorter ones)."""
+    with thick_blocks(thick):
+        r = bcl.Renderer(volume, name, mode=mode, device=device, storage=storage,
+                         skipping=skipping, block_cells=block_cells, precision=precision)
     r.queue = queue
 
     def run() -> float:
-        r.frame(camera, size, **settings)
-        ev = r.last_event
-        return (ev.profile.end - ev.profile.start) * 1e-9
+        tiles = []
+
+        def after_tile() -> bool:
+            tiles.append(kernel_seconds(r.last_event))
+            return False
+
+        with thick_blocks(thick):
+            r.frame(camera, size, cancel=after_tile, **settings)
+        return sum(tiles) + kernel_seconds(r.last_event)
 
     return run
 
 
-def peer_run(ds, camera, size, threads: int, images: Path | None = None):
-    """VTK's frame of the dataset as a call to time (returns None: no kernel time), and the
-    fraction of the frame it covers; with `images`, its frame saved there."""
+@contextlib.contextmanager
+def thick_blocks(thick: float):
+    """blocks.THICK set to `thick` inside (what a benchmark compares the shorter blocks of
+    thick slices with), restored after."""
+    saved, blocks.THICK = blocks.THICK, thick
+    try:
+        yield
+    finally:
+        blocks.THICK = saved
+
+
+def peer_run(ds, mode: str, camera, size, threads: int, images: Path | None = None):
+    """VTK's frame of the dataset in `mode` (iso, or dvr through bcl's transfer function of
+    mode_settings) as a call to time (returns None: no kernel time), and the fraction of the
+    frame it covers; with `images`, its frame saved there."""
     step = 0.5 * min(ds.volume.spacing)
-    window = peer_vtk.iso_window(ds.volume, ds.iso, camera, size, step, threads)
+    window = (peer_vtk.iso_window(ds.volume, ds.iso, camera, size, step, threads)
+              if mode == "iso" else
+              peer_vtk.dvr_window(ds.volume, mode_settings(ds, mode)["tf"], camera, size, step,
+                                  threads))
     window.Render()
     if images is not None:
-        write_image(peer_vtk.pixels(window) / 255.0, images / f"{ds.key}_vtk.png")
+        write_image(peer_vtk.pixels(window) / 255.0, images / image_name(ds, "vtk", mode))
     return window.Render, peer_vtk.covered(window)
+
+
+def image_name(ds, who: str, mode: str) -> str:
+    """The file a frame is saved as: KEY_WHO.png for iso, KEY_WHO_MODE.png for another."""
+    return f"{ds.key}_{who}.png" if mode == "iso" else f"{ds.key}_{who}_{mode}.png"
+
+
+def renderer_cells(r: bcl.Renderer) -> tuple[int, int, int]:
+    """The a-cells per skipping block along x, y, z of a renderer made with the default
+    block size (bcl.rendering.blocks: one per packets or single rays)."""
+    side = blocks.PACKET_BLOCK_CELLS if r.rays > 1 else blocks.BLOCK_CELLS
+    return block_cells_for(r.volume.spacing, side)
 
 
 def scan_dataset(spec: str) -> Dataset:
@@ -153,14 +203,17 @@ def markdown(result: dict) -> str:
         f"a warm-up, medians; load average {result['load_average_before']:.2f} before, "
         f"{result['load_average_after']:.2f} after. Each cell: frame fps (wall time of "
         f"Renderer.frame: kernel and read-back) / kernel fps (profiling events).",
-        "",
-        "Mode iso, skipping off (the paper's settings):",
-        "",
-        "| dataset | storage | "
-        + " | ".join(PAPER_FILTERS)
-        + " | ratios to box-nearest (frame) | paper's ratios (ML) |",
-        "|---|---|" + "---|" * len(PAPER_FILTERS) + "---|---|",
     ]
+    if result["rows"]:
+        lines += [
+            "",
+            "Mode iso, skipping off (the paper's settings):",
+            "",
+            "| dataset | storage | "
+            + " | ".join(PAPER_FILTERS)
+            + " | ratios to box-nearest (frame) | paper's ratios (ML) |",
+            "|---|---|" + "---|" * len(PAPER_FILTERS) + "---|---|",
+        ]
     paper = PAPER_FPS["ML"]
     paper_ratios = " / ".join(f"{paper[f] / paper['box-nearest']:.2f}" for f in PAPER_FILTERS)
     for row in result["rows"]:
@@ -185,14 +238,22 @@ def markdown(result: dict) -> str:
                      f"{row['fps_on'] / row['fps_off']:.2f} |")
     if result.get("peer"):
         lines += ["", f"The peer: VTK's vtkFixedPointVolumeRayCastMapper (CPU, "
-                  f"{result['peer_threads']} threads, the `a` sub-lattice, an opacity step at "
-                  "the iso-value) and bcl's iso mode (box-linear, default storage and "
-                  "skipping), same camera, size and step, same rounds (frame fps):", "",
-                  "| dataset | VTK fps | bcl fps | bcl / VTK | pixels covered, VTK / bcl |",
-                  "|---|---|---|---|---|"]
+                  f"{result['peer_threads']} threads, the `a` sub-lattice; iso: an opacity "
+                  "step at the iso-value, shaded; dvr: bcl's transfer function, unshaded) "
+                  "and bcl's mode (box-linear, default storage and skipping), same camera, "
+                  "size and step, same rounds (frame fps); on thick slices bcl with as many "
+                  "cells per block on every axis (the blocks of before) beside:", "",
+                  "| dataset | mode | VTK fps | bcl fps | bcl / VTK | skipping blocks "
+                  "(a-cells x, y, z) | bcl, as many cells on every axis | x VTK | pixels "
+                  "covered, VTK / bcl |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for row in result["peer"]:
-            lines.append(f"| {row['dataset']} | {row['vtk']:.2f} | {row['bcl']:.2f} | "
-                         f"{row['bcl'] / row['vtk']:.2f} | {row['vtk_covered']:.3f} / "
+            cubic = row.get("bcl_cubic")
+            cubic_cells = f"{cubic:.2f} | {cubic / row['vtk']:.2f}" if cubic else "- | -"
+            cells = " x ".join(str(c) for c in row["block_cells"])
+            lines.append(f"| {row['dataset']} | {row.get('mode', 'iso')} | {row['vtk']:.2f} | "
+                         f"{row['bcl']:.2f} | {row['bcl'] / row['vtk']:.2f} | {cells} | "
+                         f"{cubic_cells} | {row['vtk_covered']:.3f} / "
                          f"{row['bcl_covered']:.3f} |")
     if result.get("precisions"):
         lines += ["", "Sample precision: bcl's iso frame (box-linear, default storage and "
@@ -226,6 +287,9 @@ def main(argv=None) -> int:
     ap.add_argument("--filters", default="box-linear",
                     help="comma-separated filters of the modes' table (box-linear)")
     ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--no-paper", dest="paper", action="store_false",
+                    help="leave out the paper's table (four filters per storage, skipping off: "
+                         "minutes per frame round on a large scan)")
     ap.add_argument("--peer", choices=["auto", "vtk", "none"], default="auto",
                     help="time VTK beside bcl's iso mode: auto (when installed), vtk, none")
     ap.add_argument("--block-cells", type=int, default=None,
@@ -257,6 +321,7 @@ def run_device(device, args, out) -> None:
     print(f"device: {device.name} (driver {d.driver_version}); load average {load_before[0]:.2f}")
     storages, modes = args.storages.split(","), args.modes.split(",")
     peer = args.peer == "vtk" or (args.peer == "auto" and peer_vtk.available())
+    peer_modes = [m for m in ("iso", "dvr") if m == "iso" or m in modes] if peer else []
     threads = d.max_compute_units
     precisions = [p for p in args.precisions.split(",") if p]
     if precisions and "float32" not in precisions:
@@ -272,7 +337,7 @@ def run_device(device, args, out) -> None:
         camera = bcl.Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
         runs = {}
         for storage in storages:
-            for name in PAPER_FILTERS:
+            for name in PAPER_FILTERS if args.paper else ():
                 runs[("paper", name, storage)] = frame_run(
                     ds.volume, name, "iso", storage, False, device, queue, camera, size,
                     iso=ds.iso, refine=False)
@@ -284,14 +349,24 @@ def run_device(device, args, out) -> None:
                             size, args.block_cells, **mode_settings(ds, mode))
         coverage = {}
         frame = dict(camera=camera, size=size, refine=False, iso=ds.iso)
-        if peer:
-            runs["vtk"], coverage["vtk"] = peer_run(ds, camera, size, threads, images)
-            r = bcl.Renderer(ds.volume, "box-linear", device=device)
-            coverage["bcl"] = float(np.mean(r.frame(**frame)[..., 3] > 0))
-            runs["bcl"] = lambda r=r, frame=frame: r.frame(**frame)
-        if images is not None:
+        for mode in peer_modes:
+            runs[("vtk", mode)], coverage[("vtk", mode)] = peer_run(ds, mode, camera, size,
+                                                                     threads, images)
+            r = bcl.Renderer(ds.volume, "box-linear", mode=mode, device=device)
+            settings = dict(camera=camera, size=size, **mode_settings(ds, mode))
+            picture = r.frame(**settings)
+            coverage[("bcl", mode)] = float(np.mean(picture[..., 3] > 0))
+            if images is not None:
+                write_image(picture, images / image_name(ds, "bcl", mode))
+            runs[("bcl", mode)] = lambda r=r, settings=settings: r.frame(**settings)
+            cells = renderer_cells(r)
+            if mode == "iso" and len(set(cells)) > 1:   # thick slices: cubic blocks beside
+                runs["bcl_cubic"] = frame_run(ds.volume, "box-linear", "iso", None, None,
+                                              device, queue, camera, size, iso=ds.iso,
+                                              refine=False, thick=math.inf)
+        if images is not None and not peer_modes:
             write_image(bcl.Renderer(ds.volume, "box-linear", device=device).frame(**frame),
-                        images / f"{ds.key}_bcl.png")
+                        images / image_name(ds, "bcl", "iso"))
         for p in precisions:
             runs[("precision", p)] = frame_run(ds.volume, "box-linear", "iso", None, None,
                                                device, queue, camera, size, precision=p,
@@ -301,23 +376,27 @@ def run_device(device, args, out) -> None:
             precision_rows.append(dict(
                 dataset=ds.label, precision=p, fps=fps[("precision", p)][0],
                 kernel_fps=fps[("precision", p)][1], fps_float32=fps[("precision", "float32")][0],
-                vtk=fps["vtk"][0] if peer else None,
+                vtk=fps[("vtk", "iso")][0] if peer else None,
                 accuracy=precision_accuracy(ds, p, device, camera, size)))
             print(f"{ds.label:<12}{p:<9}{fps[('precision', p)][0]:8.2f} fps", flush=True)
-        if peer:
-            peer_rows.append(dict(dataset=ds.label, vtk=fps["vtk"][0], bcl=fps["bcl"][0],
-                                  vtk_covered=coverage["vtk"], bcl_covered=coverage["bcl"]))
-            print(f"{ds.label:<12}peer: VTK {fps['vtk'][0]:.2f} fps, bcl {fps['bcl'][0]:.2f} fps",
-                  flush=True)
+        for mode in peer_modes:
+            cubic = fps["bcl_cubic"][0] if mode == "iso" and "bcl_cubic" in fps else None
+            peer_rows.append(dict(dataset=ds.label, mode=mode, vtk=fps[("vtk", mode)][0],
+                                  bcl=fps[("bcl", mode)][0], bcl_cubic=cubic,
+                                  block_cells=cells, vtk_covered=coverage[("vtk", mode)],
+                                  bcl_covered=coverage[("bcl", mode)]))
+            print(f"{ds.label:<12}peer {mode}: VTK {fps[('vtk', mode)][0]:.2f} fps, "
+                  f"bcl {fps[('bcl', mode)][0]:.2f} fps", flush=True)
         for storage in storages:
-            row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso,
-                       storage=storage,
-                       fps={n: fps[("paper", n, storage)][0] for n in PAPER_FILTERS},
-                       kernel_fps={n: fps[("paper", n, storage)][1] for n in PAPER_FILTERS})
-            row["ratio_to_box_nearest"] = {
-                n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS
-            }
-            rows.append(row)
+            if args.paper:
+                row = dict(dataset=ds.label, shape=list(ds.volume.shape), iso=ds.iso,
+                           storage=storage,
+                           fps={n: fps[("paper", n, storage)][0] for n in PAPER_FILTERS},
+                           kernel_fps={n: fps[("paper", n, storage)][1] for n in PAPER_FILTERS})
+                row["ratio_to_box_nearest"] = {
+                    n: row["fps"][n] / row["fps"]["box-nearest"] for n in PAPER_FILTERS
+                }
+                rows.append(row)
             for mode in modes:
                 for name in args.filters.split(","):
                     (off, k_off), (on, k_on) = (fps[(mode, name, storage, s)]
