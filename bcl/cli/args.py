@@ -107,9 +107,10 @@ def setting_help(mode: str, name: str, text: str) -> str:
 
 def add_mode(parser: argparse.ArgumentParser) -> None:
     """--mode and its settings: --iso, --no-refine (iso), --tf, --opacity, --tf-range (dvr,
-    mip), --window (mip), --shade, --preintegrated (dvr); `mode_settings(args, volume)`
-    reads them. Which mode an option belongs to (`Setting.options`) and the ranges in the
-    help come from the modes' setting declarations."""
+    mip), --window (mip), --shade, --preintegrated (dvr), --gradient (iso, dvr);
+    `mode_settings(args, volume)` reads them. Which mode an option belongs to
+    (`Setting.options`) and the ranges in the help come from the modes' setting
+    declarations."""
     from ..rendering.modes import MODES
 
     parser.add_argument("--mode", choices=list(MODES), default=None,
@@ -143,6 +144,11 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preintegrated", action="store_true",
                         help="mode dvr: pre-integrated transfer function (a coarser step "
                              "matches a finer one)")
+    parser.add_argument("--gradient", default=None,
+                        help=setting_help("iso", "gradient", "what shades (mode iso; dvr with "
+                                          "--shade): analytic, the filter's exact gradient "
+                                          "(default), or central, central differences (the "
+                                          "paper's)"))
 
 
 def mode_settings(args: argparse.Namespace, volume) -> dict:
@@ -164,16 +170,20 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     given = {"--iso": args.iso is not None, "--no-refine": args.no_refine,
              "--tf": args.tf is not None, "--opacity": args.opacity is not None,
              "--tf-range": args.tf_range is not None, "--window": args.window is not None,
-             "--shade": args.shade, "--preintegrated": args.preintegrated}
+             "--shade": args.shade, "--preintegrated": args.preintegrated,
+             "--gradient": args.gradient is not None}
     allowed = {option for s in mode.settings for option in s.options}
     wrong = [name for name, on in given.items() if on and name not in allowed]
     if wrong:
         raise ValueError(f"{', '.join(wrong)} do{'es' if len(wrong) == 1 else ''} not apply "
                          f"to --mode {mode.name}")
+    # checked now, by its declaration, before a program is built for the frame
+    gradient = {} if args.gradient is None else {
+        "gradient": mode.setting("gradient").check(args.gradient)}
     if mode.name == "iso":
         return dict(iso=volume.statistics.iso if args.iso is None else args.iso,
-                    refine=not args.no_refine)
-    settings: dict = {}
+                    refine=not args.no_refine, **gradient)
+    settings: dict = dict(gradient)
     if args.shade:
         settings["shading"] = Shading()
     if args.preintegrated:

@@ -26,6 +26,7 @@ class Analytic:
     # samples to upload or to bound a skipping block by; evaluated at world positions
     reads_samples: ClassVar[bool] = False
     world_positions: ClassVar[bool] = True
+    derivatives: ClassVar[int] = 1   # its exact gradient (bcl_signal_gradient) always shades
 
     @property
     def defines(self) -> tuple[str, ...]:

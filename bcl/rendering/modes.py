@@ -19,6 +19,7 @@ from .settings import (
     INT,
     SHADING_FIELDS,
     TF_FIELDS,
+    Choice,
     Field,
     Flag,
     Lighting,
@@ -55,6 +56,29 @@ GRADIENT_DELTA = Number(
     **LENGTH)
 COMMON = (STEP, GRADIENT_DELTA)
 
+# What shades a mode that shades: a build-time choice (only one of the two is compiled;
+# cl/rendering/ray.h), so a frame asking for the other builds (once) its own program.
+GRADIENTS = ("analytic", "central")
+GRADIENT = Choice(
+    "gradient", "the gradient that shades: 'analytic', the filter's exact gradient (one "
+    "evaluation, which also gives the value; the default where the filter has one), or "
+    "'central', central differences offset gradient_delta (six evaluations; the paper's "
+    "images)", choices=GRADIENTS, options=("--gradient",))
+EXACT_GRADIENT = ("BCL_EXACT_GRADIENT", "BCL_DERIVATIVES=1")
+
+
+def gradient_kind(value: str | None, reconstruction) -> str:
+    """The gradient a frame shades with: `value`, or where None the exact one of the filter
+    (or analytic signal) `reconstruction` if it has one (`derivatives` >= 1), else
+    central differences; ValueError for 'analytic' with a filter that has none."""
+    exact = reconstruction.derivatives >= 1
+    if value is None:
+        return GRADIENTS[0] if exact else "central"
+    if value == "analytic" and not exact:
+        raise ValueError(f"gradient 'analytic' needs a filter with an exact gradient; filter "
+                         f"{reconstruction.name!r} has none: use gradient 'central'")
+    return value
+
 TRANSFER = Transfer(
     "tf", "the transfer function: a bcl.TransferFunction or a preset's name (bcl.preset)",
     fields=TF_FIELDS, fill=tf_fields, options=("--tf", "--opacity", "--tf-range"))
@@ -85,6 +109,7 @@ ISO_SETTINGS = (
            whole=True, fill=_refine_steps,
            fields=(Field("refine_steps", INT, "bisection steps per hit (0: no refinement)"),)),
     replace(SHADING, default=Shading()),
+    GRADIENT,
 )
 DVR_SETTINGS = (
     *COMMON,
@@ -96,6 +121,7 @@ DVR_SETTINGS = (
          "step matches a finer one)", default=False, options=("--preintegrated",)),
     replace(SHADING, summary="shade each sample with the filter's gradient in the transfer "
             "function's colour (default: unshaded)", options=("--shade",)),
+    replace(GRADIENT, summary=GRADIENT.summary + " (with shading)"),
 )
 MIP_SETTINGS = (
     *COMMON,
@@ -118,7 +144,9 @@ class Mode:
     composites samples front to back through its transfer function (the table's opacities
     corrected for the step, per-sample shading a build variant, BCL_SHADE, and a table
     transparent over the data an empty frame); `empty_outside_data`: settings whose value
-    outside the data range leaves the frame empty (a UserWarning says so)."""
+    outside the data range leaves the frame empty (a UserWarning says so); `shades`: its
+    piece shades with the gradient (a compositing one in its shaded variant only), whose
+    kind, the `gradient` setting, is then part of the build."""
 
     name: str
     summary: str
@@ -129,6 +157,7 @@ class Mode:
     either: tuple[str, ...] = ()
     composites: bool = False
     empty_outside_data: tuple[str, ...] = ()
+    shades: bool = False
 
     @property
     def source(self) -> str:
@@ -143,15 +172,25 @@ class Mode:
     def defines(self) -> tuple[str, ...]:
         return (f"BCL_MODE={self.name}",)
 
+    def gradient_defines(self, kind: str, shade: bool, reconstruction) -> tuple[str, ...]:
+        """The build defines of gradient `kind` (gradient_kind) for the variant shaded or not
+        (`shade`, a compositing mode's BCL_SHADE): the exact gradient's where that variant
+        shades; none for central differences (so 'central' builds today's program), for an
+        unshaded variant (one program whatever the kind) or for the analytic signal (its
+        gradient is its own exact one either way)."""
+        shaded = self.shades and (shade or not self.composites)
+        exact = kind == "analytic" and reconstruction.reads_samples
+        return EXACT_GRADIENT if shaded and exact else ()
+
     def setting(self, name: str) -> Setting:
         return next(s for s in self.settings if s.name == name)
 
 
 MODES: dict[str, Mode] = {m.name: m for m in (
     Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded", (SHADE,), False,
-         ISO_SETTINGS, empty_outside_data=("iso",)),
+         ISO_SETTINGS, empty_outside_data=("iso",), shades=True),
     Mode("dvr", "front-to-back emission-absorption through a transfer function",
-         (SHADE, TF), True, DVR_SETTINGS, composites=True),
+         (SHADE, TF), True, DVR_SETTINGS, composites=True, shades=True),
     Mode("mip", "maximum intensity projection, through a window or a transfer function",
          (TF,), True, MIP_SETTINGS, skips_in_packets=False, either=("window", "tf")),
 )}

@@ -29,7 +29,7 @@ from ..lattice.volume import CCVolume, Volume
 from .analytic import Analytic
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
 from .camera import Camera
-from .modes import Mode, check_settings, get_mode
+from .modes import Mode, check_settings, get_mode, gradient_kind
 from .settings import reference_step, transfer_function
 from .shading import Shading
 from .tiles import Speed, TilePlan, ready, row_samples, run_steps
@@ -139,8 +139,9 @@ class Renderer:
                          *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
                          *(("BCL_SKIP",) if self.skipping else ()),
                          *(("BCL_TF_IMAGE",) if self._tf_image else ()))
-        self._kernels: dict[tuple[bool, bool], cl.Kernel] = {}
-        self._kernel(shade=False, preintegrated=False)   # build now: errors show here
+        self._kernels: dict[tuple[bool, bool, str], cl.Kernel] = {}
+        # build now (errors show here): the variant a frame with the defaults uses
+        self._kernel(False, False, gradient_kind(None, self.filter))
         self.value_range: tuple[float, float] = volume.value_range
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
         self._tf: tuple[TransferFunction, float | None, cl.MemoryObject, cl.Buffer] | None = None
@@ -161,15 +162,18 @@ class Renderer:
         return (f"bcl.Renderer({self.volume!r}, {label!r}, {self.mode.name}, {self.storage}, "
                 f"{self.device.name!r})")
 
-    def _kernel(self, shade: bool, preintegrated: bool) -> cl.Kernel:
+    def _kernel(self, shade: bool, preintegrated: bool, gradient: str) -> cl.Kernel:
         """The ray caster for this frame's variant: dvr's per-sample shading and
-        pre-integration are build-time choices (BCL_SHADE, BCL_PREINTEGRATED), so the loops
-        that vectorize carry no code a frame does not run; each variant is built once."""
-        kernel = self._kernels.get((shade, preintegrated))
+        pre-integration and the kind of gradient (`Mode.gradient_defines`) are build-time
+        choices (BCL_SHADE, BCL_PREINTEGRATED, BCL_EXACT_GRADIENT), so the loops that
+        vectorize carry no code a frame does not run; each variant is built once."""
+        key = (shade, preintegrated, gradient)
+        kernel = self._kernels.get(key)
         if kernel is None:
             defines = (*self._defines, *(("BCL_SHADE",) if shade else ()),
-                       *(("BCL_PREINTEGRATED",) if preintegrated else ()))
-            kernel = self._kernels[shade, preintegrated] = get_kernel(
+                       *(("BCL_PREINTEGRATED",) if preintegrated else ()),
+                       *self.mode.gradient_defines(gradient, shade, self.filter))
+            kernel = self._kernels[key] = get_kernel(
                 self.device, self.filter, self.storage, "bcl_render", skeleton=SKELETON,
                 defines=defines, generated=(c_struct(self.device, "bcl_view", VIEW_DTYPE),),
                 pieces=self.mode.pieces)
@@ -254,7 +258,9 @@ class Renderer:
         are the mode's (`Mode.settings`, bcl/rendering/modes.py: each one's type, range and
         default; a setting of another mode is an error), checked by `check_settings`;
         every mode takes `step`, the marching step in world units, and `gradient_delta`, the
-        central-difference offset (both default half the smallest spacing). Settings left
+        central-difference offset (both default half the smallest spacing); iso and shaded
+        dvr take `gradient`, 'analytic' (the filter's exact gradient, the default) or
+        'central' (central differences, the paper's). Settings left
         out (or None) take their defaults, some from the data (`volume.statistics`,
         docs/rendering.md, "Defaults"). Per mode:
 
@@ -344,7 +350,8 @@ class Renderer:
         ratio = step / reference_step(tf, volume) if tf is not None else None
         table, next_opaque = self._tf_memory(tf, ratio if mode.composites else None)
         pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
-        kernel = self._kernel(mode.composites and settings["shading"] is not None, preintegrated)
+        kernel = self._kernel(mode.composites and settings["shading"] is not None, preintegrated,
+                              gradient_kind(settings.get("gradient"), self.filter))
         args = (*self._volume_args, view_buf, self._blocks, table, next_opaque, pre,
                 rgba_buf, depth_buf)
         plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
@@ -418,6 +425,7 @@ def render(
     termination_opacity: float | None = None,
     skipping: bool | None = None,
     preintegrated: bool | None = None,
+    gradient: str | None = None,
 ):
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. The settings left None are not given: they take the mode's
@@ -434,6 +442,6 @@ def render(
     settings = dict(iso=iso, step=step, refine=refine, shading=shading,
                     gradient_delta=gradient_delta, refine_steps=refine_steps, tf=tf,
                     window=window, termination_opacity=termination_opacity,
-                    preintegrated=preintegrated)
+                    preintegrated=preintegrated, gradient=gradient)
     return renderer.frame(camera, size, return_depth=return_depth,
                           **{k: v for k, v in settings.items() if v is not None})

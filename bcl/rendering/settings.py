@@ -128,6 +128,24 @@ class Flag(Setting):
 
 
 @dataclass(frozen=True)
+class Choice(Setting):
+    """One of the names in `choices`."""
+
+    choices: tuple[str, ...] = ()
+
+    @property
+    def range(self) -> str:
+        return f"one of {', '.join(map(repr, self.choices))}"
+
+    def check(self, value: Any) -> str:
+        if not isinstance(value, str):
+            raise self.wrong_type(value)
+        if value not in self.choices:
+            raise self.refuse(value)
+        return value
+
+
+@dataclass(frozen=True)
 class Window(Setting):
     """(level, width) in data units: a finite level, a positive finite width."""
 

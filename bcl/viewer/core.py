@@ -66,6 +66,7 @@ class ViewState:
     mode: str = MODES[0]
     tf: str = DEFAULT_ANY                         # a preset's name (dvr; mip without window)
     window: tuple[float, float] | None = None     # mip's (level, width); None: through tf
+    gradient: str | None = None                   # what shades (iso); None: the filter's exact one
     panes: tuple[str, ...] = ()                   # 2 or 4 filter specs side by side; (): one
     tf_loaded: str | None = None                  # a loaded TF's from_dict JSON; replaces tf
 
@@ -88,6 +89,7 @@ class ViewState:
         return {"filter": self.filter, "params": dict(self.params), "iso": self.iso,
                 "step": self.step, "size": list(self.size), "mode": self.mode, "tf": self.tf,
                 "window": None if self.window is None else list(self.window),
+                "gradient": self.gradient,
                 "panes": list(self.panes), "camera": self.orbit.to_json(),
                 "tf_loaded": self.tf_loaded is not None}
 
@@ -244,10 +246,13 @@ class Viewer:
         return self._tfs[state.tf]
 
     def settings(self, state: ViewState) -> dict[str, Any]:
-        """The Renderer.frame keywords of `state`'s mode, those of iso, tf and window it has
-        (bcl.rendering.modes: a window, where set, in place of the transfer function)."""
+        """The Renderer.frame keywords of `state`'s mode, those of iso, tf, window and
+        gradient (where set) it has (bcl.rendering.modes: a window, where set, in place of
+        the transfer function)."""
         own = {s.name for s in get_mode(state.mode).settings}
         out: dict[str, Any] = {"iso": state.iso} if "iso" in own else {}
+        if "gradient" in own and state.gradient is not None:
+            out["gradient"] = state.gradient
         if "window" in own and state.window is not None:
             out["window"] = state.window
         elif "tf" in own:
@@ -497,6 +502,8 @@ class Session:
             s = replace(s, tf=f["tf"], tf_loaded=None)
         if "window" in f:
             s = replace(s, window=f["window"])
+        if "gradient" in f:
+            s = replace(s, gradient=f["gradient"])
         if "panes" in f:
             if len(f["panes"]) not in (0, *PANE_COUNTS[1:]):
                 raise BadMessage(f"panes must be 2 or 4 filters (or [] for one view), got "

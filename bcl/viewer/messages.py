@@ -106,6 +106,7 @@ def _setting(mode: str, name: str, nullable: bool = False) -> Callable[[str, Any
 _step = _setting("iso", "step", nullable=True)          # every mode's; None: the default
 _window = _setting("mip", "window", nullable=True)      # None: through the preset
 _iso = _setting("iso", "iso")
+_gradient = _setting("iso", "gradient", nullable=True)   # None: the filter's exact one
 
 
 def _panes(key: str, value: Any) -> tuple[str, ...]:
@@ -138,7 +139,8 @@ _delta = _number(-MAX_PIXELS_MOVED, MAX_PIXELS_MOVED)
 # type -> {field: check}; fields marked required in REQUIRED
 SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
     "set": {"filter": _text, "params": _params, "iso": _iso, "step": _step,
-            "size": _pair, "mode": _text, "tf": _text, "window": _window, "panes": _panes},
+            "size": _pair, "mode": _text, "tf": _text, "window": _window, "panes": _panes,
+            "gradient": _gradient},
     "orbit": {"dx": _delta, "dy": _delta},
     "pan": {"dx": _delta, "dy": _delta},
     "zoom": {"delta": _delta},

@@ -21,7 +21,7 @@ from .core import Viewer, ViewState
 from .messages import BadMessage, _number, _pair, _step, _text, _triple
 
 # the settings a viewer's state holds (the rest take their defaults), a camera file's keys
-STATE_SETTINGS = ("iso", "tf", "window")
+STATE_SETTINGS = ("iso", "tf", "window", "gradient")
 # keys of a camera file; `camera` is required, the rest set the frame's settings
 CAMERA_KEYS = ("camera", "orbit", "volume", "filter", "mode", *STATE_SETTINGS, "step", "size")
 

@@ -75,15 +75,41 @@ inline void bcl_ray_through(__constant bcl_view *view, int pixel, bcl_ray *ray, 
     *ray = r;
 }
 
+/* The kind of gradient is a build-time choice (the renderer's `gradient` setting), so only
+ * one of the two is compiled: BCL_EXACT_GRADIENT (built with BCL_DERIVATIVES=1) takes the
+ * filter's own exact gradient, bcl_<name>_grad_index, one evaluation that also gives the
+ * value; without it, central differences through the filter (six values). The analytic
+ * signal's gradient is its own exact one either way. */
+#if defined(BCL_EXACT_GRADIENT) && !defined(BCL_SIGNAL)
+#define BCL_FILTER_GRAD_INDEX BCL_NAME3(bcl_, BCL_FILTER, _grad_index)
+
+/* d[0] the value at world (x, y, z), d[1..3] its exact gradient in world units (each
+ * derivative along axis i times inv_spacing_i: the chain rule through the a-index). */
+inline void bcl_value_gradient(BCL_RAY_PARAMS, float x, float y, float z, float *d) {
+    BCL_FILTER_GRAD_INDEX(BCL_VOLUME_ARGS, (float3)(
+        bcl_clamp_position((x - view->origin.x) * view->inv_spacing.x),
+        bcl_clamp_position((y - view->origin.y) * view->inv_spacing.y),
+        bcl_clamp_position((z - view->origin.z) * view->inv_spacing.z)), d);
+    d[1] *= view->inv_spacing.x;
+    d[2] *= view->inv_spacing.y;
+    d[3] *= view->inv_spacing.z;
+}
+#endif
+
 /* The gradient of the reconstruction at world (x, y, z), scalar by scalar: the analytic
- * signal's exact one, or central differences through the same filter with offset
- * view->gradient_delta. (The iso skeleton's phases take the same differences one term per
- * loop.) */
+ * signal's exact one, the filter's exact one (BCL_EXACT_GRADIENT), or central differences
+ * through the same filter with offset view->gradient_delta (which leave its length
+ * unscaled: only its direction shades). (The iso skeleton's phases take the same
+ * differences one term per loop.) */
 inline void bcl_gradient_at(BCL_RAY_PARAMS, float x, float y, float z, float *gx, float *gy,
                             float *gz) {
 #ifdef BCL_SIGNAL
     float3 g = bcl_signal_gradient((float3)(x, y, z));
     *gx = g.x; *gy = g.y; *gz = g.z;
+#elif defined(BCL_EXACT_GRADIENT)
+    float d[4];
+    bcl_value_gradient(BCL_RAY_ARGS, x, y, z, d);
+    *gx = d[1]; *gy = d[2]; *gz = d[3];
 #else
     float d = view->gradient_delta;
     *gx = BCL_VALUE(x + d, y, z) - BCL_VALUE(x - d, y, z);

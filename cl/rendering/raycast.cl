@@ -25,6 +25,11 @@
  *   int   _gradient(view), float _gradient_t(s, ray, ...)
  *                                             whether the skeleton then takes the
  *                                             gradient, and where along the ray
+ *   void  _sample_gradient(s, l, gx, gy, gz)  only where the piece defines
+ *                                             BCL_MARCH_GRADIENT (it shades every sample
+ *                                             with the exact gradient: dvr shaded): the
+ *                                             gradient at the sample the next _step gets,
+ *                                             from the same call as its value
  *   float4 _finish(s, ray, gx, gy, gz, nx, ny, nz, &depth, ...)
  *                                             the pixel (premultiplied RGBA); (nx, ny, nz)
  *                                             the entry planes' distances (bcl_ray_through)
@@ -230,7 +235,15 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             int k = ks[l], n = ns[l], done = dones[l];
             int go = !done & (k <= lasts[l]);
             float t = bcl_sample_t(k, n, ray.t0, ray.t1, step);
+#ifdef BCL_MARCH_GRADIENT
+            float d[4];   /* the value and its exact gradient from one call */
+            bcl_value_gradient(BCL_RAY_ARGS, ray.ex + t * ray.dx, ray.ey + t * ray.dy,
+                               ray.ez + t * ray.dz, d);
+            float v = d[0];
+            BCL_PIECE(_sample_gradient)(&states, l, d[1], d[2], d[3]);
+#else
             float v = BCL_RAY_VALUE(&ray, t);
+#endif
             done |= BCL_PIECE(_step)(&states, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
                     go;
             tps[l] = go ? t : tps[l];
@@ -269,20 +282,27 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             tgs[l] = BCL_PIECE(_gradient_t)(&states, l, &ray, BCL_RAY_ARGS);
         }
 #ifdef BCL_SIGNAL
-        for (int l = 0; l < BCL_RAYS; ++l) {
+        for (int l = 0; l < BCL_RAYS; ++l) {   /* sin and cos are calls: a scalar loop */
             float t = tgs[l], ex = view->eye.x, ey = view->eye.y, ez = view->eye.z;
             bcl_gradient_at(BCL_RAY_ARGS, ex + t * dxs[l], ey + t * dys[l], ez + t * dzs[l],
                             &gs[0][l], &gs[1][l], &gs[2][l]);
         }
 #else
-        /* g = value(p + d e_i) - value(p - d e_i) per axis: six terms, one value per
-         * vector loop, in a loop over the terms that stays a loop (nounroll): the filter's
-         * code is compiled once, not six times (a cubic filter's iso program compiles in
-         * about half the time), at one loop's overhead per term. (With two cubic filters'
-         * worth of loads in one vector loop, LLVM's dependence analysis gives up.) */
+        /* Central differences, g = value(p + d e_i) - value(p - d e_i) per axis: six terms,
+         * one value per vector loop, in a loop over the terms that stays a loop (nounroll):
+         * the filter's code is compiled once, not six times (a cubic filter's iso program
+         * compiles in about half the time), at one loop's overhead per term. (With two
+         * cubic filters' worth of loads in one vector loop, LLVM's dependence analysis
+         * gives up.) The exact gradient (BCL_EXACT_GRADIENT): one term, the filter's
+         * gradient function, all three components from one call. */
+#ifdef BCL_EXACT_GRADIENT
+#define BCL_GRADIENT_TERMS 1
+#else
+#define BCL_GRADIENT_TERMS 6
+#endif
         float d = view->gradient_delta;
 #pragma nounroll
-        for (int term = 0; term < 6; ++term) {
+        for (int term = 0; term < BCL_GRADIENT_TERMS; ++term) {
             int axis = term >> 1;
             float off = (term & 1) ? -d : d, sign = (term & 1) ? -1.0f : 1.0f;
             float sx = axis == 0 ? off : 0.0f, sy = axis == 1 ? off : 0.0f,
@@ -290,9 +310,16 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             BCL_VECTORIZE
             for (int l = 0; l < BCL_RAYS; ++l) {
                 float t = tgs[l];
+#ifdef BCL_EXACT_GRADIENT
+                float g[4];
+                bcl_value_gradient(BCL_RAY_ARGS, view->eye.x + t * dxs[l],
+                                   view->eye.y + t * dys[l], view->eye.z + t * dzs[l], g);
+                gs[0][l] = g[1]; gs[1][l] = g[2]; gs[2][l] = g[3];
+#else
                 float v = BCL_VALUE(view->eye.x + t * dxs[l] + sx, view->eye.y + t * dys[l] + sy,
                                     view->eye.z + t * dzs[l] + sz);
                 gs[axis][l] += sign * v;
+#endif
             }
         }
 #endif

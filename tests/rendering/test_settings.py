@@ -7,6 +7,7 @@ import pytest
 import bcl
 from bcl.rendering.modes import MODES, OWNERS, check_settings
 from bcl.rendering.settings import (
+    Choice,
     Flag,
     Lighting,
     Number,
@@ -23,7 +24,7 @@ IDS = [f"{m.name}-{s.name}" for m, s in SETTINGS]
 def wrong_type(setting):
     """A value of a type the setting never takes."""
     return {Number: "0.5", Flag: 1, Window: "0.5,1", Transfer: {"colormap": "gray"},
-            Lighting: (0.1, 0.2)}[type(setting)]
+            Lighting: (0.1, 0.2), Choice: 1}[type(setting)]
 
 
 def out_of_range(setting):
@@ -36,6 +37,8 @@ def out_of_range(setting):
         return [(0.5, 0.0), (0.5, -1.0), (np.inf, 1.0), (0.5,)]
     if isinstance(setting, Transfer):
         return ["no such preset"]
+    if isinstance(setting, Choice):
+        return ["no such choice", setting.choices[0].upper()]
     return []
 
 
@@ -125,8 +128,9 @@ def test_the_view_struct_holds_each_setting_in_its_named_field():
 
 
 def test_the_cli_option_and_the_viewer_message_share_the_declaration(tmp_path, capsys):
-    """--iso's and --window's help state the range the viewer's message check refuses with,
-    and a CLI value beyond it is refused by the same check (one `bcl: error:` line)."""
+    """--iso's, --window's, --step's and --gradient's help state the range the viewer's
+    message check refuses with, and a CLI value beyond it is refused by the same check (one
+    `bcl: error:` line)."""
     pytest.importorskip("bcl.viewer.messages")
     from bcl.cli.main import parser
     from bcl.viewer.messages import BadMessage, parse
@@ -135,7 +139,8 @@ def test_the_cli_option_and_the_viewer_message_share_the_declaration(tmp_path, c
     helps = {a.option_strings[0]: a.help for a in render._actions if a.option_strings}
     for option, mode, name, bad in (("--iso", "iso", "iso", "1e39"),
                                     ("--window", "mip", "window", "[0.5, 0]"),
-                                    ("--step", "iso", "step", "-1")):
+                                    ("--step", "iso", "step", "-1"),
+                                    ("--gradient", "iso", "gradient", '"sobel"')):
         setting = MODES[mode].setting(name)
         assert setting.range in " ".join(helps[option].split())
         assert option in setting.options

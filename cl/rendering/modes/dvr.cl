@@ -5,19 +5,35 @@
  * (BCL_PREINTEGRATED), holds the RGBA of full-step segments running from the value before to
  * this one (Engel et al. 2001); view->inv_reference_step = 1 / reference step,
  * view->termination the opacity a ray stops at, view->step_ratio = step / reference step. With BCL_SHADE the colour is Blinn-Phong shaded with the
- * filter's gradient. Out: premultiplied by alpha; depth the distance to the first sample
+ * gradient (rendering/ray.h: the filter's exact one under BCL_EXACT_GRADIENT, else central
+ * differences). Out: premultiplied by alpha; depth the distance to the first sample
  * with non-zero opacity.
  *
  * The last segment, ending on the exit point, is shorter than a step: the march only keeps
  * it, and finish composites it with its own correction, 1 - (1 - alpha)^(length / step).
  * So the per-sample loop holds no power (PoCL's exp2 and log2 stop it vectorizing). */
 
+#if defined(BCL_SHADE) && defined(BCL_EXACT_GRADIENT) && !defined(BCL_SIGNAL)
+/* Shaded with the filter's exact gradient: the skeleton's march takes each sample's value
+ * and gradient from one call and hands the gradient over (bcl_dvr_sample_gradient) */
+#define BCL_MARCH_GRADIENT
+#endif
+
 typedef struct {   /* per ray (lane [l]): */
     float r[BCL_RAYS], g[BCL_RAYS], b[BCL_RAYS], a[BCL_RAYS];   /* premultiplied, so far */
     float t_first[BCL_RAYS];       /* the first non-transparent sample, INFINITY until one */
     float lr[BCL_RAYS], lg[BCL_RAYS], lb[BCL_RAYS], la[BCL_RAYS];   /* the last segment as */
     float last[BCL_RAYS];          /* a full step (premultiplied); its length in steps, or 0 */
+#ifdef BCL_MARCH_GRADIENT
+    float gx[BCL_RAYS], gy[BCL_RAYS], gz[BCL_RAYS];   /* the gradient at the next sample */
+#endif
 } bcl_dvr_state;
+
+#ifdef BCL_MARCH_GRADIENT
+inline void bcl_dvr_sample_gradient(bcl_dvr_state *s, int l, float gx, float gy, float gz) {
+    s->gx[l] = gx; s->gy[l] = gy; s->gz[l] = gz;
+}
+#endif
 
 inline int bcl_dvr_init(bcl_dvr_state *s, int l, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
     s->r[l] = s->g[l] = s->b[l] = s->a[l] = 0.0f;
@@ -53,8 +69,12 @@ inline int bcl_dvr_step(bcl_dvr_state *s, int l, const bcl_ray *ray, float tp, f
     {   /* light the segment's own colour (every lane: a branch here stops vectorizing) */
         float gx, gy, gz, inv = c3 > 0.0f ? 1.0f / c3 : 0.0f;
         float r = c0 * inv, g = c1 * inv, b = c2 * inv;
+#ifdef BCL_MARCH_GRADIENT
+        gx = s->gx[l]; gy = s->gy[l]; gz = s->gz[l];
+#else
         bcl_gradient_at(BCL_RAY_ARGS, ray->ex + t * ray->dx, ray->ey + t * ray->dy,
                         ray->ez + t * ray->dz, &gx, &gy, &gz);
+#endif
         bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, (float4)(view->ambient,
                         view->diffuse, view->specular, view->shininess), &r, &g, &b);
         c0 = r * c3; c1 = g * c3; c2 = b * c3;
