@@ -34,7 +34,8 @@ def check_output_dir(path: str | os.PathLike) -> Path:
 
 def mode_settings_text(fs: dict) -> str:
     """One dataset's frame settings per mode (report.json's frame_settings), in words."""
-    parts = [f"iso: iso-value {fs['iso']['iso']:g}, no hit refinement, the step of Table 2 "
+    parts = [f"iso: iso-value {fs['iso']['iso']:g}, no hit refinement, "
+             f"{fs['iso'].get('gradient', 'central')} gradients, the step of Table 2 "
              "(half the smallest spacing of the filter's volume)"]
     if "dvr" in fs:
         tf = fs["dvr"]["tf"]
@@ -142,8 +143,9 @@ def markdown(data: dict) -> str:
             f"Values: {s['points']:,} uniform random points in the box of sub-lattice a, one "
             "cell away from its faces (seed "
             f"{s['seed']}). Gradient: central differences through the filter (offset half a "
-            "spacing) against the analytic gradient, angle in degrees, where the true gradient "
-            "is at least 5% of its largest. Images: PSNR and SSIM (scikit-image) of each "
+            "spacing), and exact: the filter's own gradient (what the ray caster shades with "
+            "by default), against the analytic gradient, angle in degrees, where the true "
+            "gradient is at least 5% of its largest. Images: PSNR and SSIM (scikit-image) of each "
             "rendering against the analytic rendering with the same settings "
             f"({s['storages'][0]} storage).",
             "",
@@ -199,7 +201,8 @@ def markdown(data: dict) -> str:
 
 # report.md's two views of the accuracy table: the errors, and the BCC/CC comparison
 ACCURACY_KEYS = ("dataset", "filter", "rmse", "max_error", "gradient_mean_deg",
-                 "gradient_rms_deg", "gradient_p95_deg", "psnr_db", "ssim")
+                 "gradient_rms_deg", "gradient_p95_deg", "exact_gradient_mean_deg",
+                 "exact_gradient_rms_deg", "exact_gradient_p95_deg", "psnr_db", "ssim")
 BCC_BUYS_KEYS = ("dataset", "filter", "lattice", "lookups", "samples", "rmse",
                  "gradient_mean_deg", "ssim", "fps")
 GROUP_KEYS = ("dataset", "mode", "storage")   # a row of Table 2 in report.md

@@ -212,7 +212,7 @@ def frame_settings(ds: Dataset) -> dict[str, dict]:
     opacity += [[hi, DVR_OPACITY]] if hi > ds.iso else []
     colours = [opacity[0][0], ds.iso + DVR_COLOURS * (hi - ds.iso) if hi > ds.iso else ds.iso]
     return {
-        "iso": {"iso": ds.iso, "refine": False},
+        "iso": {"iso": ds.iso, "refine": False, "gradient": "central"},   # the paper's
         "dvr": {"step": step, "tf": {"colormap": DVR_COLORMAP, "opacity": opacity,
                                      "value_range": colours, "reference_step": step},
                 "shading": None, "termination_opacity": TERMINATION_OPACITY},
@@ -386,8 +386,12 @@ class Report:
         for key, v in value_errors(values, signal(*pts.T)).items():
             entry.setdefault(key, {})[ds.key] = v
         delta = 0.5 * min(vol.spacing)
+        truth = signal.gradient(*pts.T)
         grad = central_gradient(vol, pts, name, delta, device=self.device, storage=st)
-        entry.setdefault("gradient", {})[ds.key] = angular_errors(grad, signal.gradient(*pts.T))
+        entry.setdefault("gradient", {})[ds.key] = angular_errors(grad, truth)
+        if get_filter(name).derivatives >= 1:   # the exact gradient the ray caster shades with
+            exact = sample(vol, pts, name, device=self.device, storage=st, derivatives=1)
+            entry.setdefault("exact_gradient", {})[ds.key] = angular_errors(exact[:, 1:], truth)
 
     def _compare(self, name: str, ds: Dataset, mode: str) -> None:
         """PSNR and SSIM of `name`'s frame against the analytic one, same mode and settings,

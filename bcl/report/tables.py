@@ -113,8 +113,10 @@ def _per_dataset(name: str) -> Callable[[Entry], Any]:
     return lambda e: e.f.get(name, {}).get(e.key)
 
 
-def _gradient(stat: str) -> Callable[[Entry], Any]:
-    return lambda e: e.f.get("gradient", {}).get(e.key, {}).get(stat)
+def _gradient(stat: str, kind: str = "gradient") -> Callable[[Entry], Any]:
+    """An angular error of the central-difference gradient ("gradient") or of the filter's
+    exact one ("exact_gradient")."""
+    return lambda e: e.f.get(kind, {}).get(e.key, {}).get(stat)
 
 
 def _image(measure: str) -> Callable[[Entry], Any]:
@@ -212,6 +214,12 @@ ACCURACY = Table("accuracy.csv", (
     Column("gradient_mean_deg", "gradient mean", _gradient("mean_deg"), unit="deg"),
     Column("gradient_rms_deg", "gradient RMS", _gradient("rms_deg"), unit="deg"),
     Column("gradient_p95_deg", "gradient p95", _gradient("p95_deg"), unit="deg"),
+    Column("exact_gradient_mean_deg", "exact gradient mean",
+           _gradient("mean_deg", "exact_gradient"), unit="deg"),
+    Column("exact_gradient_rms_deg", "exact gradient RMS",
+           _gradient("rms_deg", "exact_gradient"), unit="deg"),
+    Column("exact_gradient_p95_deg", "exact gradient p95",
+           _gradient("p95_deg", "exact_gradient"), unit="deg"),
     Column("psnr_db", "PSNR", _per_dataset("psnr_db"), unit="dB"),
     Column("ssim", "SSIM", _per_dataset("ssim")),
 ), _accuracy_entries)

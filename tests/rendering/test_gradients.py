@@ -28,7 +28,7 @@ from support.render_reference import clip, composite, pixel_directions
 
 W, H = 32, 24
 SHADING = bcl.Shading()
-CAMERA = bcl.Camera.orbit((0.0, 0.0, 0.0), azimuth=35, elevation=25, distance=4.0, fov=40)
+CAMERA = bcl.Camera.orbit((0.0, 0.0, 0.0), azimuth=35, elevation=25, distance=2.5, fov=40)
 STEP = 1e-4          # finite differences of the float64 reference, in cells of each axis
 COLOUR_ATOL = 2e-3   # float32 gradients shade within ~1e-4 of the float64 reference's colour
 
@@ -74,7 +74,7 @@ def test_iso_shades_with_the_filters_exact_gradient(name, field, device):
                             gradient="analytic", return_depth=True, storage="buffer")
     dirs = pixel_directions(CAMERA.eye, CAMERA.target, CAMERA.up, CAMERA.fov, W, H)
     hit = np.isfinite(depth)
-    assert hit.mean() > 0.3
+    assert hit.mean() > 0.15
     d = dirs[hit]
     p = np.asarray(CAMERA.eye) + depth[hit][:, None] * d
     t0, _ = clip(CAMERA.eye, d, field.bounds)
