@@ -161,3 +161,23 @@ def test_cli_bad_gradient_is_one_line(args, words, tmp_path, capsys):
     assert bcl.cli.main(["render", *args, "--out", str(out), "--size", "8x8"]) == 2
     one_line(capsys.readouterr().err, words)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_viewer_and_its_snapshots_take_the_gradient_through_the_declaration():
+    """A `set` message and a camera file (bcl render --camera) carry `gradient`, checked by
+    the same declaration; mip has none."""
+    pytest.importorskip("bcl.viewer.messages")
+    from bcl.viewer.messages import BadMessage, parse
+    from bcl.viewer.snapshot import _checked
+
+    assert parse('{"type": "set", "gradient": "central"}').fields == {"gradient": "central"}
+    assert parse('{"type": "set", "gradient": null}').fields == {"gradient": None}
+    with pytest.raises(BadMessage, match="gradient must be one of 'analytic', 'central'"):
+        parse('{"type": "set", "gradient": "sobel"}')
+    camera = {"eye": [5, 0, 0], "target": [0, 0, 0]}
+    replay = _checked({"camera": camera, "mode": "iso", "iso": 0.5, "gradient": "central"})
+    assert replay["settings"] == {"iso": 0.5, "gradient": "central"}
+    with pytest.raises(BadMessage, match="mode mip does not take gradient"):
+        _checked({"camera": camera, "mode": "mip", "gradient": "central"})
+    with pytest.raises(BadMessage, match="gradient must be one of"):
+        _checked({"camera": camera, "mode": "iso", "gradient": 2})
