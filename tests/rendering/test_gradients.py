@@ -7,8 +7,9 @@ float64 reference (support/references.py), on a smooth field over an anisotropic
 (so the world-unit scaling counts); shaded dvr of a linear field, whose gradient is the
 same constant everywhere for every filter that reproduces linear functions, against the
 numpy compositor (support/render_reference.py) lit with that constant. 'central' is the
-program built before the setting existed: no define of its own, the same pixels as a
-kernel built with the renderer's defines alone. Bad input goes through check_settings.
+program built before the setting existed: no define of its own, the very kernel built with
+the renderer's defines alone. Bad input goes through check_settings, and the viewer's `set`
+message and camera files take the setting through the same declaration.
 
 Program builds: iso with the exact gradient for bspline-cubic and cwb-cubic on buffers (the
 default build, which tests/rendering/test_render.py builds too), iso central and dvr shaded
