@@ -19,6 +19,7 @@ from .settings import (
     INT,
     SHADING_FIELDS,
     TF_FIELDS,
+    Choice,
     Field,
     Flag,
     Lighting,
@@ -55,6 +56,32 @@ GRADIENT_DELTA = Number(
     **LENGTH)
 COMMON = (STEP, GRADIENT_DELTA)
 
+# What shades a mode that shades: a build-time choice (only one of the two is compiled;
+# cl/rendering/ray.h), so a frame asking for the other builds (once) its own program.
+GRADIENTS = ("analytic", "central")
+GRADIENT = Choice(
+    "gradient", "the gradient that shades: 'central' (the default), central differences "
+    "offset gradient_delta (six evaluations; the paper's images), or 'analytic', the "
+    "filter's exact gradient (one evaluation, which also gives the value; faster for the "
+    "linear filters, slower for the cubic ones, faceted on piecewise-linear filters: "
+    "docs/rendering.md, Gradients)", choices=GRADIENTS, options=("--gradient",))
+EXACT_GRADIENT = ("BCL_EXACT_GRADIENT", "BCL_DERIVATIVES=1")
+
+
+def gradient_kind(value: str | None, reconstruction) -> str:
+    """The gradient a frame shades with: `value`, where None central differences (measured:
+    the exact gradient of a linear filter is piecewise constant, 7x further from the true
+    normal on Marschner-Lobb, and a cubic filter's is slower to run and to compile:
+    docs/rendering.md; the analytic signal shades with its exact gradient either way);
+    ValueError for 'analytic' with a filter that has none."""
+    exact = reconstruction.derivatives >= 1
+    if value is None:
+        return "central"
+    if value == "analytic" and not exact:
+        raise ValueError(f"gradient 'analytic' needs a filter with an exact gradient; filter "
+                         f"{reconstruction.name!r} has none: use gradient 'central'")
+    return value
+
 TRANSFER = Transfer(
     "tf", "the transfer function: a bcl.TransferFunction or a preset's name (bcl.preset)",
     fields=TF_FIELDS, fill=tf_fields, options=("--tf", "--opacity", "--tf-range"))
@@ -85,6 +112,7 @@ ISO_SETTINGS = (
            whole=True, fill=_refine_steps,
            fields=(Field("refine_steps", INT, "bisection steps per hit (0: no refinement)"),)),
     replace(SHADING, default=Shading()),
+    GRADIENT,
 )
 DVR_SETTINGS = (
     *COMMON,
@@ -96,6 +124,7 @@ DVR_SETTINGS = (
          "step matches a finer one)", default=False, options=("--preintegrated",)),
     replace(SHADING, summary="shade each sample with the filter's gradient in the transfer "
             "function's colour (default: unshaded)", options=("--shade",)),
+    replace(GRADIENT, summary=GRADIENT.summary + " (with shading)"),
 )
 MIP_SETTINGS = (
     *COMMON,
@@ -120,7 +149,9 @@ class Mode:
     transparent over the data an empty frame); `empty_outside_data`: settings whose value
     outside the data range leaves the frame empty (a UserWarning says so); `merge`: how the
     images of a volume's bricks combine (bcl/rendering/bricks.py: 'over' front to back,
-    'nearest' hit, 'max')."""
+    'nearest' hit, 'max'); `shades`: its piece shades with the gradient (a compositing one
+    in its shaded variant only), whose kind, the `gradient` setting, is then part of the
+    build."""
 
     name: str
     summary: str
@@ -132,6 +163,7 @@ class Mode:
     composites: bool = False
     empty_outside_data: tuple[str, ...] = ()
     merge: str = "nearest"
+    shades: bool = False
 
     @property
     def source(self) -> str:
@@ -146,15 +178,25 @@ class Mode:
     def defines(self) -> tuple[str, ...]:
         return (f"BCL_MODE={self.name}",)
 
+    def gradient_defines(self, kind: str, shade: bool, reconstruction) -> tuple[str, ...]:
+        """The build defines of gradient `kind` (gradient_kind) for the variant shaded or not
+        (`shade`, a compositing mode's BCL_SHADE): the exact gradient's where that variant
+        shades; none for central differences (so 'central' builds today's program), for an
+        unshaded variant (one program whatever the kind) or for the analytic signal (its
+        gradient is its own exact one either way)."""
+        shaded = self.shades and (shade or not self.composites)
+        exact = kind == "analytic" and reconstruction.reads_samples
+        return EXACT_GRADIENT if shaded and exact else ()
+
     def setting(self, name: str) -> Setting:
         return next(s for s in self.settings if s.name == name)
 
 
 MODES: dict[str, Mode] = {m.name: m for m in (
     Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded", (SHADE,), False,
-         ISO_SETTINGS, empty_outside_data=("iso",)),
+         ISO_SETTINGS, empty_outside_data=("iso",), shades=True),
     Mode("dvr", "front-to-back emission-absorption through a transfer function",
-         (SHADE, TF), True, DVR_SETTINGS, composites=True, merge="over"),
+         (SHADE, TF), True, DVR_SETTINGS, composites=True, merge="over", shades=True),
     Mode("mip", "maximum intensity projection, through a window or a transfer function",
          (TF,), True, MIP_SETTINGS, skips_in_packets=False, either=("window", "tf"),
          merge="max"),

@@ -11,13 +11,13 @@ import pytest
 
 import bcl
 from bcl.rendering import modes as rendering_modes
-from bcl.rendering.settings import Flag, Lighting, Number, Setting, Transfer, Window
+from bcl.rendering.settings import Choice, Flag, Lighting, Number, Setting, Transfer, Window
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
 from bcl.viewer.snapshot import _checked, camera_json
 
 KINDS = {Number: "number", Flag: "flag", Window: "window", Transfer: "transfer",
-         Lighting: "lighting"}
+         Lighting: "lighting", Choice: "choice"}
 
 
 @pytest.fixture(scope="module")
