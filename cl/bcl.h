@@ -43,8 +43,14 @@
 #ifdef BCL_USES_COSINE_WEIGHT
 #include "filters/cosine_weight.h"
 #endif
+#ifdef BCL_USES_BOX_FRAME
+#include "filters/box_frame.h"
+#endif
 #ifdef BCL_USES_BOX_QUINTIC_PIECES
 #include "filters/box_quintic_pieces.h"
+#endif
+#ifdef BCL_USES_BOX_QUARTIC7_PIECES
+#include "filters/box_quartic7_pieces.h"
 #endif
 #ifdef BCL_USES_BOX_QUINTIC
 #include "filters/box_quintic.h"

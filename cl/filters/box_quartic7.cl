@@ -21,7 +21,7 @@ float bcl_box_quartic7_index(BCL_VOLUME_PARAMS, float3 r) {
     BCL_BOX7_PIECES(BCL_BOX7_WEIGHTS_OF)
     float sum = 0.0f;
     #pragma unroll
-    for (int j = 0; j < BCL_BOX7_POINTS; ++j)
+    for (int j = 0; j < 30; ++j)   /* BCL_BOX7_POINTS, a literal for bcl's operation counter */
         sum += w[j] * bcl_box7_sample(BCL_VOLUME_ARGS, f, j);
     return sum;
 }
@@ -34,7 +34,7 @@ inline void bcl_box_quartic7_derivatives(BCL_VOLUME_PARAMS, float3 r, int order,
     bcl_box_frame f = bcl_box_frame_at(r);
     float s[BCL_BOX7_POINTS];
     #pragma unroll
-    for (int j = 0; j < BCL_BOX7_POINTS; ++j)
+    for (int j = 0; j < 30; ++j)   /* BCL_BOX7_POINTS */
         s[j] = bcl_box7_sample(BCL_VOLUME_ARGS, f, j);
     float c[10] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     BCL_BOX7_PIECES(BCL_BOX7_DERIVATIVES_OF)

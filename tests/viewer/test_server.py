@@ -593,9 +593,12 @@ def big_frame(viewer, size, **more):
                        "size": list(size), **more})
 
 
-def test_a_huge_frame_from_a_client_that_leaves_does_not_stall_another(viewer):
+def test_a_huge_frame_from_a_client_that_leaves_does_not_stall_another(viewer, monkeypatch):
     """The frame of a client that left is abandoned at its next tile: another client's
-    frame comes within a few tiles' time, not after the huge one (seconds)."""
+    frame comes within a few tiles' time, not after the huge one (seconds). (A first tile
+    of 2^18 samples: the suite's -cl-opt-disable build runs ~10x slower than users', and a
+    default first tile could outlast the bound on its own.)"""
+    monkeypatch.setattr(tiles, "FIRST_TILE_SAMPLES", 2**18)
     async def scenario(client):
         gone = await connect(client)
         await gone.receive(timeout=10)
