@@ -24,7 +24,8 @@ def add_parser(sub) -> None:
                    help="any of bcl.FILTERS for the volume's lattice (box-linear, the default "
                         "for BCC, box-nearest, bspline-linear, dc-linear, bspline-cubic, "
                         "cwb-cubic:lam=0.25, box-quintic, ...; cc-trilinear, the default for "
-                        "CC), or analytic for Marschner-Lobb")
+                        "CC; fcc-trilinear, the default for FCC, fcc-tricubic), or analytic "
+                        "for Marschner-Lobb")
     shared.add_level(p, "render")
     shared.add_mode(p)
     p.add_argument("--size", type=shared.size, default=None, help="WIDTHxHEIGHT (512x512)")
@@ -158,13 +159,13 @@ def _check_fits_before_loading(args: argparse.Namespace, device) -> None:
     coarser pyramid level (or making one) and 16-bit samples."""
     from ..errors import DeviceError
     from ..files.lattice_file.metadata import check_level, open_file
-    from ..filters.registry import get_filter
+    from ..filters.registry import default_filter, get_filter
     from ..kernels.storage import check_fits, resolve_storage
     from ..lattice.levels import level_shape
 
     f = open_file(args.volume)
     level = check_level(f, args.level)
-    name = args.filter or ("cc-trilinear" if f.lattice == "cc" else "box-linear")
+    name = args.filter or default_filter(f.lattice)
     if args.camera or args.all_filters or name == "analytic":
         return   # the filter comes later (or reads no samples): the renderer checks then
     storage = resolve_storage(args.storage, device)

@@ -197,6 +197,16 @@ def filters_for(lattice: str) -> list[str]:
     return [n for n, f in FILTERS.items() if f.lattice == lattice]
 
 
+# What a volume is reconstructed with when no filter is named (render, view).
+DEFAULT_FILTERS: dict[str, str] = {"bcc": "box-linear", "cc": "cc-trilinear",
+                                   "fcc": "fcc-trilinear"}
+
+
+def default_filter(lattice: str) -> str:
+    """The filter a volume of `lattice` is drawn with unless one is named."""
+    return DEFAULT_FILTERS[lattice]
+
+
 def get_filter(spec: str | Filter) -> Filter:
     """The filter `spec` names: a registered name, optionally with parameters
     ('cwb-cubic:lam=0.25'), or a Filter itself; else a ValueError that lists the valid ones."""

@@ -3,10 +3,12 @@ can enter a reconstructed value inside the block, so a ray may jump a block whos
 cannot matter to its mode (cl/rendering/raycast.cl, BCL_SKIP).
 
 Block (bx, by, bz) holds the positions r (a-index units) with floor(r / cells) = (bx, by, bz).
-A filter of reach R (Filter.reach) reads, at r, a-samples with index in
-[floor(r) - R + 1, floor(r) + R] and b-samples in [floor(r) - R, floor(r) + R] (b-index
-units) per axis, clamped to the volume; the block's range is over exactly those of all its
-positions. A ray jumps only samples at least a margin inside their block
+A filter of reach R (Filter.reach) reads, at r, the samples of each coset with own index in
+[floor(q) - R + 1, floor(q) + R] per axis, q = r - offset (the lattice's descriptor), clamped
+to the volume: on an axis where the coset is not shifted (BCC's a, FCC's c0, c1's x, ...)
+that is [floor(r) - R + 1, floor(r) + R], on one where it is shifted by a half
+[floor(r) - R, floor(r) + R]; the block's range is over exactly those of all its positions
+and every coset. A ray jumps only samples at least a margin inside their block
 (cl/rendering/skip.h), so however their positions round, floor(r) is in the block. Every
 filter is a convex combination of the samples it reads (non-negative weights summing to one;
 tests/rendering/test_skipping.py checks each registered one with these index ranges), so its
@@ -46,17 +48,23 @@ def block_grid(volume: Volume, reach: int, cells: int = BLOCK_CELLS) -> np.ndarr
     cache = _grids.setdefault(volume, {})
     grid = cache.get((reach, cells))
     if grid is None:
-        # (below, above) floor(r) per plane: a, then b (a CC volume has only a)
-        grow = ((reach - 1, reach), (reach, reach))
-        grid = cache[(reach, cells)] = _block_ranges(volume.planes, grow, cells)
+        grid = cache[(reach, cells)] = _block_ranges(volume.planes,
+                                                     coset_windows(volume, reach), cells)
         grid.flags.writeable = False
     return grid
 
 
-def _block_ranges(planes: tuple[np.ndarray, ...], grow: tuple[tuple[int, int], ...],
-                  cells: int) -> np.ndarray:
-    """Min and max over each block of every plane p grown by grow[p] = (below, above) samples
-    (clamped to the volume). Separable, axis by axis: a running min / max over the window
+def coset_windows(volume: Volume, reach: int) -> tuple[tuple[tuple[int, int], ...], ...]:
+    """Per coset, per axis (z, y, x, as the planes): the (below, above) floor(r) of the own
+    indices a filter of `reach` reads, from the coset's offset (0 or a half per axis)."""
+    return tuple(tuple((reach if o else reach - 1, reach) for o in offset[::-1])
+                 for offset in volume.descriptor.offsets)
+
+
+def _block_ranges(planes: tuple[np.ndarray, ...],
+                  grow: tuple[tuple[tuple[int, int], ...], ...], cells: int) -> np.ndarray:
+    """Min and max over each block of every plane p grown by grow[p][axis] = (below, above)
+    samples (clamped to the volume). Separable, axis by axis: a running min / max over the window
     (the edge sample repeated beyond the border), then one value per block of `cells`."""
     lo = np.minimum.reduce([_per_block(p, np.minimum, g, cells) for p, g in zip(planes, grow)])
     hi = np.maximum.reduce([_per_block(p, np.maximum, g, cells) for p, g in zip(planes, grow)])
@@ -64,13 +72,14 @@ def _block_ranges(planes: tuple[np.ndarray, ...], grow: tuple[tuple[int, int], .
     return np.stack([lo - margin, hi + margin], axis=-1).astype(np.float32)
 
 
-def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[int, int], cells: int) -> np.ndarray:
-    """op over a[i - below : i + above + 1] along every axis (edge repeated), then per block:
+def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[tuple[int, int], ...],
+               cells: int) -> np.ndarray:
+    """op over a[i - below : i + above + 1] along every axis, (below, above) = grow[axis]
+    (edge repeated), then per block:
     the same as op over each block's grown window clamped to the volume, reduced a block at
     a time so no temporary larger than one block's slab is made (the first axis, z, sees
     the whole plane)."""
-    below, above = grow
-    for axis in range(a.ndim):
+    for axis, (below, above) in enumerate(grow):
         n = a.shape[axis]
         moved = np.moveaxis(a, axis, 0)
         out = np.empty((-(-n // cells), *moved.shape[1:]), a.dtype)

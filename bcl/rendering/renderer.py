@@ -1,4 +1,4 @@
-"""Ray casting of BCC and CC volumes with any filter in any mode: iso-surfaces, direct volume
+"""Ray casting of CC, BCC and FCC volumes with any filter in any mode: iso-surfaces, direct volume
 rendering, maximum intensity projection (cl/rendering/raycast.cl and a mode's piece).
 
 `Renderer` compiles once and renders many frames (reikna's compile-then-call): it builds the
@@ -19,13 +19,13 @@ import numpy as np
 import pyopencl as cl
 
 from ..device import Device, resolve
-from ..filters.registry import FILTERS, Filter, get_filter
+from ..filters.registry import FILTERS, Filter, default_filter, get_filter
 from ..filters.sampling import aligned_empty
 from ..kernels.precision import check_precision, precision_defines, stored_volume
 from ..kernels.programs import get_kernel
 from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import c_struct
-from ..lattice.volume import CCVolume, Volume
+from ..lattice.volume import Volume
 from .analytic import Analytic
 from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
 from .bricks import bricks_for
@@ -39,16 +39,14 @@ from .view import VIEW_DTYPE, view_struct
 
 MAX_STEPS_PER_RAY = 100_000
 SKELETON = "rendering/raycast.cl"
-# The lattices the ray caster draws: its skipping grid and its box know BCC and CC only, so
-# a volume of another lattice is refused before anything is uploaded, not drawn wrong.
-RENDERED_LATTICES = ("bcc", "cc")
 
 
 def render_filter(volume: Volume, name: str | Filter | None) -> Filter | Analytic:
     """The filter to render with: a name (with parameters, 'cwb-cubic:lam=0.5'), a Filter,
-    'analytic', or by default box-linear (BCC) or cc-trilinear (CC)."""
+    'analytic', or by default the lattice's (bcl.filters.registry.default_filter). Every
+    lattice renders: the box is the first coset's, the skipping grid covers every coset."""
     if name is None:
-        name = "cc-trilinear" if isinstance(volume, CCVolume) else "box-linear"
+        name = default_filter(volume.lattice)
     if name == Analytic.name:
         return Analytic.of(volume)
     if isinstance(name, str) and name.split(":")[0] not in FILTERS:
@@ -56,9 +54,6 @@ def render_filter(volume: Volume, name: str | Filter | None) -> Filter | Analyti
                          f"{', '.join([*FILTERS, Analytic.name])}")
     f = get_filter(name)
     f.check_volume(volume)
-    if f.lattice not in RENDERED_LATTICES:
-        raise ValueError(f"rendering {f.lattice.upper()} volumes is not supported yet (filter "
-                         f"{f.name!r}); evaluate them with bcl.sample")
     return f
 
 

@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 
 from ..device import Device, resolve
-from ..filters.registry import FILTERS, get_filter
+from ..filters.registry import FILTERS, default_filter, get_filter
 from ..lattice.signals import MarschnerLobb
-from ..lattice.volume import CCVolume, Volume
+from ..lattice.volume import Volume
 from ..rendering.camera import Camera
 from ..rendering.modes import MODES as RENDERING_MODES
 from ..rendering.modes import get_mode
@@ -196,8 +196,7 @@ class Viewer:
 
     def default_state(self) -> ViewState:
         held = self.volume.coefficients_for
-        name = (held.split(":")[0] if held else
-                "cc-trilinear" if isinstance(self.volume, CCVolume) else "box-linear")
+        name = held.split(":")[0] if held else default_filter(self.volume.lattice)
         params = tuple(get_filter(held).values) if held else ()
         stats = self.volume.statistics   # the data's defaults, as bcl render's
         return ViewState(name, params, stats.iso, None, (512, 512),

@@ -76,12 +76,6 @@ def test_a_filter_of_another_lattice_is_refused_naming_both(volume_of, name, hav
     assert offered == filters_for(have)   # the filters of the volume's lattice, only those
 
 
-def test_what_fcc_lacks_yet_is_refused_clearly(device):
-    vol = random_fcc()
-    with pytest.raises(ValueError, match="rendering FCC volumes is not supported yet"):
-        bcl.render(vol, "fcc-trilinear", size=(8, 8), device=device)
-
-
 def test_the_report_refuses_fcc_filters_in_one_line(tmp_path):
     run = run_bcl("report", "--quick", "--filters", "box-linear,fcc-trilinear", "--out",
                   str(tmp_path / "out"))

@@ -4,6 +4,7 @@ import pytest
 
 import bcl
 from bcl.filters.registry import FILTERS, filters_for, get_filter
+from bcl.lattice.volume import VOLUMES
 from bcl.rendering.blocks import (
     BLOCK_CELLS,
     COARSE,
@@ -19,12 +20,15 @@ B = BLOCK_CELLS
 
 def windows(volume, r, reach):
     """(min, max) of the samples a filter of `reach` may read at a-index points r (N, 3):
-    a in [floor(r) - reach + 1, floor(r) + reach], b in [floor(r) - reach, floor(r) + reach]
-    per axis, clamped (the contract of bcl/rendering/blocks.py)."""
+    per coset and axis, own indices in [floor(r) - reach + 1, floor(r) + reach] where the
+    coset is not shifted along the axis, [floor(r) - reach, floor(r) + reach] where it is
+    (BCC's b on every axis, FCC's c1..c3 on two), clamped (the contract of
+    bcl/rendering/blocks.py)."""
     fl = np.floor(r).astype(int)
     n = np.array(volume.shape[::-1])
     lo, hi = np.full(len(r), np.inf), np.full(len(r), -np.inf)
-    for plane, below in zip(volume.planes, (reach - 1, reach)):
+    for plane, offset in zip(volume.planes, volume.descriptor.offsets, strict=True):
+        below = np.where(np.array(offset) > 0, reach, reach - 1)   # (x, y, z)
         for p in range(len(r)):
             i0 = np.clip(fl[p] - below, 0, n - 1)
             i1 = np.clip(fl[p] + reach, 0, n - 1)
@@ -42,30 +46,41 @@ def probe_points(volume, count, seed):
     return r
 
 
-def spiky_bcc():
-    """Sparse spikes of both signs on both sub-lattices: a value escaping the window shows."""
+def spiky(lattice="bcc"):
+    """Sparse spikes of both signs on every coset: a value escaping the window shows."""
     rng = np.random.default_rng(5)
     shape = (6, 7, 8)
-    a, b = (rng.random(shape) * (rng.random(shape) < 0.3) * rng.choice([-3, 5], shape)
-            for _ in range(2))
-    return bcl.BCCVolume(a, b, spacing=(0.5, 0.7, 1.3), origin=(-1.2, 0.3, 2.0))
+    cosets = [rng.random(shape) * (rng.random(shape) < 0.3) * rng.choice([-3, 5], shape)
+              for _ in range(bcl.LATTICES[lattice].cosets)]
+    return VOLUMES[lattice](*cosets, spacing=(0.5, 0.7, 1.3), origin=(-1.2, 0.3, 2.0))
 
 
-@pytest.mark.parametrize("name", [*filters_for("bcc"), *filters_for("cc"), "cwb-cubic:lam=0.3"])
+def single_spikes(volume):
+    """One volume per coset with a single spike in that coset (the others zero), placed so
+    that points around it fall in every part of the reach."""
+    count = len(volume.planes)
+    spikes = []
+    for s in range(count):
+        planes = [np.zeros(volume.shape) for _ in range(count)]
+        planes[s][(3, 3, 4) if s == 0 else (2, 4, 3)] = 1.0
+        spikes.append(VOLUMES[volume.lattice](*planes, spacing=volume.spacing,
+                                              origin=volume.origin))
+    return spikes
+
+
+@pytest.mark.parametrize("name", [*filters_for("bcc"), *filters_for("cc"), *filters_for("fcc"),
+                                  "cwb-cubic:lam=0.3"])
 def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
     """The bound skipping rests on: each filter's value lies between the min and max of the
     samples of its reach (float32 rounding aside). Checked on sparse spikes of both signs and
-    on single spikes in a and in b, at random points and at points on faces, edges and
+    on a single spike in each coset, at random points and at points on faces, edges and
     vertices of the cells. With one less reach the reach-2 filters escape it on the single
     spikes: the check can fail."""
     f = get_filter(name)
-    spiky = spiky_bcc()
-    deltas = [np.zeros(spiky.shape) for _ in range(4)]
-    deltas[0][3, 3, 4] = deltas[3][2, 4, 3] = 1.0   # (a, b) pairs: a spike in a, then in b
-    volumes = [spiky, bcl.BCCVolume(deltas[0], deltas[1], spiky.spacing, spiky.origin),
-               bcl.BCCVolume(deltas[2], deltas[3], spiky.spacing, spiky.origin)]
+    spikes = spiky(f.lattice)
+    volumes = [spikes, *single_spikes(spikes)]
     if f.lattice == "cc":
-        volumes = [bcl.CCVolume(v.a, spacing=0.4) for v in volumes[:2]]
+        volumes = [bcl.CCVolume(v.a, spacing=0.4) for v in volumes]
     escaped = False
     for vol in volumes:
         r = probe_points(vol, 600, seed=2)
@@ -80,8 +95,11 @@ def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
     assert escaped or f.reach < 2
 
 
-def test_block_grid_matches_a_loop_over_blocks():
-    vol = spiky_bcc()
+@pytest.mark.parametrize("lattice", ["bcc", "fcc"])
+def test_block_grid_matches_a_loop_over_blocks(lattice):
+    """Over every coset: FCC's cosets are shifted along two axes each, so each grows its
+    blocks by a different amount per axis."""
+    vol = spiky(lattice)
     for reach in (1, 2):
         grid = block_grid(vol, reach)
         nz, ny, nx = vol.shape
@@ -100,7 +118,7 @@ def test_block_grid_matches_a_loop_over_blocks():
 def test_coarse_level_follows_the_blocks_and_bounds_them():
     """The grid as the device reads it: the blocks in order, then per coarse block (x
     fastest) the min and max over its COARSE^3 blocks, fewer at the far edges."""
-    grid = block_grid(spiky_bcc(), 2, cells=1)   # 8 x 7 x 6 blocks: edges cut on every axis
+    grid = block_grid(spiky(), 2, cells=1)   # 8 x 7 x 6 blocks: edges cut on every axis
     flat = with_coarse_level(grid)
     nb = grid.shape[:3]
     nc = [-(-n // COARSE) for n in nb]
@@ -113,15 +131,22 @@ def test_coarse_level_follows_the_blocks_and_bounds_them():
         assert coarse[index, 0] == part[..., 0].min() and coarse[index, 1] == part[..., 1].max()
 
 
-def thin_features():
-    """Single samples on the faces, edges and corners of blocks, in a and in b, on an
+# Single samples per coset on the faces, edges and corners of blocks (as many lists as FCC
+# has cosets; BCC takes the first two).
+THIN_POINTS = ([(B, 5, 6), (B - 1, B, 2), (2 * B, 2 * B - 1, B)],
+               [(6, B - 1, B - 1), (B, 2 * B, 2 * B), (3, 2, 2 * B - 1)],
+               [(B - 1, 6, B), (2 * B - 1, B - 1, 3), (5, 2 * B, 2 * B - 1)],
+               [(2, B, B - 1), (B, 3, 2 * B), (2 * B - 1, 2 * B - 1, 6)])
+
+
+def thin_features(lattice="bcc"):
+    """Single samples on the faces, edges and corners of blocks, in every coset, on an
     anisotropic lattice: what a block grown too little would cut."""
-    a, b = np.zeros((13, 14, 15)), np.zeros((13, 14, 15))
-    for plane, points in ((a, [(B, 5, 6), (B - 1, B, 2), (2 * B, 2 * B - 1, B)]),
-                          (b, [(6, B - 1, B - 1), (B, 2 * B, 2 * B), (3, 2, 2 * B - 1)])):
+    planes = [np.zeros((13, 14, 15)) for _ in range(bcl.LATTICES[lattice].cosets)]
+    for plane, points in zip(planes, THIN_POINTS):
         for k, j, i in points:
             plane[k, j, i] = 1.0
-    return bcl.BCCVolume(a, b, spacing=(0.5, 0.4, 0.3), origin=(-1.0, 0.5, 0.2))
+    return VOLUMES[lattice](*planes, spacing=(0.5, 0.4, 0.3), origin=(-1.0, 0.5, 0.2))
 
 
 def cameras(volume):
@@ -147,8 +172,9 @@ BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
 # Every filter in dvr, and every mode with one filter per reach: what skipping reads of a
 # filter is its reach (how far blocks grow), and of a mode its block test, so these pairs
 # cover both (each case builds two render programs; the full grid took ten minutes on two
-# cores).
-BORDER_CASES = sorted({*(("dvr", n) for n in BCC_FILTERS),
+# cores). The FCC filters in dvr: their cosets and reaches are what the grid must cover
+# (the modes' block tests are the same on every lattice).
+BORDER_CASES = sorted({*(("dvr", n) for n in [*BCC_FILTERS, *filters_for("fcc")]),
                        *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))})
 
 
@@ -156,7 +182,7 @@ BORDER_CASES = sorted({*(("dvr", n) for n in BCC_FILTERS),
 def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
     """Bit for bit: skipping jumps only samples whose values cannot matter, of the same
     sequence, so the image and depth are identical with and without it."""
-    vol = thin_features()
+    vol = thin_features(FILTERS[name].lattice)
     settings = dict(MODES[mode])
     preintegrated = settings.pop("preintegrated", False)
     made = dict(mode=mode.split("-")[0], device=device, storage="buffer")
