@@ -27,6 +27,10 @@ def add_parser(sub) -> None:
         help="upsample: keep every CC sample (default); "
              "resample: sqrt(2) spacing, ~29%% fewer samples",
     )
+    p.add_argument("--lattice", choices=["bcc", "fcc"], default="bcc",
+                   help="bcc (default); fcc: an FCC file of four cosets, the scan and its "
+                        "band-limited interpolation at the three face-centre offsets "
+                        "(upsample, in memory, no --levels)")
     p.add_argument(
         "--boundary",
         choices=["mirror", "periodic"],
@@ -119,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         levels=args.levels,
         modality=args.modality,
         interpolation=args.interpolation,
+        lattice=args.lattice,
         say=lambda line: print(f"bcl convert: {line}", flush=True),
     )
     print(f"wrote {out}")

@@ -1,5 +1,5 @@
-"""Convert a CC scan file to a BCC file: read, (optionally) make isotropic, upsample or
-resample, write atomically. Used by `bcl convert` and callable from Python."""
+"""Convert a CC scan file to a BCC (or FCC) file: read, (optionally) make isotropic, upsample
+or resample, write atomically. Used by `bcl convert` and callable from Python."""
 from __future__ import annotations
 
 import dataclasses
@@ -16,23 +16,24 @@ from ..files.lattice_file.attributes import check_modality, describe
 from ..files.lattice_file.output import check_output, check_replaceable
 from ..files.lattice_file.write import checksum, create_file
 from ..files.readers import Scan, read_scan
+from ..lattice.lattices import get_lattice
 from ..lattice.statistics import compute
-from ..lattice.volume import BCCVolume, CCVolume, owned
+from ..lattice.volume import BCCVolume, CCVolume, Volume, owned
 from ..memory import available_memory
-from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc
+from .fourier import check_boundary, half_shift, resample_axis, resample_cc_to_bcc, upsample_cc
 from .interpolation import axis_interpolations, check_interpolation, describe_choice
 from .pyramid import check_levels, save
 
 METHODS = ("upsample", "resample")
 
 
-def in_memory_peak(shape: Sequence[int], levels: int = 1) -> int:
-    """Bytes the in-memory upsampling needs: input as float32, a and b, slab temporaries;
-    with a pyramid (levels > 1) also the first halving's: b's whole-volume half-sample shift
-    (its mirrored copy, spectrum and result: about 6 sub-lattices), then (a + b) / 2 and its
-    DCT (2 more)."""
+def in_memory_peak(shape: Sequence[int], levels: int = 1, cosets: int = 2) -> int:
+    """Bytes the in-memory upsampling needs: input as float32, the lattice's `cosets` (BCC's
+    a and b), slab temporaries; with a pyramid (levels > 1) also the first halving's: b's
+    whole-volume half-sample shift (its mirrored copy, spectrum and result: about 6
+    sub-lattices), then (a + b) / 2 and its DCT (2 more)."""
     pyramid = 8 * int(np.prod(shape)) * 4 if levels > 1 else 0
-    return 3 * int(np.prod(shape)) * 4 + pyramid + (256 << 20)
+    return (1 + cosets) * int(np.prod(shape)) * 4 + pyramid + (256 << 20)
 
 
 MAX_SIZE_GIB = 1.0   # default cap on the BCC volume --isotropic may make (a + b, float32)
@@ -100,8 +101,10 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             source: dict | None = None, prefilter: str | None = None,
             prefilter_method: str = "interpolating", series: str | None = None,
             levels: int = 1, modality: str | None = None, interpolation: str = "auto",
-            say: Callable[[str], None] | None = None) -> Path:
-    """Convert the CC scan at `input` into a BCC file at `output` and return its path.
+            say: Callable[[str], None] | None = None, lattice: str = "bcc") -> Path:
+    """Convert the CC scan at `input` into a BCC file at `output` and return its path; with
+    `lattice="fcc"` an FCC file instead (bcl.upsample_cc: the scan is coset 0, the other
+    three its interpolation at their offsets; upsample only, in memory, no pyramid).
 
     `out_of_core=None` decides by size: dask when the in-memory peak would exceed half the
     available memory (or when a dask `client` is given). The input is never modified; the
@@ -120,6 +123,7 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     band-limited."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    cosets = check_conversion_lattice(lattice, method, levels, out_of_core)
     check_levels(levels)
     check_numbers(chunk, max_size)
     if levels > 1 and prefilter is not None:
@@ -130,7 +134,13 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
                          "(convert without --levels for a scan this large)")
     if prefilter is not None:
         from ..filters.prefilter import check_prefilter_request
-        check_prefilter_request(prefilter, prefilter_method)
+        from ..filters.registry import filters_for, get_filter
+        f = get_filter(prefilter)
+        if f.lattice != lattice:   # before the filter's stencil is measured (a build)
+            raise ValueError(f"--prefilter {f.spec} reconstructs {f.lattice.upper()} volumes, "
+                             f"and this conversion's lattice is {lattice}: use --lattice "
+                             f"{f.lattice}, or one of {', '.join(filters_for(lattice))}")
+        check_prefilter_request(f, prefilter_method)
         if out_of_core:
             raise ValueError("--prefilter runs in memory; it cannot be combined with "
                              "--out-of-core (convert first, then prefilter a smaller volume)")
@@ -161,7 +171,13 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
     dask_mode = out_of_core
     if dask_mode is None:
         dask_mode = (client is not None
-                     or in_memory_peak(scan.data.shape, levels) > available_memory() // 2)
+                     or in_memory_peak(scan.data.shape, levels, cosets)
+                     > available_memory() // 2)
+    if dask_mode and lattice != "bcc":
+        need = in_memory_peak(scan.data.shape, 1, cosets) / 2**30
+        raise ValueError(f"this scan is too large for the in-memory {lattice.upper()} "
+                         f"conversion (about {need:.1f} GiB); crop or downsample it, or "
+                         f"convert it to BCC (out of core)")
     if dask_mode and levels > 1:
         raise ValueError("this scan is too large for the in-memory pyramid; convert it without "
                          "--levels")
@@ -191,7 +207,8 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
             with deferred_interrupt():
                 group.attrs["bcl"] = attrs
         return out
-    vol = bcc_in_memory(scan, method, boundary, progress, kinds)
+    vol = (bcc_in_memory(scan, method, boundary, progress, kinds) if lattice == "bcc" else
+           upsampled_in_memory(scan, lattice, boundary, kinds))
     if prefilter is not None:
         from ..filters.prefilter import prefilter as make_coefficients
         samples = vol
@@ -202,6 +219,34 @@ def convert(input: str | os.PathLike, output: str | os.PathLike, *, method: str 
                                           "method": prefilter_method}}
     return save(vol, out, source=source, force=force, unit=scan.unit, levels=levels,
                 boundary=boundary)
+
+
+def check_conversion_lattice(lattice: str, method: str, levels: int,
+                             out_of_core: bool | None) -> int:
+    """The coset count of `lattice` if a scan converts to it with these options: BCC with
+    any; another lattice (FCC) by upsampling in memory, without a pyramid."""
+    lat = get_lattice(lattice)
+    if lat.name == "bcc":
+        return lat.cosets
+    if lat.name == "cc":
+        raise ValueError("a scan is already a CC volume: convert it to 'bcc' or 'fcc'")
+    for bad, what in ((method != "upsample", f"--method {method} (resampling is BCC only)"),
+                      (levels > 1, "--levels (the pyramid is BCC only)"),
+                      (bool(out_of_core), "--out-of-core")):
+        if bad:
+            raise ValueError(f"--lattice {lattice} upsamples in memory; it cannot be combined "
+                             f"with {what}")
+    return lat.cosets
+
+
+def upsampled_in_memory(scan: Scan, lattice: str, boundary: str,
+                        kinds: Sequence[str]) -> Volume:
+    """The volume of `lattice` upsampled from a CC scan (bcl.upsample_cc), with the scan's
+    placement and orientation."""
+    vol = upsample_cc(CCVolume(scan.data, spacing=scan.spacing, origin=scan.origin), lattice,
+                      boundary=boundary, interpolation=kinds)
+    vol.space, vol.direction, vol.modality = scan.space, scan.direction, scan.modality
+    return vol
 
 
 def bcc_in_memory(scan: Scan, method: str, boundary: str, progress: bool,

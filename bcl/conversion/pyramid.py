@@ -27,7 +27,7 @@ import scipy.fft
 from ..files.lattice_file.output import check_output
 from ..files.lattice_file.write import check_volume, save_levels
 from ..lattice.levels import check_levels, level_shape, level_spacing, max_levels  # noqa: F401
-from ..lattice.volume import BCCVolume, FCCVolume, Volume, owned
+from ..lattice.volume import BCCVolume, Volume, owned
 from .fourier import check_boundary, shift_lines
 
 
@@ -96,18 +96,16 @@ def pyramid(volume: BCCVolume, levels: int, boundary: str = "mirror") -> list[BC
 def save(volume: Volume, path: str | os.PathLike, source: dict | None = None,
          force: bool = False, unit: str | None = None, levels: int = 1,
          boundary: str = "mirror") -> Path:
-    """`bcl.save`: write `volume` to a BCC file (bcl.files.lattice_file.write.save_levels);
+    """`bcl.save`: write `volume` (of any lattice) to a volume file
+    (bcl.files.lattice_file.write.save_levels);
     `levels` > 1 adds a BCC-aware pyramid of that many levels in all, made in memory with
     `boundary` (`bcl.load(path, level=k)` reads level k). The output is checked before the
     pyramid is made, so a bad path costs no work."""
-    if isinstance(volume, FCCVolume):
-        raise ValueError("FCC files are not supported yet: bcl.save writes BCC and CC volumes "
-                         "only (keep the FCC cosets as arrays, e.g. numpy.save each of "
-                         "volume.planes)")
     check_volume(volume)
     check_levels(levels, volume.shape)
     if levels > 1 and not isinstance(volume, BCCVolume):
-        raise ValueError("a pyramid (levels > 1) is made of BCC volumes; this is a CC one")
+        raise ValueError(f"a pyramid (levels > 1) is made of BCC volumes; this is a "
+                         f"{volume.lattice.upper()} one")
     check_output(path, force)
     volumes = pyramid(volume, levels, boundary) if levels > 1 else [volume]
     return save_levels(volumes, path, source, force, unit, boundary)

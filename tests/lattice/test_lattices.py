@@ -94,13 +94,6 @@ def test_fcc_volume_refuses_bad_cosets(cosets, kwargs, error, match):
         bcl.FCCVolume(*cosets, **kwargs)
 
 
-def test_saving_an_fcc_volume_says_files_are_not_supported(tmp_path):
-    v = bcl.FCCVolume(*[GOOD] * 4)
-    with pytest.raises(ValueError, match="FCC files are not supported yet"):
-        bcl.save(v, tmp_path / "v.bcc.zarr")
-    assert list(tmp_path.iterdir()) == []
-
-
 def test_marschner_lobb_on_every_lattice_at_equal_samples():
     assert {lat: bcl.datasets.edge_matching(64, lat) for lat in bcl.LATTICES} == {
         "cc": 81, "bcc": 64, "fcc": 51}

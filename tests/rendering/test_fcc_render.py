@@ -3,7 +3,7 @@ reference filters (support/references.py): same sample distances, so float32 agr
 
 Program builds: dvr on buffers with skipping for both FCC filters (the ones
 test_skipping.py's block-border cases build), iso with fcc-trilinear on buffers (also what
-`bcl render` of an FCC file builds, tests/cli), mip with fcc-tricubic on images (the image
+`bcl render` of an FCC file builds, below), mip with fcc-tricubic on images (the image
 storage's one FCC path: both filters read the RGBA layout with linear fetches)."""
 import numpy as np
 import pytest
@@ -79,3 +79,20 @@ def test_mip_of_an_fcc_volume_on_images_matches_the_numpy_maximum(fcc, device):
     tol = 2e-2 if device.is_gpu else 1e-5   # GPU texture units: 8-bit fractional weights
     np.testing.assert_allclose(img[..., 0], grey, rtol=0, atol=tol)
     np.testing.assert_array_equal(img[..., 3], hit.astype(np.float32))
+
+
+def test_bcl_render_draws_an_fcc_file(fcc, tmp_path, capsys, device):
+    """`bcl render FILE` of an FCC file: the loaded volume's iso-surface with the FCC default
+    filter, as bcl.render draws it (to the PNG's 8 bits)."""
+    import bcl.cli
+    from bcl.files.images import read_image
+
+    f = bcl.save(fcc, tmp_path / "v.fcc.zarr")
+    png = tmp_path / "f.png"
+    assert bcl.cli.main(["render", str(f), "--size", f"{W}x{H}", "--storage", "buffer",
+                         "--out", str(png)]) == 0
+    want = bcl.render(bcl.load(f), camera=bcl.Camera.framing(fcc.bounds), size=(W, H),
+                      device=device, storage="buffer")
+    assert want[..., 3].mean() > 0.2
+    np.testing.assert_allclose(read_image(png), np.round(np.clip(want, 0, 1) * 255) / 255,
+                               rtol=0, atol=1 / 255 + 1e-6)

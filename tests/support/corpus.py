@@ -1,7 +1,8 @@
 """The bad-input corpus (issue 13, item 13): inputs made by code, not copied binaries, that
 every reader, `bcl.load`, `bcl convert`, `bcl render` and `bcl report` are run over
-(tests/test_corpus.py). Two kinds: damaged BCC files (DAMAGE: a good file, then one change
-each, with the words bcl's error must hold), and bad CC scans (SCANS: a file or folder each).
+(tests/test_corpus.py). Two kinds: damaged BCC and FCC files (DAMAGE: a good file, then one
+change each, with the words bcl's error must hold; the "fcc: " ones start from an FCC file),
+and bad CC scans (SCANS: a file or folder each).
 `python tests/support/corpus.py DIR` writes them all under DIR, to try by hand.
 """
 import gzip
@@ -50,9 +51,9 @@ def empty(f):
     first_chunk(f).write_bytes(b"")
 
 
-def other_values(f):
+def other_values(f, name="b"):
     """A valid chunk holding other numbers: only the checksum can tell."""
-    arr = zarr.open_group(str(f), mode="r+")["b/0"]
+    arr = zarr.open_group(str(f), mode="r+")[f"{name}/0"]
     arr[0:1] = arr[0:1] + 1
 
 
@@ -88,6 +89,16 @@ def ngff(name: str, change):
 
 def transforms(ms):
     return ms[0]["datasets"][0]["coordinateTransformations"]
+
+
+def fcc(change):
+    """The good file replaced by a good FCC file (four cosets c0..c3) of the same samples'
+    shape, then `change` done to it."""
+    def damage(f):
+        shutil.rmtree(f)
+        bcl.save(bcl.FCCVolume(A, B, B[::-1], A[::-1], spacing=0.5), f)
+        change(f)
+    return damage
 
 
 DAMAGE = {
@@ -133,6 +144,19 @@ DAMAGE = {
                         "holds 2 multiscales images ('b', 'copy')"),
     "no ome": (lambda f: edit_json(f / "a" / "zarr.json", lambda m: m["attributes"].pop("ome")),
                "not an OME-NGFF image"),
+    # FCC files: a coset placed off its offset, one lost, one changed, a lattice that does
+    # not match the cosets held, a pyramid (BCC only)
+    "fcc: c2 not shifted": (fcc(ngff("c2", lambda ms: transforms(ms)[1].update(
+        translation=[0, 0, 0]))), "sub-lattice 'c2' disagrees with the root attributes: its "
+        "OME-NGFF translation (x, y, z) (0.0, 0.0, 0.0), but the bcl attribute gives "
+        "(0.25, 0.0, 0.25)"),
+    "fcc: missing c3": (fcc(lambda f: shutil.rmtree(f / "c3")),
+                        "array 'c3/0' is missing: lattice 'fcc' in its bcl attribute stores "
+                        "the cosets c0, c1, c2, c3, the file holds c0, c1, c2"),
+    "fcc: other values in c1": (fcc(lambda f: other_values(f, "c1")), "CRC-32"),
+    "fcc: lattice bcc": (fcc(bcl_attr(lambda a: a.update(lattice="bcc"))),
+                         "array 'a/0' is missing: lattice 'bcc'"),
+    "fcc: levels 2": (fcc(bcl_attr(lambda a: a.update(levels=2))), "levels 2"),
 }
 
 

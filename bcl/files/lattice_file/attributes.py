@@ -13,7 +13,7 @@ from ...lattice.statistics import Statistics
 from ...lattice.volume import MODALITIES, CCVolume
 from .. import ngff
 from ..orientation import SPACES, as_rows
-from .layout import CONVENTION, COSETS, FORMAT, VERSION
+from .layout import COSETS, FORMAT, VERSION, convention
 
 
 def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
@@ -34,7 +34,7 @@ def describe(lattice: str, shape, spacing, origin, source: dict | None = None,
             "shape": [int(n) for n in shape], "spacing": [float(h) for h in spacing],
             "origin": [float(o) for o in origin], "unit": ngff.check_unit(unit),
             "dtype": "float32",
-            "convention": CONVENTION, "source": source or {}, "signal": sig,
+            "convention": convention(lattice), "source": source or {}, "signal": sig,
             "content": "coefficients" if coefficients_for else "samples",
             "coefficients_for": coefficients_for,
             **({"space": space} if space is not None else {}),
@@ -63,7 +63,7 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
             raise damaged(p, f"its bcl attribute has no {key!r}")
     lattice = attrs["lattice"]
     if lattice not in COSETS:
-        known = " and ".join(repr(name) for name in COSETS)
+        known = ", ".join(repr(name) for name in COSETS)
         raise damaged(p, f"lattice {lattice!r} in its bcl attribute (bcl reads {known})")
     shape = attrs["shape"]
     if (not isinstance(shape, list) or len(shape) != 3

@@ -2,7 +2,7 @@
 readable without bcl.
 
 Layout of `volume.bcc.zarr/` (version 2; docs/conversion.md has both versions):
-- group attribute `bcl`: {"format": "bcl-volume", "version": 2, "lattice": "bcc" | "cc",
+- group attribute `bcl`: {"format": "bcl-volume", "version": 2, "lattice": "bcc" | "cc" | "fcc",
   "shape": [nz, ny, nx], "spacing": [hx, hy, hz], "origin": [x, y, z], "unit": ... or null,
   "dtype": "float32", "convention": ..., "source": {...}, "signal": {...} or null,
   "content", "coefficients_for", "checksums", "generation" (random, new at every write),
@@ -13,7 +13,8 @@ Layout of `volume.bcc.zarr/` (version 2; docs/conversion.md has both versions):
   matrix, rows; already applied to the arrays), and whatever keys later bcl versions add}
   (`attributes.py`);
 - one group per sub-lattice (coset) of the lattice, `COSETS`: `a` and `b` for a BCC volume,
-  `a` for a CC one; each an OME-NGFF 0.5 image (`ngff.py`) whose dataset `0` is a float32
+  `a` for a CC one, `c0` .. `c3` for an FCC one (each at its offset from bcl.LATTICES);
+  each an OME-NGFF 0.5 image (`ngff.py`) whose dataset `0` is a float32
   array (nz, ny, nx), chunks of at most 64^3, Blosc zstd; with `"levels": n` > 1 in the
   attribute (a pyramid, bcl/conversion/pyramid.py), datasets `1` .. `n - 1` hold the coarser
   levels, level k again a BCC lattice: spacing * 2^k, the same origin, shape halved (rounded
@@ -36,6 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from ...lattice.lattices import LATTICES
 from ...lattice.levels import level_spacing
 
 FORMAT = "bcl-volume"
@@ -45,11 +47,27 @@ CONVENTION = ("a[k, j, i] at origin + spacing * (i, j, k); "
               "b[k, j, i] at origin + spacing * (i + 1/2, j + 1/2, k + 1/2)")
 
 # Each lattice a file stores, as its sub-lattices (cosets) in file order: (name, the offset
-# of its sample [0, 0, 0] from the origin, in units of the spacing per axis x, y, z).
+# of its sample [0, 0, 0] from the origin, in units of the spacing per axis x, y, z). The
+# offsets are the lattice's own (bcl.LATTICES); the names are the files': BCC and CC files
+# have always called their cosets a (and b), FCC files use the volume's c0 .. c3. An FCC
+# file is a version-2 file like the others (the layout holds any list of cosets): a bcl
+# that predates it refuses it naming the lattice.
+_FILE_NAMES = {"bcc": ("a", "b"), "cc": ("a",), "fcc": LATTICES["fcc"].coset_names}
 COSETS: dict[str, tuple[tuple[str, tuple[float, float, float]], ...]] = {
-    "bcc": (("a", (0.0, 0.0, 0.0)), ("b", (0.5, 0.5, 0.5))),
-    "cc": (("a", (0.0, 0.0, 0.0)),),
+    lattice: tuple(zip(names, LATTICES[lattice].offsets, strict=True))
+    for lattice, names in _FILE_NAMES.items()
 }
+
+
+def convention(lattice: str) -> str:
+    """The `convention` sentence a file of `lattice` carries (for readers without bcl): BCC's
+    (CC files have always carried it too: their `a` is BCC's), or each coset's placement."""
+    if lattice != "fcc":
+        return CONVENTION
+    half = {0.0: "", 0.5: " + 1/2"}
+    return "; ".join(f"{name}[k, j, i] at origin + spacing * ("
+                     + ", ".join(f"{i}{half[o]}" for i, o in zip("ijk", offset)) + ")"
+                     for name, offset in COSETS[lattice])
 
 
 def sublattices(lattice: str) -> tuple[str, ...]:

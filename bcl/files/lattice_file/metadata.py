@@ -13,7 +13,7 @@ from ...lattice.levels import level_shape
 from .. import ngff
 from ..jsonfile import check_zarr_metadata, read_json
 from .attributes import check_attrs, damaged
-from .layout import FORMAT, VERSION, array_path, level_placements, sublattices
+from .layout import FORMAT, VERSION, array_path, level_placements, stored_names, sublattices
 
 
 def is_bcl_file(path: str | os.PathLike) -> bool:
@@ -116,6 +116,18 @@ def check_image(p, group, name: str, attrs: dict) -> None:
                               f"OME-NGFF{level} {diff}")
 
 
+def check_cosets(p, lattice: str, version: int) -> None:
+    """Every coset folder `lattice` stores is there; else an error naming the lattice's
+    cosets and the ones the file holds (a BCC file whose attribute says FCC, a lost coset)."""
+    names = sublattices(lattice)
+    held = [n for n in stored_names() if (Path(p) / n).is_dir()]
+    missing = [n for n in names if n not in held]
+    if missing:
+        raise damaged(p, f"array {array_path(version, missing[0])!r} is missing: lattice "
+                         f"{lattice!r} in its bcl attribute stores the cosets "
+                         f"{', '.join(names)}, the file holds {', '.join(held) or 'none'}")
+
+
 @dataclass
 class LatticeFile:
     """A volume file opened and checked without reading its samples: the bcl attribute, the
@@ -140,6 +152,7 @@ def open_file(path: str | os.PathLike) -> LatticeFile:
     group, attrs = read_attrs(path)
     lattice, shape = check_attrs(path, attrs)
     names = sublattices(lattice)
+    check_cosets(path, lattice, attrs["version"])
     levels = [{name: check_array(path, group, array_path(attrs["version"], name, k),
                             level_shape(shape, k)) for name in names}
               for k in range(attrs.get("levels", 1))]

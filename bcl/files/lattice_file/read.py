@@ -17,7 +17,7 @@ from ... import memory
 from ...lattice.levels import level_shape, level_spacing
 from ...lattice.signals import MarschnerLobb
 from ...lattice.statistics import Statistics
-from ...lattice.volume import BCCVolume, CCVolume, Volume, owned
+from ...lattice.volume import VOLUMES, Volume, owned
 from .. import zarr_reads
 from .attributes import damaged
 from .layout import CHUNK, level_key
@@ -130,7 +130,7 @@ def _read_volume(path: str | os.PathLike, level: int) -> tuple[Volume, object]:
               signal=MarschnerLobb(sig["fm"], sig["alpha"]) if sig else None,
               coefficients_for=attrs.get("coefficients_for"))
     try:
-        vol = BCCVolume(*planes, **kw) if lattice == "bcc" else CCVolume(*planes, **kw)
+        vol = VOLUMES[lattice](*planes, **kw)
     except (ValueError, TypeError) as exc:
         raise damaged(path, str(exc)) from None
     vol.source = attrs.get("source", {})

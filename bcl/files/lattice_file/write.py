@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ...lattice.levels import level_shape
-from ...lattice.volume import BCCVolume, CCVolume, Volume
+from ...lattice.volume import VOLUMES, Volume
 from .. import ngff
 from ..atomic import atomic_directory, deferred_interrupt
 from .attributes import describe
@@ -74,11 +74,10 @@ def create_file(tmp: Path, attrs: dict, names: tuple[str, ...], chunk: int = CHU
 
 
 def check_volume(volume: object) -> Volume:
-    """`volume` if it is one a BCC file stores (a BCCVolume or a CCVolume)."""
-    if not isinstance(volume, (BCCVolume, CCVolume)):
-        raise TypeError(
-            f"volume must be a bcl.BCCVolume or bcl.CCVolume, not {type(volume).__name__}"
-        )
+    """`volume` if it is one a file stores: a volume of any lattice (bcl.LATTICES)."""
+    if not isinstance(volume, tuple(VOLUMES.values())):
+        raise TypeError(f"volume must be a bcl.BCCVolume, bcl.CCVolume or bcl.FCCVolume, not "
+                        f"{type(volume).__name__}")
     return volume
 
 
