@@ -13,9 +13,19 @@ import numpy as np
 from ..files.atomic import atomic_file, write_text
 from ..filters.registry import PAPER_FILTERS
 from .accuracy import error_image
+from .lattices import best_per_lattice
 from .measure import Report
 from .paper import TABLE2_FPS
-from .tables import ACCURACY, IMAGES, MISSING, TABLE1, TABLE2, TABLES, markdown_table
+from .tables import (
+    ACCURACY,
+    IMAGES,
+    LATTICE_SWEEP,
+    MISSING,
+    TABLE1,
+    TABLE2,
+    TABLES,
+    markdown_table,
+)
 
 
 def check_output_dir(path: str | os.PathLike) -> Path:
@@ -151,7 +161,7 @@ def markdown(data: dict) -> str:
         out += ACCURACY.markdown(data, acc, ACCURACY_KEYS)
         out += [
             "",
-            "## What BCC buys",
+            "## What each lattice buys",
             "",
             "The same signal, reconstructed from about the same number of samples on the BCC "
             "lattice and on a CC grid (the CC filters), each filter as it is and, where it has "
@@ -162,6 +172,7 @@ def markdown(data: dict) -> str:
             "",
         ]
         out += ACCURACY.markdown(data, acc, BCC_BUYS_KEYS)
+    out += sweep_markdown(data)
     images = IMAGES.rows(data)
     if images:
         out += [
@@ -189,8 +200,9 @@ def markdown(data: dict) -> str:
         "## Files",
         "",
         "report.json (every number), table1.csv, table2.csv, accuracy.csv, images.csv, "
-        "fps.png, error.png, error_images.png, frames/ (each rendering: DATASET_FILTER.png in "
-        "mode iso, DATASET_MODE_FILTER.png in the others), sheets/ (DATASET_MODE.png: every "
+        "lattices.csv, fps.png, error.png, error_images.png, lattices.png, frames/ (each "
+        "rendering: DATASET_FILTER.png in mode iso, DATASET_MODE_FILTER.png in the others), "
+        "sheets/ (DATASET_MODE.png: every "
         "filter's frame side by side, the analytic one first where there is one).",
         "",
     ]
@@ -203,6 +215,29 @@ ACCURACY_KEYS = ("dataset", "filter", "rmse", "max_error", "gradient_mean_deg",
 BCC_BUYS_KEYS = ("dataset", "filter", "lattice", "lookups", "samples", "rmse",
                  "gradient_mean_deg", "ssim", "fps")
 GROUP_KEYS = ("dataset", "mode", "storage")   # a row of Table 2 in report.md
+
+
+def sweep_markdown(data: dict) -> list[str]:
+    """The lattice sweep's section: how it was measured, its answer, the table."""
+    sweep, rows = data.get("lattice_sweep"), LATTICE_SWEEP.rows(data)
+    if not rows:
+        return []
+    lo, hi = sweep["box"]
+    return [
+        "",
+        "## Error against samples on CC, BCC and FCC",
+        "",
+        "Marschner-Lobb sampled directly on each lattice at matched sample counts (BCC n^3 x "
+        "2; CC and FCC the edge with about as many samples: n_cc^3, n_fcc^3 x 4), each "
+        "filter on its own lattice's volumes; RMS error against the signal at "
+        f"{sweep['points']:,} uniform random points in [{lo:.4g}, {hi:.4g}]^3 (seed "
+        f"{sweep['seed']}; the same points for every filter and count), "
+        f"{data['settings']['storages'][0]} storage. lattices.png plots it.",
+        "",
+        *best_per_lattice(sweep),
+        "",
+        *LATTICE_SWEEP.markdown(data, rows),
+    ]
 
 
 def fps_markdown(data: dict) -> list[str]:
@@ -309,7 +344,34 @@ def plots(report: Report, out: Path) -> list[Path]:
         _save_figure(fig, out / "error_images.png")
         plt.close(fig)
         written.append(out / "error_images.png")
+    sweep = data.get("lattice_sweep", {}).get("filters", {})
+    if sweep:
+        written.append(sweep_plot(plt, sweep, out / "lattices.png"))
     return written
+
+
+SWEEP_COLOURS = {"cc": "tab:blue", "bcc": "tab:orange", "fcc": "tab:green"}
+SWEEP_MARKERS = "osD^v<>pPX*h"
+
+
+def sweep_plot(plt, filters: dict, path: Path) -> Path:
+    """lattices.png: each filter's RMS error against its sample count, log-log, coloured by
+    lattice (one marker per filter of a lattice)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    seen: dict[str, int] = {}
+    for name, f in filters.items():
+        k = seen[f["lattice"]] = seen.get(f["lattice"], -1) + 1
+        ax.plot(f["samples"], f["rmse"], marker=SWEEP_MARKERS[k % len(SWEEP_MARKERS)],
+                color=SWEEP_COLOURS.get(f["lattice"], "black"),
+                label=f"{name} ({f['lattice'].upper()})")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("samples")
+    ax.set_ylabel("RMS error against Marschner-Lobb")
+    ax.legend(fontsize=6, ncol=2)
+    _save_figure(fig, path)
+    plt.close(fig)
+    return path
 
 
 def frame_stems(keys) -> dict[str, str]:

@@ -31,11 +31,13 @@ from ..rendering.camera import Camera
 from ..rendering.modes import TERMINATION_OPACITY
 from ..rendering.renderer import Renderer
 from ..rendering.transfer import TransferFunction
+from . import lattices
 from .accuracy import angular_errors, central_gradient, image_errors, interior_points, value_errors
 from .paper import PAPER, PAPER_DEVICE, TABLE1, TABLE2_FPS, paper_ratios
 from .timing import median_seconds
 
-# The lattices the report has datasets and renders for (FCC is sampled only, so far).
+# The lattices the report has datasets and renders for (FCC is sampled only, so far: in
+# the lattice sweep, bcl.report.lattices, which takes every FCC filter).
 REPORT_LATTICES = ("bcc", "cc")
 REPORT_FILTERS = tuple(n for n, f in FILTERS.items()   # "all": every filter of those
                        if f.lattice in REPORT_LATTICES)
@@ -138,7 +140,8 @@ def parse_filters(spec: str | Sequence[str]) -> list[str]:
         f = get_filter(name)
         if f.lattice not in REPORT_LATTICES:
             raise ValueError(f"filter {name!r} reconstructs {f.lattice.upper()} volumes, which "
-                             f"the report does not measure yet; valid: all, "
+                             f"the report does not measure yet (but in its lattice sweep, "
+                             f"which takes every FCC filter); valid: all, "
                              f"{', '.join(REPORT_FILTERS)}")
     if not names:
         raise ValueError(f"no filters given; valid: all, {', '.join(FILTERS)}")
@@ -276,6 +279,10 @@ class Report:
             },
             "skipped": [],
         }
+        edges = lattices.sweep_edges(settings.quick)
+        self.data["lattice_sweep"] = {"edges": edges, "points": lattices.SWEEP_POINTS,
+                                      "seed": settings.seed,
+                                      "box": list(lattices.sweep_box(edges)), "filters": {}}
 
     def skip(self, what: str, filter: str, dataset: str | None, reason: str) -> None:
         self.data["skipped"].append(
@@ -311,7 +318,17 @@ class Report:
                     if best_method(name, self.device) is not None:
                         out.append(Task("accuracy (prefiltered)", name, ds.key,
                                         lambda n=name, d=ds: self.accuracy(n, d, True)))
+        out += [Task("lattice sweep", name, None, lambda n=name: self.lattice_sweep(n))
+                for name in lattices.sweep_filters(self.filters)]
         return out
+
+    def lattice_sweep(self, name: str) -> None:
+        """`name`'s RMS error on Marschner-Lobb at each matched sample count of its lattice
+        (bcl.report.lattices), into report.json's lattice_sweep."""
+        sweep = self.data["lattice_sweep"]
+        points = lattices.sweep_points(sweep["box"], sweep["points"], sweep["seed"])
+        sweep["filters"][name] = lattices.lattice_errors(name, sweep["edges"], points,
+                                                         self.device, self.storages[0])
 
     def table1(self, name: str) -> None:
         f = get_filter(name)

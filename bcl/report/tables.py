@@ -174,6 +174,17 @@ def _image_entries(data: dict) -> list[Entry]:
             for mode in IMAGE_MODES if mode in ds["frame_settings"]]
 
 
+def _sweep_entries(data: dict) -> list[Entry]:
+    """Per filter of the lattice sweep (bcl.report.lattices), one row per matched sample
+    count: `f` holds that count's lattice, BCC count matched, samples, edge and error."""
+    sweep = data.get("lattice_sweep", {})
+    bcc = [2 * n**3 for n in sweep.get("edges", {}).get("bcc", [])]
+    return [Entry(name, {"lattice": f["lattice"], "matched": m, "samples": s, "edge": n,
+                         "rmse": e})
+            for name, f in sweep.get("filters", {}).items()
+            for m, n, s, e in zip(bcc, f["edges"], f["samples"], f["rmse"])]
+
+
 DATASET = Column("dataset", "dataset", _label)
 FILTER = Column("filter", "filter", lambda e: e.name)
 MODE = Column("mode", "mode", lambda e: e.mode)
@@ -224,4 +235,13 @@ IMAGES = Table("images.csv", (
     Column("ssim", "SSIM", _image("ssim")),
 ), _image_entries)
 
-TABLES = (TABLE1, TABLE2, ACCURACY, IMAGES)
+LATTICE_SWEEP = Table("lattices.csv", (
+    FILTER,
+    Column("lattice", "lattice", _field("lattice"), show=upper),
+    Column("matched", "matched to BCC", _field("matched"), unit="samples"),
+    Column("samples", "samples", _field("samples")),
+    Column("edge", "samples per axis per coset", _field("edge")),
+    Column("rmse", "RMS error", _field("rmse")),
+), _sweep_entries)
+
+TABLES = (TABLE1, TABLE2, ACCURACY, IMAGES, LATTICE_SWEEP)

@@ -8,7 +8,7 @@ import itertools
 import pytest
 
 from bcl.report.files import ACCURACY_KEYS, BCC_BUYS_KEYS, GROUP_KEYS
-from bcl.report.tables import ACCURACY, IMAGES, TABLE1, TABLE2, TABLES
+from bcl.report.tables import ACCURACY, IMAGES, LATTICE_SWEEP, TABLE1, TABLE2, TABLES
 
 
 def parse(text: str):
@@ -63,7 +63,8 @@ def test_every_csv_header_is_its_columns_keys(quick):
 @pytest.mark.parametrize("table, section, keys", [
     (TABLE1, "Table 1", None),
     (ACCURACY, "Accuracy", ACCURACY_KEYS),
-    (ACCURACY, "What BCC buys", BCC_BUYS_KEYS),
+    (ACCURACY, "What each lattice buys", BCC_BUYS_KEYS),
+    (LATTICE_SWEEP, "Error against samples", None),
 ])
 def test_a_markdown_table_is_its_csv_rows_as_the_columns_write_them(quick, table, section,
                                                                       keys):
