@@ -105,3 +105,14 @@ def test_convert_to_fcc_refuses_what_it_cannot_do_in_one_line(extra, words, tmp_
                          "fcc", *extra]) == 2
     one_line(capsys.readouterr().err, words)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scan.npy"]
+
+
+def test_force_replaces_an_fcc_file_bcl_wrote_and_nothing_else(fcc, tmp_path):
+    f = bcl.save(fcc, tmp_path / "v.fcc.zarr")
+    other = bcl.FCCVolume(*(p[::-1] for p in fcc.planes), spacing=SPACING, origin=ORIGIN)
+    bcl.save(other, f, force=True)
+    assert all(np.array_equal(a, b) for a, b in zip(bcl.load(f).planes, other.planes))
+    (f / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match="holds other things too"):
+        bcl.save(fcc, f, force=True)
+    assert (f / "notes.txt").read_text() == "mine"
