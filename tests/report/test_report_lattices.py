@@ -12,6 +12,7 @@ import pytest
 
 import bcl
 from bcl.filters.registry import filters_for
+from bcl.report import lattices
 from bcl.report.files import write_report
 from bcl.report.measure import Report, Settings
 from support.references import reference, world_to_index
@@ -25,7 +26,10 @@ FILTERS = ["cc-trilinear", "box-linear"]
 def sweep_report(tmp_path_factory, device):
     """(folder, report.json's data) of a quick report over FILTERS and no dataset, of which
     only the sweep ran."""
-    report = Report(device, [], FILTERS, Settings(quick=True))
+    with pytest.MonkeyPatch.context() as patch:   # a tenth of the points: seconds
+        patch.setattr(lattices, "SWEEP_POINTS", 20_000)
+        report = Report(device, [], FILTERS, Settings(quick=True))
+    assert report.data["lattice_sweep"]["points"] == 20_000
     tasks = [t for t in report.tasks() if t.what == "lattice sweep"]
     assert [t.filter for t in tasks] == [*FILTERS, *filters_for("fcc")]
     for task in tasks:
