@@ -105,16 +105,45 @@ def setting_help(mode: str, name: str, text: str) -> str:
     return f"{text} ({get_mode(mode).setting(name).range})"
 
 
+def modes_help(width: int = 80) -> str:
+    """The rendering modes and their settings, from the declarations (bcl/rendering/
+    modes.py): the settings every mode has, then per mode its summary and its own settings,
+    each with the `bcl render` options that set it (else: Python only, a keyword of
+    `bcl.render` and `Renderer.frame`), what it is and its range. `bcl render --help`'s
+    epilog."""
+    import textwrap
+
+    from ..rendering.modes import MODES
+
+    modes = list(MODES.values())
+    common = [s for s in modes[0].settings
+              if all(s.name in {t.name for t in m.settings} for m in modes)]
+
+    def listed(settings) -> list[str]:
+        return [line for s in settings for line in textwrap.wrap(
+            f"{s.name} ({', '.join(s.options) or 'Python only'}): {s.summary}; {s.range}",
+            width, initial_indent="    ", subsequent_indent="      ", break_on_hyphens=False)]
+
+    lines = ["settings (bcl.render and Renderer.frame take each by name; the options named "
+             "set it here):", "  every mode:", *listed(common)]
+    for mode in modes:
+        lines += textwrap.wrap(f"--mode {mode.name}: {mode.summary}", width,
+                               initial_indent="  ", subsequent_indent="    ")
+        lines += listed(s for s in mode.settings if s.name not in {c.name for c in common})
+    return "\n".join(lines)
+
+
 def add_mode(parser: argparse.ArgumentParser) -> None:
     """--mode and its settings: --iso, --no-refine (iso), --tf, --opacity, --tf-range (dvr,
-    mip), --window (mip), --shade, --preintegrated (dvr); `mode_settings(args, volume)`
-    reads them. Which mode an option belongs to (`Setting.options`) and the ranges in the
-    help come from the modes' setting declarations."""
+    mip), --window (mip), --shade, --preintegrated (dvr), --gradient (iso, dvr);
+    `mode_settings(args, volume)` reads them. Which mode an option belongs to
+    (`Setting.options`) and the ranges in the help come from the modes' setting
+    declarations."""
     from ..rendering.modes import MODES
 
     parser.add_argument("--mode", choices=list(MODES), default=None,
-                        help="iso: first-hit surface (default); dvr: direct volume rendering; "
-                             "mip: maximum intensity projection")
+                        help=f"{', '.join(MODES)} (default: {next(iter(MODES))}); each mode and "
+                             f"its settings are listed below")
     parser.add_argument("--iso", type=float, default=None,
                         help=setting_help("iso", "iso", "iso-value (mode iso; default: from "
                                           "the data's histogram, printed; 0.5 on "
@@ -143,6 +172,11 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preintegrated", action="store_true",
                         help="mode dvr: pre-integrated transfer function (a coarser step "
                              "matches a finer one)")
+    parser.add_argument("--gradient", default=None,
+                        help=setting_help("iso", "gradient", "what shades (mode iso; dvr with "
+                                          "--shade): central, central differences (the "
+                                          "default, the paper's), or analytic, the filter's "
+                                          "exact gradient"))
 
 
 def mode_settings(args: argparse.Namespace, volume) -> dict:
@@ -164,16 +198,20 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     given = {"--iso": args.iso is not None, "--no-refine": args.no_refine,
              "--tf": args.tf is not None, "--opacity": args.opacity is not None,
              "--tf-range": args.tf_range is not None, "--window": args.window is not None,
-             "--shade": args.shade, "--preintegrated": args.preintegrated}
+             "--shade": args.shade, "--preintegrated": args.preintegrated,
+             "--gradient": args.gradient is not None}
     allowed = {option for s in mode.settings for option in s.options}
     wrong = [name for name, on in given.items() if on and name not in allowed]
     if wrong:
         raise ValueError(f"{', '.join(wrong)} do{'es' if len(wrong) == 1 else ''} not apply "
                          f"to --mode {mode.name}")
+    # checked now, by its declaration, before a program is built for the frame
+    gradient = {} if args.gradient is None else {
+        "gradient": mode.setting("gradient").check(args.gradient)}
     if mode.name == "iso":
         return dict(iso=volume.statistics.iso if args.iso is None else args.iso,
-                    refine=not args.no_refine)
-    settings: dict = {}
+                    refine=not args.no_refine, **gradient)
+    settings: dict = dict(gradient)
     if args.shade:
         settings["shading"] = Shading()
     if args.preintegrated:

@@ -27,10 +27,17 @@ from ..kernels.storage import resolve_storage, upload
 from ..kernels.structs import c_struct
 from ..lattice.volume import Volume
 from .analytic import Analytic
-from .blocks import BLOCK_CELLS, PACKET_BLOCK_CELLS, ROUNDING, block_grid, with_coarse_level
+from .blocks import (
+    BLOCK_CELLS,
+    PACKET_BLOCK_CELLS,
+    ROUNDING,
+    block_cells_for,
+    block_grid,
+    with_coarse_level,
+)
 from .bricks import bricks_for
 from .camera import Camera
-from .modes import Mode, check_settings, get_mode
+from .modes import Mode, check_settings, get_mode, gradient_kind
 from .settings import reference_step, transfer_function
 from .shading import Shading
 from .tiles import Speed, TilePlan, ready, row_samples, run_steps
@@ -93,8 +100,9 @@ class Renderer:
     repeatedly (viewer, report). `mode` is 'iso', 'dvr' or 'mip' (docs/rendering.md);
     `skipping` jumps blocks that cannot change the image (the image is the same without;
     None: where one ray runs per work-item, and for dvr and iso; see below); `block_cells`, the
-    skipping grid's block side in a-cells (default: BLOCK_CELLS for one ray per work-item,
-    PACKET_BLOCK_CELLS for packets), is there for benchmarks and tests; `precision` is how the
+    skipping grid's block side in a-cells (fewer along thick slices: blocks.block_cells_for;
+    default: BLOCK_CELLS for one ray per work-item, PACKET_BLOCK_CELLS for packets), is there
+    for benchmarks and tests; `precision` is how the
     samples are stored on the device: 'float32', 'unorm16' or 'half' (bcl/kernels/precision.py;
     the analytic signal has none); `device_memory` (bytes or '512MiB'; default
     BCL_DEVICE_MEMORY) is a budget for the volume's device objects: a volume beyond it, or
@@ -160,8 +168,9 @@ class Renderer:
                          *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
                          *(("BCL_SKIP",) if self.skipping else ()),
                          *(("BCL_TF_IMAGE",) if self._tf_image else ()))
-        self._kernels: dict[tuple[bool, bool], cl.Kernel] = {}
-        self._kernel(shade=False, preintegrated=False)   # build now: errors show here
+        self._kernels: dict[tuple[bool, bool, str], cl.Kernel] = {}
+        # build now (errors show here): the variant a frame with the defaults uses
+        self._kernel(False, False, gradient_kind(None, self.filter))
         self.value_range: tuple[float, float] = volume.value_range
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
         self._tf: tuple[TransferFunction, float | None, cl.MemoryObject, cl.Buffer] | None = None
@@ -190,15 +199,18 @@ class Renderer:
         return (f"bcl.Renderer({self.volume!r}, {label!r}, {self.mode.name}, {self.storage}, "
                 f"{self.device.name!r})")
 
-    def _kernel(self, shade: bool, preintegrated: bool) -> cl.Kernel:
+    def _kernel(self, shade: bool, preintegrated: bool, gradient: str) -> cl.Kernel:
         """The ray caster for this frame's variant: dvr's per-sample shading and
-        pre-integration are build-time choices (BCL_SHADE, BCL_PREINTEGRATED), so the loops
-        that vectorize carry no code a frame does not run; each variant is built once."""
-        kernel = self._kernels.get((shade, preintegrated))
+        pre-integration and the kind of gradient (`Mode.gradient_defines`) are build-time
+        choices (BCL_SHADE, BCL_PREINTEGRATED, BCL_EXACT_GRADIENT), so the loops that
+        vectorize carry no code a frame does not run; each variant is built once."""
+        key = (shade, preintegrated, gradient)
+        kernel = self._kernels.get(key)
         if kernel is None:
             defines = (*self._defines, *(("BCL_SHADE",) if shade else ()),
-                       *(("BCL_PREINTEGRATED",) if preintegrated else ()))
-            kernel = self._kernels[shade, preintegrated] = get_kernel(
+                       *(("BCL_PREINTEGRATED",) if preintegrated else ()),
+                       *self.mode.gradient_defines(gradient, shade, self.filter))
+            kernel = self._kernels[key] = get_kernel(
                 self.device, self.filter, self.storage, "bcl_render", skeleton=SKELETON,
                 defines=defines, generated=(c_struct(self.device, "bcl_view", VIEW_DTYPE),),
                 pieces=self.mode.pieces)
@@ -257,7 +269,8 @@ class Renderer:
             origin=self.volume.origin if world else (0.0, 0.0, 0.0),
             inv_spacing=[1.0 / h for h in self.volume.spacing], index_offset=(0.0, 0.0, 0.0),
             width=width, height=height, tan_half_fov=math.tan(math.radians(camera.fov) / 2),
-            aspect=width / height, block_cells=self._cells, block_count=self._block_shape)
+            aspect=width / height, block_count=self._block_shape,
+            block_cells=block_cells_for(self.volume.spacing, self._cells))
 
     def frame(self, camera: Camera | None = None, size: Sequence[int] = (512, 512), *,
               cancel: Callable[[], bool] | None = None, **settings):
@@ -283,7 +296,9 @@ class Renderer:
         are the mode's (`Mode.settings`, bcl/rendering/modes.py: each one's type, range and
         default; a setting of another mode is an error), checked by `check_settings`;
         every mode takes `step`, the marching step in world units, and `gradient_delta`, the
-        central-difference offset (both default half the smallest spacing). Settings left
+        central-difference offset (both default half the smallest spacing); iso and shaded
+        dvr take `gradient`, 'analytic' (the filter's exact gradient, the default) or
+        'central' (central differences, the paper's). Settings left
         out (or None) take their defaults, some from the data (`volume.statistics`,
         docs/rendering.md, "Defaults"). Per mode:
 
@@ -369,7 +384,9 @@ class Renderer:
         table, next_opaque = self._tf_memory(tf, ratio if self.mode.composites else None)
         pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
         shade = self.mode.composites and settings["shading"] is not None
-        return self._kernel(shade, preintegrated), (table, next_opaque, pre)
+        kernel = self._kernel(shade, preintegrated,
+                              gradient_kind(settings.get("gradient"), self.filter))
+        return kernel, (table, next_opaque, pre)
 
     def _frame_outputs(self, width: int, height: int
                        ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[cl.Buffer, cl.Buffer]]:
@@ -456,6 +473,7 @@ def render(
     termination_opacity: float | None = None,
     skipping: bool | None = None,
     preintegrated: bool | None = None,
+    gradient: str | None = None,
 ):
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. The settings left None are not given: they take the mode's
@@ -472,6 +490,6 @@ def render(
     settings = dict(iso=iso, step=step, refine=refine, shading=shading,
                     gradient_delta=gradient_delta, refine_steps=refine_steps, tf=tf,
                     window=window, termination_opacity=termination_opacity,
-                    preintegrated=preintegrated)
+                    preintegrated=preintegrated, gradient=gradient)
     return renderer.frame(camera, size, return_depth=return_depth,
                           **{k: v for k, v in settings.items() if v is not None})

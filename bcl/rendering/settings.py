@@ -6,6 +6,7 @@ from the same declarations (bcl/rendering/view.py), so none of them can disagree
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -74,6 +75,18 @@ class Setting:
     def default_for(self, volume) -> Any:
         return self.from_volume(volume) if self.from_volume else self.default
 
+    def to_json(self) -> dict[str, Any]:
+        """The declaration as plain JSON (the viewer builds its controls from it): `kind` is
+        the class's name in lower case, `range` the values it takes in words, then each
+        field its kind adds that JSON can hold (a Number's `low`, `high`, ...)."""
+        common = {f.name for f in dataclasses.fields(Setting)}
+        own = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+               if f.name not in common}
+        return {"name": self.name, "kind": type(self).__name__.lower(),
+                "summary": self.summary, "range": self.range,
+                **{k: list(v) if isinstance(v, tuple) else v for k, v in own.items()
+                   if isinstance(v, (bool, int, float, str, tuple, type(None)))}}
+
     def fields_of(self, value: Any, settings: Mapping[str, Any], volume) -> dict[str, Any]:
         if self.fill is not None:
             return self.fill(value, settings, volume)
@@ -125,6 +138,24 @@ class Flag(Setting):
         if not isinstance(value, (bool, np.bool_)):
             raise self.wrong_type(value)
         return bool(value)
+
+
+@dataclass(frozen=True)
+class Choice(Setting):
+    """One of the names in `choices`."""
+
+    choices: tuple[str, ...] = ()
+
+    @property
+    def range(self) -> str:
+        return f"one of {', '.join(map(repr, self.choices))}"
+
+    def check(self, value: Any) -> str:
+        if not isinstance(value, str):
+            raise self.wrong_type(value)
+        if value not in self.choices:
+            raise self.refuse(value)
+        return value
 
 
 @dataclass(frozen=True)

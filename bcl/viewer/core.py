@@ -32,12 +32,16 @@ from ..rendering.transfer import TransferFunction
 from ..rendering.views import SIDES, VIEWS, view_direction
 from .budget import DEFAULT_FPS, FrameBudget
 from .builds import Builds, make_renderer
-from .messages import MIN_SIDE, BadMessage, Message
+from .controls import controls, declarations, json_value
+from .messages import MIN_SIDE, BadMessage, Message, limits
 from .orbit import Orbit
-from .pixels import rgba8
+from .pixels import ENCODINGS
 
 # Rendering modes offered, every one bcl renders; the page shows a select for them.
 MODES: tuple[str, ...] = tuple(RENDERING_MODES)
+# the settings ViewState holds in fields of their own, with the viewer's own checks (iso
+# within the data range, the step's limits, tf a preset offered, window null: through tf)
+OWN_FIELDS = ("iso", "step", "tf", "window")
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
 PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
@@ -68,6 +72,9 @@ class ViewState:
     window: tuple[float, float] | None = None     # mip's (level, width); None: through tf
     panes: tuple[str, ...] = ()                   # 2 or 4 filter specs side by side; (): one
     tf_loaded: str | None = None                  # a loaded TF's from_dict JSON; replaces tf
+    # the other declared settings that were set (name, value as Renderer.frame takes it),
+    # by name; each mode reads its own, the rest take their defaults
+    settings: tuple[tuple[str, Any], ...] = ()
 
     @property
     def pane_size(self) -> tuple[int, int]:
@@ -85,7 +92,9 @@ class ViewState:
         return get_filter(self.filter).with_params(**dict(self.params)).spec
 
     def to_json(self) -> dict[str, Any]:
-        return {"filter": self.filter, "params": dict(self.params), "iso": self.iso,
+        """The state as frame headers carry it: its own fields and every setting set."""
+        return {**{n: json_value(v) for n, v in self.settings}, "filter": self.filter,
+                "params": dict(self.params), "iso": self.iso,
                 "step": self.step, "size": list(self.size), "mode": self.mode, "tf": self.tf,
                 "window": None if self.window is None else list(self.window),
                 "panes": list(self.panes), "camera": self.orbit.to_json(),
@@ -102,6 +111,7 @@ class Request:
     divisor: int = 1         # of each side (previews: chosen by the frame budget)
     step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
     level: int = 0           # the pyramid level rendered (1: a preview, `Viewer.levels`)
+    encoding: str = "rgba8"  # of the pixels sent (`pixels.ENCODINGS`): the client's
 
     @property
     def size(self) -> tuple[int, int]:
@@ -114,7 +124,8 @@ class Request:
 @dataclass(frozen=True)
 class Frame:
     """A rendered frame: the header (JSON; its width and height size the pixels) and the
-    pixels as raw 8-bit straight-alpha RGBA (`pixels.rgba8`)."""
+    pixels in the header's `encoding`: raw 8-bit straight-alpha RGBA (`pixels.rgba8`) or a
+    JPEG (`pixels.jpeg`)."""
 
     header: dict[str, Any]
     pixels: bytes
@@ -243,10 +254,13 @@ class Viewer:
         return self._tfs[state.tf]
 
     def settings(self, state: ViewState) -> dict[str, Any]:
-        """The Renderer.frame keywords of `state`'s mode, those of iso, tf and window it has
-        (bcl.rendering.modes: a window, where set, in place of the transfer function)."""
+        """The Renderer.frame keywords of `state`'s mode (but step): those of iso, tf and
+        window it has (bcl.rendering.modes: a window, where set, in place of the transfer
+        function) and its other settings that were set."""
         own = {s.name for s in get_mode(state.mode).settings}
-        out: dict[str, Any] = {"iso": state.iso} if "iso" in own else {}
+        out: dict[str, Any] = {n: v for n, v in state.settings if n in own}
+        if "iso" in own:
+            out["iso"] = state.iso
         if "window" in own and state.window is not None:
             out["window"] = state.window
         elif "tf" in own:
@@ -295,6 +309,7 @@ class Viewer:
                 "value_range": list(self.value_range),
                 "default_step": self.default_step(),
                 "filters": [describe(n) for n in self.filters], "modes": list(MODES),
+                "settings": controls(self), "limits": limits(),
                 "tf_presets": {n: self.tf_spec(n) for n in self.presets},
                 "views": [] if self.views_unavailable else list(VIEWS),
                 "views_unavailable": self.views_unavailable,
@@ -339,7 +354,7 @@ class Viewer:
             rgba = yield from self.frame_steps(s, request.size, level=request.level)
             panes, times = [], {}
         t2 = time.perf_counter()
-        pixels = rgba8(rgba)
+        pixels = ENCODINGS[request.encoding](rgba)
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
         reference_ms = times.get("reference_ms", 0.0)
@@ -348,7 +363,7 @@ class Viewer:
             # the step relative to the state's: the budget's costs are per ray at that step
             self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
-                  "preview": request.preview, "encoding": "rgba8",
+                  "preview": request.preview, "encoding": request.encoding,
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
                   "render_ms": render_ms, "level": request.level, "step": self.step(s),
                   "budget_ms": self.budget.budget_ms,
@@ -399,6 +414,7 @@ class Session:
     # not "newer input": they never abandon a frame, and any input drops them
     refinements: list[Request] = field(default_factory=list, init=False)
     moving: bool = field(default=False, init=False)   # the last request was a preview
+    encoding: str = field(default="rgba8", init=False)   # of its frames: set by its transport
 
     def __post_init__(self) -> None:
         self.state = self.viewer.default_state()
@@ -437,11 +453,12 @@ class Session:
         # a reduced preview means the full level at full size is over the budget: the
         # coarser pyramid level, where there is one
         level = self.viewer.preview_level(s) if divisor > 1 else 0
-        full = Request(s, preview, msg.id, divisor, multiple, level)
+        full = Request(s, preview, msg.id, divisor, multiple, level, self.encoding)
         w, h = s.pane_size
         budget = self.viewer.budget
         slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
-        chain = ([Request(s, True, msg.id, d) for d in REFINE_DIVISORS] + [full]
+        chain = ([Request(s, True, msg.id, d, encoding=self.encoding)
+                  for d in REFINE_DIVISORS] + [full]
                  if self.moving and not preview and slow else [full])
         self.pending, self.refinements = chain[0], chain[1:]
         self.moving = preview
@@ -463,10 +480,11 @@ class Session:
                 raise BadMessage(str(exc)) from None
         if "iso" in f:
             lo, hi = viewer.value_range
-            if not lo <= f["iso"] <= hi:
+            iso = viewer.volume.statistics.iso if f["iso"] is None else f["iso"]
+            if not lo <= iso <= hi:
                 raise BadMessage(f"iso must be within the data range [{lo:.6g}, {hi:.6g}], "
-                                 f"got {f['iso']:g}")
-            s = replace(s, iso=f["iso"])
+                                 f"got {iso:g}")
+            s = replace(s, iso=iso)
         if "step" in f:
             step = f["step"]
             diagonal = math.dist(*zip(*viewer.volume.bounds))
@@ -489,6 +507,8 @@ class Session:
             if why is not None:
                 raise BadMessage(f"filter {s.filter!r} is unavailable in mode {s.mode}: its "
                                  f"program failed to build: {why}")
+        if f.get("tf", "") is None:   # null: the starting preset
+            f = {**f, "tf": viewer.default_state().tf}
         if "tf" in f:
             if f["tf"] not in viewer.presets:
                 raise BadMessage(f"unknown transfer function preset {f['tf']!r}; offered: "
@@ -496,6 +516,12 @@ class Session:
             s = replace(s, tf=f["tf"], tf_loaded=None)
         if "window" in f:
             s = replace(s, window=f["window"])
+        declared = declarations()
+        others = {n: v for n, v in f.items() if n in declared and n not in OWN_FIELDS}
+        if others:   # None: not set, the mode's default
+            merged = {**dict(s.settings), **others}
+            s = replace(s, settings=tuple(sorted((n, v) for n, v in merged.items()
+                                                 if v is not None)))
         if "panes" in f:
             if len(f["panes"]) not in (0, *PANE_COUNTS[1:]):
                 raise BadMessage(f"panes must be 2 or 4 filters (or [] for one view), got "

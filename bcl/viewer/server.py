@@ -19,14 +19,15 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pyopencl as cl
-from aiohttp import WSMsgType, web
+from aiohttp import WSCloseCode, WSMsgType, web
 
 from ..errors import DeviceError
 from ..rendering.tiles import advance
 from .access import Access, guard, open_privately
 from .connections import Capped, default_cap, quiet_fd_exhaustion
 from .core import Session, Viewer
-from .messages import MAX_WS_MESSAGE_BYTES, BadMessage, Message, parse
+from .messages import MAX_TF_BYTES, MAX_WS_MESSAGE_BYTES, BadMessage, Message, parse
+from .pixels import check_encoding, jpeg_available
 from .snapshot import snapshot_into
 
 STATIC = Path(__file__).with_name("static")
@@ -36,6 +37,24 @@ BUILD_POLL_S = 0.25   # how often a tab's task looks for finished background bui
 SOCKETS = web.AppKey("sockets", set)
 SNAPSHOTS = web.AppKey("snapshots", object)   # the folder snapshots go to, or None: refused
 ACCESS = web.AppKey("access", Access)
+
+
+class _Socket(web.WebSocketResponse):
+    """aiohttp's WebSocket, bounded to the largest message the protocol takes; a message
+    over that bound cannot be skipped (its bytes would have to be read), so aiohttp closes
+    the socket (1009) and this says why in the close frame (the page shows it)."""
+
+    TOO_BIG = (f"a message over {MAX_WS_MESSAGE_BYTES} bytes, the most bcl view takes "
+               f"(a transfer function file: {MAX_TF_BYTES // 1024} KiB)").encode()
+
+    def __init__(self) -> None:
+        super().__init__(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
+
+    async def close(self, *, code: int = WSCloseCode.OK, message: bytes = b"",
+                    drain: bool = True) -> bool:
+        if code == WSCloseCode.MESSAGE_TOO_BIG and not message:
+            message = self.TOO_BIG
+        return await super().close(code=code, message=message, drain=drain)
 
 
 async def _index(request: web.Request) -> web.FileResponse:
@@ -112,12 +131,28 @@ async def _build_news(ws: web.WebSocketResponse, viewer: Viewer) -> None:
         await ws.send_json(viewer.builds.to_json())
 
 
-async def _socket(request: web.Request) -> web.WebSocketResponse:
+def frame_encoding(asked: str | None, peer: str | None) -> str:
+    """The encoding of a tab's frames: what its page URL asks (`frames=rgba8|jpeg`, e.g.
+    jpeg through an ssh tunnel, whose far end is loopback here), else raw RGBA8 for a
+    loopback peer and JPEG for one across a network (pixels.py: 1 MiB against ~30 KiB a
+    512^2 frame; raw where simplejpeg is not installed). ValueError for an unknown name."""
+    if asked is not None:
+        return check_encoding(asked)
+    local = peer is not None and is_loopback(peer)
+    return "jpeg" if not local and jpeg_available() else "rgba8"
+
+
+async def _socket(request: web.Request) -> web.StreamResponse:
     viewer, pool = request.app[VIEWER], request.app[POOL]
-    ws = web.WebSocketResponse(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
+    try:
+        encoding = frame_encoding(request.query.get("frames"), request.remote)
+    except ValueError as exc:
+        return web.Response(status=400, text=f"bcl view: {exc}\n")
+    ws = _Socket()
     await ws.prepare(request)
     request.app[SOCKETS].add(ws)
     session, wake = viewer.session(), asyncio.Event()
+    session.encoding = encoding
     renderer = asyncio.create_task(_render_loop(ws, session, wake, viewer, pool))
     news = None
     try:

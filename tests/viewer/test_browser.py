@@ -14,11 +14,14 @@ import pytest
 
 import bcl
 from bcl.rendering.views import VIEWS
+from bcl.viewer.messages import MAX_WS_MESSAGE_BYTES
 from support import browser as ui
 from support.cli import interruptible_bcl
+from support.frames import over_black8, psnr8
 
 pytestmark = ui.requires_chromium
 playwright = ui.playwright_api()
+ROW_NAMES = "rows => rows.map(r => r.id.replace('setting-', ''))"   # the controls' settings
 
 
 @pytest.fixture
@@ -59,6 +62,8 @@ def test_the_page_renders_drags_and_switches(server, device):
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
         page = browser.new_page(viewport={"width": 1000, "height": 600})
+        thrown = []   # the page's uncaught exceptions: a handler that throws sends nothing
+        page.on("pageerror", lambda exc: thrown.append(str(exc)))
         page.goto(url)
         first = ui.wait_frame(page, "true")
         assert first["state"]["camera"]["azimuth"] == 30 and first["device"] == device.name
@@ -86,6 +91,20 @@ def test_the_page_renders_drags_and_switches(server, device):
         want = bcl.render(ml, "dc-linear", 0.3, ui.camera_of(s), s["size"])
         assert (want[..., 3] > 0).mean() > 0.2
         ui.assert_canvas_is(iso_pixels, want)
+
+        # the settings' controls are the server's declarations (info.settings), one row
+        # each, shown in their modes; one the page names nowhere (refine) renders as
+        # bcl.render does with it
+        controls = page.evaluate("window.bclView.info.settings")
+        assert [c["name"] for c in controls] == page.eval_on_selector_all(
+            "#settings > .setting", ROW_NAMES)
+        assert [c["name"] for c in controls if "iso" in c["modes"]] == page.eval_on_selector_all(
+            "#settings > .setting:not([hidden])", ROW_NAMES)
+        page.uncheck("#refine")
+        unrefined = ui.wait_frame(page, "h.state.refine === false")
+        want = bcl.render(ml, "dc-linear", 0.3, ui.camera_of(unrefined["state"]), s["size"],
+                          refine=False)
+        ui.assert_canvas_is(ui.canvas_pixels(page), want)
 
         # the mode select: mip through the default window
         page.select_option("#mode", "mip")
@@ -122,7 +141,7 @@ def test_the_page_renders_drags_and_switches(server, device):
         assert panes["panes"][0]["psnr_db"] != panes["panes"][1]["psnr_db"]
         if os.environ.get("BCL_VIEWER_SCREENSHOT"):
             page.screenshot(path=os.environ["BCL_VIEWER_SCREENSHOT"])
-        assert page.evaluate("window.bclView.errors") == []
+        assert page.evaluate("window.bclView.errors") == [] and thrown == []
         browser.close()
 
     proc.send_signal(signal.SIGINT)
@@ -152,15 +171,16 @@ def iso_burst(page, values) -> float:
 def test_two_tabs_and_bursts_in_the_browser(server):
     """Two tabs keep their own cameras; a burst of 50 slider events ends with the frame of
     the last value (bcl.render's pixels), with fewer frames than events, and five more
-    bursts leave the server's memory flat."""
+    bursts leave the server's memory flat. The second tab asks for JPEG frames (as across
+    a network): its canvas holds bcl.render's colour over black, opaque."""
     proc, url = server
     ml = bcl.datasets.marschner_lobb(64)
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
         tabs = browser.new_context(viewport={"width": 1000, "height": 600})
         one, two = tabs.new_page(), tabs.new_page()   # two tabs of one browser window
-        for page in (one, two):
-            page.goto(url)
+        for page, frames in ((one, ""), (two, "&frames=jpeg")):
+            page.goto(url + frames)
             ui.wait_frame(page, "true")
         box = one.locator("#view").bounding_box()
         x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -185,10 +205,14 @@ def test_two_tabs_and_bursts_in_the_browser(server):
         # the second tab: its own camera and iso-value, untouched by the first's
         two.fill("#iso-value", "0.4")
         two.dispatch_event("#iso-value", "change")
-        other = ui.wait_frame(two, "h.state.iso === 0.4")["state"]
+        other = ui.wait_frame(two, "h.state.iso === 0.4")
+        assert other["encoding"] == "jpeg"
+        assert one.evaluate("window.bclView.last.encoding") == "rgba8"
+        other = other["state"]
         assert other["camera"]["azimuth"] == 30 and s["camera"]["azimuth"] == pytest.approx(60)
         want = bcl.render(ml, other["filter"], 0.4, ui.camera_of(other), other["size"])
-        ui.assert_canvas_is(ui.canvas_pixels(two), want)
+        got = ui.canvas_pixels(two)
+        assert (got[..., 3] == 255).all() and psnr8(got[..., :3], over_black8(want)) >= 30
 
         before = server_rss_bytes(proc.pid)
         for k in range(5):
@@ -213,6 +237,8 @@ def test_named_views_and_transfer_function_files_on_the_page(device, tmp_path):
     spec = {"colormap": "hot", "opacity": [[0, 0], [1, 0.5]], "value_range": [0, 1]}
     (tmp_path / "tf.json").write_text(json.dumps(spec))
     (tmp_path / "bad.json").write_text("{]")
+    big = MAX_WS_MESSAGE_BYTES + 1   # a valid file, but larger than any message may be
+    (tmp_path / "big.json").write_text(json.dumps(spec).ljust(big))
     with contextlib.contextmanager(serving)(device, str(tmp_path / "lps.bcc.zarr")) as (_, url):
         with playwright.sync_playwright() as p:
             browser = p.chromium.launch(executable_path=ui.CHROMIUM, args=["--no-sandbox"])
@@ -234,6 +260,14 @@ def test_named_views_and_transfer_function_files_on_the_page(device, tmp_path):
             page.wait_for_function("window.bclView.errors.length > 0")
             errors = page.evaluate("window.bclView.errors")
             assert errors[0].startswith("transfer function is not JSON"), errors
+            # a file over the socket's bound is refused on the page; the connection goes on
+            page.set_input_files("#tf-file", str(tmp_path / "big.json"))
+            page.wait_for_function("window.bclView.errors.length > 1")
+            assert page.evaluate("window.bclView.errors[1]").startswith(
+                f"transfer function file big.json of {big} bytes is larger than 256 KiB")
+            last = page.evaluate("window.bclView.last.id")
+            page.select_option("#view-name", "right")
+            assert ui.wait_frame(page, f"h.id > {last}")["state"]["mode"] == "dvr"
             with page.expect_download() as download:
                 page.click("#tf-save")
             bcl.TransferFunction.from_dict(spec).save(tmp_path / "want.json")
