@@ -19,9 +19,8 @@ for name, f in FILTERS.items():
     for storage in ("image", "buffer"):
         assert np.isfinite(bcl.sample(vol, pts, name, device=dev, storage=storage)).all()
         n += 1
-        if f.lattice != "fcc":   # FCC volumes are sampled only, not rendered yet
-            bcl.render(vol, name, iso=0.5, size=(5, 3), device=dev, storage=storage)
-            n += 1
+        bcl.render(vol, name, iso=0.5, size=(5, 3), device=dev, storage=storage)
+        n += 1
 ctx, queue = dev.context, dev.queue
 buf = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY, 4 * 4)
 prg = cl.Program(ctx, "__kernel void oob(__global float *x) { x[get_global_id(0) + 4] = 1; }")

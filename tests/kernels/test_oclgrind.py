@@ -31,8 +31,7 @@ def test_every_kernel_variant_is_clean_under_oclgrind(tmp_path):
     run = subprocess.run([sys.executable, str(RUN)], env=env, capture_output=True, text=True,
                          timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
-    # (sample, render) x (image, buffer) per filter; FCC filters sample only (no renders yet)
-    want = sum(2 if f.lattice == "fcc" else 4 for f in bcl.FILTERS.values())
+    want = 4 * len(bcl.FILTERS)   # (sample, render) x (image, buffer) per filter
     assert f"variants {want}" in run.stdout, run.stdout
     errors = re.findall(r"^(Invalid (?:read|write).*|.*data race.*)$", run.stderr,
                         re.MULTILINE | re.IGNORECASE)
