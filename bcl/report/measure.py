@@ -364,6 +364,11 @@ class Report:
         the one kept (frames/, the sheets) and compared with the analytic frame."""
         vol = ds.volume_for(name)
         renderer = Renderer(vol, name, mode=mode, device=self.device, storage=storage)
+        if renderer.bricks is not None:   # Table 2 times whole volumes, not bricked frames
+            mib = vol.a.nbytes * len(vol.planes) / 2**20
+            raise DeviceError(f"{ds.label} ({mib:.1f} MiB of samples) does not fit "
+                              f"{self.device.name} in one piece; the report times whole "
+                              f"volumes only (bcl.Renderer draws it in bricks)")
         kw = self._frame_args(ds, mode)
         last = {}
         with warnings.catch_warnings():

@@ -75,11 +75,13 @@ class Builds:
             self._thread = threading.Thread(target=self._run, name="bcl-builds", daemon=True)
             self._thread.start()
 
-    def stop(self, timeout: float | None = 30.0) -> None:
-        """Stop after the build in progress and wait for it (a daemon thread cut inside a
-        driver's compiler at interpreter exit may crash it)."""
+    def stop(self, timeout: float | None = 30.0) -> bool:
+        """Stop after the build in progress and wait for it up to `timeout` s; whether it
+        ended (a daemon thread cut inside a driver's compiler at interpreter exit may crash
+        it: a caller that cannot wait leaves with os._exit, bcl/viewer/server.py)."""
         self._stop.set()
         self.join(timeout)
+        return self._thread is None or not self._thread.is_alive()
 
     def join(self, timeout: float | None = None) -> None:
         if self._thread is not None:

@@ -268,6 +268,13 @@ def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
         asyncio.run(_serve(viewer, host, port, ready, snapshots,
                            max_connections or default_cap()))
     finally:
-        viewer.builds.stop()
+        # Ctrl-C must not wait on a program PoCL is compiling (tens of seconds for a cubic
+        # filter's): builds write nothing, so after a short wait the process leaves without
+        # the interpreter's teardown, which could crash inside the compiler's thread.
+        stopped = viewer.builds.stop(timeout=3.0)
         for folder in opened:
             shutil.rmtree(folder, ignore_errors=True)
+        if not stopped:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(0)

@@ -214,6 +214,9 @@ def test_two_tabs_and_bursts_in_the_browser(server):
         got = ui.canvas_pixels(two)
         assert (got[..., 3] == 255).all() and psnr8(got[..., :3], over_black8(want)) >= 30
 
+        # after the background builds (each compiled program adds to the server's memory)
+        one.wait_for_function("window.bclView.builds && "
+                              "window.bclView.builds.building.length === 0", timeout=600_000)
         before = server_rss_bytes(proc.pid)
         for k in range(5):
             last = iso_burst(one, values[::-1] if k % 2 == 0 else values)
