@@ -365,7 +365,7 @@ class Report:
         vol = ds.volume_for(name)
         renderer = Renderer(vol, name, mode=mode, device=self.device, storage=storage)
         if renderer.bricks is not None:   # Table 2 times whole volumes, not bricked frames
-            mib = vol.a.nbytes * len(vol.planes) / 2**20
+            mib = sum(p.nbytes for p in vol.planes) / 2**20
             raise DeviceError(f"{ds.label} ({mib:.1f} MiB of samples) does not fit "
                               f"{self.device.name} in one piece; the report times whole "
                               f"volumes only (bcl.Renderer draws it in bricks)")
