@@ -7,13 +7,8 @@ device; otherwise a comma-separated list of 'platform / device' substrings or P:
 Each test that uses a device runs once per chosen device, and that device is also the
 default for code that passes none.
 
-The suite builds its render programs with -cl-opt-disable (below): PoCL then compiles
-them 2.5-3x sooner (the ray caster's first launch is most of the suite's time) and tiny test
-images run fast enough either way. Not its other programs: with the optimizer off, a
-program holding a filter's derivatives took 20x longer to compile (174 s against 8 s for
-bspline-cubic's gradient). What users run, the optimized render build, is built and checked
-by tests/kernels/test_vectorize.py: every kernel vectorized, and its frames equal to this
-build's; the CLI tests in subprocesses build optimized too.
+The suite builds its render programs unoptimized (support/suite_build.py says why), in
+this process and in the `bcl` children it starts.
 """
 import os
 from pathlib import Path
@@ -21,22 +16,10 @@ from pathlib import Path
 import pytest
 
 import bcl
-from bcl.kernels import programs
+from support import suite_build
 from support.volumes import random_bcc
 
-_build = programs.build
-
-
-def _render_programs_unoptimized(device, src, options):
-    """programs.build, with -cl-opt-disable for the ray caster's programs that hold no
-    derivatives (the docstring above says why)."""
-    render = '#line 1 "rendering/raycast.cl"' in src
-    if render and not any(o.startswith("-DBCL_DERIVATIVES") for o in options):
-        options = [*options, "-cl-opt-disable"]
-    return _build(device, src, options)
-
-
-programs.build = _render_programs_unoptimized
+suite_build.install()
 
 
 def _device_ids() -> list[str]:

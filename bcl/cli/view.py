@@ -25,6 +25,9 @@ def add_parser(sub) -> None:
                         "quarter of the open-file limit if less)")
     p.add_argument("--snapshots", metavar="FOLDER",
                    help="let the page's snapshot button write PNG + camera JSON here (off)")
+    p.add_argument("--no-prebuild", action="store_true",
+                   help="do not build every filter's and mode's program in the background at "
+                        "start (a switch then builds its program: seconds)")
     p.add_argument("--open", action="store_true", help="open the page in the system browser")
     p.add_argument("--fps", type=float, default=30.0,
                    help="frame budget while dragging (30): each preview's size and step are "
@@ -58,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
                     fps=args.fps, coarse=read_coarse(args, volume))
     try:
         serve(viewer, args.host, args.port, open_browser=args.open, snapshots=args.snapshots,
-              max_connections=args.max_connections)
+              max_connections=args.max_connections, prebuild=not args.no_prebuild)
     except KeyboardInterrupt:
         print("bcl view: stopped", file=sys.stderr)
     return 0

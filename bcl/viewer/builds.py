@@ -75,6 +75,13 @@ class Builds:
             self._thread = threading.Thread(target=self._run, name="bcl-builds", daemon=True)
             self._thread.start()
 
+    def clear(self) -> None:
+        """Build nothing in the background: each program builds at its first frame instead
+        (seconds at a switch; `bcl view --no-prebuild`, `bcl.widget(prebuild=False)`)."""
+        with self._lock:
+            self.waiting = []
+            self.version += 1
+
     def stop(self, timeout: float | None = 30.0) -> bool:
         """Stop after the build in progress and wait for it up to `timeout` s; whether it
         ended (a daemon thread cut inside a driver's compiler at interpreter exit may crash

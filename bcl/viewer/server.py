@@ -248,9 +248,10 @@ async def _serve(viewer: Viewer, host: str, port: int, ready: Callable[[str], No
 
 def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
           open_browser: bool = False, snapshots: str | os.PathLike | None = None,
-          max_connections: int | None = None) -> None:
+          max_connections: int | None = None, prebuild: bool = True) -> None:
     """Serve until Ctrl-C: print the URL with its token (and a warning when not bound to
-    loopback); at most `max_connections` at once (default: `connections.default_cap`)."""
+    loopback); at most `max_connections` at once (default: `connections.default_cap`);
+    `prebuild`: build every filter's and mode's program in the background from the start."""
     if not is_loopback(host):
         print(f"bcl view: warning: serving on {host}: whoever has the URL's token and can "
               f"reach this address can view and drive the viewer; traffic is unencrypted "
@@ -263,7 +264,10 @@ def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
               flush=True)
         if open_browser:
             opened.append(open_privately(url))
-    viewer.builds.start()
+    if prebuild:
+        viewer.builds.start()
+    else:
+        viewer.builds.clear()
     try:
         asyncio.run(_serve(viewer, host, port, ready, snapshots,
                            max_connections or default_cap()))
@@ -275,6 +279,8 @@ def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
         for folder in opened:
             shutil.rmtree(folder, ignore_errors=True)
         if not stopped:
+            if sys.exc_info()[0] is KeyboardInterrupt:   # what `bcl view` says on Ctrl-C
+                print("bcl view: stopped", file=sys.stderr)
             sys.stdout.flush()
             sys.stderr.flush()
             os._exit(0)

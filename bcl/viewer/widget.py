@@ -101,4 +101,6 @@ def widget(volume: Any, *, device: Any = None, storage: str | None = None,
     viewer = Viewer(volume, device=device, storage=storage, label=label)
     if prebuild:   # every filter's and mode's program, in the background (viewer/builds.py)
         viewer.builds.start()
+    else:
+        viewer.builds.clear()
     return ViewerWidget(viewer, frames)

@@ -10,7 +10,7 @@ import pytest
 import bcl
 import bcl.cli
 from bcl.filters.registry import filters_for
-from support.cli import one_line
+from support.cli import bcl_argv, one_line
 
 
 def test_info_lists_devices_and_limits(capsys):
@@ -238,8 +238,8 @@ def test_render_camera_in_a_subprocess_reproduces_a_dvr_snapshot(ml_viewer, tmp_
                             {"type": "orbit", "dx": -40, "dy": 20}, {"type": "pan", "dx": 5,
                                                                       "dy": 3})
     out = tmp_path / "again.png"
-    subprocess.run([sys.executable, "-m", "bcl.cli", "render", "--camera", str(meta), "--out",
-                    str(out), "--device", device.name], check=True, capture_output=True)
+    subprocess.run(bcl_argv("render", "--camera", str(meta), "--out", str(out), "--device",
+                            device.name), check=True, capture_output=True)
     want = decode_png(image.read_bytes())
     assert 0 < want[..., 3].max() < 255
     np.testing.assert_array_equal(decode_png(out.read_bytes()), want)
@@ -294,9 +294,8 @@ def test_render_camera_refuses_options_it_would_override(tmp_path, capsys):
 def test_a_warning_is_one_bcl_line(tmp_path):
     """An iso-value outside the data range renders an empty frame with one `bcl: warning:`
     line, not Python's file-and-source warning (a fresh process, as a user runs it)."""
-    got = subprocess.run([sys.executable, "-m", "bcl.cli", "render", "--iso", "5", "--size",
-                          "16x16", "--out", str(tmp_path / "f.png")], capture_output=True,
-                         text=True)
+    got = subprocess.run(bcl_argv("render", "--iso", "5", "--size", "16x16", "--out",
+                                  str(tmp_path / "f.png")), capture_output=True, text=True)
     assert got.returncode == 0, got.stderr
     ours = [ln for ln in got.stderr.splitlines() if "empty" in ln]
     assert len(ours) == 1 and ours[0].startswith("bcl: warning:"), got.stderr

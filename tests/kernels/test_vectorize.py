@@ -1,12 +1,12 @@
 """On PoCL's CPU devices every filter's sampling kernel (and its fetch-only bound) must come
 out as SIMD code: its loop over points vectorized by LLVM (cl/common.h says what stops that:
 a vector-typed value, a vector built-in, a call left in the loop); so must every phase loop
-of the ray caster (cl/rendering/raycast.cl), for every BCC filter. Checked from PoCL's
-vectorizer remarks, which PoCL prints (on stdout) only when POCL_VECTORIZER_REMARKS is set
-before it starts: hence one child process that builds and launches every kernel and prints
-a marker after each. The child builds what users run (no BCL_BUILD_OPTIONS, where the suite
-sets -cl-opt-disable: tests/conftest.py), so it also saves frames, which must equal the
-suite build's."""
+of the ray caster (cl/rendering/raycast.cl), with the BCC filters RENDERED names (all of
+them with BCL_VECTORIZE_ALL=1). Checked from PoCL's vectorizer remarks, which PoCL prints
+(on stdout) only when POCL_VECTORIZER_REMARKS is set before it starts: hence one child
+process that builds and launches every kernel and prints a marker after each. The child
+builds what users run (no BCL_BUILD_OPTIONS, where the suite sets -cl-opt-disable:
+tests/conftest.py), so it also saves frames, which must equal the suite build's."""
 import os
 import subprocess
 import sys
@@ -41,7 +41,7 @@ for name, f in FILTERS.items():
         launch(dev, kernel, upload(vol, part, "buffer", dev), placement_args(vol), pts_buf,
                out_buf, len(pts)).wait()
         print(f"\n@@ {label}", flush=True)
-    if f.lattice == "bcc":
+    if name in RENDERED:
         frames[f"render {name}"] = bcl.Renderer(bcc, name, device=dev,
                                                 storage="buffer").frame(size=(32, 32))
         print(f"\n@@ render {name}", flush=True)
@@ -80,6 +80,15 @@ MODE_CASES = [
     ("iso no skipping", "iso", False, {"iso": 0.5}),
 ]
 
+# The filters whose ray caster is built optimized (20-40 s each at PoCL's -O2): the
+# smallest, a cubic and the largest of each kind of code (packed nearest fetches, linear
+# fetches, a generated piece table). Every filter's own code is checked vectorized in its
+# sampling kernel (test_sampling_kernel_is_vectorized); the ray caster's loops around it are
+# the same for every filter. BCL_VECTORIZE_ALL=1 builds every BCC filter's (4 more minutes on
+# two cores): worth a run after changing the ray caster or a filter's interface.
+RENDERED = (tuple(filters_for("bcc")) if os.environ.get("BCL_VECTORIZE_ALL") == "1"
+            else ("box-nearest", "box-linear", "bspline-cubic", "box-quintic"))
+
 # 16-bit samples (bcl/kernels/precision.py): their loads must not stop the loops vectorizing
 PRECISIONS_16 = ("unorm16", "half")
 
@@ -90,8 +99,8 @@ def remarks_per_kernel(device, cwd) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k != "BCL_BUILD_OPTIONS"}
     env.update(POCL_VECTORIZER_REMARKS="1", POCL_KERNEL_CACHE="0")
     label = f"{device.cl_device.platform.name.strip()} / {device.cl_device.name.strip()}"
-    child = CHILD.replace("MODE_CASES", repr(MODE_CASES)).replace("PRECISIONS_16",
-                                                                  repr(PRECISIONS_16))
+    child = (CHILD.replace("MODE_CASES", repr(MODE_CASES))
+             .replace("PRECISIONS_16", repr(PRECISIONS_16)).replace("RENDERED", repr(RENDERED)))
     proc = subprocess.run([sys.executable, "-c", child, label], capture_output=True, text=True,
                           env=env, cwd=cwd, timeout=1800, check=False)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -166,7 +175,7 @@ def test_sampling_kernel_is_vectorized(remarks, name, device):
                                 if "not vectorized" in ln})))
 
 
-@pytest.mark.parametrize("name", filters_for("bcc"))
+@pytest.mark.parametrize("name", RENDERED)
 def test_render_kernel_phases_are_vectorized(remarks, name, device):
     lines = [ln.strip() for ln in read_source("rendering/raycast.cl").splitlines()]
     # each BCL_VECTORIZE loop (the gradient's is one loop, run once per difference term)

@@ -8,7 +8,7 @@ import pytest
 
 import bcl
 from bcl.cli import main
-from bcl.filters.registry import PAPER_FILTERS, filters_for
+from bcl.filters.registry import PAPER_FILTERS
 from bcl.kernels.opcount import count_tokens, functions
 from bcl.report import measure as rep
 from bcl.report.accuracy import image_errors
@@ -16,8 +16,9 @@ from bcl.report.files import write_report
 from bcl.report.paper import TABLE1, TABLE2_FPS
 from support.cli import interruptible_bcl
 from support.references import FETCHES, reference, world_to_index
+from support.report_settings import QUICK_FILTERS
 
-BCC_FILTERS = filters_for("bcc")
+BCC_FILTERS = [n for n in QUICK_FILTERS if bcl.FILTERS[n].lattice == "bcc"]
 
 
 def test_the_paper_tables_cover_the_paper_filters():
@@ -54,7 +55,7 @@ def test_quick_fills_every_cell(quick):
     assert ops["bspline-linear"] < min(ops["box-linear"], ops["box-nearest"], ops["dc-linear"])
     # the only cell left empty is the one the report says it skipped, with its reason
     assert [(s["filter"], s["dataset"]) for s in data["skipped"]] == [
-        (name, "stent") for name in filters_for("cc")]
+        (name, "stent") for name in QUICK_FILTERS if bcl.FILTERS[name].lattice == "cc"]
     assert "no CC version" in data["skipped"][0]["reason"]
     for name in ("report.md", "table1.csv", "table2.csv", "accuracy.csv", "fps.png", "error.png",
                  "error_images.png", "frames/ml_analytic.png", "frames/stent_box-linear.png"):

@@ -10,7 +10,7 @@ from skimage.metrics import structural_similarity
 
 import bcl
 from bcl.report import measure as rep
-from support.report_settings import documented
+from support.report_settings import QUICK_FILTERS, documented
 
 MODES = ("iso", "dvr", "mip")
 # Frames are deterministic on a device and the report renders what bcl.render renders, so
@@ -56,7 +56,7 @@ def disagreements(data, bcc, cc, filters, modes):
 
 def test_every_filter_and_mode_appears(quick):
     out, data = quick
-    filters = list(rep.REPORT_FILTERS)
+    filters = list(QUICK_FILTERS)
     assert list(data["filters"]) == filters
     assert list(data["datasets"]["ml"]["frame_settings"]) == list(MODES)
     assert list(data["datasets"]["stent"]["frame_settings"]) == list(MODES)  # for Table 2
@@ -93,7 +93,7 @@ def test_every_filter_and_mode_appears(quick):
 def test_images_agree_with_an_independent_computation(quick, mode):
     _, data = quick
     bcc, cc = bcl.datasets.marschner_lobb(64), bcl.datasets.marschner_lobb_cc(81)
-    assert disagreements(data, bcc, cc, list(rep.REPORT_FILTERS), [mode]) == []
+    assert disagreements(data, bcc, cc, list(QUICK_FILTERS), [mode]) == []
 
 
 def test_one_function_two_ways_gives_one_image(quick):

@@ -9,8 +9,7 @@ import pytest
 
 import bcl
 from bcl.files.images import read_image
-from bcl.report.measure import REPORT_FILTERS
-from support.report_settings import CAMERA, documented
+from support.report_settings import CAMERA, QUICK_FILTERS, documented
 
 MODES = ("iso", "dvr", "mip")
 LABEL_HEIGHT = 28   # labelled_sheet's band of names above the tiles
@@ -33,7 +32,7 @@ def names(key):
     filters that have a volume to render."""
     twin = volumes(key)[1] is not None
     return ["analytic"] * (key == "ml") + [
-        n for n in REPORT_FILTERS if twin or bcl.FILTERS[n].lattice == "bcc"]
+        n for n in QUICK_FILTERS if twin or bcl.FILTERS[n].lattice == "bcc"]
 
 
 def test_table2_has_every_filter_dataset_and_mode(quick):

@@ -24,9 +24,11 @@ PAGE = "window.bclView"                                               # the page
 WIDGET = "(document.querySelector('.bcl-view') || {}).bclView"        # a widget's, in a cell
 
 
-def wait_frame(page, condition: str, record: str = PAGE, timeout=60_000):
+def wait_frame(page, condition: str, record: str = PAGE, timeout=180_000):
     """The header of the first full frame whose header `h` satisfies the JS `condition`, as
-    the viewer's `record` (viewer.js: the page's or a widget cell's) holds it."""
+    the viewer's `record` (viewer.js: the page's or a widget cell's) holds it; `timeout` in
+    ms is long: a frame after a switch compiles its program, tens of seconds on a loaded
+    2-core machine."""
     page.wait_for_function(f"(() => {{ const r = {record}; const h = r && r.last; "
                            f"return h && !h.preview && ({condition}); }})()", timeout=timeout)
     return page.evaluate(f"{record}.last")

@@ -1,13 +1,22 @@
-"""Running `bcl` as a user does (a fresh process) and checking its one-line errors."""
+"""Running `bcl` as a user does (a fresh process) and checking its one-line errors. The
+children build as the suite does (support/suite_build.py): the same programs, so PoCL's
+kernel cache serves what this process built."""
 import subprocess
 import sys
+from pathlib import Path
+
+TESTS = str(Path(__file__).resolve().parents[1])
+# what a child runs first: the suite's build of bcl's programs
+SUITE_BUILD = (f"import sys; sys.path.insert(0, {TESTS!r}); import support.suite_build; "
+               "support.suite_build.install(); ")
+MAIN = "from bcl.cli import main; sys.exit(main(sys.argv[1:]))"
 
 # `python -m bcl.cli` for a child the test will Ctrl-C: SIGINT's Python handler installed
 # first, so the child raises KeyboardInterrupt even where this run inherited SIGINT ignored
 # (a job a non-interactive shell started in the background), without a preexec_fn (unsafe
 # in a process with threads, as OpenCL's)
-INTERRUPTIBLE = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-                 "from bcl.cli import main; sys.exit(main(sys.argv[1:]))")
+INTERRUPTIBLE = (SUITE_BUILD + "import signal; "
+                 "signal.signal(signal.SIGINT, signal.default_int_handler); " + MAIN)
 
 
 def interruptible_bcl(*args: str) -> list[str]:
@@ -22,7 +31,12 @@ def one_line(err: str, words: str) -> None:
     assert "Traceback" not in err, err
 
 
+def bcl_argv(*args: str) -> list[str]:
+    """The argv that runs `bcl ARGS` as `python -m bcl.cli ARGS` does, in the suite's build."""
+    return [sys.executable, "-c", SUITE_BUILD + MAIN, *args]
+
+
 def run_bcl(*args: str, env: dict | None = None, cwd=None) -> subprocess.CompletedProcess:
-    """`python -m bcl.cli ARGS` with captured text output."""
-    return subprocess.run([sys.executable, "-m", "bcl.cli", *args], env=env, cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
+    """`bcl ARGS` in a child (bcl_argv) with captured text output."""
+    return subprocess.run(bcl_argv(*args), env=env, cwd=cwd, capture_output=True, text=True,
+                          timeout=120)

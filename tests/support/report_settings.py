@@ -5,6 +5,15 @@ import bcl
 
 CAMERA = {"ml": (30.0, 20.0), "stent": (90.0, 5.0)}   # (azimuth, elevation), docs/report.md
 
+# The filters of the suite's one report run (tests/report/conftest.py): the paper's four
+# (Table 1 and 2 hold their rows), and the CC twins with the skipped stent cells and the
+# prefiltered column. The report's subject is its measurements and tables, which are the
+# same code for every filter; each filter's rendering in every mode is tested in
+# tests/rendering/test_modes.py. Every filter's program would be built (three modes, two
+# datasets): six more minutes on two cores.
+QUICK_FILTERS = ("box-nearest", "box-linear", "bspline-linear", "dc-linear", "cc-trilinear",
+                 "cc-tricubic")
+
 
 def documented(mode, iso, bcc):
     """The docs' settings of `mode` for a dataset whose BCC volume is `bcc` (for each frame

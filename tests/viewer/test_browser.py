@@ -26,8 +26,8 @@ ROW_NAMES = "rows => rows.map(r => r.id.replace('setting-', ''))"   # the contro
 
 @pytest.fixture
 def server(device):
-    """`bcl view --port 0` in its own process; yields (process, URL)."""
-    yield from serving(device)
+    """`bcl view --port 0 --no-prebuild` in its own process; yields (process, URL)."""
+    yield from serving(device, "--no-prebuild")
 
 
 def serving(device, *args):
@@ -214,9 +214,6 @@ def test_two_tabs_and_bursts_in_the_browser(server):
         got = ui.canvas_pixels(two)
         assert (got[..., 3] == 255).all() and psnr8(got[..., :3], over_black8(want)) >= 30
 
-        # after the background builds (each compiled program adds to the server's memory)
-        one.wait_for_function("window.bclView.builds && "
-                              "window.bclView.builds.building.length === 0", timeout=600_000)
         before = server_rss_bytes(proc.pid)
         for k in range(5):
             last = iso_burst(one, values[::-1] if k % 2 == 0 else values)
@@ -232,7 +229,8 @@ def test_two_tabs_and_bursts_in_the_browser(server):
 def test_named_views_and_transfer_function_files_on_the_page(device, tmp_path):
     """The view menu of an LPS file sets Camera.named's direction; "load TF…" sends a file
     that the next frame uses, a bad one shows its one-line error; "save TF" downloads the
-    JSON TransferFunction.save writes."""
+    JSON TransferFunction.save writes. The server builds in the background here (bcl view's
+    default), and is stopped while it builds: Ctrl-C does not wait for the compiler."""
     rng = np.random.default_rng(1)
     vol = bcl.BCCVolume(*(rng.random((12, 12, 12), np.float32) for _ in "ab"))
     vol.space = "LPS"

@@ -25,7 +25,7 @@ pytest.importorskip("ipykernel", reason="ipykernel is not installed (the bcl[tes
 pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
 
 CELL = ('import bcl\n'
-        'w = bcl.widget(bcl.datasets.marschner_lobb(16), label="ML 16")\n'
+        'w = bcl.widget(bcl.datasets.marschner_lobb(16), label="ML 16", prebuild=False)\n'
         'w')
 
 
@@ -50,7 +50,8 @@ def jupyterlab(tmp_path, device):
            "JUPYTERLAB_SETTINGS_DIR": str(home / "settings"),
            "JUPYTERLAB_WORKSPACES_DIR": str(home / "workspaces"),
            "IPYTHONDIR": str(home / "ipython"), "JUPYTER_PLATFORM_DIRS": "1",
-           "BCL_DEVICE": device.name}
+           "BCL_DEVICE": device.name,
+           "BCL_BUILD_OPTIONS": "-cl-opt-disable"}   # as the suite's render programs build
     settings = home / "settings" / "@jupyterlab" / "apputils-extension"
     settings.mkdir(parents=True)   # no news or update pop-ups (they would ask the network)
     (settings / "notification.jupyterlab-settings").write_text(
@@ -120,7 +121,7 @@ def test_the_widget_renders_in_jupyterlab(jupyterlab):
                                " && window.jupyterapp.shell.currentWidget.sessionContext"
                                ".session", timeout=120_000)
         page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
-        first = ui.wait_frame(page, "true", ui.WIDGET, timeout=120_000)
+        first = ui.wait_frame(page, "true", ui.WIDGET, timeout=180_000)
         s = first["state"]
         ml = bcl.datasets.marschner_lobb(16)
         want = bcl.render(ml, s["filter"], s["iso"], ui.camera_of(s), s["size"])
@@ -131,7 +132,7 @@ def test_the_widget_renders_in_jupyterlab(jupyterlab):
         field = page.locator(".bcl-view #iso-value")
         field.fill("0.3")
         field.dispatch_event("change")
-        iso = ui.wait_frame(page, "h.state.iso === 0.3", ui.WIDGET, timeout=120_000)
+        iso = ui.wait_frame(page, "h.state.iso === 0.3", ui.WIDGET, timeout=180_000)
         want = bcl.render(ml, iso["state"]["filter"], 0.3, ui.camera_of(iso["state"]),
                           iso["state"]["size"])
         ui.assert_canvas_is(ui.canvas_pixels(page, '.bcl-view canvas'), want)

@@ -22,7 +22,7 @@ from bcl.viewer.access import Access  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
 from bcl.viewer.messages import MAX_WS_MESSAGE_BYTES  # noqa: E402
 from bcl.viewer.server import frame_encoding, make_app  # noqa: E402
-from support.cli import one_line  # noqa: E402
+from support.cli import MAIN, SUITE_BUILD, one_line  # noqa: E402
 from support.frames import jpeg_pixels, over_black8, psnr8, rgba8_pixels  # noqa: E402
 from support.viewer_access import ACCESS, TOKEN, connect  # noqa: E402
 
@@ -452,9 +452,8 @@ def test_bcl_files_are_told_from_scans(tmp_path):
 
 # `bcl view` in a child whose open-file limit is 64: its default cap is a quarter, 16
 FD_LIMIT, CAP = 64, 16
-LIMITED = ("import resource, sys; hard = resource.getrlimit(resource.RLIMIT_NOFILE)[1]; "
-           f"resource.setrlimit(resource.RLIMIT_NOFILE, ({FD_LIMIT}, hard)); "
-           "from bcl.cli import main; sys.exit(main(sys.argv[1:]))")
+LIMITED = (SUITE_BUILD + "import resource; hard = resource.getrlimit(resource.RLIMIT_NOFILE)[1]; "
+           f"resource.setrlimit(resource.RLIMIT_NOFILE, ({FD_LIMIT}, hard)); " + MAIN)
 
 
 def test_connections_over_the_cap_are_refused_and_the_server_recovers(device):
@@ -587,9 +586,10 @@ def floor_step(viewer):
     return float(np.nextafter(min(viewer.volume.spacing) / 64, 1))
 
 
-def big_frame(viewer, size, **more):
-    """A mip frame at the finest step: about 1.7e9 samples at 1024^2 on ML 16 (seconds)."""
-    return json.dumps({"type": "set", "mode": "mip", "step": floor_step(viewer),
+def big_frame(viewer, size, step=None, **more):
+    """A mip frame at `step`, by default the finest: about 1.7e9 samples at 1024^2 on ML 16
+    (seconds)."""
+    return json.dumps({"type": "set", "mode": "mip", "step": step or floor_step(viewer),
                        "size": list(size), **more})
 
 
@@ -618,15 +618,17 @@ def test_a_huge_frame_from_a_client_that_leaves_does_not_stall_another(viewer, m
 def test_a_big_frame_takes_turns_with_another_clients_frames(viewer, monkeypatch):
     """Two clients, one rendering a frame of about a second in tiles (of 20 ms here, so that
     the frame is tiled whatever the renderer measured before): the other's small frame
-    comes first, and then the big one, whole."""
+    comes first, and then the big one, whole. (A step 8x the finest: the suite's unoptimized
+    build would take 20 s for the finest, and the reference as long again.)"""
     monkeypatch.setattr(tiles, "TILE_SECONDS", 0.02)
     monkeypatch.setattr(tiles, "FIRST_TILE_SAMPLES", 2**20)
+    step = 8 * floor_step(viewer)
 
     async def scenario(client):
         big, small = await connect(client), await connect(client)
         for ws in (big, small):
             await ws.receive(timeout=10)
-        await big.send_str(big_frame(viewer, (384, 384), id=1))
+        await big.send_str(big_frame(viewer, (384, 384), step, id=1))
         await asyncio.sleep(0.1)   # its frame has started
         await small.send_str(json.dumps({"type": "set", "size": [20, 20], "id": 2}))
         order = []
@@ -641,7 +643,7 @@ def test_a_big_frame_takes_turns_with_another_clients_frames(viewer, monkeypatch
     assert order == [2, 1] and not errors
     camera = bcl.Camera.framing(viewer.volume.bounds)
     want = bcl.render(viewer.volume, mode="mip", camera=camera, size=(384, 384),
-                      step=floor_step(viewer), window=viewer.default_state().window)
+                      step=step, window=viewer.default_state().window)
     assert np.abs(big_px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
 
 
