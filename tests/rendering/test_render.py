@@ -98,7 +98,7 @@ def test_axes_up_and_image_orientation(name, ball_volume, device):
     )
 
 
-@pytest.mark.parametrize("name", filters_for("bcc"))
+@pytest.mark.parametrize("name, storage", filter_storage_cases(filters_for("bcc")))
 def test_no_nan_and_depth_inf_only_on_misses(name, ml, device, storage):
     img, depth = bcl.render(
         ml, name, size=(40, 30), return_depth=True, device=device, storage=storage

@@ -198,12 +198,13 @@ MODES = {
 
 
 BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
-# Every filter in dvr, and every mode with one filter per reach: what skipping reads of a
-# filter is its reach (how far blocks grow), and of a mode its block test, so these pairs
-# cover both (each case builds two render programs; the full grid took ten minutes on two
-# cores). The FCC filters in dvr: their cosets and reaches are what the grid must cover
-# (the modes' block tests are the same on every lattice).
-BORDER_CASES = sorted({*(("dvr", n) for n in [*BCC_FILTERS, *filters_for("fcc")]),
+# Every mode with one filter per reach: what skipping reads of a filter is its reach (how
+# far blocks grow), and of a mode its block test, so these pairs cover both (each case
+# builds two render programs; the full grid took ten minutes on two cores); that every
+# filter's reach holds the samples it reads is test_every_filter_stays_within_the_samples_
+# its_reach_names'. The FCC filters in dvr: their cosets and reaches are what the grid must
+# cover (the modes' block tests are the same on every lattice).
+BORDER_CASES = sorted({*(("dvr", n) for n in filters_for("fcc")),
                        *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))})
 
 

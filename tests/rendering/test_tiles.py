@@ -150,7 +150,8 @@ def test_ctrl_c_of_a_big_render_acts_within_seconds_and_leaves_no_file(tmp_path)
     ends it within a few tiles' time, with the one interrupted line, no image written."""
     args = ["render", "--size", "4000x4000", "--mode", "mip", "--step", "0.001",
             "--out", "big.png"]
-    proc = subprocess.Popen(interruptible_bcl(*args), cwd=tmp_path, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(interruptible_bcl(*args, users_build=True), cwd=tmp_path,
+                            stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
         time.sleep(5)   # started (import, build: ~2.5 s), rendering

@@ -331,8 +331,9 @@ def test_ctrl_c_on_the_command_line(tmp_path):
     import subprocess
 
     proc = subprocess.Popen(
-        interruptible_bcl("report", "--datasets", "ml", "--size", "256x256", "--frames", "20",
-                          "--out", str(tmp_path), "--progress"),
+        interruptible_bcl("report", "--datasets", "ml", "--filters", "box-linear,dc-linear",
+                          "--size", "256x256", "--frames", "20", "--out", str(tmp_path),
+                          "--progress"),
         stderr=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,

@@ -19,9 +19,12 @@ INTERRUPTIBLE = (SUITE_BUILD + "import signal; "
                  "signal.signal(signal.SIGINT, signal.default_int_handler); " + MAIN)
 
 
-def interruptible_bcl(*args: str) -> list[str]:
-    """The argv that runs `bcl ARGS` as `python -m bcl.cli ARGS` does, interruptibly."""
-    return [sys.executable, "-c", INTERRUPTIBLE, *args]
+def interruptible_bcl(*args: str, users_build: bool = False) -> list[str]:
+    """The argv that runs `bcl ARGS` as `python -m bcl.cli ARGS` does, interruptibly;
+    `users_build`: with the optimized build users run, not the suite's (for a test of how
+    long a frame's tiles take: unoptimized, a first tile runs ten times longer)."""
+    code = INTERRUPTIBLE.replace(SUITE_BUILD, "") if users_build else INTERRUPTIBLE
+    return [sys.executable, "-c", code, *args]
 
 
 def one_line(err: str, words: str) -> None:
