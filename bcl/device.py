@@ -218,8 +218,42 @@ def select_device(name: str | None = None, type: str | None = None) -> Device:
     """Make the first device whose 'platform / device' label contains `name` (case-insensitive,
     or 'P:D' indices) and whose type is `type` ('cpu', 'gpu', 'accelerator') the default."""
     global _default
-    _default = Device(_find(name, type))
+    _default = device_named(name, type)
     return _default
+
+
+def device_named(name: str | None = None, type: str | None = None) -> Device:
+    """A new bcl.Device for the first device `select_device(name, type)` would pick, leaving
+    the default as it is (for a renderer's list of devices)."""
+    return Device(_find(name, type))
+
+
+def split_device(device: Device, n: int) -> list[Device]:
+    """`n` sub-devices of `device` by device fission, its compute units shared out as evenly
+    as they go (PoCL's CPU device: a core or more each): how one CPU renders as several
+    devices (bcl.Renderer(devices=...)); a DeviceError where the device cannot be split so."""
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ValueError(f"a device splits into a whole number >= 2 of sub-devices, got {n!r}")
+    d = device.cl_device
+    units, props = d.max_compute_units, d.partition_properties or []
+    most = min(units, d.partition_max_sub_devices or 0)
+    by_counts = cl.device_partition_property.BY_COUNTS
+    if by_counts not in props or most < 2:
+        raise DeviceError(f"{device.name} cannot be split into sub-devices (it has no device "
+                          f"fission by counts of compute units); list devices by name or "
+                          f"P:D indices instead ('bcl info')")
+    if n > most:
+        raise DeviceError(f"{device.name} cannot be split into {n} sub-devices: it has "
+                          f"{units} compute units and makes at most {most} sub-devices; "
+                          f"give split:N with N at most {most}")
+    counts = [units // n + (k < units % n) for k in range(n)]
+    try:
+        subs = d.create_sub_devices(
+            [by_counts, *counts, cl.device_partition_property.BY_COUNTS_LIST_END])
+    except cl.Error as exc:
+        raise DeviceError(f"{device.name} refused to split into {n} sub-devices of "
+                          f"{', '.join(map(str, counts))} compute units ({exc})") from None
+    return [Device(s) for s in subs]
 
 
 def default_device() -> Device:

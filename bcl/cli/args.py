@@ -300,6 +300,50 @@ def device(args: argparse.Namespace):
     return select_device(args.device) if getattr(args, "device", None) else default_device()
 
 
+SPLIT = re.compile(r"split:(\d+)")   # --devices split:N
+
+
+def add_devices(parser: argparse.ArgumentParser) -> None:
+    """--devices SPEC: several devices sharing every frame's bricks (docs/rendering.md)."""
+    parser.add_argument(
+        "--devices", metavar="SPEC",
+        help="draw each frame's bricks on several devices at once: a comma-separated list "
+        "of what --device takes (0:0,1:0), or split:N for N sub-devices of the default "
+        "device by device fission (BCL_DEVICE picks it); not with --device")
+
+
+def devices(args: argparse.Namespace) -> list | None:
+    """The devices --devices names (each a new bcl.Device, the default left alone), or None
+    without it; a ValueError or DeviceError naming the entry that is not one."""
+    from ..device import default_device, device_named, split_device
+    from ..errors import DeviceError
+
+    spec = getattr(args, "devices", None)
+    if spec is None:
+        return None
+    if getattr(args, "device", None):
+        raise ValueError(f"--device {args.device} and --devices {spec}: give one (--devices "
+                         f"lists every device, e.g. --devices {args.device},NAME)")
+    split = SPLIT.fullmatch(spec.strip())
+    names = [n.strip() for n in spec.split(",")]
+    if not split and (len(names) < 2 or not all(names)):
+        raise ValueError(f"--devices {spec!r}: give two or more devices, comma-separated "
+                         f"names or P:D indices as --device takes (e.g. 0:0,1:0), or split:N")
+    try:
+        if split:
+            return split_device(default_device(), int(split[1]))
+        found = [device_named(n) for n in names]
+    except (DeviceError, ValueError) as exc:
+        raise type(exc)(f"--devices {spec}: {exc}") from None
+    for k, d in enumerate(found):
+        twice = [names[j] for j in range(k) if found[j].cl_device == d.cl_device]
+        if twice:
+            raise ValueError(f"--devices {spec}: {twice[0]} and {names[k]} are the same "
+                             f"device ({d.name}); give each device once, or split:N to "
+                             f"split one")
+    return found
+
+
 def add_level(parser: argparse.ArgumentParser, verb: str) -> None:
     """--level K: a pyramid level of the BCC file given (bcl convert --levels)."""
     parser.add_argument("--level", type=int, default=0, metavar="K",

@@ -67,6 +67,7 @@ def add_parser(sub) -> None:
     shared.add_storage(p)
     shared.add_precision(p)
     shared.add_device(p)
+    shared.add_devices(p)
     p.add_argument("--device-memory", default=None, metavar="SIZE",
                    help="device memory the volume may take, e.g. 512MiB: a volume beyond it "
                         "(or beyond the device) is drawn in bricks that fit "
@@ -107,6 +108,12 @@ def run(args: argparse.Namespace) -> int:
     from ..rendering.renderer import Renderer
 
     budget = budget_of(args.device_memory, "--device-memory")   # bad: an error before reading
+    devices = shared.devices(args)
+    if devices and args.scheduler:
+        raise ValueError("--devices is for this process's renderer; with --scheduler each "
+                         "worker draws on its own device (BCL_DEVICE there picks it)")
+    device = devices[0] if devices else shared.device(args)
+    placement = dict(devices=tuple(devices)) if devices else dict(device=device)
 
     if args.depth and not str(args.depth).lower().endswith(FLOAT_FORMATS):
         raise ValueError(f"--depth {args.depth}: a depth map is float (distances, inf on a "
@@ -127,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
         from ..files.lattice_file.read import load
 
         if budget is None:   # with a budget, bricks hold what the device cannot
-            _check_fits_before_loading(args, shared.device(args))
+            _check_fits_before_loading(args, device)
             volume = load(args.volume, level=args.level)
         else:                # read brick by brick as the frames need them
             from ..files.lattice_file.stream import stream
@@ -137,7 +144,6 @@ def run(args: argparse.Namespace) -> int:
         raise shared.level_without_file()
     else:
         volume = datasets.marschner_lobb(64)
-    device = shared.device(args)
     if replay is None:
         args.mode = args.mode or "iso"
         size = args.size or (512, 512)
@@ -155,11 +161,12 @@ def run(args: argparse.Namespace) -> int:
                   step=replay.get("step"), **replay["settings"])
 
     def renderer(name: str | None) -> Renderer:
-        return Renderer(volume, name, mode=args.mode, device=device, storage=args.storage,
-                        skipping=args.skipping, precision=args.precision, device_memory=budget)
+        return Renderer(volume, name, mode=args.mode, storage=args.storage,
+                        skipping=args.skipping, precision=args.precision, device_memory=budget,
+                        **placement)
 
     if args.orbit is not None or args.cameras is not None:
-        return _orbit(args, volume, kw, budget)
+        return _orbit(args, volume, kw, budget, placement if devices else {})
     if args.all_filters:
         names = ["analytic"] if getattr(volume.signal, "fm", None) is not None else []
         names += filters_for(volume.lattice)
@@ -172,7 +179,11 @@ def run(args: argparse.Namespace) -> int:
         write_image(labelled_sheet(frames, columns=square_columns(len(frames))), args.out)
         print(f"wrote {args.out} ({', '.join(names)})")
         return 0
-    img, depth = renderer(args.filter).frame(return_depth=True, **kw)
+    drawing = renderer(args.filter)
+    img, depth = drawing.frame(return_depth=True, **kw)
+    if devices:
+        print(f"drew {drawing.bricks.count} bricks on {len(devices)} devices "
+              f"({' + '.join(map(str, drawing.bricks.drawn))}: {devices[0].name})")
     if replay is not None and "volume" in replay:
         print(f"rendered from {args.camera} (a view of {replay['volume']})")
     write_image(img, args.out)
@@ -207,9 +218,9 @@ def _check_orbit(args: argparse.Namespace) -> None:
     args.client = connect(args.scheduler) if args.scheduler else None
 
 
-def _orbit(args: argparse.Namespace, volume, kw: dict, budget) -> int:
+def _orbit(args: argparse.Namespace, volume, kw: dict, budget, placement: dict) -> int:
     """`--orbit N` or `--cameras FILE.json`: the frames into the folder --out, as they
-    finish, with a progress bar on stderr."""
+    finish, with a progress bar on stderr (`placement`: --devices, in this process)."""
     from tqdm import tqdm
 
     from ..rendering.many import orbit_cameras, render_many
@@ -223,7 +234,7 @@ def _orbit(args: argparse.Namespace, volume, kw: dict, budget) -> int:
                                DEFAULT_FOV, size[0] / size[1],
                                30.0 if args.azimuth is None else args.azimuth)]
     options = dict(storage=args.storage, skipping=args.skipping, precision=args.precision,
-                   device_memory=budget)
+                   device_memory=budget, **placement)
     settings = {k: v for k, v in kw.items() if v is not None}
     # on a cluster the workers read the file themselves: its path travels, not its samples
     source = args.volume if args.client is not None and args.volume else volume
