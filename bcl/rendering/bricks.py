@@ -138,7 +138,7 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
     """Bricks for `renderer`'s volume where its samples and skipping grid exceed the budget
     (`device_memory`, else BCL_DEVICE_MEMORY), or, with no budget, the device (one allocation
     or its global memory), or where `devices` (the renderer's and others) share the work:
-    then each holds at most its share; None where the volume fits one device, and for a
+    then at least a brick per device; None where the volume fits one device, and for a
     reconstruction that reads no samples (the analytic signal)."""
     budget = budget_of(device_memory)
     if not renderer.filter.reads_samples:
@@ -148,14 +148,15 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
     except DeviceError:
         need = math.inf
     limit = renderer.device.limits.global_mem if budget is None else budget
-    if len(devices) > 1 and need < math.inf:
-        limit = min(limit, -(-need // len(devices)))   # a brick or more for every device
+    # a brick or more for every device: the fewest that are (a share of the bytes would
+    # make small volumes' ghost layers cut them into many more)
+    least = max(1, len(devices))
     if is_streamed(renderer.volume):   # read brick by brick, several kept between frames
-        bricks = streamed_bricks(renderer, limit)
-    elif need <= limit:
+        bricks = streamed_bricks(renderer, limit, least)
+    elif need <= limit and least == 1:
         return None
     else:
-        bricks = Bricks(renderer, limit)
+        bricks = Bricks(renderer, limit, least=least)
     bricks.helpers = [renderer.alike(d, limit) for d in devices[1:]]
     return bricks
 
@@ -166,13 +167,14 @@ def is_streamed(volume: Volume) -> bool:
     return getattr(volume, "reads", None) is not None
 
 
-def streamed_bricks(renderer: Renderer, budget: int) -> Bricks:
-    """Bricks of a streamed volume, kept within `budget`: each of a STREAM_SHARE of it,
-    unless their ghost layers make that many times more bricks than the budget's own (small
-    volumes, small budgets): then bricks of the whole budget, read again each frame."""
-    whole = Bricks(renderer, budget, cache=budget)
+def streamed_bricks(renderer: Renderer, budget: int, least: int = 1) -> Bricks:
+    """Bricks of a streamed volume (at least `least`), kept within `budget`: each of a
+    STREAM_SHARE of it, unless their ghost layers make that many times more bricks than the
+    budget's own (small volumes, small budgets): then bricks of the whole budget, read again
+    each frame."""
+    whole = Bricks(renderer, budget, cache=budget, least=least)
     try:
-        shared = Bricks(renderer, budget // STREAM_SHARE, cache=budget)
+        shared = Bricks(renderer, budget // STREAM_SHARE, cache=budget, least=least)
     except ValueError:   # a share is below one brick
         return whole
     return shared if shared.count <= 2 * STREAM_SHARE * whole.count else whole
@@ -181,11 +183,13 @@ def streamed_bricks(renderer: Renderer, budget: int) -> Bricks:
 class Bricks:
     """A volume rendered in bricks of at most `budget` bytes of device memory each for their
     samples and skipping grids (the frame's image and transfer-function tables come on top,
-    as for a whole volume); with a `cache` of bytes, the bricks stay on the device between
-    frames within it (least recently used out first), else each is let go once drawn."""
+    as for a whole volume), and at least `least` of them (a brick per device); with a
+    `cache` of bytes, the bricks stay on the device between frames within it (least
+    recently used out first), else each is let go once drawn."""
 
-    def __init__(self, renderer: Renderer, budget: int, cache: int | None = None) -> None:
-        self.renderer, self.budget, self.cache = renderer, budget, cache
+    def __init__(self, renderer: Renderer, budget: int, cache: int | None = None,
+                 least: int = 1) -> None:
+        self.renderer, self.budget, self.cache, self.least = renderer, budget, cache, least
         # per renderer (this one, the helpers): its bricks on the device, least recent first
         self._kept: dict[int, OrderedDict[tuple, tuple]] = {}
         self.helpers: list[Renderer] = []    # renderers on other devices sharing the bricks
@@ -211,9 +215,10 @@ class Bricks:
         return len(self.last.bricks)
 
     def plan(self, ghost: int) -> BrickPlan:
-        """The fewest bricks, cutting the longest cores first, each within the budget; made
-        once per ghost width. ValueError naming the smallest budget when one brick of a
-        single cell with its ghost layers does not fit."""
+        """The fewest bricks (at least `least` where the volume has the cells), cutting the
+        longest cores first, each within the budget; made once per ghost width. ValueError
+        naming the smallest budget when one brick of a single cell with its ghost layers
+        does not fit."""
         plan = self._plans.get(ghost)
         if plan is not None:
             return plan
@@ -231,9 +236,11 @@ class Bricks:
             except DeviceError:
                 return math.inf
 
-        while worst(counts) > self.budget:
+        while worst(counts) > self.budget or math.prod(counts) < self.least:
             core = [-(-(n - 1) // m) for n, m in zip(samples, counts)]
             axis = int(np.argmax(core))
+            if core[axis] <= 1 and worst(counts) <= self.budget:
+                break   # fewer cells than `least` bricks: some devices draw none
             if core[axis] <= 1:
                 least = worst([n - 1 for n in samples])
                 raise ValueError(

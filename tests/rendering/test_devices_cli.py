@@ -68,3 +68,17 @@ def test_bad_devices_are_one_line_errors(spec, extra, words, path, tmp_path, cap
                          "--out", str(out)]) == 2
     one_line(capsys.readouterr().err, words)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_two_devices_cut_a_small_volume_into_a_brick_each(device):
+    """Devices sharing a volume that fits each get the fewest bricks that give every one a
+    brick: 2 for 12^3 (a share of the bytes each cut it into 144, its ghost layers as wide
+    as its cores), and the frame is one device's (box-linear iso, bit for bit)."""
+    if splittable(device) < 2:
+        pytest.skip(f"{device.name} cannot be split into two sub-devices")
+    ml = bcl.datasets.marschner_lobb(12)
+    kw = dict(mode="iso", storage="buffer")
+    want = bcl.Renderer(ml, "box-linear", **kw).frame(None, (24, 24))
+    r = bcl.Renderer(ml, "box-linear", devices=bcl.device.split_device(device, 2), **kw)
+    np.testing.assert_array_equal(r.frame(None, (24, 24)), want)
+    assert r.bricks.count == 2 and r.bricks.drawn == [1, 1]
