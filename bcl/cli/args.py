@@ -344,11 +344,31 @@ def devices(args: argparse.Namespace) -> list | None:
     return found
 
 
-def add_level(parser: argparse.ArgumentParser, verb: str) -> None:
-    """--level K: a pyramid level of the BCC file given (bcl convert --levels)."""
-    parser.add_argument("--level", type=int, default=0, metavar="K",
+def add_level(parser: argparse.ArgumentParser, verb: str, auto: bool = False) -> None:
+    """--level K: a pyramid level of the BCC file given (bcl convert --levels); with `auto`,
+    also --level auto, the default (None): the level a frame's voxels need."""
+    if not auto:
+        parser.add_argument("--level", type=int, default=0, metavar="K",
+                            help=f"{verb} level K of the file's pyramid (bcl convert --levels; "
+                                 f"0: full resolution)")
+        return
+    parser.add_argument("--level", type=level_or_auto, default=None, metavar="K|auto",
                         help=f"{verb} level K of the file's pyramid (bcl convert --levels; 0: "
-                             f"full resolution)")
+                             f"full resolution), or auto (the default for a file with a "
+                             f"pyramid): the coarsest whose voxel covers at most a pixel "
+                             f"where the volume comes nearest the eye (docs/rendering.md, "
+                             f"Levels)")
+
+
+def level_or_auto(text: str) -> int | str:
+    """A --level value: a whole number, or 'auto'."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a level (a whole number such as "
+                                         f"0, or auto)") from None
 
 
 def add_modality(parser: argparse.ArgumentParser, where: str) -> None:

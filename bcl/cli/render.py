@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from . import args as shared
@@ -28,7 +29,7 @@ def add_parser(sub) -> None:
                         "cwb-cubic:lam=0.25, box-quintic, ...; cc-trilinear, the default for "
                         "CC; fcc-trilinear, the default for FCC, fcc-tricubic), or analytic "
                         "for Marschner-Lobb")
-    shared.add_level(p, "render")
+    shared.add_level(p, "render", auto=True)
     shared.add_mode(p)
     p.add_argument("--size", type=shared.size, default=None, help="WIDTHxHEIGHT (512x512)")
     p.add_argument("--camera", metavar="FILE.json",
@@ -103,8 +104,8 @@ def run(args: argparse.Namespace) -> int:
     from ..files.outputs import check_distinct
     from ..filters.registry import filters_for
     from ..lattice import datasets
+    from ..lattice.statistics import Statistics
     from ..rendering.bricks import budget_of
-    from ..rendering.camera import Camera
     from ..rendering.renderer import Renderer
 
     budget = budget_of(args.device_memory, "--device-memory")   # bad: an error before reading
@@ -130,8 +131,13 @@ def run(args: argparse.Namespace) -> int:
     else:
         _check_orbit(args)
     replay = _replay(args) if args.camera else None
+    size = (replay.get("size", (512, 512)) if replay is not None
+            else args.size or (512, 512))
+    args.pyramid = framed = None
     if args.volume:
         from ..files.lattice_file.read import load
+
+        framed = _pick_level(args, replay, size)   # args.level: a number from here on
 
         if budget is None:   # with a budget, bricks hold what the device cannot
             _check_fits_before_loading(args, device)
@@ -140,25 +146,24 @@ def run(args: argparse.Namespace) -> int:
             from ..files.lattice_file.stream import stream
 
             volume = stream(args.volume, level=args.level)
-    elif args.level:
+        if args.pyramid is not None and args.file_statistics:
+            # the file's own defaults (level 0's), so they do not change with the level
+            volume.statistics = Statistics.from_json(args.file_statistics)
+    elif args.level not in (None, 0, "auto"):
         raise shared.level_without_file()
     else:
         volume = datasets.marschner_lobb(64)
     if replay is None:
         args.mode = args.mode or "iso"
-        size = args.size or (512, 512)
-        towards, up = _direction(args, volume)
-        camera = Camera.fit(volume.bounds, towards, up, DEFAULT_FOV, aspect=size[0] / size[1],
-                            distance=args.distance).lens(
-            args.fov, 1.0 if args.zoom is None else args.zoom)
+        camera = framed or _camera(args, volume.bounds, volume.space, size)
         kw = dict(camera=camera, size=size, step=args.step,
                   **shared.mode_settings(args, volume))
         for line in _defaults_used(args, volume, kw):
             print(line)
     else:
         args.filter, args.mode = replay.get("filter"), replay["mode"]
-        kw = dict(camera=replay["camera"], size=replay.get("size", (512, 512)),
-                  step=replay.get("step"), **replay["settings"])
+        kw = dict(camera=replay["camera"], size=size, step=replay.get("step"),
+                  **replay["settings"])
 
     def renderer(name: str | None) -> Renderer:
         return Renderer(volume, name, mode=args.mode, storage=args.storage,
@@ -227,9 +232,11 @@ def _orbit(args: argparse.Namespace, volume, kw: dict, budget, placement: dict) 
 
     size = kw.pop("size")
     kw.pop("camera")
+    auto = args.pyramid is not None   # each frame's level its own: the renderers read the file
+    bounds = args.pyramid.bounds if auto else volume.bounds
     cameras = args.camera_list or [
         c.lens(args.fov, 1.0 if args.zoom is None else args.zoom)
-        for c in orbit_cameras(volume.bounds, args.orbit,
+        for c in orbit_cameras(bounds, args.orbit,
                                20.0 if args.elevation is None else args.elevation,
                                DEFAULT_FOV, size[0] / size[1],
                                30.0 if args.azimuth is None else args.azimuth)]
@@ -237,18 +244,23 @@ def _orbit(args: argparse.Namespace, volume, kw: dict, budget, placement: dict) 
                    device_memory=budget, **placement)
     settings = {k: v for k, v in kw.items() if v is not None}
     # on a cluster the workers read the file themselves: its path travels, not its samples
-    source = args.volume if args.client is not None and args.volume else volume
+    source = args.volume if (args.client is not None or auto) and args.volume else volume
     bar = tqdm(total=len(cameras), desc="bcl render", unit="frame", file=sys.stderr,
                disable=None)
     try:
         render_many(source, cameras, client=args.client, out=args.out, force=args.force,
-                    size=size, filter=args.filter, mode=args.mode, level=args.level or 0,
+                    size=size, filter=args.filter, mode=args.mode,
+                    level="auto" if auto else args.level or 0,
                     renderer_options=options, progress=lambda done, total: bar.update(1),
                     **settings)
     finally:
         bar.close()
         if args.client is not None:
             args.client.close()
+    if auto:
+        levels = [args.pyramid.level_for(c, size) for c in cameras]
+        print("levels (auto, per frame): " + ", ".join(
+            f"{k} for {levels.count(k)}" for k in sorted(set(levels))))
     print(f"wrote {len(cameras)} frames to {args.out}")
     return 0
 
@@ -304,8 +316,49 @@ def _defaults_used(args: argparse.Namespace, volume, kw: dict) -> list[str]:
     return []
 
 
-def _direction(args: argparse.Namespace, volume) -> tuple:
-    """(towards, up) of the camera: the named --view, or the orbit's --azimuth, --elevation."""
+def _pick_level(args: argparse.Namespace, replay: dict | None, size) -> object:
+    """Set args.level to the level of the file to read: --level K, level 0 of a file without
+    a pyramid, else (--level auto, the default) the level the frame's camera needs
+    (bcl/rendering/levels.py), printed; then that camera (framing level 0's box, so it does
+    not move with the level) is returned and args.pyramid holds the file's Pyramid."""
+    from ..files.lattice_file.metadata import open_file
+    from ..rendering.levels import Pyramid
+
+    if args.level not in (None, "auto"):
+        return None
+    f = open_file(args.volume)
+    if len(f.levels) == 1:
+        args.level = 0
+        return None
+    args.pyramid = pyramid = Pyramid.of_file(f)
+    args.file_statistics = f.attrs.get("statistics")
+    camera = (replay["camera"] if replay is not None
+              else _camera(args, pyramid.bounds, f.attrs.get("space"), size))
+    args.level = level = pyramid.level_for(camera, size)
+    if args.orbit is not None or args.cameras is not None:
+        return None   # each frame picks its own: _orbit says which
+    pixels = pyramid.pixels(camera, size)
+    where = ("the eye is inside the volume" if math.isinf(pixels) else
+             f"a voxel covers {pixels * 2 ** level:.3g} pixels where the volume comes "
+             f"nearest the eye")
+    print(f"level {level} (of 0 to {pyramid.levels - 1}; auto: {where}; --level sets it)")
+    return camera
+
+
+def _camera(args: argparse.Namespace, bounds, space, size) -> object:
+    """The camera of the options: `bounds` framed from the --view or --azimuth/--elevation
+    direction (in the file's `space`), then --fov and --zoom."""
+    from ..rendering.camera import Camera
+
+    towards, up = _direction(args, space)
+    return Camera.fit(bounds, towards, up, DEFAULT_FOV, aspect=size[0] / size[1],
+                      distance=args.distance).lens(
+        args.fov, 1.0 if args.zoom is None else args.zoom)
+
+
+def _direction(args: argparse.Namespace, space) -> tuple:
+    """(towards, up) of the camera: the named --view (in the volume's `space`), or the
+    orbit's --azimuth, --elevation."""
     from ..rendering.camera import orbit_direction
     from ..rendering.views import view_direction
 
@@ -316,7 +369,7 @@ def _direction(args: argparse.Namespace, volume) -> tuple:
     if args.azimuth is not None or args.elevation is not None:
         raise ValueError(f"--view {args.view} sets the direction; drop --azimuth and "
                          f"--elevation")
-    return view_direction(args.view, volume.space, args.volume or "the built-in "
+    return view_direction(args.view, space, args.volume or "the built-in "
                           "Marschner-Lobb volume")
 
 

@@ -186,13 +186,10 @@ def _frame_levels(path, level: int | str, cameras: list[Camera], size: Sequence[
     if level != "auto":
         return [level] * len(cameras)
     from ..files.lattice_file.metadata import open_file
-    from ..lattice.levels import level_spacing
-    from .levels import level_for
+    from .levels import Pyramid
 
-    f = open_file(path)
-    spacing = level_spacing(f.attrs["spacing"], 0)
-    bounds = [(o, o + h * (n - 1)) for o, h, n in zip(f.attrs["origin"], spacing, f.shape[::-1])]
-    return [level_for(c, size, bounds, spacing, len(f.levels)) for c in cameras]
+    pyramid = Pyramid.of_file(open_file(path))
+    return [pyramid.level_for(c, size) for c in cameras]
 
 
 def render_frame(source, token: tuple, camera: Camera, size: tuple[int, int],

@@ -44,7 +44,9 @@ def _refused(path, capsys, monkeypatch, *extra: str) -> str:
 @pytest.mark.parametrize("storage,kind", [("image", "3D image"), ("buffer", "buffer")])
 def test_a_volume_beyond_the_limit_is_refused_before_loading(tmp_path, capsys, monkeypatch,
                                                              small_device, storage, kind):
-    err = _refused(_file(tmp_path, levels=3), capsys, monkeypatch, "--storage", storage)
+    # level 0 named: at 8 x 8, --level auto (the default) would pick level 2, which fits
+    err = _refused(_file(tmp_path, levels=3), capsys, monkeypatch, "--storage", storage,
+                   "--level", "0")
     one_line(err, f"in {storage} storage")
     assert f" MiB {kind}, but" in err and "0.1 MiB per allocation" in err
     assert "--level 1..2" in err and "--precision unorm16" in err
