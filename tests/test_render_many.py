@@ -172,3 +172,48 @@ def test_a_bad_cameras_file_is_one_line_naming_it(path, tmp_path, capsys, text, 
     bcl_error(capsys, ["render", str(path), "--cameras", str(spec), "--out",
                        str(tmp_path / "f")], words)
     assert not (tmp_path / "f").exists()
+
+
+def test_a_worker_killed_mid_run_loses_no_frame(client, path, volume, tmp_path):
+    """The first worker to start its second frame kills itself there (SIGKILL, mid-task):
+    dask re-runs that frame and the ones it held on the other worker (or the one its nanny
+    restarts), and every frame is written once, each the loop's."""
+    import os
+
+    cameras = many.orbit_cameras(volume.bounds, 8, aspect=SIZE[0] / SIZE[1])
+    r = bcl.Renderer(volume, "box-linear", mode="iso", storage="buffer")
+    marker = str(tmp_path / "killed")
+
+    def kill_on_second_frame():
+        """On a worker: its second frame, if no worker was killed yet, kills it."""
+        from bcl.rendering.renderer import Renderer
+
+        original, calls = Renderer.frame, []
+
+        def frame(self, *args, **kwargs):
+            calls.append(1)
+            if len(calls) == 2:
+                try:
+                    fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+                except FileExistsError:
+                    pass
+                else:
+                    os.write(fd, str(os.getpid()).encode())
+                    os.close(fd)
+                    os.kill(os.getpid(), signal.SIGKILL)
+            return original(self, *args, **kwargs)
+
+        Renderer.frame = frame
+
+    client.run(kill_on_second_frame)
+    arrivals = []
+    out = tmp_path / "frames"
+    written = bcl.render_many(path, cameras, client=client, out=out, size=SIZE,
+                              progress=lambda done, total: arrivals.append(done), **KW)
+    killed = int((tmp_path / "killed").read_text())
+    assert killed not in client.run(os.getpid).values()          # that worker is gone
+    assert arrivals == list(range(1, len(cameras) + 1))          # each frame once
+    assert [p.name for p in written] == [f"frame_{k:04d}.png" for k in range(len(cameras))]
+    for k, (p, camera) in enumerate(zip(written, cameras)):
+        want = write_image(r.frame(camera, SIZE), tmp_path / f"want{k}.png")
+        np.testing.assert_array_equal(read_image(p), read_image(want))
