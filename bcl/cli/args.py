@@ -300,11 +300,75 @@ def device(args: argparse.Namespace):
     return select_device(args.device) if getattr(args, "device", None) else default_device()
 
 
-def add_level(parser: argparse.ArgumentParser, verb: str) -> None:
-    """--level K: a pyramid level of the BCC file given (bcl convert --levels)."""
-    parser.add_argument("--level", type=int, default=0, metavar="K",
+SPLIT = re.compile(r"split:(\d+)")   # --devices split:N
+
+
+def add_devices(parser: argparse.ArgumentParser) -> None:
+    """--devices SPEC: several devices sharing every frame's bricks (docs/rendering.md)."""
+    parser.add_argument(
+        "--devices", metavar="SPEC",
+        help="draw each frame's bricks on several devices at once: a comma-separated list "
+        "of what --device takes (0:0,1:0), or split:N for N sub-devices of the default "
+        "device by device fission (BCL_DEVICE picks it); not with --device")
+
+
+def devices(args: argparse.Namespace) -> list | None:
+    """The devices --devices names (each a new bcl.Device, the default left alone), or None
+    without it; a ValueError or DeviceError naming the entry that is not one."""
+    from ..device import default_device, device_named, split_device
+    from ..errors import DeviceError
+
+    spec = getattr(args, "devices", None)
+    if spec is None:
+        return None
+    if getattr(args, "device", None):
+        raise ValueError(f"--device {args.device} and --devices {spec}: give one (--devices "
+                         f"lists every device, e.g. --devices {args.device},NAME)")
+    split = SPLIT.fullmatch(spec.strip())
+    names = [n.strip() for n in spec.split(",")]
+    if not split and (len(names) < 2 or not all(names)):
+        raise ValueError(f"--devices {spec!r}: give two or more devices, comma-separated "
+                         f"names or P:D indices as --device takes (e.g. 0:0,1:0), or split:N")
+    try:
+        if split:
+            return split_device(default_device(), int(split[1]))
+        found = [device_named(n) for n in names]
+    except (DeviceError, ValueError) as exc:
+        raise type(exc)(f"--devices {spec}: {exc}") from None
+    for k, d in enumerate(found):
+        twice = [names[j] for j in range(k) if found[j].cl_device == d.cl_device]
+        if twice:
+            raise ValueError(f"--devices {spec}: {twice[0]} and {names[k]} are the same "
+                             f"device ({d.name}); give each device once, or split:N to "
+                             f"split one")
+    return found
+
+
+def add_level(parser: argparse.ArgumentParser, verb: str, auto: bool = False) -> None:
+    """--level K: a pyramid level of the BCC file given (bcl convert --levels); with `auto`,
+    also --level auto, the default (None): the level a frame's voxels need."""
+    if not auto:
+        parser.add_argument("--level", type=int, default=0, metavar="K",
+                            help=f"{verb} level K of the file's pyramid (bcl convert --levels; "
+                                 f"0: full resolution)")
+        return
+    parser.add_argument("--level", type=level_or_auto, default=None, metavar="K|auto",
                         help=f"{verb} level K of the file's pyramid (bcl convert --levels; 0: "
-                             f"full resolution)")
+                             f"full resolution), or auto (the default for a file with a "
+                             f"pyramid): the coarsest whose voxel covers at most a pixel "
+                             f"where the volume comes nearest the eye (docs/rendering.md, "
+                             f"Levels)")
+
+
+def level_or_auto(text: str) -> int | str:
+    """A --level value: a whole number, or 'auto'."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a level (a whole number such as "
+                                         f"0, or auto)") from None
 
 
 def add_modality(parser: argparse.ArgumentParser, where: str) -> None:
