@@ -11,6 +11,7 @@ from typing import NoReturn
 _NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
 # a value that starts with '-' yet is numbers, not an option: -500, -1e3, -600,1600 (a pair),
 # -600:0,300:0.8 (control points), -10x-20x5 (a triple)
+PHONG = "phong"   # --shade's value for Blinn-Phong (a bare --shade)
 NEGATIVE_NUMBERS = re.compile(rf"^-{_NUMBER}([,:x][-+]?{_NUMBER})*$")
 
 
@@ -135,11 +136,12 @@ def modes_help(width: int = 80) -> str:
 
 def add_mode(parser: argparse.ArgumentParser) -> None:
     """--mode and its settings: --iso, --no-refine (iso), --tf, --opacity, --tf-range (dvr,
-    mip), --window (mip), --shade, --preintegrated (dvr), --gradient (iso, dvr);
+    mip), --window (mip), --shade (dvr; iso: --shade curvature), --curvature-scale (iso),
+    --preintegrated (dvr), --gradient (iso, dvr);
     `mode_settings(args, volume)` reads them. Which mode an option belongs to
     (`Setting.options`) and the ranges in the help come from the modes' setting
     declarations."""
-    from ..rendering.modes import MODES
+    from ..rendering.modes import CURVATURE_SHADING, MODES
 
     parser.add_argument("--mode", choices=list(MODES), default=None,
                         help=f"{', '.join(MODES)} (default: {next(iter(MODES))}); each mode and "
@@ -167,8 +169,18 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
                         help=setting_help("mip", "window", "LEVEL,WIDTH: the grey window of "
                                           "mode mip (default: the 0.5th to 99.5th percentile "
                                           "of the data)"))
-    parser.add_argument("--shade", action="store_true",
-                        help="mode dvr: Blinn-Phong shading with the filter's gradient")
+    parser.add_argument("--shade", nargs="?", const=PHONG, default=None,
+                        choices=(PHONG, CURVATURE_SHADING),
+                        help="mode dvr: --shade (or --shade phong), Blinn-Phong shading with "
+                             "the filter's gradient; mode iso: --shade curvature, the colour "
+                             "of the surface's principal curvatures (a filter with second "
+                             "derivatives: bspline-cubic, box-quintic, cc-tricubic, ...), or "
+                             "phong, the default")
+    parser.add_argument("--curvature-scale", type=float, default=None,
+                        help=setting_help("iso", "curvature_scale", "mode iso with --shade "
+                                          "curvature: the radius of curvature at and below "
+                                          "which the colour is saturated (default: 4 times "
+                                          "the smallest spacing)"))
     parser.add_argument("--preintegrated", action="store_true",
                         help="mode dvr: pre-integrated transfer function (a coarser step "
                              "matches a finer one)")
@@ -182,7 +194,7 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
 def mode_settings(args: argparse.Namespace, volume) -> dict:
     """The frame settings --mode and its options ask for (Renderer.frame keywords); settings
     of another mode are an error."""
-    from ..rendering.modes import get_mode
+    from ..rendering.modes import CURVATURE_SHADING, get_mode
     from ..rendering.presets import (
         default_name,
         default_opacity,
@@ -198,8 +210,9 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     given = {"--iso": args.iso is not None, "--no-refine": args.no_refine,
              "--tf": args.tf is not None, "--opacity": args.opacity is not None,
              "--tf-range": args.tf_range is not None, "--window": args.window is not None,
-             "--shade": args.shade, "--preintegrated": args.preintegrated,
-             "--gradient": args.gradient is not None}
+             "--shade": args.shade is not None, "--preintegrated": args.preintegrated,
+             "--gradient": args.gradient is not None,
+             "--curvature-scale": args.curvature_scale is not None}
     allowed = {option for s in mode.settings for option in s.options}
     wrong = [name for name, on in given.items() if on and name not in allowed]
     if wrong:
@@ -208,9 +221,15 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
     # checked now, by its declaration, before a program is built for the frame
     gradient = {} if args.gradient is None else {
         "gradient": mode.setting("gradient").check(args.gradient)}
+    if args.shade == CURVATURE_SHADING and mode.name != "iso":
+        raise ValueError(f"--shade {CURVATURE_SHADING} applies to --mode iso only")
     if mode.name == "iso":
+        # checked now, by its declaration, before a program is built for the frame
+        scale = {} if args.curvature_scale is None else {
+            "curvature_scale": mode.setting("curvature_scale").check(args.curvature_scale)}
+        shading = {"shading": CURVATURE_SHADING} if args.shade == CURVATURE_SHADING else {}
         return dict(iso=volume.statistics.iso if args.iso is None else args.iso,
-                    refine=not args.no_refine, **gradient)
+                    refine=not args.no_refine, **gradient, **shading, **scale)
     settings: dict = dict(gradient)
     if args.shade:
         settings["shading"] = Shading()

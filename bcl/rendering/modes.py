@@ -37,6 +37,7 @@ from .shading import Shading
 RAY = "rendering/ray.h"        # the value along a ray, the gradient, the ray: every mode's
 SKIP = "rendering/skip.h"      # the skeleton's walk through the skipping grid
 SHADE = "rendering/shade.h"    # Blinn-Phong
+CURVATURE = "rendering/curvature.h"   # iso's curvature shading (BCL_CURVATURE builds)
 TF = "rendering/tf.h"          # the transfer function
 
 MAX_REFINE_STEPS = 64
@@ -66,14 +67,40 @@ GRADIENT = Choice(
     "linear filters, slower for the cubic ones, faceted on piecewise-linear filters: "
     "docs/rendering.md, Gradients)", choices=GRADIENTS, options=("--gradient",))
 EXACT_GRADIENT = ("BCL_EXACT_GRADIENT", "BCL_DERIVATIVES=1")
+# iso's shading 'curvature': the filter's exact gradient and Hessian at each hit
+CURVATURE_SHADING = "curvature"
+CURVATURE_DEFINES = ("BCL_EXACT_GRADIENT", "BCL_CURVATURE", "BCL_DERIVATIVES=2")
+CURVATURE_CELLS = 4.0   # the default curvature_scale, in cells (the smallest spacing)
 
 
-def gradient_kind(value: str | None, reconstruction) -> str:
+def curvature_kind(gradient: str | None, reconstruction) -> str:
+    """The build of curvature shading ('curvature': the filter's exact gradient and
+    Hessian), or a ValueError for a filter without second derivatives (naming the ones
+    that have them) or with gradient 'central' asked for."""
+    if reconstruction.derivatives < 2:
+        from ..filters.registry import FILTERS
+
+        lattice = getattr(reconstruction, "lattice", None)
+        able = [n for n, f in FILTERS.items()
+                if f.derivatives >= 2 and lattice in (None, f.lattice)]
+        raise ValueError(f"shading 'curvature' needs a filter with second derivatives; "
+                         f"filter {reconstruction.name!r} has none: use one of "
+                         f"{', '.join(able)}")
+    if gradient == "central":
+        raise ValueError("shading 'curvature' takes the filter's exact gradient and Hessian: "
+                         "leave gradient unset or give 'analytic'")
+    return CURVATURE_SHADING
+
+
+def gradient_kind(value: str | None, reconstruction, shading: Any = None) -> str:
     """The gradient a frame shades with: `value`, where None central differences (measured:
     the exact gradient of a linear filter is piecewise constant, 7x further from the true
     normal on Marschner-Lobb, and a cubic filter's is slower to run and to compile:
     docs/rendering.md; the analytic signal shades with its exact gradient either way);
-    ValueError for 'analytic' with a filter that has none."""
+    ValueError for 'analytic' with a filter that has none. With `shading` 'curvature':
+    'curvature' (curvature_kind)."""
+    if shading == CURVATURE_SHADING:
+        return curvature_kind(value, reconstruction)
     exact = reconstruction.derivatives >= 1
     if value is None:
         return "central"
@@ -111,8 +138,18 @@ ISO_SETTINGS = (
     Number("refine_steps", "bisection steps per hit", default=8, low=0, high=MAX_REFINE_STEPS,
            whole=True, fill=_refine_steps,
            fields=(Field("refine_steps", INT, "bisection steps per hit (0: no refinement)"),)),
-    replace(SHADING, default=Shading()),
+    replace(SHADING, summary="Blinn-Phong shading, or 'curvature': the colour of the "
+            "principal curvatures k1 >= k2 at each hit from the filter's exact Hessian (a "
+            "filter with second derivatives; docs/rendering.md, Curvature shading)",
+            default=Shading(), styles=(CURVATURE_SHADING,), options=("--shade",)),
     GRADIENT,
+    Number("curvature_scale", "shading 'curvature': the radius of curvature in world units "
+           "at and below which the colour is fully saturated (flat is grey; default: "
+           f"{CURVATURE_CELLS:g} times the smallest spacing)",
+           from_volume=lambda volume: CURVATURE_CELLS * min(volume.spacing),
+           options=("--curvature-scale",),
+           fields=(Field("curvature_scale", FLOAT, "curvature shading: the curvedness times "
+                         "this saturates at 1"),), **LENGTH),
 )
 DVR_SETTINGS = (
     *COMMON,
@@ -183,7 +220,9 @@ class Mode:
         (`shade`, a compositing mode's BCL_SHADE): the exact gradient's where that variant
         shades; none for central differences (so 'central' builds today's program), for an
         unshaded variant (one program whatever the kind) or for the analytic signal (its
-        gradient is its own exact one either way)."""
+        gradient is its own exact one either way); curvature shading's ('curvature')."""
+        if kind == CURVATURE_SHADING:
+            return CURVATURE_DEFINES
         shaded = self.shades and (shade or not self.composites)
         exact = kind == "analytic" and reconstruction.reads_samples
         return EXACT_GRADIENT if shaded and exact else ()
@@ -193,7 +232,8 @@ class Mode:
 
 
 MODES: dict[str, Mode] = {m.name: m for m in (
-    Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded", (SHADE,), False,
+    Mode("iso", "first hit of an iso-surface, Blinn-Phong shaded or coloured by its "
+         "curvatures", (SHADE, CURVATURE), False,
          ISO_SETTINGS, empty_outside_data=("iso",), shades=True),
     Mode("dvr", "front-to-back emission-absorption through a transfer function",
          (SHADE, TF), True, DVR_SETTINGS, composites=True, merge="over", shades=True),

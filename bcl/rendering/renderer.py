@@ -304,7 +304,9 @@ class Renderer:
 
         - iso: the surface `iso` (default: Otsu's threshold of `a`; 0.5 on Marschner-Lobb),
           alpha 1 on a hit, depth to the hit;
-          `refine` adds `refine_steps` bisection steps per hit; `shading` its Blinn-Phong.
+          `refine` adds `refine_steps` bisection steps per hit; `shading` its Blinn-Phong,
+          or 'curvature': coloured by the principal curvatures at the hit (from the
+          filter's exact Hessian; saturated at radii of curvature <= `curvature_scale`).
         - dvr: emission-absorption through transfer function `tf` (a TransferFunction or
           a preset's name, bcl.preset; default: the preset that fits the volume's
           modality, bcl.rendering.presets), opacity corrected for
@@ -385,7 +387,8 @@ class Renderer:
         pre = self._pre_memory(tf, ratio) if preintegrated else self._no_pre
         shade = self.mode.composites and settings["shading"] is not None
         kernel = self._kernel(shade, preintegrated,
-                              gradient_kind(settings.get("gradient"), self.filter))
+                              gradient_kind(settings.get("gradient"), self.filter,
+                                            settings.get("shading")))
         return kernel, (table, next_opaque, pre)
 
     def _frame_outputs(self, width: int, height: int
@@ -462,7 +465,7 @@ def render(
     return_depth: bool = False,
     device: Device | None = None,
     storage: str | None = None,
-    shading: Shading | None = None,
+    shading: Shading | str | None = None,
     gradient_delta: float | None = None,
     refine_steps: int | None = None,
     early_termination: bool = True,
@@ -474,6 +477,7 @@ def render(
     skipping: bool | None = None,
     preintegrated: bool | None = None,
     gradient: str | None = None,
+    curvature_scale: float | None = None,
 ):
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. The settings left None are not given: they take the mode's
@@ -490,6 +494,7 @@ def render(
     settings = dict(iso=iso, step=step, refine=refine, shading=shading,
                     gradient_delta=gradient_delta, refine_steps=refine_steps, tf=tf,
                     window=window, termination_opacity=termination_opacity,
-                    preintegrated=preintegrated, gradient=gradient)
+                    preintegrated=preintegrated, gradient=gradient,
+                    curvature_scale=curvature_scale)
     return renderer.frame(camera, size, return_depth=return_depth,
                           **{k: v for k, v in settings.items() if v is not None})

@@ -208,13 +208,20 @@ class Transfer(Setting):
 
 @dataclass(frozen=True)
 class Lighting(Setting):
-    """A bcl.Shading (its own fields checked where it is made)."""
+    """A bcl.Shading (its own fields checked where it is made), or one of the names in
+    `styles`: shadings that are not Blinn-Phong (iso's 'curvature')."""
+
+    styles: tuple[str, ...] = ()
 
     @property
     def range(self) -> str:
-        return "a bcl.Shading"
+        return "a bcl.Shading" + "".join(f" or {name!r}" for name in self.styles)
 
-    def check(self, value: Any) -> Shading:
+    def check(self, value: Any) -> Shading | str:
+        if isinstance(value, str) and self.styles:
+            if value not in self.styles:
+                raise self.refuse(value)
+            return value
         if not isinstance(value, Shading):
             raise self.wrong_type(value)
         return value
@@ -290,9 +297,11 @@ TF_FIELDS = (
 )
 
 
-def shading_fields(shading: Shading | None, settings: Mapping[str, Any],
+def shading_fields(shading: Shading | str | None, settings: Mapping[str, Any],
                    volume) -> dict[str, Any]:
-    s = shading or Shading()
+    """Blinn-Phong's terms; a named style (curvature) is lit by the default's ambient and
+    diffuse terms."""
+    s = shading if isinstance(shading, Shading) else Shading()
     return dict(ambient=s.ambient, diffuse=s.diffuse, specular=s.specular,
                 shininess=s.shininess, color=s.color)
 

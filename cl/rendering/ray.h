@@ -9,14 +9,18 @@
 #ifdef BCL_SIGNAL
 #define BCL_VALUE(X, Y, Z) bcl_signal((float3)(X, Y, Z))
 #else
-#define BCL_VALUE(X, Y, Z) BCL_FILTER_INDEX(BCL_VOLUME_ARGS, (float3)(                    \
+#define BCL_VALUE(X, Y, Z) BCL_FILTER_INDEX(BCL_VOLUME_ARGS, BCL_UPLOADED_POSITION(X, Y, Z))
+#endif
+
+/* World (x, y, z) as the position in the uploaded samples a filter takes (a-index units,
+ * bounded). */
+#define BCL_UPLOADED_POSITION(X, Y, Z) (float3)(                                         \
     bcl_clamp_position(bcl_uploaded_index((X), view->origin.x, view->inv_spacing.x,      \
                                           view->index_offset.x)),                        \
     bcl_clamp_position(bcl_uploaded_index((Y), view->origin.y, view->inv_spacing.y,      \
                                           view->index_offset.y)),                        \
     bcl_clamp_position(bcl_uploaded_index((Z), view->origin.z, view->inv_spacing.z,      \
-                                          view->index_offset.z))))
-#endif
+                                          view->index_offset.z)))
 
 /* World x to an index into the uploaded samples: the volume's a-index, less the whole
  * number of samples before the upload (a brick's first; 0 for the whole volume). Two
@@ -120,13 +124,7 @@ inline void bcl_ray_clip(__constant bcl_view *view, const bcl_ray *r, float *c0,
 /* d[0] the value at world (x, y, z), d[1..3] its exact gradient in world units (each
  * derivative along axis i times inv_spacing_i: the chain rule through the a-index). */
 inline void bcl_value_gradient(BCL_RAY_PARAMS, float x, float y, float z, float *d) {
-    BCL_FILTER_GRAD_INDEX(BCL_VOLUME_ARGS, (float3)(
-        bcl_clamp_position(bcl_uploaded_index(x, view->origin.x, view->inv_spacing.x,
-                                              view->index_offset.x)),
-        bcl_clamp_position(bcl_uploaded_index(y, view->origin.y, view->inv_spacing.y,
-                                              view->index_offset.y)),
-        bcl_clamp_position(bcl_uploaded_index(z, view->origin.z, view->inv_spacing.z,
-                                              view->index_offset.z))), d);
+    BCL_FILTER_GRAD_INDEX(BCL_VOLUME_ARGS, BCL_UPLOADED_POSITION(x, y, z), d);
     d[1] *= view->inv_spacing.x;
     d[2] *= view->inv_spacing.y;
     d[3] *= view->inv_spacing.z;

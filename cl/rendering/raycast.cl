@@ -30,6 +30,9 @@
  *                                             with the exact gradient: dvr shaded): the
  *                                             gradient at the sample the next _step gets,
  *                                             from the same call as its value
+ *   void  _curvatures(s, l, k1, k2)          only in a BCL_CURVATURE build (iso's
+ *                                             curvature shading): the principal curvatures
+ *                                             at the gradient's point, before the finish
  *   float4 _finish(s, ray, gx, gy, gz, nx, ny, nz, &depth, ...)
  *                                             the pixel (premultiplied RGBA); (nx, ny, nz)
  *                                             the entry planes' distances (bcl_ray_through)
@@ -330,7 +333,9 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
          * compiles in about half the time), at one loop's overhead per term. (With two
          * cubic filters' worth of loads in one vector loop, LLVM's dependence analysis
          * gives up.) The exact gradient (BCL_EXACT_GRADIENT): one term, the filter's
-         * gradient function, all three components from one call. */
+         * gradient function, all three components from one call; with BCL_CURVATURE
+         * (rendering/curvature.h) its Hessian function, which also gives the gradient, and
+         * from them the principal curvatures, handed to the piece. */
 #ifdef BCL_EXACT_GRADIENT
 #define BCL_GRADIENT_TERMS 1
 #else
@@ -346,7 +351,14 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             BCL_VECTORIZE
             for (int l = 0; l < BCL_RAYS; ++l) {
                 float t = tgs[l];
-#ifdef BCL_EXACT_GRADIENT
+#ifdef BCL_CURVATURE
+                float d[10], k1, k2;
+                bcl_value_hessian(BCL_RAY_ARGS, view->eye.x + t * dxs[l],
+                                  view->eye.y + t * dys[l], view->eye.z + t * dzs[l], d);
+                gs[0][l] = d[1]; gs[1][l] = d[2]; gs[2][l] = d[3];
+                bcl_principal_curvatures(d, &k1, &k2);
+                BCL_PIECE(_curvatures)(&states, l, k1, k2);
+#elif defined(BCL_EXACT_GRADIENT)
                 float g[4];
                 bcl_value_gradient(BCL_RAY_ARGS, view->eye.x + t * dxs[l],
                                    view->eye.y + t * dys[l], view->eye.z + t * dzs[l], g);

@@ -24,15 +24,21 @@ inline float bcl_pow01(float x, float s) {
     return s == 0.0f ? 1.0f : (x < 1.1754944e-38f ? 0.0f : r);
 }
 
+/* The head light's diffuse term at a point of gradient (gx, gy, gz) seen along unit
+ * direction (dx, dy, dz): the light is -dir, so it is |n . dir| for either side of the
+ * surface (n the unit normal, +-gradient / |gradient|); a zero gradient faces the eye. */
+inline float bcl_head_light(float gx, float gy, float gz, float dx, float dy, float dz) {
+    float len = sqrt(gx * gx + gy * gy + gz * gz);
+    float facing = len > 0.0f ? fabs(gx * dx + gy * dy + gz * dz) / len : 1.0f;
+    return fmin(facing, 1.0f);
+}
+
 /* (r, g, b) lit at a point of gradient (gx, gy, gz) seen along unit direction (dx, dy, dz),
  * with material = (ambient, diffuse, specular, shininess). The normal is -gradient (values
- * above the iso-value are inside), turned to face the eye; a zero gradient faces the eye. */
+ * above the iso-value are inside), turned to face the eye. */
 inline void bcl_blinn_phong(float gx, float gy, float gz, float dx, float dy, float dz,
                             float4 material, float *r, float *g, float *b) {
-    float len = sqrt(gx * gx + gy * gy + gz * gz);
-    /* the light is -dir, so the diffuse term is |n . dir| for either side */
-    float facing = len > 0.0f ? fabs(gx * dx + gy * dy + gz * dz) / len : 1.0f;
-    float diffuse = fmin(facing, 1.0f);
+    float diffuse = bcl_head_light(gx, gy, gz, dx, dy, dz);
     float specular = bcl_pow01(diffuse, material.w);
     float base = material.x + material.y * diffuse, extra = material.z * specular;
     *r = clamp(*r * base + extra, 0.0f, 1.0f);

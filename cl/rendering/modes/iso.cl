@@ -1,12 +1,16 @@
 /* Mode iso: the first hit of the iso-surface view->iso (values >= iso are inside),
- * refined by view->refine_steps bisection steps, Blinn-Phong shaded in view->color; depth the
- * distance to the hit. An object cut by the box is closed there (the entry point counts). */
+ * refined by view->refine_steps bisection steps, Blinn-Phong shaded in view->color (or, in a
+ * BCL_CURVATURE build, coloured by its principal curvatures: rendering/curvature.h); depth
+ * the distance to the hit. An object cut by the box is closed there (the entry point counts). */
 
 typedef struct {   /* per ray (lane [l]): */
     int hit[BCL_RAYS], cap[BCL_RAYS];   /* cap: inside already at the entry point */
     float lo[BCL_RAYS], hi[BCL_RAYS];   /* the bracket of the first crossing, then of its */
     float vlo[BCL_RAYS], vhi[BCL_RAYS];  /* bisection, and the values there */
     float t[BCL_RAYS];                  /* the hit distance (after the refinement) */
+#ifdef BCL_CURVATURE
+    float k1[BCL_RAYS], k2[BCL_RAYS];   /* the principal curvatures at the hit */
+#endif
 } bcl_iso_state;
 
 inline int bcl_iso_init(bcl_iso_state *s, int l, const bcl_ray *ray, float v0, BCL_RAY_PARAMS) {
@@ -71,6 +75,13 @@ inline float bcl_iso_gradient_t(bcl_iso_state *s, int l, const bcl_ray *ray, BCL
     return s->hit[l] ? t : ray->t0;
 }
 
+#ifdef BCL_CURVATURE
+inline void bcl_iso_curvatures(bcl_iso_state *s, int l, float k1, float k2) {
+    s->k1[l] = k1;
+    s->k2[l] = k2;
+}
+#endif
+
 /* (nx, ny, nz): the distances to the ray's entry planes (bcl_ray_through), for a cap. */
 inline float4 bcl_iso_finish(const bcl_iso_state *s, int l, const bcl_ray *ray, float gx, float gy,
                              float gz, float nx, float ny, float nz, float *depth,
@@ -82,8 +93,20 @@ inline float4 bcl_iso_finish(const bcl_iso_state *s, int l, const bcl_ray *ray, 
         gy = ny == ray->t0;
         gz = nz == ray->t0;
     }
+#ifdef BCL_CURVATURE
+    /* the curvature colormap (flat on a cap), lit by the head light's ambient and diffuse
+     * terms so that the shape stays readable */
+    float k1 = s->cap[l] ? 0.0f : s->k1[l], k2 = s->cap[l] ? 0.0f : s->k2[l];
+    float r, g, b;
+    bcl_curvature_colour(k1, k2, view->curvature_scale, &r, &g, &b);
+    float light = view->ambient + view->diffuse * bcl_head_light(gx, gy, gz, ray->dx, ray->dy,
+                                                                 ray->dz);
+    return (float4)(clamp(r * light, 0.0f, 1.0f), clamp(g * light, 0.0f, 1.0f),
+                    clamp(b * light, 0.0f, 1.0f), 1.0f);
+#else
     float r = view->color.x, g = view->color.y, b = view->color.z;
     bcl_blinn_phong(gx, gy, gz, ray->dx, ray->dy, ray->dz, (float4)(view->ambient,
                     view->diffuse, view->specular, view->shininess), &r, &g, &b);
     return (float4)(r, g, b, 1.0f);
+#endif
 }
