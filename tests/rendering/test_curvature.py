@@ -22,7 +22,7 @@ import bcl
 from bcl.filters.registry import get_filter
 from bcl.filters.sampling import check_points, run_filter
 from bcl.rendering.modes import check_settings
-from support.cli import one_line
+from support.cli import render_refused
 from support.references import reference, world_to_index
 from support.render_reference import clip, pixel_directions
 from support.tolerances import derivative_atol
@@ -207,9 +207,4 @@ def test_curvature_takes_the_exact_gradient():
     (["--mode", "dvr", "--curvature-scale", "1"], "--curvature-scale does not apply to --mode"),
 ])
 def test_cli_bad_curvature_shading_is_one_line(args, words, tmp_path, capsys):
-    import bcl.cli
-
-    out = tmp_path / "f.png"
-    assert bcl.cli.main(["render", *args, "--out", str(out), "--size", "8x8"]) == 2
-    one_line(capsys.readouterr().err, words)
-    assert list(tmp_path.iterdir()) == []
+    render_refused(args, words, tmp_path, capsys)

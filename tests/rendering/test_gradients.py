@@ -24,7 +24,7 @@ from bcl.kernels.structs import c_struct
 from bcl.rendering.modes import EXACT_GRADIENT, MODES, check_settings
 from bcl.rendering.renderer import SKELETON
 from bcl.rendering.view import VIEW_DTYPE
-from support.cli import one_line
+from support.cli import render_refused
 from support.references import reference, world_to_index
 from support.render_reference import clip, composite, pixel_directions
 
@@ -158,12 +158,7 @@ def test_bad_gradients_are_refused_by_the_declaration(given, words):
     (["--mode", "mip", "--gradient", "central"], "--gradient does not apply to --mode mip"),
 ])
 def test_cli_bad_gradient_is_one_line(args, words, tmp_path, capsys):
-    import bcl.cli
-
-    out = tmp_path / "f.png"
-    assert bcl.cli.main(["render", *args, "--out", str(out), "--size", "8x8"]) == 2
-    one_line(capsys.readouterr().err, words)
-    assert list(tmp_path.iterdir()) == []
+    render_refused(args, words, tmp_path, capsys)
 
 
 def test_the_viewer_and_its_snapshots_take_the_gradient_through_the_declaration():

@@ -31,6 +31,17 @@ def one_line(err: str, words: str) -> None:
     assert "Traceback" not in err, err
 
 
+def render_refused(args: list[str], words: str, tmp_path, capsys) -> None:
+    """`bcl render ARGS` run in this process (its programs this process's) exits 2 with one
+    `bcl: error:` line holding `words`, writing nothing into tmp_path."""
+    import bcl.cli
+
+    out = tmp_path / "f.png"
+    assert bcl.cli.main(["render", *args, "--out", str(out), "--size", "8x8"]) == 2
+    one_line(capsys.readouterr().err, words)
+    assert list(tmp_path.iterdir()) == []
+
+
 def bcl_argv(*args: str) -> list[str]:
     """The argv that runs `bcl ARGS` as `python -m bcl.cli ARGS` does, in the suite's build."""
     return [sys.executable, "-c", SUITE_BUILD + MAIN, *args]
