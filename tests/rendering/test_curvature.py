@@ -24,7 +24,7 @@ from bcl.filters.sampling import check_points, run_filter
 from bcl.rendering.modes import check_settings
 from support.cli import render_refused
 from support.references import reference, world_to_index
-from support.render_reference import clip, pixel_directions
+from support.render_reference import surface_hits
 from support.tolerances import derivative_atol
 
 FILTER = "bspline-cubic"
@@ -153,13 +153,8 @@ def test_curvature_shading_colours_each_hit_by_its_curvatures(ellipsoid, device)
     r = bcl.Renderer(ellipsoid, FILTER, device=device, storage="buffer")
     img, depth = r.frame(CAMERA, (W, H), iso=0.0, shading="curvature", curvature_scale=SCALE,
                          return_depth=True)
-    dirs = pixel_directions(CAMERA.eye, CAMERA.target, CAMERA.up, CAMERA.fov, W, H)
-    hit = np.isfinite(depth)
+    hit, d, p = surface_hits(CAMERA, depth, ellipsoid.bounds)   # no caps
     assert hit.mean() > 0.2
-    d = dirs[hit]
-    p = np.asarray(CAMERA.eye) + depth[hit][:, None] * d
-    t0, _ = clip(CAMERA.eye, d, ellipsoid.bounds)
-    assert np.all(depth[hit] > t0 + 1e-3)   # no caps
     g, h = hessian_of(FILTER, ellipsoid, p)
     k = curvatures(g, h)
     np.testing.assert_allclose(k, curvatures(*quadric_derivatives(ELLIPSOID, p)), atol=K_ATOL)

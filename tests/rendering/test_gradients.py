@@ -26,7 +26,7 @@ from bcl.rendering.renderer import SKELETON
 from bcl.rendering.view import VIEW_DTYPE
 from support.cli import render_refused
 from support.references import reference, world_to_index
-from support.render_reference import clip, composite, pixel_directions
+from support.render_reference import composite, pixel_directions, surface_hits
 
 W, H = 32, 24
 SHADING = bcl.Shading()
@@ -74,13 +74,8 @@ def blinn_phong(rgb, g, d, s: bcl.Shading) -> np.ndarray:
 def test_iso_shades_with_the_filters_exact_gradient(name, field, device):
     img, depth = bcl.render(field, name, iso=0.5, camera=CAMERA, size=(W, H), device=device,
                             gradient="analytic", return_depth=True, storage="buffer")
-    dirs = pixel_directions(CAMERA.eye, CAMERA.target, CAMERA.up, CAMERA.fov, W, H)
-    hit = np.isfinite(depth)
+    hit, d, p = surface_hits(CAMERA, depth, field.bounds)
     assert hit.mean() > 0.15
-    d = dirs[hit]
-    p = np.asarray(CAMERA.eye) + depth[hit][:, None] * d
-    t0, _ = clip(CAMERA.eye, d, field.bounds)
-    assert np.all(depth[hit] > t0 + 1e-3)   # no hit on the box's faces
     want = blinn_phong(np.array(SHADING.color), reference_gradient(name, field, p), d,
                        SHADING)
     np.testing.assert_allclose(img[hit][:, :3], want, rtol=0, atol=COLOUR_ATOL)

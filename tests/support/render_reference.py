@@ -37,6 +37,18 @@ def clip(eye, d, bounds) -> tuple[np.ndarray, np.ndarray]:
             np.nanmin(np.maximum(ta, tb), axis=1))
 
 
+def surface_hits(camera, depth, bounds) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pixels of an iso frame's `depth` that hit (mask), their unit directions (N, 3)
+    and hit points (N, 3) in world units; every hit is off the box's faces (no caps)."""
+    height, width = depth.shape
+    dirs = pixel_directions(camera.eye, camera.target, camera.up, camera.fov, width, height)
+    hit = np.isfinite(depth)
+    d = dirs[hit]
+    t0, _ = clip(camera.eye, d, bounds)
+    assert np.all(depth[hit] > t0 + 1e-3)   # no hit on the box's faces
+    return hit, d, np.asarray(camera.eye) + depth[hit][:, None] * d
+
+
 def samples(t0: float, t1: float, step: float) -> np.ndarray:
     """The documented sample distances: t0, t0 + step, ..., the last one on t1."""
     n = int(np.ceil((t1 - t0) / step))
