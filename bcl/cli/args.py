@@ -181,6 +181,10 @@ def add_mode(parser: argparse.ArgumentParser) -> None:
                                           "curvature: the radius of curvature at and below "
                                           "which the colour is saturated (default: 4 times "
                                           "the smallest spacing)"))
+    parser.add_argument("--curvature-lines", action="store_true",
+                        help="mode iso with --shade curvature: ridge and valley lines, black "
+                             "where the surface bends more sharply than 1.5 / "
+                             "--curvature-scale")
     parser.add_argument("--preintegrated", action="store_true",
                         help="mode dvr: pre-integrated transfer function (a coarser step "
                              "matches a finer one)")
@@ -212,7 +216,8 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
              "--tf-range": args.tf_range is not None, "--window": args.window is not None,
              "--shade": args.shade is not None, "--preintegrated": args.preintegrated,
              "--gradient": args.gradient is not None,
-             "--curvature-scale": args.curvature_scale is not None}
+             "--curvature-scale": args.curvature_scale is not None,
+             "--curvature-lines": args.curvature_lines}
     allowed = {option for s in mode.settings for option in s.options}
     wrong = [name for name, on in given.items() if on and name not in allowed]
     if wrong:
@@ -228,8 +233,9 @@ def mode_settings(args: argparse.Namespace, volume) -> dict:
         scale = {} if args.curvature_scale is None else {
             "curvature_scale": mode.setting("curvature_scale").check(args.curvature_scale)}
         shading = {"shading": CURVATURE_SHADING} if args.shade == CURVATURE_SHADING else {}
+        lines = {"curvature_lines": True} if args.curvature_lines else {}
         return dict(iso=volume.statistics.iso if args.iso is None else args.iso,
-                    refine=not args.no_refine, **gradient, **shading, **scale)
+                    refine=not args.no_refine, **gradient, **shading, **scale, **lines)
     settings: dict = dict(gradient)
     if args.shade:
         settings["shading"] = Shading()

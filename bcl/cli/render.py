@@ -9,9 +9,9 @@ from . import args as shared
 FLOAT_FORMATS = (".exr", ".tif", ".tiff")   # image formats that keep float32 depth
 # what a --camera file sets: these options may not be given beside it
 CAMERA_SETS = ("--filter", "--mode", "--iso", "--tf", "--opacity", "--tf-range", "--window",
-               "--shade", "--curvature-scale", "--preintegrated", "--gradient", "--no-refine",
-               "--size", "--step", "--azimuth", "--elevation", "--distance", "--fov", "--view",
-               "--zoom")
+               "--shade", "--curvature-scale", "--curvature-lines", "--preintegrated",
+               "--gradient", "--no-refine", "--size", "--step", "--azimuth", "--elevation",
+               "--distance", "--fov", "--view", "--zoom")
 DEFAULT_FOV = 30.0   # the framing's field of view: --fov and --zoom then zoom from it
 
 

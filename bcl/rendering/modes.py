@@ -120,6 +120,10 @@ def _refine_steps(value: int, settings: Mapping[str, Any], volume) -> dict[str, 
     return {"refine_steps": value if settings["refine"] else 0}
 
 
+def _curvature_lines(value: bool, settings: Mapping[str, Any], volume) -> dict[str, int]:
+    return {"curvature_lines": int(value)}
+
+
 def _window(window: tuple[float, float] | None, settings: Mapping[str, Any],
             volume) -> dict[str, float]:
     level, width = window if window is not None else (0.0, 1.0)
@@ -150,6 +154,12 @@ ISO_SETTINGS = (
            options=("--curvature-scale",),
            fields=(Field("curvature_scale", FLOAT, "curvature shading: the curvedness times "
                          "this saturates at 1"),), **LENGTH),
+    Flag("curvature_lines", "shading 'curvature': ridge and valley lines, black where k1 "
+         "(ridge) or -k2 (valley) reaches 1.5 / curvature_scale", default=False,
+         options=("--curvature-lines",),
+         fill=_curvature_lines,
+         fields=(Field("curvature_lines", INT, "curvature shading: 1 draws ridge and valley "
+                       "lines"),)),
 )
 DVR_SETTINGS = (
     *COMMON,

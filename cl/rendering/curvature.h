@@ -44,7 +44,10 @@ inline void bcl_principal_curvatures(const float *d, float *k1, float *k2) {
  * [-1, 1] (-1 cup, -1/2 valley, 0 saddle, 1/2 ridge, 1 cap), piecewise linear through the
  * five colours below; mixed from a neutral grey (flat) to that hue by the curvedness
  * sqrt((k1^2 + k2^2) / 2) times `scale` (a length: fully coloured where the radius of
- * curvature is `scale` or less), at most 1. Scalar (atan2 is a call): the finish's. */
+ * curvature is `scale` or less), at most 1. With `lines`, ridge and valley lines: darkened
+ * to black as k1 (a ridge) or -k2 (a valley) goes from 1 / scale to 1.5 / scale, where the
+ * surface bends more sharply than the fully coloured radius. Scalar (atan2 is a call): the
+ * finish's. */
 #define BCL_CURVATURE_GREY 0.8f
 __constant float bcl_shape_colours[5][3] = {
     {0.20f, 0.35f, 1.00f},   /* cup */
@@ -54,18 +57,19 @@ __constant float bcl_shape_colours[5][3] = {
     {1.00f, 0.25f, 0.15f},   /* cap */
 };
 
-inline void bcl_curvature_colour(float k1, float k2, float scale, float *r, float *g,
-                                 float *b) {
+inline void bcl_curvature_colour(float k1, float k2, float scale, int lines, float *r,
+                                 float *g, float *b) {
     float s = atan2(k1 + k2, k1 - k2) * 0.63661977f;   /* 2 / pi */
     float x = clamp(2.0f * (s + 1.0f), 0.0f, 4.0f);     /* 0..4 over the five colours */
     int i = min((int)x, 3);
     float f = x - i;
     float mix = fmin(sqrt(0.5f * (k1 * k1 + k2 * k2)) * scale, 1.0f);
+    float line = lines ? clamp(2.0f * (fmax(k1, -k2) * scale - 1.0f), 0.0f, 1.0f) : 0.0f;
     float rgb[3];
     for (int c = 0; c < 3; ++c) {
         float hue = bcl_shape_colours[i][c] + f * (bcl_shape_colours[i + 1][c] -
                                                    bcl_shape_colours[i][c]);
-        rgb[c] = BCL_CURVATURE_GREY + mix * (hue - BCL_CURVATURE_GREY);
+        rgb[c] = (BCL_CURVATURE_GREY + mix * (hue - BCL_CURVATURE_GREY)) * (1.0f - line);
     }
     *r = rgb[0]; *g = rgb[1]; *b = rgb[2];
 }

@@ -34,6 +34,7 @@ SPHERE, ELLIPSOID = (0.6, 0.6, 0.6), (0.7, 0.6, 0.5)   # semi-axes, within 1 - r
 W = H = 32
 CAMERA = bcl.Camera.orbit((0.0, 0.0, 0.0), azimuth=35, elevation=25, distance=2.4, fov=40)
 SCALE = 0.3        # curvature_scale: the ellipsoid's curvedness (1.4 to 4) times it spans
+LINES_SCALE = 0.5  # with lines: k1 (1 to 2.9) times it crosses the lines' ramp (1 to 1.5)
 FD_STEP = 1e-3     # cells: finite differences of the float64 reference (rounding ~1e-10)
 # the kernel's float32 derivatives give k within ~1e-6 relative of the float64 reference's,
 # so colours within ~1e-6 (measured 7.5e-7 on 357 hits); 1e-4 leaves a margin of 100
@@ -96,9 +97,9 @@ def hessian_of(name, vol, p) -> tuple[np.ndarray, np.ndarray]:
     return g, hess
 
 
-def colour(k, g, d, scale) -> np.ndarray:
+def colour(k, g, d, scale, lines=False) -> np.ndarray:
     """(N, 3): the colormap at (k1, k2), lit by the head light's ambient and diffuse terms
-    (those of bcl.Shading())."""
+    (those of bcl.Shading()); with `lines`, black from k1 or -k2 = 1 / scale to 1.5 / scale."""
     k1, k2 = k[:, 0], k[:, 1]
     s = np.arctan2(k1 + k2, k1 - k2) / (np.pi / 2)
     x = 2.0 * (s + 1.0)
@@ -106,7 +107,9 @@ def colour(k, g, d, scale) -> np.ndarray:
     mix = np.minimum(np.sqrt((k1 ** 2 + k2 ** 2) / 2) * scale, 1.0)[:, None]
     facing = np.abs(np.sum(g * d, axis=1)) / np.linalg.norm(g, axis=1)
     light = LIGHT.ambient + LIGHT.diffuse * np.minimum(facing, 1.0)
-    return np.clip((GREY + mix * (hue - GREY)) * light[:, None], 0.0, 1.0)
+    dark = np.clip((np.maximum(k1, -k2) * scale - 1.0) / 0.5, 0.0, 1.0) * lines
+    rgb = (GREY + mix * (hue - GREY)) * (1.0 - dark)[:, None]
+    return np.clip(rgb * light[:, None], 0.0, 1.0)
 
 
 @pytest.fixture(scope="module")
@@ -162,6 +165,13 @@ def test_curvature_shading_colours_each_hit_by_its_curvatures(ellipsoid, device)
     assert np.ptp(want, axis=0).max() > 0.2
     np.testing.assert_allclose(img[hit][:, :3], want, rtol=0, atol=COLOUR_ATOL)
     np.testing.assert_array_equal(img[hit][:, 3], 1.0)
+    # ridge and valley lines: the same program; at this scale part of the hits are in them
+    lined = r.frame(CAMERA, (W, H), iso=0.0, shading="curvature", curvature_scale=LINES_SCALE,
+                    curvature_lines=True)
+    dark = k[:, 0] * LINES_SCALE > 1.25
+    assert 0.05 < dark.mean() < 0.95
+    np.testing.assert_allclose(lined[hit][:, :3], colour(k, g, d, LINES_SCALE, lines=True),
+                               rtol=0, atol=COLOUR_ATOL)
 
 
 def test_a_filter_without_second_derivatives_is_refused(ellipsoid, device):
@@ -179,6 +189,7 @@ def test_a_filter_without_second_derivatives_is_refused(ellipsoid, device):
     ("iso", {"curvature_scale": 0.0}, "curvature_scale must be a positive length"),
     ("dvr", {"shading": "curvature"}, "shading must be a bcl.Shading, not str"),
     ("dvr", {"curvature_scale": 1.0}, "curvature_scale is a setting of mode 'iso'"),
+    ("iso", {"curvature_lines": 1}, "curvature_lines must be True or False, not int"),
 ])
 def test_bad_curvature_settings_are_refused_by_the_declaration(mode, given, words):
     with pytest.raises(ValueError, match=words):
@@ -200,6 +211,7 @@ def test_curvature_takes_the_exact_gradient():
     (["--mode", "dvr", "--shade", "curvature"], "--shade curvature applies to --mode iso only"),
     (["--shade", "curvature", "--curvature-scale", "-1"], "curvature_scale must be a positive"),
     (["--mode", "dvr", "--curvature-scale", "1"], "--curvature-scale does not apply to --mode"),
+    (["--mode", "mip", "--curvature-lines"], "--curvature-lines does not apply to --mode mip"),
 ])
 def test_cli_bad_curvature_shading_is_one_line(args, words, tmp_path, capsys):
     render_refused(args, words, tmp_path, capsys)

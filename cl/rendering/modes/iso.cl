@@ -98,7 +98,7 @@ inline float4 bcl_iso_finish(const bcl_iso_state *s, int l, const bcl_ray *ray, 
      * terms so that the shape stays readable */
     float k1 = s->cap[l] ? 0.0f : s->k1[l], k2 = s->cap[l] ? 0.0f : s->k2[l];
     float r, g, b;
-    bcl_curvature_colour(k1, k2, view->curvature_scale, &r, &g, &b);
+    bcl_curvature_colour(k1, k2, view->curvature_scale, view->curvature_lines, &r, &g, &b);
     float light = view->ambient + view->diffuse * bcl_head_light(gx, gy, gz, ray->dx, ray->dy,
                                                                  ray->dz);
     return (float4)(clamp(r * light, 0.0f, 1.0f), clamp(g * light, 0.0f, 1.0f),
