@@ -9,7 +9,7 @@ TESTS = str(Path(__file__).resolve().parents[1])
 # what a child runs first: the suite's build of bcl's programs
 SUITE_BUILD = (f"import sys; sys.path.insert(0, {TESTS!r}); import support.suite_build; "
                "support.suite_build.install(); ")
-MAIN = "from bcl.cli import main; sys.exit(main(sys.argv[1:]))"
+MAIN = "import sys; from bcl.cli import main; sys.exit(main(sys.argv[1:]))"
 
 # `python -m bcl.cli` for a child the test will Ctrl-C: SIGINT's Python handler installed
 # first, so the child raises KeyboardInterrupt even where this run inherited SIGINT ignored
