@@ -9,6 +9,7 @@ import sys
 import warnings
 
 from ..errors import DeviceError
+from ..files import atomic
 from . import convert, demo, info, render, report, upgrade, view
 from .args import Parser
 
@@ -47,6 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     dask) inside `run`, so Ctrl-C while they load is caught here too. Output is flushed
     here, so a reader that left (`bcl info | head`) is seen as SIGPIPE's 141, quietly."""
     before, warnings.formatwarning = warnings.formatwarning, _one_line
+    atomic.placed.clear()
     try:
         args = parser().parse_args(argv)
         code = args.func(args)
@@ -60,10 +62,20 @@ def main(argv: list[str] | None = None) -> int:
     except (DeviceError, ValueError, TypeError, OSError) as exc:
         return _error(exc)
     except KeyboardInterrupt:
-        print("bcl: interrupted; no output was left behind", file=sys.stderr)
+        print(_interrupted(atomic.placed), file=sys.stderr)
         return 130
     finally:
         warnings.formatwarning = before
+
+
+def _interrupted(written: list) -> str:
+    """The line of a Ctrl-C: what was written whole before it, or that nothing was left (a
+    Ctrl-C during a rename is deferred until it ends, files/atomic.py)."""
+    if not written:
+        return "bcl: interrupted; no output was left behind"
+    names = ", ".join(str(p) for p in written[-3:])
+    more = f" ({len(written)} in all)" if len(written) > 3 else ""
+    return f"bcl: interrupted; written whole before it: {names}{more}"
 
 
 def _stdout_broken() -> bool:

@@ -98,6 +98,11 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
+# The outputs this process has put in place (cleared by the CLI at each command), so that a
+# Ctrl-C deferred until a rename finished can say what was written whole (cli/main.py).
+placed: list[Path] = []
+
+
 @contextmanager
 def atomic_file(path: str | os.PathLike,
                 place: Place = os.replace) -> Iterator[Path]:
@@ -113,6 +118,7 @@ def atomic_file(path: str | os.PathLike,
         _fsync(tmp)
         with deferred_interrupt():
             place(tmp, path)
+            placed.append(path)
     finally:
         with deferred_interrupt():
             _remove(tmp)
@@ -202,6 +208,7 @@ def atomic_directory(path: Path, replaceable: Callable[[Path], None] | None = No
                 _remove(old)
             else:
                 os.replace(tmp, path)
+            placed.append(path)
     finally:
         with deferred_interrupt():
             _remove(tmp)

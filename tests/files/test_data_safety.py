@@ -181,14 +181,15 @@ def test_ctrl_c_at_any_moment_leaves_nothing_and_says_one_line(mode, big_scan, t
         rc, err = _run_and_signal(args, tmp_path, fraction * whole, signal.SIGINT)
         left = sorted(p.name for p in tmp_path.iterdir())
         said = err.strip() == "bcl: interrupted; no output was left behind"
+        whole_said = err.strip() == "bcl: interrupted; written whole before it: o.bcc.zarr"
         # 130, or killed by the SIGINT Python re-raises when an interrupt lands as it ends:
         # a shell shows both as 130.
-        if rc == 130 or (rc == -signal.SIGINT and said):
+        if (rc == 130 and not whole_said) or (rc == -signal.SIGINT and said):
             interrupted += 1
-            assert err.strip() == "bcl: interrupted; no output was left behind", err[-2000:]
+            assert said, err[-2000:]
             assert left == []
-        else:   # the signal came after the work: the output is whole
-            assert rc in (0, -signal.SIGINT) and left == ["o.bcc.zarr"], (rc, err[-2000:])
+        else:   # the signal came after the work (or during its last rename: said so)
+            assert rc in (0, 130, -signal.SIGINT) and left == ["o.bcc.zarr"], (rc, err[-2000:])
             assert bcl.load(tmp_path / "o.bcc.zarr").shape == (160, 160, 160)
             shutil.rmtree(tmp_path / "o.bcc.zarr")
     assert interrupted >= 2, "the interrupts all came too late to test anything"
@@ -255,3 +256,27 @@ def test_report_frames_of_a_file_dataset_stay_inside_out(tmp_path, monkeypatch, 
         assert bcl.cli.main([*args, "--datasets", spec, "--out", out]) == 0, capsys.readouterr()
         assert (tmp_path / out / "frames" / "x.bcc.zarr_box-linear.png").is_file()
     assert snapshot(tmp_path / "data") == before
+
+
+def test_an_interrupt_deferred_past_a_rename_names_what_was_written(tmp_path, monkeypatch,
+                                                                     capsys):
+    """Ctrl-C during a rename waits for it (deferred_interrupt): the command then stops with
+    its output whole, and the line says so instead of 'no output was left behind'."""
+    from bcl.cli import info
+    from bcl.cli.main import main
+    from bcl.files import atomic
+
+    out = tmp_path / "o.txt"
+
+    def interrupted_after_writing(args):
+        atomic.write_text(out, "whole")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(info, "run", interrupted_after_writing)
+    assert main(["info"]) == 130
+    assert capsys.readouterr().err.strip() == \
+        f"bcl: interrupted; written whole before it: {out}"
+    assert out.read_text() == "whole"
+    monkeypatch.setattr(info, "run", lambda args: (_ for _ in ()).throw(KeyboardInterrupt))
+    assert main(["info"]) == 130   # a new command starts with nothing written
+    assert capsys.readouterr().err.strip() == "bcl: interrupted; no output was left behind"
