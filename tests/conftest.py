@@ -9,6 +9,14 @@ default for code that passes none.
 
 The suite builds its render programs unoptimized (support/suite_build.py says why), in
 this process and in the `bcl` children it starts.
+
+Two tiers. The README's test command runs the first: every module, with each grid over
+filters, modes and storages cut to the cases that stand for the others
+(support/coverage.py). Tests marked `full` (the rest of those grids, the optimized-build
+vectorizer check, Oclgrind, the real-browser and JupyterLab tests) are deselected, and
+pytest's summary says how many; `--full` runs them too, and CI (`.ci/run`) runs them after
+the first tier (`--full -m full`). Most of a cold run is PoCL compiling each program once:
+the full tier is most of the programs.
 """
 import os
 from pathlib import Path
@@ -63,12 +71,29 @@ def volume() -> bcl.BCCVolume:
     return random_bcc()
 
 
+def pytest_addoption(parser):
+    parser.addoption("--full", action="store_true",
+                     help="also run the tests marked full (the second tier: tests/conftest.py)")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "full: the second tier, run with --full "
+                            "(tests/conftest.py)")
+
+
 def pytest_collection_modifyitems(config, items):
-    """Under pytest-xdist (the README runs `-n auto --dist loadgroup`), the tests that share a
+    """Without --full, the tests marked `full` are deselected (the first tier).
+
+    Under pytest-xdist (the README runs `-n auto --dist loadgroup`), the tests that share a
     module or session fixture run on one worker, so that it is made once: one group per test
     file, one for tests/report/ (its files share one report run) and one for
     tests/rendering/ (its files render the same filters in the same modes: PoCL compiles a
     render program in ~10-40 s at its first launch, once per process)."""
+    if not config.getoption("--full"):
+        second = [item for item in items if item.get_closest_marker("full")]
+        if second:
+            config.hook.pytest_deselected(items=second)
+            items[:] = [item for item in items if not item.get_closest_marker("full")]
     here = Path(__file__).parent
     for item in items:
         rel = Path(item.path).relative_to(here)

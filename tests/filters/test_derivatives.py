@@ -16,6 +16,8 @@ import bcl
 from bcl.filters.registry import fetch_only, get_filter
 from bcl.filters.sampling import check_points, run_filter
 from bcl.kernels import device_api
+from support.coverage import REPRESENTATIVE as STANDING
+from support.coverage import tiered
 from support.references import index_to_world, reference, world_to_index
 from support.tolerances import derivative_atol
 from support.volumes import random_bcc, random_fcc
@@ -117,7 +119,10 @@ def compare(name, order, vol, pts, got, device, storage):
         np.testing.assert_allclose(got[keep, 4:], want[:, 4:], rtol=0, atol=tol[2])
 
 
-@pytest.mark.parametrize("name,order", CASES)
+# the first tier counts the filters that stand for the others and the CC tricubic (its
+# Sigg-Hadwiger derivative weights); the second tier every other filter
+@pytest.mark.parametrize("name,order", tiered(CASES, lambda c: c[0] in (*STANDING,
+                                                                        "cc-tricubic")))
 def test_counted_derivatives_match_finite_differences(name, order, device):
     """The counting build on images: its fetch count per evaluation, and its values."""
     vol = volume_for(name)

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import bcl
+from support.coverage import filter_storage_cases, tiered
 from support.references import FETCHES as PAPER_TABLE_1
 from support.volumes import random_fcc
 
@@ -11,7 +12,13 @@ def test_every_filter_has_an_expected_count():
     assert set(PAPER_TABLE_1) == set(bcl.FILTERS)
 
 
-@pytest.mark.parametrize("name", list(PAPER_TABLE_1))
+# every filter on images (the paper's texture fetches) and one per storage path on buffers
+# in the first tier; the other buffer cases in the second
+FIRST = set(filter_storage_cases(list(PAPER_TABLE_1), everywhere="image"))
+
+
+@pytest.mark.parametrize("name, storage", tiered(
+    [(n, s) for n in PAPER_TABLE_1 for s in ("image", "buffer")], lambda c: c in FIRST))
 def test_fetch_counts_match_the_paper(name, volume, device, storage):
     vol = {"bcc": volume, "cc": bcl.CCVolume(volume.a), "fcc": random_fcc()}[
         bcl.FILTERS[name].lattice]

@@ -12,6 +12,9 @@ from pathlib import Path
 import pytest
 
 import bcl
+from support.coverage import FULL
+
+pytestmark = FULL   # the second tier (tests/conftest.py)
 
 ICD = Path("/usr/lib/oclgrind/liboclgrind-rt-icd.so")
 RUN = Path(__file__).with_name("oclgrind_run.py")

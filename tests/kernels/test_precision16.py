@@ -10,7 +10,7 @@ from bcl.filters.registry import FILTERS, filters_for
 from bcl.kernels import precision as prec
 from bcl.kernels.storage import check_half_images
 from support.cli import run_bcl
-from support.coverage import one_per_storage_path
+from support.coverage import one_per_storage_path, tiered
 from support.tolerances import atol
 from support.volumes import random_bcc
 
@@ -50,9 +50,11 @@ def inner_points(vol, count=1500, seed=4):
 SAMPLED = filters_for("bcc") + filters_for("cc")   # FCC: test_fcc_filters
 # Every filter with unorm16 in buffers; the other precision and storage pairs with one filter
 # per storage path (support/coverage.py: what a precision changes is the storage's loads).
-QUANTISED_CASES = [(n, "unorm16", "buffer") for n in SAMPLED] + [
+# First tier: one filter per storage path everywhere; the second: the other filters.
+QUANTISED_CASES = tiered([(n, "unorm16", "buffer") for n in SAMPLED] + [
     (n, precision, storage) for precision in ("unorm16", "half") for storage in ("buffer", "image")
-    if (precision, storage) != ("unorm16", "buffer") for n in one_per_storage_path(SAMPLED)]
+    if (precision, storage) != ("unorm16", "buffer") for n in one_per_storage_path(SAMPLED)],
+    lambda case: case[0] in one_per_storage_path(SAMPLED))
 
 
 @pytest.mark.parametrize("name, precision, storage", QUANTISED_CASES)

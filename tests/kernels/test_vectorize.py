@@ -1,12 +1,12 @@
 """On PoCL's CPU devices every filter's sampling kernel (and its fetch-only bound) must come
 out as SIMD code: its loop over points vectorized by LLVM (cl/common.h says what stops that:
 a vector-typed value, a vector built-in, a call left in the loop); so must every phase loop
-of the ray caster (cl/rendering/raycast.cl), with the BCC filters RENDERED names (all of
-them with BCL_VECTORIZE_ALL=1). Checked from PoCL's vectorizer remarks, which PoCL prints
-(on stdout) only when POCL_VECTORIZER_REMARKS is set before it starts: hence one child
-process that builds and launches every kernel and prints a marker after each. The child
-builds what users run (no BCL_BUILD_OPTIONS, where the suite sets -cl-opt-disable:
-tests/conftest.py), so it also saves frames, which must equal the suite build's."""
+of the ray caster (cl/rendering/raycast.cl), with every BCC filter. Checked from PoCL's
+vectorizer remarks, which PoCL prints (on stdout) only when POCL_VECTORIZER_REMARKS is set
+before it starts: hence one child process that builds and launches every kernel and prints
+a marker after each. The child builds what users run (not the suite's unoptimized render
+programs: support/suite_build.py), so it also saves frames, which must equal the suite
+build's."""
 import os
 import subprocess
 import sys
@@ -15,6 +15,9 @@ import pytest
 
 from bcl.filters.registry import FILTERS, filters_for
 from bcl.kernels.programs import read_source
+from support.coverage import FULL
+
+pytestmark = FULL   # the second tier: optimized builds of every filter (tests/conftest.py)
 
 CHILD = r"""
 import sys
@@ -80,14 +83,9 @@ MODE_CASES = [
     ("iso no skipping", "iso", False, {"iso": 0.5}),
 ]
 
-# The filters whose ray caster is built optimized (20-40 s each at PoCL's -O2): the
-# smallest, a cubic and the largest of each kind of code (packed nearest fetches, linear
-# fetches, a generated piece table). Every filter's own code is checked vectorized in its
-# sampling kernel (test_sampling_kernel_is_vectorized); the ray caster's loops around it are
-# the same for every filter. BCL_VECTORIZE_ALL=1 builds every BCC filter's (4 more minutes on
-# two cores): worth a run after changing the ray caster or a filter's interface.
-RENDERED = (tuple(filters_for("bcc")) if os.environ.get("BCL_VECTORIZE_ALL") == "1"
-            else ("box-nearest", "box-linear", "bspline-cubic", "box-quintic"))
+# Every BCC filter's ray caster, built optimized (20-40 s each at PoCL's -O2): why this
+# module is in the second tier.
+RENDERED = tuple(filters_for("bcc"))
 
 # 16-bit samples (bcl/kernels/precision.py): their loads must not stop the loops vectorizing
 PRECISIONS_16 = ("unorm16", "half")

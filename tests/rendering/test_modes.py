@@ -5,7 +5,7 @@ from scipy import ndimage
 
 import bcl
 from bcl.filters.registry import FILTERS
-from support.coverage import filter_storage_cases
+from support.coverage import REPRESENTATIVE, filter_storage_cases, tiered
 from support.render_reference import composite, maximum, pixel_directions
 
 W, H = 48, 36          # non-square on purpose
@@ -154,10 +154,17 @@ def test_orientation_of_an_off_centre_ball(mode, device):
     assert abs((lum * rows).sum() / lum.sum() - want_row) < 1.0
 
 
-@pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
-@pytest.mark.parametrize("name, storage", [
-    *filter_storage_cases([n for n, f in FILTERS.items() if f.lattice == "bcc"]),
-    ("analytic", "buffer")])
+# every filter in iso (the programs test_render builds), dvr and mip with the filters that
+# stand for the others (and the analytic signal) in the first tier, the rest in the second
+MODE_CASES = tiered(
+    [(name, storage, mode) for mode in ("iso", "dvr", "mip")
+     for name, storage in [*filter_storage_cases([n for n, f in FILTERS.items()
+                                                  if f.lattice == "bcc"]),
+                           ("analytic", "buffer")]],
+    lambda case: case[2] == "iso" or case[0] in (*REPRESENTATIVE, "analytic"))
+
+
+@pytest.mark.parametrize("name, storage, mode", MODE_CASES)
 def test_every_filter_renders_in_every_mode(name, mode, ml, device, storage):
     """Finite, premultiplied (colour <= alpha), alpha in [0, 1], depth inf exactly where
     nothing shows; and like the analytic rendering of the same mode: SSIM of the luminance

@@ -17,9 +17,10 @@ from bcl.rendering.views import VIEWS
 from bcl.viewer.messages import MAX_WS_MESSAGE_BYTES
 from support import browser as ui
 from support.cli import interruptible_bcl
+from support.coverage import FULL
 from support.frames import over_black8, psnr8
 
-pytestmark = ui.requires_chromium
+pytestmark = [ui.requires_chromium, FULL]   # FULL: the second tier (tests/conftest.py)
 playwright = ui.playwright_api()
 ROW_NAMES = "rows => rows.map(r => r.id.replace('setting-', ''))"   # the controls' settings
 

@@ -17,8 +17,9 @@ import pytest
 
 import bcl
 from support import browser as ui
+from support.coverage import FULL
 
-pytestmark = ui.requires_chromium
+pytestmark = [ui.requires_chromium, FULL]   # FULL: the second tier (tests/conftest.py)
 playwright = ui.playwright_api()
 pytest.importorskip("jupyterlab", reason="jupyterlab is not installed (the bcl[test] extra)")
 pytest.importorskip("ipykernel", reason="ipykernel is not installed (the bcl[test] extra)")
