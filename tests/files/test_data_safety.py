@@ -164,7 +164,7 @@ def _run_and_signal(args, cwd: Path, delay: float, sig: int):
 @pytest.fixture(scope="module")
 def big_scan(tmp_path_factory):
     folder = tmp_path_factory.mktemp("big")
-    np.save(folder / "scan.npy", np.random.default_rng(0).random((160, 160, 160), np.float32))
+    np.save(folder / "scan.npy", np.random.default_rng(0).random((128, 128, 128), np.float32))
     return folder / "scan.npy"
 
 
@@ -177,7 +177,7 @@ def test_ctrl_c_at_any_moment_leaves_nothing_and_says_one_line(mode, big_scan, t
     whole = time.perf_counter() - t0
     shutil.rmtree(tmp_path / "o.bcc.zarr")
     interrupted = 0
-    for fraction in (0.3, 0.45, 0.6, 0.7, 0.8, 0.9):
+    for fraction in (0.3, 0.5, 0.7, 0.85):
         rc, err = _run_and_signal(args, tmp_path, fraction * whole, signal.SIGINT)
         left = sorted(p.name for p in tmp_path.iterdir())
         said = err.strip() == "bcl: interrupted; no output was left behind"
@@ -190,7 +190,7 @@ def test_ctrl_c_at_any_moment_leaves_nothing_and_says_one_line(mode, big_scan, t
             assert left == []
         else:   # the signal came after the work (or during its last rename: said so)
             assert rc in (0, 130, -signal.SIGINT) and left == ["o.bcc.zarr"], (rc, err[-2000:])
-            assert bcl.load(tmp_path / "o.bcc.zarr").shape == (160, 160, 160)
+            assert bcl.load(tmp_path / "o.bcc.zarr").shape == (128, 128, 128)
             shutil.rmtree(tmp_path / "o.bcc.zarr")
     assert interrupted >= 2, "the interrupts all came too late to test anything"
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import bcl
+from support.coverage import FULL
 from support.references import reference, world_to_index
 from support.render_reference import composite, first_hit, maximum, pixel_directions
 
@@ -35,7 +36,8 @@ def reference_of(volume, name):
     return value
 
 
-@pytest.mark.parametrize("name", ["fcc-trilinear", "fcc-tricubic"])
+# fcc-tricubic in the second tier (its dvr program is built by test_skipping too)
+@pytest.mark.parametrize("name", ["fcc-trilinear", pytest.param("fcc-tricubic", marks=FULL)])
 def test_dvr_of_an_fcc_volume_matches_numpy_compositing(fcc, name, device):
     """With skipping (bit for bit the same as without: test_skipping.py); a termination
     opacity of 1 leaves at most float32's last bit of light untaken. Measured 5.7e-6."""

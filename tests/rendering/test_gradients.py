@@ -25,6 +25,7 @@ from bcl.rendering.modes import EXACT_GRADIENT, MODES, check_settings
 from bcl.rendering.renderer import SKELETON
 from bcl.rendering.view import VIEW_DTYPE
 from support.cli import render_refused
+from support.coverage import FULL
 from support.references import reference, world_to_index
 from support.render_reference import composite, pixel_directions, surface_hits
 
@@ -70,7 +71,8 @@ def blinn_phong(rgb, g, d, s: bcl.Shading) -> np.ndarray:
     return np.clip(lit, 0.0, 1.0)
 
 
-@pytest.mark.parametrize("name", ["bspline-linear", "box-quintic"])
+# box-quintic in the second tier: its gradient program takes ~40 s to build at -O2
+@pytest.mark.parametrize("name", ["bspline-linear", pytest.param("box-quintic", marks=FULL)])
 def test_iso_shades_with_the_filters_exact_gradient(name, field, device):
     img, depth = bcl.render(field, name, iso=0.5, camera=CAMERA, size=(W, H), device=device,
                             gradient="analytic", return_depth=True, storage="buffer")
