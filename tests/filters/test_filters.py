@@ -7,7 +7,7 @@ import pytest
 
 import bcl
 from bcl.filters.registry import filters_for, get_filter
-from support.coverage import filter_storage_cases, tiered
+from support.coverage import REPRESENTATIVE, filter_storage_cases, tiered
 from support.references import index_to_world, reference, reference_subset, world_to_index
 from support.tolerances import atol
 from support.volumes import random_bcc
@@ -33,10 +33,13 @@ def check(volume, name, r, device, storage):
 
 
 # every filter on buffers and one per storage path on images in the first tier
-@pytest.mark.parametrize("shape", [(7, 9, 11), (6, 5, 8)])
-@pytest.mark.parametrize("name, storage", tiered(
-    [(n, s) for n in BCC_FILTERS for s in ("buffer", "image")],
-    lambda c: c in set(filter_storage_cases(BCC_FILTERS))))
+# every filter on buffers and one per storage path on images in the first tier, the
+# second shape (odd and even sizes) with the filters that stand for the others
+@pytest.mark.parametrize("name, storage, shape", tiered(
+    [(n, s, shape) for n in BCC_FILTERS for s in ("buffer", "image")
+     for shape in ((7, 9, 11), (6, 5, 8))],
+    lambda c: (c[0], c[1]) in set(filter_storage_cases(BCC_FILTERS))
+    and (c[2] == (7, 9, 11) or c[0] in REPRESENTATIVE)))
 def test_bcc_filter_matches_reference(name, shape, device, storage):
     vol = random_bcc(shape=shape, seed=shape[0])
     nz, ny, nx = shape

@@ -23,6 +23,7 @@ from bcl.filters.registry import get_filter
 from bcl.filters.sampling import check_points, run_filter
 from bcl.rendering.modes import check_settings
 from support.cli import render_refused
+from support.coverage import FULL
 from support.references import reference, world_to_index
 from support.render_reference import surface_hits
 from support.tolerances import derivative_atol
@@ -149,6 +150,7 @@ def test_the_kernels_hessian_gives_the_quadrics_curvatures(axes, device):
     assert np.all(err <= tol), (err.max(), tol.min())
 
 
+@FULL   # the second tier: its program (a Hessian at each hit) takes ~35 s to build at -O2
 def test_curvature_shading_colours_each_hit_by_its_curvatures(ellipsoid, device):
     """At every hit (from the depth buffer) the colour recomputed in numpy from the float64
     reference filter's derivatives there; the hits span several hues (the ellipsoid's shape

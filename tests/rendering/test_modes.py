@@ -161,7 +161,7 @@ MODE_CASES = tiered(
      for name, storage in [*filter_storage_cases([n for n, f in FILTERS.items()
                                                   if f.lattice == "bcc"]),
                            ("analytic", "buffer")]],
-    lambda case: case[2] == "iso" or case[0] in (*REPRESENTATIVE, "analytic"))
+    lambda case: case[2] == "iso" or case[0] in (*REPRESENTATIVE[:3], "analytic"))
 
 
 @pytest.mark.parametrize("name, storage, mode", MODE_CASES)

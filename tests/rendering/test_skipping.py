@@ -265,7 +265,7 @@ STENT = {
 # every mode on buffers; on images iso in the first tier, the others in the second
 @pytest.mark.parametrize("mode, storage", tiered(
     [(m, s) for m in STENT for s in ("buffer", "image")],
-    lambda c: c[1] == "buffer" or c[0] == "iso"))
+    lambda c: (c[1] == "buffer" and c[0] != "dvr-preintegrated") or c[0] == "iso"))
 def test_skipping_changes_no_pixel_on_the_stent(mode, stent, device, storage):
     kw = dict(mode=mode.split("-")[0], return_depth=True, size=(96, 80), device=device,
               storage=storage, **STENT[mode])

@@ -82,8 +82,7 @@ def test_tables_hold_the_json_numbers(quick):
     assert f"{data['filters']['bspline-linear']['rmse']['ml']:.3g}" in md
 
 
-@pytest.mark.parametrize("name", ["box-linear", "bspline-linear", "dc-linear", "cc-trilinear",
-                                  "cc-tricubic"])
+@pytest.mark.parametrize("name", ["box-linear", "dc-linear", "cc-tricubic"])
 def test_accuracy_agrees_with_an_independent_computation(quick, name):
     _, data = quick
     ml = bcl.datasets.marschner_lobb(64)

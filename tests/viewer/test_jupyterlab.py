@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from importlib.util import find_spec
 from pathlib import Path
 
 import pytest
@@ -19,11 +20,13 @@ import bcl
 from support import browser as ui
 from support.coverage import FULL
 
-pytestmark = [ui.requires_chromium, FULL]   # FULL: the second tier (tests/conftest.py)
+# JupyterLab, its kernel and anywidget run in the child: looked for, not imported (seconds)
+MISSING = [(name, extra) for name, extra in (("jupyterlab", "test"), ("ipykernel", "test"),
+                                            ("anywidget", "viewer")) if find_spec(name) is None]
+pytestmark = [ui.requires_chromium, FULL,   # FULL: the second tier (tests/conftest.py)
+              pytest.mark.skipif(bool(MISSING), reason=", ".join(
+                  f"{n} is not installed (the bcl[{e}] extra)" for n, e in MISSING))]
 playwright = ui.playwright_api()
-pytest.importorskip("jupyterlab", reason="jupyterlab is not installed (the bcl[test] extra)")
-pytest.importorskip("ipykernel", reason="ipykernel is not installed (the bcl[test] extra)")
-pytest.importorskip("anywidget", reason="anywidget is not installed (the bcl[viewer] extra)")
 
 CELL = ('import bcl\n'
         'w = bcl.widget(bcl.datasets.marschner_lobb(16), label="ML 16", prebuild=False)\n'
