@@ -10,10 +10,11 @@ default for code that passes none.
 The suite builds its render programs unoptimized (support/suite_build.py says why), in
 this process and in the `bcl` children it starts.
 
-Two tiers. The README's test command runs the first: every module, with each grid over
+Two tiers. The README's test command runs the first: every module but four, with each grid over
 filters, modes and storages cut to the cases that stand for the others
-(support/coverage.py). Tests marked `full` (the rest of those grids, the optimized-build
-vectorizer check, Oclgrind, the real-browser and JupyterLab tests) are deselected, and
+(support/coverage.py). Tests marked `full` (the rest of those grids, and the four
+modules of the optimized-build vectorizer check, Oclgrind, the real-browser and JupyterLab
+tests) are deselected, and
 pytest's summary says how many; `--full` runs them too, and CI (`.ci/run`) runs them after
 the first tier (`--full -m full`). Most of a cold run is PoCL compiling each program once:
 the full tier is most of the programs.

@@ -32,7 +32,6 @@ def check(volume, name, r, device, storage):
     np.testing.assert_allclose(got[keep], want, rtol=0, atol=atol(device, storage))
 
 
-# every filter on buffers and one per storage path on images in the first tier
 # every filter on buffers and one per storage path on images in the first tier, the
 # second shape (odd and even sizes) with the filters that stand for the others
 @pytest.mark.parametrize("name, storage, shape", tiered(

@@ -6,7 +6,7 @@ from skimage.metrics import structural_similarity
 
 import bcl
 from bcl.filters.registry import filters_for
-from support.coverage import filter_storage_cases
+from support.coverage import filter_storage_cases, tiered
 from support.render_reference import first_hit, pixel_directions
 
 W, H = 72, 48          # non-square on purpose
@@ -98,7 +98,9 @@ def test_axes_up_and_image_orientation(name, ball_volume, device):
     )
 
 
-@pytest.mark.parametrize("name, storage", filter_storage_cases(filters_for("bcc")))
+@pytest.mark.parametrize("name, storage", tiered(
+    [(n, s) for n in filters_for("bcc") for s in ("buffer", "image")],
+    lambda c: c in set(filter_storage_cases(filters_for("bcc")))))
 def test_no_nan_and_depth_inf_only_on_misses(name, ml, device, storage):
     img, depth = bcl.render(
         ml, name, size=(40, 30), return_depth=True, device=device, storage=storage

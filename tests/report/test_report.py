@@ -15,6 +15,7 @@ from bcl.report.accuracy import image_errors
 from bcl.report.files import write_report
 from bcl.report.paper import TABLE1, TABLE2_FPS
 from support.cli import interruptible_bcl
+from support.coverage import FULL
 from support.references import FETCHES, reference, world_to_index
 from support.report_settings import QUICK_FILTERS
 
@@ -82,7 +83,9 @@ def test_tables_hold_the_json_numbers(quick):
     assert f"{data['filters']['bspline-linear']['rmse']['ml']:.3g}" in md
 
 
-@pytest.mark.parametrize("name", ["box-linear", "dc-linear", "cc-tricubic"])
+@pytest.mark.parametrize("name", ["box-linear", "dc-linear", "cc-tricubic",
+                                  pytest.param("bspline-linear", marks=FULL),
+                                  pytest.param("cc-trilinear", marks=FULL)])
 def test_accuracy_agrees_with_an_independent_computation(quick, name):
     _, data = quick
     ml = bcl.datasets.marschner_lobb(64)

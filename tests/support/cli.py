@@ -15,8 +15,8 @@ MAIN = "import sys; from bcl.cli import main; sys.exit(main(sys.argv[1:]))"
 # first, so the child raises KeyboardInterrupt even where this run inherited SIGINT ignored
 # (a job a non-interactive shell started in the background), without a preexec_fn (unsafe
 # in a process with threads, as OpenCL's)
-INTERRUPTIBLE = (SUITE_BUILD + "import signal; "
-                 "signal.signal(signal.SIGINT, signal.default_int_handler); " + MAIN)
+INTERRUPTIBLE = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                 + SUITE_BUILD + MAIN)
 
 
 def interruptible_bcl(*args: str, users_build: bool = False) -> list[str]:

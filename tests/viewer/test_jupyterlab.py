@@ -55,7 +55,7 @@ def jupyterlab(tmp_path, device):
            "JUPYTERLAB_WORKSPACES_DIR": str(home / "workspaces"),
            "IPYTHONDIR": str(home / "ipython"), "JUPYTER_PLATFORM_DIRS": "1",
            "BCL_DEVICE": device.name,
-           "BCL_BUILD_OPTIONS": "-cl-opt-disable"}   # as the suite's render programs build
+           "BCL_BUILD_OPTIONS": "-cl-opt-disable"}   # the widget renders iso only: 2.5x sooner
     settings = home / "settings" / "@jupyterlab" / "apputils-extension"
     settings.mkdir(parents=True)   # no news or update pop-ups (they would ask the network)
     (settings / "notification.jupyterlab-settings").write_text(
