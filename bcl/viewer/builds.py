@@ -69,9 +69,12 @@ class Builds:
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
 
-    def start(self) -> None:
-        """Build in the background (a daemon thread: an interrupted start leaves nothing)."""
-        if self._thread is None:
+    def start(self, background: bool = True) -> None:
+        """Build in the background (a daemon thread: an interrupted start leaves nothing);
+        `background` False: build nothing there (`clear`)."""
+        if not background:
+            self.clear()
+        elif self._thread is None:
             self._thread = threading.Thread(target=self._run, name="bcl-builds", daemon=True)
             self._thread.start()
 

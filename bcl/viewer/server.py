@@ -264,10 +264,7 @@ def serve(viewer: Viewer, host: str = "127.0.0.1", port: int = 8000,
               flush=True)
         if open_browser:
             opened.append(open_privately(url))
-    if prebuild:
-        viewer.builds.start()
-    else:
-        viewer.builds.clear()
+    viewer.builds.start(background=prebuild)
     try:
         asyncio.run(_serve(viewer, host, port, ready, snapshots,
                            max_connections or default_cap()))

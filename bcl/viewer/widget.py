@@ -99,8 +99,5 @@ def widget(volume: Any, *, device: Any = None, storage: str | None = None,
     across a network: about 30 KiB a 512^2 frame instead of 1 MiB)."""
     check_encoding(frames)
     viewer = Viewer(volume, device=device, storage=storage, label=label)
-    if prebuild:   # every filter's and mode's program, in the background (viewer/builds.py)
-        viewer.builds.start()
-    else:
-        viewer.builds.clear()
+    viewer.builds.start(background=prebuild)   # every program, in the background (builds.py)
     return ViewerWidget(viewer, frames)

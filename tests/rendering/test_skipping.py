@@ -15,7 +15,7 @@ from bcl.rendering.blocks import (
     block_grid,
     with_coarse_level,
 )
-from support.coverage import FULL, one_per_reach, tiered
+from support.coverage import one_per_reach, tiered
 
 B = BLOCK_CELLS
 
@@ -204,11 +204,11 @@ BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
 # filter's reach holds the samples it reads is test_every_filter_stays_within_the_samples_
 # its_reach_names'. The FCC filters in dvr: their cosets and reaches are what the grid must
 # cover (the modes' block tests are the same on every lattice).
-FIRST_BORDER_CASES = sorted({*(("dvr", n) for n in filters_for("fcc")),
-                             *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))})
+FIRST_BORDER_CASES = {*(("dvr", n) for n in filters_for("fcc")),
+                      *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))}
 # the other BCC filters in dvr: the second tier
-BORDER_CASES = [*FIRST_BORDER_CASES, *(pytest.param("dvr", n, marks=FULL) for n in BCC_FILTERS
-                                       if ("dvr", n) not in FIRST_BORDER_CASES)]
+BORDER_CASES = tiered(sorted(FIRST_BORDER_CASES | {("dvr", n) for n in BCC_FILTERS}),
+                      lambda case: case in FIRST_BORDER_CASES)
 
 
 @pytest.mark.parametrize("mode, name", BORDER_CASES)

@@ -15,15 +15,15 @@ MAIN = "import sys; from bcl.cli import main; sys.exit(main(sys.argv[1:]))"
 # first, so the child raises KeyboardInterrupt even where this run inherited SIGINT ignored
 # (a job a non-interactive shell started in the background), without a preexec_fn (unsafe
 # in a process with threads, as OpenCL's)
-INTERRUPTIBLE = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
-                 + SUITE_BUILD + MAIN)
+SIGINT_FIRST = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+INTERRUPTIBLE = SIGINT_FIRST + SUITE_BUILD + MAIN
 
 
 def interruptible_bcl(*args: str, users_build: bool = False) -> list[str]:
     """The argv that runs `bcl ARGS` as `python -m bcl.cli ARGS` does, interruptibly;
     `users_build`: with the optimized build users run, not the suite's (for a test of how
     long a frame's tiles take: unoptimized, a first tile runs ten times longer)."""
-    code = INTERRUPTIBLE.replace(SUITE_BUILD, "") if users_build else INTERRUPTIBLE
+    code = SIGINT_FIRST + ("" if users_build else SUITE_BUILD) + MAIN
     return [sys.executable, "-c", code, *args]
 
 
