@@ -68,13 +68,13 @@ def main(argv: list[str] | None = None) -> int:
         warnings.formatwarning = before
 
 
-def _interrupted(written: list) -> str:
+def _interrupted(written: atomic.Placed) -> str:
     """The line of a Ctrl-C: what was written whole before it, or that nothing was left (a
     Ctrl-C during a rename is deferred until it ends, files/atomic.py)."""
-    if not written:
+    if not written.count:
         return "bcl: interrupted; no output was left behind"
-    names = ", ".join(str(p) for p in written[-3:])
-    more = f" ({len(written)} in all)" if len(written) > 3 else ""
+    names = ", ".join(str(p) for p in written.last)
+    more = f" ({written.count} in all)" if written.count > len(written.last) else ""
     return f"bcl: interrupted; written whole before it: {names}{more}"
 
 

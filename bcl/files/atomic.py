@@ -15,6 +15,7 @@ import shutil
 import signal
 import threading
 import uuid
+from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -98,9 +99,28 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
-# The outputs this process has put in place (cleared by the CLI at each command), so that a
-# Ctrl-C deferred until a rename finished can say what was written whole (cli/main.py).
-placed: list[Path] = []
+class Placed:
+    """The outputs this process has put in place since `clear` (the CLI clears it at each
+    command), so that a Ctrl-C deferred until a rename finished can say what was written
+    whole (cli/main.py). Only the last few names are kept, with the count: a long-lived
+    process (a viewer writing snapshots all day) must not grow a list without end."""
+
+    KEEP = 3
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.last: deque[Path] = deque(maxlen=self.KEEP)
+
+    def add(self, path: Path) -> None:
+        self.count += 1
+        self.last.append(path)
+
+    def clear(self) -> None:
+        self.count = 0
+        self.last.clear()
+
+
+placed = Placed()
 
 
 @contextmanager
@@ -118,7 +138,7 @@ def atomic_file(path: str | os.PathLike,
         _fsync(tmp)
         with deferred_interrupt():
             place(tmp, path)
-            placed.append(path)
+            placed.add(path)
     finally:
         with deferred_interrupt():
             _remove(tmp)
@@ -208,7 +228,7 @@ def atomic_directory(path: Path, replaceable: Callable[[Path], None] | None = No
                 _remove(old)
             else:
                 os.replace(tmp, path)
-            placed.append(path)
+            placed.add(path)
     finally:
         with deferred_interrupt():
             _remove(tmp)

@@ -141,7 +141,7 @@ class Filter:
                             f"not {type(volume).__name__}")
         if volume.lattice != self.lattice:
             raise ValueError(f"filter {self.name!r} needs a {LATTICES[self.lattice].volume} "
-                             f"(lattice {self.lattice}), got a {type(volume).__name__} "
+                             f"(lattice {self.lattice}), got a {LATTICES[volume.lattice].volume} "
                              f"(lattice {volume.lattice}); filters for {volume.lattice}: "
                              f"{', '.join(filters_for(volume.lattice))}")
         held = volume.coefficients_for

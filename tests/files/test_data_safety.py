@@ -74,9 +74,9 @@ def test_force_replaces_only_a_bcc_file(kind, tmp_path, capsys):
         os.mkfifo(out)
     before = snapshot(tmp_path)
     assert convert(tmp_path / "v.npy", out, "--force") == 2
-    one_error_line(capsys, "--force replaces only a BCC file")
+    one_error_line(capsys, "--force replaces only a lattice file")
     assert snapshot(tmp_path) == before
-    with pytest.raises(ValueError, match="replaces only a BCC file"):
+    with pytest.raises(ValueError, match="replaces only a lattice file"):
         bcl.save(bcl.datasets.marschner_lobb(4), out, force=True)
     assert snapshot(tmp_path) == before
 
@@ -280,3 +280,26 @@ def test_an_interrupt_deferred_past_a_rename_names_what_was_written(tmp_path, mo
     monkeypatch.setattr(info, "run", lambda args: (_ for _ in ()).throw(KeyboardInterrupt))
     assert main(["info"]) == 130   # a new command starts with nothing written
     assert capsys.readouterr().err.strip() == "bcl: interrupted; no output was left behind"
+
+
+def test_the_record_of_written_outputs_stays_small(tmp_path, monkeypatch, capsys):
+    """A long-lived process (a viewer writing snapshots all day) keeps only the last few
+    names it put in place, with their count: the interrupt line names the last three and
+    how many there were in all, and memory does not grow with every write."""
+    from bcl.cli import info
+    from bcl.cli.main import main
+    from bcl.files import atomic
+
+    outs = [tmp_path / f"o{i}.txt" for i in range(50)]
+
+    def interrupted_after_writing(args):
+        for out in outs:
+            atomic.write_text(out, out.name)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(info, "run", interrupted_after_writing)
+    assert main(["info"]) == 130
+    last = ", ".join(str(p) for p in outs[-3:])
+    assert capsys.readouterr().err.strip() == \
+        f"bcl: interrupted; written whole before it: {last} ({len(outs)} in all)"
+    assert len(atomic.placed.last) == 3 and atomic.placed.count == len(outs)

@@ -39,12 +39,12 @@ def check_output(path: str | os.PathLike, force: bool = False,
 
 
 def check_replaceable(path: Path) -> None:
-    """Raise unless `path` is a BCC file bcl wrote (or an empty folder), the one thing `force`
-    may replace: a real folder holding nothing but zarr.json and its sub-lattices' arrays (a,
-    and b), whose zarr.json carries bcl's attribute. Anything else (a file, a device, a link,
-    a folder of other things) is refused, so --force can never delete data bcl did not
-    write."""
-    what = f"--force replaces only a BCC file that bcl wrote, and {path}"
+    """Raise unless `path` is a lattice file bcl wrote (BCC, CC or FCC; or an empty folder),
+    the one thing `force` may replace: a real folder holding nothing but zarr.json and its
+    cosets' arrays (a and b, or c0 to c3), whose zarr.json carries bcl's attribute. Anything
+    else (a file, a device, a link, a folder of other things) is refused, so --force can
+    never delete data bcl did not write."""
+    what = f"--force replaces only a lattice file that bcl wrote, and {path}"
     if path.is_symlink():
         raise ValueError(f"{what} is a symbolic link; remove it or choose another output")
     if not path.is_dir():
