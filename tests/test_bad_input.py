@@ -64,7 +64,8 @@ def test_unknown_filter_lists_the_valid_ones(volume, device):
 def test_wrong_volume_kind(volume, device):
     with pytest.raises(ValueError, match="needs a bcl.CCVolume"):
         bcl.sample(volume, np.zeros((1, 3)), "cc-trilinear", device=device)
-    with pytest.raises(ValueError, match="needs a bcl.BCCVolume"):
+    with pytest.raises(ValueError, match=r"needs a bcl.BCCVolume \(lattice bcc\), got a "
+                       r"bcl.CCVolume \(lattice cc\)"):
         bcl.sample(bcl.CCVolume(GOOD), np.zeros((1, 3)), "box-linear", device=device)
     with pytest.raises(TypeError, match="BCCVolume"):
         bcl.sample(np.zeros((3, 3, 3)), np.zeros((1, 3)), "box-linear", device=device)
