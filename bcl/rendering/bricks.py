@@ -155,8 +155,9 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
         bricks = streamed_bricks(renderer, limit, least)
     elif need <= limit and least == 1:
         return None
-    else:
-        bricks = Bricks(renderer, limit, least=least)
+    else:   # kept on the devices between frames within the limit: an orbit re-uploads
+        #     only what the budget cannot hold
+        bricks = Bricks(renderer, limit, cache=limit, least=least)
     bricks.helpers = [renderer.alike(d, limit) for d in devices[1:]]
     return bricks
 

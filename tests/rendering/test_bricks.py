@@ -267,3 +267,24 @@ def test_thick_slices_in_bricks_equal_the_whole_volume_and_size_their_grid(ml):
     grid = with_coarse_level(block_grid(thick, whole.filter.reach, whole._cells))
     samples = whole_bytes(thick)
     assert bricks.device_bytes(whole, thick.shape) == samples + grid.nbytes
+
+
+def test_bricks_that_fit_stay_on_their_devices_between_frames(ml, device, monkeypatch):
+    """Two devices sharing a volume that fits them: the second frame uploads no brick (each
+    device keeps its own), and equals the first; under a budget that holds one brick at a
+    time, every frame uploads every brick again."""
+    uploads = []
+    real = bricks.upload
+    monkeypatch.setattr(bricks, "upload", lambda *a, **k: uploads.append(1) or real(*a, **k))
+    r = bcl.Renderer(ml, "box-linear", mode="iso", storage="buffer",
+                     devices=two_sub_devices(device))
+    first = r.frame(None, SIZE)
+    assert len(uploads) == r.bricks.count >= 2
+    np.testing.assert_array_equal(r.frame(None, SIZE), first)
+    assert len(uploads) == r.bricks.count
+    tight = bcl.Renderer(ml, "box-linear", mode="iso", storage="buffer",
+                         device_memory=int(0.6 * whole_bytes(ml)))
+    uploads.clear()
+    tight.frame(None, SIZE)
+    tight.frame(None, SIZE)
+    assert len(uploads) == 2 * tight.bricks.count
