@@ -51,7 +51,8 @@ def describe_file(path: str, check: bool) -> int:
     stats, said = stored_statistics(f)
     lo, hi = stats.value_range
     hu = " HU" if a.get("modality") == "ct" else ""   # a CT's values are Hounsfield units
-    print(f"  values of a         {lo:.6g} .. {hi:.6g}{hu}; 0.5th / 99.5th percentile "
+    first = next(iter(f.arrays))   # the statistics are its first coset's (a, or c0)
+    print(f"  values of {first:<9} {lo:.6g} .. {hi:.6g}{hu}; 0.5th / 99.5th percentile "
           f"{stats.low:.6g} / {stats.high:.6g}{hu}{said}")
     print(f"  default iso         {stats.iso:.6g}{hu} ({stats.iso_method})")
     for k, level in enumerate(f.levels if len(f.levels) > 1 else ()):   # a pyramid
@@ -81,13 +82,15 @@ def describe_file(path: str, check: bool) -> int:
 
 
 def stored_statistics(f) -> tuple:
-    """(the file's statistics of `a`, a note where they were computed now, not stored)."""
+    """(the file's statistics of its first coset, `a` or `c0`, as bcl.load takes them; a
+    note where they were computed now, not stored)."""
     from ..lattice.statistics import KNOWN_ISO, Statistics, compute
 
     if "statistics" in f.attrs:
         return Statistics.from_json(f.attrs["statistics"]), ""
     known = KNOWN_ISO if f.attrs.get("signal") else None
-    return compute(f.arrays["a"], known), " (not stored: computed now, as bcl.load does)"
+    first = next(iter(f.arrays.values()))
+    return compute(first, known), " (not stored: computed now, as bcl.load does)"
 
 
 def list_devices() -> int:

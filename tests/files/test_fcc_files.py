@@ -59,6 +59,8 @@ def test_info_names_the_lattice_and_its_cosets(fcc, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "FCC lattice" in out and "7 x 6 x 5 per sub-lattice (c0, c1, c2, c3)" in out
     assert "4 arrays read, every chunk decodes; 4 CRC-32s recorded, all match" in out
+    c0 = fcc.planes[0]   # the range said is the first coset's, named as the file names it
+    assert f"values of c0        {c0.min():.6g} .. {c0.max():.6g};" in out
 
 
 # A band-limited periodic signal over the CC grid (every wave below Nyquist on its axes).
