@@ -15,7 +15,10 @@ build). Writes JSON (default docs/results/bench_cost.json) and a markdown table.
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
+from pathlib import Path
 
 import bcl
 from bcl.device import split_device
@@ -73,6 +76,53 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(md) + "\n"
 
 
+def plot_title(result: dict) -> str:
+    load = ""
+    if "load_before" in result:
+        load = (f"; load average {result['load_before'][0]:.1f} before, "
+                f"{result['load_after'][0]:.1f} after")
+    return (f"{result['mode']}, {result['filter']}, {result['storage']}; "
+            f"{result['environment'].get('device', '')}{load}")
+
+
+def plot(rows: list[dict], title: str, path: Path) -> None:
+    """Three panels, one per sweep: ms per frame against the volume's samples per axis, the
+    image's side and the bricks a budget makes; a line per variant (whole or in bricks, one
+    device or two), log-log where the sweep doubles."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bcl.files.atomic import atomic_file
+
+    sweeps = (("volume", "n", "N (Marschner-Lobb N^3 x 2)"), ("image", "image", "image side"),
+              ("brick", "bricks", "bricks (budget)"))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, (sweep, x, label) in zip(axes, sweeps):
+        mine = [r for r in rows if r["sweep"] == sweep]
+        lines: dict[str, list] = {}
+        for r in mine:
+            budget = ("no budget" if r["budget"] == "whole"
+                      else f"budget 1/{BRICK_SHARE} of the volume")
+            name = f"{budget}, {r['devices']}" if sweep != "brick" else r["devices"]
+            lines.setdefault(name, []).append((r[x], r["ms"]))
+        for name, points in lines.items():
+            points.sort()
+            ax.plot(*zip(*points), marker="o", label=name)
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xlabel(label)
+        ax.set_ylabel("ms per frame")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    print(f"wrote {path}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--volumes", default="64,128,256,512",
@@ -88,18 +138,27 @@ def main(argv=None) -> int:
     ap.add_argument("--mode", default="iso", choices=["iso", "dvr", "mip"])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", default=str(RESULTS / "bench_cost.json"))
+    ap.add_argument("--plot", metavar="JSON",
+                    help="only draw the plot of an earlier run's JSON (beside it, .png)")
     add_device_option(ap)
     args = ap.parse_args(argv)
+    if args.plot:
+        done = json.loads(Path(args.plot).read_text())
+        plot(done["rows"], plot_title(done), Path(args.plot).with_suffix(".png"))
+        return 0
     ints = {name: [int(v) for v in getattr(args, name).split(",")]
             for name in ("volumes", "images")}
     budgets = [b.strip() for b in args.budgets.split(",")]
     for b in budgets:
         parse_bytes(b, "--budgets")
     for device, out in bench_devices(args.device, args.out):
+        load_before = os.getloadavg()
         rows = sweeps(device, args, ints["volumes"], ints["images"], budgets)
-        write_results(out, dict(environment=environment(device), mode=args.mode,
-                                filter="box-linear", storage="buffer",
-                                brick_share=BRICK_SHARE, rows=rows), markdown(rows))
+        result = dict(environment=environment(device), mode=args.mode, filter="box-linear",
+                      storage="buffer", brick_share=BRICK_SHARE, rows=rows,
+                      load_before=load_before, load_after=os.getloadavg())
+        write_results(out, result, markdown(rows))
+        plot(rows, plot_title(result), Path(out).with_suffix(".png"))
     return 0
 
 
