@@ -71,6 +71,7 @@ EXACT_GRADIENT = ("BCL_EXACT_GRADIENT", "BCL_DERIVATIVES=1")
 CURVATURE_SHADING = "curvature"
 CURVATURE_DEFINES = ("BCL_EXACT_GRADIENT", "BCL_CURVATURE", "BCL_DERIVATIVES=2")
 CURVATURE_CELLS = 4.0   # the default curvature_scale, in cells (the smallest spacing)
+CURVATURE_ONLY = ("shading", CURVATURE_SHADING)   # the curvature settings' `shown_when`
 
 
 def curvature_kind(gradient: str | None, reconstruction) -> str:
@@ -151,12 +152,12 @@ ISO_SETTINGS = (
            "at and below which the colour is fully saturated (flat is grey; default: "
            f"{CURVATURE_CELLS:g} times the smallest spacing)",
            from_volume=lambda volume: CURVATURE_CELLS * min(volume.spacing),
-           options=("--curvature-scale",),
+           options=("--curvature-scale",), shown_when=CURVATURE_ONLY,
            fields=(Field("curvature_scale", FLOAT, "curvature shading: the curvedness times "
                          "this saturates at 1"),), **LENGTH),
     Flag("curvature_lines", "shading 'curvature': ridge and valley lines, black where k1 "
          "(ridge) or -k2 (valley) reaches 1.5 / curvature_scale", default=False,
-         options=("--curvature-lines",),
+         options=("--curvature-lines",), shown_when=CURVATURE_ONLY,
          fill=_curvature_lines,
          fields=(Field("curvature_lines", INT, "curvature shading: 1 draws ridge and valley "
                        "lines"),)),

@@ -46,7 +46,9 @@ class Setting:
     """One setting of a mode. `default`: its value when not given, unless `from_volume`
     chooses it from the data; `fields`: the view struct's fields it fills, by `fill`
     (without one: its value into its one field); `options`: the `bcl render` options that
-    set it."""
+    set it; `shown_when`: (another setting of the mode, the value as JSON) where it changes
+    the frame only with that value (curvature_scale under shading 'curvature'), so a
+    control of it is shown then only."""
 
     name: str
     summary: str
@@ -55,6 +57,7 @@ class Setting:
     fields: tuple[Field, ...] = ()
     fill: Fill | None = None
     options: tuple[str, ...] = ()
+    shown_when: tuple[str, Any] | None = None
 
     @property
     def range(self) -> str:
@@ -78,12 +81,14 @@ class Setting:
     def to_json(self) -> dict[str, Any]:
         """The declaration as plain JSON (the viewer builds its controls from it): `kind` is
         the class's name in lower case, `range` the values it takes in words, then each
-        field its kind adds that JSON can hold (a Number's `low`, `high`, ...)."""
+        field its kind adds that JSON can hold (a Number's `low`, `high`, ...); `shown_when`
+        as {setting: value} or null."""
         common = {f.name for f in dataclasses.fields(Setting)}
         own = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
                if f.name not in common}
         return {"name": self.name, "kind": type(self).__name__.lower(),
                 "summary": self.summary, "range": self.range,
+                "shown_when": dict([self.shown_when]) if self.shown_when else None,
                 **{k: list(v) if isinstance(v, tuple) else v for k, v in own.items()
                    if isinstance(v, (bool, int, float, str, tuple, type(None)))}}
 

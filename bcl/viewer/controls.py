@@ -4,8 +4,10 @@ page and in the widget with no edit here or in the page script: the `info` messa
 `settings` (one entry per setting name: its declaration's JSON, a label, the modes offering
 it and its default in each for this volume), and the conversions between a setting's value
 as Renderer.frame takes it and as the protocol's JSON carries it. The page knows how to draw
-each kind (number, flag, window, transfer, lighting); a kind it does not know gets a JSON
-text field, its value checked by its declaration on the server.
+each kind (number, flag, window, transfer, lighting: a checkbox, or a select of its values
+where it is always on or has styles); a kind it does not know gets a JSON text field, its
+value checked by its declaration on the server. A setting declared `shown_when` another
+has a value is shown only then.
 """
 from __future__ import annotations
 
@@ -36,23 +38,31 @@ def declarations() -> dict[str, list[tuple[str, Setting]]]:
     return out
 
 
+def lighting_values(setting: Lighting) -> list[bool | str]:
+    """The values a Lighting takes on the page, as JSON: false (unshaded) where the mode may
+    leave it off (no default), true (Blinn-Phong, bcl.Shading()), then its styles' names
+    (iso's 'curvature'). The page draws a checkbox for [false, true], else a select."""
+    return [*([False] if setting.default is None else []), True, *setting.styles]
+
+
 def offered(setting: Setting) -> bool:
-    """Whether the viewer has a control for `setting`: every one but a Lighting that has a
-    default (iso's, always shaded: an on/off box could not turn it off)."""
-    return not (isinstance(setting, Lighting) and setting.default is not None)
+    """Whether the viewer has a control for `setting`: every one but a Lighting with only
+    one value (always shaded, by Blinn-Phong only: nothing to choose)."""
+    return not (isinstance(setting, Lighting) and len(lighting_values(setting)) < 2)
 
 
 def frame_value(setting: Setting, value: Any) -> Any:
     """A value a message gave (already checked, not None) as Renderer.frame takes it: a
-    Lighting's true is bcl.Shading(), false none (the mode's default)."""
-    if isinstance(setting, Lighting):
+    Lighting's true is bcl.Shading(), false none (the mode's default), a style its name."""
+    if isinstance(setting, Lighting) and isinstance(value, bool):
         return Shading() if value else None
     return value
 
 
 def json_value(value: Any) -> Any:
-    """A setting's value as the state's JSON shows it: a Shading as true, a tuple as a
-    list, numpy scalars as Python numbers, anything else that is not JSON as None."""
+    """A setting's value as the state's JSON shows it: a Shading as true (a style, a string,
+    as itself), a tuple as a list, numpy scalars as Python numbers, anything else that is
+    not JSON as None."""
     if isinstance(value, Shading):
         return True
     if isinstance(value, (tuple, list)):
@@ -89,7 +99,8 @@ def controls(viewer: Viewer) -> list[dict[str, Any]]:
     modes' order, `name`, `kind`, `summary`, `range` (and a Number's `low`, `high`,
     `low_open`, `whole`) from its declaration (that of the first mode offering it),
     `label`, `modes` (those offering it), `default` (mode -> its default here) and, for a
-    Number, `slider` ([low, high] or None)."""
+    Number, `slider` ([low, high] or None), for a Lighting `values` (mode ->
+    `lighting_values`)."""
     out = []
     for name, owners in declarations().items():
         owners = [(m, s) for m, s in owners if offered(s)]
@@ -101,5 +112,7 @@ def controls(viewer: Viewer) -> list[dict[str, Any]]:
                  "default": {m: _default(viewer, s) for m, s in owners}}
         if isinstance(setting, Number):
             entry["slider"] = _slider(viewer, name, setting, modes)
+        if isinstance(setting, Lighting):   # per mode: iso's and dvr's differ
+            entry["values"] = {m: lighting_values(s) for m, s in owners}
         out.append(entry)
     return out

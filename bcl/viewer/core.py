@@ -24,9 +24,9 @@ from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import Volume
 from ..rendering.camera import Camera
 from ..rendering.modes import MODES as RENDERING_MODES
-from ..rendering.modes import get_mode
+from ..rendering.modes import check_settings, get_mode, gradient_kind
 from ..rendering.presets import DEFAULT_ANY, PRESETS, default_name, offered
-from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer
+from ..rendering.renderer import MAX_STEPS_PER_RAY, Renderer, render_filter
 from ..rendering.tiles import run_steps
 from ..rendering.transfer import TransferFunction
 from ..rendering.views import SIDES, VIEWS, view_direction
@@ -267,6 +267,24 @@ class Viewer:
             out["tf"] = self.transfer(state)
         return out
 
+    def check_frame(self, state: ViewState, spec: str | None = None) -> None:
+        """ValueError where `state`'s frame with its filter (or `spec`) would be refused:
+        the mode's settings together (`check_settings`: a dvr shading 'curvature') and the
+        gradient they ask of the filter (`gradient_kind`: curvature shading needs second
+        derivatives), so that a `set` is refused before the state changes, not at render."""
+        settings = check_settings(state.mode, self.settings(state))
+        gradient_kind(settings.get("gradient"),
+                      render_filter(self.volume, state.spec if spec is None else spec),
+                      settings.get("shading"))
+
+    def renders(self, state: ViewState, spec: str) -> bool:
+        """Whether `state` renders with filter `spec` (`check_frame`)."""
+        try:
+            self.check_frame(state, spec)
+        except ValueError:
+            return False
+        return True
+
     def frame(self, state: ViewState, size: tuple[int, int], spec: str | None = None):
         """The float RGBA image of `state` (its filter, or `spec`) at `size`; callers hold
         `lock`. What bcl.render gives for the same camera and settings."""
@@ -377,12 +395,15 @@ class Viewer:
                ) -> Generator[None, None, tuple[np.ndarray, list[dict], dict[str, float]]]:
         """The panes of `s` at `size` each, tiled row by row into one image; per pane its
         filter, place, frame time and PSNR against the analytic frame (Marschner-Lobb); and
-        the time spent building renderers and rendering that reference (not frame time)."""
+        the time spent building renderers and rendering that reference (not frame time);
+        none where the analytic signal cannot render the settings (curvature shading: it
+        has no second derivatives)."""
         w, h = size
         columns = 2
         image = np.zeros(((len(s.panes) // columns) * h, columns * w, 4), np.float32)
         t0 = time.perf_counter()
-        reference = (yield from self.frame_steps(s, size, ANALYTIC)) if self.analytic else None
+        reference = (yield from self.frame_steps(s, size, ANALYTIC)) if (
+            self.analytic and self.renders(s, ANALYTIC)) else None
         times = {"reference_ms": 1e3 * (time.perf_counter() - t0), "build_ms": 0.0}
         panes = []
         for k, spec in enumerate(s.panes):
@@ -401,6 +422,21 @@ class Viewer:
 
     def session(self) -> Session:
         return Session(self)
+
+
+def _kept(mode: str, settings: tuple[tuple[str, Any], ...]) -> tuple[tuple[str, Any], ...]:
+    """The set settings a switch to `mode` keeps: all but those of its own that its
+    declaration refuses (iso's shading 'curvature' in dvr, where it returns to dvr's
+    default: unshaded); the other modes' are kept for when the page comes back to them."""
+    own = {s.name: s for s in get_mode(mode).settings}
+
+    def takes(name: str, value: Any) -> bool:
+        try:
+            own[name].check(value)
+        except ValueError:
+            return False
+        return True
+    return tuple((n, v) for n, v in settings if n not in own or takes(n, v))
 
 
 @dataclass
@@ -501,7 +537,7 @@ class Session:
         if "mode" in f:
             if f["mode"] not in MODES:
                 raise BadMessage(f"unknown mode {f['mode']!r}; offered: {', '.join(MODES)}")
-            s = replace(s, mode=f["mode"])
+            s = replace(s, mode=f["mode"], settings=_kept(f["mode"], s.settings))
         if "filter" in f or "mode" in f:
             why = viewer.builds.unavailable(s.filter, s.mode)
             if why is not None:
@@ -527,6 +563,11 @@ class Session:
                 raise BadMessage(f"panes must be 2 or 4 filters (or [] for one view), got "
                                  f"{len(f['panes'])}")
             s = replace(s, panes=tuple(pane_spec(viewer, spec) for spec in f["panes"]))
+        try:   # the settings together, against each filter the frame renders
+            for spec in s.panes or (s.spec,):
+                viewer.check_frame(s, spec)
+        except ValueError as exc:
+            raise BadMessage(" ".join(str(exc).split())) from None
         samples = viewer.samples(s)
         if samples > MAX_FRAME_SAMPLES:
             (w, h), panes = s.size, f" in {len(s.panes)} panes" if s.panes else ""

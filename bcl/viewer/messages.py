@@ -92,15 +92,18 @@ def setting_check(setting: Setting) -> Callable[[str, Any], Any]:
     """The check of a `set` message's value of `setting`, by its declaration (bcl/rendering/
     modes.py: one definition for the Python API, `bcl render` and these messages); null is
     "not set" (the mode's default). A transfer function is a preset's name (the core knows
-    which this volume offers; a file comes by `load_tf`), a lighting true or false."""
+    which this volume offers; a file comes by `load_tf`), a lighting true (Blinn-Phong),
+    false or a style's name (`controls.lighting_values`)."""
     def check(key: str, value: Any) -> Any:
         if value is None:
             return None
         if isinstance(setting, Transfer):
             return _text(key, value)
         if isinstance(setting, Lighting):
-            if not isinstance(value, bool):
-                raise BadMessage(f"{key} must be true (shaded) or false, got {value!r:.40}")
+            if not isinstance(value, bool) and value not in setting.styles:
+                styles = "".join(f" or {name!r}" for name in setting.styles)
+                raise BadMessage(f"{key} must be true (Blinn-Phong), false (the mode's "
+                                 f"default){styles}, got {value!r:.40}")
             return frame_value(setting, value)
         try:
             return setting.check(value)
