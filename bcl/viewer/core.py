@@ -577,6 +577,15 @@ class Session:
                              f"larger step")
         return s
 
+    def refusal(self, exc: Exception, msg: Message | None) -> dict[str, Any]:
+        """The `error` answering refused message `msg` (None: it did not parse): its words,
+        and where it had an id that id and the state it left as it was, so that the page
+        shows the controls it set as they are."""
+        answer: dict[str, Any] = {"type": "error", "message": str(exc)}
+        if msg is not None and msg.id is not None:
+            answer.update(id=msg.id, state=self.state.to_json())
+        return answer
+
     def take(self) -> Request | None:
         """The newest request, if any, and clear it: what to render next; else the next
         refinement of the last full frame."""

@@ -161,6 +161,7 @@ async def _socket(request: web.Request) -> web.StreamResponse:
         async for raw in ws:
             if raw.type not in (WSMsgType.TEXT, WSMsgType.BINARY):
                 break
+            msg = None
             try:
                 msg = parse(raw.data)
                 if msg.type == "snapshot":
@@ -171,7 +172,7 @@ async def _socket(request: web.Request) -> web.StreamResponse:
                     await ws.send_json(answer)
                     continue
             except BadMessage as exc:
-                await ws.send_json({"type": "error", "message": str(exc)})
+                await ws.send_json(session.refusal(exc, msg))
                 continue
             wake.set()
     finally:

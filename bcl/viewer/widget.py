@@ -48,6 +48,7 @@ class ViewerWidget(anywidget.AnyWidget):
     def _on_message(self, widget: Any, content: Any, buffers: list) -> None:
         """A message from the front end: checked as the server checks WebSocket text
         (`messages.parse`), applied to the session; refusals go back as `error`."""
+        msg = None
         try:
             msg = parse(json.dumps(content, allow_nan=True))
             if msg.type == "snapshot":
@@ -57,7 +58,7 @@ class ViewerWidget(anywidget.AnyWidget):
             with self._lock:
                 answer = self.session.handle(msg)
         except (BadMessage, TypeError, ValueError) as exc:
-            self.send({"type": "error", "message": str(exc)})
+            self.send(self.session.refusal(exc, msg))
             return
         if answer is not None:   # answered without a frame (save_tf)
             self.send(answer)

@@ -99,8 +99,21 @@ def test_the_page_renders_drags_and_switches(server, device):
         controls = page.evaluate("window.bclView.info.settings")
         assert [c["name"] for c in controls] == page.eval_on_selector_all(
             "#settings > .setting", ROW_NAMES)
-        assert [c["name"] for c in controls if "iso" in c["modes"]] == page.eval_on_selector_all(
-            "#settings > .setting:not([hidden])", ROW_NAMES)
+        assert [c["name"] for c in controls if "iso" in c["modes"] and not c["shown_when"]] == \
+            page.eval_on_selector_all("#settings > .setting:not([hidden])", ROW_NAMES)
+        # iso's shading: a select (Blinn-Phong or curvature); curvature with dc-linear, which
+        # has no second derivatives, is the server's one-line refusal, and the select shows
+        # the state again (Blinn-Phong), the curvature settings hidden as before
+        assert page.is_visible("#shading-style") and page.is_hidden("#shading")
+        assert page.eval_on_selector_all("#shading-style option", "els => els.map(e => "
+                                         "e.textContent)") == ["Blinn-Phong", "curvature"]
+        page.select_option("#shading-style", '"curvature"')
+        page.wait_for_function("window.bclView.errors.length > 0")
+        refused = page.evaluate("window.bclView.errors")
+        assert refused[0].startswith("shading 'curvature' needs a filter with second "
+                                     "derivatives; filter 'dc-linear' has none"), refused
+        assert page.input_value("#shading-style") == "true"
+        assert page.is_hidden("#setting-curvature_scale")
         page.uncheck("#refine")
         unrefined = ui.wait_frame(page, "h.state.refine === false")
         want = bcl.render(ml, "dc-linear", 0.3, ui.camera_of(unrefined["state"]), s["size"],
@@ -119,6 +132,7 @@ def test_the_page_renders_drags_and_switches(server, device):
         page.select_option("#tf", "bone ramp")
         dvr = ui.wait_frame(page, "h.state.mode === 'dvr' && h.state.tf === 'bone ramp'")
         assert page.is_hidden("#iso") and page.is_visible("#tf")
+        assert page.is_visible("#shading") and page.is_hidden("#shading-style")   # on or off
         tf = bcl.TransferFunction.from_dict(page.evaluate("window.bclView.info.tf_presets")[
             "bone ramp"])
         want = bcl.render(ml, "dc-linear", camera=ui.camera_of(dvr["state"]), size=s["size"],
@@ -142,7 +156,7 @@ def test_the_page_renders_drags_and_switches(server, device):
         assert panes["panes"][0]["psnr_db"] != panes["panes"][1]["psnr_db"]
         if os.environ.get("BCL_VIEWER_SCREENSHOT"):
             page.screenshot(path=os.environ["BCL_VIEWER_SCREENSHOT"])
-        assert page.evaluate("window.bclView.errors") == [] and thrown == []
+        assert page.evaluate("window.bclView.errors") == refused and thrown == []
         browser.close()
 
     proc.send_signal(signal.SIGINT)

@@ -14,6 +14,7 @@ from bcl.viewer.budget import UNMEASURED
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
 from bcl.viewer.pixels import check_encoding, jpeg, rgba8
+from support.coverage import FULL
 from support.frames import jpeg_pixels, over_black8, psnr8, rgba8_pixels, straight_rgba8
 
 
@@ -166,12 +167,12 @@ def test_renderer_cache_is_bounded(viewer):
     assert len(viewer._renderers) == core.RENDERER_CACHE
 
 
-def _checked_frame(viewer, want, **msg):
-    """The session's full frame after `set` msg, against `want` (a premultiplied bcl.render
-    frame). The bytes are want's straight colour c and alpha a in 8 bits, so the
+def _checked_frame(viewer, want, size=(40, 32), **msg):
+    """The session's full frame at `size` after `set` msg, against `want` (a premultiplied
+    bcl.render frame). The bytes are want's straight colour c and alpha a in 8 bits, so the
     premultiplied colour c a is within |dc| a + c |da| <= 1 level, alpha within half."""
     s = viewer.session()
-    send(s, type="set", size=[40, 32], **msg)
+    send(s, type="set", size=list(size), **msg)
     frame = viewer.render(s.take())
     np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
     got = _frame_pixels(frame) / 255.0
@@ -200,6 +201,37 @@ def test_each_mode_renders_what_bcl_render_does_with_the_same_settings(viewer, m
            **({"tf": preset} if preset else {}), **declared}
     frame = _checked_frame(viewer, want, **msg)
     assert frame.header["state"]["mode"] == mode
+
+
+@FULL   # the second tier: tests/rendering/test_curvature.py's program, built there
+def test_curvature_shading_renders_and_replays_as_bcl_render_does(tmp_path, device):
+    """iso's shading 'curvature' from the viewer: bcl.render's frame (bspline-cubic on
+    buffers, the curvature render test's program: none new), and its snapshot replayed by
+    `bcl render --camera` pixel for pixel."""
+    from bcl.cli import main
+    from bcl.viewer.snapshot import write_snapshot
+    from support.png import decode_png
+
+    bcl.save(bcl.datasets.marschner_lobb(16), tmp_path / "ml.bcc.zarr")
+    vol = bcl.load(tmp_path / "ml.bcc.zarr")
+    viewer = Viewer(vol, label="ML 16", device=device, storage="buffer")
+    settings = dict(shading="curvature", curvature_scale=0.3, curvature_lines=True)
+    want = bcl.render(vol, "bspline-cubic", camera=bcl.Camera.framing(vol.bounds),
+                      size=(32, 32), device=device, storage="buffer", **settings)
+    hit = want[..., 3] > 0
+    assert hit.mean() > 0.2 and np.ptp(want[hit][:, :3], axis=1).max() > 0.2   # not grey
+    frame = _checked_frame(viewer, want, size=(32, 32), filter="bspline-cubic", **settings)
+    assert frame.header["state"]["shading"] == "curvature"
+
+    s = viewer.session()
+    send(s, type="set", size=[32, 32], filter="bspline-cubic", **settings)
+    send(s, type="orbit", dx=25, dy=-9)
+    image, meta = write_snapshot(viewer, s.state, tmp_path / "view.png")
+    assert json.loads(meta.read_text())["shading"] == "curvature"
+    out = tmp_path / "again.png"
+    assert main(["render", str(tmp_path / "ml.bcc.zarr"), "--camera", str(meta), "--storage",
+                 "buffer", "--device", device.name, "--out", str(out)]) == 0
+    np.testing.assert_array_equal(decode_png(out.read_bytes()), decode_png(image.read_bytes()))
 
 
 def test_panes_tile_the_filters_and_measure_psnr_against_the_analytic_frame(viewer):

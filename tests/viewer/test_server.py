@@ -210,6 +210,38 @@ def test_a_transfer_function_file_loads_over_the_socket_and_saves_back(viewer):
                                   bcl.TransferFunction.from_dict(spec).table)
 
 
+def test_a_refused_setting_is_answered_with_its_id_and_the_state_it_left(viewer):
+    """iso's shading offered with its values; 'curvature' with the default filter (no second
+    derivatives) is the renderer's one-line refusal, carrying the message's id and the
+    state, which is as before: the next frame is Blinn-Phong's, the filter's and mode's.
+    A message that does not parse has no id to answer with."""
+    async def scenario(client):
+        ws = await connect(client)
+        info = json.loads((await ws.receive(timeout=10)).data)
+        await ws.send_str(json.dumps({"type": "set", "size": [20, 16], "id": 2}))
+        header, _, errors = await next_frame(ws)
+        await ws.send_str(json.dumps({"type": "set", "shading": "curvature", "iso": 0.4,
+                                      "id": 3}))
+        refused = json.loads((await ws.receive(timeout=10)).data)
+        await ws.send_str('{"type": "set", "shading": "bumps", "id": 4}')
+        unparsed = json.loads((await ws.receive(timeout=10)).data)
+        await ws.send_str(json.dumps({"type": "render", "id": 5}))
+        after, _, more = await next_frame(ws)
+        await ws.close()
+        return info, header, refused, unparsed, after, errors + more
+    info, header, refused, unparsed, after, errors = run(viewer, scenario)
+    shading = next(c for c in info["settings"] if c["name"] == "shading")
+    assert shading["modes"] == ["iso", "dvr"] and shading["values"]["iso"] == [True, "curvature"]
+    assert (refused["type"], refused["id"]) == ("error", 3) and not errors
+    assert refused["message"].startswith(
+        f"shading 'curvature' needs a filter with second derivatives; filter "
+        f"'{header['state']['filter']}' has none") and "\n" not in refused["message"]
+    assert refused["state"] == header["state"]   # the iso-value 0.4 was not taken either
+    assert "shading" not in refused["state"] and refused["state"]["iso"] != 0.4
+    assert set(unparsed) == {"type", "message"} and "'bumps'" in unparsed["message"]
+    assert after["id"] == 5 and after["state"] == header["state"]
+
+
 def test_two_tabs_keep_separate_cameras(viewer):
     async def scenario(client):
         a, b = await connect(client), await connect(client)

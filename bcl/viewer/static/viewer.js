@@ -49,8 +49,13 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
   // longer one is refused on the page, in the server's words, and the connection goes on
   // (the server closes a socket whose message is over its bound).
   let nextId = 1;
+  const sentSets = new Map();   // id -> the names a recent "set" gave (undone if refused)
   function send(message) {
     message.id = nextId++;
+    if (message.type === "set") {
+      sentSets.set(message.id, Object.keys(message));
+      if (sentSets.size > 64) sentSets.delete(sentSets.keys().next().value);
+    }
     const limits = record.info?.limits;
     if (limits) {
       const text = JSON.stringify(message);
@@ -118,8 +123,13 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
   // is one "set" of that setting (null: its mode's default). A kind without a drawing here
   // gets a select where it declares `choices`, else a JSON field, checked by the server.
   const current = () => (record.last ?? record.info).state;
+  // what each control shows (the state's value, or what the user last picked): the rows
+  // declared `shown_when` another setting has a value follow it
+  const picked = {};
   function setSetting(name, value) {
     $("error").textContent = "";
+    picked[name] = value;
+    showWhen();
     send({ type: "set", [name]: value });
   }
   const element = (tag, props) => Object.assign(document.createElement(tag), props);
@@ -146,12 +156,36 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
     };
   }
 
-  function flagControl(row, c) {   // a flag, or a lighting: on is bcl.Shading()
+  function flagControl(row, c) {
     const box = element("input", { type: "checkbox", id: c.name });
     box.addEventListener("change", () => setSetting(c.name, box.checked));
     row.append(element("label", {}));
     row.firstChild.append(box, ` ${c.label}`);
     return (mode, value) => { box.checked = value ?? c.default[mode]; };
+  }
+
+  // A lighting, per mode (c.values[mode]: false unshaded, true Blinn-Phong, a style's name):
+  // a checkbox where it is off or on, else a select of its values.
+  function lightingControl(row, c) {
+    const box = element("input", { type: "checkbox", id: c.name });
+    const select = element("select", { id: `${c.name}-style` });
+    const label = (v) => (v === true ? "Blinn-Phong" : v === false ? "off" : v);
+    box.addEventListener("change", () => setSetting(c.name, box.checked));
+    select.addEventListener("change", () => setSetting(c.name, JSON.parse(select.value)));
+    row.append(element("label", {}), element("label", {}));
+    row.children[0].append(box, ` ${c.label}`);
+    row.children[1].append(`${c.label} `, select);
+    return (mode, value) => {
+      const values = c.values[mode];
+      const shown = values.includes(value) ? value : c.default[mode];
+      const checkbox = values.length === 2 && values[0] === false && values[1] === true;
+      row.children[0].hidden = !checkbox;
+      row.children[1].hidden = checkbox;
+      box.checked = shown === true;
+      select.replaceChildren(...values.map((v) => new Option(label(v), JSON.stringify(v))));
+      select.value = JSON.stringify(shown);
+      return shown;
+    };
   }
 
   function windowControl(row, c) {   // off: null (mip through the transfer function)
@@ -230,27 +264,60 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
     };
   }
 
-  const DRAW = { number: numberControl, flag: flagControl, lighting: flagControl,
+  const DRAW = { number: numberControl, flag: flagControl, lighting: lightingControl,
                  window: windowControl, transfer: transferControl };
-  let refreshers = [];
+  let refreshers = {};   // setting name -> (mode, state): its control shows the state's value
 
   function settingControls(controls) {
-    refreshers = [];
+    refreshers = {};
     $("settings").replaceChildren(...controls.map((c) => {
       const row = element("div", { className: "setting", id: `setting-${c.name}`,
                                    title: `${c.summary}: ${c.range}` });
       row.dataset.modes = c.modes.join(" ");
+      if (c.shown_when) row.dataset.shownWhen = JSON.stringify(c.shown_when);
       const draw = DRAW[c.kind] ?? (Array.isArray(c.choices) ? choiceControl : jsonControl);
       const refresh = draw(row, c);
-      refreshers.push((mode) => { if (c.modes.includes(mode)) refresh(mode, current()[c.name]); });
+      refreshers[c.name] = (mode, state) => {   // a lighting says what it shows (the default)
+        if (!c.modes.includes(mode)) return;
+        const value = state[c.name];
+        picked[c.name] = refresh(mode, value) ?? value;
+      };
       return row;
     }));
   }
 
-  // Show the controls of `mode`, with the values of the state (the mode's default where unset).
-  function showMode(mode) {
-    for (const row of $("settings").children) row.hidden = !row.dataset.modes.split(" ").includes(mode);
-    for (const refresh of refreshers) refresh(mode);
+  // Show the controls of `mode`, with the values of `state` (the mode's default where unset).
+  function showMode(mode, state = current()) {
+    for (const row of $("settings").children) row.dataset.inMode = row.dataset.modes.split(" ").includes(mode);
+    for (const refresh of Object.values(refreshers)) refresh(mode, state);
+    showWhen();
+  }
+
+  // A refused "set" left the state as it was (the error's `state`): the filter, the mode and
+  // the controls it set show that again.
+  function undo(refusal) {
+    const names = sentSets.get(refusal.id) ?? [], state = refusal.state;
+    if (names.includes("filter")) {
+      $("filter").value = state.filter;
+      paramInputs(record.info.filters.find((f) => f.name === state.filter), state.params);
+    }
+    if (names.includes("mode")) {
+      $("mode").value = state.mode;
+      showMode(state.mode, state);
+      return;
+    }
+    for (const name of names) refreshers[name]?.($("mode").value, state);
+    showWhen();
+  }
+
+  // A row is shown in its modes, and where it declares `shown_when`, only while each named
+  // setting shows that value.
+  function showWhen() {
+    for (const row of $("settings").children) {
+      const when = JSON.parse(row.dataset.shownWhen ?? "{}");
+      row.hidden = row.dataset.inMode !== "true" ||
+        !Object.entries(when).every(([name, value]) => picked[name] === value);
+    }
   }
 
   // The pane count select and one filter select per pane; any change sends the whole list.
@@ -347,7 +414,10 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
     if (msg.type === "builds") { builds(msg); return; }
     if (msg.type === "tf") { download(msg.name, msg.json); return; }
     if (msg.type === "snapshot") $("status").textContent = `wrote ${msg.image}, ${msg.camera}`;
-    else if (msg.type === "error") showError(msg.message);
+    else if (msg.type === "error") {
+      showError(msg.message);
+      if (msg.state) undo(msg);
+    }
   }
 
   // "save TF": the server's JSON text, downloaded through a Blob
