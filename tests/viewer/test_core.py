@@ -205,7 +205,7 @@ def test_each_mode_renders_what_bcl_render_does_with_the_same_settings(viewer, m
 
 @FULL   # the second tier: tests/rendering/test_curvature.py's program, built there
 def test_curvature_shading_renders_and_replays_as_bcl_render_does(tmp_path, device):
-    """iso's shading 'curvature' from the viewer: bcl.render's frame (bspline-cubic on
+    """iso's shading 'curvature' from the viewer: Renderer.frame's frame (bspline-cubic on
     buffers, the curvature render test's program: none new), and its snapshot replayed by
     `bcl render --camera` pixel for pixel."""
     from bcl.cli import main
@@ -216,8 +216,8 @@ def test_curvature_shading_renders_and_replays_as_bcl_render_does(tmp_path, devi
     vol = bcl.load(tmp_path / "ml.bcc.zarr")
     viewer = Viewer(vol, label="ML 16", device=device, storage="buffer")
     settings = dict(shading="curvature", curvature_scale=0.3, curvature_lines=True)
-    want = bcl.render(vol, "bspline-cubic", camera=bcl.Camera.framing(vol.bounds),
-                      size=(32, 32), device=device, storage="buffer", **settings)
+    want = bcl.Renderer(vol, "bspline-cubic", device=device, storage="buffer").frame(
+        bcl.Camera.framing(vol.bounds), (32, 32), **settings)   # bcl.render has no lines
     hit = want[..., 3] > 0
     assert hit.mean() > 0.2 and np.ptp(want[hit][:, :3], axis=1).max() > 0.2   # not grey
     frame = _checked_frame(viewer, want, size=(32, 32), filter="bspline-cubic", **settings)
