@@ -65,7 +65,8 @@ GRADIENT = Choice(
     "offset gradient_delta (six evaluations; the paper's images), or 'analytic', the "
     "filter's exact gradient (one evaluation, which also gives the value; faster for the "
     "linear filters, slower for the cubic ones, faceted on piecewise-linear filters: "
-    "docs/rendering.md, Gradients)", choices=GRADIENTS, options=("--gradient",))
+    "docs/rendering.md, Gradients)", choices=GRADIENTS, options=("--gradient",),
+    shown_when=("shading", True))   # Blinn-Phong's: curvature takes the exact one, unshaded none
 EXACT_GRADIENT = ("BCL_EXACT_GRADIENT", "BCL_DERIVATIVES=1")
 # iso's shading 'curvature': the filter's exact gradient and Hessian at each hit
 CURVATURE_SHADING = "curvature"

@@ -99,7 +99,9 @@ def test_the_page_renders_drags_and_switches(server, device):
         controls = page.evaluate("window.bclView.info.settings")
         assert [c["name"] for c in controls] == page.eval_on_selector_all(
             "#settings > .setting", ROW_NAMES)
-        assert [c["name"] for c in controls if "iso" in c["modes"] and not c["shown_when"]] == \
+        iso_default = {c["name"]: c["default"].get("iso") for c in controls}
+        assert [c["name"] for c in controls if "iso" in c["modes"] and all(
+            iso_default[k] == v for k, v in (c["shown_when"] or {}).items())] == \
             page.eval_on_selector_all("#settings > .setting:not([hidden])", ROW_NAMES)
         # iso's shading: a select (Blinn-Phong or curvature); curvature with dc-linear, which
         # has no second derivatives, is the server's one-line refusal, and the select shows
@@ -113,7 +115,7 @@ def test_the_page_renders_drags_and_switches(server, device):
         assert refused[0].startswith("shading 'curvature' needs a filter with second "
                                      "derivatives; filter 'dc-linear' has none"), refused
         assert page.input_value("#shading-style") == "true"
-        assert page.is_hidden("#setting-curvature_scale")
+        assert page.is_hidden("#setting-curvature_scale") and page.is_visible("#gradient")
         page.uncheck("#refine")
         unrefined = ui.wait_frame(page, "h.state.refine === false")
         want = bcl.render(ml, "dc-linear", 0.3, ui.camera_of(unrefined["state"]), s["size"],
@@ -133,6 +135,7 @@ def test_the_page_renders_drags_and_switches(server, device):
         dvr = ui.wait_frame(page, "h.state.mode === 'dvr' && h.state.tf === 'bone ramp'")
         assert page.is_hidden("#iso") and page.is_visible("#tf")
         assert page.is_visible("#shading") and page.is_hidden("#shading-style")   # on or off
+        assert page.is_hidden("#gradient")   # dvr unshaded: no gradient
         tf = bcl.TransferFunction.from_dict(page.evaluate("window.bclView.info.tf_presets")[
             "bone ramp"])
         want = bcl.render(ml, "dc-linear", camera=ui.camera_of(dvr["state"]), size=s["size"],

@@ -81,9 +81,10 @@ def test_every_declared_setting_is_offered_as_declared(viewer):
     for name in ("curvature_scale", "curvature_lines"):   # shown under curvature only
         assert offered[name]["shown_when"] == {"shading": "curvature"}
     assert offered["iso"]["shown_when"] is None
-    # the gradient: a select of its choices in each mode that shades
+    # the gradient: a select of its choices in each mode that shades, shown under Blinn-Phong
     assert (offered["gradient"]["modes"], offered["gradient"]["choices"]) == (
         [m.name for m in rendering_modes.MODES.values() if m.shades], ["analytic", "central"])
+    assert offered["gradient"]["shown_when"] == {"shading": True}
     iso = offered["iso"]   # iso shows nothing outside the data: its slider spans the data
     both = np.concatenate([vol.a.ravel(), vol.b.ravel()])   # both cosets' samples
     assert iso["slider"] == pytest.approx([both.min(), both.max()], rel=1e-6)
