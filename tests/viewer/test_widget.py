@@ -60,14 +60,19 @@ def test_a_widget_for_a_kernel_across_a_network_sends_jpeg_frames():
 
 @pytest.mark.parametrize("msg", [{"type": "set", "iso": float("nan")},
                                  {"type": "set", "mode": "volume"}, {"type": "zap"},
-                                 {"type": "snapshot"}])
+                                 {"type": "snapshot"},
+                                 {"type": "set", "shading": "curvature", "id": 7}])
 def test_widget_refuses_what_the_server_refuses(widget, msg):
+    """Each refused in one line, the state kept; one that parsed with an id (curvature
+    shading with the default filter, linear) is answered with that id and the state."""
     w, sent = widget
     before = w.session.state
     w._on_message(w, msg, [])
     content, _ = sent.get(timeout=10)
     assert content["type"] == "error" and content["message"]
-    assert w.session.state == before
+    assert "\n" not in content["message"] and w.session.state == before
+    if "id" in msg:
+        assert (content["id"], content["state"]) == (7, before.to_json())
 
 
 def test_widget_front_end_is_the_page_script_and_loads_nothing_from_elsewhere(widget):
