@@ -478,6 +478,7 @@ def render(
     preintegrated: bool | None = None,
     gradient: str | None = None,
     curvature_scale: float | None = None,
+    curvature_lines: bool | None = None,
 ):
     """One frame of `Renderer(volume, filter, mode=mode, ...)`: see `Renderer.frame` for the
     arguments and the result. The settings left None are not given: they take the mode's
@@ -495,6 +496,6 @@ def render(
                     gradient_delta=gradient_delta, refine_steps=refine_steps, tf=tf,
                     window=window, termination_opacity=termination_opacity,
                     preintegrated=preintegrated, gradient=gradient,
-                    curvature_scale=curvature_scale)
+                    curvature_scale=curvature_scale, curvature_lines=curvature_lines)
     return renderer.frame(camera, size, return_depth=return_depth,
                           **{k: v for k, v in settings.items() if v is not None})

@@ -153,3 +153,13 @@ def test_the_cli_option_and_the_viewer_message_share_the_declaration(tmp_path, c
     assert bcl.cli.main(["render", "--size", "8x8", "--out", str(tmp_path / "f.png"),
                          "--mode", "mip", "--no-refine"]) == 2
     assert "--no-refine does not apply to --mode mip" in capsys.readouterr().err
+
+
+def test_bcl_render_takes_every_setting_of_every_mode():
+    """bcl.render passes each mode's settings on to Renderer.frame: a setting missing from
+    its keywords could be given to a Renderer but not to the one-call API."""
+    import inspect
+
+    params = inspect.signature(bcl.render).parameters
+    missing = [name for name in OWNERS if name not in params]
+    assert not missing, f"bcl.render lacks {missing}"
