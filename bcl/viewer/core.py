@@ -493,7 +493,11 @@ class Session:
         w, h = s.pane_size
         budget = self.viewer.budget
         slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
-        chain = ([Request(s, True, msg.id, d, encoding=self.encoding)
+        # the refinements at 1/4 and 1/2 of each side: a pixel there spans 4 and 2 of the
+        # full frame's, as much as the coarser level's voxel, so they render it where the
+        # file has one (the quarter at once, the full level only at full size)
+        coarse = self.viewer.preview_level(s)
+        chain = ([Request(s, True, msg.id, d, 1, coarse, self.encoding)
                   for d in REFINE_DIVISORS] + [full]
                  if self.moving and not preview and slow else [full])
         self.pending, self.refinements = chain[0], chain[1:]

@@ -373,11 +373,37 @@ def test_previews_over_the_budget_use_the_coarser_level_and_full_frames_the_file
     np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
     send(s, type="render")
     while (request := s.take()).preview:        # refinements, if any, then the full frame
-        assert request.level == 0
+        assert request.level == 1
     frame = viewer.render(request)
     assert frame.header["level"] == 0 and frame.header["step"] == 0.5 * min(full.spacing)
     want = bcl.render(full, "box-linear", 0.4, camera, (64, 48))
     np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
+
+
+def test_the_refinements_after_a_slow_gesture_render_the_coarser_level(pyramid_file):
+    """Release after previews the budget found slow: the frames at 1/4 and 1/2 of each side
+    render level 1 (bcl.render on bcl.load(path, level=1) at their size), the full frame
+    level 0."""
+    full, coarse = bcl.load(pyramid_file), bcl.load(pyramid_file, level=1)
+    viewer = Viewer(full, label="pyramid", coarse=coarse)
+    s = viewer.session()
+    send(s, type="set", filter="box-linear", iso=0.4, size=[64, 64])
+    viewer.render(s.take())
+    send(s, type="orbit", dx=10, dy=4)
+    s.take()
+    viewer.budget.costs.clear()
+    for _ in range(5):   # measured slow: the full frame is over the budget
+        viewer.budget.record(render_ms=2000.0, rays=64 * 64, step_multiple=1)
+    send(s, type="render")
+    chain = [s.take() for _ in range(3)]
+    assert [(r.size, r.level, r.preview) for r in chain] == [
+        ((16, 16), 1, True), ((32, 32), 1, True), ((64, 64), 0, False)]
+    camera = s.state.orbit.camera()
+    for request, volume in zip(chain, (coarse, coarse, full)):
+        frame = viewer.render(request)
+        assert frame.header["level"] == request.level
+        want = bcl.render(volume, "box-linear", 0.4, camera, request.size)
+        np.testing.assert_array_equal(_frame_pixels(frame), straight_rgba8(want))
 
 
 def test_a_preview_the_budget_takes_at_full_size_stays_on_level_0(pyramid_file):
