@@ -1,8 +1,8 @@
 """The napari reader plugin (bcl/napari/), without a display: its npe2 manifest validates,
 npe2 finds it through the installed entry point and reads a BCC file into layers `a` and `b`
-that sit where the lattice puts them. napari's own layers check the placement where napari
-is installed (it is heavy: `bcl[napari]`, not the test extra). The folder is not named
-`napari`: on the tests' path it would pass for the package."""
+(an FCC file into c0..c3) that sit where the lattice puts them. napari's own layers check
+the placement where napari is installed (it is heavy: `bcl[napari]`, not the test extra).
+The folder is not named `napari`: on the tests' path it would pass for the package."""
 import subprocess
 import sys
 from pathlib import Path
@@ -80,6 +80,26 @@ def test_version_1_cc_and_coefficient_files_open_too(tmp_path):
     names = read_with_npe2(bcl.save(coef, tmp_path / "k.bcc.zarr"))
     assert sorted(names) == ["a (coefficients for cwb-cubic:lam=0.25)",
                              "b (coefficients for cwb-cubic:lam=0.25)"]
+
+
+# FCC's cosets, written out from the lattice's definition: units of h, (x, y, z)
+FCC_OFFSETS = {"c0": (0.0, 0.0, 0.0), "c1": (0.0, 0.5, 0.5), "c2": (0.5, 0.0, 0.5),
+               "c3": (0.5, 0.5, 0.0)}
+
+
+def test_an_fcc_file_gives_four_layers_at_their_cosets_positions(tmp_path):
+    """c0..c3, each at origin + h * offset (napari's z, y, x), its samples as saved."""
+    cosets = [RNG.random(SHAPE).astype(np.float32) for _ in FCC_OFFSETS]
+    vol = bcl.FCCVolume(*cosets, spacing=SPACING, origin=ORIGIN)
+    layers = read_with_npe2(bcl.save(vol, tmp_path / "f.bcc.zarr", unit="millimeter"))
+    assert sorted(layers) == sorted(FCC_OFFSETS)
+    for (name, offset), want in zip(FCC_OFFSETS.items(), cosets, strict=True):
+        data, kwargs, kind = layers[name]
+        assert kind == "image" and kwargs["units"] == ("millimeter",) * 3
+        np.testing.assert_array_equal(np.asarray(data), want)
+        translate = [o + h * d for o, h, d in zip(ORIGIN, SPACING, offset)][::-1]
+        np.testing.assert_allclose(kwargs["translate"], translate, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(kwargs["scale"], SPACING[::-1], rtol=0, atol=0)
 
 
 def test_other_paths_are_left_to_other_readers(tmp_path):
