@@ -12,7 +12,7 @@ def add_parser(sub) -> None:
         "report", help="the paper's Tables 1 and 2 and an accuracy table, measured on this device",
         description="Measure texture lookups and arithmetic per evaluation (Table 1), frames per "
                     "second at the paper's settings (Table 2), errors against the analytic signal "
-                    "(values, gradients, images) and the CC comparison; write report.md, "
+                    "(values, gradients, images) and what each lattice buys; write report.md, "
                     "report.json, CSV files, plots and frames to DIR.")
     p.add_argument("--datasets", default="ml,stent",
                    help="comma-separated: ml (Marschner-Lobb 64^3 x 2), stent (the CT in data/), "

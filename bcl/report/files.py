@@ -63,32 +63,36 @@ def mode_settings_text(fs: dict) -> str:
     return "; ".join(parts)
 
 
-def headline(rows: list[dict]) -> list[str]:
-    """The report's question, answered from its own numbers per dataset: does a BCC filter
-    beat the best CC filter at the same number of samples, and at no more lookups?"""
+# "What each lattice buys": the measures it answers for, each with whether higher is better
+LATTICE_MEASURES = (("rmse", False), ("gradient_mean_deg", False), ("gradient_rms_deg", False),
+                    ("gradient_p95_deg", False), ("ssim", True), ("lookups", False),
+                    ("fps", True))
+
+
+def lattice_winners(data: dict, rows: list[dict]) -> list[str]:
+    """The section's answer from its own numbers, per dataset and measure: each lattice's
+    best filter (prefiltered or not, from the accuracy rows), the lattices in order, the
+    winner first. A dataset measured on one lattice only has nothing to compare."""
     out = []
     for label in dict.fromkeys(r["dataset"] for r in rows):
-        mine = [r for r in rows if r["dataset"] == label and r["rmse"] is not None]
-        cc = [r for r in mine if r["lattice"] == "cc"]
-        bcc = [r for r in mine if r["lattice"] == "bcc"]
-        if not cc or not bcc:
+        mine = [r for r in rows if r["dataset"] == label]
+        if len({r["lattice"] for r in mine}) < 2:
             continue
-        best_cc = min(cc, key=lambda r: r["rmse"])
-        best = min(bcc, key=lambda r: r["rmse"])
-        cheap = [r for r in bcc if r["lookups"] is not None and best_cc["lookups"] is not None
-                 and r["lookups"] <= best_cc["lookups"]]
-        best_cheap = min(cheap, key=lambda r: r["rmse"]) if cheap else None
-        line = (f"- **{label}**: the best CC filter is {best_cc['filter']} (RMS "
-                f"{best_cc['rmse']:.3g}, {best_cc['lookups']} lookups); the best BCC filter, "
-                f"{best['filter']} (RMS {best['rmse']:.3g}, {best['lookups']} lookups), "
-                f"{'beats' if best['rmse'] < best_cc['rmse'] else 'does not beat'} it at the "
-                f"same number of samples")
-        if best_cheap is not None:
-            line += (f"; at no more lookups the best BCC filter is {best_cheap['filter']} (RMS "
-                     f"{best_cheap['rmse']:.3g}), which "
-                     f"{'beats' if best_cheap['rmse'] < best_cc['rmse'] else 'does not beat'} "
-                     f"it")
-        out.append(line + ".")
+        for key, higher in LATTICE_MEASURES:
+            column = ACCURACY.column(key)
+            best: dict[str, dict] = {}
+            for r in (r for r in mine if r[key] is not None):
+                held = best.get(r["lattice"])
+                if held is None or (r[key] > held[key] if higher else r[key] < held[key]):
+                    best[r["lattice"]] = r
+            if len(best) < 2:
+                continue
+            order = sorted(best.values(), key=lambda r: -r[key] if higher else r[key])
+            ranked = "; ".join(f"{r['lattice'].upper()} {r['filter']} {column.show(r[key])}"
+                               for r in order)
+            out.append(f"- **{label}**, {column.heading(data)} "
+                       f"({'higher' if higher else 'lower'} is better): "
+                       f"**{order[0]['lattice'].upper()}** wins; {ranked}.")
     return out
 
 
@@ -166,14 +170,17 @@ def markdown(data: dict) -> str:
             "## What each lattice buys",
             "",
             "The same signal, reconstructed from about the same number of samples on the BCC "
-            "lattice and on a CC grid (the CC filters), each filter as it is and, where it has "
-            "one, after its prefilter (bcl.prefilter: interpolating where it exists, the "
-            "quasi-interpolant for the BCC B-splines):",
+            "lattice, on CC and on FCC (each lattice's filters on its own volume), each filter "
+            "as it is and, where it has one, after its prefilter (bcl.prefilter: interpolating "
+            "where it exists, the quasi-interpolant for the B-splines of BCC and FCC); the "
+            "errors, SSIM (iso) and fps (iso, Table 2's frame) as above, lookups as Table 1 "
+            "(a prefiltered filter is the same kernel: the same lookups and fps). Each "
+            "lattice's best filter per measure, the winner first:",
             "",
-            *headline(acc),
+            *lattice_winners(data, acc),
             "",
         ]
-        out += ACCURACY.markdown(data, acc, BCC_BUYS_KEYS)
+        out += ACCURACY.markdown(data, acc, LATTICE_BUYS_KEYS)
     out += sweep_markdown(data)
     images = IMAGES.rows(data)
     if images:
@@ -211,12 +218,12 @@ def markdown(data: dict) -> str:
     return "\n".join(out)
 
 
-# report.md's two views of the accuracy table: the errors, and the BCC/CC comparison
+# report.md's two views of the accuracy table: the errors, and the lattices' comparison
 ACCURACY_KEYS = ("dataset", "filter", "rmse", "max_error", "gradient_mean_deg",
                  "gradient_rms_deg", "gradient_p95_deg", "exact_gradient_mean_deg",
                  "exact_gradient_rms_deg", "exact_gradient_p95_deg", "psnr_db", "ssim")
-BCC_BUYS_KEYS = ("dataset", "filter", "lattice", "lookups", "samples", "rmse",
-                 "gradient_mean_deg", "ssim", "fps")
+LATTICE_BUYS_KEYS = ("dataset", "filter", "lattice", "lookups", "samples", "rmse",
+                     "gradient_mean_deg", "gradient_rms_deg", "gradient_p95_deg", "ssim", "fps")
 GROUP_KEYS = ("dataset", "mode", "storage")   # a row of Table 2 in report.md
 
 

@@ -1,8 +1,9 @@
-"""What each lattice buys: Marschner-Lobb sampled on CC, BCC and FCC at matched sample
-counts, and every filter's RMS error against the signal at each count (the report's "What
-each lattice buys"). A lattice's filters see only its own volumes; the counts match BCC's
-n^3 x 2 (`bcl.datasets.edge_matching`: CC n_cc^3, FCC n_fcc^3 x 4), so a filter's curve of
-error against samples can be read beside every other lattice's.
+"""Error against samples: Marschner-Lobb sampled on CC, BCC and FCC at matched sample
+counts, and every filter's RMS error against the signal at each count (the report's "Error
+against samples on CC, BCC and FCC"; "What each lattice buys" compares them at one count).
+A lattice's filters see only its own volumes; the counts match BCC's n^3 x 2
+(`bcl.datasets.edge_matching`: CC n_cc^3, FCC n_fcc^3 x 4), so a filter's curve of error
+against samples can be read beside every other lattice's.
 """
 from __future__ import annotations
 
@@ -25,7 +26,8 @@ SWEEP_POINTS = 200_000         # random points per filter and count (RMS to abou
 
 
 def sweep_filters(filters: Sequence[str]) -> list[str]:
-    """The report's filters, then the FCC ones (the other tables measure BCC and CC only)."""
+    """The report's filters, then every FCC filter not among them: the sweep always sets
+    the three lattices side by side, whichever filters the other tables measure."""
     return [*filters, *(n for n in filters_for("fcc") if n not in filters)]
 
 

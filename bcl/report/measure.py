@@ -26,7 +26,7 @@ from ..filters.sampling import count_fetches, sample
 from ..kernels.opcount import operation_counts
 from ..kernels.storage import STORAGES, resolve_storage
 from ..lattice import datasets as builtin
-from ..lattice.volume import BCCVolume, CCVolume, Volume
+from ..lattice.volume import BCCVolume, Volume
 from ..rendering.camera import Camera
 from ..rendering.modes import TERMINATION_OPACITY
 from ..rendering.renderer import Renderer
@@ -36,9 +36,9 @@ from .accuracy import angular_errors, central_gradient, image_errors, interior_p
 from .paper import PAPER, PAPER_DEVICE, TABLE1, TABLE2_FPS, paper_ratios
 from .timing import median_seconds
 
-# The lattices the report has datasets and renders for (FCC is sampled only, so far: in
-# the lattice sweep, bcl.report.lattices, which takes every FCC filter).
-REPORT_LATTICES = ("bcc", "cc")
+# The lattices the report has datasets and renders for: a dataset is a BCC volume, the
+# other lattices' filters render its twin on their lattice (ML only: "What each lattice buys").
+REPORT_LATTICES = ("bcc", "cc", "fcc")
 REPORT_FILTERS = tuple(n for n, f in FILTERS.items()   # "all": every filter of those
                        if f.lattice in REPORT_LATTICES)
 LOOKUP_POINTS = 4096
@@ -53,8 +53,9 @@ DVR_COLOURS = 0.5   # the colormap spans the ramp and this much of the values ab
 
 @dataclass
 class Dataset:
-    """A volume to report on, with how it was made. `cc_twin`: the same signal on a CC grid
-    with about as many samples, for cc-trilinear (what BCC buys)."""
+    """A volume to report on, with how it was made. `twins`: per other lattice, the same
+    signal on it with about as many samples, for that lattice's filters (what each lattice
+    buys); a lattice without a twin skips its filters' cells."""
 
     key: str
     label: str
@@ -63,19 +64,34 @@ class Dataset:
     made: str
     azimuth: float = 30.0
     elevation: float = 20.0
-    cc_twin: CCVolume | None = None
+    twins: dict[str, Volume] = field(default_factory=dict)
 
     def volume_for(self, filter_name: str) -> Volume | None:
-        return self.cc_twin if get_filter(filter_name).lattice == "cc" else self.volume
+        lattice = get_filter(filter_name).lattice
+        return self.volume if lattice == "bcc" else self.twins.get(lattice)
+
+
+ML_EDGE = 64   # the paper's ML: 64^3 x 2 on BCC; its twins at as many samples (CC 81, FCC 51)
+
+
+def sample_shape(volume: Volume) -> str:
+    """'64^3 x 2', '81^3', '51^3 x 4': a cube volume's samples per axis and cosets."""
+    cosets = volume.descriptor.cosets
+    nx = volume.shape[2]
+    size = f"{nx}^3" if volume.shape == (nx,) * 3 else " x ".join(map(str, volume.shape[::-1]))
+    return size + (f" x {cosets}" if cosets > 1 else "")
 
 
 def _ml() -> Dataset:
-    n_cc = builtin.cc_edge_matching(64)
-    return Dataset("ml", "ML 64^3x2", builtin.marschner_lobb(64), 0.5,
+    twins = {lat: builtin.marschner_lobb(builtin.edge_matching(ML_EDGE, lat), lattice=lat)
+             for lat in REPORT_LATTICES if lat != "bcc"}
+    others = "; ".join(f"the {lat.upper()} filters use the same signal sampled on "
+                       f"{lat.upper()}, {sample_shape(vol)} = {vol.samples:,} samples"
+                       for lat, vol in twins.items())
+    return Dataset("ml", f"ML {ML_EDGE}^3x2", builtin.marschner_lobb(ML_EDGE), 0.5,
                    "Marschner-Lobb (fM = 6, alpha = 0.25) sampled directly on the BCC lattice, "
-                   "64^3 samples per sub-lattice on [-1, 1]^3; cc-trilinear uses the same signal "
-                   f"sampled on a CC grid of {n_cc}^3 = {n_cc**3:,} samples (BCC: {2 * 64**3:,})",
-                   cc_twin=builtin.marschner_lobb_cc(n_cc))
+                   f"{ML_EDGE}^3 samples per sub-lattice on [-1, 1]^3 ({2 * ML_EDGE**3:,} "
+                   f"samples); {others}", twins=twins)
 
 
 def _describe_source(source: dict) -> str:
@@ -102,8 +118,8 @@ def _file(spec: str) -> Dataset:
     path, _, iso = spec.partition(":")
     vol = load(path)
     if not isinstance(vol, BCCVolume):
-        raise ValueError(f"{path} holds a CC volume; the report needs a BCC volume "
-                         f"(make one with 'bcl convert')")
+        raise ValueError(f"{path} holds a volume on the {vol.lattice.upper()} lattice; the "
+                         f"report needs a BCC volume (make one with 'bcl convert')")
     if vol.coefficients_for is not None:
         raise ValueError(f"{path} holds coefficients for filter {vol.coefficients_for!r}, not "
                          f"samples; the report compares every filter on samples: give it the "
@@ -140,8 +156,7 @@ def parse_filters(spec: str | Sequence[str]) -> list[str]:
         f = get_filter(name)
         if f.lattice not in REPORT_LATTICES:
             raise ValueError(f"filter {name!r} reconstructs {f.lattice.upper()} volumes, which "
-                             f"the report does not measure yet (but in its lattice sweep, "
-                             f"which takes every FCC filter); valid: all, "
+                             f"the report does not measure; valid: all, "
                              f"{', '.join(REPORT_FILTERS)}")
     if not names:
         raise ValueError(f"no filters given; valid: all, {', '.join(FILTERS)}")
@@ -304,9 +319,10 @@ class Report:
                              lambda d=ds, m=m: self.analytic_frame(d, m)) for m in IMAGE_MODES]
             for name in self.filters:
                 if ds.volume_for(name) is None:   # one skip per cell, not per mode and storage
-                    out.append(Task("fps", name, ds.key, lambda n=name, d=ds: self.skip(
-                        "fps", n, d.key, f"{d.label} has no CC version with the same number "
-                        f"of samples")))
+                    lattice = get_filter(name).lattice.upper()
+                    out.append(Task("fps", name, ds.key, lambda n=name, d=ds, lat=lattice:
+                                    self.skip("fps", n, d.key, f"{d.label} has no {lat} version "
+                                              f"with the same number of samples")))
                     continue
                 out += [Task(f"fps ({m}, {st})", name, ds.key,
                              lambda n=name, d=ds, s=st, m=m: self.fps(n, d, s, m))
@@ -394,13 +410,15 @@ class Report:
         under the entry's "prefiltered" key with the method used."""
         vol = ds.volume_for(name)
         if vol is None:
-            self.skip("accuracy", name, ds.key, f"{ds.label} has no CC version")
+            lattice = get_filter(name).lattice.upper()
+            self.skip("accuracy", name, ds.key, f"{ds.label} has no {lattice} version")
             return
         entry = self.data["filters"][name]
         if prefiltered:
             method = best_method(name, self.device)
             vol = prefilter(vol, name, method, device=self.device)
             entry = entry.setdefault("prefiltered", {"method": method})
+            self._compare_prefiltered(name, ds, vol, entry)
         signal = ds.volume.signal
         pts = interior_points(ds.volume, self.settings.points, self.settings.seed)
         st = self.storages[0]
@@ -427,6 +445,23 @@ class Report:
         if mode == "iso":
             for key, v in errors.items():
                 entry.setdefault(key, {})[ds.key] = v
+
+    def _compare_prefiltered(self, name: str, ds: Dataset, coefficients: Volume,
+                             entry: dict) -> None:
+        """PSNR and SSIM of the iso frame of `name` reconstructing `coefficients` (its
+        prefilter's) against the analytic frame, into `entry` (the filter's "prefiltered"):
+        the same settings and storage as the filter's own iso frame, and its program (the
+        same filter, mode and storage: only the volume differs)."""
+        analytic = self.frames.get("iso", {}).get(ds.key, {}).get("analytic")
+        if analytic is None:
+            return
+        renderer = Renderer(coefficients, name, mode="iso", device=self.device,
+                            storage=self.storages[0])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an iso outside the range: an empty frame
+            frame = renderer.frame(**self._frame_args(ds, "iso"))
+        for key, v in image_errors(frame, analytic).items():
+            entry.setdefault(key, {})[ds.key] = v
 
     def ratios(self) -> None:
         """fps over box-nearest's, per dataset, where both were measured."""

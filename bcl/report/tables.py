@@ -161,8 +161,8 @@ def _accuracy_entries(data: dict) -> list[Entry]:
         if not ds["analytic"]:
             continue
         variants = list(data["filters"].items())
-        variants += [(f"{n} prefiltered ({f['prefiltered']['method']})",
-                      {**f, **f["prefiltered"], "psnr_db": {}, "ssim": {}})
+        variants += [(f"{n} prefiltered ({f['prefiltered']['method']})",   # its own images
+                      {**f, "psnr_db": {}, "ssim": {}, **f["prefiltered"]})
                      for n, f in data["filters"].items() if "prefiltered" in f]
         out += [Entry(name, f, key, ds) for name, f in variants]
     return out

@@ -8,7 +8,6 @@ import pytest
 import bcl
 from bcl.filters.registry import filters_for
 from bcl.kernels.storage import IMAGE_LAYOUTS
-from support.cli import one_line, run_bcl
 from support.references import FCC_OFFSETS, _trilinear, index_to_world, reference, world_to_index
 from support.tolerances import atol
 from support.volumes import random_bcc, random_fcc
@@ -74,15 +73,6 @@ def test_a_filter_of_another_lattice_is_refused_naming_both(volume_of, name, hav
     assert f"lattice {want}" in message and f"lattice {have}" in message
     offered = message.rsplit(": ", 1)[1].split(", ")
     assert offered == filters_for(have)   # the filters of the volume's lattice, only those
-
-
-def test_the_report_refuses_fcc_filters_in_one_line(tmp_path):
-    run = run_bcl("report", "--quick", "--filters", "box-linear,fcc-trilinear", "--out",
-                  str(tmp_path / "out"))
-    assert run.returncode == 2
-    one_line(run.stderr, "filter 'fcc-trilinear' reconstructs FCC volumes, which the report "
-                         "does not measure yet")
-    assert not (tmp_path / "out").exists()
 
 
 def test_four_channel_images_are_rgba(device):

@@ -8,6 +8,7 @@ import pytest
 
 import bcl
 from bcl.cli import main
+from bcl.filters.prefilter import best_method
 from bcl.filters.registry import PAPER_FILTERS
 from bcl.kernels.opcount import count_tokens, functions
 from bcl.report import measure as rep
@@ -17,7 +18,7 @@ from bcl.report.paper import TABLE1, TABLE2_FPS
 from support.cli import interruptible_bcl
 from support.coverage import FULL
 from support.references import FETCHES, reference, world_to_index
-from support.report_settings import QUICK_FILTERS
+from support.report_settings import ML_EDGES, QUICK_FILTERS, ml_volumes, volume_of
 
 BCC_FILTERS = [n for n in QUICK_FILTERS if bcl.FILTERS[n].lattice == "bcc"]
 
@@ -51,13 +52,25 @@ def test_quick_fills_every_cell(quick):
         for key in ("rmse", "max_error", "psnr_db", "ssim"):
             assert np.isfinite(f[key]["ml"]), (name, key)
         assert 0 < f["gradient"]["ml"]["mean_deg"] < 90
+        # ML at equal samples on its lattice: BCC 64^3 x 2, CC 81^3, FCC 51^3 x 4
+        cosets = {"bcc": 2, "cc": 1, "fcc": 4}[bcl.FILTERS[name].lattice]
+        assert f["samples"]["ml"] == cosets * ML_EDGES[bcl.FILTERS[name].lattice] ** 3, name
+        # with and without its prefilter, where it has one; the prefiltered images measured
+        method = best_method(name, bcl.default_device())
+        assert f.get("prefiltered", {}).get("method") == method, name
+        if method is not None:
+            for key in ("rmse", "psnr_db", "ssim"):
+                assert np.isfinite(f["prefiltered"][key]["ml"]), (name, key)
     # the cost ranking of the paper's Table 1: the B-spline is the cheapest by far
     ops = {n: f["operations"]["total"] for n, f in data["filters"].items()}
     assert ops["bspline-linear"] < min(ops["box-linear"], ops["box-nearest"], ops["dc-linear"])
-    # the only cell left empty is the one the report says it skipped, with its reason
+    # the only cells left empty are the ones the report says it skipped, with their reason:
+    # the stent has no CC or FCC twin
+    others = [name for name in QUICK_FILTERS if bcl.FILTERS[name].lattice != "bcc"]
     assert [(s["filter"], s["dataset"]) for s in data["skipped"]] == [
-        (name, "stent") for name in QUICK_FILTERS if bcl.FILTERS[name].lattice == "cc"]
-    assert "no CC version" in data["skipped"][0]["reason"]
+        (name, "stent") for name in others]
+    for name, s in zip(others, data["skipped"], strict=True):
+        assert f"no {bcl.FILTERS[name].lattice.upper()} version" in s["reason"], s
     for name in ("report.md", "table1.csv", "table2.csv", "accuracy.csv", "fps.png", "error.png",
                  "error_images.png", "frames/ml_analytic.png", "frames/stent_box-linear.png"):
         assert (out / name).stat().st_size > 0, name
@@ -83,13 +96,12 @@ def test_tables_hold_the_json_numbers(quick):
     assert f"{data['filters']['bspline-linear']['rmse']['ml']:.3g}" in md
 
 
-@pytest.mark.parametrize("name", ["box-linear", "dc-linear", "cc-tricubic",
+@pytest.mark.parametrize("name", ["box-linear", "dc-linear", "cc-tricubic", "fcc-trilinear",
                                   pytest.param("bspline-linear", marks=FULL),
                                   pytest.param("cc-trilinear", marks=FULL)])
 def test_accuracy_agrees_with_an_independent_computation(quick, name):
     _, data = quick
-    ml = bcl.datasets.marschner_lobb(64)
-    vol = bcl.datasets.marschner_lobb_cc(81) if bcl.FILTERS[name].lattice == "cc" else ml
+    vol = volume_of(name, ml_volumes())
     pts = ml_points(data["settings"]["points"], data["settings"]["seed"])
     values = reference(name, vol, world_to_index(pts, vol.origin, vol.spacing))
     err = values - bcl.signals.marschner_lobb(*pts.T)
@@ -98,18 +110,21 @@ def test_accuracy_agrees_with_an_independent_computation(quick, name):
     assert f["max_error"]["ml"] == pytest.approx(np.abs(err).max(), abs=3e-4)
 
 
-def test_gradient_error_agrees_with_an_independent_computation(quick):
+@pytest.mark.parametrize("name", ["bspline-linear", "fcc-trilinear"])
+def test_gradient_error_agrees_with_an_independent_computation(quick, name):
+    """Central differences (offset half the filter's volume's spacing) through the float64
+    reference filter against the signal's own differences, over the first 200,000 points."""
     _, data = quick
-    ml = bcl.datasets.marschner_lobb(64)
+    vol = volume_of(name, ml_volumes())
     pts = ml_points(data["settings"]["points"], data["settings"]["seed"])[:200_000]
-    d = ml.spacing[0] / 2
+    d = vol.spacing[0] / 2
     eye = np.eye(3) * d
 
     def through(func):
         return np.stack([(func(pts + e) - func(pts - e)) / (2 * d) for e in eye], axis=1)
 
     grad = through(
-        lambda p: reference("bspline-linear", ml, world_to_index(p, ml.origin, ml.spacing))
+        lambda p: reference(name, vol, world_to_index(p, vol.origin, vol.spacing))
     )
     eps = 1e-6  # the true gradient by differencing the signal itself, not bcl's formula
     true = np.stack(
@@ -126,9 +141,7 @@ def test_gradient_error_agrees_with_an_independent_computation(quick):
         np.linalg.norm(grad[keep], axis=1) * norm[keep]
     )
     mean = np.degrees(np.arccos(np.clip(cos, -1, 1))).mean()
-    assert data["filters"]["bspline-linear"]["gradient"]["ml"]["mean_deg"] == pytest.approx(
-        mean, rel=0.03
-    )
+    assert data["filters"][name]["gradient"]["ml"]["mean_deg"] == pytest.approx(mean, rel=0.03)
 
 
 def test_ml_gradient_formula_matches_finite_differences():
@@ -316,6 +329,17 @@ def test_bad_report_input(args, message, tmp_path, capsys):
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not (tmp_path / "r" / "report.json").exists()
+
+
+def test_a_file_on_another_lattice_is_refused_in_one_line(tmp_path, capsys):
+    """--datasets PATH of an FCC file: the report's datasets are BCC volumes (their other
+    lattices are twins the report makes), so one line naming the file and its lattice."""
+    path = tmp_path / "fcc.bcc.zarr"
+    bcl.save(bcl.datasets.marschner_lobb(4, lattice="fcc"), path)
+    assert main(["report", "--quick", "--datasets", str(path), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path} holds a volume on the FCC lattice; the report needs a BCC volume" in err
+    assert err.count("\n") == 1 and not (tmp_path / "r" / "report.json").exists()
 
 
 def test_unwritable_report_folder(tmp_path, capsys):

@@ -7,7 +7,7 @@ import itertools
 
 import pytest
 
-from bcl.report.files import ACCURACY_KEYS, BCC_BUYS_KEYS, GROUP_KEYS
+from bcl.report.files import ACCURACY_KEYS, GROUP_KEYS, LATTICE_BUYS_KEYS
 from bcl.report.tables import ACCURACY, IMAGES, LATTICE_SWEEP, TABLE1, TABLE2, TABLES
 
 
@@ -63,7 +63,7 @@ def test_every_csv_header_is_its_columns_keys(quick):
 @pytest.mark.parametrize("table, section, keys", [
     (TABLE1, "Table 1", None),
     (ACCURACY, "Accuracy", ACCURACY_KEYS),
-    (ACCURACY, "What each lattice buys", BCC_BUYS_KEYS),
+    (ACCURACY, "What each lattice buys", LATTICE_BUYS_KEYS),
     (LATTICE_SWEEP, "Error against samples", None),
 ])
 def test_a_markdown_table_is_its_csv_rows_as_the_columns_write_them(quick, table, section,
@@ -107,3 +107,31 @@ def test_images_in_markdown_are_images_csv_one_row_per_dataset_and_filter(quick)
         line = by_row[tuple(shown(IMAGES, data, ("dataset", "filter"), r))]
         for j, c in enumerate(measures):
             assert line[2 + 2 * modes.index(r["mode"]) + j] == c.show(r[c.key])
+
+
+# "What each lattice buys": the measures its answer ranks, written out (higher is better?)
+WINNER_MEASURES = {"rmse": False, "gradient_mean_deg": False, "gradient_rms_deg": False,
+                   "gradient_p95_deg": False, "ssim": True, "lookups": False, "fps": True}
+
+
+def test_each_lattice_buys_answers_from_its_own_numbers(quick):
+    """Per measure, the answer names each lattice's best filter (prefiltered rows included)
+    and the winning lattice, found here from accuracy.csv by brute force."""
+    out, data = quick
+    _, rows = csv_rows(out, ACCURACY)
+    section = (out / "report.md").read_text().split("\n## What each lattice buys")[1]
+    section = section.split("\n## ")[0]
+    assert {r["lattice"] for r in rows} == {"bcc", "cc", "fcc"}
+    for key, higher in WINNER_MEASURES.items():
+        heading = ACCURACY.column(key).heading(data)
+        line = next(x for x in section.splitlines()
+                    if x.startswith(f"- **ML 64^3x2**, {heading} ("))
+        sign = -1 if higher else 1
+        best = {}
+        for lat in ("bcc", "cc", "fcc"):
+            mine = [r for r in rows if r["lattice"] == lat and r[key] is not None]
+            best[lat] = min(sign * r[key] for r in mine)
+            names = [r["filter"] for r in mine if sign * r[key] == best[lat]]
+            assert any(f"{lat.upper()} {n} " in line for n in names), (key, lat, line)
+        winner = min(best, key=best.get)
+        assert f"**{winner.upper()}** wins" in line, (key, line)

@@ -10,7 +10,8 @@ from skimage.metrics import structural_similarity
 
 import bcl
 from bcl.report import measure as rep
-from support.report_settings import QUICK_FILTERS, documented
+from support.coverage import FULL
+from support.report_settings import QUICK_FILTERS, documented, ml_volumes, volume_of
 
 MODES = ("iso", "dvr", "mip")
 # Frames are deterministic on a device and the report renders what bcl.render renders, so
@@ -20,10 +21,11 @@ PSNR_ATOL_DB = 1e-3
 SSIM_ATOL = 1e-5
 
 
-def frame(name, mode, bcc, cc, iso, size):
-    vol = cc if name in bcl.FILTERS and bcl.FILTERS[name].lattice == "cc" else bcc
+def frame(name, mode, volumes, iso, size):
+    """`name`'s frame of its lattice's volume of `volumes`, framed on the BCC one's bounds."""
+    bcc = volumes["bcc"]
     camera = bcl.Camera.framing(bcc.bounds, azimuth=30, elevation=20)
-    return bcl.render(vol, name, mode=mode, camera=camera, size=size,
+    return bcl.render(volume_of(name, volumes), name, mode=mode, camera=camera, size=size,
                       **documented(mode, iso, bcc))
 
 
@@ -38,14 +40,14 @@ def independent(img, ref):
     return psnr, structural_similarity(b, a, data_range=1.0, channel_axis=2)
 
 
-def disagreements(data, bcc, cc, filters, modes):
+def disagreements(data, volumes, filters, modes):
     """(filter, mode, what) wherever the report's numbers differ from the independent ones."""
     size = tuple(data["settings"]["size"])
     out = []
     for mode in modes:
-        ref = frame("analytic", mode, bcc, cc, 0.5, size)
+        ref = frame("analytic", mode, volumes, 0.5, size)
         for name in filters:
-            psnr, ssim = independent(frame(name, mode, bcc, cc, 0.5, size), ref)
+            psnr, ssim = independent(frame(name, mode, volumes, 0.5, size), ref)
             got = data["filters"][name]["images"][mode]["ml"]
             if abs(got["psnr_db"] - psnr) > PSNR_ATOL_DB:
                 out.append((name, mode, f"PSNR {got['psnr_db']:.4f} != {psnr:.4f}"))
@@ -92,8 +94,24 @@ def test_every_filter_and_mode_appears(quick):
 @pytest.mark.parametrize("mode", MODES)
 def test_images_agree_with_an_independent_computation(quick, mode):
     _, data = quick
-    bcc, cc = bcl.datasets.marschner_lobb(64), bcl.datasets.marschner_lobb_cc(81)
-    assert disagreements(data, bcc, cc, list(QUICK_FILTERS), [mode]) == []
+    assert disagreements(data, ml_volumes(), list(QUICK_FILTERS), [mode]) == []
+
+
+@pytest.mark.parametrize("name", ["fcc-trilinear", pytest.param("cc-tricubic", marks=FULL)])
+def test_prefiltered_images_agree_with_an_independent_computation(quick, name):
+    """The prefiltered row's iso PSNR and SSIM ("What each lattice buys"): the frame of
+    bcl.prefilter's coefficients, rendered here with the documented settings, against the
+    analytic frame, the metrics computed here."""
+    _, data = quick
+    got = data["filters"][name]["prefiltered"]
+    volumes = ml_volumes()
+    lattice = bcl.FILTERS[name].lattice
+    volumes[lattice] = bcl.prefilter(volumes[lattice], name, got["method"])
+    size = tuple(data["settings"]["size"])
+    psnr, ssim = independent(frame(name, "iso", volumes, 0.5, size),
+                             frame("analytic", "iso", volumes, 0.5, size))
+    assert got["psnr_db"]["ml"] == pytest.approx(psnr, abs=PSNR_ATOL_DB)
+    assert got["ssim"]["ml"] == pytest.approx(ssim, abs=SSIM_ATOL)
 
 
 def test_one_function_two_ways_gives_one_image(quick):
@@ -163,13 +181,12 @@ TAMPERS = {
 @pytest.fixture(scope="module")
 def small():
     """ML on a coarse lattice with its CC twin: quick to render, errors well above noise."""
-    return bcl.datasets.marschner_lobb(24), bcl.datasets.marschner_lobb_cc(30)
+    return {"bcc": bcl.datasets.marschner_lobb(24), "cc": bcl.datasets.marschner_lobb_cc(30)}
 
 
 def small_images(device, small, filters):
     """The report's dvr and mip images of `small`, measured by the report's own tasks."""
-    bcc, cc = small
-    ds = rep.Dataset("ml", "ML 24^3x2", bcc, 0.5, "coarse", cc_twin=cc)
+    ds = rep.Dataset("ml", "ML 24^3x2", small["bcc"], 0.5, "coarse", twins={"cc": small["cc"]})
     r = rep.Report(device, [ds], filters, rep.Settings(size=(40, 40), frames=1, points=1))
     for task in r.tasks():   # the dvr and mip frames are the timed ones of Table 2
         if task.what.startswith(("analytic frame (dvr", "analytic frame (mip", "fps (dvr",
@@ -186,7 +203,7 @@ def test_a_wrong_setting_is_caught(device, small, monkeypatch, tamper):
     if tamper:
         TAMPERS[tamper](monkeypatch)
     data = small_images(device, small, filters)
-    found = disagreements(data, *small, filters, ["dvr", "mip"])
+    found = disagreements(data, small, filters, ["dvr", "mip"])
     if tamper is None:
         assert found == []
     else:

@@ -6,13 +6,25 @@ import bcl
 CAMERA = {"ml": (30.0, 20.0), "stent": (90.0, 5.0)}   # (azimuth, elevation), docs/report.md
 
 # The filters of the suite's one report run (tests/report/conftest.py): the paper's four
-# (Table 1 and 2 hold their rows), and the CC twins with the skipped stent cells and the
-# prefiltered column. The report's subject is its measurements and tables, which are the
-# same code for every filter; each filter's rendering in every mode is tested in
-# tests/rendering/test_modes.py. Every filter's program would be built (three modes, two
-# datasets): six more minutes on two cores.
+# (Table 1 and 2 hold their rows), the CC twins with the skipped stent cells and the
+# prefiltered column, and the cheapest FCC filter (its twin ML 51^3 x 4, "What each lattice
+# buys" with three lattices, FCC's quasi-interpolant). The report's subject is its
+# measurements and tables, which are the same code for every filter; each filter's rendering
+# in every mode is tested in tests/rendering/test_modes.py. Every filter's program would be
+# built (three modes, two datasets): six more minutes on two cores.
 QUICK_FILTERS = ("box-nearest", "box-linear", "bspline-linear", "dc-linear", "cc-trilinear",
-                 "cc-tricubic")
+                 "cc-tricubic", "fcc-trilinear")
+ML_EDGES = {"bcc": 64, "cc": 81, "fcc": 51}   # ML at equal samples (docs/report.md)
+
+
+def ml_volumes():
+    """The report's ML on each lattice at (about) 2 x 64^3 samples, by lattice name."""
+    return {lat: bcl.datasets.marschner_lobb(n, lattice=lat) for lat, n in ML_EDGES.items()}
+
+
+def volume_of(name, volumes):
+    """The volume of `volumes` (by lattice) that filter `name` renders; analytic: BCC's."""
+    return volumes[bcl.FILTERS[name].lattice if name in bcl.FILTERS else "bcc"]
 
 
 def documented(mode, iso, bcc):
