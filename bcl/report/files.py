@@ -137,8 +137,9 @@ def markdown(data: dict) -> str:
         "",
         f"{w} x {h}, {s['paper_settings']} (mode iso; dvr and mip as below); median of "
         f"{s['frames']} frames after a warm-up frame, wall time of Renderer.frame (kernel and "
-        "read-back; the program is built and the volume uploaded once, before). cc-trilinear "
-        "renders the CC version of a dataset where there is one.",
+        "read-back; the program is built and the volume uploaded once, before). The CC and "
+        "FCC filters render the dataset's version on their lattice where there is one (ML: "
+        "the same number of samples).",
         "",
     ]
     out += fps_markdown(data)
