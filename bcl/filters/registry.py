@@ -189,10 +189,11 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
            "tricubic B-spline on a CC volume, 8 trilinear fetches (Sigg & Hadwiger)",
            includes=TRICUBIC, reach=2, derivatives=2),
     Filter("fcc-trilinear", "fcc_trilinear", "fcc", "rgba", 4, "linear",
-           "FCC trilinear B-spline, mean of the 4 cosets' trilinear fetches"),
+           "FCC trilinear B-spline, mean of the 4 cosets' trilinear fetches",
+           includes=(SUBLATTICE,), derivatives=1),
     Filter("fcc-tricubic", "fcc_tricubic", "fcc", "rgba", 32, "linear",
            "FCC tricubic B-spline, mean of 4 x 8 trilinear fetches (Sigg & Hadwiger)",
-           includes=TRICUBIC, reach=2),
+           includes=TRICUBIC, reach=2, derivatives=2),
 )}
 
 PAPER_FILTERS: tuple[str, ...] = tuple(n for n, f in FILTERS.items() if f.paper)

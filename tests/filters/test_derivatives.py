@@ -3,9 +3,10 @@ finite differences of each filter's independent float64 reference (support/refer
 in world units on an anisotropic volume, away from the kinks of the piecewise-linear and
 trilinear filters; their fetch counts per order from the counting build; and the bad input.
 
-Program builds (20): one counting build on image storage per (filter, order) (16), which
+Program builds (25): one counting build on image storage per (filter, order) (19), which
 gives both the counts and the values checked, the plain build on buffers for the
-representative cases (REPRESENTATIVE, 3: both storages), and one user kernel through bcl.h.
+representative cases (REPRESENTATIVE, 3: both storages; the FCC gradients, 2, in the second
+tier), and one user kernel through bcl.h.
 Images first: a buffer build inlines 8 reads per linear fetch, which makes the 92- and
 184-fetch Hessian builds take 10-35 s each to compile."""
 import numpy as np
@@ -30,20 +31,26 @@ CASES = [(n, order) for n, f in bcl.FILTERS.items() for order in range(1, f.deri
 # Trilinear, per sub-lattice: 2 fetches on the cell's faces across each
 # axis, 6. Tricubic, per sub-lattice: 8 per partial derivative (2 per axis), 12 for a pure
 # second one (3 along its axis): 4 x 8 = 32 with the gradient, 32 + 3 x 12 + 3 x 8 = 92 with
-# the Hessian. The BCC ones twice that. The quintic box spline: its 32 points, one each; the
-# 7-direction quartic one: its 30.
+# the Hessian. The BCC ones twice that, the FCC ones four times. The quintic box spline: its
+# 32 points, one each; the 7-direction quartic one: its 30.
 TRILINEAR, TRICUBIC = {1: 6}, {1: 32, 2: 92}
 FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4, ("dc-linear", 1): 8,
            ("cc-trilinear", 1): TRILINEAR[1],
-           ("bspline-linear", 1): 2 * TRILINEAR[1], ("cwb-linear", 1): 2 * TRILINEAR[1]}
+           ("bspline-linear", 1): 2 * TRILINEAR[1], ("cwb-linear", 1): 2 * TRILINEAR[1],
+           ("fcc-trilinear", 1): 4 * TRILINEAR[1]}
 FETCHES |= {("cc-tricubic", k): TRICUBIC[k] for k in (1, 2)}
+FETCHES |= {("fcc-tricubic", k): 4 * TRICUBIC[k] for k in (1, 2)}
 FETCHES |= {(n, k): 2 * TRICUBIC[k] for n in ("bspline-cubic", "cwb-cubic") for k in (1, 2)}
 FETCHES |= {(n, k): 32 for n in ("box-quintic", "box-quintic-nearest") for k in (1, 2)}
 FETCHES |= {("box-quartic7", k): 30 for k in (1, 2)}
 
 # Checked on buffers with the plain build too (the tricubic derivatives on one sub-lattice: the
-# BCC cubic filters are two of them); every case on images with the counting build.
+# BCC cubic filters are two of them); every case on images with the counting build. The FCC
+# gradients on buffers in the second tier (a buffer build inlines 8 reads per linear fetch:
+# fcc-trilinear's 24 took 40 s to compile; not fcc-tricubic's 368-fetch Hessian).
 REPRESENTATIVE = [("box-linear", 1), ("cc-tricubic", 1), ("cc-tricubic", 2)]
+ON_BUFFERS = tiered([*REPRESENTATIVE, ("fcc-trilinear", 1), ("fcc-tricubic", 1)],
+                    lambda case: case in REPRESENTATIVE)
 
 # Points per case: the quintic and 7-direction references (3072 and about 5000 linear box
 # spline evaluations per point, 19 points per Hessian) get few; each is cached on its points,
@@ -119,10 +126,12 @@ def compare(name, order, vol, pts, got, device, storage):
         np.testing.assert_allclose(got[keep, 4:], want[:, 4:], rtol=0, atol=tol[2])
 
 
-# the first tier counts the filters that stand for the others and the CC tricubic (its
-# Sigg-Hadwiger derivative weights); the second tier every other filter
+# the first tier counts the filters that stand for the others, the CC tricubic (its
+# Sigg-Hadwiger derivative weights) and the FCC trilinear (the cosets' offsets per axis); the
+# second tier every other filter
 @pytest.mark.parametrize("name,order", tiered(CASES, lambda c: c[0] in (*STANDING,
-                                                                        "cc-tricubic")))
+                                                                        "cc-tricubic",
+                                                                        "fcc-trilinear")))
 def test_counted_derivatives_match_finite_differences(name, order, device):
     """The counting build on images: its fetch count per evaluation, and its values."""
     vol = volume_for(name)
@@ -133,7 +142,7 @@ def test_counted_derivatives_match_finite_differences(name, order, device):
     compare(name, order, vol, pts, got, device, "image")
 
 
-@pytest.mark.parametrize("name,order", REPRESENTATIVE)
+@pytest.mark.parametrize("name,order", ON_BUFFERS)
 def test_derivatives_match_finite_differences_on_buffers(name, order, device):
     vol = volume_for(name)
     pts = points(vol, POINTS.get(name, 300), seed=1)

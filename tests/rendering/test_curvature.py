@@ -176,11 +176,17 @@ def test_curvature_shading_colours_each_hit_by_its_curvatures(ellipsoid, device)
                                rtol=0, atol=COLOUR_ATOL)
 
 
-def test_a_filter_without_second_derivatives_is_refused(ellipsoid, device):
-    r = bcl.Renderer(ellipsoid, "box-linear", device=device, storage="buffer")
-    able = [n for n, f in bcl.FILTERS.items() if f.derivatives >= 2 and f.lattice == "bcc"]
+@pytest.mark.parametrize("volume, name", [(bcl.BCCVolume, "box-linear"),
+                                          (bcl.FCCVolume, "fcc-trilinear")])
+def test_a_filter_without_second_derivatives_is_refused(volume, name, device):
+    """Naming the filters of the volume's lattice that have a Hessian (FCC: fcc-tricubic)."""
+    lattice = volume.lattice
+    small = volume.from_function(quadric(ELLIPSOID), (4, 4, 4), BOX)
+    r = bcl.Renderer(small, name, device=device, storage="buffer")
+    able = [n for n, f in bcl.FILTERS.items() if f.derivatives >= 2 and f.lattice == lattice]
+    assert able
     with pytest.raises(ValueError, match=f"shading 'curvature' needs a filter with second "
-                                         f"derivatives; filter 'box-linear' has none: use one "
+                                         f"derivatives; filter '{name}' has none: use one "
                                          f"of {', '.join(able)}$"):
         r.frame(CAMERA, (8, 8), iso=0.0, shading="curvature")
 

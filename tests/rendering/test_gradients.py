@@ -11,8 +11,9 @@ program built before the setting existed: no define of its own, the very kernel 
 the renderer's defines alone. Bad input goes through check_settings, and the viewer's `set`
 message and camera files take the setting through the same declaration.
 
-Program builds: iso with the exact gradient for bspline-linear and box-quintic on buffers,
-iso exact and dvr shaded with the exact gradient for box-linear. (Not the cubic B-splines:
+Program builds: iso with the exact gradient for bspline-linear and box-quintic on buffers and
+fcc-trilinear on images (an FCC field: the cosets' gradients), iso exact and dvr shaded with
+the exact gradient for box-linear. (Not the cubic B-splines:
 their exact-gradient iso programs took 146 s of CPU each to compile with the suite's
 -cl-opt-disable.)"""
 import numpy as np
@@ -71,11 +72,23 @@ def blinn_phong(rgb, g, d, s: bcl.Shading) -> np.ndarray:
     return np.clip(lit, 0.0, 1.0)
 
 
-# box-quintic in the second tier: its gradient program takes ~40 s to build at -O2
-@pytest.mark.parametrize("name", ["bspline-linear", pytest.param("box-quintic", marks=FULL)])
-def test_iso_shades_with_the_filters_exact_gradient(name, field, device):
+@pytest.fixture(scope="module")
+def fcc_field():
+    """The same field on 9 x 10 x 8 samples per coset of an FCC lattice."""
+    return bcl.FCCVolume.from_function(smooth, (8, 10, 9), ((-1, 1),) * 3)
+
+
+# box-quintic in the second tier: its gradient program takes ~40 s to build at -O2; the FCC
+# trilinear one too (on images: its buffer build inlines 8 reads per fetch, 24 fetches)
+@pytest.mark.parametrize("name, storage", [
+    ("bspline-linear", "buffer"), pytest.param("box-quintic", "buffer", marks=FULL),
+    pytest.param("fcc-trilinear", "image", marks=FULL)])
+def test_iso_shades_with_the_filters_exact_gradient(name, storage, field, fcc_field, device):
+    if storage == "image" and not device.limits.image_support:
+        pytest.skip(f"{device.name} has no images")
+    field = fcc_field if bcl.FILTERS[name].lattice == "fcc" else field
     img, depth = bcl.render(field, name, iso=0.5, camera=CAMERA, size=(W, H), device=device,
-                            gradient="analytic", return_depth=True, storage="buffer")
+                            gradient="analytic", return_depth=True, storage=storage)
     hit, d, p = surface_hits(CAMERA, depth, field.bounds)
     assert hit.mean() > 0.15
     want = blinn_phong(np.array(SHADING.color), reference_gradient(name, field, p), d,
