@@ -36,6 +36,8 @@ class Param:
 
 LAMBDA = Param("lam", "BCL_CWB_LAMBDA", 1.0, 0.0, 1.0,
                "the cosine weight's amplitude; 1: the filter is exact on both sub-lattices")
+FCC_LAMBDA = replace(LAMBDA, summary="the cosine weights' amplitude; 1: the filter is exact "
+                                     "on every coset")
 
 
 # Shared helpers (Filter.includes): one sub-lattice's fetch and trilinear gradient, the
@@ -43,6 +45,10 @@ LAMBDA = Param("lam", "BCL_CWB_LAMBDA", 1.0, 0.0, 1.0,
 SUBLATTICE = "filters/sublattice.h"
 TRICUBIC = (SUBLATTICE, "filters/tricubic.h")
 COSINE = "filters/cosine_weight.h"
+FCC_COSINE = "filters/fcc_cosine_weight.h"
+# The FCC cosine weights' one negative weight at most (docs/filters.md), (1 - 3 lam) / 4 >= -1/2:
+# the value lies within [lo, hi] widened by half of hi - lo on each side, for every lam.
+FCC_COSINE_OVERSHOOT = 0.5
 
 # The BCC box splines' canonical frame, then each one's generated polynomials and point table
 # (the quintic's tables indexed by box_quintic.h).
@@ -71,6 +77,10 @@ class Filter:
     #                       (piecewise linear / trilinear: no second derivatives), 2 Hessian
     params: tuple[Param, ...] = ()
     values: tuple[tuple[str, float], ...] = ()  # chosen parameter values (the rest: defaults)
+    # How far its value can leave the range [lo, hi] of the samples it reads, in units of
+    # hi - lo: 0 for a convex combination of them (every filter but the FCC cosine-weighted
+    # ones, whose weights reach -1/2); the ray caster widens its bounds by it (skipping).
+    overshoot: float = 0.0
     # What the ray caster asks of what it reconstructs with (bcl.rendering.analytic answers
     # the other way): a filter reads stored samples (uploaded; they bound a skipping block)
     # at a-index positions.
@@ -194,6 +204,14 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("fcc-tricubic", "fcc_tricubic", "fcc", "rgba", 32, "linear",
            "FCC tricubic B-spline, mean of 4 x 8 trilinear fetches (Sigg & Hadwiger)",
            includes=TRICUBIC, reach=2, derivatives=2),
+    Filter("fcc-cwb-linear", "fcc_cwb_linear", "fcc", "rgba", 4, "linear",
+           "cosine-weighted FCC trilinear B-spline, 4 trilinear fetches (CudaLattice)",
+           interpolating=True, includes=(SUBLATTICE, FCC_COSINE), params=(FCC_LAMBDA,),
+           derivatives=1, overshoot=FCC_COSINE_OVERSHOOT),
+    Filter("fcc-cwb-cubic", "fcc_cwb_cubic", "fcc", "rgba", 32, "linear",
+           "cosine-weighted FCC tricubic B-spline, 4 x 8 trilinear fetches (CudaLattice)",
+           includes=(*TRICUBIC, FCC_COSINE), reach=2, params=(FCC_LAMBDA,), derivatives=2,
+           overshoot=FCC_COSINE_OVERSHOOT),
 )}
 
 PAPER_FILTERS: tuple[str, ...] = tuple(n for n, f in FILTERS.items() if f.paper)

@@ -27,6 +27,7 @@ class Analytic:
     reads_samples: ClassVar[bool] = False
     world_positions: ClassVar[bool] = True
     derivatives: ClassVar[int] = 1   # its exact gradient (bcl_signal_gradient) always shades
+    overshoot: ClassVar[float] = 0.0  # no samples bound it (reads_samples)
 
     @property
     def defines(self) -> tuple[str, ...]:

@@ -10,10 +10,13 @@ that is [floor(r) - R + 1, floor(r) + R], on one where it is shifted by a half
 [floor(r) - R, floor(r) + R]; the block's range is over exactly those of all its positions
 and every coset. A ray jumps only samples at least a margin inside their block
 (cl/rendering/skip.h), so however their positions round, floor(r) is in the block. Every
-filter is a convex combination of the samples it reads (non-negative weights summing to one;
-tests/rendering/test_skipping.py checks each registered one with these index ranges), so its
-value lies in the range, up to float32 rounding: the range is widened by ROUNDING times the
-block's largest magnitude (so a block of zeros stays exactly zero).
+filter but the FCC cosine-weighted ones is a convex combination of the samples it reads
+(non-negative weights summing to one; tests/rendering/test_skipping.py checks each registered
+one with these index ranges), so its value lies in the range, up to float32 rounding: the
+range is widened by ROUNDING times the block's largest magnitude (so a block of zeros stays
+exactly zero). A filter with negative weights declares how far beyond the range its value
+can reach (Filter.overshoot, times the block's max - min), and its blocks are widened by that
+first.
 
 The device reads the grid with a coarse level after it (with_coarse_level): a ray jumps a
 whole coarse block whose range cannot matter in one step of its scalar walk, so the blocks
@@ -58,17 +61,19 @@ def block_cells_for(spacing, cells: int) -> tuple[int, int, int]:
                  for h in spacing)  # type: ignore[return-value]
 
 
-def block_grid(volume: Volume, reach: int, cells: int = BLOCK_CELLS) -> np.ndarray:
+def block_grid(volume: Volume, reach: int, cells: int = BLOCK_CELLS,
+               overshoot: float = 0.0) -> np.ndarray:
     """(nbz, nby, nbx, 2) float32 (min, max) per block of block_cells_for(spacing, cells)
-    a-cells, for a filter that reads `reach` cells around floor(r) (Filter.reach);
+    a-cells, for a filter that reads `reach` cells around floor(r) (Filter.reach) and may
+    leave their range by `overshoot` times its width (Filter.overshoot);
     nb = ceil(n / cells along that axis), (z, y, x) order like the planes. Made once per
-    volume, reach and block size."""
+    volume, reach, block size and overshoot."""
     per_axis = block_cells_for(volume.spacing, cells)
     cache = _grids.setdefault(volume, {})
-    grid = cache.get((reach, per_axis))
+    grid = cache.get((reach, per_axis, overshoot))
     if grid is None:
-        grid = cache[(reach, per_axis)] = _block_ranges(
-            volume.planes, coset_windows(volume, reach), per_axis[::-1])
+        grid = cache[(reach, per_axis, overshoot)] = _block_ranges(
+            volume.planes, coset_windows(volume, reach), per_axis[::-1], overshoot)
         grid.flags.writeable = False
     return grid
 
@@ -82,13 +87,16 @@ def coset_windows(volume: Volume, reach: int) -> tuple[tuple[tuple[int, int], ..
 
 def _block_ranges(planes: tuple[np.ndarray, ...],
                   grow: tuple[tuple[tuple[int, int], ...], ...],
-                  cells: tuple[int, int, int]) -> np.ndarray:
+                  cells: tuple[int, int, int], overshoot: float = 0.0) -> np.ndarray:
     """Min and max over each block of every plane p grown by grow[p][axis] = (below, above)
-    samples (clamped to the volume). Separable, axis by axis: a running min / max over the
-    window (the edge sample repeated beyond the border), then one value per block of `cells`
-    (z, y, x) a-cells."""
+    samples (clamped to the volume), widened by overshoot times max - min. Separable, axis by
+    axis: a running min / max over the window (the edge sample repeated beyond the border),
+    then one value per block of `cells` (z, y, x) a-cells."""
     lo = np.minimum.reduce([_per_block(p, np.minimum, g, cells) for p, g in zip(planes, grow)])
     hi = np.maximum.reduce([_per_block(p, np.maximum, g, cells) for p, g in zip(planes, grow)])
+    if overshoot:
+        spread = overshoot * (hi - lo)
+        lo, hi = lo - spread, hi + spread
     margin = ROUNDING * np.maximum(np.abs(lo), np.abs(hi))
     return np.stack([lo - margin, hi + margin], axis=-1).astype(np.float32)
 

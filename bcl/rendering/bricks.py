@@ -345,7 +345,8 @@ class Bricks:
             grid = self._grids.get(brick.data)
             if grid is None:
                 grid = self._grids[brick.data] = block_grid(
-                    stored_volume(part, r.precision), r.filter.reach, r._cells)
+                    stored_volume(part, r.precision), r.filter.reach, r._cells,
+                    r.filter.overshoot)
             blocks = cl.Buffer(r.device.context, cl.mem_flags.READ_ONLY |
                                cl.mem_flags.COPY_HOST_PTR, hostbuf=with_coarse_level(grid))
             count = grid.shape[2::-1]

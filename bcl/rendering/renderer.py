@@ -157,7 +157,7 @@ class Renderer:
                                        self.precision).args
         if self.skipping and self.bricks is None:
             grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
-                              self._cells)   # the values the device reads
+                              self._cells, self.filter.overshoot)   # the values the device reads
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
                                      cl.mem_flags.COPY_HOST_PTR,
@@ -171,7 +171,11 @@ class Renderer:
         self._kernels: dict[tuple[bool, bool, str], cl.Kernel] = {}
         # build now (errors show here): the variant a frame with the defaults uses
         self._kernel(False, False, gradient_kind(None, self.filter))
-        self.value_range: tuple[float, float] = volume.value_range
+        # what the filter can reconstruct: the samples' range, widened where its weights
+        # can be negative (Filter.overshoot)
+        lo, hi = volume.value_range
+        spread = self.filter.overshoot * (hi - lo)
+        self.value_range: tuple[float, float] = (lo - spread, hi + spread)
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
         self._tf: tuple[TransferFunction, float | None, cl.MemoryObject, cl.Buffer] | None = None
         # without a transfer function (iso, mip through a window): a placeholder of its type

@@ -9,6 +9,7 @@ import pytest
 
 import bcl
 import bcl.cli
+from bcl.filters.registry import filters_for
 from support.cli import one_line
 from support.references import FCC_OFFSETS
 
@@ -95,7 +96,7 @@ def test_convert_to_fcc_puts_the_signal_at_every_coset(tmp_path, capsys):
     (["--out-of-core"], "cannot be combined with --out-of-core"),
     (["--prefilter", "cwb-cubic"], "--prefilter cwb-cubic reconstructs BCC volumes, and this "
                                    "conversion's lattice is fcc: use --lattice bcc, or one of "
-                                   "fcc-trilinear, fcc-tricubic"),
+                                   + ", ".join(filters_for("fcc"))),
 ])
 def test_convert_to_fcc_refuses_what_it_cannot_do_in_one_line(extra, words, tmp_path,
                                                               capsys):

@@ -3,7 +3,7 @@ finite differences of each filter's independent float64 reference (support/refer
 in world units on an anisotropic volume, away from the kinks of the piecewise-linear and
 trilinear filters; their fetch counts per order from the counting build; and the bad input.
 
-Program builds (25): one counting build on image storage per (filter, order) (19), which
+Program builds (28): one counting build on image storage per (filter, order) (22), which
 gives both the counts and the values checked, the plain build on buffers for the
 representative cases (REPRESENTATIVE, 3: both storages; the FCC gradients, 2, in the second
 tier), and one user kernel through bcl.h.
@@ -37,9 +37,9 @@ TRILINEAR, TRICUBIC = {1: 6}, {1: 32, 2: 92}
 FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4, ("dc-linear", 1): 8,
            ("cc-trilinear", 1): TRILINEAR[1],
            ("bspline-linear", 1): 2 * TRILINEAR[1], ("cwb-linear", 1): 2 * TRILINEAR[1],
-           ("fcc-trilinear", 1): 4 * TRILINEAR[1]}
+           ("fcc-trilinear", 1): 4 * TRILINEAR[1], ("fcc-cwb-linear", 1): 4 * TRILINEAR[1]}
 FETCHES |= {("cc-tricubic", k): TRICUBIC[k] for k in (1, 2)}
-FETCHES |= {("fcc-tricubic", k): 4 * TRICUBIC[k] for k in (1, 2)}
+FETCHES |= {(n, k): 4 * TRICUBIC[k] for n in ("fcc-tricubic", "fcc-cwb-cubic") for k in (1, 2)}
 FETCHES |= {(n, k): 2 * TRICUBIC[k] for n in ("bspline-cubic", "cwb-cubic") for k in (1, 2)}
 FETCHES |= {(n, k): 32 for n in ("box-quintic", "box-quintic-nearest") for k in (1, 2)}
 FETCHES |= {("box-quartic7", k): 30 for k in (1, 2)}
@@ -127,11 +127,12 @@ def compare(name, order, vol, pts, got, device, storage):
 
 
 # the first tier counts the filters that stand for the others, the CC tricubic (its
-# Sigg-Hadwiger derivative weights) and the FCC trilinear (the cosets' offsets per axis); the
-# second tier every other filter
-@pytest.mark.parametrize("name,order", tiered(CASES, lambda c: c[0] in (*STANDING,
-                                                                        "cc-tricubic",
-                                                                        "fcc-trilinear")))
+# Sigg-Hadwiger derivative weights), the FCC trilinear (the cosets' offsets per axis) and
+# cosine-weighted linear (the FCC weights' product rule); the second tier every other filter
+FIRST_TIER = (*STANDING, "cc-tricubic", "fcc-trilinear", "fcc-cwb-linear")
+
+
+@pytest.mark.parametrize("name,order", tiered(CASES, lambda c: c[0] in FIRST_TIER))
 def test_counted_derivatives_match_finite_differences(name, order, device):
     """The counting build on images: its fetch count per evaluation, and its values."""
     vol = volume_for(name)

@@ -1,6 +1,7 @@
 """The FCC filters against independent references, each coset's fetch at its offset, and the
-lattice checks between filters and volumes. Programs: fcc-trilinear and fcc-tricubic, one
-per storage (the counting builds are tests/filters/test_fetches.py's)."""
+lattice checks between filters and volumes. Programs: each FCC filter, one per storage (the
+counting builds are tests/filters/test_fetches.py's), and fcc-cwb-linear at lam = 0.5 on
+buffers (the build its prefilter's stencil needs: tests/filters/test_prefilter_fcc.py)."""
 import numpy as np
 import pyopencl as cl
 import pytest
@@ -36,6 +37,30 @@ def test_fcc_filter_matches_reference(name, device, storage):
                                atol=atol(device, storage))
 
 
+def test_cosine_weighted_fcc_at_lam_below_1_matches_reference(device):
+    """The weights' amplitude reaches the kernel (the build the prefilter's stencil makes)."""
+    vol = random_fcc(seed=4)
+    r = np.random.default_rng(12).uniform(-1, np.array(vol.shape[::-1]), size=(300, 3))
+    got, r_exact = sample_at(vol, r, "fcc-cwb-linear:lam=0.5", device, "buffer")
+    np.testing.assert_allclose(got, reference("fcc-cwb-linear:lam=0.5", vol, r_exact),
+                               rtol=0, atol=atol(device, "buffer"))
+
+
+def lattice_points(volume) -> np.ndarray:
+    """a-index positions of every point of coset 0, then 1, 2, 3."""
+    k, j, i = (g.ravel() for g in np.meshgrid(*map(np.arange, volume.shape), indexing="ij"))
+    return np.concatenate([np.stack([i, j, k], axis=1) + o for o in FCC_OFFSETS])
+
+
+def test_cosine_weighted_fcc_linear_interpolates(device, storage):
+    """At lam = 1 each coset's cosine weight is 1 on its own points and 0 on the others'."""
+    vol = random_fcc(seed=13)
+    assert bcl.FILTERS["fcc-cwb-linear"].interpolating
+    got, _ = sample_at(vol, lattice_points(vol), "fcc-cwb-linear", device, storage)
+    np.testing.assert_allclose(got, np.concatenate([p.ravel() for p in vol.planes]), rtol=0,
+                               atol=atol(device, storage))
+
+
 def test_each_coset_is_read_at_its_offset(device, storage):
     """One coset non-zero at a time: fcc-trilinear is a quarter of that coset's trilinear
     interpolant at its own index r - offset, so a coset read from the wrong plane or channel,
@@ -53,7 +78,8 @@ def test_each_coset_is_read_at_its_offset(device, storage):
 
 
 def test_registry_declares_lattices():
-    assert FCC_FILTERS == ["fcc-trilinear", "fcc-tricubic"]
+    assert {"fcc-trilinear", "fcc-tricubic", "fcc-cwb-linear", "fcc-cwb-cubic"} <= set(
+        FCC_FILTERS)
     assert all(f.lattice in bcl.LATTICES for f in bcl.FILTERS.values())
     assert not set(FCC_FILTERS) & set(filters_for("bcc") + filters_for("cc"))
     for name in FCC_FILTERS:   # their image layout holds an FCC volume

@@ -1,7 +1,9 @@
 """bcl.prefilter on FCC volumes: the 4 x 4 per-frequency solve against a dense matrix built
-point by point, and the FCC B-splines' quasi-interpolant against the filters' references
-(tests/support/references.py: numpy, no kernel). Programs: fcc-trilinear and fcc-tricubic on
-the buffer and image storages, the builds tests/filters/test_fcc_filters.py does already."""
+point by point, the FCC B-splines' quasi-interpolant and the cosine-weighted ones' exact
+prefilters against the filters' references (tests/support/references.py: numpy, no kernel).
+Programs: the FCC filters on the buffer and image storages and fcc-cwb-linear at lam = 0.5 on
+buffers, the builds tests/filters/test_fcc_filters.py does already; fcc-cwb-cubic at lam = 0.5
+on buffers (its stencil) in the second tier."""
 import itertools
 
 import numpy as np
@@ -11,11 +13,14 @@ import bcl
 from bcl.filters.prefilter import QUASI_TERMS, PeriodicInverse, best_method, solve
 from bcl.filters.registry import filters_for
 from bcl.filters.stencil import Stencil
+from support.coverage import FULL
 from support.references import FCC_OFFSETS, index_to_world, reference
 from support.tolerances import atol
 from support.volumes import random_fcc
 
 FCC_FILTERS = filters_for("fcc")
+# the mean of the cosets' own B-splines: singular, quasi-interpolants only
+FCC_BSPLINES = ["fcc-trilinear", "fcc-tricubic"]
 
 
 def coset_index_points(shape) -> np.ndarray:
@@ -32,7 +37,7 @@ def reference_at_lattice(name: str, planes) -> list[np.ndarray]:
     return [v.reshape(shape) for v in np.split(values, 4)]
 
 
-@pytest.mark.parametrize("name", FCC_FILTERS)
+@pytest.mark.parametrize("name", FCC_BSPLINES)
 def test_fcc_b_splines_have_no_interpolating_prefilter(name, device):
     """Coefficients constant on each coset and summing to 0 come back as 0 at every lattice
     point (each coset's interpolant reproduces its constant; the mean cancels): no
@@ -48,7 +53,7 @@ def test_fcc_b_splines_have_no_interpolating_prefilter(name, device):
 
 
 @pytest.mark.parametrize("terms", [1, QUASI_TERMS])
-@pytest.mark.parametrize("name", FCC_FILTERS)
+@pytest.mark.parametrize("name", FCC_BSPLINES)
 def test_quasi_interpolant_leaves_the_documented_residual(name, terms, device, storage):
     """s - K c = (1 - K)^(terms + 1) s at every point of every coset, borders included,
     with K the reference and K c sampled through the kernels."""
@@ -68,7 +73,7 @@ def test_quasi_interpolant_leaves_the_documented_residual(name, terms, device, s
                                atol=max(2e-5, atol(device, storage) * scale))
 
 
-@pytest.mark.parametrize("name", FCC_FILTERS)
+@pytest.mark.parametrize("name", FCC_BSPLINES)
 def test_quasi_interpolant_gain_is_terms_plus_one(name, device):
     """A lost pattern (constant per coset, summing to 0) is amplified terms + 1 times."""
     shape = (4, 5, 6)
@@ -77,6 +82,49 @@ def test_quasi_interpolant_gain_is_terms_plus_one(name, device):
     c = bcl.prefilter(vol, name, method="quasi", terms=3, device=device)
     for plane, v in zip(c.planes, values):
         np.testing.assert_allclose(plane, 4.0 * v, rtol=0, atol=1e-6)
+
+
+# The cosine-weighted FCC B-splines' exact prefilters: fcc-cwb-cubic decoupled at lam = 1 (each
+# coset's own cubic B-spline prefilter), both coupling the cosets below it (the weights of the
+# other cosets, (1 - lam) / 4, are no longer 0). fcc-cwb-linear interpolates at lam = 1.
+EXACT = ["fcc-cwb-cubic", "fcc-cwb-linear:lam=0.5",
+         pytest.param("fcc-cwb-cubic:lam=0.5", marks=FULL)]
+
+
+@pytest.mark.parametrize("name", EXACT)
+def test_cosine_weighted_fcc_prefilters_reproduce_the_samples(name, device):
+    """K c = s at every point of every coset, borders included, with K the reference."""
+    vol = random_fcc(seed=21)
+    assert best_method(name, device) == "interpolating"
+    c = bcl.prefilter(vol, name, device=device)
+    assert c.coefficients_for == name and isinstance(c, bcl.FCCVolume)
+    for got, want in zip(reference_at_lattice(name, c.planes), vol.planes, strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-5)
+
+
+def test_the_cosine_weighted_fcc_linear_needs_no_prefilter_at_lam_1(device):
+    assert best_method("fcc-cwb-linear", device) is None
+    with pytest.raises(ValueError, match="interpolates the samples already"):
+        bcl.prefilter(random_fcc(), "fcc-cwb-linear", device=device)
+
+
+@pytest.mark.parametrize("name", ["fcc-cwb-cubic",
+                                  pytest.param("fcc-cwb-cubic:lam=0.5", marks=FULL)])
+def test_prefiltered_cosine_weighted_fcc_cubic_reproduces_cubics(name, device):
+    """Order 4: from the samples of a cubic polynomial the prefiltered filter (its reference)
+    gives the polynomial between the lattice points away from the faces (the exact prefilter
+    is global: its border effect decays by about 0.27 a cell), which the filter alone does not
+    (it misses by the B-spline's (h^2 / 6) Laplacian p)."""
+    def cubic(x, y, z):
+        return 0.3 * x**3 - 0.2 * x * y * z + 0.1 * y**2 * z + 0.05 * z**3 - x * y + 0.4
+
+    vol = bcl.FCCVolume.from_function(cubic, (16, 16, 16), ((-1, 1), (-1.2, 1.1), (-0.9, 1)))
+    nz, ny, nx = vol.shape
+    r = np.random.default_rng(3).uniform(6, [nx - 7, ny - 7, nz - 7], size=(200, 3))
+    truth = cubic(*index_to_world(r, vol.origin, vol.spacing).T)
+    c = bcl.prefilter(vol, name, device=device)
+    np.testing.assert_allclose(reference(name, c, r), truth, rtol=0, atol=1e-4)
+    assert np.abs(reference(name, vol, r) - truth).max() > 5e-4
 
 
 # An invertible FCC stencil written out: each point keeps 0.6 of its own coefficient and takes

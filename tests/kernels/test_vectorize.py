@@ -155,16 +155,18 @@ def test_optimized_build_draws_what_the_suite_build_draws(remarks, child_dir, la
     np.testing.assert_allclose(ours, optimized, rtol=0, atol=1e-6, err_msg=label)
 
 
-# fcc-tricubic reads 4 cosets x 64 samples = 256 values per point in a buffer (and its
-# fetch-only bound as many), over the ~250 pointers of one alias set at which LLVM gives up
-# on proving them apart ("cannot identify array bounds"; docs/architecture.md): it runs as
-# scalar code on CPUs. Strict: a PoCL that vectorizes it fails here, to drop the mark.
+# fcc-tricubic and fcc-cwb-cubic read 4 cosets x 64 samples = 256 values per point in a
+# buffer (and their fetch-only bounds as many), over the ~250 pointers of one alias set at
+# which LLVM gives up on proving them apart ("cannot identify array bounds";
+# docs/architecture.md): they run as scalar code on CPUs. Strict: a PoCL that vectorizes
+# them fails here, to drop the mark.
+SCALAR = ("fcc-tricubic", "fcc-cwb-cubic")
 TOO_MANY_LOADS = pytest.mark.xfail(strict=True, reason="256 loads per point: over LLVM's "
                                    "alias-set limit of about 250")
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=TOO_MANY_LOADS)
-                                  if n == "fcc-tricubic" else n for n in FILTERS])
+                                  if n in SCALAR else n for n in FILTERS])
 def test_sampling_kernel_is_vectorized(remarks, name, device):
     for label in (name, "fetch-only " + name):
         assert f"vectorized loop (vectorization width: {device.simd_width}" in remarks[label], (

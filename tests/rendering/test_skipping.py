@@ -77,24 +77,29 @@ def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
     samples of its reach (float32 rounding aside). Checked on sparse spikes of both signs and
     on a single spike in each coset, at random points and at points on faces, edges and
     vertices of the cells. With one less reach the reach-2 filters escape it on the single
-    spikes: the check can fail."""
+    spikes: the check can fail. A filter with negative weights (the FCC cosine-weighted ones)
+    stays within the range widened by its Filter.overshoot, and leaves the plain range."""
     f = get_filter(name)
     spikes = spiky(f.lattice)
     volumes = [spikes, *single_spikes(spikes)]
     if f.lattice == "cc":
         volumes = [bcl.CCVolume(v.a, spacing=0.4) for v in volumes]
-    escaped = False
+    escaped = overshot = False
     for vol in volumes:
         r = probe_points(vol, 600, seed=2)
         world = np.asarray(vol.origin) + r * np.asarray(vol.spacing)
         v = bcl.sample(vol, world, f, device=device, storage="buffer")
         lo, hi = windows(vol, r, f.reach)
         tol = ROUNDING * np.maximum(np.abs(lo), np.abs(hi))   # as the grid widens its ranges
-        assert np.all(v >= lo - tol) and np.all(v <= hi + tol)
+        spread = f.overshoot * (hi - lo)
+        assert np.all(v >= lo - spread - tol) and np.all(v <= hi + spread + tol)
+        overshot |= bool(np.any((v < lo - tol) | (v > hi + tol)))
         if f.reach >= 2:
             lo, hi = windows(vol, r, f.reach - 1)
-            escaped |= bool(np.any((v < lo - tol) | (v > hi + tol)))
+            spread = f.overshoot * (hi - lo)
+            escaped |= bool(np.any((v < lo - spread - tol) | (v > hi + spread + tol)))
     assert escaped or f.reach < 2
+    assert overshot == (f.overshoot > 0)
 
 
 def thick_slices(volume):
@@ -202,12 +207,14 @@ BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
 # far blocks grow), and of a mode its block test, so these pairs cover both (each case
 # builds two render programs; the full grid took ten minutes on two cores); that every
 # filter's reach holds the samples it reads is test_every_filter_stays_within_the_samples_
-# its_reach_names'. The FCC filters in dvr: their cosets and reaches are what the grid must
-# cover (the modes' block tests are the same on every lattice).
-FIRST_BORDER_CASES = {*(("dvr", n) for n in filters_for("fcc")),
+# its_reach_names'. The FCC filters in dvr, one per reach: their cosets and reaches are what
+# the grid must cover (the modes' block tests are the same on every lattice).
+FCC_FILTERS = filters_for("fcc")
+FIRST_BORDER_CASES = {*(("dvr", n) for n in one_per_reach(FCC_FILTERS)),
                       *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))}
-# the other BCC filters in dvr: the second tier
-BORDER_CASES = tiered(sorted(FIRST_BORDER_CASES | {("dvr", n) for n in BCC_FILTERS}),
+# the other BCC and FCC filters in dvr: the second tier
+BORDER_CASES = tiered(sorted(FIRST_BORDER_CASES
+                             | {("dvr", n) for n in (*BCC_FILTERS, *FCC_FILTERS)}),
                       lambda case: case in FIRST_BORDER_CASES)
 
 

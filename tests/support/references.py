@@ -23,7 +23,8 @@ from scipy.ndimage import map_coordinates
 FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
            "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16,
            "box-quintic-nearest": 32, "box-quintic": 16, "box-quartic7": 30, "cc-trilinear": 1,
-           "cc-tricubic": 8, "fcc-trilinear": 4, "fcc-tricubic": 32}
+           "cc-tricubic": 8, "fcc-trilinear": 4, "fcc-tricubic": 32, "fcc-cwb-linear": 4,
+           "fcc-cwb-cubic": 32}
 
 # References slow enough that a test checks a filter at most this many of its points (a
 # fixed random subset; every point is still checked to be finite).
@@ -173,6 +174,22 @@ def fcc_mean(planes, r, per_coset) -> np.ndarray:
     """The mean over the four FCC cosets of per_coset(coset, its own index r - offset)."""
     r = np.asarray(r, np.float64)
     return sum(per_coset(c, r - o) for c, o in zip(planes, FCC_OFFSETS, strict=True)) / 4
+
+
+def fcc_cosine_weights(r, lam: float = 1.0) -> list[np.ndarray]:
+    """CudaLattice's FCC cosine weights, one per coset: (1/4)(1 + lam sum_i cos 2 pi (r_i -
+    o_i)), each cosine centred on the coset's own points (r in a-index units)."""
+    r = np.asarray(r, np.float64)
+    return [(1 + lam * np.cos(2 * np.pi * (r - o)).sum(axis=1)) / 4 for o in FCC_OFFSETS]
+
+
+def fcc_cwb(planes, r, cubic: bool, lam: float = 1.0) -> np.ndarray:
+    """sum_s W_s F_s, F_s coset s's trilinear (scipy) or tricubic (the direct sum below)
+    B-spline at its own index r - o_s."""
+    r = np.asarray(r, np.float64)
+    per_coset = tricubic if cubic else _trilinear
+    return sum(w * per_coset(c, r - o) for w, c, o in
+               zip(fcc_cosine_weights(r, lam), planes, FCC_OFFSETS, strict=True))
 
 
 def dense_upsample(a, b, pad: int = 3) -> np.ndarray:
@@ -368,4 +385,6 @@ def reference(name: str, volume, r) -> np.ndarray:
         return fcc_mean(volume.planes, r, _trilinear)
     if name == "fcc-tricubic":
         return fcc_mean(volume.planes, r, tricubic)
+    if name in ("fcc-cwb-linear", "fcc-cwb-cubic"):
+        return fcc_cwb(volume.planes, r, cubic=name == "fcc-cwb-cubic", lam=lam)
     raise KeyError(name)
