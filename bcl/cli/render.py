@@ -28,7 +28,8 @@ def add_parser(sub) -> None:
                    help="any of bcl.FILTERS for the volume's lattice (box-linear, the default "
                         "for BCC, box-nearest, bspline-linear, dc-linear, bspline-cubic, "
                         "cwb-cubic:lam=0.25, box-quintic, ...; cc-trilinear, the default for "
-                        "CC; fcc-trilinear, the default for FCC, fcc-tricubic), or analytic "
+                        "CC; fcc-trilinear, the default for FCC, fcc-tricubic, fcc-cwb-cubic, "
+                        "...), or analytic "
                         "for Marschner-Lobb")
     shared.add_level(p, "render", auto=True)
     shared.add_mode(p)
