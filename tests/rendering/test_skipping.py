@@ -16,6 +16,8 @@ from bcl.rendering.blocks import (
     with_coarse_level,
 )
 from support.coverage import one_per_reach, tiered
+from support.references import reference, world_to_index
+from support.render_reference import first_hit, pixel_directions
 
 B = BLOCK_CELLS
 
@@ -333,3 +335,28 @@ def test_skipping_by_default_where_one_ray_runs_per_work_item_and_for_dvr_and_is
                      storage=storage)
     assert r.skipping == (r.rays == 1 or mode in ("dvr", "iso"))
     assert r._cells == (BLOCK_CELLS if r.rays == 1 else PACKET_BLOCK_CELLS)
+
+
+def test_skipping_keeps_what_a_filter_with_negative_weights_reaches_beyond_the_samples(device):
+    """fcc-cwb-linear on cosets (0, 1, 1, 1) is 1 - W_0, up to 1.5 where every cosine is -1
+    (W_0 = -1/2): an iso-value above the samples' maximum still has a surface (blobs half a
+    cell wide, marched a tenth of a cell apart), which neither the data-range check nor a
+    skipping block may drop (Filter.overshoot). Hit masks as the numpy ray caster's on the
+    float64 reference (grazing rays aside)."""
+    shape = (6, 6, 6)
+    vol = bcl.FCCVolume(np.zeros(shape), *(np.ones(shape),) * 3, spacing=0.3,
+                        origin=(-0.75,) * 3)
+    camera = bcl.Camera.orbit((0.0, 0.0, 0.0), azimuth=30, elevation=20, distance=4.0, fov=30)
+    w, h = 32, 24
+    _, depth = bcl.render(vol, "fcc-cwb-linear", iso=1.25, camera=camera, size=(w, h),
+                          step=0.03, skipping=True, return_depth=True, device=device,
+                          storage="buffer")
+
+    def value(x, y, z):
+        p = np.stack([np.ravel(x), np.ravel(y), np.ravel(z)], axis=1)
+        return reference("fcc-cwb-linear", vol, world_to_index(p, vol.origin, vol.spacing))
+
+    dirs = pixel_directions(camera.eye, camera.target, camera.up, camera.fov, w, h)
+    ref = first_hit(value, camera.eye, dirs, vol.bounds, 1.25, 0.006)
+    assert np.isfinite(ref).mean() > 0.1
+    assert (np.isfinite(depth) == np.isfinite(ref)).mean() > 0.97
