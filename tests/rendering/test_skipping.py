@@ -16,6 +16,8 @@ from bcl.rendering.blocks import (
     with_coarse_level,
 )
 from support.coverage import one_per_reach, tiered
+from support.references import reference, world_to_index
+from support.render_reference import first_hit, pixel_directions
 
 B = BLOCK_CELLS
 
@@ -77,24 +79,29 @@ def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
     samples of its reach (float32 rounding aside). Checked on sparse spikes of both signs and
     on a single spike in each coset, at random points and at points on faces, edges and
     vertices of the cells. With one less reach the reach-2 filters escape it on the single
-    spikes: the check can fail."""
+    spikes: the check can fail. A filter with negative weights (the FCC cosine-weighted ones)
+    stays within the range widened by its Filter.overshoot, and leaves the plain range."""
     f = get_filter(name)
     spikes = spiky(f.lattice)
     volumes = [spikes, *single_spikes(spikes)]
     if f.lattice == "cc":
         volumes = [bcl.CCVolume(v.a, spacing=0.4) for v in volumes]
-    escaped = False
+    escaped = overshot = False
     for vol in volumes:
         r = probe_points(vol, 600, seed=2)
         world = np.asarray(vol.origin) + r * np.asarray(vol.spacing)
         v = bcl.sample(vol, world, f, device=device, storage="buffer")
         lo, hi = windows(vol, r, f.reach)
         tol = ROUNDING * np.maximum(np.abs(lo), np.abs(hi))   # as the grid widens its ranges
-        assert np.all(v >= lo - tol) and np.all(v <= hi + tol)
+        spread = f.overshoot * (hi - lo)
+        assert np.all(v >= lo - spread - tol) and np.all(v <= hi + spread + tol)
+        overshot |= bool(np.any((v < lo - tol) | (v > hi + tol)))
         if f.reach >= 2:
             lo, hi = windows(vol, r, f.reach - 1)
-            escaped |= bool(np.any((v < lo - tol) | (v > hi + tol)))
+            spread = f.overshoot * (hi - lo)
+            escaped |= bool(np.any((v < lo - spread - tol) | (v > hi + spread + tol)))
     assert escaped or f.reach < 2
+    assert overshot == (f.overshoot > 0)
 
 
 def thick_slices(volume):
@@ -202,12 +209,14 @@ BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
 # far blocks grow), and of a mode its block test, so these pairs cover both (each case
 # builds two render programs; the full grid took ten minutes on two cores); that every
 # filter's reach holds the samples it reads is test_every_filter_stays_within_the_samples_
-# its_reach_names'. The FCC filters in dvr: their cosets and reaches are what the grid must
-# cover (the modes' block tests are the same on every lattice).
-FIRST_BORDER_CASES = {*(("dvr", n) for n in filters_for("fcc")),
+# its_reach_names'. The FCC filters in dvr, one per reach: their cosets and reaches are what
+# the grid must cover (the modes' block tests are the same on every lattice).
+FCC_FILTERS = filters_for("fcc")
+FIRST_BORDER_CASES = {*(("dvr", n) for n in one_per_reach(FCC_FILTERS)),
                       *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))}
-# the other BCC filters in dvr: the second tier
-BORDER_CASES = tiered(sorted(FIRST_BORDER_CASES | {("dvr", n) for n in BCC_FILTERS}),
+# the other BCC and FCC filters in dvr: the second tier
+BORDER_CASES = tiered(sorted(FIRST_BORDER_CASES
+                             | {("dvr", n) for n in (*BCC_FILTERS, *FCC_FILTERS)}),
                       lambda case: case in FIRST_BORDER_CASES)
 
 
@@ -326,3 +335,28 @@ def test_skipping_by_default_where_one_ray_runs_per_work_item_and_for_dvr_and_is
                      storage=storage)
     assert r.skipping == (r.rays == 1 or mode in ("dvr", "iso"))
     assert r._cells == (BLOCK_CELLS if r.rays == 1 else PACKET_BLOCK_CELLS)
+
+
+def test_skipping_keeps_what_a_filter_with_negative_weights_reaches_beyond_the_samples(device):
+    """fcc-cwb-linear on cosets (0, 1, 1, 1) is 1 - W_0, up to 1.5 where every cosine is -1
+    (W_0 = -1/2): an iso-value above the samples' maximum still has a surface (blobs half a
+    cell wide, marched a tenth of a cell apart), which neither the data-range check nor a
+    skipping block may drop (Filter.overshoot). Hit masks as the numpy ray caster's on the
+    float64 reference (grazing rays aside)."""
+    shape = (6, 6, 6)
+    vol = bcl.FCCVolume(np.zeros(shape), *(np.ones(shape),) * 3, spacing=0.3,
+                        origin=(-0.75,) * 3)
+    camera = bcl.Camera.orbit((0.0, 0.0, 0.0), azimuth=30, elevation=20, distance=4.0, fov=30)
+    w, h = 32, 24
+    _, depth = bcl.render(vol, "fcc-cwb-linear", iso=1.25, camera=camera, size=(w, h),
+                          step=0.03, skipping=True, return_depth=True, device=device,
+                          storage="buffer")
+
+    def value(x, y, z):
+        p = np.stack([np.ravel(x), np.ravel(y), np.ravel(z)], axis=1)
+        return reference("fcc-cwb-linear", vol, world_to_index(p, vol.origin, vol.spacing))
+
+    dirs = pixel_directions(camera.eye, camera.target, camera.up, camera.fov, w, h)
+    ref = first_hit(value, camera.eye, dirs, vol.bounds, 1.25, 0.006)
+    assert np.isfinite(ref).mean() > 0.1
+    assert (np.isfinite(depth) == np.isfinite(ref)).mean() > 0.97
