@@ -15,10 +15,10 @@ tests/rendering/test_skipping.py checks each registered one with these index ran
 value lies in the range, up to float32 rounding: the range is widened by ROUNDING times the
 block's largest magnitude (so a block of zeros stays exactly zero).
 
-The device reads the grid with a coarse level after it (with_coarse_level): a ray jumps a
-whole coarse block whose range cannot matter in one step of its scalar walk, so the blocks
-can stay small (fewer samples marched) without the walk through empty space costing more
-than it saves.
+The device reads the grid with the ranges of cubes of blocks around each block after it
+(device_grid): a ray in a block whose cube cannot matter leaves that whole cube in one step
+of its scalar walk, so the blocks can stay small (fewer samples marched) without the walk
+through empty space costing more than it saves.
 
 On a thick-slice scan (an axis at least THICK times as coarse as the finest, such as a CT's
 5 mm slices beside 0.57 mm pixels) a block of `cells` a-cells per side would be that many
@@ -38,8 +38,8 @@ BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (meas
 PACKET_BLOCK_CELLS = 8     # in packets of rays, whose walk through the grid is scalar
                            # between vector rounds (measured 4, 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
-COARSE = 4                 # blocks per coarse block side (cl/rendering/skip.h: BCL_SKIP_COARSE;
-                           # measured 2, 4, 8)
+RADII = (1, 2, 4, 8)       # the cubes of blocks around each block whose range the device
+                           # also reads (cl/rendering/skip.h: BCL_SKIP_RADII)
 
 THICK = 2.0               # an axis this many times as coarse as the finest gets shorter blocks
 
@@ -110,13 +110,35 @@ def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[tuple[int, int], ...],
     return a
 
 
-def with_coarse_level(grid: np.ndarray, coarse: int = COARSE) -> np.ndarray:
-    """The grid as the ray caster reads it: (n, 2) float32, the blocks (x fastest) followed
-    by a coarse level, the (min, max) over each `coarse`^3 blocks (fewer at the far edges),
-    whose empty runs a ray jumps at once (cl/rendering/skip.h)."""
+def device_grid(grid: np.ndarray, radii: tuple[int, ...] = RADII) -> np.ndarray:
+    """The grid as the ray caster reads it: (n, 2) float32, the blocks (x fastest), then per
+    radius r of `radii` the same blocks again, each holding the (min, max) over the cube of
+    blocks within r of it per axis (clamped to the grid), the union of their ranges; then per
+    radius the (max of the mins, min of the maxes) over the cube, the part common to their
+    ranges. A ray in a block whose cube cannot matter, or whose common part matters (so every
+    block of it does), crosses the whole cube in one step of its scalar walk
+    (cl/rendering/skip.h)."""
     lo, hi = grid[..., 0], grid[..., 1]
-    for axis in range(3):
-        starts = np.arange(0, grid.shape[axis], coarse)
-        lo = np.minimum.reduceat(lo, starts, axis=axis)
-        hi = np.maximum.reduceat(hi, starts, axis=axis)
-    return np.concatenate([grid.reshape(-1, 2), np.stack([lo, hi], axis=-1).reshape(-1, 2)])
+
+    def level(low: np.ufunc, high: np.ufunc, r: int) -> np.ndarray:
+        return np.stack([_over_cube(lo, low, r), _over_cube(hi, high, r)], axis=-1).reshape(-1, 2)
+
+    union = [level(np.minimum, np.maximum, r) for r in radii]
+    common = [level(np.maximum, np.minimum, r) for r in radii]
+    return np.concatenate([grid.reshape(-1, 2), *union, *common])
+
+
+def _over_cube(a: np.ndarray, op: np.ufunc, r: int) -> np.ndarray:
+    """op over the cube a[i - r : i + r + 1, j - r : ..., k - r : ...] (clamped) per element."""
+    for axis in range(a.ndim):
+        a = _running(a, op, r, axis)
+    return a
+
+
+def _running(a: np.ndarray, op: np.ufunc, r: int, axis: int) -> np.ndarray:
+    """op over a[i - r : i + r + 1] along `axis` (the edge repeated: the window clamped)."""
+    pad = [(0, 0)] * a.ndim
+    pad[axis] = (r, r)
+    windows = np.lib.stride_tricks.sliding_window_view(np.pad(a, pad, mode="edge"), 2 * r + 1,
+                                                       axis=axis)
+    return op.reduce(windows, axis=-1)

@@ -35,7 +35,7 @@ from ..kernels.precision import stored_volume
 from ..kernels.storage import SAMPLE_DTYPES, check_fits, image_layout_of, image_shape, upload
 from ..lattice.volume import Volume
 from ..memory import parse_bytes
-from .blocks import COARSE, block_cells_for, block_grid, with_coarse_level
+from .blocks import RADII, block_cells_for, block_grid, device_grid
 from .tiles import TilePlan, row_samples, run_steps
 
 if TYPE_CHECKING:
@@ -114,7 +114,7 @@ def _products(axes: list[list]) -> list[tuple]:
 
 def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
     """Device bytes of `renderer`'s volume pieces for samples of `shape` (nz, ny, nx): the
-    samples as stored and, with skipping, the grid with its coarse level. DeviceError where
+    samples as stored and, with skipping, the grid with its cubes' levels. DeviceError where
     the samples exceed one allocation of the device."""
     r = renderer
     planes = len(r.volume.planes)
@@ -128,8 +128,7 @@ def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
     if r.skipping:
         cells = block_cells_for(r.volume.spacing, r._cells)[::-1]   # z, y, x as shape
         nb = [-(-n // c) for n, c in zip(shape, cells)]
-        nc = [-(-n // COARSE) for n in nb]
-        grid = (math.prod(nb) + math.prod(nc)) * 2 * 4
+        grid = math.prod(nb) * (1 + 2 * len(RADII)) * 2 * 4
     return data + grid
 
 
@@ -347,7 +346,7 @@ class Bricks:
                 grid = self._grids[brick.data] = block_grid(
                     stored_volume(part, r.precision), r.filter.reach, r._cells)
             blocks = cl.Buffer(r.device.context, cl.mem_flags.READ_ONLY |
-                               cl.mem_flags.COPY_HOST_PTR, hostbuf=with_coarse_level(grid))
+                               cl.mem_flags.COPY_HOST_PTR, hostbuf=device_grid(grid))
             count = grid.shape[2::-1]
         held = samples.mem.size + (blocks.size if r.skipping else 0)
         if self.cache is not None:

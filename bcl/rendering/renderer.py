@@ -33,7 +33,7 @@ from .blocks import (
     ROUNDING,
     block_cells_for,
     block_grid,
-    with_coarse_level,
+    device_grid,
 )
 from .bricks import bricks_for
 from .camera import Camera
@@ -161,7 +161,7 @@ class Renderer:
             dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
                                      cl.mem_flags.COPY_HOST_PTR,
-                                     hostbuf=with_coarse_level(grid))
+                                     hostbuf=device_grid(grid))
             self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
                          *precision_defines(self.precision),

@@ -92,6 +92,21 @@ inline int bcl_first_sample_from(float c, int n, float t0, float t1, float step)
 }
 
 #ifdef BCL_SKIP
+/* The largest cube of blocks around the walk's block (rendering/skip.h) none of whose blocks
+ * can matter to ray l (`every` 0: the union of their ranges cannot), or every one of whose
+ * blocks matters (1: the part common to their ranges does), as its level (0: none). Larger
+ * cubes hold smaller ones: the first that fails ends the search. */
+inline int bcl_cube_level(const bcl_state *s, int l, const bcl_walk *w,
+                          __global const float2 *blocks, int every, BCL_RAY_PARAMS) {
+    int level = 0, first = (every ? BCL_SKIP_LEVELS + 1 : 1) * w->count + w->index;
+    for (; level < BCL_SKIP_LEVELS; ++level) {
+        float2 c = blocks[first + level * w->count];
+        int matters = BCL_PIECE(_matters)(s, l, c.x, c.y, BCL_RAY_ARGS);
+        if (every ? !(c.x <= c.y && matters) : matters) break;
+    }
+    return level;
+}
+
 /* Plan a ray that marched its planned samples (rendering/skip.h): march samples *k..*last
  * next, then go on after sample *jump if it is ahead. After a jump the sample before is
  * NAN, or, for a piece that pairs, its value. */
@@ -100,7 +115,6 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
                      __global const float2 *blocks, BCL_RAY_PARAMS) {
     float step = view->step, inv_step = 1.0f / step;
     int k = *k_, last = *last_, jump = *jump_;
-    int coarse_matters = -1;   /* a coarse block found to matter (the state is the same here) */
     while (k <= n && k > last) {
         if (jump >= k) {   /* the planned samples marched: jump */
             k = jump + 1;
@@ -126,11 +140,18 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
         }
         if (BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y, BCL_RAY_ARGS)) {
             /* march this block and the ones after it that matter too (now: planning again
-             * at every block costs the vector loop more than the samples it could save) */
+             * at every block costs the vector loop more than the samples it could save), a
+             * cube of blocks that all matter at once */
             float t_exit;
             do {
-                t_exit = bcl_walk_exit(w);
-                bcl_walk_next(w);
+                int level = bcl_cube_level(s, l, w, blocks, 1, BCL_RAY_ARGS);
+                bool clean;
+                if (level > 0) {
+                    bcl_walk_leave_box(w, bcl_walk_radius(level), &clean, &t_exit);
+                } else {
+                    t_exit = bcl_walk_exit(w);
+                    bcl_walk_next(w);
+                }
             } while (w->inside && t_exit < t1 &&
                      BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
                                          BCL_RAY_ARGS));
@@ -142,13 +163,12 @@ inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int 
          * block that ended it. */
         float t_from = bcl_walk_from(w), t_to;
         bool clean;
-        do {   /* a block whose coarse block cannot matter: that whole coarse block at once */
-            int c = bcl_walk_coarse_index(w);
-            if (c != coarse_matters &&
-                !BCL_PIECE(_matters)(s, l, blocks[c].x, blocks[c].y, BCL_RAY_ARGS)) {
-                t_to = bcl_walk_leave_coarse(w, &clean);
+        do {   /* a block in a cube that cannot matter: that whole cube at once */
+            int level = bcl_cube_level(s, l, w, blocks, 0, BCL_RAY_ARGS);
+            float t_exit;
+            if (level > 0) {
+                t_to = bcl_walk_leave_box(w, bcl_walk_radius(level), &clean, &t_exit);
             } else {
-                coarse_matters = c;
                 t_to = bcl_walk_to(w);
                 clean = bcl_walk_next_clean(w);
             }

@@ -1,6 +1,7 @@
 /* Empty-space skipping (BCL_SKIP): the ray walks the block grid (bcl/rendering/blocks.py)
  * block by block (Amanatides & Woo) and jumps the samples inside runs of consecutive blocks
- * that cannot matter to its mode.
+ * that cannot matter to its mode; it crosses cubes of blocks that cannot matter, or that all
+ * matter, in one step.
  *
  * Safety: a jumped sample must lie, however float32 rounds its position (by a few times
  * 2^-12 a-cells for positions, eye included, within 2^12 cells of the origin), in a block
@@ -17,16 +18,24 @@
  * Positions q are in block units:
  * q = ((eye + t dir - origin) * inv_spacing - index_offset) / cells.
  *
- * A second, coarse level follows the blocks: (min, max) over BCL_SKIP_COARSE^3 blocks, at
- * nb + (cz * ncy + cy) * ncx + cx (nb blocks in all, nc = ceil(nb / BCL_SKIP_COARSE) per
- * axis). A ray in a block whose coarse block cannot matter jumps that whole coarse block
- * at once (bcl_walk_leave_coarse), instead of stepping through its blocks one by one: the
- * walk's steps are scalar code, and on a fine grid they cost more than the samples saved.
- * The coarse block is a box, so a sample at least the margin inside it lies in it however
- * its position rounds; the walk then starts again in the block after it. */
+ * Cubes follow the blocks: level i (1..BCL_SKIP_LEVELS) at i * nb + the block's index (nb
+ * blocks in all) holds (min, max) over the blocks within radius bcl_walk_radius(i) of it per
+ * axis (clamped to the grid), the union of their ranges; at (BCL_SKIP_LEVELS + i) * nb + the
+ * index, (max of the mins, min of the maxes), the part every one of their ranges holds. A ray
+ * in a block whose cube cannot matter leaves that whole cube at once (bcl_walk_leave_box),
+ * instead of stepping through its blocks one by one: the walk's steps are scalar code, and
+ * on a fine grid they cost more than the samples saved. Likewise where the common part
+ * matters (so every block of the cube does: a mode's test that a range matters holds for
+ * any range around it) it marches the whole cube without testing its blocks; marching a
+ * sample is always safe.
+ * The cube is a box, so a sample at least the margin inside it lies in it however its
+ * position rounds; the walk then starts again in the block after it. Centred on the ray's
+ * block, a cube takes the ray at least its radius of blocks further along each axis it
+ * crosses, wherever the ray is in the block (an aligned coarse block ends at once where the
+ * ray enters it near its far side). */
 
 #define BCL_SKIP_MARGIN (1.0f / 64.0f)
-#define BCL_SKIP_COARSE 4   /* blocks per coarse block side (bcl/rendering/blocks.py: COARSE) */
+#define BCL_SKIP_LEVELS 4   /* cubes of radius 1, 2, 4, 8 (bcl/rendering/blocks.py: RADII) */
 
 typedef struct {
     float3 block;            /* the current block (whole numbers) */
@@ -38,8 +47,7 @@ typedef struct {
     float3 up, last;         /* +1 or -1: the way the ray goes per axis; the last block */
     int3 stride;             /* what a step along each axis adds to the index */
     int index;               /* the current block's index in the grid */
-    int3 coarse;             /* coarse blocks along x, y, z */
-    int coarse_base;         /* where the coarse level starts in blocks[] */
+    int count;               /* the blocks in the grid: the cubes' levels' stride */
     bool inside;             /* the current block is in the grid */
     bool jumps;              /* no parallel axis runs within the margin of a face */
 } bcl_walk;
@@ -69,8 +77,7 @@ inline bcl_walk bcl_walk_start(__constant bcl_view *view, float3 eye, float3 dir
     w.stride = (int3)(1, n.x, n.x * n.y) * select((int3)(-1), (int3)(1), rising);
     int3 b = convert_int3(w.block);
     w.index = (b.z * n.y + b.y) * n.x + b.x;
-    w.coarse = (n + BCL_SKIP_COARSE - 1) / BCL_SKIP_COARSE;
-    w.coarse_base = n.x * n.y * n.z;
+    w.count = n.x * n.y * n.z;
     float3 f = q_eye - floor(q_eye);   /* where a parallel axis sits in its block */
     w.jumps = !any(parallel & ((f < m) | (f > 1.0f - m)));
     w.inside = true;
@@ -112,21 +119,20 @@ inline void bcl_walk_step(bcl_walk *w, bool *clean) {
 
 inline void bcl_walk_next(bcl_walk *w) { bcl_walk_step(w, 0); }
 
-/* The coarse block around the current block (in the grid): its index in blocks[]. */
-inline int bcl_walk_coarse_index(const bcl_walk *w) {
-    int3 c = convert_int3(w->block) / BCL_SKIP_COARSE;
-    return w->coarse_base + (c.z * w->coarse.y + c.y) * w->coarse.x + c.x;
-}
+/* Cube level i's radius in blocks: 1, 2, 4, 8. */
+inline float bcl_walk_radius(int level) { return (float)(1 << (level - 1)); }
 
-/* Past the coarse block around the current block: returns where a jump through it ends (its
- * exit faces moved in by the margin) and starts the walk again in the block the ray enters
- * next (on the exit axis the one beyond, on the others where its position falls, within
- * the coarse block: rounding near an edge can only add a block to visit, as at the start).
- * *clean tells whether the crossing is clean: the exit point at least the margin inside the
- * new block's slabs on the other axes (so a run may go on into it). */
-inline float bcl_walk_leave_coarse(bcl_walk *w, bool *clean) {
-    float3 lo = floor(w->block / BCL_SKIP_COARSE) * BCL_SKIP_COARSE;
-    float3 hi = fmin(lo + (BCL_SKIP_COARSE - 1), w->last);
+/* Past the cube of blocks within `radius` of the current block (clamped to the grid):
+ * returns where a jump through it ends (its exit faces moved in by the margin; *t_exit: the
+ * exit itself) and starts
+ * the walk again in the block the ray enters next (on the exit axis the one beyond, on the
+ * others where its position falls, within the cube: rounding near an edge can only add a
+ * block to visit, as at the start). *clean tells whether the crossing is clean: the exit
+ * point at least the margin inside the new block's slabs on the other axes (so a run may go
+ * on into it). */
+inline float bcl_walk_leave_box(bcl_walk *w, float radius, bool *clean, float *t_exit) {
+    float3 lo = fmax(w->block - radius, 0.0f);
+    float3 hi = fmin(w->block + radius, w->last);
     float3 far = select(lo, hi, w->up > 0.0f);
     float3 t = far * w->q_inv + w->c_next;   /* the exit faces (INFINITY on parallel axes) */
     float3 to = t - w->margin;
@@ -140,6 +146,7 @@ inline float bcl_walk_leave_coarse(bcl_walk *w, bool *clean) {
     w->index = i.x * stride.x + i.y * stride.y + i.z * stride.z;
     w->inside = all((b >= 0.0f) & (b <= w->last));
     *clean = all(((tc - w->t_last >= w->margin) & (w->t_next - tc >= w->margin)) | e);
+    *t_exit = tc;
     return fmin(fmin(to.x, to.y), to.z);
 }
 

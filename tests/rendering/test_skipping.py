@@ -7,13 +7,13 @@ from bcl.filters.registry import FILTERS, filters_for, get_filter
 from bcl.lattice.volume import VOLUMES
 from bcl.rendering.blocks import (
     BLOCK_CELLS,
-    COARSE,
     PACKET_BLOCK_CELLS,
+    RADII,
     ROUNDING,
     THICK,
     block_cells_for,
     block_grid,
-    with_coarse_level,
+    device_grid,
 )
 from support.coverage import one_per_reach, tiered
 
@@ -144,20 +144,26 @@ def test_blocks_are_shorter_only_along_thick_slices():
             block_cells_for((1.0, 1.0, 1.0), bad)
 
 
-def test_coarse_level_follows_the_blocks_and_bounds_them():
-    """The grid as the device reads it: the blocks in order, then per coarse block (x
-    fastest) the min and max over its COARSE^3 blocks, fewer at the far edges."""
-    grid = block_grid(spiky(), 2, cells=1)   # 8 x 7 x 6 blocks: edges cut on every axis
-    flat = with_coarse_level(grid)
+def test_cubes_follow_the_blocks_and_bound_them():
+    """The grid as the device reads it: the blocks in order, then per radius r the union
+    (min of the mins, max of the maxes) over each block's cube of blocks within r per axis,
+    clamped to the grid, then per radius their common part (max of the mins, min of the
+    maxes); checked against a loop over the blocks."""
+    grid = block_grid(spiky(), 2, cells=1)   # 8 x 7 x 6 blocks: cubes cut on every axis
+    flat = device_grid(grid)
     nb = grid.shape[:3]
-    nc = [-(-n // COARSE) for n in nb]
-    assert flat.shape == (grid[..., 0].size + np.prod(nc), 2)
-    np.testing.assert_array_equal(flat[:grid[..., 0].size], grid.reshape(-1, 2))
-    coarse = flat[grid[..., 0].size:]
-    for index, (cz, cy, cx) in enumerate(np.ndindex(*nc)):
-        part = grid[cz * COARSE:(cz + 1) * COARSE, cy * COARSE:(cy + 1) * COARSE,
-                    cx * COARSE:(cx + 1) * COARSE]
-        assert coarse[index, 0] == part[..., 0].min() and coarse[index, 1] == part[..., 1].max()
+    count = int(np.prod(nb))
+    assert flat.shape == ((1 + 2 * len(RADII)) * count, 2)
+    np.testing.assert_array_equal(flat[:count], grid.reshape(-1, 2))
+    for level, r in enumerate(RADII):
+        union = flat[(1 + level) * count:(2 + level) * count]
+        common = flat[(1 + len(RADII) + level) * count:(2 + len(RADII) + level) * count]
+        for index, (z, y, x) in enumerate(np.ndindex(*nb)):
+            part = grid[max(z - r, 0):z + r + 1, max(y - r, 0):y + r + 1,
+                        max(x - r, 0):x + r + 1]
+            lo, hi = part[..., 0], part[..., 1]
+            assert tuple(union[index]) == (lo.min(), hi.max())
+            assert tuple(common[index]) == (lo.max(), hi.min())
 
 
 # Single samples per coset on the faces, edges and corners of blocks (as many lists as FCC
@@ -219,9 +225,9 @@ def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
     settings = dict(MODES[mode])
     preintegrated = settings.pop("preintegrated", False)
     made = dict(mode=mode.split("-")[0], device=device, storage="buffer")
-    # blocks of B cells; and of one cell, whose coarse blocks (COARSE cells) the features'
-    # faces, edges and corners cut too, so that rays jump whole coarse blocks beside them
-    # (the same program: the block size is the host's)
+    # blocks of B cells; and of one cell, whose cubes (RADII blocks around each) the
+    # features' faces, edges and corners cut too, so that rays jump and march whole cubes
+    # beside them (the same program: the block size is the host's)
     on_r = bcl.Renderer(vol, name, skipping=True, block_cells=B, **made)
     fine_r = bcl.Renderer(vol, name, skipping=True, block_cells=1, **made)
     off_r = bcl.Renderer(vol, name, skipping=False, **made)
