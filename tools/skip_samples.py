@@ -4,7 +4,7 @@ model of what the renderer's grid lets it jump, to read where a frame's time goe
 profiler. For a sparse grid of the frame's pixels (every --every-th, bcl's camera and
 step), the samples from the ray's entry into the box to its first hit (bcl's own depth
 image) or exit: all of them without skipping, and those in blocks whose (min, max) holds
-the iso-value with skipping (the blocks it cannot jump; the margins and the coarse level
+the iso-value with skipping (the blocks it cannot jump; the margins and the cubes of blocks
 aside), with the blocks each ray crosses (what its scalar walk steps through). Per block
 side: the blocks of bcl.rendering.blocks (fewer cells along thick slices) and as many
 cells on every axis (the blocks of before).

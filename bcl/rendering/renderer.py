@@ -138,11 +138,11 @@ class Renderer:
         # Skipping by default where a work-item casts one ray, and for dvr and iso in
         # packets (Mode.skips_in_packets); not for mip where rays share SIMD lanes: its
         # test depends on each ray's maximum so far, so rays jump apart and the scalar walk
-        # through the grid costs more
-        # than it saves (docs/performance.md, "Skipping in packets": 8-cell blocks with a
-        # coarse level, 512^2: stent iso 1.7-1.9x, dvr 1.6-2.1x, ML iso 1.4-1.75x, dvr
-        # 0.95-0.97x, mip 0.65-0.8x). The analytic signal has no samples to bound a block
-        # by: it marches every step.
+        # through the grid costs more than it saves, even on a volume seven eighths empty
+        # (docs/performance.md, "Skipping in packets: cubes of blocks": 8-cell blocks with
+        # their cubes, 512^2: stent iso 1.8-1.85x, dvr 1.75-1.8x, ML iso 1.55-1.65x, dvr
+        # 1.02x, mip 0.7-0.75x). The analytic signal has no samples to bound a block by: it
+        # marches every step.
         if skipping is None:
             skipping = self.rays == 1 or self.mode.skips_in_packets
         self.skipping = bool(skipping) and self.filter.reads_samples
