@@ -158,10 +158,10 @@ class Renderer:
         if self.skipping and self.bricks is None:
             grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
                               self._cells)   # the values the device reads
-            dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
+            flat = device_grid(grid)   # with its cubes: 9 ranges per block
+            dev.check_buffer(flat.nbytes, f"the skipping grid of {volume!r}")
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
-                                     cl.mem_flags.COPY_HOST_PTR,
-                                     hostbuf=device_grid(grid))
+                                     cl.mem_flags.COPY_HOST_PTR, hostbuf=flat)
             self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
                          *precision_defines(self.precision),
