@@ -33,7 +33,7 @@ from .blocks import (
     ROUNDING,
     block_cells_for,
     block_grid,
-    with_coarse_level,
+    device_grid,
 )
 from .bricks import bricks_for
 from .camera import Camera
@@ -138,11 +138,11 @@ class Renderer:
         # Skipping by default where a work-item casts one ray, and for dvr and iso in
         # packets (Mode.skips_in_packets); not for mip where rays share SIMD lanes: its
         # test depends on each ray's maximum so far, so rays jump apart and the scalar walk
-        # through the grid costs more
-        # than it saves (docs/performance.md, "Skipping in packets": 8-cell blocks with a
-        # coarse level, 512^2: stent iso 1.7-1.9x, dvr 1.6-2.1x, ML iso 1.4-1.75x, dvr
-        # 0.95-0.97x, mip 0.65-0.8x). The analytic signal has no samples to bound a block
-        # by: it marches every step.
+        # through the grid costs more than it saves, even on a volume seven eighths empty
+        # (docs/performance.md, "Skipping in packets: cubes of blocks": 8-cell blocks with
+        # their cubes, 512^2: stent iso 1.8-1.85x, dvr 1.75-1.8x, ML iso 1.55-1.65x, dvr
+        # 1.02x, mip 0.7-0.75x). The analytic signal has no samples to bound a block by: it
+        # marches every step.
         if skipping is None:
             skipping = self.rays == 1 or self.mode.skips_in_packets
         self.skipping = bool(skipping) and self.filter.reads_samples
@@ -158,10 +158,10 @@ class Renderer:
         if self.skipping and self.bricks is None:
             grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
                               self._cells, self.filter.overshoot)   # the values the device reads
-            dev.check_buffer(grid.nbytes, f"the skipping grid of {volume!r}")
+            flat = device_grid(grid)   # with its cubes: 9 ranges per block
+            dev.check_buffer(flat.nbytes, f"the skipping grid of {volume!r}")
             self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
-                                     cl.mem_flags.COPY_HOST_PTR,
-                                     hostbuf=with_coarse_level(grid))
+                                     cl.mem_flags.COPY_HOST_PTR, hostbuf=flat)
             self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
                          *precision_defines(self.precision),
