@@ -41,8 +41,10 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--out", default="bcl-report", help="output folder (bcl-report)")
     p.add_argument(
-        "--quick", action="store_true", help="small image, few frames: under a minute on a CPU"
-    )
+        "--quick", action="store_true",
+        help="128x128 frames, 2 per cell, a smaller lattice sweep: minutes once every "
+             "filter's programs are in PoCL's cache (the first run compiles them: about "
+             "20 minutes on a 2-core CPU)")
     shared.add_progress(p)
     p.set_defaults(func=run)
 
