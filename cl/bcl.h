@@ -43,6 +43,9 @@
 #ifdef BCL_USES_COSINE_WEIGHT
 #include "filters/cosine_weight.h"
 #endif
+#ifdef BCL_USES_FCC_COSINE_WEIGHT
+#include "filters/fcc_cosine_weight.h"
+#endif
 #ifdef BCL_USES_BOX_FRAME
 #include "filters/box_frame.h"
 #endif
