@@ -45,13 +45,13 @@ from pathlib import Path
 
 from derive_box_quintic import (
     XI,
+    at_vertex,
     bspline,
     check_derivatives,
     check_partition_of_unity,
     coordinates,
     derive,
     det3,
-    evaluate,
     piece_lines,
     pieces_macro_lines,
     table_lines,
@@ -71,38 +71,44 @@ MONOMIALS = [(a, b, c) for a in range(5) for b in range(5 - a) for c in range(5 
 POINTS = 30
 
 
-@cache
-def basis_of(present: tuple) -> tuple | None:
-    """The first three of `present` (direction indices) that span R^3, or None."""
-    return next((t for t in itertools.combinations(present, 3)
-                 if det3([DIRECTIONS[i] for i in t])), None)
+def box_spline(directions):
+    """box(counts, x): the box spline of `directions` with multiplicities `counts`, at a
+    generic point x, by de Boor's recurrence (exact, cached)."""
+    @cache
+    def basis_of(present: tuple) -> tuple | None:
+        """The first three of `present` (direction indices) that span R^3, or None."""
+        return next((t for t in itertools.combinations(present, 3)
+                     if det3([directions[i] for i in t])), None)
+
+    @cache
+    def box(counts: tuple, x: tuple) -> F:
+        present = tuple(i for i, m in enumerate(counts) if m)
+        basis = basis_of(present)
+        if basis is None:
+            return F(0)                 # a distribution on a plane: 0 off it
+        if len(present) == 3:
+            c, d = coordinates([directions[i] for i in basis], x)
+            value = 1 / d
+            for ci, i in zip(c, basis):
+                value *= bspline(counts[i], ci)
+            return value
+        t = [F(0)] * len(counts)
+        for ti, i in zip(coordinates([directions[i] for i in basis], x)[0], basis):
+            t[i] = ti
+        total = F(0)
+        for i in present:
+            sub = tuple(m - (k == i) for k, m in enumerate(counts))
+            if t[i]:
+                total += t[i] * box(sub, x)
+            if counts[i] - t[i]:
+                total += (counts[i] - t[i]) * box(sub, tuple(x[k] - directions[i][k]
+                                                               for k in range(3)))
+        return total / (sum(counts) - 3)
+
+    return box
 
 
-@cache
-def box(counts: tuple, x: tuple) -> F:
-    """The box spline of DIRECTIONS with multiplicities `counts`, at a generic point x."""
-    present = tuple(i for i, m in enumerate(counts) if m)
-    basis = basis_of(present)
-    if basis is None:
-        return F(0)                 # a distribution on a plane: 0 off it
-    if len(present) == 3:
-        c, d = coordinates([DIRECTIONS[i] for i in basis], x)
-        value = 1 / d
-        for ci, i in zip(c, basis):
-            value *= bspline(counts[i], ci)
-        return value
-    t = [F(0)] * len(counts)
-    for ti, i in zip(coordinates([DIRECTIONS[i] for i in basis], x)[0], basis):
-        t[i] = ti
-    total = F(0)
-    for i in present:
-        sub = tuple(m - (k == i) for k, m in enumerate(counts))
-        if t[i]:
-            total += t[i] * box(sub, x)
-        if counts[i] - t[i]:
-            total += (counts[i] - t[i]) * box(sub, tuple(x[k] - DIRECTIONS[i][k]
-                                                           for k in range(3)))
-    return total / (sum(counts) - 3)
+box = box_spline(DIRECTIONS)
 
 
 def m7(x) -> F:
@@ -155,21 +161,20 @@ def check_lattice_samples(polys):
     partition of unity at a lattice point), and the a and b shells to 1/2 each: the
     checkerboard a = +1, b = -1 reconstructs to 0 (no interpolating prefilter)."""
     for p, want in LATTICE_SAMPLES:
-        got = next((evaluate(c, p) for c, cells, _ in polys
-                    if any(p in verts for _, verts in cells)), F(0))
+        got = at_vertex(polys, p)
         assert got == want, (p, got, want)
     same, other = [SHELLS[0] * LATTICE_SAMPLES[0][1] + SHELLS[2] * LATTICE_SAMPLES[2][1],
                    SHELLS[1] * LATTICE_SAMPLES[1][1]]
     assert same == other == HALF
 
 
-def check_symmetry():
-    """M7 has the cube's 48 symmetries: at a generic point, every signed permutation."""
+def check_symmetry(spline=m7):
+    """The spline has the cube's 48 symmetries: at a generic point, every signed permutation."""
     x = (F(3, 17), F(-5, 23), F(7, 29))
-    want = m7(x)
+    want = spline(x)
     for perm in itertools.permutations(range(3)):
         for signs in itertools.product((1, -1), repeat=3):
-            assert m7(tuple(s * x[p] for s, p in zip(signs, perm))) == want, (perm, signs)
+            assert spline(tuple(s * x[p] for s, p in zip(signs, perm))) == want, (perm, signs)
 
 
 def main(argv=None) -> int:

@@ -183,11 +183,12 @@ def in_m8_support(e) -> bool:
     return e[0] + e[1] < 2
 
 
-def wedge_cells(normals=NORMALS, in_support=in_m8_support) -> list:
-    """Signatures of the mesh cells in the wedge x >= y >= z >= 0 where the spline is not 0."""
+def wedge_cells(normals=NORMALS, in_support=in_m8_support, reach: int = 2) -> list:
+    """Signatures of the mesh cells in the wedge x >= y >= z >= 0 where the spline is not 0
+    (its support within |x_i| < reach)."""
     o = (F(11, 100), F(23, 100), F(37, 100))        # no o_i +- o_j is an integer
     found = []
-    for i, j, k in itertools.product(range(64), repeat=3):
+    for i, j, k in itertools.product(range(32 * reach), repeat=3):
         x = ((i + o[0]) / 32, (j + o[1]) / 32, (k + o[2]) / 32)
         if x[0] >= x[1] >= x[2] and in_support(x):
             s = signature(x, normals)
@@ -196,10 +197,15 @@ def wedge_cells(normals=NORMALS, in_support=in_m8_support) -> list:
     return found
 
 
-def derive(value=m8, monomials=MONOMIALS, normals=NORMALS, in_support=in_m8_support):
-    """Polynomials (each with its cells and local origin) and the point table (M8: 32)."""
+BCC_COSETS = ((F(0), F(0), F(0)), (HALF, HALF, HALF))
+
+
+def fit_pieces(value=m8, monomials=MONOMIALS, normals=NORMALS, in_support=in_m8_support,
+               reach: int = 2) -> list:
+    """The distinct polynomials of the wedge's cells, each [coef, [(signature, vertices)],
+    origin], sorted by their local origin (the vertex farthest out)."""
     polys = []                   # [coef (global), [cells], origin]
-    for sig in wedge_cells(normals, in_support):
+    for sig in wedge_cells(normals, in_support, reach):
         verts = cell_vertices(sig, normals)
         coef = fit(verts, value, monomials)
         same = next((p for p in polys if p[0] == coef), None)
@@ -211,19 +217,30 @@ def derive(value=m8, monomials=MONOMIALS, normals=NORMALS, in_support=in_m8_supp
         verts = [v for _, vs in p[1] for v in vs]
         p[2] = max(verts, key=lambda v: (v[0] + v[1], v[0], v[2]))
     polys.sort(key=lambda p: (p[2][0] + p[2][1], p[2]))
+    return polys
+
+
+def point_table(polys, d, normals=NORMALS, in_support=in_m8_support, cosets=BCC_COSETS) -> list:
+    """(piece, coset, q) of every lattice point q (coset s: integers + cosets[s]) whose spline
+    reaches d, sorted."""
+    out = []
+    for i, j, k in itertools.product(range(-3, 4), repeat=3):
+        for lattice, offset in enumerate(cosets):
+            q = (i + offset[0], j + offset[1], k + offset[2])
+            e = sorted_abs(q[c] - d[c] for c in range(3))
+            if in_support(e):
+                sig = signature(e, normals)
+                which = [n for n, p in enumerate(polys) if any(s == sig for s, _ in p[1])]
+                out.append((which[0], lattice, q))
+    return sorted(out)
+
+
+def derive(value=m8, monomials=MONOMIALS, normals=NORMALS, in_support=in_m8_support):
+    """Polynomials (each with its cells and local origin) and the point table (M8: 32)."""
+    polys = fit_pieces(value, monomials, normals, in_support)
 
     def table(d):
-        """(piece, lattice, q) of every lattice point q whose spline reaches d."""
-        out = []
-        for i, j, k in itertools.product(range(-3, 4), repeat=3):
-            for lattice in (0, 1):
-                q = (i + HALF * lattice, j + HALF * lattice, k + HALF * lattice)
-                e = sorted_abs(q[c] - d[c] for c in range(3))
-                if in_support(e):
-                    sig = signature(e, normals)
-                    which = [n for n, p in enumerate(polys) if any(s == sig for s, _ in p[1])]
-                    out.append((which[0], lattice, q))
-        return sorted(out)
+        return point_table(polys, d, normals, in_support)
 
     # The canonical region lies in one mesh tetrahedron, so every point of it has one table:
     # checked at points near each of its corners (0, 0, 0), (1/2, 0, 0), (1/2, 1/2, 0),
@@ -269,9 +286,16 @@ def weight_gradient(polys, point, d) -> list:
     return [-(1 if e[c] >= 0 else -1) * grad[place[c]] for c in range(3)]
 
 
-def check_derivatives(polys, points):
-    for i in range(40):
-        d = sorted_abs((F(1 + (i * 7) % 19, 40), F(1 + (i * 5) % 13, 40), F(1 + i % 7, 40)))
+def canonical_samples() -> list:
+    """40 exact points of the canonical region 1/2 >= x >= y >= z >= 0 (the checks' default)."""
+    return [sorted_abs((F(1 + (i * 7) % 19, 40), F(1 + (i * 5) % 13, 40), F(1 + i % 7, 40)))
+            for i in range(40)]
+
+
+def check_derivatives(polys, points, ds=None):
+    """At each d of ds (default: canonical_samples()) the weights' derivatives sum to 0 and
+    their first moments are the identity."""
+    for d in ds or canonical_samples():
         grads = [weight_gradient(polys, p, d) for p in points]
         for c in range(3):
             assert sum(g[c] for g in grads) == 0, f"weight derivatives do not sum to 0 at {d}"
@@ -280,13 +304,20 @@ def check_derivatives(polys, points):
                 assert moment == (c == c2), f"first moments of derivatives fail at {d}"
 
 
-def check_partition_of_unity(polys, points):
-    for i in range(40):
-        d = sorted_abs((F(1 + (i * 7) % 19, 40), F(1 + (i * 5) % 13, 40), F(1 + i % 7, 40)))
+def check_partition_of_unity(polys, points, ds=None):
+    """At each d of ds (default: canonical_samples()) the weights sum to 1."""
+    for d in ds or canonical_samples():
         total = F(0)
         for piece, _, q in points:
             total += evaluate(polys[piece][0], sorted_abs(q[c] - d[c] for c in range(3)))
         assert total == 1, f"partition of unity fails at {d}: {total}"
+
+
+def at_vertex(polys, p) -> F:
+    """The spline at a mesh vertex p (sorted, non-negative): 0 unless p is a vertex of one
+    of the wedge's cells."""
+    return next((evaluate(c, p) for c, cells, _ in polys
+                 if any(p in verts for _, verts in cells)), F(0))
 
 
 def weight(polys, point, d) -> F:
@@ -294,12 +325,12 @@ def weight(polys, point, d) -> F:
     return evaluate(polys[piece][0], sorted_abs(q[c] - d[c] for c in range(3)))
 
 
-def check_no_bilinear_faces(polys, points) -> int:
+def check_no_bilinear_faces(polys, points, ds=None) -> int:
     """No 2 x 2 face of one sub-lattice's points has weights w00 w11 = w01 w10 throughout the
     canonical region (then one bilinear fetch could take four): each defect is nonzero at
-    some d. Returns how many faces there are."""
+    some d of ds (points of the region). Returns how many faces there are."""
     where = {(p[1], p[2]): n for n, p in enumerate(points)}
-    ds = [(F(2, 5), F(1, 4), F(1, 10)), (F(9, 20), F(1, 3), F(1, 7))]
+    ds = ds or [(F(2, 5), F(1, 4), F(1, 10)), (F(9, 20), F(1, 3), F(1, 7))]
     faces = 0
     for lattice, q in where:
         for a, b in itertools.combinations(range(3), 2):
@@ -312,9 +343,10 @@ def check_no_bilinear_faces(polys, points) -> int:
     return faces
 
 
-def pairs(points, lattice) -> list:
+def pairs(points, lattice, perfect: bool = True) -> list:
     """A perfect matching of the sub-lattice's points into neighbours along an axis, each
-    pair (j0, j1) with q[j1] - q[j0] a positive unit vector (augmenting paths)."""
+    pair (j0, j1) with q[j1] - q[j0] a positive unit vector (augmenting paths); with
+    perfect=False a maximum one (the points left out are in no pair)."""
     idx = [j for j, p in enumerate(points) if p[1] == lattice]
     pos = {points[j][2]: j for j in idx}
 
@@ -339,10 +371,10 @@ def pairs(points, lattice) -> list:
 
     for j in idx:
         if j not in mate:
-            assert augment(j, {j}), "no perfect matching"
+            assert augment(j, {j}) or not perfect, "no perfect matching"
     out = []
     for j in idx:
-        n = mate[j]
+        n = mate.get(j, j)
         if j < n:
             lo, hi = sorted((j, n), key=lambda m: points[m][2])
             out.append((lo, hi))
@@ -399,9 +431,10 @@ def piece_lines(polys, points, spline: str) -> list[str]:
     return lines
 
 
-def table_lines(points, table: str, count: str) -> list[str]:
-    """The point table as C: `count` (a #define) float4s (q, sub-lattice), by piece."""
-    lines = [f"#define {count} {len(points)}", f"__constant float4 {table}[{len(points)}] = {{"]
+def table_lines(points, table: str, count: str | None) -> list[str]:
+    """The point table as C: `count` (a #define, unless None) float4s (q, coset), in order."""
+    lines = [f"#define {count} {len(points)}"] if count else []
+    lines.append(f"__constant float4 {table}[{len(points)}] = {{")
     for k, lattice, q in points:
         lines.append(f"    (float4)({', '.join(c_float(c) for c in q)}, {lattice}.0f),"
                      f"  /* piece {k} */")
@@ -486,8 +519,7 @@ def main(argv=None) -> int:
     # the lattice samples: 2/5 at the centre, 1/20 at b neighbours, 1/30 at a neighbours
     for p, want in (((0, 0, 0), F(2, 5)), ((HALF,) * 3, F(1, 20)), ((1, 0, 0), F(1, 30)),
                     ((1, 1, 0), 0), ((2, 0, 0), 0), ((3 * HALF, HALF, HALF), 0)):
-        got = next((evaluate(c, p) for c, cells, _ in polys
-                    if any(p in verts for _, verts in cells)), F(0))
+        got = at_vertex(polys, p)
         assert got == want, (p, got, want)
     faces = check_no_bilinear_faces(polys, points)
     a_pairs, b_pairs = pairs(points, 0), pairs(points, 1)

@@ -49,6 +49,8 @@ COSINE = "filters/cosine_weight.h"
 BOX_FRAME = "filters/box_frame.h"
 QUINTIC = (BOX_FRAME, "filters/box_quintic_pieces.h", "filters/box_quintic.h")
 QUARTIC7 = (BOX_FRAME, "filters/box_quartic7_pieces.h")
+# The FCC 6-direction box spline uses the same frame (its base twice the nearest FCC point).
+FCC_BOX6 = (BOX_FRAME, "filters/fcc_box6_pieces.h")
 
 
 @dataclass(frozen=True)
@@ -193,6 +195,9 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("fcc-tricubic", "fcc_tricubic", "fcc", "rgba", 32, "linear",
            "FCC tricubic B-spline, mean of 4 x 8 trilinear fetches (Sigg & Hadwiger)",
            includes=TRICUBIC, reach=2),
+    Filter("fcc-box6", "fcc_box6", "fcc", "rgba", 12, "edge",
+           "6-direction cubic FCC box spline, 12 linear fetches (Kim, Entezari & Peters 2008)",
+           includes=FCC_BOX6, derivatives=2),
 )}
 
 PAPER_FILTERS: tuple[str, ...] = tuple(n for n, f in FILTERS.items() if f.paper)

@@ -19,11 +19,14 @@ from scipy.ndimage import map_coordinates
 # nearest fetch each, or one linear fetch per pair of them one lattice edge apart (8 pairs
 # per sub-lattice; no 2 x 2 face of them has bilinear weights, so no fetch covers more).
 # The 7-direction quartic box spline's support (|x_i| <= 3/2, |x_i| + |x_j| <= 2, volume 15)
-# holds 30: one nearest fetch each.
+# holds 30: one nearest fetch each. The FCC 6-direction box spline's (the truncated
+# octahedron |x_i| <= 1, |x| + |y| + |z| <= 3/2, volume 4) holds 16 (density 4), per coset
+# four; in half of its cells each coset's four are a point and its three axis neighbours, of
+# which one linear fetch takes two at most: 4 x (1 + 2) = 12.
 FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 6,
            "bspline-cubic": 16, "cwb-linear": 2, "cwb-cubic": 16,
            "box-quintic-nearest": 32, "box-quintic": 16, "box-quartic7": 30, "cc-trilinear": 1,
-           "cc-tricubic": 8, "fcc-trilinear": 4, "fcc-tricubic": 32}
+           "cc-tricubic": 8, "fcc-trilinear": 4, "fcc-tricubic": 32, "fcc-box6": 12}
 
 # References slow enough that a test checks a filter at most this many of its points (a
 # fixed random subset; every point is still checked to be finite).
@@ -80,11 +83,12 @@ PRINCIPAL = np.array([[1, -1, -1], [-1, 1, -1], [-1, -1, 1], [1, 1, 1]]) / 2
 MESH_NORMALS = np.array([[1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1], [0, 1, 1], [0, 1, -1]])
 
 
-def _segment_average(f, y, xi, nodes: int) -> np.ndarray:
+def _segment_average(f, y, xi, nodes: int, normals=MESH_NORMALS) -> np.ndarray:
     """int_0^1 f(y - t xi) dt, exact for f polynomial of degree < 2 nodes between the mesh
-    planes: the segment crosses each plane family with n . xi = +-1 once, at frac(+-n . y)."""
-    s = MESH_NORMALS @ xi
-    crossing = np.mod((y @ MESH_NORMALS[s != 0].T) * s[s != 0], 1.0)
+    planes n . x in Z (n in normals, each n . xi in {0, +-1}): the segment crosses each plane
+    family with n . xi = +-1 once, at frac(+-n . y)."""
+    s = normals @ xi
+    crossing = np.mod((y @ normals[s != 0].T) * s[s != 0], 1.0)
     ends = np.zeros((len(y), 1)), np.ones((len(y), 1))
     breaks = np.sort(np.concatenate([ends[0], crossing, ends[1]], axis=1), axis=1)
     g, gw = np.polynomial.legendre.leggauss(nodes)
@@ -321,6 +325,76 @@ def box_quartic7(a, b, r) -> np.ndarray:
     return out
 
 
+# The 6-direction FCC box spline M6 is the box spline of the six directions (1, +-1, 0),
+# (1, 0, +-1), (0, 1, +-1) / 2 (cube units), centred and divided by the density 4. Three of
+# them, FCC_BASIS, are a basis of the FCC lattice (|det| = 1/4, one lattice cell): their box
+# spline is 4 on the parallelepiped they span, whose translates by the lattice tile space, so
+# sum_p s(p) M_basis(y - p) = 4 s(p*(y)), p*(y) = FCC_BASIS^T floor(FCC_BASIS^-T y) the one
+# lattice point whose translate holds y. M6 is that convolved with the other three segments,
+# FCC_SEGMENTS, shifted by the centre (1, 1/2, 0) of all six: sum_p s(p) M6(r - p) is the
+# average of s(p*(r + c - sum t_i eta_i)) over t in [0, 1]^3. Each partial average is a
+# polynomial between the planes x_i in Z/2 and +-x +- y +- z in Z (the knot planes of box
+# splines of these directions, uncentred), of degree 0, 1, 2 along the next segment:
+# Gauss-Legendre with 1, 1, 2 nodes between the crossings is exact. Written from the
+# definition, not from the kernel's polynomials or de Boor's recurrence: about 1000 lattice
+# lookups per point.
+FCC_BASIS = np.array([[1, 1, 0], [1, -1, 0], [1, 0, 1]]) / 2
+FCC_SEGMENTS = np.array([[1, 0, -1], [0, 1, 1], [0, 1, -1]]) / 2
+FCC_CENTRE = np.array([1.0, 0.5, 0.0])
+FCC_KNOT_NORMALS = np.array([[2, 0, 0], [0, 2, 0], [0, 0, 2], [1, 1, 1], [1, 1, -1], [1, -1, 1],
+                             [1, -1, -1]])
+
+
+def fcc_cell_point(y) -> np.ndarray:
+    """p*(y): the FCC lattice point whose basis parallelepiped p + [0, 1)^3 FCC_BASIS holds y."""
+    k = np.floor(np.linalg.solve(FCC_BASIS.T, np.asarray(y, np.float64).T)).T
+    return k @ FCC_BASIS
+
+
+def fcc6_average(value_at, r) -> np.ndarray:
+    """The average of value_at(p*(r + c - sum t_i eta_i)) over t in [0, 1]^3: M6 convolved
+    with the lattice function value_at (of (N, 3) FCC points)."""
+    def along(k, nodes, inner):
+        return lambda y: _segment_average(inner, y, FCC_SEGMENTS[k], nodes, FCC_KNOT_NORMALS)
+
+    g = lambda y: value_at(fcc_cell_point(y))      # noqa: E731
+    for k, nodes in enumerate((1, 1, 2)):
+        g = along(k, nodes, g)
+    r = np.asarray(r, np.float64) + FCC_CENTRE
+    return np.concatenate([g(chunk) for chunk in np.array_split(r, max(1, len(r) // 64))])
+
+
+def fcc_samples(planes, p) -> np.ndarray:
+    """The clamped sample at FCC points p (cube units): coset 2 (2x odd) + (2y odd), own
+    index floor(p)."""
+    twice = np.round(2 * np.asarray(p)).astype(np.int64)
+    coset = 2 * (twice[:, 0] & 1) + (twice[:, 1] & 1)
+    values = np.stack([clamped(c, twice >> 1) for c in planes])
+    return values[coset, np.arange(len(p))]
+
+
+def fcc_box6_kernel(d) -> np.ndarray:
+    """M6 itself at offsets d (cube units)."""
+    return fcc6_average(lambda p: np.all(p == 0, axis=1).astype(np.float64), d)
+
+
+def fcc_box6(c0, c1, c2, c3, r) -> np.ndarray:
+    """sum over FCC points p of s(p) M6(r - p), clamped samples."""
+    return fcc6_average(lambda p: fcc_samples((c0, c1, c2, c3), p), r)
+
+
+# M6 on the lattice: 1/2 at the centre, 1/24 at the 12 nearest neighbours (the other cosets,
+# (+-1/2, +-1/2, 0) and permutations), 0 at the 6 second ones (1, 0, 0) (on the support's
+# square faces) and beyond. The neighbours carry what the centre leaves, and M6's second
+# moment along x is the lattice's (its Fourier transform vanishes to third order at the dual
+# lattice's other points): sum_i xi_x^2 / 12 = 1/12 = 8 (1/4) w, w = 1/24.
+FCC6_LATTICE = ([((0, 0, 0), 1 / 2)]
+                + [(tuple(np.roll((a, b, 0), k)), 1 / 24)
+                   for k in range(3) for a in (-0.5, 0.5) for b in (-0.5, 0.5)]
+                + [(tuple(v * np.eye(3)[i]), 0.0) for i in range(3) for v in (-1, 1)]
+                + [((1, 0.5, 0.5), 0.0), ((1, 1, 0), 0.0), ((1.5, 0.5, 0), 0.0)])
+
+
 _CACHE: dict = {}
 
 
@@ -368,4 +442,6 @@ def reference(name: str, volume, r) -> np.ndarray:
         return fcc_mean(volume.planes, r, _trilinear)
     if name == "fcc-tricubic":
         return fcc_mean(volume.planes, r, tricubic)
+    if name == "fcc-box6":
+        return _cached(fcc_box6, *volume.planes, r)
     raise KeyError(name)
