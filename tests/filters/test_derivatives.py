@@ -31,7 +31,7 @@ CASES = [(n, order) for n, f in bcl.FILTERS.items() for order in range(1, f.deri
 # axis, 6. Tricubic, per sub-lattice: 8 per partial derivative (2 per axis), 12 for a pure
 # second one (3 along its axis): 4 x 8 = 32 with the gradient, 32 + 3 x 12 + 3 x 8 = 92 with
 # the Hessian. The BCC ones twice that. The quintic box spline: its 32 points, one each; the
-# 7-direction quartic one: its 30.
+# 7-direction quartic one: its 30; the FCC 6-direction one: its 16.
 TRILINEAR, TRICUBIC = {1: 6}, {1: 32, 2: 92}
 FETCHES = {("box-nearest", 1): 4, ("box-linear", 1): 4, ("dc-linear", 1): 8,
            ("cc-trilinear", 1): TRILINEAR[1],
@@ -40,6 +40,7 @@ FETCHES |= {("cc-tricubic", k): TRICUBIC[k] for k in (1, 2)}
 FETCHES |= {(n, k): 2 * TRICUBIC[k] for n in ("bspline-cubic", "cwb-cubic") for k in (1, 2)}
 FETCHES |= {(n, k): 32 for n in ("box-quintic", "box-quintic-nearest") for k in (1, 2)}
 FETCHES |= {("box-quartic7", k): 30 for k in (1, 2)}
+FETCHES |= {("fcc-box6", k): 16 for k in (1, 2)}
 
 # Checked on buffers with the plain build too (the tricubic derivatives on one sub-lattice: the
 # BCC cubic filters are two of them); every case on images with the counting build.
@@ -48,7 +49,7 @@ REPRESENTATIVE = [("box-linear", 1), ("cc-tricubic", 1), ("cc-tricubic", 2)]
 # Points per case: the quintic and 7-direction references (3072 and about 5000 linear box
 # spline evaluations per point, 19 points per Hessian) get few; each is cached on its points,
 # so both quintic filters and both orders share one set of evaluations.
-POINTS = {"box-quintic": 32, "box-quintic-nearest": 32, "box-quartic7": 32}
+POINTS = {"box-quintic": 32, "box-quintic-nearest": 32, "box-quartic7": 32, "fcc-box6": 32}
 
 STEP = 1e-4           # finite-difference step, in cells (each axis: STEP * its spacing)
 KINK_MARGIN = 1e-3    # cells: C0 filters are checked this far from their pieces' faces

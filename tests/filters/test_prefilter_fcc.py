@@ -16,6 +16,8 @@ from support.tolerances import atol
 from support.volumes import random_fcc
 
 FCC_FILTERS = filters_for("fcc")
+# The B-splines: no interpolating prefilter (fcc-box6 has one: test_fcc_box6.py).
+FCC_B_SPLINES = ["fcc-trilinear", "fcc-tricubic"]
 
 
 def coset_index_points(shape) -> np.ndarray:
@@ -32,7 +34,7 @@ def reference_at_lattice(name: str, planes) -> list[np.ndarray]:
     return [v.reshape(shape) for v in np.split(values, 4)]
 
 
-@pytest.mark.parametrize("name", FCC_FILTERS)
+@pytest.mark.parametrize("name", FCC_B_SPLINES)
 def test_fcc_b_splines_have_no_interpolating_prefilter(name, device):
     """Coefficients constant on each coset and summing to 0 come back as 0 at every lattice
     point (each coset's interpolant reproduces its constant; the mean cancels): no
@@ -68,7 +70,7 @@ def test_quasi_interpolant_leaves_the_documented_residual(name, terms, device, s
                                atol=max(2e-5, atol(device, storage) * scale))
 
 
-@pytest.mark.parametrize("name", FCC_FILTERS)
+@pytest.mark.parametrize("name", FCC_B_SPLINES)
 def test_quasi_interpolant_gain_is_terms_plus_one(name, device):
     """A lost pattern (constant per coset, summing to 0) is amplified terms + 1 times."""
     shape = (4, 5, 6)
