@@ -43,24 +43,35 @@ inline bcl_box_frame bcl_fcc6_frame_at(float3 r) {
     return f;
 }
 
-/* Twice the real position of table point q (its coordinates are multiples of 1/2): its
- * coset is 2 (x odd) + (y odd) (offsets (0, 1/2, 1/2), (1/2, 0, 1/2), (1/2, 1/2, 0)), its
- * index in that coset's own grid the halves rounded down. */
-inline int3 bcl_fcc6_twice(bcl_box_frame f, float4 q) {
-    int a = convert_int(2.0f * q.x), b = convert_int(2.0f * q.y), c = convert_int(2.0f * q.z);
-    return (int3)(f.bx + a * f.e1x + b * f.e2x + c * f.e3x,
-                  f.by + a * f.e1y + b * f.e2y + c * f.e3y,
-                  f.bz + a * f.e1z + b * f.e2z + c * f.e3z);
+/* Twice the real position of table point j of the cell (b: B, else A), whose coordinates
+ * are multiples of 1/2: its coset is 2 (x odd) + (y odd) (offsets (0, 1/2, 1/2),
+ * (1/2, 0, 1/2), (1/2, 1/2, 0)), its index in that coset's own grid the halves rounded down.
+ * In scalars, so the loop over points vectorizes (box_frame.h): the table's components are
+ * selected one by one, and a vector is only built from components. */
+typedef struct { int x, y, z; } bcl_fcc6_point;
+
+inline bcl_fcc6_point bcl_fcc6_twice(bcl_box_frame f, int b, int j) {
+    /* a blend, not a select: LLVM turns a select of two table loads into one load from a
+     * selected address, a vector load the loop vectorizer refuses */
+    int3 qa = convert_int3(2.0f * bcl_fcc6_q_a[j].xyz);
+    int3 qb = convert_int3(2.0f * bcl_fcc6_q_b[j].xyz);
+    int qx = qa.x + b * (qb.x - qa.x), qy = qa.y + b * (qb.y - qa.y);
+    int qz = qa.z + b * (qb.z - qa.z);
+    bcl_fcc6_point t;
+    t.x = f.bx + qx * f.e1x + qy * f.e2x + qz * f.e3x;
+    t.y = f.by + qx * f.e1y + qy * f.e2y + qz * f.e3y;
+    t.z = f.bz + qx * f.e1z + qy * f.e2z + qz * f.e3z;
+    return t;
 }
-inline int bcl_fcc6_coset(int3 t) { return 2 * (t.x & 1) + (t.y & 1); }
+inline int bcl_fcc6_coset(bcl_fcc6_point t) { return 2 * (t.x & 1) + (t.y & 1); }
+inline int3 bcl_fcc6_index(bcl_fcc6_point t) { return (int3)(t.x >> 1, t.y >> 1, t.z >> 1); }
 
-/* Table point j of the cell (b: B, else A). */
-inline float4 bcl_fcc6_q(int b, int j) { return b ? bcl_fcc6_q_b[j] : bcl_fcc6_q_a[j]; }
-
-/* The sample at twice-position t, read as a zero-length edge (the RGBA image layout has no
- * nearest fetch; t = 0 reads one texel on both storages). */
-inline float bcl_fcc6_sample(BCL_VOLUME_PARAMS, int3 t) {
-    return bcl_edge_coset(bcl_fcc6_coset(t), BCL_VOLUME_ARGS, t >> 1, (int3)(0), 0.0f);
+/* Sample j of the cell, read as a zero-length edge (the RGBA image layout has no nearest
+ * fetch; t = 0 reads one texel on both storages). */
+inline float bcl_fcc6_sample(BCL_VOLUME_PARAMS, bcl_box_frame f, int b, int j) {
+    bcl_fcc6_point t = bcl_fcc6_twice(f, b, j);
+    return bcl_edge_coset(bcl_fcc6_coset(t), BCL_VOLUME_ARGS, bcl_fcc6_index(t), (int3)(0),
+                          0.0f);
 }
 
 #define BCL_FCC6_WEIGHTS_A(K, FIRST, END) BCL_BOX_WEIGHTS_OF(bcl_fcc6_q_a, bcl_fcc6, K, FIRST, END)
@@ -69,22 +80,26 @@ inline float bcl_fcc6_sample(BCL_VOLUME_PARAMS, int3 t) {
 float bcl_fcc_box6_index(BCL_VOLUME_PARAMS, float3 r) {
     bcl_box_frame f = bcl_fcc6_frame_at(r);
     int b = f.dx + f.dy + f.dz > 0.5f;
-    float w[BCL_FCC6_POINTS];
-    if (b) {
+    float w[BCL_FCC6_POINTS], wb[BCL_FCC6_POINTS];   /* both cells' weights, then B's where b */
+    BCL_FCC6_POINTS_A(BCL_FCC6_WEIGHTS_A)
+    {
+        float *w = wb;
         BCL_FCC6_POINTS_B(BCL_FCC6_WEIGHTS_B)
-    } else {
-        BCL_FCC6_POINTS_A(BCL_FCC6_WEIGHTS_A)
     }
+    #pragma unroll
+    for (int j = 0; j < 16; ++j)   /* BCL_FCC6_POINTS */
+        w[j] = b ? wb[j] : w[j];
     float sum = 0.0f;
     #pragma unroll
     for (int c = 0; c < 4; ++c) {   /* per coset: the pair 4c, 4c + 1, then 4c + 2, 4c + 3 */
         int j = 4 * c;
-        int3 t0 = bcl_fcc6_twice(f, bcl_fcc6_q(b, j)), t1 = bcl_fcc6_twice(f, bcl_fcc6_q(b, j + 1));
+        bcl_fcc6_point t0 = bcl_fcc6_twice(f, b, j), t1 = bcl_fcc6_twice(f, b, j + 1);
+        int3 step = (int3)((t1.x - t0.x) >> 1, (t1.y - t0.y) >> 1, (t1.z - t0.z) >> 1);
         float wp = w[j] + w[j + 1];
-        sum += wp * bcl_edge_coset(bcl_fcc6_coset(t0), BCL_VOLUME_ARGS, t0 >> 1, (t1 - t0) >> 1,
+        sum += wp * bcl_edge_coset(bcl_fcc6_coset(t0), BCL_VOLUME_ARGS, bcl_fcc6_index(t0), step,
                                    bcl_div(w[j + 1], wp));
-        sum += w[j + 2] * bcl_fcc6_sample(BCL_VOLUME_ARGS, bcl_fcc6_twice(f, bcl_fcc6_q(b, j + 2)));
-        sum += w[j + 3] * bcl_fcc6_sample(BCL_VOLUME_ARGS, bcl_fcc6_twice(f, bcl_fcc6_q(b, j + 3)));
+        sum += w[j + 2] * bcl_fcc6_sample(BCL_VOLUME_ARGS, f, b, j + 2);
+        sum += w[j + 3] * bcl_fcc6_sample(BCL_VOLUME_ARGS, f, b, j + 3);
     }
     return sum;
 }
@@ -106,7 +121,7 @@ inline void bcl_fcc_box6_derivatives(BCL_VOLUME_PARAMS, float3 r, int order, flo
     float s[BCL_FCC6_POINTS];
     #pragma unroll
     for (int j = 0; j < 16; ++j)   /* BCL_FCC6_POINTS */
-        s[j] = bcl_fcc6_sample(BCL_VOLUME_ARGS, bcl_fcc6_twice(f, bcl_fcc6_q(b, j)));
+        s[j] = bcl_fcc6_sample(BCL_VOLUME_ARGS, f, b, j);
     float c[10] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     if (b) {
         BCL_FCC6_POINTS_B(BCL_FCC6_DERIVATIVES_B)
