@@ -12,7 +12,8 @@ directions, at the fewest, leaves three in a plane: e.g. e3, (1, 1, 1)/2, (1, 1,
 
 Everything is exact (fractions):
 1. M_Xi(x) by de Boor's recurrence with multiplicities (derive_box_quintic.box, generalised
-   to any direction set): at generic points a direction set that does not span R^3 is 0, and
+   to any direction set: box_spline(directions), which tools/derive_fcc6.py shares): at
+   generic points a direction set that does not span R^3 is 0, and
    three distinct directions are a product of univariate B-splines.
 2. Knot planes: spanned by two of the directions, through centred sums of the others: the
    planes x_i +- x_j in Z and x_i in Z/2. M7 is one quartic on each cell of that mesh; by its
