@@ -55,6 +55,9 @@
 #ifdef BCL_USES_BOX_QUARTIC7_PIECES
 #include "filters/box_quartic7_pieces.h"
 #endif
+#ifdef BCL_USES_FCC_BOX6_PIECES
+#include "filters/fcc_box6_pieces.h"
+#endif
 #ifdef BCL_USES_BOX_QUINTIC
 #include "filters/box_quintic.h"
 #endif

@@ -19,7 +19,8 @@ from support.tolerances import atol
 from support.volumes import random_fcc
 
 FCC_FILTERS = filters_for("fcc")
-# the mean of the cosets' own B-splines: singular, quasi-interpolants only
+# the mean of the cosets' own B-splines: singular, quasi-interpolants only (fcc-box6 has an
+# interpolating prefilter: test_fcc_box6.py)
 FCC_BSPLINES = ["fcc-trilinear", "fcc-tricubic"]
 
 
