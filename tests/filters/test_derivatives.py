@@ -3,9 +3,9 @@ finite differences of each filter's independent float64 reference (support/refer
 in world units on an anisotropic volume, away from the kinks of the piecewise-linear and
 trilinear filters; their fetch counts per order from the counting build; and the bad input.
 
-Program builds (20): one counting build on image storage per (filter, order) (16), which
+Program builds (21): one counting build on image storage per (filter, order) (16), which
 gives both the counts and the values checked, the plain build on buffers for the
-representative cases (REPRESENTATIVE, 3: both storages), and one user kernel through bcl.h.
+representative cases (REPRESENTATIVE, 4: both storages), and one user kernel through bcl.h.
 Images first: a buffer build inlines 8 reads per linear fetch, which makes the 92- and
 184-fetch Hessian builds take 10-35 s each to compile."""
 import numpy as np
@@ -41,9 +41,12 @@ FETCHES |= {(n, k): 2 * TRICUBIC[k] for n in ("bspline-cubic", "cwb-cubic") for 
 FETCHES |= {(n, k): 32 for n in ("box-quintic", "box-quintic-nearest") for k in (1, 2)}
 FETCHES |= {("box-quartic7", k): 30 for k in (1, 2)}
 
-# Checked on buffers with the plain build too (the tricubic derivatives on one sub-lattice: the
-# BCC cubic filters are two of them); every case on images with the counting build.
-REPRESENTATIVE = [("box-linear", 1), ("cc-tricubic", 1), ("cc-tricubic", 2)]
+# Checked on buffers with the plain build too, where the tricubic derivatives take their own
+# path (tricubic.h: the 64 nearest samples, not the linear fetches of images): on one
+# sub-lattice, and on BCC's b, offset by half a cell; every case on images with the
+# counting build.
+REPRESENTATIVE = [("box-linear", 1), ("cc-tricubic", 1), ("cc-tricubic", 2),
+                  ("bspline-cubic", 2)]
 
 # Points per case: the quintic and 7-direction references (3072 and about 5000 linear box
 # spline evaluations per point, 19 points per Hessian) get few; each is cached on its points,

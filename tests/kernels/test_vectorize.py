@@ -65,6 +65,11 @@ for label, mode, skipping, kw in MODE_CASES:
     kw = {k: (tf if v == "tf" else bcl.Shading() if v == "shading" else v) for k, v in kw.items()}
     frames[f"mode {label}"] = r.frame(size=(32, 32), **kw)
     print(f"\n@@ mode {label}", flush=True)
+for name, mode, kw in GRADIENT_CASES:
+    kw = {k: (tf if v == "tf" else bcl.Shading() if v == "shading" else v) for k, v in kw.items()}
+    bcl.Renderer(bcc, name, mode=mode, device=dev, storage="buffer").frame(
+        size=(32, 32), gradient="analytic", **kw)
+    print(f"\n@@ exact gradient {name} {mode}", flush=True)
 np.savez("frames.npz", **frames)
 """
 
@@ -83,6 +88,13 @@ MODE_CASES = [
     ("iso no skipping", "iso", False, {"iso": 0.5}),
 ]
 
+# The exact gradient's programs (BCL_EXACT_GRADIENT) of a BCC cubic B-spline, two tricubic
+# cosets: iso's (its gradient loop at the hits) and shaded dvr's (its march takes each
+# sample's value and gradient from one call), where reading each coset's derivatives through
+# linear fetches (256 loads) had left them scalar.
+GRADIENT_CASES = [("bspline-cubic", "iso", {"iso": 0.5}),
+                  ("bspline-cubic", "dvr", {"tf": "tf", "shading": "shading"})]
+
 # Every BCC filter's ray caster, built optimized (20-40 s each at PoCL's -O2): why this
 # module is in the second tier.
 RENDERED = tuple(filters_for("bcc"))
@@ -98,7 +110,8 @@ def remarks_per_kernel(device, cwd) -> dict[str, str]:
     env.update(POCL_VECTORIZER_REMARKS="1", POCL_KERNEL_CACHE="0")
     label = f"{device.cl_device.platform.name.strip()} / {device.cl_device.name.strip()}"
     child = (CHILD.replace("MODE_CASES", repr(MODE_CASES))
-             .replace("PRECISIONS_16", repr(PRECISIONS_16)).replace("RENDERED", repr(RENDERED)))
+             .replace("PRECISIONS_16", repr(PRECISIONS_16)).replace("RENDERED", repr(RENDERED))
+             .replace("GRADIENT_CASES", repr(GRADIENT_CASES)))
     proc = subprocess.run([sys.executable, "-c", child, label], capture_output=True, text=True,
                           env=env, cwd=cwd, timeout=1800, check=False)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -193,6 +206,17 @@ def test_render_modes_march_is_vectorized(remarks, label, device):
     found = remarks["mode " + label].count(
         f"vectorized loop (vectorization width: {device.simd_width}")
     assert found >= expected, f"mode {label}: {found} of {expected} ray-caster loops vectorized"
+
+
+@pytest.mark.parametrize("name, mode", [case[:2] for case in GRADIENT_CASES])
+def test_exact_gradient_programs_are_vectorized(remarks, name, mode, device):
+    # every loop under BCL_VECTORIZE vectorized: PoCL names one it had to leave scalar
+    # "Force=true"; and as many vectorized loops as the mode's case above (its march among them)
+    text = remarks[f"exact gradient {name} {mode}"]
+    found = text.count(f"vectorized loop (vectorization width: {device.simd_width}")
+    assert "loop not vectorized (Force=true" not in text, (
+        f"{name} {mode}, exact gradient: a phase loop stayed scalar")
+    assert found >= (6 if mode == "iso" else 3), f"{name} {mode}: {found} loops vectorized"
 
 
 @pytest.mark.parametrize("precision", PRECISIONS_16)
