@@ -162,9 +162,13 @@ def main() -> None:
               "fps": [], "accuracy": {}, "first_launch": []}
     for ds in datasets:
         for name in names:
+            if ds.volume_for(name) is None:   # e.g. a CC filter on a scan with no CC volume
+                print(f"{ds.key} {name}: no volume for this filter's lattice, skipped")
+                continue
             print(f"{ds.key} {name}: timing", flush=True)
             result["fps"].append({"dataset": ds.key, "filter": name,
                                   **fps(ds, name, args.size, args.frames)})
+            print(result["fps"][-1], flush=True)
             if ds.key == "ml":
                 result["accuracy"][name] = accuracy(ds, name, args.points)
     if args.first_launch:
