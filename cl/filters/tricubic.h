@@ -9,8 +9,9 @@
  * weights of samples i-1 .. i+2 are w0..w3; the pairs (i-1, i) and (i+1, i+2) are each one
  * linear fetch, at i - 1 + w1/g0 and i + 1 + w3/g1, weighted g0 = w0 + w1 and g1 = w2 + w3
  * (both >= 1/6, so the divisions are safe). A trilinear fetch clamps each corner, so this
- * equals the 4x4x4 B-spline sum over clamped (clamp-to-edge) neighbour indices. The derivatives use the same construction with each
- * axis's derivative weights (bcl_cubic_taps). */
+ * equals the 4x4x4 B-spline sum over clamped (clamp-to-edge) neighbour indices. The
+ * derivatives use the same construction with each axis's derivative weights on images
+ * (bcl_cubic_taps), and that 4x4x4 sum itself on buffers (bcl_cubic_weights_at). */
 #ifndef BCL_TRICUBIC_H
 #define BCL_TRICUBIC_H
 
