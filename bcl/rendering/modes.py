@@ -95,10 +95,11 @@ def curvature_kind(gradient: str | None, reconstruction) -> str:
 
 
 def gradient_kind(value: str | None, reconstruction, shading: Any = None) -> str:
-    """The gradient a frame shades with: `value`, where None central differences (measured:
-    the exact gradient of a linear filter is piecewise constant, 7x further from the true
-    normal on Marschner-Lobb, and a cubic filter's is slower to run and to compile:
-    docs/rendering.md; the analytic signal shades with its exact gradient either way);
+    """The gradient a frame shades with: `value`, where None central differences, the
+    paper's (measured, docs/rendering.md: the exact gradient of a linear filter is piecewise
+    constant, 7x further from the true normal on Marschner-Lobb; a cubic filter's is the
+    more accurate and 6-8x faster in shaded dvr, about even in iso: worth asking for; the
+    analytic signal shades with its exact gradient either way);
     ValueError for 'analytic' with a filter that has none. With `shading` 'curvature':
     'curvature' (curvature_kind)."""
     if shading == CURVATURE_SHADING:
