@@ -129,24 +129,10 @@ def device_grid(grid: np.ndarray, radii: tuple[int, ...] = RADII) -> np.ndarray:
     lo, hi = grid[..., 0], grid[..., 1]
 
     def level(low: np.ufunc, high: np.ufunc, r: int) -> np.ndarray:
-        return np.stack([_over_cube(lo, low, r), _over_cube(hi, high, r)], axis=-1).reshape(-1, 2)
+        cube = ((r, r),) * 3   # op over the blocks within r per axis, clamped to the grid
+        return np.stack([_per_block(lo, low, cube, (1, 1, 1)),
+                         _per_block(hi, high, cube, (1, 1, 1))], axis=-1).reshape(-1, 2)
 
     union = [level(np.minimum, np.maximum, r) for r in radii]
     common = [level(np.maximum, np.minimum, r) for r in radii]
     return np.concatenate([grid.reshape(-1, 2), *union, *common])
-
-
-def _over_cube(a: np.ndarray, op: np.ufunc, r: int) -> np.ndarray:
-    """op over the cube a[i - r : i + r + 1, j - r : ..., k - r : ...] (clamped) per element."""
-    for axis in range(a.ndim):
-        a = _running(a, op, r, axis)
-    return a
-
-
-def _running(a: np.ndarray, op: np.ufunc, r: int, axis: int) -> np.ndarray:
-    """op over a[i - r : i + r + 1] along `axis` (the edge repeated: the window clamped)."""
-    pad = [(0, 0)] * a.ndim
-    pad[axis] = (r, r)
-    windows = np.lib.stride_tricks.sliding_window_view(np.pad(a, pad, mode="edge"), 2 * r + 1,
-                                                       axis=axis)
-    return op.reduce(windows, axis=-1)

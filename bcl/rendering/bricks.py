@@ -154,9 +154,12 @@ def bricks_for(renderer: Renderer, device_memory: int | str | None,
         bricks = streamed_bricks(renderer, limit, least)
     elif need <= limit and least == 1:
         return None
-    else:   # kept on the devices between frames within the limit: an orbit re-uploads
-        #     only what the budget cannot hold
-        bricks = Bricks(renderer, limit, cache=limit, least=least)
+    else:
+        # a volume that fits, cut only to share it among devices: each keeps its bricks
+        # between frames (together the whole volume's bytes, as a whole upload holds); one
+        # over the budget: each brick uploaded, drawn and let go in turn (an LRU over the
+        # same front-to-back order would let go of each brick just before it is needed)
+        bricks = Bricks(renderer, limit, cache=limit if need <= limit else None, least=least)
     bricks.helpers = [renderer.alike(d, limit) for d in devices[1:]]
     return bricks
 
@@ -359,17 +362,20 @@ class Bricks:
 
     def _draw_on_every_device(self, order: list[Brick], view: np.ndarray,
                               settings: dict[str, Any]) -> list[tuple]:
-        """Every brick of `order` drawn, brick k by device k mod the devices (this renderer's,
-        then the helpers'), each device in a thread of its own; their images in `order`. A
-        device that fails fails the frame, naming it."""
+        """Every brick of `order` drawn, brick j of the plan by device j mod the devices
+        (this renderer's, then the helpers'), each device in a thread of its own; their
+        images in `order`. The share follows the plan, not the view, so a device keeps
+        drawing, and keeping, the same bricks as the camera turns. A device that fails fails
+        the frame, naming it."""
         renderers = [self.renderer, *self.helpers]
+        owner = {b.data: j % len(renderers) for j, b in enumerate(self.last.bricks)}
         images: list = [None] * len(order)
         failed: list[tuple[Renderer, BaseException]] = []
 
         def work(k: int, r: Renderer) -> None:
             try:
                 kernel, tables = r._frame_program(settings)
-                for i in range(k, len(order), len(renderers)):
+                for i in (i for i, b in enumerate(order) if owner[b.data] == k):
                     images[i] = run_steps(self._draw(r, order[i], kernel, view, tables))
             except Exception as exc:   # reported below, with the device
                 failed.append((r, exc))
@@ -383,7 +389,7 @@ class Bricks:
         if failed:
             r, exc = failed[0]
             raise DeviceError(f"rendering bricks on {r.device.name} failed: {exc}") from exc
-        self.drawn = [len(order[k::len(renderers)]) for k in range(len(renderers))]
+        self.drawn = [sum(owner[b.data] == k for b in order) for k in range(len(renderers))]
         return images
 
 

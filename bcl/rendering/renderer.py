@@ -141,8 +141,8 @@ class Renderer:
         # through the grid costs more than it saves, even on a volume seven eighths empty
         # (docs/performance.md, "Skipping in packets: cubes of blocks": 8-cell blocks with
         # their cubes, 512^2: stent iso 1.8-1.85x, dvr 1.75-1.8x, ML iso 1.55-1.65x, dvr
-        # 1.02x, mip 0.7-0.75x). The analytic signal has no samples to bound a block by: it
-        # marches every step.
+        # 1.02x; mip 0.69-0.70x on ML, 0.74-0.75x on the stent). The analytic signal has no
+        # samples to bound a block by: it marches every step.
         if skipping is None:
             skipping = self.rays == 1 or self.mode.skips_in_packets
         self.skipping = bool(skipping) and self.filter.reads_samples

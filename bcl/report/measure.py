@@ -457,9 +457,12 @@ class Report:
             return
         renderer = Renderer(coefficients, name, mode="iso", device=self.device,
                             storage=self.storages[0])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # an iso outside the range: an empty frame
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
             frame = renderer.frame(**self._frame_args(ds, "iso"))
+        if said:   # an iso-value outside the coefficients' range: an empty frame, not scored
+            self.skip("prefiltered image", name, ds.key, str(said[0].message))
+            return
         for key, v in image_errors(frame, analytic).items():
             entry.setdefault(key, {})[ds.key] = v
 

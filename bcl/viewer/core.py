@@ -494,8 +494,9 @@ class Session:
         budget = self.viewer.budget
         slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
         # the refinements at 1/4 and 1/2 of each side: a pixel there spans 4 and 2 of the
-        # full frame's, as much as the coarser level's voxel, so they render it where the
-        # file has one (the quarter at once, the full level only at full size)
+        # full frame's, at least the coarser level's voxel where the full frame's pixel is
+        # about one of level 0's, so they render that level where the file has one (the
+        # coarse level first, the file's own samples at full size)
         coarse = self.viewer.preview_level(s)
         chain = ([Request(s, True, msg.id, d, 1, coarse, self.encoding)
                   for d in REFINE_DIVISORS] + [full]

@@ -74,11 +74,7 @@ def test_the_renderer_draws_what_one_allocation_cannot_hold_in_bricks(tmp_path, 
     r = Renderer(vol, device=small_device, storage="buffer", mode="mip")
     assert r.bricks is not None
     img = r.frame(size=(8, 8))
-    assert r.bricks.count >= 4
-    for brick in r.bricks.last.bricks:   # each brick's samples in one allocation
-        assert 2 * np.prod([hi - lo for lo, hi in brick.data]) * 4 <= 64 * 2**10
-    # the bricks stay on the device between frames: within its memory, not one allocation
-    assert r.bricks.peak_bytes <= small_device.limits.global_mem
+    assert r.bricks.count >= 4 and r.bricks.peak_bytes <= 64 * 2**10
     whole = bcl.Device(small_device.cl_device)   # the same device, its real limits
     np.testing.assert_array_equal(img, Renderer(vol, device=whole, storage="buffer",
                                                 mode="mip").frame(size=(8, 8)))

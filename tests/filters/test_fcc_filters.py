@@ -77,8 +77,8 @@ def test_each_coset_is_read_at_its_offset(device, storage):
 
 
 def test_registry_declares_lattices():
-    assert {"fcc-trilinear", "fcc-tricubic", "fcc-cwb-linear", "fcc-cwb-cubic",
-            "fcc-box6"} <= set(FCC_FILTERS)
+    assert FCC_FILTERS == ["fcc-trilinear", "fcc-tricubic", "fcc-cwb-linear", "fcc-cwb-cubic",
+                           "fcc-box6"]
     assert all(f.lattice in bcl.LATTICES for f in bcl.FILTERS.values())
     assert not set(FCC_FILTERS) & set(filters_for("bcc") + filters_for("cc"))
     for name in FCC_FILTERS:   # their image layout holds an FCC volume

@@ -270,9 +270,10 @@ def test_thick_slices_in_bricks_equal_the_whole_volume_and_size_their_grid(ml):
 
 
 def test_bricks_that_fit_stay_on_their_devices_between_frames(ml, device, monkeypatch):
-    """Two devices sharing a volume that fits them: the second frame uploads no brick (each
-    device keeps its own), and equals the first; under a budget that holds one brick at a
-    time, every frame uploads every brick again."""
+    """Two devices sharing a volume that fits them: after the first frame no brick is
+    uploaded again, whichever way the camera looks (each device keeps and draws its own
+    bricks), and a frame equals the first at its camera; under a budget below the volume,
+    every frame uploads every brick again (one at a time)."""
     uploads = []
     real = bricks.upload
     monkeypatch.setattr(bricks, "upload", lambda *a, **k: uploads.append(1) or real(*a, **k))
@@ -280,6 +281,8 @@ def test_bricks_that_fit_stay_on_their_devices_between_frames(ml, device, monkey
                      devices=two_sub_devices(device))
     first = r.frame(None, SIZE)
     assert len(uploads) == r.bricks.count >= 2
+    for camera in CAMERAS[1:]:
+        r.frame(camera, SIZE)
     np.testing.assert_array_equal(r.frame(None, SIZE), first)
     assert len(uploads) == r.bricks.count
     tight = bcl.Renderer(ml, "box-linear", mode="iso", storage="buffer",

@@ -67,14 +67,15 @@ def test_iso_of_an_fcc_volume_matches_the_numpy_depth(fcc, device):
     assert (np.abs(depth[both] - ref[both]) < 0.05 * step).mean() > 0.95
 
 
-def test_mip_of_an_fcc_volume_on_images_matches_the_numpy_maximum(fcc, device):
+@pytest.mark.parametrize("name", ["fcc-trilinear", pytest.param("fcc-tricubic", marks=FULL)])
+def test_mip_of_an_fcc_volume_on_images_matches_the_numpy_maximum(fcc, name, device):
     """The same samples' maximum, float32 against float64 (measured 3e-7 on PoCL)."""
     if not device.limits.image_support:
         pytest.skip(f"{device.name} has no images")
     step = 0.5 * min(fcc.spacing)
-    img = bcl.render(fcc, "fcc-tricubic", mode="mip", window=(0.5, 1.0), camera=CAMERA,
+    img = bcl.render(fcc, name, mode="mip", window=(0.5, 1.0), camera=CAMERA,
                      size=(W, H), device=device, storage="image")
-    top, _ = maximum(reference_of(fcc, "fcc-tricubic"), CAMERA.eye, DIRS, fcc.bounds, step)
+    top, _ = maximum(reference_of(fcc, name), CAMERA.eye, DIRS, fcc.bounds, step)
     hit = np.isfinite(top)
     assert hit.mean() > 0.3
     grey = np.where(hit, np.clip(top, 0, 1), 0)   # window (0.5, 1): grey = value on [0, 1]

@@ -218,7 +218,8 @@ BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
 # its_reach_names'. The FCC filters in dvr, one per reach: their cosets and reaches are what
 # the grid must cover (the modes' block tests are the same on every lattice).
 FCC_FILTERS = filters_for("fcc")
-FIRST_BORDER_CASES = {*(("dvr", n) for n in one_per_reach(FCC_FILTERS)),
+FIRST_BORDER_CASES = {*(("dvr", n) for n in one_per_reach(FCC_FILTERS)
+                        if FILTERS[n].reach == 1),   # FCC's reach 2: the second tier
                       *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))}
 # the other BCC and FCC filters in dvr: the second tier
 BORDER_CASES = tiered(sorted(FIRST_BORDER_CASES
