@@ -158,8 +158,9 @@ def markdown(data: dict) -> str:
             f"Values: {s['points']:,} uniform random points in the box of sub-lattice a, one "
             "cell away from its faces (seed "
             f"{s['seed']}). Gradient: central differences through the filter (offset half a "
-            "spacing), and exact: the filter's own gradient (what the ray caster shades with "
-            "by default), against the analytic gradient, angle in degrees, where the true "
+            "spacing: what the ray caster shades with by default), and exact: the filter's own "
+            "gradient (gradient='analytic'), against the analytic gradient, angle in degrees, "
+            "where the true "
             "gradient is at least 5% of its largest. Images: PSNR and SSIM (scikit-image) of each "
             "rendering against the analytic rendering with the same settings "
             f"({s['storages'][0]} storage).",

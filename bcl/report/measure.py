@@ -429,7 +429,7 @@ class Report:
         truth = signal.gradient(*pts.T)
         grad = central_gradient(vol, pts, name, delta, device=self.device, storage=st)
         entry.setdefault("gradient", {})[ds.key] = angular_errors(grad, truth)
-        if get_filter(name).derivatives >= 1:   # the exact gradient the ray caster shades with
+        if get_filter(name).derivatives >= 1:   # the exact gradient (gradient="analytic")
             exact = sample(vol, pts, name, device=self.device, storage=st, derivatives=1)
             entry.setdefault("exact_gradient", {})[ds.key] = angular_errors(exact[:, 1:], truth)
 
