@@ -50,6 +50,12 @@ DVR_COLOURS = 0.5   # the colormap spans the ramp and this much of the values ab
                     # rest saturate at its bright end): over the whole range, a CT's soft
                     # tissue sits in magma's near-black low end and the frame reads dark
 
+# Untimed frames before Table 2's timed ones. One was not enough on a cold PoCL cache
+# (measured: ML at 128^2 timed at 1.1 fps after one warm-up frame from a fresh cache, 150-250
+# fps on a warm one), most likely because the renderer sizes its launches from the speed its
+# first frame measured and PoCL compiles each new launch shape at its first use
+WARMUP_FRAMES = 3
+
 
 @dataclass
 class Dataset:
@@ -390,8 +396,8 @@ class Report:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # an iso outside the range: an empty frame, counted
             seconds = median_seconds(
-                lambda: last.update(frame=renderer.frame(**kw)), self.settings.frames
-            )
+                lambda: last.update(frame=renderer.frame(**kw)), self.settings.frames,
+                warmup=WARMUP_FRAMES)
         fps, frame = 1.0 / seconds, last["frame"]
         entry = self.data["filters"][name]
         entry["fps_by_mode"].setdefault(mode, {}).setdefault(storage, {})[ds.key] = fps
