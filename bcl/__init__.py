@@ -38,6 +38,7 @@ _EXPORTS = {
     "Filter": ("filters.registry", "Filter"),
     "sample": ("filters.sampling", "sample"),
     "count_fetches": ("filters.sampling", "count_fetches"),
+    "principal_curvatures": ("filters.curvature", "principal_curvatures"),
     "prefilter": ("filters.prefilter", "prefilter"),
     "load": ("files.lattice_file.read", "load"),
     "save": ("conversion.pyramid", "save"),
@@ -77,6 +78,7 @@ if TYPE_CHECKING:  # for type checkers and editors: the same names, eagerly
     from .errors import DeviceError  # noqa: F401
     from .files.images import write_image  # noqa: F401
     from .files.lattice_file.read import load  # noqa: F401
+    from .filters.curvature import principal_curvatures  # noqa: F401
     from .filters.prefilter import prefilter  # noqa: F401
     from .filters.registry import FILTERS, Filter  # noqa: F401
     from .filters.sampling import count_fetches, sample  # noqa: F401
