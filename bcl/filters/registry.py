@@ -227,6 +227,17 @@ def filters_for(lattice: str) -> list[str]:
     return [n for n, f in FILTERS.items() if f.lattice == lattice]
 
 
+def reconstructed_range(value_range: tuple[float, float],
+                        overshoot: float) -> tuple[float, float]:
+    """The values a filter whose values leave its samples' range by up to `overshoot` times
+    its width (Filter.overshoot) can reconstruct from samples within `value_range`: what
+    the ray caster and the viewer take as the filter's data range (iso-values beyond it
+    have no surface)."""
+    lo, hi = value_range
+    spread = overshoot * (hi - lo)
+    return lo - spread, hi + spread
+
+
 # What a volume is reconstructed with when no filter is named (render, view).
 DEFAULT_FILTERS: dict[str, str] = {"bcc": "box-linear", "cc": "cc-trilinear",
                                    "fcc": "fcc-trilinear"}

@@ -19,7 +19,7 @@ import numpy as np
 import pyopencl as cl
 
 from ..device import Device, resolve
-from ..filters.registry import FILTERS, Filter, default_filter, get_filter
+from ..filters.registry import FILTERS, Filter, default_filter, get_filter, reconstructed_range
 from ..filters.sampling import aligned_empty
 from ..kernels.precision import check_precision, precision_defines, stored_volume
 from ..kernels.programs import get_kernel
@@ -173,9 +173,8 @@ class Renderer:
         self._kernel(False, False, gradient_kind(None, self.filter))
         # what the filter can reconstruct: the samples' range, widened where its weights
         # can be negative (Filter.overshoot)
-        lo, hi = volume.value_range
-        spread = self.filter.overshoot * (hi - lo)
-        self.value_range: tuple[float, float] = (lo - spread, hi + spread)
+        self.value_range: tuple[float, float] = reconstructed_range(volume.value_range,
+                                                                    self.filter.overshoot)
         self._outputs: dict[tuple[int, int], tuple[cl.Buffer, cl.Buffer]] = {}
         self._tf: tuple[TransferFunction, float | None, cl.MemoryObject, cl.Buffer] | None = None
         # without a transfer function (iso, mip through a window): a placeholder of its type

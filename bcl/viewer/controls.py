@@ -85,10 +85,11 @@ def _default(viewer: Viewer, setting: Setting) -> Any:
 
 
 def _slider(viewer: Viewer, name: str, setting: Number, modes: list[str]) -> list | None:
-    """The [low, high] a slider spans: the data range for a setting that shows nothing
-    outside it (Mode.empty_outside_data: iso), else the declared range where it is short."""
+    """The [low, high] a slider spans: the starting filter's data range for a setting that
+    shows nothing outside it (Mode.empty_outside_data: iso; a frame's `iso_range` follows
+    the filter), else the declared range where it is short."""
     if any(name in MODES[m].empty_outside_data for m in modes):
-        return list(viewer.value_range)
+        return list(viewer.iso_range(viewer.default_state()))
     if math.isfinite(setting.high - setting.low) and setting.high - setting.low <= SLIDER_SPAN:
         return [setting.low, setting.high]
     return None

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..device import Device, resolve
-from ..filters.registry import FILTERS, default_filter, get_filter
+from ..filters.registry import FILTERS, default_filter, get_filter, reconstructed_range
 from ..lattice.signals import MarschnerLobb
 from ..lattice.volume import Volume
 from ..rendering.camera import Camera
@@ -40,7 +40,7 @@ from .pixels import ENCODINGS
 # Rendering modes offered, every one bcl renders; the page shows a select for them.
 MODES: tuple[str, ...] = tuple(RENDERING_MODES)
 # the settings ViewState holds in fields of their own, with the viewer's own checks (iso
-# within the data range, the step's limits, tf a preset offered, window null: through tf)
+# within its filter's data range, the step's limits, tf a preset offered, window null: through tf)
 OWN_FIELDS = ("iso", "step", "tf", "window")
 RENDERER_CACHE = 4      # renderers kept (one program + upload each), least recently used out
 ANALYTIC = "analytic"
@@ -297,6 +297,14 @@ class Viewer:
         return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
                                     **self.settings(state))
 
+    def iso_range(self, state: ViewState) -> tuple[float, float]:
+        """The iso-values with a surface in `state`'s frame: the data range its filter (each
+        pane's, together) reconstructs, the samples' range widened by Filter.overshoot, as
+        the renderer's value_range."""
+        ranges = [reconstructed_range(self.value_range, render_filter(self.volume, spec).overshoot)
+                  for spec in state.panes or (state.spec,)]
+        return min(lo for lo, _ in ranges), max(hi for _, hi in ranges)
+
     def default_step(self, level: int = 0) -> float:
         """Renderer.frame's default step for pyramid `level`: half its smallest spacing."""
         return 0.5 * min(self.levels[level].spacing)
@@ -384,6 +392,7 @@ class Viewer:
                   "preview": request.preview, "encoding": request.encoding,
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
                   "render_ms": render_ms, "level": request.level, "step": self.step(s),
+                  "iso_range": list(self.iso_range(s)),
                   "budget_ms": self.budget.budget_ms,
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
@@ -520,12 +529,7 @@ class Session:
             except ValueError as exc:
                 raise BadMessage(str(exc)) from None
         if "iso" in f:
-            lo, hi = viewer.value_range
-            iso = viewer.volume.statistics.iso if f["iso"] is None else f["iso"]
-            if not lo <= iso <= hi:
-                raise BadMessage(f"iso must be within the data range [{lo:.6g}, {hi:.6g}], "
-                                 f"got {iso:g}")
-            s = replace(s, iso=iso)
+            s = replace(s, iso=viewer.volume.statistics.iso if f["iso"] is None else f["iso"])
         if "step" in f:
             step = f["step"]
             diagonal = math.dist(*zip(*viewer.volume.bounds))
@@ -568,6 +572,12 @@ class Session:
                 raise BadMessage(f"panes must be 2 or 4 filters (or [] for one view), got "
                                  f"{len(f['panes'])}")
             s = replace(s, panes=tuple(pane_spec(viewer, spec) for spec in f["panes"]))
+        lo, hi = viewer.iso_range(s)   # after the filter, its parameters and the panes
+        if "iso" in f and not lo <= s.iso <= hi:
+            shown = f"filter {s.spec!r}" if not s.panes else "the panes' filters"
+            raise BadMessage(f"iso must be within the data range of {shown}, "
+                             f"[{lo:.6g}, {hi:.6g}], got {s.iso:g}")
+        s = replace(s, iso=min(max(s.iso, lo), hi))   # a new filter's range may end short of it
         try:   # the settings together, against each filter the frame renders
             for spec in s.panes or (s.spec,):
                 viewer.check_frame(s, spec)

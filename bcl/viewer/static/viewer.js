@@ -96,6 +96,11 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
       `, ${header.encode_ms.toFixed(1)} ms encode` +
       (header.build_ms > 50 ? `, ${header.build_ms.toFixed(0)} ms build` : "");
     $("device").textContent = `device: ${header.device}`;
+    const iso = $("iso");   // its slider spans the data range of the frame's filter
+    if (iso && header.iso_range) {
+      [iso.min, iso.max] = header.iso_range;
+      iso.step = (header.iso_range[1] - header.iso_range[0]) / 1000 || "any";
+    }
     builds(header.builds);
     paneLabels(header, w / header.width);
     record.last = header;
