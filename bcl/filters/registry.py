@@ -8,6 +8,7 @@ the tests') is derived from `FILTERS`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, ClassVar
 
@@ -46,9 +47,17 @@ SUBLATTICE = "filters/sublattice.h"
 TRICUBIC = (SUBLATTICE, "filters/tricubic.h")
 COSINE = "filters/cosine_weight.h"
 FCC_COSINE = "filters/fcc_cosine_weight.h"
-# The FCC cosine weights' one negative weight at most (docs/filters.md), (1 - 3 lam) / 4 >= -1/2:
-# the value lies within [lo, hi] widened by half of hi - lo on each side, for every lam.
-FCC_COSINE_OVERSHOOT = 0.5
+
+
+def fcc_cosine_overshoot(lam: float) -> float:
+    """How far the FCC cosine-weighted filters' values can leave their samples' range, in
+    units of its width (docs/filters.md): W_s = (1 + lam e_s . c) / 4 is least, (1 - 3 lam) / 4,
+    where every cosine c_i is -e_si; W_s + W_t >= (1 - lam) / 2 >= 0, so at most one weight is
+    negative at a point, and each coset's B-spline is a convex combination of its samples:
+    the value lies within (3 lam - 1) / 4 of the range on each side (reached with that
+    coset's samples all at one end, the others' at the other), 0 for lam <= 1/3."""
+    return max(0.0, (3.0 * lam - 1.0) / 4.0)
+
 
 # The BCC box splines' canonical frame, then each one's generated polynomials and point table
 # (the quintic's tables indexed by box_quintic.h).
@@ -79,15 +88,24 @@ class Filter:
     #                       (piecewise linear / trilinear: no second derivatives), 2 Hessian
     params: tuple[Param, ...] = ()
     values: tuple[tuple[str, float], ...] = ()  # chosen parameter values (the rest: defaults)
-    # How far its value can leave the range [lo, hi] of the samples it reads, in units of
-    # hi - lo: 0 for a convex combination of them (every filter but the FCC cosine-weighted
-    # ones, whose weights reach -1/2); the ray caster widens its bounds by it (skipping).
-    overshoot: float = 0.0
+    # Filter.overshoot from the parameters' values by name (None: 0), for the filters whose
+    # weights can be negative
+    overshoot_of: Callable[..., float] | None = None
     # What the ray caster asks of what it reconstructs with (bcl.rendering.analytic answers
     # the other way): a filter reads stored samples (uploaded; they bound a skipping block)
     # at a-index positions.
     reads_samples: ClassVar[bool] = True
     world_positions: ClassVar[bool] = False
+
+    @property
+    def overshoot(self) -> float:
+        """How far its value can leave the range [lo, hi] of the samples it reads, in units of
+        hi - lo, at its parameters' values: 0 for a convex combination of them (every filter
+        but the FCC cosine-weighted ones); the ray caster widens its skipping blocks and its
+        data range by it, and the viewer its iso range."""
+        if self.overshoot_of is None:
+            return 0.0
+        return self.overshoot_of(**{p.name: self.param(p.name) for p in self.params})
 
     @property
     def source(self) -> str:
@@ -209,11 +227,11 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("fcc-cwb-linear", "fcc_cwb_linear", "fcc", "rgba", 4, "linear",
            "cosine-weighted FCC trilinear B-spline, 4 trilinear fetches (CudaLattice)",
            interpolating=True, includes=(SUBLATTICE, FCC_COSINE), params=(FCC_LAMBDA,),
-           derivatives=1, overshoot=FCC_COSINE_OVERSHOOT),
+           derivatives=1, overshoot_of=fcc_cosine_overshoot),
     Filter("fcc-cwb-cubic", "fcc_cwb_cubic", "fcc", "rgba", 32, "linear",
            "cosine-weighted FCC tricubic B-spline, 4 x 8 trilinear fetches (CudaLattice)",
            includes=(*TRICUBIC, FCC_COSINE), reach=2, params=(FCC_LAMBDA,), derivatives=2,
-           overshoot=FCC_COSINE_OVERSHOOT),
+           overshoot_of=fcc_cosine_overshoot),
     Filter("fcc-box6", "fcc_box6", "fcc", "rgba", 12, "edge",
            "6-direction cubic FCC box spline, 12 linear fetches (Kim, Entezari & Peters 2008)",
            includes=FCC_BOX6, derivatives=2),

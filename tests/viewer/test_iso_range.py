@@ -1,7 +1,7 @@
 """The viewer's iso range is its filter's data range, the renderer's: the samples' range
 widened where the filter's weights can be negative (the FCC cosine-weighted filters, whose
-values leave it by up to (3 lam - 1) / 4 of its width, a quarter of the weights' most
-negative sum derived in docs/filters.md), so an iso-value above the samples' maximum is
+values leave it by up to (3 lam - 1) / 4 of its width: minus their most negative weight,
+docs/filters.md), so an iso-value above the samples' maximum is
 taken for fcc-cwb-linear (and its surface drawn, as bcl.render draws it) and refused for
 box-linear, in one line naming the range; switching to a filter whose range ends short of
 the iso-value moves it to that end, and each frame says the range its filter spans.
@@ -22,7 +22,7 @@ from aiohttp.test_utils import TestClient, TestServer  # noqa: E402
 
 from bcl.viewer.controls import controls  # noqa: E402
 from bcl.viewer.core import Viewer  # noqa: E402
-from bcl.viewer.messages import parse  # noqa: E402
+from bcl.viewer.messages import BadMessage, parse  # noqa: E402
 from bcl.viewer.server import make_app  # noqa: E402
 from support.frames import rgba8_pixels  # noqa: E402
 from support.viewer_access import ACCESS, connect  # noqa: E402
@@ -123,4 +123,20 @@ def test_the_iso_slider_spans_the_starting_filters_range():
     assert iso["slider"] == pytest.approx([LO, HI])
     session = viewer.session()
     session.handle(parse(json.dumps({"type": "set", "filter": "fcc-cwb-linear"})))
+    assert viewer.iso_range(session.state) == pytest.approx([LO - spread, HI + spread])
+
+
+def test_the_range_follows_the_filters_parameter():
+    """fcc-cwb-linear at lam = 0.5 leaves the samples' range by (3 lam - 1) / 4 = 1/8 of it:
+    an iso-value past that is refused, one within it taken (no frame rendered here)."""
+    spread = cosine_weighted_overshoot(0.5) * (HI - LO)
+    viewer = Viewer(fcc_volume(), label="fcc")
+    session = viewer.session()
+    set_filter = {"type": "set", "filter": "fcc-cwb-linear", "params": {"lam": 0.5}}
+    with pytest.raises(BadMessage, match=r"^iso must be within the data range of filter "
+                                         r"'fcc-cwb-linear:lam=0.5', \[-0.125, 1.125\], "
+                                         r"got 1.2$"):
+        session.handle(parse(json.dumps({**set_filter, "iso": HI + 1.6 * spread})))
+    session.handle(parse(json.dumps({**set_filter, "iso": HI + 0.8 * spread})))
+    assert session.state.iso == HI + 0.8 * spread
     assert viewer.iso_range(session.state) == pytest.approx([LO - spread, HI + spread])
