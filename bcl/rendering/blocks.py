@@ -18,10 +18,10 @@ exactly zero). A filter with negative weights declares how far beyond the range 
 can reach (Filter.overshoot, times the block's max - min), and its blocks are widened by that
 first.
 
-The device reads the grid with the ranges of cubes of blocks around each block after it
-(device_grid): a ray in a block whose cube cannot matter leaves that whole cube in one step
-of its scalar walk, so the blocks can stay small (fewer samples marched) without the walk
-through empty space costing more than it saves.
+Where the mode's block test reads no ray state (iso, dvr), the ray caster reads, beside the
+grid, a distance field made from it per settings (distance_field): each block's chessboard
+distance in blocks to the nearest block that matters, so a ray jumps the whole cube of blocks
+around it that cannot matter in one step of its vectorized march (cl/rendering/skip.h).
 
 On a thick-slice scan (an axis at least THICK times as coarse as the finest, such as a CT's
 5 mm slices beside 0.57 mm pixels) a block of `cells` a-cells per side would be that many
@@ -34,15 +34,14 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
+from scipy.ndimage import distance_transform_cdt
 
 from ..lattice.volume import Volume
 
 BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (measured 2, 4, 8)
-PACKET_BLOCK_CELLS = 8     # in packets of rays, whose walk through the grid is scalar
-                           # between vector rounds (measured 4, 8, 16; performance.md)
+PACKET_BLOCK_CELLS = 8     # in packets of rays (measured 4, 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
-RADII = (1, 2, 4, 8)       # the cubes of blocks around each block whose range the device
-                           # also reads (cl/rendering/skip.h: BCL_SKIP_RADII)
+DISTANCE_CAP = 255         # distance_field's largest value: a cube of 509 blocks a side
 
 THICK = 2.0               # an axis this many times as coarse as the finest gets shorter blocks
 
@@ -118,21 +117,12 @@ def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[tuple[int, int], ...],
     return a
 
 
-def device_grid(grid: np.ndarray, radii: tuple[int, ...] = RADII) -> np.ndarray:
-    """The grid as the ray caster reads it: (n, 2) float32, the blocks (x fastest), then per
-    radius r of `radii` the same blocks again, each holding the (min, max) over the cube of
-    blocks within r of it per axis (clamped to the grid), the union of their ranges; then per
-    radius the (max of the mins, min of the maxes) over the cube, the part common to their
-    ranges. A ray in a block whose cube cannot matter, or whose common part matters (so every
-    block of it does), crosses the whole cube in one step of its scalar walk
-    (cl/rendering/skip.h)."""
-    lo, hi = grid[..., 0], grid[..., 1]
-
-    def level(low: np.ufunc, high: np.ufunc, r: int) -> np.ndarray:
-        cube = ((r, r),) * 3   # op over the blocks within r per axis, clamped to the grid
-        return np.stack([_per_block(lo, low, cube, (1, 1, 1)),
-                         _per_block(hi, high, cube, (1, 1, 1))], axis=-1).reshape(-1, 2)
-
-    union = [level(np.minimum, np.maximum, r) for r in radii]
-    common = [level(np.maximum, np.minimum, r) for r in radii]
-    return np.concatenate([grid.reshape(-1, 2), *union, *common])
+def distance_field(matters: np.ndarray, cap: int = DISTANCE_CAP) -> np.ndarray:
+    """Per block of `matters` (a boolean grid: the block can matter to the frame), its
+    Chebyshev (chessboard) distance in blocks to the nearest block that matters, 0 for one
+    that does, at most `cap` (also where none matters): int32, the shape of `matters`. Every
+    block within d - 1 of a block at distance d cannot matter (cl/rendering/skip.h)."""
+    if not matters.any():
+        return np.full(matters.shape, cap, np.int32)
+    d = distance_transform_cdt(~matters, metric="chessboard")
+    return np.minimum(d, cap).astype(np.int32)

@@ -35,7 +35,8 @@ from ..kernels.precision import stored_volume
 from ..kernels.storage import SAMPLE_DTYPES, check_fits, image_layout_of, image_shape, upload
 from ..lattice.volume import Volume
 from ..memory import parse_bytes
-from .blocks import RADII, block_cells_for, block_grid, device_grid
+from .blocks import block_cells_for, block_grid
+from .skipping import SkipGrid
 from .tiles import TilePlan, row_samples, run_steps
 
 if TYPE_CHECKING:
@@ -114,7 +115,7 @@ def _products(axes: list[list]) -> list[tuple]:
 
 def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
     """Device bytes of `renderer`'s volume pieces for samples of `shape` (nz, ny, nx): the
-    samples as stored and, with skipping, the grid with its cubes' levels. DeviceError where
+    samples as stored and, with skipping, the grid with its distance field. DeviceError where
     the samples exceed one allocation of the device."""
     r = renderer
     planes = len(r.volume.planes)
@@ -128,7 +129,7 @@ def device_bytes(renderer: Renderer, shape: tuple[int, int, int]) -> int:
     if r.skipping:
         cells = block_cells_for(r.volume.spacing, r._cells)[::-1]   # z, y, x as shape
         nb = [-(-n // c) for n, c in zip(shape, cells)]
-        grid = math.prod(nb) * (1 + 2 * len(RADII)) * 2 * 4
+        grid = math.prod(nb) * (2 + 1) * 4   # (min, max) and the distance, per block
     return data + grid
 
 
@@ -313,52 +314,53 @@ class Bricks:
         bview["clip_lo"] = _float4(np.asarray(corner[0]) - lo)
         bview["clip_hi"] = _float4(np.asarray(corner[1]) - lo)
         bview["index_offset"] = _float4([d[0] for d in brick.data])
-        samples, blocks, count = self._on_device(r, brick)
-        if count is not None:
-            bview["block_count"] = _float4(count)
+        samples, grid = self._on_device(r, brick)
+        if grid is not None:
+            bview["block_count"] = _float4(grid.count)
         width = int(view["width"][0])
         view_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=bview)
         outputs, buffers = r._frame_outputs(width, int(view["height"][0]))
-        args = (*samples.args, view_buf, blocks, *tables, *buffers)
+        queue = r.queue or r.device.queue
+        blocks = r._blocks if grid is None else grid.blocks
+        dist = r._distances(queue, grid, kernel, samples.args, bview, view_buf, tables)
+        args = (*samples.args, view_buf, blocks, dist, *tables, *buffers)
         tiles = TilePlan(row_samples(bview), width, r.rays, r.device.local_size or 64, r.speed,
                          r.device.cl_device.max_compute_units)
         rows = screen_rows(bview, np.asarray(corner[0]) - lo, np.asarray(corner[1]) - lo)
         # the brick's device objects go with this call, before the next brick is uploaded
-        rgba, depth = yield from r._launch(r.queue or r.device.queue, kernel, args,
+        rgba, depth = yield from r._launch(queue, kernel, args,
                                            Band(tiles, rows, width, r.rays), outputs, True)
         return rows, rgba[rows], depth[rows]
 
-    def _on_device(self, r: Renderer, brick: Brick) -> tuple[Any, cl.Buffer, tuple | None]:
-        """`brick` on renderer `r`'s device: its samples, its skipping grid (or r's
-        placeholder) and the grid's blocks along x, y, z (None without skipping). With a
+    def _on_device(self, r: Renderer, brick: Brick) -> tuple[Any, SkipGrid | None]:
+        """`brick` on renderer `r`'s device: its samples and its skipping grid (None
+        without skipping). With a
         cache, a brick kept from an earlier frame, or one uploaded after letting go of the
         least recently used until it fits."""
         kept = self._kept.setdefault(id(r), OrderedDict())
         if brick.data in kept:
             kept.move_to_end(brick.data)
-            return kept[brick.data][1:4]
+            return kept[brick.data][1:3]
         part = self.brick_volume(brick)
         size = device_bytes(r, part.shape)
         if self.cache is not None:
-            while kept and sum(k[4] for k in kept.values()) + size > self.cache:
+            while kept and sum(k[3] for k in kept.values()) + size > self.cache:
                 kept.popitem(last=False)
         samples = upload(part, r.filter, r.storage, r.device, r.precision)
-        blocks, count = r._blocks, None
+        skip = None
         if r.skipping:
             grid = self._grids.get(brick.data)
             if grid is None:
                 grid = self._grids[brick.data] = block_grid(
                     stored_volume(part, r.precision), r.filter.reach, r._cells,
                     r.filter.overshoot)
-            blocks = cl.Buffer(r.device.context, cl.mem_flags.READ_ONLY |
-                               cl.mem_flags.COPY_HOST_PTR, hostbuf=device_grid(grid))
-            count = grid.shape[2::-1]
-        held = samples.mem.size + (blocks.size if r.skipping else 0)
+            skip = SkipGrid(r.device, grid)
+        held = samples.mem.size + (skip.nbytes if skip is not None else 0)
         if self.cache is not None:
-            kept[brick.data] = (part, samples, blocks, count, held)
-            held = sum(k[4] for k in kept.values())
+            kept[brick.data] = (part, samples, skip, held)
+            held = sum(k[3] for k in kept.values())
         self.peak_bytes = max(self.peak_bytes, held)
-        return samples, blocks, count
+        return samples, skip
 
     def _draw_on_every_device(self, order: list[Brick], view: np.ndarray,
                               settings: dict[str, Any]) -> list[tuple]:

@@ -33,13 +33,13 @@ from .blocks import (
     ROUNDING,
     block_cells_for,
     block_grid,
-    device_grid,
 )
 from .bricks import bricks_for
 from .camera import Camera
 from .modes import Mode, check_settings, get_mode, gradient_kind
 from .settings import reference_step, transfer_function
 from .shading import Shading
+from .skipping import SkipGrid
 from .tiles import Speed, TilePlan, ready, row_samples, run_steps
 from .transfer import TransferFunction
 from .view import VIEW_DTYPE, view_struct
@@ -155,14 +155,12 @@ class Renderer:
         if self.bricks is None and self.filter.reads_samples:
             self._volume_args = upload(volume, self.filter, self.storage, dev,
                                        self.precision).args
+        self._skip_grid: SkipGrid | None = None
         if self.skipping and self.bricks is None:
             grid = block_grid(stored_volume(volume, self.precision), self.filter.reach,
                               self._cells, self.filter.overshoot)   # the values the device reads
-            flat = device_grid(grid)   # with its cubes: 9 ranges per block
-            dev.check_buffer(flat.nbytes, f"the skipping grid of {volume!r}")
-            self._blocks = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY |
-                                     cl.mem_flags.COPY_HOST_PTR, hostbuf=flat)
-            self._block_shape = grid.shape[2::-1]   # blocks along x, y, z
+            self._skip_grid = SkipGrid(dev, grid)
+            self._blocks, self._block_shape = self._skip_grid.blocks, self._skip_grid.count
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
                          *precision_defines(self.precision),
                          *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
@@ -377,7 +375,9 @@ class Renderer:
         view_buf = cl.Buffer(dev.context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
                              hostbuf=view)
         outputs, buffers = self._frame_outputs(width, height)
-        args = (*self._volume_args, view_buf, self._blocks, *tables, *buffers)
+        dist = self._distances(queue, self._skip_grid, kernel, self._volume_args, view,
+                               view_buf, tables)
+        args = (*self._volume_args, view_buf, self._blocks, dist, *tables, *buffers)
         plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
                         dev.cl_device.max_compute_units)
         return self._launch(queue, kernel, args, plan, outputs, return_depth)
@@ -394,6 +394,32 @@ class Renderer:
                               gradient_kind(settings.get("gradient"), self.filter,
                                             settings.get("shading")))
         return kernel, (table, next_opaque, pre)
+
+    def block_matters(self, **settings: Any) -> np.ndarray | None:
+        """Which blocks of the skipping grid can matter to a frame with `settings` (the
+        mode's own block test, on the device: bool, (nbz, nby, nbx)); every block for a
+        mode that tests its blocks per ray; None without skipping or in bricks. What the
+        distance field is made from (bcl/rendering/skipping.py), for tests and benchmarks."""
+        if self._skip_grid is None:
+            return None
+        settings = check_settings(self.mode, settings, self.volume)
+        if "tf" in settings:
+            settings["tf"] = transfer_function(settings["tf"], self.volume)
+        view = self._view(Camera.framing(self.volume.bounds), 1, 1, settings)
+        kernel, tables = self._frame_program(settings)
+        view_buf = cl.Buffer(self.device.context, cl.mem_flags.READ_ONLY |
+                             cl.mem_flags.COPY_HOST_PTR, hostbuf=view)
+        return self._skip_grid.matters(self.queue or self.device.queue, kernel,
+                                       self._volume_args, view_buf, tables)
+
+    def _distances(self, queue: cl.CommandQueue, grid: SkipGrid | None, kernel: cl.Kernel,
+                   volume_args: tuple, view: np.ndarray, view_buf: cl.Buffer,
+                   tables: tuple) -> cl.Buffer:
+        """The distance field a frame of `kernel` reads from skipping `grid` (a placeholder
+        without skipping): bcl/rendering/skipping.py."""
+        if grid is None:
+            return self._blocks
+        return grid.distances(queue, kernel, volume_args, view, view_buf, tables)
 
     def _frame_outputs(self, width: int, height: int
                        ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[cl.Buffer, cl.Buffer]]:

@@ -18,6 +18,11 @@
  *   int   _pairs(view)                        1 if the segment into a sample that cannot
  *                                             matter still may (its step reads vp, as a
  *                                             pre-integrated one): a jump then keeps it
+ *   int   _skip_static(view)                  1 if _matters reads no ray state: skipping
+ *                                             then reads the host's distance field, made
+ *                                             from _matters over every block
+ *                                             (bcl_block_matters); 0: each ray tests its
+ *                                             own block with its state
  *   int   _refinements(view), _refining(s), _refine(s, ray, pass, ...)
  *                                             passes after the march, for packets with a
  *                                             refining ray (iso: the bisection; the other
@@ -55,10 +60,9 @@
  * work-item would: the same samples, values and result. A lane with nothing to do computes
  * on harmless positions and its result is discarded.
  *
- * With BCL_SKIP a ray jumps the samples in blocks that cannot matter to its mode
- * (rendering/skip.h): before a round, when the one before left a ray that has marched its
- * planned samples, a scalar loop plans for each such ray the next ones to march and the
- * next jump. The samples it takes are the very ones it takes without skipping.
+ * With BCL_SKIP a ray jumps the samples in cubes of blocks that cannot matter to its mode
+ * (rendering/skip.h), each lane on its own inside the vectorized round, before it takes its
+ * sample. The samples it takes are the very ones it takes without skipping.
  *
  * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
  * typedef the host generates from its dtype (bcl/rendering/view.py: the frame's fields and
@@ -66,6 +70,7 @@
 #ifdef __clang__
 #pragma clang attribute pop   /* pushed in common.h: the helpers are inlined, not the kernel */
 #endif
+
 
 #ifndef BCL_RAYS   /* rays per work-item, set by the host (bcl.Renderer.rays) */
 #define BCL_RAYS 1
@@ -92,102 +97,30 @@ inline int bcl_first_sample_from(float c, int n, float t0, float t1, float step)
 }
 
 #ifdef BCL_SKIP
-/* The largest cube of blocks around the walk's block (rendering/skip.h) none of whose blocks
- * can matter to ray l (`every` 0: the union of their ranges cannot), or every one of whose
- * blocks matters (1: the part common to their ranges does), as its level (0: none). Larger
- * cubes hold smaller ones: the first that fails ends the search. */
-inline int bcl_cube_level(const bcl_state *s, int l, const bcl_walk *w,
-                          __global const float2 *blocks, int every, BCL_RAY_PARAMS) {
-    int level = 0, first = (every ? BCL_SKIP_LEVELS + 1 : 1) * w->count + w->index;
-    for (; level < BCL_SKIP_LEVELS; ++level) {
-        float2 c = blocks[first + level * w->count];
-        int matters = BCL_PIECE(_matters)(s, l, c.x, c.y, BCL_RAY_ARGS);
-        if (every ? !(c.x <= c.y && matters) : matters) break;
-    }
-    return level;
-}
-
-/* Plan a ray that marched its planned samples (rendering/skip.h): march samples *k..*last
- * next, then go on after sample *jump if it is ahead. After a jump the sample before is
- * NAN, or, for a piece that pairs, its value. */
-inline void bcl_plan(bcl_state *s, int l, bcl_walk *w, int *k_, int *last_, int *jump_, float *tp,
-                     float *vp, int n, float dx, float dy, float dz, float t0, float t1,
-                     __global const float2 *blocks, BCL_RAY_PARAMS) {
-    float step = view->step, inv_step = 1.0f / step;
-    int k = *k_, last = *last_, jump = *jump_;
-    while (k <= n && k > last) {
-        if (jump >= k) {   /* the planned samples marched: jump */
-            k = jump + 1;
-            *tp = bcl_sample_t(jump, n, t0, t1, step);
-            bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dx, dy, dz, t0, t1};
-            *vp = BCL_PIECE(_pairs)(view) ? BCL_RAY_VALUE(&ray, *tp) : NAN;
-            jump = 0;
-            continue;
-        }
-        jump = 0;
-        if (!w->inside) {   /* rounding left samples past the grid: march them */
-            last = n;
-            break;
-        }
-        last = bcl_last_sample_before(bcl_walk_exit(w), t0, t1, inv_step, n);
-        if (k > last) {     /* no sample left in this block */
-            bcl_walk_next(w);
-            continue;
-        }
-        if (!w->jumps) {    /* a parallel axis runs along a face: no jumps on this ray */
-            last = n;
-            break;
-        }
-        if (BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y, BCL_RAY_ARGS)) {
-            /* march this block and the ones after it that matter too (now: planning again
-             * at every block costs the vector loop more than the samples it could save), a
-             * cube of blocks that all matter at once */
-            float t_exit;
-            do {
-                int level = bcl_cube_level(s, l, w, blocks, 1, BCL_RAY_ARGS);
-                bool clean;
-                if (level > 0) {
-                    bcl_walk_leave_box(w, bcl_walk_radius(level), &clean, &t_exit);
-                } else {
-                    t_exit = bcl_walk_exit(w);
-                    bcl_walk_next(w);
-                }
-            } while (w->inside && t_exit < t1 &&
-                     BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
-                                         BCL_RAY_ARGS));
-            last = bcl_last_sample_before(t_exit, t0, t1, inv_step, n);
-            break;
-        }
-        /* A run of blocks that cannot matter, joined across clean crossings: march the
-         * samples near its entry, jump those inside it; the ones near its exit go with the
-         * block that ended it. */
-        float t_from = bcl_walk_from(w), t_to;
-        bool clean;
-        do {   /* a block in a cube that cannot matter: that whole cube at once */
-            int level = bcl_cube_level(s, l, w, blocks, 0, BCL_RAY_ARGS);
-            float t_exit;
-            if (level > 0) {
-                t_to = bcl_walk_leave_box(w, bcl_walk_radius(level), &clean, &t_exit);
-            } else {
-                t_to = bcl_walk_to(w);
-                clean = bcl_walk_next_clean(w);
-            }
-        } while (clean && w->inside &&
-                 !BCL_PIECE(_matters)(s, l, blocks[w->index].x, blocks[w->index].y,
-                                      BCL_RAY_ARGS));
-        /* a piece whose step reads the sample before keeps the segment into the run: it
-         * may start outside */
-        int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n) + BCL_PIECE(_pairs)(view);
-        jump = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
-        if (from > jump) jump = 0;   /* too short to jump anything */
-        last = jump > 0 ? from - 1 : k - 1;
-    }
-    *k_ = k; *last_ = last; *jump_ = jump;
+/* Which blocks can matter to the mode, one per work-item (1: it can), from the piece's own
+ * `_matters` over each block's range: the host makes the distance field (rendering/skip.h)
+ * from it. Only for a piece whose test reads no ray state (`_skip_static`; the state handed
+ * over is never read); for the others every block matters (they test their own block). */
+__kernel void bcl_block_matters(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
+                                __global const float2 *restrict blocks, BCL_TF_KERNEL_TYPE tf,
+                                __global const int *restrict tf_next,
+                                __global const float *restrict pre,
+                                __global uchar *restrict matters) {
+    int i = get_global_id(0);
+#ifdef BCL_COUNT_FETCHES
+    int count = 0;
+    int *bcl_nfetch = &count;
+#endif
+    bcl_state unread;
+    float2 range = blocks[i];
+    matters[i] = !BCL_PIECE(_skip_static)(view) ||
+                 BCL_PIECE(_matters)(&unread, 0, range.x, range.y, BCL_RAY_ARGS);
 }
 #endif
 
 __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
-                         __global const float2 *restrict blocks, BCL_TF_KERNEL_TYPE tf,
+                         __global const float2 *restrict blocks,
+                         __global const int *restrict dist, BCL_TF_KERNEL_TYPE tf,
                          __global const int *restrict tf_next,
                          __global const float *restrict pre,
                          __global float4 *restrict rgba, __global float *restrict depth) {
@@ -200,14 +133,13 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 #endif
     float step = view->step;
 
-    /* Per ray: the ray (eye uniform), its samples n, the next one k, the last one planned
-     * (all of them without skipping), finished, the sample before (tp, vp), the mode's
-     * state. */
+    /* Per ray: the ray (eye uniform), its samples n, the next one k, finished, the sample
+     * before (tp, vp), the mode's state. */
     float dxs[BCL_RAYS], dys[BCL_RAYS], dzs[BCL_RAYS], t0s[BCL_RAYS], t1s[BCL_RAYS];
     float tps[BCL_RAYS], vps[BCL_RAYS], tgs[BCL_RAYS], nxs[BCL_RAYS], nys[BCL_RAYS], nzs[BCL_RAYS];
     float c0s[BCL_RAYS], c1s[BCL_RAYS];   /* the part in the clip box */
     float gs[3][BCL_RAYS];   /* the gradient at the hit, by axis */
-    int ns[BCL_RAYS], ks[BCL_RAYS], lasts[BCL_RAYS], dones[BCL_RAYS];
+    int ns[BCL_RAYS], ks[BCL_RAYS], dones[BCL_RAYS];
     int ends[BCL_RAYS];   /* the last sample in the clip box */
     bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
 
@@ -252,47 +184,99 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
             t1s[l] = shows ? ray.t1 : -1.0f;   /* a miss (t0 >= 0), with finite positions */
             done |= !shows;
             ns[l] = n; ks[l] = k; ends[l] = end; dones[l] = done; tps[l] = entry.t0; vps[l] = v0;
-#ifdef BCL_SKIP
-            lasts[l] = k - 1;   /* planned below */
-#else
-            lasts[l] = end;
-#endif
             more |= !done & (k <= end);
         }
     }
 
 #ifdef BCL_SKIP
-    bcl_walk walks[BCL_RAYS];
-    int jumps[BCL_RAYS];   /* the sample to jump to after the planned ones; 0: none */
-    if (more) {
-        for (int l = 0; l < BCL_RAYS; ++l) {
-            float3 eye = view->eye.xyz, dir = (float3)(dxs[l], dys[l], dzs[l]);
-            walks[l] = bcl_walk_start(view, eye, dir, tps[l]);   /* from the entry sample */
-            jumps[l] = 0;
-        }
+    /* The rays in the skipping grid's block units (rendering/skip.h): q = q_eye + t q_dir,
+     * q_inv = 1 / q_dir (0 on parallel axes). */
+    float3 q_eye = bcl_skip_q_eye(view);
+    float qex = q_eye.x, qey = q_eye.y, qez = q_eye.z;
+    float qdx[BCL_RAYS], qdy[BCL_RAYS], qdz[BCL_RAYS], qix[BCL_RAYS], qiy[BCL_RAYS],
+          qiz[BCL_RAYS];
+    BCL_VECTORIZE
+    for (int l = 0; l < BCL_RAYS; ++l) {
+        float qx = dxs[l] * view->inv_spacing.x / view->block_cells.x;
+        float qy = dys[l] * view->inv_spacing.y / view->block_cells.y;
+        float qz = dzs[l] * view->inv_spacing.z / view->block_cells.z;
+        qdx[l] = qx; qdy[l] = qy; qdz[l] = qz;
+        qix[l] = qx == 0.0f ? 0.0f : 1.0f / qx;
+        qiy[l] = qy == 0.0f ? 0.0f : 1.0f / qy;
+        qiz[l] = qz == 0.0f ? 0.0f : 1.0f / qz;
     }
+    float inv_step = 1.0f / step;
+    int nbx = convert_int(view->block_count.x), nby = convert_int(view->block_count.y);
+    float tcs[BCL_RAYS];   /* where the ray looks at the grid again */
+    int steps[BCL_RAYS];   /* 0: its next sample is taken only as the one before the next */
+    for (int l = 0; l < BCL_RAYS; ++l) {
+        tcs[l] = -INFINITY;
+        steps[l] = 1;
+    }
+    int look = 1;
 #endif
 
-    /* The march: a round takes the next sample of every ray that has one planned. (The
-     * round counter and the break keep LLVM from merging this loop with the one over rays,
-     * which drops the latter's vectorize pragma.) */
-    int replan = 1;
+    /* The march: a round takes the next sample of every ray that has one. With skipping, a
+     * ray looks at the grid where it enters a block (tcs): it jumps the samples of the cube
+     * of blocks around its next sample that cannot matter (rendering/skip.h), then takes the
+     * sample after them in the same round. A round's look is a loop of its own, run only
+     * where some ray needs one: in the march's loop it would cost every round about as much
+     * as a sample. (The round counter and the break keep LLVM from merging this loop with
+     * the one over rays, which drops the latter's vectorize pragma.) */
     for (int round = 0; more; ++round) {
 #ifdef BCL_SKIP
-        if (replan)
-        for (int l = 0; l < BCL_RAYS; ++l)
-            if (!dones[l] && ks[l] <= ends[l] && ks[l] > lasts[l])
-                bcl_plan(&states, l, &walks[l], &ks[l], &lasts[l], &jumps[l], &tps[l], &vps[l],
-                         ns[l], dxs[l], dys[l], dzs[l], t0s[l], t1s[l], blocks, BCL_RAY_ARGS);
+        if (look) {
+            BCL_VECTORIZE
+            for (int l = 0; l < BCL_RAYS; ++l) {
+                int k = ks[l], n = ns[l], end = ends[l];
+                float t0 = t0s[l], t1 = t1s[l];
+                float tk = bcl_sample_t(k, n, t0, t1, step);
+                int looks = !dones[l] & (k <= end) & (tk >= tcs[l]);
+                float bx = bcl_skip_block(qex + tk * qdx[l], view->block_count.x - 1.0f);
+                float by = bcl_skip_block(qey + tk * qdy[l], view->block_count.y - 1.0f);
+                float bz = bcl_skip_block(qez + tk * qdz[l], view->block_count.z - 1.0f);
+                int index = (convert_int(bz) * nby + convert_int(by)) * nbx + convert_int(bx);
+                /* the cube's radius in blocks; < 0: none */
+                float radius = BCL_PIECE(_skip_static)(view) ? (float)dist[index] - 1.0f
+                             : BCL_PIECE(_matters)(&states, l, blocks[index].x, blocks[index].y,
+                                                   BCL_RAY_ARGS) ? -1.0f : 0.0f;
+                float t_from, t_to, t_exit;
+                bcl_skip_cube(view, bx, by, bz, fmax(radius, 0.0f), qex, qey, qez, qdx[l],
+                              qdy[l], qdz[l], qix[l], qiy[l], qiz[l], &t_from, &t_to, &t_exit);
+                int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
+                int to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
+                /* A piece that pairs keeps the segment into the cube (its first sample's
+                 * step); the segments between two of the cube's samples are transparent, so
+                 * it lands on the cube's last sample, taken without its step as the one
+                 * before the next (or past the clip box's end, where the cube reaches it). */
+                int pairs = BCL_PIECE(_pairs)(view);
+                int empty = looks & (radius >= 0.0f);
+                int jump = empty & (k >= from + pairs) & (k <= to);
+                int past = to > end;
+                to = min(to, end);
+                k = jump ? (pairs ? to + past : to + 1) : k;
+                ks[l] = k;
+                tps[l] = jump ? bcl_sample_t(k - 1, n, t0, t1, step) : tps[l];
+                vps[l] = jump ? NAN : vps[l];
+                steps[l] = !(jump & pairs);
+                /* next: past the cube's entry margin where it is not yet, else out of it */
+                tcs[l] = !looks ? tcs[l] : (empty & (k < from)) ? t_from : t_exit;
+            }
+            look = 0;
+        }
 #endif
         more = 0;
-        replan = 0;
         BCL_VECTORIZE
         for (int l = 0; l < BCL_RAYS; ++l) {
             bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l],
                            t0s[l], t1s[l]};
-            int k = ks[l], n = ns[l], done = dones[l];
-            int go = !done & (k <= lasts[l]) & (k <= ends[l]);
+            int k = ks[l], n = ns[l], done = dones[l], end = ends[l];
+            int go = !done & (k <= end);
+#ifdef BCL_SKIP
+            int live = go & steps[l];
+#else
+            int live = go;
+#endif
             float t = bcl_sample_t(k, n, ray.t0, ray.t1, step);
 #ifdef BCL_MARCH_GRADIENT
             float d[4];   /* the value and its exact gradient from one call */
@@ -303,15 +287,18 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 #else
             float v = BCL_RAY_VALUE(&ray, t);
 #endif
-            done |= BCL_PIECE(_step)(&states, l, &ray, tps[l], vps[l], t, v, go, BCL_RAY_ARGS) &
-                    go;
+            done |= BCL_PIECE(_step)(&states, l, &ray, tps[l], vps[l], t, v, live, BCL_RAY_ARGS) &
+                    live;
             tps[l] = go ? t : tps[l];
             vps[l] = go ? v : vps[l];
             k += go;
             ks[l] = k;
             dones[l] = done;
-            more |= !done & (k <= ends[l]);
-            replan |= !done & (k <= ends[l]) & (k > lasts[l]);
+            more |= !done & (k <= end);
+#ifdef BCL_SKIP
+            steps[l] = 1;
+            look |= !done & (k <= end) & (bcl_sample_t(k, n, ray.t0, ray.t1, step) >= tcs[l]);
+#endif
         }
         if (!more) break;
     }

@@ -9,7 +9,7 @@ import pytest
 
 import bcl
 from bcl.rendering import bricks
-from bcl.rendering.blocks import block_grid, device_grid
+from bcl.rendering.blocks import block_grid, distance_field
 from support.cli import one_line, run_bcl
 from support.tolerances import BRICK_ROUNDING
 
@@ -264,9 +264,10 @@ def test_thick_slices_in_bricks_equal_the_whole_volume_and_size_their_grid(ml):
     np.testing.assert_array_equal(bimg, img)
     np.testing.assert_array_equal(bdepth, depth)
     whole = bcl.Renderer(thick, "box-linear", storage="buffer")
-    grid = device_grid(block_grid(thick, whole.filter.reach, whole._cells))
+    grid = block_grid(thick, whole.filter.reach, whole._cells)
     samples = whole_bytes(thick)
-    assert bricks.device_bytes(whole, thick.shape) == samples + grid.nbytes
+    distances = distance_field(np.ones(grid.shape[:3], bool))   # one int32 per block
+    assert bricks.device_bytes(whole, thick.shape) == samples + grid.nbytes + distances.nbytes
 
 
 def test_bricks_that_fit_stay_on_their_devices_between_frames(ml, device, monkeypatch):

@@ -4,16 +4,17 @@ import pytest
 
 import bcl
 from bcl.filters.registry import FILTERS, filters_for, get_filter
+from bcl.kernels.precision import stored_volume
 from bcl.lattice.volume import VOLUMES
 from bcl.rendering.blocks import (
     BLOCK_CELLS,
+    DISTANCE_CAP,
     PACKET_BLOCK_CELLS,
-    RADII,
     ROUNDING,
     THICK,
     block_cells_for,
     block_grid,
-    device_grid,
+    distance_field,
 )
 from support.coverage import one_per_reach, tiered
 from support.references import reference, world_to_index
@@ -151,26 +152,27 @@ def test_blocks_are_shorter_only_along_thick_slices():
             block_cells_for((1.0, 1.0, 1.0), bad)
 
 
-def test_cubes_follow_the_blocks_and_bound_them():
-    """The grid as the device reads it: the blocks in order, then per radius r the union
-    (min of the mins, max of the maxes) over each block's cube of blocks within r per axis,
-    clamped to the grid, then per radius their common part (max of the mins, min of the
-    maxes); checked against a loop over the blocks."""
-    grid = block_grid(spiky(), 2, cells=1)   # 8 x 7 x 6 blocks: cubes cut on every axis
-    flat = device_grid(grid)
-    nb = grid.shape[:3]
-    count = int(np.prod(nb))
-    assert flat.shape == ((1 + 2 * len(RADII)) * count, 2)
-    np.testing.assert_array_equal(flat[:count], grid.reshape(-1, 2))
-    for level, r in enumerate(RADII):
-        union = flat[(1 + level) * count:(2 + level) * count]
-        common = flat[(1 + len(RADII) + level) * count:(2 + len(RADII) + level) * count]
-        for index, (z, y, x) in enumerate(np.ndindex(*nb)):
-            part = grid[max(z - r, 0):z + r + 1, max(y - r, 0):y + r + 1,
-                        max(x - r, 0):x + r + 1]
-            lo, hi = part[..., 0], part[..., 1]
-            assert tuple(union[index]) == (lo.min(), hi.max())
-            assert tuple(common[index]) == (lo.max(), hi.min())
+def chebyshev_by_brute_force(matters, cap):
+    """Per block, the largest per-axis offset to the nearest block that matters, by a loop
+    over every pair of blocks (cap where none matters)."""
+    where = np.argwhere(matters)
+    out = np.full(matters.shape, cap)
+    for index in np.ndindex(*matters.shape):
+        if len(where):
+            out[index] = min(cap, np.abs(where - index).max(axis=1).min())
+    return out
+
+
+@pytest.mark.parametrize("density", [0.0, 0.02, 0.3, 1.0])
+def test_distance_field_is_the_chessboard_distance_to_the_nearest_block_that_matters(density):
+    """What a ray's jump rests on: every block within d - 1 of a block at distance d cannot
+    matter (cl/rendering/skip.h). Random grids cut on every axis, none and all mattering."""
+    rng = np.random.default_rng(int(density * 100))
+    for shape, cap in (((6, 7, 9), DISTANCE_CAP), ((5, 4, 11), 3)):
+        matters = rng.random(shape) < density
+        d = distance_field(matters, cap)
+        assert d.shape == shape and d.dtype == np.int32
+        np.testing.assert_array_equal(d, chebyshev_by_brute_force(matters, cap))
 
 
 # Single samples per coset on the faces, edges and corners of blocks (as many lists as FCC
@@ -235,9 +237,9 @@ def test_skipping_changes_no_pixel_near_block_borders(mode, name, device):
     settings = dict(MODES[mode])
     preintegrated = settings.pop("preintegrated", False)
     made = dict(mode=mode.split("-")[0], device=device, storage="buffer")
-    # blocks of B cells; and of one cell, whose cubes (RADII blocks around each) the
-    # features' faces, edges and corners cut too, so that rays jump and march whole cubes
-    # beside them (the same program: the block size is the host's)
+    # blocks of B cells; and of one cell, whose cubes (distances of several blocks) the
+    # features' faces, edges and corners cut too, so that rays jump whole cubes beside
+    # them (the same program: the block size is the host's)
     on_r = bcl.Renderer(vol, name, skipping=True, block_cells=B, **made)
     fine_r = bcl.Renderer(vol, name, skipping=True, block_cells=1, **made)
     off_r = bcl.Renderer(vol, name, skipping=False, **made)
@@ -294,6 +296,49 @@ def test_skipping_changes_no_pixel_on_the_stent(mode, stent, device, storage):
         np.testing.assert_array_equal(on[0], off[0])
         np.testing.assert_array_equal(on[1], off[1])
         assert on[0][..., 3].any()
+
+
+def tf_alpha_reaches_above_zero(tf, lo, hi):
+    """Whether the transfer function's opacity, linear between its entries, exceeds zero
+    anywhere in [lo, hi]: at the ends or at an entry between them."""
+    t_lo, t_hi = tf.value_range
+    x = np.linspace(t_lo, t_hi, len(tf))
+    alpha = tf.table[:, 3]
+    ends = np.interp([lo, hi], x, alpha)
+    inside = alpha[(x > lo) & (x < hi)]
+    return ends.max() > 0 or (inside.size > 0 and inside.max() > 0)
+
+
+def test_blocks_that_matter_follow_the_modes_rules(stent, device):
+    """The device's block test (the mode's own `_matters`, one source for the kernel and
+    the host's distance field) against the modes' rules in numpy over the same grid: iso,
+    a block whose maximum reaches the iso-value; dvr, a block whose value range meets
+    non-zero opacity (a block within 1e-3 of a table entry may err on the side of
+    mattering). The programs of the stent's buffer cases."""
+    grid = None
+    for mode, settings in (("iso", STENT["iso"]), ("dvr", STENT["dvr"])):
+        r = bcl.Renderer(stent, "box-linear", mode=mode, device=device, storage="buffer",
+                         skipping=True)
+        grid = block_grid(stored_volume(stent, r.precision), r.filter.reach, r._cells,
+                          r.filter.overshoot)
+        got = r.block_matters(**settings)
+        lo, hi = grid[..., 0], grid[..., 1]
+        if mode == "iso":
+            want = hi >= settings["iso"]
+            np.testing.assert_array_equal(got, want)
+        else:
+            tf = settings["tf"]
+            want = np.array([tf_alpha_reaches_above_zero(tf, a, b)
+                             for a, b in zip(lo.ravel(), hi.ravel())]).reshape(lo.shape)
+            assert np.all(got[want])   # safe: every block with opacity matters
+            t_lo, t_hi = tf.value_range
+            index = (np.stack([lo, hi]) - t_lo) * (len(tf) - 1) / (t_hi - t_lo)
+            clear = np.all(np.abs(index - np.round(index)) > 1e-3, axis=0)
+            np.testing.assert_array_equal(got[clear], want[clear])
+        assert 0.05 < want.mean() < 0.95   # both kinds of block
+    mip = bcl.Renderer(stent, "box-linear", mode="mip", device=device, storage="buffer",
+                       skipping=True)
+    assert mip.block_matters(**STENT["mip"]).all()   # tested per ray, with its maximum
 
 
 def test_skipping_changes_no_pixel_on_thick_slices(device):

@@ -113,6 +113,9 @@ inline int bcl_dvr_pairs(__constant bcl_view *view) {
 #endif
 }
 
+/* The block test reads no ray state: skipping reads the host's distance field. */
+inline int bcl_dvr_skip_static(__constant bcl_view *view) { return 1; }
+
 BCL_PIECE_WITHOUT_REFINEMENT(dvr)
 
 inline float4 bcl_dvr_finish(const bcl_dvr_state *s, int l, const bcl_ray *ray, float gx, float gy,

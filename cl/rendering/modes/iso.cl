@@ -43,6 +43,9 @@ inline int bcl_iso_matters(const bcl_iso_state *s, int l, float lo, float hi, BC
 /* A segment into a sample below the iso-value holds no first hit. */
 inline int bcl_iso_pairs(__constant bcl_view *view) { return 0; }
 
+/* The block test reads no ray state: skipping reads the host's distance field. */
+inline int bcl_iso_skip_static(__constant bcl_view *view) { return 1; }
+
 /* Refinement: pass 0 takes the value before the crossing (skipping may have jumped it),
  * passes 1..refine steps bisect the bracket. */
 inline int bcl_iso_refinements(__constant bcl_view *view) {

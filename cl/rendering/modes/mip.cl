@@ -29,6 +29,9 @@ inline int bcl_mip_matters(const bcl_mip_state *s, int l, float lo, float hi, BC
 /* A sample that cannot raise the maximum leaves its segment nothing. */
 inline int bcl_mip_pairs(__constant bcl_view *view) { return 0; }
 
+/* The block test reads the maximum so far: each ray tests its own block. */
+inline int bcl_mip_skip_static(__constant bcl_view *view) { return 0; }
+
 BCL_PIECE_WITHOUT_REFINEMENT(mip)
 
 inline float4 bcl_mip_finish(const bcl_mip_state *s, int l, const bcl_ray *ray, float gx, float gy,
