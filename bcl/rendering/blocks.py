@@ -39,7 +39,7 @@ from scipy.ndimage import distance_transform_cdt
 from ..lattice.volume import Volume
 
 BLOCK_CELLS = 4            # a-cells per block side, one ray per work-item (measured 2, 4, 8)
-PACKET_BLOCK_CELLS = 8     # in packets of rays (measured 4, 8, 16; performance.md)
+PACKET_BLOCK_CELLS = 4     # in packets of rays (measured 4, 6, 8, 16; performance.md)
 ROUNDING = 2.0**-16        # relative allowance for float32 rounding of a filter's sum
 DISTANCE_CAP = 255         # distance_field's largest value: a cube of 509 blocks a side
 

@@ -118,6 +118,58 @@ __kernel void bcl_block_matters(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *v
 }
 #endif
 
+#ifdef BCL_SKIP
+#ifdef __clang__
+#pragma clang attribute push (__attribute__((always_inline)), apply_to = function)
+#endif
+/* Ray l, whose next sample is *k, looks at the grid where `looks` (rendering/skip.h): jumps
+ * the samples of the cube around it that cannot matter (*tp, *vp: the sample before, NAN
+ * for its value; *steps 0 where a piece that pairs lands on the cube's last sample, taken
+ * only as the one before the next) and sets where it looks again (*tc). Scalars only: it
+ * runs in a vectorized loop. */
+inline void bcl_look(bcl_state *s, int l, int looks, int *k_, float *tp, float *vp, float *tc,
+                    int *steps, int n, int end, float t0, float t1, float step, float ex,
+                    float ey, float ez, float qx, float qy, float qz, float ix, float iy,
+                    float iz, __global const float2 *blocks, __global const int *dist,
+                    BCL_RAY_PARAMS) {
+    int k = *k_;
+    float tk = bcl_sample_t(k, n, t0, t1, step);
+    float bx = bcl_skip_block(ex + tk * qx, view->block_count.x - 1.0f);
+    float by = bcl_skip_block(ey + tk * qy, view->block_count.y - 1.0f);
+    float bz = bcl_skip_block(ez + tk * qz, view->block_count.z - 1.0f);
+    int nbx = convert_int(view->block_count.x), nby = convert_int(view->block_count.y);
+    int index = (convert_int(bz) * nby + convert_int(by)) * nbx + convert_int(bx);
+    /* the cube's radius in blocks; < 0: none */
+    float radius = BCL_PIECE(_skip_static)(view) ? (float)dist[index] - 1.0f
+                 : BCL_PIECE(_matters)(s, l, blocks[index].x, blocks[index].y, BCL_RAY_ARGS)
+                 ? -1.0f : 0.0f;
+    float t_from, t_to, t_exit, inv_step = 1.0f / step;
+    bcl_skip_cube(view, bx, by, bz, fmax(radius, 0.0f), ex, ey, ez, qx, qy, qz, ix, iy, iz,
+                  &t_from, &t_to, &t_exit);
+    int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
+    int to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
+    /* A piece that pairs keeps the segment into the cube (its first sample's step); the
+     * segments between two of the cube's samples are transparent, so it lands on the cube's
+     * last sample, taken without its step as the one before the next (or past the clip
+     * box's end, where the cube reaches it). */
+    int pairs = BCL_PIECE(_pairs)(view);
+    int empty = looks & (radius >= 0.0f);
+    int jump = empty & (k >= from + pairs) & (k <= to);
+    int past = to > end;
+    to = min(to, end);
+    k = jump ? (pairs ? to + past : to + 1) : k;
+    *k_ = k;
+    *tp = jump ? bcl_sample_t(k - 1, n, t0, t1, step) : *tp;
+    *vp = jump ? NAN : *vp;
+    *steps = looks ? !(jump & pairs) : *steps;
+    /* next: past the cube's entry margin where it is not in yet, else out of it */
+    *tc = !looks ? *tc : (empty & (k < from)) ? t_from : t_exit;
+}
+#ifdef __clang__
+#pragma clang attribute pop   /* inlined into the vectorized loop, like common.h's helpers */
+#endif
+#endif
+
 __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
                          __global const float2 *restrict blocks,
                          __global const int *restrict dist, BCL_TF_KERNEL_TYPE tf,
@@ -205,8 +257,6 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         qiy[l] = qy == 0.0f ? 0.0f : 1.0f / qy;
         qiz[l] = qz == 0.0f ? 0.0f : 1.0f / qz;
     }
-    float inv_step = 1.0f / step;
-    int nbx = convert_int(view->block_count.x), nby = convert_int(view->block_count.y);
     float tcs[BCL_RAYS];   /* where the ray looks at the grid again */
     int steps[BCL_RAYS];   /* 0: its next sample is taken only as the one before the next */
     for (int l = 0; l < BCL_RAYS; ++l) {
@@ -228,39 +278,13 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         if (look) {
             BCL_VECTORIZE
             for (int l = 0; l < BCL_RAYS; ++l) {
-                int k = ks[l], n = ns[l], end = ends[l];
-                float t0 = t0s[l], t1 = t1s[l];
-                float tk = bcl_sample_t(k, n, t0, t1, step);
-                int looks = !dones[l] & (k <= end) & (tk >= tcs[l]);
-                float bx = bcl_skip_block(qex + tk * qdx[l], view->block_count.x - 1.0f);
-                float by = bcl_skip_block(qey + tk * qdy[l], view->block_count.y - 1.0f);
-                float bz = bcl_skip_block(qez + tk * qdz[l], view->block_count.z - 1.0f);
-                int index = (convert_int(bz) * nby + convert_int(by)) * nbx + convert_int(bx);
-                /* the cube's radius in blocks; < 0: none */
-                float radius = BCL_PIECE(_skip_static)(view) ? (float)dist[index] - 1.0f
-                             : BCL_PIECE(_matters)(&states, l, blocks[index].x, blocks[index].y,
-                                                   BCL_RAY_ARGS) ? -1.0f : 0.0f;
-                float t_from, t_to, t_exit;
-                bcl_skip_cube(view, bx, by, bz, fmax(radius, 0.0f), qex, qey, qez, qdx[l],
-                              qdy[l], qdz[l], qix[l], qiy[l], qiz[l], &t_from, &t_to, &t_exit);
-                int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
-                int to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
-                /* A piece that pairs keeps the segment into the cube (its first sample's
-                 * step); the segments between two of the cube's samples are transparent, so
-                 * it lands on the cube's last sample, taken without its step as the one
-                 * before the next (or past the clip box's end, where the cube reaches it). */
-                int pairs = BCL_PIECE(_pairs)(view);
-                int empty = looks & (radius >= 0.0f);
-                int jump = empty & (k >= from + pairs) & (k <= to);
-                int past = to > end;
-                to = min(to, end);
-                k = jump ? (pairs ? to + past : to + 1) : k;
-                ks[l] = k;
-                tps[l] = jump ? bcl_sample_t(k - 1, n, t0, t1, step) : tps[l];
-                vps[l] = jump ? NAN : vps[l];
-                steps[l] = !(jump & pairs);
-                /* next: past the cube's entry margin where it is not yet, else out of it */
-                tcs[l] = !looks ? tcs[l] : (empty & (k < from)) ? t_from : t_exit;
+                int k = ks[l], steps_ = 1;
+                float tp = tps[l], vp = vps[l], tc = tcs[l];
+                float tk = bcl_sample_t(k, ns[l], t0s[l], t1s[l], step);
+                bcl_look(&states, l, !dones[l] & (k <= ends[l]) & (tk >= tc), &k, &tp, &vp, &tc,
+                         &steps_, ns[l], ends[l], t0s[l], t1s[l], step, qex, qey, qez, qdx[l],
+                         qdy[l], qdz[l], qix[l], qiy[l], qiz[l], blocks, dist, BCL_RAY_ARGS);
+                ks[l] = k; tps[l] = tp; vps[l] = vp; tcs[l] = tc; steps[l] = steps_;
             }
             look = 0;
         }
