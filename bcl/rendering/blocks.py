@@ -118,11 +118,20 @@ def _per_block(a: np.ndarray, op: np.ufunc, grow: tuple[tuple[int, int], ...],
 
 
 def distance_field(matters: np.ndarray, cap: int = DISTANCE_CAP) -> np.ndarray:
-    """Per block of `matters` (a boolean grid: the block can matter to the frame), its
-    Chebyshev (chessboard) distance in blocks to the nearest block that matters, 0 for one
-    that does, at most `cap` (also where none matters): int32, the shape of `matters`. Every
-    block within d - 1 of a block at distance d cannot matter (cl/rendering/skip.h)."""
-    if not matters.any():
-        return np.full(matters.shape, cap, np.int32)
-    d = distance_transform_cdt(~matters, metric="chessboard")
-    return np.minimum(d, cap).astype(np.int32)
+    """Per block of `matters` (a boolean grid: the block can matter to the frame), signed
+    Chebyshev (chessboard) distances in blocks, at most `cap` either way: for a block that
+    cannot matter, the distance d > 0 to the nearest block that does (every block within
+    d - 1 of it cannot matter: a ray jumps that cube); for one that matters, -e, e the
+    distance to the nearest block that does not (every block within e - 1 of it matters: a
+    ray marches that cube without looking at the grid). int32, the shape of `matters`
+    (cl/rendering/skip.h)."""
+    return (_distance_to(matters, ~matters, cap) -
+            _distance_to(~matters, matters, cap)).astype(np.int32)
+
+
+def _distance_to(targets: np.ndarray, others: np.ndarray, cap: int) -> np.ndarray:
+    """Chessboard distance from each block of `others` to the nearest of `targets` (0 on the
+    targets), at most `cap` (also where there is none)."""
+    if not targets.any():
+        return np.where(others, cap, 0)
+    return np.minimum(distance_transform_cdt(others, metric="chessboard"), cap)

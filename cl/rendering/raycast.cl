@@ -139,13 +139,14 @@ inline void bcl_look(bcl_state *s, int l, int looks, int *k_, float *tp, float *
     float bz = bcl_skip_block(ez + tk * qz, view->block_count.z - 1.0f);
     int nbx = convert_int(view->block_count.x), nby = convert_int(view->block_count.y);
     int index = (convert_int(bz) * nby + convert_int(by)) * nbx + convert_int(bx);
-    /* the cube's radius in blocks; < 0: none */
-    float radius = BCL_PIECE(_skip_static)(view) ? (float)dist[index] - 1.0f
-                 : BCL_PIECE(_matters)(s, l, blocks[index].x, blocks[index].y, BCL_RAY_ARGS)
-                 ? -1.0f : 0.0f;
-    float t_from, t_to, t_exit, inv_step = 1.0f / step;
-    bcl_skip_cube(view, bx, by, bz, fmax(radius, 0.0f), ex, ey, ez, qx, qy, qz, ix, iy, iz,
-                  &t_from, &t_to, &t_exit);
+    /* d > 0: the cube of radius d - 1 cannot matter; d < 0: that of radius -d - 1 all does
+     * (a piece whose test reads the ray's state tests its own block: radius 0) */
+    float d = BCL_PIECE(_skip_static)(view) ? (float)dist[index]
+            : BCL_PIECE(_matters)(s, l, blocks[index].x, blocks[index].y, BCL_RAY_ARGS)
+            ? -1.0f : 1.0f;
+    float t_from, t_to, t_exit, inv_step = 1.0f / step, radius = (d < 0.0f ? -d : d) - 1.0f;
+    bcl_skip_cube(view, bx, by, bz, radius, ex, ey, ez, qx, qy, qz, ix, iy, iz, &t_from, &t_to,
+                  &t_exit);
     int from = bcl_first_sample_after(t_from, t0, t1, inv_step, n);
     int to = bcl_last_sample_before(t_to, t0, t1, inv_step, n);
     /* A piece that pairs keeps the segment into the cube (its first sample's step); the
@@ -153,7 +154,7 @@ inline void bcl_look(bcl_state *s, int l, int looks, int *k_, float *tp, float *
      * last sample, taken without its step as the one before the next (or past the clip
      * box's end, where the cube reaches it). */
     int pairs = BCL_PIECE(_pairs)(view);
-    int empty = looks & (radius >= 0.0f);
+    int empty = looks & (d > 0.0f);
     int jump = empty & (k >= from + pairs) & (k <= to);
     int past = to > end;
     to = min(to, end);
@@ -162,7 +163,7 @@ inline void bcl_look(bcl_state *s, int l, int looks, int *k_, float *tp, float *
     *tp = jump ? bcl_sample_t(k - 1, n, t0, t1, step) : *tp;
     *vp = jump ? NAN : *vp;
     *steps = looks ? !(jump & pairs) : *steps;
-    /* next: past the cube's entry margin where it is not in yet, else out of it */
+    /* next: past an empty cube's entry margin where it is not in yet, else out of the cube */
     *tc = !looks ? *tc : (empty & (k < from)) ? t_from : t_exit;
 }
 #ifdef __clang__

@@ -152,27 +152,31 @@ def test_blocks_are_shorter_only_along_thick_slices():
             block_cells_for((1.0, 1.0, 1.0), bad)
 
 
-def chebyshev_by_brute_force(matters, cap):
-    """Per block, the largest per-axis offset to the nearest block that matters, by a loop
-    over every pair of blocks (cap where none matters)."""
-    where = np.argwhere(matters)
-    out = np.full(matters.shape, cap)
-    for index in np.ndindex(*matters.shape):
+def chebyshev_by_brute_force(targets, cap):
+    """Per block, the largest per-axis offset to the nearest of `targets`, by a loop over
+    every pair of blocks (cap where there is none)."""
+    where = np.argwhere(targets)
+    out = np.full(targets.shape, cap)
+    for index in np.ndindex(*targets.shape):
         if len(where):
             out[index] = min(cap, np.abs(where - index).max(axis=1).min())
     return out
 
 
 @pytest.mark.parametrize("density", [0.0, 0.02, 0.3, 1.0])
-def test_distance_field_is_the_chessboard_distance_to_the_nearest_block_that_matters(density):
-    """What a ray's jump rests on: every block within d - 1 of a block at distance d cannot
-    matter (cl/rendering/skip.h). Random grids cut on every axis, none and all mattering."""
+def test_distance_field_is_the_chessboard_distance_to_the_nearest_block_of_the_other_kind(
+        density):
+    """What a ray's jump rests on: every block within d - 1 of a block at distance d > 0
+    cannot matter; every block within e - 1 of one at -e matters (cl/rendering/skip.h).
+    Random grids cut on every axis, none and all mattering."""
     rng = np.random.default_rng(int(density * 100))
     for shape, cap in (((6, 7, 9), DISTANCE_CAP), ((5, 4, 11), 3)):
         matters = rng.random(shape) < density
         d = distance_field(matters, cap)
         assert d.shape == shape and d.dtype == np.int32
-        np.testing.assert_array_equal(d, chebyshev_by_brute_force(matters, cap))
+        want = np.where(matters, -chebyshev_by_brute_force(~matters, cap),
+                        chebyshev_by_brute_force(matters, cap))
+        np.testing.assert_array_equal(d, want)
 
 
 # Single samples per coset on the faces, edges and corners of blocks (as many lists as FCC
