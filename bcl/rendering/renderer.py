@@ -137,12 +137,12 @@ class Renderer:
         self.rays = (dev.simd_width or 1) if vectorized else 1
         # Skipping by default where a work-item casts one ray, and for dvr and iso in
         # packets (Mode.skips_in_packets); not for mip where rays share SIMD lanes: its
-        # test depends on each ray's maximum so far, so rays jump apart and the scalar walk
-        # through the grid costs more than it saves, even on a volume seven eighths empty
-        # (docs/performance.md, "Skipping in packets: cubes of blocks": 8-cell blocks with
-        # their cubes, 512^2: stent iso 1.8-1.85x, dvr 1.75-1.8x, ML iso 1.55-1.65x, dvr
-        # 1.02x; mip 0.69-0.70x on ML, 0.74-0.75x on the stent). The analytic signal has no
-        # samples to bound a block by: it marches every step.
+        # test depends on each ray's maximum so far, so each ray tests its own block at
+        # every block it enters, which costs more than it saves (docs/performance.md,
+        # "Skipping in packets: per-lane jumps on a distance field": 4-cell blocks, 512^2:
+        # stent iso 1.9x, dvr 2.3x, ML iso 1.65x, dvr 1.27x; mip 0.45x on ML, 0.76x on the
+        # stent). The analytic signal has no samples to bound a block by: it marches every
+        # step.
         if skipping is None:
             skipping = self.rays == 1 or self.mode.skips_in_packets
         self.skipping = bool(skipping) and self.filter.reads_samples

@@ -1,17 +1,20 @@
-/* Empty-space skipping (BCL_SKIP), per lane inside the march's vectorized round: before a ray
- * takes its next sample k, it looks up the block of the grid (bcl/rendering/blocks.py) that
- * sample falls in and, where a cube of blocks around it cannot matter to its mode, jumps the
- * samples inside that cube; then it takes its next sample as usual, in the same round. No
- * scalar code runs between rounds: the test is selects, which the vector loop if-converts.
+/* Empty-space skipping (BCL_SKIP), per lane in the march's vectorized loops: a ray looks at
+ * the block grid (bcl/rendering/blocks.py) where its next sample k enters a new block or
+ * cube (raycast.cl, bcl_look: a loop of its own, run only in rounds where some lane needs
+ * it) and, where a cube of blocks around that block cannot matter to its mode, jumps the
+ * samples inside the cube; then it takes its next sample as usual, in the same round. No
+ * scalar code runs between rounds: the look is selects, which the vector loop if-converts.
  *
  * The cube: for a piece whose block test does not read the ray's state (`_skip_static`:
  * iso's `hi >= iso`, dvr's transparency), the host evaluates the piece's own `_matters` over
- * every block (bcl_block_matters below) and makes from it, per settings, a distance field:
- * dist[block] the Chebyshev (chessboard) distance in blocks to the nearest block that
- * matters (0: it matters). Every block within d - 1 of a block at distance d then cannot
- * matter: the cube of radius d - 1 around it (clamped to the grid). For a piece whose test
- * reads the state (mip's `hi > max so far`), the cube is the lane's own block, tested with
- * the lane's state: radius 0 where it cannot matter.
+ * every block (raycast.cl, bcl_block_matters) and makes from it, per settings, a signed
+ * distance field (blocks.distance_field): for a block that cannot matter, d > 0, its
+ * Chebyshev (chessboard) distance in blocks to the nearest block that can, so every block
+ * within d - 1 of it cannot matter: the ray jumps the cube of radius d - 1 around it
+ * (clamped to the grid); for a block that matters, -e, e its distance to the nearest block
+ * that cannot, so every block within e - 1 of it matters: the ray marches to that cube's
+ * exit without looking again. For a piece whose test reads the state (mip's `hi > max so
+ * far`), the cube is the lane's own block, tested with the lane's state.
  *
  * Safety: a jumped sample must lie, however float32 rounds its position (by a few times
  * 2^-12 a-cells for positions, eye included, within 2^12 cells of the origin), in a block
@@ -22,9 +25,14 @@
  * ray or none of it: the ray's offset there must lie the margin inside the slab. The cube
  * is a box, so a sample inside all its slabs by the margin is in it. The samples it takes
  * are the very ones it takes without skipping (the same equidistant sequence); a ray whose
- * sample k is not past `from` (near the cube's entry faces) takes it and looks again at the
- * next. Centred on the ray's block, a cube of radius r takes the ray at least r blocks
- * further along each axis it crosses.
+ * sample k is not past `from` (near the cube's entry faces) takes it and looks again once
+ * past `from`. A piece that pairs (pre-integrated dvr: the segment into a sample reads the
+ * one before) keeps the segment into the cube and lands on the cube's last sample, taken
+ * only as the front of the next segment: every segment it passes runs between two samples
+ * of the cube, whose values lie in the cube's blocks' ranges, over which the mode's test
+ * (tf.h: widened to whole cells of the pre-integrated table) found every segment
+ * transparent. Centred on the ray's block, a cube of radius r takes the ray at least r
+ * blocks further along each axis it crosses.
  *
  * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz), dist[...] the
  * distance; view->block_cells.xyz is a block's side in a-cells along x, y, z (fewer along a

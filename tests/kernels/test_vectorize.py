@@ -202,9 +202,10 @@ def test_render_kernel_phases_are_vectorized(remarks, name, device):
 @pytest.mark.parametrize("label", [case[0] for case in MODE_CASES])
 def test_render_modes_march_is_vectorized(remarks, label, device):
     # every mode's set-up loops (2) and its march (1); iso's refinement, gradient position
-    # and gradient phases too (the other modes' compile away); with skipping, the plan
-    # between rounds is scalar
-    expected = 6 if label.startswith("iso") else 3
+    # and gradient phases too (the other modes' compile away); with skipping, the rays'
+    # set-up in block units and the look at the grid between rounds too
+    skipping = {case[0]: case[2] for case in MODE_CASES}[label]
+    expected = (6 if label.startswith("iso") else 3) + (2 if skipping else 0)
     found = remarks["mode " + label].count(
         f"vectorized loop (vectorization width: {device.simd_width}")
     assert found >= expected, f"mode {label}: {found} of {expected} ray-caster loops vectorized"
