@@ -191,24 +191,23 @@ MIP_SETTINGS = (
 @dataclass(frozen=True)
 class Mode:
     """A rendering mode: its piece cl/rendering/modes/<name>.cl, the helpers it calls and its
-    settings. `either`: settings of which at most one may be given (the first's default
-    applies when neither is); `skips_in_packets`: skipping pays where rays share SIMD lanes
-    (a packet marches as long as its longest ray: docs/performance.md); `composites`: it
-    composites samples front to back through its transfer function (the table's opacities
-    corrected for the step, per-sample shading a build variant, BCL_SHADE, and a table
-    transparent over the data an empty frame); `empty_outside_data`: settings whose value
-    outside the data range leaves the frame empty (a UserWarning says so); `merge`: how the
-    images of a volume's bricks combine (bcl/rendering/bricks.py: 'over' front to back,
-    'nearest' hit, 'max'); `shades`: its piece shades with the gradient (a compositing one
-    in its shaded variant only), whose kind, the `gradient` setting, is then part of the
-    build."""
+    settings. `either`: settings of which at most one may be given (the first's default applies
+    when neither is); `skips_by_default`: empty-space skipping pays on most volumes, so the
+    renderer turns it on unless asked not to (docs/performance.md); `composites`: it composites
+    samples front to back through its transfer function (the table's opacities corrected for the
+    step, per-sample shading a build variant, BCL_SHADE, and a table transparent over the data
+    an empty frame); `empty_outside_data`: settings whose value outside the data range leaves
+    the frame empty (a UserWarning says so); `merge`: how the images of a volume's bricks
+    combine (bcl/rendering/bricks.py: 'over' front to back, 'nearest' hit, 'max'); `shades`: its
+    piece shades with the gradient (a compositing one in its shaded variant only), whose kind,
+    the `gradient` setting, is then part of the build."""
 
     name: str
     summary: str
     helpers: tuple[str, ...]
     uses_tf: bool    # reads a transfer function (then the kernel gets its table)
     settings: tuple[Setting, ...]
-    skips_in_packets: bool = True
+    skips_by_default: bool = True
     either: tuple[str, ...] = ()
     composites: bool = False
     empty_outside_data: tuple[str, ...] = ()
@@ -251,7 +250,7 @@ MODES: dict[str, Mode] = {m.name: m for m in (
     Mode("dvr", "front-to-back emission-absorption through a transfer function",
          (SHADE, TF), True, DVR_SETTINGS, composites=True, merge="over", shades=True),
     Mode("mip", "maximum intensity projection, through a window or a transfer function",
-         (TF,), True, MIP_SETTINGS, skips_in_packets=False, either=("window", "tf"),
+         (TF,), True, MIP_SETTINGS, skips_by_default=False, either=("window", "tf"),
          merge="max"),
 )}
 # setting name -> the modes that have it (to name them when another mode is given it)

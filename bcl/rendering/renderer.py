@@ -135,16 +135,15 @@ class Renderer:
         # analytic signal's sin and cos).
         vectorized = self.storage == "buffer" and self.filter.reads_samples
         self.rays = (dev.simd_width or 1) if vectorized else 1
-        # Skipping by default where a work-item casts one ray, and for dvr and iso in
-        # packets (Mode.skips_in_packets); not for mip where rays share SIMD lanes: its
-        # test depends on each ray's maximum so far, so each ray tests its own block at
-        # every block it enters, which costs more than it saves (docs/performance.md,
-        # "Skipping in packets: per-lane jumps on a distance field": 4-cell blocks, 512^2:
-        # stent iso 1.9x, dvr 2.3x, ML iso 1.65x, dvr 1.27x; mip 0.45x on ML, 0.76x on the
-        # stent). The analytic signal has no samples to bound a block by: it marches every
-        # step.
+        # Skipping by default for dvr and iso (Mode.skips_by_default), not for mip: its test
+        # depends on each ray's maximum so far, so each ray tests its own block at every block
+        # it enters, which costs more than it saves on a volume without empty space
+        # (docs/performance.md, "Skipping in packets: per-lane jumps on a distance field":
+        # 512^2, ML's mip 0.45x in packets and 0.81x with one ray per work-item; the stent's
+        # 0.76x and 1.42x; dvr and iso 1.27-4.3x). The analytic signal has no samples to bound
+        # a block by: it marches every step.
         if skipping is None:
-            skipping = self.rays == 1 or self.mode.skips_in_packets
+            skipping = self.mode.skips_by_default
         self.skipping = bool(skipping) and self.filter.reads_samples
         self._blocks, self._block_shape = _placeholder(dev), (0, 0, 0)
         self._cells = ((BLOCK_CELLS if self.rays == 1 else PACKET_BLOCK_CELLS)

@@ -385,11 +385,11 @@ def test_analytic_renders_without_a_grid(device):
 
 @pytest.mark.parametrize("storage", ["image", "buffer"])
 @pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
-def test_skipping_by_default_where_one_ray_runs_per_work_item_and_for_dvr_and_iso(
+def test_skipping_by_default_for_dvr_and_iso_not_mip(
         device, storage, mode):
     r = bcl.Renderer(bcl.datasets.marschner_lobb(16), "box-linear", mode=mode, device=device,
                      storage=storage)
-    assert r.skipping == (r.rays == 1 or mode in ("dvr", "iso"))
+    assert r.skipping == (mode in ("dvr", "iso"))
     assert r._cells == (BLOCK_CELLS if r.rays == 1 else PACKET_BLOCK_CELLS)
 
 
