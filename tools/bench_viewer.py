@@ -29,9 +29,10 @@ DRAG_S = 4.0
 REPEATS = 7   # slider changes and releases measured
 
 
-def start_server(volume: str, fps: float) -> tuple[subprocess.Popen, str]:
+def start_server(volume: str, fps: float, prebuild: bool) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen([sys.executable, "-m", "bcl.cli", "view", volume, "--port", "0",
-                             "--fps", str(fps)], stdout=subprocess.PIPE, text=True,
+                             "--fps", str(fps), *(() if prebuild else ("--no-prebuild",))],
+                            stdout=subprocess.PIPE, text=True,
                             cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
     line = proc.stdout.readline()
     if "http://" not in line:
@@ -71,6 +72,42 @@ def percentiles(ms: list[float]) -> dict:
             "runs_ms": [round(m, 1) for m in ms]}
 
 
+def log_since(page, since: int) -> list[dict]:
+    """The page's per-frame times (window.bclView.log) of the frames after the `since`th."""
+    return page.evaluate("""(k) => { const n = window.bclView.frames - k;
+        return n > 0 ? window.bclView.log.slice(-n) : []; }""", since)
+
+
+def where_time_goes(log: list[dict]) -> dict:
+    """Medians over frames of each leg of a frame's path (ms, on the wall clock the server's
+    headers and the page share): input handled to render start (waiting for the frame
+    before), render (with the renderer's set-up), encode and hand-off to the socket, socket
+    to the page's handler, and the page's decode and draw; and the interval between frames
+    drawn, the budget's sizes and levels as counts."""
+    def median(values) -> float | None:
+        values = [v for v in values if v is not None]
+        return round(float(np.median(values)), 2) if values else None
+
+    legs = {"wait_ms": ("input", "start"), "render_ms": ("start", "rendered"),
+            "encode_send_ms": ("rendered", "sent"), "transport_ms": ("sent", "received"),
+            "draw_ms": ("received", "drawn"), "input_to_drawn_ms": ("input", "drawn")}
+    out = {name: median(f[b] - f[a] for f in log if f.get(a) and f.get(b))
+           for name, (a, b) in legs.items()}
+    drawn = [f["drawn"] for f in log]
+    out["interval_ms"] = median(np.diff(drawn)) if len(drawn) > 1 else None
+    sizes: dict[str, int] = {}
+    for f in log:
+        key = f"{f['width']} level {f['level']}"
+        sizes[key] = sizes.get(key, 0) + 1
+    out["sizes"] = sizes
+    return out
+
+
+def refinement(log: list[dict]) -> list[list]:
+    """The frames after one release: [width, level, ms from the input to the frame drawn]."""
+    return [[f["width"], f["level"], round(f["drawn"] - f["input"], 1)] for f in log]
+
+
 def measure(page) -> dict:
     page.evaluate(WAIT, ["true", 0])
     idle(page)
@@ -85,11 +122,13 @@ def measure(page) -> dict:
         page.mouse.move(x + 60 * np.sin(k / 20), y + 20 * np.cos(k / 20))
         time.sleep(0.016)
     drag_frames = frames(page) - n0
+    drag_log = log_since(page, n0)
     last = page.evaluate("window.bclView.last")
     since = frames(page)
     t_up = page.evaluate("performance.now()")
     page.mouse.up()
     release = [wait_full(page, since) - t_up]
+    release_logs = [log_since(page, since)]
     for _ in range(REPEATS - 1):   # short drags, each released
         idle(page)
         page.mouse.move(x, y)
@@ -100,7 +139,8 @@ def measure(page) -> dict:
         since, t_up = frames(page), page.evaluate("performance.now()")
         page.mouse.up()
         release.append(wait_full(page, since) - t_up)
-    slider = []
+        release_logs.append(log_since(page, since))
+    slider, slider_logs = [], []
     lo, hi = page.evaluate("[Number(document.querySelector('#iso').min), "
                            "Number(document.querySelector('#iso').max)]")
     for i in range(REPEATS):
@@ -111,6 +151,7 @@ def measure(page) -> dict:
             const t = performance.now(); el.dispatchEvent(new Event('input')); return t; }""",
                           value)
         slider.append(wait_full(page, since) - t)
+        slider_logs.append(log_since(page, since))
 
     def switch(selector: str, value: str) -> float:
         idle(page)
@@ -123,9 +164,12 @@ def measure(page) -> dict:
     other = next(n for n in names if n != page.evaluate("window.bclView.last.state.filter"))
     return {"drag": {"seconds": DRAG_S, "frames": drag_frames, "fps": drag_frames / DRAG_S,
                      "last_preview": {k: last[k] for k in ("width", "height", "step", "level",
-                                                           "render_ms", "encode_ms")}},
-            "release_to_full_frame": percentiles(release),
-            "slider_to_frame": percentiles(slider),
+                                                           "render_ms", "encode_ms")},
+                     "per_frame": where_time_goes(drag_log)},
+            "release_to_full_frame": {**percentiles(release),
+                                      "frames": [refinement(log) for log in release_logs]},
+            "slider_to_frame": {**percentiles(slider),
+                                "per_frame": where_time_goes(sum(slider_logs, []))},
             "switch_filter_ms": switch("#filter", other),
             "switch_mode_ms": switch("#mode", "dvr"),
             "builds_left_at_switch": len(page.evaluate("window.bclView.builds || {building: []}")
@@ -138,13 +182,16 @@ def main() -> int:
     ap.add_argument("--fps", type=float, default=30.0, help="bcl view's frame budget (30)")
     ap.add_argument("--warm-s", type=float, default=60.0,
                     help="most seconds to wait for the background builds first (60)")
+    ap.add_argument("--no-prebuild", action="store_true",
+                    help="bcl view --no-prebuild: measure with no background builds (the "
+                         "switches then include their builds)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "results" / "bench_viewer.json"))
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     volume = args.scan or str(STENT)
-    proc, url = start_server(volume, args.fps)
+    proc, url = start_server(volume, args.fps, not args.no_prebuild)
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
@@ -157,7 +204,8 @@ def main() -> int:
                 time.sleep(0.5)
             shown = volume if args.scan else os.path.relpath(volume, ROOT)
             result = {"volume": shown, "device": page.evaluate("window.bclView.info.device"),
-                      "builds_s": time.perf_counter() - t0, "fps_budget": args.fps,
+                      "builds_s": time.perf_counter() - t0, "prebuild": not args.no_prebuild,
+                      "fps_budget": args.fps,
                       "size": page.evaluate("window.bclView.last.state.size"),
                       "cpu": platform.processor() or platform.machine(),
                       "load_average": os.getloadavg(), **measure(page)}

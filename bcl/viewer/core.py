@@ -112,6 +112,9 @@ class Request:
     step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
     level: int = 0           # the pyramid level rendered (1: a preview, `Viewer.levels`)
     encoding: str = "rgba8"  # of the pixels sent (`pixels.ENCODINGS`): the client's
+    # when the input it answers was handled (`clock_ms`), so that a frame's header says how
+    # long it waited before rendering (tools/bench_viewer.py splits each frame's time so)
+    input_at: float = field(default_factory=lambda: clock_ms())
 
     @property
     def size(self) -> tuple[int, int]:
@@ -134,6 +137,18 @@ class Frame:
         """The binary WebSocket message: header length (uint32, big-endian), header, pixels."""
         head = json.dumps(self.header).encode()
         return struct.pack(">I", len(head)) + head + self.pixels
+
+    def message_to_send(self) -> bytes:
+        """`message`, its header's clock stamped with the send time: a transport makes it
+        as it sends."""
+        self.header["clock"]["sent"] = clock_ms()
+        return self.message()
+
+
+def clock_ms() -> float:
+    """Wall-clock milliseconds since the epoch: the clock of the frame headers' `clock`
+    times, which a browser on the same machine shares (performance.timeOrigin + now())."""
+    return 1e3 * time.time()
 
 
 def _filter_names(volume: Volume) -> list[str]:
@@ -363,6 +378,7 @@ class Viewer:
         s = request.state
         if request.step_multiple != 1 or request.level:
             s = replace(s, step=self.step(s, request.level) * request.step_multiple)
+        started_at = clock_ms()
         t0 = time.perf_counter()
         self.renderer(s.spec, s.mode, request.level)
         t1 = time.perf_counter()
@@ -372,6 +388,7 @@ class Viewer:
             rgba = yield from self.frame_steps(s, request.size, level=request.level)
             panes, times = [], {}
         t2 = time.perf_counter()
+        rendered_at = clock_ms()
         pixels = ENCODINGS[request.encoding](rgba)
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
@@ -388,7 +405,11 @@ class Viewer:
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
                   "device": self.device.name, "panes": panes, "state": s.to_json(),
-                  "builds": self.builds.to_json()}
+                  "builds": self.builds.to_json(),
+                  # clock_ms times of the input, the render's start and end and (set by the
+                  # transport as it sends) the send
+                  "clock": {"input": request.input_at, "start": started_at,
+                            "rendered": rendered_at, "sent": None}}
         return Frame(header, pixels)
 
     def _panes(self, s: ViewState, size: tuple[int, int]

@@ -92,7 +92,7 @@ async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asynci
             steps.close()   # abandoned between tiles: no step of it is running
             continue
         with contextlib.suppress(ConnectionError):   # the tab went away mid-frame
-            await ws.send_bytes(frame.message())
+            await ws.send_bytes(frame.message_to_send())
         if session.refinements:   # the next, sharper frame of the same state
             wake.set()
 

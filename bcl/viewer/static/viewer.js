@@ -72,6 +72,7 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
   // `pixels` (a Uint8Array) in header.encoding: "rgba8", header.width x header.height x 4
   // bytes of straight-alpha RGBA as ImageData holds them; "jpeg", a JPEG the browser decodes
   async function frame(header, pixels) {
+    const received = performance.timeOrigin + performance.now();   // the server's clock
     let image;
     if (header.encoding === "jpeg") {
       image = new Blob([pixels], { type: "image/jpeg" });
@@ -86,6 +87,7 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
     ctx.clearRect(0, 0, w, h);
     ctx.drawImage(bitmap, 0, 0, w, h);   // a preview is scaled up to the full size
     bitmap.close();
+    const drawn = performance.timeOrigin + performance.now();
     const c = header.state.camera;
     $("camera").textContent = `azimuth ${c.azimuth.toFixed(1)}°, elevation ` +
       `${c.elevation.toFixed(1)}°, distance ${c.distance.toFixed(3)}`;
@@ -100,6 +102,11 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
     paneLabels(header, w / header.width);
     record.last = header;
     record.frames += 1;
+    // each frame's times on the page beside the server's (header.clock), for the benchmark
+    record.log = record.log ?? [];
+    record.log.push({ id: header.id, preview: header.preview, width: header.width,
+      level: header.level, render_ms: header.render_ms, ...header.clock, received, drawn });
+    if (record.log.length > 512) record.log.shift();
   }
 
   // One label per pane: its filter, frame time and, against the analytic frame, PSNR.
