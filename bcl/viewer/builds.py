@@ -8,7 +8,13 @@ PoCL compiles a kernel's work-group function at its first launch, not at its bui
 once per specialization: among them whether the launch's global offset is zero. A frame in
 tiles (rendering/tiles.py) launches with offsets after its first tile, so a build here
 renders its frame in two tiles, one launch of each kind; else the user's first full frame
-after a switch would still compile for seconds (measured: tools/bench_viewer_switch.py)."""
+after a switch would still compile for seconds (measured: tools/bench_viewer_switch.py).
+
+Those first launches compile for seconds each, so a build renders its frame on a queue of
+its own, not under the viewer's render lock: under it, every build stopped the user's frames
+for its compiles (on the chest CT, 1 frame in a 4 s drag and releases of 7-30 s while the
+builds ran). Kernels are shared by every renderer of a program (kernels/programs.py), so a
+frame of the (filter, mode) being built waits for it (`wait_for`); others go on."""
 from __future__ import annotations
 
 import math
@@ -68,6 +74,8 @@ class Builds:
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        self._warming: tuple[str, str] | None = None   # (filter, mode) warming off the lock
+        self._warmed = threading.Condition(self._lock)
 
     def start(self, background: bool = True) -> None:
         """Build in the background (a daemon thread: an interrupted start leaves nothing);
@@ -111,19 +119,33 @@ class Builds:
                 self.version += 1
 
     def _build(self, name: str, mode: str) -> str | None:
-        """Build (name, mode): a renderer built off the render lock, one small frame in two
-        tiles under it (the device's queue is shared, `warm`); None, or the first error."""
+        """Build (name, mode): a renderer built off the render lock and one small frame in two
+        tiles on its own queue (`warm`), frames of (name, mode) waiting meanwhile; None, or
+        the first error."""
         viewer = self.viewer
         state = replace(viewer.default_state(), filter=name, params=(), mode=mode)
         try:
             r = make_renderer(viewer, state.spec, mode)
-            with viewer.lock:
+            r.queue = cl.CommandQueue(viewer.device.context)
+            with self._lock:
+                self._warming = (name, mode)
+            try:
                 warm(r, state.orbit.camera(), viewer.settings(state))
+            finally:
+                with self._lock:
+                    self._warming = None
+                    self._warmed.notify_all()
         except (cl.Error, DeviceError, ValueError) as exc:
             return first_error(str(exc))
         except Exception as exc:   # anything else too: the page must not show it building forever
             return first_error(f"{type(exc).__name__}: {exc}")
         return None
+
+    def wait_for(self, name: str, mode: str) -> None:
+        """Return once filter `name` in `mode` is not warming: its kernels are the ones a
+        frame of it would set the arguments of and launch."""
+        with self._lock:
+            self._warmed.wait_for(lambda: self._warming != (name, mode))
 
     def unavailable(self, name: str, mode: str) -> str | None:
         """Why (name, mode) cannot be rendered (its build's first error), or None."""

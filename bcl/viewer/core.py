@@ -307,8 +307,11 @@ class Viewer:
 
     def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None,
                     level: int = 0) -> Generator[None, None, np.ndarray]:
-        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`."""
-        renderer = self.renderer(state.spec if spec is None else spec, state.mode, level)
+        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`; after the
+        background build of its filter and mode, if one is warming (Builds.wait_for)."""
+        spec = state.spec if spec is None else spec
+        self.builds.wait_for(spec.split(":")[0], state.mode)
+        renderer = self.renderer(spec, state.mode, level)
         return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
                                     **self.settings(state))
 

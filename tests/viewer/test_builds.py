@@ -116,3 +116,39 @@ def test_a_build_launches_at_a_zero_and_a_nonzero_offset(monkeypatch):
     starts = [start for start, _ in launches]
     assert 0 in starts and any(s > 0 for s in starts), launches
     assert all(a[1] == b[0] for a, b in zip(launches, launches[1:]))   # one frame's tiles
+
+
+def test_a_build_compiling_does_not_hold_up_frames_of_other_filters(monkeypatch):
+    """A build's first launches compile for seconds (PoCL): they run on the build's own
+    queue, off the render lock, so a frame of another filter renders meanwhile; a frame of
+    the filter and mode being built (whose kernels the build launches) waits for it."""
+    import threading
+
+    v = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+    compiling, release, queues = threading.Event(), threading.Event(), []
+
+    def slow_warm(renderer, camera, settings):   # stands in for the first launches' compile
+        queues.append(renderer.queue)
+        compiling.set()
+        assert release.wait(60)
+    monkeypatch.setattr(builds_module, "warm", slow_warm)
+    v.builds = Builds(v, ["iso"])
+    v.builds.waiting = [("dc-linear", "iso")]
+    v.builds.start()
+    try:
+        assert compiling.wait(120)
+        s = v.session()
+        send(s, type="set", filter="box-linear", size=[16, 16])
+        done = threading.Event()
+        threading.Thread(target=lambda: (v.render(s.take()), done.set()), daemon=True).start()
+        assert done.wait(60), "a frame of another filter waited for the build's compile"
+        assert queues[0] is not None and queues[0] is not v.device.queue
+        # a frame of the filter being built waits until its warm-up ends
+        send(s, type="set", filter="dc-linear")
+        same = threading.Event()
+        threading.Thread(target=lambda: (v.render(s.take()), same.set()), daemon=True).start()
+        assert not same.wait(0.5)
+    finally:
+        release.set()
+        v.builds.join(120)
+    assert same.wait(60) and v.builds.to_json()["building"] == []
