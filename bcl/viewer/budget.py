@@ -1,14 +1,24 @@
 """The frame budget while the user drags: each preview's resolution and step are chosen from
-the measured cost of the last previews, so that a preview takes at most 1/fps seconds on
-this device and volume (measured, not guessed: the cost per ray-step of what just ran)."""
+the measured cost of the last frames, so that a preview takes at most 1/fps seconds on this
+device and volume (measured, not guessed: the cost of what just ran).
+
+A frame's cost is a fixed part (the renderer's set-up, the launch, the read-back: about the
+same at every size) plus a part per ray-step. A cost per ray alone, measured on small
+previews, carries the fixed part over to every ray and predicts bigger frames far too slow
+(on the chest CT 64^2 previews cost 9 ms, 512^2 frames 67 ms: 2.3 against 0.26 us a ray),
+which held the drag at the smallest preview when a larger one fitted. So the fixed part is
+fitted (Theil-Sen: medians of slopes, one slow frame does not move it) whenever the frames
+measured differ in size, and kept for when they do not."""
 from __future__ import annotations
 
+import itertools
 import math
 import statistics
 from collections import deque
 
 DEFAULT_FPS = 30.0
-MEASURED = 5   # previews whose cost is remembered (median: one slow frame does not jerk it)
+MEASURED = 8   # frames whose cost is remembered (medians: one slow frame does not jerk it)
+SPREAD = 1.5   # two frames' work must differ by this factor to measure the cost per ray-step
 # (divisor of each side, multiple of the step) from the best preview to the cheapest: the
 # resolution goes first (a coarser step shows as banding sooner than a softer image)
 CHOICES = ((1, 1), (2, 1), (3, 1), (4, 1), (4, 2), (6, 2), (8, 2), (8, 4))
@@ -28,21 +38,40 @@ class FrameBudget:
 
     def __init__(self, fps: float = DEFAULT_FPS) -> None:
         self.fps = check_fps(fps)
-        self.costs: deque[float] = deque(maxlen=MEASURED)   # ms per ray per step multiple^-1
+        # (ms, work): work = rays / step multiple, the ray-steps relative to the state's step
+        self.costs: deque[tuple[float, float]] = deque(maxlen=MEASURED)
+        self.fixed_ms = 0.0   # the fixed part, as last fitted (0 until frames differ in size)
 
     @property
     def budget_ms(self) -> float:
         return 1e3 / self.fps
 
     def record(self, render_ms: float, rays: int, step_multiple: float) -> None:
-        """A preview's measured render time for `rays` rays at `step_multiple` x the step."""
+        """A frame's measured render time for `rays` rays at `step_multiple` x the step."""
         if rays > 0 and render_ms > 0:
-            self.costs.append(render_ms * step_multiple / rays)
+            self.costs.append((render_ms, rays / step_multiple))
+            self._fit_fixed()
+
+    def _fit_fixed(self) -> None:
+        """The fixed part, where the frames measured differ enough in work: the median of
+        each frame's time less the median slope between pairs of frames (Theil-Sen)."""
+        slopes = [(m1 - m0) / (w1 - w0)
+                  for (m0, w0), (m1, w1) in itertools.combinations(self.costs, 2)
+                  if max(w0, w1) >= SPREAD * min(w0, w1)]
+        if not slopes:
+            return
+        slope = statistics.median(slopes)
+        if slope > 0:
+            fixed = statistics.median(m - slope * w for m, w in self.costs)
+            self.fixed_ms = min(max(fixed, 0.0), min(m for m, _ in self.costs))
 
     def predicted_ms(self, rays: int, step_multiple: int) -> float | None:
+        """The time predicted for `rays` rays at `step_multiple` x the step: the fixed part
+        and the median cost per ray-step of the frames measured beyond it."""
         if not self.costs:
             return None
-        return statistics.median(self.costs) * rays / step_multiple
+        per_work = statistics.median(max(m - self.fixed_ms, 0.0) / w for m, w in self.costs)
+        return self.fixed_ms + per_work * rays / step_multiple
 
     def choose(self, size: tuple[int, int], min_side: int, panes: int = 1
                ) -> tuple[int, int]:

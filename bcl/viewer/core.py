@@ -397,9 +397,9 @@ class Viewer:
         pane_build_ms = times.get("build_ms", 0.0)
         reference_ms = times.get("reference_ms", 0.0)
         render_ms = 1e3 * (t2 - t1) - pane_build_ms - reference_ms
-        if request.preview:
-            # the step relative to the state's: the budget's costs are per ray at that step
-            self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
+        # every frame, full ones too (the budget's fit of its fixed part needs frames of
+        # different sizes); the step relative to the state's: costs are per ray at that step
+        self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "encoding": request.encoding,
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,

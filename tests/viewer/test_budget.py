@@ -57,6 +57,37 @@ def test_slow_frames_make_smaller_previews(viewer):
     assert h["budget_ms"] == pytest.approx(1000 / 30)
 
 
+@pytest.mark.parametrize("fixed_ms, us_per_ray", [(5.0, 0.25), (20.0, 0.1), (0.0, 0.5)])
+def test_budget_separates_a_frame_s_fixed_cost_from_its_cost_per_ray(fixed_ms, us_per_ray):
+    """Frames costing a fixed part plus a part per ray, measured at several sizes: the
+    prediction at any size is that line, so small previews do not make bigger ones look
+    too slow (a cost per ray alone, from 64^2 previews, held the chest CT's drag at 64^2
+    when 256^2 fitted the budget)."""
+    budget = FrameBudget(30)
+    cost = lambda rays, k=1: fixed_ms + 1e-3 * us_per_ray * rays / k   # noqa: E731
+    for side in (64, 128, 64, 96, 64):
+        budget.record(cost(side * side), side * side, 1)
+    for rays, k in ((512 * 512, 1), (170 * 170, 1), (32 * 32, 4)):
+        assert budget.predicted_ms(rays, k) == pytest.approx(cost(rays, k), rel=1e-9)
+    # the choice: the best predicted by that line to fit, brute force over the choices
+    fits = [(d, k) for d, k in CHOICES
+            if cost(max(MIN_SIDE, 512 // d) ** 2, k) <= 1000 / 30]
+    assert budget.choose((512, 512), MIN_SIDE) == (fits[0] if fits else CHOICES[-1])
+    # frames all of one size after that keep the fixed part fitted before
+    for _ in range(8):
+        budget.record(cost(128 * 128), 128 * 128, 1)
+    assert budget.predicted_ms(512 * 512, 1) == pytest.approx(cost(512 * 512), rel=1e-9)
+
+
+def test_one_slow_frame_does_not_move_the_prediction():
+    budget = FrameBudget(30)
+    for side in (64, 128, 256, 64, 128, 256, 64):
+        budget.record(4.0 + 1e-4 * side * side, side * side, 1)
+    budget.record(900.0, 128 * 128, 1)   # a frame that waited on another process
+    assert budget.predicted_ms(512 * 512, 1) == pytest.approx(4.0 + 1e-4 * 512 * 512,
+                                                              rel=0.05)
+
+
 @pytest.mark.parametrize("fps", [0, -5, math.nan, math.inf])
 def test_bad_budget_is_refused(fps):
     with pytest.raises(ValueError, match="--fps must be a positive number"):

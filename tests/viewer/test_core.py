@@ -362,6 +362,7 @@ def test_previews_over_the_budget_use_the_coarser_level_and_full_frames_the_file
     s = viewer.session()
     send(s, type="set", filter="box-linear", iso=0.4, size=[64, 48])
     viewer.render(s.take())
+    viewer.budget.costs.clear()                 # (the full frame was measured)
     send(s, type="orbit", dx=10, dy=4)          # unmeasured: a reduced preview
     request = s.take()
     assert request.preview and request.divisor > 1 and request.level == 1
