@@ -51,10 +51,13 @@ PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
 # (finer ones add time, not detail).
 MAX_FRAME_SAMPLES = 2e9
 STEP_FLOOR = 64
-# The full frame after a gesture, where it would take longer than the frame budget, comes
-# after frames at these divisors of each side, so that a sharper frame shows soon after
-# release and the full one follows.
+# The full frame after a gesture, where it is predicted to take longer than FIRST_FULL_MS,
+# comes after frames at those of these divisors of each side that are sharper than the last
+# preview shown, so that a sharper frame shows soon after release and the full one follows.
+# A full frame predicted within FIRST_FULL_MS comes at once: frames before it would only
+# delay the first full-resolution one past that goal.
 REFINE_DIVISORS = (4, 2)
+FIRST_FULL_MS = 150.0
 
 
 @dataclass(frozen=True)
@@ -473,7 +476,8 @@ class Session:
     # after a gesture, the full frame's coarser forerunners still to send (REFINE_DIVISORS);
     # not "newer input": they never abandon a frame, and any input drops them
     refinements: list[Request] = field(default_factory=list, init=False)
-    moving: bool = field(default=False, init=False)   # the last request was a preview
+    # the divisor of each side of the last preview asked for (None: the last was full)
+    shown_divisor: int | None = field(default=None, init=False)
     encoding: str = field(default="rgba8", init=False)   # of its frames: set by its transport
 
     def __post_init__(self) -> None:
@@ -488,8 +492,8 @@ class Session:
         if msg.type == "save_tf":   # the current TF as TransferFunction.save writes it
             return {"type": "tf", "id": msg.id, "name": "bcl-view-tf.json",
                     "json": json.dumps(self.viewer.transfer(s).to_dict())}
-        if msg.type == "set":
-            s = self._set(s, f)
+        if msg.type == "set":   # moving: a slider being dragged, previews as a drag has
+            s, preview = self._set(s, f), f.get("moving", False)
         elif msg.type == "orbit":
             s, preview = replace(s, orbit=s.orbit.drag(f["dx"], f["dy"])), True
         elif msg.type == "pan":
@@ -514,20 +518,34 @@ class Session:
         # coarser pyramid level, where there is one
         level = self.viewer.preview_level(s) if divisor > 1 else 0
         full = Request(s, preview, msg.id, divisor, multiple, level, self.encoding)
-        w, h = s.pane_size
-        budget = self.viewer.budget
-        slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
-        # the refinements at 1/4 and 1/2 of each side: a pixel there spans 4 and 2 of the
-        # full frame's, at least the coarser level's voxel where the full frame's pixel is
-        # about one of level 0's, so they render that level where the file has one (the
-        # coarse level first, the file's own samples at full size)
-        coarse = self.viewer.preview_level(s)
-        chain = ([Request(s, True, msg.id, d, 1, coarse, self.encoding)
-                  for d in REFINE_DIVISORS] + [full]
-                 if self.moving and not preview and slow else [full])
-        self.pending, self.refinements = chain[0], chain[1:]
-        self.moving = preview
+        self.pending, self.refinements = full, []
+        if msg.type == "set" and preview:
+            # a slider moving: its full frame follows the preview unless newer input comes,
+            # as no release ends a slider's drag (the preview is it where it is full size)
+            as_full = replace(full, preview=False, divisor=1, step_multiple=1, level=0)
+            self.pending, self.refinements = (
+                (full, [as_full]) if (divisor, multiple) != (1, 1) else (as_full, []))
+            preview = False   # what follows is not a gesture's release
+        elif not preview and self.shown_divisor is not None:
+            self._refine(full, self.shown_divisor)
+        self.shown_divisor = divisor if preview else None
         return None
+
+    def _refine(self, full: Request, shown: int) -> None:
+        """After a gesture whose last preview was at 1/`shown` of each side: where the full
+        frame is predicted over FIRST_FULL_MS, the refinements sharper than that preview
+        first (REFINE_DIVISORS: 1/4 and 1/2 of each side; a pixel there spans 4 and 2 of
+        the full frame's, at least the coarser level's voxel where the full frame's pixel
+        is about one of level 0's, so they render that level where the file has one)."""
+        s, budget = full.state, self.viewer.budget
+        w, h = s.pane_size
+        predicted = budget.predicted_ms(max(1, len(s.panes)) * w * h, 1) or 0.0
+        if predicted <= FIRST_FULL_MS:
+            return
+        coarse = self.viewer.preview_level(s)
+        chain = [replace(full, preview=True, divisor=d, level=coarse)
+                 for d in REFINE_DIVISORS if d < shown] + [full]
+        self.pending, self.refinements = chain[0], chain[1:]
 
     def _set(self, s: ViewState, f: dict[str, Any]) -> ViewState:
         viewer = self.viewer

@@ -75,6 +75,12 @@ def _pair(key: str, value: Any) -> tuple[int, int]:
     return side(f"{key} width", value[0]), side(f"{key} height", value[1])
 
 
+def _flag(key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise BadMessage(f"{key} must be true or false, got {value!r:.40}")
+    return value
+
+
 def _triple(key: str, value: Any) -> tuple[float, float, float]:
     if not isinstance(value, list) or len(value) != 3:
         raise BadMessage(f"{key} must be [x, y, z], got {value!r:.80}")
@@ -152,7 +158,7 @@ _delta = _number(-MAX_PIXELS_MOVED, MAX_PIXELS_MOVED)
 # declared setting (`fields`)
 SCHEMAS: dict[str, dict[str, Callable[[str, Any], Any]]] = {
     "set": {"filter": _text, "params": _params, "size": _pair, "mode": _text,
-            "panes": _panes},
+            "panes": _panes, "moving": _flag},
     "orbit": {"dx": _delta, "dy": _delta},
     "pan": {"dx": _delta, "dy": _delta},
     "zoom": {"delta": _delta},

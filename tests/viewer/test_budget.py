@@ -7,7 +7,7 @@ import pytest
 
 import bcl
 from bcl.viewer.budget import CHOICES, FrameBudget, check_fps
-from bcl.viewer.core import Viewer
+from bcl.viewer.core import FIRST_FULL_MS, REFINE_DIVISORS, Viewer
 from bcl.viewer.messages import MIN_SIDE, parse
 from support.cli import one_line, run_bcl
 
@@ -130,3 +130,56 @@ def test_release_after_fast_previews_is_the_full_frame_at_once(viewer):
     s.take()
     send(s, type="render")
     assert s.take().size == (512, 512) and s.take() is None
+
+
+def measured(viewer, ms_per_ray):
+    """The budget's measure of frames costing `ms_per_ray` a ray (no fixed part)."""
+    viewer.budget.costs.clear()
+    viewer.budget.fixed_ms = 0.0
+    for _ in range(5):
+        viewer.budget.record(render_ms=ms_per_ray * 512 * 512, rays=512 * 512, step_multiple=1)
+
+
+@pytest.mark.parametrize("ms_per_ray", [1e-4, 3e-4, 8e-4, 3e-3, 1e-1])
+def test_release_refines_only_sharper_than_the_last_preview_and_only_when_slow(
+        viewer, ms_per_ray):
+    """The frames before the full one after release: none where the full frame is predicted
+    within FIRST_FULL_MS (they would only delay it), else those of REFINE_DIVISORS sharper
+    than the last preview shown (one at or below its sharpness shows nothing new)."""
+    measured(viewer, ms_per_ray)
+    s = viewer.session()
+    send(s, type="set", size=[512, 512])
+    s.take()
+    send(s, type="orbit", dx=3, dy=0)
+    shown = s.take().divisor
+    send(s, type="render", id=9)
+    chain = [s.take() for _ in range(len(REFINE_DIVISORS) + 2)]
+    slow = ms_per_ray * 512 * 512 > FIRST_FULL_MS
+    want = [512 // d for d in REFINE_DIVISORS if slow and d < shown] + [512]
+    assert [r.size[0] for r in chain if r] == want
+    assert [r.preview for r in chain if r] == [True] * (len(want) - 1) + [False]
+    assert chain[len(want):] == [None] * (len(chain) - len(want))
+
+
+@pytest.mark.parametrize("ms_per_ray", [1e-5, 8e-4, 1e-1])
+def test_a_moving_slider_gets_a_preview_then_the_full_frame(viewer, ms_per_ray):
+    """A `set` with moving (a slider dragged) is answered as a drag is, by a preview the
+    budget sizes, and its full frame follows unless newer input comes first."""
+    measured(viewer, ms_per_ray)
+    s = viewer.session()
+    send(s, type="set", size=[512, 512])
+    s.take()
+    d, _ = viewer.budget.choose((512, 512), MIN_SIDE)
+    send(s, type="set", iso=0.4, moving=True, id=3)
+    first, then = s.take(), s.take()
+    if d == 1:   # the full size fits the budget: the full frame at once
+        assert (first.preview, first.size, then) == (False, (512, 512), None)
+    else:
+        assert first.preview and first.size == (512 // d, 512 // d) and first.id == 3
+        assert (then.preview, then.size, then.state.iso) == (False, (512, 512), 0.4)
+        assert s.take() is None
+    # newer input drops the full frame still to come
+    send(s, type="set", iso=0.45, moving=True)
+    s.take()
+    send(s, type="set", iso=0.5, moving=True)
+    assert [r.state.iso for r in (s.take(), s.take()) if r] == [0.5] * (1 + (d != 1))

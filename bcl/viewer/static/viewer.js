@@ -133,11 +133,12 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
   // what each control shows (the state's value, or what the user last picked): the rows
   // declared `shown_when` another setting has a value follow it
   const picked = {};
-  function setSetting(name, value) {
+  // moving: a slider being dragged (previews held to the frame budget, the full frame after)
+  function setSetting(name, value, moving = false) {
     $("error").textContent = "";
     picked[name] = value;
     showWhen();
-    send({ type: "set", [name]: value });
+    send({ type: "set", [name]: value, ...(moving ? { moving } : {}) });
   }
   const element = (tag, props) => Object.assign(document.createElement(tag), props);
   const shown = (v) => (typeof v === "number" ? String(Number(v.toPrecision(6))) : "");
@@ -147,13 +148,13 @@ function bclMount(root, deliver, record = { frames: 0, last: null, info: null, e
     const [lo, hi] = c.slider ?? [];
     const slider = c.slider && element("input", { type: "range", id: c.name, min: lo, max: hi,
       step: c.whole ? 1 : (hi - lo) / 1000 || "any" });
-    const set = (v) => {
+    const set = (v, moving = false) => {
       field.value = v;
       if (slider) slider.value = v;
-      setSetting(c.name, v === "" ? null : Number(v));
+      setSetting(c.name, v === "" ? null : Number(v), moving);
     };
     field.addEventListener("change", () => set(field.value));
-    if (slider) slider.addEventListener("input", () => set(slider.value));
+    if (slider) slider.addEventListener("input", () => set(slider.value, true));
     row.append(element("label", {}));
     row.firstChild.append(`${c.label} `, ...(slider ? [slider] : []), field);
     return (mode, value) => {   // empty: the default, shown as the placeholder
