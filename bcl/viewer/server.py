@@ -48,7 +48,10 @@ class _Socket(web.WebSocketResponse):
                f"(a transfer function file: {MAX_TF_BYTES // 1024} KiB)").encode()
 
     def __init__(self) -> None:
-        super().__init__(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
+        # no permessage-deflate: frames are raw pixels (or a JPEG) of up to megabytes, which
+        # zlib would compress on a thread and the browser inflate, each frame (measured on
+        # the chest CT: 20-30 ms from the send of a 512^2 frame to the page's handler)
+        super().__init__(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30, compress=False)
 
     async def close(self, *, code: int = WSCloseCode.OK, message: bytes = b"",
                     drain: bool = True) -> bool:

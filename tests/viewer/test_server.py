@@ -90,6 +90,18 @@ def test_websocket_frames_are_bcl_render(viewer):
     assert np.abs(px / 255.0 - want).max() <= 0.5 / 255 + 1e-6   # 8-bit rounding only
 
 
+def test_the_socket_does_not_compress_frames(viewer):
+    """A client offering permessage-deflate (browsers do) gets an uncompressed socket: a
+    frame's megabyte of pixels would be deflated on the server and inflated on the page
+    each frame, tens of milliseconds of a frame's way to the canvas."""
+    async def scenario(client):
+        ws = await connect(client, compress=15)
+        offered = ws.compress
+        await ws.close()
+        return offered
+    assert run(viewer, scenario) == 0
+
+
 def test_frames_are_raw_on_loopback_and_jpeg_across_a_network_or_as_asked():
     assert frame_encoding(None, "127.0.0.1") == frame_encoding(None, "::1") == "rgba8"
     assert frame_encoding(None, "192.0.2.7") == frame_encoding(None, None) == "jpeg"
