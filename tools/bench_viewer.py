@@ -1,8 +1,10 @@
 """`bcl view` measured in the real browser (Debian's chromium driven by Playwright, as
 tests/viewer/test_browser.py does): frames per second received during a scripted 4 s drag,
-latency from input to the frame on the canvas (p50/p95) for an iso-slider change and for
-the release of a drag, and the time to switch filter and mode. On the shipped stent, or on
-a scan or BCC file given with --scan. Writes JSON (docs/results/bench_viewer.json).
+latency from input to the frame on the canvas (p50/p95) for an iso-slider change (to its
+full frame, and to its first frame: a preview where the budget sizes one) and for the
+release of a drag, where each frame's time goes (the frame headers' clock), and the time
+to switch filter and mode. On the shipped stent, or on a scan or BCC file given with
+--scan. Writes JSON (docs/results/bench_viewer.json).
 
     PYTHONPATH=. .venv/bin/python tools/bench_viewer.py [--scan FILE] [--out PATH]
 """
@@ -47,6 +49,19 @@ WAIT = """([cond, since]) => new Promise((resolve) => {
     if (window.bclView.frames > since && h && eval(cond)) resolve(performance.now());
     else requestAnimationFrame(tick); };
   tick(); })"""
+
+
+# in the page: pointermove events on the canvas every 16 ms for MS ms, circling (X, Y) as
+# the mouse is held down; resolves with the number of moves
+DRAG = """([x, y, ms]) => new Promise((resolve) => {
+  const canvas = document.getElementById("view"), t0 = performance.now();
+  let k = 0;
+  const timer = setInterval(() => {
+    k += 1;
+    canvas.dispatchEvent(new PointerEvent("pointermove", { bubbles: true, pointerId: 1,
+      clientX: x + 60 * Math.sin(k / 20), clientY: y + 20 * Math.cos(k / 20) }));
+    if (performance.now() - t0 >= ms) { clearInterval(timer); resolve(k); }
+  }, 16); })"""
 
 
 def frames(page) -> int:
@@ -104,8 +119,10 @@ def where_time_goes(log: list[dict]) -> dict:
 
 
 def refinement(log: list[dict]) -> list[list]:
-    """The frames after one release: [width, level, ms from the input to the frame drawn]."""
-    return [[f["width"], f["level"], round(f["drawn"] - f["input"], 1)] for f in log]
+    """The frames after one input: [width, level, ms from the input to the frame drawn,
+    its render ms]."""
+    return [[f["width"], f["level"], round(f["drawn"] - f["input"], 1), round(f["render_ms"], 1)]
+            for f in log]
 
 
 def measure(page) -> dict:
@@ -113,14 +130,14 @@ def measure(page) -> dict:
     idle(page)
     box = page.locator("#view").bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    # the drag: a pointer move every 16 ms (a 60 Hz mouse) for DRAG_S seconds
+    # the drag: a pointer move every 16 ms (a 60 Hz mouse) for DRAG_S seconds, dispatched
+    # in the page between the real mouse's down and up (Playwright's mouse.move, one
+    # round trip to the browser each, made only ~24 moves/s under load: the drag's rate
+    # was the script's)
     page.mouse.move(x, y)
     page.mouse.down()
-    n0, t0, k = frames(page), time.perf_counter(), 0
-    while time.perf_counter() - t0 < DRAG_S:
-        k += 1
-        page.mouse.move(x + 60 * np.sin(k / 20), y + 20 * np.cos(k / 20))
-        time.sleep(0.016)
+    n0 = frames(page)
+    moves = page.evaluate(DRAG, [x, y, DRAG_S * 1e3])
     drag_frames = frames(page) - n0
     drag_log = log_since(page, n0)
     last = page.evaluate("window.bclView.last")
@@ -140,7 +157,7 @@ def measure(page) -> dict:
         page.mouse.up()
         release.append(wait_full(page, since) - t_up)
         release_logs.append(log_since(page, since))
-    slider, slider_logs = [], []
+    slider, slider_logs, slider_first = [], [], []
     lo, hi = page.evaluate("[Number(document.querySelector('#iso').min), "
                            "Number(document.querySelector('#iso').max)]")
     for i in range(REPEATS):
@@ -152,6 +169,8 @@ def measure(page) -> dict:
                           value)
         slider.append(wait_full(page, since) - t)
         slider_logs.append(log_since(page, since))
+        slider_first.append(slider_logs[-1][0]["drawn"] - page.evaluate(
+            "performance.timeOrigin") - t)
 
     def switch(selector: str, value: str) -> float:
         idle(page)
@@ -163,13 +182,18 @@ def measure(page) -> dict:
     names = page.evaluate("window.bclView.info.filters.map((f) => f.name)")
     other = next(n for n in names if n != page.evaluate("window.bclView.last.state.filter"))
     return {"drag": {"seconds": DRAG_S, "frames": drag_frames, "fps": drag_frames / DRAG_S,
+                     "pointer_moves_per_s": moves / DRAG_S,
                      "last_preview": {k: last[k] for k in ("width", "height", "step", "level",
                                                            "render_ms", "encode_ms")},
                      "per_frame": where_time_goes(drag_log)},
             "release_to_full_frame": {**percentiles(release),
-                                      "frames": [refinement(log) for log in release_logs]},
+                                      "frames": [refinement(log) for log in release_logs],
+                                      "full_frame": where_time_goes(
+                                          [log[-1] for log in release_logs if log])},
             "slider_to_frame": {**percentiles(slider),
-                                "per_frame": where_time_goes(sum(slider_logs, []))},
+                                "per_frame": where_time_goes(sum(slider_logs, [])),
+                                "frames": [refinement(log) for log in slider_logs]},
+            "slider_to_first_frame": percentiles(slider_first),
             "switch_filter_ms": switch("#filter", other),
             "switch_mode_ms": switch("#mode", "dvr"),
             "builds_left_at_switch": len(page.evaluate("window.bclView.builds || {building: []}")

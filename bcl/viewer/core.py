@@ -51,13 +51,14 @@ PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
 # (finer ones add time, not detail).
 MAX_FRAME_SAMPLES = 2e9
 STEP_FLOOR = 64
-# The full frame after a gesture, where it is predicted to take longer than FIRST_FULL_MS,
-# comes after frames at those of these divisors of each side that are sharper than the last
-# preview shown, so that a sharper frame shows soon after release and the full one follows.
-# A full frame predicted within FIRST_FULL_MS comes at once: frames before it would only
-# delay the first full-resolution one past that goal.
+# The full frame after a gesture, where it is predicted to take longer than REFINE_OVER_MS
+# (the viewer's goal for the full frame after release), comes after frames at those of these
+# divisors of each side that are sharper than the last preview shown, so that a sharper
+# frame shows soon after release and the full one follows. A full frame predicted within
+# REFINE_OVER_MS comes at once: frames before it would only delay it (on the chest CT a
+# 1/2 refinement of 40-70 ms put a 250 ms full frame past 300 ms).
 REFINE_DIVISORS = (4, 2)
-FIRST_FULL_MS = 150.0
+REFINE_OVER_MS = 300.0
 
 
 @dataclass(frozen=True)
@@ -533,14 +534,14 @@ class Session:
 
     def _refine(self, full: Request, shown: int) -> None:
         """After a gesture whose last preview was at 1/`shown` of each side: where the full
-        frame is predicted over FIRST_FULL_MS, the refinements sharper than that preview
+        frame is predicted over REFINE_OVER_MS, the refinements sharper than that preview
         first (REFINE_DIVISORS: 1/4 and 1/2 of each side; a pixel there spans 4 and 2 of
         the full frame's, at least the coarser level's voxel where the full frame's pixel
         is about one of level 0's, so they render that level where the file has one)."""
         s, budget = full.state, self.viewer.budget
         w, h = s.pane_size
         predicted = budget.predicted_ms(max(1, len(s.panes)) * w * h, 1) or 0.0
-        if predicted <= FIRST_FULL_MS:
+        if predicted <= REFINE_OVER_MS:
             return
         coarse = self.viewer.preview_level(s)
         chain = [replace(full, preview=True, divisor=d, level=coarse)

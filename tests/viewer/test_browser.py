@@ -187,8 +187,8 @@ def iso_burst(page, values) -> float:
 
 @pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="reads /proc (Linux)")
 def test_two_tabs_and_bursts_in_the_browser(server):
-    """Two tabs keep their own cameras; a burst of 50 slider events ends with the frame of
-    the last value (bcl.render's pixels), with fewer frames than events, and five more
+    """Two tabs keep their own cameras; a burst of 50 slider events ends with the full frame
+    of the last value (bcl.render's pixels), with fewer frames than events, and five more
     bursts leave the server's memory flat. The second tab asks for JPEG frames (as across
     a network): its canvas holds bcl.render's colour over black, opaque."""
     proc, url = server
@@ -213,7 +213,8 @@ def test_two_tabs_and_bursts_in_the_browser(server):
         values = list(np.linspace(lo + 0.2 * (hi - lo), lo + 0.7 * (hi - lo), 50))
         frames = one.evaluate("window.bclView.frames")
         last = iso_burst(one, values)
-        end = ui.wait_frame(one, f"h.state.iso === {last!r}")
+        # the slider's input events ask for previews: its full frame follows the last
+        end = ui.wait_frame(one, f"h.state.iso === {last!r} && !h.preview")
         assert 1 <= one.evaluate("window.bclView.frames") - frames < 50   # newest wins
         s = end["state"]
         want = bcl.render(ml, s["filter"], last, ui.camera_of(s), s["size"])
@@ -235,7 +236,7 @@ def test_two_tabs_and_bursts_in_the_browser(server):
         before = server_rss_bytes(proc.pid)
         for k in range(5):
             last = iso_burst(one, values[::-1] if k % 2 == 0 else values)
-            ui.wait_frame(one, f"h.state.iso === {last!r}")
+            ui.wait_frame(one, f"h.state.iso === {last!r} && !h.preview")
         grown = server_rss_bytes(proc.pid) - before
         # one 512^2 float32 RGBA frame is 4 MiB: a queue of stale frames, or frames kept per
         # event, would grow by tens of them over 250 events

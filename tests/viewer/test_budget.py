@@ -7,7 +7,7 @@ import pytest
 
 import bcl
 from bcl.viewer.budget import CHOICES, FrameBudget, check_fps
-from bcl.viewer.core import FIRST_FULL_MS, REFINE_DIVISORS, Viewer
+from bcl.viewer.core import REFINE_DIVISORS, REFINE_OVER_MS, Viewer
 from bcl.viewer.messages import MIN_SIDE, parse
 from support.cli import one_line, run_bcl
 
@@ -144,7 +144,7 @@ def measured(viewer, ms_per_ray):
 def test_release_refines_only_sharper_than_the_last_preview_and_only_when_slow(
         viewer, ms_per_ray):
     """The frames before the full one after release: none where the full frame is predicted
-    within FIRST_FULL_MS (they would only delay it), else those of REFINE_DIVISORS sharper
+    within REFINE_OVER_MS (they would only delay it), else those of REFINE_DIVISORS sharper
     than the last preview shown (one at or below its sharpness shows nothing new)."""
     measured(viewer, ms_per_ray)
     s = viewer.session()
@@ -154,7 +154,7 @@ def test_release_refines_only_sharper_than_the_last_preview_and_only_when_slow(
     shown = s.take().divisor
     send(s, type="render", id=9)
     chain = [s.take() for _ in range(len(REFINE_DIVISORS) + 2)]
-    slow = ms_per_ray * 512 * 512 > FIRST_FULL_MS
+    slow = ms_per_ray * 512 * 512 > REFINE_OVER_MS
     want = [512 // d for d in REFINE_DIVISORS if slow and d < shown] + [512]
     assert [r.size[0] for r in chain if r] == want
     assert [r.preview for r in chain if r] == [True] * (len(want) - 1) + [False]
