@@ -41,16 +41,24 @@ class FrameBudget:
         # (ms, work): work = rays / step multiple, the ray-steps relative to the state's step
         self.costs: deque[tuple[float, float]] = deque(maxlen=MEASURED)
         self.fixed_ms = 0.0   # the fixed part, as last fitted (0 until frames differ in size)
+        # full frames (rays, ms) as measured: the full frame after a gesture is predicted
+        # from them, where there are any of its size (an iso preview at a coarser step or
+        # level costs more per ray-step than a full frame: rays stop at the surface)
+        self.full: deque[tuple[int, float]] = deque(maxlen=MEASURED)
 
     @property
     def budget_ms(self) -> float:
         return 1e3 / self.fps
 
-    def record(self, render_ms: float, rays: int, step_multiple: float) -> None:
-        """A frame's measured render time for `rays` rays at `step_multiple` x the step."""
+    def record(self, render_ms: float, rays: int, step_multiple: float,
+               full: bool = False) -> None:
+        """A frame's measured render time for `rays` rays at `step_multiple` x the step
+        (`full`: a full frame, at the state's step and level)."""
         if rays > 0 and render_ms > 0:
             self.costs.append((render_ms, rays / step_multiple))
             self._fit_fixed()
+            if full:
+                self.full.append((rays, render_ms))
 
     def _fit_fixed(self) -> None:
         """The fixed part, where the frames measured differ enough in work: the median of
@@ -72,6 +80,12 @@ class FrameBudget:
             return None
         per_work = statistics.median(max(m - self.fixed_ms, 0.0) / w for m, w in self.costs)
         return self.fixed_ms + per_work * rays / step_multiple
+
+    def predicted_full_ms(self, rays: int) -> float | None:
+        """The time predicted for a full frame of `rays` rays: the median of the last full
+        frames of that many rays, else `predicted_ms` at the state's step."""
+        same = [ms for r, ms in self.full if r == rays]
+        return statistics.median(same) if same else self.predicted_ms(rays, 1)
 
     def choose(self, size: tuple[int, int], min_side: int, panes: int = 1
                ) -> tuple[int, int]:

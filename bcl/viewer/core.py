@@ -403,7 +403,8 @@ class Viewer:
         render_ms = 1e3 * (t2 - t1) - pane_build_ms - reference_ms
         # every frame, full ones too (the budget's fit of its fixed part needs frames of
         # different sizes); the step relative to the state's: costs are per ray at that step
-        self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
+        self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state),
+                           full=not request.preview)
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "encoding": request.encoding,
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
@@ -518,17 +519,17 @@ class Session:
         # a reduced preview means the full level at full size is over the budget: the
         # coarser pyramid level, where there is one
         level = self.viewer.preview_level(s) if divisor > 1 else 0
-        full = Request(s, preview, msg.id, divisor, multiple, level, self.encoding)
-        self.pending, self.refinements = full, []
+        request = Request(s, preview, msg.id, divisor, multiple, level, self.encoding)
+        self.pending, self.refinements = request, []
         if msg.type == "set" and preview:
             # a slider moving: its full frame follows the preview unless newer input comes,
             # as no release ends a slider's drag (the preview is it where it is full size)
-            as_full = replace(full, preview=False, divisor=1, step_multiple=1, level=0)
+            full = replace(request, preview=False, divisor=1, step_multiple=1, level=0)
             self.pending, self.refinements = (
-                (full, [as_full]) if (divisor, multiple) != (1, 1) else (as_full, []))
+                (request, [full]) if (divisor, multiple) != (1, 1) else (full, []))
             preview = False   # what follows is not a gesture's release
         elif not preview and self.shown_divisor is not None:
-            self._refine(full, self.shown_divisor)
+            self._refine(request, self.shown_divisor)
         self.shown_divisor = divisor if preview else None
         return None
 
@@ -540,7 +541,7 @@ class Session:
         is about one of level 0's, so they render that level where the file has one)."""
         s, budget = full.state, self.viewer.budget
         w, h = s.pane_size
-        predicted = budget.predicted_ms(max(1, len(s.panes)) * w * h, 1) or 0.0
+        predicted = budget.predicted_full_ms(max(1, len(s.panes)) * w * h) or 0.0
         if predicted <= REFINE_OVER_MS:
             return
         coarse = self.viewer.preview_level(s)

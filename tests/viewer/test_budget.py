@@ -135,6 +135,7 @@ def test_release_after_fast_previews_is_the_full_frame_at_once(viewer):
 def measured(viewer, ms_per_ray):
     """The budget's measure of frames costing `ms_per_ray` a ray (no fixed part)."""
     viewer.budget.costs.clear()
+    viewer.budget.full.clear()
     viewer.budget.fixed_ms = 0.0
     for _ in range(5):
         viewer.budget.record(render_ms=ms_per_ray * 512 * 512, rays=512 * 512, step_multiple=1)
@@ -159,6 +160,31 @@ def test_release_refines_only_sharper_than_the_last_preview_and_only_when_slow(
     assert [r.size[0] for r in chain if r] == want
     assert [r.preview for r in chain if r] == [True] * (len(want) - 1) + [False]
     assert chain[len(want):] == [None] * (len(chain) - len(want))
+
+
+@pytest.mark.parametrize("full_ms", [120.0, 250.0, 900.0])
+def test_the_full_frame_after_release_is_predicted_from_full_frames(viewer, full_ms):
+    """Coarse previews cost more per ray-step than full frames do (iso rays stop at the
+    surface, so a step 4 times as long does not take a quarter of the time): the full frame
+    after release is predicted from the full frames measured at its size, and refined only
+    where those took over REFINE_OVER_MS."""
+    viewer.budget.costs.clear()
+    viewer.budget.full.clear()
+    for _ in range(3):
+        viewer.budget.record(full_ms, 512 * 512, 1, full=True)
+    for side in (128, 170) * 4:   # previews at 4 times the step, on the line 2 ms plus
+        # 4 us a ray-step: "1050 ms" at full size
+        viewer.budget.record(2.0 + 4e-3 * side * side / 4, side * side, 4)
+    assert viewer.budget.predicted_ms(512 * 512, 1) > 1000
+    assert viewer.budget.predicted_full_ms(512 * 512) == full_ms
+    s = viewer.session()
+    send(s, type="set", size=[512, 512])
+    s.take()
+    send(s, type="orbit", dx=3, dy=0)
+    s.take()
+    send(s, type="render")
+    sizes = [r.size[0] for r in iter(s.take, None)]
+    assert (sizes == [512]) == (full_ms <= REFINE_OVER_MS) and sizes[-1] == 512
 
 
 @pytest.mark.parametrize("ms_per_ray", [1e-5, 8e-4, 1e-1])
