@@ -43,7 +43,8 @@ def start_server(volume: str, fps: float, prebuild: bool) -> tuple[subprocess.Po
     return proc, line.split(" at ")[1].split()[0]
 
 
-# in the page: resolves with performance.now() when a frame with h satisfying COND is drawn
+# in the page: resolves with performance.now() at the first animation frame (the page's
+# paint) after a frame with h satisfying COND, past the SINCEth, was drawn
 WAIT = """([cond, since]) => new Promise((resolve) => {
   const tick = () => { const h = window.bclView.last;
     if (window.bclView.frames > since && h && eval(cond)) resolve(performance.now());
@@ -167,10 +168,9 @@ def measure(page) -> dict:
         t = page.evaluate("""(v) => { const el = document.querySelector('#iso'); el.value = v;
             const t = performance.now(); el.dispatchEvent(new Event('input')); return t; }""",
                           value)
+        slider_first.append(page.evaluate(WAIT, ["true", since]) - t)   # a preview, or full
         slider.append(wait_full(page, since) - t)
         slider_logs.append(log_since(page, since))
-        slider_first.append(slider_logs[-1][0]["drawn"] - page.evaluate(
-            "performance.timeOrigin") - t)
 
     def switch(selector: str, value: str) -> float:
         idle(page)
