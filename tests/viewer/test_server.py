@@ -142,8 +142,8 @@ def test_a_page_that_asks_for_jpeg_gets_bcl_render_over_black_and_a_bad_name_one
 
 def test_release_after_slow_previews_sends_quarter_half_full_frames():
     viewer = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
-    for _ in range(5):   # faked: previews measured slow, so the full frame is refined
-        viewer.budget.record(render_ms=5000.0, rays=64 * 48, step_multiple=1)
+    for _ in range(5):   # faked: frames measured slow, so the full frame is refined
+        viewer.budget.record(render_ms=5000.0, rays=64 * 48, step_multiple=1, full=True)
 
     async def scenario(client):
         ws = await connect(client)
