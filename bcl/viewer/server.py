@@ -110,7 +110,8 @@ async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Applic
     try:
         # one tile per pool job, as frames are, so a big snapshot takes turns with other
         # tabs' tiles instead of holding the one render thread for its whole frame
-        steps = viewer.frame_steps(state, state.size)
+        # made on the pool too: it may build a renderer or wait for a background build
+        steps = await loop.run_in_executor(app[POOL], viewer.frame_steps, state, state.size)
         done, rgba = False, None
         while not done:
             done, rgba = await loop.run_in_executor(app[POOL], advance, steps, viewer.lock)
