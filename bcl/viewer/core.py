@@ -51,10 +51,14 @@ PANE_COUNTS = (1, 2, 4)  # side by side: 2 panes in a row, 4 in a 2 x 2 grid
 # (finer ones add time, not detail).
 MAX_FRAME_SAMPLES = 2e9
 STEP_FLOOR = 64
-# The full frame after a gesture, where it would take longer than the frame budget, comes
-# after frames at these divisors of each side, so that a sharper frame shows soon after
-# release and the full one follows.
+# The full frame after a gesture, where it is predicted to take longer than REFINE_OVER_MS
+# (the viewer's goal for the full frame after release), comes after frames at those of these
+# divisors of each side that are sharper than the last preview shown, so that a sharper
+# frame shows soon after release and the full one follows. A full frame predicted within
+# REFINE_OVER_MS comes at once: frames before it would only delay it (on the chest CT a
+# 1/2 refinement of 40-70 ms put a 250 ms full frame past 300 ms).
 REFINE_DIVISORS = (4, 2)
+REFINE_OVER_MS = 300.0
 
 
 @dataclass(frozen=True)
@@ -112,6 +116,9 @@ class Request:
     step_multiple: int = 1   # of the state's step (previews: chosen by the frame budget)
     level: int = 0           # the pyramid level rendered (1: a preview, `Viewer.levels`)
     encoding: str = "rgba8"  # of the pixels sent (`pixels.ENCODINGS`): the client's
+    # when the input it answers was handled (`clock_ms`), so that a frame's header says how
+    # long it waited before rendering (tools/bench_viewer.py splits each frame's time so)
+    input_at: float = field(default_factory=lambda: clock_ms())
 
     @property
     def size(self) -> tuple[int, int]:
@@ -134,6 +141,18 @@ class Frame:
         """The binary WebSocket message: header length (uint32, big-endian), header, pixels."""
         head = json.dumps(self.header).encode()
         return struct.pack(">I", len(head)) + head + self.pixels
+
+    def message_to_send(self) -> bytes:
+        """`message`, its header's clock stamped with the send time: a transport makes it
+        as it sends."""
+        self.header["clock"]["sent"] = clock_ms()
+        return self.message()
+
+
+def clock_ms() -> float:
+    """Wall-clock milliseconds since the epoch: the clock of the frame headers' `clock`
+    times, which a browser on the same machine shares (performance.timeOrigin + now())."""
+    return 1e3 * time.time()
 
 
 def _filter_names(volume: Volume) -> list[str]:
@@ -292,8 +311,11 @@ class Viewer:
 
     def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None,
                     level: int = 0) -> Generator[None, None, np.ndarray]:
-        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`."""
-        renderer = self.renderer(state.spec if spec is None else spec, state.mode, level)
+        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`; after the
+        background build of its filter and mode, if one is warming (Builds.wait_for)."""
+        spec = state.spec if spec is None else spec
+        self.builds.wait_for(spec.split(":")[0], state.mode)
+        renderer = self.renderer(spec, state.mode, level)
         return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
                                     **self.settings(state))
 
@@ -371,6 +393,7 @@ class Viewer:
         s = request.state
         if request.step_multiple != 1 or request.level:
             s = replace(s, step=self.step(s, request.level) * request.step_multiple)
+        started_at = clock_ms()
         t0 = time.perf_counter()
         self.renderer(s.spec, s.mode, request.level)
         t1 = time.perf_counter()
@@ -380,14 +403,16 @@ class Viewer:
             rgba = yield from self.frame_steps(s, request.size, level=request.level)
             panes, times = [], {}
         t2 = time.perf_counter()
+        rendered_at = clock_ms()
         pixels = ENCODINGS[request.encoding](rgba)
         h, w = rgba.shape[:2]
         pane_build_ms = times.get("build_ms", 0.0)
         reference_ms = times.get("reference_ms", 0.0)
         render_ms = 1e3 * (t2 - t1) - pane_build_ms - reference_ms
-        if request.preview:
-            # the step relative to the state's: the budget's costs are per ray at that step
-            self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state))
+        # every frame, full ones too (the budget's fit of its fixed part needs frames of
+        # different sizes); the step relative to the state's: costs are per ray at that step
+        self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state),
+                           full=not request.preview)
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "encoding": request.encoding,
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,
@@ -397,7 +422,11 @@ class Viewer:
                   "reference_ms": reference_ms,
                   "encode_ms": 1e3 * (time.perf_counter() - t2),
                   "device": self.device.name, "panes": panes, "state": s.to_json(),
-                  "builds": self.builds.to_json()}
+                  "builds": self.builds.to_json(),
+                  # clock_ms times of the input, the render's start and end and (set by the
+                  # transport as it sends) the send
+                  "clock": {"input": request.input_at, "start": started_at,
+                            "rendered": rendered_at, "sent": None}}
         return Frame(header, pixels)
 
     def _panes(self, s: ViewState, size: tuple[int, int]
@@ -458,7 +487,8 @@ class Session:
     # after a gesture, the full frame's coarser forerunners still to send (REFINE_DIVISORS);
     # not "newer input": they never abandon a frame, and any input drops them
     refinements: list[Request] = field(default_factory=list, init=False)
-    moving: bool = field(default=False, init=False)   # the last request was a preview
+    # the divisor of each side of the last preview asked for (None: the last was full)
+    shown_divisor: int | None = field(default=None, init=False)
     encoding: str = field(default="rgba8", init=False)   # of its frames: set by its transport
 
     def __post_init__(self) -> None:
@@ -473,8 +503,8 @@ class Session:
         if msg.type == "save_tf":   # the current TF as TransferFunction.save writes it
             return {"type": "tf", "id": msg.id, "name": "bcl-view-tf.json",
                     "json": json.dumps(self.viewer.transfer(s).to_dict())}
-        if msg.type == "set":
-            s = self._set(s, f)
+        if msg.type == "set":   # moving: a slider being dragged, previews as a drag has
+            s, preview = self._set(s, f), f.get("moving", False)
         elif msg.type == "orbit":
             s, preview = replace(s, orbit=s.orbit.drag(f["dx"], f["dy"])), True
         elif msg.type == "pan":
@@ -498,21 +528,35 @@ class Session:
         # a reduced preview means the full level at full size is over the budget: the
         # coarser pyramid level, where there is one
         level = self.viewer.preview_level(s) if divisor > 1 else 0
-        full = Request(s, preview, msg.id, divisor, multiple, level, self.encoding)
-        w, h = s.pane_size
-        budget = self.viewer.budget
-        slow = (budget.predicted_ms(panes * w * h, 1) or 0) > budget.budget_ms
-        # the refinements at 1/4 and 1/2 of each side: a pixel there spans 4 and 2 of the
-        # full frame's, at least the coarser level's voxel where the full frame's pixel is
-        # about one of level 0's, so they render that level where the file has one (the
-        # coarse level first, the file's own samples at full size)
-        coarse = self.viewer.preview_level(s)
-        chain = ([Request(s, True, msg.id, d, 1, coarse, self.encoding)
-                  for d in REFINE_DIVISORS] + [full]
-                 if self.moving and not preview and slow else [full])
-        self.pending, self.refinements = chain[0], chain[1:]
-        self.moving = preview
+        request = Request(s, preview, msg.id, divisor, multiple, level, self.encoding)
+        self.pending, self.refinements = request, []
+        if msg.type == "set" and preview:
+            # a slider moving: its full frame follows the preview unless newer input comes,
+            # as no release ends a slider's drag (the preview is it where it is full size)
+            full = replace(request, preview=False, divisor=1, step_multiple=1, level=0)
+            self.pending, self.refinements = (
+                (request, [full]) if (divisor, multiple) != (1, 1) else (full, []))
+            preview = False   # what follows is not a gesture's release
+        elif not preview and self.shown_divisor is not None:
+            self._refine(request, self.shown_divisor)
+        self.shown_divisor = divisor if preview else None
         return None
+
+    def _refine(self, full: Request, shown: int) -> None:
+        """After a gesture whose last preview was at 1/`shown` of each side: where the full
+        frame is predicted over REFINE_OVER_MS, the refinements sharper than that preview
+        first (REFINE_DIVISORS: 1/4 and 1/2 of each side; a pixel there spans 4 and 2 of
+        the full frame's, at least the coarser level's voxel where the full frame's pixel
+        is about one of level 0's, so they render that level where the file has one)."""
+        s, budget = full.state, self.viewer.budget
+        w, h = s.pane_size
+        predicted = budget.predicted_full_ms(max(1, len(s.panes)) * w * h) or 0.0
+        if predicted <= REFINE_OVER_MS:
+            return
+        coarse = self.viewer.preview_level(s)
+        chain = [replace(full, preview=True, divisor=d, level=coarse)
+                 for d in REFINE_DIVISORS if d < shown] + [full]
+        self.pending, self.refinements = chain[0], chain[1:]
 
     def _set(self, s: ViewState, f: dict[str, Any]) -> ViewState:
         viewer = self.viewer

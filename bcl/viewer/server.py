@@ -48,7 +48,10 @@ class _Socket(web.WebSocketResponse):
                f"(a transfer function file: {MAX_TF_BYTES // 1024} KiB)").encode()
 
     def __init__(self) -> None:
-        super().__init__(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30)
+        # no permessage-deflate: frames are raw pixels (or a JPEG) of up to megabytes, which
+        # zlib would compress on a thread and the browser inflate, each frame (measured on
+        # the chest CT: 20-30 ms from the send of a 512^2 frame to the page's handler)
+        super().__init__(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30, compress=False)
 
     async def close(self, *, code: int = WSCloseCode.OK, message: bytes = b"",
                     drain: bool = True) -> bool:
@@ -92,7 +95,7 @@ async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asynci
             steps.close()   # abandoned between tiles: no step of it is running
             continue
         with contextlib.suppress(ConnectionError):   # the tab went away mid-frame
-            await ws.send_bytes(frame.message())
+            await ws.send_bytes(frame.message_to_send())
         if session.refinements:   # the next, sharper frame of the same state
             wake.set()
 
@@ -107,7 +110,8 @@ async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Applic
     try:
         # one tile per pool job, as frames are, so a big snapshot takes turns with other
         # tabs' tiles instead of holding the one render thread for its whole frame
-        steps = viewer.frame_steps(state, state.size)
+        # made on the pool too: it may build a renderer or wait for a background build
+        steps = await loop.run_in_executor(app[POOL], viewer.frame_steps, state, state.size)
         done, rgba = False, None
         while not done:
             done, rgba = await loop.run_in_executor(app[POOL], advance, steps, viewer.lock)
