@@ -391,8 +391,9 @@ def test_the_refinements_after_a_slow_gesture_render_the_coarser_level(pyramid_f
     send(s, type="set", filter="box-linear", iso=0.4, size=[64, 64])
     viewer.render(s.take())
     viewer.budget.costs.clear()
+    viewer.budget.full.clear()   # that frame's own time (slow only where it compiled)
     for _ in range(5):   # measured slow: the full frame is over the budget
-        viewer.budget.record(render_ms=2000.0, rays=64 * 64, step_multiple=1)
+        viewer.budget.record(render_ms=2000.0, rays=64 * 64, step_multiple=1, full=True)
     send(s, type="orbit", dx=10, dy=4)
     s.take()   # the cheapest preview: 1/8 of each side, so both refinements are sharper
     send(s, type="render")

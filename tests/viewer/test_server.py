@@ -43,12 +43,14 @@ def run(viewer, scenario, snapshots=None):
 
 async def next_frame(ws, timeout=60):
     """The next frame (header, pixels: RGBA8, or RGB decoded from a JPEG), collecting the
-    error messages before it."""
+    error messages before it and passing over the builds' progress messages."""
     errors = []
     while True:
         msg = await ws.receive(timeout=timeout)
         if msg.type == aiohttp.WSMsgType.TEXT:
             data = json.loads(msg.data)
+            if data["type"] == "builds":   # the background builds' progress, any time
+                continue
             assert data["type"] == "error", data
             errors.append(data["message"])
             continue
