@@ -26,6 +26,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pyopencl as cl
+from bench_render import frame_run
 
 import bcl
 from bcl.report.accuracy import angular_errors, central_gradient, interior_points
@@ -58,23 +60,29 @@ def dvr_tf(ds) -> bcl.TransferFunction:
     return bcl.TransferFunction.from_colormap("magma", points)
 
 
-def fps(ds, name: str, size: int, frames: int) -> dict:
-    """Frames per second of iso and shaded dvr with each gradient, one interleaved run."""
+def fps(ds, name: str, size: int, frames: int, queue) -> dict:
+    """Frames per second of iso and shaded dvr with each gradient, one interleaved run: of
+    whole frames (Renderer.frame) and of the kernel alone (its profiling events on `queue`),
+    so that a difference in the ray caster's program shows apart from the host's part."""
     vol = ds.volume_for(name)
     camera = bcl.Camera.framing(ds.volume.bounds)
-    iso = bcl.Renderer(vol, name, mode="iso")
-    dvr = bcl.Renderer(vol, name, mode="dvr")
     tf = dvr_tf(ds)
     runs = {}
     for kind in KINDS:
-        runs["iso", kind] = (lambda k=kind: iso.frame(camera, (size, size), iso=ds.iso,
-                                                      refine=False, gradient=k))
-        runs["dvr", kind] = (lambda k=kind: dvr.frame(camera, (size, size), tf=tf,
-                                                      shading=bcl.Shading(), gradient=k))
+        runs["iso", kind] = frame_run(vol, name, "iso", "buffer", None, bcl.default_device(),
+                                      queue, camera, (size, size), iso=ds.iso, refine=False,
+                                      gradient=kind)
+        runs["dvr", kind] = frame_run(vol, name, "dvr", "buffer", None, bcl.default_device(),
+                                      queue, camera, (size, size), tf=tf,
+                                      shading=bcl.Shading(), gradient=kind)
     rates = interleaved_rates(runs, frames)
-    out = {f"{mode}_{kind}_fps": rates[mode, kind][0] for mode, kind in runs}
+    out = {}
+    for mode, kind in runs:
+        out[f"{mode}_{kind}_fps"], out[f"{mode}_{kind}_kernel_fps"] = rates[mode, kind]
     for mode in ("iso", "dvr"):
         out[f"{mode}_speedup"] = out[f"{mode}_analytic_fps"] / out[f"{mode}_central_fps"]
+        out[f"{mode}_kernel_speedup"] = (out[f"{mode}_analytic_kernel_fps"]
+                                         / out[f"{mode}_central_kernel_fps"])
     return out
 
 
@@ -108,14 +116,17 @@ def markdown(result: dict) -> str:
     lines = [f"# Gradients: analytic (exact) against central differences, "
              f"{s['size']}^2, {result['environment'].get('device', '')}", "",
              f"load (uptime) before: {result['load_before']}; after: {result['load_after']}",
-             "", "| dataset | filter | iso analytic fps | iso central fps | iso speedup | "
-             "dvr shaded analytic fps | dvr shaded central fps | dvr speedup |",
-             "|---|---|---|---|---|---|---|---|"]
+             "", "Frames per second (whole frames) and analytic / central: of frames, and of the "
+             "kernel alone (profiling events)", "",
+             "| dataset | filter | iso analytic fps | iso central fps | iso speedup | kernel | "
+             "dvr shaded analytic fps | dvr shaded central fps | dvr speedup | kernel |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["fps"]:
-        lines.append(f"| {r['dataset']} | {r['filter']} | {r['iso_analytic_fps']:.2f} | "
-                     f"{r['iso_central_fps']:.2f} | {r['iso_speedup']:.2f}x | "
-                     f"{r['dvr_analytic_fps']:.2f} | {r['dvr_central_fps']:.2f} | "
-                     f"{r['dvr_speedup']:.2f}x |")
+        lines.append(f"| {r['dataset']} | {r['filter']} | {r['iso_analytic_fps']:.3g} | "
+                     f"{r['iso_central_fps']:.3g} | {r['iso_speedup']:.2f}x | "
+                     f"{r['iso_kernel_speedup']:.2f}x | {r['dvr_analytic_fps']:.3g} | "
+                     f"{r['dvr_central_fps']:.3g} | {r['dvr_speedup']:.2f}x | "
+                     f"{r['dvr_kernel_speedup']:.2f}x |")
     lines += ["", f"Angle to Marschner-Lobb's gradient, degrees ({s['points']:,} interior "
               "points; where the true gradient is at least 5% of its largest):", "",
               "| filter | analytic mean | RMS | p95 | central mean | RMS | p95 |",
@@ -157,6 +168,8 @@ def main() -> None:
     args = ap.parse_args()
     names = [n.strip() for n in args.filters.split(",") if n.strip()]
     datasets = load_datasets(args.datasets)
+    queue = cl.CommandQueue(bcl.default_device().context,
+                            properties=cl.command_queue_properties.PROFILING_ENABLE)
     result = {"environment": environment(bcl.default_device()), "load_before": uptime(),
               "settings": {"size": args.size, "frames": args.frames, "points": args.points},
               "fps": [], "accuracy": {}, "first_launch": []}
@@ -167,7 +180,7 @@ def main() -> None:
                 continue
             print(f"{ds.key} {name}: timing", flush=True)
             result["fps"].append({"dataset": ds.key, "filter": name,
-                                  **fps(ds, name, args.size, args.frames)})
+                                  **fps(ds, name, args.size, args.frames, queue)})
             print(result["fps"][-1], flush=True)
             if ds.key == "ml":
                 result["accuracy"][name] = accuracy(ds, name, args.points)
