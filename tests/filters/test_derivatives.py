@@ -3,9 +3,9 @@ finite differences of each filter's independent float64 reference (support/refer
 in world units on an anisotropic volume, away from the kinks of the piecewise-linear and
 trilinear filters; their fetch counts per order from the counting build; and the bad input.
 
-Program builds (29): one counting build on image storage per (filter, order) (22), which
+Program builds (30): one counting build on image storage per (filter, order) (22), which
 gives both the counts and the values checked, the plain build on buffers for the
-representative cases (REPRESENTATIVE, 4: both storages; the FCC gradients, 2, in the second
+representative cases (REPRESENTATIVE, 5: both storages; the FCC gradients, 2, in the second
 tier), and one user kernel through bcl.h.
 Images first: a buffer build inlines 8 reads per linear fetch, which makes the 92- and
 184-fetch Hessian builds take 10-35 s each to compile."""
@@ -45,13 +45,14 @@ FETCHES |= {(n, k): 32 for n in ("box-quintic", "box-quintic-nearest") for k in 
 FETCHES |= {("box-quartic7", k): 30 for k in (1, 2)}
 FETCHES |= {("fcc-box6", k): 16 for k in (1, 2)}
 
-# Checked on buffers with the plain build too, where the tricubic derivatives take their own
-# path (tricubic.h: the 64 nearest samples, not the linear fetches of images): on one
-# sub-lattice, and on BCC's b, offset by half a cell; every case on images with the
+# Checked on buffers with the plain build too, where the tricubic and trilinear derivatives
+# take their own paths (the 64 nearest samples of tricubic.h, the cell's 8 corners of
+# sublattice.h, not the linear fetches of images): on one sub-lattice, and on BCC's b,
+# offset by half a cell; every case on images with the
 # counting build. The FCC gradients on buffers in the second tier (fcc-trilinear's 24 linear
 # fetches inline 8 reads each: 40 s to compile; fcc-tricubic's on the 64-sample path).
-REPRESENTATIVE = [("box-linear", 1), ("cc-tricubic", 1), ("cc-tricubic", 2),
-                  ("bspline-cubic", 2)]
+REPRESENTATIVE = [("box-linear", 1), ("bspline-linear", 1), ("cc-tricubic", 1),
+                  ("cc-tricubic", 2), ("bspline-cubic", 2)]
 ON_BUFFERS = tiered([*REPRESENTATIVE, ("fcc-trilinear", 1), ("fcc-tricubic", 1)],
                     lambda case: case in REPRESENTATIVE)
 
