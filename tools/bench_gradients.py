@@ -2,9 +2,11 @@
 """Benchmark the ray caster's two gradients, `gradient="analytic"` (the filter's exact
 gradient: one evaluation, which also gives dvr its value) against `"central"` (central
 differences: six more evaluations): frames per second at 512 x 512 of shaded dvr and of iso
-(no hit refinement) per dataset and filter, all four configurations of a (dataset, filter)
-timed in one interleaved run (every configuration one frame per round, medians over
---frames rounds after a warm-up: read the ratios); the angular error of both gradients
+(no hit refinement) per dataset and filter, each mode's two configurations timed in one
+interleaved run (each one frame per round, medians over --frames rounds for dvr and
+--iso-frames for iso, after a warm-up: read the ratios; iso's frames are the faster and
+its ratio the closer to 1, so it gets more rounds), of whole frames and of the kernel
+alone (profiling events); the angular error of both gradients
 against Marschner-Lobb's analytic one at random interior points (mean, RMS, p95 in degrees,
 as the report's accuracy columns); and with --first-launch, each program's first launch
 from a fresh PoCL cache (build and PoCL's compile at the first enqueue), one child process
@@ -60,10 +62,11 @@ def dvr_tf(ds) -> bcl.TransferFunction:
     return bcl.TransferFunction.from_colormap("magma", points)
 
 
-def fps(ds, name: str, size: int, frames: int, queue) -> dict:
-    """Frames per second of iso and shaded dvr with each gradient, one interleaved run: of
-    whole frames (Renderer.frame) and of the kernel alone (its profiling events on `queue`),
-    so that a difference in the ray caster's program shows apart from the host's part."""
+def fps(ds, name: str, size: int, frames: dict, queue) -> dict:
+    """Frames per second of iso and shaded dvr with each gradient, one interleaved run per
+    mode of frames[mode] rounds: of whole frames (Renderer.frame) and of the kernel alone
+    (its profiling events on `queue`), so that a difference in the ray caster's program
+    shows apart from the host's part."""
     vol = ds.volume_for(name)
     camera = bcl.Camera.framing(ds.volume.bounds)
     tf = dvr_tf(ds)
@@ -75,11 +78,12 @@ def fps(ds, name: str, size: int, frames: int, queue) -> dict:
         runs["dvr", kind] = frame_run(vol, name, "dvr", "buffer", None, bcl.default_device(),
                                       queue, camera, (size, size), tf=tf,
                                       shading=bcl.Shading(), gradient=kind)
-    rates = interleaved_rates(runs, frames)
     out = {}
-    for mode, kind in runs:
-        out[f"{mode}_{kind}_fps"], out[f"{mode}_{kind}_kernel_fps"] = rates[mode, kind]
     for mode in ("iso", "dvr"):
+        rates = interleaved_rates({key: run for key, run in runs.items() if key[0] == mode},
+                                  frames[mode])
+        for kind in KINDS:
+            out[f"{mode}_{kind}_fps"], out[f"{mode}_{kind}_kernel_fps"] = rates[mode, kind]
         out[f"{mode}_speedup"] = out[f"{mode}_analytic_fps"] / out[f"{mode}_central_fps"]
         out[f"{mode}_kernel_speedup"] = (out[f"{mode}_analytic_kernel_fps"]
                                          / out[f"{mode}_central_kernel_fps"])
@@ -116,8 +120,9 @@ def markdown(result: dict) -> str:
     lines = [f"# Gradients: analytic (exact) against central differences, "
              f"{s['size']}^2, {result['environment'].get('device', '')}", "",
              f"load (uptime) before: {result['load_before']}; after: {result['load_after']}",
-             "", "Frames per second (whole frames) and analytic / central: of frames, and of the "
-             "kernel alone (profiling events)", "",
+             "", f"Frames per second (whole frames; medians of {s['iso_frames']} interleaved "
+             f"rounds for iso, {s['frames']} for dvr) and analytic / central: of frames, and "
+             "of the kernel alone (profiling events)", "",
              "| dataset | filter | iso analytic fps | iso central fps | iso speedup | kernel | "
              "dvr shaded analytic fps | dvr shaded central fps | dvr speedup | kernel |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -155,7 +160,8 @@ def main() -> None:
     ap.add_argument("--datasets", default="ml,stent")
     ap.add_argument("--filters", default="box-linear,bspline-cubic")
     ap.add_argument("--size", type=int, default=512)
-    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--frames", type=int, default=5, help="rounds of shaded dvr")
+    ap.add_argument("--iso-frames", type=int, default=15, help="rounds of iso")
     ap.add_argument("--points", type=int, default=200_000)
     ap.add_argument("--first-launch", action="store_true",
                     help="also time each program's first launch from a fresh PoCL cache")
@@ -168,10 +174,12 @@ def main() -> None:
     args = ap.parse_args()
     names = [n.strip() for n in args.filters.split(",") if n.strip()]
     datasets = load_datasets(args.datasets)
+    frames = {"iso": args.iso_frames, "dvr": args.frames}
     queue = cl.CommandQueue(bcl.default_device().context,
                             properties=cl.command_queue_properties.PROFILING_ENABLE)
     result = {"environment": environment(bcl.default_device()), "load_before": uptime(),
-              "settings": {"size": args.size, "frames": args.frames, "points": args.points},
+              "settings": {"size": args.size, "frames": args.frames,
+                           "iso_frames": args.iso_frames, "points": args.points},
               "fps": [], "accuracy": {}, "first_launch": []}
     for ds in datasets:
         for name in names:
@@ -180,7 +188,7 @@ def main() -> None:
                 continue
             print(f"{ds.key} {name}: timing", flush=True)
             result["fps"].append({"dataset": ds.key, "filter": name,
-                                  **fps(ds, name, args.size, args.frames, queue)})
+                                  **fps(ds, name, args.size, frames, queue)})
             print(result["fps"][-1], flush=True)
             if ds.key == "ml":
                 result["accuracy"][name] = accuracy(ds, name, args.points)
