@@ -91,9 +91,11 @@ MODE_CASES = [
 # The exact gradient's programs (BCL_EXACT_GRADIENT) of a BCC cubic B-spline, two tricubic
 # cosets: iso's (its gradient loop at the hits) and shaded dvr's (its march takes each
 # sample's value and gradient from one call), where reading each coset's derivatives through
-# linear fetches (256 loads) had left them scalar.
+# linear fetches (256 loads) had left them scalar; and shaded dvr's of the trilinear one, whose
+# cosets' gradients read their cells' 8 corners on buffers (sublattice.h).
 GRADIENT_CASES = [("bspline-cubic", "iso", {"iso": 0.5}),
-                  ("bspline-cubic", "dvr", {"tf": "tf", "shading": "shading"})]
+                  ("bspline-cubic", "dvr", {"tf": "tf", "shading": "shading"}),
+                  ("bspline-linear", "dvr", {"tf": "tf", "shading": "shading"})]
 
 # Every BCC filter's ray caster, built optimized (20-40 s each at PoCL's -O2): why this
 # module is in the second tier.
