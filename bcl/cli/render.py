@@ -66,7 +66,7 @@ def add_parser(sub) -> None:
                                             "(half a voxel)"))
     shared.add_either(p, "--skipping", "--no-skipping", "skipping",
                       "empty-space skipping on or off (the image is the same; default: on "
-                      "where a work-item casts one ray, and for dvr and iso, docs/rendering.md)")
+                      "for dvr and iso, off for mip, docs/rendering.md)")
     shared.add_storage(p)
     shared.add_precision(p)
     shared.add_device(p)

@@ -27,12 +27,14 @@ def principal_curvatures(
     curvatures (k1 = k2 = 1 / R on a sphere of radius R whose inside is brighter); where the
     inside holds the lower values, both change sign. k1 = k2: any such pair. Returned as
     float64: k1, k2 (N,), e1, e2 (N, 3). A zero gradient has no surface: k1 = k2 = 0 (as in
-    the kernel) and e1, e2 NaN."""
+    the kernel) and e1, e2 NaN; a row with a non-finite derivative has none either: all NaN."""
     d = np.asarray(derivatives)
     if d.ndim != 2 or d.shape[1] != ROW or not np.issubdtype(d.dtype, np.floating):
         raise ValueError(f"derivatives must be an (N, {ROW}) float array, bcl.sample(..., "
                          f"derivatives=2)'s rows, got shape {d.shape} of dtype {d.dtype}")
     d = d.astype(np.float64)
+    finite = np.isfinite(d[:, 1:]).all(axis=1)
+    d[~finite, 1:] = 0.0   # computed as no surface, then NaN
     g, h = d[:, 1:4], d[:, HESSIAN_COLUMNS]
     size = np.linalg.norm(g, axis=1)
     surface = size > 0
@@ -45,6 +47,7 @@ def principal_curvatures(
     flip = np.einsum("ni,ni->n", np.cross(e1, e2), n) < 0
     e2[flip] *= -1.0
     e1[~surface] = e2[~surface] = np.nan
+    k[~finite] = np.nan
     return k[:, 1], k[:, 0], e1, e2
 
 

@@ -99,7 +99,7 @@ class Renderer:
     samples uploaded, data range and skipping grid known. Cheap to call `frame` on
     repeatedly (viewer, report). `mode` is 'iso', 'dvr' or 'mip' (docs/rendering.md);
     `skipping` jumps blocks that cannot change the image (the image is the same without;
-    None: where one ray runs per work-item, and for dvr and iso; see below); `block_cells`, the
+    None: for dvr and iso, not mip; see below); `block_cells`, the
     skipping grid's block side in a-cells (fewer along thick slices: blocks.block_cells_for;
     default: BLOCK_CELLS for one ray per work-item, PACKET_BLOCK_CELLS for packets), is there
     for benchmarks and tests; `precision` is how the

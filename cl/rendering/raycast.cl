@@ -61,8 +61,9 @@
  * on harmless positions and its result is discarded.
  *
  * With BCL_SKIP a ray jumps the samples in cubes of blocks that cannot matter to its mode
- * (rendering/skip.h), each lane on its own inside the vectorized round, before it takes its
- * sample. The samples it takes are the very ones it takes without skipping.
+ * (rendering/skip.h), each lane on its own: a vectorized loop of its own, run before a round
+ * only where some lane needs to look at the grid, then the round takes its sample. The
+ * samples it takes are the very ones it takes without skipping.
  *
  * Camera, volume placement and the modes' settings arrive in one __constant bcl_view, whose
  * typedef the host generates from its dtype (bcl/rendering/view.py: the frame's fields and
@@ -70,7 +71,6 @@
 #ifdef __clang__
 #pragma clang attribute pop   /* pushed in common.h: the helpers are inlined, not the kernel */
 #endif
-
 
 #ifndef BCL_RAYS   /* rays per work-item, set by the host (bcl.Renderer.rays) */
 #define BCL_RAYS 1
@@ -243,7 +243,9 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
 
 #ifdef BCL_SKIP
     /* The rays in the skipping grid's block units (rendering/skip.h): q = q_eye + t q_dir,
-     * q_inv = 1 / q_dir (0 on parallel axes). */
+     * q_inv = 1 / q_dir (0 on parallel axes). A denormal component counts as parallel: its
+     * reciprocal would be infinite (and the slab's bounds NaN), and over any ray's length it
+     * moves the position by far less than the margin. */
     float3 q_eye = bcl_skip_q_eye(view);
     float qex = q_eye.x, qey = q_eye.y, qez = q_eye.z;
     float qdx[BCL_RAYS], qdy[BCL_RAYS], qdz[BCL_RAYS], qix[BCL_RAYS], qiy[BCL_RAYS],
@@ -253,6 +255,9 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         float qx = dxs[l] * view->inv_spacing.x / view->block_cells.x;
         float qy = dys[l] * view->inv_spacing.y / view->block_cells.y;
         float qz = dzs[l] * view->inv_spacing.z / view->block_cells.z;
+        qx = fabs(qx) < FLT_MIN ? 0.0f : qx;
+        qy = fabs(qy) < FLT_MIN ? 0.0f : qy;
+        qz = fabs(qz) < FLT_MIN ? 0.0f : qz;
         qdx[l] = qx; qdy[l] = qy; qdz[l] = qz;
         qix[l] = qx == 0.0f ? 0.0f : 1.0f / qx;
         qiy[l] = qy == 0.0f ? 0.0f : 1.0f / qy;

@@ -17,7 +17,8 @@
  * far`), the cube is the lane's own block, tested with the lane's state.
  *
  * Safety: a jumped sample must lie, however float32 rounds its position (by a few times
- * 2^-12 a-cells for positions, eye included, within 2^12 cells of the origin), in a block
+ * 2^-12 a-cells for positions, eye included, within 2^12 cells of the origin: the margin
+ * below covers that; a camera much further away is outside what it covers), in a block
  * of the cube, whose blocks' ranges then bound its value. So the jump takes only the samples
  * whose distances lie in [from, to]: past every face the ray enters the cube by, moved in
  * by BCL_SKIP_MARGIN a-cells (in t: `margin` per axis), and before every face it leaves by,
@@ -29,9 +30,12 @@
  * past `from`. A piece that pairs (pre-integrated dvr: the segment into a sample reads the
  * one before) keeps the segment into the cube and lands on the cube's last sample, taken
  * only as the front of the next segment: every segment it passes runs between two samples
- * of the cube, whose values lie in the cube's blocks' ranges, over which the mode's test
- * (tf.h: widened to whole cells of the pre-integrated table) found every segment
- * transparent. Centred on the ray's block, a cube of radius r takes the ray at least r
+ * of the cube (a box: the segment stays in it), and each value between the two is taken
+ * somewhere along the segment (every filter of bcl is continuous: box-nearest too, the
+ * linear box spline from nearest fetches), so lies in the range of a block of the cube;
+ * the mode's test (tf.h: widened to whole cells of the pre-integrated
+ * table) found each of those blocks' ranges transparent, so the segment's pre-integrated
+ * opacity is 0. Centred on the ray's block, a cube of radius r takes the ray at least r
  * blocks further along each axis it crosses.
  *
  * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz), dist[...] the
@@ -49,8 +53,8 @@ inline float3 bcl_skip_q_eye(__constant bcl_view *view) {
             view->index_offset.xyz) / view->block_cells.xyz;   /* in the uploaded grid */
 }
 
-/* Along one axis (cells: a block's side in a-cells, last: the last block): the block the
- * position q falls in, clamped to the grid. */
+/* Along one axis (last: the last block): the block the position q falls in, clamped to the
+ * grid. */
 inline float bcl_skip_block(float q, float last) {
     return clamp(floor(q), 0.0f, last);
 }

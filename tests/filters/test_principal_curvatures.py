@@ -188,3 +188,15 @@ def test_the_same_k_as_curvature_shadings_kernel_on_bcl_samples_rows(device):
     assert np.all(err <= tol), (err.max(), (err / tol).max())
     g = d[:, 1:4].astype(np.float64)
     check_frame(e1, e2, g / np.linalg.norm(g, axis=1, keepdims=True))
+
+
+def test_a_row_with_a_non_finite_derivative_has_no_surface():
+    rows = np.zeros((3, 10))
+    rows[:, 1] = 1.0                      # a gradient along x, no curvature
+    rows[1, 5] = np.nan                   # a NaN in the Hessian
+    rows[2, 2] = np.inf                   # an infinite gradient
+    with np.errstate(all="raise"):        # and no floating-point warning on the way
+        k1, k2, e1, e2 = bcl.principal_curvatures(rows)
+    assert (k1[0], k2[0]) == (0.0, 0.0) and np.isfinite(e1[0]).all()
+    for out in (k1[1:], k2[1:], e1[1:], e2[1:]):
+        assert np.isnan(out).all()
