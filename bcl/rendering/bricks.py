@@ -324,12 +324,12 @@ class Bricks:
         blocks = r._blocks if grid is None else grid.blocks
         dist = r._distances(queue, grid, kernel, samples.args, bview, view_buf, tables)
         args = (*samples.args, view_buf, blocks, dist, *tables, *buffers)
-        tiles = TilePlan(row_samples(bview), width, r.rays, r.device.local_size or 64, r.speed,
+        tiles = TilePlan(row_samples(bview), width, r.packet, r.device.local_size or 64, r.speed,
                          r.device.cl_device.max_compute_units)
         rows = screen_rows(bview, np.asarray(corner[0]) - lo, np.asarray(corner[1]) - lo)
         # the brick's device objects go with this call, before the next brick is uploaded
         rgba, depth = yield from r._launch(queue, kernel, args,
-                                           Band(tiles, rows, width, r.rays), outputs, True)
+                                           Band(tiles, rows), outputs, True)
         return rows, rgba[rows], depth[rows]
 
     def _on_device(self, r: Renderer, brick: Brick) -> tuple[Any, SkipGrid | None]:
@@ -416,13 +416,12 @@ def screen_rows(view: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> slice:
 
 class Band:
     """The tiles of `plan` (a whole frame's TilePlan) within the work-items that cast the
-    rays of image `rows` (`width` pixels a row, `rays` per work-item), at whole groups."""
+    rays of image `rows` (whole bands of packet rows, as the plan's tiles)."""
 
-    def __init__(self, plan: TilePlan, rows: slice, width: int, rays: int) -> None:
-        self.plan, group = plan, plan.group
-        self.first = rows.start * width // rays // group * group
-        items = -(-rows.stop * width // rays)   # the work-items up to the last row's end
-        self.end = min(plan.end, -(-items // group) * group)
+    def __init__(self, plan: TilePlan, rows: slice) -> None:
+        self.plan = plan
+        self.first, self.end = plan.items_of(rows)
+        self.launch_size, self.pixels = plan.launch_size, plan.pixels
 
     def __iter__(self):
         for start, stop in self.plan:

@@ -40,7 +40,7 @@ from .modes import Mode, check_settings, get_mode, gradient_kind
 from .settings import reference_step, transfer_function
 from .shading import Shading
 from .skipping import SkipGrid
-from .tiles import Speed, TilePlan, ready, row_samples, run_steps
+from .tiles import Speed, TilePlan, packet_shape, ready, row_samples, run_steps
 from .transfer import TransferFunction
 from .view import VIEW_DTYPE, view_struct
 
@@ -135,6 +135,7 @@ class Renderer:
         # analytic signal's sin and cos).
         vectorized = self.storage == "buffer" and self.filter.reads_samples
         self.rays = (dev.simd_width or 1) if vectorized else 1
+        self.packet = packet_shape(self.rays)   # the (columns, rows) of pixels it casts
         # Skipping by default for dvr and iso (Mode.skips_by_default), not for mip: its test
         # depends on each ray's maximum so far, so each ray tests its own block at every block
         # it enters, which costs more than it saves on a volume without empty space
@@ -161,6 +162,7 @@ class Renderer:
             self._skip_grid = SkipGrid(dev, grid)
             self._blocks, self._block_shape = self._skip_grid.blocks, self._skip_grid.count
         self._defines = (*self.mode.defines, f"BCL_RAYS={self.rays}",
+                         f"BCL_PACKET_COLS={self.packet[0]}",
                          *precision_defines(self.precision),
                          *(() if early_termination else ("BCL_NO_EARLY_EXIT",)),
                          *(("BCL_SKIP",) if self.skipping else ()),
@@ -376,7 +378,7 @@ class Renderer:
         dist = self._distances(queue, self._skip_grid, kernel, self._volume_args, view,
                                view_buf, tables)
         args = (*self._volume_args, view_buf, self._blocks, dist, *tables, *buffers)
-        plan = TilePlan(row_samples(view), width, self.rays, dev.local_size or 64, self.speed,
+        plan = TilePlan(row_samples(view), width, self.packet, dev.local_size or 64, self.speed,
                         dev.cl_device.max_compute_units)
         return self._launch(queue, kernel, args, plan, outputs, return_depth)
 
@@ -442,7 +444,8 @@ class Renderer:
                 ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
         """Launch the tiles of `plan`, one per step, into `outputs` (rgba, depth; the
         buffers `args` ends with): the kernel's work-items take their pixels from
-        get_global_id(0), so a tile is a global offset and size."""
+        get_global_id(0), so a tile is a global offset and size; its pixels are whole rows
+        (`TilePlan.pixels`)."""
         local = (self.device.local_size,) if self.device.local_size else None
         host = self.device.host_memory
         buffers = args[-2:]
@@ -450,12 +453,12 @@ class Renderer:
         pixels = outputs[1].size
         for start, stop in plan:
             t0 = time.perf_counter()
-            self.last_event = kernel(queue, (stop - start,), local, *args,
+            self.last_event = kernel(queue, (plan.launch_size(start, stop),), local, *args,
                                      global_offset=(start,) if start else None)
             if host:
                 self.last_event.wait()
             else:
-                first, last = start * self.rays, min(stop * self.rays, pixels)
+                first, last = plan.pixels(start, stop)
                 for buf, out in zip(buffers, read):
                     band = out.reshape(pixels, -1)[first:last]
                     cl.enqueue_copy(queue, band, buf, src_offset=first * band[0].nbytes)

@@ -1,8 +1,9 @@
 """Big frames in tiles: consecutive ranges of the ray caster's work-items (bands of image
-rows, in row-major order), each one launch of about TILE_SECONDS, so that a caller can stop
-between tiles or let other work run: Python's signal handler (Ctrl-C) runs only between C
-calls, and pyopencl's wait for a launch is one; a viewer whose client left abandons the rest,
-and its other clients' tiles run between. A work-item casts the same rays whatever launch it
+rows, in row-major order; a work-item casts a packet of pixels over one or more rows), each
+one launch of about TILE_SECONDS, so that a caller can stop between tiles or let other work
+run: Python's signal handler (Ctrl-C) runs only between C calls, and pyopencl's wait for a
+launch is one; a viewer whose client left abandons the rest, and its other clients' tiles
+run between. A work-item casts the same rays whatever launch it
 is part of, so a tiled frame is the one-launch frame, bit for bit. A frame predicted to take
 about two tiles or less stays one launch.
 
@@ -12,7 +13,6 @@ last returns the result (StopIteration.value); `run_steps` drives one to its end
 from __future__ import annotations
 
 import contextlib
-import math
 from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
 from typing import TypeVar
@@ -81,49 +81,80 @@ def row_samples(view: np.ndarray) -> np.ndarray:
     return np.interp(np.arange(height), rows, per_ray.mean(axis=1)) * width
 
 
+PACKET_ROWS = 2   # image rows of a packet of rays (cl/rendering/raycast.cl): see packet_shape
+
+
+def packet_shape(rays: int) -> tuple[int, int]:
+    """(columns, rows) of the pixels one work-item casts, `rays` in all: PACKET_ROWS rows
+    where `rays` divides by it, so that a packet's rays stay close together through the
+    volume (they share blocks of the skipping grid and cache lines); one row otherwise."""
+    rows = PACKET_ROWS if rays % PACKET_ROWS == 0 else 1
+    return rays // rows, rows
+
+
 class TilePlan:
     """The work-item ranges [start, stop) of one frame whose image rows take `rows` samples
-    each (`row_samples`), `rays` consecutive pixels per work-item, launched in groups of
-    `group`: every boundary a multiple of `group`, the last stop the work-items rounded up
-    to one, a tile at least `min_groups` groups (one per compute unit keeps them all busy).
-    Iterate it, telling it each tile's time (`took`) before asking for the next: each tile
-    is sized from the speed measured on the ones before."""
+    each (`row_samples`), each work-item a packet of `packet` (columns, rows) pixels
+    (`packet_shape`), launched in groups of `group`: every boundary a whole band of packet
+    rows (so a tile's pixels are whole image rows, a range of the row-major image), each
+    launch rounded up to a whole group (its work-items past the tile cast the next tile's
+    pixels, the same values), a tile at least `min_groups` groups (one per compute unit
+    keeps them all busy). Iterate it, telling it each tile's time (`took`) before asking
+    for the next: each tile is sized from the speed measured on the ones before."""
 
-    def __init__(self, rows: np.ndarray, width: int, rays: int, group: int, speed: Speed,
-                 min_groups: int = 1) -> None:
-        self.width, self.rays, self.group, self.speed = width, rays, group, speed
+    def __init__(self, rows: np.ndarray, width: int, packet: tuple[int, int], group: int,
+                 speed: Speed, min_groups: int = 1) -> None:
+        self.width, self.group, self.speed = width, group, speed
+        self.packet_rows = packet[1]
+        self.across = -(-width // packet[0])   # work-items per band
         self.min_groups = max(1, min_groups)
-        self._rows = np.asarray(rows, np.float64)
-        self._before = np.r_[0.0, np.cumsum(self._rows)]   # samples before each row
-        items = -(-len(self._rows) * width // rays)
-        self.end = -(-items // group) * group
+        rows = np.asarray(rows, np.float64)
+        self.height = len(rows)
+        bands = -(-self.height // self.packet_rows)
+        self._bands = np.pad(rows, (0, bands * self.packet_rows - self.height)).reshape(
+            bands, self.packet_rows).sum(axis=1)
+        self._before = np.r_[0.0, np.cumsum(self._bands)]   # samples before each band
+        self.end = bands * self.across
         self.whole = self._before[-1] <= ONE_LAUNCH_TILES * speed.tile_samples()
         self._start, self._samples = 0, 0.0
 
     def samples_before(self, item: int) -> float:
         """The samples of the work-items before `item`."""
-        pixel = min(item * self.rays, len(self._rows) * self.width)
-        row, col = divmod(pixel, self.width)
-        part = self._rows[row] * col / self.width if row < len(self._rows) else 0.0
-        return float(self._before[row] + part)
+        band, col = divmod(min(item, self.end), self.across)
+        part = self._bands[band] * col / self.across if band < len(self._bands) else 0.0
+        return float(self._before[band] + part)
 
-    def _item_after(self, samples: float) -> int:
-        """The first work-item at which `samples` more than at the tile's start are done."""
+    def _band_after(self, samples: float) -> int:
+        """The first band at whose start `samples` more than at the tile's start are done
+        (the band under way counted done from half of its samples on)."""
         goal = self.samples_before(self._start) + samples
-        row = int(np.searchsorted(self._before, goal, side="right")) - 1
-        if row >= len(self._rows):
-            return self.end
-        per_pixel = self._rows[row] / self.width
-        col = (goal - self._before[row]) / per_pixel if per_pixel > 0 else self.width
-        return math.floor((row * self.width + min(col, self.width)) / self.rays)
+        return int(np.searchsorted(self._before[1:] - self._bands / 2, goal, side="right"))
+
+    def items_of(self, rows: slice) -> tuple[int, int]:
+        """The work-items [first, stop) of the bands that hold image `rows`."""
+        start = rows.start // self.packet_rows * self.across
+        return start, min(self.end, -(-rows.stop // self.packet_rows) * self.across)
+
+    def pixels(self, start: int, stop: int) -> tuple[int, int]:
+        """The pixels [first, last) of the row-major image that work-items [start, stop) of
+        whole bands cast."""
+        rows = (min(self.height, item // self.across * self.packet_rows) for item in (start,
+                                                                                     stop))
+        return tuple(row * self.width for row in rows)
+
+    def launch_size(self, start: int, stop: int) -> int:
+        """The work-items of a launch for tile [start, stop): rounded up to whole groups."""
+        return -(-(stop - start) // self.group) * self.group
 
     def __iter__(self) -> Iterator[tuple[int, int]]:
         while self._start < self.end:
             if self.whole:
                 stop = self.end
             else:
-                stop = self._item_after(self.speed.tile_samples()) // self.group * self.group
-                stop = min(self.end, max(stop, self._start + self.min_groups * self.group))
+                least = self._start + self.min_groups * self.group
+                bands = max(self._band_after(self.speed.tile_samples()),
+                            -(-least // self.across))
+                stop = min(self.end, bands * self.across)
             self._samples = self.samples_before(stop) - self.samples_before(self._start)
             yield self._start, stop
             self._start = stop

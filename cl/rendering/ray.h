@@ -75,14 +75,13 @@ inline void bcl_ray_box(const bcl_ray *r, float lx, float ly, float lz, float hx
     *fx = fmax(ax, bx); *fy = fmax(ay, by); *fz = fmax(az, bz);
 }
 
-/* The ray through pixel `pixel` (the camera convention of bcl.Camera): its unit direction,
- * its entry and exit distances t0 <= t1 through the box (slabs; the eye may be inside;
- * t0 > t1 when it misses), and the distances to the three entry planes (the face it
- * entered through has that distance == t0), into *ray. */
-inline void bcl_ray_through(__constant bcl_view *view, int pixel, bcl_ray *ray, float *nx,
-                            float *ny, float *nz) {
+/* The ray through the pixel in column `col` of row `row` (the camera convention of
+ * bcl.Camera): its unit direction, its entry and exit distances t0 <= t1 through the box
+ * (slabs; the eye may be inside; t0 > t1 when it misses), and the distances to the three
+ * entry planes (the face it entered through has that distance == t0), into *ray. */
+inline void bcl_ray_through(__constant bcl_view *view, int col, int row, bcl_ray *ray,
+                            float *nx, float *ny, float *nz) {
     int width = view->width, height = view->height;
-    int col = pixel % width, row = pixel / width;
     float tan_half = view->tan_half_fov;
     float x = (2.0f * (col + 0.5f) / width - 1.0f) * tan_half * view->aspect;
     float y = (1.0f - 2.0f * (row + 0.5f) / height) * tan_half;

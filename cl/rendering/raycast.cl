@@ -51,12 +51,15 @@
  * entry. A ray that the mode finishes at that entry sample (iso: already inside) was
  * finished by a brick in front: the brick shows nothing there.
  *
- * Each work-item casts BCL_RAYS rays, consecutive pixels in row-major order: the SIMD width
- * where these loops vectorize (buffer storage on PoCL's CPU devices), else one. The work is
- * in phases, each a loop over the rays (lanes) that CPU compilers vectorize (cl/common.h):
- * set-up and entry value; the march, one sample of every ray per round (each ray its own
- * sample number: with skipping, rays jump apart); the refinement passes; the gradient (one
- * term per loop); the finish (scalar). Per ray it computes exactly what one ray per
+ * Each work-item casts BCL_RAYS rays, a packet of BCL_PACKET_COLS x BCL_PACKET_ROWS pixels
+ * (the packets in row-major order, each band of packet rows from the image's left; lanes
+ * row by row within a packet): the SIMD width where these loops vectorize (buffer storage
+ * on PoCL's CPU devices), else one. A lane past the image's right or bottom edge casts the
+ * edge's pixel and its result is discarded. The work is in phases, each a loop over the
+ * rays (lanes) that CPU compilers vectorize (cl/common.h): set-up and entry value; the
+ * march, one sample of every ray per round (each ray its own sample number: with
+ * skipping, rays jump apart); the refinement passes; the gradient (one term per loop);
+ * the finish (scalar). Per ray it computes exactly what one ray per
  * work-item would: the same samples, values and result. A lane with nothing to do computes
  * on harmless positions and its result is discarded.
  *
@@ -75,6 +78,10 @@
 #ifndef BCL_RAYS   /* rays per work-item, set by the host (bcl.Renderer.rays) */
 #define BCL_RAYS 1
 #endif
+#ifndef BCL_PACKET_COLS   /* a packet's pixels per image row (bcl.Renderer.packet) */
+#define BCL_PACKET_COLS BCL_RAYS
+#endif
+#define BCL_PACKET_ROWS (BCL_RAYS / BCL_PACKET_COLS)
 
 #define BCL_JOIN(a, b, c) a##b##c
 #define BCL_PIECE_OF(mode, piece) BCL_JOIN(bcl_, mode, piece)
@@ -177,9 +184,11 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
                          __global const int *restrict tf_next,
                          __global const float *restrict pre,
                          __global float4 *restrict rgba, __global float *restrict depth) {
-    int pixels = view->width * view->height;
-    int first = get_global_id(0) * BCL_RAYS;
-    if (first >= pixels) return;
+    int width = view->width, height = view->height;
+    int across = (width + BCL_PACKET_COLS - 1) / BCL_PACKET_COLS;   /* packets per band */
+    int col0 = get_global_id(0) % across * BCL_PACKET_COLS;
+    int row0 = get_global_id(0) / across * BCL_PACKET_ROWS;
+    if (row0 >= height) return;
 #ifdef BCL_COUNT_FETCHES
     int count = 0;
     int *bcl_nfetch = &count;
@@ -194,6 +203,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
     float gs[3][BCL_RAYS];   /* the gradient at the hit, by axis */
     int ns[BCL_RAYS], ks[BCL_RAYS], dones[BCL_RAYS];
     int ends[BCL_RAYS];   /* the last sample in the clip box */
+    int pixel_of[BCL_RAYS];   /* the pixel a ray's result goes to, -1 past the image */
     bcl_state states;   /* the mode's, a struct of arrays: lane l at [l] */
 
     /* Set-up: the ray and, where it enters the box, the mode's start. A packet whose rays
@@ -204,7 +214,9 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         float nx, ny, nz;
         bcl_ray ray;
         float c0, c1;
-        bcl_ray_through(view, min(first + l, pixels - 1), &ray, &nx, &ny, &nz);
+        int col = col0 + l % BCL_PACKET_COLS, row = row0 + l / BCL_PACKET_COLS;
+        bcl_ray_through(view, min(col, width - 1), min(row, height - 1), &ray, &nx, &ny, &nz);
+        pixel_of[l] = ((col < width) & (row < height)) ? row * width + col : -1;
         bcl_ray_clip(view, &ray, &c0, &c1);
         c0s[l] = c0; c1s[l] = c1;
         dxs[l] = ray.dx; dys[l] = ray.dy; dzs[l] = ray.dz; t0s[l] = ray.t0; t1s[l] = ray.t1;
@@ -406,7 +418,8 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
     }
 
     /* Finish, one pixel at a time. */
-    for (int l = 0; l < BCL_RAYS && first + l < pixels; ++l) {
+    for (int l = 0; l < BCL_RAYS; ++l) {
+        if (pixel_of[l] < 0) continue;
         float t_depth = INFINITY;
         bcl_ray ray = {view->eye.x, view->eye.y, view->eye.z, dxs[l], dys[l], dzs[l], t0s[l],
                        t1s[l]};
@@ -414,7 +427,7 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
         if (ray.t0 <= ray.t1)
             color = BCL_PIECE(_finish)(&states, l, &ray, gs[0][l], gs[1][l], gs[2][l], nxs[l], nys[l],
                                        nzs[l], &t_depth, BCL_RAY_ARGS);
-        rgba[first + l] = color;
-        depth[first + l] = t_depth;
+        rgba[pixel_of[l]] = color;
+        depth[pixel_of[l]] = t_depth;
     }
 }

@@ -1,5 +1,6 @@
 """Big frames in tiles: the same pixels as one launch, tiles sized from the measured speed,
 a frame abandoned between tiles, and Ctrl-C of a big `bcl render` seen within a tile."""
+import math
 import signal
 import subprocess
 import time
@@ -39,6 +40,16 @@ def smallest_tile(renderer):
     return (dev.local_size or 64) * renderer.rays * dev.cl_device.max_compute_units
 
 
+def smallest_tiles(renderer, width, height):
+    """How many smallest tiles a frame takes: each a work-group per compute unit, rounded
+    up to whole bands of packet rows (a band: one work-item per packet across the image)."""
+    cols, rows = renderer.packet
+    dev = renderer.device
+    items = (dev.local_size or 64) * dev.cl_device.max_compute_units
+    bands, bands_per_tile = math.ceil(height / rows), math.ceil(items / math.ceil(width / cols))
+    return math.ceil(bands / bands_per_tile)
+
+
 def sized(renderer):
     """(W, height): a frame of at least 3.5 smallest tiles."""
     return W, max(H, -(-7 * smallest_tile(renderer) // (2 * W)))
@@ -69,15 +80,21 @@ def test_a_frame_in_tiles_is_the_one_launch_frame_bit_for_bit(ml, device, storag
     tiled = Renderer(ml, mode=mode, device=device, storage=storage)
     tiled.speed = Smallest()
     (got, got_depth), steps = steps_of(tiled, **kw)
-    assert launches == 1 and steps == -(-size[0] * size[1] // smallest_tile(whole)) > 3
+    assert launches == 1 and steps == smallest_tiles(whole, *size) > 3
     assert (want[..., 3] > 0).mean() > 0.2   # something to compare
     assert np.array_equal(got, want) and np.array_equal(got_depth, want_depth)
 
 
-def test_tiles_cover_the_frame_in_groups_sized_from_the_measured_speed():
+@pytest.mark.parametrize("packet", [(1, 1), (4, 2)])
+def test_tiles_cover_the_frame_in_bands_sized_from_the_measured_speed(packet):
+    """Tiles of whole bands of packet rows (their pixels whole image rows), launched in
+    whole groups, sized from the speed measured on the tiles before."""
     speed = tiles.Speed(seconds_per_sample=1e-9)
     rows = np.full(2000, 1000 * 1000.0)   # 2000 rows of 1000 rays of 1000 samples each
-    plan = tiles.TilePlan(rows, width=1000, rays=1, group=64, speed=speed, min_groups=2)
+    cols, packet_rows = packet
+    band = 1000 // cols   # the work-items of a band of packet rows
+    plan = tiles.TilePlan(rows, width=1000, packet=packet, group=64, speed=speed,
+                          min_groups=2)
     assert not plan.whole
     # tile 0 runs at the speed given, tile 1 ten times as fast (rays that miss), tile 2 a
     # million times as slow, the rest at the speed given
@@ -85,21 +102,48 @@ def test_tiles_cover_the_frame_in_groups_sized_from_the_measured_speed():
     ranges, learnt = [], []
     for k, (start, stop) in enumerate(plan):
         ranges.append((start, stop))
-        plan.took(seconds.get(k, (stop - start) * 1000 * 1e-9))
+        plan.took(seconds.get(k, (stop - start) * cols * packet_rows * 1000 * 1e-9))
         learnt.append(speed.seconds_per_sample)
     starts, stops = zip(*ranges)
-    assert starts[0] == 0 and stops[-1] == -(-2_000_000 // 64) * 64 and starts[1:] == stops[:-1]
-    assert all(s % 64 == 0 for s in starts)
-    sizes = [b - a for a, b in ranges]
-    assert sizes[0] == pytest.approx(tiles.TILE_SECONDS / 1e-9 / 1000, abs=64)   # 0.2 s
+    assert starts[0] == 0 and stops[-1] == 2_000_000 // (cols * packet_rows)
+    assert starts[1:] == stops[:-1] and all(s % band == 0 for s in starts)
+    assert [plan.pixels(a, b) for a, b in ranges[:2]] == [
+        (0, stops[0] // band * packet_rows * 1000),
+        (stops[0] // band * packet_rows * 1000, stops[1] // band * packet_rows * 1000)]
+    assert all(plan.launch_size(a, b) % 64 == 0 and 0 <= plan.launch_size(a, b) - (b - a) < 64
+               for a, b in ranges)
+    sizes = [(b - a) * cols * packet_rows for a, b in ranges]   # in pixels
+    row = 1000 * packet_rows   # the pixels of a band
+    assert sizes[0] == pytest.approx(tiles.TILE_SECONDS / 1e-9 / 1000, abs=row)   # 0.2 s
     assert learnt[0] == pytest.approx(1e-9)
-    assert sizes[1] == pytest.approx(sizes[0], abs=64)
+    assert sizes[1] == pytest.approx(sizes[0], abs=row)
     # ten times as fast lowers the estimate by EASING only; a million times as slow raises
-    # it at once, to the smallest tile; back at speed, it eases down again
+    # it at once, to the smallest tile (two groups, rounded up to a band); back at speed,
+    # it eases down again
     assert learnt[1] == pytest.approx(tiles.EASING * learnt[0])
-    assert sizes[2] == pytest.approx(sizes[1] / tiles.EASING, abs=64)
-    assert sizes[3] == sizes[4] == 2 * 64
+    assert sizes[2] == pytest.approx(sizes[1] / tiles.EASING, abs=row)
+    assert sizes[3] == sizes[4] == -(-2 * 64 // band) * row
     assert learnt[4] == pytest.approx(tiles.EASING ** 2 * learnt[2])
+
+
+@pytest.mark.parametrize("shape", [(17, 5), (1, 1), (5, 17), "tiled"])
+def test_packets_cast_the_pixels_of_one_ray_per_work_item(ml, device, shape, monkeypatch):
+    """The packets' pixel mapping (a packet over several rows, lanes past the right and
+    bottom edges discarded, tiles of whole bands) against one ray per work-item: every
+    pixel and depth equal, at odd sizes and in tiles."""
+    packets = Renderer(ml, mode="iso", device=device, storage="buffer")
+    if packets.rays == 1:
+        pytest.skip("this device casts one ray per work-item: there are no packets")
+    monkeypatch.setattr(device, "simd_width", None)
+    one = Renderer(ml, mode="iso", device=device, storage="buffer")
+    assert one.rays == 1 and one.packet == (1, 1) and packets.packet[1] > 1
+    size = sized(packets) if shape == "tiled" else shape
+    if shape == "tiled":
+        packets.speed = one.speed = Smallest()
+    kw = dict(camera=CAMERA, size=size, return_depth=True)
+    (want, want_depth), (got, got_depth) = one.frame(**kw), packets.frame(**kw)
+    assert (want[..., 3] > 0).any()
+    assert np.array_equal(got, want) and np.array_equal(got_depth, want_depth)
 
 
 @pytest.mark.parametrize("camera", [CAMERA, bcl.Camera.orbit((0, 0, 0), 0, 0, 1.5, fov=60)],
@@ -126,10 +170,11 @@ def test_the_rows_work_is_each_rays_chord_over_the_step(ml, camera):
 def test_a_frame_predicted_within_two_tiles_is_one_launch():
     speed = tiles.Speed(seconds_per_sample=1e-9)   # a tile: 2e8 samples
     rows = np.full(10, 4e7)                        # 10 rows of 10 pixels, 4e8 samples
-    assert tiles.TilePlan(rows, 10, 1, 64, speed).whole
-    assert list(tiles.TilePlan(rows, 10, 1, 64, speed)) == [(0, 128)]
-    assert not tiles.TilePlan(np.r_[rows, 1e6], 10, 1, 64, speed).whole
-    assert tiles.TilePlan(rows / 10, 10, 1, 64, tiles.Speed()).whole   # FIRST_TILE_SAMPLES
+    assert tiles.TilePlan(rows, 10, (1, 1), 64, speed).whole
+    assert list(tiles.TilePlan(rows, 10, (1, 1), 64, speed)) == [(0, 100)]
+    assert list(tiles.TilePlan(rows, 10, (4, 2), 64, speed)) == [(0, 15)]   # 3 x 5 packets
+    assert not tiles.TilePlan(np.r_[rows, 1e6], 10, (1, 1), 64, speed).whole
+    assert tiles.TilePlan(rows / 10, 10, (1, 1), 64, tiles.Speed()).whole   # FIRST_TILE_SAMPLES
 
 
 def test_a_cancelled_frame_stops_after_the_tile_it_is_in(ml, device):
