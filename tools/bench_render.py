@@ -48,7 +48,7 @@ import bcl
 import peer_vtk
 from bcl.files.images import write_image
 from bcl.filters.registry import PAPER_FILTERS
-from bcl.rendering import blocks
+from bcl.rendering import blocks, tiles
 from bcl.rendering.blocks import block_cells_for
 from bcl.report.measure import Dataset, load_datasets
 from bcl.report.paper import TABLE2_FPS as PAPER_FPS
@@ -201,8 +201,10 @@ def markdown(result: dict) -> str:
         f"Device: {result['device']} (driver {result['driver_version']}); "
         f"{result['size'][0]}x{result['size'][1]}, {result['frames']} interleaved rounds after "
         f"a warm-up, medians; load average {result['load_average_before']:.2f} before, "
-        f"{result['load_average_after']:.2f} after. Each cell: frame fps (wall time of "
-        f"Renderer.frame: kernel and read-back) / kernel fps (profiling events).",
+        f"{result['load_average_after']:.2f} after; packets of rays over "
+        f"{result.get('packet_rows', 1)} image rows where a work-item casts several. Each "
+        f"cell: frame fps (wall time of Renderer.frame: kernel and read-back) / kernel fps "
+        f"(profiling events).",
     ]
     if result["rows"]:
         lines += [
@@ -295,6 +297,10 @@ def main(argv=None) -> int:
     ap.add_argument("--block-cells", type=int, default=None,
                     help="the skipping grid's block side in a-cells for the 'on' runs "
                          "(default: the renderer's, bcl.rendering.blocks)")
+    ap.add_argument("--packet-rows", type=int, default=tiles.PACKET_ROWS,
+                    help="image rows of a packet of rays where a work-item casts several "
+                         "(1: consecutive pixels of one row; default %(default)s, "
+                         "bcl.rendering.tiles.packet_shape)")
     ap.add_argument("--scan", default=None, metavar="FILE[:ISO]",
                     help="a real scan as one more dataset: a BCC file, or a scan bcl convert "
                          "reads (converted in memory); iso 300 by default, anterior view")
@@ -306,6 +312,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(RESULTS / "bench_render.json"))
     add_device_option(ap)
     args = ap.parse_args(argv)
+    tiles.PACKET_ROWS = args.packet_rows   # read by every Renderer made from here on
     for device, out in bench_devices(args.device, args.out):
         run_device(device, args, out)
     return 0
@@ -412,6 +419,7 @@ def run_device(device, args, out) -> None:
         size=list(size),
         frames=args.frames,
         block_cells=args.block_cells,   # None: the renderer's default
+        packet_rows=args.packet_rows,
         load_average_before=load_before[0],
         load_average_after=os.getloadavg()[0],
         settings="step = half the smallest spacing, no refinement, early termination, central "
