@@ -136,7 +136,8 @@ def compare(name, order, vol, pts, got, device, storage):
 FIRST_TIER = (*STANDING, "cc-tricubic", "fcc-trilinear", "fcc-cwb-linear")
 
 
-@pytest.mark.parametrize("name,order", tiered(CASES, lambda c: c[0] in FIRST_TIER))
+@pytest.mark.parametrize("name,order", tiered(
+    CASES, lambda c: c[0] in FIRST_TIER and c != ("box-quintic", 2)))   # its Hessian: second
 def test_counted_derivatives_match_finite_differences(name, order, device):
     """The counting build on images: its fetch count per evaluation, and its values."""
     vol = volume_for(name)

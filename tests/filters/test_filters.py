@@ -7,7 +7,7 @@ import pytest
 
 import bcl
 from bcl.filters.registry import filters_for, get_filter
-from support.coverage import REPRESENTATIVE, filter_storage_cases, tiered
+from support.coverage import FULL, REPRESENTATIVE, filter_storage_cases, tiered
 from support.references import index_to_world, reference, reference_subset, world_to_index
 from support.tolerances import atol
 from support.volumes import random_bcc
@@ -132,7 +132,8 @@ def test_border_is_clamp_to_edge_far_outside(name, device, storage):
     check(volume, name, r, device, storage)
 
 
-@pytest.mark.parametrize("name", ["cwb-linear:lam=0.25", "cwb-cubic:lam=0.5", "cwb-cubic:lam=1"])
+@pytest.mark.parametrize("name", ["cwb-linear:lam=0.25", "cwb-cubic:lam=1",
+                                  pytest.param("cwb-cubic:lam=0.5", marks=FULL)])
 def test_parameters_reach_the_kernel(name, volume, device, storage):
     rng = np.random.default_rng(11)
     r = rng.uniform(-1.5, 12.5, size=(2000, 3)) * [1, 9 / 11, 7 / 11]

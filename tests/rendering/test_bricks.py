@@ -11,6 +11,7 @@ import bcl
 from bcl.rendering import bricks
 from bcl.rendering.blocks import block_grid, distance_field
 from support.cli import one_line, run_bcl
+from support.coverage import tiered
 from support.tolerances import BRICK_ROUNDING
 
 SIZE = (24, 20)
@@ -37,8 +38,9 @@ def both(volume, name, mode, camera, budget, **settings):
     return whole, r.frame(camera, SIZE, return_depth=True, **settings), r
 
 
-@pytest.mark.parametrize("mode", ["iso", "dvr", "mip"])
-@pytest.mark.parametrize("name", ["box-linear", "bspline-cubic"])
+@pytest.mark.parametrize("name,mode", tiered(
+    [(n, m) for n in ("box-linear", "bspline-cubic") for m in ("iso", "dvr", "mip")],
+    lambda c: c[0] == "box-linear" or c[1] == "iso"))   # reach 2's ghost layers: iso first
 def test_bricked_frames_equal_the_whole_volume(ml, name, mode):
     """Box-linear fetches at whole-number positions only: bit for bit in iso and mip; dvr
     and the cubic B-spline within float32 rounding (support/tolerances.py, BRICK_ROUNDING),

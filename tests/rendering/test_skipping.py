@@ -16,7 +16,7 @@ from bcl.rendering.blocks import (
     block_grid,
     distance_field,
 )
-from support.coverage import one_per_reach, tiered
+from support.coverage import FULL, one_per_reach, tiered
 from support.references import reference, world_to_index
 from support.render_reference import first_hit, pixel_directions
 
@@ -74,7 +74,7 @@ def single_spikes(volume):
 
 
 @pytest.mark.parametrize("name", [*filters_for("bcc"), *filters_for("cc"), *filters_for("fcc"),
-                                  "cwb-cubic:lam=0.3"])
+                                  pytest.param("cwb-cubic:lam=0.3", marks=FULL)])
 def test_every_filter_stays_within_the_samples_its_reach_names(name, device):
     """The bound skipping rests on: each filter's value lies between the min and max of the
     samples of its reach (float32 rounding aside). Checked on sparse spikes of both signs and
@@ -226,8 +226,9 @@ BCC_FILTERS = [n for n, f in FILTERS.items() if f.lattice == "bcc"]
 FCC_FILTERS = filters_for("fcc")
 FIRST_BORDER_CASES = {*(("dvr", n) for n in one_per_reach(FCC_FILTERS)
                         if FILTERS[n].reach == 1),   # FCC's reach 2: the second tier
-                      *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS))}
-# the other BCC and FCC filters in dvr: the second tier
+                      *((m, n) for m in MODES for n in one_per_reach(BCC_FILTERS)
+                        if FILTERS[n].reach == 1 or m in ("iso", "dvr"))}
+# the other BCC and FCC filters in dvr, reach 2's pre-integrated dvr and mip: the second tier
 BORDER_CASES = tiered(sorted(FIRST_BORDER_CASES
                              | {("dvr", n) for n in (*BCC_FILTERS, *FCC_FILTERS)}),
                       lambda case: case in FIRST_BORDER_CASES)

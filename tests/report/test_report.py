@@ -96,7 +96,8 @@ def test_tables_hold_the_json_numbers(quick):
     assert f"{data['filters']['bspline-linear']['rmse']['ml']:.3g}" in md
 
 
-@pytest.mark.parametrize("name", ["box-linear", "dc-linear", "cc-tricubic", "fcc-trilinear",
+@pytest.mark.parametrize("name", ["box-linear", "dc-linear", "fcc-trilinear",
+                                  pytest.param("cc-tricubic", marks=FULL),
                                   pytest.param("bspline-linear", marks=FULL),
                                   pytest.param("cc-trilinear", marks=FULL)])
 def test_accuracy_agrees_with_an_independent_computation(quick, name):
