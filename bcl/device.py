@@ -62,7 +62,7 @@ class Device:
         self.cl_device = cl_device
         self.context = cl.Context([cl_device])
         self.queue = cl.CommandQueue(self.context)
-        self.kernels: dict[Any, Any] = {}  # built once: kernels (kernels.programs), structs
+        self.kernels: dict[Any, Any] = {}  # built once: programs (kernels.programs), structs
         # Options after bcl's own in every program's build (BCL_BUILD_OPTIONS).
         self.build_options: tuple[str, ...] = build_options_from_env()
         d = cl_device

@@ -79,17 +79,21 @@ def get_kernel(device: Device, part: KernelPart, storage: str, kernel: str,
                generated: tuple[tuple[str, str], ...] = (),
                pieces: tuple[str, ...] = ()) -> cl.Kernel:
     """Kernel `kernel` of the program for (part, storage, skeleton, defines, generated parts,
-    pieces), built once per device. `defines` are extra NAME or NAME=VALUE build-time
-    defines, after the device's own (Device.kernel_defines); `pieces` the skeleton's pieces
-    (cl/ files joined before it)."""
+    pieces), the program built once per device, the kernel made for this caller (cheap:
+    PoCL keeps a launch's compiled work-group function per program). A cl.Kernel holds the
+    arguments set on it until it is launched, so two threads that set and launch one kernel
+    at once launch each other's arguments, or crash PoCL (`PTHREAD ERROR in
+    can_run_command()`): a caller keeps its own, as a Renderer does per variant. `defines`
+    are extra NAME or NAME=VALUE build-time defines, after the device's own
+    (Device.kernel_defines); `pieces` the skeleton's pieces (cl/ files joined before it)."""
     defines = (*device.kernel_defines, *defines)
-    key = (part, storage, skeleton, count_fetches, defines, generated, pieces, kernel)
-    k = device.kernels.get(key)
-    if k is None:
+    key = (part, storage, skeleton, count_fetches, defines, generated, pieces)
+    program = device.kernels.get(key)
+    if program is None:
         src = program_source(part, storage, skeleton, generated, pieces)
         opts = build_options(part, storage, count_fetches, defines)
-        k = device.kernels[key] = cl.Kernel(build(device, src, opts), kernel)
-    return k
+        program = device.kernels[key] = build(device, src, opts)
+    return cl.Kernel(program, kernel)
 
 
 def build(device: Device, src: str, options: list[str]) -> cl.Program:

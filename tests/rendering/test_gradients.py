@@ -145,7 +145,7 @@ def test_central_is_the_program_built_without_a_gradient_define(field, device):
     today = get_kernel(device, r.filter, r.storage, "bcl_render", skeleton=SKELETON,
                        defines=r._defines, generated=(c_struct(device, "bcl_view", VIEW_DTYPE),),
                        pieces=r.mode.pieces)
-    assert r._kernel(False, False, "central") is today
+    assert r._kernel(False, False, "central").program == today.program
     assert np.array_equal(r.frame(CAMERA, (W, H), iso=0.5), central)
     exact = r.frame(CAMERA, (W, H), iso=0.5, gradient="analytic")
     assert np.abs(exact - central).max() > 0.01

@@ -1,15 +1,19 @@
 """The viewer's background builds: every (filter, mode) program built at start, the status
 the page shows, and a filter whose build fails marked unavailable while the others work."""
 import json
+import subprocess
+import sys
 
 import pyopencl as cl
 import pytest
 
 import bcl
+from bcl.rendering.modes import gradient_kind
 from bcl.viewer import builds as builds_module
 from bcl.viewer.builds import Builds, first_error
 from bcl.viewer.core import Viewer
 from bcl.viewer.messages import BadMessage, parse
+from support.cli import SUITE_BUILD
 
 LOG = ("clBuildProgram failed: BUILD_PROGRAM_FAILURE\n\nBuild on <pocl>:\n\n"
        "<kernel>:3:5: error: use of undeclared identifier 'x'\n<kernel>:9:1: error: later\n")
@@ -152,3 +156,64 @@ def test_a_build_compiling_does_not_hold_up_frames_of_other_filters(monkeypatch)
         release.set()
         v.builds.join(120)
     assert same.wait(60) and v.builds.to_json()["building"] == []
+
+
+# A child that renders frames of the viewer's box-linear renderer (two isos in turn, each
+# checked against bcl.render's) while the background build warms box-linear in iso, its
+# warm-up repeated: the two threads launch one program's kernel at once, a few hundred times.
+RACE = SUITE_BUILD + """
+import json, sys
+from dataclasses import replace
+import numpy as np
+import bcl
+from bcl.viewer import builds
+from bcl.viewer.core import Viewer
+sys.setswitchinterval(1e-6)   # switch threads as often as Python can: a race shows sooner
+v = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+states = [replace(v.default_state(), filter="box-linear", size=(16, 16), iso=iso)
+          for iso in (0.4, 0.5)]
+wants = [bcl.render(v.volume, "box-linear", s.iso, s.orbit.camera(), s.size) for s in states]
+warm, repeats = builds.warm, int(sys.argv[1])
+builds.warm = lambda *args: [warm(*args) for _ in range(repeats)]
+v.builds.waiting = [("box-linear", "iso")]
+v.builds.start()
+frames = differ = 0
+while v.builds.waiting:
+    s = states[frames % 2]
+    with v.lock:
+        got = v.renderer("box-linear", "iso").frame(s.orbit.camera(), s.size, iso=s.iso)
+    differ += not np.array_equal(got, wants[frames % 2])
+    frames += 1
+v.builds.join(60)
+print(json.dumps({"frames": frames, "differ": differ, "failed": v.builds.to_json()["failed"]}))
+"""
+
+
+def test_a_warm_up_and_frames_of_its_filter_launch_at_once_safely():
+    """A build's warm-up renders off the render lock while a frame of the same filter and
+    mode may be in flight (its lock released between tiles): each renderer launches its own
+    kernels of the shared program, so neither sets the other's arguments (a shared cl.Kernel
+    crashed PoCL, `PTHREAD ERROR in can_run_command()`, or mixed the frames). In a child, so
+    that a crash fails this test instead of ending pytest."""
+    run = subprocess.run([sys.executable, "-c", RACE, "300"], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    result = json.loads(run.stdout.splitlines()[-1])
+    assert result["failed"] == [] and result["frames"] >= 100
+    assert result["differ"] == 0, result
+
+
+def test_a_warm_up_renderer_has_its_own_kernels_of_the_shared_program(monkeypatch):
+    """What makes that safe, seen directly: the warm-up's renderer and the viewer's of one
+    filter and mode hold distinct cl.Kernel objects of one program (built once)."""
+    v = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
+    warmed = []
+    monkeypatch.setattr(builds_module, "warm", lambda r, camera, settings: warmed.append(r))
+    v.builds = Builds(v, ["iso"])
+    v.builds.waiting = [("box-linear", "iso")]
+    v.builds.start()
+    v.builds.join(120)
+    mine = v.renderer("box-linear", "iso")
+    variant = (False, False, gradient_kind(None, mine.filter))   # what a default frame uses
+    theirs, ours = warmed[0]._kernel(*variant), mine._kernel(*variant)
+    assert theirs is not ours and theirs.program == ours.program
