@@ -13,13 +13,16 @@ after a switch would still compile for seconds (measured: tools/bench_viewer_swi
 Those first launches compile for seconds each, so a build renders its frame on a queue of
 its own, not under the viewer's render lock: under it, every build stopped the user's frames
 for its compiles (on the chest CT, 1 frame in a 4 s drag and releases of 7-30 s while the
-builds ran). Kernels are shared by every renderer of a program (kernels/programs.py), so a
-frame of the (filter, mode) being built waits for it (`wait_for`); others go on."""
+builds ran). Its renderer is its own, with its own kernels of the program the device caches
+(kernels/programs.py), so a frame of the (filter, mode) being built is safe at any time;
+but it would compile those launches again, under the render lock, stopping every tab. So it
+waits for the build (`wait_for`) before it starts, outside the lock and the render thread
+(Viewer.render, the server's render loop polling `building`): other tabs' frames go on."""
 from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
@@ -74,8 +77,8 @@ class Builds:
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
-        self._warming: tuple[str, str] | None = None   # (filter, mode) warming off the lock
-        self._warmed = threading.Condition(self._lock)
+        self._building: tuple[str, str] | None = None   # (filter, mode) in progress
+        self._built = threading.Condition(self._lock)
 
     def start(self, background: bool = True) -> None:
         """Build in the background (a daemon thread: an interrupted start leaves nothing);
@@ -119,33 +122,41 @@ class Builds:
                 self.version += 1
 
     def _build(self, name: str, mode: str) -> str | None:
-        """Build (name, mode): a renderer built off the render lock and one small frame in two
-        tiles on its own queue (`warm`), frames of (name, mode) waiting meanwhile; None, or
-        the first error."""
+        """Build (name, mode): a renderer made under the build lock and one small frame in
+        two tiles on its own queue (`warm`), both off the render lock, frames of (name, mode)
+        waiting meanwhile (`wait_for`); None, or the first error."""
         viewer = self.viewer
         state = replace(viewer.default_state(), filter=name, params=(), mode=mode)
+        with self._lock:
+            self._building = (name, mode)
         try:
             r = make_renderer(viewer, state.spec, mode)
             r.queue = cl.CommandQueue(viewer.device.context)
-            with self._lock:
-                self._warming = (name, mode)
-            try:
-                warm(r, state.orbit.camera(), viewer.settings(state))
-            finally:
-                with self._lock:
-                    self._warming = None
-                    self._warmed.notify_all()
+            warm(r, state.orbit.camera(), viewer.settings(state))
         except (cl.Error, DeviceError, ValueError) as exc:
             return first_error(str(exc))
         except Exception as exc:   # anything else too: the page must not show it building forever
             return first_error(f"{type(exc).__name__}: {exc}")
+        finally:
+            with self._lock:
+                self._building = None
+                self._built.notify_all()
         return None
 
-    def wait_for(self, name: str, mode: str) -> None:
-        """Return once filter `name` in `mode` is not warming: its kernels are the ones a
-        frame of it would set the arguments of and launch."""
+    def building(self, names: Collection[str], mode: str) -> bool:
+        """Whether one of filters `names` in `mode` is being built now."""
         with self._lock:
-            self._warmed.wait_for(lambda: self._warming != (name, mode))
+            return self._is_building(names, mode)
+
+    def wait_for(self, names: Collection[str], mode: str) -> None:
+        """Return once none of filters `names` in `mode` is being built: a frame of one
+        would compile its first launches again (seconds) rather than find them compiled.
+        Never call it holding the render lock: the tabs' frames would wait with it."""
+        with self._lock:
+            self._built.wait_for(lambda: not self._is_building(names, mode))
+
+    def _is_building(self, names: Collection[str], mode: str) -> bool:
+        return self._building is not None and self._building in {(n, mode) for n in names}
 
     def unavailable(self, name: str, mode: str) -> str | None:
         """Why (name, mode) cannot be rendered (its build's first error), or None."""

@@ -311,10 +311,8 @@ class Viewer:
 
     def frame_steps(self, state: ViewState, size: tuple[int, int], spec: str | None = None,
                     level: int = 0) -> Generator[None, None, np.ndarray]:
-        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`; after the
-        background build of its filter and mode, if one is warming (Builds.wait_for)."""
+        """`frame` one tile per step (Renderer.frame_steps), of pyramid `level`."""
         spec = state.spec if spec is None else spec
-        self.builds.wait_for(spec.split(":")[0], state.mode)
         renderer = self.renderer(spec, state.mode, level)
         return renderer.frame_steps(state.orbit.camera(), size, step=state.step,
                                     **self.settings(state))
@@ -382,9 +380,26 @@ class Viewer:
         return r
 
     def render(self, request: Request, cancel: Callable[[], bool] | None = None) -> Frame:
-        """Render and encode one request (ValueError or bcl.DeviceError if it cannot be);
-        `cancel` is asked between tiles (True: FrameCancelled)."""
+        """Render and encode one request (ValueError or bcl.DeviceError if it cannot be),
+        after the background build of a filter it renders, if one is in progress (outside
+        the lock: `wait_for_builds`); `cancel` is asked between tiles (True: FrameCancelled)."""
+        self.wait_for_builds(request.state)
         return run_steps(self.render_steps(request), cancel, self.lock)
+
+    def built_filters(self, state: ViewState) -> set[str]:
+        """The filters whose programs a frame of `state` launches: its own or its panes'
+        and, beside panes, the analytic reference's."""
+        names = {spec.split(":")[0] for spec in state.panes or (state.spec,)}
+        return names | ({ANALYTIC} if state.panes and self.analytic else set())
+
+    def building(self, state: ViewState) -> bool:
+        """Whether a background build of a program of `state`'s frame is in progress: its
+        frame would compile that build's first launches again, under the render lock."""
+        return self.builds.building(self.built_filters(state), state.mode)
+
+    def wait_for_builds(self, state: ViewState) -> None:
+        """Return once `building(state)` is not; never call it holding `lock`."""
+        self.builds.wait_for(self.built_filters(state), state.mode)
 
     def render_steps(self, request: Request) -> Generator[None, None, Frame]:
         """`render` one tile per step; the caller holds `lock` for each step (not between

@@ -34,6 +34,9 @@ STATIC = Path(__file__).with_name("static")
 VIEWER = web.AppKey("viewer", Viewer)
 POOL = web.AppKey("pool", ThreadPoolExecutor)
 BUILD_POLL_S = 0.25   # how often a tab's task looks for finished background builds
+# how often a frame waiting for a background build of its filter looks for its end: off the
+# render thread, so other tabs render meanwhile (builds.py)
+BUILT_POLL_S = 0.02
 SOCKETS = web.AppKey("sockets", set)
 SNAPSHOTS = web.AppKey("snapshots", object)   # the folder snapshots go to, or None: refused
 ACCESS = web.AppKey("access", Access)
@@ -80,6 +83,8 @@ async def _render_loop(ws: web.WebSocketResponse, session: Session, wake: asynci
         request = session.take()
         if request is None:
             continue
+        while viewer.building(request.state) and not ws.closed and session.pending is None:
+            await asyncio.sleep(BUILT_POLL_S)
         try:
             steps = viewer.render_steps(request)
             done, frame = False, None
@@ -109,8 +114,11 @@ async def _snapshot(ws: web.WebSocketResponse, session: Session, app: web.Applic
     state, loop, viewer = session.state, asyncio.get_running_loop(), app[VIEWER]
     try:
         # one tile per pool job, as frames are, so a big snapshot takes turns with other
-        # tabs' tiles instead of holding the one render thread for its whole frame
-        # made on the pool too: it may build a renderer or wait for a background build
+        # tabs' tiles instead of holding the one render thread for its whole frame,
+        # after the background build of its filter, if one is in progress
+        while viewer.building(state):
+            await asyncio.sleep(BUILT_POLL_S)
+        # made on the pool too: it may build a renderer
         steps = await loop.run_in_executor(app[POOL], viewer.frame_steps, state, state.size)
         done, rgba = False, None
         while not done:

@@ -93,6 +93,7 @@ def _render(viewer: Viewer, state: ViewState,
     """The snapshot's pixels at full size (rendered here unless given: the server renders
     them tile by tile) and its camera file's text."""
     if rgba is None:
+        viewer.wait_for_builds(state)
         with viewer.lock:
             rgba = viewer.frame(state, state.size)
     return rgba, json.dumps(camera_json(state, viewer), indent=2) + "\n"

@@ -1,6 +1,7 @@
 """The viewer's background builds: every (filter, mode) program built at start, the status
 the page shows, and a filter whose build fails marked unavailable while the others work."""
 import json
+import struct
 import subprocess
 import sys
 
@@ -122,10 +123,11 @@ def test_a_build_launches_at_a_zero_and_a_nonzero_offset(monkeypatch):
     assert all(a[1] == b[0] for a, b in zip(launches, launches[1:]))   # one frame's tiles
 
 
-def test_a_build_compiling_does_not_hold_up_frames_of_other_filters(monkeypatch):
-    """A build's first launches compile for seconds (PoCL): they run on the build's own
-    queue, off the render lock, so a frame of another filter renders meanwhile; a frame of
-    the filter and mode being built (whose kernels the build launches) waits for it."""
+@pytest.fixture
+def building(monkeypatch):
+    """A viewer whose background build of dc-linear in iso is compiling its first launches
+    (a stand-in warm-up that holds until `release` is set); its renderer is made, the
+    program built. Yields (viewer, release, the warm-up's queues)."""
     import threading
 
     v = Viewer(bcl.datasets.marschner_lobb(8), label="ML 8")
@@ -141,21 +143,75 @@ def test_a_build_compiling_does_not_hold_up_frames_of_other_filters(monkeypatch)
     v.builds.start()
     try:
         assert compiling.wait(120)
-        s = v.session()
-        send(s, type="set", filter="box-linear", size=[16, 16])
-        done = threading.Event()
-        threading.Thread(target=lambda: (v.render(s.take()), done.set()), daemon=True).start()
-        assert done.wait(60), "a frame of another filter waited for the build's compile"
-        assert queues[0] is not None and queues[0] is not v.device.queue
-        # a frame of the filter being built waits until its warm-up ends
-        send(s, type="set", filter="dc-linear")
-        same = threading.Event()
-        threading.Thread(target=lambda: (v.render(s.take()), same.set()), daemon=True).start()
-        assert not same.wait(0.5)
+        yield v, release, queues
     finally:
         release.set()
         v.builds.join(120)
-    assert same.wait(60) and v.builds.to_json()["building"] == []
+
+
+def test_a_build_compiling_does_not_hold_up_frames_of_other_filters(building):
+    """A build's first launches compile for seconds (PoCL): they run on the build's own
+    queue, off the render lock, so another session's frame of another filter renders while
+    a session's frame of the filter being built waits for the build (outside the lock: it
+    would compile those launches again under it), and renders once it ends."""
+    import threading
+
+    v, release, queues = building
+    a, b = v.session(), v.session()
+    send(a, type="set", filter="dc-linear", size=[16, 16])
+    send(b, type="set", filter="box-linear", size=[16, 16])
+    ra, rb = a.take(), b.take()
+    done_a, done_b = threading.Event(), threading.Event()
+    threading.Thread(target=lambda: (v.render(ra), done_a.set()), daemon=True).start()
+    assert not done_a.wait(0.5)   # a waits for the build
+    threading.Thread(target=lambda: (v.render(rb), done_b.set()), daemon=True).start()
+    assert done_b.wait(30), "a frame of another filter waited for the build's compile"
+    assert not done_a.is_set() and not v.lock.locked() and v.building(ra.state)
+    assert queues[0] is not None and queues[0] is not v.device.queue
+    release.set()
+    assert done_a.wait(60) and not v.building(ra.state)
+    v.builds.join(120)
+    assert v.builds.to_json()["building"] == []
+
+
+def test_a_tab_waiting_for_a_build_does_not_hold_up_another_tabs_frames(building):
+    """The server's render thread is one: a tab whose frame waits for the build of its
+    filter waits off it (polling the build), so another tab's frame of another filter comes
+    meanwhile; the first tab's frame comes once the build ends."""
+    import asyncio
+
+    aiohttp = pytest.importorskip("aiohttp", reason="the bcl[viewer] extra is not installed")
+    from aiohttp.test_utils import TestClient, TestServer
+
+    from bcl.viewer.server import make_app
+    from support.viewer_access import ACCESS, connect
+
+    v, release, _ = building
+
+    async def frame_id(ws, timeout):
+        while True:   # past the info and the builds' progress messages
+            msg = await ws.receive(timeout=timeout)
+            if msg.type == aiohttp.WSMsgType.BINARY:
+                (n,) = struct.unpack(">I", msg.data[:4])
+                return json.loads(msg.data[4:4 + n])["id"]
+
+    async def scenario(client):
+        a, b = await connect(client), await connect(client)
+        await a.send_str(json.dumps({"type": "set", "filter": "dc-linear", "size": [16, 16],
+                                     "id": 1}))
+        await asyncio.sleep(0.2)   # a's frame waits for the build
+        await b.send_str(json.dumps({"type": "set", "filter": "box-linear",
+                                     "size": [16, 16], "id": 2}))
+        b_first = await frame_id(b, 30)
+        with pytest.raises(asyncio.TimeoutError):
+            await frame_id(a, 0.3)
+        release.set()
+        return b_first, await frame_id(a, 60)
+
+    async def main():
+        async with TestClient(TestServer(make_app(v, None, ACCESS))) as client:
+            return await scenario(client)
+    assert asyncio.run(main()) == (2, 1)
 
 
 # A child that renders frames of the viewer's box-linear renderer (two isos in turn, each
