@@ -8,13 +8,24 @@ previews, carries the fixed part over to every ray and predicts bigger frames fa
 (on the chest CT 64^2 previews cost 9 ms, 512^2 frames 67 ms: 2.3 against 0.26 us a ray),
 which held the drag at the smallest preview when a larger one fitted. So the fixed part is
 fitted (Theil-Sen: medians of slopes, one slow frame does not move it) whenever the frames
-measured differ in size, and kept for when they do not."""
+measured differ in size, and kept for when they do not.
+
+What a frame costs per ray-step depends on what it renders: a filter or mode can cost ten
+times another, and a frame of half the step twice as much per ray-step of the state's step
+(the unit of `costs`). So a frame of another filter, parameters, mode or mode setting, step
+or panes than the last frames' starts the measurement over (`record`'s `frame_of`): else
+the medians of the last 8 frames predicted the old ones' cost for 5 frames more (a drag's
+previews over the budget, the full frame after release refined or not by the old times).
+The fixed part (the set-up, the launch, the read-back) is kept: the same for every filter.
+Tabs rendering different filters in turn share the viewer's budget: it keeps only the last
+frame's measurement then."""
 from __future__ import annotations
 
 import itertools
 import math
 import statistics
 from collections import deque
+from collections.abc import Hashable
 
 DEFAULT_FPS = 30.0
 MEASURED = 8   # frames whose cost is remembered (medians: one slow frame does not jerk it)
@@ -45,15 +56,23 @@ class FrameBudget:
         # from them, where there are any of its size (an iso preview at a coarser step or
         # level costs more per ray-step than a full frame: rays stop at the surface)
         self.full: deque[tuple[int, float]] = deque(maxlen=MEASURED)
+        self.frame_of: Hashable = None   # what the frames measured render (`record`)
 
     @property
     def budget_ms(self) -> float:
         return 1e3 / self.fps
 
     def record(self, render_ms: float, rays: int, step_multiple: float,
-               full: bool = False) -> None:
+               full: bool = False, frame_of: Hashable = None) -> None:
         """A frame's measured render time for `rays` rays at `step_multiple` x the step
-        (`full`: a full frame, at the state's step and level)."""
+        (`full`: a full frame, at the state's step and level); `frame_of`: what it renders
+        (ViewState.cost_key; None: what the last frames did): another than the last
+        frames' drops what they measured but the fixed part."""
+        if frame_of is not None and frame_of != self.frame_of:
+            if self.frame_of is not None:
+                self.costs.clear()
+                self.full.clear()
+            self.frame_of = frame_of
         if rays > 0 and render_ms > 0:
             self.costs.append((render_ms, rays / step_multiple))
             self._fit_fixed()

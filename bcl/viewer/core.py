@@ -87,6 +87,14 @@ class ViewState:
         return {0: (w, h), 2: (w // 2, h), 4: (w // 2, h // 2)}[len(self.panes)]
 
     @property
+    def cost_key(self) -> tuple:
+        """What a frame's cost per ray-step depends on, as the frame budget tells its
+        measurements apart (FrameBudget.record): the filter and its parameters, the mode
+        and its other settings (dvr's shading, ...), the step and the panes; not the camera,
+        iso-value or transfer function, which change at every frame of a drag."""
+        return self.filter, self.params, self.mode, self.settings, self.step, self.panes
+
+    @property
     def spec(self) -> str:
         """The filter as bcl.Renderer takes it: 'cwb-cubic:lam=0.25'."""
         if self.filter == ANALYTIC:
@@ -427,7 +435,7 @@ class Viewer:
         # every frame, full ones too (the budget's fit of its fixed part needs frames of
         # different sizes); the step relative to the state's: costs are per ray at that step
         self.budget.record(render_ms, w * h, self.step(s) / self.step(request.state),
-                           full=not request.preview)
+                           full=not request.preview, frame_of=request.state.cost_key)
         header = {"type": "frame", "id": request.id, "width": w, "height": h,
                   "preview": request.preview, "encoding": request.encoding,
                   "build_ms": 1e3 * (t1 - t0) + pane_build_ms,

@@ -6,7 +6,7 @@ import math
 import pytest
 
 import bcl
-from bcl.viewer.budget import CHOICES, FrameBudget, check_fps
+from bcl.viewer.budget import CHOICES, MEASURED, FrameBudget, check_fps
 from bcl.viewer.core import REFINE_DIVISORS, REFINE_OVER_MS, Viewer
 from bcl.viewer.messages import MIN_SIDE, parse
 from support.cli import one_line, run_bcl
@@ -209,3 +209,41 @@ def test_a_moving_slider_gets_a_preview_then_the_full_frame(viewer, ms_per_ray):
     s.take()
     send(s, type="set", iso=0.5, moving=True)
     assert [r.state.iso for r in (s.take(), s.take()) if r] == [0.5] * (1 + (d != 1))
+
+
+def test_the_fixed_part_outlives_a_switch_and_the_costs_do_not():
+    """Frames of another program (`frame_of`) start the costs and full frames over; the
+    fixed part, fitted from frames of two sizes, stays (the set-up and read-back of every
+    filter)."""
+    budget = FrameBudget(30)
+    for side in (64, 128) * 4:
+        budget.record(5.0 + 1e-3 * side * side, side * side, 1, full=True, frame_of="fast")
+    assert budget.fixed_ms == pytest.approx(5.0)
+    budget.record(5.0 + 1e-2 * 64 * 64, 64 * 64, 1, full=True, frame_of="slow")
+    assert budget.fixed_ms == pytest.approx(5.0) and len(budget.costs) == 1
+    assert budget.predicted_ms(128 * 128, 1) == pytest.approx(5.0 + 1e-2 * 128 * 128)
+    assert budget.predicted_full_ms(128 * 128) == pytest.approx(5.0 + 1e-2 * 128 * 128)
+
+
+@pytest.mark.parametrize("change, starts_over", [
+    ({"filter": "dc-linear"}, True), ({"mode": "mip"}, True), ({"step": "finer"}, True),
+    ({"iso": 0.45}, False)])
+def test_a_switch_measures_full_frames_anew(viewer, change, starts_over):
+    """After a switch of filter, mode or step the full frame after a gesture is predicted
+    from the new frames only (the old ones took 2 s here), and previews from their cost;
+    a new iso-value (every frame of a slider's drag) keeps what was measured."""
+    if change.get("step") == "finer":
+        change = {"step": 0.75 * viewer.default_step()}
+    s = viewer.session()
+    send(s, type="set", filter="box-linear", mode="iso", step=None, iso=0.5, size=[16, 16])
+    viewer.render(s.take())
+    for _ in range(MEASURED):
+        viewer.budget.record(2000.0, 16 * 16, 1, full=True)   # slow frames of that state
+    send(s, type="set", **change)
+    header = viewer.render(s.take()).header
+    predicted = viewer.budget.predicted_full_ms(16 * 16)
+    if starts_over:
+        assert predicted == header["render_ms"] and list(viewer.budget.costs) == [
+            (header["render_ms"], 16 * 16)]
+    else:
+        assert predicted == 2000.0 and len(viewer.budget.costs) == MEASURED
