@@ -53,7 +53,8 @@ class _Socket(web.WebSocketResponse):
     def __init__(self) -> None:
         # no permessage-deflate: frames are raw pixels (or a JPEG) of up to megabytes, which
         # zlib would compress on a thread and the browser inflate, each frame (measured on
-        # the chest CT: 20-30 ms from the send of a 512^2 frame to the page's handler)
+        # the chest CT, from the send of a 512^2 frame to the page's handler: 21.5 ms,
+        # against 14.9 ms without: docs/results/bench_viewer_ct_before.json, _ct.json)
         super().__init__(max_msg_size=MAX_WS_MESSAGE_BYTES, heartbeat=30, compress=False)
 
     async def close(self, *, code: int = WSCloseCode.OK, message: bytes = b"",
