@@ -250,8 +250,10 @@ def test_a_warm_up_and_frames_of_its_filter_launch_at_once_safely():
     mode may be in flight (its lock released between tiles): each renderer launches its own
     kernels of the shared program, so neither sets the other's arguments (a shared cl.Kernel
     crashed PoCL, `PTHREAD ERROR in can_run_command()`, or mixed the frames). In a child, so
-    that a crash fails this test instead of ending pytest."""
-    run = subprocess.run([sys.executable, "-c", RACE, "300"], capture_output=True, text=True,
+    that a crash fails this test instead of ending pytest. At these sizes the race is rare
+    (a shared kernel crashed or mixed 2 of 5 runs of 300 warm-ups, none of 5 of 200): the
+    next test checks what prevents it, every time."""
+    run = subprocess.run([sys.executable, "-c", RACE, "200"], capture_output=True, text=True,
                          timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
     result = json.loads(run.stdout.splitlines()[-1])
