@@ -14,7 +14,7 @@ from ..files.atomic import atomic_file, write_text
 from ..filters.registry import PAPER_FILTERS
 from .accuracy import error_image
 from .lattices import best_per_lattice
-from .measure import Report
+from .measure import WARMUP_FRAMES, Report
 from .paper import TABLE2_FPS
 from .tables import (
     ACCURACY,
@@ -136,10 +136,10 @@ def markdown(data: dict) -> str:
         "## Table 2: frames per second",
         "",
         f"{w} x {h}, {s['paper_settings']} (mode iso; dvr and mip as below); median of "
-        f"{s['frames']} frames after a warm-up frame, wall time of Renderer.frame (kernel and "
-        "read-back; the program is built and the volume uploaded once, before). The CC and "
-        "FCC filters render the dataset's version on their lattice where there is one (ML: "
-        "the same number of samples).",
+        f"{s['frames']} frames after {WARMUP_FRAMES} warm-up frames, wall time of Renderer.frame "
+        "(kernel and read-back; the program is built and the volume uploaded once, before). "
+        "The CC and FCC filters render the dataset's version on their lattice where there is "
+        "one (ML: the same number of samples).",
         "",
     ]
     out += fps_markdown(data)

@@ -185,8 +185,8 @@ class Settings:
         "equidistant steps of half the smallest spacing, first hit, early ray termination, "
         "Blinn-Phong head light, gradients by central differences (offset half the smallest "
         "spacing), no hit refinement; empty-space skipping as bcl.Renderer does by default "
-        "(where a work-item casts one ray, so with images on CPUs, and for dvr and iso: it "
-        "changes no pixel, only the time; the paper marches every step)"), init=False)
+        "(for dvr and iso, not mip: it changes no pixel, only the time; the paper marches "
+        "every step)"), init=False)
 
     def __post_init__(self) -> None:
         w, h = self.size
