@@ -125,8 +125,9 @@ class Number(Setting):
             v = int(value) if self.whole else float(value)
         except OverflowError:   # an integer beyond float's range (JSON allows any)
             raise self.refuse(value) from None
-        if not (math.isfinite(v) and (self.low < v if self.low_open else self.low <= v)
-                and v <= self.high):
+        # a whole number is finite (and math.isfinite cannot take one beyond float's range)
+        if not ((self.whole or math.isfinite(v)) and
+                (self.low < v if self.low_open else self.low <= v) and v <= self.high):
             raise self.refuse(value)
         return v
 

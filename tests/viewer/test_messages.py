@@ -102,6 +102,15 @@ def test_any_json_in_any_field_is_a_message_or_a_bad_message(session, kind, key,
             assert str(exc) and "\n" not in str(exc)
 
 
+@pytest.mark.parametrize("value", [10**400, -10**400, 2**64], ids=["1e400", "-1e400", "2^64"])
+def test_a_whole_number_setting_beyond_float_s_range_is_refused(value):
+    """An integer past float's range for a whole-number setting (refine_steps) is one line
+    naming the range (it raised OverflowError in the range check: found by the test above)."""
+    with pytest.raises(BadMessage) as err:
+        parse(json.dumps({"type": "set", "refine_steps": value}))
+    assert "refine_steps" in str(err.value) and "\n" not in str(err.value)
+
+
 @settings(max_examples=200, deadline=None)
 @given(JSON)
 def test_any_json_message_is_parsed_or_refused(data):
