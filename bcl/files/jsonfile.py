@@ -7,6 +7,7 @@ nesting cannot exhaust Python's recursion (json raised RecursionError on 100k `[
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import stat
@@ -19,6 +20,17 @@ MAX_BYTES = 16 * 2**20     # far above any transfer function, camera or zarr.jso
 MAX_DEPTH = 64             # bcl's own files nest 6 deep
 METADATA = ("zarr.json", ".zgroup", ".zarray", ".zattrs")   # zarr v3 and v2
 _STRING = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"')
+
+
+def finite_number(x: Any) -> bool:
+    """Whether JSON value x is a finite number (not a bool): an integer beyond float's range
+    is not (json reads any integer; math.isfinite raises OverflowError on one)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
 
 
 def _kind(mode: int) -> str:

@@ -10,10 +10,11 @@ only, the first dataset the finest level.
 """
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
+
+from .jsonfile import finite_number
 
 NGFF_VERSION = "0.5"
 READS = ("0.4", "0.5")          # 0.4: zarr v2, attributes at the top; 0.5: zarr v3, under "ome"
@@ -81,7 +82,7 @@ def _transform(transforms: Any, where: str, n: int) -> tuple[list[float], list[f
             raise ValueError(f"{where}: the {kind} is stored in a file ({t.get('path')!r}); "
                              f"bcl reads only a {kind} written in the metadata")
         if (not isinstance(v, list) or len(v) != n or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                finite_number(x)
                 for x in v)):
             raise ValueError(f"{where}: {kind} {v!r} must be {n} finite numbers, one per axis")
         values.append([float(x) for x in v])

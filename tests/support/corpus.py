@@ -116,6 +116,11 @@ DAMAGE = {
     "no spacing": (bcl_attr(lambda a: a.pop("spacing")), "no 'spacing'"),
     "bad spacing": (bcl_attr(lambda a: a.update(spacing=[1, "x", 1])), "spacing [1, 'x', 1]"),
     "zero spacing": (bcl_attr(lambda a: a.update(spacing=[1, 0, 1])), "spacing must be positive"),
+    # an integer beyond float's range (JSON allows any): math.isfinite raised OverflowError
+    "spacing 10^400": (bcl_attr(lambda a: a.update(spacing=[1, 10**400, 1])),
+                       "need three finite numbers"),
+    "a scale 10^400": (ngff("a", lambda ms: transforms(ms)[0].update(scale=[10**400, 1, 1])),
+                       "must be 3 finite numbers"),
     "bad signal": (bcl_attr(lambda a: a.update(signal={"name": "marschner_lobb"})), "signal"),
     "signal a string": (bcl_attr(lambda a: a.update(signal="ml")), "signal 'ml'"),
     "version string": (bcl_attr(lambda a: a.update(version="2")), "whole number"),

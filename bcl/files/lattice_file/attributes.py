@@ -2,7 +2,6 @@
 `describe` for a write, checked field by field by `check_attrs` before a read uses any."""
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -12,6 +11,7 @@ from ...lattice.signals import MarschnerLobb
 from ...lattice.statistics import Statistics
 from ...lattice.volume import MODALITIES, CCVolume
 from .. import ngff
+from ..jsonfile import finite_number
 from ..orientation import SPACES, as_rows
 from .layout import COSETS, FORMAT, VERSION, convention
 
@@ -73,7 +73,7 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
     for key in ("spacing", "origin"):
         v = attrs[key]
         if (not isinstance(v, list) or len(v) != 3 or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                finite_number(x)
                 for x in v)):
             raise damaged(p, f"{key} {v!r} in its bcl attribute (need three finite numbers "
                               f"[x, y, z])")
@@ -85,8 +85,7 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
     sig = attrs.get("signal")
     if sig is not None:
         ok = (isinstance(sig, dict) and sig.get("name") == "marschner_lobb" and all(
-            isinstance(sig.get(k), (int, float)) and not isinstance(sig.get(k), bool)
-            and math.isfinite(sig.get(k)) for k in ("fm", "alpha")))
+            finite_number(sig.get(k)) for k in ("fm", "alpha")))
         if not ok:
             raise damaged(p, f"signal {sig!r} in its bcl attribute (need null or "
                               f"{{'name': 'marschner_lobb', 'fm': number, 'alpha': number}})")
@@ -96,7 +95,7 @@ def check_attrs(p, attrs: dict) -> tuple[str, tuple[int, int, int]]:
     d = attrs.get("direction")
     if d is not None and (not isinstance(d, list) or len(d) != 3 or not all(
             isinstance(row, list) and len(row) == 3 and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                finite_number(x)
                 for x in row) for row in d)):
         raise damaged(p, f"direction {d!r} in its bcl attribute (need three rows of three "
                           f"finite numbers)")
