@@ -25,6 +25,8 @@ def _value_range(value_range) -> tuple[float, float]:
         if isinstance(value_range, (str, bytes)):   # "01" is no pair of numbers
             raise TypeError
         lo, hi = (float(v) for v in value_range)
+    except OverflowError:   # an integer beyond float's range
+        lo = hi = math.inf
     except (TypeError, ValueError):
         raise ValueError(f"value_range must be (lo, hi) in data units, got {value_range!r}") \
             from None
@@ -191,6 +193,10 @@ class TransferFunction:
         spec = read_json(path, "transfer function")
         try:
             return cls.from_dict(spec)
+        except OverflowError:   # JSON reads any integer; a number bcl uses must fit a float
+            raise ValueError(f"transfer function {path}: holds an integer beyond float's "
+                             f"range; the numbers of a transfer function must be finite") \
+                from None
         except (ValueError, TypeError) as exc:
             raise ValueError(f"transfer function {path}: {exc}") from None
 

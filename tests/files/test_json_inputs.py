@@ -104,3 +104,22 @@ def test_the_size_and_depth_bounds(tmp_path):
         read_json(p, "thing")
     with pytest.raises(ValueError, match="folder, not a regular file"):
         read_json(tmp_path, "thing")
+
+
+HUGE = 10**400   # an integer beyond float's range: JSON allows any (it was an OverflowError)
+
+
+@pytest.mark.parametrize("spec", [
+    {"colormap": "gray", "opacity": [[0, 0], [1, 1]], "value_range": [0, HUGE]},
+    {"colormap": "gray", "opacity": [[0, 0], [HUGE, 1]]},
+    {"colormap": "gray", "opacity": [[0, 0], [1, 1]], "reference_step": HUGE},
+    {"table": [[0, 0, 0, 0], [1, 1, 1, HUGE]], "value_range": [0, 1]}],
+    ids=["value_range", "opacity", "reference_step", "table"])
+def test_a_transfer_function_with_an_integer_beyond_float_s_range_is_one_line(spec, tmp_path,
+                                                                           capsys):
+    bad = tmp_path / "t.json"
+    bad.write_text(json.dumps(spec))
+    assert bcl.cli.main(_tf(bad, tmp_path)) == 2
+    err = capsys.readouterr().err
+    one_line(err, f"transfer function {bad}")
+    assert not (tmp_path / "f.png").exists()
