@@ -33,9 +33,8 @@
  * of the cube (a box: the segment stays in it), and each value between the two is taken
  * somewhere along the segment (every filter of bcl is continuous: box-nearest too, the
  * linear box spline from nearest fetches), so lies in the range of a block of the cube;
- * the mode's test (tf.h: widened to whole cells of the pre-integrated
- * table) found each of those blocks' ranges transparent, so the segment's pre-integrated
- * opacity is 0. Centred on the ray's block, a cube of radius r takes the ray at least r
+ * the mode's test (tf.h: widened to whole cells of the pre-integrated table) found each of
+ * those blocks' ranges transparent, so the segment's pre-integrated opacity is 0. Centred on the ray's block, a cube of radius r takes the ray at least r
  * blocks further along each axis it crosses.
  *
  * blocks[(bz * nby + by) * nbx + bx] holds (min, max) for block (bx, by, bz), dist[...] the
