@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ..files.jsonfile import parse_json
+from ..files.jsonfile import finite_number, parse_json
 from ..rendering.settings import Lighting, Setting, Transfer
 from ..rendering.transfer import TransferFunction
 from .controls import declarations, frame_value
@@ -43,14 +43,10 @@ def _number(lo: float = -math.inf, hi: float = math.inf) -> Callable[[str, Any],
     def check(key: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise BadMessage(f"{key} must be a number, got {type(value).__name__}")
-        try:
-            v = float(value)
-        except OverflowError:   # an integer beyond float's range (JSON allows any)
-            v = math.inf
-        if not (math.isfinite(v) and lo <= v <= hi):
+        if not (finite_number(value) and lo <= value <= hi):   # JSON allows any integer
             raise BadMessage(f"{key} must be a finite number in [{lo:g}, {hi:g}], "
                              f"got {value!r:.40}")
-        return v
+        return float(value)
     return check
 
 
