@@ -40,6 +40,7 @@ REPO = Path(__file__).resolve().parent.parent
 # placement_args, launch on device.queue, Renderer.frame and its last_event), so the same code
 # times the old and the new tree. The profiling queue is put in device.queue, where the
 # renderer launches its frames (Renderer.last_event: the last launch).
+RENDER_FILTERS = "box-nearest,box-linear,bspline-linear,dc-linear"   # the paper's
 CHILD = r"""
 import json, statistics, sys, time
 import numpy as np, pyopencl as cl, bcl
@@ -50,6 +51,7 @@ from bcl.report.measure import load_datasets
 
 pts_file, storages, calls = sys.argv[1], sys.argv[2].split(","), int(sys.argv[3])
 render, sample = sys.argv[4] == "1", sys.argv[5] == "1"
+render_filters = sys.argv[6].split(",")
 dev = bcl.default_device()
 dev.queue = cl.CommandQueue(dev.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
 pts = np.load(pts_file)
@@ -87,7 +89,7 @@ for name, f in FILTERS.items() if sample else ():
 if render:
     ds = load_datasets("ml")[0]
     cam = bcl.Camera.framing(ds.volume.bounds, ds.azimuth, ds.elevation)
-    for name in ("box-nearest", "box-linear", "bspline-linear", "dc-linear"):
+    for name in render_filters:
         for st in storages:
             r = bcl.Renderer(ds.volume, name, storage=st)
             frame = lambda: r.frame(camera=cam, iso=ds.iso, size=(512, 512), refine=False)
@@ -110,10 +112,10 @@ def export(rev: str, into: Path) -> Path:
 
 
 def child_round(tree: Path, pts_file: Path, storages: str, calls: int, render: bool,
-                sample: bool, cwd: Path) -> dict:
+                sample: bool, cwd: Path, render_filters: str = RENDER_FILTERS) -> dict:
     env = {**os.environ, "PYTHONPATH": str(tree)}
     proc = subprocess.run([sys.executable, "-c", CHILD, str(pts_file), storages, str(calls),
-                           "1" if render else "0", "1" if sample else "0"],
+                           "1" if render else "0", "1" if sample else "0", render_filters],
                           capture_output=True, text=True, env=env, cwd=cwd, check=False)
     if proc.returncode != 0:
         raise SystemExit(f"the round in {tree} failed:\n{proc.stderr[-3000:]}")
@@ -158,6 +160,9 @@ def main(argv=None) -> int:
     ap.add_argument("--storages", default="buffer,image")
     ap.add_argument("--no-render", action="store_true")
     ap.add_argument("--no-sample", action="store_true", help="render only")
+    ap.add_argument("--render-filters", default=RENDER_FILTERS,
+                    help="comma-separated filters of the render part (ML iso, 512^2; "
+                         "default %(default)s)")
     ap.add_argument("--out", default=str(RESULTS / "bench_before_after.json"))
     args = ap.parse_args(argv)
 
@@ -181,7 +186,8 @@ def main(argv=None) -> int:
         for r in range(args.rounds):
             for which, tree in (("before", before), ("after", after)):
                 got[which].append(child_round(tree, pts_file, args.storages, args.calls,
-                                              not args.no_render, not args.no_sample, tmp))
+                                              not args.no_render, not args.no_sample, tmp,
+                                              args.render_filters))
             if not args.no_sample:
                 got["ceiling"].append(ceiling_round(libs, pts, args.calls))
             print(f"round {r + 1} of {args.rounds} done", flush=True)

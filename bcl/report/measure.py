@@ -361,7 +361,11 @@ class Report:
             self.skip("lookups", name, None, f"no dataset on the {f.lattice.upper()} lattice")
             return
         pts = interior_points(vol, LOOKUP_POINTS, self.settings.seed)
-        counts = count_fetches(vol, pts, name, device=self.device, storage=self.storages[0])
+        # Table 1 counts texture lookups: on images wherever the device has them (on
+        # buffers a tricubic filter reads its 64 nearest samples per coset instead)
+        storage = "image" if self.device.limits.image_support else self.storages[0]
+        counts = count_fetches(vol, pts, name, device=self.device, storage=storage)
+        entry["lookups_storage"] = storage
         entry["lookups"] = int(np.median(counts))
         entry["lookups_range"] = [int(counts.min()), int(counts.max())]
 

@@ -11,7 +11,9 @@
  * (both >= 1/6, so the divisions are safe). A trilinear fetch clamps each corner, so this
  * equals the 4x4x4 B-spline sum over clamped (clamp-to-edge) neighbour indices. The
  * derivatives use the same construction with each axis's derivative weights on images
- * (bcl_cubic_taps), and that 4x4x4 sum itself on buffers (bcl_cubic_weights_at). */
+ * (bcl_cubic_taps). On buffers, where a linear fetch is 8 loads of its own, the value and
+ * the derivatives are that 4x4x4 sum itself (bcl_cubic_weights_at): 64 reads per coset,
+ * the same samples with their indices and clamps shared. */
 #ifndef BCL_TRICUBIC_H
 #define BCL_TRICUBIC_H
 
@@ -36,21 +38,6 @@ inline float bcl_tricubic_row(BCL_VOLUME_PARAMS, int s, float x0, float x1, floa
                               float y, float z) {
     return g0x * bcl_fetch_coset(s, BCL_VOLUME_ARGS, (float3)(x0, y, z))
          + (1.0f - g0x) * bcl_fetch_coset(s, BCL_VOLUME_ARGS, (float3)(x1, y, z));
-}
-
-/* Tricubic B-spline of coset s at r (a-index units). Its own index is q = r - offset, per
- * axis (BCC's b: 1/2 on every axis; FCC's cosets: 0 or 1/2 by axis); the weights come from
- * q, the fetch positions go back to a-index units by + offset. 8 fetches. */
-inline float bcl_tricubic(BCL_VOLUME_PARAMS, int s, float3 r) {
-    float ox = bcl_coset_x(s), oy = bcl_coset_y(s), oz = bcl_coset_z(s);
-    float x0, x1, gx, y0, y1, gy, z0, z1, gz;
-    bcl_cubic_axis(r.x - ox, ox, &x0, &x1, &gx);
-    bcl_cubic_axis(r.y - oy, oy, &y0, &y1, &gy);
-    bcl_cubic_axis(r.z - oz, oz, &z0, &z1, &gz);
-    return gz * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y0, z0)
-                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y1, z0))
-         + (1.0f - gz) * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y0, z1)
-                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y1, z1));
 }
 
 /* One axis's linear fetches for the k-th derivative (k = 0, 1, 2) of the cubic B-spline along
@@ -210,7 +197,59 @@ inline void bcl_tricubic_derivatives(BCL_VOLUME_PARAMS, int s, float3 r, int ord
         d[4] = xx; d[5] = yy; d[6] = zz; d[7] = xy; d[8] = xz; d[9] = yz;
     }
 }
+
+/* Row (j, k) of coset s's samples i-1 .. i+2 along x, weighted by the value's weights. */
+inline float bcl_cubic_row_value(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
+                                 const bcl_cubic_weights *wx) {
+    return wx->w0 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i - 1, j, k))
+         + wx->w1 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i, j, k))
+         + wx->w2 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 1, j, k))
+         + wx->w3 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 2, j, k));
+}
+
+/* Tricubic B-spline of coset s at r (a-index units) on buffers: its 64 nearest samples,
+ * weighed as the derivatives above weigh them for the value. Equal in exact arithmetic to
+ * the 8 linear fetches of images, and faster on buffers (docs/performance.md, "Tricubic
+ * filters on buffers"): those 8 fetches read the same 64 samples, each clamping and
+ * indexing its own 8. The 16 rows are a loop, unrolled where the build optimizes: written
+ * out, an unoptimized build (the tests': -cl-opt-disable) took PoCL 27 s instead of 3 to
+ * compile at the first frame of a render program. */
+inline float bcl_tricubic(BCL_VOLUME_PARAMS, int s, float3 r) {
+    float qx = r.x - bcl_coset_x(s), qy = r.y - bcl_coset_y(s), qz = r.z - bcl_coset_z(s);
+    float fx = bcl_floor(qx), fy = bcl_floor(qy), fz = bcl_floor(qz);
+    int i = convert_int(fx), j = convert_int(fy), k = convert_int(fz);
+    bcl_cubic_weights wx, wy, wz;
+    bcl_cubic_weights_at(qx - fx, &wx);
+    bcl_cubic_weights_at(qy - fy, &wy);
+    bcl_cubic_weights_at(qz - fz, &wz);
+    float by[4] = {wy.w0, wy.w1, wy.w2, wy.w3}, bz[4] = {wz.w0, wz.w1, wz.w2, wz.w3};
+    float sum = 0.0f;
+#pragma unroll
+    for (int c = 0; c < 4; ++c) {
+        float plane = 0.0f;
+#pragma unroll
+        for (int b = 0; b < 4; ++b)
+            plane += by[b] * bcl_cubic_row_value(BCL_VOLUME_ARGS, s, i, j - 1 + b, k - 1 + c, &wx);
+        sum += bz[c] * plane;
+    }
+    return sum;
+}
 #else
+/* Tricubic B-spline of coset s at r (a-index units) on images. Its own index is q = r -
+ * offset, per axis (BCC's b: 1/2 on every axis; FCC's cosets: 0 or 1/2 by axis); the weights
+ * come from q, the fetch positions go back to a-index units by + offset. 8 fetches. */
+inline float bcl_tricubic(BCL_VOLUME_PARAMS, int s, float3 r) {
+    float ox = bcl_coset_x(s), oy = bcl_coset_y(s), oz = bcl_coset_z(s);
+    float x0, x1, gx, y0, y1, gy, z0, z1, gz;
+    bcl_cubic_axis(r.x - ox, ox, &x0, &x1, &gx);
+    bcl_cubic_axis(r.y - oy, oy, &y0, &y1, &gy);
+    bcl_cubic_axis(r.z - oz, oz, &z0, &z1, &gz);
+    return gz * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y0, z0)
+                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y1, z0))
+         + (1.0f - gz) * (gy * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y0, z1)
+                 + (1.0f - gy) * bcl_tricubic_row(BCL_VOLUME_ARGS, s, x0, x1, gx, y1, z1));
+}
+
 /* Value and derivatives up to `order` (1: d[0..3], 2: d[0..9], the layout of api.h) of
  * coset s's tricubic B-spline at r (a-index units): 8 fetches for the value, 8
  * for each first and mixed second derivative, 12 for each pure second one (32 or 92). */

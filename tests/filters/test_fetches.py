@@ -1,10 +1,12 @@
-"""The fetch counter: texture reads per evaluation equal the paper's Table 1."""
+"""The fetch counter: texture reads per evaluation equal the paper's Table 1 on images; on
+buffers the tricubic filters read 64 nearest samples per coset instead of 8 linear fetches."""
 import numpy as np
 import pytest
 
 import bcl
 from support.coverage import filter_storage_cases, tiered
 from support.references import FETCHES as PAPER_TABLE_1
+from support.references import buffer_reads
 from support.volumes import random_fcc
 
 
@@ -25,7 +27,9 @@ def test_fetch_counts_match_the_paper(name, volume, device, storage):
     pts = np.random.default_rng(7).uniform(-1, 8, size=(500, 3))
     counts = bcl.count_fetches(vol, pts, name, device=device, storage=storage)
     assert counts.shape == (500,)
-    assert np.all(counts == PAPER_TABLE_1[name])
+    lattice = bcl.FILTERS[name].lattice
+    expected = PAPER_TABLE_1[name] if storage == "image" else buffer_reads(name, lattice)
+    assert np.all(counts == expected)
     assert bcl.FILTERS[name].fetches == PAPER_TABLE_1[name]
 
 

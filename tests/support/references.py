@@ -29,6 +29,16 @@ FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 
            "cc-tricubic": 8, "fcc-trilinear": 4, "fcc-tricubic": 32, "fcc-cwb-linear": 4,
            "fcc-cwb-cubic": 32, "fcc-box6": 12}
 
+# On buffers a tricubic filter reads each coset's 4 x 4 x 4 nearest samples (tricubic.h):
+# 64 per coset, where images take Sigg & Hadwiger's 8 linear fetches per coset.
+COSETS = {"bcc": 2, "cc": 1, "fcc": 4}
+TRICUBIC = ("bspline-cubic", "cwb-cubic", "cc-tricubic", "fcc-tricubic", "fcc-cwb-cubic")
+
+
+def buffer_reads(name: str, lattice: str) -> int:
+    """What the counting build counts per evaluation of filter `name` on buffers."""
+    return 64 * COSETS[lattice] if name in TRICUBIC else FETCHES[name]
+
 # References slow enough that a test checks a filter at most this many of its points (a
 # fixed random subset; every point is still checked to be finite).
 REFERENCE_POINTS = {"box-quintic-nearest": 300, "box-quintic": 300, "box-quartic7": 300}
