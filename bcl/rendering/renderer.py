@@ -187,6 +187,7 @@ class Renderer:
         self.queue: cl.CommandQueue | None = None
         self.last_event: cl.Event | None = None
         self.speed = Speed()   # what sizes the tiles of big frames, learnt from each launch
+        self._launched: set[int] = set()   # the programs launched once (compiled by PoCL)
 
     def alike(self, device: Device, device_memory: int) -> Renderer:
         """This renderer's volume, filter, mode and build on another device, in bricks of at
@@ -444,8 +445,11 @@ class Renderer:
                 ) -> Generator[None, None, np.ndarray | tuple[np.ndarray, np.ndarray]]:
         """Launch the tiles of `plan`, one per step, into `outputs` (rgba, depth; the
         buffers `args` ends with): the kernel's work-items take their pixels from
-        get_global_id(0), so a tile is a global offset and size; its pixels are whole rows
-        (`TilePlan.pixels`)."""
+        get_global_id(0) plus their first one (the kernel's last argument, not a global
+        offset: PoCL compiles one copy of a kernel for launches at offset 0 and another for
+        the rest, seconds to minutes for a cubic filter), so a tile is a first work-item
+        and a size; its pixels are whole rows (`TilePlan.pixels`). A program's first launch
+        includes PoCL's compile: its time teaches the tiles nothing."""
         local = (self.device.local_size,) if self.device.local_size else None
         host = self.device.host_memory
         buffers = args[-2:]
@@ -453,8 +457,9 @@ class Renderer:
         pixels = outputs[1].size
         for start, stop in plan:
             t0 = time.perf_counter()
+            compiles = kernel.program.int_ptr not in self._launched
             self.last_event = kernel(queue, (plan.launch_size(start, stop),), local, *args,
-                                     global_offset=(start,) if start else None)
+                                     np.int32(start))
             if host:
                 self.last_event.wait()
             else:
@@ -462,7 +467,10 @@ class Renderer:
                 for buf, out in zip(buffers, read):
                     band = out.reshape(pixels, -1)[first:last]
                     cl.enqueue_copy(queue, band, buf, src_offset=first * band[0].nbytes)
-            plan.took(time.perf_counter() - t0)
+            if compiles:
+                self._launched.add(kernel.program.int_ptr)
+            else:
+                plan.took(time.perf_counter() - t0)
             if stop < plan.end:
                 yield
         if host:

@@ -4,11 +4,11 @@ of seconds. The device caches built programs (kernels/programs.py): a build here
 by the renderer a frame later creates. A build that fails marks that filter unavailable in
 that mode with the build log's first error; the others are unaffected.
 
-PoCL compiles a kernel's work-group function at its first launch, not at its build, and
-once per specialization: among them whether the launch's global offset is zero. A frame in
-tiles (rendering/tiles.py) launches with offsets after its first tile, so a build here
-renders its frame in two tiles, one launch of each kind; else the user's first full frame
-after a switch would still compile for seconds (measured: tools/bench_viewer_switch.py).
+PoCL compiles a kernel's work-group function at its first launch, not at its build, so a
+build here renders one small frame; else the user's first full frame after a switch would
+still compile for seconds (measured: tools/bench_viewer_switch.py). (PoCL compiles another
+copy for launches at a non-zero global offset; the renderer's tiles pass their first
+work-item as an argument instead, so one launch compiles all a frame needs.)
 
 Those first launches compile for seconds each, so a build renders its frame on a queue of
 its own, not under the viewer's render lock: under it, every build stopped the user's frames
@@ -20,7 +20,6 @@ waits for the build (`wait_for`) before it starts, outside the lock and the rend
 (Viewer.render, the server's render loop polling `building`): other tabs' frames go on."""
 from __future__ import annotations
 
-import math
 import threading
 from collections.abc import Collection, Sequence
 from dataclasses import replace
@@ -30,31 +29,19 @@ import pyopencl as cl
 
 from ..errors import DeviceError
 from ..rendering.renderer import Renderer
-from ..rendering.tiles import Speed
 
 if TYPE_CHECKING:
     from .core import Viewer
 
 
 
-def warm_size(renderer: Renderer) -> tuple[int, int]:
-    """The smallest square frame that `renderer` renders in two tiles when each tile is
-    made as small as tiles go (one work-group per compute unit, `warm`)."""
-    device = renderer.device
-    items = (device.local_size or 64) * device.cl_device.max_compute_units
-    side = math.isqrt(items * renderer.rays) + 1   # more pixels than one tile's rays
-    return side, side
+WARM_SIZE = (16, 16)   # the frame a build renders: one launch, whatever the device
 
 
 def warm(renderer: Renderer, camera, settings: dict[str, Any]) -> None:
-    """Render one small frame in two tiles (offset zero, then not), so that every kernel
-    specialization a frame of the viewer's sizes launches is compiled now; the renderer's
-    learnt speed is left as it was."""
-    learnt, renderer.speed = renderer.speed, Speed(seconds_per_sample=math.inf)
-    try:
-        renderer.frame(camera, warm_size(renderer), **settings)
-    finally:
-        renderer.speed = learnt
+    """Render one small frame, so that the kernel a frame of the viewer's sizes launches is
+    compiled now (the renderer learns no speed from a program's first launch)."""
+    renderer.frame(camera, WARM_SIZE, **settings)
 
 
 def first_error(text: str) -> str:

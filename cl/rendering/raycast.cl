@@ -183,11 +183,15 @@ __kernel void bcl_render(BCL_VOLUME_KERNEL_PARAMS, __constant bcl_view *view,
                          __global const int *restrict dist, BCL_TF_KERNEL_TYPE tf,
                          __global const int *restrict tf_next,
                          __global const float *restrict pre,
-                         __global float4 *restrict rgba, __global float *restrict depth) {
+                         __global float4 *restrict rgba, __global float *restrict depth,
+                         int first_item) {
     int width = view->width, height = view->height;
     int across = (width + BCL_PACKET_COLS - 1) / BCL_PACKET_COLS;   /* packets per band */
-    int col0 = get_global_id(0) % across * BCL_PACKET_COLS;
-    int row0 = get_global_id(0) / across * BCL_PACKET_ROWS;
+    /* the packet: a tile's launch starts at first_item, not at a global offset (PoCL
+     * compiles a second copy of the kernel for launches with an offset) */
+    int item = (int)get_global_id(0) + first_item;
+    int col0 = item % across * BCL_PACKET_COLS;
+    int row0 = item / across * BCL_PACKET_ROWS;
     if (row0 >= height) return;
 #ifdef BCL_COUNT_FETCHES
     int count = 0;

@@ -177,6 +177,47 @@ def test_a_frame_predicted_within_two_tiles_is_one_launch():
     assert tiles.TilePlan(rows / 10, 10, (1, 1), 64, tiles.Speed()).whole   # FIRST_TILE_SAMPLES
 
 
+def test_tiles_launch_at_no_global_offset(ml, device, monkeypatch):
+    """PoCL compiles a second copy of a kernel for launches at a non-zero global offset
+    (seconds to minutes for a cubic filter, at a renderer's first frame in tiles): each
+    tile passes its first work-item as the kernel's last argument instead."""
+    r = Renderer(ml, device=device)
+    r.speed = Smallest()
+    calls, real = [], r._kernel
+
+    class Recording:
+        """The kernel, its launches recorded."""
+
+        def __init__(self, kernel):
+            self.kernel = kernel
+
+        def __getattr__(self, name):
+            return getattr(self.kernel, name)
+
+        def __call__(self, queue, size, local, *args, **options):
+            calls.append((options.get("global_offset"), int(args[-1]), size[0]))
+            return self.kernel(queue, size, local, *args, **options)
+    monkeypatch.setattr(r, "_kernel", lambda *variant: Recording(real(*variant)))
+    r.frame(CAMERA, sized(r), iso=0.5)
+    assert len(calls) == smallest_tiles(r, *sized(r)) > 3
+    assert all(offset is None for offset, _, _ in calls)
+    firsts = [first for _, first, _ in calls]
+    assert firsts[0] == 0 and firsts == sorted(set(firsts))
+
+
+def test_a_programs_first_launch_teaches_the_tiles_nothing(ml, device):
+    """PoCL compiles a kernel at its first launch (seconds to minutes): timed as rendering,
+    it made the next frames' tiles tiny. A program's later launches are learnt."""
+    r = Renderer(ml, device=device)
+    r.frame(CAMERA, (W, H), iso=0.5)
+    assert r.speed.seconds_per_sample is None
+    r.frame(CAMERA, (W, H), iso=0.5)
+    learnt = r.speed.seconds_per_sample
+    assert learnt is not None and 0 < learnt < math.inf
+    r.frame(CAMERA, (W, H), iso=0.5, gradient="analytic")   # another program: its first
+    assert r.speed.seconds_per_sample == learnt
+
+
 def test_a_cancelled_frame_stops_after_the_tile_it_is_in(ml, device):
     renderer = Renderer(ml, mode="mip", device=device)
     renderer.speed = Smallest()

@@ -98,10 +98,10 @@ def test_renderers_are_made_one_at_a_time(monkeypatch):
     assert seen == [True] and not v.build_lock.locked()
 
 
-def test_a_build_launches_at_a_zero_and_a_nonzero_offset(monkeypatch):
-    """PoCL compiles a work-group function per launch kind at the first launch (a zero global
-    offset, or not); a frame in tiles launches both, so a background build must too, or the
-    first full frame after a switch still compiles for seconds."""
+def test_a_build_renders_one_small_launch(monkeypatch):
+    """PoCL compiles a kernel's work-group function at its first launch; the tiles of a big
+    frame launch at no global offset (tests/rendering/test_tiles.py), so one launch of the
+    build's small frame compiles all that the user's frames launch."""
     from bcl.rendering import renderer as renderer_module
 
     launches = []
@@ -118,9 +118,7 @@ def test_a_build_launches_at_a_zero_and_a_nonzero_offset(monkeypatch):
     v.builds.start()
     v.builds.join(120)
     assert v.builds.to_json()["failed"] == []
-    starts = [start for start, _ in launches]
-    assert 0 in starts and any(s > 0 for s in starts), launches
-    assert all(a[1] == b[0] for a, b in zip(launches, launches[1:]))   # one frame's tiles
+    assert len(launches) == 1 and launches[0][0] == 0, launches
 
 
 @pytest.fixture
