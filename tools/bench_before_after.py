@@ -168,6 +168,17 @@ def main(argv=None) -> int:
 
     import bcl
 
+    for name in args.render_filters.split(","):   # the render part draws ML on BCC
+        if not args.no_render and (name not in bcl.FILTERS or bcl.FILTERS[name].lattice != "bcc"):
+            ap.error(f"--render-filters: {name!r} is not a BCC filter; choose from "
+                     f"{', '.join(n for n, f in bcl.FILTERS.items() if f.lattice == 'bcc')}")
+    named = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", args.before],
+                           capture_output=True, text=True, check=False)
+    if not args.before_tree and named.returncode != 0:
+        ap.error(f"--before: {args.before!r} is not a revision of {REPO} "
+                 f"(git: {named.stderr.strip()})")
+    before_name = args.before_tree or named.stdout.strip()   # the commit, not 'HEAD'
+
     device = bcl.default_device()
     libs = {fm: ceiling.build(fm) for fm in (False, True)}
     load_before = os.getloadavg()
@@ -217,7 +228,7 @@ def main(argv=None) -> int:
                                 speedup_kernel=a["kernel"]["median"] / b["kernel"]["median"]))
     result = dict(benchmark="bench_before_after", **environment(device), started=started,
                   load_average_before=load_before[0], load_average_after=os.getloadavg()[0],
-                  before=args.before_tree or args.before, after=str(args.after_tree),
+                  before=before_name, after=str(args.after_tree),
                   rounds=args.rounds, calls=args.calls, n_points=args.points,
                   sample_rows=rows, render_rows=render_rows)
     write_results(args.out, result, markdown(result))
@@ -232,14 +243,17 @@ def markdown(res: dict) -> str:
         f"{res['load_average_before']:.2f} before, {res['load_average_after']:.2f} after; "
         f"{res['rounds']} alternating rounds (before, after, C ceiling), each the median of "
         f"{res['calls']} calls; {res['n_points']} random points in ML 64^3 x 2 (81^3 CC).",
-        "",
-        "M samples/s; end to end = bcl.sample wall time, kernel = profiling events; C = the "
-        "faster C ceiling build, same points, same rounds.",
-        "",
-        "| filter | storage | end to end before | after | x | kernel before | after | x | C "
-        "| before / C (e2e) | after / C (e2e) | after / C (kernel) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    if res["sample_rows"]:
+        lines += [
+            "",
+            "M samples/s; end to end = bcl.sample wall time, kernel = profiling events; C = the "
+            "faster C ceiling build, same points, same rounds.",
+            "",
+            "| filter | storage | end to end before | after | x | kernel before | after | x | C "
+            "| before / C (e2e) | after / C (e2e) | after / C (kernel) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
     for r in res["sample_rows"]:
         b, a, c = r["before"], r["after"], r["ceiling"]
         tail = (f"{c['median']:.1f} | {r['before_end_to_end_over_ceiling']:.2f} | "

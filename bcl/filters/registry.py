@@ -108,6 +108,17 @@ class Filter:
         return self.overshoot_of(**{p.name: self.param(p.name) for p in self.params})
 
     @property
+    def buffer_reads(self) -> int:
+        """Its reads per evaluation on buffers, as the counting build counts them: `fetches`
+        (a linear fetch counted once), but for the tricubic filters, which on buffers read
+        each coset's 4 x 4 x 4 nearest samples instead of 8 linear fetches (tricubic.h)."""
+        from ..lattice.lattices import LATTICES
+
+        if TRICUBIC[-1] in self.includes:
+            return 64 * LATTICES[self.lattice].cosets
+        return self.fetches
+
+    @property
     def source(self) -> str:
         """The filter's source, relative to cl/."""
         return f"filters/{self.function}.cl"
@@ -291,10 +302,14 @@ def _assignment(item: str, spec: str) -> tuple[str, float]:
 
 def fetch_only(f: Filter) -> Filter:
     """A pseudo-filter doing the same number and kind of fetches as `f` with trivial
-    arithmetic (cl/filters/fetch_only.cl): the benchmark's bound."""
+    arithmetic (cl/filters/fetch_only.cl): the benchmark's bound. On buffers, a filter whose
+    reads there differ (`Filter.buffer_reads`: the tricubic ones) gets that many nearest
+    reads."""
     kind = {"nearest": "BCL_FETCH_ONLY_NEAREST", "edge": "BCL_FETCH_ONLY_EDGE"}.get(
         f.fetch_kind, "BCL_FETCH_ONLY_SINGLE" if f.lattice == "cc" else None)
     defines = (f"BCL_FETCH_ONLY_N={f.fetches}",) + ((kind,) if kind else ())
+    if f.buffer_reads != f.fetches:
+        defines += (f"BCL_FETCH_ONLY_BUFFER_NEAREST={f.buffer_reads}",)
     return Filter(f"fetch-only({f.name})", "fetch_only", f.lattice, f.image_layout,
                   f.fetches, f.fetch_kind, f"fetch-only bound of {f.name}",
                   extra_defines=defines)

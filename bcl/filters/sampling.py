@@ -280,7 +280,9 @@ def count_fetches(
     derivatives: int = 0,
 ) -> np.ndarray:
     """Texture lookups each evaluation performed (of the value, or with `derivatives` of the
-    value and its derivatives), from a build of the filter that counts them."""
+    value and its derivatives), from a build of the filter that counts them. On buffers (the
+    CPU default) a tricubic filter counts its 64 nearest reads per coset
+    (`Filter.buffer_reads`), on images the paper's linear fetches."""
     f = get_filter(filter)
     order = check_derivatives(f, derivatives)
     dev = resolve(device)

@@ -4,6 +4,22 @@
  * step along an axis picked from r (as a filter's tetrahedron does), so they touch as many
  * cache lines as the filter's own, not just neighbours along x. Scalar, as every kernel
  * (common.h), and unrolled, so that the skeleton's loop over points stays innermost. */
+#if defined(BCL_STORAGE_BUFFER) && defined(BCL_FETCH_ONLY_BUFFER_NEAREST)
+/* On buffers a tricubic filter reads each coset's 4 x 4 x 4 nearest samples around r
+ * (tricubic.h): BCL_FETCH_ONLY_BUFFER_NEAREST of them, coset by coset. */
+float bcl_fetch_only_index(BCL_VOLUME_PARAMS, float3 r) {
+    float sum = 0.0f;
+    int ix = convert_int(bcl_floor(r.x)), iy = convert_int(bcl_floor(r.y)),
+        iz = convert_int(bcl_floor(r.z));
+#pragma unroll
+    for (int k = 0; k < BCL_FETCH_ONLY_BUFFER_NEAREST; ++k) {
+        int n = k % 64;
+        sum += bcl_fetch_coset_nearest(k / 64, BCL_VOLUME_ARGS,
+                                       (int3)(ix - 1 + n % 4, iy - 1 + n / 4 % 4, iz - 1 + n / 16));
+    }
+    return sum;
+}
+#else
 float bcl_fetch_only_index(BCL_VOLUME_PARAMS, float3 r) {
     float sum = 0.0f;
     float fx = bcl_floor(r.x), fy = bcl_floor(r.y);
@@ -33,3 +49,4 @@ float bcl_fetch_only_index(BCL_VOLUME_PARAMS, float3 r) {
     }
     return sum;
 }
+#endif

@@ -1,6 +1,6 @@
-/* bcl: the tricubic B-spline of one coset from 8 trilinear fetches (Sigg & Hadwiger, GPU
- * Gems 2 ch. 20), shared by bspline_cubic.cl, cwb_cubic.cl, cc_tricubic.cl and
- * fcc_tricubic.cl. Not a filter itself: the host joins it after the storage header and before
+/* bcl: the tricubic B-spline of one coset, on images from 8 trilinear fetches (Sigg &
+ * Hadwiger, GPU Gems 2 ch. 20), on buffers from its 64 nearest samples; shared by
+ * bspline_cubic.cl, cwb_cubic.cl, cc_tricubic.cl, fcc_tricubic.cl and fcc_cwb_cubic.cl. Not a filter itself: the host joins it after the storage header and before
  * a filter that needs it (there is no #include in bcl's programs). The coset s is any of the
  * lattice's (common.h's table: BCC a = 0, b = 1; FCC 0..3; CC 0), read by bcl_fetch_coset at
  * its offset (bcl_coset_x/y/z), so one helper serves every lattice.
@@ -16,6 +16,149 @@
  * the same samples with their indices and clamps shared. */
 #ifndef BCL_TRICUBIC_H
 #define BCL_TRICUBIC_H
+
+#ifdef BCL_STORAGE_BUFFER
+/* On buffers a linear fetch is 8 loads, so the 32 (92) linear fetches of the image path
+ * below would be 256 (736) loads per coset: a loop holding two such cosets stays scalar on
+ * CPUs (LLVM gives up proving that many accesses apart). The 4 x 4 x 4 samples around r are
+ * 64 loads, and give the value and every derivative at once: per axis the cubic B-spline's
+ * weights of samples i-1 .. i+2 for the value, the first and the second derivative, then
+ * the tensor product, one axis at a time (x within each row, y within each plane, z). Equal
+ * in exact arithmetic to the linear-fetch form (a clamped linear fetch is the clamped
+ * samples' blend). */
+typedef struct {
+    float w0, w1, w2, w3;   /* the value's weights, samples i-1 .. i+2 */
+    float d0, d1, d2, d3;   /* the first derivative's */
+    float e0, e1, e2, e3;   /* the second derivative's */
+} bcl_cubic_weights;
+
+/* The three sets of weights at t = q - floor(q) in [0, 1). */
+inline void bcl_cubic_weights_at(float t, bcl_cubic_weights *w) {
+    float s = 1.0f - t, tt = t * t;
+    w->w0 = s * s * s / 6.0f;
+    w->w1 = (3.0f * tt * t - 6.0f * tt + 4.0f) / 6.0f;
+    w->w2 = (-3.0f * tt * t + 3.0f * tt + 3.0f * t + 1.0f) / 6.0f;
+    w->w3 = tt * t / 6.0f;
+    w->d0 = -0.5f * s * s;
+    w->d1 = 0.5f * (3.0f * tt - 4.0f * t);
+    w->d2 = 0.5f * s * (3.0f * t + 1.0f);
+    w->d3 = 0.5f * tt;
+    w->e0 = s;
+    w->e1 = 3.0f * t - 2.0f;
+    w->e2 = 1.0f - 3.0f * t;
+    w->e3 = t;
+}
+
+/* c0..c3 (samples i-1 .. i+2 along one axis) weighted by each set: value *v, first *d,
+ * second derivative *e (an unused one folds away). */
+inline void bcl_cubic_weigh(const bcl_cubic_weights *w, float c0, float c1, float c2, float c3,
+                            float *v, float *d, float *e) {
+    *v = w->w0 * c0 + w->w1 * c1 + w->w2 * c2 + w->w3 * c3;
+    *d = w->d0 * c0 + w->d1 * c1 + w->d2 * c2 + w->d3 * c3;
+    *e = w->e0 * c0 + w->e1 * c1 + w->e2 * c2 + w->e3 * c3;
+}
+
+/* Row (j, k) of coset s (its own index), samples i-1 .. i+2 along x, weighted by wx. */
+inline void bcl_cubic_row(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
+                          const bcl_cubic_weights *wx, float *v, float *d, float *e) {
+    bcl_cubic_weigh(wx, bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i - 1, j, k)),
+                    bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i, j, k)),
+                    bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 1, j, k)),
+                    bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 2, j, k)), v, d, e);
+}
+
+/* Plane k's sums over rows j-1 .. j+2: of the value (v) and of its derivatives d/dx (x),
+ * d/dy (y), d2/dx2 (xx), d2/dy2 (yy), d2/dxdy (xy) within the plane. */
+typedef struct {
+    float v, x, y, xx, yy, xy;
+} bcl_cubic_plane;
+
+inline void bcl_cubic_plane_at(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
+                               const bcl_cubic_weights *wx, const bcl_cubic_weights *wy,
+                               bcl_cubic_plane *p) {
+    float v0, v1, v2, v3, d0, d1, d2, d3, e0, e1, e2, e3, unused;
+    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j - 1, k, wx, &v0, &d0, &e0);
+    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j, k, wx, &v1, &d1, &e1);
+    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j + 1, k, wx, &v2, &d2, &e2);
+    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j + 2, k, wx, &v3, &d3, &e3);
+    bcl_cubic_weigh(wy, v0, v1, v2, v3, &p->v, &p->y, &p->yy);
+    bcl_cubic_weigh(wy, d0, d1, d2, d3, &p->x, &p->xy, &unused);
+    bcl_cubic_weigh(wy, e0, e1, e2, e3, &p->xx, &unused, &unused);
+}
+
+/* The cell of coset s around r (a-index units): its corner (i, j, k) in the coset's own
+ * index, and each axis's weights at r's place in it. */
+inline void bcl_cubic_cell(int s, float3 r, int *i, int *j, int *k, bcl_cubic_weights *wx,
+                           bcl_cubic_weights *wy, bcl_cubic_weights *wz) {
+    float qx = r.x - bcl_coset_x(s), qy = r.y - bcl_coset_y(s), qz = r.z - bcl_coset_z(s);
+    float fx = bcl_floor(qx), fy = bcl_floor(qy), fz = bcl_floor(qz);
+    *i = convert_int(fx);
+    *j = convert_int(fy);
+    *k = convert_int(fz);
+    bcl_cubic_weights_at(qx - fx, wx);
+    bcl_cubic_weights_at(qy - fy, wy);
+    bcl_cubic_weights_at(qz - fz, wz);
+}
+
+/* Value and derivatives up to `order` (1: d[0..3], 2: d[0..9], the layout of api.h) of
+ * coset s's tricubic B-spline at r (a-index units), from its 64 nearest samples. */
+inline void bcl_tricubic_derivatives(BCL_VOLUME_PARAMS, int s, float3 r, int order,
+                                     float *d) {
+    int i, j, k;
+    bcl_cubic_weights wx, wy, wz;
+    bcl_cubic_cell(s, r, &i, &j, &k, &wx, &wy, &wz);
+    bcl_cubic_plane p0, p1, p2, p3;
+    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k - 1, &wx, &wy, &p0);
+    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k, &wx, &wy, &p1);
+    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k + 1, &wx, &wy, &p2);
+    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k + 2, &wx, &wy, &p3);
+    float zz, xz, yz, xx, yy, xy, unused;
+    bcl_cubic_weigh(&wz, p0.v, p1.v, p2.v, p3.v, &d[0], &d[3], &zz);
+    bcl_cubic_weigh(&wz, p0.x, p1.x, p2.x, p3.x, &d[1], &xz, &unused);
+    bcl_cubic_weigh(&wz, p0.y, p1.y, p2.y, p3.y, &d[2], &yz, &unused);
+    if (order >= 2) {
+        bcl_cubic_weigh(&wz, p0.xx, p1.xx, p2.xx, p3.xx, &xx, &unused, &unused);
+        bcl_cubic_weigh(&wz, p0.yy, p1.yy, p2.yy, p3.yy, &yy, &unused, &unused);
+        bcl_cubic_weigh(&wz, p0.xy, p1.xy, p2.xy, p3.xy, &xy, &unused, &unused);
+        d[4] = xx; d[5] = yy; d[6] = zz; d[7] = xy; d[8] = xz; d[9] = yz;
+    }
+}
+
+/* Row (j, k) of coset s's samples i-1 .. i+2 along x, weighted by the value's weights. */
+inline float bcl_cubic_row_value(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
+                                 const bcl_cubic_weights *wx) {
+    return wx->w0 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i - 1, j, k))
+         + wx->w1 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i, j, k))
+         + wx->w2 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 1, j, k))
+         + wx->w3 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 2, j, k));
+}
+
+/* Tricubic B-spline of coset s at r (a-index units) on buffers: its 64 nearest samples,
+ * weighed as the derivatives above weigh them for the value. Equal in exact arithmetic to
+ * the 8 linear fetches of images, and faster on buffers (docs/performance.md, "Tricubic
+ * filters on buffers"): those 8 fetches read the same 64 samples, each clamping and
+ * indexing its own 8. The 16 rows are a loop, unrolled where the build optimizes: written
+ * out, an unoptimized build (the tests': -cl-opt-disable) took PoCL 27 s instead of 3 to
+ * compile at the first frame of a render program. */
+inline float bcl_tricubic(BCL_VOLUME_PARAMS, int s, float3 r) {
+    int i, j, k;
+    bcl_cubic_weights wx, wy, wz;
+    bcl_cubic_cell(s, r, &i, &j, &k, &wx, &wy, &wz);
+    float by[4] = {wy.w0, wy.w1, wy.w2, wy.w3}, bz[4] = {wz.w0, wz.w1, wz.w2, wz.w3};
+    float sum = 0.0f;
+#pragma unroll
+    for (int c = 0; c < 4; ++c) {
+        float plane = 0.0f;
+#pragma unroll
+        for (int b = 0; b < 4; ++b)
+            plane += by[b] * bcl_cubic_row_value(BCL_VOLUME_ARGS, s, i, j - 1 + b, k - 1 + c, &wx);
+        sum += bz[c] * plane;
+    }
+    return sum;
+}
+#else
+/* Images: Sigg & Hadwiger's linear fetches. (This branch comes last: bcl/kernels/opcount.py
+ * reads every definition, the last of a name winning, and Table 1 counts the image path.) */
 
 /* One axis: from the sub-lattice's own index q, the two fetch positions p0, p1 in a-index
  * units (+ shift) and the weight g0 of the first (the second's is 1 - g0). */
@@ -101,140 +244,6 @@ inline float bcl_tricubic_partial(BCL_VOLUME_PARAMS, int s, float3 r, int kx, in
     return sum;
 }
 
-#ifdef BCL_STORAGE_BUFFER
-/* On buffers a linear fetch is 8 loads, so the 32 (92) linear fetches of the image path
- * below would be 256 (736) loads per coset: a loop holding two such cosets stays scalar on
- * CPUs (LLVM gives up proving that many accesses apart). The 4 x 4 x 4 samples around r are
- * 64 loads, and give the value and every derivative at once: per axis the cubic B-spline's
- * weights of samples i-1 .. i+2 for the value, the first and the second derivative, then
- * the tensor product, one axis at a time (x within each row, y within each plane, z). Equal
- * in exact arithmetic to the linear-fetch form (a clamped linear fetch is the clamped
- * samples' blend). */
-typedef struct {
-    float w0, w1, w2, w3;   /* the value's weights, samples i-1 .. i+2 */
-    float d0, d1, d2, d3;   /* the first derivative's */
-    float e0, e1, e2, e3;   /* the second derivative's */
-} bcl_cubic_weights;
-
-/* The three sets of weights at t = q - floor(q) in [0, 1). */
-inline void bcl_cubic_weights_at(float t, bcl_cubic_weights *w) {
-    float s = 1.0f - t, tt = t * t;
-    w->w0 = s * s * s / 6.0f;
-    w->w1 = (3.0f * tt * t - 6.0f * tt + 4.0f) / 6.0f;
-    w->w2 = (-3.0f * tt * t + 3.0f * tt + 3.0f * t + 1.0f) / 6.0f;
-    w->w3 = tt * t / 6.0f;
-    w->d0 = -0.5f * s * s;
-    w->d1 = 0.5f * (3.0f * tt - 4.0f * t);
-    w->d2 = 0.5f * s * (3.0f * t + 1.0f);
-    w->d3 = 0.5f * tt;
-    w->e0 = s;
-    w->e1 = 3.0f * t - 2.0f;
-    w->e2 = 1.0f - 3.0f * t;
-    w->e3 = t;
-}
-
-/* c0..c3 (samples i-1 .. i+2 along one axis) weighted by each set: value *v, first *d,
- * second derivative *e (an unused one folds away). */
-inline void bcl_cubic_weigh(const bcl_cubic_weights *w, float c0, float c1, float c2, float c3,
-                            float *v, float *d, float *e) {
-    *v = w->w0 * c0 + w->w1 * c1 + w->w2 * c2 + w->w3 * c3;
-    *d = w->d0 * c0 + w->d1 * c1 + w->d2 * c2 + w->d3 * c3;
-    *e = w->e0 * c0 + w->e1 * c1 + w->e2 * c2 + w->e3 * c3;
-}
-
-/* Row (j, k) of coset s (its own index), samples i-1 .. i+2 along x, weighted by wx. */
-inline void bcl_cubic_row(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
-                          const bcl_cubic_weights *wx, float *v, float *d, float *e) {
-    bcl_cubic_weigh(wx, bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i - 1, j, k)),
-                    bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i, j, k)),
-                    bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 1, j, k)),
-                    bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 2, j, k)), v, d, e);
-}
-
-/* Plane k's sums over rows j-1 .. j+2: of the value (v) and of its derivatives d/dx (x),
- * d/dy (y), d2/dx2 (xx), d2/dy2 (yy), d2/dxdy (xy) within the plane. */
-typedef struct {
-    float v, x, y, xx, yy, xy;
-} bcl_cubic_plane;
-
-inline void bcl_cubic_plane_at(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
-                               const bcl_cubic_weights *wx, const bcl_cubic_weights *wy,
-                               bcl_cubic_plane *p) {
-    float v0, v1, v2, v3, d0, d1, d2, d3, e0, e1, e2, e3, unused;
-    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j - 1, k, wx, &v0, &d0, &e0);
-    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j, k, wx, &v1, &d1, &e1);
-    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j + 1, k, wx, &v2, &d2, &e2);
-    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j + 2, k, wx, &v3, &d3, &e3);
-    bcl_cubic_weigh(wy, v0, v1, v2, v3, &p->v, &p->y, &p->yy);
-    bcl_cubic_weigh(wy, d0, d1, d2, d3, &p->x, &p->xy, &unused);
-    bcl_cubic_weigh(wy, e0, e1, e2, e3, &p->xx, &unused, &unused);
-}
-
-/* Value and derivatives up to `order` (1: d[0..3], 2: d[0..9], the layout of api.h) of
- * coset s's tricubic B-spline at r (a-index units), from its 64 nearest samples. */
-inline void bcl_tricubic_derivatives(BCL_VOLUME_PARAMS, int s, float3 r, int order,
-                                     float *d) {
-    float qx = r.x - bcl_coset_x(s), qy = r.y - bcl_coset_y(s), qz = r.z - bcl_coset_z(s);
-    float fx = bcl_floor(qx), fy = bcl_floor(qy), fz = bcl_floor(qz);
-    int i = convert_int(fx), j = convert_int(fy), k = convert_int(fz);
-    bcl_cubic_weights wx, wy, wz;
-    bcl_cubic_weights_at(qx - fx, &wx);
-    bcl_cubic_weights_at(qy - fy, &wy);
-    bcl_cubic_weights_at(qz - fz, &wz);
-    bcl_cubic_plane p0, p1, p2, p3;
-    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k - 1, &wx, &wy, &p0);
-    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k, &wx, &wy, &p1);
-    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k + 1, &wx, &wy, &p2);
-    bcl_cubic_plane_at(BCL_VOLUME_ARGS, s, i, j, k + 2, &wx, &wy, &p3);
-    float zz, xz, yz, xx, yy, xy, unused;
-    bcl_cubic_weigh(&wz, p0.v, p1.v, p2.v, p3.v, &d[0], &d[3], &zz);
-    bcl_cubic_weigh(&wz, p0.x, p1.x, p2.x, p3.x, &d[1], &xz, &unused);
-    bcl_cubic_weigh(&wz, p0.y, p1.y, p2.y, p3.y, &d[2], &yz, &unused);
-    if (order >= 2) {
-        bcl_cubic_weigh(&wz, p0.xx, p1.xx, p2.xx, p3.xx, &xx, &unused, &unused);
-        bcl_cubic_weigh(&wz, p0.yy, p1.yy, p2.yy, p3.yy, &yy, &unused, &unused);
-        bcl_cubic_weigh(&wz, p0.xy, p1.xy, p2.xy, p3.xy, &xy, &unused, &unused);
-        d[4] = xx; d[5] = yy; d[6] = zz; d[7] = xy; d[8] = xz; d[9] = yz;
-    }
-}
-
-/* Row (j, k) of coset s's samples i-1 .. i+2 along x, weighted by the value's weights. */
-inline float bcl_cubic_row_value(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
-                                 const bcl_cubic_weights *wx) {
-    return wx->w0 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i - 1, j, k))
-         + wx->w1 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i, j, k))
-         + wx->w2 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 1, j, k))
-         + wx->w3 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 2, j, k));
-}
-
-/* Tricubic B-spline of coset s at r (a-index units) on buffers: its 64 nearest samples,
- * weighed as the derivatives above weigh them for the value. Equal in exact arithmetic to
- * the 8 linear fetches of images, and faster on buffers (docs/performance.md, "Tricubic
- * filters on buffers"): those 8 fetches read the same 64 samples, each clamping and
- * indexing its own 8. The 16 rows are a loop, unrolled where the build optimizes: written
- * out, an unoptimized build (the tests': -cl-opt-disable) took PoCL 27 s instead of 3 to
- * compile at the first frame of a render program. */
-inline float bcl_tricubic(BCL_VOLUME_PARAMS, int s, float3 r) {
-    float qx = r.x - bcl_coset_x(s), qy = r.y - bcl_coset_y(s), qz = r.z - bcl_coset_z(s);
-    float fx = bcl_floor(qx), fy = bcl_floor(qy), fz = bcl_floor(qz);
-    int i = convert_int(fx), j = convert_int(fy), k = convert_int(fz);
-    bcl_cubic_weights wx, wy, wz;
-    bcl_cubic_weights_at(qx - fx, &wx);
-    bcl_cubic_weights_at(qy - fy, &wy);
-    bcl_cubic_weights_at(qz - fz, &wz);
-    float by[4] = {wy.w0, wy.w1, wy.w2, wy.w3}, bz[4] = {wz.w0, wz.w1, wz.w2, wz.w3};
-    float sum = 0.0f;
-#pragma unroll
-    for (int c = 0; c < 4; ++c) {
-        float plane = 0.0f;
-#pragma unroll
-        for (int b = 0; b < 4; ++b)
-            plane += by[b] * bcl_cubic_row_value(BCL_VOLUME_ARGS, s, i, j - 1 + b, k - 1 + c, &wx);
-        sum += bz[c] * plane;
-    }
-    return sum;
-}
-#else
 /* Tricubic B-spline of coset s at r (a-index units) on images. Its own index is q = r -
  * offset, per axis (BCC's b: 1/2 on every axis; FCC's cosets: 0 or 1/2 by axis); the weights
  * come from q, the fetch positions go back to a-index units by + offset. 8 fetches. */

@@ -45,6 +45,7 @@ def test_quick_fills_every_cell(quick):
         if name in TABLE1:
             assert f["lookups"] == TABLE1[name]["lookups"]
         assert f["lookups_range"] == [f["lookups"], f["lookups"]]
+        assert f["lookups_storage"] == "image"   # the paper's texture lookups (PoCL has images)
         assert f["operations"]["lookups"] == f["lookups"]
         assert f["fps"]["ml"] > 0 and np.isfinite(f["fps"]["ml"])
         if bcl.FILTERS[name].lattice == "bcc":

@@ -31,13 +31,14 @@ FETCHES = {"box-nearest": 4, "box-linear": 2, "bspline-linear": 2, "dc-linear": 
 
 # On buffers a tricubic filter reads each coset's 4 x 4 x 4 nearest samples (tricubic.h):
 # 64 per coset, where images take Sigg & Hadwiger's 8 linear fetches per coset.
-COSETS = {"bcc": 2, "cc": 1, "fcc": 4}
 TRICUBIC = ("bspline-cubic", "cwb-cubic", "cc-tricubic", "fcc-tricubic", "fcc-cwb-cubic")
 
 
 def buffer_reads(name: str, lattice: str) -> int:
     """What the counting build counts per evaluation of filter `name` on buffers."""
-    return 64 * COSETS[lattice] if name in TRICUBIC else FETCHES[name]
+    from bcl.lattice.lattices import LATTICES
+
+    return 64 * LATTICES[lattice].cosets if name in TRICUBIC else FETCHES[name]
 
 # References slow enough that a test checks a filter at most this many of its points (a
 # fixed random subset; every point is still checked to be finite).
