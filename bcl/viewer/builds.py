@@ -110,7 +110,7 @@ class Builds:
 
     def _build(self, name: str, mode: str) -> str | None:
         """Build (name, mode): a renderer made under the build lock and one small frame in
-        two tiles on its own queue (`warm`), both off the render lock, frames of (name, mode)
+        one launch on its own queue (`warm`), both off the render lock, frames of (name, mode)
         waiting meanwhile (`wait_for`); None, or the first error."""
         viewer = self.viewer
         state = replace(viewer.default_state(), filter=name, params=(), mode=mode)

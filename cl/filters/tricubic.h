@@ -124,13 +124,13 @@ inline void bcl_tricubic_derivatives(BCL_VOLUME_PARAMS, int s, float3 r, int ord
     }
 }
 
-/* Row (j, k) of coset s's samples i-1 .. i+2 along x, weighted by the value's weights. */
+/* Row (j, k) of coset s's samples i-1 .. i+2 along x, weighted by the value's weights
+ * (bcl_cubic_row; the derivatives' sums fold away where the build optimizes). */
 inline float bcl_cubic_row_value(BCL_VOLUME_PARAMS, int s, int i, int j, int k,
                                  const bcl_cubic_weights *wx) {
-    return wx->w0 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i - 1, j, k))
-         + wx->w1 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i, j, k))
-         + wx->w2 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 1, j, k))
-         + wx->w3 * bcl_fetch_coset_nearest(s, BCL_VOLUME_ARGS, (int3)(i + 2, j, k));
+    float v, d, e;
+    bcl_cubic_row(BCL_VOLUME_ARGS, s, i, j, k, wx, &v, &d, &e);
+    return v;
 }
 
 /* Tricubic B-spline of coset s at r (a-index units) on buffers: its 64 nearest samples,
