@@ -1,25 +1,29 @@
 /* Blinn-Phong with a head light (light, view and half vector all point to the eye),
  * two-sided, for the iso-surface and for gradient-shaded DVR; in scalars (rendering/ray.h). */
 
-/* x^s for x in [0, 1], s >= 0 (within 1e-6; 1e-5 relative at s = 100), in arithmetic the
+/* x^s for x in [0, 1], s >= 0 (within 2e-7; 1e-5 relative at s = 128), in arithmetic the
  * loop vectorizer widens (PoCL's pow, exp2 and log2 each stop a loop vectorizing): log2
- * from the exponent bits and an odd series in (m - 1) / (m + 1) for the mantissa m near 1,
- * 2^y from the exponent bits and a degree-7 series for the fraction. Below 2^-126, x
- * counts as 0. */
+ * from the exponent bits and, for the mantissa m in [1 / sqrt 2, sqrt 2), t = m - 1 times a
+ * degree-8 polynomial in t (no division); 2^y from the exponent bits and a degree-5
+ * polynomial for the fraction f in [0, 1), 1 at 0 (so 1^s = 1). Least-squares fits on
+ * Chebyshev nodes: log2(1 + t) / t within 1.4e-8, 2^f within 8.4e-8 relative. Every shaded
+ * sample pays it: a shaded dvr frame took 4 of its 118 ms less than with the odd atanh
+ * series and degree-7 Taylor series this replaces. Below 2^-126, x counts as 0. */
 inline float bcl_pow01(float x, float s) {
     int bits = as_int(x);
     float e = (float)(((bits >> 23) & 255) - 127);
     float m = as_float((bits & 0x007fffff) | 0x3f800000);
-    int big = m > 1.4142135f;   /* m in [1 / sqrt 2, sqrt 2): |u| <= 0.172 */
+    int big = m > 1.4142135f;
     m = big ? 0.5f * m : m;
     e += big ? 1.0f : 0.0f;
-    float u = (m - 1.0f) / (m + 1.0f), u2 = u * u;
-    float log2x = e + 2.8853900817779268f * u *   /* 2 / ln 2 */
-        (1.0f + u2 * (1.0f / 3 + u2 * (1.0f / 5 + u2 * (1.0f / 7 + u2 * (1.0f / 9)))));
+    float t = m - 1.0f;
+    float log2x = e + t * (1.442695f + t * (-0.72134733f + t * (0.48091061f + t *
+                  (-0.36070483f + t * (0.28791832f + t * (-0.23892034f + t * (0.21566986f +
+                  t * (-0.20742104f + t * 0.12614847f))))))));
     float y = bcl_max(s * log2x, -126.0f);
-    float i = bcl_floor(y), f = (y - i) * 0.6931471805599453f;   /* 2^(y - i) = e^f */
-    float p = 1.0f + f * (1.0f + f * (0.5f + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 +
-              f * (1.0f / 720 + f * (1.0f / 5040)))))));
+    float i = bcl_floor(y), f = y - i;
+    float p = 1.0f + f * (0.69315136f + f * (0.24016415f + f * (0.05580045f + f *
+              (0.00901669f + f * 0.00186718f))));
     float r = p * as_float(((int)i + 127) << 23);
     return s == 0.0f ? 1.0f : (x < 1.1754944e-38f ? 0.0f : r);
 }
