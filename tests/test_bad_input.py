@@ -217,7 +217,8 @@ def test_a_one_sample_volume_says_why_it_cannot_render(device):
 
 
 @pytest.mark.parametrize("kw", [dict(shininess=np.nan), dict(ambient=-1), dict(diffuse=np.inf),
-                                dict(color=(1, 1)), dict(color=(1, np.nan, 1))])
+                                dict(color=(1, 1)), dict(color=(1, np.nan, 1)),
+                                dict(shininess=1e39), dict(color=(1, 1e39, 1))])
 def test_bad_shading(kw):
     with pytest.raises(ValueError, match="Shading"):
         bcl.Shading(**kw)

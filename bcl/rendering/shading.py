@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+FLOAT32_MAX = 3.4028234663852886e38   # the kernels read these as float32
+
 
 @dataclass(frozen=True)
 class Shading:
@@ -19,12 +21,14 @@ class Shading:
         for name in ("ambient", "diffuse", "specular", "shininess"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-                    math.isfinite(v) and v >= 0):
-                raise ValueError(f"Shading {name} must be a finite number >= 0, got {v!r}")
+                    math.isfinite(v) and 0 <= v <= FLOAT32_MAX):
+                raise ValueError(f"Shading {name} must be a finite number from 0 to "
+                                 f"{FLOAT32_MAX:.4g} (float32), got {v!r}")
         try:
-            ok = len(self.color) == 3 and all(math.isfinite(float(c)) for c in self.color)
+            ok = len(self.color) == 3 and all(math.isfinite(float(c)) and
+                                              abs(float(c)) <= FLOAT32_MAX for c in self.color)
         except (TypeError, ValueError):
             ok = False
         if not ok:
-            raise ValueError(f"Shading color must be three finite numbers (r, g, b), got "
-                             f"{self.color!r}")
+            raise ValueError(f"Shading color must be three finite float32 numbers (r, g, b), "
+                             f"got {self.color!r}")

@@ -72,12 +72,12 @@ def row_samples(view: np.ndarray) -> np.ndarray:
     x = (2.0 * (cols + 0.5) / width - 1.0) * tan_half * aspect
     y = (1.0 - 2.0 * (rows + 0.5) / height) * tan_half
     d = f + x[None, :, None] * r + y[:, None, None] * u
-    d /= np.sqrt(np.einsum("...i,...i->...", d, d))[..., None]
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         a, b = (lo - eye) / d, (hi - eye) / d
     near, far = np.minimum(a, b), np.maximum(a, b)
-    # per ray, over the 3 axes, ignoring an axis the ray runs parallel to (0 / 0 = NaN):
-    # fmax / fmin axis by axis, about 20x sooner than nanmax / nanmin over a length-3 axis
+    # per ray over the 3 axes, an axis whose slab the ray runs in (0 / 0 = NaN) left out as
+    # nanmax / nanmin leave it (fmax / fmin axis by axis: the same, about 7x sooner)
     t0 = np.maximum(np.fmax(np.fmax(near[..., 0], near[..., 1]), near[..., 2]), 0.0)
     t1 = np.fmin(np.fmin(far[..., 0], far[..., 1]), far[..., 2])
     per_ray = np.maximum(t1 - t0, 0.0) / step + 1.0

@@ -1,14 +1,14 @@
 /* Blinn-Phong with a head light (light, view and half vector all point to the eye),
  * two-sided, for the iso-surface and for gradient-shaded DVR; in scalars (rendering/ray.h). */
 
-/* x^s for x in [0, 1], s >= 0 (within 2e-7; 1e-5 relative at s = 128), in arithmetic the
- * loop vectorizer widens (PoCL's pow, exp2 and log2 each stop a loop vectorizing): log2
- * from the exponent bits and, for the mantissa m in [1 / sqrt 2, sqrt 2), t = m - 1 times a
- * degree-8 polynomial in t (no division); 2^y from the exponent bits and a degree-5
- * polynomial for the fraction f in [0, 1), 1 at 0 (so 1^s = 1). Least-squares fits on
- * Chebyshev nodes: log2(1 + t) / t within 1.4e-8, 2^f within 8.4e-8 relative. Every shaded
- * sample pays it: a shaded dvr frame took 4 of its 118 ms less than with the odd atanh
- * series and degree-7 Taylor series this replaces. Below 2^-126, x counts as 0. */
+/* x^s for x in [0, 1], s >= 0 (within 2e-7; 1e-5 relative at s = 128 where x^s > 1e-30),
+ * in arithmetic the loop vectorizer widens (PoCL's pow, exp2 and log2 each stop a loop
+ * vectorizing): log2 from the exponent bits and, for the mantissa m in [1 / sqrt 2, sqrt 2),
+ * t = m - 1 times a degree-8 polynomial in t (no division); 2^y from the exponent bits and
+ * a degree-5 polynomial for the fraction f in [0, 1), 1 at 0 (so 1^s = 1). Least-squares
+ * fits on Chebyshev nodes, with these float32 coefficients log2(1 + t) within 2e-8 and 2^f
+ * within 9e-8 relative. Below 2^-126, x counts as 0, and results below 2^-126 come out
+ * as 2^-126. */
 inline float bcl_pow01(float x, float s) {
     int bits = as_int(x);
     float e = (float)(((bits >> 23) & 255) - 127);

@@ -1,7 +1,7 @@
 """shade.h's bcl_pow01 (the specular power x^s every shaded sample pays) against numpy's
 float64 power: its text taken from the header as it is, with common.h's helpers, built alone
 (one tiny program, no filter), run over x in [0, 1] (a fine grid, random points, 0, 1 and
-numbers near the smallest normal float) for shininesses from 0 to 128."""
+numbers near the smallest normal float) for shininesses from 0 to 10^4."""
 import re
 
 import numpy as np
@@ -18,10 +18,15 @@ __kernel void power(__global const float *x, float s, __global float *out) {
 """
 
 
+ABSOLUTE = 2e-7   # shade.h's claim: within 2e-7 of x^s,
+RELATIVE = 1e-5   # and within 1e-5 relative where x^s > 1e-30 (s up to 128)
+
+
 def helper(name: str, source: str) -> str:
-    """The text of inline function `name` from `source` (one line or a braced block)."""
-    match = re.search(rf"inline float {name}\(.*?\n}}\n|inline float {name}\(.*?}}\n", source,
-                      re.S)
+    """The text of inline function `name` from `source`: its one line, else its braced
+    block up to the first line that is a lone closing brace."""
+    one_line = re.search(rf"inline float {name}\([^\n]*}}\n", source)
+    match = one_line or re.search(rf"inline float {name}\(.*?\n}}\n", source, re.S)
     assert match, f"{name} not found"
     return match[0]
 
@@ -50,14 +55,15 @@ X = np.concatenate([np.linspace(0.0, 1.0, 20001), np.random.default_rng(7).rando
                     [0.0, 1.0, 1.1754944e-38, 2e-38, 1e-30, 0.5, 0.70710677, 0.70710683]])
 
 
-@pytest.mark.parametrize("s", [0.0, 0.5, 1.0, 3.7, 20.0, 40.0, 100.0, 128.0])
+@pytest.mark.parametrize("s", [0.0, 0.5, 1.0, 3.7, 20.0, 40.0, 100.0, 128.0, 1e4])
 def test_specular_power_matches_numpy(pow01, s):
     x = X.astype(np.float32)
     want = x.astype(np.float64) ** s
     got = pow01(x, s).astype(np.float64)
-    np.testing.assert_allclose(got, want, rtol=0, atol=2e-7)
+    np.testing.assert_allclose(got, want, rtol=0, atol=ABSOLUTE)
     big = want > 1e-30
-    assert np.max(np.abs(got[big] - want[big]) / want[big]) < 1e-5
+    if s <= 128:
+        assert np.max(np.abs(got[big] - want[big]) / want[big]) < RELATIVE
     assert np.all(got[x == 1.0] == 1.0)   # a surface facing the eye: the full highlight
 
 
