@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-FLOAT32_MAX = 3.4028234663852886e38   # the kernels read these as float32
+from ..lattice.volume import F32_MAX  # the kernels read these numbers as float32
 
 
 @dataclass(frozen=True)
@@ -21,12 +21,12 @@ class Shading:
         for name in ("ambient", "diffuse", "specular", "shininess"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-                    math.isfinite(v) and 0 <= v <= FLOAT32_MAX):
+                    math.isfinite(v) and 0 <= v <= F32_MAX):
                 raise ValueError(f"Shading {name} must be a finite number from 0 to "
-                                 f"{FLOAT32_MAX:.4g} (float32), got {v!r}")
+                                 f"{F32_MAX:.4g} (float32), got {v!r}")
         try:
             ok = len(self.color) == 3 and all(math.isfinite(float(c)) and
-                                              abs(float(c)) <= FLOAT32_MAX for c in self.color)
+                                              abs(float(c)) <= F32_MAX for c in self.color)
         except (TypeError, ValueError):
             ok = False
         if not ok:
