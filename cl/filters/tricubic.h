@@ -1,6 +1,7 @@
 /* bcl: the tricubic B-spline of one coset, on images from 8 trilinear fetches (Sigg &
  * Hadwiger, GPU Gems 2 ch. 20), on buffers from its 64 nearest samples; shared by
- * bspline_cubic.cl, cwb_cubic.cl, cc_tricubic.cl, fcc_tricubic.cl and fcc_cwb_cubic.cl. Not a filter itself: the host joins it after the storage header and before
+ * bspline_cubic.cl, cwb_cubic.cl, cc_tricubic.cl, fcc_tricubic.cl and fcc_cwb_cubic.cl.
+ * Not a filter itself: the host joins it after the storage header and before
  * a filter that needs it (there is no #include in bcl's programs). The coset s is any of the
  * lattice's (common.h's table: BCC a = 0, b = 1; FCC 0..3; CC 0), read by bcl_fetch_coset at
  * its offset (bcl_coset_x/y/z), so one helper serves every lattice.
